@@ -1,0 +1,78 @@
+"""The ``antmarch`` command line.
+
+Every subcommand takes ``--json``: then stdout holds one JSON object and nothing else,
+and progress and logs go to stderr. Each subcommand lives in its own module under
+``antmarch.agents.commands`` with two functions, ``add_parser(subparsers)`` and
+``run(args) -> dict``; the dict is what ``--json`` prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+# name -> module under antmarch.agents.commands, in the order `antmarch --help` lists them.
+COMMANDS = {
+    "plan2d": "plan2d",
+}
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def emit_json(obj: dict) -> None:
+    """Write ``obj`` as the one JSON object on stdout."""
+    sys.stdout.write(json.dumps(obj, default=_jsonable))
+    sys.stdout.write("\n")
+    sys.stdout.flush()
+
+
+def log(*parts: object) -> None:
+    """Progress and logs: always stderr, so stdout stays clean for --json."""
+    print(*parts, file=sys.stderr, flush=True)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="antmarch",
+        description="Multi-agent path planning environments led by ant colony planners.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(f"antmarch.agents.commands.{module_name}")
+        p = module.add_parser(sub)
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")
+        p.set_defaults(_run=module.run, _print=getattr(module, "print_text", None))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        result = args._run(args)
+    except (ValueError, FileNotFoundError) as exc:
+        # Bad input (scene, terrain, option): one clear line, no traceback.
+        print(f"antmarch {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        emit_json(result)
+    elif args._print is not None:
+        args._print(result, args)
+    else:
+        print(json.dumps(result, default=_jsonable, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,430 @@
+"""2D scenes: loading and validating the scene JSON of DESIGN.md.
+
+A scene is validated once, on load, and every error names the field it is about
+(``obstacles[2].polygon: ...``). After that the planners and the envs trust it and
+read plain numpy arrays from it.
+
+Required keys: ``bounds`` ``[xmin, ymin, xmax, ymax]``, ``obstacles`` (a list of
+``{"polygon": [[x, y], ...]}``), ``start`` and ``goal``. Optional: ``name``,
+``units``, per obstacle ``name`` and ``label``, ``links`` (the MAKLINK free links,
+``[[[x1, y1], [x2, y2]], ...]``), ``exits`` (``{"name", "polygon"}``), ``fires``
+(``{"polygon"}`` or ``{"center", "radius"}``, plus ``spread_rate``), ``spawn``
+(``{"polygon"}`` regions) and ``clearance``. Unknown keys are an error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+__all__ = [
+    "Exit",
+    "Fire",
+    "Obstacle",
+    "Region",
+    "Scene",
+    "SceneError",
+    "builtin_scenes",
+    "load_scene",
+]
+
+_SCENE_KEYS = {
+    "name",
+    "units",
+    "bounds",
+    "obstacles",
+    "start",
+    "goal",
+    "links",
+    "exits",
+    "fires",
+    "spawn",
+    "clearance",
+}
+_REQUIRED = ("bounds", "obstacles", "start", "goal")
+_OBSTACLE_KEYS = {"name", "label", "polygon"}
+_EXIT_KEYS = {"name", "polygon"}
+_FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
+_SPAWN_KEYS = {"name", "polygon"}
+# A circular fire is stored as a polygon with this many vertices, so that every
+# consumer (planners treating fire as an obstacle, renderers) sees one shape type.
+_FIRE_CIRCLE_VERTICES = 32
+
+
+class SceneError(ValueError):
+    """A scene that is not valid; the message starts with the offending field."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A polygonal obstacle, vertices counter-clockwise, without the closing vertex."""
+
+    polygon: np.ndarray  # (k, 2) float64, scene units
+    name: str = ""
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Exit:
+    """An exit (a gangway): an agent that enters the polygon is evacuated."""
+
+    name: str
+    polygon: np.ndarray  # (k, 2) float64
+
+
+@dataclass(frozen=True)
+class Fire:
+    """A fire zone. ``center``/``radius`` are set when it was given as a circle."""
+
+    polygon: np.ndarray  # (k, 2) float64
+    name: str = ""
+    center: np.ndarray | None = None  # (2,) float64
+    radius: float | None = None  # scene units
+    spread_rate: float = 0.0  # scene units per second, growth of the radius / offset
+
+
+@dataclass(frozen=True)
+class Region:
+    """A spawn region."""
+
+    polygon: np.ndarray  # (k, 2) float64
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated 2D scene. Arrays are float64 and read-only."""
+
+    bounds: tuple[float, float, float, float]
+    obstacles: tuple[Obstacle, ...]
+    start: np.ndarray  # (2,)
+    goal: np.ndarray  # (2,)
+    name: str = "scene"
+    units: str = "m"
+    links: np.ndarray | None = None  # (m, 2, 2) MAKLINK free links, or None to build them
+    exits: tuple[Exit, ...] = ()
+    fires: tuple[Fire, ...] = ()
+    spawn: tuple[Region, ...] = ()
+    clearance: float = 0.0  # distance kept from obstacles, scene units
+    source: str = field(default="", compare=False)
+
+    @property
+    def polygons(self) -> list[np.ndarray]:
+        """The obstacle polygons as a list of ``(k, 2)`` arrays."""
+        return [o.polygon for o in self.obstacles]
+
+    @property
+    def width(self) -> float:
+        return self.bounds[2] - self.bounds[0]
+
+    @property
+    def height(self) -> float:
+        return self.bounds[3] - self.bounds[1]
+
+    def with_changes(self, **changes: Any) -> Scene:
+        """A copy with fields replaced, validated again (e.g. another start or clearance)."""
+        data = self.to_dict()
+        for key, value in changes.items():
+            data[key] = value.tolist() if isinstance(value, np.ndarray) else value
+        return parse_scene(data, source=self.source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scene as JSON-ready data; ``parse_scene(scene.to_dict())`` gives it back."""
+        data: dict[str, Any] = {
+            "name": self.name,
+            "units": self.units,
+            "bounds": list(self.bounds),
+            "start": self.start.tolist(),
+            "goal": self.goal.tolist(),
+            "obstacles": [
+                {"name": o.name, "label": o.label, "polygon": o.polygon.tolist()}
+                for o in self.obstacles
+            ],
+            "clearance": self.clearance,
+        }
+        if self.links is not None:
+            data["links"] = self.links.tolist()
+        if self.exits:
+            data["exits"] = [{"name": e.name, "polygon": e.polygon.tolist()} for e in self.exits]
+        if self.fires:
+            fires = []
+            for f in self.fires:
+                if f.center is not None:
+                    fires.append(
+                        {
+                            "name": f.name,
+                            "center": f.center.tolist(),
+                            "radius": f.radius,
+                            "spread_rate": f.spread_rate,
+                        }
+                    )
+                else:
+                    fires.append(
+                        {"name": f.name, "polygon": f.polygon.tolist(), "spread_rate": f.spread_rate}
+                    )
+            data["fires"] = fires
+        if self.spawn:
+            data["spawn"] = [{"name": r.name, "polygon": r.polygon.tolist()} for r in self.spawn]
+        return data
+
+
+def builtin_scenes() -> list[str]:
+    """Names of the scenes shipped with the package."""
+    folder = resources.files("antmarch.envs") / "scenes"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json"))
+
+
+def load_scene(spec: str | Path | dict | Scene) -> Scene:
+    """Load a scene from a built-in name, a JSON file path, a dict, or return a Scene as is."""
+    if isinstance(spec, Scene):
+        return spec
+    if isinstance(spec, dict):
+        return parse_scene(spec, source="<dict>")
+    if not isinstance(spec, (str, Path)):
+        raise SceneError(f"scene: expected a name, a path, a dict or a Scene, got {type(spec).__name__}")
+    text_spec = str(spec)
+    if isinstance(spec, str) and not text_spec.endswith(".json") and "/" not in text_spec:
+        names = builtin_scenes()
+        if text_spec not in names:
+            raise SceneError(f"scene: unknown built-in scene {text_spec!r}; built-in: {', '.join(names)}")
+        text = (resources.files("antmarch.envs") / "scenes" / f"{text_spec}.json").read_text()
+        source = f"builtin:{text_spec}"
+    else:
+        path = Path(spec)
+        if not path.is_file():
+            raise SceneError(f"scene: no such file {str(path)!r}")
+        text = path.read_text()
+        source = str(path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"scene: {source} is not valid JSON: {exc}") from None
+    return parse_scene(data, source=source)
+
+
+def _point(value: Any, field_name: str) -> np.ndarray:
+    arr = _floats(value, field_name)
+    if arr.shape != (2,):
+        raise SceneError(f"{field_name}: expected [x, y], got {value!r}")
+    return arr
+
+
+def _floats(value: Any, field_name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SceneError(f"{field_name}: expected numbers, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise SceneError(f"{field_name}: values must be finite, got {value!r}")
+    return arr
+
+
+def _polygon(value: Any, field_name: str) -> np.ndarray:
+    """A validated simple polygon as a (k, 2) CCW array without the closing vertex."""
+    arr = _floats(value, field_name)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise SceneError(f"{field_name}: expected a list of [x, y] vertices, got {value!r}")
+    if len(arr) >= 2 and np.array_equal(arr[0], arr[-1]):
+        arr = arr[:-1]
+    if len(arr) < 3:
+        raise SceneError(f"{field_name}: a polygon needs at least 3 vertices, got {len(arr)}")
+    poly = Polygon(arr)
+    if not poly.is_valid:
+        reason = shapely.is_valid_reason(poly)
+        raise SceneError(f"{field_name}: polygon is not simple ({reason})")
+    if poly.area <= 1e-12:
+        raise SceneError(f"{field_name}: polygon is degenerate (zero area)")
+    # Repeated vertices would make zero-length edges; shapely accepts them.
+    edges = np.roll(arr, -1, axis=0) - arr
+    if np.any(np.hypot(edges[:, 0], edges[:, 1]) <= 1e-12):
+        raise SceneError(f"{field_name}: polygon has a repeated vertex")
+    if not poly.exterior.is_ccw:
+        arr = arr[::-1].copy()
+    return _frozen(arr)
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+def _check_keys(obj: Any, allowed: set[str], field_name: str) -> dict:
+    if not isinstance(obj, dict):
+        raise SceneError(f"{field_name}: expected an object, got {type(obj).__name__}")
+    unknown = sorted(set(obj) - allowed)
+    if unknown:
+        raise SceneError(
+            f"{field_name}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(allowed))}"
+        )
+    return obj
+
+
+def _list(obj: Any, field_name: str) -> list:
+    if not isinstance(obj, list):
+        raise SceneError(f"{field_name}: expected a list, got {type(obj).__name__}")
+    return obj
+
+
+def _name(obj: dict, field_name: str, default: str) -> str:
+    name = obj.get("name", default)
+    if not isinstance(name, str):
+        raise SceneError(f"{field_name}.name: expected a string, got {name!r}")
+    return name
+
+
+def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str) -> None:
+    xmin, ymin, xmax, ymax = bounds
+    lo = poly.min(axis=0)
+    hi = poly.max(axis=0)
+    if lo[0] < xmin or lo[1] < ymin or hi[0] > xmax or hi[1] > ymax:
+        raise SceneError(f"{field_name}: polygon leaves the bounds {list(bounds)}")
+
+
+def parse_scene(data: Any, source: str = "<dict>") -> Scene:
+    """Validate scene data (as loaded from JSON) and build a :class:`Scene`."""
+    data = _check_keys(data, _SCENE_KEYS, "scene")
+    for key in _REQUIRED:
+        if key not in data:
+            raise SceneError(f"{key}: required key is missing")
+
+    name = _name(data, "scene", "scene")
+    units = data.get("units", "m")
+    if not isinstance(units, str) or not units:
+        raise SceneError(f"units: expected a non-empty string, got {units!r}")
+
+    b = _floats(data["bounds"], "bounds")
+    if b.shape != (4,):
+        raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {data['bounds']!r}")
+    if not (b[2] > b[0] and b[3] > b[1]):
+        raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {data['bounds']!r}")
+    bounds = tuple(float(v) for v in b)
+
+    clearance = data.get("clearance", 0.0)
+    if isinstance(clearance, bool) or not isinstance(clearance, (int, float)) or not math.isfinite(clearance):
+        raise SceneError(f"clearance: expected a number, got {clearance!r}")
+    if clearance < 0:
+        raise SceneError(f"clearance: must be >= 0, got {clearance!r}")
+
+    obstacles = []
+    shapes = []
+    for i, obj in enumerate(_list(data["obstacles"], "obstacles")):
+        fname = f"obstacles[{i}]"
+        obj = _check_keys(obj, _OBSTACLE_KEYS, fname)
+        if "polygon" not in obj:
+            raise SceneError(f"{fname}.polygon: required key is missing")
+        poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        _inside_bounds(poly, bounds, f"{fname}.polygon")
+        label = obj.get("label", "")
+        if not isinstance(label, str):
+            raise SceneError(f"{fname}.label: expected a string, got {label!r}")
+        shape = Polygon(poly)
+        for j, other in enumerate(shapes):
+            if shape.intersects(other):
+                raise SceneError(f"{fname}.polygon: overlaps or touches obstacles[{j}]")
+        shapes.append(shape)
+        obstacles.append(Obstacle(polygon=poly, name=_name(obj, fname, f"O{i}"), label=label))
+
+    start = _point(data["start"], "start")
+    goal = _point(data["goal"], "goal")
+    for key, pt in (("start", start), ("goal", goal)):
+        if not (bounds[0] <= pt[0] <= bounds[2] and bounds[1] <= pt[1] <= bounds[3]):
+            raise SceneError(f"{key}: {pt.tolist()} is outside the bounds {list(bounds)}")
+        for j, shape in enumerate(shapes):
+            if shape.intersects(Point(pt)):
+                raise SceneError(f"{key}: {pt.tolist()} is inside obstacles[{j}] ({obstacles[j].name})")
+        if clearance > 0:
+            for j, shape in enumerate(shapes):
+                if shape.distance(Point(pt)) < clearance:
+                    raise SceneError(
+                        f"{key}: {pt.tolist()} is closer than clearance={clearance} to obstacles[{j}]"
+                    )
+
+    links = None
+    if "links" in data:
+        links = _floats(data["links"], "links")
+        if links.ndim != 3 or links.shape[1:] != (2, 2):
+            raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
+        for k, (p, q) in enumerate(links):
+            if np.allclose(p, q):
+                raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
+        links = _frozen(links)
+
+    exits = []
+    for i, obj in enumerate(_list(data.get("exits", []), "exits")):
+        fname = f"exits[{i}]"
+        obj = _check_keys(obj, _EXIT_KEYS, fname)
+        if "polygon" not in obj:
+            raise SceneError(f"{fname}.polygon: required key is missing")
+        poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        _inside_bounds(poly, bounds, f"{fname}.polygon")
+        exits.append(Exit(name=_name(obj, fname, f"exit{i}"), polygon=poly))
+
+    fires = []
+    for i, obj in enumerate(_list(data.get("fires", []), "fires")):
+        fires.append(_fire(obj, f"fires[{i}]"))
+
+    spawn = []
+    for i, obj in enumerate(_list(data.get("spawn", []), "spawn")):
+        fname = f"spawn[{i}]"
+        obj = _check_keys(obj, _SPAWN_KEYS, fname)
+        if "polygon" not in obj:
+            raise SceneError(f"{fname}.polygon: required key is missing")
+        poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        _inside_bounds(poly, bounds, f"{fname}.polygon")
+        free = Polygon(poly).difference(shapely.union_all(shapes)) if shapes else Polygon(poly)
+        if free.area <= 1e-9:
+            raise SceneError(f"{fname}.polygon: the region lies entirely inside obstacles")
+        spawn.append(Region(polygon=poly, name=_name(obj, fname, f"spawn{i}")))
+
+    return Scene(
+        bounds=bounds,
+        obstacles=tuple(obstacles),
+        start=_frozen(start),
+        goal=_frozen(goal),
+        name=name,
+        units=units,
+        links=links,
+        exits=tuple(exits),
+        fires=tuple(fires),
+        spawn=tuple(spawn),
+        clearance=float(clearance),
+        source=source,
+    )
+
+
+def _fire(obj: Any, fname: str) -> Fire:
+    obj = _check_keys(obj, _FIRE_KEYS, fname)
+    rate = obj.get("spread_rate", 0.0)
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate < 0:
+        raise SceneError(f"{fname}.spread_rate: expected a number >= 0, got {rate!r}")
+    name = _name(obj, fname, f"fire{fname[6:-1]}")
+    has_poly = "polygon" in obj
+    has_circle = "center" in obj or "radius" in obj
+    if has_poly == has_circle:
+        raise SceneError(f"{fname}: give either 'polygon' or 'center' + 'radius'")
+    if has_poly:
+        return Fire(polygon=_polygon(obj["polygon"], f"{fname}.polygon"), name=name, spread_rate=float(rate))
+    if "center" not in obj or "radius" not in obj:
+        raise SceneError(f"{fname}: a circular fire needs both 'center' and 'radius'")
+    center = _point(obj["center"], f"{fname}.center")
+    radius = obj["radius"]
+    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not math.isfinite(radius) or radius <= 0:
+        raise SceneError(f"{fname}.radius: expected a number > 0, got {radius!r}")
+    angles = np.linspace(0.0, 2.0 * np.pi, _FIRE_CIRCLE_VERTICES, endpoint=False)
+    poly = center + float(radius) * np.column_stack([np.cos(angles), np.sin(angles)])
+    return Fire(
+        polygon=_frozen(poly),
+        name=name,
+        center=_frozen(center),
+        radius=float(radius),
+        spread_rate=float(rate),
+    )
