@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Multi-agent path planning environments led by ant colony planners.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name, module_name in COMMANDS.items():
+    for module_name in COMMANDS.values():
         module = importlib.import_module(f"antmarch.agents.commands.{module_name}")
         p = module.add_parser(sub)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")

@@ -1,0 +1,55 @@
+"""The repository's own promises: the README's quick start and CI agree, the layout installs as documented."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def quick_start_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    match = re.search(r"^## Quick start\n(.*?)(?=^## )", text, flags=re.S | re.M)
+    assert match, "README.md has no '## Quick start' section"
+    blocks = re.findall(r"```bash\n(.*?)```", match.group(1), flags=re.S)
+    return [b.strip() for b in blocks]
+
+
+def test_quick_start_is_two_one_line_commands():
+    commands = quick_start_commands()
+    assert len(commands) == 2, commands
+    for command in commands:
+        assert "\n" not in command, f"a quick-start block holds one command: {command!r}"
+    assert commands[0].startswith("pip install ."), commands[0]
+    assert "pytest" in commands[1], commands[1]
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    test_command = quick_start_commands()[1]
+    ci_lines = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    assert test_command in ci_lines, f".ci/run must run {test_command!r} as one line"
+
+
+def test_ci_runs_ruff():
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "ruff check" in ci and "ruff format --check" in ci
+
+
+def test_every_package_folder_is_installed():
+    """Each folder with an __init__.py under planners/, envs/, agents/ is listed in pyproject's packages."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(config["packages"])
+    mapping = config["package-dir"]
+    for package, folder in mapping.items():
+        for init in (ROOT / folder).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT / folder)
+            name = ".".join([package, *rel.parts]) if rel.parts else package
+            assert name in listed, (
+                f"{name} ({init.parent}) is missing from pyproject [tool.setuptools] packages"
+            )
