@@ -1,0 +1,236 @@
+"""PPO through SuperSuit and SB3: training, saving, loading and playing, on a small env of our own.
+
+The env below is small on purpose (seconds to train) but a full ParallelEnv: agents that reach
+the goal leave early (black death), the rest are truncated at max_cycles, and it has a
+continuous and a discrete action space.
+"""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+from antmarch.agents import rl
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from pettingzoo.test import parallel_api_test
+
+ROOT = Path(__file__).resolve().parents[1]
+DISCRETE_MOVES = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=np.float32)
+
+
+class GoalReach(ParallelEnv):
+    """Point masses in [-1, 1]^2 that must reach the origin; an agent at the goal is removed."""
+
+    metadata = {"name": "goal_reach_v0", "render_modes": []}
+    render_mode = None
+
+    def __init__(self, n_agents: int = 3, continuous: bool = True, max_cycles: int = 40):
+        self.possible_agents = [f"agent_{i}" for i in range(n_agents)]
+        self.continuous = continuous
+        self.max_cycles = max_cycles
+        self._obs_space = gymnasium.spaces.Box(-2.0, 2.0, (4,), np.float32)
+        self._act_space = (
+            gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float32) if continuous else gymnasium.spaces.Discrete(5)
+        )
+        self.np_random, _ = seeding.np_random(None)
+        self.agents: list[str] = []
+
+    def observation_space(self, agent):
+        return self._obs_space
+
+    def action_space(self, agent):
+        return self._act_space
+
+    def _obs(self, i: int) -> np.ndarray:
+        return np.concatenate([self.pos[i], self.vel[i]]).astype(np.float32)
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        self.agents = self.possible_agents[:]
+        self.pos = self.np_random.uniform(-1.0, 1.0, (len(self.agents), 2))
+        self.vel = np.zeros_like(self.pos)
+        self.t = 0
+        return {a: self._obs(i) for i, a in enumerate(self.agents)}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        self.t += 1
+        obs, rew, term, trunc, info = {}, {}, {}, {}, {}
+        for agent in self.agents:
+            i = self.possible_agents.index(agent)
+            a = actions[agent]
+            move = np.asarray(a, np.float32) if self.continuous else DISCRETE_MOVES[int(a)]
+            before = np.linalg.norm(self.pos[i])
+            self.vel[i] = 0.1 * np.clip(move, -1, 1)
+            self.pos[i] = np.clip(self.pos[i] + self.vel[i], -1.5, 1.5)
+            after = np.linalg.norm(self.pos[i])
+            obs[agent] = self._obs(i)
+            rew[agent] = float(before - after)
+            term[agent] = bool(after < 0.15)
+            trunc[agent] = self.t >= self.max_cycles
+            info[agent] = {}
+        self.agents = [a for a in self.agents if not (term[a] or trunc[a])]
+        return obs, rew, term, trunc, info
+
+
+def test_goal_reach_is_a_valid_parallel_env():
+    parallel_api_test(GoalReach(), num_cycles=100)
+    parallel_api_test(GoalReach(continuous=False), num_cycles=100)
+
+
+def test_black_death_path_ends_episodes_on_their_last_step():
+    """The vector env reports done on the env's last real step, never stepping an empty env."""
+    stepped_empty = []
+
+    class Watched(GoalReach):
+        def step(self, actions):
+            if not self.agents:
+                stepped_empty.append(self.t)
+            return super().step(actions)
+
+    vec = rl.make_vec_env(lambda: Watched(n_agents=2, max_cycles=7), n_envs=1)
+    vec.reset()
+    for step in range(1, 8):
+        _, rewards, dones, _ = vec.step(np.zeros((2, 2), np.float32))
+        assert rewards.shape == (2,)
+        assert dones.all() == (step == 7), (step, dones)
+    assert stepped_empty == []
+    vec.close()
+
+
+@pytest.mark.parametrize("continuous", [True, False], ids=["box", "discrete"])
+def test_train_save_load_act(tmp_path, continuous):
+    path = rl.train_ppo(
+        lambda: GoalReach(continuous=continuous),
+        total_timesteps=2000,
+        seed=3,
+        save_path=tmp_path / "ppo.zip",
+        n_envs=2,
+    )
+    assert path == tmp_path / "ppo.zip" and path.is_file()
+    assert [p.name for p in tmp_path.iterdir()] == ["ppo.zip"], "no temp file left behind"
+    meta = rl.read_metadata(path)
+    assert meta["seed"] == 3 and meta["agents"] == ["agent_0", "agent_1", "agent_2"]
+    assert meta["num_timesteps"] >= 2000 and meta["agent_steps_per_s"] > 0
+
+    policy = rl.PPOPolicy(path)
+    env = GoalReach(continuous=continuous)
+    obs, _ = env.reset(seed=11)
+    action = policy.act("agent_0", obs["agent_0"], env)
+    if continuous:
+        assert isinstance(action, np.ndarray) and action.dtype == np.float32 and action.shape == (2,)
+    else:
+        assert isinstance(action, int) and 0 <= action < 5
+    assert env.action_space("agent_0").contains(action)
+
+    names = list(obs)
+    batch = policy.act_batch(names, np.stack([obs[a] for a in names]))
+    assert batch.shape == ((3, 2) if continuous else (3,))
+    assert batch.dtype == (np.float32 if continuous else np.int64)
+    singles = np.array([policy(a, obs[a]) for a in names])
+    # one forward pass of 3 rows and 3 of 1 row round differently in the last float32 bit
+    np.testing.assert_allclose(batch, singles, rtol=0, atol=1e-6)
+
+    # a whole episode through the env, every action valid
+    steps = 0
+    while env.agents:
+        obs, *_ = env.step({a: policy.act(a, obs[a], env) for a in env.agents})
+        steps += 1
+    assert 1 <= steps <= env.max_cycles
+
+    clone = pickle.loads(pickle.dumps(policy))
+    np.testing.assert_array_equal(
+        clone.act_batch(names[:1], batch_obs := np.zeros((1, 4))), policy.act_batch(names[:1], batch_obs)
+    )
+
+
+def test_training_is_deterministic_for_a_seed(tmp_path):
+    def params(path):
+        policy = rl.PPOPolicy(path)
+        return {k: v.numpy().copy() for k, v in policy.model.policy.state_dict().items()}
+
+    kwargs = dict(total_timesteps=1024, n_envs=2, ppo_kwargs={"n_steps": 64, "n_epochs": 2})
+    a = params(rl.train_ppo(GoalReach, seed=5, save_path=tmp_path / "a.zip", **kwargs))
+    b = params(rl.train_ppo(GoalReach, seed=5, save_path=tmp_path / "b.zip", **kwargs))
+    c = params(rl.train_ppo(GoalReach, seed=6, save_path=tmp_path / "c.zip", **kwargs))
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert any(not np.array_equal(a[k], c[k]) for k in a), "another seed trains another policy"
+
+
+def test_stochastic_play_repeats_with_the_policy_seed(tmp_path):
+    path = rl.train_ppo(GoalReach, total_timesteps=256, seed=0, save_path=tmp_path / "m.zip")
+    policy = rl.PPOPolicy(path, deterministic=False)
+    obs = np.random.default_rng(0).uniform(-1, 1, (50, 4)).astype(np.float32)
+    names = [f"agent_{i}" for i in range(50)]
+    policy.reset(seed=9)
+    first = policy.act_batch(names, obs)
+    policy.reset(seed=9)
+    np.testing.assert_array_equal(first, policy.act_batch(names, obs))
+    assert not np.array_equal(first, policy.act_batch(names, obs)), "the generator moves on"
+    assert np.all(np.abs(first) <= 1.0)
+
+
+def test_bad_input_is_named(tmp_path):
+    with pytest.raises(ValueError, match="total_timesteps"):
+        rl.train_ppo(GoalReach, total_timesteps=0, seed=0, save_path=tmp_path / "m.zip")
+    with pytest.raises(ValueError, match="seed"):
+        rl.train_ppo(GoalReach, total_timesteps=10, seed=-1, save_path=tmp_path / "m.zip")
+    with pytest.raises(ValueError, match=r"ppo_kwargs\['seed'\]"):
+        rl.train_ppo(
+            GoalReach, total_timesteps=10, seed=0, save_path=tmp_path / "m.zip", ppo_kwargs={"seed": 1}
+        )
+    with pytest.raises(ValueError, match=r"ppo_kwargs\['n_step'\]"):
+        rl.train_ppo(
+            GoalReach, total_timesteps=10, seed=0, save_path=tmp_path / "m.zip", ppo_kwargs={"n_step": 8}
+        )
+    with pytest.raises(ValueError, match="ParallelEnv"):
+        rl.train_ppo(
+            lambda: gymnasium.make("CartPole-v1"), total_timesteps=10, seed=0, save_path=tmp_path / "m.zip"
+        )
+    assert not any(tmp_path.iterdir()), "a failed training writes no file"
+
+    with pytest.raises(FileNotFoundError, match="missing.zip"):
+        rl.PPOPolicy(tmp_path / "missing.zip")
+    (tmp_path / "junk.zip").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="junk.zip"):
+        rl.PPOPolicy(tmp_path / "junk.zip")
+
+    path = rl.train_ppo(GoalReach, total_timesteps=64, seed=0, save_path=tmp_path / "m.zip")
+    assert zipfile.is_zipfile(path)
+    policy = rl.PPOPolicy(path)
+    with pytest.raises(ValueError, match="shape"):
+        policy.act("agent_0", np.zeros(3, np.float32))
+    with pytest.raises(ValueError, match="agent_1"):
+        policy.act_batch(["agent_0", "agent_1"], np.array([[0, 0, 0, 0], [0, np.nan, 0, 0]], np.float32))
+
+
+def test_example_trains_and_plays(tmp_path):
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "train_ppo.py"),
+            "--timesteps",
+            "512",
+            "--followers",
+            "2",
+            "--out",
+            str(tmp_path / "ppo.zip"),
+            "--max-cycles",
+            "60",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "ppo.zip").is_file()
+    assert "evacuated" in out.stdout
