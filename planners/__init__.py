@@ -1,0 +1,41 @@
+"""antmarch.planners: pure path planners on numpy arrays (numba in the hot loops).
+
+2D: MAKLINK graph, Dijkstra, the textbook's basic ACO, Yan's improved ACO, and the exact
+references (visibility-graph optimum, dynamic programming over link points). Start with
+:func:`plan_2d`, or :func:`prepare_2d` to run several methods on one problem.
+"""
+
+from antmarch.planners.aco2d import BasicACOParams, ColonyRun, ImprovedACOParams, guide_points, run_colony
+from antmarch.planners.geometry import FreeSpace, free_space, path_length
+from antmarch.planners.link_points import LinkPoints, book_fractions, even_fractions, link_points
+from antmarch.planners.maklink import MaklinkGraph, build_maklink
+from antmarch.planners.maklink_build import auto_links
+from antmarch.planners.optimal2d import point_set_optimum, visibility_optimum
+from antmarch.planners.plan2d import Problem2D, plan_2d, prepare_2d
+from antmarch.planners.result import METHODS_2D, PlanError, PlanResult
+
+__all__ = [
+    "METHODS_2D",
+    "BasicACOParams",
+    "ColonyRun",
+    "FreeSpace",
+    "ImprovedACOParams",
+    "LinkPoints",
+    "MaklinkGraph",
+    "PlanError",
+    "PlanResult",
+    "Problem2D",
+    "auto_links",
+    "book_fractions",
+    "build_maklink",
+    "even_fractions",
+    "free_space",
+    "guide_points",
+    "link_points",
+    "path_length",
+    "plan_2d",
+    "point_set_optimum",
+    "prepare_2d",
+    "run_colony",
+    "visibility_optimum",
+]

@@ -1,0 +1,97 @@
+"""``antmarch plan2d``: the 2D planners on a scene (Dijkstra, basic ACO, improved ACO, optimum).
+
+``antmarch plan2d --scene station --json`` prints
+``{"scene": str, "results": {METHOD: {"length", "path", "elapsed_s", ...}}}``; the ACO
+methods add ``best_iteration`` and ``history``. ``--plot out.png`` also draws the
+convergence curves and the paths over the map (needs the ``plot`` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from antmarch.planners.result import METHODS_2D
+
+__all__ = ["add_parser", "print_text", "run"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "plan2d",
+        help="plan a 2D path on a scene with MAKLINK + Dijkstra, basic and improved ACO, and the optimum",
+        description=__doc__.split("\n\n")[0],
+    )
+    p.add_argument(
+        "--scene", default="station", help="built-in scene name or path to a scene JSON (default: station)"
+    )
+    p.add_argument(
+        "--method",
+        action="append",
+        choices=METHODS_2D,
+        help="method to run (repeat for several; default: all four)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the ACO random generator (default: 0)")
+    p.add_argument(
+        "--clearance",
+        type=float,
+        default=None,
+        help="distance kept from obstacles, scene units (default: the scene's)",
+    )
+    p.add_argument(
+        "--plot", metavar="OUT.png", default=None, help="write convergence curves and paths to this image"
+    )
+    return p
+
+
+def run(args: argparse.Namespace) -> dict:
+    from antmarch.envs.scene import load_scene
+    from antmarch.planners.plan2d import Problem2D
+
+    scene = load_scene(args.scene)
+    if args.clearance is not None and args.clearance < 0:
+        raise ValueError(f"--clearance: must be >= 0, got {args.clearance}")
+    methods = list(dict.fromkeys(args.method)) if args.method else list(METHODS_2D)
+    problem = Problem2D.from_scene(scene, clearance=args.clearance)
+    results = {}
+    for method in METHODS_2D:
+        if method in methods:
+            print(f"plan2d: {method} ...", file=sys.stderr, flush=True)
+            results[method] = problem.solve(method, seed=args.seed)
+    out = {
+        "scene": scene.name,
+        "seed": args.seed,
+        "clearance": problem.clearance,
+        "results": {m: r.to_dict() for m, r in results.items()},
+    }
+    if args.plot:
+        from antmarch.agents.plot2d import plot_plan2d
+
+        plot_plan2d(scene, problem, results, args.plot)
+        out["plot"] = args.plot
+    return out
+
+
+def print_text(result: dict, args: argparse.Namespace) -> None:
+    rows = result["results"]
+    print(f"scene {result['scene']}  (seed {result['seed']}, clearance {result['clearance']})")
+    header = (
+        f"{'method':<13} {'length':>10} {'best it':>8} {'gap to opt':>11} {'gap to pts':>11} {'time':>10}"
+    )
+    print(header)
+    print("-" * len(header))
+    for method, r in rows.items():
+        best = str(r["best_iteration"]) if "best_iteration" in r else "-"
+        gap = f"{100 * r['gap_to_optimal']:.2f}%" if "gap_to_optimal" in r else "-"
+        gap_pts = f"{100 * r['gap_to_point_set']:.2f}%" if "gap_to_point_set" in r else "-"
+        print(
+            f"{method:<13} {r['length']:>10.3f} {best:>8} {gap:>11} {gap_pts:>11} {1e3 * r['elapsed_s']:>8.2f}ms"
+        )
+    if "dijkstra" in rows and "book_length" in rows["dijkstra"]:
+        d = rows["dijkstra"]
+        print(
+            f"dijkstra: {len(d['leg_lengths'])} legs, {d['length']:.3f} in total; "
+            f"without the last two legs (as the textbook sums them): {d['book_length']:.3f}"
+        )
+    if "plot" in result:
+        print(f"plot written to {result['plot']}")

@@ -1,0 +1,367 @@
+"""Ant colonies over MAKLINK division points: the textbook's basic ACO and Yan's improved ACO.
+
+Both pick one division point on each link of a corridor (a link sequence from S to T),
+with pheromone on the points:
+
+* choice: the pseudo-random proportional rule; with probability ``q0`` an ant takes the
+  point of largest pheromone x heuristic, otherwise it draws one by roulette;
+* eq. 2, local update: a point an ant takes moves toward ``tau0``:
+  tau = (1 - rho) tau + rho tau0;
+* eq. 3, global update: after each iteration the points of the best ant get
+  tau = (1 - rho) tau + rho / L*.
+
+The basic colony (``BasicACOParams``) follows the textbook (chapter 23 of the MATLAB
+case book the seed used): 10 ants, 500 iterations, points at h = j/10 on the Dijkstra
+corridor, heuristic ((1.1 - |h - 0.5|) / 1.1)^2, update on the iteration's best ant.
+
+The improved colony (``ImprovedACOParams``) follows Yan: the even division of eq. 1 with
+segment length zeta (end points included, so the path can turn at a corner), and the
+direction rule: on each link the division point nearest the crossing O of line ST with
+the link, taken when it is passable from the previous link's guide point, is the guide;
+the initial pheromone is highest at the guide and falls off along the link ("initial
+pheromone values decrease"). Each choice is led by the length still to go,
+1 / (|p - q_j| + |q_j - T|), since "every point choice is to decrease the total length
+from current point to the end point". So that it is not stuck in Dijkstra's corridor,
+the colony searches the ``n_corridors`` shortest link sequences of the MAKLINK graph at
+once: each ant first picks a corridor by the same rule, with pheromone on corridors.
+
+Random numbers are drawn outside the kernel from the caller's generator and passed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+from antmarch.planners.link_points import LinkPoints
+
+__all__ = ["BasicACOParams", "ColonyRun", "ImprovedACOParams", "guide_points", "run_colony"]
+
+
+@dataclass(frozen=True)
+class BasicACOParams:
+    """The textbook's basic ACO (its defaults)."""
+
+    n_ants: int = 10  # ants per iteration
+    n_iterations: int = 500  # iterations
+    q0: float = 0.8  # probability of exploiting argmax tau * eta (pseudo-random proportional rule)
+    rho_local: float = 0.1  # eq. 2 evaporation of the local update
+    tau0: float = 0.0003  # eq. 2 target of the local update, also the initial pheromone (1/m)
+    rho_global: float = 0.1  # eq. 3 evaporation of the global update
+    eta_power: float = 2.0  # power of the heuristic (1.1 - |h - 0.5|) / 1.1
+
+    def __post_init__(self) -> None:
+        _check_common(self)
+
+
+@dataclass(frozen=True)
+class ImprovedACOParams:
+    """Yan's improved ACO; lengths in scene units (m)."""
+
+    n_ants: int = 20  # ants per iteration
+    n_iterations: int = 100  # iterations
+    zeta: float = 2.0  # eq. 1 segment length along a link, m; points every ~zeta m
+    q0: float = 0.9  # probability of exploiting argmax tau * eta
+    rho_local: float = 0.1  # eq. 2 evaporation of the local update
+    rho_global: float = 0.1  # eq. 3 evaporation of the global update
+    beta: float = 10.0  # power of the heuristic 1 / (|p - q_j| + |q_j - T|), relative to its best
+    guide_floor: float = 0.5  # initial pheromone at the far end of a link, relative to the guide point
+    n_corridors: int = 8  # shortest MAKLINK link sequences searched (Dijkstra's is the first)
+    corridor_beta: float = 2.0  # power of the corridor heuristic (Dijkstra length / corridor length)
+    best_so_far: bool = True  # eq. 3 on the best ant so far (True) or of the iteration (False)
+
+    def __post_init__(self) -> None:
+        _check_common(self)
+        for name in ("zeta", "beta", "corridor_beta"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: expected a number > 0, got {value!r}")
+        if not (0.0 < self.guide_floor <= 1.0):
+            raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
+        if not (isinstance(self.n_corridors, int) and self.n_corridors >= 1):
+            raise ValueError(f"n_corridors: expected an int >= 1, got {self.n_corridors!r}")
+
+
+def _check_common(p) -> None:
+    for name in ("n_ants", "n_iterations"):
+        value = getattr(p, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
+    for name in ("q0", "rho_local", "rho_global"):
+        value = getattr(p, name)
+        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+            raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
+
+
+@dataclass(frozen=True)
+class ColonyRun:
+    """What a colony found: corridor, point per link, and the best length per iteration."""
+
+    corridor: int  # index into LinkPoints.sequences
+    choice: np.ndarray  # (nlinks,) point index on each link
+    history: np.ndarray  # (n_iterations,) best length so far
+    best_iteration: int  # 1-based iteration of the final best
+
+
+def guide_points(points: LinkPoints) -> np.ndarray:
+    """Direction rule: per corridor and link, the guide division point ((K, L) int64).
+
+    The points of a link are ranked by their distance to O, the crossing of line ST with
+    the link's line (or, when they are parallel, by their distance to line ST); the first
+    that is passable from the previous guide point (S on the first link) is the guide.
+    """
+    s, t = points.start, points.goal
+    d = t - s
+    n_corr, lmax = points.npts.shape
+    guide = np.zeros((n_corr, lmax), dtype=np.int64)
+    for k in range(n_corr):
+        prev = -1  # -1: S
+        for i in range(int(points.nlinks[k])):
+            n = int(points.npts[k, i])
+            q = points.pts[k, i, :n]
+            a, b = q[0], q[-1]
+            e = b - a
+            den = d[0] * e[1] - d[1] * e[0]
+            if abs(den) > 1e-12 * (np.hypot(*d) * np.hypot(*e) + 1e-300):
+                u = ((a[0] - s[0]) * e[1] - (a[1] - s[1]) * e[0]) / den
+                o = s + u * d
+                rank = np.hypot(q[:, 0] - o[0], q[:, 1] - o[1])
+            else:
+                rank = np.abs((q[:, 0] - s[0]) * d[1] - (q[:, 1] - s[1]) * d[0])
+            order = np.argsort(rank, kind="stable")
+            chosen = int(order[0])
+            if not points.trusted[k, i]:
+                row = points.passable[k, i, 0 if prev < 0 else prev, :n]
+                ok = order[row[order]]
+                if len(ok):
+                    chosen = int(ok[0])
+            guide[k, i] = chosen
+            prev = chosen
+    return guide
+
+
+def run_colony(
+    points: LinkPoints,
+    params: BasicACOParams | ImprovedACOParams,
+    rng: np.random.Generator,
+    *,
+    reference_length: float,
+) -> ColonyRun:
+    """Run the colony ``params`` describes over ``points``.
+
+    ``reference_length`` (m) sets the pheromone scale of the improved colony (the
+    Dijkstra length); the basic colony uses the textbook's absolute values.
+    """
+    n_corr, lmax, pmax = points.frac.shape
+    improved = isinstance(params, ImprovedACOParams)
+    if improved:
+        tau_hi = 1.0 / reference_length
+        tau0 = params.guide_floor * tau_hi
+        guide = guide_points(points)
+        tau = np.full((n_corr, lmax, pmax), tau0)
+        for k in range(n_corr):
+            for i in range(int(points.nlinks[k])):
+                n = int(points.npts[k, i])
+                f = points.frac[k, i, :n]
+                span = max(f[guide[k, i]], 1.0 - f[guide[k, i]], 1e-12)
+                tau[k, i, :n] = tau_hi - (tau_hi - tau0) * np.abs(f - f[guide[k, i]]) / span
+        eta_static = np.ones((n_corr, lmax, pmax))
+        beta = float(params.beta)
+        corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
+        corr_eta = (corr_len.min() / corr_len) ** params.corridor_beta
+        tau_corr = np.full(n_corr, tau_hi)
+        best_so_far = bool(params.best_so_far)
+    else:
+        tau0 = float(params.tau0)
+        tau = np.full((n_corr, lmax, pmax), tau0)
+        # textbook heuristic on the position h along the link
+        eta_static = ((1.1 - np.abs(points.frac - 0.5)) / 1.1) ** params.eta_power
+        beta = 0.0
+        corr_eta = np.ones(n_corr)
+        tau_corr = np.full(n_corr, tau0)
+        best_so_far = False
+    rand = rng.random((params.n_iterations, params.n_ants, 2 * (lmax + 2)))
+    history, corridor, choice = _colony(
+        points.pts,
+        points.npts,
+        points.nlinks,
+        points.start,
+        points.goal,
+        points.passable,
+        points.trusted,
+        eta_static,
+        beta,
+        tau,
+        tau_corr,
+        corr_eta,
+        float(params.q0),
+        float(params.rho_local),
+        float(tau0),
+        float(params.rho_global),
+        best_so_far,
+        rand,
+    )
+    if corridor < 0:
+        from antmarch.planners.result import PlanError
+
+        raise PlanError("goal: no ant found a passable path over the link division points")
+    final = history[-1]
+    best_iteration = int(np.argmax(history <= final)) + 1
+    return ColonyRun(int(corridor), choice[: points.nlinks[corridor]].copy(), history, best_iteration)
+
+
+def _corridor_length(points: LinkPoints, k: int) -> float:
+    """Length of the corridor through the middle of each link (the MAKLINK midpoint path)."""
+    nl = int(points.nlinks[k])
+    mids = [0.5 * (points.pts[k, i, 0] + points.pts[k, i, points.npts[k, i] - 1]) for i in range(nl)]
+    path = np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]])
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
+@nb.njit(cache=True)
+def _pick(weights, n, q, r, q0):
+    """Pseudo-random proportional rule over weights[:n] (zero weight: not allowed)."""
+    total = 0.0
+    best = -1
+    best_w = 0.0
+    for j in range(n):
+        w = weights[j]
+        total += w
+        if w > best_w:
+            best_w = w
+            best = j
+    if best < 0:
+        return -1
+    if q < q0:
+        return best
+    target = r * total
+    acc = 0.0
+    for j in range(n):
+        acc += weights[j]
+        if weights[j] > 0.0 and acc >= target:
+            return j
+    return best
+
+
+@nb.njit(cache=True)
+def _colony(
+    pts,
+    npts,
+    nlinks,
+    start,
+    goal,
+    passable,
+    trusted,
+    eta_static,
+    beta,
+    tau,
+    tau_corr,
+    corr_eta,
+    q0,
+    rho_local,
+    tau0,
+    rho_global,
+    best_so_far,
+    rand,
+):
+    n_iter = rand.shape[0]
+    n_ants = rand.shape[1]
+    n_corr = pts.shape[0]
+    lmax = pts.shape[1]
+    pmax = pts.shape[2]
+    history = np.empty(n_iter)
+    weights = np.empty(max(pmax, n_corr))
+    dist = np.empty(pmax)
+    togo = np.empty(pmax)
+    ant_corr = np.empty(n_ants, dtype=np.int64)
+    ant_choice = np.empty((n_ants, lmax), dtype=np.int64)
+    ant_len = np.empty(n_ants)
+    best_len = np.inf
+    best_corr = -1
+    best_choice = np.full(lmax, -1, dtype=np.int64)
+    for it in range(n_iter):
+        for a in range(n_ants):
+            r = rand[it, a]
+            # corridor choice (trivial with one corridor)
+            for k in range(n_corr):
+                weights[k] = tau_corr[k] * corr_eta[k]
+            k = _pick(weights, n_corr, r[0], r[1], q0) if n_corr > 1 else 0
+            tau_corr[k] = (1.0 - rho_local) * tau_corr[k] + rho_local * tau0  # eq. 2 on the corridor
+            ant_corr[a] = k
+            cx = start[0]
+            cy = start[1]
+            prev = 0
+            length = 0.0
+            alive = True
+            nl = nlinks[k]
+            for i in range(nl):
+                n = npts[k, i]
+                for j in range(n):
+                    ok = trusted[k, i] or passable[k, i, prev, j]
+                    if not ok:
+                        weights[j] = 0.0
+                        dist[j] = np.inf
+                        continue
+                    dx = pts[k, i, j, 0] - cx
+                    dy = pts[k, i, j, 1] - cy
+                    dist[j] = math.sqrt(dx * dx + dy * dy)
+                    weights[j] = tau[k, i, j] * eta_static[k, i, j]
+                if beta > 0.0:
+                    # length still to go through each point, relative to the best of them
+                    togo_min = np.inf
+                    for j in range(n):
+                        if weights[j] > 0.0:
+                            gx = goal[0] - pts[k, i, j, 0]
+                            gy = goal[1] - pts[k, i, j, 1]
+                            togo[j] = dist[j] + math.sqrt(gx * gx + gy * gy)
+                            togo_min = min(togo_min, togo[j])
+                    for j in range(n):
+                        if weights[j] > 0.0:
+                            weights[j] *= (togo_min / togo[j]) ** beta
+                j = _pick(weights, n, r[2 + 2 * i], r[3 + 2 * i], q0)
+                if j < 0:
+                    alive = False
+                    break
+                tau[k, i, j] = (1.0 - rho_local) * tau[k, i, j] + rho_local * tau0  # eq. 2
+                ant_choice[a, i] = j
+                length += dist[j]
+                cx = pts[k, i, j, 0]
+                cy = pts[k, i, j, 1]
+                prev = j
+            if alive and not (trusted[k, nl] or passable[k, nl, prev, 0]):
+                alive = False
+            if alive:
+                gx = goal[0] - cx
+                gy = goal[1] - cy
+                length += math.sqrt(gx * gx + gy * gy)
+                ant_len[a] = length
+            else:
+                ant_len[a] = np.inf
+        it_best = 0
+        for a in range(1, n_ants):
+            if ant_len[a] < ant_len[it_best]:
+                it_best = a
+        if ant_len[it_best] < best_len:
+            best_len = ant_len[it_best]
+            best_corr = ant_corr[it_best]
+            for i in range(nlinks[best_corr]):
+                best_choice[i] = ant_choice[it_best, i]
+        history[it] = best_len
+        # eq. 3: global update on the best ant (of the iteration, or so far)
+        if best_so_far and best_corr >= 0:
+            k = best_corr
+            deposit = 1.0 / best_len
+            for i in range(nlinks[k]):
+                j = best_choice[i]
+                tau[k, i, j] = (1.0 - rho_global) * tau[k, i, j] + rho_global * deposit
+            tau_corr[k] = (1.0 - rho_global) * tau_corr[k] + rho_global * deposit
+        elif not best_so_far and ant_len[it_best] < np.inf:
+            k = ant_corr[it_best]
+            deposit = 1.0 / ant_len[it_best]
+            for i in range(nlinks[k]):
+                j = ant_choice[it_best, i]
+                tau[k, i, j] = (1.0 - rho_global) * tau[k, i, j] + rho_global * deposit
+            tau_corr[k] = (1.0 - rho_global) * tau_corr[k] + rho_global * deposit
+    return history, best_corr, best_choice

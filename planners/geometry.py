@@ -1,0 +1,340 @@
+"""Geometry of the 2D free space: the region a path may use, and numba tests on it.
+
+The free space is the bounds (shrunk by the clearance) minus the obstacles (grown by the
+clearance). It is stored as flat rings (``ring_xy`` with offsets ``ring_off``), oriented
+so that the free region lies to the left of every edge. A point is free when it lies on
+the boundary or inside an odd number of rings (even-odd rule), which handles holes and
+disconnected parts alike. Segments are tested by splitting them where they meet the
+boundary and testing the middle of every piece; a piece that runs along an edge or
+touches a vertex is free, a piece inside an obstacle is not.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+import shapely
+from antmarch.planners.result import PlanError
+from shapely.geometry import MultiPolygon, Point, Polygon, box
+
+__all__ = [
+    "CLEARANCE_QUAD_SEGS",
+    "FreeSpace",
+    "free_space",
+    "path_length",
+    "point_free",
+    "segment_clear",
+    "segment_free",
+    "segments_free",
+]
+
+# A clearance buffer is approximated by a polygon with this many segments per quarter
+# circle, grown so that its edges (not only its vertices) keep the clearance.
+CLEARANCE_QUAD_SEGS = 4
+
+
+@dataclass(frozen=True)
+class FreeSpace:
+    """The closed region a path may use, with flat rings for the numba kernels."""
+
+    bounds: tuple[float, float, float, float]  # scene bounds [xmin, ymin, xmax, ymax]
+    clearance: float  # distance kept from obstacles and border, scene units
+    region: Polygon | MultiPolygon  # the free region (shapely)
+    ring_xy: np.ndarray  # (N, 2) float64, ring vertices, free region on the left
+    ring_off: np.ndarray  # (R + 1,) int64, ring r is ring_xy[ring_off[r]:ring_off[r + 1]]
+    eps: float  # length tolerance, scene units
+
+    def contains(self, point: np.ndarray) -> bool:
+        """True when ``point`` lies in the closed free region."""
+        p = np.asarray(point, dtype=np.float64)
+        return bool(point_free(p[0], p[1], self.ring_xy, self.ring_off, self.eps))
+
+    def segment_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True when the segment ``a``-``b`` enters no obstacle interior."""
+        buf = np.empty(2 * len(self.ring_xy) + 2)
+        return bool(segment_free(a[0], a[1], b[0], b[1], self.ring_xy, self.ring_off, self.eps, buf))
+
+    def path_free(self, path: np.ndarray) -> bool:
+        """True when every leg of ``path`` ((n, 2)) stays in the free region."""
+        path = np.asarray(path, dtype=np.float64)
+        if len(path) == 1:
+            return self.contains(path[0])
+        ok = segments_free(path[:-1], path[1:], self.ring_xy, self.ring_off, self.eps)
+        return bool(np.all(ok))
+
+    def reflex_vertices(self) -> np.ndarray:
+        """Indices into ``ring_xy`` of the vertices where the free angle exceeds 180 deg.
+
+        These are the obstacle corners a shortest path can bend around.
+        """
+        return _reflex_vertices(self.ring_xy, self.ring_off, self.eps)
+
+
+def _as_polygons(polygons) -> list[np.ndarray]:
+    out = []
+    for i, poly in enumerate(polygons):
+        arr = np.asarray(poly, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
+            raise PlanError(f"polygons[{i}]: expected a (k, 2) array with k >= 3, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise PlanError(f"polygons[{i}]: coordinates must be finite")
+        out.append(arr)
+    return out
+
+
+def check_bounds(bounds) -> tuple[float, float, float, float]:
+    """Validate ``bounds`` ``[xmin, ymin, xmax, ymax]``."""
+    b = np.asarray(bounds, dtype=np.float64)
+    if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[2] > b[0] and b[3] > b[1]):
+        raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax] with max > min, got {bounds!r}")
+    return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+
+
+def check_point(value, field_name: str) -> np.ndarray:
+    """Validate a 2D point."""
+    p = np.asarray(value, dtype=np.float64)
+    if p.shape != (2,) or not np.all(np.isfinite(p)):
+        raise PlanError(f"{field_name}: expected a finite [x, y], got {value!r}")
+    return p
+
+
+def free_space(polygons, bounds, clearance: float = 0.0, keep=()) -> FreeSpace:
+    """Build the free space of ``polygons`` inside ``bounds`` for a body of radius ``clearance``.
+
+    With ``clearance > 0`` the obstacles are grown by it (a polygon that contains the round
+    buffer) and the bounds shrunk by it. The points in ``keep`` (start and goal) must stay
+    reachable: one that lies at ``>= clearance`` from the obstacles but inside the polygonal
+    approximation of the buffer is joined to the free region by a small disk reaching the
+    nearest free point (there the clearance may drop by the approximation error, under 2%).
+    """
+    bounds = check_bounds(bounds)
+    polys = _as_polygons(polygons)
+    if isinstance(clearance, bool) or not math.isfinite(clearance) or clearance < 0:
+        raise PlanError(f"clearance: expected a number >= 0, got {clearance!r}")
+    xmin, ymin, xmax, ymax = bounds
+    c = float(clearance)
+    scale = max(xmax - xmin, ymax - ymin)
+    eps = 1e-9 * scale
+    if 2 * c >= min(xmax - xmin, ymax - ymin):
+        raise PlanError(f"clearance: {c} leaves no room inside the bounds {list(bounds)}")
+    outer = box(xmin + c, ymin + c, xmax - c, ymax - c)
+    shapes = [Polygon(p) for p in polys]
+    for i, s in enumerate(shapes):
+        if not s.is_valid or s.area <= 0:
+            raise PlanError(f"polygons[{i}]: not a simple polygon ({shapely.is_valid_reason(s)})")
+    if c > 0:
+        grow = c / math.cos(math.pi / (4 * CLEARANCE_QUAD_SEGS))
+        blocked = shapely.union_all([s.buffer(grow, quad_segs=CLEARANCE_QUAD_SEGS) for s in shapes])
+    else:
+        blocked = shapely.union_all(shapes) if shapes else Polygon()
+    region = outer.difference(blocked) if not blocked.is_empty else outer
+    for p in keep:
+        pt = Point(p)
+        if c > 0 and region.distance(pt) > 0:
+            exact = min((s.distance(pt) for s in shapes), default=math.inf)
+            if exact >= c * (1 - 1e-9) and outer.covers(pt):
+                reach = region.distance(pt)
+                region = region.union(pt.buffer(reach * 1.01 + eps, quad_segs=8).intersection(outer))
+    region = shapely.normalize(shapely.make_valid(region))
+    ring_xy, ring_off = _rings(region)
+    return FreeSpace(bounds, c, region, ring_xy, ring_off, eps)
+
+
+def _rings(region) -> tuple[np.ndarray, np.ndarray]:
+    parts = list(region.geoms) if hasattr(region, "geoms") else [region]
+    pieces = []
+    for part in parts:
+        if not isinstance(part, Polygon) or part.is_empty:
+            continue
+        part = shapely.geometry.polygon.orient(part, sign=1.0)  # exterior CCW, holes CW: free on the left
+        for ring in [part.exterior, *part.interiors]:
+            xy = np.asarray(ring.coords, dtype=np.float64)[:-1]
+            pieces.append(xy)
+    if not pieces:
+        raise PlanError("free space: the obstacles cover the whole bounds")
+    off = np.zeros(len(pieces) + 1, dtype=np.int64)
+    off[1:] = np.cumsum([len(p) for p in pieces])
+    return np.ascontiguousarray(np.vstack(pieces)), off
+
+
+def path_length(path: np.ndarray) -> float:
+    """Sum of the Euclidean lengths of the legs of ``path`` ((n, 2))."""
+    path = np.asarray(path, dtype=np.float64)
+    if len(path) < 2:
+        return 0.0
+    d = np.diff(path, axis=0)
+    return float(np.sum(np.hypot(d[:, 0], d[:, 1])))
+
+
+@nb.njit(cache=True)
+def _point_segment_distance(px, py, ax, ay, bx, by):
+    dx = bx - ax
+    dy = by - ay
+    ll = dx * dx + dy * dy
+    t = 0.0
+    if ll > 0.0:
+        t = ((px - ax) * dx + (py - ay) * dy) / ll
+        t = min(1.0, max(0.0, t))
+    qx = ax + t * dx - px
+    qy = ay + t * dy - py
+    return math.sqrt(qx * qx + qy * qy)
+
+
+@nb.njit(cache=True)
+def point_free(px, py, ring_xy, ring_off, eps):
+    """True when (px, py) is on the boundary or inside the free region (even-odd rule)."""
+    inside = False
+    for r in range(len(ring_off) - 1):
+        s = ring_off[r]
+        e = ring_off[r + 1]
+        n = e - s
+        for k in range(n):
+            ax = ring_xy[s + k, 0]
+            ay = ring_xy[s + k, 1]
+            bx = ring_xy[s + (k + 1) % n, 0]
+            by = ring_xy[s + (k + 1) % n, 1]
+            if _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
+                return True
+            if (ay > py) != (by > py):
+                x = ax + (py - ay) * (bx - ax) / (by - ay)
+                if x > px:
+                    inside = not inside
+    return inside
+
+
+@nb.njit(cache=True)
+def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
+    """Parameters t in [0, 1] where segment a-b meets the boundary, sorted, in buf[:count]."""
+    dx = bx - ax
+    dy = by - ay
+    ll = dx * dx + dy * dy
+    count = 0
+    buf[count] = 0.0
+    count += 1
+    buf[count] = 1.0
+    count += 1
+    if ll <= 0.0:
+        return count
+    for r in range(len(ring_off) - 1):
+        s = ring_off[r]
+        e = ring_off[r + 1]
+        n = e - s
+        for k in range(n):
+            px = ring_xy[s + k, 0]
+            py = ring_xy[s + k, 1]
+            qx = ring_xy[s + (k + 1) % n, 0]
+            qy = ring_xy[s + (k + 1) % n, 1]
+            # a vertex on the segment splits it (touching, or the start of a collinear run)
+            if _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
+                buf[count] = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / ll))
+                count += 1
+            ex = qx - px
+            ey = qy - py
+            den = dx * ey - dy * ex
+            if den != 0.0:
+                t = ((px - ax) * ey - (py - ay) * ex) / den
+                u = ((px - ax) * dy - (py - ay) * dx) / den
+                if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+                    buf[count] = t
+                    count += 1
+    buf[:count].sort()
+    return count
+
+
+@nb.njit(cache=True)
+def segment_free(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
+    """True when segment a-b stays in the closed free region (may touch or follow walls).
+
+    ``buf`` is scratch space of at least ``2 * len(ring_xy) + 2`` floats.
+    """
+    count = _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf)
+    if not point_free(ax, ay, ring_xy, ring_off, eps):
+        return False
+    for i in range(count - 1):
+        t0 = buf[i]
+        t1 = buf[i + 1]
+        if t1 - t0 <= 1e-12:
+            continue
+        tm = 0.5 * (t0 + t1)
+        if not point_free(ax + tm * (bx - ax), ay + tm * (by - ay), ring_xy, ring_off, eps):
+            return False
+    return point_free(bx, by, ring_xy, ring_off, eps)
+
+
+@nb.njit(cache=True)
+def segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
+    """True when the open segment a-b lies in the interior of the free region.
+
+    The end points may lie on the boundary; nothing between them may touch it. MAKLINK
+    free links must pass this test.
+    """
+    dx = bx - ax
+    dy = by - ay
+    length = math.sqrt(dx * dx + dy * dy)
+    if length <= 2.0 * eps:
+        return False
+    count = _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf)
+    tol = 2.0 * eps / length
+    for i in range(count):
+        if tol < buf[i] < 1.0 - tol:
+            return False
+    mx = 0.5 * (ax + bx)
+    my = 0.5 * (ay + by)
+    if not point_free(mx, my, ring_xy, ring_off, eps):
+        return False
+    # the middle must be strictly inside, not along a wall
+    for r in range(len(ring_off) - 1):
+        s = ring_off[r]
+        e = ring_off[r + 1]
+        n = e - s
+        for k in range(n):
+            d = _point_segment_distance(
+                mx,
+                my,
+                ring_xy[s + k, 0],
+                ring_xy[s + k, 1],
+                ring_xy[s + (k + 1) % n, 0],
+                ring_xy[s + (k + 1) % n, 1],
+            )
+            if d <= eps:
+                return False
+    return True
+
+
+@nb.njit(cache=True)
+def segments_free(a, b, ring_xy, ring_off, eps):
+    """``segment_free`` for each row pair of ``a`` and ``b`` ((n, 2) each)."""
+    n = a.shape[0]
+    out = np.empty(n, dtype=np.bool_)
+    buf = np.empty(2 * ring_xy.shape[0] + 2)
+    for i in range(n):
+        out[i] = segment_free(a[i, 0], a[i, 1], b[i, 0], b[i, 1], ring_xy, ring_off, eps, buf)
+    return out
+
+
+@nb.njit(cache=True)
+def _reflex_vertices(ring_xy, ring_off, eps):
+    out = np.empty(ring_xy.shape[0], dtype=np.int64)
+    count = 0
+    for r in range(len(ring_off) - 1):
+        s = ring_off[r]
+        e = ring_off[r + 1]
+        n = e - s
+        for k in range(n):
+            i_prev = s + (k - 1 + n) % n
+            i = s + k
+            i_next = s + (k + 1) % n
+            d1x = ring_xy[i, 0] - ring_xy[i_prev, 0]
+            d1y = ring_xy[i, 1] - ring_xy[i_prev, 1]
+            d2x = ring_xy[i_next, 0] - ring_xy[i, 0]
+            d2y = ring_xy[i_next, 1] - ring_xy[i, 1]
+            cross = d1x * d2y - d1y * d2x
+            norm = math.sqrt(d1x * d1x + d1y * d1y) * math.sqrt(d2x * d2x + d2y * d2y)
+            # free region on the left: a right turn is a corner that juts into it
+            if cross < -1e-12 * norm:
+                out[count] = i
+                count += 1
+    return out[:count]

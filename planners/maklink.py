@@ -1,0 +1,240 @@
+"""The MAKLINK network graph: free links, the convex cells they cut, and Dijkstra over it.
+
+Nodes are numbered as in the textbook: 0 is the start S, node k (1..m) is the midpoint
+v_k of free link k-1, and m+1 is the goal T. Two midpoints are joined when their links
+bound the same cell; S and T are joined to the links of the cell that holds them. The
+cells come from polygonising the walls and the links (shapely), once, at build time.
+
+With ``clearance > 0`` the links are built on the grown obstacles, so every point of a
+link keeps the clearance. Links given by the scene are used as they are; with a
+clearance they are cut to their part in the free space, and each leg is checked.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from antmarch.planners.geometry import FreeSpace, check_point, free_space, segments_free
+from antmarch.planners.maklink_build import auto_links
+from antmarch.planners.result import PlanError
+from shapely.geometry import LineString, Point
+
+__all__ = ["MaklinkGraph", "build_maklink"]
+
+
+@dataclass(frozen=True, eq=False)
+class MaklinkGraph:
+    """A MAKLINK network graph over a free space."""
+
+    free: FreeSpace  # where paths may go (with the clearance)
+    links: np.ndarray  # (m, 2, 2) usable part of each free link, scene units
+    given: bool  # True when the links came with the scene
+    nodes: np.ndarray  # (m + 2, 2): S, the link midpoints v1..vm, T
+    adjacency: np.ndarray  # (m + 2, m + 2) bool, symmetric
+    trusted: np.ndarray  # (m + 2, m + 2) bool: the pair shares a convex cell of ``free``
+    cells: tuple  # shapely Polygons, the cells cut by the links
+    cell_links: tuple[tuple[int, ...], ...]  # 0-based links on each cell's boundary
+    start_cells: tuple[int, ...]  # cells that hold S
+    goal_cells: tuple[int, ...]  # cells that hold T
+
+    @property
+    def n_links(self) -> int:
+        return len(self.links)
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.nodes[0]
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.nodes[-1]
+
+    def weight(self, i: int, j: int) -> float:
+        """Euclidean length of the edge between nodes i and j."""
+        d = self.nodes[i] - self.nodes[j]
+        return math.hypot(d[0], d[1])
+
+    def edges(self) -> list[tuple[int, int]]:
+        """The undirected edges (i < j)."""
+        ii, jj = np.nonzero(np.triu(self.adjacency, 1))
+        return list(zip(ii.tolist(), jj.tolist()))
+
+    def dijkstra(self) -> list[int]:
+        """Shortest node sequence from S (0) to T (m + 1) over the midpoint graph."""
+        n = len(self.nodes)
+        goal = n - 1
+        dist = np.full(n, np.inf)
+        prev = np.full(n, -1, dtype=np.int64)
+        dist[0] = 0.0
+        heap = [(0.0, 0)]
+        neighbours = [np.flatnonzero(self.adjacency[i]) for i in range(n)]
+        while heap:
+            d, i = heapq.heappop(heap)
+            if d > dist[i]:
+                continue
+            if i == goal:
+                break
+            for j in neighbours[i]:
+                nd = d + self.weight(i, int(j))
+                if nd < dist[j]:
+                    dist[j] = nd
+                    prev[j] = i
+                    heapq.heappush(heap, (nd, int(j)))
+        if not np.isfinite(dist[goal]):
+            raise PlanError("goal: not reachable from start through the MAKLINK graph")
+        seq = [goal]
+        while seq[-1] != 0:
+            seq.append(int(prev[seq[-1]]))
+        return seq[::-1]
+
+    def link_sequences(self, k: int) -> list[tuple[int, ...]]:
+        """The ``k`` shortest simple node paths S..T, as 0-based link sequences (Dijkstra's first)."""
+        import networkx as nx  # only the improved planner needs it; keeps the CLI import light
+
+        g = nx.Graph()
+        g.add_nodes_from(range(len(self.nodes)))
+        for i, j in self.edges():
+            g.add_edge(i, j, weight=self.weight(i, j))
+        out = []
+        try:
+            for path in nx.shortest_simple_paths(g, 0, len(self.nodes) - 1, weight="weight"):
+                out.append(tuple(p - 1 for p in path[1:-1]))
+                if len(out) >= k:
+                    break
+        except nx.NetworkXNoPath:
+            raise PlanError("goal: not reachable from start through the MAKLINK graph") from None
+        return out
+
+
+def _check_links(links, n_hint: str = "links") -> np.ndarray:
+    arr = np.asarray(links, dtype=np.float64)
+    if arr.ndim != 3 or arr.shape[1:] != (2, 2):
+        raise PlanError(f"{n_hint}: expected an (m, 2, 2) array of segments, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise PlanError(f"{n_hint}: coordinates must be finite")
+    return arr
+
+
+def build_maklink(
+    polygons,
+    bounds,
+    start,
+    goal,
+    *,
+    links=None,
+    clearance: float = 0.0,
+    free: FreeSpace | None = None,
+) -> MaklinkGraph:
+    """Build the MAKLINK graph; links are built automatically when ``links`` is None.
+
+    ``free`` may pass a free space already built for the same arguments.
+    """
+    start = check_point(start, "start")
+    goal = check_point(goal, "goal")
+    if free is None:
+        free = free_space(polygons, bounds, clearance, keep=(start, goal))
+    for name, p in (("start", start), ("goal", goal)):
+        if not free.contains(p):
+            raise PlanError(f"{name}: {p.tolist()} is not in the free space (clearance={free.clearance})")
+    if links is None:
+        raw = auto_links(free)
+        cell_free = free
+        given = False
+    else:
+        raw = _check_links(links)
+        given = True
+        cell_free = free if free.clearance == 0 else free_space(polygons, bounds, 0.0)
+        ok = segments_free(raw[:, 0], raw[:, 1], cell_free.ring_xy, cell_free.ring_off, cell_free.eps)
+        for k in np.flatnonzero(~ok):
+            raise PlanError(f"links[{k}]: {raw[k].tolist()} crosses an obstacle")
+    usable = raw.copy() if cell_free is free else _clip_links(raw, free)
+    cells, convex = _cells(cell_free, raw)
+    m = len(raw)
+    eps_cell = 1e-7 * max(free.bounds[2] - free.bounds[0], free.bounds[3] - free.bounds[1])
+    mid_pts = shapely.points(0.5 * (raw[:, 0] + raw[:, 1])) if m else np.array([])
+    cell_arr = np.array(cells, dtype=object)
+    if m and len(cells):
+        near = shapely.distance(cell_arr[:, None], mid_pts[None, :]) <= eps_cell
+    else:
+        near = np.zeros((len(cells), m), dtype=bool)
+    cell_links = tuple(tuple(np.flatnonzero(near[c]).tolist()) for c in range(len(cells)))
+    start_cells = tuple(c for c, cell in enumerate(cells) if cell.distance(Point(start)) <= eps_cell)
+    goal_cells = tuple(c for c, cell in enumerate(cells) if cell.distance(Point(goal)) <= eps_cell)
+    nodes = np.vstack([start[None], 0.5 * (usable[:, 0] + usable[:, 1]), goal[None]])
+    n = m + 2
+    adjacency = np.zeros((n, n), dtype=bool)
+    trusted = np.zeros((n, n), dtype=bool)
+    usable_ok = np.hypot(*(usable[:, 1] - usable[:, 0]).T) > 0 if m else np.zeros(0, dtype=bool)
+    for c in range(len(cells)):
+        members = [k + 1 for k in cell_links[c] if usable_ok[k]]
+        if c in start_cells:
+            members.append(0)
+        if c in goal_cells:
+            members.append(n - 1)
+        for a in members:
+            for b in members:
+                if a != b:
+                    adjacency[a, b] = True
+                    if convex[c] and cell_free is free:
+                        trusted[a, b] = True
+    # legs not known to lie in one convex cell of the free space are checked
+    ii, jj = np.nonzero(adjacency & ~trusted)
+    if len(ii):
+        ok = segments_free(nodes[ii], nodes[jj], free.ring_xy, free.ring_off, free.eps)
+        adjacency[ii[~ok], jj[~ok]] = False
+    adjacency &= adjacency.T
+    return MaklinkGraph(
+        free=free,
+        links=usable,
+        given=given,
+        nodes=nodes,
+        adjacency=adjacency,
+        trusted=trusted & adjacency,
+        cells=tuple(cells),
+        cell_links=cell_links,
+        start_cells=start_cells,
+        goal_cells=goal_cells,
+    )
+
+
+def _clip_links(raw: np.ndarray, free: FreeSpace) -> np.ndarray:
+    """The longest part of each link inside the free space (zero length when none)."""
+    out = raw.copy()
+    for k, (p, q) in enumerate(raw):
+        piece = LineString([p, q]).intersection(free.region)
+        parts = [g for g in getattr(piece, "geoms", [piece]) if isinstance(g, LineString) and not g.is_empty]
+        if not parts:
+            out[k] = [p, p]
+            continue
+        best = max(parts, key=lambda g: g.length)
+        a, b = np.asarray(best.coords)[[0, -1]]
+        if np.dot(b - a, q - p) < 0:
+            a, b = b, a
+        out[k] = [a, b]
+    return out
+
+
+def _cells(free: FreeSpace, links: np.ndarray) -> tuple[list, list[bool]]:
+    """Polygonise walls + links into cells; return the cells and whether each is convex."""
+    lines = []
+    for r in range(len(free.ring_off) - 1):
+        ring = free.ring_xy[free.ring_off[r] : free.ring_off[r + 1]]
+        lines.append(LineString(np.vstack([ring, ring[:1]])))
+    lines.extend(LineString(seg) for seg in links)
+    noded = shapely.union_all(lines)
+    faces = list(shapely.get_parts(shapely.polygonize(list(shapely.get_parts(noded)))))
+    cells = []
+    convex = []
+    for face in faces:
+        if face.area <= 0 or not free.region.covers(face.representative_point()):
+            continue
+        inside = free.region.intersection(face).area
+        if inside < 0.5 * face.area:
+            continue
+        cells.append(face)
+        convex.append(bool(face.convex_hull.area <= face.area * (1 + 1e-9) + 1e-12))
+    return cells, convex

@@ -1,0 +1,247 @@
+"""Automatic MAKLINK free links: shortest-first links that leave only convex free cells.
+
+At every corner that juts into the free space (a reflex vertex of the free region: the
+free angle there exceeds 180 deg), links are added until no free angle above 180 deg is
+left. A cell whose every angle is at most 180 deg is convex and simply connected, so the
+links cut the free space into convex cells. Candidates join a corner to any other ring
+vertex or to its perpendicular feet on the four border sides, shortest first; a candidate
+is taken when it lies strictly inside a free angle above 180 deg at one of its corners,
+crosses no obstacle and touches no accepted link except at a shared end point.
+
+Every corner has a candidate that resolves it (in a simple polygon a reflex vertex always
+sees another vertex strictly inside its angle, and the cell vertices are all candidates),
+so the greedy pass ends with convex cells; the result is checked all the same.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from antmarch.planners.geometry import FreeSpace, segment_clear
+from antmarch.planners.result import PlanError
+
+__all__ = ["auto_links"]
+
+_ANGLE_TOL = 1e-7  # rad; directions closer than this count as the same
+_MAX_DIRS = 256  # most links that may meet at one corner
+
+
+def auto_links(free: FreeSpace) -> np.ndarray:
+    """MAKLINK free links ((m, 2, 2) float64) for the free space ``free``."""
+    ring_xy, ring_off = free.ring_xy, free.ring_off
+    reflex = free.reflex_vertices()
+    if len(reflex) == 0:
+        return np.zeros((0, 2, 2))
+    xmin, ymin, xmax, ymax = free.bounds
+    c = free.clearance
+    lo_x, lo_y, hi_x, hi_y = xmin + c, ymin + c, xmax - c, ymax - c
+    rv = ring_xy[reflex]
+    feet = np.concatenate(
+        [
+            np.column_stack([np.full(len(rv), lo_x), rv[:, 1]]),
+            np.column_stack([np.full(len(rv), hi_x), rv[:, 1]]),
+            np.column_stack([rv[:, 0], np.full(len(rv), lo_y)]),
+            np.column_stack([rv[:, 0], np.full(len(rv), hi_y)]),
+        ]
+    )
+    ends = np.concatenate([ring_xy, feet])  # candidate far ends: ring vertices, then border feet
+    n_ring = len(ring_xy)
+    is_reflex = np.zeros(n_ring, dtype=np.bool_)
+    is_reflex[reflex] = True
+    # candidate (corner, end) pairs; a pair of two corners is kept once
+    ci = np.repeat(reflex, len(ends))
+    ce = np.tile(np.arange(len(ends)), len(reflex))
+    keep = ce != ci
+    both = (ce < n_ring) & is_reflex[np.minimum(ce, n_ring - 1)]
+    keep &= ~(both & (ce < ci))
+    ci, ce = ci[keep], ce[keep]
+    d = ends[ce] - ring_xy[ci]
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 2 * free.eps
+    ci, ce, length = ci[keep], ce[keep], length[keep]
+    order = np.lexsort((ce, ci, length))
+    ci, ce = ci[order], ce[order]
+    theta0, width = _wedges(ring_xy, ring_off)
+    links, worst_vertex, worst_gap = _greedy_links(
+        ci, ce, ends, n_ring, is_reflex, theta0, width, ring_xy, ring_off, free.eps
+    )
+    if worst_gap > math.pi + 1e-6:
+        v = ring_xy[worst_vertex]
+        raise PlanError(
+            f"links: could not build MAKLINK links; a free angle of {math.degrees(worst_gap):.1f} deg is left "
+            f"at the corner {v.tolist()}"
+        )
+    return links
+
+
+def _wedges(ring_xy: np.ndarray, ring_off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per ring vertex: the direction where the free angle starts (CCW) and its size."""
+    theta0 = np.zeros(len(ring_xy))
+    width = np.zeros(len(ring_xy))
+    for r in range(len(ring_off) - 1):
+        s, e = ring_off[r], ring_off[r + 1]
+        pts = ring_xy[s:e]
+        nxt = np.roll(pts, -1, axis=0)
+        prv = np.roll(pts, 1, axis=0)
+        a_next = np.arctan2(nxt[:, 1] - pts[:, 1], nxt[:, 0] - pts[:, 0])
+        a_prev = np.arctan2(prv[:, 1] - pts[:, 1], prv[:, 0] - pts[:, 0])
+        # free region on the left of each edge: the free angle runs CCW from the next edge to the previous one
+        theta0[s:e] = a_next
+        width[s:e] = np.mod(a_prev - a_next, 2 * np.pi)
+    return theta0, width
+
+
+@nb.njit(cache=True)
+def _largest_gap(offsets, count, width):
+    """Largest angle between consecutive link directions (sorted offsets) within a free angle."""
+    best = 0.0
+    prev = 0.0
+    for k in range(count):
+        best = max(best, offsets[k] - prev)
+        prev = offsets[k]
+    return max(best, width - prev)
+
+
+@nb.njit(cache=True)
+def _splits_big_gap(offsets, count, width, o):
+    """True when direction offset ``o`` lies strictly inside a gap above 180 deg."""
+    if o <= _ANGLE_TOL or o >= width - _ANGLE_TOL:
+        return False
+    lo = 0.0
+    hi = width
+    for k in range(count):
+        if offsets[k] <= o:
+            lo = offsets[k]
+        else:
+            hi = offsets[k]
+            break
+    if o - lo <= _ANGLE_TOL or hi - o <= _ANGLE_TOL:
+        return False
+    return hi - lo > math.pi + 1e-9
+
+
+@nb.njit(cache=True)
+def _insert(offsets, counts, v, o):
+    n = counts[v]
+    k = n
+    while k > 0 and offsets[v, k - 1] > o:
+        offsets[v, k] = offsets[v, k - 1]
+        k -= 1
+    offsets[v, k] = o
+    counts[v] = n + 1
+
+
+@nb.njit(cache=True)
+def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
+    d1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    d3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    d4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
+        return 0.0
+    best = _pseg(ax, ay, cx, cy, dx, dy)
+    best = min(best, _pseg(bx, by, cx, cy, dx, dy))
+    best = min(best, _pseg(cx, cy, ax, ay, bx, by))
+    return min(best, _pseg(dx, dy, ax, ay, bx, by))
+
+
+@nb.njit(cache=True)
+def _pseg(px, py, ax, ay, bx, by):
+    ux = bx - ax
+    uy = by - ay
+    ll = ux * ux + uy * uy
+    t = 0.0
+    if ll > 0.0:
+        t = min(1.0, max(0.0, ((px - ax) * ux + (py - ay) * uy) / ll))
+    qx = ax + t * ux - px
+    qy = ay + t * uy - py
+    return math.sqrt(qx * qx + qy * qy)
+
+
+@nb.njit(cache=True)
+def _conflicts(ax, ay, bx, by, links, n_links, eps):
+    """True when segment a-b meets an accepted link other than at a shared end point."""
+    for k in range(n_links):
+        cx = links[k, 0, 0]
+        cy = links[k, 0, 1]
+        dx = links[k, 1, 0]
+        dy = links[k, 1, 1]
+        shared = False
+        for s in range(4):
+            px = ax if s < 2 else bx
+            py = ay if s < 2 else by
+            qx = cx if s % 2 == 0 else dx
+            qy = cy if s % 2 == 0 else dy
+            if abs(px - qx) <= eps and abs(py - qy) <= eps:
+                shared = True
+                # two segments from one point meet only there unless they run the same way
+                ox = bx if s < 2 else ax
+                oy = by if s < 2 else ay
+                rx = dx if s % 2 == 0 else cx
+                ry = dy if s % 2 == 0 else cy
+                ux = ox - px
+                uy = oy - py
+                wx = rx - px
+                wy = ry - py
+                cross = ux * wy - uy * wx
+                dot = ux * wx + uy * wy
+                nu = math.sqrt(ux * ux + uy * uy) * math.sqrt(wx * wx + wy * wy)
+                if abs(cross) <= _ANGLE_TOL * nu and dot > 0:
+                    return True
+        if not shared and _segment_distance(ax, ay, bx, by, cx, cy, dx, dy) <= eps:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, ring_xy, ring_off, eps):
+    n_cand = ci.shape[0]
+    offsets = np.zeros((n_ring, _MAX_DIRS))
+    counts = np.zeros(n_ring, dtype=np.int64)
+    links = np.zeros((min(n_cand, 4 * n_ring + 8), 2, 2))
+    n_links = 0
+    buf = np.empty(2 * ring_xy.shape[0] + 2)
+    two_pi = 2.0 * math.pi
+    for c in range(n_cand):
+        if n_links >= links.shape[0]:
+            break
+        v = ci[c]
+        e = ce[c]
+        ax = ring_xy[v, 0]
+        ay = ring_xy[v, 1]
+        bx = ends[e, 0]
+        by = ends[e, 1]
+        ov = (math.atan2(by - ay, bx - ax) - theta0[v]) % two_pi
+        useful = counts[v] < _MAX_DIRS and _splits_big_gap(offsets[v], counts[v], width[v], ov)
+        oe = 0.0
+        e_reflex = e < n_ring and is_reflex[e]
+        if e_reflex:
+            oe = (math.atan2(ay - by, ax - bx) - theta0[e]) % two_pi
+            if counts[e] < _MAX_DIRS and _splits_big_gap(offsets[e], counts[e], width[e], oe):
+                useful = True
+        if not useful:
+            continue
+        if not segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
+            continue
+        if _conflicts(ax, ay, bx, by, links, n_links, eps):
+            continue
+        links[n_links, 0, 0] = ax
+        links[n_links, 0, 1] = ay
+        links[n_links, 1, 0] = bx
+        links[n_links, 1, 1] = by
+        n_links += 1
+        if counts[v] < _MAX_DIRS:
+            _insert(offsets, counts, v, ov)
+        if e_reflex and counts[e] < _MAX_DIRS:
+            _insert(offsets, counts, e, oe)
+    worst_gap = 0.0
+    worst_vertex = -1
+    for v in range(n_ring):
+        if is_reflex[v]:
+            g = _largest_gap(offsets[v], counts[v], width[v])
+            if g > worst_gap:
+                worst_gap = g
+                worst_vertex = v
+    return links[:n_links].copy(), worst_vertex, worst_gap

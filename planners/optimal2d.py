@@ -1,0 +1,146 @@
+"""Exact references for the 2D planners.
+
+* :func:`visibility_optimum`: the continuous shortest path around the obstacles (grown by
+  the clearance). A shortest path in a polygonal domain bends only at corners that jut
+  into the free space, so a shortest path over the visibility graph of those corners
+  plus S and T is the optimum.
+* :func:`point_set_optimum`: the best path that crosses the links of a sequence at their
+  division points, by dynamic programming over the links. This is what an ant colony
+  over the same points can at best find.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from antmarch.planners.geometry import FreeSpace, segment_free
+
+__all__ = ["point_set_optimum", "visibility_optimum"]
+
+
+@nb.njit(cache=True)
+def _visibility_shortest(pts, ring_xy, ring_off, eps):
+    """Dijkstra from pts[0] to pts[-1] over the visibility graph of ``pts`` (dense, O(n^2))."""
+    n = pts.shape[0]
+    buf = np.empty(2 * ring_xy.shape[0] + 2)
+    w = np.full((n, n), np.inf)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if segment_free(pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], ring_xy, ring_off, eps, buf):
+                d = math.hypot(pts[i, 0] - pts[j, 0], pts[i, 1] - pts[j, 1])
+                w[i, j] = d
+                w[j, i] = d
+    dist = np.full(n, np.inf)
+    prev = np.full(n, -1, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    dist[0] = 0.0
+    for _ in range(n):
+        u = -1
+        best = np.inf
+        for i in range(n):
+            if not done[i] and dist[i] < best:
+                best = dist[i]
+                u = i
+        if u < 0 or u == n - 1:
+            break
+        done[u] = True
+        for v in range(n):
+            if not done[v] and dist[u] + w[u, v] < dist[v]:
+                dist[v] = dist[u] + w[u, v]
+                prev[v] = u
+    return dist[n - 1], prev
+
+
+def visibility_optimum(free: FreeSpace, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The shortest path from ``start`` to ``goal`` in ``free`` ((n, 2)); raises when none."""
+    from antmarch.planners.result import PlanError
+
+    corners = free.ring_xy[free.reflex_vertices()]
+    pts = np.ascontiguousarray(np.vstack([start[None], corners, goal[None]]), dtype=np.float64)
+    total, prev = _visibility_shortest(pts, free.ring_xy, free.ring_off, free.eps)
+    if not np.isfinite(total):
+        raise PlanError("goal: not reachable from start in the free space")
+    seq = [len(pts) - 1]
+    while seq[-1] != 0:
+        seq.append(int(prev[seq[-1]]))
+    return pts[seq[::-1]].copy()
+
+
+@nb.njit(cache=True)
+def _dp_over_links(pts, npts, nlinks, start, goal, passable, trusted):
+    """Best path S -> one point per link -> T for each corridor; returns (lengths, choice).
+
+    pts (K, L, P, 2); npts (K, L); nlinks (K,); passable (K, L + 1, P, P) checked legs;
+    trusted (K, L + 1): legs inside one convex cell, where every pair is passable.
+    """
+    n_corr = pts.shape[0]
+    lmax = pts.shape[1]
+    pmax = pts.shape[2]
+    best_len = np.full(n_corr, np.inf)
+    choice = np.full((n_corr, max(lmax, 1)), -1, dtype=np.int64)
+    cost = np.empty(pmax)
+    new = np.empty(pmax)
+    back = np.full((max(lmax, 1), pmax), -1, dtype=np.int64)
+    for k in range(n_corr):
+        nl = nlinks[k]
+        if nl == 0:
+            if trusted[k, 0] or passable[k, 0, 0, 0]:
+                best_len[k] = math.hypot(goal[0] - start[0], goal[1] - start[1])
+            continue
+        for j in range(npts[k, 0]):
+            ok = trusted[k, 0] or passable[k, 0, 0, j]
+            cost[j] = math.hypot(pts[k, 0, j, 0] - start[0], pts[k, 0, j, 1] - start[1]) if ok else np.inf
+        for i in range(1, nl):
+            for j in range(npts[k, i]):
+                bj = np.inf
+                arg = -1
+                for a in range(npts[k, i - 1]):
+                    if cost[a] == np.inf:
+                        continue
+                    if not (trusted[k, i] or passable[k, i, a, j]):
+                        continue
+                    d = cost[a] + math.hypot(
+                        pts[k, i, j, 0] - pts[k, i - 1, a, 0], pts[k, i, j, 1] - pts[k, i - 1, a, 1]
+                    )
+                    if d < bj:
+                        bj = d
+                        arg = a
+                new[j] = bj
+                back[i, j] = arg
+            for j in range(npts[k, i]):
+                cost[j] = new[j]
+        last = nl - 1
+        bj = np.inf
+        arg = -1
+        for a in range(npts[k, last]):
+            if cost[a] == np.inf or not (trusted[k, nl] or passable[k, nl, a, 0]):
+                continue
+            d = cost[a] + math.hypot(goal[0] - pts[k, last, a, 0], goal[1] - pts[k, last, a, 1])
+            if d < bj:
+                bj = d
+                arg = a
+        if arg < 0:
+            continue
+        best_len[k] = bj
+        choice[k, last] = arg
+        for i in range(last, 0, -1):
+            choice[k, i - 1] = back[i, choice[k, i]]
+    return best_len, choice
+
+
+def point_set_optimum(points) -> tuple[float, int, np.ndarray]:
+    """Exact optimum over a :class:`~antmarch.planners.aco2d.LinkPoints` set.
+
+    Returns (length, corridor index, path (n, 2)).
+    """
+    lengths, choice = _dp_over_links(
+        points.pts, points.npts, points.nlinks, points.start, points.goal, points.passable, points.trusted
+    )
+    k = int(np.argmin(lengths))
+    if not np.isfinite(lengths[k]):
+        from antmarch.planners.result import PlanError
+
+        raise PlanError("goal: no passable path over the link division points")
+    return float(lengths[k]), k, points.path(k, choice[k, : points.nlinks[k]])

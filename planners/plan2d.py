@@ -1,0 +1,201 @@
+"""One entry point for the 2D planners: ``plan_2d``, and ``Problem2D`` to share the set-up.
+
+A :class:`Problem2D` holds what the methods share (the free space, the MAKLINK graph,
+the continuous optimum, the corridors), each built once on first use; ``solve`` runs one
+method and returns a :class:`~antmarch.planners.result.PlanResult` whose ``elapsed_s`` is
+the time of that method on the prepared problem.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
+from antmarch.planners.geometry import FreeSpace, check_point, free_space, path_length
+from antmarch.planners.link_points import book_fractions, even_fractions, link_points
+from antmarch.planners.maklink import MaklinkGraph, build_maklink
+from antmarch.planners.optimal2d import point_set_optimum, visibility_optimum
+from antmarch.planners.result import METHODS_2D, PlanError, PlanResult
+
+__all__ = ["Problem2D", "plan_2d", "prepare_2d"]
+
+
+@dataclass(eq=False)
+class Problem2D:
+    """A 2D planning problem; build it with :func:`prepare_2d`."""
+
+    polygons: list[np.ndarray]
+    bounds: tuple[float, float, float, float]
+    start: np.ndarray
+    goal: np.ndarray
+    links: np.ndarray | None
+    clearance: float
+    free: FreeSpace
+    _corridors: dict[int, list[tuple[int, ...]]] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_scene(cls, scene: Any, *, clearance: float | None = None) -> Problem2D:
+        """From an object with ``polygons``, ``bounds``, ``start``, ``goal``, ``links``, ``clearance``."""
+        c = scene.clearance if clearance is None else clearance
+        return prepare_2d(
+            scene.polygons, scene.bounds, scene.start, scene.goal, links=scene.links, clearance=c
+        )
+
+    @cached_property
+    def graph(self) -> MaklinkGraph:
+        """The MAKLINK graph (links built automatically when none were given)."""
+        return build_maklink(
+            self.polygons,
+            self.bounds,
+            self.start,
+            self.goal,
+            links=self.links,
+            clearance=self.clearance,
+            free=self.free,
+        )
+
+    @cached_property
+    def optimal(self) -> PlanResult:
+        """The continuous optimum (visibility graph)."""
+        return self.solve("optimal")
+
+    def corridors(self, k: int) -> list[tuple[int, ...]]:
+        """The ``k`` shortest link sequences of the MAKLINK graph (cached)."""
+        if k not in self._corridors:
+            self._corridors[k] = self.graph.link_sequences(k)
+        return self._corridors[k]
+
+    def solve(
+        self,
+        method: str,
+        *,
+        rng: np.random.Generator | None = None,
+        seed: int | None = None,
+        params: BasicACOParams | ImprovedACOParams | None = None,
+        with_optimum: bool = True,
+    ) -> PlanResult:
+        """Run ``method`` (one of ``METHODS_2D``); ACO methods need ``rng`` or ``seed``.
+
+        With ``with_optimum`` the result carries its gap to the continuous optimum.
+        """
+        if method not in METHODS_2D:
+            raise PlanError(f"method: unknown method {method!r}; choose from {', '.join(METHODS_2D)}")
+        if method == "optimal":
+            t0 = time.perf_counter()
+            path = visibility_optimum(self.free, self.start, self.goal)
+            elapsed = time.perf_counter() - t0
+            length = path_length(path)
+            return PlanResult("optimal", path, length, elapsed, optimal_length=length, gap_to_optimal=0.0)
+        graph = self.graph
+        if method == "dijkstra":
+            if params is not None:
+                raise PlanError("params: dijkstra takes no parameters")
+            t0 = time.perf_counter()
+            seq = graph.dijkstra()
+            elapsed = time.perf_counter() - t0
+            path = graph.nodes[seq].copy()
+            legs = np.hypot(*np.diff(path, axis=0).T)
+            extras = {
+                "leg_lengths": legs.tolist(),
+                # what the textbook's code prints: it leaves the last two legs out (181 m on the station)
+                "book_length": float(np.sum(legs[:-2])) if len(legs) > 2 else 0.0,
+            }
+            result = PlanResult(
+                "dijkstra",
+                path,
+                path_length(path),
+                elapsed,
+                link_sequence=tuple(i - 1 for i in seq[1:-1]),
+                extras=extras,
+            )
+            return self._with_gap(result) if with_optimum else result
+        if rng is None:
+            rng = np.random.default_rng(seed)
+        elif seed is not None:
+            raise PlanError("seed: give either rng or seed, not both")
+        if method == "aco_basic":
+            params = BasicACOParams() if params is None else params
+            if not isinstance(params, BasicACOParams):
+                raise PlanError(f"params: aco_basic takes BasicACOParams, got {type(params).__name__}")
+            t0 = time.perf_counter()
+            seq = graph.dijkstra()
+            points = link_points(graph, [tuple(i - 1 for i in seq[1:-1])], book_fractions)
+        else:
+            params = ImprovedACOParams() if params is None else params
+            if not isinstance(params, ImprovedACOParams):
+                raise PlanError(f"params: aco_improved takes ImprovedACOParams, got {type(params).__name__}")
+            t0 = time.perf_counter()
+            zeta = params.zeta
+            points = link_points(graph, self.corridors(params.n_corridors), lambda n: even_fractions(n, zeta))
+        ref = path_length(graph.nodes[graph.dijkstra()])
+        run = run_colony(points, params, rng, reference_length=ref)
+        elapsed = time.perf_counter() - t0
+        path = _drop_repeats(points.path(run.corridor, run.choice))
+        length = path_length(path)
+        dp_len, _, _ = point_set_optimum(points)
+        result = PlanResult(
+            method,
+            path,
+            length,
+            elapsed,
+            best_iteration=run.best_iteration,
+            history=run.history,
+            point_set_optimum=dp_len,
+            gap_to_point_set=(length - dp_len) / dp_len,
+            link_sequence=points.sequences[run.corridor],
+        )
+        return self._with_gap(result) if with_optimum else result
+
+    def _with_gap(self, result: PlanResult) -> PlanResult:
+        opt = self.optimal.length
+        from dataclasses import replace
+
+        return replace(result, optimal_length=opt, gap_to_optimal=(result.length - opt) / opt)
+
+
+def _drop_repeats(path: np.ndarray) -> np.ndarray:
+    """The path without consecutive repeated points (two links meeting at the corner it turns on)."""
+    keep = np.ones(len(path), dtype=bool)
+    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
+    return path[keep].copy()
+
+
+def prepare_2d(polygons, bounds, start, goal, *, links=None, clearance: float = 0.0) -> Problem2D:
+    """Validate the inputs and build the free space of a 2D problem."""
+    start = check_point(start, "start")
+    goal = check_point(goal, "goal")
+    polys = [np.asarray(p, dtype=np.float64) for p in polygons]
+    free = free_space(polys, bounds, clearance, keep=(start, goal))
+    for name, p in (("start", start), ("goal", goal)):
+        if not free.contains(p):
+            raise PlanError(f"{name}: {p.tolist()} is not in the free space (clearance={free.clearance})")
+    arr_links = None if links is None else np.asarray(links, dtype=np.float64)
+    return Problem2D(polys, free.bounds, start, goal, arr_links, float(clearance), free)
+
+
+def plan_2d(
+    polygons,
+    bounds,
+    start,
+    goal,
+    method: str = "aco_improved",
+    *,
+    links=None,
+    clearance: float = 0.0,
+    rng: np.random.Generator | None = None,
+    seed: int | None = None,
+    params: BasicACOParams | ImprovedACOParams | None = None,
+) -> PlanResult:
+    """Plan a 2D path from ``start`` to ``goal`` around ``polygons`` ((k, 2) arrays) in ``bounds``.
+
+    ``method`` is ``dijkstra``, ``aco_basic``, ``aco_improved`` or ``optimal``. ``links``
+    are the MAKLINK free links ((m, 2, 2)); they are built when None. ``clearance`` is
+    the distance kept from obstacles and border. Randomness comes from ``rng`` (or a new
+    generator seeded with ``seed``).
+    """
+    problem = prepare_2d(polygons, bounds, start, goal, links=links, clearance=clearance)
+    return problem.solve(method, rng=rng, seed=seed, params=params)
