@@ -174,6 +174,7 @@ def _save_atomically(model, save_path: Path, metadata: dict[str, Any]) -> Path:
             model.save(fh)
         with zipfile.ZipFile(tmp, mode="a") as archive:
             archive.writestr(METADATA_NAME, json.dumps(metadata, indent=2))
+        os.chmod(tmp, 0o644)  # mkstemp makes it owner-only; a model is an ordinary shared file
         os.replace(tmp, save_path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

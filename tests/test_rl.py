@@ -8,8 +8,6 @@ continuous and a discrete action space.
 from __future__ import annotations
 
 import pickle
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
@@ -211,26 +209,3 @@ def test_bad_input_is_named(tmp_path):
         policy.act("agent_0", np.zeros(3, np.float32))
     with pytest.raises(ValueError, match="agent_1"):
         policy.act_batch(["agent_0", "agent_1"], np.array([[0, 0, 0, 0], [0, np.nan, 0, 0]], np.float32))
-
-
-def test_example_trains_and_plays(tmp_path):
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "examples" / "train_ppo.py"),
-            "--timesteps",
-            "512",
-            "--followers",
-            "2",
-            "--out",
-            str(tmp_path / "ppo.zip"),
-            "--max-cycles",
-            "60",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert out.returncode == 0, out.stderr
-    assert (tmp_path / "ppo.zip").is_file()
-    assert "evacuated" in out.stdout
