@@ -1,0 +1,90 @@
+"""Figures of a 3D plan: the path on a hillshaded elevation map (the seed's Fig. 9/13) and the
+colony's convergence (Fig. 11). matplotlib is imported only here, and only when asked."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from antmarch.planners.aco3d import Plan3DResult
+from antmarch.planners.terrain import Terrain
+from antmarch.planners.threats import Threat
+
+
+def plot_plan3d(
+    out: str | Path, terrain: Terrain, result: Plan3DResult, objective: str, threats: Sequence[Threat] = ()
+) -> None:
+    """Write a PNG with the map (left) and the convergence curve (right); atomic via a temp file."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.colors import LightSource
+    except ImportError:
+        raise ValueError("plot: --plot needs matplotlib (pip install 'antmarch[plot]')") from None
+    out = Path(out)
+    h = terrain.heights
+    nr, nc = terrain.shape
+    if objective == "book":
+        extent = (1, nc, 1, nr)  # grid indices, as the book's path points
+    else:
+        xmin, ymin, xmax, ymax = terrain.extent
+        extent = (xmin, xmax, ymin, ymax)
+    fig, (ax_map, ax_conv) = plt.subplots(1, 2, figsize=(12, 5.2), gridspec_kw={"width_ratios": [1.15, 1]})
+    ls = LightSource(azdeg=315, altdeg=45)
+    dx = terrain.cell_size
+    shaded = ls.shade(h, cmap=plt.get_cmap("terrain"), vert_exag=1.0, dx=dx, dy=dx, blend_mode="overlay")
+    ax_map.imshow(shaded, origin="lower", extent=extent, aspect="equal", interpolation="bilinear")
+    xs = np.linspace(extent[0], extent[1], nc)
+    ys = np.linspace(extent[2], extent[3], nr)
+    cs = ax_map.contour(xs, ys, h, levels=12, colors="k", linewidths=0.5, alpha=0.6)
+    ax_map.clabel(cs, fontsize=6, fmt="%d")
+    for t in threats:
+        if objective == "book":
+            continue
+        ax_map.add_patch(plt.Circle(t.position, t.range, color="red", alpha=0.12))
+        ax_map.plot(
+            *t.position, marker="^", color="red", markersize=11, markeredgecolor="k", linestyle="none"
+        )
+    opt = result.optimal
+    if opt is not None:
+        ax_map.plot(
+            opt.path[:, 0], opt.path[:, 1], "--", color="white", lw=1.6, label=f"DP optimum {opt.cost:.1f}"
+        )
+    ax_map.plot(
+        result.path[:, 0], result.path[:, 1], "-", color="blue", lw=2.0, label=f"ACO {result.cost:.1f}"
+    )
+    ax_map.plot(*result.path[0, :2], "o", color="lime", markeredgecolor="k", label="start")
+    ax_map.plot(*result.path[-1, :2], "*", color="yellow", markeredgecolor="k", markersize=13, label="goal")
+    ax_map.set_title(f"{terrain.name or 'terrain'}: {objective} path")
+    ax_map.set_xlabel("x (grid index)" if objective == "book" else "x (m)")
+    ax_map.set_ylabel("y (grid index)" if objective == "book" else "y (m)")
+    ax_map.legend(loc="lower right", fontsize=7)
+    it = np.arange(1, result.history.size + 1)
+    ax_conv.plot(it, result.history, color="blue", label="ACO best so far")
+    if opt is not None:
+        ax_conv.axhline(opt.cost, color="k", ls="--", lw=1, label="DP optimum")
+    ax_conv.axvline(
+        result.best_iteration + 1, color="grey", ls=":", lw=1, label=f"found at {result.best_iteration + 1}"
+    )
+    ax_conv.set_xlabel("iteration")
+    ax_conv.set_ylabel("best fitness" if objective == "book" else "best cost (m)")
+    ax_conv.set_title("convergence")
+    ax_conv.legend(fontsize=8)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".png", dir=out.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format="png", dpi=110)
+        os.replace(tmp, out)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        plt.close(fig)
