@@ -19,6 +19,7 @@ import numpy as np
 # name -> module under antmarch.agents.commands, in the order `antmarch --help` lists them.
 COMMANDS = {
     "plan2d": "plan2d",
+    "plan3d": "plan3d",
 }
 
 
