@@ -97,19 +97,24 @@ def generate_terrain(
     seed: int,
     size: int = 211,
     cell_size: float = 100.0,
-    relief: float = 2200.0,
+    relief: float | None = None,
     roughness: float = 0.6,
     base: float = 200.0,
 ) -> Terrain:
     """A seeded diamond-square heightmap of ``size`` x ``size`` nodes.
 
-    ``relief`` is the height range in metres above ``base``; ``roughness`` in (0, 1] is
-    the amplitude kept per halving of the feature size (larger = more rugged, more cliffs).
+    ``relief`` is the height range in metres above ``base``; by default 2200 m for a
+    21 km map, scaled with the map's span as fractal relief does (``span ** log2(1/roughness)``),
+    so smaller maps are not steeper. ``roughness`` in (0, 1] is the amplitude kept per
+    halving of the feature size (larger = more rugged, more cliffs).
     """
     if int(size) != size or size < 3:
         raise TerrainError(f"size: must be an integer >= 3, got {size!r}")
     if not (0.0 < roughness <= 1.0):
         raise TerrainError(f"roughness: must be in (0, 1], got {roughness!r}")
+    if relief is None:
+        span_km = (size - 1) * float(cell_size) / 1000.0
+        relief = 2200.0 * (span_km / 21.0) ** math.log2(1.0 / roughness)
     if not (math.isfinite(relief) and relief > 0):
         raise TerrainError(f"relief: must be a positive number of metres, got {relief!r}")
     rng = np.random.default_rng(int(seed))

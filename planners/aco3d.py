@@ -271,8 +271,8 @@ def plan_march_coarse_to_fine(
     start: Sequence[float],
     goal: Sequence[float],
     threats: Sequence[Threat] = (),
-    model: MarchModel = MarchModel(),
-    params: ACO3DParams = ACO3DParams(init="coarse"),
+    model: MarchModel | None = None,
+    params: ACO3DParams | None = None,
     rng: np.random.Generator | None = None,
     fine: PlaneLattice | None = None,
     with_optimum: bool = True,
@@ -285,6 +285,8 @@ def plan_march_coarse_to_fine(
     """
     if rng is None:
         raise ValueError("rng: a seeded numpy Generator is required")
+    model = MarchModel() if model is None else model
+    params = ACO3DParams(init="coarse") if params is None else params
     f = params.coarse_factor
     fine = fine if fine is not None else march_lattice(terrain, start, goal, threats, model)
     t0 = time.perf_counter()

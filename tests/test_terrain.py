@@ -1,7 +1,10 @@
 """Terrain geometry, slope, cliffs, the safety factor, and the terrain sources and loaders."""
 
+import json
+
 import numpy as np
 import pytest
+from antmarch.envs.terrains import TerrainSpec, generate_terrain, load_terrain, load_terrain_spec
 from antmarch.planners.terrain import Terrain, TerrainError, segment_hits_mask
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -90,3 +93,147 @@ def test_terrain_heights_are_a_read_only_copy():
     assert t.heights[0, 0] == 0.0
     with pytest.raises(ValueError):
         t.heights[0, 0] = 1.0
+
+
+# ---------------------------------------------------------------------- sources and loaders
+
+
+def test_paper_terrain_is_built_in_with_the_book_endpoints():
+    spec = load_terrain_spec("paper")
+    t = spec.terrain
+    assert t.shape == (21, 21) and t.cell_size == 1000.0
+    assert t.heights[0, 0] == 2000.0 and t.heights[12, 2] == 0.0
+    assert spec.start == (1000.0, 10000.0) and spec.goal == (21000.0, 8000.0)
+    # World x / 1000 is the book's 1-based column: node (row 9, column 0) is the start.
+    assert t.height_at(1000.0, 10000.0) == t.heights[9, 0]
+
+
+def test_generator_is_seeded_and_sized():
+    a = generate_terrain(5, size=211, cell_size=100.0)
+    b = generate_terrain(5, size=211, cell_size=100.0)
+    assert np.array_equal(a.heights, b.heights)
+    assert not np.array_equal(a.heights, generate_terrain(6, size=211).heights)
+    assert a.shape == (211, 211) and a.extent == (0.0, 0.0, 21000.0, 21000.0)
+    spec = load_terrain_spec("generated:5:33:50")
+    assert spec.terrain.shape == (33, 33) and spec.terrain.cell_size == 50.0
+    assert spec.terrain.contains(*spec.start) and spec.terrain.contains(*spec.goal)
+    with pytest.raises(TerrainError, match="generated:SEED"):
+        load_terrain_spec("generated:abc")
+
+
+def test_npy_csv_and_png_round_trip(tmp_path):
+    import imageio.v3 as iio
+
+    h = np.arange(12, dtype=np.float64).reshape(3, 4) * 100.0
+    np.save(tmp_path / "h.npy", h)
+    np.savetxt(tmp_path / "h.csv", h, delimiter=",")
+    counts = np.array([[0, 1000, 65535], [300, 40000, 2]], dtype=np.uint16)
+    iio.imwrite(tmp_path / "h.png", counts)
+    assert np.array_equal(load_terrain(tmp_path / "h.npy", cell_size=10.0).heights, h)
+    assert np.array_equal(load_terrain(str(tmp_path / "h.csv"), cell_size=10.0).heights, h)
+    png = load_terrain(tmp_path / "h.png", cell_size=10.0)
+    # All 16 bits kept, and image rows flipped so row index grows with y (north up).
+    assert np.array_equal(png.heights, counts[::-1].astype(np.float64))
+
+
+def test_geotiff_reads_cell_size_and_origin(tmp_path):
+    rasterio = pytest.importorskip("rasterio")
+    from rasterio.transform import from_origin
+
+    h = np.array([[3.0, 4.0, 5.0], [0.0, 1.0, 2.0]], dtype=np.float32)  # north row first
+    with rasterio.open(tmp_path / "h.tif", "w", driver="GTiff", height=2, width=3, count=1, dtype="float32",
+                       transform=from_origin(500.0, 1200.0, 100.0, 100.0)) as ds:  # fmt: skip
+        ds.write(h, 1)
+    t = load_terrain(tmp_path / "h.tif")
+    assert t.cell_size == 100.0 and t.origin == (550.0, 1050.0)
+    assert np.array_equal(t.heights, h[::-1])
+
+
+def test_geotiff_without_the_extra_names_it(tmp_path, monkeypatch):
+    import sys
+
+    (tmp_path / "h.tif").write_bytes(b"II*\x00")
+    monkeypatch.setitem(sys.modules, "rasterio", None)
+    with pytest.raises(TerrainError, match=r"antmarch\[geotiff\]"):
+        load_terrain(tmp_path / "h.tif")
+
+
+def test_bad_files_give_clear_errors(tmp_path):
+    np.save(tmp_path / "nan.npy", np.array([[0.0, np.nan], [1.0, 2.0]]))
+    np.save(tmp_path / "flat.npy", np.zeros(5))
+    (tmp_path / "ragged.csv").write_text("1,2,3\n4,5\n")
+    np.save(tmp_path / "ok.npy", np.zeros((3, 3)))
+    with pytest.raises(TerrainError, match="non-finite"):
+        load_terrain(tmp_path / "nan.npy", cell_size=1.0)
+    with pytest.raises(TerrainError, match="shape"):
+        load_terrain(tmp_path / "flat.npy", cell_size=1.0)
+    with pytest.raises(TerrainError, match="rectangular"):
+        load_terrain(tmp_path / "ragged.csv", cell_size=1.0)
+    with pytest.raises(TerrainError, match="cell_size"):
+        load_terrain(tmp_path / "ok.npy")
+    with pytest.raises(TerrainError, match="cell_size"):
+        load_terrain(tmp_path / "ok.npy", cell_size=-1.0)
+    with pytest.raises(FileNotFoundError, match="missing.npy"):
+        load_terrain(tmp_path / "missing.npy", cell_size=1.0)
+    with pytest.raises(TerrainError, match="unknown name"):
+        load_terrain("atlantis")
+    with pytest.raises(TerrainError, match="unknown file type"):
+        load_terrain(tmp_path / "h.xyz")
+
+
+def write_spec(tmp_path, **fields):
+    np.save(tmp_path / "hm.npy", np.zeros((5, 6)))
+    data = {"heightmap": "hm.npy", "cell_size": 10.0, **fields}
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_json_spec_with_threats_start_and_goal(tmp_path):
+    path = write_spec(
+        tmp_path,
+        name="flat",
+        origin=[100.0, 0.0],
+        start=[100.0, 20.0],
+        goal=[150.0, 20.0],
+        threats=[{"position": [120.0, 10.0], "range": 30.0, "hinder_strength": 2.0, "name": "a"}],
+    )
+    spec = load_terrain_spec(path)
+    assert isinstance(spec, TerrainSpec) and spec.name == "flat"
+    assert spec.terrain.origin == (100.0, 0.0) and spec.start == (100.0, 20.0)
+    assert spec.threats[0].hinder_strength == 2.0 and spec.threats[0].eye_height == 2.0
+    inline = load_terrain_spec({"heightmap": "paper", "threats": []})
+    assert inline.start == (1000.0, 10000.0)
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"colour": "red"}, "unknown keys"),
+        ({"cell_size": 0.0}, "cell_size"),
+        ({"cell_size": "big"}, "cell_size"),
+        ({"start": [1.0]}, "start"),
+        ({"goal": [1000.0, 0.0]}, "goal"),
+        ({"threats": {"position": [0, 0]}}, "threats"),
+        ({"threats": [{"position": [0, 0], "range": 5.0}]}, r"threats\[0\]\.hinder_strength"),
+        ({"threats": [{"position": [0, 0], "range": -5.0, "hinder_strength": 1.0}]}, r"threats\[0\]\.range"),
+        (
+            {"threats": [{"position": [999, 0], "range": 5.0, "hinder_strength": 1.0}]},
+            r"threats\[0\]\.position",
+        ),
+        ({"threats": [{"position": [0, 0], "range": 5.0, "hinder_strength": 1.0, "fov": 3}]}, "unknown keys"),
+        ({"heightmap": 3}, "heightmap"),
+        ({"heightmap": [[0.0, 1.0], [2.0]]}, "heightmap"),
+    ],
+)
+def test_bad_json_spec_fields_are_named(tmp_path, fields, message):
+    with pytest.raises(TerrainError, match=message):
+        load_terrain_spec(write_spec(tmp_path, **fields))
+
+
+def test_spec_file_that_is_not_json(tmp_path):
+    (tmp_path / "bad.json").write_text("{heightmap: ")
+    with pytest.raises(TerrainError, match="not valid JSON"):
+        load_terrain_spec(tmp_path / "bad.json")
+    with pytest.raises(TerrainError, match="heightmap: required"):
+        load_terrain_spec({"cell_size": 1.0})

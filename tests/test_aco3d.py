@@ -1,0 +1,180 @@
+"""ACO3D and the exact DP: brute force on tiny lattices, cost bookkeeping, the move model, threats."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from antmarch.envs.terrains import generate_terrain, load_terrain_spec
+from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine
+from antmarch.planners.dp3d import solve_dp
+from antmarch.planners.plane_lattice import (
+    MarchModel,
+    book_lattice,
+    book_path_cost,
+    march_lattice,
+    march_path_cost,
+)
+from antmarch.planners.terrain import Terrain, TerrainError
+from antmarch.planners.threats import Threat, exposure
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+SMALL = ACO3DParams(n_ants=8, n_iterations=30)
+
+
+def brute_force_book(heights: np.ndarray, start, goal, n_levels: int) -> float:
+    """Enumerate every (y, h) sequence column by column; cost recomputed from the points."""
+    nr, nc = heights.shape
+    states = [(y, h) for y in range(1, nr + 1) for h in range(1, n_levels + 1)]
+    best = math.inf
+    for middle in itertools.product(states, repeat=nc - 2):
+        seq = [tuple(start), *middle, tuple(goal)]
+        ok = all(abs(b[0] - a[0]) <= 2 and abs(b[1] - a[1]) <= 2 for a, b in zip(seq, seq[1:]))
+        ok = ok and all(heights[y - 1, x + 1] < 200 * h for x, (y, h) in enumerate(middle))
+        if ok:
+            pts = np.array([[x + 1, y, 200.0 * h] for x, (y, h) in enumerate(seq)])
+            best = min(best, book_path_cost(pts))
+    return best
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_dp_matches_brute_force_on_tiny_book_terrains(seed):
+    rng = np.random.default_rng(seed)
+    heights = rng.uniform(0.0, 700.0, (3, 4))
+    t = Terrain(heights, 1000.0)
+    start, goal = (int(rng.integers(1, 4)), 3), (int(rng.integers(1, 4)), 4)
+    expected = brute_force_book(heights, start, goal, n_levels=4)
+    try:
+        lat = book_lattice(t, start, goal, n_levels=4)
+    except TerrainError:
+        assert expected == math.inf
+        return
+    opt = solve_dp(lat)
+    assert opt.cost == pytest.approx(expected, rel=1e-12)
+    assert book_path_cost(opt.path) == pytest.approx(opt.cost, rel=1e-12)
+
+
+def brute_force_march(lat, terrain, threats, model) -> float:
+    """Every lateral sequence (the march lattice has one level), each checked edge by edge."""
+    best = math.inf
+    n = lat.n_lateral
+    for middle in itertools.product(range(n), repeat=lat.n_planes - 2):
+        seq = np.array([lat.start, *middle, lat.goal])
+        if math.isfinite(lat.edge_cost_sum(seq)):
+            best = min(best, march_path_cost(terrain, lat.path_points(seq), threats, model))
+    return best
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_dp_matches_brute_force_on_tiny_march_terrains(seed):
+    t = generate_terrain(seed, size=6, cell_size=100.0, relief=150.0)
+    threats = (Threat((250.0, 250.0), 300.0, 1.5),)
+    model = MarchModel(max_lateral=1, max_grade_deg=40.0)
+    lat = march_lattice(t, (0.0, 200.0), (500.0, 300.0), threats, model)
+    expected = brute_force_march(lat, t, threats, model)
+    assert solve_dp(lat).cost == pytest.approx(expected, rel=1e-12)
+
+
+def test_book_paper_aco_reports_recomputed_cost_and_never_beats_the_dp():
+    lat = book_lattice(load_terrain_spec("paper").terrain)
+    for seed in range(4):
+        r = ACO3D(lat, SMALL).plan(np.random.default_rng(seed))
+        assert r.cost >= r.optimal.cost - 1e-9
+        assert r.cost == pytest.approx(book_path_cost(r.path), rel=1e-12)
+        assert r.gap >= -1e-12
+        assert r.history.shape == (SMALL.n_iterations,)
+        assert np.all(np.diff(r.history) <= 0) and r.history[-1] == r.cost
+        assert r.history[r.best_iteration] == r.cost
+        if r.best_iteration > 0:
+            assert r.history[r.best_iteration - 1] > r.cost
+        # The book's move model: one column per step, |dy| <= 2, |dh| <= 2, above the ground.
+        x, y, z = r.path.T
+        assert np.array_equal(x, np.arange(1, 22))
+        assert np.abs(np.diff(y)).max() <= 2 and np.abs(np.diff(z / 200.0)).max() <= 2
+        ground = load_terrain_spec("paper").terrain.heights[y[1:-1].astype(int) - 1, x[1:-1].astype(int) - 1]
+        assert np.all(ground < z[1:-1])
+    assert tuple(r.path[0]) == (1.0, 10.0, 800.0) and tuple(r.path[-1]) == (21.0, 8.0, 1000.0)
+
+
+def test_same_seed_same_result_and_textbook_rules_run():
+    lat = book_lattice(load_terrain_spec("paper").terrain)
+    a = ACO3D(lat, SMALL).plan(np.random.default_rng(7))
+    b = ACO3D(lat, SMALL).plan(np.random.default_rng(7))
+    assert np.array_equal(a.path, b.path) and np.array_equal(a.history, b.history)
+    tb = ACO3D(lat, ACO3DParams.textbook(n_ants=8, n_iterations=30)).plan(np.random.default_rng(7))
+    assert tb.cost >= tb.optimal.cost - 1e-9
+
+
+def assert_march_path_valid(terrain, path, model, lat):
+    xy = path[:, :2]
+    np.testing.assert_allclose(path[:, 2], terrain.height_at(xy[:, 0], xy[:, 1]))
+    assert not terrain.cliff_at(xy[:, 0], xy[:, 1], model.cliff_slope_deg).any()
+    steps = np.diff(path, axis=0)
+    horiz = np.hypot(steps[:, 0], steps[:, 1])
+    assert np.all(np.abs(steps[:, 2]) <= math.tan(math.radians(model.max_grade_deg)) * horiz + 1e-9)
+    # Lateral move per plane within the visual area.
+    axis = (xy[-1] - xy[0]) / np.linalg.norm(xy[-1] - xy[0])
+    lateral = (xy - xy[0]) @ np.array([-axis[1], axis[0]])
+    spacing = model.lateral_spacing or terrain.cell_size
+    assert np.abs(np.diff(lateral)).max() <= model.max_lateral * spacing + 1e-6
+    # No step enters a cliff cell: sample each step densely.
+    ts = np.linspace(0.0, 1.0, 64)
+    for a, b in zip(xy[:-1], xy[1:]):
+        seg = a + ts[:, None] * (b - a)
+        assert not terrain.cliff_at(seg[:, 0], seg[:, 1], model.cliff_slope_deg).any()
+
+
+@pytest.mark.parametrize("source", ["paper", "generated:2:81:100"])
+def test_march_paths_respect_cliffs_grade_and_visual_area(source):
+    spec = load_terrain_spec(source)
+    model = MarchModel()
+    lat = march_lattice(spec.terrain, spec.start, spec.goal, (), model)
+    assert lat.succ.max() >= 0
+    r = ACO3D(lat, SMALL).plan(np.random.default_rng(0))
+    for path in (r.path, r.optimal.path):
+        assert_march_path_valid(spec.terrain, path, model, lat)
+    assert r.cost == pytest.approx(march_path_cost(spec.terrain, r.path, (), model), rel=1e-12)
+    assert r.cost >= r.optimal.cost - 1e-9
+    assert np.allclose(r.path[0, :2], spec.start) and np.allclose(r.path[-1, :2], spec.goal)
+
+
+def test_march_with_threats_detours_and_costs_match():
+    spec = load_terrain_spec("generated:11:81:100")
+    t = spec.terrain
+    model = MarchModel()
+    free = solve_dp(march_lattice(t, spec.start, spec.goal, (), model))
+    mid = free.path[len(free.path) // 2, :2]
+    threats = (Threat(tuple(mid), range=1500.0, hinder_strength=3.0),)
+    seen_before = exposure(t, threats, free.path[:, 0], free.path[:, 1]).sum()
+    assert seen_before > 0  # the sniper covers the unthreatened route
+    lat = march_lattice(t, spec.start, spec.goal, threats, model)
+    opt = solve_dp(lat)
+    aco = plan_march_coarse_to_fine(
+        t, spec.start, spec.goal, threats, model, ACO3DParams(), np.random.default_rng(3)
+    )
+    for path in (opt.path, aco.path):
+        assert_march_path_valid(t, path, model, lat)
+        assert exposure(t, threats, path[:, 0], path[:, 1]).sum() < seen_before
+    assert aco.cost == pytest.approx(march_path_cost(t, aco.path, threats, model), rel=1e-12)
+    assert opt.cost == pytest.approx(march_path_cost(t, opt.path, threats, model), rel=1e-12)
+    assert aco.cost >= opt.cost - 1e-9
+
+
+def test_march_endpoint_errors_name_the_field():
+    t = load_terrain_spec("paper").terrain
+    with pytest.raises(TerrainError, match="goal"):
+        march_lattice(t, (1000.0, 10000.0), (99000.0, 8000.0))
+    with pytest.raises(TerrainError, match="start, goal"):
+        march_lattice(t, (1000.0, 10000.0), (1000.0, 10000.0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"n_ants": 0}, "n_ants"), ({"local_decay": 1.0}, "local_decay"), ({"heuristic": "x"}, "heuristic"),
+     ({"w_goal": -1.0}, "w_goal"), ({"init": "dp"}, "init")],
+)  # fmt: skip
+def test_bad_params_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        ACO3DParams(**kwargs)

@@ -1,0 +1,84 @@
+"""`antmarch plan3d`: the JSON contract, re-measurable costs, options and errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from antmarch.agents.cli import main
+from antmarch.envs.terrains import load_terrain_spec
+from antmarch.planners.plane_lattice import MarchModel, book_path_cost, march_path_cost
+from antmarch.planners.threats import Threat
+
+
+def run_json(capsys, *argv):
+    assert main(["plan3d", *argv, "--json"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1  # one JSON object, nothing else on stdout
+    return json.loads(out)
+
+
+def test_book_contract_and_costs(capsys):
+    d = run_json(capsys, "--terrain", "paper", "--objective", "book", "--seed", "3", "--iterations", "40")
+    assert d["terrain"] == "paper"
+    aco, opt = d["results"]["aco"], d["results"]["optimal"]
+    assert {"cost", "path", "best_iteration", "history", "elapsed_s"} <= set(aco)
+    assert {"cost", "path"} <= set(opt)
+    assert len(aco["history"]) == 40 and aco["history"][-1] == aco["cost"]
+    assert aco["cost"] == pytest.approx(book_path_cost(np.array(aco["path"])), rel=1e-12)
+    assert opt["cost"] == pytest.approx(book_path_cost(np.array(opt["path"])), rel=1e-12)
+    assert aco["cost"] >= opt["cost"] - 1e-9
+    assert aco["gap"] == pytest.approx(aco["cost"] / opt["cost"] - 1.0)
+    assert aco["path"][0] == [1.0, 10.0, 800.0] and aco["path"][-1] == [21.0, 8.0, 1000.0]
+
+
+def test_march_with_a_cli_threat(capsys):
+    d = run_json(
+        capsys, "--terrain", "generated:2:81:100", "--objective", "march", "--iterations", "30",
+        "--threat", "4000,4000,1500,2",
+    )  # fmt: skip
+    spec = load_terrain_spec("generated:2:81:100")
+    threats = [Threat((4000.0, 4000.0), 1500.0, 2.0)]
+    for key in ("aco", "optimal"):
+        r = d["results"][key]
+        assert r["cost"] == pytest.approx(
+            march_path_cost(spec.terrain, np.array(r["path"]), threats, MarchModel())
+        )
+    assert d["threats"][0]["position"] == [4000.0, 4000.0]
+
+
+def test_plot_is_written(tmp_path, capsys):
+    out = tmp_path / "sub" / "plan.png"
+    d = run_json(
+        capsys, "--terrain", "paper", "--objective", "march", "--iterations", "10", "--plot", str(out)
+    )
+    assert d["plot"] == str(out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in out.parent.iterdir()] == ["plan.png"]  # no temp file left
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--terrain", "atlantis"], "unknown name"),
+        (["--objective", "book", "--threat", "1000,1000,500,1"], "threat"),
+        (["--objective", "march", "--threat", "1,2,3"], "--threat"),
+        (["--objective", "march", "--start", "1000,10000", "--goal", "99000,1"], "goal"),
+        (["--objective", "book", "--start", "30,4"], "start"),
+    ],
+)
+def test_bad_options_are_one_clear_line(capsys, argv, message):
+    assert main(["plan3d", *argv, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert message in captured.err and "Traceback" not in captured.err
+
+
+def test_lean_import_path():
+    code = (
+        "import sys, antmarch.agents.commands.plan3d; "
+        "bad = [m for m in ('pettingzoo', 'pygame', 'matplotlib') if m in sys.modules]; print(bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
