@@ -22,8 +22,11 @@ the initial pheromone is highest at the guide and falls off along the link ("ini
 pheromone values decrease"). Each choice is led by the length still to go,
 1 / (|p - q_j| + |q_j - T|), since "every point choice is to decrease the total length
 from current point to the end point". So that it is not stuck in Dijkstra's corridor,
-the colony searches the ``n_corridors`` shortest link sequences of the MAKLINK graph at
-once: each ant first picks a corridor by the same rule, with pheromone on corridors.
+the colony searches ``n_corridors`` link sequences at once: Dijkstra's, and the best of
+the ``corridor_pool`` shortest sequences of the MAKLINK graph ranked by a coarse taut
+length (the best path through only the end points and midpoint of each link; the
+midpoint lengths alone rank corridors poorly, as Dijkstra's own choice shows). Each ant
+first picks a corridor by the same rule, with pheromone on corridors.
 
 Random numbers are drawn outside the kernel from the caller's generator and passed in.
 """
@@ -62,14 +65,15 @@ class ImprovedACOParams:
 
     n_ants: int = 20  # ants per iteration
     n_iterations: int = 100  # iterations
-    zeta: float = 2.0  # eq. 1 segment length along a link, m; points every ~zeta m
+    zeta: float = 3.0  # eq. 1 segment length along a link, m; points every ~zeta m
     q0: float = 0.9  # probability of exploiting argmax tau * eta
     rho_local: float = 0.1  # eq. 2 evaporation of the local update
     rho_global: float = 0.1  # eq. 3 evaporation of the global update
     beta: float = 10.0  # power of the heuristic 1 / (|p - q_j| + |q_j - T|), relative to its best
     guide_floor: float = 0.5  # initial pheromone at the far end of a link, relative to the guide point
-    n_corridors: int = 8  # shortest MAKLINK link sequences searched (Dijkstra's is the first)
-    corridor_beta: float = 2.0  # power of the corridor heuristic (Dijkstra length / corridor length)
+    n_corridors: int = 8  # link sequences the colony searches (Dijkstra's is the first)
+    corridor_pool: int = 40  # shortest MAKLINK link sequences the n_corridors are chosen from
+    corridor_beta: float = 10.0  # power of the corridor heuristic (shortest corridor length / its length)
     best_so_far: bool = True  # eq. 3 on the best ant so far (True) or of the iteration (False)
 
     def __post_init__(self) -> None:
@@ -80,8 +84,10 @@ class ImprovedACOParams:
                 raise ValueError(f"{name}: expected a number > 0, got {value!r}")
         if not (0.0 < self.guide_floor <= 1.0):
             raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
-        if not (isinstance(self.n_corridors, int) and self.n_corridors >= 1):
-            raise ValueError(f"n_corridors: expected an int >= 1, got {self.n_corridors!r}")
+        for name in ("n_corridors", "corridor_pool"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
 
 
 def _check_common(p) -> None:
@@ -148,11 +154,13 @@ def run_colony(
     rng: np.random.Generator,
     *,
     reference_length: float,
+    corridor_lengths: np.ndarray | None = None,
 ) -> ColonyRun:
     """Run the colony ``params`` describes over ``points``.
 
     ``reference_length`` (m) sets the pheromone scale of the improved colony (the
     Dijkstra length); the basic colony uses the textbook's absolute values.
+    ``corridor_lengths`` (K,) lead the corridor choice (default: the midpoint lengths).
     """
     n_corr, lmax, pmax = points.frac.shape
     improved = isinstance(params, ImprovedACOParams)
@@ -169,7 +177,12 @@ def run_colony(
                 tau[k, i, :n] = tau_hi - (tau_hi - tau0) * np.abs(f - f[guide[k, i]]) / span
         eta_static = np.ones((n_corr, lmax, pmax))
         beta = float(params.beta)
-        corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
+        if corridor_lengths is None:
+            corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
+        else:
+            corr_len = np.asarray(corridor_lengths, dtype=np.float64)
+            if corr_len.shape != (n_corr,) or not np.all(corr_len > 0):
+                raise ValueError(f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}")
         corr_eta = (corr_len.min() / corr_len) ** params.corridor_beta
         tau_corr = np.full(n_corr, tau_hi)
         best_so_far = bool(params.best_so_far)
@@ -182,6 +195,8 @@ def run_colony(
         corr_eta = np.ones(n_corr)
         tau_corr = np.full(n_corr, tau0)
         best_so_far = False
+    to_goal = np.hypot(points.pts[..., 0] - points.goal[0], points.pts[..., 1] - points.goal[1])
+    beta_int = int(beta) if float(beta).is_integer() and beta <= 64 else -1
     rand = rng.random((params.n_iterations, params.n_ants, 2 * (lmax + 2)))
     history, corridor, choice = _colony(
         points.pts,
@@ -192,7 +207,9 @@ def run_colony(
         points.passable,
         points.trusted,
         eta_static,
+        to_goal,
         beta,
+        beta_int,
         tau,
         tau_corr,
         corr_eta,
@@ -218,6 +235,22 @@ def _corridor_length(points: LinkPoints, k: int) -> float:
     mids = [0.5 * (points.pts[k, i, 0] + points.pts[k, i, points.npts[k, i] - 1]) for i in range(nl)]
     path = np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]])
     return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
+@nb.njit(cache=True)
+def _power(x, p, p_int):
+    """x**p, by repeated squaring when p is a whole number (the common case, and much faster)."""
+    if p_int < 0:
+        return x**p
+    out = 1.0
+    base = x
+    e = p_int
+    while e > 0:
+        if e & 1:
+            out *= base
+        base *= base
+        e >>= 1
+    return out
 
 
 @nb.njit(cache=True)
@@ -255,7 +288,9 @@ def _colony(
     passable,
     trusted,
     eta_static,
+    to_goal,
     beta,
+    beta_int,
     tau,
     tau_corr,
     corr_eta,
@@ -313,13 +348,11 @@ def _colony(
                     togo_min = np.inf
                     for j in range(n):
                         if weights[j] > 0.0:
-                            gx = goal[0] - pts[k, i, j, 0]
-                            gy = goal[1] - pts[k, i, j, 1]
-                            togo[j] = dist[j] + math.sqrt(gx * gx + gy * gy)
+                            togo[j] = dist[j] + to_goal[k, i, j]
                             togo_min = min(togo_min, togo[j])
                     for j in range(n):
                         if weights[j] > 0.0:
-                            weights[j] *= (togo_min / togo[j]) ** beta
+                            weights[j] *= _power(togo_min / togo[j], beta, beta_int)
                 j = _pick(weights, n, r[2 + 2 * i], r[3 + 2 * i], q0)
                 if j < 0:
                     alive = False

@@ -18,7 +18,7 @@ from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colon
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, path_length
 from antmarch.planners.link_points import book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
-from antmarch.planners.optimal2d import point_set_optimum, visibility_optimum
+from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
 from antmarch.planners.result import METHODS_2D, PlanError, PlanResult
 
 __all__ = ["Problem2D", "plan_2d", "prepare_2d"]
@@ -35,7 +35,9 @@ class Problem2D:
     links: np.ndarray | None
     clearance: float
     free: FreeSpace
-    _corridors: dict[int, list[tuple[int, ...]]] = field(default_factory=dict, repr=False)
+    _corridors: dict[tuple[int, int], tuple[list[tuple[int, ...]], np.ndarray]] = field(
+        default_factory=dict, repr=False
+    )
 
     @classmethod
     def from_scene(cls, scene: Any, *, clearance: float | None = None) -> Problem2D:
@@ -63,11 +65,22 @@ class Problem2D:
         """The continuous optimum (visibility graph)."""
         return self.solve("optimal")
 
-    def corridors(self, k: int) -> list[tuple[int, ...]]:
-        """The ``k`` shortest link sequences of the MAKLINK graph (cached)."""
-        if k not in self._corridors:
-            self._corridors[k] = self.graph.link_sequences(k)
-        return self._corridors[k]
+    def corridors(self, keep: int, pool: int) -> tuple[list[tuple[int, ...]], np.ndarray]:
+        """Dijkstra's link sequence, then the best ``keep - 1`` others of the ``pool`` shortest.
+
+        The pool is ranked by its coarse length, the best path through only the end points
+        and the midpoint of each link; returns the sequences and their coarse lengths (cached).
+        """
+        key = (keep, pool)
+        if key not in self._corridors:
+            seqs = self.graph.link_sequences(max(pool, keep))
+            coarse = link_points(self.graph, seqs, _coarse_fractions)
+            lengths, _ = _dp_over_links(
+                coarse.pts, coarse.npts, coarse.nlinks, coarse.start, coarse.goal, coarse.passable, coarse.trusted
+            )
+            order = [0] + [int(i) for i in np.argsort(lengths[1:], kind="stable") + 1 if np.isfinite(lengths[i])]
+            self._corridors[key] = ([seqs[i] for i in order[:keep]], lengths[order[:keep]])
+        return self._corridors[key]
 
     def solve(
         self,
@@ -130,9 +143,11 @@ class Problem2D:
                 raise PlanError(f"params: aco_improved takes ImprovedACOParams, got {type(params).__name__}")
             t0 = time.perf_counter()
             zeta = params.zeta
-            points = link_points(graph, self.corridors(params.n_corridors), lambda n: even_fractions(n, zeta))
+            seqs, coarse_lengths = self.corridors(params.n_corridors, params.corridor_pool)
+            points = link_points(graph, seqs, lambda n: even_fractions(n, zeta))
         ref = path_length(graph.nodes[graph.dijkstra()])
-        run = run_colony(points, params, rng, reference_length=ref)
+        corridor_lengths = coarse_lengths if method == "aco_improved" else None
+        run = run_colony(points, params, rng, reference_length=ref, corridor_lengths=corridor_lengths)
         elapsed = time.perf_counter() - t0
         path = _drop_repeats(points.path(run.corridor, run.choice))
         length = path_length(path)
@@ -155,6 +170,10 @@ class Problem2D:
         from dataclasses import replace
 
         return replace(result, optimal_length=opt, gap_to_optimal=(result.length - opt) / opt)
+
+
+def _coarse_fractions(length: float) -> np.ndarray:
+    return np.array([0.0, 0.5, 1.0])
 
 
 def _drop_repeats(path: np.ndarray) -> np.ndarray:
