@@ -20,9 +20,13 @@ the best path so far gets ``tau = (1-rho) tau + rho * deposit / f_best`` (eq. 5,
 update), ``f_best`` in lattice steps (``cost / cost_unit``) so the deposit is comparable
 across objectives.
 
-Going beyond the seed, ``init="coarse"`` first solves the same problem on a lattice
-``coarse_factor`` times coarser, then starts the fine colony with pheromone raised along
-that route (coarse to fine), which keeps big maps converging in the same 120 iterations.
+Big maps: the kernels are linear in planes x positions x moves, so a 21 km map at 100 m
+(about 200 planes x 200 positions) plans in tens of milliseconds with the seed's 20 ants x
+120 iterations; the exact DP over the same lattice takes under a millisecond.
+``init="coarse"`` (:func:`plan_march_coarse_to_fine`) first solves the march on a lattice
+``coarse_factor`` times coarser and starts the fine colony with pheromone raised along
+that route. On the generated 21 km maps it has not narrowed the gap to the optimum
+(eq. 4's local decay soon evens the raised pheromone out), so it is not the default.
 """
 
 from __future__ import annotations

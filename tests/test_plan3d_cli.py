@@ -82,3 +82,13 @@ def test_lean_import_path():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_reproduction_example_runs():
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "reproduce_paper_3d.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--seeds", "2"], capture_output=True, text=True, check=True
+    )
+    assert "DP optimum **98.1309**" in out.stdout and "| eq6 (default) |" in out.stdout

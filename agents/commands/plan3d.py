@@ -54,8 +54,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=d.heuristic,
         help="eq6 (default) or the textbook's q = S*M*D",
     )
-    p.add_argument("--init", choices=("uniform", "coarse"), default=None,
-                   help="pheromone start; default: coarse for march maps over 100 planes, else uniform")  # fmt: skip
+    p.add_argument("--init", choices=("uniform", "coarse"), default="uniform",
+                   help="pheromone start: uniform (default, the seed) or coarse-to-fine (march)")  # fmt: skip
     p.add_argument("--start", default=None, help="book: Y,H (1-based); march: X,Y in metres")
     p.add_argument("--goal", default=None, help="book: Y,H (1-based); march: X,Y in metres")
     p.add_argument(
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> dict:
             raise ValueError(
                 "threat: sniper zones belong to the march objective; the book's fitness has none"
             )
-        if params.heuristic == "book" and args.init == "coarse":
+        if args.init == "coarse":
             raise ValueError("init: coarse-to-fine applies to the march objective only")
         n_levels = 21
         start = _book_endpoint(spec, args.start, (10, 4), "start", n_levels)
@@ -154,8 +154,7 @@ def run(args: argparse.Namespace) -> dict:
         if start is None or goal is None:
             raise ValueError("start, goal: the terrain names none; give --start X,Y and --goal X,Y in metres")
         lattice = march_lattice(terrain, start, goal, threats, model)
-        init = args.init or ("coarse" if lattice.n_planes > 100 else "uniform")
-        if init == "coarse":
+        if args.init == "coarse":
             result = plan_march_coarse_to_fine(
                 terrain, start, goal, threats, model, params, rng, fine=lattice
             )

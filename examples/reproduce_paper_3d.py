@@ -1,0 +1,60 @@
+"""Reproduce the seed's 3D experiment: the paper terrain, the book model, population 20, 120 iterations.
+
+Prints a markdown table over 20 seeds: the colony's best fitness, the iteration it was
+found, the exact DP optimum and the gap; once with our eq. 6 heuristic (the default) and
+once with the textbook's q = S*M*D. The seed reports "best fitness 126 at iteration 69".
+
+    python examples/reproduce_paper_3d.py [--seeds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from antmarch.envs.terrains import load_terrain
+from antmarch.planners.aco3d import ACO3D, ACO3DParams, warm_up_kernels
+from antmarch.planners.plane_lattice import book_lattice
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    args = parser.parse_args()
+    warm_up_kernels()
+    lattice = book_lattice(load_terrain("paper"))
+    variants = {"eq6 (default)": ACO3DParams(), "textbook q=S*M*D": ACO3DParams.textbook()}
+    runs = {
+        name: [ACO3D(lattice, p).plan(np.random.default_rng(s)) for s in range(args.seeds)]
+        for name, p in variants.items()
+    }
+    optimum = next(iter(runs.values()))[0].optimal.cost
+    print(f"Paper terrain, book model, population 20, 120 iterations; DP optimum **{optimum:.4f}**\n")
+    print("| seed | " + " | ".join(f"{n}: best (iter) | gap" for n in runs) + " |")
+    print("|---:|" + "---:|---:|" * len(runs))
+    for s in range(args.seeds):
+        cells = [
+            f"{r[s].cost:.4f} ({r[s].best_iteration + 1}) | {100 * r[s].gap:.2f}%" for r in runs.values()
+        ]
+        print(f"| {s} | " + " | ".join(cells) + " |")
+    print()
+    print(
+        "| heuristic | median best | min best | median iteration found | median gap | max gap | runs at optimum |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for name, rs in runs.items():
+        costs = np.array([r.cost for r in rs])
+        gaps = np.array([r.gap for r in rs])
+        its = np.array([r.best_iteration + 1 for r in rs])
+        at_opt = int(np.sum(gaps < 1e-12))
+        print(
+            f"| {name} | {np.median(costs):.4f} | {costs.min():.4f} | {np.median(its):.0f} | "
+            f"{100 * np.median(gaps):.2f}% | {100 * gaps.max():.2f}% | {at_opt}/{len(rs)} |"
+        )
+    print(
+        "\nIterations are 1-based, as the seed counts them. The seed reports best fitness 126 at iteration 69."
+    )
+
+
+if __name__ == "__main__":
+    main()
