@@ -1,0 +1,143 @@
+"""MAKLINK graphs: the station's book links, and links built automatically."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _scenes2d import BOUNDS, scenes
+from antmarch.envs import load_scene
+from antmarch.planners import PlanError, auto_links, build_maklink, free_space
+from antmarch.planners.maklink_build import _wedges
+from hypothesis import HealthCheck, given, settings
+from shapely.geometry import LineString, Point, Polygon
+
+DATA = Path(__file__).parent / "data"
+# The book's Dijkstra path over nodes S=0, v1..v20, T=21.
+BOOK_DIJKSTRA = [0, 8, 7, 6, 12, 13, 11, 21]
+
+
+@pytest.fixture(scope="module")
+def station():
+    return load_scene("station")
+
+
+@pytest.fixture(scope="module")
+def station_graph(station):
+    return build_maklink(station.polygons, station.bounds, station.start, station.goal, links=station.links)
+
+
+def test_station_links_cut_convex_cells(station_graph):
+    assert station_graph.n_links == 20
+    assert all(cell.convex_hull.area <= cell.area * (1 + 1e-9) for cell in station_graph.cells)
+    assert station_graph.trusted[station_graph.adjacency].all()
+
+
+def test_station_dijkstra_is_the_books_path(station_graph):
+    assert station_graph.dijkstra() == BOOK_DIJKSTRA
+
+
+def test_station_adjacency_is_close_to_the_books_matrix(station_graph):
+    book = np.loadtxt(DATA / "station_book_matrix.txt", dtype=bool)
+    book = book | book.T  # the book's matrix is not symmetric in one place (v1-v8)
+    diff = np.argwhere(np.triu(book != station_graph.adjacency))
+    # the cell rule adds v10-v20 and v11-v14, which the book leaves out; it drops nothing
+    assert sorted(map(tuple, diff.tolist())) == [(10, 20), (11, 14)]
+    assert not np.any(book & ~station_graph.adjacency)
+
+
+def test_book_matrix_gives_the_same_dijkstra_path(station_graph):
+    import networkx as nx
+
+    book = np.loadtxt(DATA / "station_book_matrix.txt", dtype=bool)
+    book = book | book.T
+    g = nx.Graph()
+    nodes = station_graph.nodes
+    for i, j in np.argwhere(np.triu(book)):
+        g.add_edge(int(i), int(j), weight=float(np.hypot(*(nodes[i] - nodes[j]))))
+    assert nx.dijkstra_path(g, 0, 21) == station_graph.dijkstra() == BOOK_DIJKSTRA
+
+
+def _check_links(polygons, start, goal, graph):
+    links = graph.links
+    shapes = [Polygon(p) for p in polygons]
+    xmin, ymin, xmax, ymax = BOUNDS
+    for k, (p, q) in enumerate(links):
+        line = LineString([p, q])
+        # inside the bounds, touching obstacles only at its end points
+        assert xmin - 1e-9 <= min(p[0], q[0]) and max(p[0], q[0]) <= xmax + 1e-9
+        assert ymin - 1e-9 <= min(p[1], q[1]) and max(p[1], q[1]) <= ymax + 1e-9
+        for s in shapes:
+            inter = line.intersection(s)
+            assert inter.length <= 1e-9, f"link {k} crosses an obstacle"
+            for g in getattr(inter, "geoms", [inter]):
+                if not g.is_empty:
+                    assert min(Point(p).distance(g), Point(q).distance(g)) <= 1e-7
+        # crossing no other link, meeting them only at shared end points
+        for j in range(k):
+            other = LineString(links[j])
+            inter = line.intersection(other)
+            if inter.is_empty:
+                continue
+            ends = [Point(x) for x in (p, q)]
+            assert inter.geom_type == "Point", f"links {j} and {k} overlap"
+            assert min(e.distance(inter) for e in ends) <= 1e-7, f"links {j} and {k} cross"
+            assert min(Point(x).distance(inter) for x in links[j]) <= 1e-7, f"links {j} and {k} cross"
+    # every cell is convex, and every corner's free angle is split to at most 180 deg
+    assert all(cell.convex_hull.area <= cell.area * (1 + 1e-7) + 1e-9 for cell in graph.cells)
+    free = graph.free
+    theta0, width = _wedges(free.ring_xy, free.ring_off)
+    for v in free.reflex_vertices():
+        corner = free.ring_xy[v]
+        offs = []
+        for p, q in links:
+            for a, b in ((p, q), (q, p)):
+                if np.allclose(a, corner, atol=1e-9):
+                    offs.append((math.atan2(b[1] - a[1], b[0] - a[0]) - theta0[v]) % (2 * math.pi))
+        cuts = np.sort(np.concatenate([[0.0, width[v]], np.clip(offs, 0, width[v])]))
+        assert np.max(np.diff(cuts)) <= math.pi + 1e-6
+
+
+def test_station_automatic_links(station):
+    g = build_maklink(station.polygons, station.bounds, station.start, station.goal)
+    _check_links(station.polygons, station.start, station.goal, g)
+    # fewer links than the book's 20: the book keeps some that no corner needs
+    assert 10 <= g.n_links <= 20
+    seq = g.dijkstra()
+    assert seq[0] == 0 and seq[-1] == g.n_links + 1
+
+
+def test_shorter_links_are_preferred():
+    # one square near the bottom of a wide box: each corner takes its nearest border foot
+    sq = np.array([[90.0, 20.0], [110.0, 20.0], [110.0, 40.0], [90.0, 40.0]])
+    fs = free_space([sq], (0, 0, 200, 200))
+    links = auto_links(fs)
+    lengths = sorted(float(np.hypot(*(q - p))) for p, q in links)
+    # bottom corners: straight down (20 m); top corners: sideways (90 m), not up (160 m)
+    assert lengths == pytest.approx([20.0, 20.0, 90.0, 90.0])
+    g = build_maklink([sq], (0, 0, 200, 200), (10, 100), (190, 100))
+    _check_links([sq], np.array([10.0, 100.0]), np.array([190.0, 100.0]), g)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes)
+def test_automatic_links_cross_nothing_and_cut_convex_cells(scene):
+    polygons, start, goal = scene
+    g = build_maklink(polygons, BOUNDS, start, goal)
+    _check_links(polygons, start, goal, g)
+    assert g.start_cells and g.goal_cells
+
+
+def test_links_through_an_obstacle_are_rejected(station):
+    bad = np.array([[[20.0, 140.0], [120.0, 140.0]]])  # through A
+    with pytest.raises(PlanError, match=r"links\[0\]"):
+        build_maklink(station.polygons, station.bounds, station.start, station.goal, links=bad)
+    with pytest.raises(PlanError, match="links"):
+        build_maklink(station.polygons, station.bounds, station.start, station.goal, links=np.zeros((2, 3)))
+
+
+def test_start_inside_an_obstacle_is_rejected(station):
+    with pytest.raises(PlanError, match="start"):
+        build_maklink(station.polygons, station.bounds, (60.0, 140.0), station.goal)

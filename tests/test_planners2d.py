@@ -1,0 +1,215 @@
+"""The 2D planners on the station (the seed's experiment), on a corridor scene and random scenes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _scenes2d import BOUNDS, enters_obstacle, random_scene, scenes
+from antmarch.envs import load_scene
+from antmarch.planners import (
+    METHODS_2D,
+    BasicACOParams,
+    ImprovedACOParams,
+    PlanError,
+    Problem2D,
+    path_length,
+    plan_2d,
+    prepare_2d,
+)
+from hypothesis import HealthCheck, given, settings
+from shapely.geometry import LineString, Polygon
+
+DATA = Path(__file__).parent / "data"
+SEEDS = range(20)
+BOOK_PATH = [[20, 180], [60, 180], [90, 160], [110, 150], [110, 90], [120, 70], [140, 90], [160, 90]]
+
+
+@pytest.fixture(scope="module")
+def station():
+    return Problem2D.from_scene(load_scene("station"))
+
+
+@pytest.fixture(scope="module")
+def station_runs(station):
+    return {
+        "aco_basic": [station.solve("aco_basic", seed=s) for s in SEEDS],
+        "aco_improved": [station.solve("aco_improved", seed=s) for s in SEEDS],
+    }
+
+
+def _assert_sound(result, polygons):
+    assert result.path.ndim == 2 and result.path.shape[1] == 2
+    assert result.length == pytest.approx(path_length(result.path), rel=1e-9)
+    assert not enters_obstacle(result.path, polygons)
+
+
+def test_dijkstra_is_the_books_path_with_its_true_length(station):
+    r = station.solve("dijkstra")
+    np.testing.assert_array_equal(r.path, np.array(BOOK_PATH, dtype=float))
+    assert r.length == pytest.approx(229.0611, abs=1e-4)
+    assert len(r.extras["leg_lengths"]) == 7
+    # the seed's 181 m is the textbook's sum without the last two legs
+    assert r.extras["book_length"] == pytest.approx(181, abs=0.5)
+    assert r.extras["book_length"] == pytest.approx(sum(r.extras["leg_lengths"][:5]), rel=1e-12)
+    _assert_sound(r, station.polygons)
+
+
+def test_optimal_on_station(station):
+    r = station.optimal
+    _assert_sound(r, station.polygons)
+    # S touches A's top corner on the way to (100, 140), then C's corner (140, 100)
+    assert r.length == pytest.approx(
+        np.hypot(80, 40) + np.hypot(40, 40) + np.hypot(20, 10),
+        rel=1e-12,
+    )
+
+
+def test_basic_aco_reaches_the_optimum_of_its_point_set(station_runs, station):
+    runs = station_runs["aco_basic"]
+    hits = sum(abs(r.length - r.point_set_optimum) <= 1e-9 * r.length for r in runs)
+    assert hits >= 19
+    for r in runs:
+        assert r.length >= r.point_set_optimum - 1e-9
+        assert r.link_sequence == tuple(i - 1 for i in station.graph.dijkstra()[1:-1])
+        assert len(r.history) == BasicACOParams().n_iterations
+        assert np.all(np.diff(r.history) <= 0)
+        assert r.history[r.best_iteration - 1] == r.history[-1]
+        _assert_sound(r, station.polygons)
+    # the seed reports 174 m for the basic colony
+    assert np.median([r.length for r in runs]) == pytest.approx(174, abs=1.0)
+
+
+def test_improved_aco_beats_basic_in_every_seed(station_runs, station):
+    basic = station_runs["aco_basic"]
+    improved = station_runs["aco_improved"]
+    for b, i in zip(basic, improved):
+        assert i.length <= b.length
+        assert i.gap_to_optimal is not None and i.gap_to_optimal >= -1e-12
+        assert i.optimal_length == pytest.approx(station.optimal.length, rel=1e-12)
+        assert i.length >= i.point_set_optimum - 1e-9
+        _assert_sound(i, station.polygons)
+    assert np.median([i.best_iteration for i in improved]) <= 20
+    assert len(improved[0].history) == ImprovedACOParams().n_iterations
+
+
+def test_same_seed_same_result(station):
+    a = station.solve("aco_improved", seed=7)
+    b = station.solve("aco_improved", seed=7)
+    np.testing.assert_array_equal(a.path, b.path)
+    np.testing.assert_array_equal(a.history, b.history)
+    c = station.solve("aco_basic", rng=np.random.default_rng(3))
+    d = station.solve("aco_basic", seed=3)
+    np.testing.assert_array_equal(c.history, d.history)
+
+
+def test_improved_leaves_a_worse_dijkstra_corridor():
+    scene = load_scene(str(DATA / "corridor_scene.json"))
+    problem = Problem2D.from_scene(scene)
+    dijkstra = problem.solve("dijkstra")
+    opt = problem.optimal.length
+    basic = problem.solve("aco_basic", seed=0)
+    # the Dijkstra corridor holds no path within 5% of the optimum: the basic colony is stuck
+    assert basic.point_set_optimum > 1.05 * opt
+    for seed in range(10):
+        r = problem.solve("aco_improved", seed=seed)
+        assert r.length <= 1.01 * opt
+        assert r.link_sequence != dijkstra.link_sequence
+        _assert_sound(r, scene.polygons)
+
+
+def test_optimal_matches_pyvisgraph():
+    pyvisgraph = pytest.importorskip("pyvisgraph")
+    for seed in range(6):
+        polygons, s, t = random_scene(seed, 5)
+        # pyvisgraph knows no border: keep the border out of the way
+        big = (-400.0, -400.0, 600.0, 600.0)
+        ours = plan_2d(polygons, big, s, t, "optimal").length
+        g = pyvisgraph.VisGraph()
+        g.build([[pyvisgraph.Point(*p) for p in poly] for poly in polygons], workers=1, status=False)
+        path = g.shortest_path(pyvisgraph.Point(*s), pyvisgraph.Point(*t))
+        theirs = path_length(np.array([[p.x, p.y] for p in path]))
+        assert ours == pytest.approx(theirs, rel=1e-9)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes)
+def test_random_scenes_all_methods_sound(scene):
+    polygons, start, goal = scene
+    problem = prepare_2d(polygons, BOUNDS, start, goal)
+    opt = problem.optimal.length
+    small_basic = BasicACOParams(n_ants=5, n_iterations=30)
+    small_improved = ImprovedACOParams(n_ants=8, n_iterations=20)
+    for method in METHODS_2D:
+        params = {"aco_basic": small_basic, "aco_improved": small_improved}.get(method)
+        r = problem.solve(method, seed=1, params=params)
+        _assert_sound(r, polygons)
+        np.testing.assert_array_equal(r.path[0], start)
+        np.testing.assert_array_equal(r.path[-1], goal)
+        assert r.length >= opt * (1 - 1e-9)
+
+
+def test_clearance_keeps_paths_away_from_walls():
+    scene = load_scene("station")
+    c = 4.0
+    problem = Problem2D.from_scene(scene, clearance=c)
+    base = Problem2D.from_scene(scene).optimal.length
+    shapes = [Polygon(p) for p in scene.polygons]
+    for method in METHODS_2D:
+        r = problem.solve(method, seed=0)
+        assert r.length == pytest.approx(path_length(r.path), rel=1e-9)
+        assert r.length >= problem.optimal.length * (1 - 1e-9)
+        line = LineString(r.path)
+        assert min(s.distance(line) for s in shapes) >= c * (1 - 1e-6), method
+    assert problem.optimal.length > base
+
+
+def test_clearance_with_the_books_links():
+    scene = load_scene("station")
+    problem = Problem2D.from_scene(scene, clearance=2.0)
+    assert problem.graph.given
+    shapes = [Polygon(p) for p in scene.polygons]
+    for method in ("dijkstra", "aco_basic", "aco_improved"):
+        r = problem.solve(method, seed=0)
+        line = LineString(r.path)
+        assert min(s.distance(line) for s in shapes) >= 2.0 * (1 - 1e-6), method
+
+
+def test_bad_arguments_name_themselves(station):
+    with pytest.raises(PlanError, match="method"):
+        station.solve("astar")
+    with pytest.raises(PlanError, match="params"):
+        station.solve("aco_basic", seed=0, params=ImprovedACOParams())
+    with pytest.raises(PlanError, match="start"):
+        plan_2d(station.polygons, station.bounds, (60, 140), (160, 90), "optimal")
+    with pytest.raises(PlanError, match="goal"):
+        plan_2d(station.polygons, station.bounds, (20, 180), (np.nan, 90), "optimal")
+    with pytest.raises(ValueError, match="n_ants"):
+        BasicACOParams(n_ants=0)
+    with pytest.raises(ValueError, match="zeta"):
+        ImprovedACOParams(zeta=-1.0)
+    with pytest.raises(ValueError, match="q0"):
+        ImprovedACOParams(q0=1.5)
+
+
+def test_result_to_dict_has_the_contract_keys(station):
+    d = station.solve("aco_improved", seed=0).to_dict()
+    for key in (
+        "length",
+        "path",
+        "elapsed_s",
+        "best_iteration",
+        "history",
+        "gap_to_optimal",
+        "gap_to_point_set",
+    ):
+        assert key in d
+    assert isinstance(d["path"], list) and isinstance(d["history"], list)
+
+
+def test_the_obstacle_check_can_fail(station):
+    through_a = np.array([[20.0, 180.0], [70.0, 140.0], [160.0, 90.0]])
+    assert enters_obstacle(through_a, station.polygons)
+    along_edge = np.array([[20.0, 180.0], [60.0, 160.0], [100.0, 140.0]])
+    assert not enters_obstacle(along_edge, station.polygons)
