@@ -342,6 +342,10 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             if shape.intersects(Point(pt)):
                 raise SceneError(f"{key}: {pt.tolist()} is inside obstacles[{j}] ({obstacles[j].name})")
         if clearance > 0:
+            # the planners keep the clearance from the border too
+            border = min(pt[0] - bounds[0], bounds[2] - pt[0], pt[1] - bounds[1], bounds[3] - pt[1])
+            if border < clearance:
+                raise SceneError(f"{key}: {pt.tolist()} is closer than clearance={clearance} to the bounds")
             for j, shape in enumerate(shapes):
                 if shape.distance(Point(pt)) < clearance:
                     raise SceneError(

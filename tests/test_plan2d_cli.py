@@ -1,0 +1,119 @@
+"""``antmarch plan2d``: the JSON contract, scenes from files, plots and errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from antmarch.agents.cli import main
+from antmarch.planners import METHODS_2D, path_length
+
+DATA = Path(__file__).parent / "data"
+BOOK_PATH = [[20, 180], [60, 180], [90, 160], [110, 150], [110, 90], [120, 70], [140, 90], [160, 90]]
+
+
+def _run_json(capsys, *args):
+    code = main(["plan2d", *args, "--json"])
+    out = capsys.readouterr().out
+    assert code == 0
+    return json.loads(out)
+
+
+@pytest.fixture(scope="module")
+def station_json():
+    # one real process: stdout must hold the JSON object and nothing else
+    proc = subprocess.run(
+        [sys.executable, "-m", "antmarch.agents.cli", "plan2d", "--scene", "station", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(proc.stdout)
+
+
+def test_station_contract_for_all_methods(station_json):
+    assert station_json["scene"] == "station"
+    results = station_json["results"]
+    assert list(results) == list(METHODS_2D)
+    for method, r in results.items():
+        for key in ("length", "path", "elapsed_s"):
+            assert key in r, (method, key)
+        assert r["length"] == pytest.approx(path_length(np.array(r["path"])), rel=1e-9)
+    for method in ("aco_basic", "aco_improved"):
+        assert isinstance(results[method]["best_iteration"], int)
+        assert len(results[method]["history"]) >= results[method]["best_iteration"]
+        assert "gap_to_optimal" in results[method] and "gap_to_point_set" in results[method]
+    assert results["dijkstra"]["path"] == BOOK_PATH
+    assert results["aco_improved"]["length"] <= results["aco_basic"]["length"]
+
+
+def test_same_seed_same_json_in_another_process(station_json, capsys):
+    here = _run_json(capsys, "--scene", "station")
+    for method in METHODS_2D:
+        assert here["results"][method]["path"] == station_json["results"][method]["path"]
+        assert here["results"][method].get("history") == station_json["results"][method].get("history")
+
+
+def test_method_narrows(capsys):
+    out = _run_json(capsys, "--scene", "station", "--method", "optimal", "--method", "dijkstra")
+    assert list(out["results"]) == ["dijkstra", "optimal"]
+
+
+def test_scene_file_without_links(capsys):
+    out = _run_json(capsys, "--scene", str(DATA / "corridor_scene.json"), "--seed", "3")
+    assert out["scene"] == "corridor"
+    r = out["results"]
+    assert r["aco_improved"]["length"] <= 1.01 * r["optimal"]["length"]
+    assert r["dijkstra"]["length"] > r["optimal"]["length"]
+
+
+def test_text_output_is_a_table(capsys):
+    assert main(["plan2d", "--scene", "station", "--method", "dijkstra", "--method", "optimal"]) == 0
+    out = capsys.readouterr().out
+    assert "method" in out and "dijkstra" in out and "optimal" in out
+    assert "229.061" in out and "180.777" in out
+
+
+def test_bad_scene_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"bounds": [0, 0, 10, 10], "obstacles": [], "start": [1, 1], "goal": [20, 5]}))
+    assert main(["plan2d", "--scene", str(bad), "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert "goal" in captured.err
+    assert main(["plan2d", "--scene", "nowhere"]) == 2
+    assert "unknown built-in scene" in capsys.readouterr().err
+
+
+def test_plot_writes_an_image(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "plan.png"
+    data = _run_json(capsys, "--scene", "station", "--plot", str(out))
+    assert data["plot"] == str(out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.png"]  # no temporary file left behind
+
+
+def test_plot_without_matplotlib_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    code = main(["plan2d", "--scene", "station", "--method", "optimal", "--plot", str(tmp_path / "x.png")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "matplotlib" in err and "antmarch[plot]" in err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_cli_path_does_not_import_heavy_modules():
+    code = (
+        "import sys\n"
+        "from antmarch.agents.cli import main\n"
+        "main(['plan2d', '--scene', 'station', '--json'])\n"
+        "bad = [m for m in ('pettingzoo', 'gymnasium', 'pygame', 'matplotlib') if m in sys.modules]\n"
+        "print('HEAVY', bad, file=sys.stderr)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "HEAVY []" in proc.stderr
