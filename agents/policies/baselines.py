@@ -1,0 +1,94 @@
+"""Baselines the leader idea is measured against.
+
+- :class:`RandomPolicy`: uniform random actions from the policy's own seeded generator.
+- :class:`GreedyPolicy`: straight at the nearest open exit (evacuation) or the goal (march),
+  at the desired speed; walls and cliffs stop it where they stop it.
+- :class:`DistanceFieldPolicy`: down the env's geodesic distance field to the nearest safe exit
+  (a strong heuristic: the field knows the walls and the fire).
+- :class:`IndependentPlanners`: every agent plans its own ant-colony route and steers along it,
+  with no leader; the paper's contrast, which pays the planning once per agent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from antmarch.agents.policies.base import Policy, to_actions
+from antmarch.agents.policies.leaders import RoutePlanner
+from antmarch.agents.policies.routes import exit_open
+from gymnasium import spaces
+from shapely.geometry import Polygon
+
+__all__ = ["DistanceFieldPolicy", "GreedyPolicy", "IndependentPlanners", "RandomPolicy"]
+
+
+class RandomPolicy(Policy):
+    """Uniform random actions, drawn from a generator seeded by ``reset(seed=...)``."""
+
+    name = "random"
+
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+        if not agents:
+            return []
+        space = self.world.action_space(agents[0])
+        n = len(agents)
+        if isinstance(space, spaces.Discrete):
+            return self.rng.integers(space.start, space.start + space.n, size=n).tolist()
+        low, high = (
+            np.broadcast_to(space.low, (n, *space.shape)),
+            np.broadcast_to(space.high, (n, *space.shape)),
+        )
+        return list(self.rng.uniform(low, high).astype(space.dtype))
+
+
+class GreedyPolicy(Policy):
+    """Straight at the nearest open exit's centroid (evacuation) or at the goal (march)."""
+
+    name = "greedy"
+
+    def _targets(self, pos: np.ndarray) -> np.ndarray:
+        w = self.world
+        if w.kind == "march":
+            return np.broadcast_to(w.goal, pos.shape)
+        fires = w.fire_polygons()
+        exits = [e.polygon for e in w.u.scene.exits if exit_open(e.polygon, fires, w.exit_margin)]
+        if not exits:
+            exits = [e.polygon for e in w.u.scene.exits]
+        centres = np.array([[Polygon(p).centroid.x, Polygon(p).centroid.y] for p in exits])
+        d = np.hypot(pos[:, None, 0] - centres[None, :, 0], pos[:, None, 1] - centres[None, :, 1])
+        return centres[np.argmin(d, axis=1)]
+
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+        w = self.world
+        if not agents:
+            return []
+        rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
+        pos = w.positions[rows]
+        d = self._targets(pos) - pos
+        n = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
+        return to_actions(d / n[:, None] * (w.desired_speed / w.max_speed), w.action_space(agents[0]))
+
+
+class DistanceFieldPolicy(Policy):
+    """Steepest descent of the env's geodesic distance field, at the desired speed."""
+
+    name = "distance_field"
+
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+        w = self.world
+        if not agents:
+            return []
+        hook = getattr(w.u, "distance_field_direction", None)
+        if hook is None:
+            raise ValueError(f"env: {type(w.u).__name__} has no distance_field_direction(positions)")
+        rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
+        direction, _ = hook(w.positions[rows])
+        direction = np.asarray(direction, dtype=np.float64).reshape(len(rows), 2)
+        return to_actions(direction * (w.desired_speed / w.max_speed), w.action_space(agents[0]))
+
+
+class IndependentPlanners(RoutePlanner):
+    """Every driven agent plans its own route (``method``, default the improved ACO); no leader."""
+
+    name = "independent"

@@ -1,0 +1,100 @@
+"""The paper's followers: each walks the breadcrumb trail of the agent ahead of it in its column.
+
+"The marching soldiers march following the leader ... the army walking with a random distance"
+(Yan 2017, Fig. 14). A follower never plans: it keeps the spacing the env drew for it at reset
+behind the agent ahead, measured along that agent's trail, so a column bends around corners
+the way its leader did instead of cutting them.
+
+When the agent ahead dies the follower takes the next live agent further up the column; when it
+leaves through an exit (or arrives) the follower walks its trail to the end, into the same exit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from antmarch.agents.policies.base import Policy, to_actions
+from antmarch.agents.policies.steering import follow_trails, record_trails
+
+__all__ = ["ScriptedFollower"]
+
+
+class ScriptedFollower(Policy):
+    """Follows the trail of the agent ahead at that follower's spacing (drawn by the env).
+
+    crumb: metres between two breadcrumbs of a trail.
+    capacity: breadcrumbs kept per agent (``crumb * capacity`` m of trail).
+    lookahead: metres along the trail the follower aims ahead of its projection.
+    gain: 1/s, speed per metre of gap error, on top of the ahead agent's speed.
+    """
+
+    name = "follower"
+
+    def __init__(self, crumb: float = 0.25, capacity: int = 1024, lookahead: float = 1.0, gain: float = 1.5):
+        super().__init__()
+        for field, value in (("crumb", crumb), ("lookahead", lookahead), ("gain", gain)):
+            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+                raise ValueError(f"{field}: must be a positive number, got {value!r}")
+        if not isinstance(capacity, int) or capacity < 2:
+            raise ValueError(f"capacity: must be an integer >= 2, got {capacity!r}")
+        self.crumb = float(crumb)
+        self.capacity = capacity
+        self.lookahead = float(lookahead)
+        self.gain = float(gain)
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        super().reset(env, seed)
+        w = self.world
+        n = len(w.names)
+        self.xy = np.zeros((n, self.capacity, 2))
+        self.s = np.zeros((n, self.capacity))
+        self.count = np.zeros(n, dtype=np.int64)
+        self.proj = np.zeros(n, dtype=np.int64)
+        pos = w.positions
+        # Each trail starts at the agent right behind, so a follower first walks to its ahead agent.
+        behind = np.full(n, -1, dtype=np.int64)
+        has_ahead = w.column_ahead >= 0
+        behind[w.column_ahead[has_ahead]] = np.nonzero(has_ahead)[0]
+        first = np.where(behind >= 0, behind, np.arange(n))
+        record_trails(self.xy, self.s, self.count, pos[first], np.ones(n, dtype=bool), self.crumb)
+        record_trails(self.xy, self.s, self.count, pos, np.ones(n, dtype=bool), 1e-12)
+
+    def _record(self) -> None:
+        # Idempotent within a step: a crumb is laid only once an agent moved ``crumb`` m.
+        w = self.world
+        record_trails(self.xy, self.s, self.count, w.positions, w.active, self.crumb)
+
+    def _ahead_of(self, rows: np.ndarray) -> np.ndarray:
+        """The agent each follower follows: the one ahead, or the next live one up the column."""
+        w = self.world
+        ahead = w.column_ahead[rows].copy()
+        dead = w.dead
+        for n in np.nonzero(ahead >= 0)[0]:
+            a = ahead[n]
+            while a >= 0 and dead[a] and w.column_ahead[a] >= 0:
+                a = w.column_ahead[a]
+            ahead[n] = a
+        if np.any(ahead < 0):
+            bad = w.names[int(rows[np.argmax(ahead < 0)])]
+            raise ValueError(f"agents: {bad!r} is a leader; ScriptedFollower drives followers only")
+        return ahead
+
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+        w = self.world
+        if not agents:
+            return []
+        self._record()
+        rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
+        ahead = self._ahead_of(rows)
+        # an agent that left through an exit is followed to the end of its trail, not held at spacing
+        spacing = np.where(w.finished_ok[ahead], 0.0, w.spacing[rows])
+        proj = self.proj[rows]
+        out = np.empty((len(rows), 2))
+        follow_trails(
+            self.xy, self.s, self.count, w.positions, w.velocities, rows, ahead, spacing, proj,
+            self.lookahead, self.gain, w.max_speed, out,
+        )  # fmt: skip
+        self.proj[rows] = proj
+        return to_actions(out / w.max_speed, w.action_space(agents[0]))

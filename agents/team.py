@@ -1,0 +1,189 @@
+"""Teams of policies, and the wrapper that drives some agents inside the env.
+
+``Team({"leader_*": ACOLeader(), "follower_*": ScriptedFollower()})`` maps agent-name patterns
+(``fnmatch``, first match wins) to policies. Each step it hands every policy the live agents it
+drives, with their stacked observations, in one call, so a policy can vectorise over them.
+
+``ScriptedAgents(env, {pattern: policy})`` is a PettingZoo ParallelEnv: the agents matching a
+pattern are driven by their policy inside ``step``, the others are exposed to the caller (an RL
+trainer). So one can train only the leaders, or only the followers, with the rest scripted.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from pettingzoo.utils.env import ParallelEnv
+
+__all__ = ["ScriptedAgents", "Team"]
+
+
+class Team:
+    """Agent-name patterns -> policies; turns observations into one action dict."""
+
+    def __init__(self, policies: Mapping[str, Any]) -> None:
+        if not isinstance(policies, Mapping) or not policies:
+            raise ValueError(f"policies: expected a non-empty dict pattern -> policy, got {policies!r}")
+        for pattern, policy in policies.items():
+            if not isinstance(pattern, str):
+                raise ValueError(f"policies: pattern {pattern!r} must be a string")
+            for method in ("reset", "act_batch"):
+                if not callable(getattr(policy, method, None)):
+                    raise ValueError(f"policies[{pattern!r}]: {type(policy).__name__} has no {method}()")
+        self.patterns = list(policies)
+        self.policies = list(policies.values())
+        self._cache: dict[tuple[str, ...], list[list[str]]] = {}
+        self.env: Any = None
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{p!r}: {type(q).__name__}" for p, q in zip(self.patterns, self.policies))
+        return f"Team({{{inner}}})"
+
+    def match(self, agent: str) -> int | None:
+        """Index of the first pattern that matches ``agent``, or None."""
+        for k, pattern in enumerate(self.patterns):
+            if fnmatch.fnmatchcase(agent, pattern):
+                return k
+        return None
+
+    def covers(self, agent: str) -> bool:
+        return self.match(agent) is not None
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        """Start an episode: each distinct policy is reset with its own seed drawn from ``seed``."""
+        unique = list({id(p): p for p in self.policies}.values())
+        seeds = (
+            np.random.SeedSequence(seed).generate_state(len(unique))
+            if seed is not None
+            else [None] * len(unique)
+        )
+        for policy, s in zip(unique, seeds):
+            policy.reset(env, seed=None if s is None else int(s))
+        self._cache.clear()
+        self.env = env
+
+    def _split(self, agents: list[str]) -> list[list[str]]:
+        key = tuple(agents)
+        groups = self._cache.get(key)
+        if groups is None:
+            groups = [[] for _ in self.policies]
+            for agent in agents:
+                k = self.match(agent)
+                if k is None:
+                    raise ValueError(
+                        f"agents: no policy pattern matches agent {agent!r} (patterns {self.patterns})"
+                    )
+                groups[k].append(agent)
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = groups
+        return groups
+
+    def actions(self, observations: Mapping[str, Any], agents: list[str] | None = None) -> dict[str, Any]:
+        """The action of every agent in ``agents``; default the live ``env.agents`` of the env
+        the team was reset on (a step's observations also hold the agents that just finished)."""
+        if agents is None:
+            agents = list(self.env.agents) if self.env is not None else list(observations)
+        agents = list(agents)
+        out: dict[str, Any] = {}
+        for policy, names in zip(self.policies, self._split(agents)):
+            if not names:
+                continue
+            obs = np.stack([np.asarray(observations[a]) for a in names])
+            acts = policy.act_batch(names, obs)
+            out.update(zip(names, acts))
+        return {a: out[a] for a in agents}
+
+    @property
+    def planning_cpu_s(self) -> float:
+        """CPU seconds the team's policies spent planning this episode."""
+        unique = {id(p): p for p in self.policies}.values()
+        return float(sum(getattr(getattr(p, "clock", None), "cpu_s", 0.0) for p in unique))
+
+    @property
+    def planning_calls(self) -> int:
+        unique = {id(p): p for p in self.policies}.values()
+        return int(sum(getattr(getattr(p, "clock", None), "calls", 0) for p in unique))
+
+
+class ScriptedAgents(ParallelEnv):
+    """A ParallelEnv whose matching agents are driven inside by policies; the rest are exposed.
+
+    env: a PettingZoo ParallelEnv (an antmarch env).
+    policies: ``{pattern: policy}`` for the scripted agents (see :class:`Team`).
+    seed: the policies' seed when ``reset`` gets none; a reset with ``seed`` reseeds them too.
+    """
+
+    def __init__(self, env: ParallelEnv, policies: Mapping[str, Any] | Team, seed: int | None = 0) -> None:
+        self.env = env
+        self.team = policies if isinstance(policies, Team) else Team(policies)
+        self.possible_agents = [a for a in env.possible_agents if not self.team.covers(a)]
+        self.scripted_agents = [a for a in env.possible_agents if self.team.covers(a)]
+        if not self.possible_agents:
+            raise ValueError(
+                f"policies: the patterns {self.team.patterns} cover every agent; none is left to expose"
+            )
+        self.metadata = dict(getattr(env, "metadata", {}))
+        self.metadata["name"] = f"scripted_{self.metadata.get('name', 'env')}"
+        self.render_mode = getattr(env, "render_mode", None)
+        self.agents: list[str] = []
+        self._seed = seed
+        self._episode = 0
+        self._scripted_obs: dict[str, Any] = {}
+
+    @property
+    def unwrapped(self):
+        return self.env.unwrapped
+
+    def observation_space(self, agent: str):
+        return self.env.observation_space(agent)
+
+    def action_space(self, agent: str):
+        return self.env.action_space(agent)
+
+    def _split(self, d: Mapping[str, Any]) -> tuple[dict, dict]:
+        exposed, scripted = {}, {}
+        for k, v in d.items():
+            (scripted if self.team.covers(k) else exposed)[k] = v
+        return exposed, scripted
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            policy_seed = seed
+        else:
+            policy_seed = None if self._seed is None else self._seed + self._episode
+        self._episode += 1
+        self.team.reset(self.env, seed=policy_seed)
+        exposed, self._scripted_obs = self._split(obs)
+        self.agents = [a for a in self.env.agents if not self.team.covers(a)]
+        return exposed, {a: infos[a] for a in exposed}
+
+    def step(self, actions: Mapping[str, Any]):
+        live = set(self.agents)
+        for agent in actions:
+            if agent not in live:
+                raise ValueError(
+                    f"actions: unknown agent {agent!r} (not an exposed live agent of {self.metadata['name']})"
+                )
+        scripted_live = [a for a in self.env.agents if self.team.covers(a)]
+        all_actions = dict(actions)
+        if scripted_live:
+            all_actions.update(self.team.actions(self._scripted_obs, scripted_live))
+        obs, rewards, terms, truncs, infos = self.env.step(all_actions)
+        exposed_obs, self._scripted_obs = self._split(obs)
+        self.agents = [a for a in self.env.agents if not self.team.covers(a)]
+        pick = lambda d: {a: d[a] for a in d if not self.team.covers(a)}  # noqa: E731
+        return exposed_obs, pick(rewards), pick(terms), pick(truncs), pick(infos)
+
+    def render(self):
+        return self.env.render()
+
+    def close(self):
+        return self.env.close()
+
+    def state(self):
+        return self.env.state()
