@@ -7,7 +7,11 @@ continuous and a discrete action space.
 
 from __future__ import annotations
 
+import os
 import pickle
+import re
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -209,3 +213,53 @@ def test_bad_input_is_named(tmp_path):
         policy.act("agent_0", np.zeros(3, np.float32))
     with pytest.raises(ValueError, match="agent_1"):
         policy.act_batch(["agent_0", "agent_1"], np.array([[0, 0, 0, 0], [0, np.nan, 0, 0]], np.float32))
+
+
+def test_train_only_the_leader_with_scripted_followers(tmp_path):
+    """A subset of agents trains through ScriptedAgents; the saved policy then plays in a Team."""
+    from antmarch.agents.policies import ScriptedFollower
+    from antmarch.agents.team import ScriptedAgents, Team
+    from antmarch.envs import evacuation_v0
+
+    def leaders_only():
+        env = evacuation_v0.parallel_env(n_followers=3, max_cycles=50)
+        return ScriptedAgents(env, {"follower_*": ScriptedFollower()})
+
+    path = rl.train_ppo(leaders_only, total_timesteps=256, seed=2, save_path=tmp_path / "leader.zip")
+    assert rl.read_metadata(path)["agents"] == ["leader_0"]
+
+    env = evacuation_v0.parallel_env(n_followers=3, max_cycles=50)
+    team = Team({"leader_*": rl.PPOPolicy(path), "follower_*": ScriptedFollower()})
+    observations, _ = env.reset(seed=4)
+    team.reset(env, seed=4)
+    steps = 0
+    while env.agents:
+        actions = team.actions(observations)
+        assert env.action_space("leader_0").contains(actions["leader_0"])
+        observations, *_ = env.step(actions)
+        steps += 1
+    assert steps == 50
+
+
+def test_example_trains_and_plays(tmp_path):
+    args = [
+        "--timesteps",
+        "512",
+        "--followers",
+        "2",
+        "--max-cycles",
+        "60",
+        "--out",
+        str(tmp_path / "ppo.zip"),
+    ]
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "train_ppo.py"), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "ppo.zip").is_file()
+    assert re.search(r"trained \d+ agent-steps", out.stdout), out.stdout
+    assert re.search(r"agents=3 steps=60 evacuated=\d+ dead=\d+", out.stdout), out.stdout
