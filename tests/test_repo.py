@@ -53,3 +53,33 @@ def test_every_package_folder_is_installed():
             assert name in listed, (
                 f"{name} ({init.parent}) is missing from pyproject [tool.setuptools] packages"
             )
+
+
+def _imports(path: Path) -> set[str]:
+    import ast
+
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def test_imports_run_one_way():
+    """agents -> envs -> planners: planners import neither envs nor agents, envs do not import agents."""
+    forbidden = {"planners": ("antmarch.envs", "antmarch.agents"), "envs": ("antmarch.agents",)}
+    for folder, prefixes in forbidden.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            bad = sorted(n for n in _imports(path) if n.startswith(prefixes))
+            assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
+
+
+def test_pygame_only_in_rendering_modules():
+    for folder in ("planners", "envs", "agents"):
+        for path in (ROOT / folder).rglob("*.py"):
+            if "pygame" in _imports(path):
+                assert "render" in path.stem or "viewer" in path.stem or "perspective" in path.stem, (
+                    f"{path.relative_to(ROOT)} imports pygame outside a rendering module"
+                )
