@@ -13,8 +13,10 @@ Executors:
 - ``"serial"``: every task in this process, one after the other (debugging, profiling).
 - ``"ray"`` (extra ``ray``): one ``ray.remote`` task per item. ``address=None`` starts a local
   Ray with ``num_cpus=max_workers`` (or joins the Ray already initialised in this process);
-  ``address="auto"`` or ``"ray://host:port"`` joins a cluster. Whatever Ray session
-  ``run_tasks`` started or joined, it shuts down before returning.
+  ``address="auto"`` or ``"host:port"`` joins a cluster from one of its nodes (a remote
+  ``"ray://host:port"`` client needs ``ray[client]`` too). Whatever Ray session ``run_tasks``
+  started or joined, it shuts down before returning (a joined cluster keeps running). The
+  workers import the task functions by module name, so antmarch must be installed on every node.
 
 Results come back in task order. A tqdm progress bar goes to stderr when tqdm is installed.
 """
