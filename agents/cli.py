@@ -20,6 +20,8 @@ import numpy as np
 COMMANDS = {
     "plan2d": "plan2d",
     "plan3d": "plan3d",
+    "rollout": "rollout",
+    "compare": "compare",
 }
 
 

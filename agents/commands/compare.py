@@ -1,0 +1,141 @@
+"""``antmarch compare``: every team on the same seeds, a table of mean +/- 95% CI per metric."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from antmarch.agents.compare import ENVS, TEAMS, compare
+from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
+
+# (metric, column title) in table order; a metric a table lacks is left out.
+COLUMNS = (
+    ("evacuated_pct", "evacuated %"),
+    ("arrived_pct", "arrived %"),
+    ("casualties", "casualties"),
+    ("mean_time_s", "mean time s"),
+    ("max_time_s", "max time s"),
+    ("walked_vs_optimal", "path / optimal"),
+    ("follower_walked_vs_optimal", "followers' path / optimal"),
+    ("leader_plan_gap_pct", "leader plan gap %"),
+    ("collisions", "collisions"),
+    ("exposure", "exposure"),
+    ("spacing_error_m", "spacing error m"),
+    ("spacing_in_range_pct", "spacing in range %"),
+    ("cliff_agent_steps", "cliff agent-steps"),
+    ("replans", "replans"),
+    ("planning_cpu_s", "planning CPU s"),
+)
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "compare",
+        help="run teams of policies on the same seeds and tabulate their metrics",
+        description="Run every team on the same seeds; print mean +/- 95%% CI of each metric.",
+    )
+    p.add_argument("--env", choices=ENVS, default="evacuation")
+    p.add_argument(
+        "--policies",
+        default="aco,independent,greedy,distance_field,random",
+        help=f"comma-separated teams: {', '.join(TEAMS)}, ppo:PATH",
+    )
+    p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    p.add_argument("--seed-offset", type=int, default=0, help="first seed")
+    p.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
+    p.add_argument("--csv", type=Path, default=None, help="write the summary table as CSV here")
+    p.add_argument("--plot", type=Path, default=None, help="write bars and the evacuated-over-time curve (PNG)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_env_options(p)
+    return p
+
+
+def run(args) -> dict:
+    if args.seeds < 1:
+        raise ValueError(f"--seeds: must be >= 1, got {args.seeds}")
+    teams = [t.strip() for t in args.policies.split(",") if t.strip()]
+    result = compare(
+        args.env,
+        teams,
+        range(args.seed_offset, args.seed_offset + args.seeds),
+        env_kwargs_from_args(args),
+        executor=args.executor,
+        max_workers=args.workers,
+        address=args.address,
+        progress=not args.no_progress,
+    )
+    if args.csv is not None:
+        write_csv(result, args.csv)
+        result["csv"] = str(args.csv)
+    if args.plot is not None:
+        from antmarch.agents.plot_compare import plot_compare
+
+        plot_compare(result, args.plot)
+        result["plot"] = str(args.plot)
+    return result
+
+
+def _columns(result: dict) -> list[tuple[str, str]]:
+    present = set()
+    for team in result["teams"].values():
+        present |= {k for k, v in team["summary"].items() if v["n"]}
+    return [(k, title) for k, title in COLUMNS if k in present]
+
+
+def _cell(stat: dict) -> str:
+    if not stat or stat["mean"] is None:
+        return "n/a"
+    m, ci = stat["mean"], stat["ci95"]
+    digits = 3 if abs(m) < 10 else 1
+    return f"{m:.{digits}f}" if ci is None else f"{m:.{digits}f} ± {ci:.{digits}f}"
+
+
+def markdown_table(result: dict) -> str:
+    """The summary as a markdown table, one row per team."""
+    cols = _columns(result)
+    lines = ["| team | " + " | ".join(t for _, t in cols) + " |", "|---" * (len(cols) + 1) + "|"]
+    for name, team in result["teams"].items():
+        lines.append(f"| {name} | " + " | ".join(_cell(team["summary"].get(k, {})) for k, _ in cols) + " |")
+    return "\n".join(lines)
+
+
+def write_csv(result: dict, path: Path) -> None:
+    """One row per team, mean and ci95 columns per metric; written atomically."""
+    cols = _columns(result)
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(["team", "n_seeds"] + [f"{k}_{s}" for k, _ in cols for s in ("mean", "ci95")])
+    for name, team in result["teams"].items():
+        row: list[Any] = [name, len(result["seeds"])]
+        for k, _ in cols:
+            stat = team["summary"].get(k, {"mean": None, "ci95": None})
+            row += ["" if stat["mean"] is None else stat["mean"], "" if stat["ci95"] is None else stat["ci95"]]
+        writer.writerow(row)
+    atomic_write(path, buf.getvalue().encode())
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temp file in the same folder and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def print_text(result: dict, args) -> None:
+    print(f"{result['env']}: {len(result['seeds'])} seeds, env kwargs {result['env_kwargs']}")
+    print(markdown_table(result))

@@ -1,0 +1,89 @@
+"""``antmarch rollout``: one episode with a chosen team; prints its metrics, writes a GIF or MP4."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from antmarch.agents.commands.compare import COLUMNS
+from antmarch.agents.compare import ENVS, TEAMS, run_episode
+from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "rollout",
+        help="run one episode with a team and write it as a GIF or MP4",
+        description="Run one episode with a team of policies; print its metrics and write an animation.",
+    )
+    p.add_argument("--env", choices=ENVS, default="evacuation")
+    p.add_argument("--team", default="aco", help=f"{', '.join(TEAMS)} or ppo:PATH (default aco)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--gif", type=Path, default=None, help="output animation (.gif, or .mp4 with imageio-ffmpeg)")
+    p.add_argument("--frame-every", type=int, default=10, help="keep every Nth step as a frame (default 10)")
+    p.add_argument("--fps", type=float, default=15.0)
+    p.add_argument("--size", type=int, default=480, help="frame size in px (longer side)")
+    add_env_options(p)
+    return p
+
+
+def write_animation(frames: list, path: Path, fps: float) -> None:
+    """Write ``frames`` (H x W x 3 uint8) with imageio, atomically (temp file, then rename)."""
+    try:
+        import imageio.v2 as imageio
+    except ImportError as exc:
+        raise ImportError("writing a GIF needs imageio: pip install 'antmarch[gif]'") from exc
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"--gif: expected a .gif or .mp4 path, got {str(path)!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, frames, format="GIF", duration=1000.0 / fps, loop=0)
+        else:
+            imageio.mimsave(tmp, frames, fps=fps)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run(args) -> dict:
+    if args.frame_every < 1:
+        raise ValueError(f"--frame-every: must be >= 1, got {args.frame_every}")
+    kwargs = env_kwargs_from_args(args)
+    if args.gif is not None:
+        kwargs["render_size"] = args.size
+    result = run_episode(
+        args.env,
+        kwargs,
+        args.team,
+        args.seed,
+        frames_every=args.frame_every if args.gif is not None else 0,
+        render_mode="rgb_array" if args.gif is not None else None,
+    )
+    frames = result.pop("frames", None)
+    if args.gif is not None:
+        write_animation(frames, args.gif, args.fps)
+        result["gif"] = str(args.gif)
+        result["frames"] = len(frames)
+    result["env"] = args.env
+    return result
+
+
+def print_text(result: dict, args) -> None:
+    print(f"{result['env']}, team {result['team']}, seed {result['seed']}: {result['agents']} agents, {result['steps']} steps")
+    for key, title in COLUMNS:
+        if key in result:
+            print(f"  {title}: {result[key]:.3f}" if isinstance(result[key], float) else f"  {title}: {result[key]}")
+    for plan in result.get("plans", []):
+        extra = f" to exit {plan['exit']}" if "exit" in plan else ""
+        print(f"  plan of {plan['agent']} at t={plan['time_s']:.1f} s ({plan['reason']}): length {plan['length']:.2f}{extra}")
+    if "gif" in result:
+        print(f"wrote {result['gif']} ({result['frames']} frames)")

@@ -1,0 +1,231 @@
+"""The comparison users run: every team on the same seeds, metrics as mean +/- 95% CI.
+
+A *team name* says who drives whom:
+
+| name          | leaders                         | followers          |
+|---------------|---------------------------------|--------------------|
+| `aco`         | ACOLeader (improved ACO)        | ScriptedFollower   |
+| `aco_basic`   | ACOLeader(method="aco_basic")   | ScriptedFollower   |
+| `dijkstra`    | ACOLeader(method="dijkstra")    | ScriptedFollower   |
+| `optimal`     | ACOLeader(method="optimal")     | ScriptedFollower   |
+| `independent` | IndependentPlanners: every agent plans its own improved-ACO route |
+| `greedy`      | GreedyPolicy for every agent                                      |
+| `distance_field` | DistanceFieldPolicy for every agent (evacuation)               |
+| `random`      | RandomPolicy for every agent                                      |
+| `ppo:PATH`    | PPOPolicy(PATH) for every agent (extra `rl`)                      |
+
+One task runs one team on one seed (:func:`run_episode`); tasks go through
+:func:`antmarch.agents.executors.run_tasks`, so the local pool and Ray return the same numbers.
+Each worker warms the planners' numba kernels once before its first episode, so planning CPU
+time (``time.process_time`` around every planning call) holds no JIT compilation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from antmarch.agents.executors import Task, run_tasks
+from antmarch.agents.metrics import EpisodeRecorder, summarise
+from antmarch.agents.policies import (
+    ACOLeader,
+    DistanceFieldPolicy,
+    GreedyPolicy,
+    IndependentPlanners,
+    RandomPolicy,
+    ScriptedFollower,
+)
+from antmarch.agents.team import Team
+
+__all__ = ["ENVS", "TEAMS", "compare", "make_env", "make_team", "run_episode"]
+
+ENVS = ("evacuation", "mountain-march")
+TEAMS = ("aco", "aco_basic", "dijkstra", "optimal", "independent", "greedy", "distance_field", "random")
+_LEADER_METHOD = {"aco": "aco_improved", "aco_basic": "aco_basic", "dijkstra": "dijkstra", "optimal": "optimal"}
+_WARM: set[str] = set()
+
+
+def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None):
+    """The ParallelEnv ``env_name`` (``evacuation`` or ``mountain-march``) with ``env_kwargs``."""
+    kwargs = dict(env_kwargs or {})
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    if env_name == "evacuation":
+        from antmarch.envs import evacuation_v0
+
+        return evacuation_v0.parallel_env(**kwargs)
+    if env_name == "mountain-march":
+        from antmarch.envs import mountain_march_v0
+
+        return mountain_march_v0.parallel_env(**kwargs)
+    raise ValueError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+
+
+def check_team_name(name: str) -> str:
+    """``name`` if it is a team name (see the module docstring), else ValueError."""
+    if name in TEAMS or (name.startswith("ppo:") and len(name) > 4):
+        return name
+    raise ValueError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
+
+
+def make_team(name: str) -> Team:
+    """A fresh :class:`Team` for the team name ``name``."""
+    check_team_name(name)
+    if name in _LEADER_METHOD:
+        return Team({"leader_*": ACOLeader(_LEADER_METHOD[name]), "follower_*": ScriptedFollower()})
+    if name == "independent":
+        return Team({"*": IndependentPlanners()})
+    if name == "greedy":
+        return Team({"*": GreedyPolicy()})
+    if name == "distance_field":
+        return Team({"*": DistanceFieldPolicy()})
+    if name == "random":
+        return Team({"*": RandomPolicy()})
+    from antmarch.agents.rl import PPOPolicy
+
+    return Team({"*": PPOPolicy(name[4:])})
+
+
+def _warm_up(env_name: str, env: Any) -> None:
+    """Compile or load the planners' kernels once per process, off every planning clock."""
+    if env_name in _WARM:
+        return
+    from antmarch.agents.policies.routes import plan_evacuation, plan_march
+
+    u = env.unwrapped
+    rng = np.random.default_rng(0)
+    if env_name == "evacuation":
+        start = np.asarray(u.positions[0], dtype=np.float64)
+        for method in ("aco_improved", "aco_basic", "dijkstra"):
+            plan_evacuation(u.scene, [f.polygon for f in u.scene.fires], start, clearance=0.5, method=method, rng=rng)
+    else:
+        from antmarch.planners.aco3d import warm_up_kernels
+
+        warm_up_kernels()
+        del plan_march
+    _WARM.add(env_name)
+
+
+def _optimal_lengths(env_name: str, env: Any, sample: int) -> dict[str, float]:
+    """Each sampled agent's optimal route length from its start (same clearance as the leader)."""
+    u = env.unwrapped
+    names = list(u.possible_agents)
+    chosen = [n for n in names if n.startswith("leader_")]
+    followers = [n for n in names if not n.startswith("leader_")]
+    if len(followers) > sample:
+        followers = [followers[i] for i in np.linspace(0, len(followers) - 1, sample).round().astype(int)]
+    chosen += followers
+    out = {}
+    if env_name == "evacuation":
+        from antmarch.agents.policies.routes import plan_evacuation
+
+        clearance = u.config.dynamics.radius + ACOLeader().margin
+        fires = [np.asarray(r) for r in u.fire_rings]
+        for n in chosen:
+            try:
+                route = plan_evacuation(u.scene, fires, u.positions[u.agent_index(n)], clearance=clearance, method="optimal")
+            except ValueError:
+                continue
+            out[n] = route.length
+    else:
+        # the straight line on the ground is the lower bound a march can be measured against
+        goal = np.asarray(u.goal, dtype=np.float64)[:2]
+        for n in chosen:
+            out[n] = float(np.hypot(*(goal - np.asarray(u.positions[u.agent_index(n)])[:2])))
+    return out
+
+
+def run_episode(
+    env_name: str,
+    env_kwargs: dict[str, Any],
+    team_name: str,
+    seed: int,
+    *,
+    optimal_sample: int = 20,
+    frames_every: int = 0,
+    render_mode: str | None = None,
+) -> dict[str, Any]:
+    """One episode of ``team_name`` on ``env_name`` from ``reset(seed=seed)``; returns its metrics.
+
+    With ``frames_every > 0`` (and ``render_mode="rgb_array"``) every such step's frame is kept in
+    ``result["frames"]``.
+    """
+    env = make_env(env_name, env_kwargs, render_mode)
+    team = make_team(team_name)
+    try:
+        observations, _ = env.reset(seed=int(seed))
+        _warm_up(env_name, env)
+        optimal = _optimal_lengths(env_name, env, optimal_sample)
+        team.reset(env, seed=int(seed))
+        recorder = EpisodeRecorder(env)
+        frames = []
+        if frames_every:
+            frames.append(env.render())
+        while env.agents:
+            actions = team.actions(observations, env.agents)
+            observations, _, _, _, infos = env.step(actions)
+            recorder.observe(infos)
+            if frames_every and (recorder.steps % frames_every == 0 or not env.agents):
+                frames.append(env.render())
+        result = recorder.finish(team, optimal)
+        result.update({"team": team_name, "seed": int(seed), "agents": len(env.possible_agents)})
+        if frames_every:
+            result["frames"] = frames
+        plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]
+        result["plans"] = [{k: v for k, v in p.items()} for p in plans if p["agent"].startswith("leader_")][:20]
+        return result
+    finally:
+        env.close()
+
+
+def compare(
+    env_name: str,
+    teams: Sequence[str],
+    seeds: Sequence[int],
+    env_kwargs: dict[str, Any] | None = None,
+    *,
+    executor: str = "local",
+    max_workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run every team on every seed; ``{"teams": {name: {"summary", "episodes"}}, ...}``.
+
+    The summary holds each metric's mean and 95% CI half-width over the seeds, and ``curve``
+    the mean evacuated (arrived) share over time.
+    """
+    if env_name not in ENVS:
+        raise ValueError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    teams = [check_team_name(t) for t in teams]
+    if not teams:
+        raise ValueError("policies: give at least one team")
+    if len(set(teams)) != len(teams):
+        raise ValueError(f"policies: a team is listed twice in {teams}")
+    seeds = [int(s) for s in seeds]
+    kwargs = dict(env_kwargs or {})
+    tasks = [
+        Task(run_episode, (env_name, kwargs, team, seed), name=f"{team}/seed={seed}") for team in teams for seed in seeds
+    ]
+    results = run_tasks(tasks, executor=executor, max_workers=max_workers, address=address, progress=progress, desc="compare")
+    out: dict[str, Any] = {"env": env_name, "env_kwargs": kwargs, "seeds": seeds, "teams": {}}
+    for k, team in enumerate(teams):
+        episodes = results[k * len(seeds) : (k + 1) * len(seeds)]
+        out["teams"][team] = {"summary": summarise(episodes), "curve": _mean_curve(episodes), "episodes": episodes}
+    return out
+
+
+def _mean_curve(episodes: Sequence[dict]) -> list[list[float]]:
+    """The mean evacuated share (%) on a common time grid (an agent out stays out)."""
+    curves = [np.asarray(ep["curve"], dtype=np.float64) for ep in episodes if ep.get("curve")]
+    if not curves:
+        return []
+    t_end = max(c[-1, 0] for c in curves)
+    grid = np.linspace(0.0, t_end, 60)
+    ys = [np.interp(grid, c[:, 0], c[:, 1], left=0.0, right=c[-1, 1]) for c in curves]
+    return np.column_stack([grid, np.mean(ys, axis=0)]).tolist()
+
+
+def is_number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)

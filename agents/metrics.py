@@ -1,0 +1,166 @@
+"""Episode metrics of a team on an env, and their summary over seeds as mean +/- 95% CI.
+
+:class:`EpisodeRecorder` watches one episode step by step (it reads the env, never changes
+it) and :meth:`EpisodeRecorder.finish` returns a flat dict of numbers. :func:`summarise` turns
+a list of such dicts into ``{metric: {"mean", "ci95", "n"}}`` with Student's t interval.
+
+``exposure`` is the mean per agent of the env's ``fire_exposure`` (evacuation: seconds in or near
+fire) or ``threat_exposure`` (march). Follower spacing is measured between a follower and the agent ahead of it in its column (both
+still walking): the error is ``|distance - own spacing|``, and a step is *in range* when the
+distance lies within the env's spacing range ``[lo, hi]`` widened by ``spacing_tolerance``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["EpisodeRecorder", "mean_ci", "summarise"]
+
+# Student's t 97.5% quantiles for 1..30 degrees of freedom; beyond, the normal 1.96 is within 2%.
+_T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
+    2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
+    2.045, 2.042,
+)  # fmt: skip
+
+
+def mean_ci(values: Sequence[float]) -> dict[str, float | int | None]:
+    """``{"mean", "ci95", "n"}`` of the finite values (ci95 is the half-width; None for n < 2)."""
+    arr = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=np.float64)
+    n = int(arr.size)
+    if n == 0:
+        return {"mean": None, "ci95": None, "n": 0}
+    mean = float(arr.mean())
+    if n < 2:
+        return {"mean": mean, "ci95": None, "n": n}
+    t = _T975[n - 2] if n - 1 <= len(_T975) else 1.96
+    return {"mean": mean, "ci95": float(t * arr.std(ddof=1) / math.sqrt(n)), "n": n}
+
+
+def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, dict]:
+    """Mean +/- 95% CI of every numeric metric over ``episodes`` (lists are left out)."""
+    keys: list[str] = []
+    for ep in episodes:
+        keys += [k for k, v in ep.items() if isinstance(v, int | float) and not isinstance(v, bool) and k not in keys]
+    return {k: mean_ci([ep.get(k) for ep in episodes]) for k in keys}
+
+
+class EpisodeRecorder:
+    """Collects one episode's metrics from the env's state and infos.
+
+    curve_points: samples of the evacuated (arrived) share over time kept for the curve.
+    spacing_tolerance: metres the spacing range is widened by for the in-range count.
+    """
+
+    def __init__(self, env: Any, curve_points: int = 60, spacing_tolerance: float = 0.25) -> None:
+        self.env = env
+        self.u = env.unwrapped
+        self.kind = "evacuation" if getattr(self.u, "scene", None) is not None else "march"
+        layout = self.u.layout
+        self.names = list(self.u.possible_agents)
+        self.n = len(self.names)
+        self.ahead = np.asarray(layout.column_ahead, dtype=np.int64)
+        self.followers = np.nonzero(self.ahead >= 0)[0]
+        self.curve_points = int(curve_points)
+        self.tol = float(spacing_tolerance)
+        spawn = getattr(self.u.config, "spawn", None)
+        self.spacing_range = tuple(getattr(spawn, "follower_spacing", (0.0, math.inf)))
+        weights = getattr(self.u.config, "rewards", None)
+        self.collision_weight = float(getattr(weights, "collision", 0.0) or 0.0)
+        self.last_info: dict[str, dict] = {}
+        self.steps = 0
+        self.done_curve: list[tuple[float, int]] = []
+        self.spacing_err_sum = 0.0
+        self.spacing_in = 0
+        self.spacing_total = 0
+        self.contacts = 0.0
+        self.cliff_steps = 0
+        self.start_positions = np.array(self.u.positions, dtype=np.float64)[:, :2]
+        if self.kind == "march":
+            terrain = self.u.terrain
+            self._cliff = lambda p: terrain.cliff_at(p[:, 0], p[:, 1], float(self.u.cliff_slope_deg))
+
+    def observe(self, infos: dict[str, dict]) -> None:
+        """Call after every ``env.step`` with its infos."""
+        self.steps += 1
+        for agent, info in infos.items():
+            self.last_info[agent] = info
+            if self.collision_weight:
+                self.contacts += float(info["rewards"].get("collision", 0.0)) / self.collision_weight
+        pos = np.asarray(self.u.positions, dtype=np.float64)[:, :2]
+        live = np.zeros(self.n, dtype=bool)
+        live[[self.u.agent_index(a) for a in self.env.agents]] = True
+        f = self.followers[live[self.followers] & live[self.ahead[self.followers]]]
+        if f.size:
+            gap = np.hypot(*(pos[f] - pos[self.ahead[f]]).T)
+            spacing = np.asarray(self.u.follower_spacing, dtype=np.float64)[f]
+            self.spacing_err_sum += float(np.abs(gap - spacing).sum())
+            lo, hi = self.spacing_range
+            self.spacing_in += int(((gap >= lo - self.tol) & (gap <= hi + self.tol)).sum())
+            self.spacing_total += int(f.size)
+        if self.kind == "march" and live.any():
+            self.cliff_steps += int(np.count_nonzero(self._cliff(pos[live])))
+        counts = getattr(self.u, "counts", None)
+        if counts is not None:
+            ok = counts()[0]
+        else:
+            ok = sum(1 for info in self.last_info.values() if info.get(self._ok_key, False))
+        self.done_curve.append((float(self.u.time), ok))
+
+    @property
+    def _ok_key(self) -> str:
+        return "evacuated" if self.kind == "evacuation" else "arrived"
+
+    def finish(self, team: Any = None, optimal_lengths: dict[str, float] | None = None) -> dict[str, Any]:
+        """The episode's metrics; ``optimal_lengths`` maps agents to their optimal route length."""
+        infos = self.last_info
+        ok = np.array([bool(infos.get(a, {}).get(self._ok_key, False)) for a in self.names])
+        dead = np.array([bool(infos.get(a, {}).get("dead", False)) for a in self.names])
+        times = np.array([float(infos.get(a, {}).get("time", math.nan)) for a in self.names])
+        walked = np.array([float(infos.get(a, {}).get("path_length", math.nan)) for a in self.names])
+        expo_key = "fire_exposure" if self.kind == "evacuation" else "threat_exposure"
+        expo = np.array([float(infos.get(a, {}).get(expo_key, math.nan)) for a in self.names])
+        share = "evacuated_pct" if self.kind == "evacuation" else "arrived_pct"
+        out: dict[str, Any] = {
+            share: 100.0 * ok.mean(),
+            "casualties": int(dead.sum()),
+            "mean_time_s": float(times[ok].mean()) if ok.any() else math.nan,
+            "max_time_s": float(times[ok].max()) if ok.any() else math.nan,
+            "collisions": self.contacts,
+            "exposure": float(np.nanmean(expo)),
+            "spacing_error_m": self.spacing_err_sum / self.spacing_total if self.spacing_total else math.nan,
+            "spacing_in_range_pct": 100.0 * self.spacing_in / self.spacing_total if self.spacing_total else math.nan,
+            "steps": self.steps,
+        }
+        if self.kind == "march":
+            out["cliff_agent_steps"] = self.cliff_steps
+        if optimal_lengths:
+            ratios = {a: walked[self.names.index(a)] / L for a, L in optimal_lengths.items() if ok[self.names.index(a)]}
+            lead = [r for a, r in ratios.items() if a.startswith("leader_")]
+            foll = [r for a, r in ratios.items() if not a.startswith("leader_")]
+            out["walked_vs_optimal"] = float(np.mean(list(ratios.values()))) if ratios else math.nan
+            out["leader_walked_vs_optimal"] = float(np.mean(lead)) if lead else math.nan
+            out["follower_walked_vs_optimal"] = float(np.mean(foll)) if foll else math.nan
+        if team is not None:
+            out["planning_cpu_s"] = team.planning_cpu_s
+            out["planning_calls"] = team.planning_calls
+            plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]
+            first = [p for p in plans if p["reason"] == "start" and p.get("optimal")]
+            if first:
+                gaps = [100.0 * (p["length"] / p["optimal"] - 1.0) for p in first if p["agent"].startswith("leader_")]
+                if gaps:
+                    out["leader_plan_gap_pct"] = float(np.mean(gaps))
+            out["replans"] = sum(1 for p in plans if p["reason"] != "start")
+        out["curve"] = self.curve()
+        return out
+
+    def curve(self) -> list[list[float]]:
+        """``[[t, share %], ...]`` at ``curve_points`` evenly spaced steps (last step included)."""
+        if not self.done_curve:
+            return []
+        idx = np.unique(np.linspace(0, len(self.done_curve) - 1, self.curve_points).round().astype(int))
+        return [[self.done_curve[i][0], 100.0 * self.done_curve[i][1] / self.n] for i in idx]

@@ -1,0 +1,71 @@
+"""Named scenarios and the env options ``compare`` and ``rollout`` share.
+
+``station-spreading`` is the station with a second fire, in the corridor between A and C that
+the shortest route S -> N takes (it passes between A's vertex (100, 140) and C's (120, 160)).
+It starts small (radius 2 m at (110, 150)) so that the first plan goes through that corridor,
+then spreads at 0.25 m/s and closes it within about a minute, while the way round A (south,
+between A and B, then between C and D) stays open. The fire at M is as in the station.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+__all__ = ["SCENES", "add_env_options", "env_kwargs_from_args", "scene_for"]
+
+SPREADING_FIRE = {"name": "fire between A and C", "center": [110.0, 150.0], "radius": 2.0, "spread_rate": 0.25}
+SCENES = ("station", "station-spreading")
+
+
+def scene_for(name: str):
+    """The scene argument of evacuation_v0 for ``name`` (a built-in, a variant, or a JSON path)."""
+    if name == "station-spreading":
+        from antmarch.envs.scene import load_scene
+
+        data = load_scene("station").to_dict()
+        data["name"] = "station-spreading"
+        data["fires"] = [*data["fires"], SPREADING_FIRE]
+        return data
+    return name
+
+
+def add_env_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--groups", type=int, default=None, help="groups of a leader and its followers")
+    p.add_argument("--agents", type=int, default=None, help="agents per group (leader included)")
+    p.add_argument("--scene", default=None, help=f"evacuation scene: {', '.join(SCENES)} or a JSON path")
+    p.add_argument("--fire-spread", type=float, default=None, help="evacuation: fire spread rate, m/s")
+    p.add_argument("--terrain", default=None, help="mountain-march terrain: paper, generated:SEED or a file")
+    p.add_argument("--no-snipers", action="store_true", help="mountain-march: remove the sniper zones")
+    p.add_argument("--max-cycles", type=int, default=None, help="steps before truncation")
+    p.add_argument("--discrete", action="store_true", help="Discrete(9) actions")
+
+
+def env_kwargs_from_args(args: Any) -> dict[str, Any]:
+    """The env keyword arguments the shared options ask for (only those given)."""
+    kw: dict[str, Any] = {}
+    if args.groups is not None:
+        kw["n_groups"] = args.groups
+    if args.agents is not None:
+        if args.agents < 1:
+            raise ValueError(f"--agents: must be >= 1 (the leader), got {args.agents}")
+        kw["n_followers"] = args.agents - 1
+    if args.max_cycles is not None:
+        kw["max_cycles"] = args.max_cycles
+    if args.discrete:
+        kw["continuous_actions"] = False
+    if args.env == "evacuation":
+        if args.terrain is not None or args.no_snipers:
+            raise ValueError("--terrain/--no-snipers: only for --env mountain-march")
+        if args.scene is not None:
+            kw["scene"] = scene_for(args.scene)
+        if args.fire_spread is not None:
+            kw["fire_spread_rate"] = args.fire_spread
+    else:
+        if args.scene is not None or args.fire_spread is not None:
+            raise ValueError("--scene/--fire-spread: only for --env evacuation")
+        if args.terrain is not None:
+            kw["terrain"] = args.terrain
+        if args.no_snipers:
+            kw["snipers"] = []
+    return kw
