@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
 from antmarch.agents.executors import Task, run_tasks
 from antmarch.agents.metrics import EpisodeRecorder, summarise
 from antmarch.agents.policies import (
@@ -43,7 +44,12 @@ __all__ = ["ENVS", "TEAMS", "compare", "make_env", "make_team", "run_episode"]
 
 ENVS = ("evacuation", "mountain-march")
 TEAMS = ("aco", "aco_basic", "dijkstra", "optimal", "independent", "greedy", "distance_field", "random")
-_LEADER_METHOD = {"aco": "aco_improved", "aco_basic": "aco_basic", "dijkstra": "dijkstra", "optimal": "optimal"}
+_LEADER_METHOD = {
+    "aco": "aco_improved",
+    "aco_basic": "aco_basic",
+    "dijkstra": "dijkstra",
+    "optimal": "optimal",
+}
 _WARM: set[str] = set()
 
 
@@ -99,7 +105,9 @@ def _warm_up(env_name: str, env: Any) -> None:
     if env_name == "evacuation":
         start = np.asarray(u.positions[0], dtype=np.float64)
         for method in ("aco_improved", "aco_basic", "dijkstra"):
-            plan_evacuation(u.scene, [f.polygon for f in u.scene.fires], start, clearance=0.5, method=method, rng=rng)
+            plan_evacuation(
+                u.scene, [f.polygon for f in u.scene.fires], start, clearance=0.5, method=method, rng=rng
+            )
     else:
         from antmarch.planners.aco3d import warm_up_kernels
 
@@ -125,7 +133,9 @@ def _optimal_lengths(env_name: str, env: Any, sample: int) -> dict[str, float]:
         fires = [np.asarray(r) for r in u.fire_rings]
         for n in chosen:
             try:
-                route = plan_evacuation(u.scene, fires, u.positions[u.agent_index(n)], clearance=clearance, method="optimal")
+                route = plan_evacuation(
+                    u.scene, fires, u.positions[u.agent_index(n)], clearance=clearance, method="optimal"
+                )
             except ValueError:
                 continue
             out[n] = route.length
@@ -174,7 +184,9 @@ def run_episode(
         if frames_every:
             result["frames"] = frames
         plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]
-        result["plans"] = [{k: v for k, v in p.items()} for p in plans if p["agent"].startswith("leader_")][:20]
+        result["plans"] = [{k: v for k, v in p.items()} for p in plans if p["agent"].startswith("leader_")][
+            :20
+        ]
         return result
     finally:
         env.close()
@@ -206,13 +218,21 @@ def compare(
     seeds = [int(s) for s in seeds]
     kwargs = dict(env_kwargs or {})
     tasks = [
-        Task(run_episode, (env_name, kwargs, team, seed), name=f"{team}/seed={seed}") for team in teams for seed in seeds
+        Task(run_episode, (env_name, kwargs, team, seed), name=f"{team}/seed={seed}")
+        for team in teams
+        for seed in seeds
     ]
-    results = run_tasks(tasks, executor=executor, max_workers=max_workers, address=address, progress=progress, desc="compare")
+    results = run_tasks(
+        tasks, executor=executor, max_workers=max_workers, address=address, progress=progress, desc="compare"
+    )
     out: dict[str, Any] = {"env": env_name, "env_kwargs": kwargs, "seeds": seeds, "teams": {}}
     for k, team in enumerate(teams):
         episodes = results[k * len(seeds) : (k + 1) * len(seeds)]
-        out["teams"][team] = {"summary": summarise(episodes), "curve": _mean_curve(episodes), "episodes": episodes}
+        out["teams"][team] = {
+            "summary": summarise(episodes),
+            "curve": _mean_curve(episodes),
+            "episodes": episodes,
+        }
     return out
 
 

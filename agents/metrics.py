@@ -45,7 +45,11 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, dict]:
     """Mean +/- 95% CI of every numeric metric over ``episodes`` (lists are left out)."""
     keys: list[str] = []
     for ep in episodes:
-        keys += [k for k, v in ep.items() if isinstance(v, int | float) and not isinstance(v, bool) and k not in keys]
+        keys += [
+            k
+            for k, v in ep.items()
+            if isinstance(v, int | float) and not isinstance(v, bool) and k not in keys
+        ]
     return {k: mean_ci([ep.get(k) for ep in episodes]) for k in keys}
 
 
@@ -133,13 +137,19 @@ class EpisodeRecorder:
             "collisions": self.contacts,
             "exposure": float(np.nanmean(expo)),
             "spacing_error_m": self.spacing_err_sum / self.spacing_total if self.spacing_total else math.nan,
-            "spacing_in_range_pct": 100.0 * self.spacing_in / self.spacing_total if self.spacing_total else math.nan,
+            "spacing_in_range_pct": 100.0 * self.spacing_in / self.spacing_total
+            if self.spacing_total
+            else math.nan,
             "steps": self.steps,
         }
         if self.kind == "march":
             out["cliff_agent_steps"] = self.cliff_steps
         if optimal_lengths:
-            ratios = {a: walked[self.names.index(a)] / L for a, L in optimal_lengths.items() if ok[self.names.index(a)]}
+            ratios = {
+                a: walked[self.names.index(a)] / L
+                for a, L in optimal_lengths.items()
+                if ok[self.names.index(a)]
+            }
             lead = [r for a, r in ratios.items() if a.startswith("leader_")]
             foll = [r for a, r in ratios.items() if not a.startswith("leader_")]
             out["walked_vs_optimal"] = float(np.mean(list(ratios.values()))) if ratios else math.nan
@@ -151,7 +161,11 @@ class EpisodeRecorder:
             plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]
             first = [p for p in plans if p["reason"] == "start" and p.get("optimal")]
             if first:
-                gaps = [100.0 * (p["length"] / p["optimal"] - 1.0) for p in first if p["agent"].startswith("leader_")]
+                gaps = [
+                    100.0 * (p["length"] / p["optimal"] - 1.0)
+                    for p in first
+                    if p["agent"].startswith("leader_")
+                ]
                 if gaps:
                     out["leader_plan_gap_pct"] = float(np.mean(gaps))
             out["replans"] = sum(1 for p in plans if p["reason"] != "start")

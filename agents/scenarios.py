@@ -14,7 +14,12 @@ from typing import Any
 
 __all__ = ["SCENES", "add_env_options", "env_kwargs_from_args", "scene_for"]
 
-SPREADING_FIRE = {"name": "fire between A and C", "center": [110.0, 150.0], "radius": 2.0, "spread_rate": 0.25}
+SPREADING_FIRE = {
+    "name": "fire between A and C",
+    "center": [110.0, 150.0],
+    "radius": 2.0,
+    "spread_rate": 0.25,
+}
 SCENES = ("station", "station-spreading")
 
 

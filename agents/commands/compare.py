@@ -51,7 +51,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
     p.add_argument("--csv", type=Path, default=None, help="write the summary table as CSV here")
-    p.add_argument("--plot", type=Path, default=None, help="write bars and the evacuated-over-time curve (PNG)")
+    p.add_argument(
+        "--plot", type=Path, default=None, help="write bars and the evacuated-over-time curve (PNG)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_env_options(p)
     return p
@@ -116,7 +118,10 @@ def write_csv(result: dict, path: Path) -> None:
         row: list[Any] = [name, len(result["seeds"])]
         for k, _ in cols:
             stat = team["summary"].get(k, {"mean": None, "ci95": None})
-            row += ["" if stat["mean"] is None else stat["mean"], "" if stat["ci95"] is None else stat["ci95"]]
+            row += [
+                "" if stat["mean"] is None else stat["mean"],
+                "" if stat["ci95"] is None else stat["ci95"],
+            ]
         writer.writerow(row)
     atomic_write(path, buf.getvalue().encode())
 

@@ -21,7 +21,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--env", choices=ENVS, default="evacuation")
     p.add_argument("--team", default="aco", help=f"{', '.join(TEAMS)} or ppo:PATH (default aco)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--gif", type=Path, default=None, help="output animation (.gif, or .mp4 with imageio-ffmpeg)")
+    p.add_argument(
+        "--gif", type=Path, default=None, help="output animation (.gif, or .mp4 with imageio-ffmpeg)"
+    )
     p.add_argument("--frame-every", type=int, default=10, help="keep every Nth step as a frame (default 10)")
     p.add_argument("--fps", type=float, default=15.0)
     p.add_argument("--size", type=int, default=480, help="frame size in px (longer side)")
@@ -78,12 +80,20 @@ def run(args) -> dict:
 
 
 def print_text(result: dict, args) -> None:
-    print(f"{result['env']}, team {result['team']}, seed {result['seed']}: {result['agents']} agents, {result['steps']} steps")
+    print(
+        f"{result['env']}, team {result['team']}, seed {result['seed']}: {result['agents']} agents, {result['steps']} steps"
+    )
     for key, title in COLUMNS:
         if key in result:
-            print(f"  {title}: {result[key]:.3f}" if isinstance(result[key], float) else f"  {title}: {result[key]}")
+            print(
+                f"  {title}: {result[key]:.3f}"
+                if isinstance(result[key], float)
+                else f"  {title}: {result[key]}"
+            )
     for plan in result.get("plans", []):
         extra = f" to exit {plan['exit']}" if "exit" in plan else ""
-        print(f"  plan of {plan['agent']} at t={plan['time_s']:.1f} s ({plan['reason']}): length {plan['length']:.2f}{extra}")
+        print(
+            f"  plan of {plan['agent']} at t={plan['time_s']:.1f} s ({plan['reason']}): length {plan['length']:.2f}{extra}"
+        )
     if "gif" in result:
         print(f"wrote {result['gif']} ({result['frames']} frames)")

@@ -14,11 +14,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from gymnasium import spaces
+from shapely.geometry import Polygon
+
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.leaders import RoutePlanner
 from antmarch.agents.policies.routes import exit_open
-from gymnasium import spaces
-from shapely.geometry import Polygon
 
 __all__ = ["DistanceFieldPolicy", "GreedyPolicy", "IndependentPlanners", "RandomPolicy"]
 

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.steering import follow_trails, record_trails
 

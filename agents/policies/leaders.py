@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.routes import METHODS, exit_open, plan_evacuation, plan_march, route_blocked
 from antmarch.agents.policies.steering import PurePursuit

@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from shapely.geometry import Point, Polygon, box
+from shapely.ops import nearest_points
+
 from antmarch.planners import PlanError, PlanResult, free_space, prepare_2d
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import solve_dp
 from antmarch.planners.plane_lattice import MarchModel, march_lattice
-from shapely.geometry import Point, Polygon, box
-from shapely.ops import nearest_points
 
 __all__ = [
     "EvacuationRoute",
