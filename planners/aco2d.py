@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+
 from antmarch.planners.link_points import LinkPoints
 
 __all__ = ["BasicACOParams", "ColonyRun", "ImprovedACOParams", "guide_points", "run_colony"]
@@ -182,7 +183,9 @@ def run_colony(
         else:
             corr_len = np.asarray(corridor_lengths, dtype=np.float64)
             if corr_len.shape != (n_corr,) or not np.all(corr_len > 0):
-                raise ValueError(f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}")
+                raise ValueError(
+                    f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}"
+                )
         corr_eta = (corr_len.min() / corr_len) ** params.corridor_beta
         tau_corr = np.full(n_corr, tau_hi)
         best_so_far = bool(params.best_so_far)

@@ -12,13 +12,14 @@ touches a vertex is free, a piece inside an obstacle is not.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
 import shapely
-from antmarch.planners.result import PlanError
 from shapely.geometry import MultiPolygon, Point, Polygon, box
+
+from antmarch.planners.result import PlanError
 
 __all__ = [
     "CLEARANCE_QUAD_SEGS",
@@ -36,16 +37,27 @@ __all__ = [
 CLEARANCE_QUAD_SEGS = 4
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FreeSpace:
     """The closed region a path may use, with flat rings for the numba kernels."""
 
     bounds: tuple[float, float, float, float]  # scene bounds [xmin, ymin, xmax, ymax]
     clearance: float  # distance kept from obstacles and border, scene units
-    region: Polygon | MultiPolygon  # the free region (shapely)
     ring_xy: np.ndarray  # (N, 2) float64, ring vertices, free region on the left
     ring_off: np.ndarray  # (R + 1,) int64, ring r is ring_xy[ring_off[r]:ring_off[r + 1]]
     eps: float  # length tolerance, scene units
+    _region: list = field(default_factory=list, repr=False)  # shapely region, built on first use
+
+    @property
+    def region(self) -> Polygon | MultiPolygon:
+        """The free region as a shapely geometry."""
+        if not self._region:
+            rings = [
+                self.ring_xy[self.ring_off[r] : self.ring_off[r + 1]] for r in range(len(self.ring_off) - 1)
+            ]
+            # the fast path's rings are the border (first) and disjoint holes
+            self._region.append(Polygon(rings[0], rings[1:]))
+        return self._region[0]
 
     def contains(self, point: np.ndarray) -> bool:
         """True when ``point`` lies in the closed free region."""
@@ -120,6 +132,10 @@ def free_space(polygons, bounds, clearance: float = 0.0, keep=()) -> FreeSpace:
     eps = 1e-9 * scale
     if 2 * c >= min(xmax - xmin, ymax - ymin):
         raise PlanError(f"clearance: {c} leaves no room inside the bounds {list(bounds)}")
+    if c == 0:
+        fast = _disjoint_rings(polys, bounds, eps)
+        if fast is not None:
+            return FreeSpace(bounds, c, fast[0], fast[1], eps)
     outer = box(xmin + c, ymin + c, xmax - c, ymax - c)
     shapes = [Polygon(p) for p in polys]
     for i, s in enumerate(shapes):
@@ -140,7 +156,114 @@ def free_space(polygons, bounds, clearance: float = 0.0, keep=()) -> FreeSpace:
                 region = region.union(pt.buffer(reach * 1.01 + eps, quad_segs=8).intersection(outer))
     region = shapely.normalize(shapely.make_valid(region))
     ring_xy, ring_off = _rings(region)
-    return FreeSpace(bounds, c, region, ring_xy, ring_off, eps)
+    return FreeSpace(bounds, c, ring_xy, ring_off, eps, [region])
+
+
+def _disjoint_rings(polys: list[np.ndarray], bounds, eps: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Rings without shapely when the polygons are simple, disjoint and inside the bounds.
+
+    The free region is then the border (counter-clockwise) with one clockwise hole per
+    polygon. Returns None when that does not hold (shapely then builds the region).
+    """
+    xmin, ymin, xmax, ymax = bounds
+    border = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
+    off = np.zeros(len(polys) + 2, dtype=np.int64)
+    off[1] = 4
+    off[2:] = 4 + np.cumsum([len(p) for p in polys])
+    ring_xy = np.ascontiguousarray(np.vstack([border, *polys]), dtype=np.float64)
+    if not _orient_holes(ring_xy, off, xmin, ymin, xmax, ymax, eps):
+        return None
+    if not _holes_simple_and_disjoint(ring_xy, off, eps):
+        return None
+    return ring_xy, off
+
+
+@nb.njit(cache=True)
+def _orient_holes(ring_xy, ring_off, xmin, ymin, xmax, ymax, eps):
+    """Make the holes clockwise (free side on the left); False if one leaves the bounds or has no area."""
+    for r in range(1, len(ring_off) - 1):
+        s = ring_off[r]
+        e = ring_off[r + 1]
+        n = e - s
+        area2 = 0.0
+        for k in range(n):
+            x = ring_xy[s + k, 0]
+            y = ring_xy[s + k, 1]
+            if x <= xmin + eps or y <= ymin + eps or x >= xmax - eps or y >= ymax - eps:
+                return False
+            area2 += x * ring_xy[s + (k + 1) % n, 1] - ring_xy[s + (k + 1) % n, 0] * y
+        if abs(area2) <= eps:
+            return False
+        if area2 > 0.0:
+            ring_xy[s:e] = ring_xy[s:e][::-1].copy()
+    return True
+
+
+@nb.njit(cache=True)
+def _holes_simple_and_disjoint(ring_xy, ring_off, eps):
+    """True when no two edges of the holes (rings 1..) meet, except neighbours at their
+    shared vertex, and no hole lies inside another."""
+    n_rings = len(ring_off) - 1
+    for r in range(1, n_rings):
+        s = ring_off[r]
+        n = ring_off[r + 1] - s
+        for k in range(n):
+            ax = ring_xy[s + k, 0]
+            ay = ring_xy[s + k, 1]
+            bx = ring_xy[s + (k + 1) % n, 0]
+            by = ring_xy[s + (k + 1) % n, 1]
+            if (ax - bx) ** 2 + (ay - by) ** 2 <= eps * eps:
+                return False
+            for r2 in range(r, n_rings):
+                s2 = ring_off[r2]
+                n2 = ring_off[r2 + 1] - s2
+                k2_start = k + 1 if r2 == r else 0
+                for k2 in range(k2_start, n2):
+                    if r2 == r and (k2 == k + 1 or (k == 0 and k2 == n - 1)):
+                        continue  # neighbouring edges share a vertex
+                    cx = ring_xy[s2 + k2, 0]
+                    cy = ring_xy[s2 + k2, 1]
+                    dx = ring_xy[s2 + (k2 + 1) % n2, 0]
+                    dy = ring_xy[s2 + (k2 + 1) % n2, 1]
+                    if _segments_distance(ax, ay, bx, by, cx, cy, dx, dy) <= eps:
+                        return False
+    for r in range(1, n_rings):
+        px = ring_xy[ring_off[r], 0]
+        py = ring_xy[ring_off[r], 1]
+        for r2 in range(1, n_rings):
+            if r2 != r and _inside_ring(px, py, ring_xy, ring_off[r2], ring_off[r2 + 1]):
+                return False
+    return True
+
+
+@nb.njit(cache=True)
+def _inside_ring(px, py, ring_xy, s, e):
+    inside = False
+    n = e - s
+    for k in range(n):
+        ax = ring_xy[s + k, 0]
+        ay = ring_xy[s + k, 1]
+        bx = ring_xy[s + (k + 1) % n, 0]
+        by = ring_xy[s + (k + 1) % n, 1]
+        if (ay > py) != (by > py):
+            if ax + (py - ay) * (bx - ax) / (by - ay) > px:
+                inside = not inside
+    return inside
+
+
+@nb.njit(cache=True)
+def _segments_distance(ax, ay, bx, by, cx, cy, dx, dy):
+    """Distance between segments a-b and c-d (0 when they cross)."""
+    d1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    d3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    d4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
+        return 0.0
+    best = _point_segment_distance(ax, ay, cx, cy, dx, dy)
+    best = min(best, _point_segment_distance(bx, by, cx, cy, dx, dy))
+    best = min(best, _point_segment_distance(cx, cy, ax, ay, bx, by))
+    return min(best, _point_segment_distance(dx, dy, ax, ay, bx, by))
 
 
 def _rings(region) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +319,10 @@ def point_free(px, py, ring_xy, ring_off, eps):
             ay = ring_xy[s + k, 1]
             bx = ring_xy[s + (k + 1) % n, 0]
             by = ring_xy[s + (k + 1) % n, 1]
-            if _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
+            near = (
+                min(ax, bx) - eps <= px <= max(ax, bx) + eps and min(ay, by) - eps <= py <= max(ay, by) + eps
+            )
+            if near and _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
                 return True
             if (ay > py) != (by > py):
                 x = ax + (py - ay) * (bx - ax) / (by - ay)
@@ -207,7 +333,11 @@ def point_free(px, py, ring_xy, ring_off, eps):
 
 @nb.njit(cache=True)
 def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
-    """Parameters t in [0, 1] where segment a-b meets the boundary, sorted, in buf[:count]."""
+    """Parameters t in [0, 1] where segment a-b meets the boundary, sorted, in buf[:count].
+
+    Returns -1 as soon as the segment crosses an edge at an inner point of both: it then
+    passes into an obstacle, and nothing else needs testing.
+    """
     dx = bx - ax
     dy = by - ay
     ll = dx * dx + dy * dy
@@ -218,6 +348,11 @@ def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     count += 1
     if ll <= 0.0:
         return count
+    lab = math.sqrt(ll)
+    lox = min(ax, bx) - eps
+    hix = max(ax, bx) + eps
+    loy = min(ay, by) - eps
+    hiy = max(ay, by) + eps
     for r in range(len(ring_off) - 1):
         s = ring_off[r]
         e = ring_off[r + 1]
@@ -227,12 +362,25 @@ def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
             py = ring_xy[s + k, 1]
             qx = ring_xy[s + (k + 1) % n, 0]
             qy = ring_xy[s + (k + 1) % n, 1]
-            # a vertex on the segment splits it (touching, or the start of a collinear run)
-            if _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
-                buf[count] = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / ll))
-                count += 1
+            if max(px, qx) < lox or min(px, qx) > hix or max(py, qy) < loy or min(py, qy) > hiy:
+                continue  # the boxes do not meet
+            # signed distances of the edge's ends from the segment's line
+            sp = (dx * (py - ay) - dy * (px - ax)) / lab
+            sq = (dx * (qy - ay) - dy * (qx - ax)) / lab
+            if (sp > eps and sq > eps) or (sp < -eps and sq < -eps):
+                continue  # the edge lies wholly on one side
             ex = qx - px
             ey = qy - py
+            lpq = math.sqrt(ex * ex + ey * ey)
+            if lpq > 0.0 and abs(sp) > eps and abs(sq) > eps:
+                sa = (ex * (ay - py) - ey * (ax - px)) / lpq
+                sb = (ex * (by - py) - ey * (bx - px)) / lpq
+                if (sa > eps and sb < -eps) or (sa < -eps and sb > eps):
+                    return -1  # a proper crossing
+            # a vertex on the segment splits it (touching, or the start of a collinear run)
+            if abs(sp) <= eps and _point_segment_distance(px, py, ax, ay, bx, by) <= eps:
+                buf[count] = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / ll))
+                count += 1
             den = dx * ey - dy * ex
             if den != 0.0:
                 t = ((px - ax) * ey - (py - ay) * ex) / den
@@ -251,8 +399,11 @@ def segment_free(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     ``buf`` is scratch space of at least ``2 * len(ring_xy) + 2`` floats.
     """
     count = _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf)
-    if not point_free(ax, ay, ring_xy, ring_off, eps):
+    if count < 0:
         return False
+    if ax == bx and ay == by:
+        return point_free(ax, ay, ring_xy, ring_off, eps)
+    # between two boundary contacts a piece lies wholly in or out: its middle tells
     for i in range(count - 1):
         t0 = buf[i]
         t1 = buf[i + 1]
@@ -261,7 +412,7 @@ def segment_free(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
         tm = 0.5 * (t0 + t1)
         if not point_free(ax + tm * (bx - ax), ay + tm * (by - ay), ring_xy, ring_off, eps):
             return False
-    return point_free(bx, by, ring_xy, ring_off, eps)
+    return True
 
 
 @nb.njit(cache=True)
@@ -277,6 +428,8 @@ def segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     if length <= 2.0 * eps:
         return False
     count = _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf)
+    if count < 0:
+        return False
     tol = 2.0 * eps / length
     for i in range(count):
         if tol < buf[i] < 1.0 - tol:

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
 from antmarch.planners.geometry import segments_free
 from antmarch.planners.maklink import MaklinkGraph
 

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from shapely.geometry import LineString, Point
+
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, segments_free
 from antmarch.planners.maklink_build import auto_links
 from antmarch.planners.result import PlanError
-from shapely.geometry import LineString, Point
 
 __all__ = ["MaklinkGraph", "build_maklink"]
 

@@ -19,7 +19,8 @@ import math
 
 import numba as nb
 import numpy as np
-from antmarch.planners.geometry import FreeSpace, segment_clear
+
+from antmarch.planners.geometry import FreeSpace, _segments_distance, segment_clear
 from antmarch.planners.result import PlanError
 
 __all__ = ["auto_links"]
@@ -134,33 +135,6 @@ def _insert(offsets, counts, v, o):
 
 
 @nb.njit(cache=True)
-def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
-    d1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    d2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
-    d3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    d4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    if ((d1 > 0 and d2 < 0) or (d1 < 0 and d2 > 0)) and ((d3 > 0 and d4 < 0) or (d3 < 0 and d4 > 0)):
-        return 0.0
-    best = _pseg(ax, ay, cx, cy, dx, dy)
-    best = min(best, _pseg(bx, by, cx, cy, dx, dy))
-    best = min(best, _pseg(cx, cy, ax, ay, bx, by))
-    return min(best, _pseg(dx, dy, ax, ay, bx, by))
-
-
-@nb.njit(cache=True)
-def _pseg(px, py, ax, ay, bx, by):
-    ux = bx - ax
-    uy = by - ay
-    ll = ux * ux + uy * uy
-    t = 0.0
-    if ll > 0.0:
-        t = min(1.0, max(0.0, ((px - ax) * ux + (py - ay) * uy) / ll))
-    qx = ax + t * ux - px
-    qy = ay + t * uy - py
-    return math.sqrt(qx * qx + qy * qy)
-
-
-@nb.njit(cache=True)
 def _conflicts(ax, ay, bx, by, links, n_links, eps):
     """True when segment a-b meets an accepted link other than at a shared end point."""
     for k in range(n_links):
@@ -190,7 +164,7 @@ def _conflicts(ax, ay, bx, by, links, n_links, eps):
                 nu = math.sqrt(ux * ux + uy * uy) * math.sqrt(wx * wx + wy * wy)
                 if abs(cross) <= _ANGLE_TOL * nu and dot > 0:
                     return True
-        if not shared and _segment_distance(ax, ay, bx, by, cx, cy, dx, dy) <= eps:
+        if not shared and _segments_distance(ax, ay, bx, by, cx, cy, dx, dy) <= eps:
             return True
     return False
 

@@ -15,19 +15,41 @@ import math
 
 import numba as nb
 import numpy as np
-from antmarch.planners.geometry import FreeSpace, segment_free
+
+from antmarch.planners.geometry import FreeSpace, _reflex_vertices, segment_free
 
 __all__ = ["point_set_optimum", "visibility_optimum"]
 
 
 @nb.njit(cache=True)
-def _visibility_shortest(pts, ring_xy, ring_off, eps):
-    """Dijkstra from pts[0] to pts[-1] over the visibility graph of ``pts`` (dense, O(n^2))."""
+def _tangent(vx, vy, wx, wy, nbr, i):
+    """True when the line v-w leaves both ring neighbours of corner i on one side (or on it)."""
+    if nbr[i, 0] != nbr[i, 0]:  # NaN: S or T, no neighbours
+        return True
+    ux = wx - vx
+    uy = wy - vy
+    c1 = ux * (nbr[i, 1] - vy) - uy * (nbr[i, 0] - vx)
+    c2 = ux * (nbr[i, 3] - vy) - uy * (nbr[i, 2] - vx)
+    return c1 * c2 >= 0.0
+
+
+@nb.njit(cache=True)
+def _visibility_shortest(pts, nbr, ring_xy, ring_off, eps):
+    """Dijkstra from pts[0] to pts[-1] over the visibility graph of ``pts`` (dense, O(n^2)).
+
+    ``nbr[i]`` holds the two ring neighbours of corner i (NaN for S and T). A shortest
+    path bends only where it wraps a corner, so edges that are not tangent at a corner
+    are left out (a path straight through a corner has the same length without it).
+    """
     n = pts.shape[0]
     buf = np.empty(2 * ring_xy.shape[0] + 2)
     w = np.full((n, n), np.inf)
     for i in range(n):
         for j in range(i + 1, n):
+            if not _tangent(pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], nbr, i):
+                continue
+            if not _tangent(pts[j, 0], pts[j, 1], pts[i, 0], pts[i, 1], nbr, j):
+                continue
             if segment_free(pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1], ring_xy, ring_off, eps, buf):
                 d = math.hypot(pts[i, 0] - pts[j, 0], pts[i, 1] - pts[j, 1])
                 w[i, j] = d
@@ -55,17 +77,47 @@ def _visibility_shortest(pts, ring_xy, ring_off, eps):
 
 def visibility_optimum(free: FreeSpace, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The shortest path from ``start`` to ``goal`` in ``free`` ((n, 2)); raises when none."""
-    from antmarch.planners.result import PlanError
+    path = _visibility_path(start, goal, free.ring_xy, free.ring_off, free.eps)
+    if len(path) == 0:
+        from antmarch.planners.result import PlanError
 
-    corners = free.ring_xy[free.reflex_vertices()]
-    pts = np.ascontiguousarray(np.vstack([start[None], corners, goal[None]]), dtype=np.float64)
-    total, prev = _visibility_shortest(pts, free.ring_xy, free.ring_off, free.eps)
-    if not np.isfinite(total):
         raise PlanError("goal: not reachable from start in the free space")
-    seq = [len(pts) - 1]
-    while seq[-1] != 0:
-        seq.append(int(prev[seq[-1]]))
-    return pts[seq[::-1]].copy()
+    return path
+
+
+@nb.njit(cache=True)
+def _visibility_path(start, goal, ring_xy, ring_off, eps):
+    """Corners with their ring neighbours, then the shortest path; empty when there is none."""
+    idx = _reflex_vertices(ring_xy, ring_off, eps)
+    n = len(idx) + 2
+    pts = np.empty((n, 2))
+    nbr = np.full((n, 4), np.nan)
+    pts[0] = start
+    pts[n - 1] = goal
+    r = 0
+    for c in range(len(idx)):
+        i = idx[c]
+        while ring_off[r + 1] <= i:
+            r += 1
+        lo = ring_off[r]
+        size = ring_off[r + 1] - lo
+        pts[c + 1] = ring_xy[i]
+        nbr[c + 1, :2] = ring_xy[lo + (i - lo - 1) % size]
+        nbr[c + 1, 2:] = ring_xy[lo + (i - lo + 1) % size]
+    total, prev = _visibility_shortest(pts, nbr, ring_xy, ring_off, eps)
+    if not np.isfinite(total):
+        return np.empty((0, 2))
+    count = 1
+    j = n - 1
+    while j != 0:
+        j = prev[j]
+        count += 1
+    path = np.empty((count, 2))
+    j = n - 1
+    for k in range(count - 1, -1, -1):
+        path[k] = pts[j]
+        j = prev[j]
+    return path
 
 
 @nb.njit(cache=True)

@@ -14,6 +14,7 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, path_length
 from antmarch.planners.link_points import book_fractions, even_fractions, link_points
@@ -76,9 +77,17 @@ class Problem2D:
             seqs = self.graph.link_sequences(max(pool, keep))
             coarse = link_points(self.graph, seqs, _coarse_fractions)
             lengths, _ = _dp_over_links(
-                coarse.pts, coarse.npts, coarse.nlinks, coarse.start, coarse.goal, coarse.passable, coarse.trusted
+                coarse.pts,
+                coarse.npts,
+                coarse.nlinks,
+                coarse.start,
+                coarse.goal,
+                coarse.passable,
+                coarse.trusted,
             )
-            order = [0] + [int(i) for i in np.argsort(lengths[1:], kind="stable") + 1 if np.isfinite(lengths[i])]
+            order = [0] + [
+                int(i) for i in np.argsort(lengths[1:], kind="stable") + 1 if np.isfinite(lengths[i])
+            ]
             self._corridors[key] = ([seqs[i] for i in order[:keep]], lengths[order[:keep]])
         return self._corridors[key]
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from antmarch.planners import PlanError, free_space, path_length
 from shapely.geometry import Point, Polygon
+
+from antmarch.planners import PlanError, free_space, path_length
 
 SQUARE = np.array([[40.0, 40.0], [60.0, 40.0], [60.0, 60.0], [40.0, 60.0]])
 BOUNDS = (0.0, 0.0, 100.0, 100.0)

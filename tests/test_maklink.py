@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _scenes2d import BOUNDS, scenes
+from hypothesis import HealthCheck, given, settings
+from shapely.geometry import LineString, Point, Polygon
+
 from antmarch.envs import load_scene
 from antmarch.planners import PlanError, auto_links, build_maklink, free_space
 from antmarch.planners.maklink_build import _wedges
-from hypothesis import HealthCheck, given, settings
-from shapely.geometry import LineString, Point, Polygon
 
 DATA = Path(__file__).parent / "data"
 # The book's Dijkstra path over nodes S=0, v1..v20, T=21.

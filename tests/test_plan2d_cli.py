@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from antmarch.agents.cli import main
 from antmarch.planners import METHODS_2D, path_length
 
@@ -107,13 +108,29 @@ def test_plot_without_matplotlib_names_the_extra(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "x.png").exists()
 
 
+_HEAVY_CHECK = (
+    "print('HEAVY', [m for m in ('pettingzoo', 'gymnasium', 'pygame', 'matplotlib') if m in sys.modules], "
+    "file=sys.stderr)\n"
+)
+
+
+def test_plan2d_does_not_import_heavy_modules():
+    code = (
+        "import sys, argparse\n"
+        "from antmarch.agents.commands import plan2d\n"
+        "p = argparse.ArgumentParser(); sub = p.add_subparsers()\n"
+        "plan2d.run(plan2d.add_parser(sub).parse_args(['--scene', 'station']))\n" + _HEAVY_CHECK
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "HEAVY []" in proc.stderr
+
+
 def test_cli_path_does_not_import_heavy_modules():
+    # the console script builds every subcommand's parser: their modules must import lightly too
     code = (
         "import sys\n"
         "from antmarch.agents.cli import main\n"
-        "main(['plan2d', '--scene', 'station', '--json'])\n"
-        "bad = [m for m in ('pettingzoo', 'gymnasium', 'pygame', 'matplotlib') if m in sys.modules]\n"
-        "print('HEAVY', bad, file=sys.stderr)\n"
+        "main(['plan2d', '--scene', 'station', '--json'])\n" + _HEAVY_CHECK
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "HEAVY []" in proc.stderr

@@ -7,6 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _scenes2d import BOUNDS, enters_obstacle, random_scene, scenes
+from hypothesis import HealthCheck, given, settings
+from shapely.geometry import LineString, Polygon
+
 from antmarch.envs import load_scene
 from antmarch.planners import (
     METHODS_2D,
@@ -18,8 +21,6 @@ from antmarch.planners import (
     plan_2d,
     prepare_2d,
 )
-from hypothesis import HealthCheck, given, settings
-from shapely.geometry import LineString, Polygon
 
 DATA = Path(__file__).parent / "data"
 SEEDS = range(20)

@@ -7,8 +7,9 @@ import json
 
 import numpy as np
 import pytest
-from antmarch.envs import SceneError, builtin_scenes, load_scene
 from shapely.geometry import LineString, Point, Polygon
+
+from antmarch.envs import SceneError, builtin_scenes, load_scene
 
 GOOD = {
     "name": "box",

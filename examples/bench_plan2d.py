@@ -1,0 +1,143 @@
+"""Speed of the 2D planners (medians over repeated runs, after warm-up).
+
+    python examples/bench_plan2d.py [--repeats 7]
+
+Prints:
+* the numba JIT cost: compiling every 2D kernel into an empty cache (a fresh process),
+  and loading them from that cache (a second fresh process);
+* improved ACO on the station, 20 ants x 100 iterations: the colony on a prepared
+  problem (free space, MAKLINK graph and corridors built), and a whole ``plan_2d`` call;
+* ``optimal`` on the station beside pyvisgraph (same run, same machine) and the ratio;
+* a cold ``antmarch plan2d --scene station --json`` process with the numba cache warm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from antmarch.envs import load_scene
+from antmarch.planners import ImprovedACOParams, Problem2D, path_length, plan_2d
+
+_WARM = (
+    "import time; t = time.perf_counter()\n"
+    "from antmarch.envs import load_scene\n"
+    "from antmarch.planners import Problem2D, prepare_2d\n"
+    "sc = load_scene('station')\n"
+    "p = Problem2D.from_scene(sc)\n"
+    "[p.solve(m, seed=0) for m in ('dijkstra', 'aco_basic', 'aco_improved', 'optimal')]\n"
+    "prepare_2d(sc.polygons, sc.bounds, sc.start, sc.goal, clearance=2.0).solve('aco_improved', seed=0)\n"
+    "print(time.perf_counter() - t)\n"
+)
+
+
+def _median_time(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def jit_times() -> tuple[float, float, float]:
+    """(compile into an empty cache, load from it, same work with nothing to compile) in seconds."""
+    folder = tempfile.mkdtemp(prefix="antmarch-numba-")
+    try:
+        env = dict(os.environ, NUMBA_CACHE_DIR=folder)
+        cold = float(subprocess.run([sys.executable, "-c", _WARM], env=env, capture_output=True, text=True,
+                                    check=True).stdout)  # fmt: skip
+        warm = float(subprocess.run([sys.executable, "-c", _WARM], env=env, capture_output=True, text=True,
+                                    check=True).stdout)  # fmt: skip
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return cold, warm, cold - warm
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--repeats", type=int, default=7, help="timed runs per figure (default 7, at least 5)"
+    )
+    args = parser.parse_args()
+    repeats = max(5, args.repeats)
+
+    cold, warm, jit = jit_times()
+    print(f"numba: all 2D work in a fresh process, empty cache: {cold:.3f} s; cache warm: {warm:.3f} s")
+    print(f"numba: JIT compile cost (difference): {jit:.3f} s")
+
+    scene = load_scene("station")
+    params = ImprovedACOParams(n_ants=20, n_iterations=100)
+    problem = Problem2D.from_scene(scene)
+    problem.solve("aco_improved", seed=0, params=params)
+    seeds = iter(range(10_000))
+    colony = _median_time(
+        lambda: problem.solve("aco_improved", seed=next(seeds), params=params, with_optimum=False), repeats
+    )
+    print(
+        f"improved ACO, station, 20 ants x 100 iterations, prepared problem: {1e3 * colony:.3f} ms (target <= 5 ms)"
+    )
+    full = _median_time(
+        lambda: plan_2d(
+            scene.polygons,
+            scene.bounds,
+            scene.start,
+            scene.goal,
+            "aco_improved",
+            links=scene.links,
+            seed=next(seeds),
+            params=params,
+        ),  # fmt: skip
+        repeats,
+    )
+    print(
+        f"improved ACO, station, whole plan_2d call (graph, corridors, optimum for the gap): {1e3 * full:.3f} ms"
+    )
+
+    ours = _median_time(
+        lambda: plan_2d(scene.polygons, scene.bounds, scene.start, scene.goal, "optimal"), repeats
+    )
+    ours_len = plan_2d(scene.polygons, scene.bounds, scene.start, scene.goal, "optimal").length
+    try:
+        import pyvisgraph as vg
+    except ImportError:
+        print(f"optimal, station: {1e3 * ours:.3f} ms (pyvisgraph is not installed: no ratio)")
+    else:
+        polys = [[vg.Point(*p) for p in poly] for poly in scene.polygons]
+        s, t = vg.Point(*scene.start), vg.Point(*scene.goal)
+
+        def theirs_run():
+            g = vg.VisGraph()
+            g.build(polys, workers=1, status=False)
+            return g.shortest_path(s, t)
+
+        theirs = _median_time(theirs_run, repeats)
+        their_len = path_length(np.array([[p.x, p.y] for p in theirs_run()]))
+        print(
+            f"optimal, station: ours {1e3 * ours:.3f} ms ({ours_len:.4f} m), pyvisgraph {1e3 * theirs:.3f} ms "
+            f"({their_len:.4f} m); ours is {theirs / ours:.1f}x faster (target >= 20x)"
+        )
+
+    exe = shutil.which("antmarch")
+    cmd = [exe] if exe else [sys.executable, "-m", "antmarch.agents.cli"]
+    cmd += ["plan2d", "--scene", "station", "--json"]
+    subprocess.run(cmd, capture_output=True, check=True)  # warms the numba cache
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True)
+        times.append(time.perf_counter() - t0)
+    print(f"cold `antmarch plan2d --scene station --json` process, numba cache warm: "
+          f"median {np.median(times):.3f} s over {repeats} (target <= 2 s)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
