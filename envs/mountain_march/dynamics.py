@@ -1,0 +1,182 @@
+"""The march's dynamics kernel: walking on the ground, cliffs, separation, sniper damage.
+
+Pure functions of arrays; they know nothing of PettingZoo and draw no random numbers. A
+step is one call of :func:`march_step` and one of the observation kernel, so that at 10
+agents the dispatch cost stays small and at 1000 agents every per-agent loop runs compiled.
+
+Walking: an agent asks for a velocity as a fraction of its own top speed. Its speed is
+Tobler's hiking function of the slope along its heading, times its fitness. A step is swept
+against the cliff mask: an agent that would enter a cliff cell stops at its edge (found by
+bisection on the exact cell walk of ``segment_hits_mask``) and slides along it with what is
+left of its step, axis by axis, each part swept again. So no step ends on, or passes through,
+a cliff cell, however long the step. Separation then pushes apart agents closer than the
+minimum distance (neighbours from a uniform grid), each push swept the same way.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from antmarch.envs.common.neighbours import build_grid, cell_of
+from antmarch.planners.terrain import bilinear_height, segment_hits_mask
+
+__all__ = ["clamp", "march_step", "tobler_speed"]
+
+_BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
+_MAX_CELLS = 1 << 16  # cells of the separation grid at most
+
+
+@njit(cache=True)
+def tobler_speed(slope, peak_kmh, decay):
+    """Tobler's hiking function (1993): W = 6 exp(-3.5 |S + 0.05|) km/h, here in m/s."""
+    return peak_kmh / 3.6 * math.exp(-decay * abs(slope + 0.05))
+
+
+@njit(cache=True)
+def _swept(cliff, cell, x0, y0, ax, ay, bx, by):
+    """The furthest point of the step a->b that touches no cliff cell, and whether it was cut short."""
+    if not segment_hits_mask(cliff, cell, x0, y0, ax, ay, bx, by):
+        return bx, by, False
+    lo = 0.0
+    hi = 1.0
+    for _ in range(_BISECT):
+        mid = 0.5 * (lo + hi)
+        if segment_hits_mask(cliff, cell, x0, y0, ax, ay, ax + mid * (bx - ax), ay + mid * (by - ay)):
+            hi = mid
+        else:
+            lo = mid
+    return ax + lo * (bx - ax), ay + lo * (by - ay), True
+
+
+@njit(cache=True)
+def clamp(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+@njit(cache=True)
+def _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax):
+    """One Jacobi pass pushing apart every pair of live agents closer than ``min_sep``."""
+    n = live.shape[0]
+    if n < 2:
+        return
+    meta, start, items = build_grid(pos, live, min_sep, _MAX_CELLS)
+    nx = int(meta[3])
+    ny = int(meta[4])
+    r2 = min_sep * min_sep
+    push = np.zeros((n, 2))
+    any_push = False
+    for k in range(n):
+        i = live[k]
+        px = pos[i, 0]
+        py = pos[i, 1]
+        cx, cy = cell_of(meta, px, py)
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                c = gy * nx + gx
+                for s in range(start[c], start[c + 1]):
+                    j = items[s]
+                    if j == i:
+                        continue
+                    dx = px - pos[j, 0]
+                    dy = py - pos[j, 1]
+                    d2 = dx * dx + dy * dy
+                    if d2 >= r2:
+                        continue
+                    any_push = True
+                    if d2 > 1e-18:
+                        d = math.sqrt(d2)
+                        f = 0.5 * (min_sep - d) / d
+                        push[k, 0] += f * dx
+                        push[k, 1] += f * dy
+                    else:
+                        # Coincident agents split along x, the lower index to the west.
+                        push[k, 0] += 0.5 * min_sep if i > j else -0.5 * min_sep
+    if not any_push:
+        return
+    for k in range(n):
+        if push[k, 0] == 0.0 and push[k, 1] == 0.0:
+            continue
+        i = live[k]
+        ax = pos[i, 0]
+        ay = pos[i, 1]
+        bx = clamp(ax + push[k, 0], x0, xmax)
+        by = clamp(ay + push[k, 1], y0, ymax)
+        qx, qy, _ = _swept(cliff, cell, x0, y0, ax, ay, bx, by)
+        pos[i, 0] = qx
+        pos[i, 1] = qy
+
+
+@njit(cache=True)
+def march_step(
+    pos, z, health, live, act, fitness,
+    heights, grad_x, grad_y, cliff, damage_rate, cell, x0, y0, xmax, ymax,
+    goal_x, goal_y, goal_radius, dt, peak_kmh, decay, min_sep, sep_iters,
+    out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+):  # fmt: skip
+    """Advance the live agents ``live`` by one step of ``dt`` seconds, in place.
+
+    ``act[k]`` is the desired velocity of agent ``live[k]`` as a fraction of its top speed (the
+    norm is capped at 1). Per live agent it writes: metres of straight-line distance to the goal
+    gained, metres climbed, health lost, 3D path length, whether a sniper saw it, and its
+    status (0 marching, 1 arrived, 2 casualty).
+    """
+    n = live.shape[0]
+    old = np.empty((n, 2))
+    for k in range(n):
+        i = live[k]
+        px = pos[i, 0]
+        py = pos[i, 1]
+        old[k, 0] = px
+        old[k, 1] = py
+        ax = act[k, 0]
+        ay = act[k, 1]
+        m = math.sqrt(ax * ax + ay * ay)
+        if m == 0.0:
+            continue
+        ux = ax / m
+        uy = ay / m
+        m = min(m, 1.0)
+        slope = (
+            bilinear_height(grad_x, cell, x0, y0, px, py) * ux
+            + bilinear_height(grad_y, cell, x0, y0, px, py) * uy
+        )
+        step = tobler_speed(slope, peak_kmh, decay) * fitness[i] * m * dt
+        bx = clamp(px + ux * step, x0, xmax)
+        by = clamp(py + uy * step, y0, ymax)
+        qx, qy, blocked = _swept(cliff, cell, x0, y0, px, py, bx, by)
+        if blocked:
+            # Slide along the cliff with the rest of the step, one axis at a time.
+            qx, qy, _ = _swept(cliff, cell, x0, y0, qx, qy, bx, qy)
+            qx, qy, _ = _swept(cliff, cell, x0, y0, qx, qy, qx, by)
+        pos[i, 0] = qx
+        pos[i, 1] = qy
+    for _ in range(sep_iters):
+        _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax)
+    for k in range(n):
+        i = live[k]
+        px = pos[i, 0]
+        py = pos[i, 1]
+        nz = bilinear_height(heights, cell, x0, y0, px, py)
+        dz = nz - z[i]
+        dx = px - old[k, 0]
+        dy = py - old[k, 1]
+        out_climb[k] = max(dz, 0.0)
+        out_length[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d_new = math.sqrt((px - goal_x) ** 2 + (py - goal_y) ** 2)
+        out_progress[k] = math.sqrt((old[k, 0] - goal_x) ** 2 + (old[k, 1] - goal_y) ** 2) - d_new
+        z[i] = nz
+        rate = max(bilinear_height(damage_rate, cell, x0, y0, px, py), 0.0)
+        out_in_view[k] = rate > 0.0
+        loss = min(rate * dt, health[i])
+        health[i] -= loss
+        out_damage[k] = loss
+        if health[i] <= 1e-12:
+            health[i] = 0.0
+            out_status[k] = 2
+        elif d_new <= goal_radius:
+            out_status[k] = 1
+        else:
+            out_status[k] = 0

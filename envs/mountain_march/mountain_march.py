@@ -1,0 +1,613 @@
+# ruff: noqa: E501
+"""
+# Mountain march
+
+| Import             | `from antmarch.envs import mountain_march_v0`                 |
+|--------------------|---------------------------------------------------------------|
+| Actions            | Continuous `Box(-1, 1, (2,), float32)` or `Discrete(9)`       |
+| Parallel API       | Yes                                                           |
+| Manual control     | No                                                            |
+| Agents             | `n_groups * (1 + n_followers)` (default 10)                   |
+| Agent names        | `leader_<g>`, `follower_<g>_<i>`                              |
+| Observation shape  | `(16 + 2 * patch_size ** 2,)` (default 66)                    |
+| Observation values | normalised, each field within its documented range            |
+| State shape        | `(8 * num_agents + 3,)`                                       |
+
+Soldiers march over mountain terrain to a goal, past sniper zones (Yan 2017, the 3D section and
+Fig. 13-14). Each group has a **leader**, who plans the route over the real terrain and the enemy
+fire, and **followers** who march in a column behind it, each at its own random spacing: "the
+army walking with a random distance". Every soldier is an agent of this env; the
+`antmarch.agents` policies drive leaders by an ant colony route and followers by following the
+agent ahead, and any agent can be driven by an RL policy instead.
+
+### Terrain
+
+`terrain="paper"` (default) is the seed's 21 km x 21 km map (1 km grid), resampled bilinearly to
+100 m cells (`dynamics.walk_cell`) so the ground under a column is resolved at walking scale;
+start (1000, 10000) m and goal (21000, 8000) m. `"generated:SEED[:SIZE[:CELL]]"` is a seeded
+fractal map of any size (default 211 x 211 nodes at 100 m). A `.npy`/`.csv`/PNG/GeoTIFF file,
+a JSON terrain spec (which may carry `start`, `goal` and `threats`), a dict or a `Terrain` work
+too (see `antmarch.envs.terrains`). `start=` and `goal=` override the spec's.
+
+### Agents
+
+| agent              | role                                                              |
+|--------------------|-------------------------------------------------------------------|
+| `leader_<g>`       | heads group `g` (0 <= g < n_groups)                               |
+| `follower_<g>_<i>` | i-th follower of group `g`; follows `follower_<g>_<i-1>`, or the leader for i = 0 |
+
+The column is laid behind the start (or ahead of it, when the start is on the map's edge) on a
+serpentine of lanes across the march direction, group after group, each follower its drawn
+spacing (`spawn.follower_spacing`, default 2-5 m) behind the agent ahead. An agent within
+`goal_radius` (150 m) of the goal has arrived; one whose health reaches 0 is a casualty;
+either way it is terminated and leaves `env.agents`. A follower whose agent ahead has left
+follows the next one up the column (with none left, its `has_ahead` flag turns 0). After
+`max_cycles` steps every agent left is truncated.
+
+### Dynamics
+
+A step is `dt` seconds of march time (default 10 s; seconds to a minute). An agent's speed is
+Tobler's hiking function of the slope s along its heading, W = 6 exp(-3.5 |s + 0.05|) km/h,
+times its fitness (drawn per agent at reset, uniform in 0.85-1.15), times the norm of its
+action. Cells steeper than `cliff_limit_deg` (35 deg) are cliffs: every step is swept against
+them, so an agent that would enter one stops at its edge and slides along it with the rest of
+its step; no step ends on a cliff or passes through one, however long. Agents keep
+`min_separation` (1 m) from each other (pushes from neighbours found on a uniform grid, swept
+the same way). The height of an agent is the terrain's, bilinear.
+
+### Threats
+
+Sniper zones come from the terrain spec's `threats` (damage = `hinder_strength *
+threat.damage_per_hinder` health/min) or from `snipers=[{"position": [x, y], "range": m,
+"damage": health/min, "eye_height": m}]` (`[]` for none). An agent within a sniper's range and
+in its line of sight over the terrain loses `damage` health per minute (health starts at 1).
+The damage field (the cached viewsheds times the damage rates) is built once per terrain and
+snipers, and a step looks it up bilinearly.
+
+### Action space
+
+Continuous (default): `Box(-1, 1, (2,), float32)`, the desired velocity as a fraction of the
+agent's own top speed on the slope it faces, in world axes (x east, y north); norms above 1
+walk at the top speed. With `continuous_actions=False`: `Discrete(9)`, 0 stands still and 1-8
+walk at the top speed toward E, NE, N, NW, W, SW, S, SE.
+
+A NaN, a value outside the space, a wrong shape, a missing action, or an action for an agent
+that is not in `env.agents` raises a `ValueError` that names the agent.
+
+### Observation space
+
+A flat `Box(float32)` per agent, in this order (P = `patch_size`, default 5; L = the map's
+diagonal; F = `follow_range`, 50 m):
+
+| index      | field              | meaning                                                                      | range    |
+|------------|--------------------|------------------------------------------------------------------------------|----------|
+| 0-1        | `goal_direction`   | unit vector toward the goal (0, 0 on it)                                     | [-1, 1]  |
+| 2          | `goal_distance`    | straight-line distance to the goal / L                                       | [0, 1]   |
+| 3          | `slope`            | local slope in degrees / 90                                                  | [0, 1]   |
+| 4-5        | `gradient`         | dz/dx, dz/dy of the ground (uphill direction), saturating at +-2             | [-2, 2]  |
+| 6-7        | `ahead_offset`     | position of the agent ahead minus own, / F, saturating; 0 with none          | [-1, 1]  |
+| 8          | `ahead_gap_error`  | (distance to the agent ahead - own spacing) / F, saturating; 0 with none     | [-1, 1]  |
+| 9          | `has_ahead`        | 1 if an agent ahead is still marching, 0 for a leader                        | {0, 1}   |
+| 10         | `exposure`         | sniper damage rate here, health/min, saturating at 1                         | [0, 1]   |
+| 11-12      | `sniper_direction` | unit vector toward the nearest sniper (0, 0 with none)                       | [-1, 1]  |
+| 13         | `sniper_distance`  | distance to the nearest sniper / its range, saturating at 2 (2 with none)    | [0, 2]   |
+| 14         | `health`           | 1 at the start, 0 is a casualty                                              | [0, 1]   |
+| 15         | `time`             | steps so far / max_cycles                                                    | [0, 1]   |
+| 16 to 16+P²-1 | `elevation_patch` | heights of a P x P grid around the agent (spacing `patch_spacing`, default the walking cell), minus own height, / 100 m, saturating at +-5; rows south to north, west to east | [-5, 5] |
+| next P²    | `cliff_patch`      | 1 where that grid point lies on a cliff cell or off the map                 | {0, 1}   |
+
+`env.unwrapped.observation_fields` gives each field's slice.
+
+### Rewards
+
+The reward of each agent is the sum of these terms, each already multiplied by its weight
+(`rewards=` overrides the weights). `infos[agent]["rewards"]` reports them by name.
+
+| term            | weight | per step                                                              |
+|-----------------|--------|-----------------------------------------------------------------------|
+| `progress`      | 0.01   | m of straight-line distance to the goal gained                        |
+| `climb`         | -0.01  | m climbed (the energy of going up)                                    |
+| `threat_damage` | -10.0  | health lost to sniper fire                                            |
+| `casualty`      | -10.0  | 1 on the step health reaches 0                                        |
+| `arrival`       | 10.0   | 1 on the step the agent reaches the goal region                       |
+| `time`          | -0.01  | 1                                                                     |
+| `spacing`       | -0.01  | followers: min(abs(distance to the agent ahead - own spacing), F), m  |
+
+### Infos
+
+`infos[agent]` holds `rewards` (the terms above) and the metrics `arrived` and `casualty`
+(bools), `time` (s marched: now, or when the agent finished), `path_length` (m walked, in 3D),
+`exposure` (s spent in a sniper's view), `climb` (m climbed), `damage` (health lost) and
+`health`. The infos dict builds each agent's entry on the first read, from that step's arrays,
+so a loop that never reads them pays nothing.
+
+### State
+
+`state()` is a flat float32 vector for centralised critics: for each of the `num_agents`
+possible agents, position (scaled to [0, 1] over the map), height (scaled to [0, 1] over the
+terrain's range), health, fitness / 2, and flags marching, arrived, casualty; then the goal
+(scaled like positions) and steps / max_cycles.
+
+### Arguments
+
+``` python
+from antmarch.envs import mountain_march_v0
+
+env = mountain_march_v0.parallel_env(
+    terrain="paper",            # "generated:SEED[:SIZE[:CELL]]", a file, a JSON spec, a dict or a Terrain
+    start=None, goal=None,      # world (x, y) in m; None takes the terrain spec's
+    snipers=None,               # None: the spec's threats; [] none; or [{"position", "range", "damage"}]
+    n_groups=1,                 # groups of a leader and its followers
+    n_followers=9,              # followers per group
+    continuous_actions=True,    # False: Discrete(9)
+    max_cycles=3000,            # steps (of dt = 10 s) before truncation
+    render_mode=None,           # "human" or "rgb_array"
+    render_view="topdown",      # or "perspective": a 3D view of the terrain mesh
+    render_size=600,            # px, the side of a frame
+    dynamics=None,              # MarchParams or dict (dt, fitness, cliff_limit_deg, min_separation, ...)
+    threat=None,                # ThreatParams or dict (damage_per_hinder, target_height)
+    sensors=None,               # SensorParams or dict (patch_size, patch_spacing, follow_range, ...)
+    spawn=None,                 # SpawnParams or dict (follower_spacing=(2.0, 5.0), ...)
+    rewards=None,               # RewardWeights or dict
+)
+observations, infos = env.reset(seed=42)
+while env.agents:
+    actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+    observations, rewards, terminations, truncations, infos = env.step(actions)
+env.close()
+```
+
+An unknown argument or a bad value (terrain, start, goal, sniper, parameter) raises a
+`ValueError` that names it.
+
+For policies, `env.unwrapped` exposes the walking `terrain`, the `threats` (as
+`antmarch.planners.threats.Threat`), `start`, `goal`, `goal_radius`, `cliff_limit_deg`, the
+read-only `positions`, `elevations`, `health`, `fitness`, `follower_spacing` and `ahead`
+arrays indexed like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned
+route. `env.unwrapped.frame(view)` renders either view whatever `render_view` is.
+
+### Version History
+
+* v0: Initial version.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from antmarch.envs.common.actions import ActionAdapter
+from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.envs.mountain_march.dynamics import march_step
+from antmarch.envs.mountain_march.observations import (
+    observation_bounds,
+    observation_layout,
+    observe,
+    patch_offsets,
+)
+from antmarch.envs.mountain_march.params import REWARD_TERMS, MarchConfig
+from antmarch.envs.mountain_march.spawn import lay_column
+from antmarch.envs.mountain_march.world import MarchWorld, build_world
+from antmarch.planners.terrain import Terrain, bilinear_heights
+from antmarch.planners.threats import Threat
+
+__all__ = ["MountainMarchEnv"]
+
+# Per-agent metrics, columns of ``_metrics``.
+M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE = range(5)
+# Agent status.
+MARCHING, ARRIVED, CASUALTY = 0, 1, 2
+_SEPARATION_PASSES = 2
+
+
+def _read_only(arr: np.ndarray) -> np.ndarray:
+    view = arr.view()
+    view.setflags(write=False)
+    return view
+
+
+class MountainMarchEnv(ParallelEnv):
+    """The mountain march as a PettingZoo parallel env (see the module docstring)."""
+
+    metadata = {
+        "name": "mountain_march_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, **kwargs: Any) -> None:
+        config = MarchConfig.from_kwargs(kwargs)
+        self.config = config
+        dyn = config.dynamics
+        self.world: MarchWorld = build_world(
+            config.terrain, config.start, config.goal, config.snipers, dyn, config.threat
+        )
+        self.layout = GroupLayout.build(config.n_groups, config.n_followers)
+        self.possible_agents = list(self.layout.names)
+        self.agents: list[str] = []
+        self.render_mode = config.render_mode
+        self.render_view = config.render_view
+        self.max_cycles = config.max_cycles
+        self._adapter = ActionAdapter(config.continuous_actions, 1.0)
+        self._weights = np.array(config.rewards.as_tuple(), dtype=np.float64)
+        sen = config.sensors
+        low, high = observation_bounds(sen.patch_size)
+        self._obs_low, self._obs_high = low, high
+        self._obs_dim = len(low)
+        spacing = sen.patch_spacing if sen.patch_spacing is not None else self.world.terrain.cell_size
+        self._patch = patch_offsets(sen.patch_size, spacing)
+        xmin, ymin, xmax, ymax = self.world.extent
+        self._diagonal = float(np.hypot(xmax - xmin, ymax - ymin))
+        h = self.world.terrain.heights
+        self._z_range = (float(h.min()), float(max(h.max() - h.min(), 1e-9)))
+        self._action_spaces: dict[str, spaces.Space] = {}
+        self._observation_spaces: dict[str, spaces.Space] = {}
+        n = self.layout.n_agents
+        self.state_space = spaces.Box(0.0, 1.0, (8 * n + 3,), np.float32)
+        self._index = self.layout.index_of()
+        self._pos = np.zeros((n, 2))
+        self._z = np.zeros(n)
+        self._health = np.ones(n)
+        self._fitness = np.ones(n)
+        self._spacing = np.zeros(n)
+        self._metrics = np.zeros((n, 5))
+        self._status = np.zeros(n, dtype=np.int64)
+        self._active = np.zeros(n, dtype=np.bool_)
+        self._idx = np.zeros(0, dtype=np.int64)
+        self._time = 0.0
+        self._cycles = 0
+        self._dicts = AgentDicts()
+        self._paths: dict[str, np.ndarray] = {}
+        self._viewers: dict[str, Any] = {}
+        self.np_random, self._np_random_seed = seeding.np_random(None)
+
+    # -- spaces --------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        space = self._observation_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
+            self._observation_spaces[agent] = space
+        return space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        space = self._action_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = self._adapter.new_space()
+            self._action_spaces[agent] = space
+        return space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self._index:
+            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
+
+    @property
+    def observation_fields(self) -> dict[str, slice]:
+        """Name -> slice of each observation field."""
+        out = {}
+        at = 0
+        for name, size, _, _ in observation_layout(self.config.sensors.patch_size):
+            out[name] = slice(at, at + size)
+            at += size
+        return out
+
+    # -- kernels -------------------------------------------------------------------------------
+    def _rasters(self) -> tuple:
+        w = self.world
+        heights, cell, x0, y0, xmax, ymax = w.kernel_terrain
+        return heights, w.grad_x, w.grad_y, w.cliff, w.damage_rate, cell, x0, y0, xmax, ymax
+
+    def _observe(self) -> tuple[np.ndarray, np.ndarray]:
+        w = self.world
+        heights, cell, x0, y0, xmax, ymax = w.kernel_terrain
+        n = len(self._idx)
+        obs = np.empty((n, self._obs_dim), dtype=np.float32)
+        gap = np.empty(n)
+        observe(
+            obs, gap, self._idx, self._active, self.layout.column_ahead, self._pos, self._z,
+            self._health, self._spacing, heights, w.grad_x, w.grad_y, w.slope, w.cliff,
+            w.damage_rate, cell, x0, y0, xmax, ymax, w.goal[0], w.goal[1], self._diagonal,
+            w.sniper_array, self.config.sensors.follow_range, self._patch,
+            self.config.sensors.patch_height_scale, min(self._cycles / self.max_cycles, 1.0),
+        )  # fmt: skip
+        return obs, gap
+
+    # -- the PettingZoo API ------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``options`` is accepted for the API and not used."""
+        if seed is not None:
+            self.np_random, self._np_random_seed = seeding.np_random(seed)
+        rng = self.np_random
+        dyn = self.config.dynamics
+        n = self.layout.n_agents
+        self._spacing[:] = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+        self._fitness[:] = rng.uniform(dyn.fitness[0], dyn.fitness[1], size=n)
+        self._pos[:] = lay_column(self.world, self.layout, self._spacing, self.config.spawn, dyn.goal_radius)
+        t = self.world.terrain
+        self._z[:] = bilinear_heights(
+            t.heights, t.cell_size, t.origin[0], t.origin[1], self._pos[:, 0].copy(), self._pos[:, 1].copy()
+        )
+        self._health[:] = 1.0
+        self._metrics[:] = 0.0
+        self._status[:] = MARCHING
+        self._active[:] = True
+        self._time = 0.0
+        self._cycles = 0
+        self.agents = list(self.possible_agents)
+        self._idx = np.arange(n, dtype=np.int64)
+        self._dicts.set_agents(self.agents)
+        self._paths = {}
+        obs, _ = self._observe()
+        infos = self._infos(np.zeros((n, len(REWARD_TERMS))))
+        for viewer in self._viewers.values():
+            viewer.invalidate()
+        if self.render_mode == "human":
+            self.render()
+        return self._dicts.observations(obs), infos
+
+    def step(self, actions: dict):
+        """Advance all agents by ``dt``; see the module docstring for what comes back."""
+        agents = self.agents
+        if not agents:
+            raise ValueError("step: no agents left; call reset() first")
+        act = self._adapter.to_array(actions, agents, self._dicts.index)
+        dyn = self.config.dynamics
+        w = self.world
+        idx = self._idx
+        n = len(idx)
+        terms = np.zeros((n, len(REWARD_TERMS)))
+        damage = np.empty(n)
+        length = np.empty(n)
+        in_view = np.empty(n, dtype=np.bool_)
+        status = np.empty(n, dtype=np.int64)
+        march_step(
+            self._pos, self._z, self._health, idx, act, self._fitness, *self._rasters(),
+            w.goal[0], w.goal[1], dyn.goal_radius, dyn.dt, dyn.tobler_peak_kmh, dyn.tobler_decay,
+            dyn.min_separation, _SEPARATION_PASSES,
+            terms[:, 0], terms[:, 1], damage, length, in_view, status,
+        )  # fmt: skip
+        self._time += dyn.dt
+        self._cycles += 1
+        m = self._metrics
+        m[idx, M_TIME] = self._time
+        m[idx, M_PATH] += length
+        m[idx, M_EXPOSURE] += dyn.dt * in_view
+        m[idx, M_CLIMB] += terms[:, 1]
+        m[idx, M_DAMAGE] += damage
+        done = status != MARCHING
+        if done.any():
+            self._status[idx] = status
+            self._active[idx[done]] = False
+        obs, gap = self._observe()
+        terms[:, 2] = damage
+        terms[:, 3] = status == CASUALTY
+        terms[:, 4] = status == ARRIVED
+        terms[:, 5] = 1.0
+        terms[:, 6] = gap
+        terms *= self._weights
+        rewards = terms.sum(axis=1)
+        truncate = self._cycles >= self.max_cycles
+        dicts = self._dicts
+        infos = self._infos(terms)
+        result = (
+            dicts.observations(obs),
+            dicts.rewards(rewards),
+            dicts.flags(done),
+            dicts.flags(~done) if truncate else dicts.flags(None),
+            infos,
+        )
+        if truncate:
+            self.agents = []
+            self._idx = idx[:0]
+            dicts.set_agents(self.agents)
+        elif done.any():
+            self.agents = [a for a, d in zip(agents, done.tolist()) if not d]
+            self._idx = idx[~done]
+            dicts.set_agents(self.agents)
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def _infos(self, terms: np.ndarray) -> LazyInfos:
+        names = self.agents
+        idx = self._idx
+        metrics = self._metrics[idx]
+        status = self._status[idx]
+        health = self._health[idx]
+
+        def build() -> dict[str, dict]:
+            out = {}
+            for name, t, f, s, h in zip(
+                names, terms.tolist(), metrics.tolist(), status.tolist(), health.tolist()
+            ):
+                out[name] = {
+                    "rewards": dict(zip(REWARD_TERMS, t)),
+                    "arrived": s == ARRIVED,
+                    "casualty": s == CASUALTY,
+                    "time": f[M_TIME],
+                    "path_length": f[M_PATH],
+                    "exposure": f[M_EXPOSURE],
+                    "climb": f[M_CLIMB],
+                    "damage": f[M_DAMAGE],
+                    "health": h,
+                }
+            return out
+
+        return LazyInfos(names, build)
+
+    def state(self) -> np.ndarray:
+        """The global state (see the module docstring)."""
+        xmin, ymin, xmax, ymax = self.world.extent
+        n = self.layout.n_agents
+        out = np.empty((n, 8), dtype=np.float64)
+        out[:, 0] = (self._pos[:, 0] - xmin) / (xmax - xmin)
+        out[:, 1] = (self._pos[:, 1] - ymin) / (ymax - ymin)
+        out[:, 2] = np.clip((self._z - self._z_range[0]) / self._z_range[1], 0.0, 1.0)
+        out[:, 3] = self._health
+        out[:, 4] = np.clip(self._fitness / 2.0, 0.0, 1.0)
+        out[:, 5] = self._status == MARCHING
+        out[:, 6] = self._status == ARRIVED
+        out[:, 7] = self._status == CASUALTY
+        g = self.world.goal
+        tail = [
+            (g[0] - xmin) / (xmax - xmin),
+            (g[1] - ymin) / (ymax - ymin),
+            min(self._cycles / self.max_cycles, 1.0),
+        ]
+        return np.concatenate([out.ravel(), tail]).astype(np.float32)
+
+    # -- rendering -------------------------------------------------------------------------------
+    def _viewer(self, view: str, mode: str) -> Any:
+        key = f"{view}:{mode}"
+        viewer = self._viewers.get(key)
+        if viewer is None:
+            if view == "topdown":
+                from antmarch.envs.mountain_march.render_topdown import TopDownViewer
+
+                viewer = TopDownViewer(self, mode, self.config.render_size)
+            elif view == "perspective":
+                from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
+
+                viewer = PerspectiveViewer(self, mode, self.config.render_size)
+            else:
+                raise ValueError(f"view: expected 'topdown' or 'perspective', got {view!r}")
+            self._viewers[key] = viewer
+        return viewer
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: an (H, W, 3) uint8 frame of ``render_view``; ``human``: draw in a window."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        return self._viewer(self.render_view, self.render_mode).render()
+
+    def frame(self, view: str = "topdown") -> np.ndarray:
+        """An (H, W, 3) uint8 frame of ``view`` ("topdown" or "perspective"), whatever the render mode."""
+        return self._viewer(view, "rgb_array").frame()
+
+    def close(self) -> None:
+        for viewer in self._viewers.values():
+            viewer.close()
+        self._viewers = {}
+
+    # -- for policies and the renderer ---------------------------------------------------------------
+    @property
+    def terrain(self) -> Terrain:
+        """The walking terrain (the source resampled to ``walk_cell``)."""
+        return self.world.terrain
+
+    @property
+    def threats(self) -> tuple[Threat, ...]:
+        """The sniper zones, as planners take them."""
+        return self.world.threats
+
+    @property
+    def sniper_damage(self) -> np.ndarray:
+        """(k,) health/min lost in view of each sniper."""
+        return self.world.sniper_damage * 60.0
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.world.start
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.world.goal
+
+    @property
+    def goal_radius(self) -> float:
+        return self.config.dynamics.goal_radius
+
+    @property
+    def cliff_limit_deg(self) -> float:
+        return self.config.dynamics.cliff_limit_deg
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
+        return _read_only(self._pos)
+
+    @property
+    def elevations(self) -> np.ndarray:
+        """(N,) ground height (m) under each agent; read-only."""
+        return _read_only(self._z)
+
+    @property
+    def health(self) -> np.ndarray:
+        """(N,) health in [0, 1]; read-only."""
+        return _read_only(self._health)
+
+    @property
+    def fitness(self) -> np.ndarray:
+        """(N,) speed factor of each agent, drawn at reset; read-only."""
+        return _read_only(self._fitness)
+
+    @property
+    def follower_spacing(self) -> np.ndarray:
+        """(N,) spacing (m) each follower keeps to the agent ahead, drawn at reset (0 for leaders)."""
+        return _read_only(self._spacing)
+
+    @property
+    def ahead(self) -> np.ndarray:
+        """(N,) index of the agent each one follows now (-1 for none), skipping agents that left."""
+        out = self.layout.column_ahead.copy()
+        for i in range(len(out)):
+            j = out[i]
+            while j >= 0 and not self._active[j]:
+                j = self.layout.column_ahead[j]
+            out[i] = j
+        out.setflags(write=False)
+        return out
+
+    @property
+    def status(self) -> np.ndarray:
+        """(N,) 0 marching, 1 arrived, 2 casualty; read-only."""
+        return _read_only(self._status)
+
+    @property
+    def live_indices(self) -> np.ndarray:
+        """Indices (into ``possible_agents``) of ``agents``."""
+        return _read_only(self._idx)
+
+    def agent_index(self, agent: str) -> int:
+        """The row of ``agent`` in the state arrays."""
+        self._check_agent(agent)
+        return self._index[agent]
+
+    @property
+    def time(self) -> float:
+        """Seconds of march since reset."""
+        return self._time
+
+    def counts(self) -> tuple[int, int]:
+        """(arrived, casualties) so far."""
+        return int((self._status == ARRIVED).sum()), int((self._status == CASUALTY).sum())
+
+    @property
+    def planned_paths(self) -> dict[str, np.ndarray]:
+        return dict(self._paths)
+
+    def set_planned_path(self, agent: str, path: np.ndarray | None) -> None:
+        """Hand the renderer a planned path (k, 2) or (k, 3) in world m for ``agent``; None removes it."""
+        self._check_agent(agent)
+        if path is None:
+            self._paths.pop(agent, None)
+            return
+        arr = np.array(path, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] not in (2, 3) or len(arr) < 1 or not np.isfinite(arr).all():
+            raise ValueError(
+                f"path of agent {agent!r}: expected a finite (k, 2) or (k, 3) array, got shape {arr.shape}"
+            )
+        arr = np.ascontiguousarray(arr[:, :2])
+        arr.setflags(write=False)
+        self._paths[agent] = arr

@@ -1,0 +1,146 @@
+"""Observations of the march: the field layout, its bounds, and the numba kernel that fills them.
+
+See the observation table in the env's docstring; :func:`observation_layout` is its source.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from antmarch.envs.mountain_march.dynamics import clamp
+from antmarch.planners.terrain import bilinear_height
+
+__all__ = ["observation_bounds", "observation_layout", "observe", "patch_offsets"]
+
+
+def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
+    """(name, size, low, high) of each observation field, in order."""
+    m = patch_size * patch_size
+    return [
+        ("goal_direction", 2, -1.0, 1.0),
+        ("goal_distance", 1, 0.0, 1.0),
+        ("slope", 1, 0.0, 1.0),
+        ("gradient", 2, -2.0, 2.0),
+        ("ahead_offset", 2, -1.0, 1.0),
+        ("ahead_gap_error", 1, -1.0, 1.0),
+        ("has_ahead", 1, 0.0, 1.0),
+        ("exposure", 1, 0.0, 1.0),
+        ("sniper_direction", 2, -1.0, 1.0),
+        ("sniper_distance", 1, 0.0, 2.0),
+        ("health", 1, 0.0, 1.0),
+        ("time", 1, 0.0, 1.0),
+        ("elevation_patch", m, -5.0, 5.0),
+        ("cliff_patch", m, 0.0, 1.0),
+    ]
+
+
+def observation_bounds(patch_size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) float32 arrays of the observation Box."""
+    low, high = [], []
+    for _, size, lo, hi in observation_layout(patch_size):
+        low += [lo] * size
+        high += [hi] * size
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+def patch_offsets(patch_size: int, spacing: float) -> np.ndarray:
+    """(m, 2) world offsets (m) of the patch samples, row by row from south-west to north-east."""
+    r = patch_size // 2
+    ij = np.arange(-r, r + 1, dtype=np.float64) * spacing
+    gy, gx = np.meshgrid(ij, ij, indexing="ij")
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+@njit(cache=True)
+def _cliff_at(cliff, cell, x0, y0, x, y):
+    nr, nc = cliff.shape
+    c = int(math.floor((x - x0) / cell + 0.5))
+    r = int(math.floor((y - y0) / cell + 0.5))
+    if r < 0 or c < 0 or r >= nr or c >= nc:
+        return True
+    return cliff[r, c]
+
+
+@njit(cache=True)
+def observe(
+    out, out_spacing, live, active, ahead_of, pos, z, health, spacing,
+    heights, grad_x, grad_y, slope, cliff, damage_rate, cell, x0, y0, xmax, ymax,
+    goal_x, goal_y, diag, snipers, follow_range, patch, patch_scale, time_frac,
+):  # fmt: skip
+    """Observation rows ``out[k]`` of agents ``live[k]`` (see the env's observation table).
+
+    ``ahead_of[i]`` is the agent ahead of i in its column (-1 for a leader); agents no longer
+    ``active`` are skipped, so a follower whose predecessor is gone follows the next one up.
+    ``out_spacing[k]`` gets min(|gap to the agent ahead - own spacing|, follow_range) in m, and
+    0 for an agent with nobody ahead.
+    """
+    n = live.shape[0]
+    m = patch.shape[0]
+    for k in range(n):
+        i = live[k]
+        px = pos[i, 0]
+        py = pos[i, 1]
+        o = out[k]
+        gx = goal_x - px
+        gy = goal_y - py
+        gd = math.sqrt(gx * gx + gy * gy)
+        if gd > 0.0:
+            o[0] = gx / gd
+            o[1] = gy / gd
+        else:
+            o[0] = 0.0
+            o[1] = 0.0
+        o[2] = min(gd / diag, 1.0)
+        o[3] = min(max(bilinear_height(slope, cell, x0, y0, px, py) / 90.0, 0.0), 1.0)
+        o[4] = clamp(bilinear_height(grad_x, cell, x0, y0, px, py), -2.0, 2.0)
+        o[5] = clamp(bilinear_height(grad_y, cell, x0, y0, px, py), -2.0, 2.0)
+        j = ahead_of[i]
+        while j >= 0 and not active[j]:
+            j = ahead_of[j]
+        if j >= 0:
+            dx = pos[j, 0] - px
+            dy = pos[j, 1] - py
+            gap = math.sqrt(dx * dx + dy * dy)
+            o[6] = clamp(dx / follow_range, -1.0, 1.0)
+            o[7] = clamp(dy / follow_range, -1.0, 1.0)
+            o[8] = clamp((gap - spacing[i]) / follow_range, -1.0, 1.0)
+            o[9] = 1.0
+            out_spacing[k] = min(abs(gap - spacing[i]), follow_range)
+        else:
+            o[6] = 0.0
+            o[7] = 0.0
+            o[8] = 0.0
+            o[9] = 0.0
+            out_spacing[k] = 0.0
+        rate = max(bilinear_height(damage_rate, cell, x0, y0, px, py), 0.0)
+        o[10] = min(rate * 60.0, 1.0)
+        best = -1
+        best_d = 0.0
+        for s in range(snipers.shape[0]):
+            d = math.sqrt((snipers[s, 0] - px) ** 2 + (snipers[s, 1] - py) ** 2)
+            if best < 0 or d < best_d:
+                best = s
+                best_d = d
+        if best >= 0:
+            if best_d > 0.0:
+                o[11] = (snipers[best, 0] - px) / best_d
+                o[12] = (snipers[best, 1] - py) / best_d
+            else:
+                o[11] = 0.0
+                o[12] = 0.0
+            o[13] = min(best_d / snipers[best, 2], 2.0)
+        else:
+            o[11] = 0.0
+            o[12] = 0.0
+            o[13] = 2.0
+        o[14] = health[i]
+        o[15] = time_frac
+        zi = z[i]
+        for p in range(m):
+            qx = clamp(px + patch[p, 0], x0, xmax)
+            qy = clamp(py + patch[p, 1], y0, ymax)
+            o[16 + p] = clamp((bilinear_height(heights, cell, x0, y0, qx, qy) - zi) / patch_scale, -5.0, 5.0)
+            o[16 + m + p] = 1.0 if _cliff_at(cliff, cell, x0, y0, px + patch[p, 0], py + patch[p, 1]) else 0.0

@@ -1,0 +1,213 @@
+"""The mountain march env's parameters: one typed place for every default, with units.
+
+Each set is a frozen dataclass; the env takes an instance or a dict of overrides for each
+(``dynamics=``, ``threat=``, ``sensors=``, ``spawn=``, ``rewards=``), and an unknown key is an
+error naming it (see :func:`antmarch.envs.common.config.build_params`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from antmarch.envs.common.config import build_params, check_number, check_range, reject_unknown
+from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain
+
+__all__ = [
+    "REWARD_TERMS",
+    "MarchConfig",
+    "MarchParams",
+    "RewardWeights",
+    "SensorParams",
+    "SpawnParams",
+    "ThreatParams",
+]
+
+
+def _positive(obj: Any, *names: str) -> None:
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, positive=True))
+
+
+def _non_negative(obj: Any, *names: str) -> None:
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))
+
+
+def _int(obj: Any, name: str, low: int) -> None:
+    value = getattr(obj, name)
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class MarchParams:
+    """Walking on the ground: Tobler's hiking function, cliffs, separation, and the step."""
+
+    dt: float = 10.0  # s of march time per env step; seconds to a minute (at most 120)
+    tobler_peak_kmh: float = 6.0  # km/h, Tobler's top speed, reached on a 5 % downhill
+    tobler_decay: float = 3.5  # Tobler's exponent per unit of |slope + 0.05|
+    fitness: tuple[float, float] = (0.85, 1.15)  # per-agent speed factor, uniform in this range at reset
+    cliff_limit_deg: float = DEFAULT_CLIFF_SLOPE_DEG  # degrees; steeper cells cannot be entered
+    min_separation: float = 1.0  # m, least distance kept between two agents' centres
+    goal_radius: float = 150.0  # m, an agent this close to the goal has arrived
+    walk_cell: float | None = (
+        100.0  # m; a coarser terrain is resampled (bilinear) to this cell; None keeps it
+    )
+
+    def __post_init__(self) -> None:
+        _positive(self, "dt", "tobler_peak_kmh", "tobler_decay", "min_separation", "goal_radius")
+        if self.dt > 120.0:
+            raise ValueError(f"dt: a step is seconds to a minute of march time (<= 120 s), got {self.dt!r}")
+        lo, hi = check_range(self.fitness, "fitness")
+        if lo <= 0:
+            raise ValueError(f"fitness: the least factor must be > 0, got {self.fitness!r}")
+        object.__setattr__(self, "fitness", (lo, hi))
+        limit = check_number(self.cliff_limit_deg, "cliff_limit_deg", positive=True)
+        if limit > 90:
+            raise ValueError(f"cliff_limit_deg: must be in (0, 90] degrees, got {self.cliff_limit_deg!r}")
+        object.__setattr__(self, "cliff_limit_deg", limit)
+        if self.walk_cell is not None:
+            object.__setattr__(self, "walk_cell", check_number(self.walk_cell, "walk_cell", positive=True))
+
+    @property
+    def max_speed(self) -> float:
+        """m/s: the fastest any agent walks (Tobler's peak times the top fitness)."""
+        return self.tobler_peak_kmh / 3.6 * self.fitness[1]
+
+
+@dataclass(frozen=True)
+class ThreatParams:
+    """How sniper fire hurts; the zones themselves come from the terrain spec or ``snipers=``."""
+
+    damage_per_hinder: float = 0.2  # health/min in view per unit of a spec threat's hinder_strength
+    target_height: float = 1.7  # m above the ground that a sniper must see (a standing soldier)
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "damage_per_hinder", "target_height")
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """What an agent senses (see the observation table)."""
+
+    patch_size: int = 5  # nodes per side of the elevation and cliff patches (odd)
+    patch_spacing: float | None = None  # m between patch samples; None = the walking cell
+    patch_height_scale: float = 100.0  # m; patch heights are (h - own h) / this, saturating at +-5
+    follow_range: float = 50.0  # m; the offset to the agent ahead saturates beyond this
+
+    def __post_init__(self) -> None:
+        _int(self, "patch_size", 1)
+        if self.patch_size % 2 == 0:
+            raise ValueError(f"patch_size: must be odd, got {self.patch_size!r}")
+        _positive(self, "patch_height_scale", "follow_range")
+        if self.patch_spacing is not None:
+            object.__setattr__(
+                self, "patch_spacing", check_number(self.patch_spacing, "patch_spacing", positive=True)
+            )
+
+
+@dataclass(frozen=True)
+class SpawnParams:
+    """How the column is laid out at reset, behind the start."""
+
+    follower_spacing: tuple[float, float] = (2.0, 5.0)  # m, range of each follower's random spacing
+    group_gap: float = 10.0  # m, between one group's last follower and the next group's leader
+    lane_spacing: float = 2.0  # m, between the lanes of the serpentine the column is laid on
+    lane_width: float = 60.0  # m, the width of each lane, across the march direction
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "follower_spacing", check_range(self.follower_spacing, "follower_spacing"))
+        _positive(self, "group_gap", "lane_spacing", "lane_width")
+
+
+REWARD_TERMS = ("progress", "climb", "threat_damage", "casualty", "arrival", "time", "spacing")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weight of each reward term; the reward is the sum of the weighted terms."""
+
+    progress: float = 0.01  # per m of straight-line distance to the goal gained
+    climb: float = -0.01  # per m climbed (the energy of going up)
+    threat_damage: float = -10.0  # per unit of health lost to sniper fire
+    casualty: float = -10.0  # once, when health reaches 0
+    arrival: float = 10.0  # once, on reaching the goal region
+    time: float = -0.01  # per step
+    spacing: float = -0.01  # per m of |gap to the agent ahead - own spacing| (<= follow_range), followers
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name))
+
+    def as_tuple(self) -> tuple[float, ...]:
+        return tuple(getattr(self, name) for name in REWARD_TERMS)
+
+
+_PARAM_SETS = {
+    "dynamics": MarchParams,
+    "threat": ThreatParams,
+    "sensors": SensorParams,
+    "spawn": SpawnParams,
+    "rewards": RewardWeights,
+}
+
+_VIEWS = ("topdown", "perspective")
+
+
+@dataclass(frozen=True)
+class MarchConfig:
+    """All arguments of the mountain march env, with their defaults."""
+
+    terrain: str | Path | dict | Terrain | Any = (
+        "paper"  # "paper", "generated:SEED[:SIZE[:CELL]]", a file, a spec
+    )
+    start: tuple[float, float] | None = None  # world (x, y) in m; None takes the terrain spec's
+    goal: tuple[float, float] | None = None  # world (x, y) in m; None takes the terrain spec's
+    snipers: Any = None  # None keeps the spec's threats; else a list of dicts or Threats ([] for none)
+    n_groups: int = 1  # groups of one leader and its followers
+    n_followers: int = 9  # followers per group
+    continuous_actions: bool = True  # Box(-1, 1, (2,)); False gives Discrete(9)
+    max_cycles: int = 3000  # steps before every agent left is truncated
+    render_mode: str | None = None  # None, "human" or "rgb_array"
+    render_view: str = "topdown"  # "topdown" or "perspective"
+    render_size: int = 600  # px, the longer side of a frame
+    dynamics: MarchParams = field(default_factory=MarchParams)
+    threat: ThreatParams = field(default_factory=ThreatParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    spawn: SpawnParams = field(default_factory=SpawnParams)
+    rewards: RewardWeights = field(default_factory=RewardWeights)
+
+    @classmethod
+    def from_kwargs(cls, kwargs: dict[str, Any]) -> MarchConfig:
+        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
+        reject_unknown(kwargs, (f.name for f in fields(cls)), "mountain_march_v0")
+        values = dict(kwargs)
+        for key, param_cls in _PARAM_SETS.items():
+            values[key] = build_params(param_cls, values.get(key), key)
+        return cls(**values)
+
+    def __post_init__(self) -> None:
+        for key, param_cls in _PARAM_SETS.items():
+            if not isinstance(getattr(self, key), param_cls):
+                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
+        _int(self, "max_cycles", 1)
+        _int(self, "render_size", 32)
+        if self.render_mode not in (None, "human", "rgb_array"):
+            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
+        if self.render_view not in _VIEWS:
+            raise ValueError(f"render_view: expected one of {_VIEWS}, got {self.render_view!r}")
+        if not isinstance(self.continuous_actions, bool):
+            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
+        lo, _ = self.spawn.follower_spacing
+        if lo < self.dynamics.min_separation:
+            raise ValueError(
+                f"spawn.follower_spacing: the least spacing must be >= dynamics.min_separation = "
+                f"{self.dynamics.min_separation} m, got {self.spawn.follower_spacing!r}"
+            )
+        if self.spawn.lane_spacing < self.dynamics.min_separation:
+            raise ValueError(
+                f"spawn.lane_spacing: must be >= dynamics.min_separation = {self.dynamics.min_separation} m, "
+                f"got {self.spawn.lane_spacing!r}"
+            )

@@ -1,0 +1,203 @@
+"""The top-down view: a hillshade with contours, cliffs, sniper zones, the column, planned paths.
+
+The background is drawn once per reset: the terrain hillshaded (light from the north-west)
+in hypsometric colours, contour lines, cliff cells in dark rock, the ground each sniper sees
+tinted red, and each sniper as a red triangle with its range circle (the seed's Fig. 11-12),
+the start and the goal region. Each frame adds the planned paths handed over by a policy, the
+agents (one colour per group, casualties in black) with a red ring round each leader (the
+seed's Fig. 14), and an inset that zooms on the head of the column, where the spacing of a
+few metres shows. The renderer only reads the env's state.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from antmarch.envs.common.raster import disc_offsets, ring_offsets, stamp
+from antmarch.envs.common.viewer import PygameViewer
+from antmarch.planners.terrain import bilinear_heights
+
+__all__ = ["GROUP_COLOURS", "TopDownViewer", "hillshade", "terrain_colours"]
+
+LEADER_RING = (220, 20, 20)
+SNIPER = (215, 25, 25)
+PATH = (255, 255, 255)
+PATH_EDGE = (30, 30, 30)
+TEXT = (20, 20, 20)
+GOAL = (250, 210, 40)
+CASUALTY = np.array([[20, 20, 20]], dtype=np.uint8)
+# Follower colours by group (tab10 without red, which marks leaders and snipers).
+GROUP_COLOURS = np.array(
+    [
+        [31, 119, 180],
+        [148, 103, 189],
+        [255, 127, 14],
+        [23, 190, 207],
+        [227, 119, 194],
+        [140, 86, 75],
+        [188, 189, 34],
+        [127, 127, 127],
+    ],
+    dtype=np.uint8,
+)
+# Hypsometric ramp from low to high ground.
+_RAMP_AT = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+_RAMP = np.array(
+    [[86, 140, 72], [160, 178, 98], [196, 170, 110], [150, 118, 90], [236, 232, 228]], dtype=np.float64
+)
+_ROCK = np.array([78, 62, 56], dtype=np.float64)
+
+
+def terrain_colours(h: np.ndarray, lo: float, span: float) -> np.ndarray:
+    """(..., 3) float RGB of heights ``h`` on the ramp, ``lo`` the lowest and ``span`` the range (m)."""
+    t = np.clip((h - lo) / span, 0.0, 1.0)
+    return np.stack([np.interp(t, _RAMP_AT, _RAMP[:, c]) for c in range(3)], axis=-1)
+
+
+def hillshade(gx: np.ndarray, gy: np.ndarray, exaggeration: float = 2.0) -> np.ndarray:
+    """Lambert shade in [0, 1] of ground with gradient (gx, gy), light from the north-west at 45 deg."""
+    ex, ey = exaggeration * gx, exaggeration * gy
+    light = np.array([-np.sqrt(0.25), np.sqrt(0.25), np.sqrt(0.5)])  # toward the light: NW and up
+    return np.clip((-ex * light[0] - ey * light[1] + light[2]) / np.sqrt(1.0 + ex * ex + ey * ey), 0.0, 1.0)
+
+
+def _contour_interval(span: float) -> float:
+    raw = span / 12.0
+    base = 10.0 ** np.floor(np.log10(raw))
+    for step in (1.0, 2.0, 5.0, 10.0):
+        if base * step >= raw:
+            return float(base * step)
+    return float(base * 10.0)
+
+
+class TopDownViewer(PygameViewer):
+    """Top-down viewer of one :class:`~antmarch.envs.mountain_march.mountain_march.MountainMarchEnv`."""
+
+    def __init__(self, env: Any, render_mode: str, size: int) -> None:
+        super().__init__(env.world.extent, size, render_mode, env.metadata["render_fps"], "mountain_march_v0")
+        self.env = env
+        self._disc = disc_offsets(2.0)
+        self._ring = ring_offsets(3.5, 5.0)
+        self.inset_size = max(48, size // 3)  # px
+        self.inset_span = 300.0  # m shown across the inset
+        self._inset_disc = disc_offsets(2.0)
+        self._inset_ring = ring_offsets(3.5, 5.0)
+
+    # -- terrain images ------------------------------------------------------------------------
+    def _terrain_image(self, x: np.ndarray, y: np.ndarray, tint: bool) -> np.ndarray:
+        """(h, w, 3) uint8 shaded terrain at world sample points ``x``, ``y`` (each (h, w))."""
+        w = self.env.world
+        t = w.terrain
+        args = (t.cell_size, t.origin[0], t.origin[1], x.ravel(), y.ravel())
+        h = bilinear_heights(t.heights, *args).reshape(x.shape)
+        gx = bilinear_heights(w.grad_x, *args).reshape(x.shape)
+        gy = bilinear_heights(w.grad_y, *args).reshape(x.shape)
+        lo, span = float(t.heights.min()), float(max(np.ptp(t.heights), 1.0))
+        rgb = terrain_colours(h, lo, span) * (0.35 + 0.65 * hillshade(gx, gy))[..., None]
+        level = np.floor(h / _contour_interval(span))
+        edge = np.zeros(x.shape, dtype=bool)
+        edge[:, :-1] |= level[:, 1:] != level[:, :-1]
+        edge[:-1, :] |= level[1:, :] != level[:-1, :]
+        rgb[edge] *= 0.62
+        cols = np.clip(np.floor((x - t.origin[0]) / t.cell_size + 0.5).astype(np.int64), 0, t.shape[1] - 1)
+        rows = np.clip(np.floor((y - t.origin[1]) / t.cell_size + 0.5).astype(np.int64), 0, t.shape[0] - 1)
+        cliff = w.cliff[rows, cols]
+        rgb[cliff] = 0.3 * rgb[cliff] + 0.7 * _ROCK
+        if tint:
+            seen = bilinear_heights(w.damage_rate, *args).reshape(x.shape) > 0
+            rgb[seen] = 0.72 * rgb[seen] + 0.28 * np.array([230.0, 30.0, 30.0])
+        return np.clip(rgb, 0, 255).astype(np.uint8)
+
+    def _pixel_grid(self, width: int, height: int, x0: float, y_top: float, scale: float):
+        px = (np.arange(width) + 0.5) / scale + x0
+        py = y_top - (np.arange(height) + 0.5) / scale
+        gx, gy = np.meshgrid(px, py)
+        xmin, ymin, xmax, ymax = self.env.world.extent
+        return np.clip(gx, xmin, xmax), np.clip(gy, ymin, ymax)
+
+    # -- layers ----------------------------------------------------------------------------------
+    def draw_background(self, surface: Any, pygame: Any) -> None:
+        env = self.env
+        x, y = self._pixel_grid(self.width, self.height, self.transform[0], self.transform[1], self.scale)
+        img = self._terrain_image(x, y, tint=True)
+        pygame.surfarray.blit_array(surface, img.transpose(1, 0, 2))
+        for threat in env.threats:
+            cx, cy = self.to_px(np.array(threat.position))
+            pygame.draw.circle(surface, SNIPER, (cx, cy), max(2.0, threat.range * self.scale), width=1)
+            self._triangle(pygame, surface, cx, cy, 7)
+        sx, sy = self.to_px(env.start)
+        pygame.draw.rect(surface, (255, 255, 255), pygame.Rect(sx - 4, sy - 4, 9, 9), width=2)
+        gx, gy = self.to_px(env.goal)
+        radius = max(5.0, env.goal_radius * self.scale)
+        pygame.draw.circle(surface, GOAL, (gx, gy), radius, width=3)
+        pygame.draw.circle(surface, PATH_EDGE, (gx, gy), radius + 1.5, width=1)
+        pygame.draw.rect(surface, PATH_EDGE, surface.get_rect(), width=1)
+
+    @staticmethod
+    def _triangle(pygame: Any, surface: Any, cx: float, cy: float, r: float) -> None:
+        pts = [(cx, cy - r), (cx - 0.87 * r, cy + 0.5 * r), (cx + 0.87 * r, cy + 0.5 * r)]
+        pygame.draw.polygon(surface, SNIPER, pts)
+        pygame.draw.polygon(surface, PATH_EDGE, pts, width=1)
+
+    def _agents(self, frame: np.ndarray, transform: np.ndarray, disc: np.ndarray, ring: np.ndarray) -> None:
+        env = self.env
+        pos = env.positions
+        fallen = np.flatnonzero(env.status == 2)
+        if len(fallen):
+            stamp(frame, pos, fallen, transform, CASUALTY, np.zeros(len(fallen), np.int64), disc)
+        idx = env.live_indices
+        if len(idx):
+            colour_of = (env.layout.group[idx] % len(GROUP_COLOURS)).astype(np.int64)
+            stamp(frame, pos, idx, transform, GROUP_COLOURS, colour_of, disc)
+            leaders = idx[env.layout.rank[idx] == 0]
+            red = np.array([LEADER_RING], dtype=np.uint8)
+            stamp(frame, pos, leaders, transform, red, np.zeros(len(leaders), np.int64), ring)
+
+    def _paths(self, pygame: Any, surface: Any, to_px) -> None:
+        for path in self.env.planned_paths.values():
+            if len(path) >= 2:
+                pts = [tuple(p) for p in to_px(path)]
+                pygame.draw.lines(surface, PATH_EDGE, False, pts, width=4)
+                pygame.draw.lines(surface, PATH, False, pts, width=2)
+
+    def _focus(self) -> np.ndarray:
+        env = self.env
+        idx = env.live_indices
+        if len(idx) == 0:
+            return np.asarray(env.goal, dtype=np.float64)
+        leaders = idx[env.layout.rank[idx] == 0]
+        return np.array(env.positions[leaders[0] if len(leaders) else idx[0]], dtype=np.float64)
+
+    def _inset(self, frame: np.ndarray, pygame: Any, surface: Any) -> None:
+        size = min(self.inset_size, self.width, self.height)
+        scale = size / self.inset_span
+        cx, cy = self._focus()
+        x0 = cx - 0.5 * self.inset_span
+        y_top = cy + 0.5 * self.inset_span
+        x, y = self._pixel_grid(size, size, x0, y_top, scale)
+        sub = np.ascontiguousarray(self._terrain_image(x, y, tint=True))
+        transform = np.array([x0, y_top, scale])
+        self._agents(sub, transform, self._inset_disc, self._inset_ring)
+        left = self.width - size - 4
+        frame[4 : 4 + size, left : left + size] = sub
+        pygame.draw.rect(surface, PATH_EDGE, pygame.Rect(left - 1, 3, size + 2, size + 2), width=1)
+        # Where the inset is, on the map.
+        px, py = self.to_px(np.array([cx, cy]))
+        half = max(2.0, 0.5 * self.inset_span * self.scale)
+        pygame.draw.rect(
+            surface, (255, 255, 255), pygame.Rect(px - half, py - half, 2 * half, 2 * half), width=1
+        )
+
+    def draw_frame(self, frame: np.ndarray, surface: Any, pygame: Any) -> None:
+        env = self.env
+        self._paths(pygame, surface, self.to_px)
+        self._agents(frame, self.transform, self._disc, self._ring)
+        self._inset(frame, pygame, surface)
+        arrived, fallen = env.counts()
+        hours = env.time / 3600.0
+        text = (
+            f"t = {hours:5.2f} h   marching {len(env.live_indices)}   arrived {arrived}   casualties {fallen}"
+        )
+        surface.blit(self.font(20).render(text, True, TEXT), (8, self.height - 20))

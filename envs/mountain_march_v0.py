@@ -1,0 +1,24 @@
+"""mountain_march_v0: a column marching over mountain terrain past sniper zones, a PettingZoo parallel env.
+
+``parallel_env(**kwargs)`` is the env, ``env(**kwargs)`` the same behind the AEC API, and
+``raw_env`` the class. The spec (agents, spaces, rewards, arguments) is the docstring of
+:mod:`antmarch.envs.mountain_march.mountain_march`, which this module shares.
+"""
+
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from antmarch.envs.mountain_march import mountain_march as _mountain_march
+from antmarch.envs.mountain_march.mountain_march import MountainMarchEnv as raw_env
+
+__all__ = ["env", "parallel_env", "raw_env"]
+__doc__ = _mountain_march.__doc__
+
+
+def parallel_env(**kwargs) -> raw_env:
+    """The mountain march env (parallel API); see the module docstring for the arguments."""
+    return raw_env(**kwargs)
+
+
+def env(**kwargs):
+    """The mountain march env behind the AEC API."""
+    return parallel_to_aec(raw_env(**kwargs))

@@ -1,0 +1,129 @@
+"""Helpers for testing any antmarch parallel env: seeded rollouts, their digests, pickling.
+
+A rollout takes its actions from its own generator (seeded apart from the env), so two runs
+of the same env, seed and length must give the same trace; the digest of a trace is a
+sha256 over every observation, reward, flag and info, so a run in another process can be
+compared by one string.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+import os
+import pickle
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TESTS_DIR = Path(__file__).resolve().parent
+
+
+def random_actions(env: Any, rng: np.random.Generator) -> dict:
+    """One action per live agent, from ``rng`` (not from the spaces' own generators)."""
+    agents = env.agents
+    space = env.action_space(agents[0])
+    if hasattr(space, "n"):
+        return dict(zip(agents, rng.integers(0, space.n, len(agents)).tolist()))
+    values = rng.uniform(-1.0, 1.0, (len(agents), 2)).astype(np.float32)
+    return dict(zip(agents, values))
+
+
+def _jsonable(obj: Any):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(type(obj).__name__)
+
+
+class Trace:
+    """Accumulates the digest of a rollout, and keeps the raw steps for error messages."""
+
+    def __init__(self) -> None:
+        self._h = hashlib.sha256()
+        self.steps = 0
+
+    def add_obs(self, agents: list[str], obs: dict) -> None:
+        self._h.update(json.dumps(agents).encode())
+        for a in agents:
+            self._h.update(np.ascontiguousarray(obs[a]).tobytes())
+
+    def add_step(self, obs, rewards, terms, truncs, infos) -> None:
+        agents = list(obs)
+        self.add_obs(agents, obs)
+        self._h.update(np.array([rewards[a] for a in agents], dtype=np.float64).tobytes())
+        self._h.update(json.dumps([[terms[a], truncs[a]] for a in agents]).encode())
+        self._h.update(json.dumps({a: infos[a] for a in agents}, sort_keys=True, default=_jsonable).encode())
+        self.steps += 1
+
+    def hexdigest(self) -> str:
+        return self._h.hexdigest()
+
+
+def rollout_digest(
+    env_fn: Callable[[], Any],
+    seed: int,
+    steps: int,
+    policy: Callable[[Any, np.random.Generator], dict] = random_actions,
+) -> str:
+    """Digest of ``steps`` steps (or until no agent is left) from ``reset(seed=seed)``."""
+    env = env_fn()
+    rng = np.random.default_rng(seed + 1_000_003)
+    obs, infos = env.reset(seed=seed)
+    trace = Trace()
+    trace.add_obs(list(obs), obs)
+    trace._h.update(json.dumps(dict(infos), sort_keys=True, default=_jsonable).encode())
+    for _ in range(steps):
+        if not env.agents:
+            break
+        trace.add_step(*env.step(policy(env, rng)))
+    env.close()
+    return trace.hexdigest()
+
+
+def digest_in_subprocess(module: str, kwargs: dict, seed: int, steps: int) -> str:
+    """``rollout_digest`` of ``module.parallel_env(**kwargs)`` run in a fresh Python process."""
+    code = (
+        "import json, sys, importlib\n"
+        f"sys.path.insert(0, {str(TESTS_DIR)!r})\n"
+        "from env_helpers import rollout_digest\n"
+        f"m = importlib.import_module({module!r})\n"
+        f"kw = json.loads({json.dumps(kwargs)!r})\n"
+        f"print(rollout_digest(lambda: m.parallel_env(**kw), {seed}, {steps}))\n"
+    )
+    env = dict(os.environ, PYTHONHASHSEED="12345")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip().splitlines()[-1]
+
+
+def digest_here(module: str, kwargs: dict, seed: int, steps: int) -> str:
+    m = importlib.import_module(module)
+    return rollout_digest(lambda: m.parallel_env(**kwargs), seed, steps)
+
+
+def assert_pickle_roundtrip(env: Any, seed: int, steps: int) -> None:
+    """Pickle a stepped env; the copy and the original then step identically."""
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    for _ in range(steps):
+        env.step(random_actions(env, rng))
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.agents == env.agents
+    for _ in range(steps):
+        if not env.agents:
+            break
+        actions = random_actions(env, rng)
+        a = env.step(actions)
+        b = clone.step(actions)
+        for x, y in zip(a[:4], b[:4]):
+            assert x.keys() == y.keys()
+            for k in x:
+                np.testing.assert_array_equal(np.asarray(x[k]), np.asarray(y[k]))
+        assert dict(a[4]) == dict(b[4])
