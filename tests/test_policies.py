@@ -1,0 +1,97 @@
+"""The policies: action conversion, pure pursuit, the leader's planning problem, and episodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from antmarch.agents.compare import run_episode
+from antmarch.agents.policies import to_actions
+from antmarch.agents.policies.routes import blocked_polygons, plan_evacuation, route_blocked
+from antmarch.agents.policies.steering import PurePursuit
+from antmarch.agents.scenarios import scene_for
+from antmarch.envs.scene import load_scene
+from antmarch.planners import PlanError, free_space, path_length
+from gymnasium import spaces
+from shapely.geometry import LineString, Polygon
+
+
+def test_to_actions_continuous_and_discrete():
+    v = np.array([[2.0, 0.0], [0.1, 0.5], [0.0, -0.9], [0.01, 0.0]])
+    box = to_actions(v, spaces.Box(-1, 1, (2,), np.float32))
+    assert np.allclose(box[0], [1, 0]) and np.allclose(box[1], [0.1, 0.5]) and box[0].dtype == np.float32
+    disc = to_actions(v, spaces.Discrete(9))
+    assert disc == [1, 3, 7, 0]  # E, N, S, stand
+    with pytest.raises(ValueError, match="velocity"):
+        to_actions(np.array([[np.nan, 0.0]]), spaces.Discrete(9))
+
+
+def test_pure_pursuit_moves_forward_and_aims_ahead():
+    pp = PurePursuit(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]), lookahead=2.0)
+    v = pp.steer(np.array([5.0, 1.0]), 1.0)
+    assert pp.progress == pytest.approx(5.0)
+    assert v[0] > 0 and v[1] < 0 and np.hypot(*v) == pytest.approx(1.0)
+    pp.steer(np.array([9.5, 0.0]), 1.0)
+    v = pp.steer(np.array([10.0, 0.5]), 1.0)
+    assert v[1] > 0.9  # turned onto the second leg
+    pp.steer(np.array([2.0, 0.0]), 1.0)
+    assert pp.progress >= 10.0  # the projection never goes back
+
+
+def test_fire_overlapping_obstacles_and_border_is_merged():
+    scene = load_scene("station")
+    fires = [np.array([[95.0, 130.0], [115.0, 130.0], [115.0, 150.0], [95.0, 150.0]]), scene.fires[0].polygon]
+    polys = blocked_polygons(scene, fires, fire_margin=12.0)  # the M fire grown past the top border
+    shapes = [Polygon(p) for p in polys]
+    assert all(s.is_valid for s in shapes)
+    assert sum(a.intersects(b) for i, a in enumerate(shapes) for b in shapes[i + 1 :]) == 0
+    assert max(p[:, 1].max() for p in polys) <= 200.0 + 1e-9
+    route = plan_evacuation(scene, fires, scene.start, clearance=0.5, rng=np.random.default_rng(0))
+    assert route.exit_name == "N"
+    assert route.length == pytest.approx(path_length(route.path), rel=1e-12)
+    free = free_space(polys, scene.bounds, 0.5)
+    assert free.path_free(route.path)
+    for f in fires:
+        assert LineString(route.path).distance(Polygon(f)) > 0.5
+
+
+def test_nearest_open_exit_and_all_blocked():
+    scene = load_scene("station")
+    near_m = np.array([60.0, 190.0])
+    route = plan_evacuation(scene, [], near_m, clearance=0.5, method="optimal", with_optimum=True)
+    assert route.exit_name == "M"  # no fire: M is nearer
+    route = plan_evacuation(scene, [scene.fires[0].polygon], near_m, clearance=0.5, method="optimal")
+    assert route.exit_name == "N"  # the fire at M blocks it
+    walls = [e.polygon for e in scene.exits]
+    with pytest.raises(PlanError, match="exits"):
+        plan_evacuation(scene, walls, near_m, clearance=0.5, method="optimal")
+    assert route_blocked(route.path, [np.array([[x - 1, y - 1], [x + 1, y - 1], [x + 1, y + 1], [x - 1, y + 1]])
+                                      for x, y in [route.path[1]]], 0.5)  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_aco_team_evacuates_the_station(seed):
+    r = run_episode("evacuation", {}, "aco", seed)
+    assert r["evacuated_pct"] >= 95.0 and r["casualties"] == 0
+    assert r["leader_plan_gap_pct"] <= 2.0
+    assert r["spacing_in_range_pct"] >= 90.0
+    assert r["planning_calls"] == 1 and r["replans"] == 0
+
+
+def test_aco_team_with_discrete_actions():
+    r = run_episode("evacuation", {"continuous_actions": False, "n_followers": 4}, "aco", 0)
+    assert r["evacuated_pct"] >= 95.0 and r["casualties"] == 0
+
+
+def test_spreading_fire_leader_replans_and_greedy_does_worse():
+    kwargs = {"scene": scene_for("station-spreading"), "n_followers": 5}
+    aco = run_episode("evacuation", kwargs, "aco", 0)
+    greedy = run_episode("evacuation", kwargs, "greedy", 0)
+    assert aco["replans"] >= 1 and any(p["reason"] == "fire on route" for p in aco["plans"])
+    assert aco["evacuated_pct"] >= 90.0
+    assert greedy["evacuated_pct"] <= aco["evacuated_pct"] - 30.0
+
+
+def test_independent_planners_plan_once_per_agent():
+    r = run_episode("evacuation", {"n_followers": 3}, "independent", 0)
+    assert r["planning_calls"] == 4
+    assert r["evacuated_pct"] >= 75.0
