@@ -119,34 +119,65 @@ def guide_points(points: LinkPoints) -> np.ndarray:
     the link's line (or, when they are parallel, by their distance to line ST); the first
     that is passable from the previous guide point (S on the first link) is the guide.
     """
-    s, t = points.start, points.goal
-    d = t - s
-    n_corr, lmax = points.npts.shape
+    return _guides(
+        points.pts, points.npts, points.nlinks, points.start, points.goal, points.passable, points.trusted
+    )
+
+
+@nb.njit(cache=True)
+def _guides(pts, npts, nlinks, start, goal, passable, trusted):
+    n_corr, lmax = npts.shape
     guide = np.zeros((n_corr, lmax), dtype=np.int64)
+    dx = goal[0] - start[0]
+    dy = goal[1] - start[1]
+    rank = np.empty(pts.shape[2])
     for k in range(n_corr):
-        prev = -1  # -1: S
-        for i in range(int(points.nlinks[k])):
-            n = int(points.npts[k, i])
-            q = points.pts[k, i, :n]
-            a, b = q[0], q[-1]
-            e = b - a
-            den = d[0] * e[1] - d[1] * e[0]
-            if abs(den) > 1e-12 * (np.hypot(*d) * np.hypot(*e) + 1e-300):
-                u = ((a[0] - s[0]) * e[1] - (a[1] - s[1]) * e[0]) / den
-                o = s + u * d
-                rank = np.hypot(q[:, 0] - o[0], q[:, 1] - o[1])
-            else:
-                rank = np.abs((q[:, 0] - s[0]) * d[1] - (q[:, 1] - s[1]) * d[0])
-            order = np.argsort(rank, kind="stable")
-            chosen = int(order[0])
-            if not points.trusted[k, i]:
-                row = points.passable[k, i, 0 if prev < 0 else prev, :n]
-                ok = order[row[order]]
-                if len(ok):
-                    chosen = int(ok[0])
+        prev = 0  # S is row 0 of the first leg
+        for i in range(nlinks[k]):
+            n = npts[k, i]
+            ax = pts[k, i, 0, 0]
+            ay = pts[k, i, 0, 1]
+            ex = pts[k, i, n - 1, 0] - ax
+            ey = pts[k, i, n - 1, 1] - ay
+            den = dx * ey - dy * ex
+            crossing = abs(den) > 1e-12 * (math.hypot(dx, dy) * math.hypot(ex, ey) + 1e-300)
+            ox = 0.0
+            oy = 0.0
+            if crossing:
+                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
+                ox = start[0] + u * dx
+                oy = start[1] + u * dy
+            for j in range(n):
+                qx = pts[k, i, j, 0]
+                qy = pts[k, i, j, 1]
+                if crossing:
+                    rank[j] = math.hypot(qx - ox, qy - oy)
+                else:
+                    rank[j] = abs((qx - start[0]) * dy - (qy - start[1]) * dx)
+            order = np.argsort(rank[:n], kind="mergesort")
+            chosen = order[0]
+            if not trusted[k, i]:
+                for j in order:
+                    if passable[k, i, prev, j]:
+                        chosen = j
+                        break
             guide[k, i] = chosen
             prev = chosen
     return guide
+
+
+@nb.njit(cache=True)
+def _guided_pheromone(frac, npts, nlinks, guide, tau_hi, tau_lo):
+    """Initial pheromone: tau_hi at the guide point, falling linearly to tau_lo at the far end."""
+    tau = np.full(frac.shape, tau_lo)
+    for k in range(frac.shape[0]):
+        for i in range(nlinks[k]):
+            n = npts[k, i]
+            fg = frac[k, i, guide[k, i]]
+            span = max(fg, 1.0 - fg, 1e-12)
+            for j in range(n):
+                tau[k, i, j] = tau_hi - (tau_hi - tau_lo) * abs(frac[k, i, j] - fg) / span
+    return tau
 
 
 def run_colony(
@@ -169,13 +200,7 @@ def run_colony(
         tau_hi = 1.0 / reference_length
         tau0 = params.guide_floor * tau_hi
         guide = guide_points(points)
-        tau = np.full((n_corr, lmax, pmax), tau0)
-        for k in range(n_corr):
-            for i in range(int(points.nlinks[k])):
-                n = int(points.npts[k, i])
-                f = points.frac[k, i, :n]
-                span = max(f[guide[k, i]], 1.0 - f[guide[k, i]], 1e-12)
-                tau[k, i, :n] = tau_hi - (tau_hi - tau0) * np.abs(f - f[guide[k, i]]) / span
+        tau = _guided_pheromone(points.frac, points.npts, points.nlinks, guide, tau_hi, tau0)
         eta_static = np.ones((n_corr, lmax, pmax))
         beta = float(params.beta)
         if corridor_lengths is None:
@@ -200,6 +225,10 @@ def run_colony(
         best_so_far = False
     to_goal = np.hypot(points.pts[..., 0] - points.goal[0], points.pts[..., 1] - points.goal[1])
     beta_int = int(beta) if float(beta).is_integer() and beta <= 64 else -1
+    eta = _heuristic_table(
+        points.pts, points.npts, points.nlinks, points.start, points.passable, points.trusted,
+        eta_static, to_goal, beta, beta_int,
+    )  # fmt: skip
     rand = rng.random((params.n_iterations, params.n_ants, 2 * (lmax + 2)))
     history, corridor, choice = _colony(
         points.pts,
@@ -209,10 +238,7 @@ def run_colony(
         points.goal,
         points.passable,
         points.trusted,
-        eta_static,
-        to_goal,
-        beta,
-        beta_int,
+        eta,
         tau,
         tau_corr,
         corr_eta,
@@ -282,6 +308,45 @@ def _pick(weights, n, q, r, q0):
 
 
 @nb.njit(cache=True)
+def _heuristic_table(pts, npts, nlinks, start, passable, trusted, eta_static, to_goal, beta, beta_int):
+    """eta[k, i, a, j]: heuristic of point j on link i after point a of link i - 1 (a = 0: S).
+
+    It does not change during a run, so it is computed once: zero where the leg is not
+    passable, else the static term times (best length to go / length to go via j)^beta.
+    """
+    n_corr, lmax, pmax = eta_static.shape
+    eta = np.zeros((n_corr, lmax, pmax, pmax))
+    togo = np.empty(pmax)
+    for k in range(n_corr):
+        for i in range(nlinks[k]):
+            n_prev = 1 if i == 0 else npts[k, i - 1]
+            n = npts[k, i]
+            for a in range(n_prev):
+                if i == 0:
+                    cx = start[0]
+                    cy = start[1]
+                else:
+                    cx = pts[k, i - 1, a, 0]
+                    cy = pts[k, i - 1, a, 1]
+                togo_min = np.inf
+                for j in range(n):
+                    if trusted[k, i] or passable[k, i, a, j]:
+                        d = math.sqrt((pts[k, i, j, 0] - cx) ** 2 + (pts[k, i, j, 1] - cy) ** 2)
+                        togo[j] = d + to_goal[k, i, j]
+                        togo_min = min(togo_min, togo[j])
+                    else:
+                        togo[j] = np.inf
+                for j in range(n):
+                    if togo[j] < np.inf:
+                        w = eta_static[k, i, j]
+                        if beta > 0.0:
+                            # length still to go through each point, relative to the best of them
+                            w *= _power(togo_min / togo[j], beta, beta_int)
+                        eta[k, i, a, j] = w
+    return eta
+
+
+@nb.njit(cache=True)
 def _colony(
     pts,
     npts,
@@ -290,10 +355,7 @@ def _colony(
     goal,
     passable,
     trusted,
-    eta_static,
-    to_goal,
-    beta,
-    beta_int,
+    eta,
     tau,
     tau_corr,
     corr_eta,
@@ -311,8 +373,6 @@ def _colony(
     pmax = pts.shape[2]
     history = np.empty(n_iter)
     weights = np.empty(max(pmax, n_corr))
-    dist = np.empty(pmax)
-    togo = np.empty(pmax)
     ant_corr = np.empty(n_ants, dtype=np.int64)
     ant_choice = np.empty((n_ants, lmax), dtype=np.int64)
     ant_len = np.empty(n_ants)
@@ -337,34 +397,18 @@ def _colony(
             for i in range(nl):
                 n = npts[k, i]
                 for j in range(n):
-                    ok = trusted[k, i] or passable[k, i, prev, j]
-                    if not ok:
-                        weights[j] = 0.0
-                        dist[j] = np.inf
-                        continue
-                    dx = pts[k, i, j, 0] - cx
-                    dy = pts[k, i, j, 1] - cy
-                    dist[j] = math.sqrt(dx * dx + dy * dy)
-                    weights[j] = tau[k, i, j] * eta_static[k, i, j]
-                if beta > 0.0:
-                    # length still to go through each point, relative to the best of them
-                    togo_min = np.inf
-                    for j in range(n):
-                        if weights[j] > 0.0:
-                            togo[j] = dist[j] + to_goal[k, i, j]
-                            togo_min = min(togo_min, togo[j])
-                    for j in range(n):
-                        if weights[j] > 0.0:
-                            weights[j] *= _power(togo_min / togo[j], beta, beta_int)
+                    weights[j] = tau[k, i, j] * eta[k, i, prev, j]
                 j = _pick(weights, n, r[2 + 2 * i], r[3 + 2 * i], q0)
                 if j < 0:
                     alive = False
                     break
                 tau[k, i, j] = (1.0 - rho_local) * tau[k, i, j] + rho_local * tau0  # eq. 2
                 ant_choice[a, i] = j
-                length += dist[j]
-                cx = pts[k, i, j, 0]
-                cy = pts[k, i, j, 1]
+                nx = pts[k, i, j, 0]
+                ny = pts[k, i, j, 1]
+                length += math.sqrt((nx - cx) ** 2 + (ny - cy) ** 2)
+                cx = nx
+                cy = ny
                 prev = j
             if alive and not (trusted[k, nl] or passable[k, nl, prev, 0]):
                 alive = False
