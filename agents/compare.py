@@ -179,7 +179,7 @@ def run_episode(
             recorder.observe(infos)
             if frames_every and (recorder.steps % frames_every == 0 or not env.agents):
                 frames.append(env.render())
-        result = recorder.finish(team, optimal)
+        result = _json_ready(recorder.finish(team, optimal))
         result.update({"team": team_name, "seed": int(seed), "agents": len(env.possible_agents)})
         if frames_every:
             result["frames"] = frames
@@ -190,6 +190,18 @@ def run_episode(
         return result
     finally:
         env.close()
+
+
+def _json_ready(metrics: dict[str, Any]) -> dict[str, Any]:
+    """Plain floats, with None for a metric that has no value (NaN is not JSON)."""
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, np.generic):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None
+        out[k] = v
+    return out
 
 
 def compare(

@@ -1,0 +1,92 @@
+"""antmarch compare and rollout: executors agree, the CLI outputs, and a PPO model in the table."""
+
+from __future__ import annotations
+
+import csv
+import functools
+import json
+
+import imageio.v2 as imageio
+import pytest
+
+from antmarch.agents.cli import main
+from antmarch.agents.compare import compare
+from antmarch.agents.metrics import mean_ci
+from antmarch.agents.policies import ScriptedFollower
+from antmarch.agents.team import ScriptedAgents
+from antmarch.envs import evacuation_v0
+
+SMALL = {"n_followers": 2, "max_cycles": 400}
+
+
+def strip(result):
+    """The numbers of a compare result, without the planning CPU times (they are measured)."""
+    out = {}
+    for team, data in result["teams"].items():
+        for ep in data["episodes"]:
+            out[(team, ep["seed"])] = {
+                k: v
+                for k, v in ep.items()
+                if k not in ("planning_cpu_s", "plans") and not k.endswith("cpu_s")
+            }
+    return out
+
+
+def test_mean_ci():
+    s = mean_ci([1.0, 2.0, 3.0])
+    assert s["mean"] == 2.0 and s["ci95"] == pytest.approx(4.303 * 1.0 / 3**0.5) and s["n"] == 3
+    assert mean_ci([float("nan")])["n"] == 0
+
+
+def test_local_and_ray_give_the_same_numbers():
+    teams, seeds = ["aco", "greedy"], [0, 1]
+    local = compare("evacuation", teams, seeds, SMALL, executor="local", max_workers=2, progress=False)
+    ray = compare("evacuation", teams, seeds, SMALL, executor="ray", max_workers=2, progress=False)
+    assert strip(local) == strip(ray)
+    assert local["teams"]["aco"]["summary"]["evacuated_pct"]["n"] == 2
+
+
+def test_compare_cli_json_and_csv(tmp_path, capsys):
+    out_csv = tmp_path / "table.csv"
+    code = main(
+        ["compare", "--policies", "aco,greedy", "--seeds", "2", "--agents", "3", "--max-cycles", "300",
+         "--executor", "serial", "--no-progress", "--csv", str(out_csv), "--json"]
+    )  # fmt: skip
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["teams"]) == {"aco", "greedy"} and data["seeds"] == [0, 1]
+    rows = list(csv.DictReader(out_csv.open()))
+    assert [r["team"] for r in rows] == ["aco", "greedy"]
+    assert float(rows[0]["planning_cpu_s_mean"]) > 0 and float(rows[1]["planning_cpu_s_mean"]) == 0
+    assert main(["compare", "--policies", "aco,nonsense", "--seeds", "1"]) == 2
+
+
+def test_rollout_writes_a_gif(tmp_path, capsys):
+    gif = tmp_path / "evac.gif"
+    assert main(["rollout", "--agents", "3", "--gif", str(gif), "--frame-every", "50", "--size", "160"]) == 0
+    text = capsys.readouterr().out
+    assert "evacuated %: 100.000" in text and "wrote" in text
+    frames = imageio.mimread(gif)
+    assert len(frames) > 5 and frames[0].shape == (160, 160, 3)
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+def leaders_only_env():
+    return ScriptedAgents(
+        evacuation_v0.parallel_env(n_followers=3, max_cycles=200), {"follower_*": ScriptedFollower()}
+    )
+
+
+def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from antmarch.agents.rl import PPOPolicy, train_ppo
+
+    path = train_ppo(
+        functools.partial(leaders_only_env), total_timesteps=2000, seed=0, save_path=tmp_path / "m.zip"
+    )
+    policy = PPOPolicy(path)
+    assert policy.observation_space.shape == evacuation_v0.parallel_env().observation_space("leader_0").shape
+    result = compare("evacuation", [f"ppo:{path}", "greedy"], [0], {"n_followers": 3, "max_cycles": 200},
+                     executor="serial", progress=False)  # fmt: skip
+    ppo = result["teams"][f"ppo:{path}"]["summary"]
+    assert ppo["evacuated_pct"]["n"] == 1 and ppo["steps"]["mean"] == 200
