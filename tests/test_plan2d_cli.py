@@ -134,3 +134,17 @@ def test_cli_path_does_not_import_heavy_modules():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "HEAVY []" in proc.stderr
+
+
+def test_reproduce_paper_example_prints_the_table():
+    script = Path(__file__).parents[1] / "examples" / "reproduce_paper_2d.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--seeds", "3"], capture_output=True, text=True, check=True
+    )
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("| method |")
+    rows = {line.split("|")[1].strip(): line for line in lines if line.startswith("| ") and "---" not in line}
+    assert set(rows) >= {"dijkstra", "aco_basic", "aco_improved", "optimal"}
+    assert "229.06" in rows["dijkstra"] and "180.78" in rows["dijkstra"] and "181 m" in rows["dijkstra"]
+    assert "174 m @ iteration 380" in rows["aco_basic"] and "(3/3)" in rows["aco_basic"]
+    assert "7 legs" in proc.stdout
