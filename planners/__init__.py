@@ -7,6 +7,7 @@ references (visibility-graph optimum, dynamic programming over link points). Sta
 
 from antmarch.planners.aco2d import BasicACOParams, ColonyRun, ImprovedACOParams, guide_points, run_colony
 from antmarch.planners.geometry import FreeSpace, free_space, path_length
+from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
 from antmarch.planners.link_points import LinkPoints, book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.maklink_build import auto_links
@@ -28,9 +29,11 @@ __all__ = [
     "auto_links",
     "book_fractions",
     "build_maklink",
+    "dijkstra_dense",
     "even_fractions",
     "free_space",
     "guide_points",
+    "k_shortest_paths",
     "link_points",
     "path_length",
     "plan_2d",

@@ -12,7 +12,6 @@ clearance they are cut to their part in the free space, and each leg is checked.
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass
 
@@ -21,6 +20,7 @@ import shapely
 from shapely.geometry import LineString, Point
 
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, segments_free
+from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
 from antmarch.planners.maklink_build import auto_links
 from antmarch.planners.result import PlanError
 
@@ -64,51 +64,24 @@ class MaklinkGraph:
         ii, jj = np.nonzero(np.triu(self.adjacency, 1))
         return list(zip(ii.tolist(), jj.tolist()))
 
+    def weights(self) -> np.ndarray:
+        """Dense edge weights ((m + 2, m + 2), inf where nodes are not joined)."""
+        d = self.nodes[:, None, :] - self.nodes[None, :, :]
+        return np.where(self.adjacency, np.hypot(d[..., 0], d[..., 1]), np.inf)
+
     def dijkstra(self) -> list[int]:
         """Shortest node sequence from S (0) to T (m + 1) over the midpoint graph."""
-        n = len(self.nodes)
-        goal = n - 1
-        dist = np.full(n, np.inf)
-        prev = np.full(n, -1, dtype=np.int64)
-        dist[0] = 0.0
-        heap = [(0.0, 0)]
-        neighbours = [np.flatnonzero(self.adjacency[i]) for i in range(n)]
-        while heap:
-            d, i = heapq.heappop(heap)
-            if d > dist[i]:
-                continue
-            if i == goal:
-                break
-            for j in neighbours[i]:
-                nd = d + self.weight(i, int(j))
-                if nd < dist[j]:
-                    dist[j] = nd
-                    prev[j] = i
-                    heapq.heappush(heap, (nd, int(j)))
-        if not np.isfinite(dist[goal]):
+        _, path = dijkstra_dense(self.weights(), 0, len(self.nodes) - 1)
+        if not path:
             raise PlanError("goal: not reachable from start through the MAKLINK graph")
-        seq = [goal]
-        while seq[-1] != 0:
-            seq.append(int(prev[seq[-1]]))
-        return seq[::-1]
+        return path
 
     def link_sequences(self, k: int) -> list[tuple[int, ...]]:
-        """The ``k`` shortest simple node paths S..T, as 0-based link sequences (Dijkstra's first)."""
-        import networkx as nx  # only the improved planner needs it; keeps the CLI import light
-
-        g = nx.Graph()
-        g.add_nodes_from(range(len(self.nodes)))
-        for i, j in self.edges():
-            g.add_edge(i, j, weight=self.weight(i, j))
-        out = []
-        try:
-            for path in nx.shortest_simple_paths(g, 0, len(self.nodes) - 1, weight="weight"):
-                out.append(tuple(p - 1 for p in path[1:-1]))
-                if len(out) >= k:
-                    break
-        except nx.NetworkXNoPath:
-            raise PlanError("goal: not reachable from start through the MAKLINK graph") from None
-        return out
+        """The ``k`` shortest simple node paths S..T (Yen), as 0-based link sequences, Dijkstra's first."""
+        paths = k_shortest_paths(self.weights(), 0, len(self.nodes) - 1, k)
+        if not paths:
+            raise PlanError("goal: not reachable from start through the MAKLINK graph")
+        return [tuple(i - 1 for i in p[1:-1]) for _, p in paths]
 
 
 def _check_links(links, n_hint: str = "links") -> np.ndarray:

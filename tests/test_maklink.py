@@ -13,6 +13,7 @@ from shapely.geometry import LineString, Point, Polygon
 
 from antmarch.envs import load_scene
 from antmarch.planners import PlanError, auto_links, build_maklink, free_space
+from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
 from antmarch.planners.maklink_build import _wedges
 
 DATA = Path(__file__).parent / "data"
@@ -50,15 +51,61 @@ def test_station_adjacency_is_close_to_the_books_matrix(station_graph):
 
 
 def test_book_matrix_gives_the_same_dijkstra_path(station_graph):
-    import networkx as nx
-
     book = np.loadtxt(DATA / "station_book_matrix.txt", dtype=bool)
     book = book | book.T
-    g = nx.Graph()
     nodes = station_graph.nodes
-    for i, j in np.argwhere(np.triu(book)):
-        g.add_edge(int(i), int(j), weight=float(np.hypot(*(nodes[i] - nodes[j]))))
-    assert nx.dijkstra_path(g, 0, 21) == station_graph.dijkstra() == BOOK_DIJKSTRA
+    d = np.hypot(*(nodes[:, None, :] - nodes[None, :, :]).transpose(2, 0, 1))
+    _, path = dijkstra_dense(np.where(book, d, np.inf), 0, 21)
+    assert path == station_graph.dijkstra() == BOOK_DIJKSTRA
+
+
+def _simple_paths(w, src, dst):
+    """Every simple path by depth-first search, with its length."""
+    out = []
+
+    def walk(path, length):
+        u = path[-1]
+        if u == dst:
+            out.append((length, list(path)))
+            return
+        for v in np.flatnonzero(np.isfinite(w[u])):
+            if v not in path:
+                walk([*path, int(v)], length + w[u, v])
+
+    walk([src], 0.0)
+    return sorted(out)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_k_shortest_paths_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n = 8
+    w = np.full((n, n), np.inf)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if rng.random() < 0.45:
+                w[i, j] = w[j, i] = rng.uniform(1, 10)
+    every = _simple_paths(w, 0, n - 1)
+    ours = k_shortest_paths(w, 0, n - 1, 12)
+    assert len(ours) == min(12, len(every))
+    np.testing.assert_allclose([x for x, _ in ours], [x for x, _ in every[: len(ours)]], rtol=1e-12)
+    for length, path in ours:
+        assert len(set(path)) == len(path) and path[0] == 0 and path[-1] == n - 1
+        assert length == pytest.approx(sum(w[a, b] for a, b in zip(path[:-1], path[1:])), rel=1e-12)
+
+
+def test_station_corridors_are_distinct_and_shortest_first(station_graph):
+    seqs = station_graph.link_sequences(30)
+    assert len(set(seqs)) == len(seqs) == 30
+    assert seqs[0] == tuple(i - 1 for i in BOOK_DIJKSTRA[1:-1])
+    w = station_graph.weights()
+
+    def length(seq):
+        nodes = [0, *[i + 1 for i in seq], station_graph.n_links + 1]
+        return sum(w[a, b] for a, b in zip(nodes[:-1], nodes[1:]))
+
+    lengths = [length(s) for s in seqs]
+    assert lengths == sorted(lengths)
 
 
 def _check_links(polygons, start, goal, graph):
