@@ -22,6 +22,22 @@ def noisy_walk(seed: int, n: int) -> dict:
     return {"seed": seed, "end": path[-1], "length": float(np.linalg.norm(steps, axis=1).sum())}
 
 
+def evacuation_rollout(seed: int, steps: int) -> dict:
+    """A short station episode with seeded random actions: what a compare task computes."""
+    from antmarch.envs import evacuation_v0
+
+    env = evacuation_v0.parallel_env(n_followers=4, max_cycles=steps)
+    observations, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    total = 0.0
+    while env.agents:
+        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+        observations, rewards, _, _, infos = env.step(actions)
+        total += sum(rewards.values())
+    last = np.stack([observations[a] for a in sorted(observations)])
+    return {"seed": seed, "end": last, "length": float(total)}
+
+
 def sleepy_identity(i: int, delay: float) -> int:
     time.sleep(delay)
     return i
@@ -70,6 +86,15 @@ def test_ray_matches_local(ray_session):
     local = run_tasks(TASKS, executor="local", max_workers=2, progress=False)
     _same(run_tasks(TASKS, executor="ray"), local)
     assert ray_session.is_initialized(), "a session run_tasks did not start stays up"
+
+
+def test_env_rollouts_agree_across_executors(ray_session):
+    tasks = [Task(evacuation_rollout, (seed, 30)) for seed in range(4)]
+    serial = run_tasks(tasks, executor="serial", progress=False)
+    assert serial[0]["end"].shape[0] == 5 and serial[0]["length"] != serial[1]["length"]
+    local = run_tasks(tasks, executor="local", max_workers=2, progress=False)
+    _same(local, serial)
+    _same(run_tasks(tasks, executor="ray", progress=False), local)
 
 
 @pytest.mark.parametrize("executor", ["local", "ray"])
