@@ -10,7 +10,9 @@ against the cliff mask: an agent that would enter a cliff cell stops at its edge
 bisection on the exact cell walk of ``segment_hits_mask``) and slides along it with what is
 left of its step, axis by axis, each part swept again. So no step ends on, or passes through,
 a cliff cell, however long the step. Separation then pushes apart agents closer than the
-minimum distance (neighbours from a uniform grid), each push swept the same way.
+minimum distance (neighbours from a uniform grid), each push swept the same way. Last, the
+whole step, from the old position to the new one, is swept once more, so that even the
+straight line between them touches no cliff cell.
 """
 
 from __future__ import annotations
@@ -57,56 +59,61 @@ def clamp(v, lo, hi):
 
 
 @njit(cache=True)
+def _move_swept(pos, i, dx, dy, cliff, cell, x0, y0, xmax, ymax):
+    ax = pos[i, 0]
+    ay = pos[i, 1]
+    qx, qy, _ = _swept(cliff, cell, x0, y0, ax, ay, clamp(ax + dx, x0, xmax), clamp(ay + dy, y0, ymax))
+    pos[i, 0] = qx
+    pos[i, 1] = qy
+
+
+@njit(cache=True)
 def _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax):
-    """One Jacobi pass pushing apart every pair of live agents closer than ``min_sep``."""
+    """One Gauss-Seidel pass pushing apart every pair of live agents closer than ``min_sep``.
+
+    Each pair (found on a uniform grid, visited once, in agent order) is moved apart along the
+    line between them, half the overlap each, every move swept against the cliffs. Returns
+    False when no pair was too close.
+    """
     n = live.shape[0]
     if n < 2:
-        return
+        return False
     meta, start, items = build_grid(pos, live, min_sep, _MAX_CELLS)
     nx = int(meta[3])
     ny = int(meta[4])
-    r2 = min_sep * min_sep
-    push = np.zeros((n, 2))
-    any_push = False
+    # Pairs within 0.01 % of the distance count as apart, and pushes aim 0.01 % beyond it, so
+    # that rounding does not keep a resolved pair in play pass after pass.
+    r2 = (min_sep * (1.0 - 1e-4)) ** 2
+    target = min_sep * (1.0 + 1e-4)
+    pushed = False
     for k in range(n):
         i = live[k]
-        px = pos[i, 0]
-        py = pos[i, 1]
-        cx, cy = cell_of(meta, px, py)
+        cx, cy = cell_of(meta, pos[i, 0], pos[i, 1])
         for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
             for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
                 c = gy * nx + gx
                 for s in range(start[c], start[c + 1]):
                     j = items[s]
-                    if j == i:
+                    if j <= i:
                         continue
-                    dx = px - pos[j, 0]
-                    dy = py - pos[j, 1]
+                    dx = pos[j, 0] - pos[i, 0]
+                    dy = pos[j, 1] - pos[i, 1]
                     d2 = dx * dx + dy * dy
                     if d2 >= r2:
                         continue
-                    any_push = True
+                    pushed = True
                     if d2 > 1e-18:
                         d = math.sqrt(d2)
-                        f = 0.5 * (min_sep - d) / d
-                        push[k, 0] += f * dx
-                        push[k, 1] += f * dy
+                        f = 0.5 * (target - d) / d
+                        ux = f * dx
+                        uy = f * dy
                     else:
                         # Coincident agents split along x, the lower index to the west.
-                        push[k, 0] += 0.5 * min_sep if i > j else -0.5 * min_sep
-    if not any_push:
-        return
-    for k in range(n):
-        if push[k, 0] == 0.0 and push[k, 1] == 0.0:
-            continue
-        i = live[k]
-        ax = pos[i, 0]
-        ay = pos[i, 1]
-        bx = clamp(ax + push[k, 0], x0, xmax)
-        by = clamp(ay + push[k, 1], y0, ymax)
-        qx, qy, _ = _swept(cliff, cell, x0, y0, ax, ay, bx, by)
-        pos[i, 0] = qx
-        pos[i, 1] = qy
+                        ux = 0.5 * target
+                        uy = 0.0
+                    _move_swept(pos, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax)
+                    _move_swept(pos, j, ux, uy, cliff, cell, x0, y0, xmax, ymax)
+    return pushed
 
 
 @njit(cache=True)
@@ -154,11 +161,15 @@ def march_step(
         pos[i, 0] = qx
         pos[i, 1] = qy
     for _ in range(sep_iters):
-        _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax)
+        if not _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax):
+            break
     for k in range(n):
         i = live[k]
-        px = pos[i, 0]
-        py = pos[i, 1]
+        # The slide and the pushes are swept piece by piece; sweeping the whole step once more
+        # makes the straight line from the old position to the new one clear of cliffs too.
+        px, py, _ = _swept(cliff, cell, x0, y0, old[k, 0], old[k, 1], pos[i, 0], pos[i, 1])
+        pos[i, 0] = px
+        pos[i, 1] = py
         nz = bilinear_height(heights, cell, x0, y0, px, py)
         dz = nz - z[i]
         dx = px - old[k, 0]

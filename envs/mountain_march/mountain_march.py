@@ -203,7 +203,8 @@ __all__ = ["MountainMarchEnv"]
 M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE = range(5)
 # Agent status.
 MARCHING, ARRIVED, CASUALTY = 0, 1, 2
-_SEPARATION_PASSES = 2
+# Jacobi passes of the separation at most; a marching column needs one, a crush a few more.
+_SEPARATION_PASSES = 50
 
 
 def _read_only(arr: np.ndarray) -> np.ndarray:

@@ -1,0 +1,184 @@
+"""mountain_march_v0 behaviour: cliffs hold, a straight march arrives, and sniper fire bites."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba import njit
+
+from antmarch.envs import mountain_march_v0
+from antmarch.planners.terrain import segment_hits_mask
+
+
+@njit(cache=True)
+def _steps_touching(mask, cell, x0, y0, old, new):
+    """How many of the steps old[k] -> new[k] touch a True cell of ``mask``."""
+    hits = 0
+    for k in range(old.shape[0]):
+        if segment_hits_mask(mask, cell, x0, y0, old[k, 0], old[k, 1], new[k, 0], new[k, 1]):
+            hits += 1
+    return hits
+
+
+def column_policy(env, obs) -> dict:
+    """Leaders (and followers with nobody left ahead) walk straight at the goal; followers close
+    up on the agent ahead until they are at their spacing."""
+    f = env.observation_fields
+    out = {}
+    for a in env.agents:
+        o = obs[a]
+        if o[f["has_ahead"]][0] == 0.0:
+            out[a] = o[f["goal_direction"]].copy()
+            continue
+        off = o[f["ahead_offset"]]
+        n = float(np.hypot(*off))
+        out[a] = (
+            (off / n).astype(np.float32)
+            if o[f["ahead_gap_error"]][0] > 0 and n > 0
+            else np.zeros(2, np.float32)
+        )
+    return out
+
+
+def test_no_agent_ever_enters_or_crosses_a_cliff_in_1e5_random_agent_steps():
+    # 10 % of this map is cliff at 30 deg; 60 s steps are up to ~115 m, more than a 100 m cell.
+    env = mountain_march_v0.parallel_env(
+        terrain="generated:2:101",
+        n_groups=10,
+        n_followers=9,
+        max_cycles=2000,
+        dynamics={"dt": 60.0, "cliff_limit_deg": 30.0},
+        spawn={"lane_width": 200.0},
+    )
+    env.reset(seed=0)
+    u = env.unwrapped
+    t = u.terrain
+    cliff = t.cliff_mask(30.0)
+    assert cliff.mean() > 0.05
+    rng = np.random.default_rng(0)
+    n = len(env.possible_agents)
+    heading = rng.uniform(0, 2 * np.pi, n)
+    agent_steps = 0
+    at_edge = 0
+    touched = 0
+    probe = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    xmin, ymin, xmax, ymax = t.extent
+    while env.agents and agent_steps < 100_000:
+        # Each agent keeps a random heading for a while, so that it walks far and meets cliffs.
+        turn = rng.random(n) < 0.05
+        heading[turn] = rng.uniform(0, 2 * np.pi, int(turn.sum()))
+        idx = u.live_indices.copy()
+        act = np.column_stack([np.cos(heading[idx]), np.sin(heading[idx])]).astype(np.float32)
+        old = u.positions[idx].copy()
+        env.step(dict(zip(env.agents, act)))
+        new = u.positions[idx]
+        agent_steps += len(idx)
+        assert not t.cliff_at(new[:, 0], new[:, 1], 30.0).any()
+        touched += _steps_touching(
+            cliff, t.cell_size, t.origin[0], t.origin[1], old, np.ascontiguousarray(new)
+        )
+        near = new[:, None, :] + probe[None]
+        near[..., 0] = np.clip(near[..., 0], xmin, xmax)
+        near[..., 1] = np.clip(near[..., 1], ymin, ymax)
+        at_edge += int(t.cliff_at(near[..., 0], near[..., 1], 30.0).any(axis=1).sum())
+    assert agent_steps >= 100_000
+    assert touched == 0, "a step passed through a cliff cell"
+    # The test is not vacuous: agents were stopped right at cliff edges many times.
+    assert at_edge > 1000
+
+
+def _wall_terrain() -> dict:
+    heights = np.zeros((41, 41))
+    heights[:, 20] = 400.0  # a ridge one node wide: slopes of ~76 deg on cells 19-21 (x 925-1075 m)
+    return {
+        "heightmap": heights.tolist(),
+        "cell_size": 50.0,
+        "start": [500.0, 1000.0],
+        "goal": [1500.0, 1000.0],
+    }
+
+
+def test_a_column_is_stopped_at_a_cliff_edge_and_does_not_tunnel_through_it():
+    # 120 s steps walk ~190 m, more than the 150 m of cliff: without the swept check they would jump it.
+    env = mountain_march_v0.parallel_env(
+        terrain=_wall_terrain(), n_followers=3, max_cycles=60, dynamics={"dt": 120.0, "walk_cell": None}
+    )
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    f = u.observation_fields
+    west_edge = 925.0
+    while env.agents:
+        obs, *_ = env.step({a: obs[a][f["goal_direction"]] for a in env.agents})
+        assert (u.positions[:, 0] < west_edge).all()
+    assert u.counts() == (0, 0)
+    # They pressed up against the edge.
+    assert u.positions[:, 0].max() > west_edge - 2.0
+
+
+def _march(snipers, seed=0):
+    env = mountain_march_v0.parallel_env(
+        terrain="paper", snipers=snipers, n_followers=9, max_cycles=800, dynamics={"dt": 60.0}
+    )
+    obs, _ = env.reset(seed=seed)
+    finished = {}
+    while env.agents:
+        obs, _, terms, truncs, infos = env.step(column_policy(env, obs))
+        for a in terms:
+            if terms[a] or truncs[a]:
+                finished[a] = infos[a]
+    return env.unwrapped, finished
+
+
+def test_a_leader_walking_straight_at_the_goal_on_paper_arrives():
+    u, finished = _march([])
+    leader = finished["leader_0"]
+    assert leader["arrived"] and not leader["casualty"]
+    # The straight line is 20.1 km; the walk is longer (slopes, the cliff it slides round) but not wildly.
+    assert 20_000 < leader["path_length"] < 30_000
+    assert leader["climb"] > 500
+    assert np.hypot(*(u.positions[0] - u.goal)) <= u.goal_radius
+    # The column followed it in.
+    assert sum(info["arrived"] for info in finished.values()) == 10
+
+
+def test_a_sniper_on_the_straight_line_causes_casualties():
+    sniper = [{"position": [11000.0, 9000.0], "range": 3000.0, "damage": 0.1}]
+    _, safe = _march([])
+    u, shot = _march(sniper)
+    casualties_safe = sum(info["casualty"] for info in safe.values())
+    casualties_shot = sum(info["casualty"] for info in shot.values())
+    assert casualties_shot > casualties_safe
+    assert shot["leader_0"]["casualty"]
+    assert shot["leader_0"]["exposure"] > 0 and safe["leader_0"]["exposure"] == 0
+    # The damage is what the sniper's rate gives for the time spent in view.
+    info = shot["leader_0"]
+    assert info["damage"] == pytest.approx(1.0)
+    assert info["exposure"] * 0.1 / 60.0 >= 1.0 - 1e-9
+
+
+def test_min_separation_holds_in_a_crowded_column():
+    env = mountain_march_v0.parallel_env(
+        terrain="generated:7:81", n_groups=4, n_followers=49, max_cycles=100, dynamics={"dt": 10.0}
+    )
+    obs, _ = env.reset(seed=1)
+    u = env.unwrapped
+    from scipy.spatial import cKDTree
+
+    def closest() -> float:
+        pos = u.positions[u.live_indices]
+        d, _ = cKDTree(pos).query(pos, k=2)
+        return float(d[:, 1].min())
+
+    assert closest() >= 1.0 - 1e-9
+    for _ in range(60):
+        # Everybody walks to the head of the column: a crush the separation must resolve.
+        if not env.agents:
+            break
+        head = u.positions[0]
+        act = {}
+        for a in env.agents:
+            d = head - u.positions[u.agent_index(a)]
+            n = np.hypot(*d)
+            act[a] = (d / n).astype(np.float32) if n > 0 else np.zeros(2, np.float32)
+        env.step(act)
+    assert closest() > 0.9  # a few Jacobi passes keep pairs near 1 m even in a crush
