@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from antmarch.agents.rl import PPOPolicy, read_metadata, train_ppo
 from antmarch.envs import evacuation_v0
 

@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 import ray  # the ray extra is part of the test install: a missing Ray fails here, loudly
+
 from antmarch.agents.executors import Task, TaskError, run_tasks
 
 # Ray workers do not have tests/ on their path: ship this module's task functions by value.

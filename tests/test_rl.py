@@ -18,10 +18,11 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
-from antmarch.agents import rl
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.test import parallel_api_test
+
+from antmarch.agents import rl
 
 ROOT = Path(__file__).resolve().parents[1]
 DISCRETE_MOVES = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=np.float32)
