@@ -91,7 +91,6 @@ def test_bad_scene_is_a_clear_error(tmp_path, capsys):
 
 
 def test_plot_writes_an_image(tmp_path, capsys):
-    pytest.importorskip("matplotlib")
     out = tmp_path / "plan.png"
     data = _run_json(capsys, "--scene", "station", "--plot", str(out))
     assert data["plot"] == str(out)

@@ -121,7 +121,8 @@ def test_improved_leaves_a_worse_dijkstra_corridor():
 
 
 def test_optimal_matches_pyvisgraph():
-    pyvisgraph = pytest.importorskip("pyvisgraph")
+    import pyvisgraph  # in the test extra, with tqdm, which it imports undeclared
+
     for seed in range(6):
         polygons, s, t = random_scene(seed, 5)
         # pyvisgraph knows no border: keep the border out of the way
