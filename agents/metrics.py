@@ -5,7 +5,7 @@ it) and :meth:`EpisodeRecorder.finish` returns a flat dict of numbers. :func:`su
 a list of such dicts into ``{metric: {"mean", "ci95", "n"}}`` with Student's t interval.
 
 ``exposure`` is the mean per agent of the env's ``fire_exposure`` (evacuation: seconds in or near
-fire) or ``threat_exposure`` (march). Follower spacing is measured between a follower and the agent ahead of it in its column (both
+fire) or ``exposure`` (march: seconds in a sniper's view). Follower spacing is measured between a follower and the agent ahead of it in its column (both
 still walking): the error is ``|distance - own spacing|``, and a step is *in range* when the
 distance lies within the env's spacing range ``[lo, hi]`` widened by ``spacing_tolerance``.
 """
@@ -86,7 +86,7 @@ class EpisodeRecorder:
         self.start_positions = np.array(self.u.positions, dtype=np.float64)[:, :2]
         if self.kind == "march":
             terrain = self.u.terrain
-            self._cliff = lambda p: terrain.cliff_at(p[:, 0], p[:, 1], float(self.u.cliff_slope_deg))
+            self._cliff = lambda p: terrain.cliff_at(p[:, 0], p[:, 1], float(self.u.cliff_limit_deg))
 
     def observe(self, infos: dict[str, dict]) -> None:
         """Call after every ``env.step`` with its infos."""
@@ -123,10 +123,11 @@ class EpisodeRecorder:
         """The episode's metrics; ``optimal_lengths`` maps agents to their optimal route length."""
         infos = self.last_info
         ok = np.array([bool(infos.get(a, {}).get(self._ok_key, False)) for a in self.names])
-        dead = np.array([bool(infos.get(a, {}).get("dead", False)) for a in self.names])
+        dead_key = "dead" if self.kind == "evacuation" else "casualty"
+        dead = np.array([bool(infos.get(a, {}).get(dead_key, False)) for a in self.names])
         times = np.array([float(infos.get(a, {}).get("time", math.nan)) for a in self.names])
         walked = np.array([float(infos.get(a, {}).get("path_length", math.nan)) for a in self.names])
-        expo_key = "fire_exposure" if self.kind == "evacuation" else "threat_exposure"
+        expo_key = "fire_exposure" if self.kind == "evacuation" else "exposure"
         expo = np.array([float(infos.get(a, {}).get(expo_key, math.nan)) for a in self.names])
         share = "evacuated_pct" if self.kind == "evacuation" else "arrived_pct"
         out: dict[str, Any] = {

@@ -5,6 +5,9 @@ the shortest route S -> N takes (it passes between A's vertex (100, 140) and C's
 It starts small (radius 2 m at (110, 150)) so that the first plan goes through that corridor,
 then spreads at 0.25 m/s and closes it within about a minute, while the way round A (south,
 between A and B, then between C and D) stays open. The fire at M is as in the station.
+
+``paper-snipers`` is the paper terrain with two snipers (range 3 km, 0.05 health per minute in
+view) on the straight line from the start to the goal.
 """
 
 from __future__ import annotations
@@ -21,6 +24,13 @@ SPREADING_FIRE = {
     "spread_rate": 0.25,
 }
 SCENES = ("station", "station-spreading")
+# Snipers on the paper terrain, on and beside the straight line from the start (1000, 10000) to
+# the goal (21000, 8000): a column walking straight is in view for kilometres, a planned one less.
+PAPER_SNIPERS = [
+    {"name": "sniper west", "position": [8000.0, 9300.0], "range": 3000.0, "damage": 0.05},
+    {"name": "sniper east", "position": [15000.0, 8600.0], "range": 3000.0, "damage": 0.05},
+]
+TERRAINS = ("paper", "paper-snipers", "generated:SEED")
 
 
 def scene_for(name: str):
@@ -40,7 +50,11 @@ def add_env_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--agents", type=int, default=None, help="agents per group (leader included)")
     p.add_argument("--scene", default=None, help=f"evacuation scene: {', '.join(SCENES)} or a JSON path")
     p.add_argument("--fire-spread", type=float, default=None, help="evacuation: fire spread rate, m/s")
-    p.add_argument("--terrain", default=None, help="mountain-march terrain: paper, generated:SEED or a file")
+    p.add_argument(
+        "--terrain",
+        default=None,
+        help="mountain-march terrain: paper, paper-snipers, generated:SEED or a file",
+    )
     p.add_argument("--no-snipers", action="store_true", help="mountain-march: remove the sniper zones")
     p.add_argument("--max-cycles", type=int, default=None, help="steps before truncation")
     p.add_argument("--discrete", action="store_true", help="Discrete(9) actions")
@@ -69,7 +83,10 @@ def env_kwargs_from_args(args: Any) -> dict[str, Any]:
     else:
         if args.scene is not None or args.fire_spread is not None:
             raise ValueError("--scene/--fire-spread: only for --env evacuation")
-        if args.terrain is not None:
+        if args.terrain == "paper-snipers":
+            kw["terrain"] = "paper"
+            kw["snipers"] = PAPER_SNIPERS
+        elif args.terrain is not None:
             kw["terrain"] = args.terrain
         if args.no_snipers:
             kw["snipers"] = []

@@ -153,6 +153,9 @@ class WorldView:
 
     @property
     def desired_speed(self) -> float:
+        """m/s a walking agent asks for; on a march, 80% of the top speed, so followers can catch up."""
+        if self.kind == "march":
+            return 0.8 * self.max_speed
         return float(self._dynamics.desired_speed)
 
     @property
@@ -168,9 +171,10 @@ class WorldView:
             hook(agent, np.asarray(path, dtype=np.float64))
 
     @property
-    def velocities(self) -> np.ndarray:
-        """(N, 2) float64 velocities (m/s)."""
-        return np.asarray(self.u.velocities, dtype=np.float64)[:, :2]
+    def velocities(self) -> np.ndarray | None:
+        """(N, 2) float64 velocities (m/s), or None when the env does not expose them."""
+        vel = getattr(self.u, "velocities", None)
+        return None if vel is None else np.asarray(vel, dtype=np.float64)[:, :2]
 
     @property
     def dead(self) -> np.ndarray:
@@ -211,4 +215,4 @@ class WorldView:
 
     @property
     def cliff_slope_deg(self) -> float:
-        return float(self.u.cliff_slope_deg)
+        return float(self.u.cliff_limit_deg)

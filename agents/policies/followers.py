@@ -61,6 +61,7 @@ class ScriptedFollower(Policy):
         first = np.where(behind >= 0, behind, np.arange(n))
         record_trails(self.xy, self.s, self.count, pos[first], np.ones(n, dtype=bool), self.crumb)
         record_trails(self.xy, self.s, self.count, pos, np.ones(n, dtype=bool), 1e-12)
+        self._prev = None
 
     def _record(self) -> None:
         # Idempotent within a step: a crumb is laid only once an agent moved ``crumb`` m.
@@ -93,8 +94,13 @@ class ScriptedFollower(Policy):
         spacing = np.where(w.finished_ok[ahead], 0.0, w.spacing[rows])
         proj = self.proj[rows]
         out = np.empty((len(rows), 2))
+        pos = w.positions
+        vel = w.velocities
+        if vel is None:  # the env gives no velocities: take them from the last step's positions
+            vel = (pos - self._prev) / w.dt if self._prev is not None else np.zeros_like(pos)
+        self._prev = pos.copy()
         follow_trails(
-            self.xy, self.s, self.count, w.positions, w.velocities, rows, ahead, spacing, proj,
+            self.xy, self.s, self.count, pos, vel, rows, ahead, spacing, proj,
             self.lookahead, self.gain, w.max_speed, out,
         )  # fmt: skip
         self.proj[rows] = proj

@@ -169,7 +169,8 @@ class RoutePlanner(Policy):
             if reason is not None:
                 try:
                     self._plan(agent, p, reason)
-                except PlanError:
+                except (PlanError, ValueError):
+                    # no way from here (e.g. pressed to a cliff edge): keep the route it has
                     if route is None:
                         raise
                 route = self.routes[agent]
