@@ -89,7 +89,9 @@ def test_no_agent_ever_enters_or_crosses_a_cliff_in_1e5_random_agent_steps():
 
 def _wall_terrain() -> dict:
     heights = np.zeros((41, 41))
-    heights[:, 20] = 400.0  # a ridge one node wide: slopes of ~76 deg on cells 19-21 (x 925-1075 m)
+    heights[:, 20] = (
+        400.0  # a ridge one node wide: its flanks, cells 19 and 21 (x 925-975, 1025-1075 m), slope 76 deg
+    )
     return {
         "heightmap": heights.tolist(),
         "cell_size": 50.0,
@@ -99,7 +101,8 @@ def _wall_terrain() -> dict:
 
 
 def test_a_column_is_stopped_at_a_cliff_edge_and_does_not_tunnel_through_it():
-    # 120 s steps walk ~190 m, more than the 150 m of cliff: without the swept check they would jump it.
+    # 120 s steps walk up to ~190 m, more than the 50 m of each cliff cell or the 150 m of the whole
+    # ridge: without the swept check they would jump it.
     env = mountain_march_v0.parallel_env(
         terrain=_wall_terrain(), n_followers=3, max_cycles=60, dynamics={"dt": 120.0, "walk_cell": None}
     )

@@ -287,7 +287,7 @@ class PerspectiveViewer(PygameViewer):
                 if vis[a] and vis[a + 1]:
                     pygame.draw.line(surface, PATH, scr[a, :2], scr[a + 1, :2], width=2)
         scr = self.camera.project(self._ground(np.asarray(env.positions)))
-        idx = np.ascontiguousarray(env.live_indices)
+        idx = np.flatnonzero(env.status != 2)
         if len(idx) and self._zbuf is not None:
             colour_of = (env.layout.group[idx] % len(GROUP_COLOURS)).astype(np.int64)
             stamp_visible(frame, self._zbuf, scr, idx, GROUP_COLOURS, colour_of, self._disc, 0.02)
@@ -297,10 +297,12 @@ class PerspectiveViewer(PygameViewer):
                 frame, self._zbuf, scr, leaders, red, np.zeros(len(leaders), np.int64), self._ring, 0.02
             )
         arrived, fallen = env.counts()
+        marching = len(env.live_indices)
         text = (
-            f"t = {env.time / 3600.0:5.2f} h   marching {len(idx)}   arrived {arrived}   casualties {fallen}"
+            f"t = {env.time / 3600.0:5.2f} h   marching {marching}   arrived {arrived}   casualties {fallen}"
         )
-        surface.blit(self.font(20).render(text, True, TEXT), (8, 6))
+        size = max(12, min(20, self.width // 30))
+        surface.blit(self.font(size).render(text, True, TEXT), (6, 4))
 
     def __getstate__(self) -> dict:
         state = super().__getstate__()

@@ -147,7 +147,8 @@ class TopDownViewer(PygameViewer):
         fallen = np.flatnonzero(env.status == 2)
         if len(fallen):
             stamp(frame, pos, fallen, transform, CASUALTY, np.zeros(len(fallen), np.int64), disc)
-        idx = env.live_indices
+        # Agents marching, or truncated, or arrived at the goal; casualties were drawn above.
+        idx = np.flatnonzero(env.status != 2)
         if len(idx):
             colour_of = (env.layout.group[idx] % len(GROUP_COLOURS)).astype(np.int64)
             stamp(frame, pos, idx, transform, GROUP_COLOURS, colour_of, disc)
@@ -164,7 +165,9 @@ class TopDownViewer(PygameViewer):
 
     def _focus(self) -> np.ndarray:
         env = self.env
-        idx = env.live_indices
+        idx = np.flatnonzero(env.status == 0)
+        if len(idx) == 0:
+            idx = np.flatnonzero(env.status != 2)
         if len(idx) == 0:
             return np.asarray(env.goal, dtype=np.float64)
         leaders = idx[env.layout.rank[idx] == 0]
@@ -200,4 +203,5 @@ class TopDownViewer(PygameViewer):
         text = (
             f"t = {hours:5.2f} h   marching {len(env.live_indices)}   arrived {arrived}   casualties {fallen}"
         )
-        surface.blit(self.font(20).render(text, True, TEXT), (8, self.height - 20))
+        size = max(12, min(20, self.width // 30))
+        surface.blit(self.font(size).render(text, True, TEXT), (6, self.height - size))

@@ -1,0 +1,137 @@
+"""mountain_march_v0 rejects bad actions, terrains, snipers and arguments with errors that name them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from antmarch.envs import mountain_march_v0
+
+SMALL = dict(terrain="generated:7:81", n_followers=2)
+
+
+def make(**kw):
+    return mountain_march_v0.parallel_env(**{**SMALL, **kw})
+
+
+@pytest.mark.parametrize(
+    "action,match",
+    [
+        (np.array([np.nan, 0.0], np.float32), "follower_0_1.*finite"),
+        (np.array([1.0, 0.0, 0.0], np.float32), "follower_0_1"),
+        (np.array([2.0, 0.0], np.float32), "follower_0_1.*outside"),
+        ("east", "follower_0_1"),
+    ],
+)
+def test_bad_continuous_actions_name_the_agent(action, match):
+    env = make()
+    env.reset(seed=0)
+    actions = {a: np.zeros(2, np.float32) for a in env.agents}
+    actions["follower_0_1"] = action
+    with pytest.raises(ValueError, match=match):
+        env.step(actions)
+
+
+@pytest.mark.parametrize("action", [9, -1, 1.5, np.array([1, 2])])
+def test_bad_discrete_actions_name_the_agent(action):
+    env = make(continuous_actions=False)
+    env.reset(seed=0)
+    actions = dict.fromkeys(env.agents, 0)
+    actions["leader_0"] = action
+    with pytest.raises(ValueError, match="leader_0"):
+        env.step(actions)
+
+
+def test_unknown_missing_and_finished_agents():
+    env = make()
+    env.reset(seed=0)
+    actions = {a: np.zeros(2, np.float32) for a in env.agents}
+    with pytest.raises(ValueError, match="unknown agent 'leader_7'"):
+        env.step({**actions, "leader_7": np.zeros(2, np.float32)})
+    del actions["follower_0_0"]
+    with pytest.raises(ValueError, match="no action for agent 'follower_0_0'"):
+        env.step(actions)
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.action_space("sniper_0")
+
+
+def test_a_bad_action_changes_nothing():
+    env = make()
+    env.reset(seed=0)
+    before = env.positions.copy()
+    bad = {a: np.array([np.nan, 0.0], np.float32) for a in env.agents}
+    with pytest.raises(ValueError):
+        env.step(bad)
+    np.testing.assert_array_equal(before, env.positions)
+
+
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        ({"terrain": "nowhere"}, "unknown name 'nowhere'"),
+        ({"terrain": "generated:x"}, "generated:SEED"),
+        ({"terrain": {"heightmap": [[0.0, np.nan], [0.0, 0.0]], "cell_size": 10.0}}, "non-finite"),
+        ({"terrain": {"heightmap": [[0.0, 1.0], [0.0, 0.0]], "cell_size": -1.0}}, "cell_size"),
+        ({"terrain": {"heightmap": [[0.0]], "cell_size": 10.0}}, "at least 2x2"),
+        (
+            {"terrain": {"heightmap": [[0.0, 1.0], [0.0, 0.0]], "cell_size": 10.0}},
+            "start: the terrain spec gives none",
+        ),
+        ({"start": [-5.0, 100.0]}, "start: .* outside the terrain extent"),
+        ({"goal": [1.0, np.inf]}, "goal: expected two finite numbers"),
+        ({"goal": [400.0, 3450.0]}, "start: .* inside the goal region"),
+        ({"snipers": [{"position": [100.0, 100.0], "range": -1.0, "damage": 0.1}]}, r"snipers\[0\]\.range"),
+        ({"snipers": [{"position": [1e6, 100.0], "range": 10.0, "damage": 0.1}]}, r"snipers\[0\]\.position"),
+        ({"snipers": [{"position": [100.0, 100.0], "range": 10.0}]}, r"snipers\[0\]\.damage: required"),
+        ({"snipers": [{"position": [100.0, 100.0], "range": 10.0, "damage": 0.1, "rof": 3}]}, "unknown keys"),
+        ({"snipers": "many"}, "snipers: expected a list"),
+        ({"speed": 2.0}, "unknown argument.*'speed'"),
+        ({"dynamics": {"dt": 600.0}}, "dt: a step is seconds to a minute"),
+        ({"dynamics": {"dt": 0.0}}, "dt: must be > 0"),
+        ({"dynamics": {"cliff_limit_deg": 95.0}}, "cliff_limit_deg"),
+        ({"dynamics": {"fitness": (1.2, 0.8)}}, "fitness: need lo <= hi"),
+        ({"dynamics": {"warp": 1}}, "dynamics: unknown argument.*'warp'"),
+        ({"rewards": {"progress": "lots"}}, "progress: expected a number"),
+        ({"spawn": {"follower_spacing": (0.5, 2.0)}}, "follower_spacing: the least spacing"),
+        ({"sensors": {"patch_size": 4}}, "patch_size: must be odd"),
+        ({"n_groups": 0}, "n_groups"),
+        ({"render_view": "isometric"}, "render_view"),
+        ({"render_mode": "ansi"}, "render_mode"),
+    ],
+)
+def test_bad_arguments_raise_clear_errors(kw, match):
+    with pytest.raises(ValueError, match=match):
+        make(**kw)
+
+
+def test_start_or_goal_on_a_cliff_is_rejected():
+    heights = np.zeros((21, 21))
+    heights[:, 10] = 300.0  # the flanks, nodes 9 and 11 (x = 450 and 550 m), are cliffs
+    spec = {"heightmap": heights.tolist(), "cell_size": 50.0, "start": [100.0, 500.0], "goal": [450.0, 500.0]}
+    with pytest.raises(ValueError, match="goal: .* lies on a cliff cell"):
+        mountain_march_v0.parallel_env(terrain=spec, n_followers=0)
+
+
+def test_a_missing_terrain_file_is_named():
+    with pytest.raises(FileNotFoundError, match="no such file: /no/such/map.npy"):
+        make(terrain="/no/such/map.npy")
+
+
+def test_a_bad_terrain_file_names_the_file(tmp_path):
+    bad = tmp_path / "ridge.npy"
+    np.save(bad, np.array([[1.0, np.nan], [2.0, 3.0]]))
+    with pytest.raises(ValueError, match="ridge.npy"):
+        mountain_march_v0.parallel_env(terrain=str(bad))
+
+
+def test_planned_paths_are_checked():
+    env = make()
+    env.reset(seed=0)
+    env.set_planned_path("leader_0", [[0.0, 0.0, 1.0], [100.0, 50.0, 2.0]])
+    assert env.planned_paths["leader_0"].shape == (2, 2)
+    with pytest.raises(ValueError, match="path of agent 'leader_0'"):
+        env.set_planned_path("leader_0", [[0.0, np.nan]])
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.set_planned_path("leader_9", [[0.0, 0.0]])
+    env.set_planned_path("leader_0", None)
+    assert env.planned_paths == {}
