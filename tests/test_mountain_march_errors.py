@@ -135,3 +135,34 @@ def test_planned_paths_are_checked():
         env.set_planned_path("leader_9", [[0.0, 0.0]])
     env.set_planned_path("leader_0", None)
     assert env.planned_paths == {}
+
+
+def test_start_goal_and_snipers_come_from_a_terrain_spec(tmp_path):
+    heights = np.linspace(0.0, 200.0, 41)[None, :] * np.ones((41, 1))
+    np.save(tmp_path / "slope.npy", heights)
+    spec = {
+        "heightmap": "slope.npy",
+        "cell_size": 100.0,
+        "start": [300.0, 2000.0],
+        "goal": [3700.0, 2000.0],
+        "threats": [{"position": [2000.0, 2500.0], "range": 1500.0, "hinder_strength": 2.0, "name": "hill"}],
+    }
+    path = tmp_path / "slope.json"
+    path.write_text(__import__("json").dumps(spec))
+    env = mountain_march_v0.parallel_env(terrain=str(path), n_followers=1)
+    u = env.unwrapped
+    np.testing.assert_array_equal(u.start, [300.0, 2000.0])
+    np.testing.assert_array_equal(u.goal, [3700.0, 2000.0])
+    assert [t.name for t in u.threats] == ["hill"]
+    np.testing.assert_allclose(
+        u.sniper_damage, [2.0 * 0.2]
+    )  # hinder_strength x damage_per_hinder, per minute
+    # kwargs win over the spec; a dict sniper's hinder strength is its damage over damage_per_hinder.
+    env = mountain_march_v0.parallel_env(
+        terrain=str(path),
+        goal=[3000.0, 1000.0],
+        snipers=[{"position": [100.0, 100.0], "range": 50.0, "damage": 0.5}],
+    )
+    np.testing.assert_array_equal(env.unwrapped.goal, [3000.0, 1000.0])
+    assert env.unwrapped.threats[0].hinder_strength == pytest.approx(2.5)
+    assert mountain_march_v0.parallel_env(terrain=str(path), snipers=[]).unwrapped.threats == ()

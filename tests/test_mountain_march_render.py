@@ -78,3 +78,16 @@ def test_the_example_writes_a_gif_of_both_views(tmp_path):
     assert frames.shape[0] == 3  # the reset, and steps 3 and 6
     assert frames.shape[2] == 240  # the two views side by side
     assert [p.name for p in tmp_path.iterdir()] == ["march.gif"]  # no temp file left behind
+
+
+def test_the_benchmark_reports_every_figure():
+    from antmarch.agents.bench_march import bench_mountain_march
+
+    out = bench_mountain_march(
+        counts=(10, 30), runs=1, steps_per_run=5, frames=1, terrain="generated:7:81", render_size=64
+    )
+    assert [row["agents"] for row in out["steps"]] == [10, 30]
+    assert all(row["agent_steps_per_s"] > 0 for row in out["steps"])
+    assert out["render"]["topdown"]["shape"] == [64, 64, 3]
+    assert out["render"]["perspective"]["frames_per_s"] > 0
+    assert out["rss_mb"] > 0 and out["jit_warmup_s"]["env"] > 0
