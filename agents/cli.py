@@ -45,14 +45,20 @@ def log(*parts: object) -> None:
     print(*parts, file=sys.stderr, flush=True)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``only``, just that subcommand's module is imported.
+
+    Command modules may import heavy packages (pettingzoo, gymnasium, torch); importing only
+    the one that runs keeps a cold ``antmarch plan2d`` fast.
+    """
     parser = argparse.ArgumentParser(
         prog="antmarch",
         description="Multi-agent path planning environments led by ant colony planners.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module_name in COMMANDS.values():
-        module = importlib.import_module(f"antmarch.agents.commands.{module_name}")
+    names = [only] if only is not None else list(COMMANDS)
+    for name in names:
+        module = importlib.import_module(f"antmarch.agents.commands.{COMMANDS[name]}")
         p = module.add_parser(sub)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")
         p.set_defaults(_run=module.run, _print=getattr(module, "print_text", None))
@@ -60,8 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    only = argv[0] if argv and argv[0] in COMMANDS else None
+    args = build_parser(only).parse_args(argv)
     try:
         result = args._run(args)
     except (ValueError, FileNotFoundError) as exc:

@@ -133,7 +133,10 @@ class Scene:
         """A copy with fields replaced, validated again (e.g. another start or clearance)."""
         data = self.to_dict()
         for key, value in changes.items():
-            data[key] = value.tolist() if isinstance(value, np.ndarray) else value
+            if value is None:
+                data.pop(key, None)  # None drops an optional key (e.g. links=None: build MAKLINK anew)
+            else:
+                data[key] = value.tolist() if isinstance(value, np.ndarray) else value
         return parse_scene(data, source=self.source)
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,8 +148,7 @@ class Scene:
             "start": self.start.tolist(),
             "goal": self.goal.tolist(),
             "obstacles": [
-                {"name": o.name, "label": o.label, "polygon": o.polygon.tolist()}
-                for o in self.obstacles
+                {"name": o.name, "label": o.label, "polygon": o.polygon.tolist()} for o in self.obstacles
             ],
             "clearance": self.clearance,
         }
@@ -421,7 +423,12 @@ def _fire(obj: Any, fname: str) -> Fire:
         raise SceneError(f"{fname}: a circular fire needs both 'center' and 'radius'")
     center = _point(obj["center"], f"{fname}.center")
     radius = obj["radius"]
-    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not math.isfinite(radius) or radius <= 0:
+    if (
+        isinstance(radius, bool)
+        or not isinstance(radius, (int, float))
+        or not math.isfinite(radius)
+        or radius <= 0
+    ):
         raise SceneError(f"{fname}.radius: expected a number > 0, got {radius!r}")
     angles = np.linspace(0.0, 2.0 * np.pi, _FIRE_CIRCLE_VERTICES, endpoint=False)
     poly = center + float(radius) * np.column_stack([np.cos(angles), np.sin(angles)])

@@ -150,3 +150,12 @@ def test_bad_files_and_names(tmp_path):
     with pytest.raises(SceneError, match="scene: expected a name"):
         load_scene(42)
     assert issubclass(SceneError, ValueError)
+
+
+def test_with_changes_none_drops_an_optional_key():
+    station = load_scene("station")
+    assert station.links is not None
+    rebuilt = station.with_changes(links=None, clearance=1.0)
+    assert rebuilt.links is None and rebuilt.clearance == 1.0
+    for a, b in zip(rebuilt.polygons, station.polygons, strict=True):
+        np.testing.assert_array_equal(a, b)
