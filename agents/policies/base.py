@@ -26,6 +26,10 @@ __all__ = ["PlanningClock", "Policy", "WorldView", "to_actions"]
 _HEADINGS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])
 # A request slower than this fraction of the discrete speed becomes "stand".
 _STAND_BELOW = 0.25
+# On a march, the share of its top speed an agent walks at: a column led at 90% of its slowest
+# soldier's speed keeps an 11% margin to close gaps, and still arrives within the env's default
+# 3000 steps of 10 s on the paper terrain.
+MARCH_PACE = 0.9
 
 
 class Policy:
@@ -153,14 +157,63 @@ class WorldView:
 
     @property
     def desired_speed(self) -> float:
-        """m/s a walking agent asks for; on a march, 80% of the top speed, so followers can catch up."""
+        """m/s a walking agent asks for; on a march, 90% of the top speed, so followers can catch up."""
         if self.kind == "march":
-            return 0.8 * self.max_speed
+            return MARCH_PACE * self.max_speed
         return float(self._dynamics.desired_speed)
+
+    @property
+    def pace(self) -> float:
+        """The fraction of an agent's top speed it walks at when it asks for ``desired_speed``."""
+        return self.desired_speed / self.max_speed
+
+    @property
+    def step_length(self) -> float:
+        """Metres the fastest agent covers in one env step (the scale of a steering decision)."""
+        return self.max_speed * self.dt
 
     @property
     def radius(self) -> float:
         return float(self._dynamics.radius)
+
+    def top_speed(self, rows: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """(n,) m/s agents ``rows`` walk at with a full action toward ``directions`` (n, 2).
+
+        Evacuation: the env's ``max_speed``. March: the env's rule, Tobler's speed on the slope
+        along the heading times the agent's fitness, so a request in m/s becomes the action
+        that really walks it.
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        if self.kind != "march":
+            return np.full(len(rows), self.max_speed)
+        from antmarch.envs.mountain_march.dynamics import tobler_speed
+        from antmarch.planners.terrain import bilinear_heights
+
+        t = self.u.terrain
+        gx, gy = t.gradient
+        p = self.positions[rows]
+        x, y = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        d = np.asarray(directions, dtype=np.float64).reshape(len(rows), 2)
+        n = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
+        slope = (
+            bilinear_heights(gx, t.cell_size, t.origin[0], t.origin[1], x, y) * d[:, 0]
+            + bilinear_heights(gy, t.cell_size, t.origin[0], t.origin[1], x, y) * d[:, 1]
+        ) / n
+        dyn = self._dynamics
+        fit = np.asarray(self.u.fitness, dtype=np.float64)[rows]
+        tob = np.array([tobler_speed(s, dyn.tobler_peak_kmh, dyn.tobler_decay) for s in slope.tolist()])
+        return tob * fit
+
+    def action_fraction(self, rows: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """Desired velocities (n, 2) in m/s as fractions of each agent's top speed on its heading."""
+        v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
+        return v / self.top_speed(rows, v)[:, None]
+
+    def fitness_of(self, rows: np.ndarray) -> np.ndarray:
+        """(n,) speed factor of each agent (1 where the env draws none)."""
+        fit = getattr(self.u, "fitness", None)
+        rows = np.asarray(rows, dtype=np.int64)
+        return np.ones(len(rows)) if fit is None else np.asarray(fit, dtype=np.float64)[rows]
 
     def action_space(self, agent: str) -> spaces.Space:
         return self.env.action_space(agent)
@@ -216,3 +269,24 @@ class WorldView:
     @property
     def cliff_slope_deg(self) -> float:
         return float(self.u.cliff_limit_deg)
+
+    @property
+    def sniper_damage_rate(self) -> np.ndarray | None:
+        """(k,) health/s each sniper takes from an agent in its view, or None when the env says not."""
+        dmg = getattr(self.u, "sniper_damage", None)
+        return None if dmg is None else np.asarray(dmg, dtype=np.float64) / 60.0
+
+    @property
+    def target_height(self) -> float | None:
+        """Metres above the ground a sniper must see, or None when the env says not."""
+        threat = getattr(getattr(self.u, "config", None), "threat", None)
+        h = getattr(threat, "target_height", None)
+        return None if h is None else float(h)
+
+    @property
+    def march_speed(self) -> float:
+        """m/s an agent of fitness 1 walks on flat ground at the march pace (Tobler's rule)."""
+        from antmarch.envs.mountain_march.dynamics import tobler_speed
+
+        dyn = self._dynamics
+        return self.pace * tobler_speed(0.0, dyn.tobler_peak_kmh, dyn.tobler_decay)

@@ -93,3 +93,4 @@ class IndependentPlanners(RoutePlanner):
     """Every driven agent plans its own route (``method``, default the improved ACO); no leader."""
 
     name = "independent"
+    leads_column = False

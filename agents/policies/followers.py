@@ -29,6 +29,12 @@ class ScriptedFollower(Policy):
     capacity: breadcrumbs kept per agent (``crumb * capacity`` m of trail).
     lookahead: metres along the trail the follower aims ahead of its projection.
     gain: 1/s, speed per metre of gap error, on top of the ahead agent's speed.
+
+    The three are scaled to the env's step at reset: an env step that carries an agent many
+    metres (a march step of 10 s) gets at least 16 crumbs per step, a lookahead of at least
+    1.5 steps, and a gain of at most half the gap error per step, so that a follower neither
+    loses the trail nor overshoots its spacing. The speed asked for is turned into the action
+    that walks it (on a march, a fraction of the follower's own top speed on its slope).
     """
 
     name = "follower"
@@ -48,6 +54,10 @@ class ScriptedFollower(Policy):
     def reset(self, env: Any, seed: int | None = None) -> None:
         super().reset(env, seed)
         w = self.world
+        step = w.step_length
+        self._crumb = max(self.crumb, step / 16.0)
+        self._lookahead = max(self.lookahead, 1.5 * step)
+        self._gain = min(self.gain, 0.5 / w.dt)
         n = len(w.names)
         self.xy = np.zeros((n, self.capacity, 2))
         self.s = np.zeros((n, self.capacity))
@@ -59,14 +69,14 @@ class ScriptedFollower(Policy):
         has_ahead = w.column_ahead >= 0
         behind[w.column_ahead[has_ahead]] = np.nonzero(has_ahead)[0]
         first = np.where(behind >= 0, behind, np.arange(n))
-        record_trails(self.xy, self.s, self.count, pos[first], np.ones(n, dtype=bool), self.crumb)
+        record_trails(self.xy, self.s, self.count, pos[first], np.ones(n, dtype=bool), self._crumb)
         record_trails(self.xy, self.s, self.count, pos, np.ones(n, dtype=bool), 1e-12)
         self._prev = None
 
     def _record(self) -> None:
         # Idempotent within a step: a crumb is laid only once an agent moved ``crumb`` m.
         w = self.world
-        record_trails(self.xy, self.s, self.count, w.positions, w.active, self.crumb)
+        record_trails(self.xy, self.s, self.count, w.positions, w.active, self._crumb)
 
     def _ahead_of(self, rows: np.ndarray) -> np.ndarray:
         """The agent each follower follows: the one ahead, or the next live one up the column."""
@@ -101,7 +111,7 @@ class ScriptedFollower(Policy):
         self._prev = pos.copy()
         follow_trails(
             self.xy, self.s, self.count, pos, vel, rows, ahead, spacing, proj,
-            self.lookahead, self.gain, w.max_speed, out,
+            self._lookahead, self._gain, w.max_speed, w.dt, out,
         )  # fmt: skip
         self.proj[rows] = proj
-        return to_actions(out / w.max_speed, w.action_space(agents[0]))
+        return to_actions(w.action_fraction(rows, out), w.action_space(agents[0]))

@@ -12,6 +12,7 @@ is the trail's head. The kernels are pure functions of arrays (numba).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -20,18 +21,26 @@ __all__ = ["PurePursuit", "follow_trails", "record_trails"]
 
 
 class PurePursuit:
-    """Pure pursuit along one path ``(n, 2)``; ``progress`` is the arc length reached so far."""
+    """Pure pursuit along one path ``(n, 2)``; ``progress`` is the arc length reached so far.
 
-    def __init__(self, path: np.ndarray, lookahead: float) -> None:
+    window: metres ahead of ``progress`` the projection may jump in one call; default twice the
+    lookahead (at least 10 m), so an agent covering many metres per step is never projected
+    behind where it stands.
+    """
+
+    def __init__(self, path: np.ndarray, lookahead: float, window: float | None = None) -> None:
         path = np.asarray(path, dtype=np.float64)[:, :2]
         if path.ndim != 2 or len(path) < 1 or not np.all(np.isfinite(path)):
             raise ValueError(f"path: expected a finite (n, 2) array with n >= 1, got shape {path.shape}")
         if not lookahead > 0:
             raise ValueError(f"lookahead: must be > 0 m, got {lookahead!r}")
+        if window is not None and not window > 0:
+            raise ValueError(f"window: must be > 0 m, got {window!r}")
         if len(path) == 1:
             path = np.vstack([path, path])
         self.path = path
         self.lookahead = float(lookahead)
+        self.window = float(window) if window is not None else max(10.0, 2.0 * self.lookahead)
         seg = np.diff(path, axis=0)
         self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
         self.cum = np.concatenate([[0.0], np.cumsum(self.seg_len)])
@@ -48,8 +57,9 @@ class PurePursuit:
         t = (s - self.cum[k]) / self.seg_len[k]
         return self.path[k] + t * (self.path[k + 1] - self.path[k])
 
-    def project(self, position: np.ndarray, window: float = 10.0) -> float:
+    def project(self, position: np.ndarray, window: float | None = None) -> float:
         """Advance ``progress`` to the nearest path point to ``position`` within ``window`` m ahead."""
+        window = self.window if window is None else window
         p = np.asarray(position, dtype=np.float64)[:2]
         a, b = self.path[:-1], self.path[1:]
         d = b - a
@@ -68,11 +78,28 @@ class PurePursuit:
         k = int(np.searchsorted(self.cum, self.progress, side="right"))
         return np.vstack([self.point_at(self.progress), self.path[k:]])
 
-    def steer(self, position: np.ndarray, speed: float) -> np.ndarray:
-        """Desired velocity (same units as ``speed``) toward the lookahead point."""
+    def steer(
+        self,
+        position: np.ndarray,
+        speed: float,
+        clear: Callable[[np.ndarray, np.ndarray], bool] | None = None,
+    ) -> np.ndarray:
+        """Desired velocity (same units as ``speed``) toward the lookahead point.
+
+        clear: ``clear(position, target)`` is False when the straight walk to ``target`` is
+        blocked (a cliff). Then the lookahead is halved until the walk is clear, down to the
+        projection point itself, so the agent cuts no corner of its route into a cliff.
+        """
         p = np.asarray(position, dtype=np.float64)[:2]
         self.project(p)
-        target = self.point_at(self.progress + self.lookahead)
+        look = self.lookahead
+        target = self.point_at(self.progress + look)
+        if clear is not None:
+            while look > 1e-3 * self.lookahead and not clear(p, target):
+                look *= 0.5
+                target = self.point_at(self.progress + look)
+            if not clear(p, target):
+                target = self.point_at(self.progress)
         d = target - p
         n = math.hypot(d[0], d[1])
         if n < 1e-9:
@@ -183,14 +210,17 @@ def _trail_point(xy, s, count, lo_abs, head_x, head_y, head_s, a, target_s, from
 
 @njit(cache=True)
 def follow_trails(
-    xy, s, count, positions, velocities, followers, ahead, spacing, proj, lookahead, gain, max_speed, out
+    xy, s, count, positions, velocities, followers, ahead, spacing, proj, lookahead, gain, max_speed, dt, out
 ):
     """Desired velocities (m/s) of ``followers`` walking the trail of ``ahead`` at ``spacing``.
 
     Each follower projects itself on the trail of the agent ahead (forward from ``proj``, its
-    last projection, updated in place), aims at the trail point ``lookahead`` further on (never
-    past the point ``spacing`` behind the head) and sets its speed to the ahead agent's speed
-    along the trail plus ``gain`` times the arc-length gap error, within [0, max_speed].
+    last projection, updated in place) and sets its speed to the ahead agent's speed plus
+    ``gain`` times the arc-length gap error, within [0, max_speed]. It aims at the trail point
+    one ``lookahead`` (or one step of ``dt`` at that speed, if longer) further on, never past
+    the point ``spacing`` behind where the agent ahead will be after this step: its trail
+    extended by one step of its velocity. So a follower whose step is longer than its spacing
+    (a march step of seconds) lands behind the agent ahead instead of on its last position.
     """
     cap = xy.shape[1]
     for n in range(followers.shape[0]):
@@ -214,12 +244,20 @@ def follow_trails(
         gap = head_s - s_f
         err = gap - spacing[n]
         # ahead's speed along its own heading: the feed-forward that keeps the gap steady
-        v_ahead = math.hypot(velocities[a, 0], velocities[a, 1])
+        vx = velocities[a, 0]
+        vy = velocities[a, 1]
+        v_ahead = math.hypot(vx, vy)
+        ext = v_ahead * dt
         speed = min(max_speed, max(0.0, v_ahead + gain * err))
-        look = min(s_f + lookahead, head_s - spacing[n])
+        look = min(s_f + max(lookahead, speed * dt), head_s + ext - spacing[n])
         if look <= s_f:
-            look = s_f + 1e-6 if err > 0.0 else s_f
-        tx, ty = _trail_point(xy, s, count, lo_abs, head_x, head_y, head_s, a, look, k_f)
+            look = s_f + 1e-6 if err + ext > 0.0 else s_f
+        if look > head_s and v_ahead > 0.0:
+            # past the head: on the ahead agent's predicted walk along its velocity
+            tx = head_x + (look - head_s) * vx / v_ahead
+            ty = head_y + (look - head_s) * vy / v_ahead
+        else:
+            tx, ty = _trail_point(xy, s, count, lo_abs, head_x, head_y, head_s, a, min(look, head_s), k_f)
         dx = tx - px
         dy = ty - py
         dn = math.hypot(dx, dy)
