@@ -10,7 +10,7 @@ A *team name* says who drives whom:
 | `optimal`     | ACOLeader(method="optimal")     | ScriptedFollower   |
 | `independent` | IndependentPlanners: every agent plans its own improved-ACO route |
 | `greedy`      | GreedyPolicy for every agent                                      |
-| `distance_field` | DistanceFieldPolicy for every agent (evacuation)               |
+| `distance_field` | DistanceFieldPolicy for every agent (evacuation only)          |
 | `random`      | RandomPolicy for every agent                                      |
 | `ppo:PATH`    | PPOPolicy(PATH) for every agent (extra `rl`)                      |
 
@@ -40,7 +40,16 @@ from antmarch.agents.policies import (
 )
 from antmarch.agents.team import Team
 
-__all__ = ["ENVS", "TEAMS", "compare", "make_env", "make_team", "run_episode"]
+__all__ = [
+    "ENVS",
+    "TEAMS",
+    "check_team_for_env",
+    "compare",
+    "default_teams",
+    "make_env",
+    "make_team",
+    "run_episode",
+]
 
 ENVS = ("evacuation", "mountain-march")
 TEAMS = ("aco", "aco_basic", "dijkstra", "optimal", "independent", "greedy", "distance_field", "random")
@@ -74,6 +83,25 @@ def check_team_name(name: str) -> str:
     if name in TEAMS or (name.startswith("ppo:") and len(name) > 4):
         return name
     raise ValueError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
+
+
+# Teams that need something only one env has.
+_ENV_ONLY = {"distance_field": ("evacuation", "the env's geodesic distance field")}
+
+
+def default_teams(env_name: str) -> list[str]:
+    """The teams ``antmarch compare`` runs when none are named: every heuristic the env supports."""
+    teams = ["aco", "independent", "greedy", "distance_field", "random"]
+    return [t for t in teams if t not in _ENV_ONLY or _ENV_ONLY[t][0] == env_name]
+
+
+def check_team_for_env(name: str, env_name: str) -> str:
+    """``name`` if the team can run on ``env_name``, else ValueError naming what it lacks."""
+    check_team_name(name)
+    need = _ENV_ONLY.get(name)
+    if need is not None and need[0] != env_name:
+        raise ValueError(f"policies: team {name!r} needs {need[1]}, which only --env {need[0]} has")
+    return name
 
 
 def make_team(name: str) -> Team:
@@ -222,7 +250,7 @@ def compare(
     """
     if env_name not in ENVS:
         raise ValueError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
-    teams = [check_team_name(t) for t in teams]
+    teams = [check_team_for_env(t, env_name) for t in teams]
     if not teams:
         raise ValueError("policies: give at least one team")
     if len(set(teams)) != len(teams):

@@ -5,13 +5,16 @@ from __future__ import annotations
 import csv
 import functools
 import json
+import sys
 
 import imageio.v2 as imageio
+import numpy as np
 import pytest
 
 from antmarch.agents.cli import main
-from antmarch.agents.compare import compare
+from antmarch.agents.compare import compare, default_teams
 from antmarch.agents.metrics import mean_ci
+from antmarch.agents.plot_compare import PlotExtraMissing, episode_curves, plot_compare
 from antmarch.agents.policies import ScriptedFollower
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0
@@ -46,11 +49,11 @@ def test_local_and_ray_give_the_same_numbers():
     assert local["teams"]["aco"]["summary"]["evacuated_pct"]["n"] == 2
 
 
-def test_compare_cli_json_and_csv(tmp_path, capsys):
-    out_csv = tmp_path / "table.csv"
+def test_compare_cli_json_csv_and_plot(tmp_path, capsys):
+    out_csv, out_png = tmp_path / "table.csv", tmp_path / "compare.png"
     code = main(
         ["compare", "--policies", "aco,greedy", "--seeds", "2", "--agents", "3", "--max-cycles", "300",
-         "--executor", "serial", "--no-progress", "--csv", str(out_csv), "--json"]
+         "--executor", "serial", "--no-progress", "--csv", str(out_csv), "--plot", str(out_png), "--json"]
     )  # fmt: skip
     assert code == 0
     data = json.loads(capsys.readouterr().out)
@@ -59,6 +62,45 @@ def test_compare_cli_json_and_csv(tmp_path, capsys):
     assert [r["team"] for r in rows] == ["aco", "greedy"]
     assert float(rows[0]["planning_cpu_s_mean"]) > 0 and float(rows[1]["planning_cpu_s_mean"]) == 0
     assert main(["compare", "--policies", "aco,nonsense", "--seeds", "1"]) == 2
+    # the evacuated-over-time series: non-decreasing, ending at the episode's evacuated share
+    for team in data["teams"].values():
+        for ep in team["episodes"]:
+            share = np.asarray(ep["curve"])[:, 1]
+            assert np.all(np.diff(share) >= 0) and share[-1] == pytest.approx(ep["evacuated_pct"])
+        grid = np.asarray(team["curve"])[:, 0]
+        per_ep = episode_curves(team, grid)
+        assert per_ep.shape == (2, len(grid))
+        assert np.allclose(per_ep.mean(axis=0), np.asarray(team["curve"])[:, 1])
+    image = imageio.imread(out_png)
+    assert image.ndim == 3 and image.shape[0] > 400 and image.shape[1] > 400
+    assert image.std() > 10  # drawn, not blank
+    assert data["plot"] == str(out_png) and not list(tmp_path.glob(".*tmp*"))
+
+
+def test_plot_errors_are_named(tmp_path, monkeypatch):
+    result = {"env": "evacuation", "seeds": [0], "teams": {"aco": {
+        "summary": {"evacuated_pct": {"mean": 100.0, "ci95": None, "n": 1}},
+        "curve": [[0.0, 0.0], [10.0, 100.0]],
+        "episodes": [{"curve": [[0.0, 0.0], [10.0, 100.0]]}],
+    }}}  # fmt: skip
+    with pytest.raises(ValueError, match="--plot: expected a .png"):
+        plot_compare(result, tmp_path / "x.txt")
+    with pytest.raises(ValueError, match="does not exist"):
+        plot_compare(result, tmp_path / "nope" / "x.png")
+    with pytest.raises(ValueError, match="metrics: 'casualties'"):
+        plot_compare(result, tmp_path / "x.png", metrics=["casualties"])
+    assert plot_compare(result, tmp_path / "x.svg").read_text().lstrip().startswith("<?xml")
+    monkeypatch.setitem(sys.modules, "matplotlib.backends.backend_agg", None)
+    with pytest.raises(PlotExtraMissing, match=r"antmarch\[plot\]"):
+        plot_compare(result, tmp_path / "y.png")
+    assert not (tmp_path / "y.png").exists()
+
+
+def test_compare_march_defaults_and_env_only_teams(capsys):
+    assert default_teams("mountain-march") == ["aco", "independent", "greedy", "random"]
+    assert "distance_field" in default_teams("evacuation")
+    with pytest.raises(ValueError, match="distance_field.*--env evacuation"):
+        compare("mountain-march", ["distance_field"], [0], progress=False)
 
 
 def test_rollout_writes_a_gif(tmp_path, capsys):
@@ -90,3 +132,25 @@ def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
                      executor="serial", progress=False)  # fmt: skip
     ppo = result["teams"][f"ppo:{path}"]["summary"]
     assert ppo["evacuated_pct"]["n"] == 1 and ppo["steps"]["mean"] == 200
+
+
+def test_march_compare_and_rollout_cli(tmp_path, capsys):
+    code = main(
+        ["compare", "--env", "mountain-march", "--terrain", "paper-snipers", "--policies", "aco,greedy",
+         "--seeds", "1", "--agents", "3", "--executor", "serial", "--no-progress"]
+    )  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "arrived %" in text and "cliff agent-steps" in text
+    aco_row = next(line for line in text.splitlines() if line.startswith("| aco |"))
+    assert aco_row.split("|")[2].strip() == "100.0"
+    gif = tmp_path / "march.gif"
+    code = main(
+        ["rollout", "--env", "mountain-march", "--terrain", "paper-snipers", "--agents", "3", "--gif", str(gif),
+         "--frame-every", "200", "--size", "160"]
+    )  # fmt: skip
+    assert code == 0
+    assert "arrived %: 100.000" in capsys.readouterr().out
+    frames = imageio.mimread(gif)
+    assert len(frames) > 5 and frames[0].shape[:2] == (160, 160)
+    assert main(["rollout", "--env", "mountain-march", "--team", "distance_field"]) == 2

@@ -10,7 +10,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from antmarch.agents.compare import ENVS, TEAMS, compare
+from antmarch.agents.compare import ENVS, TEAMS, compare, default_teams
 from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
 
 # (metric, column title) in table order; a metric a table lacks is left out.
@@ -42,8 +42,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--env", choices=ENVS, default="evacuation")
     p.add_argument(
         "--policies",
-        default="aco,independent,greedy,distance_field,random",
-        help=f"comma-separated teams: {', '.join(TEAMS)}, ppo:PATH",
+        default=None,
+        help=f"comma-separated teams: {', '.join(TEAMS)}, ppo:PATH "
+        "(default: aco,independent,greedy,distance_field,random; no distance_field on mountain-march)",
     )
     p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     p.add_argument("--seed-offset", type=int, default=0, help="first seed")
@@ -62,7 +63,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> dict:
     if args.seeds < 1:
         raise ValueError(f"--seeds: must be >= 1, got {args.seeds}")
-    teams = [t.strip() for t in args.policies.split(",") if t.strip()]
+    if args.policies is None:
+        teams = default_teams(args.env)
+    else:
+        teams = [t.strip() for t in args.policies.split(",") if t.strip()]
     result = compare(
         args.env,
         teams,

@@ -4,7 +4,7 @@
 - :class:`GreedyPolicy`: straight at the nearest open exit (evacuation) or the goal (march),
   at the desired speed; walls and cliffs stop it where they stop it.
 - :class:`DistanceFieldPolicy`: down the env's geodesic distance field to the nearest safe exit
-  (a strong heuristic: the field knows the walls and the fire).
+  (a strong heuristic: the field knows the walls and the fire as it is now, not as it spreads).
 - :class:`IndependentPlanners`: every agent plans its own ant-colony route and steers along it,
   with no leader; the paper's contrast, which pays the planning once per agent.
 """
@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -72,17 +73,33 @@ class GreedyPolicy(Policy):
 
 
 class DistanceFieldPolicy(Policy):
-    """Steepest descent of the env's geodesic distance field, at the desired speed."""
+    """Steepest descent of the env's geodesic distance field, at the desired speed.
+
+    The field is the env's own (``env.unwrapped.distance_field_direction``; evacuation only):
+    the fast-marching distance to the nearest exit that fire does not block. The env recomputes
+    it as a spreading fire grows, so it follows the fire as it is now, but it knows nothing of
+    how the fire will spread, and it treats fire cells as ground ``field_cost`` times slower
+    to cross, not as walls (the damage near a fire's edge is not in it at all). So when a fire
+    closes the way ahead, the field leads the agents on into the narrowing gap, and then
+    through the fire once crossing it is shorter than going round: on ``station-spreading``
+    this group dies where the leader that replans gets out.
+    """
 
     name = "distance_field"
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        super().reset(env, seed)
+        if not callable(getattr(self.world.u, "distance_field_direction", None)):
+            raise ValueError(
+                f"env: {type(self.world.u).__name__} has no distance field "
+                "(distance_field_direction(positions)); DistanceFieldPolicy needs one"
+            )
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
         w = self.world
         if not agents:
             return []
-        hook = getattr(w.u, "distance_field_direction", None)
-        if hook is None:
-            raise ValueError(f"env: {type(w.u).__name__} has no distance_field_direction(positions)")
+        hook = w.u.distance_field_direction
         rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
         direction, _ = hook(w.positions[rows])
         direction = np.asarray(direction, dtype=np.float64).reshape(len(rows), 2)
