@@ -1,0 +1,26 @@
+"""Pieces shared by the antmarch environments.
+
+- :mod:`~antmarch.envs.common.naming`: groups of a leader and its followers, agent names, follower spacing.
+- :mod:`~antmarch.envs.common.actions`: the action spaces and the check and conversion of an action dict.
+- :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and lazily built infos.
+- :mod:`~antmarch.envs.common.config`: frozen parameter dataclasses built from keyword arguments.
+- :mod:`~antmarch.envs.common.neighbours`: uniform-grid neighbour search kernels (numba).
+- :mod:`~antmarch.envs.common.viewer`: the pygame viewer base (pygame is imported there only, lazily).
+"""
+
+from antmarch.envs.common.actions import ActionAdapter
+from antmarch.envs.common.config import build_params, reject_unknown
+from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing, follower_name, leader_name
+
+__all__ = [
+    "ActionAdapter",
+    "AgentDicts",
+    "GroupLayout",
+    "LazyInfos",
+    "build_params",
+    "draw_follower_spacing",
+    "follower_name",
+    "leader_name",
+    "reject_unknown",
+]

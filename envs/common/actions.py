@@ -1,0 +1,135 @@
+"""Action spaces of the walking agents, and the check and conversion of an action dict.
+
+Continuous actions are ``Box(-1, 1, (2,), float32)``: a desired velocity as a fraction of the
+maximum speed. Discrete actions are ``Discrete(9)``: 0 stands still, 1-8 walk toward E, NE, N,
+NW, W, SW, S, SE at a fixed fraction of the maximum speed.
+
+An action dict becomes one ``(n, 2)`` float64 array in the order of ``env.agents``. The fast
+path reads the values with one ``np.concatenate``; any problem (an unknown or finished agent,
+a missing action, a wrong shape, a NaN, a value outside the space) falls to a slow path that
+raises a ValueError naming the agent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+__all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter"]
+
+_S = float(np.sqrt(0.5))
+# Unit vectors of the 9 discrete actions: stand, then E, NE, N, NW, W, SW, S, SE.
+DISCRETE_DIRECTIONS = np.array(
+    [[0, 0], [1, 0], [_S, _S], [0, 1], [-_S, _S], [-1, 0], [-_S, -_S], [0, -1], [_S, -_S]],
+    dtype=np.float64,
+)
+DISCRETE_DIRECTIONS.setflags(write=False)
+
+
+class ActionAdapter:
+    """Builds the action spaces and turns action dicts into ``(n, 2)`` velocity fractions."""
+
+    def __init__(self, continuous: bool, discrete_fraction: float = 1.0) -> None:
+        """``discrete_fraction``: the speed of a discrete move, as a fraction of the maximum speed."""
+        if not isinstance(continuous, (bool, np.bool_)):
+            raise ValueError(f"continuous_actions: expected True or False, got {continuous!r}")
+        if not 0.0 < discrete_fraction <= 1.0:
+            raise ValueError(f"discrete_fraction: must be in (0, 1], got {discrete_fraction!r}")
+        self.continuous = bool(continuous)
+        self._table = DISCRETE_DIRECTIONS * float(discrete_fraction)
+
+    def new_space(self) -> spaces.Space:
+        """A fresh space object (each agent keeps its own, so each can be seeded alone)."""
+        if self.continuous:
+            return spaces.Box(-1.0, 1.0, (2,), np.float32)
+        return spaces.Discrete(9)
+
+    def describe(self) -> str:
+        return "Box(-1, 1, (2,), float32)" if self.continuous else "Discrete(9)"
+
+    def to_array(
+        self, actions: Mapping, agents: Sequence[str], index_in_agents: Mapping[str, int]
+    ) -> np.ndarray:
+        """The actions as an ``(len(agents), 2)`` float64 array in the order of ``agents``.
+
+        ``index_in_agents`` maps each name in ``agents`` to its row. Raises ValueError naming the
+        agent for an unknown or finished agent, a missing action, a wrong shape, a NaN or a value
+        outside the action space.
+        """
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+        n = len(agents)
+        if len(actions) == n and list(actions) == agents:
+            values = list(actions.values())
+            fast = self._fast(values, n)
+            if fast is not None:
+                return fast
+            return self._slow(values, agents)
+        rows: list = [None] * n
+        for name, value in actions.items():
+            row = index_in_agents.get(name)
+            if row is None:
+                raise ValueError(
+                    f"actions: unknown agent {name!r} (not in env.agents: it does not exist or is done)"
+                )
+            rows[row] = value
+        for row, value in enumerate(rows):
+            if value is None:
+                raise ValueError(f"actions: no action for agent {agents[row]!r}")
+        fast = self._fast(rows, n)
+        return fast if fast is not None else self._slow(rows, agents)
+
+    def _fast(self, values: list, n: int) -> np.ndarray | None:
+        if n == 0:
+            return np.zeros((0, 2), dtype=np.float64)
+        if self.continuous:
+            try:
+                arr = np.concatenate(values)
+            except (ValueError, TypeError):
+                return None
+            if arr.shape != (2 * n,) or arr.dtype.kind not in "fiu":
+                return None
+            arr = arr.astype(np.float64, copy=False).reshape(n, 2)
+            if not (np.abs(arr) <= 1.0).all():  # also false for NaN
+                return None
+            return arr
+        try:
+            arr = np.array(values)
+        except (ValueError, TypeError):
+            return None
+        if arr.shape != (n,) or arr.dtype.kind not in "iu":
+            return None
+        if arr.min() < 0 or arr.max() > 8:
+            return None
+        return self._table[arr]
+
+    def _slow(self, values: list, agents: Sequence[str]) -> np.ndarray:
+        """Check every action alone, so the error names the first bad one."""
+        out = np.empty((len(agents), 2), dtype=np.float64)
+        for row, (name, value) in enumerate(zip(agents, values)):
+            out[row] = self._one(name, value)
+        return out
+
+    def _one(self, name: str, value: object) -> np.ndarray:
+        where = f"action of agent {name!r}"
+        try:
+            arr = np.asarray(value)
+        except (ValueError, TypeError):
+            raise ValueError(f"{where}: expected {self.describe()}, got {value!r}") from None
+        if self.continuous:
+            if arr.shape != (2,) or arr.dtype.kind not in "fiu":
+                raise ValueError(f"{where}: expected {self.describe()}, got {value!r}")
+            arr = arr.astype(np.float64)
+            if not np.isfinite(arr).all():
+                raise ValueError(f"{where}: must be finite, got {value!r}")
+            if not (np.abs(arr) <= 1.0).all():
+                raise ValueError(f"{where}: outside {self.describe()}, got {value!r}")
+            return arr
+        if arr.shape != () or arr.dtype.kind not in "iu":
+            raise ValueError(f"{where}: expected an integer of {self.describe()}, got {value!r}")
+        k = int(arr)
+        if not 0 <= k <= 8:
+            raise ValueError(f"{where}: outside {self.describe()}, got {value!r}")
+        return self._table[k]

@@ -1,0 +1,166 @@
+"""Uniform-grid neighbour search (numba), so that agent-agent interactions cost O(N), not O(N²).
+
+The grid covers the bounding box of the agents it holds, not the whole scene, so a few agents
+in a large scene cost a few cells. Cells are at least ``cell_min`` wide (the interaction
+range): all neighbours within ``cell_min`` of an agent lie in the 3 x 3 cells around its cell.
+When the box would need more than ``max_cells`` cells, the cells are made wider, which stays
+correct (a wider cell still holds every neighbour in range) and bounds the memory.
+
+``build_grid`` sorts the agents into cells by counting sort; ``meta`` holds
+``(x0, y0, cell, nx, ny)``; the agents of cell ``c`` are ``items[start[c]:start[c + 1]]`` (their
+"slots"). Cells are numbered row by row, so the three cells of one row around a cell are one
+slot range (:func:`row_range`), and a scan over a copy of the positions in slot order
+(:func:`sorted_rows`) reads memory in order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["build_grid", "cell_of", "knn_query", "row_range", "sorted_rows"]
+
+
+@njit(cache=True, error_model="numpy")
+def build_grid(pos, idx, cell_min, max_cells):
+    """Grid over agents ``idx`` (int64 array of rows of ``pos``); returns (meta, start, items)."""
+    n = idx.shape[0]
+    meta = np.empty(5, dtype=np.float64)
+    if n == 0:
+        meta[0] = 0.0
+        meta[1] = 0.0
+        meta[2] = cell_min
+        meta[3] = 1.0
+        meta[4] = 1.0
+        return meta, np.zeros(2, dtype=np.int64), np.empty(0, dtype=np.int64)
+    x0 = pos[idx[0], 0]
+    x1 = x0
+    y0 = pos[idx[0], 1]
+    y1 = y0
+    for k in range(1, n):
+        i = idx[k]
+        x = pos[i, 0]
+        y = pos[i, 1]
+        if x < x0:
+            x0 = x
+        if x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        if y > y1:
+            y1 = y
+    cell = cell_min
+    w = x1 - x0
+    h = y1 - y0
+    if (w / cell + 1.0) * (h / cell + 1.0) > max_cells:
+        # Smallest cell with (w/c + 1)(h/c + 1) <= max_cells: a quadratic in 1/c.
+        a = max_cells - 1.0
+        b = w + h
+        c = w * h
+        cell = (b + math.sqrt(b * b + 4.0 * a * c)) / (2.0 * a)
+        cell = max(cell, cell_min) * 1.000001
+    nx = int(w / cell) + 1
+    ny = int(h / cell) + 1
+    meta[0] = x0
+    meta[1] = y0
+    meta[2] = cell
+    meta[3] = nx
+    meta[4] = ny
+    ncell = nx * ny
+    start = np.zeros(ncell + 1, dtype=np.int64)
+    cells = np.empty(n, dtype=np.int64)
+    inv = 1.0 / cell
+    for k in range(n):
+        i = idx[k]
+        cx = min(int((pos[i, 0] - x0) * inv), nx - 1)
+        cy = min(int((pos[i, 1] - y0) * inv), ny - 1)
+        c = cy * nx + cx
+        cells[k] = c
+        start[c + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    items = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        c = cells[k]
+        items[fill[c]] = idx[k]
+        fill[c] += 1
+    return meta, start, items
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def cell_of(meta, x, y):
+    """The (cx, cy) cell of point (x, y), clamped to the grid."""
+    inv = 1.0 / meta[2]
+    nx = int(meta[3])
+    ny = int(meta[4])
+    cx = int(math.floor((x - meta[0]) * inv))
+    cy = int(math.floor((y - meta[1]) * inv))
+    cx = min(max(cx, 0), nx - 1)
+    cy = min(max(cy, 0), ny - 1)
+    return cx, cy
+
+
+@njit(cache=True, error_model="numpy")
+def sorted_rows(arr, items):
+    """``arr[items]`` as a new contiguous array: the rows in cell order, for cache-friendly scans."""
+    out = np.empty((items.shape[0], arr.shape[1]), dtype=arr.dtype)
+    for s in range(items.shape[0]):
+        for c in range(arr.shape[1]):
+            out[s, c] = arr[items[s], c]
+    return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def row_range(meta, start, cx, gy):
+    """Slots of cells (cx - 1 .. cx + 1, gy): one contiguous range, since cells are row-major."""
+    nx = int(meta[3])
+    c0 = gy * nx + max(cx - 1, 0)
+    c1 = gy * nx + min(cx + 1, nx - 1)
+    return start[c0], start[c1 + 1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def knn_query(spos, items, meta, start, x, y, self_id, k, radius, out_slot, out_d2):
+    """The up to ``k`` nearest grid agents to (x, y) within ``radius`` (<= the cell size).
+
+    ``spos`` holds the grid's positions in slot order (:func:`sorted_rows`). Skips agent
+    ``self_id``. Fills ``out_slot[:m]`` (slots: ``items[slot]`` is the agent) and ``out_d2[:m]``
+    (squared distances), nearest first, and returns m. Ties go to the lower agent index, so the
+    result does not depend on the order within cells.
+    """
+    if k == 0:
+        return 0
+    ny = int(meta[4])
+    cx, cy = cell_of(meta, x, y)
+    r2 = radius * radius
+    m = 0
+    worst = r2
+    for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+        s0, s1 = row_range(meta, start, cx, gy)
+        for s in range(s0, s1):
+            dx = spos[s, 0] - x
+            dy = spos[s, 1] - y
+            d2 = dx * dx + dy * dy
+            if d2 > worst:
+                continue
+            j = items[s]
+            if j == self_id:
+                continue
+            if m == k and d2 == worst and j > items[out_slot[k - 1]]:
+                continue
+            # Insertion into the sorted list of the best k.
+            p = m if m < k else k - 1
+            while p > 0 and (out_d2[p - 1] > d2 or (out_d2[p - 1] == d2 and items[out_slot[p - 1]] > j)):
+                out_d2[p] = out_d2[p - 1]
+                out_slot[p] = out_slot[p - 1]
+                p -= 1
+            out_d2[p] = d2
+            out_slot[p] = s
+            if m < k:
+                m += 1
+            if m == k:
+                worst = out_d2[k - 1]
+    return m

@@ -1,0 +1,612 @@
+# ruff: noqa: E501
+"""
+# Evacuation
+
+| Import             | `from antmarch.envs import evacuation_v0`                     |
+|--------------------|---------------------------------------------------------------|
+| Actions            | Continuous `Box(-1, 1, (2,), float32)` or `Discrete(9)`       |
+| Parallel API       | Yes                                                           |
+| Manual control     | No                                                            |
+| Agents             | `n_groups * (1 + n_followers)` (default 10)                   |
+| Agent names        | `leader_<g>`, `follower_<g>_<i>`                              |
+| Observation shape  | `(11 + 5 * n_neighbours + 2 * n_rays,)` (default 47)          |
+| Observation values | normalised, within [-1, 1]                                    |
+| State shape        | `(8 * num_agents + 1 + n_fires,)`                             |
+
+An underground station is on fire: the people must leave by a safe gangway. The built-in
+`station` scene is the seed paper's 200 m x 200 m hall (Yan 2017, Fig. 2-3): four facilities
+A (dining), B (business), C (entertainment) and D (retail), the start S = (20, 180), and two
+stair gangways, M on the top border and N at (160, 90). A fire near M blocks it, so the people
+must reach N.
+
+The people walk in groups. Each group has a **leader**, who knows (or plans) the way, and
+**followers** who walk in a column behind it, each at its own random spacing (the paper's
+"random distance"). Every person is an agent of this env; the `antmarch.agents` policies drive
+leaders by an ant colony route and followers by following the agent ahead, and any agent can
+be driven by an RL policy instead.
+
+### Agents
+
+| agent              | role                                                              |
+|--------------------|-------------------------------------------------------------------|
+| `leader_<g>`       | heads group `g` (0 <= g < n_groups)                               |
+| `follower_<g>_<i>` | i-th follower of group `g` (0 <= i < n_followers); follows `follower_<g>_<i-1>`, or the leader for i = 0 |
+
+An agent that reaches an exit polygon is evacuated, and one whose health reaches 0 dies;
+either way it is terminated and leaves `env.agents`. When the agent ahead of a follower has
+left, the follower follows the next one ahead still walking (or, with none, leads: its
+`is_leader` flag turns 1). After `max_cycles` steps every agent left is truncated.
+
+### Dynamics
+
+Each person is a disc (radius 0.25 m) pushed by a social force toward its desired velocity
+(Helbing & Molnar 1995): relaxation time 0.5 s, free walking speed 1.34 m/s (RiMEA), maximum
+speed 2 m/s, and an exponential push from neighbours found on a uniform grid. Walls are hard:
+no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
+step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
+`PedestrianParams` for every parameter.
+
+### Fire
+
+Fire zones come from the scene (the station's is a circle of radius 9 m at (110, 189)). They
+are static by default, as in the paper; with `fire_spread_rate` (or a scene fire's
+`spread_rate`) they grow, at random but seeded. Inside fire health drops by 0.5/s; within 3 m
+of it by up to 0.05/s, falling linearly with distance. An exit with fire within 2 m is blocked.
+
+### Action space
+
+Continuous (default): `Box(-1, 1, (2,), float32)`, the desired velocity as a fraction of the
+maximum speed (2 m/s), in world axes (x east, y north). Walking at the free speed is a norm of
+0.67. With `continuous_actions=False`: `Discrete(9)`, 0 stands still and 1-8 walk at the free
+speed toward E, NE, N, NW, W, SW, S, SE.
+
+A NaN, a value outside the space, a wrong shape, a missing action, or an action for an agent
+that is not in `env.agents` raises a `ValueError` that names the agent.
+
+### Observation space
+
+A flat `Box(float32)` per agent, in this order (K = `n_neighbours`, R = `n_rays`):
+
+| index            | field            | meaning                                                                                   | range   |
+|------------------|------------------|-------------------------------------------------------------------------------------------|---------|
+| 0-1              | `velocity`       | own velocity / max speed                                                                  | [-1, 1] |
+| 2-3              | `exit_direction` | unit direction of steepest descent of the geodesic distance to the nearest safe exit (0, 0 if none is reachable) | [-1, 1] |
+| 4                | `exit_distance`  | geodesic distance d to the nearest safe exit, as d / (d + L), L the scene's diagonal; 1 if none is reachable | [0, 1] |
+| 5                | `is_leader`      | 1 if no agent is ahead (a leader, or a follower whose column ahead has left)              | {0, 1}  |
+| 6-7              | `ahead_offset`   | position of the agent ahead minus own, divided by max(its length, 10 m); 0 for a leader   | [-1, 1] |
+| 8-9              | `ahead_velocity` | velocity of the agent ahead minus own, / (2 max speed); 0 for a leader                    | [-1, 1] |
+| 10 to 10+5K-1    | `neighbours`     | the K nearest agents within 2 m, nearest first, 5 values each: present (1 or 0), offset x and y / 2 m, relative velocity x and y / (2 max speed); all 0 if absent | [-1, 1] |
+| next R           | `wall_rays`      | distance along ray q (angle 2 pi q / R from east) to the first wall or bound, / 10 m; 1 if none within 10 m | [0, 1] |
+| next R           | `fire_rays`      | the same for fire; 0 inside fire                                                          | [0, 1]  |
+| last             | `health`         | 1 at the start, 0 is death                                                                | [0, 1]  |
+
+The geodesic distance comes from a field computed once (again when a spreading fire has grown
+by 1 m) by fast marching on a 0.5 m grid over the free space, from the safe exits only.
+`env.unwrapped.observation_fields` gives each field's slice.
+
+### Rewards
+
+The reward of each agent is the sum of these terms, each already multiplied by its weight
+(`rewards=` overrides the weights). `infos[agent]["rewards"]` reports them by name.
+
+| term          | weight | per step                                                              |
+|---------------|--------|-----------------------------------------------------------------------|
+| `progress`    | 1.0    | m of geodesic distance to the nearest safe exit gained                |
+| `evacuation`  | 10.0   | 1 on the step the agent reaches an exit                               |
+| `collision`   | -0.1   | contacts with other bodies and with walls                             |
+| `fire_damage` | -10.0  | health lost to fire                                                   |
+| `death`       | -10.0  | 1 on the step health reaches 0                                        |
+| `time`        | -0.01  | 1                                                                     |
+| `spacing`     | -0.05  | followers: abs(distance to the agent ahead - own spacing), in m       |
+
+### Infos
+
+`infos[agent]` holds `rewards` (the terms above) and the metrics `evacuated` and `dead`
+(bools), `time` (s: now, or when the agent left), `path_length` (m walked), `fire_exposure`
+(s spent in or within 3 m of fire) and `health`. The infos dict builds each agent's entry on
+the first read, from that step's arrays, so a loop that never reads them pays nothing.
+
+### State
+
+`state()` is a flat float32 vector for centralised critics: for each of the
+`num_agents` possible agents, position (scaled to [0, 1] over the bounds), velocity / max
+speed, health, and flags walking, evacuated, dead; then the time / (max_cycles * dt), and per
+fire its growth g as g / (g + L).
+
+### Arguments
+
+``` python
+from antmarch.envs import evacuation_v0
+
+env = evacuation_v0.parallel_env(
+    scene="station",            # built-in name, scene JSON path, dict or Scene
+    n_groups=1,                 # groups of a leader and its followers
+    n_followers=9,              # followers per group
+    continuous_actions=True,    # False: Discrete(9)
+    max_cycles=3000,            # steps (of dt = 0.1 s) before truncation
+    render_mode=None,           # "human" or "rgb_array"
+    render_size=700,            # px, the longer side of a frame
+    fire_spread_rate=None,      # m/s; None keeps the scene's fires' rates (0: static)
+    dynamics=None,              # PedestrianParams or dict of overrides
+    fire=None,                  # FireParams or dict
+    sensors=None,               # SensorParams or dict (n_neighbours, n_rays, ...)
+    spawn=None,                 # SpawnParams or dict (follower_spacing=(1.0, 2.0), ...)
+    rewards=None,               # RewardWeights or dict
+)
+observations, infos = env.reset(seed=42)
+while env.agents:
+    actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+    observations, rewards, terminations, truncations, infos = env.step(actions)
+env.close()
+```
+
+An unknown argument or a bad value raises a `ValueError` that names it. Groups start in the
+scene's spawn regions (or around S), in columns laid along lanes that grow to fit when there
+are many people; 1000+ agents work.
+
+For policies, `env.unwrapped` exposes the `scene`, `distance_field_direction(positions)`,
+read-only `positions`, `velocities`, `health`, `follower_spacing` and `ahead` arrays indexed
+like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned route.
+
+### Version History
+
+* v0: Initial version.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from antmarch.envs.common.actions import ActionAdapter
+from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.envs.evacuation.fire import ExitField, FireState
+from antmarch.envs.evacuation.geometry import Geometry
+from antmarch.envs.evacuation.observations import observation_bounds, observation_layout, observe
+from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig
+from antmarch.envs.evacuation.spawn import Spawner
+from antmarch.envs.evacuation.state import (
+    ACTIVE,
+    DEAD,
+    EVACUATED,
+    F_DIST,
+    F_EXPOSURE,
+    F_HEALTH,
+    F_PATH,
+    F_SPACING,
+    F_TIME,
+    NF,
+    NP,
+    P_ANISO,
+    P_CONTACT,
+    P_DIST_SCALE,
+    P_DT,
+    P_FIRE_RATE,
+    P_FOLLOW,
+    P_K,
+    P_MAX_CELLS,
+    P_MAX_SPEED,
+    P_NEAR_RANGE,
+    P_NEAR_RATE,
+    P_RADIUS,
+    P_RANGE,
+    P_RAY_RANGE,
+    P_RAYS,
+    P_RELAX,
+    P_REP_A,
+    P_REP_B,
+    P_SUBSTEPS,
+)
+from antmarch.envs.evacuation.world import world_step
+from antmarch.envs.scene import load_scene
+
+__all__ = ["EvacuationEnv", "pack_params"]
+
+# Neighbour grid cells per agent at most: a sparse crowd still gets a small grid.
+_CELLS_PER_AGENT = 4.0
+
+
+def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
+    """The kernels' parameter vector (see ``state.P_*``)."""
+    dyn, fire, sen = config.dynamics, config.fire, config.sensors
+    p = np.zeros(NP, dtype=np.float64)
+    p[P_DT] = dyn.dt / dyn.substeps
+    p[P_SUBSTEPS] = dyn.substeps
+    p[P_RADIUS] = dyn.radius
+    p[P_MAX_SPEED] = dyn.max_speed
+    p[P_RELAX] = dyn.relaxation_time
+    p[P_REP_A] = dyn.repulsion_strength
+    p[P_REP_B] = dyn.repulsion_range
+    p[P_CONTACT] = dyn.contact_stiffness
+    p[P_RANGE] = dyn.interaction_range
+    p[P_ANISO] = dyn.anisotropy
+    p[P_FIRE_RATE] = fire.damage_rate
+    p[P_NEAR_RANGE] = fire.near_range
+    p[P_NEAR_RATE] = fire.near_damage_rate
+    p[P_K] = sen.n_neighbours
+    p[P_RAYS] = sen.n_rays
+    p[P_RAY_RANGE] = sen.ray_range
+    p[P_FOLLOW] = sen.follow_range
+    p[P_DIST_SCALE] = diagonal
+    p[P_MAX_CELLS] = _CELLS_PER_AGENT
+    return p
+
+
+def _read_only(arr: np.ndarray) -> np.ndarray:
+    view = arr.view()
+    view.setflags(write=False)
+    return view
+
+
+class EvacuationEnv(ParallelEnv):
+    """The station evacuation as a PettingZoo parallel env (see the module docstring)."""
+
+    metadata = {
+        "name": "evacuation_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, **kwargs: Any) -> None:
+        config = EvacuationConfig.from_kwargs(kwargs)
+        self.config = config
+        self.scene = load_scene(config.scene)
+        if not self.scene.exits:
+            raise ValueError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
+        self.layout = GroupLayout.build(config.n_groups, config.n_followers)
+        self.possible_agents = list(self.layout.names)
+        self.agents: list[str] = []
+        self.render_mode = config.render_mode
+        self.max_cycles = config.max_cycles
+        dyn = config.dynamics
+        step = dyn.max_speed * dyn.dt / dyn.substeps
+        self._geo = Geometry.build(
+            self.scene,
+            near_reach=1.5 * dyn.radius + step + 0.05,
+            far_reach=config.sensors.ray_range,
+        )
+        self._fire = FireState(self.scene, config.fire, config.fire_spread_rate)
+        self._field = ExitField(
+            self.scene, self._geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost
+        )
+        self._field.compute(self._fire)
+        self._field_at_reset = (self._field.t, self._field.d, self._field.safe)
+        self._spawner = Spawner(self.scene, self.layout, config.spawn, dyn.radius, config.fire.near_range)
+        self._adapter = ActionAdapter(config.continuous_actions, dyn.desired_speed / dyn.max_speed)
+        self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
+        self._prm = pack_params(config, self._diagonal)
+        self._weights = np.array(config.rewards.as_tuple(), dtype=np.float64)
+        low, high = observation_bounds(config.sensors.n_neighbours, config.sensors.n_rays)
+        self._obs_low, self._obs_high = low, high
+        self._obs_dim = len(low)
+        self._action_spaces: dict[str, spaces.Space] = {}
+        self._observation_spaces: dict[str, spaces.Space] = {}
+        n = self.layout.n_agents
+        self.state_space = spaces.Box(-1.0, 1.0, (8 * n + 1 + len(self.scene.fires),), np.float32)
+        self._index = self.layout.index_of()
+        self._pos = np.zeros((n, 2))
+        self._vel = np.zeros((n, 2))
+        self._fs = np.zeros((n, NF))
+        self._status = np.full(n, ACTIVE, dtype=np.int64)
+        self._ahead = self.layout.column_ahead.copy()
+        self._idx = np.zeros(0, dtype=np.int64)
+        self._time = 0.0
+        self._cycles = 0
+        self._grown_at_field = 0.0
+        self._dicts = AgentDicts()
+        self._paths: dict[str, np.ndarray] = {}
+        self._viewer = None
+        self.np_random, self._np_random_seed = seeding.np_random(None)
+
+    # -- spaces --------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        space = self._observation_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
+            self._observation_spaces[agent] = space
+        return space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        space = self._action_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = self._adapter.new_space()
+            self._action_spaces[agent] = space
+        return space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self._index:
+            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
+
+    @property
+    def observation_fields(self) -> dict[str, slice]:
+        """Name -> slice of each observation field."""
+        out = {}
+        at = 0
+        for name, size, _, _ in observation_layout(
+            self.config.sensors.n_neighbours, self.config.sensors.n_rays
+        ):
+            out[name] = slice(at, at + size)
+            at += size
+        return out
+
+    # -- packed arrays for the kernels ------------------------------------------------------------
+    def _geo_tuple(self):
+        g = self._geo
+        return (
+            g.bounds,
+            g.walls,
+            g.wall_offsets,
+            g.grid,
+            g.near_start,
+            g.near_items,
+            g.far_start,
+            g.far_items,
+            g.exits,
+            g.exit_offsets,
+            g.exit_boxes,
+        )
+
+    # -- the PettingZoo API ------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``options`` is accepted for the API and not used."""
+        if seed is not None:
+            self.np_random, self._np_random_seed = seeding.np_random(seed)
+        rng = self.np_random
+        spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+        self._pos[:] = self._spawner.positions(rng, spacing)
+        self._vel[:] = 0.0
+        self._fs[:] = 0.0
+        self._fs[:, F_HEALTH] = 1.0
+        self._fs[:, F_SPACING] = spacing
+        self._status[:] = ACTIVE
+        self._ahead[:] = self.layout.column_ahead
+        self._fire.reset()
+        if self._fire.spreading:
+            self._field.t, self._field.d, self._field.safe = self._field_at_reset
+        self._grown_at_field = 0.0
+        self._time = 0.0
+        self._cycles = 0
+        self.agents = list(self.possible_agents)
+        self._idx = np.arange(len(self.agents), dtype=np.int64)
+        self._dicts.set_agents(self.agents)
+        self._paths = {}
+        self._geo_packed = self._geo_tuple()
+        self._fire_packed = self._fire.arrays()
+        obs = np.empty((len(self._idx), self._obs_dim), dtype=np.float32)
+        dirs, self._fs[:, F_DIST] = self._field.query(self._pos)
+        observe(
+            self._pos,
+            self._vel,
+            self._fs,
+            self._status,
+            self._ahead,
+            self._idx,
+            self._prm,
+            self._geo_packed,
+            dirs,
+            self._fire_packed,
+            obs,
+        )
+        terms = np.zeros((len(self._idx), len(REWARD_TERMS)))
+        infos = self._infos(terms)
+        if self._viewer is not None:
+            self._viewer.invalidate()
+        if self.render_mode == "human":
+            self.render()
+        return self._dicts.observations(obs), infos
+
+    def step(self, actions: dict):
+        """Advance all agents by ``dt``; see the module docstring for what comes back."""
+        agents = self.agents
+        if not agents:
+            raise ValueError("step: no agents left; call reset() first")
+        act = self._adapter.to_array(actions, agents, self._dicts.index)
+        dt = self.config.dynamics.dt
+        refresh = False
+        if self._fire.spreading and self._fire.advance(dt, self.np_random):
+            self._fire_packed = self._fire.arrays()
+            grown = float(self._fire.offsets.max(initial=0.0))
+            if grown - self._grown_at_field >= self.config.fire.field_refresh:
+                self._field.compute(self._fire)
+                self._grown_at_field = grown
+                refresh = True
+                if self._viewer is not None:
+                    self._viewer.invalidate()
+        n = len(agents)
+        obs = np.empty((n, self._obs_dim), dtype=np.float32)
+        terms = np.empty((n, len(REWARD_TERMS)))
+        rewards = world_step(
+            self._pos,
+            self._vel,
+            self._fs,
+            self._status,
+            self._ahead,
+            self._idx,
+            act,
+            self._prm,
+            self._weights,
+            self._geo_packed,
+            self._field.arrays(),
+            self._fire_packed,
+            self._time,
+            refresh,
+            obs,
+            terms,
+        )
+        self._time += dt
+        self._cycles += 1
+        dicts = self._dicts
+        done = self._status[self._idx] != ACTIVE
+        truncate = self._cycles >= self.max_cycles
+        infos = self._infos(terms)
+        result = (
+            dicts.observations(obs),
+            dicts.rewards(rewards),
+            dicts.flags(done),
+            dicts.all_true() if truncate else dicts.flags(None),
+            infos,
+        )
+        if truncate:
+            self.agents = []
+            self._idx = self._idx[:0]
+            dicts.set_agents(self.agents)
+        elif done.any():
+            keep = ~done
+            self.agents = [a for a, d in zip(agents, done.tolist()) if not d]
+            self._idx = self._idx[keep]
+            dicts.set_agents(self.agents)
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def _infos(self, terms: np.ndarray) -> LazyInfos:
+        names = self.agents
+        metrics = self._fs[self._idx]
+        status = self._status[self._idx]
+
+        def build() -> dict[str, dict]:
+            out = {}
+            for name, t, f, s in zip(names, terms.tolist(), metrics.tolist(), status.tolist()):
+                out[name] = {
+                    "rewards": dict(zip(REWARD_TERMS, t)),
+                    "evacuated": s == EVACUATED,
+                    "dead": s == DEAD,
+                    "time": f[F_TIME],
+                    "path_length": f[F_PATH],
+                    "fire_exposure": f[F_EXPOSURE],
+                    "health": f[F_HEALTH],
+                }
+            return out
+
+        return LazyInfos(names, build)
+
+    def state(self) -> np.ndarray:
+        """The global state (see the module docstring)."""
+        b = self._geo.bounds
+        n = self.layout.n_agents
+        out = np.empty((n, 8), dtype=np.float64)
+        out[:, 0] = (self._pos[:, 0] - b[0]) / (b[2] - b[0])
+        out[:, 1] = (self._pos[:, 1] - b[1]) / (b[3] - b[1])
+        out[:, 2:4] = self._vel / self.config.dynamics.max_speed
+        out[:, 4] = self._fs[:, F_HEALTH]
+        out[:, 5] = self._status == ACTIVE
+        out[:, 6] = self._status == EVACUATED
+        out[:, 7] = self._status == DEAD
+        tail = [min(self._time / (self.max_cycles * self.config.dynamics.dt), 1.0)]
+        tail += [g / (g + self._diagonal) for g in self._fire.offsets]
+        return np.concatenate([out.ravel(), tail]).astype(np.float32)
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: an (H, W, 3) uint8 frame; ``human``: draw in a window."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        if self._viewer is None:
+            from antmarch.envs.evacuation.rendering import EvacuationViewer
+
+            self._viewer = EvacuationViewer(self, self.render_mode, self.config.render_size)
+        return self._viewer.render()
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    # -- for policies and the renderer ---------------------------------------------------------------
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
+        return _read_only(self._pos)
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 2) velocities (m/s); read-only."""
+        return _read_only(self._vel)
+
+    @property
+    def health(self) -> np.ndarray:
+        """(N,) health in [0, 1]; read-only."""
+        return _read_only(self._fs[:, F_HEALTH])
+
+    @property
+    def follower_spacing(self) -> np.ndarray:
+        """(N,) spacing (m) each follower keeps to the agent ahead, drawn at reset (0 for leaders)."""
+        return _read_only(self._fs[:, F_SPACING])
+
+    @property
+    def ahead(self) -> np.ndarray:
+        """(N,) index of the agent each one follows now, -1 for none; read-only."""
+        return _read_only(self._ahead)
+
+    @property
+    def live_indices(self) -> np.ndarray:
+        """Indices (into ``possible_agents``) of ``agents``."""
+        return _read_only(self._idx)
+
+    def agent_index(self, agent: str) -> int:
+        """The row of ``agent`` in the state arrays."""
+        self._check_agent(agent)
+        return self._index[agent]
+
+    @property
+    def time(self) -> float:
+        """Seconds since reset."""
+        return self._time
+
+    @property
+    def safe_exits(self) -> list[str]:
+        """Names of the exits the distance field leads to (those not blocked by fire)."""
+        return [name for name, ok in zip(self._field.exit_names, self._field.safe) if ok]
+
+    @property
+    def fire_spreading(self) -> bool:
+        return self._fire.spreading
+
+    @property
+    def fire_rings(self) -> list[np.ndarray]:
+        """The current fire outlines, each (k, 2)."""
+        return self._fire.rings
+
+    @property
+    def planned_paths(self) -> dict[str, np.ndarray]:
+        return dict(self._paths)
+
+    def counts(self) -> tuple[int, int]:
+        """(evacuated, dead) so far."""
+        return int((self._status == EVACUATED).sum()), int((self._status == DEAD).sum())
+
+    def distance_field_direction(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unit directions (n, 2) down the geodesic distance field, and the distances (n,) in m.
+
+        At each point of ``positions`` (n, 2): the way toward the nearest safe exit, and how far
+        it is along free space (inf, with direction (0, 0), where no exit can be reached).
+        """
+        positions = np.asarray(positions, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 2 or not np.isfinite(positions).all():
+            raise ValueError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
+        return self._field.query(positions)
+
+    def set_planned_path(self, agent: str, path: np.ndarray | None) -> None:
+        """Hand the renderer a planned path (k, 2) for ``agent``; None removes it."""
+        self._check_agent(agent)
+        if path is None:
+            self._paths.pop(agent, None)
+            return
+        arr = np.array(path, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.isfinite(arr).all():
+            raise ValueError(
+                f"path of agent {agent!r}: expected a finite (k, 2) array, got shape {arr.shape}"
+            )
+        arr.setflags(write=False)
+        self._paths[agent] = arr

@@ -1,0 +1,144 @@
+"""Walls and exits as flat arrays for the kernels, and the cell lists that keep lookups local.
+
+The obstacle polygons become wall segments ``(E, 6)``: ``x1, y1, x2, y2`` and the outward unit
+normal (polygons are counter-clockwise, so the outside is on the right of each edge). The
+scene bounds are not segments: the kernels clamp to them and intersect rays with them
+analytically.
+
+Two cell lists (CSR: ``start`` of length ncell + 1, ``items``) over a uniform grid list, per
+cell, the walls that can matter there: ``near`` those within a body radius plus one step of the
+cell (for collisions), ``far`` those within the ray range (for the ray kernel). Most cells of
+an open floor list none, so an agent in the open pays nothing for walls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from antmarch.envs.scene import Scene
+
+__all__ = ["Geometry", "point_in_polygon", "segment_distance"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def segment_distance(px, py, x1, y1, x2, y2):
+    """Distance from (px, py) to segment (x1, y1)-(x2, y2), and the closest point on it."""
+    dx = x2 - x1
+    dy = y2 - y1
+    len2 = dx * dx + dy * dy
+    t = 0.0
+    if len2 > 0.0:
+        t = ((px - x1) * dx + (py - y1) * dy) / len2
+        t = min(max(t, 0.0), 1.0)
+    cx = x1 + t * dx
+    cy = y1 + t * dy
+    return np.hypot(px - cx, py - cy), cx, cy
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def point_in_polygon(px, py, edges, first, last):
+    """Even-odd test of (px, py) against the closed ring of segments ``edges[first:last]``."""
+    inside = False
+    for e in range(first, last):
+        x1 = edges[e, 0]
+        y1 = edges[e, 1]
+        x2 = edges[e, 2]
+        y2 = edges[e, 3]
+        if (y1 > py) != (y2 > py):
+            xc = x1 + (py - y1) * (x2 - x1) / (y2 - y1)
+            if px < xc:
+                inside = not inside
+    return inside
+
+
+@njit(cache=True, error_model="numpy")
+def _cell_lists(walls, x0, y0, cell, nx, ny, reach):
+    """CSR lists of the walls within ``reach`` of each cell (cell centre distance - half diagonal)."""
+    half_diag = cell * np.sqrt(0.5)
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    hits = []
+    for cy in range(ny):
+        for cx in range(nx):
+            px = x0 + (cx + 0.5) * cell
+            py = y0 + (cy + 0.5) * cell
+            c = cy * nx + cx
+            for e in range(walls.shape[0]):
+                d, _, _ = segment_distance(px, py, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3])
+                if d <= reach + half_diag:
+                    hits.append((c, e))
+                    counts[c + 1] += 1
+    for c in range(nx * ny):
+        counts[c + 1] += counts[c]
+    items = np.empty(len(hits), dtype=np.int64)
+    fill = counts[:-1].copy()
+    for k in range(len(hits)):
+        c, e = hits[k]
+        items[fill[c]] = e
+        fill[c] += 1
+    return counts, items
+
+
+def _segments(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Segments ``(E, 6)`` with outward normals of CCW polygons, and ``(P + 1,)`` offsets."""
+    rows = []
+    offsets = [0]
+    for poly in polygons:
+        nxt = np.roll(poly, -1, axis=0)
+        d = nxt - poly
+        length = np.hypot(d[:, 0], d[:, 1])
+        normal = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]
+        rows.append(np.column_stack([poly, nxt, normal]))
+        offsets.append(offsets[-1] + len(poly))
+    if not rows:
+        return np.zeros((0, 6)), np.zeros(1, dtype=np.int64)
+    return np.ascontiguousarray(np.vstack(rows)), np.asarray(offsets, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The static walls and exits of a scene, packed for the kernels."""
+
+    bounds: np.ndarray  # (4,) xmin, ymin, xmax, ymax
+    walls: np.ndarray  # (E, 6) segments of the obstacles, with outward normals
+    wall_offsets: np.ndarray  # (P + 1,) first segment of each obstacle polygon
+    exits: np.ndarray  # (X, 6) segments of the exit polygons
+    exit_offsets: np.ndarray  # (nX + 1,)
+    exit_boxes: np.ndarray  # (nX, 4) bounding boxes of the exits
+    grid: np.ndarray  # (5,) x0, y0, cell, nx, ny of the wall cell lists
+    near_start: np.ndarray
+    near_items: np.ndarray
+    far_start: np.ndarray
+    far_items: np.ndarray
+
+    @classmethod
+    def build(cls, scene: Scene, near_reach: float, far_reach: float) -> Geometry:
+        """Pack ``scene``; ``near_reach`` / ``far_reach`` (m) size the two wall cell lists."""
+        walls, wall_offsets = _segments(scene.polygons)
+        exits, exit_offsets = _segments([e.polygon for e in scene.exits])
+        boxes = np.array(
+            [[*e.polygon.min(axis=0), *e.polygon.max(axis=0)] for e in scene.exits], dtype=np.float64
+        ).reshape(-1, 4)
+        xmin, ymin, xmax, ymax = scene.bounds
+        # About 64 x 64 cells, but never finer than the near reach (lists stay short).
+        cell = max(max(xmax - xmin, ymax - ymin) / 64.0, near_reach)
+        nx = int(np.ceil((xmax - xmin) / cell))
+        ny = int(np.ceil((ymax - ymin) / cell))
+        near_start, near_items = _cell_lists(walls, xmin, ymin, cell, nx, ny, near_reach)
+        far_start, far_items = _cell_lists(walls, xmin, ymin, cell, nx, ny, far_reach)
+        grid = np.array([xmin, ymin, cell, nx, ny], dtype=np.float64)
+        return cls(
+            bounds=np.array(scene.bounds, dtype=np.float64),
+            walls=walls,
+            wall_offsets=wall_offsets,
+            exits=exits,
+            exit_offsets=exit_offsets,
+            exit_boxes=boxes,
+            grid=grid,
+            near_start=near_start,
+            near_items=near_items,
+            far_start=far_start,
+            far_items=far_items,
+        )

@@ -1,0 +1,231 @@
+"""The evacuation env's parameters: one typed place for every default, with units.
+
+Each set is a frozen dataclass; the env takes an instance or a dict of overrides for each
+(``dynamics=``, ``fire=``, ``sensors=``, ``spawn=``, ``rewards=``), and an unknown key is an
+error naming it (see :func:`antmarch.envs.common.config.build_params`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from antmarch.envs.common.config import build_params, check_number, check_range, reject_unknown
+from antmarch.envs.scene import Scene
+
+__all__ = [
+    "EvacuationConfig",
+    "FireParams",
+    "PedestrianParams",
+    "RewardWeights",
+    "SensorParams",
+    "SpawnParams",
+]
+
+
+def _positive(obj: Any, *names: str) -> None:
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, positive=True))
+
+
+def _non_negative(obj: Any, *names: str) -> None:
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))
+
+
+def _int(obj: Any, name: str, low: int) -> None:
+    value = getattr(obj, name)
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class PedestrianParams:
+    """A person as a disc with a social force toward its desired velocity (Helbing & Molnár)."""
+
+    dt: float = 0.1  # s, one env step
+    substeps: int = 1  # integration substeps per env step
+    radius: float = 0.25  # m, body radius
+    desired_speed: float = 1.34  # m/s, free walking speed (RiMEA)
+    max_speed: float = 2.0  # m/s, no agent moves faster; action (1, 0) asks for this
+    relaxation_time: float = 0.5  # s, time to reach the desired velocity
+    repulsion_strength: float = 3.0  # m/s², agent-agent push at contact (A / mass)
+    repulsion_range: float = 0.3  # m, decay length of the push (B)
+    contact_stiffness: float = 40.0  # m/s² per m of overlap, extra push between bodies in contact
+    interaction_range: float = 2.0  # m, cut-off of the push; also the neighbour sensing range
+    anisotropy: float = 0.35  # weight (0..1) of the push from people behind, relative to ahead
+
+    def __post_init__(self) -> None:
+        _positive(
+            self,
+            "dt",
+            "radius",
+            "desired_speed",
+            "max_speed",
+            "relaxation_time",
+            "repulsion_range",
+            "interaction_range",
+        )
+        _non_negative(self, "repulsion_strength", "anisotropy", "contact_stiffness")
+        _int(self, "substeps", 1)
+        if self.desired_speed > self.max_speed:
+            raise ValueError(
+                f"desired_speed: must be <= max_speed={self.max_speed}, got {self.desired_speed!r}"
+            )
+        if self.anisotropy > 1:
+            raise ValueError(f"anisotropy: must be in [0, 1], got {self.anisotropy!r}")
+        step = self.max_speed * self.dt / self.substeps
+        if step >= self.radius:
+            # A substep shorter than the radius is what keeps a disc from crossing a wall.
+            raise ValueError(
+                f"dt: max_speed * dt / substeps = {step:.3g} m must be < radius = {self.radius} m; "
+                "raise substeps or lower dt"
+            )
+        if self.interaction_range < 2 * self.radius + step:
+            raise ValueError(
+                f"interaction_range: must be >= 2 * radius + max step = {2 * self.radius + step:.3g} m, "
+                f"got {self.interaction_range!r}"
+            )
+
+
+@dataclass(frozen=True)
+class FireParams:
+    """Damage and spreading of the fire zones."""
+
+    damage_rate: float = 0.5  # health/s inside the fire (health starts at 1)
+    near_range: float = 3.0  # m, distance from the fire within which it still hurts
+    near_damage_rate: float = 0.05  # health/s at the fire's edge, falling linearly to 0 at near_range
+    update_interval: float = 1.0  # s, how often a spreading fire grows
+    spread_jitter: float = 0.5  # each growth is spread_rate * interval * U(1 - j, 1 + j)
+    field_refresh: float = 1.0  # m of growth after which the exit distance field is recomputed
+    exit_margin: float = 2.0  # m, an exit with fire this close is blocked
+    field_cost: float = 10.0  # cost factor of walking through fire in the exit distance field
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "damage_rate", "near_range", "near_damage_rate", "exit_margin")
+        _positive(self, "update_interval", "field_refresh")
+        object.__setattr__(self, "field_cost", check_number(self.field_cost, "field_cost", low=1.0))
+        jitter = check_number(self.spread_jitter, "spread_jitter", low=0.0)
+        if jitter > 1:
+            raise ValueError(f"spread_jitter: must be in [0, 1], got {jitter!r}")
+        object.__setattr__(self, "spread_jitter", jitter)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """What an agent senses (see the observation table)."""
+
+    n_neighbours: int = 4  # nearest agents observed (within the interaction range)
+    n_rays: int = 8  # ray directions, evenly spread from east, counter-clockwise
+    ray_range: float = 10.0  # m, a ray that hits nothing reads 1
+    follow_range: float = 10.0  # m, the offset to the agent ahead saturates beyond this
+    field_cell: float = 0.5  # m, cell of the grid the exit distance field is computed on
+
+    def __post_init__(self) -> None:
+        _int(self, "n_neighbours", 0)
+        _int(self, "n_rays", 0)
+        _positive(self, "ray_range", "follow_range", "field_cell")
+
+
+@dataclass(frozen=True)
+class SpawnParams:
+    """How the groups are laid out at reset."""
+
+    follower_spacing: tuple[float, float] = (1.0, 2.0)  # m, range of each follower's random spacing
+    lane_spacing: float = 1.0  # m, between the lanes of the serpentine the columns are laid on
+    group_gap: float = 2.0  # m, least gap between one group's last follower and the next leader
+    wall_margin: float = 0.1  # m, kept between a spawned body and any wall, fire or exit
+    region_side: float = 20.0  # m, side of the square around S used when the scene has no spawn regions
+    grow_step: float = 5.0  # m, how far a spawn region grows each time it is too small for the columns
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "follower_spacing", check_range(self.follower_spacing, "follower_spacing"))
+        _positive(self, "lane_spacing", "group_gap", "region_side", "grow_step")
+        _non_negative(self, "wall_margin")
+
+
+REWARD_TERMS = ("progress", "evacuation", "collision", "fire_damage", "death", "time", "spacing")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weight of each reward term; the reward is the sum of the weighted terms."""
+
+    progress: float = 1.0  # per m of geodesic distance to the nearest safe exit gained
+    evacuation: float = 10.0  # once, on reaching an exit
+    collision: float = -0.1  # per contact with another agent or a wall, per step
+    fire_damage: float = -10.0  # per unit of health lost to fire
+    death: float = -10.0  # once, when health reaches 0
+    time: float = -0.01  # per step
+    spacing: float = -0.05  # per m of |gap to the agent ahead - own spacing|, per step (followers)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name))
+
+    def as_tuple(self) -> tuple[float, ...]:
+        return tuple(getattr(self, name) for name in REWARD_TERMS)
+
+
+_PARAM_SETS = {
+    "dynamics": PedestrianParams,
+    "fire": FireParams,
+    "sensors": SensorParams,
+    "spawn": SpawnParams,
+    "rewards": RewardWeights,
+}
+
+
+@dataclass(frozen=True)
+class EvacuationConfig:
+    """All arguments of the evacuation env, with their defaults."""
+
+    scene: str | Path | dict | Scene = "station"  # built-in name, JSON path, dict or Scene
+    n_groups: int = 1  # groups of one leader and its followers
+    n_followers: int = 9  # followers per group
+    continuous_actions: bool = True  # Box(-1, 1, (2,)); False gives Discrete(9)
+    max_cycles: int = 3000  # steps before every agent left is truncated
+    render_mode: str | None = None  # None, "human" or "rgb_array"
+    render_size: int = 700  # px, the longer side of a frame
+    fire_spread_rate: float | None = None  # m/s; None keeps each fire's spread_rate from the scene
+    dynamics: PedestrianParams = field(default_factory=PedestrianParams)
+    fire: FireParams = field(default_factory=FireParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    spawn: SpawnParams = field(default_factory=SpawnParams)
+    rewards: RewardWeights = field(default_factory=RewardWeights)
+
+    @classmethod
+    def from_kwargs(cls, kwargs: dict[str, Any]) -> EvacuationConfig:
+        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
+        reject_unknown(kwargs, (f.name for f in fields(cls)), "evacuation_v0")
+        values = dict(kwargs)
+        for key, param_cls in _PARAM_SETS.items():
+            values[key] = build_params(param_cls, values.get(key), key)
+        return cls(**values)
+
+    def __post_init__(self) -> None:
+        for key, param_cls in _PARAM_SETS.items():
+            if not isinstance(getattr(self, key), param_cls):
+                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
+        _int(self, "max_cycles", 1)
+        _int(self, "render_size", 16)
+        if self.render_mode not in (None, "human", "rgb_array"):
+            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
+        if not isinstance(self.continuous_actions, bool):
+            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
+        if self.fire_spread_rate is not None:
+            object.__setattr__(
+                self, "fire_spread_rate", check_number(self.fire_spread_rate, "fire_spread_rate", low=0.0)
+            )
+        lo, _ = self.spawn.follower_spacing
+        if lo < 2 * self.dynamics.radius:
+            raise ValueError(
+                f"spawn.follower_spacing: the least spacing must be >= 2 * radius = {2 * self.dynamics.radius} m, "
+                f"got {self.spawn.follower_spacing!r}"
+            )
+        if self.spawn.lane_spacing < 2 * self.dynamics.radius:
+            raise ValueError(
+                f"spawn.lane_spacing: must be >= 2 * radius = {2 * self.dynamics.radius} m, "
+                f"got {self.spawn.lane_spacing!r}"
+            )

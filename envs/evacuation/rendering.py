@@ -1,0 +1,116 @@
+"""Drawing the station: obstacles A-D, gangways M and N, the fire, the people, planned paths.
+
+The background (floor, spawn regions, obstacles with their labels, exits, a static fire and
+S) is drawn once per reset. Each frame adds a spreading fire, the planned paths handed over
+by a policy, the agents (one colour per group) and a red ring round each leader, as in the
+paper's Fig. 14. The renderer only reads the env's state.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from antmarch.envs.common.raster import disc_offsets, ring_offsets, stamp
+from antmarch.envs.common.viewer import PygameViewer
+
+__all__ = ["EvacuationViewer"]
+
+FLOOR = (246, 244, 236)
+SPAWN = (222, 232, 246)
+OBSTACLE = (176, 168, 156)
+OUTLINE = (70, 64, 58)
+EXIT_SAFE = (90, 180, 100)
+EXIT_BLOCKED = (200, 150, 60)
+FIRE = (232, 80, 30)
+FIRE_EDGE = (170, 30, 10)
+LEADER_RING = (220, 20, 20)
+PATH = (40, 90, 220)
+TEXT = (30, 30, 30)
+# Follower colours by group (tab10 without red, which marks leaders).
+GROUP_COLOURS = np.array(
+    [
+        [31, 119, 180],
+        [44, 160, 44],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+        [255, 127, 14],
+    ],
+    dtype=np.uint8,
+)
+
+
+class EvacuationViewer(PygameViewer):
+    """Viewer of one :class:`~antmarch.envs.evacuation.evacuation.EvacuationEnv`."""
+
+    def __init__(self, env: Any, render_mode: str, size: int) -> None:
+        super().__init__(env.scene.bounds, size, render_mode, env.metadata["render_fps"], "evacuation_v0")
+        self.env = env
+        body = max(2.0, env.config.dynamics.radius * self.scale)
+        self._disc = disc_offsets(body)
+        self._ring = ring_offsets(body + 2.0, body + 3.5)
+
+    def _poly(self, pygame: Any, surface: Any, points: np.ndarray, colour, outline=None) -> None:
+        px = [tuple(p) for p in self.to_px(points)]
+        pygame.draw.polygon(surface, colour, px)
+        if outline is not None:
+            pygame.draw.polygon(surface, outline, px, width=2)
+
+    def _label(self, surface: Any, text: str, at: np.ndarray, size: int = 22) -> None:
+        img = self.font(size).render(text, True, TEXT)
+        x, y = self.to_px(np.asarray(at, dtype=float))
+        surface.blit(img, (int(x - img.get_width() / 2), int(y - img.get_height() / 2)))
+
+    def draw_background(self, surface: Any, pygame: Any) -> None:
+        env = self.env
+        scene = env.scene
+        surface.fill(FLOOR)
+        for region in scene.spawn:
+            self._poly(pygame, surface, region.polygon, SPAWN)
+        for ob in scene.obstacles:
+            self._poly(pygame, surface, ob.polygon, OBSTACLE, OUTLINE)
+            self._label(surface, ob.name, ob.polygon.mean(axis=0), 26)
+        safe = env.safe_exits
+        for ex in scene.exits:
+            colour = EXIT_SAFE if ex.name in safe else EXIT_BLOCKED
+            self._poly(pygame, surface, ex.polygon, colour, OUTLINE)
+            centre = ex.polygon.mean(axis=0)
+            self._label(surface, ex.name, centre + np.array([0.0, 6.0 if centre[1] < 180 else -7.0]), 24)
+        if not env.fire_spreading:
+            for ring in env.fire_rings:
+                self._poly(pygame, surface, ring, FIRE, FIRE_EDGE)
+        self._label(surface, "S", scene.start + np.array([-3.0, 3.0]), 20)
+        pygame.draw.rect(surface, OUTLINE, surface.get_rect(), width=2)
+
+    def draw_frame(self, frame: np.ndarray, surface: Any, pygame: Any) -> None:
+        env = self.env
+        if env.fire_spreading:
+            for ring in env.fire_rings:
+                self._poly(pygame, surface, ring, FIRE, FIRE_EDGE)
+        for path in env.planned_paths.values():
+            if len(path) >= 2:
+                pygame.draw.lines(surface, PATH, False, [tuple(p) for p in self.to_px(path)], width=2)
+        idx = env.live_indices
+        if len(idx):
+            group = env.layout.group[idx]
+            colour_of = (group % len(GROUP_COLOURS)).astype(np.int64)
+            stamp(frame, env.positions, idx, self.transform, GROUP_COLOURS, colour_of, self._disc)
+            leaders = idx[env.layout.rank[idx] == 0]
+            ring_colour = np.array([LEADER_RING], dtype=np.uint8)
+            stamp(
+                frame,
+                env.positions,
+                leaders,
+                self.transform,
+                ring_colour,
+                np.zeros(len(leaders), dtype=np.int64),
+                self._ring,
+            )
+        evacuated, dead = env.counts()
+        text = f"t = {env.time:6.1f} s   walking {len(idx)}   evacuated {evacuated}   dead {dead}"
+        surface.blit(self.font(20).render(text, True, TEXT), (8, 6))

@@ -1,0 +1,366 @@
+"""The evacuation world's dynamics kernels (numba). They know nothing of PettingZoo.
+
+State lives in flat arrays indexed by agent: ``pos`` and ``vel`` (N, 2), ``fs`` (N, NF) for
+the float state (health, path length, fire exposure, spacing, finish time), ``status`` (N,)
+(ACTIVE, EVACUATED, DEAD) and ``ahead`` (N,), the agent ahead in the column or -1.
+
+One call of :func:`world_step` advances the live agents ``idx`` by one env step and writes
+their observations and reward terms, so a step costs one kernel dispatch at any agent count.
+
+Per substep (social force model, Helbing & Molnár 1995, with soft parameters for dt = 0.1 s):
+1. velocity relaxes toward the desired velocity, exactly: v += (v0 - v) (1 - exp(-dt / tau));
+2. each neighbour within the interaction range pushes with A exp((2r - d) / B), weighted by
+   lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them;
+   bodies in contact add a spring push ``contact_stiffness * overlap``;
+3. speed is capped at max_speed, and the positions advance;
+4. walls are hard: a body within a radius of a wall segment is put back at a radius on its
+   outward side and loses the velocity into it (so it slides); a move that would cross a wall
+   segment, or end inside an obstacle, is undone; positions are clamped to the bounds.
+Then exits evacuate and fire hurts (inside: ``damage_rate``; within ``near_range``: a linear
+share of ``near_damage_rate``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from antmarch.envs.common.neighbours import build_grid, cell_of, row_range, sorted_rows
+from antmarch.envs.evacuation.field import field_query
+from antmarch.envs.evacuation.geometry import point_in_polygon, segment_distance
+from antmarch.envs.evacuation.observations import observe
+from antmarch.envs.evacuation.rewards import reward_terms
+from antmarch.envs.evacuation.state import (
+    ACTIVE,
+    DEAD,
+    EVACUATED,
+    F_DIST,
+    F_EXPOSURE,
+    F_HEALTH,
+    F_PATH,
+    F_TIME,
+    P_ANISO,
+    P_CONTACT,
+    P_DT,
+    P_FIRE_RATE,
+    P_MAX_CELLS,
+    P_MAX_SPEED,
+    P_NEAR_RANGE,
+    P_NEAR_RATE,
+    P_RADIUS,
+    P_RANGE,
+    P_RELAX,
+    P_REP_A,
+    P_REP_B,
+    P_SUBSTEPS,
+)
+
+__all__ = ["fire_distance", "move", "world_step"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _crosses(ax, ay, bx, by, cx, cy, dx, dy):
+    """True if segments a-b and c-d properly intersect."""
+    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    return ((d1 > 0.0) != (d2 > 0.0)) and ((d3 > 0.0) != (d4 > 0.0)) and d1 != 0.0 and d2 != 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c):
+    """Inside one of the obstacles that has a wall segment in cell list c."""
+    for s in range(near_start[c], near_start[c + 1]):
+        e = near_items[s]
+        # the polygon of segment e
+        lo = 0
+        hi = wall_offsets.shape[0] - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if wall_offsets[mid] <= e:
+                lo = mid
+            else:
+                hi = mid
+        if point_in_polygon(x, y, walls, wall_offsets[lo], wall_offsets[lo + 1]):
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, near_start, near_items):
+    """Hard walls for one body moving from (ox, oy) to (x, y): returns (x, y, vx, vy, touched)."""
+    touched = False
+    cx, cy = cell_of(wgrid, x, y)
+    c = cy * int(wgrid[3]) + cx
+    a = near_start[c]
+    b = near_start[c + 1]
+    for _ in range(3):
+        moved = False
+        for s in range(a, b):
+            e = near_items[s]
+            d, px, py = segment_distance(x, y, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3])
+            if d >= r:
+                continue
+            nx = walls[e, 4]
+            ny = walls[e, 5]
+            at_vertex = (px == walls[e, 0] and py == walls[e, 1]) or (px == walls[e, 2] and py == walls[e, 3])
+            side = (x - walls[e, 0]) * nx + (y - walls[e, 1]) * ny
+            # Off a vertex the push is radial; along an edge it is to the outward side, even
+            # from behind the edge, so a body is never pushed through.
+            if d > 1e-9 and (at_vertex or side > 0.0):
+                nx = (x - px) / d
+                ny = (y - py) / d
+            x = px + nx * r
+            y = py + ny * r
+            vn = vx * nx + vy * ny
+            if vn < 0.0:
+                vx -= vn * nx
+                vy -= vn * ny
+            touched = True
+            moved = True
+        if not moved:
+            break
+    if b > a:
+        undo = False
+        for s in range(a, b):
+            e = near_items[s]
+            if _crosses(ox, oy, x, y, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3]):
+                undo = True
+                break
+        if not undo:
+            undo = _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c)
+        if undo:
+            x = ox
+            y = oy
+            vx = 0.0
+            vy = 0.0
+            touched = True
+    lo_x = bounds[0] + r
+    hi_x = bounds[2] - r
+    lo_y = bounds[1] + r
+    hi_y = bounds[3] - r
+    if x < lo_x or x > hi_x:
+        x = min(max(x, lo_x), hi_x)
+        vx = 0.0
+        touched = True
+    if y < lo_y or y > hi_y:
+        y = min(max(y, lo_y), hi_y)
+        vy = 0.0
+        touched = True
+    return x, y, vx, vy, touched
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fire_distance(x, y, fire_e, fire_off, fire_circ, reach):
+    """Distance from (x, y) to the nearest fire (0 inside one); ``reach`` + 1 if none is within reach."""
+    best = reach + 1.0
+    for f in range(fire_off.shape[0] - 1):
+        fx = x - fire_circ[f, 0]
+        fy = y - fire_circ[f, 1]
+        dc = math.sqrt(fx * fx + fy * fy) - fire_circ[f, 2]
+        if dc > reach:
+            continue
+        a = fire_off[f]
+        b = fire_off[f + 1]
+        if point_in_polygon(x, y, fire_e, a, b):
+            return 0.0
+        for e in range(a, b):
+            d, _, _ = segment_distance(x, y, fire_e[e, 0], fire_e[e, 1], fire_e[e, 2], fire_e[e, 3])
+            if d < best:
+                best = d
+    return best
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _in_exit(x, y, exits, exit_off, exit_box):
+    for q in range(exit_box.shape[0]):
+        if exit_box[q, 0] <= x <= exit_box[q, 2] and exit_box[q, 1] <= y <= exit_box[q, 3]:
+            if point_in_polygon(x, y, exits, exit_off[q], exit_off[q + 1]):
+                return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts):
+    """Advance agents ``idx`` by one env step (all substeps); count contacts per agent."""
+    bounds, walls, wall_offsets, wgrid, near_start, near_items, _, _, exits, exit_off, exit_box = geo
+    fire_e, fire_off, fire_circ = fire
+    n = idx.shape[0]
+    substeps = int(prm[P_SUBSTEPS])
+    dt = prm[P_DT]
+    r = prm[P_RADIUS]
+    vmax = prm[P_MAX_SPEED]
+    relax = 1.0 - math.exp(-dt / prm[P_RELAX])
+    rep_a = prm[P_REP_A]
+    inv_b = 1.0 / prm[P_REP_B]
+    stiff = prm[P_CONTACT]
+    rng = prm[P_RANGE]
+    rng2 = rng * rng
+    lam = prm[P_ANISO]
+    two_r = 2.0 * r
+    fire_rate = prm[P_FIRE_RATE]
+    near = prm[P_NEAR_RANGE]
+    near_rate = prm[P_NEAR_RATE]
+    nxt = np.empty((n, 2))
+    nvel = np.empty((n, 2))
+    live = np.empty(n, dtype=np.int64)
+    for sub in range(substeps):
+        m = 0
+        for k in range(n):
+            if status[idx[k]] == ACTIVE:
+                live[m] = k
+                m += 1
+        # The grid holds rows k of idx (not agent ids), so per-row arrays index it directly.
+        rows = live[:m]
+        rpos = np.empty((m, 2))
+        for q in range(m):
+            i = idx[rows[q]]
+            rpos[q, 0] = pos[i, 0]
+            rpos[q, 1] = pos[i, 1]
+        meta, start, items = build_grid(rpos, np.arange(m), rng, prm[P_MAX_CELLS] * max(m, 1))
+        spos = sorted_rows(rpos, items)
+        ny = int(meta[4])
+        for q in range(m):
+            k = rows[q]
+            i = idx[k]
+            x = pos[i, 0]
+            y = pos[i, 1]
+            vx = vel[i, 0]
+            vy = vel[i, 1]
+            wx = act[k, 0] * vmax
+            wy = act[k, 1] * vmax
+            speed_w = math.sqrt(wx * wx + wy * wy)
+            if speed_w > 1e-9:
+                ex = wx / speed_w
+                ey = wy / speed_w
+            else:
+                sv = math.sqrt(vx * vx + vy * vy)
+                ex = vx / sv if sv > 1e-9 else 0.0
+                ey = vy / sv if sv > 1e-9 else 0.0
+            ax = 0.0
+            ay = 0.0
+            cx, cy = cell_of(meta, x, y)
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                s0, s1 = row_range(meta, start, cx, gy)
+                for s in range(s0, s1):
+                    dx = x - spos[s, 0]
+                    dy = y - spos[s, 1]
+                    d2 = dx * dx + dy * dy
+                    if d2 >= rng2 or d2 == 0.0:
+                        continue
+                    d = math.sqrt(d2)
+                    ux = dx / d
+                    uy = dy / d
+                    cos_phi = -(ux * ex + uy * ey)
+                    f = rep_a * math.exp((two_r - d) * inv_b) * (lam + (1.0 - lam) * 0.5 * (1.0 + cos_phi))
+                    if d < two_r:
+                        # Bodies in contact also push like springs, so crowds do not interpenetrate.
+                        f += stiff * (two_r - d)
+                        contacts[k] += 1.0
+                    ax += f * ux
+                    ay += f * uy
+            vx += (wx - vx) * relax + ax * dt
+            vy += (wy - vy) * relax + ay * dt
+            sp = math.sqrt(vx * vx + vy * vy)
+            if sp > vmax:
+                vx *= vmax / sp
+                vy *= vmax / sp
+            x, y, vx, vy, touched = _resolve_walls(
+                pos[i, 0],
+                pos[i, 1],
+                x + vx * dt,
+                y + vy * dt,
+                vx,
+                vy,
+                r,
+                bounds,
+                walls,
+                wall_offsets,
+                wgrid,
+                near_start,
+                near_items,
+            )
+            if touched:
+                contacts[k] += 1.0
+            nxt[k, 0] = x
+            nxt[k, 1] = y
+            nvel[k, 0] = vx
+            nvel[k, 1] = vy
+        # Positions change only once every row has read the old ones.
+        t_sub = time_now + (sub + 1) * dt
+        for q in range(m):
+            k = rows[q]
+            i = idx[k]
+            x = nxt[k, 0]
+            y = nxt[k, 1]
+            dx = x - pos[i, 0]
+            dy = y - pos[i, 1]
+            fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
+            pos[i, 0] = x
+            pos[i, 1] = y
+            vel[i, 0] = nvel[k, 0]
+            vel[i, 1] = nvel[k, 1]
+            fs[i, F_TIME] = t_sub
+            if _in_exit(x, y, exits, exit_off, exit_box):
+                status[i] = EVACUATED
+                continue
+            fd = fire_distance(x, y, fire_e, fire_off, fire_circ, near)
+            if fd <= near:
+                fs[i, F_EXPOSURE] += dt
+                if fd == 0.0:
+                    fs[i, F_HEALTH] -= fire_rate * dt
+                elif near > 0.0:
+                    fs[i, F_HEALTH] -= near_rate * (1.0 - fd / near) * dt
+                if fs[i, F_HEALTH] <= 0.0:
+                    fs[i, F_HEALTH] = 0.0
+                    status[i] = DEAD
+                    vel[i, 0] = 0.0
+                    vel[i, 1] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def world_step(
+    pos, vel, fs, status, ahead, idx, act, prm, weights, geo, field, fire, time_now, refresh, obs, terms
+):
+    """One env step of agents ``idx``: move, score, relink columns, observe.
+
+    ``geo``, ``field`` and ``fire`` are tuples of the packed scene arrays (see evacuation.py).
+    ``fs[:, F_DIST]`` holds each agent's geodesic distance from the last observation; with
+    ``refresh`` (the field has changed since) it is measured again first. Writes ``obs``
+    (n, D) and ``terms`` (n, T) for the rows of ``idx`` and returns the reward of each row
+    (the sum of its weighted terms).
+    """
+    n = idx.shape[0]
+    ft, fd, fmeta = field
+    dist_before = np.empty(n)
+    health_before = np.empty(n)
+    for k in range(n):
+        i = idx[k]
+        if refresh:
+            fs[i, F_DIST], _, _ = field_query(ft, fd, fmeta, pos[i, 0], pos[i, 1])
+        dist_before[k] = fs[i, F_DIST]
+        health_before[k] = fs[i, F_HEALTH]
+    contacts = np.zeros(n)
+    move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts)
+    dirs = np.empty((n, 2))
+    for k in range(n):
+        i = idx[k]
+        if status[i] == EVACUATED:
+            fs[i, F_DIST] = 0.0
+            dirs[k, 0] = 0.0
+            dirs[k, 1] = 0.0
+        else:
+            fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(ft, fd, fmeta, pos[i, 0], pos[i, 1])
+    rewards = reward_terms(pos, fs, status, ahead, idx, weights, dist_before, health_before, contacts, terms)
+    # Followers whose agent ahead has left now follow the next one still walking.
+    for k in range(n):
+        i = idx[k]
+        a = ahead[i]
+        while a >= 0 and status[a] != ACTIVE:
+            a = ahead[a]
+        ahead[i] = a
+    observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, obs)
+    return rewards
