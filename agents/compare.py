@@ -12,7 +12,11 @@ A *team name* says who drives whom:
 | `greedy`      | GreedyPolicy for every agent                                      |
 | `distance_field` | DistanceFieldPolicy for every agent (evacuation only)          |
 | `random`      | RandomPolicy for every agent                                      |
-| `ppo:PATH`    | PPOPolicy(PATH) for every agent (extra `rl`)                      |
+| `ppo:PATH`    | PPOPolicy(PATH) for the agents it was trained on (extra `rl`)     |
+
+A PPO model trained through a scripted-agents wrapper records the agents it drove. Trained on
+leaders only, ``ppo:PATH`` drives the leaders and ScriptedFollower the followers; trained on
+followers only, ACOLeader leads them; otherwise the model drives every agent.
 
 One task runs one team on one seed (:func:`run_episode`); tasks go through
 :func:`antmarch.agents.executors.run_tasks`, so the local pool and Ray return the same numbers.
@@ -119,7 +123,13 @@ def make_team(name: str) -> Team:
         return Team({"*": RandomPolicy()})
     from antmarch.agents.rl import PPOPolicy
 
-    return Team({"*": PPOPolicy(name[4:])})
+    policy = PPOPolicy(name[4:])
+    trained = list(policy.metadata.get("agents") or [])
+    if trained and all(a.startswith("leader_") for a in trained):
+        return Team({"leader_*": policy, "follower_*": ScriptedFollower()})
+    if trained and all(a.startswith("follower_") for a in trained):
+        return Team({"leader_*": ACOLeader(), "follower_*": policy})
+    return Team({"*": policy})
 
 
 def _warm_up(env_name: str, env: Any) -> None:

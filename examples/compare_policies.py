@@ -1,0 +1,77 @@
+"""Every team on the station with its static fire: the table of ``antmarch compare``, and its targets.
+
+    python examples/compare_policies.py --seeds 20 --agents 10 --csv station.csv --plot station.png
+
+One group (a leader and its followers) evacuates the built-in station, the fire at gangway M
+blocking that exit, once per seed and team, all teams on the same seeds. The table gives each
+metric as mean +/- 95% CI. Then the ``aco`` team (the improved-ACO leader, scripted followers)
+is held to its targets: at least 95% evacuated and no deaths on every seed, the leader's
+planned path within 2% of the exact optimum with the same clearance (every seed), and the
+followers within their spacing range on at least 90% of their steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from antmarch.agents.commands.compare import markdown_table, write_csv
+from antmarch.agents.compare import compare
+
+TEAMS = "aco,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
+
+
+def checks(result: dict) -> list[tuple[str, str, bool]]:
+    """(what, measured, met) for the aco team's targets."""
+    eps = result["teams"]["aco"]["episodes"]
+    evac = min(e["evacuated_pct"] for e in eps)
+    deaths = sum(e["casualties"] for e in eps)
+    gaps = [e.get("leader_plan_gap_pct") for e in eps]
+    gap = max(g for g in gaps if g is not None) if any(g is not None for g in gaps) else float("inf")
+    spacing = result["teams"]["aco"]["summary"]["spacing_in_range_pct"]["mean"]
+    return [
+        ("aco evacuated >= 95% on every seed", f"least {evac:.1f}%", evac >= 95.0),
+        ("aco deaths == 0 over all seeds", f"{deaths}", deaths == 0),
+        ("aco leader plan within 2% of optimal on every seed", f"largest gap {gap:.2f}%", gap <= 2.0),
+        ("aco followers in spacing range >= 90% of steps", f"mean {spacing:.1f}%", spacing >= 90.0),
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--agents", type=int, default=10, help="agents in the group, the leader included")
+    parser.add_argument("--policies", default=TEAMS, help=f"comma-separated teams (default {TEAMS})")
+    parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--csv", type=Path, default=None)
+    parser.add_argument("--plot", type=Path, default=None, help="bars and the evacuated curve (plot extra)")
+    args = parser.parse_args(argv)
+    teams = [t for t in args.policies.split(",") if t]
+    if "aco" not in teams:
+        parser.error("--policies: the targets are the aco team's; include aco")
+    result = compare(
+        "evacuation",
+        teams,
+        range(args.seeds),
+        {"scene": "station", "n_groups": 1, "n_followers": args.agents - 1},
+        executor=args.executor,
+        max_workers=args.workers,
+    )
+    print(f"station, static fire, 1 group of {args.agents}, {args.seeds} seeds")
+    print(markdown_table(result))
+    if args.csv is not None:
+        write_csv(result, args.csv)
+    if args.plot is not None:
+        from antmarch.agents.plot_compare import plot_compare
+
+        plot_compare(result, args.plot)
+    result["checks"] = checks(result)
+    for what, measured, met in result["checks"]:
+        print(f"{'met' if met else 'NOT MET'}: {what} ({measured})")
+    return result
+
+
+if __name__ == "__main__":
+    main()

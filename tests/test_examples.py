@@ -1,0 +1,82 @@
+"""The examples of the agents' targets run, small, and show what they claim.
+
+Each example is loaded from its file and its ``main(argv)`` called in this process (the serial
+executor, one or two seeds, a few agents); the 20-seed figures come from running them whole.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from antmarch.agents.compare import make_team
+from antmarch.agents.policies import ScriptedFollower
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_compare_policies_meets_the_station_targets(capsys, tmp_path):
+    out = load("compare_policies").main(
+        ["--seeds", "1", "--agents", "4", "--policies", "aco,optimal,greedy", "--executor", "serial",
+         "--csv", str(tmp_path / "t.csv")]
+    )  # fmt: skip
+    text = capsys.readouterr().out
+    assert "| aco |" in text and "| optimal |" in text and "| greedy |" in text
+    assert [met for *_, met in out["checks"]] == [True] * 4, out["checks"]
+    assert text.count("met: ") == 4 and "NOT MET" not in text
+    assert (tmp_path / "t.csv").read_text().startswith("team,n_seeds")
+
+
+def test_leader_idea_measures_the_planning_saving(capsys):
+    out = load("leader_idea").main(["--seeds", "1", "--sizes", "2,4", "--executor", "serial"])
+    text = capsys.readouterr().out
+    assert "| 4 | independent |" in text and "followers' path / optimal" in text
+    assert all(met for *_, met in out["checks"]), out["checks"]
+    cpu = {
+        n: {t: r["teams"][t]["summary"]["planning_cpu_s"]["mean"] for t in ("aco", "independent")}
+        for n, r in out["sizes"].items()
+    }
+    assert cpu[4]["independent"] > cpu[2]["independent"] > cpu[2]["aco"]  # grows with the group
+
+
+def test_spreading_fire_leader_replans_and_greedy_is_worse(capsys):
+    out = load("spreading_fire_replan").main(
+        ["--seeds", "1", "--agents", "4", "--policies", "aco,greedy", "--executor", "serial"]
+    )
+    text = capsys.readouterr().out
+    assert "(fire on route)" in text
+    assert [met for *_, met in out["checks"]] == [True] * 3, out["checks"]
+
+
+def test_march_leader_arrives_past_the_snipers(capsys):
+    out = load("march_leader").main(
+        ["--seeds", "1", "--agents", "3", "--policies", "aco,greedy", "--executor", "serial"]
+    )
+    text = capsys.readouterr().out
+    assert "arrived %" in text and "cliff agent-steps" in text
+    assert [met for *_, met in out["checks"]] == [True] * 3, out["checks"]
+
+
+def test_scripted_agents_rl_trains_the_leader_and_compares_it(capsys, tmp_path):
+    pytest.importorskip("stable_baselines3")
+    model = tmp_path / "leader.zip"
+    out = load("scripted_agents_rl").main(
+        ["--timesteps", "256", "--agents", "3", "--max-cycles", "60", "--seeds", "1", "--executor", "serial",
+         "--out", str(model)]
+    )  # fmt: skip
+    text = capsys.readouterr().out
+    assert model.is_file() and out["trained_agents"] == ["leader_0"]
+    ppo = out["teams"][f"ppo:{model}"]["summary"]
+    assert ppo["steps"]["mean"] == 60 and ppo["agents"]["mean"] == 3
+    team = make_team(f"ppo:{model}")  # the team compare ran: the model leads scripted followers
+    assert team.patterns == ["leader_*", "follower_*"] and isinstance(team.policies[1], ScriptedFollower)
+    assert f"| ppo:{model} |" in text and "| aco |" in text
