@@ -1,0 +1,208 @@
+"""evacuation_v0 under the PettingZoo checkers, for the main argument combinations, plus our own
+multi-step determinism (here and in a fresh process), pickling and the API details."""
+
+from __future__ import annotations
+
+import copy
+import json
+import pickle
+
+import numpy as np
+import pytest
+from env_helpers import assert_pickle_roundtrip, digest_here, digest_in_subprocess, random_actions
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
+
+from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation.params import REWARD_TERMS
+
+MODULE = "antmarch.envs.evacuation_v0"
+
+COMBOS = {
+    "1 group, continuous": {},
+    "3 groups, discrete": {"n_groups": 3, "n_followers": 4, "continuous_actions": False},
+    "3 groups, spreading fire": {"n_groups": 3, "n_followers": 3, "fire_spread_rate": 0.5},
+}
+IDS = list(COMBOS)
+
+
+@pytest.mark.parametrize("kwargs", COMBOS.values(), ids=IDS)
+def test_parallel_api(kwargs):
+    parallel_api_test(evacuation_v0.parallel_env(**kwargs), num_cycles=1000)
+
+
+@pytest.mark.parametrize("kwargs", COMBOS.values(), ids=IDS)
+def test_parallel_seed(kwargs):
+    parallel_seed_test(lambda: evacuation_v0.parallel_env(**kwargs), num_cycles=100)
+
+
+@pytest.mark.parametrize("kwargs", COMBOS.values(), ids=IDS)
+def test_aec_api(kwargs):
+    api_test(evacuation_v0.env(**kwargs), num_cycles=100)
+
+
+@pytest.mark.parametrize("kwargs", COMBOS.values(), ids=IDS)
+def test_render_on_the_aec_env(kwargs):
+    render_test(lambda render_mode=None: evacuation_v0.env(render_mode=render_mode, **kwargs))
+
+
+@pytest.mark.parametrize("kwargs", COMBOS.values(), ids=IDS)
+def test_pickle_round_trip(kwargs):
+    assert_pickle_roundtrip(evacuation_v0.parallel_env(**kwargs), seed=3, steps=20)
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"n_groups": 3, "n_followers": 4}, {"fire_spread_rate": 0.5, "continuous_actions": False}]
+)
+def test_500_steps_are_identical_from_reset_on_here_and_in_a_subprocess(kwargs):
+    here = digest_here(MODULE, kwargs, seed=11, steps=500)
+    assert digest_here(MODULE, kwargs, seed=11, steps=500) == here
+    assert digest_in_subprocess(MODULE, kwargs, seed=11, steps=500) == here
+    # The digest does see the seed (so the equality above is not vacuous).
+    assert digest_here(MODULE, kwargs, seed=12, steps=500) != here
+
+
+def test_reset_with_a_seed_restarts_the_same_episode():
+    env = evacuation_v0.parallel_env(n_groups=2, fire_spread_rate=0.3)
+    rng = np.random.default_rng(0)
+    obs0, _ = env.reset(seed=5)
+    pos0 = env.unwrapped.positions.copy()
+    for _ in range(40):
+        env.step(random_actions(env, rng))
+    obs1, _ = env.reset(seed=5)
+    np.testing.assert_array_equal(env.unwrapped.positions, pos0)
+    for agent in obs0:
+        np.testing.assert_array_equal(obs0[agent], obs1[agent])
+    other, _ = env.reset(seed=6)
+    assert not np.array_equal(env.unwrapped.positions, pos0)
+
+
+def test_agent_names_and_columns():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
+    env.reset(seed=0)
+    assert env.possible_agents == [
+        "leader_0",
+        "follower_0_0",
+        "follower_0_1",
+        "follower_0_2",
+        "leader_1",
+        "follower_1_0",
+        "follower_1_1",
+        "follower_1_2",
+    ]
+    ahead = env.unwrapped.ahead
+    names = env.possible_agents
+    assert [names[a] if a >= 0 else None for a in ahead] == [
+        None,
+        "leader_0",
+        "follower_0_0",
+        "follower_0_1",
+        None,
+        "leader_1",
+        "follower_1_0",
+        "follower_1_1",
+    ]
+    spacing = env.unwrapped.follower_spacing
+    assert spacing[0] == 0 and spacing[4] == 0
+    followers = spacing[[1, 2, 3, 5, 6, 7]]
+    assert np.all((followers >= 1.0) & (followers <= 2.0)) and len(set(followers)) == 6
+
+
+def test_spaces_are_cached_and_observations_lie_in_them():
+    env = evacuation_v0.parallel_env(n_groups=3, n_followers=4)
+    obs, _ = env.reset(seed=1)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        obs, *_ = env.step(random_actions(env, rng))
+    for agent, o in obs.items():
+        space = env.observation_space(agent)
+        assert space is env.observation_space(agent)
+        assert env.action_space(agent) is env.action_space(agent)
+        assert o.dtype == np.float32 and space.contains(o), agent
+    fields = env.unwrapped.observation_fields
+    assert fields["velocity"] == slice(0, 2)
+    assert fields["health"].stop == env.observation_space("leader_0").shape[0] == 47
+    leader = obs["leader_0"]
+    follower = obs["follower_0_0"]
+    assert leader[fields["is_leader"]][0] == 1.0 and follower[fields["is_leader"]][0] == 0.0
+    assert np.all(leader[fields["ahead_offset"]] == 0.0)
+    # The follower's offset points to its leader.
+    pos = env.unwrapped.positions
+    to_leader = pos[0] - pos[1]
+    offset = follower[fields["ahead_offset"]]
+    np.testing.assert_allclose(offset, to_leader / max(np.linalg.norm(to_leader), 10.0), atol=1e-6)
+
+
+def test_infos_carry_reward_terms_and_metrics_and_behave_as_dicts():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2)
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        obs, rewards, terms, truncs, infos = env.step(random_actions(env, rng))
+    info = infos["follower_0_1"]
+    assert set(info) == {"rewards", "evacuated", "dead", "time", "path_length", "fire_exposure", "health"}
+    assert list(info["rewards"]) == list(REWARD_TERMS)
+    for agent in env.agents:
+        assert rewards[agent] == pytest.approx(sum(infos[agent]["rewards"].values()), abs=1e-12)
+    assert info["time"] == pytest.approx(1.0)
+    assert info["path_length"] > 0 and info["health"] == 1.0 and info["evacuated"] is False
+    assert infos["leader_0"]["rewards"]["spacing"] == 0.0
+    assert infos["follower_0_1"]["rewards"]["spacing"] < 0.0
+    plain = {a: infos[a] for a in infos}
+    assert dict(infos) == plain and {**infos} == plain and infos.copy() == plain
+    assert copy.copy(infos) == plain and copy.deepcopy(infos) == plain
+    assert pickle.loads(pickle.dumps(infos)) == plain
+    assert json.loads(json.dumps(infos)) == json.loads(json.dumps(plain))
+    assert isinstance(infos, dict) and all(isinstance(v, dict) for v in infos.values())
+
+
+def test_truncation_at_max_cycles_ends_every_agent():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=7)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for step in range(7):
+        _, _, terms, truncs, _ = env.step(random_actions(env, rng))
+        assert all(truncs.values()) == (step == 6)
+    assert env.agents == []
+    with pytest.raises(ValueError, match="no agents left"):
+        env.step({})
+
+
+def test_state_is_a_global_vector_in_its_space():
+    env = evacuation_v0.parallel_env(n_groups=3, n_followers=2, fire_spread_rate=1.0)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(25):
+        env.step(random_actions(env, rng))
+    state = env.state()
+    assert state.shape == env.state_space.shape == (8 * 9 + 1 + 1,)
+    assert env.state_space.contains(state)
+    b = env.unwrapped.scene.bounds
+    np.testing.assert_allclose(state[0:2], (env.unwrapped.positions[0] - b[:2]) / 200.0, rtol=1e-6)
+    assert state[-1] > 0  # the fire has grown
+
+
+def test_distance_field_direction_leads_to_gangway_n():
+    env = evacuation_v0.parallel_env()
+    env.reset(seed=0)
+    u = env.unwrapped
+    assert u.safe_exits == ["N"]
+    dirs, dist = u.distance_field_direction(np.array([[20.0, 180.0], [150.0, 90.0], [110.0, 100.0]]))
+    np.testing.assert_allclose(np.linalg.norm(dirs, axis=1), 1.0, atol=1e-9)
+    assert dirs[1, 0] > 0.9  # west of N, walk east
+    assert 150 < dist[0] < 260 and dist[1] == pytest.approx(6.0, abs=0.6)
+    with pytest.raises(ValueError, match="positions"):
+        u.distance_field_direction(np.array([1.0, 2.0]))
+
+
+def test_planned_paths_are_validated_and_kept_per_agent():
+    env = evacuation_v0.parallel_env()
+    env.reset(seed=0)
+    u = env.unwrapped
+    u.set_planned_path("leader_0", [[20, 180], [60, 100], [160, 90]])
+    assert u.planned_paths["leader_0"].shape == (3, 2)
+    with pytest.raises(ValueError, match="leader_0"):
+        u.set_planned_path("leader_0", [[0, 0, 0]])
+    with pytest.raises(ValueError, match="leader_9"):
+        u.set_planned_path("leader_9", [[0, 0]])
+    u.set_planned_path("leader_0", None)
+    assert u.planned_paths == {}
