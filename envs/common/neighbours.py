@@ -122,7 +122,9 @@ def row_range(meta, start, cx, gy):
     return start[c0], start[c1 + 1]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def knn_query(spos, items, meta, start, x, y, self_id, k, radius, out_slot, out_d2):
     """The up to ``k`` nearest grid agents to (x, y) within ``radius`` (<= the cell size).
 

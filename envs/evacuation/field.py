@@ -208,7 +208,9 @@ def direction_field(t, h):
     return out
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def field_query(t, d, meta, x, y):
     """Distance and unit direction (dist, ux, uy) at (x, y); dist is inf where no exit is reachable.
 

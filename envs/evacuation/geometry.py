@@ -38,7 +38,9 @@ def segment_distance(px, py, x1, y1, x2, y2):
     return np.hypot(px - cx, py - cy), cx, cy
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def point_in_polygon(px, py, edges, first, last):
     """Even-odd test of (px, py) against the closed ring of segments ``edges[first:last]``."""
     inside = False

@@ -33,9 +33,10 @@ class _Lanes:
         segments = []
         if not area.is_empty:
             xmin, ymin, xmax, ymax = area.bounds
-            y = ymin + 0.5 * lane
-            row = 0
-            while y < ymax:
+            # As many lanes as fit, centred; one in the middle of a region thinner than a lane.
+            n_lanes = max(1, int((ymax - ymin) / lane + 1e-9))
+            for row in range(n_lanes):
+                y = ymin + 0.5 * (ymax - ymin - (n_lanes - 1) * lane) + row * lane
                 cut = area.intersection(LineString([(xmin - 1.0, y), (xmax + 1.0, y)]))
                 pieces = []
                 for g in getattr(cut, "geoms", [cut]):
@@ -46,8 +47,6 @@ class _Lanes:
                 if row % 2:
                     pieces = [(b, a) for a, b in reversed(pieces)]
                 segments += [((a, y), (b, y)) for a, b in pieces]
-                y += lane
-                row += 1
         self.segments = np.array(segments, dtype=np.float64).reshape(-1, 2, 2)
         lengths = np.abs(self.segments[:, 1, 0] - self.segments[:, 0, 0])
         self.cum = np.concatenate([[0.0], np.cumsum(lengths)])
@@ -87,7 +86,7 @@ class Spawner:
             regions = [box(sx - half, sy - half, sx + half, sy + half)]
             names = ["around S"]
         lo, hi = params.follower_spacing
-        per_group = layout.n_followers * hi + params.group_gap
+        column = layout.n_followers * hi  # longest a column can be
         lanes = [_Lanes(r.intersection(free), params.lane_spacing) for r in regions]
         total = sum(la.length for la in lanes)
         if total <= 0:
@@ -103,18 +102,18 @@ class Spawner:
         for region, la, count, name in zip(regions, lanes, counts, names):
             if count == 0:
                 continue
-            need = count * per_group
+            need = count * column + (count - 1) * params.group_gap
             grown = 0.0
-            while la.length < need:
+            while la.length < max(need, 1e-9):
                 grown += params.grow_step
                 bigger = region.buffer(grown, join_style="mitre").intersection(free)
                 la = _Lanes(bigger, params.lane_spacing)
                 if bigger.equals(free) or grown > 2 * max(scene.width, scene.height):
-                    if la.length < need:
+                    if la.length < max(need, 1e-9):
                         raise ValueError(
-                            f"n_groups: {count} groups of {layout.n_followers + 1} need {need:.0f} m of lanes "
-                            f"at spacing {hi} m, but the free space of the scene holds {la.length:.0f} m "
-                            f"(spawn region {name!r})"
+                            f"n_groups: {count} groups of {layout.n_followers + 1} need {need:.1f} m of lanes "
+                            f"at spacing {hi} m, but the free space of the scene holds {la.length:.1f} m "
+                            f"(spawn region {name!r}); lower n_groups or n_followers, or give larger spawn regions"
                         )
             self.regions.append((la, int(count)))
 
@@ -131,12 +130,12 @@ class Spawner:
             back = [
                 np.concatenate([[0.0], np.cumsum(spacing[q * size + 1 : (q + 1) * size])]) for q in groups
             ]
-            used = sum(b[-1] + gap for b in back)
+            used = sum(b[-1] for b in back) + (count - 1) * gap
             slack = max(lanes.length - used, 0.0)
             extra = rng.dirichlet(np.ones(count + 1)) * slack
             s = 0.0
             for q, b, e in zip(groups, back, extra):
-                s += e + gap
+                s += e + (gap if q > groups[0] else 0.0)
                 head = s + b[-1]  # the leader walks at the front
                 out[q * size : (q + 1) * size] = lanes.points(head - b)
                 s = head

@@ -70,12 +70,16 @@ def _crosses(ax, ay, bx, by, cx, cy, dx, dy):
     return ((d1 > 0.0) != (d2 > 0.0)) and ((d3 > 0.0) != (d4 > 0.0)) and d1 != 0.0 and d2 != 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c):
-    """Inside one of the obstacles that has a wall segment in cell list c."""
+    """Inside one of the obstacles that has a wall segment in cell list c (listed in order)."""
+    last = -1
     for s in range(near_start[c], near_start[c + 1]):
         e = near_items[s]
-        # the polygon of segment e
+        if last >= 0 and wall_offsets[last] <= e < wall_offsets[last + 1]:
+            continue
         lo = 0
         hi = wall_offsets.shape[0] - 1
         while hi - lo > 1:
@@ -84,12 +88,15 @@ def _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c):
                 lo = mid
             else:
                 hi = mid
+        last = lo
         if point_in_polygon(x, y, walls, wall_offsets[lo], wall_offsets[lo + 1]):
             return True
     return False
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, near_start, near_items):
     """Hard walls for one body moving from (ox, oy) to (x, y): returns (x, y, vx, vy, touched)."""
     touched = False
@@ -123,7 +130,10 @@ def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, 
             moved = True
         if not moved:
             break
-    if b > a:
+    # Bodies start a radius clear of every wall and a substep is shorter than a radius, so a
+    # body no wall touched cannot have crossed one. A pushed body is checked: its move must
+    # not cross a wall, nor end inside an obstacle; if it does, the move is undone.
+    if touched:
         undo = False
         for s in range(a, b):
             e = near_items[s]
@@ -137,7 +147,6 @@ def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, 
             y = oy
             vx = 0.0
             vy = 0.0
-            touched = True
     lo_x = bounds[0] + r
     hi_x = bounds[2] - r
     lo_y = bounds[1] + r
@@ -153,7 +162,9 @@ def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, 
     return x, y, vx, vy, touched
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def fire_distance(x, y, fire_e, fire_off, fire_circ, reach):
     """Distance from (x, y) to the nearest fire (0 inside one); ``reach`` + 1 if none is within reach."""
     best = reach + 1.0
@@ -174,7 +185,9 @@ def fire_distance(x, y, fire_e, fire_off, fire_circ, reach):
     return best
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call (a quarter of a step otherwise); the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _in_exit(x, y, exits, exit_off, exit_box):
     for q in range(exit_box.shape[0]):
         if exit_box[q, 0] <= x <= exit_box[q, 2] and exit_box[q, 1] <= y <= exit_box[q, 3]:
