@@ -32,7 +32,11 @@ _MAX_DIRS = 256  # most links that may meet at one corner
 def auto_links(free: FreeSpace) -> np.ndarray:
     """MAKLINK free links ((m, 2, 2) float64) for the free space ``free``."""
     ring_xy, ring_off = free.ring_xy, free.ring_off
+    theta0, width, twin = _wedges(ring_xy, ring_off)
+    # a corner where rings pinch (an obstacle touching the border or another one at a point)
+    # may jut into the free space by its own ring, yet leave only small free angles
     reflex = free.reflex_vertices()
+    reflex = reflex[width[reflex] > math.pi + _ANGLE_TOL]
     if len(reflex) == 0:
         return np.zeros((0, 2, 2))
     xmin, ymin, xmax, ymax = free.bounds
@@ -64,9 +68,8 @@ def auto_links(free: FreeSpace) -> np.ndarray:
     ci, ce, length = ci[keep], ce[keep], length[keep]
     order = np.lexsort((ce, ci, length))
     ci, ce = ci[order], ce[order]
-    theta0, width = _wedges(ring_xy, ring_off)
     links, worst_vertex, worst_gap = _greedy_links(
-        ci, ce, ends, n_ring, is_reflex, theta0, width, ring_xy, ring_off, free.eps
+        ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, free.eps
     )
     if worst_gap > math.pi + 1e-6:
         v = ring_xy[worst_vertex]
@@ -77,8 +80,16 @@ def auto_links(free: FreeSpace) -> np.ndarray:
     return links
 
 
-def _wedges(ring_xy: np.ndarray, ring_off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per ring vertex: the direction where the free angle starts (CCW) and its size."""
+def _wedges(ring_xy: np.ndarray, ring_off: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per ring vertex: the direction where its free angle starts (CCW), its size, and its twin.
+
+    Rings may pinch: touch at a vertex that each of them holds (an obstacle touching the
+    border, or another obstacle, at a point). There the free angle of one ring holds the
+    walls of the others, and the free directions are the gaps between the rings' blocked
+    angles. Each ring vertex keeps the gap that starts at its own wall: its free angle
+    ends where the next blocked angle (CCW) begins. ``twin[v]`` is the next ring vertex at
+    the same point (a cycle; ``v`` itself where no other ring touches).
+    """
     theta0 = np.zeros(len(ring_xy))
     width = np.zeros(len(ring_xy))
     for r in range(len(ring_off) - 1):
@@ -91,7 +102,19 @@ def _wedges(ring_xy: np.ndarray, ring_off: np.ndarray) -> tuple[np.ndarray, np.n
         # free region on the left of each edge: the free angle runs CCW from the next edge to the previous one
         theta0[s:e] = a_next
         width[s:e] = np.mod(a_prev - a_next, 2 * np.pi)
-    return theta0, width
+    twin = np.arange(len(ring_xy))
+    order = np.lexsort((ring_xy[:, 1], ring_xy[:, 0]))
+    same = np.all(ring_xy[order[1:]] == ring_xy[order[:-1]], axis=1)
+    starts = np.flatnonzero(np.r_[True, ~same])
+    for a, b in zip(starts, np.r_[starts[1:], len(order)]):
+        group = order[a:b]
+        if len(group) < 2:
+            continue
+        blocked_from = theta0[group] + width[group]  # where each ring's blocked angle begins
+        for v in group:
+            width[v] = np.min(np.mod(blocked_from - theta0[v], 2 * np.pi))
+        twin[group] = np.roll(group, -1)
+    return theta0, width, twin
 
 
 @nb.njit(cache=True)
@@ -170,30 +193,45 @@ def _conflicts(ax, ay, bx, by, links, n_links, eps):
 
 
 @nb.njit(cache=True)
-def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, ring_xy, ring_off, eps):
+def _owner(v, angle, theta0, width, twin):
+    """The ring vertex at v's point whose free angle holds direction ``angle``, and the offset there."""
+    two_pi = 2.0 * math.pi
+    u = v
+    while True:
+        o = (angle - theta0[u]) % two_pi
+        if o < width[u]:
+            return u, o
+        u = twin[u]
+        if u == v:
+            return v, (angle - theta0[v]) % two_pi
+
+
+@nb.njit(cache=True)
+def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, eps):
     n_cand = ci.shape[0]
     offsets = np.zeros((n_ring, _MAX_DIRS))
     counts = np.zeros(n_ring, dtype=np.int64)
     links = np.zeros((min(n_cand, 4 * n_ring + 8), 2, 2))
     n_links = 0
     buf = np.empty(2 * ring_xy.shape[0] + 2)
-    two_pi = 2.0 * math.pi
     for c in range(n_cand):
         if n_links >= links.shape[0]:
             break
-        v = ci[c]
+        ax = ring_xy[ci[c], 0]
+        ay = ring_xy[ci[c], 1]
+        bx = ends[ce[c], 0]
+        by = ends[ce[c], 1]
+        # at a pinch point the link leaves through the free angle of one of the rings there
+        v, ov = _owner(ci[c], math.atan2(by - ay, bx - ax), theta0, width, twin)
+        v_reflex = is_reflex[v]
+        useful = v_reflex and counts[v] < _MAX_DIRS and _splits_big_gap(offsets[v], counts[v], width[v], ov)
         e = ce[c]
-        ax = ring_xy[v, 0]
-        ay = ring_xy[v, 1]
-        bx = ends[e, 0]
-        by = ends[e, 1]
-        ov = (math.atan2(by - ay, bx - ax) - theta0[v]) % two_pi
-        useful = counts[v] < _MAX_DIRS and _splits_big_gap(offsets[v], counts[v], width[v], ov)
         oe = 0.0
-        e_reflex = e < n_ring and is_reflex[e]
-        if e_reflex:
-            oe = (math.atan2(ay - by, ax - bx) - theta0[e]) % two_pi
-            if counts[e] < _MAX_DIRS and _splits_big_gap(offsets[e], counts[e], width[e], oe):
+        e_reflex = False
+        if e < n_ring:
+            e, oe = _owner(e, math.atan2(ay - by, ax - bx), theta0, width, twin)
+            e_reflex = is_reflex[e]
+            if e_reflex and counts[e] < _MAX_DIRS and _splits_big_gap(offsets[e], counts[e], width[e], oe):
                 useful = True
         if not useful:
             continue
@@ -206,7 +244,7 @@ def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, ring_xy, ring_
         links[n_links, 1, 0] = bx
         links[n_links, 1, 1] = by
         n_links += 1
-        if counts[v] < _MAX_DIRS:
+        if v_reflex and counts[v] < _MAX_DIRS:
             _insert(offsets, counts, v, ov)
         if e_reflex and counts[e] < _MAX_DIRS:
             _insert(offsets, counts, e, oe)

@@ -8,6 +8,17 @@ from shapely.geometry import LineString, Point, Polygon
 
 BOUNDS = (0.0, 0.0, 200.0, 200.0)
 
+PINCHED = {
+    # an obstacle with a vertex on the border, one with a vertex in the bounds' corner,
+    # and two obstacles touching at a point: the rings pinch there
+    "border": [[[80.0, 80.0], [120.0, 80.0], [200.0, 120.0], [80.0, 120.0]]],
+    "corner": [[[80.0, 80.0], [120.0, 80.0], [200.0, 200.0], [80.0, 120.0]]],
+    "touching": [
+        [[40.0, 60.0], [100.0, 100.0], [40.0, 140.0]],
+        [[100.0, 100.0], [160.0, 60.0], [160.0, 140.0]],
+    ],
+}
+
 
 def random_scene(seed: int, n_obstacles: int) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """Up to ``n_obstacles`` random convex polygons 3 m apart, S on the left and T on the right."""

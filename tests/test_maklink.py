@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from _scenes2d import BOUNDS, scenes
-from hypothesis import HealthCheck, given, settings
-from shapely.geometry import LineString, Point, Polygon
+from _scenes2d import BOUNDS, PINCHED, random_scene, scenes
+from hypothesis import HealthCheck, example, given, settings
+from shapely.geometry import LineString, Point, Polygon, box
+from shapely.ops import polygonize, unary_union
 
 from antmarch.envs import load_scene
 from antmarch.planners import PlanError, auto_links, build_maklink, free_space
 from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
-from antmarch.planners.maklink_build import _wedges
 
 DATA = Path(__file__).parent / "data"
 # The book's Dijkstra path over nodes S=0, v1..v20, T=21.
@@ -133,19 +132,14 @@ def _check_links(polygons, start, goal, graph):
             assert inter.geom_type == "Point", f"links {j} and {k} overlap"
             assert min(e.distance(inter) for e in ends) <= 1e-7, f"links {j} and {k} cross"
             assert min(Point(x).distance(inter) for x in links[j]) <= 1e-7, f"links {j} and {k} cross"
-    # every cell is convex, and every corner's free angle is split to at most 180 deg
+    # the links cut the free space into convex cells: polygonised here, apart from the planner
+    region = box(*BOUNDS).difference(unary_union(shapes))
+    faces = polygonize(unary_union([region.boundary, *[LineString(seg) for seg in links]]))
+    cells = [f for f in faces if region.intersection(f).area > 0.5 * f.area]
+    assert sum(c.area for c in cells) == pytest.approx(region.area, rel=1e-9)
+    for c in cells:
+        assert c.convex_hull.area <= c.area * (1 + 1e-7) + 1e-9, f"cell {c.wkt} is not convex"
     assert all(cell.convex_hull.area <= cell.area * (1 + 1e-7) + 1e-9 for cell in graph.cells)
-    free = graph.free
-    theta0, width = _wedges(free.ring_xy, free.ring_off)
-    for v in free.reflex_vertices():
-        corner = free.ring_xy[v]
-        offs = []
-        for p, q in links:
-            for a, b in ((p, q), (q, p)):
-                if np.allclose(a, corner, atol=1e-9):
-                    offs.append((math.atan2(b[1] - a[1], b[0] - a[0]) - theta0[v]) % (2 * math.pi))
-        cuts = np.sort(np.concatenate([[0.0, width[v]], np.clip(offs, 0, width[v])]))
-        assert np.max(np.diff(cuts)) <= math.pi + 1e-6
 
 
 def test_station_automatic_links(station):
@@ -171,11 +165,21 @@ def test_shorter_links_are_preferred():
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes)
+@example(random_scene(316, 1))  # an obstacle touching the border at one vertex
 def test_automatic_links_cross_nothing_and_cut_convex_cells(scene):
     polygons, start, goal = scene
     g = build_maklink(polygons, BOUNDS, start, goal)
     _check_links(polygons, start, goal, g)
     assert g.start_cells and g.goal_cells
+
+
+@pytest.mark.parametrize("name", sorted(PINCHED))
+def test_automatic_links_where_rings_pinch(name):
+    polygons = [np.array(p) for p in PINCHED[name]]
+    start, goal = np.array([10.0, 10.0]), np.array([190.0, 20.0])
+    g = build_maklink(polygons, BOUNDS, start, goal)
+    _check_links(polygons, start, goal, g)
+    assert g.start_cells and g.goal_cells and g.dijkstra()[-1] == g.n_links + 1
 
 
 def test_links_through_an_obstacle_are_rejected(station):

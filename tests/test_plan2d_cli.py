@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _scenes2d import enters_obstacle
 
 from antmarch.agents.cli import main
 from antmarch.planners import METHODS_2D, path_length
@@ -70,6 +71,25 @@ def test_scene_file_without_links(capsys):
     r = out["results"]
     assert r["aco_improved"]["length"] <= 1.01 * r["optimal"]["length"]
     assert r["dijkstra"]["length"] > r["optimal"]["length"]
+
+
+def test_scene_file_with_an_obstacle_touching_the_border(tmp_path, capsys):
+    scene = {
+        "name": "touching",
+        "bounds": [0, 0, 100, 100],
+        "start": [10, 10],
+        "goal": [90, 90],
+        "obstacles": [{"polygon": [[40, 40], [60, 40], [100, 60], [40, 60]]}],
+    }
+    path = tmp_path / "touching.json"
+    path.write_text(json.dumps(scene))
+    out = _run_json(capsys, "--scene", str(path))
+    poly = [np.array(scene["obstacles"][0]["polygon"], dtype=float)]
+    for method, r in out["results"].items():
+        p = np.array(r["path"])
+        assert r["length"] == pytest.approx(path_length(p), rel=1e-9), method
+        assert not enters_obstacle(p, poly), method
+        assert r["length"] >= out["results"]["optimal"]["length"] * (1 - 1e-9), method
 
 
 def test_text_output_is_a_table(capsys):

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _scenes2d import BOUNDS, enters_obstacle, random_scene, scenes
+from _scenes2d import BOUNDS, PINCHED, enters_obstacle, random_scene, scenes
 from hypothesis import HealthCheck, given, settings
 from shapely.geometry import LineString, Polygon
 
@@ -149,6 +149,17 @@ def test_random_scenes_all_methods_sound(scene):
         _assert_sound(r, polygons)
         np.testing.assert_array_equal(r.path[0], start)
         np.testing.assert_array_equal(r.path[-1], goal)
+        assert r.length >= opt * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("name", sorted(PINCHED))
+def test_all_methods_where_rings_pinch(name):
+    polygons = [np.array(p) for p in PINCHED[name]]
+    problem = prepare_2d(polygons, BOUNDS, (10.0, 10.0), (190.0, 20.0))
+    opt = problem.optimal.length
+    for method in METHODS_2D:
+        r = problem.solve(method, seed=0)
+        _assert_sound(r, polygons)
         assert r.length >= opt * (1 - 1e-9)
 
 
