@@ -9,7 +9,7 @@ the time of that method on the prepared problem.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -20,7 +20,7 @@ from antmarch.planners.geometry import FreeSpace, check_point, free_space, path_
 from antmarch.planners.link_points import book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
-from antmarch.planners.result import METHODS_2D, PlanError, PlanResult
+from antmarch.planners.result import METHODS_2D, PlanError, PlanResult, relative_gap
 
 __all__ = ["Problem2D", "plan_2d", "prepare_2d"]
 
@@ -143,19 +143,34 @@ class Problem2D:
             params = BasicACOParams() if params is None else params
             if not isinstance(params, BasicACOParams):
                 raise PlanError(f"params: aco_basic takes BasicACOParams, got {type(params).__name__}")
-            t0 = time.perf_counter()
-            seq = graph.dijkstra()
-            points = link_points(graph, [tuple(i - 1 for i in seq[1:-1])], book_fractions)
         else:
             params = ImprovedACOParams() if params is None else params
             if not isinstance(params, ImprovedACOParams):
                 raise PlanError(f"params: aco_improved takes ImprovedACOParams, got {type(params).__name__}")
-            t0 = time.perf_counter()
+        if np.array_equal(self.start, self.goal):
+            # already there: the colony has nothing to choose, and eq. 3's 1/L* is undefined
+            result = PlanResult(
+                method,
+                np.vstack([self.start, self.goal]),
+                0.0,
+                0.0,
+                best_iteration=1,
+                history=np.zeros(params.n_iterations),
+                point_set_optimum=0.0,
+                gap_to_point_set=0.0,
+                link_sequence=(),
+            )
+            return self._with_gap(result) if with_optimum else result
+        t0 = time.perf_counter()
+        if method == "aco_basic":
+            seq = graph.dijkstra()
+            points = link_points(graph, [tuple(i - 1 for i in seq[1:-1])], book_fractions)
+            corridor_lengths = None
+        else:
             zeta = params.zeta
-            seqs, coarse_lengths = self.corridors(params.n_corridors, params.corridor_pool)
+            seqs, corridor_lengths = self.corridors(params.n_corridors, params.corridor_pool)
             points = link_points(graph, seqs, lambda n: even_fractions(n, zeta))
         ref = path_length(graph.nodes[graph.dijkstra()])
-        corridor_lengths = coarse_lengths if method == "aco_improved" else None
         run = run_colony(points, params, rng, reference_length=ref, corridor_lengths=corridor_lengths)
         elapsed = time.perf_counter() - t0
         path = _drop_repeats(points.path(run.corridor, run.choice))
@@ -169,16 +184,14 @@ class Problem2D:
             best_iteration=run.best_iteration,
             history=run.history,
             point_set_optimum=dp_len,
-            gap_to_point_set=(length - dp_len) / dp_len,
+            gap_to_point_set=relative_gap(length, dp_len),
             link_sequence=points.sequences[run.corridor],
         )
         return self._with_gap(result) if with_optimum else result
 
     def _with_gap(self, result: PlanResult) -> PlanResult:
         opt = self.optimal.length
-        from dataclasses import replace
-
-        return replace(result, optimal_length=opt, gap_to_optimal=(result.length - opt) / opt)
+        return replace(result, optimal_length=opt, gap_to_optimal=relative_gap(result.length, opt))
 
 
 def _coarse_fractions(length: float) -> np.ndarray:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["METHODS_2D", "PlanError", "PlanResult"]
+__all__ = ["METHODS_2D", "PlanError", "PlanResult", "relative_gap"]
 
 # The 2D methods, in the order the CLI reports them.
 METHODS_2D = ("dijkstra", "aco_basic", "aco_improved", "optimal")
@@ -15,6 +16,13 @@ METHODS_2D = ("dijkstra", "aco_basic", "aco_improved", "optimal")
 
 class PlanError(ValueError):
     """Bad planner input (the message names the argument), or a problem with no path."""
+
+
+def relative_gap(value: float, reference: float) -> float:
+    """``(value - reference) / reference``; 0 when they are equal (also when both are 0, start == goal)."""
+    if value == reference:
+        return 0.0
+    return (value - reference) / reference if reference > 0 else math.inf
 
 
 @dataclass(frozen=True)

@@ -163,6 +163,14 @@ def test_all_methods_where_rings_pinch(name):
         assert r.length >= opt * (1 - 1e-9)
 
 
+def test_start_on_the_goal_is_a_zero_length_path(station):
+    problem = prepare_2d(station.polygons, station.bounds, (20.0, 180.0), (20.0, 180.0))
+    for method in METHODS_2D:
+        r = problem.solve(method, seed=0)
+        np.testing.assert_array_equal(r.path, [[20.0, 180.0], [20.0, 180.0]])
+        assert r.length == 0.0 and r.gap_to_optimal == 0.0, method
+
+
 def test_clearance_keeps_paths_away_from_walls():
     scene = load_scene("station")
     c = 4.0
