@@ -22,6 +22,7 @@ COMMANDS = {
     "plan3d": "plan3d",
     "rollout": "rollout",
     "compare": "compare",
+    "bench": "bench",
 }
 
 

@@ -1,0 +1,40 @@
+"""``antmarch bench --env NAME``: throughput, frames/s and memory of an env, with its peers.
+
+The envs and what each figure means are in :mod:`antmarch.agents.bench_envs`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from antmarch.agents.bench_envs import BENCHMARKS, get_benchmark
+
+__all__ = ["add_parser", "print_text", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "bench",
+        help="benchmark an env: agent-steps/s at 10/100/1000 agents, API floor, peers, frames/s, RSS",
+        description=__doc__,
+    )
+    p.add_argument("--env", default="evacuation", choices=sorted(BENCHMARKS), help="env to benchmark")
+    p.add_argument("--runs", type=int, default=5, help="runs per figure; medians are reported (>= 3)")
+    p.add_argument("--steps", type=int, default=200, help="env steps per run")
+    p.add_argument("--seed", type=int, default=0)
+    return p
+
+
+def run(args: argparse.Namespace) -> dict:
+    bench, _ = get_benchmark(args.env)
+    if args.runs < 3:
+        raise ValueError(f"--runs: medians need at least 3 runs, got {args.runs}")
+    if args.steps < 1:
+        raise ValueError(f"--steps: must be >= 1, got {args.steps}")
+    return bench(runs=args.runs, steps_per_run=args.steps, seed=args.seed)
+
+
+def print_text(result: dict, args: argparse.Namespace) -> None:
+    _, printer = get_benchmark(args.env)
+    printer(result, args)
