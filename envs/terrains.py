@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError
 
@@ -108,8 +109,12 @@ def generate_terrain(
     so smaller maps are not steeper. ``roughness`` in (0, 1] is the amplitude kept per
     halving of the feature size (larger = more rugged, more cliffs).
     """
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+        raise TerrainError(f"seed: must be an integer >= 0, got {seed!r}")
     if int(size) != size or size < 3:
         raise TerrainError(f"size: must be an integer >= 3, got {size!r}")
+    if not (isinstance(cell_size, int | float) and math.isfinite(cell_size) and cell_size > 0):
+        raise TerrainError(f"cell_size: must be a positive number of metres, got {cell_size!r}")
     if not (0.0 < roughness <= 1.0):
         raise TerrainError(f"roughness: must be in (0, 1], got {roughness!r}")
     if relief is None:

@@ -4,10 +4,11 @@ import json
 
 import numpy as np
 import pytest
-from antmarch.envs.terrains import TerrainSpec, generate_terrain, load_terrain, load_terrain_spec
-from antmarch.planners.terrain import Terrain, TerrainError, segment_hits_mask
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from antmarch.envs.terrains import TerrainSpec, generate_terrain, load_terrain, load_terrain_spec
+from antmarch.planners.terrain import Terrain, TerrainError, segment_hits_mask
 
 
 def test_bilinear_height_is_exact_on_a_plane_and_at_nodes():
@@ -119,6 +120,14 @@ def test_generator_is_seeded_and_sized():
     assert spec.terrain.contains(*spec.start) and spec.terrain.contains(*spec.goal)
     with pytest.raises(TerrainError, match="generated:SEED"):
         load_terrain_spec("generated:abc")
+    with pytest.raises(TerrainError, match="cell_size: .* got -5.0"):
+        load_terrain_spec("generated:1:21:-5")
+    with pytest.raises(TerrainError, match="cell_size: .* got nan"):
+        load_terrain_spec("generated:1:21:nan")
+    with pytest.raises(TerrainError, match="seed: .* got -1"):
+        load_terrain_spec("generated:-1")
+    with pytest.raises(TerrainError, match="size: .* got 2"):
+        load_terrain_spec("generated:1:2")
 
 
 def test_npy_csv_and_png_round_trip(tmp_path):
