@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
 from antmarch.planners.aco3d import Plan3DResult
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat

@@ -20,6 +20,7 @@ import tempfile
 import time
 
 import numpy as np
+
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.dp3d import solve_dp

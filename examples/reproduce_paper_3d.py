@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+
 from antmarch.envs.terrains import load_terrain
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, warm_up_kernels
 from antmarch.planners.plane_lattice import book_lattice

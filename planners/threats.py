@@ -21,8 +21,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from antmarch.planners.terrain import Terrain, bilinear_height
 from numba import njit
+
+from antmarch.planners.terrain import Terrain, bilinear_height
 
 __all__ = [
     "DEFAULT_TARGET_HEIGHT_M",

@@ -5,6 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from antmarch.envs.terrains import generate_terrain, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import solve_dp
@@ -17,8 +20,6 @@ from antmarch.planners.plane_lattice import (
 )
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, exposure
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 SMALL = ACO3DParams(n_ants=8, n_iterations=30)
 

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from antmarch.agents.cli import main
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.plane_lattice import MarchModel, book_path_cost, march_path_cost

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import (
     Threat,

@@ -14,6 +14,7 @@ import argparse
 import math
 
 import numpy as np
+
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.plane_lattice import BOOK_LEVEL_HEIGHT_M, MarchModel, book_lattice, march_lattice
