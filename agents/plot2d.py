@@ -1,16 +1,16 @@
 """Figures of the 2D planners, like the seed's Fig. 6 (paths over the map) and Fig. 7 (convergence).
 
-matplotlib is imported only here, and only when a plot is asked for (the ``plot`` extra).
+matplotlib (the ``plot`` extra) is imported only when a plot is asked for.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from antmarch.agents.figures import new_figure, save_figure
 
 __all__ = ["plot_plan2d"]
 
@@ -22,52 +22,24 @@ _STYLE = {
 }
 
 
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError:
-        raise ValueError(
-            "--plot: matplotlib is not installed; install the plot extra: pip install 'antmarch[plot]'"
-        ) from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def plot_plan2d(scene: Any, problem: Any, results: dict, out: str | Path) -> None:
+def plot_plan2d(scene: Any, problem: Any, results: dict, out: str | Path) -> Path:
     """Write the map with the paths (left) and the convergence curves (right) to ``out``.
 
     ``scene`` gives the obstacles, exits and fires; ``problem`` the MAKLINK links;
-    ``results`` maps method names to PlanResult. The image is written to a temporary file
-    in the same folder, then moved into place.
+    ``results`` maps method names to PlanResult. ``out`` ends in .png, .svg or .pdf and
+    its folder exists; it is written atomically (a temporary file, then a rename).
     """
-    out = Path(out)
-    if not out.parent.exists():
-        raise ValueError(f"--plot: folder {str(out.parent)!r} does not exist")
-    plt = _pyplot()
-    fig, (ax_map, ax_conv) = plt.subplots(1, 2, figsize=(13, 6), gridspec_kw={"width_ratios": [1, 1.1]})
-    try:
-        _draw_map(ax_map, scene, problem, results)
-        _draw_convergence(ax_conv, results)
-        fig.tight_layout()
-        suffix = out.suffix or ".png"
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=suffix, dir=out.parent)
-        os.close(fd)
-        try:
-            fig.savefig(tmp, dpi=120, format=suffix.lstrip("."))
-            os.replace(tmp, out)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-    finally:
-        plt.close(fig)
+    fig = new_figure(figsize=(13, 6))
+    ax_map, ax_conv = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.1]})
+    _draw_map(ax_map, scene, problem, results)
+    _draw_convergence(ax_conv, results)
+    fig.tight_layout()
+    return save_figure(fig, out, dpi=120)
 
 
 def _draw_map(ax, scene, problem, results) -> None:
     xmin, ymin, xmax, ymax = scene.bounds
-    ax.add_patch(plt_rect(xmin, ymin, xmax, ymax))
+    ax.add_patch(_border(xmin, ymin, xmax, ymax))
     for obs in scene.obstacles:
         poly = np.vstack([obs.polygon, obs.polygon[:1]])
         ax.fill(poly[:, 0], poly[:, 1], color="#b0b0b0", zorder=1)
@@ -108,7 +80,7 @@ def _draw_map(ax, scene, problem, results) -> None:
     ax.legend(loc="lower left", fontsize=8)
 
 
-def plt_rect(xmin, ymin, xmax, ymax):
+def _border(xmin, ymin, xmax, ymax):
     from matplotlib.patches import Rectangle
 
     return Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.2, color="black")

@@ -3,31 +3,28 @@ colony's convergence (Fig. 11). matplotlib is imported only here, and only when 
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from antmarch.agents.figures import new_figure, save_figure
 from antmarch.planners.aco3d import Plan3DResult
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat
 
+__all__ = ["plot_plan3d"]
+
 
 def plot_plan3d(
     out: str | Path, terrain: Terrain, result: Plan3DResult, objective: str, threats: Sequence[Threat] = ()
-) -> None:
-    """Write a PNG with the map (left) and the convergence curve (right); atomic via a temp file."""
-    try:
-        import matplotlib
+) -> Path:
+    """Write the map (left) and the convergence curve (right) to ``out`` (.png, .svg or .pdf), atomically."""
+    fig = new_figure(figsize=(12, 5.2))
+    from matplotlib import colormaps
+    from matplotlib.colors import LightSource
+    from matplotlib.patches import Circle
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.colors import LightSource
-    except ImportError:
-        raise ValueError("plot: --plot needs matplotlib (pip install 'antmarch[plot]')") from None
-    out = Path(out)
     h = terrain.heights
     nr, nc = terrain.shape
     if objective == "book":
@@ -35,10 +32,10 @@ def plot_plan3d(
     else:
         xmin, ymin, xmax, ymax = terrain.extent
         extent = (xmin, xmax, ymin, ymax)
-    fig, (ax_map, ax_conv) = plt.subplots(1, 2, figsize=(12, 5.2), gridspec_kw={"width_ratios": [1.15, 1]})
+    ax_map, ax_conv = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.15, 1]})
     ls = LightSource(azdeg=315, altdeg=45)
     dx = terrain.cell_size
-    shaded = ls.shade(h, cmap=plt.get_cmap("terrain"), vert_exag=1.0, dx=dx, dy=dx, blend_mode="overlay")
+    shaded = ls.shade(h, cmap=colormaps["terrain"], vert_exag=1.0, dx=dx, dy=dx, blend_mode="overlay")
     ax_map.imshow(shaded, origin="lower", extent=extent, aspect="equal", interpolation="bilinear")
     xs = np.linspace(extent[0], extent[1], nc)
     ys = np.linspace(extent[2], extent[3], nr)
@@ -47,7 +44,7 @@ def plot_plan3d(
     for t in threats:
         if objective == "book":
             continue
-        ax_map.add_patch(plt.Circle(t.position, t.range, color="red", alpha=0.12))
+        ax_map.add_patch(Circle(t.position, t.range, color="red", alpha=0.12))
         ax_map.plot(
             *t.position, marker="^", color="red", markersize=11, markeredgecolor="k", linestyle="none"
         )
@@ -77,15 +74,4 @@ def plot_plan3d(
     ax_conv.set_title("convergence")
     ax_conv.legend(fontsize=8)
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".png", dir=out.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png", dpi=110)
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
+    return save_figure(fig, out, dpi=110)

@@ -99,15 +99,44 @@ def test_text_output_is_a_table(capsys):
     assert "229.061" in out and "180.777" in out
 
 
-def test_bad_scene_is_a_clear_error(tmp_path, capsys):
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"bounds": [0, 0, 10, 10], "obstacles": [], "start": [1, 1], "goal": [20, 5]}))
-    assert main(["plan2d", "--scene", str(bad), "--json"]) == 2
+@pytest.mark.parametrize(
+    ("scene", "argv", "message"),
+    [
+        ({"goal": [20, 5]}, [], "goal: [20.0, 5.0] is outside the bounds [0.0, 0.0, 10.0, 10.0]"),
+        ({"start": [float("nan"), 1]}, [], "start: values must be finite, got [nan, 1]"),
+        ({"obstacles": [{"polygon": [[1, 1], [2, 2]]}]}, [], "obstacles[0].polygon: a polygon needs at least 3"),
+        ({"links": [[[0, 5], [10, 5]]], "obstacles": [{"polygon": [[4, 4], [6, 4], [6, 6]]}]}, [],
+         "links[0]: [[0.0, 5.0], [10.0, 5.0]] crosses an obstacle"),
+        ({"doors": []}, [], "scene: unknown key(s) 'doors'"),
+        ({}, ["--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
+        ({}, ["--clearance", "-1"], "--clearance: must be a finite number >= 0, got -1.0"),
+        ({}, ["--clearance", "nan"], "--clearance: must be a finite number >= 0, got nan"),
+        ({}, ["--clearance", "6"], "clearance: 6.0 leaves no room inside the bounds"),
+        ({}, ["--plot", "out.gif"], "--plot: 'out.gif' must end in one of .png, .svg, .pdf"),
+        ({}, ["--plot", "nowhere/out.png"], "--plot: folder 'nowhere' of 'nowhere/out.png' does not exist"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_clear_line(tmp_path, monkeypatch, capsys, scene, argv, message):
+    monkeypatch.chdir(tmp_path)
+    data = {"bounds": [0, 0, 10, 10], "obstacles": [], "start": [1, 1], "goal": [9, 9], **scene}
+    Path("bad.json").write_text(json.dumps(data))
+    assert main(["plan2d", "--scene", "bad.json", *argv, "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
-    assert "goal" in captured.err
-    assert main(["plan2d", "--scene", "nowhere"]) == 2
-    assert "unknown built-in scene" in capsys.readouterr().err
+    errors = [line for line in captured.err.splitlines() if not line.startswith("plan2d: ")]
+    assert len(errors) == 1 and errors[0].startswith("antmarch plan2d: error: ") and message in errors[0]
+
+
+def test_bad_scene_files_and_names(tmp_path, capsys):
+    (tmp_path / "broken.json").write_text("{not json")
+    for spec, message in (
+        ("nowhere", "scene: unknown built-in scene 'nowhere'; built-in: station"),
+        (str(tmp_path / "missing.json"), "scene: no such file"),
+        (str(tmp_path / "broken.json"), "is not valid JSON"),
+    ):
+        assert main(["plan2d", "--scene", spec, "--json"]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and message in captured.err and "Traceback" not in captured.err
 
 
 def test_plot_writes_an_image(tmp_path, capsys):
@@ -116,6 +145,21 @@ def test_plot_writes_an_image(tmp_path, capsys):
     assert data["plot"] == str(out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir()] == ["plan.png"]  # no temporary file left behind
+
+
+def test_a_failed_plot_leaves_no_file(tmp_path, capsys, monkeypatch):
+    from matplotlib.figure import Figure
+
+    def broken(self, fname, **kwargs):
+        Path(fname).write_bytes(b"half a png")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Figure, "savefig", broken)
+    out = tmp_path / "plan.png"
+    with pytest.raises(OSError, match="disk full"):
+        main(["plan2d", "--scene", "station", "--method", "optimal", "--plot", str(out), "--json"])
+    capsys.readouterr()
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_plot_without_matplotlib_names_the_extra(tmp_path, capsys, monkeypatch):

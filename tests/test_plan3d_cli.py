@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -50,13 +51,32 @@ def test_march_with_a_cli_threat(capsys):
 
 
 def test_plot_is_written(tmp_path, capsys):
-    out = tmp_path / "sub" / "plan.png"
+    out = tmp_path / "plan.png"
     d = run_json(
         capsys, "--terrain", "paper", "--objective", "march", "--iterations", "10", "--plot", str(out)
     )
     assert d["plot"] == str(out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in out.parent.iterdir()] == ["plan.png"]  # no temp file left
+    svg = tmp_path / "plan.svg"
+    run_json(capsys, "--terrain", "paper", "--iterations", "5", "--plot", str(svg))
+    assert svg.read_text().lstrip().startswith("<?xml")
+
+
+def test_a_failed_plot_leaves_no_file(tmp_path, capsys, monkeypatch):
+    from matplotlib.figure import Figure
+
+    def broken(self, fname, **kwargs):
+        Path(fname).write_bytes(b"half a png")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Figure, "savefig", broken)
+    out = tmp_path / "plan.png"
+    out.write_bytes(b"old")
+    with pytest.raises(OSError, match="disk full"):
+        main(["plan3d", "--terrain", "paper", "--iterations", "2", "--plot", str(out), "--json"])
+    capsys.readouterr()
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.png"] and out.read_bytes() == b"old"
 
 
 @pytest.mark.parametrize(
@@ -67,13 +87,45 @@ def test_plot_is_written(tmp_path, capsys):
         (["--objective", "march", "--threat", "1,2,3"], "--threat"),
         (["--objective", "march", "--start", "1000,10000", "--goal", "99000,1"], "goal"),
         (["--objective", "book", "--start", "30,4"], "start"),
+        (["--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
+        (["--ants", "0"], "--ants: must be an integer >= 1, got 0"),
+        (["--iterations", "0"], "--iterations: must be an integer >= 1, got 0"),
+        (["--objective", "march", "--threat", "2000,2000,-5,1"], "--threat[0] '2000,2000,-5,1': range"),
+        (["--objective", "march", "--threat", "99999,2000,5,1"], "--threat[0] '99999,2000,5,1': position"),
+        (["--terrain", "generated:1:21:-5"], "cell_size: must be a positive number of metres, got -5.0"),
+        (["--terrain", "missing.npy", "--cell-size", "10"], "no such file: missing.npy"),
+        (["--plot", "out.gif"], "--plot: 'out.gif' must end in one of .png, .svg, .pdf"),
+        (["--plot", "nowhere/out.png"], "--plot: folder 'nowhere' of 'nowhere/out.png' does not exist"),
     ],
 )
 def test_bad_options_are_one_clear_line(capsys, argv, message):
     assert main(["plan3d", *argv, "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
-    assert message in captured.err and "Traceback" not in captured.err
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("antmarch plan3d: error: ") and message in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("heights", "cell", "message"),
+    [
+        ("nan", "10", "nan.csv: heights: 1 non-finite values (NaN/inf), first at row 1, column 2: nan"),
+        ("ok", "-5", "ok.csv: cell_size: must be a positive number of metres, got -5.0"),
+        ("ok", "nan", "ok.csv: cell_size: must be a positive number of metres, got nan"),
+        ("ragged", "10", "ragged.csv: heights: not a rectangular table of numbers"),
+    ],
+)
+def test_bad_terrain_files_are_one_clear_line(tmp_path, monkeypatch, capsys, heights, cell, message):
+    monkeypatch.chdir(tmp_path)
+    Path("ok.csv").write_text("1,2,3\n4,5,6\n7,8,9\n")
+    Path("nan.csv").write_text("1,2,3\n4,5,nan\n7,8,9\n")
+    Path("ragged.csv").write_text("1,2,3\n4,5\n")
+    argv = ["plan3d", "--terrain", f"{heights}.csv", "--cell-size", cell, "--objective", "march", "--json"]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and message in lines[0]
 
 
 def test_lean_import_path():
@@ -86,8 +138,6 @@ def test_lean_import_path():
 
 
 def test_reproduction_example_runs():
-    from pathlib import Path
-
     script = Path(__file__).resolve().parents[1] / "examples" / "reproduce_paper_3d.py"
     out = subprocess.run(
         [sys.executable, str(script), "--seeds", "2"], capture_output=True, text=True, check=True

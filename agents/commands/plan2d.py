@@ -9,6 +9,7 @@ convergence curves and the paths over the map (needs the ``plot`` extra).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from antmarch.planners.result import METHODS_2D
@@ -17,6 +18,7 @@ __all__ = ["add_parser", "print_text", "run"]
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``plan2d`` and its options on the CLI's subparsers."""
     p = subparsers.add_parser(
         "plan2d",
         help="plan a 2D path on a scene with MAKLINK + Dijkstra, basic and improved ACO, and the optimum",
@@ -39,18 +41,27 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="distance kept from obstacles, scene units (default: the scene's)",
     )
     p.add_argument(
-        "--plot", metavar="OUT.png", default=None, help="write convergence curves and paths to this image"
+        "--plot",
+        metavar="OUT.png",
+        default=None,
+        help="write convergence curves and paths to this image (.png, .svg or .pdf; the folder must exist)",
     )
     return p
 
 
 def run(args: argparse.Namespace) -> dict:
+    """Plan on ``--scene`` with the chosen methods; the dict of the ``plan2d`` contract (DESIGN.md)."""
+    from antmarch.agents.figures import check_plot_path
     from antmarch.envs.scene import load_scene
     from antmarch.planners.plan2d import Problem2D
 
+    if args.seed < 0:
+        raise ValueError(f"--seed: must be an integer >= 0, got {args.seed}")
+    if args.clearance is not None and not (math.isfinite(args.clearance) and args.clearance >= 0):
+        raise ValueError(f"--clearance: must be a finite number >= 0, got {args.clearance}")
+    if args.plot:
+        check_plot_path(args.plot)  # before the work, so a bad path costs nothing
     scene = load_scene(args.scene)
-    if args.clearance is not None and args.clearance < 0:
-        raise ValueError(f"--clearance: must be >= 0, got {args.clearance}")
     methods = list(dict.fromkeys(args.method)) if args.method else list(METHODS_2D)
     problem = Problem2D.from_scene(scene, clearance=args.clearance)
     results = {}
@@ -73,6 +84,7 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
+    """The human output: one row per method, and the Dijkstra legs as the textbook sums them."""
     rows = result["results"]
     print(f"scene {result['scene']}  (seed {result['seed']}, clearance {result['clearance']})")
     header = (

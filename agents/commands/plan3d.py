@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from antmarch.agents.figures import check_plot_path
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.plane_lattice import BOOK_LEVEL_HEIGHT_M, MarchModel, book_lattice, march_lattice
@@ -32,6 +33,7 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``plan3d`` and its options on the CLI's subparsers."""
     d = ACO3DParams()
     m = MarchModel()
     p = subparsers.add_parser("plan3d", help="plan over a terrain with the 3D ant colony and the exact DP optimum",
@@ -90,7 +92,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help=f"march: metres per metre climbed (default: {m.climb_weight})",
     )
     p.add_argument(
-        "--plot", default=None, metavar="OUT.png", help="write the path map and the convergence curve"
+        "--plot",
+        default=None,
+        metavar="OUT.png",
+        help="write the path map and the convergence curve (.png, .svg or .pdf; the folder must exist)",
     )
     return p
 
@@ -119,13 +124,23 @@ def _book_endpoint(
 
 
 def run(args: argparse.Namespace) -> dict:
+    """Plan on ``--terrain`` with ACO3D and the exact DP; the dict of the ``plan3d`` contract (DESIGN.md)."""
+    for option, value in (("--seed", args.seed), ("--ants", args.ants), ("--iterations", args.iterations)):
+        low = 0 if option == "--seed" else 1
+        if value < low:
+            raise ValueError(f"{option}: must be an integer >= {low}, got {value}")
+    if args.plot:
+        check_plot_path(args.plot)  # before the work, so a bad path costs nothing
     spec = load_terrain_spec(args.terrain, cell_size=args.cell_size)
     terrain = spec.terrain
     extra_threats = []
     for i, text in enumerate(args.threat):
         x, y, rng_m, hinder = _floats(text, 4, f"--threat[{i}]")
-        t = Threat((x, y), rng_m, hinder, name=f"cli{i}")
-        t.check_on(terrain)
+        try:
+            t = Threat((x, y), rng_m, hinder, name=f"cli{i}")
+            t.check_on(terrain)
+        except ValueError as exc:
+            raise ValueError(f"--threat[{i}] {text!r}: {exc}") from None
         extra_threats.append(t)
     threats = tuple(spec.threats) + tuple(extra_threats)
     # Timings below exclude the JIT: compile or cache-load first, and report it apart.
@@ -189,6 +204,7 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
+    """The human output: the colony's cost, iteration and gap, and the optimum."""
     aco, opt = result["results"]["aco"], result["results"]["optimal"]
     print(f"terrain {result['terrain']}, objective {result['objective']}, seed {result['seed']}")
     print(
