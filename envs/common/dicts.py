@@ -31,6 +31,7 @@ class AgentDicts:
         self.agents = list(agents)
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
+        self._pending = dict.fromkeys(self.agents, _PENDING)
 
     def observations(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         """``rows[i]`` (a view of a fresh per-step array) is the observation of ``agents[i]``."""
@@ -47,6 +48,10 @@ class AgentDicts:
 
     def all_true(self) -> dict[str, bool]:
         return dict.fromkeys(self.agents, True)
+
+    def infos(self, build: Callable[[], dict[str, Any]]) -> LazyInfos:
+        """:class:`LazyInfos` over the live agents (copied from a template: no per-agent work)."""
+        return LazyInfos._from_pending(self._pending, build)
 
 
 _PENDING = object()
@@ -66,6 +71,14 @@ class LazyInfos(dict):
     def __init__(self, agents: Sequence[str], build: Callable[[], dict[str, Any]]) -> None:
         super().__init__(dict.fromkeys(agents, _PENDING))
         self._build: Callable[[], dict[str, Any]] | None = build
+
+    @classmethod
+    def _from_pending(cls, pending: dict, build: Callable[[], dict[str, Any]]) -> LazyInfos:
+        # ``pending`` maps every agent to the placeholder already: one C-level copy.
+        self = dict.__new__(cls)
+        dict.update(self, pending)
+        self._build = build
+        return self
 
     def _ready(self) -> None:
         build = self._build

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["build_grid", "cell_of", "knn_query", "row_range", "sorted_rows"]
+__all__ = ["build_grid", "cell_of", "knn_candidates", "knn_query", "row_range", "sorted_rows"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -165,4 +165,43 @@ def knn_query(spos, items, meta, start, x, y, self_id, k, radius, out_slot, out_
                 m += 1
             if m == k:
                 worst = out_d2[k - 1]
+    return m
+
+
+# Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
+# every call; the function allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def knn_candidates(pos, live, cand, count, x, y, self_id, k, radius, out_idx, out_d2):
+    """Like :func:`knn_query`, over the agent ids ``cand[:count]`` instead of a grid.
+
+    ``live[j]`` says whether agent j may be found. Fills ``out_idx[:m]`` with agent ids (not
+    slots), nearest first, ties to the lower id, and returns m. Given every live agent within
+    ``radius`` among the candidates, the result equals the grid query's.
+    """
+    if k == 0:
+        return 0
+    worst = radius * radius
+    m = 0
+    for t in range(count):
+        j = cand[t]
+        if j == self_id or not live[j]:
+            continue
+        dx = pos[j, 0] - x
+        dy = pos[j, 1] - y
+        d2 = dx * dx + dy * dy
+        if d2 > worst:
+            continue
+        if m == k and d2 == worst and j > out_idx[k - 1]:
+            continue
+        p = m if m < k else k - 1
+        while p > 0 and (out_d2[p - 1] > d2 or (out_d2[p - 1] == d2 and out_idx[p - 1] > j)):
+            out_d2[p] = out_d2[p - 1]
+            out_idx[p] = out_idx[p - 1]
+            p -= 1
+        out_d2[p] = d2
+        out_idx[p] = j
+        if m < k:
+            m += 1
+        if m == k:
+            worst = out_d2[k - 1]
     return m

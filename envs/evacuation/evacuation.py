@@ -394,6 +394,9 @@ class EvacuationEnv(ParallelEnv):
             self._geo_packed,
             dirs,
             self._fire_packed,
+            np.zeros((len(self._idx), 1), dtype=np.int64),
+            np.zeros(len(self._idx), dtype=np.int64),
+            False,
             obs,
         )
         terms = np.zeros((len(self._idx), len(REWARD_TERMS)))
@@ -487,7 +490,7 @@ class EvacuationEnv(ParallelEnv):
                 }
             return out
 
-        return LazyInfos(names, build)
+        return self._dicts.infos(build)
 
     def state(self) -> np.ndarray:
         """The global state (see the module docstring)."""

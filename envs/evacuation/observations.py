@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from antmarch.envs.common.neighbours import build_grid, cell_of, knn_query, sorted_rows
+from antmarch.envs.common.neighbours import build_grid, cell_of, knn_candidates, knn_query, sorted_rows
 from antmarch.envs.evacuation.geometry import point_in_polygon
 from antmarch.envs.evacuation.state import (
     ACTIVE,
@@ -100,10 +100,14 @@ def _ray_segment(x, y, dx, dy, x1, y1, x2, y2, t):
 
 
 @njit(cache=True, error_model="numpy")
-def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, obs):
+def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand, use_cand, obs):
     """Write the observation of each agent ``idx[k]`` into ``obs[k]``.
 
     ``dirs[k]`` is the exit direction at the agent and ``fs[i, F_DIST]`` the distance there.
+    With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
+    the neighbour range of row k (:func:`~antmarch.envs.evacuation.world.move` records them);
+    rows whose list overflowed, or all rows without ``use_cand``, search a grid instead. Both
+    ways give the same neighbours.
     """
     bounds, walls, _, wgrid, _, _, far_start, far_items, _, _, _ = geo
     fire_e, fire_off, fire_circ = fire
@@ -136,16 +140,24 @@ def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, obs):
             if abs(den) > 1e-12:
                 inv_den[e, q] = 1.0 / den
     ray_t = np.empty(n_rays)
-    live = np.empty(n, dtype=np.int64)
+    live_mask = status == ACTIVE
+    cap = cand.shape[1]
+    need_grid = not use_cand
+    if use_cand:
+        for k in range(n):
+            if ncand[k] > cap:
+                need_grid = True
+                break
     m = 0
-    for k in range(n):
-        if status[idx[k]] == ACTIVE:
-            live[m] = idx[k]
-            m += 1
+    live = np.empty(n, dtype=np.int64)
+    if need_grid:
+        for k in range(n):
+            if status[idx[k]] == ACTIVE:
+                live[m] = idx[k]
+                m += 1
     live = live[:m]
     meta, start, items = build_grid(pos, live, rng, prm[P_MAX_CELLS] * max(m, 1))
     spos = sorted_rows(pos, items)
-    svel = sorted_rows(vel, items)
     nb_slot = np.empty(max(k_nb, 1), dtype=np.int64)
     nb_d2 = np.empty(max(k_nb, 1))
     n_fire = fire_off.shape[0] - 1
@@ -183,18 +195,22 @@ def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, obs):
             obs[k, 8] = _clip((vel[a, 0] - vx) * inv_2v, -1.0, 1.0)
             obs[k, 9] = _clip((vel[a, 1] - vy) * inv_2v, -1.0, 1.0)
         got = 0
-        if m > 0:
+        if use_cand and ncand[k] <= cap:
+            got = knn_candidates(pos, live_mask, cand[k], ncand[k], x, y, i, k_nb, rng, nb_slot, nb_d2)
+        elif m > 0:
             # An agent that has just left is not in the grid but still observes the others.
             got = knn_query(spos, items, meta, start, x, y, i, k_nb, rng, nb_slot, nb_d2)
+            for q in range(got):
+                nb_slot[q] = items[nb_slot[q]]
         c = c_nb
         for q in range(k_nb):
             if q < got:
-                s = nb_slot[q]
+                j = nb_slot[q]
                 obs[k, c] = 1.0
-                obs[k, c + 1] = _clip((spos[s, 0] - x) * inv_rng, -1.0, 1.0)
-                obs[k, c + 2] = _clip((spos[s, 1] - y) * inv_rng, -1.0, 1.0)
-                obs[k, c + 3] = _clip((svel[s, 0] - vx) * inv_2v, -1.0, 1.0)
-                obs[k, c + 4] = _clip((svel[s, 1] - vy) * inv_2v, -1.0, 1.0)
+                obs[k, c + 1] = _clip((pos[j, 0] - x) * inv_rng, -1.0, 1.0)
+                obs[k, c + 2] = _clip((pos[j, 1] - y) * inv_rng, -1.0, 1.0)
+                obs[k, c + 3] = _clip((vel[j, 0] - vx) * inv_2v, -1.0, 1.0)
+                obs[k, c + 4] = _clip((vel[j, 1] - vy) * inv_2v, -1.0, 1.0)
             else:
                 obs[k, c] = 0.0
                 obs[k, c + 1] = 0.0

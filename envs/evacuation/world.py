@@ -57,7 +57,10 @@ from antmarch.envs.evacuation.state import (
     P_SUBSTEPS,
 )
 
-__all__ = ["fire_distance", "move", "world_step"]
+__all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
+
+# Neighbour candidates kept per agent; a crowd denser than this falls back to a grid search.
+CANDIDATES = 32
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -197,8 +200,13 @@ def _in_exit(x, y, exits, exit_off, exit_box):
 
 
 @njit(cache=True, error_model="numpy")
-def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts):
-    """Advance agents ``idx`` by one env step (all substeps); count contacts per agent."""
+def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, cand, ncand):
+    """Advance agents ``idx`` by one env step (all substeps); count contacts per agent.
+
+    On the first substep, ``cand[k, :ncand[k]]`` gets the agents within the neighbour range
+    plus twice the furthest a body can move in the step: every agent that can be a neighbour
+    of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed).
+    """
     bounds, walls, wall_offsets, wgrid, near_start, near_items, _, _, exits, exit_off, exit_box = geo
     fire_e, fire_off, fire_circ = fire
     n = idx.shape[0]
@@ -220,6 +228,9 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts):
     nxt = np.empty((n, 2))
     nvel = np.empty((n, 2))
     live = np.empty(n, dtype=np.int64)
+    cap = cand.shape[1]
+    reach = rng + 2.0 * vmax * dt * substeps
+    reach2 = reach * reach
     for sub in range(substeps):
         m = 0
         for k in range(n):
@@ -233,7 +244,8 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts):
             i = idx[rows[q]]
             rpos[q, 0] = pos[i, 0]
             rpos[q, 1] = pos[i, 1]
-        meta, start, items = build_grid(rpos, np.arange(m), rng, prm[P_MAX_CELLS] * max(m, 1))
+        record = sub == 0
+        meta, start, items = build_grid(rpos, np.arange(m), reach, prm[P_MAX_CELLS] * max(m, 1))
         spos = sorted_rows(rpos, items)
         ny = int(meta[4])
         for q in range(m):
@@ -262,6 +274,11 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts):
                     dx = x - spos[s, 0]
                     dy = y - spos[s, 1]
                     d2 = dx * dx + dy * dy
+                    if record and d2 < reach2:
+                        c = ncand[k]
+                        if c < cap:
+                            cand[k, c] = idx[rows[items[s]]]
+                        ncand[k] = c + 1
                     if d2 >= rng2 or d2 == 0.0:
                         continue
                     d = math.sqrt(d2)
@@ -357,7 +374,22 @@ def world_step(
         dist_before[k] = fs[i, F_DIST]
         health_before[k] = fs[i, F_HEALTH]
     contacts = np.zeros(n)
-    move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts)
+    start = np.empty((n, 2))
+    for k in range(n):
+        start[k, 0] = pos[idx[k], 0]
+        start[k, 1] = pos[idx[k], 1]
+    cand = np.empty((n, CANDIDATES), dtype=np.int64)
+    ncand = np.zeros(n, dtype=np.int64)
+    move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, cand, ncand)
+    # The lists hold every possible neighbour only if no body moved further than it can walk.
+    limit = prm[P_MAX_SPEED] * prm[P_DT] * prm[P_SUBSTEPS] + 1e-9
+    use_cand = True
+    for k in range(n):
+        dx = pos[idx[k], 0] - start[k, 0]
+        dy = pos[idx[k], 1] - start[k, 1]
+        if dx * dx + dy * dy > limit * limit:
+            use_cand = False
+            break
     dirs = np.empty((n, 2))
     for k in range(n):
         i = idx[k]
@@ -375,5 +407,5 @@ def world_step(
         while a >= 0 and status[a] != ACTIVE:
             a = ahead[a]
         ahead[i] = a
-    observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, obs)
+    observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand, use_cand, obs)
     return rewards
