@@ -67,7 +67,7 @@ def plot_plan3d(
     if opt is not None:
         ax_conv.axhline(opt.cost, color="k", ls="--", lw=1, label="DP optimum")
     ax_conv.axvline(
-        result.best_iteration + 1, color="grey", ls=":", lw=1, label=f"found at {result.best_iteration + 1}"
+        result.best_iteration, color="grey", ls=":", lw=1, label=f"found at {result.best_iteration}"
     )
     ax_conv.set_xlabel("iteration")
     ax_conv.set_ylabel("best fitness" if objective == "book" else "best cost (m)")

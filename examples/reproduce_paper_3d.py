@@ -34,9 +34,7 @@ def main() -> None:
     print("| seed | " + " | ".join(f"{n}: best (iter) | gap" for n in runs) + " |")
     print("|---:|" + "---:|---:|" * len(runs))
     for s in range(args.seeds):
-        cells = [
-            f"{r[s].cost:.4f} ({r[s].best_iteration + 1}) | {100 * r[s].gap:.2f}%" for r in runs.values()
-        ]
+        cells = [f"{r[s].cost:.4f} ({r[s].best_iteration}) | {100 * r[s].gap:.2f}%" for r in runs.values()]
         print(f"| {s} | " + " | ".join(cells) + " |")
     print()
     print(
@@ -46,7 +44,7 @@ def main() -> None:
     for name, rs in runs.items():
         costs = np.array([r.cost for r in rs])
         gaps = np.array([r.gap for r in rs])
-        its = np.array([r.best_iteration + 1 for r in rs])
+        its = np.array([r.best_iteration for r in rs])
         at_opt = int(np.sum(gaps < 1e-12))
         print(
             f"| {name} | {np.median(costs):.4f} | {costs.min():.4f} | {np.median(its):.0f} | "

@@ -104,13 +104,13 @@ class ACO3DParams:
         return replace(cls(heuristic="book", tau_min=1e-300), **overrides)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Plan3DResult:
     """One ACO3D run: the best path and how the colony got there, with the exact optimum."""
 
     path: np.ndarray  # (P, 3) points in the model's output coordinates
     cost: float  # cost of ``path``, summed over its edges (equals the cost recomputed from the points)
-    best_iteration: int  # 0-based iteration in which ``cost`` was first found
+    best_iteration: int  # 1-based iteration in which ``cost`` was first found (as the seed counts)
     history: np.ndarray  # (n_iterations,) best cost so far after each iteration
     elapsed_s: float  # wall time of the colony (lattice building and JIT excluded), seconds
     states: np.ndarray  # (P,) lattice states of ``path``
@@ -169,7 +169,10 @@ def heuristic(lattice: PlaneLattice, params: ACO3DParams) -> np.ndarray:
 def aco_kernel(
     succ, eta, cost, tau_init, start, rand, alpha, local_decay, global_rate, deposit, cost_unit, tau_min
 ):
-    """The colony. ``rand[it, ant, p]`` are the roulette draws; returns (states, cost, best_iteration, history)."""
+    """The colony. ``rand[it, ant, p]`` are the roulette draws.
+
+    Returns (states, cost, 0-based iteration of the best, history).
+    """
     n_iter, n_ants, n_p = rand.shape
     n_m = succ.shape[2]
     tau = tau_init.copy()
@@ -263,7 +266,7 @@ class ACO3D:
         return Plan3DResult(
             path=lat.path_points(states),
             cost=float(total),
-            best_iteration=int(best_it),
+            best_iteration=int(best_it) + 1,
             history=history,
             elapsed_s=elapsed,
             states=states,
@@ -316,9 +319,11 @@ def plan_march_coarse_to_fine(
         near = np.abs(lat_idx[None, :] - centre[:, None]) <= f
         tau[near] *= params.coarse_boost
     result = ACO3D(fine, params).plan(rng, with_optimum=with_optimum, tau_init=tau)
-    result.elapsed_s += coarse_elapsed
-    result.extra["coarse_elapsed_s"] = coarse_elapsed
-    return result
+    return replace(
+        result,
+        elapsed_s=result.elapsed_s + coarse_elapsed,
+        extra={**result.extra, "coarse_elapsed_s": coarse_elapsed},
+    )
 
 
 def warm_up_kernels() -> float:

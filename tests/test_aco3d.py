@@ -87,9 +87,10 @@ def test_book_paper_aco_reports_recomputed_cost_and_never_beats_the_dp():
         assert r.gap >= -1e-12
         assert r.history.shape == (SMALL.n_iterations,)
         assert np.all(np.diff(r.history) <= 0) and r.history[-1] == r.cost
-        assert r.history[r.best_iteration] == r.cost
-        if r.best_iteration > 0:
-            assert r.history[r.best_iteration - 1] > r.cost
+        assert 1 <= r.best_iteration <= SMALL.n_iterations
+        assert r.history[r.best_iteration - 1] == r.cost  # 1-based, as the seed counts
+        if r.best_iteration > 1:
+            assert r.history[r.best_iteration - 2] > r.cost
         # The book's move model: one column per step, |dy| <= 2, |dh| <= 2, above the ground.
         x, y, z = r.path.T
         assert np.array_equal(x, np.arange(1, 22))

@@ -46,8 +46,9 @@ def test_station_contract_for_all_methods(station_json):
             assert key in r, (method, key)
         assert r["length"] == pytest.approx(path_length(np.array(r["path"])), rel=1e-9)
     for method in ("aco_basic", "aco_improved"):
-        assert isinstance(results[method]["best_iteration"], int)
-        assert len(results[method]["history"]) >= results[method]["best_iteration"]
+        r = results[method]
+        assert isinstance(r["best_iteration"], int)
+        assert r["best_iteration"] == r["history"].index(r["length"]) + 1  # 1-based, as in plan3d
         assert "gap_to_optimal" in results[method] and "gap_to_point_set" in results[method]
     assert results["dijkstra"]["path"] == BOOK_PATH
     assert results["aco_improved"]["length"] <= results["aco_basic"]["length"]

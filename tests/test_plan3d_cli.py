@@ -28,6 +28,7 @@ def test_book_contract_and_costs(capsys):
     assert {"cost", "path", "best_iteration", "history", "elapsed_s"} <= set(aco)
     assert {"cost", "path"} <= set(opt)
     assert len(aco["history"]) == 40 and aco["history"][-1] == aco["cost"]
+    assert aco["best_iteration"] == aco["history"].index(aco["cost"]) + 1  # 1-based, as in plan2d
     assert aco["cost"] == pytest.approx(book_path_cost(np.array(aco["path"])), rel=1e-12)
     assert opt["cost"] == pytest.approx(book_path_cost(np.array(opt["path"])), rel=1e-12)
     assert aco["cost"] >= opt["cost"] - 1e-9
