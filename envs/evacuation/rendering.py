@@ -74,16 +74,23 @@ class EvacuationViewer(PygameViewer):
             self._poly(pygame, surface, region.polygon, SPAWN)
         for ob in scene.obstacles:
             self._poly(pygame, surface, ob.polygon, OBSTACLE, OUTLINE)
-            self._label(surface, ob.name, ob.polygon.mean(axis=0), 26)
         safe = env.safe_exits
         for ex in scene.exits:
             colour = EXIT_SAFE if ex.name in safe else EXIT_BLOCKED
             self._poly(pygame, surface, ex.polygon, colour, OUTLINE)
-            centre = ex.polygon.mean(axis=0)
-            self._label(surface, ex.name, centre + np.array([0.0, 6.0 if centre[1] < 180 else -7.0]), 24)
         if not env.fire_spreading:
             for ring in env.fire_rings:
                 self._poly(pygame, surface, ring, FIRE, FIRE_EDGE)
+        # Labels last, so no shape hides them.
+        for ob in scene.obstacles:
+            centre = ob.polygon.mean(axis=0)
+            self._label(surface, ob.name, centre, 26)
+            if ob.label:
+                self._label(surface, ob.label, centre - np.array([0.0, 5.0 / self.scale * 3.5]), 16)
+        for ex in scene.exits:
+            lo = ex.polygon.min(axis=0)
+            hi = ex.polygon.max(axis=0)
+            self._label(surface, ex.name, np.array([hi[0] + 14.0 / self.scale, 0.5 * (lo[1] + hi[1])]), 24)
         self._label(surface, "S", scene.start + np.array([-3.0, 3.0]), 20)
         pygame.draw.rect(surface, OUTLINE, surface.get_rect(), width=2)
 
