@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from gymnasium import spaces
+from shapely.geometry import LineString, Polygon
+
 from antmarch.agents.compare import run_episode
-from antmarch.agents.policies import to_actions
+from antmarch.agents.policies import ACOLeader, to_actions
 from antmarch.agents.policies.routes import blocked_polygons, plan_evacuation, route_blocked
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.agents.scenarios import scene_for
+from antmarch.envs import evacuation_v0
 from antmarch.envs.scene import load_scene
 from antmarch.planners import PlanError, free_space, path_length
-from gymnasium import spaces
-from shapely.geometry import LineString, Polygon
 
 
 def test_to_actions_continuous_and_discrete():
@@ -95,3 +97,25 @@ def test_independent_planners_plan_once_per_agent():
     r = run_episode("evacuation", {"n_followers": 3}, "independent", 0)
     assert r["planning_calls"] == 4
     assert r["evacuated_pct"] >= 75.0
+
+
+def test_fire_margin_covers_the_spread_while_the_column_passes():
+    env = evacuation_v0.parallel_env(scene=scene_for("station-spreading"), n_followers=4)
+    env.reset(seed=0)
+    u = env.unwrapped
+    leader = ACOLeader()
+    leader.reset(env, seed=0)
+    base, full = leader._fire_margins("leader_0")
+    column = float(u.follower_spacing[u.layout.group == 0].sum())
+    assert base == u.config.fire.near_range
+    assert full == pytest.approx(base + 0.25 * (1.0 + column / u.config.dynamics.desired_speed))
+    fixed = _reset(ACOLeader(fire_margin=1.0, fire_lead_time=10.0), env)
+    assert fixed._fire_margins("leader_0") == (1.0, pytest.approx(1.0 + 0.25 * 10.0))
+    static = evacuation_v0.parallel_env(n_followers=4)
+    static.reset(seed=0)
+    assert _reset(ACOLeader(), static)._fire_margins("leader_0") == (base, base)
+
+
+def _reset(policy, env):
+    policy.reset(env, seed=0)
+    return policy

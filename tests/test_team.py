@@ -6,10 +6,11 @@ import pickle
 
 import numpy as np
 import pytest
+from pettingzoo.test import parallel_api_test
+
 from antmarch.agents.policies import ACOLeader, GreedyPolicy, RandomPolicy, ScriptedFollower
 from antmarch.agents.team import ScriptedAgents, Team
 from antmarch.envs import evacuation_v0
-from pettingzoo.test import parallel_api_test
 
 
 def small_env(**kw):

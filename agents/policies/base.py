@@ -252,6 +252,21 @@ class WorldView:
         return bool(getattr(self.u, "fire_spreading", False))
 
     @property
+    def fire_near_range(self) -> float | None:
+        """Metres from a fire within which it still hurts, or None when the env says not."""
+        fire = getattr(getattr(self.u, "config", None), "fire", None)
+        r = getattr(fire, "near_range", None)
+        return None if r is None else float(r)
+
+    @property
+    def fire_spread_rate(self) -> float:
+        """m/s the fastest fire zone grows at (0 for static fire)."""
+        override = getattr(getattr(self.u, "config", None), "fire_spread_rate", None)
+        if override is not None:
+            return float(override)
+        return max((float(f.spread_rate) for f in self.u.scene.fires), default=0.0)
+
+    @property
     def exit_margin(self) -> float:
         """Metres within which fire blocks an exit (the env's rule, so leader and env agree)."""
         cfg = getattr(self.u, "config", None)

@@ -41,7 +41,14 @@ class RoutePlanner(Policy):
 
     method: ``aco_improved`` (default), ``aco_basic``, ``dijkstra`` or ``optimal``.
     margin: metres kept from walls on top of the body radius (the planning clearance).
-    fire_margin: metres the fire zones are grown by as obstacles.
+    fire_margin: metres the fire zones are grown by as obstacles; None = the env's range within
+        which a fire still hurts (1 m when the env says nothing).
+    fire_lead_time: seconds of fire spread a route keeps clear of, on top of ``fire_margin``;
+        None = the time the agent's column takes to pass a point (its followers' spacings at
+        the desired speed) plus ``check_interval``, so the fire that grows onto the trail
+        after the leader passed does not reach the followers still walking it. The route is
+        checked every ``check_interval`` and replanned once the fire has eaten half of
+        that margin.
     lookahead: metres of pure-pursuit lookahead (evacuation); march uses ``march_lookahead``.
     march_lookahead: metres of lookahead on a march; None = two env steps of the fastest walker.
     check_interval: seconds between checks of the route against the fire.
@@ -66,7 +73,8 @@ class RoutePlanner(Policy):
         method: str = "aco_improved",
         *,
         margin: float = 0.25,
-        fire_margin: float = 1.0,
+        fire_margin: float | None = None,
+        fire_lead_time: float | None = None,
         lookahead: float = 2.0,
         march_lookahead: float | None = None,
         check_interval: float = 1.0,
@@ -80,7 +88,8 @@ class RoutePlanner(Policy):
             raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
         for field, value in (
             ("margin", margin),
-            ("fire_margin", fire_margin),
+            ("fire_margin", 0.0 if fire_margin is None else fire_margin),
+            ("fire_lead_time", 0.0 if fire_lead_time is None else fire_lead_time),
             ("lookahead", lookahead),
             ("check_interval", check_interval),
             ("stuck_time", stuck_time),
@@ -99,7 +108,8 @@ class RoutePlanner(Policy):
             raise ValueError(f"march_lookahead: must be a number > 0 m or None, got {march_lookahead!r}")
         self.method = method
         self.margin = float(margin)
-        self.fire_margin = float(fire_margin)
+        self.fire_margin = None if fire_margin is None else float(fire_margin)
+        self.fire_lead_time = None if fire_lead_time is None else float(fire_lead_time)
         self.lookahead = float(lookahead)
         self.march_lookahead = march_lookahead
         self.check_interval = float(check_interval)
@@ -122,19 +132,18 @@ class RoutePlanner(Policy):
         if w.kind == "evacuation":
             fires = w.fire_polygons()
             clearance = w.radius + self.margin
+            base, full = self._fire_margins(agent)
             with self.clock:
-                route = plan_evacuation(
-                    w.u.scene, fires, position, clearance=clearance, method=self.method, rng=self.rng,
-                    fire_margin=self.fire_margin, exit_margin=w.exit_margin,
-                )  # fmt: skip
+                route, fire_margin = self._plan_evacuation(fires, position, clearance, (full, base, 0.0))
             cpu = self.clock.last
             optimal = None
             if self.measure_gap:
                 optimal = plan_evacuation(
                     w.u.scene, fires, position, clearance=clearance, method="optimal",
-                    fire_margin=self.fire_margin, exit_margin=w.exit_margin,
+                    fire_margin=fire_margin, exit_margin=w.exit_margin,
                 ).length  # fmt: skip
-            path, length, extra = route.path, route.length, {"exit": route.exit_name}
+            path, length = route.path, route.length
+            extra = {"exit": route.exit_name, "fire_margin": fire_margin}
             lookahead = self.lookahead
         else:
             model = self._march_model()
@@ -155,6 +164,44 @@ class RoutePlanner(Policy):
         self._since_check[agent] = 0.0
         self._last_progress[agent] = (0.0, self._t)
         w.set_planned_path(agent, path3 if w.kind == "march" else path)
+
+    def _plan_evacuation(self, fires, position, clearance, margins) -> tuple:
+        """The route with the widest of ``margins`` around the fire that leaves a way out."""
+        w = self.world
+        tried = []
+        for margin in margins:
+            if margin in tried:
+                continue
+            tried.append(margin)
+            try:
+                route = plan_evacuation(
+                    w.u.scene, fires, position, clearance=clearance, method=self.method, rng=self.rng,
+                    fire_margin=margin, exit_margin=w.exit_margin,
+                )  # fmt: skip
+            except PlanError:
+                if margin == margins[-1]:
+                    raise
+                continue
+            return route, margin
+        raise PlanError(f"fire_margin: no way out with any of {tried} m around the fire")
+
+    def _fire_margins(self, agent: str) -> tuple[float, float]:
+        """(base, full) metres kept from the fire: ``fire_margin``, and that plus the spread in the
+        lead time (see the class docstring)."""
+        w = self.world
+        base = self.fire_margin
+        if base is None:
+            base = w.fire_near_range if w.fire_near_range is not None else 1.0
+        if not w.fire_spreads:
+            return base, base
+        lead = self.fire_lead_time
+        if lead is None:
+            lead = self.check_interval
+            if self.leads_column:
+                r = w.index[agent]
+                column = (w.group == w.group[r]) & (w.rank > w.rank[r]) & w.active
+                lead += float(w.spacing[column].sum()) / w.desired_speed
+        return base, base + w.fire_spread_rate * lead
 
     def _march_model(self) -> MarchModel:
         """The march model, never more permissive on slopes than the env's cliff limit, with the
@@ -197,7 +244,8 @@ class RoutePlanner(Policy):
             return None
         self._since_check[agent] = 0.0
         fires = w.fire_polygons()
-        if route_blocked(route.remaining(), fires, w.radius + self.margin):
+        planned = self.plans_of(agent)[-1].get("fire_margin", 0.0)
+        if route_blocked(route.remaining(), fires, w.radius + self.margin + 0.5 * planned):
             return "fire on route"
         exit_name = self.plans_of(agent)[-1].get("exit")
         for ex in w.u.scene.exits:
