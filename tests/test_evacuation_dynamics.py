@@ -117,20 +117,47 @@ def test_1e5_random_steps_of_200_agents_stay_out_of_obstacles_and_observe_no_nan
     u = env.unwrapped
     r = u.config.dynamics.radius
     rng = np.random.default_rng(0)
+    touching = 0
     for step in range(steps):
         if not env.agents:
             break
-        acts = rng.uniform(-1, 1, (len(env.agents), 2)).astype(np.float32)
-        obs, *_ = env.step(dict(zip(env.agents, acts)))
-        pos = u.positions
-        assert not shapely.contains_xy(union, pos[:, 0], pos[:, 1]).any(), step
-        assert (pos >= r - 1e-9).all() and (pos <= 40 - r + 1e-9).all(), step
-        assert np.isfinite(np.array(list(obs.values()))).all(), step
-        if step % 1000 == 0:
-            assert shapely.distance(union, shapely.points(pos)).min() >= r - 1e-6, step
+        # The array API is the dict API's own step without the dicts (tested to agree below).
+        obs, *_ = env.step_arrays(rng.uniform(-1, 1, (len(env.agents), 2)))
+        assert np.isfinite(obs).all(), step
+        if step % 10 == 0:
+            pos = u.positions
+            # Distance 0 would be inside; a body keeps its radius clear of every obstacle.
+            gap = shapely.distance(union, shapely.points(pos))
+            assert gap.min() >= r - 1e-6, (step, gap.min())
+            assert (pos >= r - 1e-9).all() and (pos <= 40 - r + 1e-9).all(), step
+            touching += int((gap < r + 0.02).sum())
     assert step == steps - 1
-    # Walls were really met: the walkers pressed against them, thousands of times.
-    assert u.positions.shape == (200, 2)
+    # The walkers did press against the walls, many times.
+    assert touching >= 1000, touching
+
+
+def test_step_arrays_is_step_without_the_dicts():
+    kwargs = {"n_groups": 3, "n_followers": 4, "fire_spread_rate": 0.5}
+    a = evacuation_v0.parallel_env(**kwargs)
+    b = evacuation_v0.parallel_env(**kwargs)
+    a.reset(seed=3)
+    b.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        acts = rng.uniform(-1, 1, (len(a.agents), 2)).astype(np.float32)
+        names = list(a.agents)
+        obs, rewards, terms, truncs, _ = a.step(dict(zip(names, acts)))
+        obs2, rewards2, terms2, trunc2 = b.step_arrays(acts)
+        np.testing.assert_array_equal(np.array([obs[n] for n in names]), obs2)
+        np.testing.assert_array_equal(np.array([rewards[n] for n in names]), rewards2)
+        assert [terms[n] for n in names] == terms2.tolist() and trunc2 == any(truncs.values())
+        assert a.agents == b.agents
+    with pytest.raises(ValueError, match="shape"):
+        b.step_arrays(np.zeros((len(b.agents) + 1, 2)))
+    bad = np.zeros((len(b.agents), 2))
+    bad[2, 1] = np.nan
+    with pytest.raises(ValueError, match=b.agents[2]):
+        b.step_arrays(bad)
 
 
 def test_fire_hurts_inside_and_near_and_kills():

@@ -81,6 +81,26 @@ class ActionAdapter:
         fast = self._fast(rows, n)
         return fast if fast is not None else self._slow(rows, agents)
 
+    def array_to_velocity(self, actions: np.ndarray, agents: Sequence[str]) -> np.ndarray:
+        """An action array (one row per agent of ``agents``, in order) as ``(n, 2)`` float64.
+
+        Continuous: ``(n, 2)`` numbers in [-1, 1]; discrete: ``(n,)`` integers in 0..8. Raises
+        ValueError naming the first bad agent, or the shape.
+        """
+        arr = np.asarray(actions)
+        n = len(agents)
+        want = (n, 2) if self.continuous else (n,)
+        if arr.shape != want:
+            raise ValueError(f"actions: expected shape {want} for {n} agents, got {arr.shape}")
+        if self.continuous:
+            if arr.dtype.kind in "fiu":
+                out = arr.astype(np.float64)
+                if (np.abs(out) <= 1.0).all():  # also false for NaN
+                    return out
+        elif arr.dtype.kind in "iu" and (n == 0 or (arr.min() >= 0 and arr.max() <= 8)):
+            return self._table[arr]
+        return self._slow(list(arr), agents)
+
     def _fast(self, values: list, n: int) -> np.ndarray | None:
         if n == 0:
             return np.zeros((0, 2), dtype=np.float64)

@@ -144,6 +144,9 @@ An unknown argument or a bad value raises a `ValueError` that names it. Groups s
 scene's spawn regions (or around S), in columns laid along lanes that grow to fit when there
 are many people; 1000+ agents work.
 
+`env.unwrapped.step_arrays(actions)` is `step` without the dicts: an action array in the
+order of `env.agents` in, arrays of observations, rewards and terminations out.
+
 For policies, `env.unwrapped` exposes the `scene`, `distance_field_direction(positions)`,
 read-only `positions`, `velocities`, `health`, `follower_spacing` and `ahead` arrays indexed
 like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned route.
@@ -413,6 +416,41 @@ class EvacuationEnv(ParallelEnv):
         if not agents:
             raise ValueError("step: no agents left; call reset() first")
         act = self._adapter.to_array(actions, agents, self._dicts.index)
+        obs, rewards, terms, done, truncate = self._advance(act)
+        dicts = self._dicts
+        result = (
+            dicts.observations(obs),
+            dicts.rewards(rewards),
+            dicts.flags(done),
+            dicts.all_true() if truncate else dicts.flags(None),
+            self._infos(terms),
+        )
+        self._retire(done, truncate)
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def step_arrays(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``step`` without the dicts, for vectorised callers.
+
+        ``actions`` holds one action per agent of ``env.agents``, in that order: ``(n, 2)`` for
+        continuous actions, ``(n,)`` integers for discrete ones. Returns the observations
+        ``(n, D)``, rewards ``(n,)``, terminations ``(n,)`` in the same order, and whether the
+        episode was truncated; ``env.agents`` then drops the agents that are done, as ``step``
+        does. Bad actions raise the same errors as in ``step``.
+        """
+        agents = self.agents
+        if not agents:
+            raise ValueError("step_arrays: no agents left; call reset() first")
+        act = self._adapter.array_to_velocity(actions, agents)
+        obs, rewards, _, done, truncate = self._advance(act)
+        self._retire(done, truncate)
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, done, truncate
+
+    def _advance(self, act: np.ndarray):
+        """Move the live agents one step with velocity fractions ``act`` (n, 2)."""
         dt = self.config.dynamics.dt
         refresh = False
         if self._fire.spreading and self._fire.advance(dt, self.np_random):
@@ -424,7 +462,7 @@ class EvacuationEnv(ParallelEnv):
                 refresh = True
                 if self._viewer is not None:
                     self._viewer.invalidate()
-        n = len(agents)
+        n = len(self.agents)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
         terms = np.empty((n, len(REWARD_TERMS)))
         rewards = world_step(
@@ -447,29 +485,19 @@ class EvacuationEnv(ParallelEnv):
         )
         self._time += dt
         self._cycles += 1
-        dicts = self._dicts
         done = self._status[self._idx] != ACTIVE
-        truncate = self._cycles >= self.max_cycles
-        infos = self._infos(terms)
-        result = (
-            dicts.observations(obs),
-            dicts.rewards(rewards),
-            dicts.flags(done),
-            dicts.all_true() if truncate else dicts.flags(None),
-            infos,
-        )
+        return obs, rewards, terms, done, self._cycles >= self.max_cycles
+
+    def _retire(self, done: np.ndarray, truncate: bool) -> None:
+        """Drop the agents that are done (all of them when truncated) from ``agents``."""
         if truncate:
             self.agents = []
             self._idx = self._idx[:0]
-            dicts.set_agents(self.agents)
+            self._dicts.set_agents(self.agents)
         elif done.any():
-            keep = ~done
-            self.agents = [a for a, d in zip(agents, done.tolist()) if not d]
-            self._idx = self._idx[keep]
-            dicts.set_agents(self.agents)
-        if self.render_mode == "human":
-            self.render()
-        return result
+            self.agents = [a for a, d in zip(self.agents, done.tolist()) if not d]
+            self._idx = self._idx[~done]
+            self._dicts.set_agents(self.agents)
 
     def _infos(self, terms: np.ndarray) -> LazyInfos:
         names = self.agents
