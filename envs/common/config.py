@@ -13,7 +13,15 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["build_params", "check_number", "check_range", "reject_unknown"]
+__all__ = [
+    "build_params",
+    "check_int",
+    "check_number",
+    "check_range",
+    "non_negative_fields",
+    "positive_fields",
+    "reject_unknown",
+]
 
 T = TypeVar("T")
 
@@ -68,3 +76,22 @@ def check_range(value: Any, field: str, *, low: float = 0.0) -> tuple[float, flo
     if hi < lo:
         raise ValueError(f"{field}: need lo <= hi, got {value!r}")
     return (lo, hi)
+
+
+def check_int(value: Any, field: str, low: int) -> int:
+    """An integer (not a bool) >= ``low``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{field}: expected an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def positive_fields(obj: Any, *names: str) -> None:
+    """In a frozen dataclass's ``__post_init__``: check that fields are numbers > 0 (stored as float)."""
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, positive=True))
+
+
+def non_negative_fields(obj: Any, *names: str) -> None:
+    """In a frozen dataclass's ``__post_init__``: check that fields are numbers >= 0 (stored as float)."""
+    for name in names:
+        object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))

@@ -11,7 +11,15 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from antmarch.envs.common.config import build_params, check_number, check_range, reject_unknown
+from antmarch.envs.common.config import (
+    build_params,
+    check_int,
+    check_number,
+    check_range,
+    non_negative_fields,
+    positive_fields,
+    reject_unknown,
+)
 from antmarch.envs.scene import Scene
 
 __all__ = [
@@ -24,20 +32,8 @@ __all__ = [
 ]
 
 
-def _positive(obj: Any, *names: str) -> None:
-    for name in names:
-        object.__setattr__(obj, name, check_number(getattr(obj, name), name, positive=True))
-
-
-def _non_negative(obj: Any, *names: str) -> None:
-    for name in names:
-        object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))
-
-
 def _int(obj: Any, name: str, low: int) -> None:
-    value = getattr(obj, name)
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
+    object.__setattr__(obj, name, check_int(getattr(obj, name), name, low))
 
 
 @dataclass(frozen=True)
@@ -57,7 +53,7 @@ class PedestrianParams:
     anisotropy: float = 0.35  # weight (0..1) of the push from people behind, relative to ahead
 
     def __post_init__(self) -> None:
-        _positive(
+        positive_fields(
             self,
             "dt",
             "radius",
@@ -67,7 +63,7 @@ class PedestrianParams:
             "repulsion_range",
             "interaction_range",
         )
-        _non_negative(self, "repulsion_strength", "anisotropy", "contact_stiffness")
+        non_negative_fields(self, "repulsion_strength", "anisotropy", "contact_stiffness")
         _int(self, "substeps", 1)
         if self.desired_speed > self.max_speed:
             raise ValueError(
@@ -103,8 +99,8 @@ class FireParams:
     field_cost: float = 10.0  # cost factor of walking through fire in the exit distance field
 
     def __post_init__(self) -> None:
-        _non_negative(self, "damage_rate", "near_range", "near_damage_rate", "exit_margin")
-        _positive(self, "update_interval", "field_refresh")
+        non_negative_fields(self, "damage_rate", "near_range", "near_damage_rate", "exit_margin")
+        positive_fields(self, "update_interval", "field_refresh")
         object.__setattr__(self, "field_cost", check_number(self.field_cost, "field_cost", low=1.0))
         jitter = check_number(self.spread_jitter, "spread_jitter", low=0.0)
         if jitter > 1:
@@ -125,7 +121,7 @@ class SensorParams:
     def __post_init__(self) -> None:
         _int(self, "n_neighbours", 0)
         _int(self, "n_rays", 0)
-        _positive(self, "ray_range", "follow_range", "field_cell")
+        positive_fields(self, "ray_range", "follow_range", "field_cell")
 
 
 @dataclass(frozen=True)
@@ -141,8 +137,8 @@ class SpawnParams:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "follower_spacing", check_range(self.follower_spacing, "follower_spacing"))
-        _positive(self, "lane_spacing", "group_gap", "region_side", "grow_step")
-        _non_negative(self, "wall_margin")
+        positive_fields(self, "lane_spacing", "group_gap", "region_side", "grow_step")
+        non_negative_fields(self, "wall_margin")
 
 
 REWARD_TERMS = ("progress", "evacuation", "collision", "fire_damage", "death", "time", "spacing")
