@@ -34,12 +34,15 @@ Random numbers are drawn outside the kernel from the caller's generator and pass
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
+from antmarch.planners.geometry import path_length
 from antmarch.planners.link_points import LinkPoints
+from antmarch.planners.result import PlanError
 
 __all__ = ["BasicACOParams", "ColonyRun", "ImprovedACOParams", "guide_points", "run_colony"]
 
@@ -58,6 +61,10 @@ class BasicACOParams:
 
     def __post_init__(self) -> None:
         _check_common(self)
+        if not (_is_number(self.tau0) and self.tau0 > 0):
+            raise ValueError(f"tau0: expected a number > 0, got {self.tau0!r}")
+        if not (_is_number(self.eta_power) and self.eta_power >= 0):
+            raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
 
 
 @dataclass(frozen=True)
@@ -81,9 +88,9 @@ class ImprovedACOParams:
         _check_common(self)
         for name in ("zeta", "beta", "corridor_beta"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if not (_is_number(value) and value > 0):
                 raise ValueError(f"{name}: expected a number > 0, got {value!r}")
-        if not (0.0 < self.guide_floor <= 1.0):
+        if not (_is_number(self.guide_floor) and 0.0 < self.guide_floor <= 1.0):
             raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
         for name in ("n_corridors", "corridor_pool"):
             value = getattr(self, name)
@@ -91,14 +98,19 @@ class ImprovedACOParams:
                 raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
 
 
+def _is_number(value) -> bool:
+    """A finite real number (not a bool)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _check_common(p) -> None:
     for name in ("n_ants", "n_iterations"):
         value = getattr(p, name)
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
             raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
     for name in ("q0", "rho_local", "rho_global"):
         value = getattr(p, name)
-        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+        if not (_is_number(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
 
 
@@ -130,7 +142,6 @@ def _guides(pts, npts, nlinks, start, goal, passable, trusted):
     guide = np.zeros((n_corr, lmax), dtype=np.int64)
     dx = goal[0] - start[0]
     dy = goal[1] - start[1]
-    rank = np.empty(pts.shape[2])
     for k in range(n_corr):
         prev = 0  # S is row 0 of the first leg
         for i in range(nlinks[k]):
@@ -147,36 +158,41 @@ def _guides(pts, npts, nlinks, start, goal, passable, trusted):
                 u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
                 ox = start[0] + u * dx
                 oy = start[1] + u * dy
+            # the nearest point that is passable (ties: the lower index), else the nearest
+            chosen = -1
+            best = np.inf
+            nearest = 0
+            best_any = np.inf
             for j in range(n):
                 qx = pts[k, i, j, 0]
                 qy = pts[k, i, j, 1]
                 if crossing:
-                    rank[j] = math.hypot(qx - ox, qy - oy)
+                    rank = math.hypot(qx - ox, qy - oy)
                 else:
-                    rank[j] = abs((qx - start[0]) * dy - (qy - start[1]) * dx)
-            order = np.argsort(rank[:n], kind="mergesort")
-            chosen = order[0]
-            if not trusted[k, i]:
-                for j in order:
-                    if passable[k, i, prev, j]:
-                        chosen = j
-                        break
+                    rank = abs((qx - start[0]) * dy - (qy - start[1]) * dx)
+                if rank < best_any:
+                    best_any = rank
+                    nearest = j
+                if rank < best and (trusted[k, i] or passable[k, i, prev, j]):
+                    best = rank
+                    chosen = j
+            if chosen < 0:
+                chosen = nearest
             guide[k, i] = chosen
             prev = chosen
     return guide
 
 
-@nb.njit(cache=True)
-def _guided_pheromone(frac, npts, nlinks, guide, tau_hi, tau_lo):
-    """Initial pheromone: tau_hi at the guide point, falling linearly to tau_lo at the far end."""
-    tau = np.full(frac.shape, tau_lo)
-    for k in range(frac.shape[0]):
-        for i in range(nlinks[k]):
-            n = npts[k, i]
-            fg = frac[k, i, guide[k, i]]
-            span = max(fg, 1.0 - fg, 1e-12)
-            for j in range(n):
-                tau[k, i, j] = tau_hi - (tau_hi - tau_lo) * abs(frac[k, i, j] - fg) / span
+def _guided_pheromone(frac, npts, guide, tau_hi, tau_lo) -> np.ndarray:
+    """Initial pheromone: tau_hi at the guide point, falling linearly to tau_lo at the far end.
+
+    Yan's "initial pheromone values decrease" away from the point the direction rule picks.
+    """
+    fg = np.take_along_axis(frac, guide[..., None], axis=2)  # (K, L, 1) guide position on each link
+    span = np.maximum(np.maximum(fg, 1.0 - fg), 1e-12)
+    tau = tau_hi - (tau_hi - tau_lo) * np.abs(frac - fg) / span
+    # padding (links past a corridor's end, points past a link's last) keeps tau_lo
+    tau[np.arange(frac.shape[2])[None, None, :] >= npts[..., None]] = tau_lo
     return tau
 
 
@@ -200,7 +216,7 @@ def run_colony(
         tau_hi = 1.0 / reference_length
         tau0 = params.guide_floor * tau_hi
         guide = guide_points(points)
-        tau = _guided_pheromone(points.frac, points.npts, points.nlinks, guide, tau_hi, tau0)
+        tau = _guided_pheromone(points.frac, points.npts, guide, tau_hi, tau0)
         eta_static = np.ones((n_corr, lmax, pmax))
         beta = float(params.beta)
         if corridor_lengths is None:
@@ -250,8 +266,6 @@ def run_colony(
         rand,
     )
     if corridor < 0:
-        from antmarch.planners.result import PlanError
-
         raise PlanError("goal: no ant found a passable path over the link division points")
     final = history[-1]
     best_iteration = int(np.argmax(history <= final)) + 1
@@ -262,8 +276,7 @@ def _corridor_length(points: LinkPoints, k: int) -> float:
     """Length of the corridor through the middle of each link (the MAKLINK midpoint path)."""
     nl = int(points.nlinks[k])
     mids = [0.5 * (points.pts[k, i, 0] + points.pts[k, i, points.npts[k, i] - 1]) for i in range(nl)]
-    path = np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]])
-    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    return path_length(np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]]))
 
 
 @nb.njit(cache=True)

@@ -32,6 +32,7 @@ that route. On the generated 21 km maps it has not narrowed the gap to the optim
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -77,21 +78,24 @@ class ACO3DParams:
     coarse_boost: float = 4.0  # pheromone multiple along the coarse route (init="coarse")
 
     def __post_init__(self) -> None:
+        def number(v) -> bool:
+            return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+
         for name in ("n_ants", "n_iterations", "coarse_factor"):
             v = getattr(self, name)
-            if int(v) != v or v < 1:
+            if not (number(v) and int(v) == v and v >= 1):
                 raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")
         for name in ("alpha", "w_distance", "w_safety", "w_goal", "w_hinder", "coarse_boost"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
+            if not (number(v) and v >= 0.0):
                 raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
         for name in ("tau0", "deposit", "tau_min"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
+            if not (number(v) and v > 0.0):
                 raise ValueError(f"{name}: must be finite and > 0, got {v!r}")
         for name in ("local_decay", "global_rate"):
             v = getattr(self, name)
-            if not (0.0 <= v < 1.0):
+            if not (number(v) and 0.0 <= v < 1.0):
                 raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
         if self.heuristic not in ("eq6", "book"):
             raise ValueError(f"heuristic: must be 'eq6' or 'book', got {self.heuristic!r}")
@@ -216,7 +220,8 @@ def aco_kernel(
                 tau[p + 1, s] = max((1.0 - local_decay) * tau[p + 1, s], tau_min)
             if total_cost < best_cost:
                 best_cost = total_cost
-                best[:] = path
+                for q in range(n_p + 1):  # not best[:] = path, which compiles shape-error formatting
+                    best[q] = path[q]
                 best_iter = it
         # eq. 5: global update on the best path so far.
         amount = deposit * cost_unit / best_cost

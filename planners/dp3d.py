@@ -54,7 +54,7 @@ def dp_kernel(succ, cost, start, goal):
                         arg = m
             nxt_value[s] = best
             choice[p, s] = arg
-        value[:] = nxt_value
+        value, nxt_value = nxt_value, value
     states = np.empty(n_p + 1, dtype=np.int64)
     states[0] = start
     total = value[start]

@@ -66,8 +66,9 @@ class FreeSpace:
 
     def segment_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True when the segment ``a``-``b`` enters no obstacle interior."""
+        (ax, ay), (bx, by) = (map(float, a), map(float, b))
         buf = np.empty(2 * len(self.ring_xy) + 2)
-        return bool(segment_free(a[0], a[1], b[0], b[1], self.ring_xy, self.ring_off, self.eps, buf))
+        return bool(segment_free(ax, ay, bx, by, self.ring_xy, self.ring_off, self.eps, buf))
 
     def path_free(self, path: np.ndarray) -> bool:
         """True when every leg of ``path`` ((n, 2)) stays in the free region."""
@@ -85,10 +86,14 @@ class FreeSpace:
         return _reflex_vertices(self.ring_xy, self.ring_off, self.eps)
 
 
-def _as_polygons(polygons) -> list[np.ndarray]:
+def check_polygons(polygons) -> list[np.ndarray]:
+    """Validate obstacle polygons: each a finite (k, 2) array with k >= 3 (float64)."""
     out = []
     for i, poly in enumerate(polygons):
-        arr = np.asarray(poly, dtype=np.float64)
+        try:
+            arr = np.asarray(poly, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise PlanError(f"polygons[{i}]: expected a (k, 2) array of numbers, got {poly!r}") from None
         if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
             raise PlanError(f"polygons[{i}]: expected a (k, 2) array with k >= 3, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
@@ -99,15 +104,21 @@ def _as_polygons(polygons) -> list[np.ndarray]:
 
 def check_bounds(bounds) -> tuple[float, float, float, float]:
     """Validate ``bounds`` ``[xmin, ymin, xmax, ymax]``."""
-    b = np.asarray(bounds, dtype=np.float64)
+    try:
+        b = np.asarray(bounds, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax], got {bounds!r}") from None
     if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[2] > b[0] and b[3] > b[1]):
         raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax] with max > min, got {bounds!r}")
     return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
 
 def check_point(value, field_name: str) -> np.ndarray:
-    """Validate a 2D point."""
-    p = np.asarray(value, dtype=np.float64)
+    """Validate a 2D point; returns a writable float64 copy."""
+    try:
+        p = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise PlanError(f"{field_name}: expected a finite [x, y], got {value!r}") from None
     if p.shape != (2,) or not np.all(np.isfinite(p)):
         raise PlanError(f"{field_name}: expected a finite [x, y], got {value!r}")
     return p
@@ -123,7 +134,7 @@ def free_space(polygons, bounds, clearance: float = 0.0, keep=()) -> FreeSpace:
     nearest free point (there the clearance may drop by the approximation error, under 2%).
     """
     bounds = check_bounds(bounds)
-    polys = _as_polygons(polygons)
+    polys = check_polygons(polygons)
     if isinstance(clearance, bool) or not math.isfinite(clearance) or clearance < 0:
         raise PlanError(f"clearance: expected a number >= 0, got {clearance!r}")
     xmin, ymin, xmax, ymax = bounds
@@ -195,7 +206,13 @@ def _orient_holes(ring_xy, ring_off, xmin, ymin, xmax, ymax, eps):
         if abs(area2) <= eps:
             return False
         if area2 > 0.0:
-            ring_xy[s:e] = ring_xy[s:e][::-1].copy()
+            # swap in place, element by element: a slice assignment would compile numba's
+            # shape-error formatting, seconds of JIT for nothing
+            for k in range(n // 2):
+                for d in range(2):
+                    tmp = ring_xy[s + k, d]
+                    ring_xy[s + k, d] = ring_xy[e - 1 - k, d]
+                    ring_xy[e - 1 - k, d] = tmp
     return True
 
 
@@ -388,7 +405,14 @@ def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
                 if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
                     buf[count] = t
                     count += 1
-    buf[:count].sort()
+    # insertion sort: few contacts, and numba's sort would cost seconds of compiling
+    for i in range(1, count):
+        t = buf[i]
+        j = i - 1
+        while j >= 0 and buf[j] > t:
+            buf[j + 1] = buf[j]
+            j -= 1
+        buf[j + 1] = t
     return count
 
 
@@ -457,9 +481,16 @@ def segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     return True
 
 
+def segments_free(a, b, ring_xy, ring_off, eps) -> np.ndarray:
+    """``segment_free`` for each row pair of ``a`` and ``b`` ((n, 2) each); (n,) bool."""
+    # one array type for the kernel, whatever views come in, so it is compiled once
+    a = np.require(a, np.float64, ["C", "W"])
+    b = np.require(b, np.float64, ["C", "W"])
+    return _segments_free(a, b, ring_xy, ring_off, float(eps))
+
+
 @nb.njit(cache=True)
-def segments_free(a, b, ring_xy, ring_off, eps):
-    """``segment_free`` for each row pair of ``a`` and ``b`` ((n, 2) each)."""
+def _segments_free(a, b, ring_xy, ring_off, eps):
     n = a.shape[0]
     out = np.empty(n, dtype=np.bool_)
     buf = np.empty(2 * ring_xy.shape[0] + 2)

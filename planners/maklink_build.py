@@ -212,7 +212,7 @@ def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy,
     offsets = np.zeros((n_ring, _MAX_DIRS))
     counts = np.zeros(n_ring, dtype=np.int64)
     links = np.zeros((min(n_cand, 4 * n_ring + 8), 2, 2))
-    n_links = 0
+    n_links = np.int64(0)  # not a literal 0, which would compile _conflicts a second time
     buf = np.empty(2 * ring_xy.shape[0] + 2)
     for c in range(n_cand):
         if n_links >= links.shape[0]:

@@ -17,6 +17,8 @@ import numba as nb
 import numpy as np
 
 from antmarch.planners.geometry import FreeSpace, _reflex_vertices, segment_free
+from antmarch.planners.ksp import _dijkstra
+from antmarch.planners.result import PlanError
 
 __all__ = ["point_set_optimum", "visibility_optimum"]
 
@@ -54,33 +56,17 @@ def _visibility_shortest(pts, nbr, ring_xy, ring_off, eps):
                 d = math.hypot(pts[i, 0] - pts[j, 0], pts[i, 1] - pts[j, 1])
                 w[i, j] = d
                 w[j, i] = d
-    dist = np.full(n, np.inf)
-    prev = np.full(n, -1, dtype=np.int64)
-    done = np.zeros(n, dtype=np.bool_)
-    dist[0] = 0.0
-    for _ in range(n):
-        u = -1
-        best = np.inf
-        for i in range(n):
-            if not done[i] and dist[i] < best:
-                best = dist[i]
-                u = i
-        if u < 0 or u == n - 1:
-            break
-        done[u] = True
-        for v in range(n):
-            if not done[v] and dist[u] + w[u, v] < dist[v]:
-                dist[v] = dist[u] + w[u, v]
-                prev[v] = u
-    return dist[n - 1], prev
+    # int64 ends, not literals, so the cached _dijkstra of the MAKLINK graph serves here too
+    return _dijkstra(w, np.int64(0), np.int64(n - 1), np.zeros(n, dtype=np.bool_))
 
 
 def visibility_optimum(free: FreeSpace, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The shortest path from ``start`` to ``goal`` in ``free`` ((n, 2)); raises when none."""
+    # plain writable float64 copies: one kernel specialisation whatever arrays come in
+    start = np.array(start, dtype=np.float64)
+    goal = np.array(goal, dtype=np.float64)
     path = _visibility_path(start, goal, free.ring_xy, free.ring_off, free.eps)
     if len(path) == 0:
-        from antmarch.planners.result import PlanError
-
         raise PlanError("goal: not reachable from start in the free space")
     return path
 
@@ -92,8 +78,10 @@ def _visibility_path(start, goal, ring_xy, ring_off, eps):
     n = len(idx) + 2
     pts = np.empty((n, 2))
     nbr = np.full((n, 4), np.nan)
-    pts[0] = start
-    pts[n - 1] = goal
+    # element by element: a slice assignment would compile numba's shape-error formatting
+    for d in range(2):
+        pts[0, d] = start[d]
+        pts[n - 1, d] = goal[d]
     r = 0
     for c in range(len(idx)):
         i = idx[c]
@@ -101,9 +89,12 @@ def _visibility_path(start, goal, ring_xy, ring_off, eps):
             r += 1
         lo = ring_off[r]
         size = ring_off[r + 1] - lo
-        pts[c + 1] = ring_xy[i]
-        nbr[c + 1, :2] = ring_xy[lo + (i - lo - 1) % size]
-        nbr[c + 1, 2:] = ring_xy[lo + (i - lo + 1) % size]
+        before = lo + (i - lo - 1) % size
+        after = lo + (i - lo + 1) % size
+        for d in range(2):
+            pts[c + 1, d] = ring_xy[i, d]
+            nbr[c + 1, d] = ring_xy[before, d]
+            nbr[c + 1, 2 + d] = ring_xy[after, d]
     total, prev = _visibility_shortest(pts, nbr, ring_xy, ring_off, eps)
     if not np.isfinite(total):
         return np.empty((0, 2))
@@ -115,7 +106,8 @@ def _visibility_path(start, goal, ring_xy, ring_off, eps):
     path = np.empty((count, 2))
     j = n - 1
     for k in range(count - 1, -1, -1):
-        path[k] = pts[j]
+        path[k, 0] = pts[j, 0]
+        path[k, 1] = pts[j, 1]
         j = prev[j]
     return path
 
@@ -192,7 +184,5 @@ def point_set_optimum(points) -> tuple[float, int, np.ndarray]:
     )
     k = int(np.argmin(lengths))
     if not np.isfinite(lengths[k]):
-        from antmarch.planners.result import PlanError
-
         raise PlanError("goal: no passable path over the link division points")
     return float(lengths[k]), k, points.path(k, choice[k, : points.nlinks[k]])

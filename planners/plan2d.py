@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
-from antmarch.planners.geometry import FreeSpace, check_point, free_space, path_length
+from antmarch.planners.geometry import FreeSpace, check_point, check_polygons, free_space, path_length
 from antmarch.planners.link_points import book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
@@ -209,7 +209,7 @@ def prepare_2d(polygons, bounds, start, goal, *, links=None, clearance: float = 
     """Validate the inputs and build the free space of a 2D problem."""
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
-    polys = [np.asarray(p, dtype=np.float64) for p in polygons]
+    polys = check_polygons(polygons)
     free = free_space(polys, bounds, clearance, keep=(start, goal))
     for name, p in (("start", start), ("goal", goal)):
         if not free.contains(p):

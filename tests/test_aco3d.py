@@ -175,7 +175,8 @@ def test_march_endpoint_errors_name_the_field():
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [({"n_ants": 0}, "n_ants"), ({"local_decay": 1.0}, "local_decay"), ({"heuristic": "x"}, "heuristic"),
-     ({"w_goal": -1.0}, "w_goal"), ({"init": "dp"}, "init")],
+     ({"w_goal": -1.0}, "w_goal"), ({"init": "dp"}, "init"), ({"n_ants": "20"}, "n_ants"),
+     ({"alpha": "x"}, "alpha"), ({"global_rate": None}, "global_rate"), ({"tau0": float("nan")}, "tau0")],
 )  # fmt: skip
 def test_bad_params_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):

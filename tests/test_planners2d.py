@@ -212,6 +212,16 @@ def test_bad_arguments_name_themselves(station):
         ImprovedACOParams(zeta=-1.0)
     with pytest.raises(ValueError, match="q0"):
         ImprovedACOParams(q0=1.5)
+    with pytest.raises(ValueError, match="tau0: expected a number > 0, got 0"):
+        BasicACOParams(tau0=0)
+    with pytest.raises(ValueError, match="guide_floor"):
+        ImprovedACOParams(guide_floor="high")
+    with pytest.raises(PlanError, match=r"polygons\[0\]: expected a \(k, 2\) array of numbers"):
+        plan_2d([[[0, 0], [1, "a"], [1, 1]]], (0, 0, 10, 10), (5, 5), (6, 6), "optimal")
+    with pytest.raises(PlanError, match="bounds"):
+        plan_2d([], (0, 0, "x", 10), (5, 5), (6, 6), "optimal")
+    with pytest.raises(PlanError, match="start: expected a finite"):
+        plan_2d([], (0, 0, 10, 10), "ab", (6, 6), "optimal")
 
 
 def test_result_to_dict_has_the_contract_keys(station):
