@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from _march_checks import assert_march_path_valid
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -109,25 +110,6 @@ def test_same_seed_same_result_and_textbook_rules_run():
     assert tb.cost >= tb.optimal.cost - 1e-9
 
 
-def assert_march_path_valid(terrain, path, model, lat):
-    xy = path[:, :2]
-    np.testing.assert_allclose(path[:, 2], terrain.height_at(xy[:, 0], xy[:, 1]))
-    assert not terrain.cliff_at(xy[:, 0], xy[:, 1], model.cliff_slope_deg).any()
-    steps = np.diff(path, axis=0)
-    horiz = np.hypot(steps[:, 0], steps[:, 1])
-    assert np.all(np.abs(steps[:, 2]) <= math.tan(math.radians(model.max_grade_deg)) * horiz + 1e-9)
-    # Lateral move per plane within the visual area.
-    axis = (xy[-1] - xy[0]) / np.linalg.norm(xy[-1] - xy[0])
-    lateral = (xy - xy[0]) @ np.array([-axis[1], axis[0]])
-    spacing = model.lateral_spacing or terrain.cell_size
-    assert np.abs(np.diff(lateral)).max() <= model.max_lateral * spacing + 1e-6
-    # No step enters a cliff cell: sample each step densely.
-    ts = np.linspace(0.0, 1.0, 64)
-    for a, b in zip(xy[:-1], xy[1:]):
-        seg = a + ts[:, None] * (b - a)
-        assert not terrain.cliff_at(seg[:, 0], seg[:, 1], model.cliff_slope_deg).any()
-
-
 @pytest.mark.parametrize("source", ["paper", "generated:2:81:100"])
 def test_march_paths_respect_cliffs_grade_and_visual_area(source):
     spec = load_terrain_spec(source)
@@ -136,7 +118,7 @@ def test_march_paths_respect_cliffs_grade_and_visual_area(source):
     assert lat.succ.max() >= 0
     r = ACO3D(lat, SMALL).plan(np.random.default_rng(0))
     for path in (r.path, r.optimal.path):
-        assert_march_path_valid(spec.terrain, path, model, lat)
+        assert_march_path_valid(spec.terrain, path, model)
     assert r.cost == pytest.approx(march_path_cost(spec.terrain, r.path, (), model), rel=1e-12)
     assert r.cost >= r.optimal.cost - 1e-9
     assert np.allclose(r.path[0, :2], spec.start) and np.allclose(r.path[-1, :2], spec.goal)
@@ -157,7 +139,7 @@ def test_march_with_threats_detours_and_costs_match():
         t, spec.start, spec.goal, threats, model, ACO3DParams(), np.random.default_rng(3)
     )
     for path in (opt.path, aco.path):
-        assert_march_path_valid(t, path, model, lat)
+        assert_march_path_valid(t, path, model)
         assert exposure(t, threats, path[:, 0], path[:, 1]).sum() < seen_before
     assert aco.cost == pytest.approx(march_path_cost(t, aco.path, threats, model), rel=1e-12)
     assert opt.cost == pytest.approx(march_path_cost(t, opt.path, threats, model), rel=1e-12)

@@ -7,11 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _march_checks import assert_march_path_valid
 
 from antmarch.agents.cli import main
 from antmarch.envs.terrains import load_terrain_spec
-from antmarch.planners.plane_lattice import MarchModel, book_path_cost, march_path_cost
-from antmarch.planners.threats import Threat
+from antmarch.planners.dp3d import solve_dp
+from antmarch.planners.plane_lattice import MarchModel, book_lattice, book_path_cost, march_path_cost
+from antmarch.planners.threats import Threat, exposure
 
 
 def run_json(capsys, *argv):
@@ -36,19 +38,57 @@ def test_book_contract_and_costs(capsys):
     assert aco["path"][0] == [1.0, 10.0, 800.0] and aco["path"][-1] == [21.0, 8.0, 1000.0]
 
 
-def test_march_with_a_cli_threat(capsys):
-    d = run_json(
-        capsys, "--terrain", "generated:2:81:100", "--objective", "march", "--iterations", "30",
-        "--threat", "4000,4000,1500,2",
-    )  # fmt: skip
-    spec = load_terrain_spec("generated:2:81:100")
-    threats = [Threat((4000.0, 4000.0), 1500.0, 2.0)]
+@pytest.mark.parametrize("terrain", ["paper", "generated:2:81:100"])
+def test_march_paths_from_the_cli_keep_the_move_model_and_avoid_a_sniper(capsys, terrain):
+    spec = load_terrain_spec(terrain)
+    common = ["--terrain", terrain, "--objective", "march", "--iterations", "30"]
+    free = run_json(capsys, *common)["results"]
+    free_opt = np.array(free["optimal"]["path"])
+    # a sniper on the middle of the unthreatened optimum
+    x, y = free_opt[len(free_opt) // 2, :2]
+    reach = 4 * spec.terrain.cell_size
+    d = run_json(capsys, *common, "--threat", f"{x},{y},{reach},3")
+    threats = [Threat((x, y), reach, 3.0)]
+    assert d["threats"][0]["position"] == [x, y]
+    seen_free = exposure(spec.terrain, threats, free_opt[:, 0], free_opt[:, 1]).sum()
+    assert seen_free > 0
     for key in ("aco", "optimal"):
+        for result in (free, d["results"]):
+            path = np.array(result[key]["path"])
+            assert_march_path_valid(spec.terrain, path, MarchModel())
+            assert np.allclose(path[0, :2], spec.start) and np.allclose(path[-1, :2], spec.goal)
         r = d["results"][key]
+        path = np.array(r["path"])
         assert r["cost"] == pytest.approx(
-            march_path_cost(spec.terrain, np.array(r["path"]), threats, MarchModel())
+            march_path_cost(spec.terrain, path, threats, MarchModel()), rel=1e-9
         )
-    assert d["threats"][0]["position"] == [4000.0, 4000.0]
+        # the detour: less exposure than the route planned without the sniper
+        assert exposure(spec.terrain, threats, path[:, 0], path[:, 1]).sum() < seen_free, key
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--terrain", "paper", "--objective", "book", "--seed", "5", "--iterations", "30"],
+        ["--terrain", "generated:4:61:100", "--objective", "march", "--seed", "5", "--iterations", "20",
+         "--threat", "3000,3000,1500,2", "--init", "coarse"],
+    ],
+)  # fmt: skip
+def test_same_seed_same_json_in_another_process(capsys, argv):
+    here = run_json(capsys, *argv)
+    proc = subprocess.run(
+        [sys.executable, "-m", "antmarch.agents.cli", "plan3d", *argv, "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    there = json.loads(proc.stdout)
+    for key in ("aco", "optimal"):
+        assert here["results"][key]["path"] == there["results"][key]["path"]
+        assert here["results"][key]["cost"] == there["results"][key]["cost"]
+    assert here["results"]["aco"]["history"] == there["results"]["aco"]["history"]
+    other = run_json(capsys, *argv, "--seed", "6")
+    assert other["results"]["aco"]["history"] != here["results"]["aco"]["history"]
 
 
 def test_plot_is_written(tmp_path, capsys):
@@ -143,4 +183,8 @@ def test_reproduction_example_runs():
     out = subprocess.run(
         [sys.executable, str(script), "--seeds", "2"], capture_output=True, text=True, check=True
     )
-    assert "DP optimum **98.1309**" in out.stdout and "| eq6 (default) |" in out.stdout
+    optimum = solve_dp(book_lattice(load_terrain_spec("paper").terrain)).cost
+    assert f"DP optimum **{optimum:.4f}**" in out.stdout
+    rows = [line for line in out.stdout.splitlines() if line.startswith("| eq6 (default) |")]
+    median_best = float(rows[0].split("|")[2])
+    assert median_best >= optimum

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +50,7 @@ def _assert_sound(result, polygons):
 def test_dijkstra_is_the_books_path_with_its_true_length(station):
     r = station.solve("dijkstra")
     np.testing.assert_array_equal(r.path, np.array(BOOK_PATH, dtype=float))
-    assert r.length == pytest.approx(229.0611, abs=1e-4)
+    assert r.length == path_length(np.array(BOOK_PATH, dtype=float))  # all 7 legs
     assert len(r.extras["leg_lengths"]) == 7
     # the seed's 181 m is the textbook's sum without the last two legs
     assert r.extras["book_length"] == pytest.approx(181, abs=0.5)
@@ -93,6 +94,29 @@ def test_improved_aco_beats_basic_in_every_seed(station_runs, station):
         _assert_sound(i, station.polygons)
     assert np.median([i.best_iteration for i in improved]) <= 20
     assert len(improved[0].history) == ImprovedACOParams().n_iterations
+
+
+def test_same_seed_same_result_in_another_process(station):
+    import subprocess
+    import sys
+
+    code = (
+        "import json\n"
+        "from antmarch.envs import load_scene\n"
+        "from antmarch.planners import Problem2D\n"
+        "p = Problem2D.from_scene(load_scene('station'))\n"
+        "print(json.dumps({m: p.solve(m, seed=11).to_dict() for m in ('aco_basic', 'aco_improved')}))\n"
+    )
+    there = json.loads(
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    )
+    for method in ("aco_basic", "aco_improved"):
+        here = station.solve(method, seed=11)
+        assert there[method]["path"] == here.path.tolist()
+        assert there[method]["history"] == here.history.tolist()
+        assert there[method]["best_iteration"] == here.best_iteration
+    # and the seed matters: another one changes the basic colony's course
+    assert station.solve("aco_basic", seed=12).history.tolist() != there["aco_basic"]["history"]
 
 
 def test_same_seed_same_result(station):
@@ -150,6 +174,8 @@ def test_random_scenes_all_methods_sound(scene):
         np.testing.assert_array_equal(r.path[0], start)
         np.testing.assert_array_equal(r.path[-1], goal)
         assert r.length >= opt * (1 - 1e-9)
+        if r.point_set_optimum is not None:  # no colony beats the exact optimum of its own points
+            assert r.length >= r.point_set_optimum * (1 - 1e-9) and r.point_set_optimum >= opt * (1 - 1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(PINCHED))

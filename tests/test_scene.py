@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from shapely.geometry import LineString, Point, Polygon
 
 from antmarch.envs import SceneError, builtin_scenes, load_scene
 
+DATA = Path(__file__).parent / "data"
 GOOD = {
     "name": "box",
     "bounds": [0, 0, 100, 100],
@@ -37,10 +39,14 @@ def test_station_is_the_books_map():
     assert [o.label for o in scene.obstacles] == ["dining", "business", "entertainment", "retail"]
     assert scene.start.tolist() == [20, 180] and scene.goal.tolist() == [160, 90]
     assert scene.bounds == (0, 0, 200, 200)
-    assert scene.links.shape == (20, 2, 2)
     assert scene.clearance == 0.0
-    # the book's link 1 joins barrier rows 1 and 16: A's corner (40, 140) and the border (0, 140)
-    assert scene.links[0].tolist() == [[40, 140], [0, 140]]
+    # the book's data: barrier rows 1-4 are A, 5-8 B, 9-12 C, 13-15 D; its 20 links join barrier rows
+    barrier = np.loadtxt(DATA / "station_book_barrier.txt")
+    rows = np.loadtxt(DATA / "station_book_lines.txt", dtype=int)
+    for obs, (lo, hi) in zip(scene.obstacles, [(0, 4), (4, 8), (8, 12), (12, 15)], strict=True):
+        assert Polygon(obs.polygon).equals(Polygon(barrier[lo:hi])), obs.name
+        assert len(obs.polygon) == hi - lo
+    np.testing.assert_array_equal(scene.links, barrier[rows - 1])
     # T is inside exit N; exit M and its fire stay away from the S -> N experiment
     exits = {e.name: Polygon(e.polygon) for e in scene.exits}
     assert exits["N"].contains(Point(scene.goal))
@@ -91,10 +97,13 @@ def test_scene_from_file(tmp_path):
             _with(obstacles=[{"polygon": [[20, 20], [30, 30], [30, 20], [20, 30]]}]),
             r"^obstacles\[0\]\.polygon: polygon is not simple",
         ),
-        (_with(obstacles=[{"polygon": [[20, 20], [30, 30], [40, 40]]}]), r"^obstacles\[0\]\.polygon"),
+        (
+            _with(obstacles=[{"polygon": [[20, 20], [30, 30], [40, 40]]}]),
+            r"^obstacles\[0\]\.polygon: polygon is not simple",
+        ),
         (
             _with(obstacles=[{"polygon": [[20, 20], [20, 20], [30, 20], [30, 30]]}]),
-            r"^obstacles\[0\]\.polygon",
+            r"^obstacles\[0\]\.polygon: polygon has a repeated vertex",
         ),
         (_with(obstacles=[{"shape": "square"}]), r"^obstacles\[0\]: unknown key"),
         (_with(obstacles=[{"name": "X"}]), r"^obstacles\[0\]\.polygon: required"),
@@ -112,6 +121,17 @@ def test_scene_from_file(tmp_path):
             r"^obstacles\[1\]\.polygon: overlaps or touches obstacles\[0\]",
         ),
         (_with(links=[[0, 0], [1, 1]]), r"^links: expected"),
+        (_with(links=[[[0, 0], [1, 1]], [[2, 2], [3]]]), r"^links: expected numbers"),
+        (_with(spawn="all"), r"^spawn: expected a list"),
+        (
+            _with(exits=[{"name": "N", "polygon": [[1, 1], [2, 1], [2, 2]], "x": 1}]),
+            r"^exits\[0\]: unknown key",
+        ),
+        (
+            _with(fires=[{"polygon": [[1, 1], [2, 1], [2, 2]], "spread_rate": "fast"}]),
+            r"^fires\[0\]\.spread_rate",
+        ),
+        (_with(clearance=True), r"^clearance: expected a number, got True"),
         (_with(links=[[[5, 5], [5, 5]]]), r"^links\[0\]: the two endpoints coincide"),
         (_with(clearance=-1), r"^clearance: must be >= 0"),
         (_with(clearance="wide"), r"^clearance: expected a number"),

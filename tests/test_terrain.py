@@ -24,6 +24,21 @@ def test_bilinear_height_is_exact_on_a_plane_and_at_nodes():
     np.testing.assert_allclose(t.slope_deg, np.degrees(np.arctan(np.hypot(3.0, 2.0))))
 
 
+def test_slope_at_and_downsample():
+    rows, cols = np.mgrid[0:9, 0:9]
+    h = 0.5 * cols * 10.0  # a 1:2 ramp along x with 10 m cells
+    t = Terrain(h, 10.0, origin=(5.0, 5.0))
+    np.testing.assert_allclose(
+        t.slope_at(np.array([5.0, 47.5]), np.array([5.0, 60.0])), np.degrees(np.arctan(0.5))
+    )
+    coarse = t.downsample(4)
+    assert coarse.shape == (3, 3) and coarse.cell_size == 40.0 and coarse.origin == t.origin
+    np.testing.assert_array_equal(coarse.heights, h[::4, ::4])
+    np.testing.assert_allclose(coarse.height_at(np.array([45.0]), np.array([5.0])), t.height_at(45.0, 5.0))
+    with pytest.raises(TerrainError, match="factor: 3 does not divide"):
+        t.downsample(3)
+
+
 def test_height_outside_the_map_is_an_error():
     t = Terrain(np.zeros((3, 3)), 1.0)
     with pytest.raises(TerrainError, match="outside"):
@@ -146,7 +161,7 @@ def test_npy_csv_and_png_round_trip(tmp_path):
 
 
 def test_geotiff_reads_cell_size_and_origin(tmp_path):
-    rasterio = pytest.importorskip("rasterio")
+    import rasterio  # in the test extra: this check never skips
     from rasterio.transform import from_origin
 
     h = np.array([[3.0, 4.0, 5.0], [0.0, 1.0, 2.0]], dtype=np.float32)  # north row first
@@ -172,8 +187,11 @@ def test_bad_files_give_clear_errors(tmp_path):
     np.save(tmp_path / "flat.npy", np.zeros(5))
     (tmp_path / "ragged.csv").write_text("1,2,3\n4,5\n")
     np.save(tmp_path / "ok.npy", np.zeros((3, 3)))
-    with pytest.raises(TerrainError, match="non-finite"):
+    (tmp_path / "nan.csv").write_text("1,2\n3,nan\n")
+    with pytest.raises(TerrainError, match=r"nan.npy: heights: 1 non-finite values .* row 0, column 1: nan"):
         load_terrain(tmp_path / "nan.npy", cell_size=1.0)
+    with pytest.raises(TerrainError, match=r"nan.csv: heights: 1 non-finite values .* row 1, column 1: nan"):
+        load_terrain(tmp_path / "nan.csv", cell_size=1.0)
     with pytest.raises(TerrainError, match="shape"):
         load_terrain(tmp_path / "flat.npy", cell_size=1.0)
     with pytest.raises(TerrainError, match="rectangular"):
