@@ -188,6 +188,7 @@ from antmarch.envs.evacuation.state import (
     NP,
     P_ANISO,
     P_CONTACT,
+    P_CUTOFF,
     P_DIST_SCALE,
     P_DT,
     P_FIRE_RATE,
@@ -227,6 +228,7 @@ def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
     p[P_REP_A] = dyn.repulsion_strength
     p[P_REP_B] = dyn.repulsion_range
     p[P_CONTACT] = dyn.contact_stiffness
+    p[P_CUTOFF] = dyn.repulsion_cutoff
     p[P_RANGE] = dyn.interaction_range
     p[P_ANISO] = dyn.anisotropy
     p[P_FIRE_RATE] = fire.damage_rate

@@ -35,7 +35,9 @@ def segment_distance(px, py, x1, y1, x2, y2):
         t = min(max(t, 0.0), 1.0)
     cx = x1 + t * dx
     cy = y1 + t * dy
-    return np.hypot(px - cx, py - cy), cx, cy
+    ex = px - cx
+    ey = py - cy
+    return np.sqrt(ex * ex + ey * ey), cx, cy
 
 
 # Called per agent: _nrt=False spares the atomic reference counting of the array arguments on

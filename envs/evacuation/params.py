@@ -49,7 +49,8 @@ class PedestrianParams:
     repulsion_strength: float = 3.0  # m/s², agent-agent push at contact (A / mass)
     repulsion_range: float = 0.3  # m, decay length of the push (B)
     contact_stiffness: float = 40.0  # m/s² per m of overlap, extra push between bodies in contact
-    interaction_range: float = 2.0  # m, cut-off of the push; also the neighbour sensing range
+    repulsion_cutoff: float = 1.5  # m, beyond this the push (under 4% of its contact value) is dropped
+    interaction_range: float = 2.0  # m, the neighbour sensing range (and cell of the neighbour grid)
     anisotropy: float = 0.35  # weight (0..1) of the push from people behind, relative to ahead
 
     def __post_init__(self) -> None:
@@ -61,6 +62,7 @@ class PedestrianParams:
             "max_speed",
             "relaxation_time",
             "repulsion_range",
+            "repulsion_cutoff",
             "interaction_range",
         )
         non_negative_fields(self, "repulsion_strength", "anisotropy", "contact_stiffness")
@@ -77,6 +79,16 @@ class PedestrianParams:
             raise ValueError(
                 f"dt: max_speed * dt / substeps = {step:.3g} m must be < radius = {self.radius} m; "
                 "raise substeps or lower dt"
+            )
+        if self.repulsion_cutoff > self.interaction_range:
+            raise ValueError(
+                f"repulsion_cutoff: must be <= interaction_range={self.interaction_range}, "
+                f"got {self.repulsion_cutoff!r}"
+            )
+        if self.repulsion_cutoff < 2 * self.radius + step:
+            raise ValueError(
+                f"repulsion_cutoff: must be >= 2 * radius + max step = {2 * self.radius + step:.3g} m, "
+                f"got {self.repulsion_cutoff!r}"
             )
         if self.interaction_range < 2 * self.radius + step:
             raise ValueError(

@@ -59,7 +59,9 @@ def reward_terms(pos, fs, status, ahead, idx, weights, dist_before, health_befor
         gap_term = 0.0
         a = ahead[i]
         if a >= 0:
-            gap = math.hypot(pos[i, 0] - pos[a, 0], pos[i, 1] - pos[a, 1])
+            gx = pos[i, 0] - pos[a, 0]
+            gy = pos[i, 1] - pos[a, 1]
+            gap = math.sqrt(gx * gx + gy * gy)
             gap_term = weights[T_SPACING] * abs(gap - fs[i, F_SPACING])
         terms[k, T_SPACING] = gap_term
         total = 0.0

@@ -37,4 +37,5 @@ P_FOLLOW = 15  # m
 P_DIST_SCALE = 16  # m, geodesic distance d is observed as d / (d + scale)
 P_MAX_CELLS = 17  # neighbour grid cells per agent at most
 P_CONTACT = 18  # 1/s², push per m of overlap
-NP = 19
+P_CUTOFF = 19  # m, repulsion cut-off
+NP = 20

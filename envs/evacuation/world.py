@@ -9,7 +9,7 @@ their observations and reward terms, so a step costs one kernel dispatch at any 
 
 Per substep (social force model, Helbing & Molnár 1995, with soft parameters for dt = 0.1 s):
 1. velocity relaxes toward the desired velocity, exactly: v += (v0 - v) (1 - exp(-dt / tau));
-2. each neighbour within the interaction range pushes with A exp((2r - d) / B), weighted by
+2. each neighbour within the repulsion cut-off pushes with A exp((2r - d) / B), weighted by
    lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them;
    bodies in contact add a spring push ``contact_stiffness * overlap``;
 3. speed is capped at max_speed, and the positions advance;
@@ -43,6 +43,7 @@ from antmarch.envs.evacuation.state import (
     F_TIME,
     P_ANISO,
     P_CONTACT,
+    P_CUTOFF,
     P_DT,
     P_FIRE_RATE,
     P_MAX_CELLS,
@@ -219,7 +220,8 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, can
     inv_b = 1.0 / prm[P_REP_B]
     stiff = prm[P_CONTACT]
     rng = prm[P_RANGE]
-    rng2 = rng * rng
+    cut = prm[P_CUTOFF]
+    cut2 = cut * cut
     lam = prm[P_ANISO]
     two_r = 2.0 * r
     fire_rate = prm[P_FIRE_RATE]
@@ -279,7 +281,7 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, can
                         if c < cap:
                             cand[k, c] = idx[rows[items[s]]]
                         ncand[k] = c + 1
-                    if d2 >= rng2 or d2 == 0.0:
+                    if d2 >= cut2 or d2 == 0.0:
                         continue
                     d = math.sqrt(d2)
                     ux = dx / d
