@@ -123,10 +123,12 @@ class Scene:
 
     @property
     def width(self) -> float:
+        """xmax - xmin, scene units."""
         return self.bounds[2] - self.bounds[0]
 
     @property
     def height(self) -> float:
+        """ymax - ymin, scene units."""
         return self.bounds[3] - self.bounds[1]
 
     def with_changes(self, **changes: Any) -> Scene:

@@ -123,6 +123,7 @@ class Plan3DResult:
 
     @property
     def optimal_cost(self) -> float | None:
+        """The DP optimum's cost, when it was computed."""
         return None if self.optimal is None else self.optimal.cost
 
     @property

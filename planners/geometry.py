@@ -12,11 +12,13 @@ touches a vertex is free, a piece inside an obstacle is not.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 from shapely.geometry import MultiPolygon, Point, Polygon, box
 
 from antmarch.planners.result import PlanError
@@ -86,7 +88,7 @@ class FreeSpace:
         return _reflex_vertices(self.ring_xy, self.ring_off, self.eps)
 
 
-def check_polygons(polygons) -> list[np.ndarray]:
+def check_polygons(polygons: Sequence[ArrayLike]) -> list[np.ndarray]:
     """Validate obstacle polygons: each a finite (k, 2) array with k >= 3 (float64)."""
     out = []
     for i, poly in enumerate(polygons):
@@ -102,7 +104,7 @@ def check_polygons(polygons) -> list[np.ndarray]:
     return out
 
 
-def check_bounds(bounds) -> tuple[float, float, float, float]:
+def check_bounds(bounds: Sequence[float]) -> tuple[float, float, float, float]:
     """Validate ``bounds`` ``[xmin, ymin, xmax, ymax]``."""
     try:
         b = np.asarray(bounds, dtype=np.float64)
@@ -113,7 +115,7 @@ def check_bounds(bounds) -> tuple[float, float, float, float]:
     return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
 
-def check_point(value, field_name: str) -> np.ndarray:
+def check_point(value: ArrayLike, field_name: str) -> np.ndarray:
     """Validate a 2D point; returns a writable float64 copy."""
     try:
         p = np.array(value, dtype=np.float64)
@@ -124,7 +126,12 @@ def check_point(value, field_name: str) -> np.ndarray:
     return p
 
 
-def free_space(polygons, bounds, clearance: float = 0.0, keep=()) -> FreeSpace:
+def free_space(
+    polygons: Sequence[ArrayLike],
+    bounds: Sequence[float],
+    clearance: float = 0.0,
+    keep: Sequence[ArrayLike] = (),
+) -> FreeSpace:
     """Build the free space of ``polygons`` inside ``bounds`` for a body of radius ``clearance``.
 
     With ``clearance > 0`` the obstacles are grown by it (a polygon that contains the round
@@ -481,7 +488,9 @@ def segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     return True
 
 
-def segments_free(a, b, ring_xy, ring_off, eps) -> np.ndarray:
+def segments_free(
+    a: ArrayLike, b: ArrayLike, ring_xy: np.ndarray, ring_off: np.ndarray, eps: float
+) -> np.ndarray:
     """``segment_free`` for each row pair of ``a`` and ``b`` ((n, 2) each); (n,) bool."""
     # one array type for the kernel, whatever views come in, so it is compiled once
     a = np.require(a, np.float64, ["C", "W"])

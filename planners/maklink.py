@@ -44,14 +44,17 @@ class MaklinkGraph:
 
     @property
     def n_links(self) -> int:
+        """Number of free links m."""
         return len(self.links)
 
     @property
     def start(self) -> np.ndarray:
+        """S, node 0."""
         return self.nodes[0]
 
     @property
     def goal(self) -> np.ndarray:
+        """T, node m + 1."""
         return self.nodes[-1]
 
     def weight(self, i: int, j: int) -> float:

@@ -9,11 +9,13 @@ the time of that method on the prepared problem.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
 from antmarch.planners.geometry import FreeSpace, check_point, check_polygons, free_space, path_length
@@ -205,7 +207,15 @@ def _drop_repeats(path: np.ndarray) -> np.ndarray:
     return path[keep].copy()
 
 
-def prepare_2d(polygons, bounds, start, goal, *, links=None, clearance: float = 0.0) -> Problem2D:
+def prepare_2d(
+    polygons: Sequence[ArrayLike],
+    bounds: Sequence[float],
+    start: ArrayLike,
+    goal: ArrayLike,
+    *,
+    links: ArrayLike | None = None,
+    clearance: float = 0.0,
+) -> Problem2D:
     """Validate the inputs and build the free space of a 2D problem."""
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
@@ -219,13 +229,13 @@ def prepare_2d(polygons, bounds, start, goal, *, links=None, clearance: float = 
 
 
 def plan_2d(
-    polygons,
-    bounds,
-    start,
-    goal,
+    polygons: Sequence[ArrayLike],
+    bounds: Sequence[float],
+    start: ArrayLike,
+    goal: ArrayLike,
     method: str = "aco_improved",
     *,
-    links=None,
+    links: ArrayLike | None = None,
     clearance: float = 0.0,
     rng: np.random.Generator | None = None,
     seed: int | None = None,

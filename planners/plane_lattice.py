@@ -101,7 +101,6 @@ class PlaneLattice:
     points: np.ndarray  # (P, N, 3) float64: output coordinates of every state
     succ: np.ndarray  # (P-1, N, M) int64: next state, or -1 where the edge is infeasible
     cost: np.ndarray  # (P-1, N, M) float64: edge cost (inf where infeasible)
-    step_length: np.ndarray  # (P-1, N, M) float64: eq. 7 step length in lattice units
     safety: np.ndarray  # (P, N) float64: eq. 8, share of feasible moves out of a state
     goal_distance: np.ndarray  # (P, N) float64: eq. 9 straight distance to the goal, lattice units
     hinder: np.ndarray  # (P, N) float64: Z of eq. 6, 1 / (1 + exposure)
@@ -114,10 +113,12 @@ class PlaneLattice:
 
     @property
     def n_planes(self) -> int:
+        """P, the planes along the main axis (start plane and goal plane included)."""
         return self.points.shape[0]
 
     @property
     def n_states(self) -> int:
+        """N, the states per plane (lateral positions x levels)."""
         return self.points.shape[1]
 
     def path_points(self, states: np.ndarray) -> np.ndarray:
@@ -154,7 +155,7 @@ def _successors(n_planes: int, n_lateral: int, n_levels: int, moves: np.ndarray)
 
 
 def _finish(
-    model, moves, n_lateral, n_levels, points, node_ok, succ_raw, cost, step_length, goal_distance, expo, start, goal,
+    model, moves, n_lateral, n_levels, points, node_ok, succ_raw, cost, goal_distance, expo, start, goal,
     cost_unit, has_threats,
 ) -> PlaneLattice:  # fmt: skip
     """Mask edges by node feasibility, then derive eq. 8 safety and goal reachability."""
@@ -180,7 +181,7 @@ def _finish(
         raise TerrainError("start, goal: no feasible path joins them under this move model")
     return PlaneLattice(
         model=model, moves=moves, n_lateral=n_lateral, n_levels=n_levels, points=points, succ=succ, cost=cost,
-        step_length=step_length, safety=safety, goal_distance=goal_distance, hinder=1.0 / (1.0 + expo),
+        safety=safety, goal_distance=goal_distance, hinder=1.0 / (1.0 + expo),
         exposure=expo, reachable=reachable, start=start, goal=goal, cost_unit=cost_unit, has_threats=has_threats,
     )  # fmt: skip
 
@@ -218,7 +219,6 @@ def book_lattice(
     step = np.sqrt(1.0 + moves[:, 0] ** 2 + moves[:, 1] ** 2).astype(np.float64)
     h_next = np.where(succ_raw >= 0, hs[np.maximum(succ_raw, 0)], 0)
     cost = step[None, None, :] + h_next
-    step_length = np.broadcast_to(step, succ_raw.shape).copy()
     gy, gh = int(goal[0]), int(goal[1])
     goal_distance = np.sqrt(
         (nc - points[:, :, 0]) ** 2
@@ -235,7 +235,6 @@ def book_lattice(
         node_ok,
         succ_raw,
         cost,
-        step_length,
         goal_distance,
         expo,
         s0,
@@ -314,22 +313,22 @@ def march_lattice(
         )  # fmt: skip
     moves = _moves(int(model.max_lateral), 0)
     succ_raw = _successors(n_planes, n_lat, 1, moves)
-    cost, step_length = _march_edges(
+    cost = _march_edges(
         points, node_ok, expo, succ_raw, cliff, terrain.cell_size, terrain.origin[0], terrain.origin[1],
-        math.tan(math.radians(model.max_grade_deg)), float(model.climb_weight), ds,
+        math.tan(math.radians(model.max_grade_deg)), float(model.climb_weight),
     )  # fmt: skip
     goal_distance = np.hypot(gx - px, gy - py) / ds
     return _finish(
-        "march", moves, n_lat, 1, points, node_ok, succ_raw, cost, step_length, goal_distance, expo, s0, s0, ds,
+        "march", moves, n_lat, 1, points, node_ok, succ_raw, cost, goal_distance, expo, s0, s0, ds,
         bool(threats),
     )  # fmt: skip
 
 
 @njit(cache=True)
-def _march_edges(points, node_ok, expo, succ, cliff, cell, x0, y0, tan_grade, climb_weight, unit):
+def _march_edges(points, node_ok, expo, succ, cliff, cell, x0, y0, tan_grade, climb_weight):
+    """Edge costs (m) of the march; inf where the grade or a cliff forbids the step."""
     n_p, n_s, n_m = succ.shape
     cost = np.full((n_p, n_s, n_m), np.inf)
-    step_length = np.full((n_p, n_s, n_m), np.inf)
     for p in range(n_p):
         for s in range(n_s):
             if not node_ok[p, s]:
@@ -353,8 +352,7 @@ def _march_edges(points, node_ok, expo, succ, cliff, cell, x0, y0, tan_grade, cl
                 cost[p, s, m] = length * (1.0 + 0.5 * (expo[p, s] + expo[p + 1, n])) + climb_weight * max(
                     dz, 0.0
                 )
-                step_length[p, s, m] = length / unit
-    return cost, step_length
+    return cost
 
 
 def march_path_cost(

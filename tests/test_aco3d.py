@@ -18,6 +18,7 @@ from antmarch.planners.plane_lattice import (
     book_path_cost,
     march_lattice,
     march_path_cost,
+    path_cost,
 )
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, exposure
@@ -85,6 +86,7 @@ def test_book_paper_aco_reports_recomputed_cost_and_never_beats_the_dp():
         r = ACO3D(lat, SMALL).plan(np.random.default_rng(seed))
         assert r.cost >= r.optimal.cost - 1e-9
         assert r.cost == pytest.approx(book_path_cost(r.path), rel=1e-12)
+        assert path_cost(lat, r.path) == pytest.approx(r.cost, rel=1e-12)
         assert r.gap >= -1e-12
         assert r.history.shape == (SMALL.n_iterations,)
         assert np.all(np.diff(r.history) <= 0) and r.history[-1] == r.cost
@@ -120,6 +122,7 @@ def test_march_paths_respect_cliffs_grade_and_visual_area(source):
     for path in (r.path, r.optimal.path):
         assert_march_path_valid(spec.terrain, path, model)
     assert r.cost == pytest.approx(march_path_cost(spec.terrain, r.path, (), model), rel=1e-12)
+    assert path_cost(lat, r.optimal.path, spec.terrain, (), model) == pytest.approx(r.optimal.cost, rel=1e-12)
     assert r.cost >= r.optimal.cost - 1e-9
     assert np.allclose(r.path[0, :2], spec.start) and np.allclose(r.path[-1, :2], spec.goal)
 
