@@ -41,7 +41,8 @@ left, the follower follows the next one ahead still walking (or, with none, lead
 
 Each person is a disc (radius 0.25 m) pushed by a social force toward its desired velocity
 (Helbing & Molnar 1995): relaxation time 0.5 s, free walking speed 1.34 m/s (RiMEA), maximum
-speed 2 m/s, and an exponential push from neighbours found on a uniform grid. Walls are hard:
+speed 2 m/s, an exponential push from neighbours within 1.5 m (found on a uniform grid, not
+by all pairs) and a spring push between bodies in contact. Walls are hard:
 no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
 step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
 `PedestrianParams` for every parameter.
