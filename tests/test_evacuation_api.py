@@ -206,3 +206,12 @@ def test_planned_paths_are_validated_and_kept_per_agent():
         u.set_planned_path("leader_9", [[0, 0]])
     u.set_planned_path("leader_0", None)
     assert u.planned_paths == {}
+
+
+def test_the_spec_example_runs():
+    doc = evacuation_v0.__doc__
+    code = doc.split("``` python\n", 1)[1].split("```", 1)[0]
+    namespace: dict = {}
+    exec(compile(code, "evacuation_v0 docstring", "exec"), namespace)
+    env = namespace["env"]
+    assert env.agents == [] and len(env.possible_agents) == 10
