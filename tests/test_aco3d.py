@@ -2,6 +2,7 @@
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from antmarch.envs.terrains import generate_terrain, load_terrain_spec
-from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine
+from antmarch.planners.aco3d import ACO3D, ACO3DParams, heuristic, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import solve_dp
 from antmarch.planners.plane_lattice import (
     MarchModel,
@@ -166,3 +167,47 @@ def test_march_endpoint_errors_name_the_field():
 def test_bad_params_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         ACO3DParams(**kwargs)
+
+
+def test_eq6_heuristic_on_one_edge():
+    lat = book_lattice(load_terrain_spec("paper").terrain)
+    p = ACO3DParams()
+    eta = heuristic(lat, p)
+    plane, state = 3, int(np.flatnonzero(lat.reachable[3])[0])
+    for m in np.flatnonzero(lat.succ[plane, state] >= 0):
+        nxt = lat.succ[plane, state, m]
+        if not lat.reachable[plane + 1, nxt]:
+            assert eta[plane, state, m] == 0.0
+            continue
+        x, y, z = lat.points[plane + 1, nxt]
+        gx, gy, gz = lat.points[-1, lat.goal]
+        d = 1.0 / lat.cost[plane, state, m]  # eq. 7 through the step's fitness
+        q = 1.0 / (1.0 + math.sqrt((gx - x) ** 2 + (gy - y) ** 2 + ((gz - z) / 200.0) ** 2))  # eq. 9
+        s = lat.safety[plane + 1, nxt]  # eq. 8: share of feasible moves out of the point
+        expected = d**p.w_distance * s**p.w_safety * q**p.w_goal  # eq. 6 with w4 = 0 (no threats)
+        assert eta[plane, state, m] == pytest.approx(expected, rel=1e-12)
+    # eq. 8 by hand at the next point of the first feasible move
+    m = int(np.flatnonzero(lat.succ[plane, state] >= 0)[0])
+    nxt = lat.succ[plane, state, m]
+    out = lat.succ[plane + 1, nxt]
+    on_lattice = [
+        0 <= nxt // lat.n_levels + dl < lat.n_lateral and 0 <= nxt % lat.n_levels + dv < lat.n_levels
+        for dl, dv in lat.moves
+    ]
+    assert lat.safety[plane + 1, nxt] == pytest.approx(np.sum(out >= 0) / np.sum(on_lattice))
+
+
+def test_hinder_factor_enters_only_with_threats():
+    spec = load_terrain_spec("generated:2:41:100")
+    p = ACO3DParams()
+    threats = (Threat(tuple(spec.goal), 1500.0, 2.0),)
+    lat = march_lattice(spec.terrain, spec.start, spec.goal, threats)
+    nxt = np.maximum(lat.succ, 0)
+    planes = np.arange(lat.n_planes - 1)[:, None, None] + 1
+    z = 1.0 / (1.0 + lat.exposure[planes, nxt])  # Z of eq. 6 at the next point
+    eta = heuristic(lat, p)
+    np.testing.assert_allclose(eta, heuristic(lat, replace(p, w_hinder=0.0)) * z**p.w_hinder, rtol=1e-12)
+    assert np.any((z < 1) & (eta > 0))  # the sniper sees some usable points
+    # without threats w4 is 0 whatever it is set to
+    free = march_lattice(spec.terrain, spec.start, spec.goal)
+    np.testing.assert_array_equal(heuristic(free, p), heuristic(free, replace(p, w_hinder=5.0)))

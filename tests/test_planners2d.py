@@ -16,8 +16,12 @@ from antmarch.planners import (
     METHODS_2D,
     BasicACOParams,
     ImprovedACOParams,
+    LinkPoints,
     PlanError,
     Problem2D,
+    book_fractions,
+    even_fractions,
+    guide_points,
     path_length,
     plan_2d,
     prepare_2d,
@@ -270,3 +274,54 @@ def test_the_obstacle_check_can_fail(station):
     assert enters_obstacle(through_a, station.polygons)
     along_edge = np.array([[20.0, 180.0], [60.0, 160.0], [100.0, 140.0]])
     assert not enters_obstacle(along_edge, station.polygons)
+
+
+@pytest.mark.parametrize(("length", "segments"), [(21.0, 8), (18.5, 6), (3.0, 2), (1.0, 2), (30.0, 10)])
+def test_eq1_even_division(length, segments):
+    # zeta = 3: Int(21 / 3) = 7 is odd, so 8 segments; Int(18.5 / 3) = 6 is even, so 6
+    f = even_fractions(length, 3.0)
+    np.testing.assert_allclose(f, np.arange(segments + 1) / segments, rtol=0, atol=1e-15)
+    assert f[0] == 0.0 and f[-1] == 1.0  # both end points: the path may turn on a corner
+
+
+def test_textbook_points_and_defaults():
+    np.testing.assert_allclose(book_fractions(123.0), np.arange(1, 11) / 10)  # h = j/10, j = 1..10
+    p = BasicACOParams()
+    assert (p.n_ants, p.n_iterations, p.q0, p.rho_local, p.tau0, p.rho_global, p.eta_power) == (
+        10, 500, 0.8, 0.1, 0.0003, 0.1, 2.0
+    )  # fmt: skip
+
+
+def _one_link(passable_from_s):
+    """S = (0, 0), T = (10, 0), one link from (5, -5) to (5, 5) split into 10 points."""
+    frac = np.arange(11) / 10.0
+    a, b = np.array([5.0, -5.0]), np.array([5.0, 5.0])
+    pts = (a + frac[:, None] * (b - a))[None, None]
+    passable = np.zeros((1, 2, 11, 11), dtype=bool)
+    passable[0, 0, 0, :] = passable_from_s
+    passable[0, 1, :, 0] = True
+    return LinkPoints(
+        sequences=((0,),), pts=pts, frac=frac[None, None], npts=np.array([[11]]), nlinks=np.array([1]),
+        start=np.array([0.0, 0.0]), goal=np.array([10.0, 0.0]), passable=passable,
+        trusted=np.array([[False, False]]),
+    )  # fmt: skip
+
+
+def test_direction_rule_takes_the_point_nearest_the_crossing_of_st():
+    # line ST crosses the link at O = (5, 0), which is division point 5
+    assert guide_points(_one_link(np.ones(11, dtype=bool)))[0, 0] == 5
+    # not passable from S: the next nearest to O that is (6 and 4 tie at 1 m; the lower index wins)
+    blocked = np.ones(11, dtype=bool)
+    blocked[5] = False
+    assert guide_points(_one_link(blocked))[0, 0] == 4
+    blocked[4] = False
+    assert guide_points(_one_link(blocked))[0, 0] == 6
+
+
+def test_guided_pheromone_peaks_at_the_guide_point():
+    from antmarch.planners.aco2d import _guided_pheromone
+
+    points = _one_link(np.ones(11, dtype=bool))
+    tau = _guided_pheromone(points.frac, points.npts, guide_points(points), 1.0, 0.5)[0, 0]
+    assert tau[5] == 1.0 and tau[0] == tau[10] == 0.5
+    assert np.all(np.diff(tau[:6]) > 0) and np.all(np.diff(tau[5:]) < 0)
