@@ -15,7 +15,6 @@ Required keys: ``bounds`` ``[xmin, ymin, xmax, ymax]``, ``obstacles`` (a list of
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,6 +23,8 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
+
+from antmarch.planners.validation import is_number
 
 __all__ = [
     "Exit",
@@ -313,7 +314,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     bounds = tuple(float(v) for v in b)
 
     clearance = data.get("clearance", 0.0)
-    if isinstance(clearance, bool) or not isinstance(clearance, (int, float)) or not math.isfinite(clearance):
+    if not is_number(clearance):
         raise SceneError(f"clearance: expected a number, got {clearance!r}")
     if clearance < 0:
         raise SceneError(f"clearance: must be >= 0, got {clearance!r}")
@@ -412,7 +413,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
 def _fire(obj: Any, fname: str) -> Fire:
     obj = _check_keys(obj, _FIRE_KEYS, fname)
     rate = obj.get("spread_rate", 0.0)
-    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate < 0:
+    if not (is_number(rate) and rate >= 0):
         raise SceneError(f"{fname}.spread_rate: expected a number >= 0, got {rate!r}")
     name = _name(obj, fname, f"fire{fname[6:-1]}")
     has_poly = "polygon" in obj
@@ -425,12 +426,7 @@ def _fire(obj: Any, fname: str) -> Fire:
         raise SceneError(f"{fname}: a circular fire needs both 'center' and 'radius'")
     center = _point(obj["center"], f"{fname}.center")
     radius = obj["radius"]
-    if (
-        isinstance(radius, bool)
-        or not isinstance(radius, (int, float))
-        or not math.isfinite(radius)
-        or radius <= 0
-    ):
+    if not (is_number(radius) and radius > 0):
         raise SceneError(f"{fname}.radius: expected a number > 0, got {radius!r}")
     angles = np.linspace(0.0, 2.0 * np.pi, _FIRE_CIRCLE_VERTICES, endpoint=False)
     poly = center + float(radius) * np.column_stack([np.cos(angles), np.sin(angles)])

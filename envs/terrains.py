@@ -44,6 +44,7 @@ import numpy as np
 
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError
+from antmarch.planners.validation import is_count, is_number
 
 __all__ = [
     "TerrainSpec",
@@ -109,18 +110,18 @@ def generate_terrain(
     so smaller maps are not steeper. ``roughness`` in (0, 1] is the amplitude kept per
     halving of the feature size (larger = more rugged, more cliffs).
     """
-    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+    if not is_count(seed, 0):
         raise TerrainError(f"seed: must be an integer >= 0, got {seed!r}")
     if int(size) != size or size < 3:
         raise TerrainError(f"size: must be an integer >= 3, got {size!r}")
-    if not (isinstance(cell_size, int | float) and math.isfinite(cell_size) and cell_size > 0):
+    if not (is_number(cell_size) and cell_size > 0):
         raise TerrainError(f"cell_size: must be a positive number of metres, got {cell_size!r}")
     if not (0.0 < roughness <= 1.0):
         raise TerrainError(f"roughness: must be in (0, 1], got {roughness!r}")
     if relief is None:
         span_km = (size - 1) * float(cell_size) / 1000.0
         relief = 2200.0 * (span_km / 21.0) ** math.log2(1.0 / roughness)
-    if not (math.isfinite(relief) and relief > 0):
+    if not (is_number(relief) and relief > 0):
         raise TerrainError(f"relief: must be a positive number of metres, got {relief!r}")
     rng = np.random.default_rng(int(seed))
     n = 1 << max(1, math.ceil(math.log2(size - 1)))
@@ -286,7 +287,7 @@ def _point(value: Any, field: str) -> tuple[float, float]:
 
 
 def _number(value: Any, field: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if not is_number(value):
         raise TerrainError(f"{field}: expected a number, got {value!r}")
     return float(value)
 

@@ -34,7 +34,6 @@ Random numbers are drawn outside the kernel from the caller's generator and pass
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import numba as nb
@@ -43,6 +42,7 @@ import numpy as np
 from antmarch.planners.geometry import path_length
 from antmarch.planners.link_points import LinkPoints
 from antmarch.planners.result import PlanError
+from antmarch.planners.validation import is_count, is_number
 
 __all__ = ["BasicACOParams", "ColonyRun", "ImprovedACOParams", "guide_points", "run_colony"]
 
@@ -61,9 +61,9 @@ class BasicACOParams:
 
     def __post_init__(self) -> None:
         _check_common(self)
-        if not (_is_number(self.tau0) and self.tau0 > 0):
+        if not (is_number(self.tau0) and self.tau0 > 0):
             raise ValueError(f"tau0: expected a number > 0, got {self.tau0!r}")
-        if not (_is_number(self.eta_power) and self.eta_power >= 0):
+        if not (is_number(self.eta_power) and self.eta_power >= 0):
             raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
 
 
@@ -88,29 +88,24 @@ class ImprovedACOParams:
         _check_common(self)
         for name in ("zeta", "beta", "corridor_beta"):
             value = getattr(self, name)
-            if not (_is_number(value) and value > 0):
+            if not (is_number(value) and value > 0):
                 raise ValueError(f"{name}: expected a number > 0, got {value!r}")
-        if not (_is_number(self.guide_floor) and 0.0 < self.guide_floor <= 1.0):
+        if not (is_number(self.guide_floor) and 0.0 < self.guide_floor <= 1.0):
             raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
         for name in ("n_corridors", "corridor_pool"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not is_count(value, 1):
                 raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
-
-
-def _is_number(value) -> bool:
-    """A finite real number (not a bool)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _check_common(p) -> None:
     for name in ("n_ants", "n_iterations"):
         value = getattr(p, name)
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        if not is_count(value, 1):
             raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
     for name in ("q0", "rho_local", "rho_global"):
         value = getattr(p, name)
-        if not (_is_number(value) and 0.0 <= value <= 1.0):
+        if not (is_number(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
 
 

@@ -31,8 +31,6 @@ that route. On the generated 21 km maps it has not narrowed the gap to the optim
 
 from __future__ import annotations
 
-import math
-import numbers
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -44,6 +42,7 @@ from antmarch.planners.dp3d import DPResult, solve_dp
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat
+from antmarch.planners.validation import is_number
 
 __all__ = [
     "ACO3D",
@@ -78,24 +77,21 @@ class ACO3DParams:
     coarse_boost: float = 4.0  # pheromone multiple along the coarse route (init="coarse")
 
     def __post_init__(self) -> None:
-        def number(v) -> bool:
-            return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
-
         for name in ("n_ants", "n_iterations", "coarse_factor"):
             v = getattr(self, name)
-            if not (number(v) and int(v) == v and v >= 1):
+            if not (is_number(v) and int(v) == v and v >= 1):
                 raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")
         for name in ("alpha", "w_distance", "w_safety", "w_goal", "w_hinder", "coarse_boost"):
             v = getattr(self, name)
-            if not (number(v) and v >= 0.0):
+            if not (is_number(v) and v >= 0.0):
                 raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
         for name in ("tau0", "deposit", "tau_min"):
             v = getattr(self, name)
-            if not (number(v) and v > 0.0):
+            if not (is_number(v) and v > 0.0):
                 raise ValueError(f"{name}: must be finite and > 0, got {v!r}")
         for name in ("local_decay", "global_rate"):
             v = getattr(self, name)
-            if not (number(v) and 0.0 <= v < 1.0):
+            if not (is_number(v) and 0.0 <= v < 1.0):
                 raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
         if self.heuristic not in ("eq6", "book"):
             raise ValueError(f"heuristic: must be 'eq6' or 'book', got {self.heuristic!r}")

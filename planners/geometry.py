@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from shapely.geometry import MultiPolygon, Point, Polygon, box
 
 from antmarch.planners.result import PlanError
+from antmarch.planners.validation import is_number
 
 __all__ = [
     "CLEARANCE_QUAD_SEGS",
@@ -142,7 +143,7 @@ def free_space(
     """
     bounds = check_bounds(bounds)
     polys = check_polygons(polygons)
-    if isinstance(clearance, bool) or not math.isfinite(clearance) or clearance < 0:
+    if not (is_number(clearance) and clearance >= 0):
         raise PlanError(f"clearance: expected a number >= 0, got {clearance!r}")
     xmin, ymin, xmax, ymax = bounds
     c = float(clearance)

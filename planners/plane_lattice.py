@@ -48,6 +48,7 @@ from antmarch.planners.threats import (
     exposure_kernel,
     threats_array,
 )
+from antmarch.planners.validation import is_number
 
 __all__ = [
     "BOOK_LEVEL_HEIGHT_M",
@@ -76,17 +77,20 @@ class MarchModel:
     target_height: float = DEFAULT_TARGET_HEIGHT_M  # height of a marcher a sniper must see, metres
 
     def __post_init__(self) -> None:
-        if int(self.max_lateral) != self.max_lateral or self.max_lateral < 0:
-            raise ValueError(f"max_lateral: must be an integer >= 0, got {self.max_lateral!r}")
-        if not (0.0 < float(self.max_grade_deg) < 90.0):
+        v = self.max_lateral
+        if not (is_number(v) and int(v) == v and v >= 0):
+            raise ValueError(f"max_lateral: must be an integer >= 0, got {v!r}")
+        if not (is_number(self.max_grade_deg) and 0.0 < self.max_grade_deg < 90.0):
             raise ValueError(f"max_grade_deg: must be in (0, 90), got {self.max_grade_deg!r}")
-        if not (0.0 < float(self.cliff_slope_deg) <= 90.0):
+        if not (is_number(self.cliff_slope_deg) and 0.0 < self.cliff_slope_deg <= 90.0):
             raise ValueError(f"cliff_slope_deg: must be in (0, 90], got {self.cliff_slope_deg!r}")
-        if not (math.isfinite(self.climb_weight) and self.climb_weight >= 0.0):
-            raise ValueError(f"climb_weight: must be finite and >= 0, got {self.climb_weight!r}")
+        for name in ("climb_weight", "target_height"):
+            v = getattr(self, name)
+            if not (is_number(v) and v >= 0.0):
+                raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
         for name in ("plane_spacing", "lateral_spacing"):
             v = getattr(self, name)
-            if v is not None and not (math.isfinite(v) and v > 0.0):
+            if v is not None and not (is_number(v) and v > 0.0):
                 raise ValueError(f"{name}: must be a positive number of metres or None, got {v!r}")
 
 

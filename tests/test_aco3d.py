@@ -211,3 +211,14 @@ def test_hinder_factor_enters_only_with_threats():
     # without threats w4 is 0 whatever it is set to
     free = march_lattice(spec.terrain, spec.start, spec.goal)
     np.testing.assert_array_equal(heuristic(free, p), heuristic(free, replace(p, w_hinder=5.0)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"climb_weight": "x"}, "climb_weight"), ({"max_lateral": 1.5}, "max_lateral"), ({"max_grade_deg": None},
+     "max_grade_deg"), ({"plane_spacing": -1.0}, "plane_spacing"), ({"target_height": -1.0}, "target_height"),
+     ({"cliff_slope_deg": 95.0}, "cliff_slope_deg")],
+)  # fmt: skip
+def test_bad_march_models_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        MarchModel(**kwargs)
