@@ -124,7 +124,14 @@ def test_a_failed_plot_leaves_no_file(tmp_path, capsys, monkeypatch):
     ("argv", "message"),
     [
         (["--terrain", "atlantis"], "unknown name"),
-        (["--objective", "book", "--threat", "1000,1000,500,1"], "threat"),
+        (
+            ["--objective", "book", "--threat", "1000,1000,500,1"],
+            "belong to the march objective",
+        ),
+        (
+            ["--objective", "book", "--init", "coarse"],
+            "--init: coarse-to-fine applies to the march objective",
+        ),
         (["--objective", "march", "--threat", "1,2,3"], "--threat"),
         (["--objective", "march", "--start", "1000,10000", "--goal", "99000,1"], "goal"),
         (["--objective", "book", "--start", "30,4"], "start"),

@@ -151,10 +151,10 @@ def run(args: argparse.Namespace) -> dict:
     if args.objective == "book":
         if threats:
             raise ValueError(
-                "threat: sniper zones belong to the march objective; the book's fitness has none"
+                "--threat: sniper zones (given or from the terrain spec) belong to the march objective; the book's fitness has none"
             )
         if args.init == "coarse":
-            raise ValueError("init: coarse-to-fine applies to the march objective only")
+            raise ValueError("--init: coarse-to-fine applies to the march objective only")
         n_levels = 21
         start = _book_endpoint(spec, args.start, (10, 4), "start", n_levels)
         goal = _book_endpoint(spec, args.goal, (8, 5), "goal", n_levels)
