@@ -206,7 +206,10 @@ def load_scene(spec: str | Path | dict | Scene) -> Scene:
         path = Path(spec)
         if not path.is_file():
             raise SceneError(f"scene: no such file {str(path)!r}")
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SceneError(f"scene: cannot read {str(path)!r} as UTF-8 JSON text ({exc})") from None
         source = str(path)
     try:
         data = json.loads(text)

@@ -399,9 +399,11 @@ def load_terrain_spec(
         if not path.is_file():
             raise FileNotFoundError(f"terrain: no such file: {path}")
         try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise TerrainError(f"{path}: not valid JSON ({exc})") from None
+        except OSError as exc:
+            raise TerrainError(f"{path}: cannot read the terrain spec ({exc})") from None
         return _from_dict(data, path.parent)
     if suffix in _RAW_SUFFIXES:
         t = _terrain_from_file(path, cell_size, origin, 1.0, 0.0, "")

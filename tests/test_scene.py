@@ -167,6 +167,10 @@ def test_bad_files_and_names(tmp_path):
     broken.write_text("{not json")
     with pytest.raises(SceneError, match="not valid JSON"):
         load_scene(broken)
+    binary = tmp_path / "binary.json"
+    binary.write_bytes(b"\xff\xfe\x00{")
+    with pytest.raises(SceneError, match="scene: cannot read .*binary.json"):
+        load_scene(binary)
     with pytest.raises(SceneError, match="scene: expected a name"):
         load_scene(42)
     assert issubclass(SceneError, ValueError)
