@@ -162,11 +162,11 @@ def test_npy_csv_and_png_round_trip(tmp_path):
 
 def test_geotiff_reads_cell_size_and_origin(tmp_path):
     import rasterio  # in the test extra: this check never skips
-    from rasterio.transform import from_origin
+    from rasterio.transform import Affine
 
     h = np.array([[3.0, 4.0, 5.0], [0.0, 1.0, 2.0]], dtype=np.float32)  # north row first
     with rasterio.open(tmp_path / "h.tif", "w", driver="GTiff", height=2, width=3, count=1, dtype="float32",
-                       transform=from_origin(500.0, 1200.0, 100.0, 100.0)) as ds:  # fmt: skip
+                       transform=Affine(100.0, 0.0, 500.0, 0.0, -100.0, 1200.0)) as ds:  # fmt: skip
         ds.write(h, 1)
     t = load_terrain(tmp_path / "h.tif")
     assert t.cell_size == 100.0 and t.origin == (550.0, 1050.0)
