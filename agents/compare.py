@@ -165,10 +165,11 @@ def _optimal_lengths(env_name: str, env: Any, sample: int) -> dict[str, float]:
     chosen += followers
     out = {}
     if env_name == "evacuation":
-        from antmarch.agents.policies.routes import plan_evacuation
+        from antmarch.agents.policies.routes import length_into, plan_evacuation
 
         clearance = u.config.dynamics.radius + ACOLeader().margin
         fires = [np.asarray(r) for r in u.fire_rings]
+        exits = {e.name: e.polygon for e in u.scene.exits}
         for n in chosen:
             try:
                 route = plan_evacuation(
@@ -176,7 +177,8 @@ def _optimal_lengths(env_name: str, env: Any, sample: int) -> dict[str, float]:
                 )
             except ValueError:
                 continue
-            out[n] = route.length
+            # an agent is out once inside the exit, so the walk is measured to there, not to its centre
+            out[n] = length_into(route.path, exits[route.exit_name])
     else:
         # the straight line on the ground is the lower bound a march can be measured against
         goal = np.asarray(u.goal, dtype=np.float64)[:2]

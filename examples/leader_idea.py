@@ -82,10 +82,14 @@ def main(argv: Sequence[str] | None = None) -> dict:
             f"path / optimal {aco['follower_walked_vs_optimal']['mean']:.3f} behind the leader vs "
             f"{ind['follower_walked_vs_optimal']['mean']:.3f} on their own routes"
         )
+        first = {
+            t: s["planning_calls"]["mean"] - s["replans"]["mean"] for t, s in (("aco", aco), ("ind", ind))
+        }
         out["checks"].append(
-            (f"{agents} agents: the leader plans once, everyone plans once each",
-             f"{aco['planning_calls']['mean']:.0f} vs {ind['planning_calls']['mean']:.0f} calls",
-             aco["planning_calls"]["mean"] == 1 and ind["planning_calls"]["mean"] == agents)
+            (f"{agents} agents: the leader plans once, everyone plans once each (replans aside)",
+             f"{first['aco']:.0f} vs {first['ind']:.0f} first plans; replans {aco['replans']['mean']:.2f} vs "
+             f"{ind['replans']['mean']:.2f}",
+             first["aco"] == 1 and first["ind"] == agents)
         )  # fmt: skip
         out["checks"].append(
             (f"{agents} agents: the leader idea saves planning CPU", f"{ratio:.1f}x", ratio > 1.0)

@@ -9,7 +9,7 @@ from shapely.geometry import LineString, Polygon
 
 from antmarch.agents.compare import run_episode
 from antmarch.agents.policies import ACOLeader, to_actions
-from antmarch.agents.policies.routes import blocked_polygons, plan_evacuation, route_blocked
+from antmarch.agents.policies.routes import blocked_polygons, length_into, plan_evacuation, route_blocked
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.agents.scenarios import scene_for
 from antmarch.envs import evacuation_v0
@@ -119,3 +119,10 @@ def test_fire_margin_covers_the_spread_while_the_column_passes():
 def _reset(policy, env):
     policy.reset(env, seed=0)
     return policy
+
+
+def test_length_into_stops_where_the_path_enters_the_exit():
+    exit_square = np.array([[10.0, -1.0], [12.0, -1.0], [12.0, 1.0], [10.0, 1.0]])
+    assert length_into(np.array([[0.0, 0.0], [20.0, 0.0]]), exit_square) == pytest.approx(10.0)
+    assert length_into(np.array([[0.0, 5.0], [11.0, 5.0], [11.0, 0.0]]), exit_square) == pytest.approx(15.0)
+    assert length_into(np.array([[0.0, 0.0], [5.0, 0.0]]), exit_square) == pytest.approx(5.0)  # never in

@@ -4,9 +4,10 @@
 way, it can improve the computational efficiency in the large-scale scene" (Yan 2017).
 
 In evacuation an :class:`ACOLeader` plans with the improved 2D ACO on the scene, keeping a
-clearance of the body radius plus ``margin`` from walls, around fire (grown by ``fire_margin``),
-to the nearest exit that fire does not block. Every ``check_interval`` seconds it tests whether
-the fire now reaches its remaining route, or its exit; then it replans from where it stands. It
+clearance of the body radius plus ``margin`` from walls, around fire (kept at the range within
+which it hurts, and for a spreading fire also at the spread while the column passes), to the
+nearest exit that fire does not block. Every ``check_interval`` seconds it tests whether the
+fire now reaches its remaining route, or its exit; then it replans from where it stands. It
 also replans when it made no progress for ``stuck_time`` seconds (at least three env steps, so
 a step of ``dt`` seconds is never itself a stall). In a mountain march it plans with ACO3D's
 ``march`` model over the terrain and the sniper zones, at most as steep as the env's own cliff

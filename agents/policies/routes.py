@@ -29,6 +29,7 @@ __all__ = [
     "EvacuationRoute",
     "blocked_polygons",
     "exit_open",
+    "length_into",
     "plan_evacuation",
     "plan_march",
     "route_blocked",
@@ -138,6 +139,18 @@ def plan_evacuation(
     d = np.diff(path, axis=0)
     length = float(np.sum(np.hypot(d[:, 0], d[:, 1])))
     return EvacuationRoute(path, length, name, result, opt.length if with_optimum else None)
+
+
+def length_into(path: np.ndarray, region: np.ndarray) -> float:
+    """Arc length of ``path`` (n, 2) up to where it first enters the polygon ``region`` (k, 2);
+    the whole length when it never does."""
+    path = np.asarray(path, dtype=np.float64)[:, :2]
+    line = shapely.LineString(path)
+    hit = line.intersection(Polygon(region))
+    if hit.is_empty:
+        return float(line.length)
+    coords = shapely.get_coordinates(hit)
+    return float(min(line.project(Point(c)) for c in coords))
 
 
 def route_blocked(remaining: np.ndarray, fires: list[np.ndarray], clearance: float) -> bool:
