@@ -99,7 +99,8 @@ def check_polygons(polygons: Sequence[ArrayLike]) -> list[np.ndarray]:
             raise PlanError(f"polygons[{i}]: expected a (k, 2) array of numbers, got {poly!r}") from None
         if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
             raise PlanError(f"polygons[{i}]: expected a (k, 2) array with k >= 3, got shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        # a sum is finite only if every term is (a huge but finite one then takes the exact test)
+        if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():
             raise PlanError(f"polygons[{i}]: coordinates must be finite")
         out.append(arr)
     return out
@@ -122,7 +123,7 @@ def check_point(value: ArrayLike, field_name: str) -> np.ndarray:
         p = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise PlanError(f"{field_name}: expected a finite [x, y], got {value!r}") from None
-    if p.shape != (2,) or not np.all(np.isfinite(p)):
+    if p.shape != (2,) or not (math.isfinite(p[0]) and math.isfinite(p[1])):
         raise PlanError(f"{field_name}: expected a finite [x, y], got {value!r}")
     return p
 
@@ -141,8 +142,16 @@ def free_space(
     approximation of the buffer is joined to the free region by a small disk reaching the
     nearest free point (there the clearance may drop by the approximation error, under 2%).
     """
-    bounds = check_bounds(bounds)
-    polys = check_polygons(polygons)
+    return build_free_space(check_polygons(polygons), check_bounds(bounds), clearance, keep)
+
+
+def build_free_space(
+    polys: list[np.ndarray],
+    bounds: tuple[float, float, float, float],
+    clearance: float,
+    keep: Sequence[ArrayLike],
+) -> FreeSpace:
+    """:func:`free_space` on polygons and bounds already checked by ``check_polygons``/``check_bounds``."""
     if not (is_number(clearance) and clearance >= 0):
         raise PlanError(f"clearance: expected a number >= 0, got {clearance!r}")
     xmin, ymin, xmax, ymax = bounds

@@ -18,7 +18,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
-from antmarch.planners.geometry import FreeSpace, check_point, check_polygons, free_space, path_length
+from antmarch.planners.geometry import (
+    FreeSpace,
+    build_free_space,
+    check_bounds,
+    check_point,
+    check_polygons,
+    path_length,
+)
 from antmarch.planners.link_points import book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
@@ -220,7 +227,7 @@ def prepare_2d(
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
     polys = check_polygons(polygons)
-    free = free_space(polys, bounds, clearance, keep=(start, goal))
+    free = build_free_space(polys, check_bounds(bounds), clearance, (start, goal))
     for name, p in (("start", start), ("goal", goal)):
         if not free.contains(p):
             raise PlanError(f"{name}: {p.tolist()} is not in the free space (clearance={free.clearance})")
