@@ -27,6 +27,10 @@ from antmarch.planners.validation import is_number
 __all__ = [
     "CLEARANCE_QUAD_SEGS",
     "FreeSpace",
+    "build_free_space",
+    "check_bounds",
+    "check_point",
+    "check_polygons",
     "free_space",
     "path_length",
     "point_free",
