@@ -3,21 +3,29 @@
 The defaults of a parameter set live in its dataclass, with units in the field comments. A
 user may pass an instance, a dict of overrides, or None (the defaults); a key that the
 dataclass does not have is an error that names it and lists the allowed keys.
+
+The field checks (``positive_fields``, ``int_fields``, ...) are for a dataclass's
+``__post_init__``. :class:`RewardTerms` is the base of a dataclass of reward weights, and
+:class:`EnvConfig` the base of an env's dataclass of all its arguments: both hold what every
+walking-agent env checks the same way.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable, Mapping
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 __all__ = [
+    "EnvConfig",
+    "RewardTerms",
     "build_params",
     "check_int",
     "check_number",
     "check_range",
+    "int_fields",
     "non_negative_fields",
     "positive_fields",
     "reject_unknown",
@@ -95,3 +103,79 @@ def non_negative_fields(obj: Any, *names: str) -> None:
     """In a frozen dataclass's ``__post_init__``: check that fields are numbers >= 0 (stored as float)."""
     for name in names:
         object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))
+
+
+def int_fields(obj: Any, low: int, *names: str) -> None:
+    """In a frozen dataclass's ``__post_init__``: check that fields are integers >= ``low`` (stored as int)."""
+    for name in names:
+        object.__setattr__(obj, name, check_int(getattr(obj, name), name, low))
+
+
+class RewardTerms:
+    """Base of a frozen dataclass of reward weights: one number field per term, in report order.
+
+    The reward is the sum of the weighted terms; the field names are the names the terms are
+    reported by in ``infos[agent]["rewards"]``.
+    """
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name))
+
+    @classmethod
+    def terms(cls) -> tuple[str, ...]:
+        """The term names, in order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def as_tuple(self) -> tuple[float, ...]:
+        """The weights, in the order of :meth:`terms`."""
+        return tuple(getattr(self, f.name) for f in dataclasses.fields(self))
+
+
+class EnvConfig:
+    """Base of a frozen dataclass of an env's arguments, for the walking-agent envs.
+
+    A subclass names the env (``env_name``) and its parameter sets (``param_sets``: argument
+    -> dataclass), and declares the fields every such env has: ``n_groups``, ``n_followers``,
+    ``continuous_actions``, ``max_cycles``, ``render_mode``, ``render_size`` and, in
+    ``param_sets``, ``dynamics``, ``spawn`` and ``rewards``. Its ``__post_init__`` calls
+    :meth:`check_common` first.
+    """
+
+    env_name: ClassVar[str]
+    param_sets: ClassVar[Mapping[str, type]]
+    min_render_size: ClassVar[int] = 16  # px
+
+    @classmethod
+    def from_kwargs(cls: type[T], kwargs: Mapping[str, Any]) -> T:
+        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
+        reject_unknown(kwargs, (f.name for f in dataclasses.fields(cls)), cls.env_name)
+        values = dict(kwargs)
+        for key, param_cls in cls.param_sets.items():
+            values[key] = build_params(param_cls, values.get(key), key)
+        return cls(**values)
+
+    def check_common(self) -> None:
+        """The parameter sets' types, the counts, the render mode and the action kind."""
+        for key, param_cls in self.param_sets.items():
+            if not isinstance(getattr(self, key), param_cls):
+                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
+        int_fields(self, 1, "max_cycles")
+        int_fields(self, self.min_render_size, "render_size")
+        if self.render_mode not in (None, "human", "rgb_array"):
+            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
+        if not isinstance(self.continuous_actions, bool):
+            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
+
+    def check_spawn_spacing(self, least: float, what: str) -> None:
+        """Followers and lanes at least ``least`` m apart (``what`` says where that comes from)."""
+        lo, _ = self.spawn.follower_spacing
+        if lo < least:
+            raise ValueError(
+                f"spawn.follower_spacing: the least spacing must be >= {what} = {least} m, "
+                f"got {self.spawn.follower_spacing!r}"
+            )
+        if self.spawn.lane_spacing < least:
+            raise ValueError(
+                f"spawn.lane_spacing: must be >= {what} = {least} m, got {self.spawn.lane_spacing!r}"
+            )

@@ -7,18 +7,17 @@ error naming it (see :func:`antmarch.envs.common.config.build_params`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from antmarch.envs.common.config import (
-    build_params,
-    check_int,
+    EnvConfig,
+    RewardTerms,
     check_number,
     check_range,
+    int_fields,
     non_negative_fields,
     positive_fields,
-    reject_unknown,
 )
 from antmarch.envs.scene import Scene
 
@@ -30,10 +29,6 @@ __all__ = [
     "SensorParams",
     "SpawnParams",
 ]
-
-
-def _int(obj: Any, name: str, low: int) -> None:
-    object.__setattr__(obj, name, check_int(getattr(obj, name), name, low))
 
 
 @dataclass(frozen=True)
@@ -66,7 +61,7 @@ class PedestrianParams:
             "interaction_range",
         )
         non_negative_fields(self, "repulsion_strength", "anisotropy", "contact_stiffness")
-        _int(self, "substeps", 1)
+        int_fields(self, 1, "substeps")
         if self.desired_speed > self.max_speed:
             raise ValueError(
                 f"desired_speed: must be <= max_speed={self.max_speed}, got {self.desired_speed!r}"
@@ -131,8 +126,7 @@ class SensorParams:
     field_cell: float = 0.5  # m, cell of the grid the exit distance field is computed on
 
     def __post_init__(self) -> None:
-        _int(self, "n_neighbours", 0)
-        _int(self, "n_rays", 0)
+        int_fields(self, 0, "n_neighbours", "n_rays")
         positive_fields(self, "ray_range", "follow_range", "field_cell")
 
 
@@ -153,11 +147,8 @@ class SpawnParams:
         non_negative_fields(self, "wall_margin")
 
 
-REWARD_TERMS = ("progress", "evacuation", "collision", "fire_damage", "death", "time", "spacing")
-
-
 @dataclass(frozen=True)
-class RewardWeights:
+class RewardWeights(RewardTerms):
     """Weight of each reward term; the reward is the sum of the weighted terms."""
 
     progress: float = 1.0  # per m of geodesic distance to the nearest safe exit gained
@@ -168,13 +159,8 @@ class RewardWeights:
     time: float = -0.01  # per step
     spacing: float = -0.05  # per m of |gap to the agent ahead - own spacing|, per step (followers)
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name))
 
-    def as_tuple(self) -> tuple[float, ...]:
-        return tuple(getattr(self, name) for name in REWARD_TERMS)
-
+REWARD_TERMS = RewardWeights.terms()
 
 _PARAM_SETS = {
     "dynamics": PedestrianParams,
@@ -186,8 +172,11 @@ _PARAM_SETS = {
 
 
 @dataclass(frozen=True)
-class EvacuationConfig:
+class EvacuationConfig(EnvConfig):
     """All arguments of the evacuation env, with their defaults."""
+
+    env_name = "evacuation_v0"
+    param_sets = _PARAM_SETS
 
     scene: str | Path | dict | Scene = "station"  # built-in name, JSON path, dict or Scene
     n_groups: int = 1  # groups of one leader and its followers
@@ -203,37 +192,10 @@ class EvacuationConfig:
     spawn: SpawnParams = field(default_factory=SpawnParams)
     rewards: RewardWeights = field(default_factory=RewardWeights)
 
-    @classmethod
-    def from_kwargs(cls, kwargs: dict[str, Any]) -> EvacuationConfig:
-        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
-        reject_unknown(kwargs, (f.name for f in fields(cls)), "evacuation_v0")
-        values = dict(kwargs)
-        for key, param_cls in _PARAM_SETS.items():
-            values[key] = build_params(param_cls, values.get(key), key)
-        return cls(**values)
-
     def __post_init__(self) -> None:
-        for key, param_cls in _PARAM_SETS.items():
-            if not isinstance(getattr(self, key), param_cls):
-                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
-        _int(self, "max_cycles", 1)
-        _int(self, "render_size", 16)
-        if self.render_mode not in (None, "human", "rgb_array"):
-            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
-        if not isinstance(self.continuous_actions, bool):
-            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
+        self.check_common()
         if self.fire_spread_rate is not None:
             object.__setattr__(
                 self, "fire_spread_rate", check_number(self.fire_spread_rate, "fire_spread_rate", low=0.0)
             )
-        lo, _ = self.spawn.follower_spacing
-        if lo < 2 * self.dynamics.radius:
-            raise ValueError(
-                f"spawn.follower_spacing: the least spacing must be >= 2 * radius = {2 * self.dynamics.radius} m, "
-                f"got {self.spawn.follower_spacing!r}"
-            )
-        if self.spawn.lane_spacing < 2 * self.dynamics.radius:
-            raise ValueError(
-                f"spawn.lane_spacing: must be >= 2 * radius = {2 * self.dynamics.radius} m, "
-                f"got {self.spawn.lane_spacing!r}"
-            )
+        self.check_spawn_spacing(2 * self.dynamics.radius, "2 * radius")

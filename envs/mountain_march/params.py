@@ -7,11 +7,19 @@ error naming it (see :func:`antmarch.envs.common.config.build_params`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from antmarch.envs.common.config import build_params, check_number, check_range, reject_unknown
+from antmarch.envs.common.config import (
+    EnvConfig,
+    RewardTerms,
+    check_number,
+    check_range,
+    int_fields,
+    non_negative_fields,
+    positive_fields,
+)
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain
 
 __all__ = [
@@ -23,22 +31,6 @@ __all__ = [
     "SpawnParams",
     "ThreatParams",
 ]
-
-
-def _positive(obj: Any, *names: str) -> None:
-    for name in names:
-        object.__setattr__(obj, name, check_number(getattr(obj, name), name, positive=True))
-
-
-def _non_negative(obj: Any, *names: str) -> None:
-    for name in names:
-        object.__setattr__(obj, name, check_number(getattr(obj, name), name, low=0.0))
-
-
-def _int(obj: Any, name: str, low: int) -> None:
-    value = getattr(obj, name)
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -57,7 +49,7 @@ class MarchParams:
     )
 
     def __post_init__(self) -> None:
-        _positive(self, "dt", "tobler_peak_kmh", "tobler_decay", "min_separation", "goal_radius")
+        positive_fields(self, "dt", "tobler_peak_kmh", "tobler_decay", "min_separation", "goal_radius")
         if self.dt > 120.0:
             raise ValueError(f"dt: a step is seconds to a minute of march time (<= 120 s), got {self.dt!r}")
         lo, hi = check_range(self.fitness, "fitness")
@@ -85,7 +77,7 @@ class ThreatParams:
     target_height: float = 1.7  # m above the ground that a sniper must see (a standing soldier)
 
     def __post_init__(self) -> None:
-        _non_negative(self, "damage_per_hinder", "target_height")
+        non_negative_fields(self, "damage_per_hinder", "target_height")
 
 
 @dataclass(frozen=True)
@@ -98,10 +90,10 @@ class SensorParams:
     follow_range: float = 50.0  # m; the offset to the agent ahead saturates beyond this
 
     def __post_init__(self) -> None:
-        _int(self, "patch_size", 1)
+        int_fields(self, 1, "patch_size")
         if self.patch_size % 2 == 0:
             raise ValueError(f"patch_size: must be odd, got {self.patch_size!r}")
-        _positive(self, "patch_height_scale", "follow_range")
+        positive_fields(self, "patch_height_scale", "follow_range")
         if self.patch_spacing is not None:
             object.__setattr__(
                 self, "patch_spacing", check_number(self.patch_spacing, "patch_spacing", positive=True)
@@ -119,14 +111,11 @@ class SpawnParams:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "follower_spacing", check_range(self.follower_spacing, "follower_spacing"))
-        _positive(self, "group_gap", "lane_spacing", "lane_width")
-
-
-REWARD_TERMS = ("progress", "climb", "threat_damage", "casualty", "arrival", "time", "spacing")
+        positive_fields(self, "group_gap", "lane_spacing", "lane_width")
 
 
 @dataclass(frozen=True)
-class RewardWeights:
+class RewardWeights(RewardTerms):
     """Weight of each reward term; the reward is the sum of the weighted terms."""
 
     progress: float = 0.01  # per m of straight-line distance to the goal gained
@@ -137,13 +126,8 @@ class RewardWeights:
     time: float = -0.01  # per step
     spacing: float = -0.01  # per m of |gap to the agent ahead - own spacing| (<= follow_range), followers
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name))
 
-    def as_tuple(self) -> tuple[float, ...]:
-        return tuple(getattr(self, name) for name in REWARD_TERMS)
-
+REWARD_TERMS = RewardWeights.terms()
 
 _PARAM_SETS = {
     "dynamics": MarchParams,
@@ -153,12 +137,16 @@ _PARAM_SETS = {
     "rewards": RewardWeights,
 }
 
-_VIEWS = ("topdown", "perspective")
+VIEWS = ("topdown", "perspective")  # the render views
 
 
 @dataclass(frozen=True)
-class MarchConfig:
+class MarchConfig(EnvConfig):
     """All arguments of the mountain march env, with their defaults."""
+
+    env_name = "mountain_march_v0"
+    param_sets = _PARAM_SETS
+    min_render_size = 32
 
     terrain: str | Path | dict | Terrain | Any = (
         "paper"  # "paper", "generated:SEED[:SIZE[:CELL]]", a file, a spec
@@ -179,35 +167,8 @@ class MarchConfig:
     spawn: SpawnParams = field(default_factory=SpawnParams)
     rewards: RewardWeights = field(default_factory=RewardWeights)
 
-    @classmethod
-    def from_kwargs(cls, kwargs: dict[str, Any]) -> MarchConfig:
-        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
-        reject_unknown(kwargs, (f.name for f in fields(cls)), "mountain_march_v0")
-        values = dict(kwargs)
-        for key, param_cls in _PARAM_SETS.items():
-            values[key] = build_params(param_cls, values.get(key), key)
-        return cls(**values)
-
     def __post_init__(self) -> None:
-        for key, param_cls in _PARAM_SETS.items():
-            if not isinstance(getattr(self, key), param_cls):
-                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
-        _int(self, "max_cycles", 1)
-        _int(self, "render_size", 32)
-        if self.render_mode not in (None, "human", "rgb_array"):
-            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
-        if self.render_view not in _VIEWS:
-            raise ValueError(f"render_view: expected one of {_VIEWS}, got {self.render_view!r}")
-        if not isinstance(self.continuous_actions, bool):
-            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
-        lo, _ = self.spawn.follower_spacing
-        if lo < self.dynamics.min_separation:
-            raise ValueError(
-                f"spawn.follower_spacing: the least spacing must be >= dynamics.min_separation = "
-                f"{self.dynamics.min_separation} m, got {self.spawn.follower_spacing!r}"
-            )
-        if self.spawn.lane_spacing < self.dynamics.min_separation:
-            raise ValueError(
-                f"spawn.lane_spacing: must be >= dynamics.min_separation = {self.dynamics.min_separation} m, "
-                f"got {self.spawn.lane_spacing!r}"
-            )
+        self.check_common()
+        if self.render_view not in VIEWS:
+            raise ValueError(f"render_view: expected one of {VIEWS}, got {self.render_view!r}")
+        self.check_spawn_spacing(self.dynamics.min_separation, "dynamics.min_separation")
