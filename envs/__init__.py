@@ -1,5 +1,29 @@
-"""antmarch.envs: simulation, scenes and terrains, PettingZoo adapters and rendering."""
+"""antmarch.envs: simulation, scenes and terrains, PettingZoo adapters and rendering.
+
+The environments are versioned modules, each exporting ``env`` (AEC), ``parallel_env`` and
+``raw_env``::
+
+    from antmarch.envs import evacuation_v0, mountain_march_v0
+
+    env = evacuation_v0.parallel_env(n_groups=3, n_followers=9)
+
+They are imported on first use, so that loading a scene does not load pettingzoo.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
 
 from antmarch.envs.scene import Scene, SceneError, builtin_scenes, load_scene
 
-__all__ = ["Scene", "SceneError", "builtin_scenes", "load_scene"]
+#: Every environment module of the package, by name.
+ENV_MODULES = ("evacuation_v0", "mountain_march_v0")
+
+__all__ = ["ENV_MODULES", "Scene", "SceneError", "builtin_scenes", "load_scene", *ENV_MODULES]
+
+
+def __getattr__(name: str) -> ModuleType:
+    if name in ENV_MODULES:
+        return importlib.import_module(f"antmarch.envs.{name}")
+    raise AttributeError(f"module 'antmarch.envs' has no attribute {name!r}")
