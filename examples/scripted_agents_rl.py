@@ -40,11 +40,15 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0, help="training seed")
     parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--n-steps", type=int, default=None, help="PPO rollout steps per slot (SB3 n_steps)")
     parser.add_argument("--out", type=Path, default=Path("ppo_leader.zip"))
     args = parser.parse_args(argv)
     env_fn = functools.partial(leaders_only, args.agents - 1, args.max_cycles)
     exposed = env_fn().possible_agents
-    path = train_ppo(env_fn, total_timesteps=args.timesteps, seed=args.seed, save_path=args.out)
+    ppo_kwargs = None if args.n_steps is None else {"n_steps": args.n_steps}
+    path = train_ppo(
+        env_fn, total_timesteps=args.timesteps, seed=args.seed, save_path=args.out, ppo_kwargs=ppo_kwargs
+    )
     meta = read_metadata(path)
     print(
         f"trained PPO on {', '.join(meta['agents'])} ({len(exposed)} exposed of {args.agents} agents): "

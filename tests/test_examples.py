@@ -70,8 +70,8 @@ def test_scripted_agents_rl_trains_the_leader_and_compares_it(capsys, tmp_path):
     pytest.importorskip("stable_baselines3")
     model = tmp_path / "leader.zip"
     out = load("scripted_agents_rl").main(
-        ["--timesteps", "256", "--agents", "3", "--max-cycles", "60", "--seeds", "1", "--executor", "serial",
-         "--out", str(model)]
+        ["--timesteps", "256", "--n-steps", "64", "--agents", "3", "--max-cycles", "60", "--seeds", "1",
+         "--executor", "serial", "--out", str(model)]
     )  # fmt: skip
     text = capsys.readouterr().out
     assert model.is_file() and out["trained_agents"] == ["leader_0"]
