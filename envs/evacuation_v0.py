@@ -5,20 +5,11 @@
 :mod:`antmarch.envs.evacuation.evacuation`, which this module shares.
 """
 
-from pettingzoo.utils.conversions import parallel_to_aec
-
+from antmarch.envs.common.base_env import entry_points
 from antmarch.envs.evacuation import evacuation as _evacuation
 from antmarch.envs.evacuation.evacuation import EvacuationEnv as raw_env
 
 __all__ = ["env", "parallel_env", "raw_env"]
 __doc__ = _evacuation.__doc__
 
-
-def parallel_env(**kwargs) -> raw_env:
-    """The evacuation env (parallel API); see the module docstring for the arguments."""
-    return raw_env(**kwargs)
-
-
-def env(**kwargs):
-    """The evacuation env behind the AEC API."""
-    return parallel_to_aec(raw_env(**kwargs))
+env, parallel_env = entry_points(raw_env, __name__)

@@ -5,20 +5,11 @@
 :mod:`antmarch.envs.mountain_march.mountain_march`, which this module shares.
 """
 
-from pettingzoo.utils.conversions import parallel_to_aec
-
+from antmarch.envs.common.base_env import entry_points
 from antmarch.envs.mountain_march import mountain_march as _mountain_march
 from antmarch.envs.mountain_march.mountain_march import MountainMarchEnv as raw_env
 
 __all__ = ["env", "parallel_env", "raw_env"]
 __doc__ = _mountain_march.__doc__
 
-
-def parallel_env(**kwargs) -> raw_env:
-    """The mountain march env (parallel API); see the module docstring for the arguments."""
-    return raw_env(**kwargs)
-
-
-def env(**kwargs):
-    """The mountain march env behind the AEC API."""
-    return parallel_to_aec(raw_env(**kwargs))
+env, parallel_env = entry_points(raw_env, __name__)

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 
 TESTS_DIR = Path(__file__).resolve().parent
 
@@ -127,3 +128,64 @@ def assert_pickle_roundtrip(env: Any, seed: int, steps: int) -> None:
             for k in x:
                 np.testing.assert_array_equal(np.asarray(x[k]), np.asarray(y[k]))
         assert dict(a[4]) == dict(b[4])
+
+
+def assert_step_arrays_is_step(make_env: Callable[[], Any], seed: int, steps: int) -> None:
+    """``step_arrays`` gives what ``step`` gives, in the order of ``env.agents``, and checks actions."""
+    a, b = make_env(), make_env()
+    a.reset(seed=seed)
+    b.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    finished = 0
+    for _ in range(steps):
+        if not a.agents:
+            break
+        acts = rng.uniform(-1, 1, (len(a.agents), 2)).astype(np.float32)
+        names = list(a.agents)
+        obs, rewards, terms, truncs, _ = a.step(dict(zip(names, acts)))
+        obs2, rewards2, terms2, trunc2 = b.unwrapped.step_arrays(acts)
+        np.testing.assert_array_equal(np.array([obs[n] for n in names]), obs2)
+        np.testing.assert_array_equal(np.array([rewards[n] for n in names]), rewards2)
+        assert [terms[n] for n in names] == terms2.tolist() and trunc2 == any(truncs.values())
+        assert a.agents == b.agents
+        finished += int(terms2.sum())
+    assert finished > 0, "no agent finished: the retiring of agents went untested"
+    c = make_env()
+    c.reset(seed=seed)
+    with pytest.raises(ValueError, match="shape"):
+        c.unwrapped.step_arrays(np.zeros((len(c.agents) + 1, 2)))
+    bad = np.zeros((len(c.agents), 2))
+    bad[-1, 1] = np.nan
+    with pytest.raises(ValueError, match=c.agents[-1]):
+        c.unwrapped.step_arrays(bad)
+
+
+def assert_finishers_are_not_truncated(
+    make_env: Callable[[int], Any], policy: Callable[[Any, dict], dict], seed: int, limit: int
+) -> None:
+    """At ``max_cycles`` an agent that finishes on that step is terminated only; the rest are truncated.
+
+    ``make_env(max_cycles)`` builds the env and ``policy(env, obs)`` gives deterministic
+    actions: a first run finds the step k on which some agent first finishes, and a run with
+    ``max_cycles = k`` checks the flags of that last step.
+    """
+    env = make_env(limit)
+    obs, _ = env.reset(seed=seed)
+    k = 0
+    while True:
+        k += 1
+        assert k <= limit, f"no agent finished within {limit} steps"
+        obs, _, terms, _, _ = env.step(policy(env, obs))
+        if any(terms.values()):
+            break
+    env = make_env(k)
+    obs, _ = env.reset(seed=seed)
+    for _ in range(k):
+        live = list(env.agents)
+        obs, _, terms, truncs, _ = env.step(policy(env, obs))
+    assert env.agents == [] and set(terms) == set(live)
+    finished = {a for a in live if terms[a]}
+    walking = set(live) - finished
+    assert finished and walking, (finished, walking)
+    assert not any(truncs[a] for a in finished)
+    assert all(truncs[a] and not terms[a] for a in walking)

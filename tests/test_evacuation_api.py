@@ -50,6 +50,20 @@ def test_pickle_round_trip(kwargs):
     assert_pickle_roundtrip(evacuation_v0.parallel_env(**kwargs), seed=3, steps=20)
 
 
+def test_unpickled_env_reports_the_health_it_steps_with():
+    # health and follower_spacing are views of the packed state; a copy must view its own.
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
+    env.reset(seed=0)
+    clone = pickle.loads(pickle.dumps(env))
+    np.testing.assert_array_equal(clone.follower_spacing, env.follower_spacing)
+    assert np.shares_memory(clone.health, clone._fs) and np.shares_memory(clone.follower_spacing, clone._fs)
+
+
+def test_shim_functions_pickle_by_reference():
+    for fn in (evacuation_v0.env, evacuation_v0.parallel_env):
+        assert pickle.loads(pickle.dumps(fn)) is fn
+
+
 @pytest.mark.parametrize(
     "kwargs", [{"n_groups": 3, "n_followers": 4}, {"fire_spread_rate": 0.5, "continuous_actions": False}]
 )

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from env_helpers import assert_finishers_are_not_truncated, assert_step_arrays_is_step
 from shapely.geometry import Polygon
 
 from antmarch.envs import evacuation_v0
@@ -13,6 +14,20 @@ from antmarch.envs import evacuation_v0
 
 def box(x0, y0, x1, y1):
     return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+# A room with a door on the west wall and a fire spreading from the east: within 20 s some
+# people walk out and some burn.
+BURNING_ROOM = {
+    "name": "burning-room",
+    "bounds": [0, 0, 30, 10],
+    "obstacles": [],
+    "start": [5, 5],
+    "goal": [0.2, 5],
+    "exits": [{"name": "door", "polygon": box(0, 3, 0.5, 7)}],
+    "fires": [{"name": "blaze", "center": [16, 5], "radius": 2, "spread_rate": 1.0}],
+    "spawn": [{"polygon": box(1, 2, 9, 8)}],
+}
 
 
 def field_actions(env):
@@ -137,27 +152,19 @@ def test_1e5_random_steps_of_200_agents_stay_out_of_obstacles_and_observe_no_nan
 
 
 def test_step_arrays_is_step_without_the_dicts():
-    kwargs = {"n_groups": 3, "n_followers": 4, "fire_spread_rate": 0.5}
-    a = evacuation_v0.parallel_env(**kwargs)
-    b = evacuation_v0.parallel_env(**kwargs)
-    a.reset(seed=3)
-    b.reset(seed=3)
-    rng = np.random.default_rng(3)
-    for _ in range(200):
-        acts = rng.uniform(-1, 1, (len(a.agents), 2)).astype(np.float32)
-        names = list(a.agents)
-        obs, rewards, terms, truncs, _ = a.step(dict(zip(names, acts)))
-        obs2, rewards2, terms2, trunc2 = b.step_arrays(acts)
-        np.testing.assert_array_equal(np.array([obs[n] for n in names]), obs2)
-        np.testing.assert_array_equal(np.array([rewards[n] for n in names]), rewards2)
-        assert [terms[n] for n in names] == terms2.tolist() and trunc2 == any(truncs.values())
-        assert a.agents == b.agents
-    with pytest.raises(ValueError, match="shape"):
-        b.step_arrays(np.zeros((len(b.agents) + 1, 2)))
-    bad = np.zeros((len(b.agents), 2))
-    bad[2, 1] = np.nan
-    with pytest.raises(ValueError, match=b.agents[2]):
-        b.step_arrays(bad)
+    kwargs = {"scene": BURNING_ROOM, "n_groups": 3, "n_followers": 4}
+    assert_step_arrays_is_step(lambda: evacuation_v0.parallel_env(**kwargs), seed=3, steps=200)
+
+
+def test_people_who_get_out_on_the_last_step_are_terminated_not_truncated():
+    assert_finishers_are_not_truncated(
+        lambda cycles: evacuation_v0.parallel_env(
+            scene=BURNING_ROOM, n_groups=2, n_followers=4, max_cycles=cycles
+        ),
+        lambda env, obs: field_actions(env),
+        seed=0,
+        limit=400,
+    )
 
 
 def test_fire_hurts_inside_and_near_and_kills():

@@ -36,7 +36,7 @@ def test_rgb_array_shows_the_station():
     u.set_planned_path("leader_0", [[20, 180], [60, 110], [160, 90]])
     frame = env.render()
     assert frame.shape == (700, 700, 3) and frame.dtype == np.uint8
-    v = u._viewer
+    v = u._viewer("topdown", "rgb_array")
     for ob in u.scene.obstacles:
         assert colour_at(frame, v, ob.polygon.mean(axis=0) + [0, 6], OBSTACLE, 1)
     assert colour_at(frame, v, [110, 189], FIRE)  # the fire at M

@@ -6,7 +6,14 @@ import pickle
 
 import numpy as np
 import pytest
-from env_helpers import assert_pickle_roundtrip, digest_here, digest_in_subprocess, rollout_digest
+from env_helpers import (
+    assert_finishers_are_not_truncated,
+    assert_pickle_roundtrip,
+    assert_step_arrays_is_step,
+    digest_here,
+    digest_in_subprocess,
+    rollout_digest,
+)
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
 
 from antmarch.envs import mountain_march_v0
@@ -64,6 +71,34 @@ def test_render(view):
         )
 
     render_test(env_fn)
+
+
+def test_shim_functions_pickle_by_reference():
+    for fn in (mountain_march_v0.env, mountain_march_v0.parallel_env):
+        assert pickle.loads(pickle.dumps(fn)) is fn
+
+
+def test_step_arrays_is_step_without_the_dicts():
+    # A sniper on the start shoots the column down within a few steps.
+    sniper = [{"position": [400.0, 3400.0], "range": 3000.0, "damage": 0.3}]
+    kw = kwargs("generated", 3, True, snipers=sniper)
+    assert_step_arrays_is_step(lambda: mountain_march_v0.parallel_env(**kw), seed=2, steps=60)
+
+
+def test_soldiers_who_arrive_on_the_last_step_are_terminated_not_truncated():
+    def leaders_walk(env, obs):
+        f = env.unwrapped.observation_fields["goal_direction"]
+        still = np.zeros(2, np.float32)
+        return {a: obs[a][f] if a.startswith("leader") else still for a in env.agents}
+
+    assert_finishers_are_not_truncated(
+        lambda cycles: mountain_march_v0.parallel_env(
+            **kwargs("generated", 3, True, goal=(800.0, 3400.0), snipers=[], max_cycles=cycles)
+        ),
+        leaders_walk,
+        seed=0,
+        limit=50,
+    )
 
 
 def test_truncation_ends_every_agent_at_max_cycles():

@@ -1,11 +1,15 @@
 """Pieces shared by the antmarch environments.
 
+- :mod:`~antmarch.envs.common.base_env`: the PettingZoo parallel API of the walking-agent envs, one base class.
 - :mod:`~antmarch.envs.common.naming`: groups of a leader and its followers, agent names, follower spacing.
 - :mod:`~antmarch.envs.common.actions`: the action spaces and the check and conversion of an action dict.
 - :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and lazily built infos.
-- :mod:`~antmarch.envs.common.config`: frozen parameter dataclasses built from keyword arguments.
+- :mod:`~antmarch.envs.common.config`: frozen parameter dataclasses built from keyword arguments, the field
+  checks, and the bases of the envs' argument and reward-weight dataclasses.
 - :mod:`~antmarch.envs.common.neighbours`: uniform-grid neighbour search kernels (numba).
-- :mod:`~antmarch.envs.common.viewer`: the pygame viewer base (pygame is imported there only, lazily).
+- :mod:`~antmarch.envs.common.raster`: numba stamps that draw many agents into a frame at once.
+- :mod:`~antmarch.envs.common.viewer`: the pygame viewer base and the drawing every view shares (pygame is
+  imported there only, lazily).
 """
 
 from antmarch.envs.common.actions import ActionAdapter

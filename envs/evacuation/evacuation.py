@@ -35,7 +35,8 @@ be driven by an RL policy instead.
 An agent that reaches an exit polygon is evacuated, and one whose health reaches 0 dies;
 either way it is terminated and leaves `env.agents`. When the agent ahead of a follower has
 left, the follower follows the next one ahead still walking (or, with none, leads: its
-`is_leader` flag turns 1). After `max_cycles` steps every agent left is truncated.
+`is_leader` flag turns 1). After `max_cycles` steps every agent left is truncated (one that
+finishes on that very step is terminated, not truncated).
 
 ### Dynamics
 
@@ -149,8 +150,10 @@ are many people; 1000+ agents work.
 order of `env.agents` in, arrays of observations, rewards and terminations out.
 
 For policies, `env.unwrapped` exposes the `scene`, `distance_field_direction(positions)`,
-read-only `positions`, `velocities`, `health`, `follower_spacing` and `ahead` arrays indexed
-like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned route.
+read-only `positions`, `velocities`, `health`, `follower_spacing`, `ahead` and `status` (0
+walking, 1 evacuated, 2 dead) arrays indexed like `possible_agents`, and
+`set_planned_path(agent, path)` to draw a planned route. `env.unwrapped.frame()` renders a
+frame whatever the render mode.
 
 ### Version History
 
@@ -161,18 +164,13 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
-from pettingzoo import ParallelEnv
 
-from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, LazyInfos
-from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.envs.common.base_env import WalkingEnv, read_only
 from antmarch.envs.evacuation.fire import ExitField, FireState
 from antmarch.envs.evacuation.geometry import Geometry
-from antmarch.envs.evacuation.observations import observation_bounds, observation_layout, observe
+from antmarch.envs.evacuation.observations import observation_layout, observe
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig
 from antmarch.envs.evacuation.spawn import Spawner
 from antmarch.envs.evacuation.state import (
@@ -244,13 +242,7 @@ def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
     return p
 
 
-def _read_only(arr: np.ndarray) -> np.ndarray:
-    view = arr.view()
-    view.setflags(write=False)
-    return view
-
-
-class EvacuationEnv(ParallelEnv):
+class EvacuationEnv(WalkingEnv):
     """The station evacuation as a PettingZoo parallel env (see the module docstring)."""
 
     metadata = {
@@ -259,19 +251,22 @@ class EvacuationEnv(ParallelEnv):
         "render_fps": 10,
         "is_parallelizable": True,
     }
+    reward_terms = REWARD_TERMS
+    outcomes = (("evacuated", EVACUATED), ("dead", DEAD))
+    info_metrics = (
+        ("time", F_TIME),
+        ("path_length", F_PATH),
+        ("fire_exposure", F_EXPOSURE),
+        ("health", F_HEALTH),
+    )
 
     def __init__(self, **kwargs: Any) -> None:
         config = EvacuationConfig.from_kwargs(kwargs)
-        self.config = config
+        dyn = config.dynamics
+        self._init_agents(config, dyn.desired_speed / dyn.max_speed)
         self.scene = load_scene(config.scene)
         if not self.scene.exits:
             raise ValueError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
-        self.layout = GroupLayout.build(config.n_groups, config.n_followers)
-        self.possible_agents = list(self.layout.names)
-        self.agents: list[str] = []
-        self.render_mode = config.render_mode
-        self.max_cycles = config.max_cycles
-        dyn = config.dynamics
         step = dyn.max_speed * dyn.dt / dyn.substeps
         self._geo = Geometry.build(
             self.scene,
@@ -285,64 +280,22 @@ class EvacuationEnv(ParallelEnv):
         self._field.compute(self._fire)
         self._field_at_reset = (self._field.t, self._field.d, self._field.safe)
         self._spawner = Spawner(self.scene, self.layout, config.spawn, dyn.radius, config.fire.near_range)
-        self._adapter = ActionAdapter(config.continuous_actions, dyn.desired_speed / dyn.max_speed)
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
         self._prm = pack_params(config, self._diagonal)
-        self._weights = np.array(config.rewards.as_tuple(), dtype=np.float64)
-        low, high = observation_bounds(config.sensors.n_neighbours, config.sensors.n_rays)
-        self._obs_low, self._obs_high = low, high
-        self._obs_dim = len(low)
-        self._action_spaces: dict[str, spaces.Space] = {}
-        self._observation_spaces: dict[str, spaces.Space] = {}
         n = self.layout.n_agents
         self.state_space = spaces.Box(-1.0, 1.0, (8 * n + 1 + len(self.scene.fires),), np.float32)
-        self._index = self.layout.index_of()
-        self._pos = np.zeros((n, 2))
         self._vel = np.zeros((n, 2))
         self._fs = np.zeros((n, NF))
-        self._status = np.full(n, ACTIVE, dtype=np.int64)
+        self._bind_views()
         self._ahead = self.layout.column_ahead.copy()
-        self._idx = np.zeros(0, dtype=np.int64)
-        self._time = 0.0
-        self._cycles = 0
         self._grown_at_field = 0.0
-        self._dicts = AgentDicts()
-        self._paths: dict[str, np.ndarray] = {}
-        self._viewer = None
-        self.np_random, self._np_random_seed = seeding.np_random(None)
 
-    # -- spaces --------------------------------------------------------------------------------
-    def observation_space(self, agent: str) -> spaces.Box:
-        space = self._observation_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
-            self._observation_spaces[agent] = space
-        return space
+    def _bind_views(self) -> None:
+        self._health = self._fs[:, F_HEALTH]
+        self._spacing = self._fs[:, F_SPACING]
 
-    def action_space(self, agent: str) -> spaces.Space:
-        space = self._action_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            space = self._adapter.new_space()
-            self._action_spaces[agent] = space
-        return space
-
-    def _check_agent(self, agent: str) -> None:
-        if agent not in self._index:
-            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
-
-    @property
-    def observation_fields(self) -> dict[str, slice]:
-        """Name -> slice of each observation field."""
-        out = {}
-        at = 0
-        for name, size, _, _ in observation_layout(
-            self.config.sensors.n_neighbours, self.config.sensors.n_rays
-        ):
-            out[name] = slice(at, at + size)
-            at += size
-        return out
+    def _observation_layout(self):
+        return observation_layout(self.config.sensors.n_neighbours, self.config.sensors.n_rays)
 
     # -- packed arrays for the kernels ------------------------------------------------------------
     def _geo_tuple(self):
@@ -361,33 +314,24 @@ class EvacuationEnv(ParallelEnv):
             g.exit_boxes,
         )
 
-    # -- the PettingZoo API ------------------------------------------------------------------------
-    def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode. ``options`` is accepted for the API and not used."""
-        if seed is not None:
-            self.np_random, self._np_random_seed = seeding.np_random(seed)
-        rng = self.np_random
-        spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+    # -- the world ---------------------------------------------------------------------------------
+    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
         self._pos[:] = self._spawner.positions(rng, spacing)
         self._vel[:] = 0.0
         self._fs[:] = 0.0
         self._fs[:, F_HEALTH] = 1.0
         self._fs[:, F_SPACING] = spacing
-        self._status[:] = ACTIVE
         self._ahead[:] = self.layout.column_ahead
         self._fire.reset()
         if self._fire.spreading:
             self._field.t, self._field.d, self._field.safe = self._field_at_reset
         self._grown_at_field = 0.0
-        self._time = 0.0
-        self._cycles = 0
-        self.agents = list(self.possible_agents)
-        self._idx = np.arange(len(self.agents), dtype=np.int64)
-        self._dicts.set_agents(self.agents)
-        self._paths = {}
         self._geo_packed = self._geo_tuple()
         self._fire_packed = self._fire.arrays()
-        obs = np.empty((len(self._idx), self._obs_dim), dtype=np.float32)
+
+    def _observe_reset(self) -> np.ndarray:
+        n = len(self._idx)
+        obs = np.empty((n, self._obs_dim), dtype=np.float32)
         dirs, self._fs[:, F_DIST] = self._field.query(self._pos)
         observe(
             self._pos,
@@ -400,61 +344,15 @@ class EvacuationEnv(ParallelEnv):
             self._geo_packed,
             dirs,
             self._fire_packed,
-            np.zeros((len(self._idx), 1), dtype=np.int64),
-            np.zeros(len(self._idx), dtype=np.int64),
+            np.zeros((n, 1), dtype=np.int64),
+            np.zeros(n, dtype=np.int64),
             False,
             obs,
         )
-        terms = np.zeros((len(self._idx), len(REWARD_TERMS)))
-        infos = self._infos(terms)
-        if self._viewer is not None:
-            self._viewer.invalidate()
-        if self.render_mode == "human":
-            self.render()
-        return self._dicts.observations(obs), infos
+        return obs
 
-    def step(self, actions: dict):
-        """Advance all agents by ``dt``; see the module docstring for what comes back."""
-        agents = self.agents
-        if not agents:
-            raise ValueError("step: no agents left; call reset() first")
-        act = self._adapter.to_array(actions, agents, self._dicts.index)
-        obs, rewards, terms, done, truncate = self._advance(act)
-        dicts = self._dicts
-        result = (
-            dicts.observations(obs),
-            dicts.rewards(rewards),
-            dicts.flags(done),
-            dicts.all_true() if truncate else dicts.flags(None),
-            self._infos(terms),
-        )
-        self._retire(done, truncate)
-        if self.render_mode == "human":
-            self.render()
-        return result
-
-    def step_arrays(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-        """``step`` without the dicts, for vectorised callers.
-
-        ``actions`` holds one action per agent of ``env.agents``, in that order: ``(n, 2)`` for
-        continuous actions, ``(n,)`` integers for discrete ones. Returns the observations
-        ``(n, D)``, rewards ``(n,)``, terminations ``(n,)`` in the same order, and whether the
-        episode was truncated; ``env.agents`` then drops the agents that are done, as ``step``
-        does. Bad actions raise the same errors as in ``step``.
-        """
-        agents = self.agents
-        if not agents:
-            raise ValueError("step_arrays: no agents left; call reset() first")
-        act = self._adapter.array_to_velocity(actions, agents)
-        obs, rewards, _, done, truncate = self._advance(act)
-        self._retire(done, truncate)
-        if self.render_mode == "human":
-            self.render()
-        return obs, rewards, done, truncate
-
-    def _advance(self, act: np.ndarray):
-        """Move the live agents one step with velocity fractions ``act`` (n, 2)."""
-        dt = self.config.dynamics.dt
+    def _advance(self, act: np.ndarray, t: float):
+        dt = self._dt
         refresh = False
         if self._fire.spreading and self._fire.advance(dt, self.np_random):
             self._fire_packed = self._fire.arrays()
@@ -463,8 +361,7 @@ class EvacuationEnv(ParallelEnv):
                 self._field.compute(self._fire)
                 self._grown_at_field = grown
                 refresh = True
-                if self._viewer is not None:
-                    self._viewer.invalidate()
+                self._invalidate_viewers()
         n = len(self.agents)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
         terms = np.empty((n, len(REWARD_TERMS)))
@@ -481,53 +378,19 @@ class EvacuationEnv(ParallelEnv):
             self._geo_packed,
             self._field.arrays(),
             self._fire_packed,
-            self._time,
+            t,
             refresh,
             obs,
             terms,
         )
-        self._time += dt
-        self._cycles += 1
-        done = self._status[self._idx] != ACTIVE
-        return obs, rewards, terms, done, self._cycles >= self.max_cycles
+        return obs, rewards, terms, self._status[self._idx] != ACTIVE
 
-    def _retire(self, done: np.ndarray, truncate: bool) -> None:
-        """Drop the agents that are done (all of them when truncated) from ``agents``."""
-        if truncate:
-            self.agents = []
-            self._idx = self._idx[:0]
-            self._dicts.set_agents(self.agents)
-        elif done.any():
-            self.agents = [a for a, d in zip(self.agents, done.tolist()) if not d]
-            self._idx = self._idx[~done]
-            self._dicts.set_agents(self.agents)
+    def _info_metric_rows(self) -> np.ndarray:
+        return self._fs[self._idx]
 
-    def _infos(self, terms: np.ndarray) -> LazyInfos:
-        names = self.agents
-        metrics = self._fs[self._idx]
-        status = self._status[self._idx]
-
-        def build() -> dict[str, dict]:
-            out = {}
-            for name, t, f, s in zip(names, terms.tolist(), metrics.tolist(), status.tolist()):
-                out[name] = {
-                    "rewards": dict(zip(REWARD_TERMS, t)),
-                    "evacuated": s == EVACUATED,
-                    "dead": s == DEAD,
-                    "time": f[F_TIME],
-                    "path_length": f[F_PATH],
-                    "fire_exposure": f[F_EXPOSURE],
-                    "health": f[F_HEALTH],
-                }
-            return out
-
-        return self._dicts.infos(build)
-
-    def state(self) -> np.ndarray:
-        """The global state (see the module docstring)."""
+    def _agent_state(self) -> np.ndarray:
         b = self._geo.bounds
-        n = self.layout.n_agents
-        out = np.empty((n, 8), dtype=np.float64)
+        out = np.empty((self.layout.n_agents, 8), dtype=np.float64)
         out[:, 0] = (self._pos[:, 0] - b[0]) / (b[2] - b[0])
         out[:, 1] = (self._pos[:, 1] - b[1]) / (b[3] - b[1])
         out[:, 2:4] = self._vel / self.config.dynamics.max_speed
@@ -535,68 +398,27 @@ class EvacuationEnv(ParallelEnv):
         out[:, 5] = self._status == ACTIVE
         out[:, 6] = self._status == EVACUATED
         out[:, 7] = self._status == DEAD
-        tail = [min(self._time / (self.max_cycles * self.config.dynamics.dt), 1.0)]
-        tail += [g / (g + self._diagonal) for g in self._fire.offsets]
-        return np.concatenate([out.ravel(), tail]).astype(np.float32)
+        return out
 
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: an (H, W, 3) uint8 frame; ``human``: draw in a window."""
-        if self.render_mode is None:
-            gymnasium.logger.warn(
-                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
-            )
-            return None
-        if self._viewer is None:
-            from antmarch.envs.evacuation.rendering import EvacuationViewer
+    def _state_tail(self) -> list[float]:
+        tail = [min(self._time / (self.max_cycles * self._dt), 1.0)]
+        return tail + [g / (g + self._diagonal) for g in self._fire.offsets]
 
-            self._viewer = EvacuationViewer(self, self.render_mode, self.config.render_size)
-        return self._viewer.render()
+    def _make_viewer(self, view: str, mode: str) -> Any:
+        from antmarch.envs.evacuation.rendering import EvacuationViewer
 
-    def close(self) -> None:
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        return EvacuationViewer(self, mode, self.config.render_size)
 
     # -- for policies and the renderer ---------------------------------------------------------------
     @property
-    def positions(self) -> np.ndarray:
-        """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
-        return _read_only(self._pos)
-
-    @property
     def velocities(self) -> np.ndarray:
         """(N, 2) velocities (m/s); read-only."""
-        return _read_only(self._vel)
-
-    @property
-    def health(self) -> np.ndarray:
-        """(N,) health in [0, 1]; read-only."""
-        return _read_only(self._fs[:, F_HEALTH])
-
-    @property
-    def follower_spacing(self) -> np.ndarray:
-        """(N,) spacing (m) each follower keeps to the agent ahead, drawn at reset (0 for leaders)."""
-        return _read_only(self._fs[:, F_SPACING])
+        return read_only(self._vel)
 
     @property
     def ahead(self) -> np.ndarray:
         """(N,) index of the agent each one follows now, -1 for none; read-only."""
-        return _read_only(self._ahead)
-
-    @property
-    def live_indices(self) -> np.ndarray:
-        """Indices (into ``possible_agents``) of ``agents``."""
-        return _read_only(self._idx)
-
-    def agent_index(self, agent: str) -> int:
-        """The row of ``agent`` in the state arrays."""
-        self._check_agent(agent)
-        return self._index[agent]
-
-    @property
-    def time(self) -> float:
-        """Seconds since reset."""
-        return self._time
+        return read_only(self._ahead)
 
     @property
     def safe_exits(self) -> list[str]:
@@ -612,14 +434,6 @@ class EvacuationEnv(ParallelEnv):
         """The current fire outlines, each (k, 2)."""
         return self._fire.rings
 
-    @property
-    def planned_paths(self) -> dict[str, np.ndarray]:
-        return dict(self._paths)
-
-    def counts(self) -> tuple[int, int]:
-        """(evacuated, dead) so far."""
-        return int((self._status == EVACUATED).sum()), int((self._status == DEAD).sum())
-
     def distance_field_direction(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Unit directions (n, 2) down the geodesic distance field, and the distances (n,) in m.
 
@@ -630,17 +444,3 @@ class EvacuationEnv(ParallelEnv):
         if positions.ndim != 2 or positions.shape[1] != 2 or not np.isfinite(positions).all():
             raise ValueError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
         return self._field.query(positions)
-
-    def set_planned_path(self, agent: str, path: np.ndarray | None) -> None:
-        """Hand the renderer a planned path (k, 2) for ``agent``; None removes it."""
-        self._check_agent(agent)
-        if path is None:
-            self._paths.pop(agent, None)
-            return
-        arr = np.array(path, dtype=np.float64)
-        if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.isfinite(arr).all():
-            raise ValueError(
-                f"path of agent {agent!r}: expected a finite (k, 2) array, got shape {arr.shape}"
-            )
-        arr.setflags(write=False)
-        self._paths[agent] = arr

@@ -47,16 +47,6 @@ def observation_layout(n_neighbours: int, n_rays: int) -> list[tuple[str, int, f
     ]
 
 
-def observation_bounds(n_neighbours: int, n_rays: int) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) float32 vectors of the observation space."""
-    low = []
-    high = []
-    for _, size, lo, hi in observation_layout(n_neighbours, n_rays):
-        low += [lo] * size
-        high += [hi] * size
-    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
-
-
 def ray_directions(n_rays: int) -> np.ndarray:
     """(n_rays, 2) unit vectors, counter-clockwise from east."""
     a = 2.0 * np.pi * np.arange(n_rays) / max(n_rays, 1)

@@ -6,7 +6,7 @@
   :func:`antmarch.envs.evacuation.evacuation.pack_params`.
 """
 
-ACTIVE = 0
+ACTIVE = 0  # antmarch.envs.common.base_env.WALKING: the base env resets every status to it
 EVACUATED = 1
 DEAD = 2
 

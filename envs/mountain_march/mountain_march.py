@@ -42,7 +42,8 @@ spacing (`spawn.follower_spacing`, default 2-5 m) behind the agent ahead. An age
 `goal_radius` (150 m) of the goal has arrived; one whose health reaches 0 is a casualty;
 either way it is terminated and leaves `env.agents`. A follower whose agent ahead has left
 follows the next one up the column (with none left, its `has_ahead` flag turns 0). After
-`max_cycles` steps every agent left is truncated.
+`max_cycles` steps every agent left is truncated (one that finishes on that very step is
+terminated, not truncated).
 
 ### Dynamics
 
@@ -160,10 +161,13 @@ env.close()
 An unknown argument or a bad value (terrain, start, goal, sniper, parameter) raises a
 `ValueError` that names it.
 
+`env.unwrapped.step_arrays(actions)` is `step` without the dicts: an action array in the
+order of `env.agents` in, arrays of observations, rewards and terminations out.
+
 For policies, `env.unwrapped` exposes the walking `terrain`, the `threats` (as
 `antmarch.planners.threats.Threat`), `start`, `goal`, `goal_radius`, `cliff_limit_deg`, the
-read-only `positions`, `elevations`, `health`, `fitness`, `follower_spacing` and `ahead`
-arrays indexed like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned
+read-only `positions`, `elevations`, `health`, `fitness`, `follower_spacing`, `ahead` and
+`status` (0 marching, 1 arrived, 2 casualty) arrays indexed like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned
 route. `env.unwrapped.frame(view)` renders either view whatever `render_view` is.
 
 ### Version History
@@ -175,23 +179,13 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
-from pettingzoo import ParallelEnv
 
-from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, LazyInfos
-from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.envs.common.base_env import WALKING, WalkingEnv, read_only
 from antmarch.envs.mountain_march.dynamics import march_step
-from antmarch.envs.mountain_march.observations import (
-    observation_bounds,
-    observation_layout,
-    observe,
-    patch_offsets,
-)
-from antmarch.envs.mountain_march.params import REWARD_TERMS, MarchConfig
+from antmarch.envs.mountain_march.observations import observation_layout, observe, patch_offsets
+from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig
 from antmarch.envs.mountain_march.spawn import lay_column
 from antmarch.envs.mountain_march.world import MarchWorld, build_world
 from antmarch.planners.terrain import Terrain, bilinear_heights
@@ -200,20 +194,14 @@ from antmarch.planners.threats import Threat
 __all__ = ["MountainMarchEnv"]
 
 # Per-agent metrics, columns of ``_metrics``.
-M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE = range(5)
+M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE, M_HEALTH = range(6)
 # Agent status.
-MARCHING, ARRIVED, CASUALTY = 0, 1, 2
+MARCHING, ARRIVED, CASUALTY = WALKING, 1, 2
 # Jacobi passes of the separation at most; a marching column needs one, a crush a few more.
 _SEPARATION_PASSES = 50
 
 
-def _read_only(arr: np.ndarray) -> np.ndarray:
-    view = arr.view()
-    view.setflags(write=False)
-    return view
-
-
-class MountainMarchEnv(ParallelEnv):
+class MountainMarchEnv(WalkingEnv):
     """The mountain march as a PettingZoo parallel env (see the module docstring)."""
 
     metadata = {
@@ -222,83 +210,45 @@ class MountainMarchEnv(ParallelEnv):
         "render_fps": 10,
         "is_parallelizable": True,
     }
+    reward_terms = REWARD_TERMS
+    outcomes = (("arrived", ARRIVED), ("casualty", CASUALTY))
+    info_metrics = (
+        ("time", M_TIME),
+        ("path_length", M_PATH),
+        ("exposure", M_EXPOSURE),
+        ("climb", M_CLIMB),
+        ("damage", M_DAMAGE),
+        ("health", M_HEALTH),
+    )
+    views = VIEWS
+    path_dims = (2, 3)
 
     def __init__(self, **kwargs: Any) -> None:
         config = MarchConfig.from_kwargs(kwargs)
-        self.config = config
         dyn = config.dynamics
+        self._init_agents(config, 1.0)
+        self.render_view = config.render_view
         self.world: MarchWorld = build_world(
             config.terrain, config.start, config.goal, config.snipers, dyn, config.threat
         )
-        self.layout = GroupLayout.build(config.n_groups, config.n_followers)
-        self.possible_agents = list(self.layout.names)
-        self.agents: list[str] = []
-        self.render_mode = config.render_mode
-        self.render_view = config.render_view
-        self.max_cycles = config.max_cycles
-        self._adapter = ActionAdapter(config.continuous_actions, 1.0)
-        self._weights = np.array(config.rewards.as_tuple(), dtype=np.float64)
         sen = config.sensors
-        low, high = observation_bounds(sen.patch_size)
-        self._obs_low, self._obs_high = low, high
-        self._obs_dim = len(low)
         spacing = sen.patch_spacing if sen.patch_spacing is not None else self.world.terrain.cell_size
         self._patch = patch_offsets(sen.patch_size, spacing)
         xmin, ymin, xmax, ymax = self.world.extent
         self._diagonal = float(np.hypot(xmax - xmin, ymax - ymin))
         h = self.world.terrain.heights
         self._z_range = (float(h.min()), float(max(h.max() - h.min(), 1e-9)))
-        self._action_spaces: dict[str, spaces.Space] = {}
-        self._observation_spaces: dict[str, spaces.Space] = {}
         n = self.layout.n_agents
         self.state_space = spaces.Box(0.0, 1.0, (8 * n + 3,), np.float32)
-        self._index = self.layout.index_of()
-        self._pos = np.zeros((n, 2))
         self._z = np.zeros(n)
         self._health = np.ones(n)
         self._fitness = np.ones(n)
         self._spacing = np.zeros(n)
         self._metrics = np.zeros((n, 5))
-        self._status = np.zeros(n, dtype=np.int64)
         self._active = np.zeros(n, dtype=np.bool_)
-        self._idx = np.zeros(0, dtype=np.int64)
-        self._time = 0.0
-        self._cycles = 0
-        self._dicts = AgentDicts()
-        self._paths: dict[str, np.ndarray] = {}
-        self._viewers: dict[str, Any] = {}
-        self.np_random, self._np_random_seed = seeding.np_random(None)
 
-    # -- spaces --------------------------------------------------------------------------------
-    def observation_space(self, agent: str) -> spaces.Box:
-        space = self._observation_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
-            self._observation_spaces[agent] = space
-        return space
-
-    def action_space(self, agent: str) -> spaces.Space:
-        space = self._action_spaces.get(agent)
-        if space is None:
-            self._check_agent(agent)
-            space = self._adapter.new_space()
-            self._action_spaces[agent] = space
-        return space
-
-    def _check_agent(self, agent: str) -> None:
-        if agent not in self._index:
-            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
-
-    @property
-    def observation_fields(self) -> dict[str, slice]:
-        """Name -> slice of each observation field."""
-        out = {}
-        at = 0
-        for name, size, _, _ in observation_layout(self.config.sensors.patch_size):
-            out[name] = slice(at, at + size)
-            at += size
-        return out
+    def _observation_layout(self):
+        return observation_layout(self.config.sensors.patch_size)
 
     # -- kernels -------------------------------------------------------------------------------
     def _rasters(self) -> tuple:
@@ -321,16 +271,11 @@ class MountainMarchEnv(ParallelEnv):
         )  # fmt: skip
         return obs, gap
 
-    # -- the PettingZoo API ------------------------------------------------------------------------
-    def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode. ``options`` is accepted for the API and not used."""
-        if seed is not None:
-            self.np_random, self._np_random_seed = seeding.np_random(seed)
-        rng = self.np_random
+    # -- the world ---------------------------------------------------------------------------------
+    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
         dyn = self.config.dynamics
-        n = self.layout.n_agents
-        self._spacing[:] = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
-        self._fitness[:] = rng.uniform(dyn.fitness[0], dyn.fitness[1], size=n)
+        self._spacing[:] = spacing
+        self._fitness[:] = rng.uniform(dyn.fitness[0], dyn.fitness[1], size=self.layout.n_agents)
         self._pos[:] = lay_column(self.world, self.layout, self._spacing, self.config.spawn, dyn.goal_radius)
         t = self.world.terrain
         self._z[:] = bilinear_heights(
@@ -338,28 +283,12 @@ class MountainMarchEnv(ParallelEnv):
         )
         self._health[:] = 1.0
         self._metrics[:] = 0.0
-        self._status[:] = MARCHING
         self._active[:] = True
-        self._time = 0.0
-        self._cycles = 0
-        self.agents = list(self.possible_agents)
-        self._idx = np.arange(n, dtype=np.int64)
-        self._dicts.set_agents(self.agents)
-        self._paths = {}
-        obs, _ = self._observe()
-        infos = self._infos(np.zeros((n, len(REWARD_TERMS))))
-        for viewer in self._viewers.values():
-            viewer.invalidate()
-        if self.render_mode == "human":
-            self.render()
-        return self._dicts.observations(obs), infos
 
-    def step(self, actions: dict):
-        """Advance all agents by ``dt``; see the module docstring for what comes back."""
-        agents = self.agents
-        if not agents:
-            raise ValueError("step: no agents left; call reset() first")
-        act = self._adapter.to_array(actions, agents, self._dicts.index)
+    def _observe_reset(self) -> np.ndarray:
+        return self._observe()[0]
+
+    def _advance(self, act: np.ndarray, t: float):
         dyn = self.config.dynamics
         w = self.world
         idx = self._idx
@@ -375,8 +304,6 @@ class MountainMarchEnv(ParallelEnv):
             dyn.min_separation, _SEPARATION_PASSES,
             terms[:, 0], terms[:, 1], damage, length, in_view, status,
         )  # fmt: skip
-        self._time += dyn.dt
-        self._cycles += 1
         m = self._metrics
         m[idx, M_TIME] = self._time
         m[idx, M_PATH] += length
@@ -394,61 +321,15 @@ class MountainMarchEnv(ParallelEnv):
         terms[:, 5] = 1.0
         terms[:, 6] = gap
         terms *= self._weights
-        rewards = terms.sum(axis=1)
-        truncate = self._cycles >= self.max_cycles
-        dicts = self._dicts
-        infos = self._infos(terms)
-        result = (
-            dicts.observations(obs),
-            dicts.rewards(rewards),
-            dicts.flags(done),
-            dicts.flags(~done) if truncate else dicts.flags(None),
-            infos,
-        )
-        if truncate:
-            self.agents = []
-            self._idx = idx[:0]
-            dicts.set_agents(self.agents)
-        elif done.any():
-            self.agents = [a for a, d in zip(agents, done.tolist()) if not d]
-            self._idx = idx[~done]
-            dicts.set_agents(self.agents)
-        if self.render_mode == "human":
-            self.render()
-        return result
+        return obs, terms.sum(axis=1), terms, done
 
-    def _infos(self, terms: np.ndarray) -> LazyInfos:
-        names = self.agents
+    def _info_metric_rows(self) -> np.ndarray:
         idx = self._idx
-        metrics = self._metrics[idx]
-        status = self._status[idx]
-        health = self._health[idx]
+        return np.column_stack([self._metrics[idx], self._health[idx]])
 
-        def build() -> dict[str, dict]:
-            out = {}
-            for name, t, f, s, h in zip(
-                names, terms.tolist(), metrics.tolist(), status.tolist(), health.tolist()
-            ):
-                out[name] = {
-                    "rewards": dict(zip(REWARD_TERMS, t)),
-                    "arrived": s == ARRIVED,
-                    "casualty": s == CASUALTY,
-                    "time": f[M_TIME],
-                    "path_length": f[M_PATH],
-                    "exposure": f[M_EXPOSURE],
-                    "climb": f[M_CLIMB],
-                    "damage": f[M_DAMAGE],
-                    "health": h,
-                }
-            return out
-
-        return LazyInfos(names, build)
-
-    def state(self) -> np.ndarray:
-        """The global state (see the module docstring)."""
+    def _agent_state(self) -> np.ndarray:
         xmin, ymin, xmax, ymax = self.world.extent
-        n = self.layout.n_agents
-        out = np.empty((n, 8), dtype=np.float64)
+        out = np.empty((self.layout.n_agents, 8), dtype=np.float64)
         out[:, 0] = (self._pos[:, 0] - xmin) / (xmax - xmin)
         out[:, 1] = (self._pos[:, 1] - ymin) / (ymax - ymin)
         out[:, 2] = np.clip((self._z - self._z_range[0]) / self._z_range[1], 0.0, 1.0)
@@ -457,49 +338,25 @@ class MountainMarchEnv(ParallelEnv):
         out[:, 5] = self._status == MARCHING
         out[:, 6] = self._status == ARRIVED
         out[:, 7] = self._status == CASUALTY
+        return out
+
+    def _state_tail(self) -> list[float]:
+        xmin, ymin, xmax, ymax = self.world.extent
         g = self.world.goal
-        tail = [
+        return [
             (g[0] - xmin) / (xmax - xmin),
             (g[1] - ymin) / (ymax - ymin),
             min(self._cycles / self.max_cycles, 1.0),
         ]
-        return np.concatenate([out.ravel(), tail]).astype(np.float32)
 
-    # -- rendering -------------------------------------------------------------------------------
-    def _viewer(self, view: str, mode: str) -> Any:
-        key = f"{view}:{mode}"
-        viewer = self._viewers.get(key)
-        if viewer is None:
-            if view == "topdown":
-                from antmarch.envs.mountain_march.render_topdown import TopDownViewer
+    def _make_viewer(self, view: str, mode: str) -> Any:
+        if view == "topdown":
+            from antmarch.envs.mountain_march.render_topdown import TopDownViewer
 
-                viewer = TopDownViewer(self, mode, self.config.render_size)
-            elif view == "perspective":
-                from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
+            return TopDownViewer(self, mode, self.config.render_size)
+        from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
 
-                viewer = PerspectiveViewer(self, mode, self.config.render_size)
-            else:
-                raise ValueError(f"view: expected 'topdown' or 'perspective', got {view!r}")
-            self._viewers[key] = viewer
-        return viewer
-
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: an (H, W, 3) uint8 frame of ``render_view``; ``human``: draw in a window."""
-        if self.render_mode is None:
-            gymnasium.logger.warn(
-                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
-            )
-            return None
-        return self._viewer(self.render_view, self.render_mode).render()
-
-    def frame(self, view: str = "topdown") -> np.ndarray:
-        """An (H, W, 3) uint8 frame of ``view`` ("topdown" or "perspective"), whatever the render mode."""
-        return self._viewer(view, "rgb_array").frame()
-
-    def close(self) -> None:
-        for viewer in self._viewers.values():
-            viewer.close()
-        self._viewers = {}
+        return PerspectiveViewer(self, mode, self.config.render_size)
 
     # -- for policies and the renderer ---------------------------------------------------------------
     @property
@@ -534,29 +391,14 @@ class MountainMarchEnv(ParallelEnv):
         return self.config.dynamics.cliff_limit_deg
 
     @property
-    def positions(self) -> np.ndarray:
-        """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
-        return _read_only(self._pos)
-
-    @property
     def elevations(self) -> np.ndarray:
         """(N,) ground height (m) under each agent; read-only."""
-        return _read_only(self._z)
-
-    @property
-    def health(self) -> np.ndarray:
-        """(N,) health in [0, 1]; read-only."""
-        return _read_only(self._health)
+        return read_only(self._z)
 
     @property
     def fitness(self) -> np.ndarray:
         """(N,) speed factor of each agent, drawn at reset; read-only."""
-        return _read_only(self._fitness)
-
-    @property
-    def follower_spacing(self) -> np.ndarray:
-        """(N,) spacing (m) each follower keeps to the agent ahead, drawn at reset (0 for leaders)."""
-        return _read_only(self._spacing)
+        return read_only(self._fitness)
 
     @property
     def ahead(self) -> np.ndarray:
@@ -569,46 +411,3 @@ class MountainMarchEnv(ParallelEnv):
             out[i] = j
         out.setflags(write=False)
         return out
-
-    @property
-    def status(self) -> np.ndarray:
-        """(N,) 0 marching, 1 arrived, 2 casualty; read-only."""
-        return _read_only(self._status)
-
-    @property
-    def live_indices(self) -> np.ndarray:
-        """Indices (into ``possible_agents``) of ``agents``."""
-        return _read_only(self._idx)
-
-    def agent_index(self, agent: str) -> int:
-        """The row of ``agent`` in the state arrays."""
-        self._check_agent(agent)
-        return self._index[agent]
-
-    @property
-    def time(self) -> float:
-        """Seconds of march since reset."""
-        return self._time
-
-    def counts(self) -> tuple[int, int]:
-        """(arrived, casualties) so far."""
-        return int((self._status == ARRIVED).sum()), int((self._status == CASUALTY).sum())
-
-    @property
-    def planned_paths(self) -> dict[str, np.ndarray]:
-        return dict(self._paths)
-
-    def set_planned_path(self, agent: str, path: np.ndarray | None) -> None:
-        """Hand the renderer a planned path (k, 2) or (k, 3) in world m for ``agent``; None removes it."""
-        self._check_agent(agent)
-        if path is None:
-            self._paths.pop(agent, None)
-            return
-        arr = np.array(path, dtype=np.float64)
-        if arr.ndim != 2 or arr.shape[1] not in (2, 3) or len(arr) < 1 or not np.isfinite(arr).all():
-            raise ValueError(
-                f"path of agent {agent!r}: expected a finite (k, 2) or (k, 3) array, got shape {arr.shape}"
-            )
-        arr = np.ascontiguousarray(arr[:, :2])
-        arr.setflags(write=False)
-        self._paths[agent] = arr

@@ -13,7 +13,7 @@ from numba import njit
 from antmarch.envs.mountain_march.dynamics import clamp
 from antmarch.planners.terrain import bilinear_height
 
-__all__ = ["observation_bounds", "observation_layout", "observe", "patch_offsets"]
+__all__ = ["observation_layout", "observe", "patch_offsets"]
 
 
 def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
@@ -35,15 +35,6 @@ def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
         ("elevation_patch", m, -5.0, 5.0),
         ("cliff_patch", m, 0.0, 1.0),
     ]
-
-
-def observation_bounds(patch_size: int) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) float32 arrays of the observation Box."""
-    low, high = [], []
-    for _, size, lo, hi in observation_layout(patch_size):
-        low += [lo] * size
-        high += [hi] * size
-    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
 
 def patch_offsets(patch_size: int, spacing: float) -> np.ndarray:

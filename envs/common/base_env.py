@@ -1,0 +1,417 @@
+"""The PettingZoo parallel API of the walking-agent envs: one base class, each world apart.
+
+:class:`WalkingEnv` does what evacuation_v0 and mountain_march_v0 do the same way: groups of a
+leader and its followers (:class:`~antmarch.envs.common.naming.GroupLayout`) and their random
+spacing, the cached spaces, the action dict turned into one array, the per-agent dicts built
+once a step, lazily built infos, retiring the agents that are done, truncation at
+``max_cycles``, ``state()``, rendering through viewers made on first use, and the read-only
+arrays and planned paths that policies and viewers use. The kernels know nothing of this
+class, and this class knows nothing of numba.
+
+A subclass calls :meth:`WalkingEnv._init_agents` first in its ``__init__``, builds its world,
+and supplies:
+
+- ``metadata``, ``reward_terms``, ``outcomes`` (each info flag with the status code it marks),
+  ``info_metrics`` (each info number with its column in :meth:`_info_metric_rows`), and, where
+  they differ from the defaults, ``views`` and ``path_dims``;
+- :meth:`_observation_layout`: (name, size, low, high) of each observation field;
+- :meth:`_reset_world`, :meth:`_observe_reset` and :meth:`_advance`: the world at reset and per step;
+- :meth:`_info_metric_rows`, :meth:`_agent_state` and :meth:`_state_tail`;
+- :meth:`_make_viewer`;
+- ``_health`` and ``_spacing``, (N,) float arrays (views bound in :meth:`_bind_views` when they
+  are columns of a packed array).
+
+The state arrays are indexed like ``possible_agents``: ``_pos`` (N, 2) in m, ``_status`` (N,)
+int64 (``WALKING`` until the agent is done, then the code of how it finished); ``_idx`` holds
+the indices of ``agents``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from antmarch.envs.common.actions import ActionAdapter
+from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+
+__all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
+
+WALKING = 0  # status of an agent still in the env
+
+Layout = Sequence[tuple[str, int, float, float]]
+
+
+def read_only(arr: np.ndarray) -> np.ndarray:
+    """A read-only view of ``arr``."""
+    view = arr.view()
+    view.setflags(write=False)
+    return view
+
+
+def field_bounds(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) float32 vectors of an observation Box laid out as ``layout``."""
+    low: list[float] = []
+    high: list[float] = []
+    for _, size, lo, hi in layout:
+        low += [lo] * size
+        high += [hi] * size
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+def entry_points(raw_env: type, module: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """``(env, parallel_env)`` of a versioned shim ``module`` over the env class ``raw_env``.
+
+    The functions are named as members of ``module``, so they pickle by reference (as a
+    subprocess vector env needs for its env factory).
+    """
+
+    def parallel_env(**kwargs: Any) -> Any:
+        """The env (parallel API); see the module docstring for the arguments."""
+        return raw_env(**kwargs)
+
+    def env(**kwargs: Any) -> Any:
+        """The env behind the AEC API; see the module docstring for the arguments."""
+        return parallel_to_aec(raw_env(**kwargs))
+
+    for fn in (env, parallel_env):
+        fn.__module__ = module
+        fn.__qualname__ = fn.__name__
+    return env, parallel_env
+
+
+class WalkingEnv(ParallelEnv):
+    """Base of the envs of groups of walking agents (see the module docstring)."""
+
+    metadata: ClassVar[dict[str, Any]]
+    reward_terms: ClassVar[tuple[str, ...]]
+    outcomes: ClassVar[tuple[tuple[str, int], ...]]  # (info flag, status code) of each way to finish
+    info_metrics: ClassVar[tuple[tuple[str, int], ...]]  # (info key, column of _info_metric_rows)
+    views: ClassVar[tuple[str, ...]] = ("topdown",)  # the render views; the first is the default
+    path_dims: ClassVar[tuple[int, ...]] = (2,)  # columns a planned path may have (the first 2 are kept)
+
+    _health: np.ndarray
+    _spacing: np.ndarray
+
+    def _init_agents(self, config: Any, discrete_fraction: float) -> None:
+        """The agents, spaces and bookkeeping from ``config`` (an :class:`~antmarch.envs.common.config.EnvConfig`).
+
+        ``discrete_fraction`` is the speed of a discrete move as a fraction of the speed that
+        the continuous action (1, 0) asks for.
+        """
+        self.config = config
+        self.layout = GroupLayout.build(config.n_groups, config.n_followers)
+        self.possible_agents = list(self.layout.names)
+        self.agents: list[str] = []
+        self.render_mode = config.render_mode
+        self.render_view = self.views[0]
+        self.max_cycles = config.max_cycles
+        self._dt = config.dynamics.dt
+        self._adapter = ActionAdapter(config.continuous_actions, discrete_fraction)
+        self._weights = np.array(config.rewards.as_tuple(), dtype=np.float64)
+        self._obs_low, self._obs_high = field_bounds(self._observation_layout())
+        self._obs_dim = len(self._obs_low)
+        self._action_spaces: dict[str, spaces.Space] = {}
+        self._observation_spaces: dict[str, spaces.Space] = {}
+        self._index = self.layout.index_of()
+        n = self.layout.n_agents
+        self._pos = np.zeros((n, 2))
+        self._status = np.full(n, WALKING, dtype=np.int64)
+        self._idx = np.zeros(0, dtype=np.int64)
+        self._time = 0.0
+        self._cycles = 0
+        self._dicts = AgentDicts()
+        self._paths: dict[str, np.ndarray] = {}
+        self._viewers: dict[str, Any] = {}
+        self._info_keys = (
+            "rewards",
+            *(name for name, _ in self.outcomes),
+            *(k for k, _ in self.info_metrics),
+        )
+        self._info_codes = tuple(code for _, code in self.outcomes)
+        self._info_columns = tuple(c for _, c in self.info_metrics)
+        self.np_random, self._np_random_seed = seeding.np_random(None)
+
+    # -- to be supplied by a subclass ------------------------------------------------------------
+    def _observation_layout(self) -> Layout:
+        """(name, size, low, high) of each observation field, in order."""
+        raise NotImplementedError
+
+    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
+        """Lay out the agents and reset the world; ``spacing`` is each follower's, drawn from ``rng``."""
+        raise NotImplementedError
+
+    def _observe_reset(self) -> np.ndarray:
+        """The observations (n, D) float32 of the live agents after a reset."""
+        raise NotImplementedError
+
+    def _advance(self, act: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Move the live agents one step from time ``t`` with velocity fractions ``act`` (n, 2).
+
+        ``time`` and the step count are already advanced. Returns the observations (n, D), the
+        rewards (n,), the weighted reward terms (n, len(reward_terms)) and the done mask (n,).
+        """
+        raise NotImplementedError
+
+    def _info_metric_rows(self) -> np.ndarray:
+        """(n, m) float array for the live agents, holding the ``info_metrics`` columns (a copy)."""
+        raise NotImplementedError
+
+    def _agent_state(self) -> np.ndarray:
+        """(N, k) float array: each possible agent's part of ``state()``."""
+        raise NotImplementedError
+
+    def _state_tail(self) -> list[float]:
+        """The global part of ``state()``, after the agents'."""
+        raise NotImplementedError
+
+    def _make_viewer(self, view: str, mode: str) -> Any:
+        """A new viewer (a :class:`~antmarch.envs.common.viewer.PygameViewer`) of ``view``."""
+        raise NotImplementedError
+
+    def _bind_views(self) -> None:
+        """Bind named views of packed state arrays (again after unpickling, which copies views apart)."""
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    # -- spaces --------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Box:
+        space = self._observation_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
+            self._observation_spaces[agent] = space
+        return space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        space = self._action_spaces.get(agent)
+        if space is None:
+            self._check_agent(agent)
+            space = self._adapter.new_space()
+            self._action_spaces[agent] = space
+        return space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self._index:
+            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
+
+    @property
+    def observation_fields(self) -> dict[str, slice]:
+        """Name -> slice of each observation field."""
+        out = {}
+        at = 0
+        for name, size, _, _ in self._observation_layout():
+            out[name] = slice(at, at + size)
+            at += size
+        return out
+
+    # -- the PettingZoo API ------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``options`` is accepted for the API and not used."""
+        if seed is not None:
+            self.np_random, self._np_random_seed = seeding.np_random(seed)
+        rng = self.np_random
+        spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+        self._status[:] = WALKING
+        self._reset_world(rng, spacing)
+        self._time = 0.0
+        self._cycles = 0
+        self.agents = list(self.possible_agents)
+        self._idx = np.arange(len(self.agents), dtype=np.int64)
+        self._dicts.set_agents(self.agents)
+        self._paths = {}
+        obs = self._observe_reset()
+        infos = self._infos(np.zeros((len(self._idx), len(self.reward_terms))))
+        self._invalidate_viewers()
+        if self.render_mode == "human":
+            self.render()
+        return self._dicts.observations(obs), infos
+
+    def step(self, actions: dict):
+        """Advance all agents by one step; see the module docstring for what comes back.
+
+        After ``max_cycles`` steps every agent still walking is truncated; one that finishes
+        on that step is terminated, not truncated.
+        """
+        agents = self.agents
+        if not agents:
+            raise ValueError("step: no agents left; call reset() first")
+        act = self._adapter.to_array(actions, agents, self._dicts.index)
+        obs, rewards, terms, done, truncate = self._step_world(act)
+        dicts = self._dicts
+        result = (
+            dicts.observations(obs),
+            dicts.rewards(rewards),
+            dicts.flags(done),
+            dicts.flags(~done) if truncate else dicts.flags(None),
+            self._infos(terms),
+        )
+        self._retire(done, truncate)
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def step_arrays(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``step`` without the dicts, for vectorised callers.
+
+        ``actions`` holds one action per agent of ``env.agents``, in that order: ``(n, 2)`` for
+        continuous actions, ``(n,)`` integers for discrete ones. Returns the observations
+        ``(n, D)``, rewards ``(n,)``, terminations ``(n,)`` in the same order, and whether the
+        episode was truncated; ``env.agents`` then drops the agents that are done, as ``step``
+        does. Bad actions raise the same errors as in ``step``.
+        """
+        agents = self.agents
+        if not agents:
+            raise ValueError("step_arrays: no agents left; call reset() first")
+        act = self._adapter.array_to_velocity(actions, agents)
+        obs, rewards, _, done, truncate = self._step_world(act)
+        self._retire(done, truncate)
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, done, truncate
+
+    def _step_world(self, act: np.ndarray):
+        t = self._time
+        self._time += self._dt
+        self._cycles += 1
+        obs, rewards, terms, done = self._advance(act, t)
+        return obs, rewards, terms, done, self._cycles >= self.max_cycles
+
+    def _retire(self, done: np.ndarray, truncate: bool) -> None:
+        """Drop the agents that are done (all of them when truncated) from ``agents``."""
+        if truncate:
+            self.agents = []
+            self._idx = self._idx[:0]
+            self._dicts.set_agents(self.agents)
+        elif done.any():
+            self.agents = [a for a, d in zip(self.agents, done.tolist()) if not d]
+            self._idx = self._idx[~done]
+            self._dicts.set_agents(self.agents)
+
+    def _infos(self, terms: np.ndarray) -> LazyInfos:
+        """Infos of the live agents, built on first read from this step's ``terms`` and metrics."""
+        names = self.agents
+        status = self._status[self._idx]
+        metrics = self._info_metric_rows()
+        keys, codes, columns = self._info_keys, self._info_codes, self._info_columns
+        reward_terms = self.reward_terms
+
+        def build() -> dict[str, dict]:
+            out = {}
+            for name, t, f, s in zip(names, terms.tolist(), metrics.tolist(), status.tolist()):
+                values = [dict(zip(reward_terms, t))]
+                values += [s == code for code in codes]
+                values += [f[c] for c in columns]
+                out[name] = dict(zip(keys, values))
+            return out
+
+        return self._dicts.infos(build)
+
+    def state(self) -> np.ndarray:
+        """The global state (see the module docstring)."""
+        return np.concatenate([self._agent_state().ravel(), self._state_tail()]).astype(np.float32)
+
+    # -- rendering -------------------------------------------------------------------------------
+    def _viewer(self, view: str, mode: str) -> Any:
+        key = f"{view}:{mode}"
+        viewer = self._viewers.get(key)
+        if viewer is None:
+            if view not in self.views:
+                raise ValueError(f"view: expected {' or '.join(map(repr, self.views))}, got {view!r}")
+            viewer = self._make_viewer(view, mode)
+            self._viewers[key] = viewer
+        return viewer
+
+    def _invalidate_viewers(self) -> None:
+        """Have every viewer redraw its background on its next frame."""
+        for viewer in self._viewers.values():
+            viewer.invalidate()
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: an (H, W, 3) uint8 frame of ``render_view``; ``human``: draw in a window."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        return self._viewer(self.render_view, self.render_mode).render()
+
+    def frame(self, view: str = "topdown") -> np.ndarray:
+        """An (H, W, 3) uint8 frame of ``view`` (one of ``views``), whatever the render mode."""
+        return self._viewer(view, "rgb_array").frame()
+
+    def close(self) -> None:
+        for viewer in self._viewers.values():
+            viewer.close()
+        self._viewers = {}
+
+    # -- for policies and the renderer ---------------------------------------------------------------
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
+        return read_only(self._pos)
+
+    @property
+    def health(self) -> np.ndarray:
+        """(N,) health in [0, 1]; read-only."""
+        return read_only(self._health)
+
+    @property
+    def follower_spacing(self) -> np.ndarray:
+        """(N,) spacing (m) each follower keeps to the agent ahead, drawn at reset (0 for leaders)."""
+        return read_only(self._spacing)
+
+    @property
+    def status(self) -> np.ndarray:
+        """(N,) 0 while walking, else the status code of how the agent finished (see ``outcomes``); read-only."""
+        return read_only(self._status)
+
+    @property
+    def live_indices(self) -> np.ndarray:
+        """Indices (into ``possible_agents``) of ``agents``."""
+        return read_only(self._idx)
+
+    def agent_index(self, agent: str) -> int:
+        """The row of ``agent`` in the state arrays."""
+        self._check_agent(agent)
+        return self._index[agent]
+
+    @property
+    def time(self) -> float:
+        """Seconds (of simulated time) since reset."""
+        return self._time
+
+    def counts(self) -> tuple[int, ...]:
+        """How many agents finished each way so far, in the order of ``outcomes``."""
+        return tuple(int((self._status == code).sum()) for _, code in self.outcomes)
+
+    @property
+    def planned_paths(self) -> dict[str, np.ndarray]:
+        """Agent -> the planned path (k, 2) in world m handed over by :meth:`set_planned_path`."""
+        return dict(self._paths)
+
+    def set_planned_path(self, agent: str, path: np.ndarray | None) -> None:
+        """Hand the renderer a planned path in world m for ``agent`` (see ``path_dims``); None removes it."""
+        self._check_agent(agent)
+        if path is None:
+            self._paths.pop(agent, None)
+            return
+        arr = np.array(path, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] not in self.path_dims or len(arr) < 1 or not np.isfinite(arr).all():
+            shapes = " or ".join(f"(k, {d})" for d in self.path_dims)
+            raise ValueError(
+                f"path of agent {agent!r}: expected a finite {shapes} array, got shape {arr.shape}"
+            )
+        if arr.shape[1] != 2:
+            arr = np.ascontiguousarray(arr[:, :2])
+        arr.setflags(write=False)
+        self._paths[agent] = arr
