@@ -5,6 +5,9 @@ layer on every frame (``draw_frame``). The frame is an ``(H, W, 3)`` uint8 array
 Surface shares (``pygame.image.frombuffer``), so pygame shapes and numba stamps draw into the
 same memory and ``rgb_array`` needs no conversion.
 
+The helpers below draw what every walking-agent view shows alike: the column, one colour per
+group with each leader ringed red (the seed's Fig. 14), the planned paths, a line of text.
+
 pygame is imported here only, lazily, with an install hint. Without a display (no ``DISPLAY``
 or ``WAYLAND_DISPLAY`` on Linux) ``SDL_VIDEODRIVER=dummy`` is set before pygame starts, so
 both modes work headless.
@@ -19,7 +22,38 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
-__all__ = ["PygameViewer", "import_pygame"]
+from antmarch.envs.common.naming import GroupLayout
+from antmarch.envs.common.raster import stamp
+
+__all__ = ["LEADER_RING", "PygameViewer", "column_colours", "import_pygame", "stamp_column"]
+
+LEADER_RING = (220, 20, 20)  # the red ring round each leader
+_RING = np.array([LEADER_RING], dtype=np.uint8)
+
+
+def column_colours(layout: GroupLayout, idx: np.ndarray, n_colours: int) -> tuple[np.ndarray, np.ndarray]:
+    """The palette entry (by group) of each agent ``idx[k]``, and the leaders among ``idx``."""
+    colour_of = (layout.group[idx] % n_colours).astype(np.int64)
+    leaders = np.ascontiguousarray(idx[layout.rank[idx] == 0])
+    return colour_of, leaders
+
+
+def stamp_column(
+    frame: np.ndarray,
+    positions: np.ndarray,
+    idx: np.ndarray,
+    layout: GroupLayout,
+    transform: np.ndarray,
+    palette: np.ndarray,
+    disc: np.ndarray,
+    ring: np.ndarray,
+) -> None:
+    """Stamp agents ``idx`` as ``disc`` in their group's ``palette`` colour, and ``ring`` round each leader."""
+    if not len(idx):
+        return
+    colour_of, leaders = column_colours(layout, idx, len(palette))
+    stamp(frame, positions, idx, transform, palette, colour_of, disc)
+    stamp(frame, positions, leaders, transform, _RING, np.zeros(len(leaders), dtype=np.int64), ring)
 
 
 def _headless() -> bool:
@@ -84,6 +118,21 @@ class PygameViewer:
                 pygame.font.init()
             self._fonts[size] = pygame.font.Font(None, size)
         return self._fonts[size]
+
+    def text(self, surface: Any, text: str, at: tuple[float, float], size: int, colour: Any) -> None:
+        """Draw ``text`` with its top-left corner at pixel ``at``."""
+        surface.blit(self.font(size).render(text, True, colour), at)
+
+    def draw_paths(
+        self, surface: Any, pygame: Any, paths: Any, colour: Any, width: int = 2, edge: Any = None
+    ) -> None:
+        """Draw each world path (k, 2) of ``paths`` as a line, on a line 2 px wider in ``edge`` if given."""
+        for path in paths:
+            if len(path) >= 2:
+                pts = [tuple(p) for p in self.to_px(path)]
+                if edge is not None:
+                    pygame.draw.lines(surface, edge, False, pts, width=width + 2)
+                pygame.draw.lines(surface, colour, False, pts, width=width)
 
     # -- to be provided by a subclass ----------------------------------------------------------
     def draw_background(self, surface: Any, pygame: Any) -> None:

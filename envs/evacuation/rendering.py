@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.envs.common.raster import disc_offsets, ring_offsets, stamp
-from antmarch.envs.common.viewer import PygameViewer
+from antmarch.envs.common.raster import disc_offsets, ring_offsets
+from antmarch.envs.common.viewer import LEADER_RING, PygameViewer, stamp_column
 
-__all__ = ["EvacuationViewer"]
+__all__ = ["LEADER_RING", "EvacuationViewer"]
 
 FLOOR = (246, 244, 236)
 SPAWN = (222, 232, 246)
@@ -25,7 +25,6 @@ EXIT_SAFE = (90, 180, 100)
 EXIT_BLOCKED = (200, 150, 60)
 FIRE = (232, 80, 30)
 FIRE_EDGE = (170, 30, 10)
-LEADER_RING = (220, 20, 20)
 PATH = (40, 90, 220)
 TEXT = (30, 30, 30)
 # Follower colours by group (tab10 without red, which marks leaders).
@@ -99,25 +98,11 @@ class EvacuationViewer(PygameViewer):
         if env.fire_spreading:
             for ring in env.fire_rings:
                 self._poly(pygame, surface, ring, FIRE, FIRE_EDGE)
-        for path in env.planned_paths.values():
-            if len(path) >= 2:
-                pygame.draw.lines(surface, PATH, False, [tuple(p) for p in self.to_px(path)], width=2)
+        self.draw_paths(surface, pygame, env.planned_paths.values(), PATH)
         idx = env.live_indices
-        if len(idx):
-            group = env.layout.group[idx]
-            colour_of = (group % len(GROUP_COLOURS)).astype(np.int64)
-            stamp(frame, env.positions, idx, self.transform, GROUP_COLOURS, colour_of, self._disc)
-            leaders = idx[env.layout.rank[idx] == 0]
-            ring_colour = np.array([LEADER_RING], dtype=np.uint8)
-            stamp(
-                frame,
-                env.positions,
-                leaders,
-                self.transform,
-                ring_colour,
-                np.zeros(len(leaders), dtype=np.int64),
-                self._ring,
-            )
+        stamp_column(
+            frame, env.positions, idx, env.layout, self.transform, GROUP_COLOURS, self._disc, self._ring
+        )
         evacuated, dead = env.counts()
         text = f"t = {env.time:6.1f} s   walking {len(idx)}   evacuated {evacuated}   dead {dead}"
-        surface.blit(self.font(20).render(text, True, TEXT), (8, 6))
+        self.text(surface, text, (8, 6), 20, TEXT)

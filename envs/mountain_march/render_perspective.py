@@ -18,20 +18,24 @@ import numpy as np
 from numba import njit
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets
-from antmarch.envs.common.viewer import PygameViewer
-from antmarch.envs.mountain_march.render_topdown import GROUP_COLOURS, terrain_colours
+from antmarch.envs.common.viewer import LEADER_RING, PygameViewer, column_colours
+from antmarch.envs.mountain_march.render_topdown import (
+    GOAL,
+    GROUP_COLOURS,
+    PATH,
+    PATH_EDGE,
+    TEXT,
+    draw_sniper,
+    status_text,
+    terrain_colours,
+    text_size,
+)
 from antmarch.planners.terrain import bilinear_heights
 
 __all__ = ["Camera", "PerspectiveViewer", "rasterise_mesh"]
 
 SKY_TOP = np.array([120, 160, 210], dtype=np.float64)
 SKY_LOW = np.array([214, 226, 238], dtype=np.float64)
-LEADER_RING = (220, 20, 20)
-SNIPER = (215, 25, 25)
-GOAL = (250, 210, 40)
-PATH = (255, 255, 255)
-EDGE = (30, 30, 30)
-TEXT = (20, 20, 20)
 
 
 @njit(cache=True)
@@ -254,14 +258,11 @@ class PerspectiveViewer(PygameViewer):
         for threat in env.threats:
             p = self.camera.project(self._ground(np.array([threat.position])))[0]
             if self._visible(p):
-                x, y, r = p[0], p[1], 6.0
-                pts = [(x, y - r), (x - 0.87 * r, y + 0.5 * r), (x + 0.87 * r, y + 0.5 * r)]
-                pygame.draw.polygon(surface, SNIPER, pts)
-                pygame.draw.polygon(surface, EDGE, pts, width=1)
+                draw_sniper(pygame, surface, p[0], p[1], 6.0)
         g = self.camera.project(self._ground(np.array([env.goal])))[0]
         if g[2] > 0:
             top = (g[0], g[1] - 18)
-            pygame.draw.line(surface, EDGE, (g[0], g[1]), top, width=2)
+            pygame.draw.line(surface, PATH_EDGE, (g[0], g[1]), top, width=2)
             pygame.draw.polygon(surface, GOAL, [top, (top[0] + 10, top[1] + 4), (top[0], top[1] + 8)])
 
     def _visible(self, p: np.ndarray, tolerance: float = 0.02) -> bool:
@@ -289,20 +290,13 @@ class PerspectiveViewer(PygameViewer):
         scr = self.camera.project(self._ground(np.asarray(env.positions)))
         idx = np.flatnonzero(env.status != 2)
         if len(idx) and self._zbuf is not None:
-            colour_of = (env.layout.group[idx] % len(GROUP_COLOURS)).astype(np.int64)
+            colour_of, leaders = column_colours(env.layout, idx, len(GROUP_COLOURS))
             stamp_visible(frame, self._zbuf, scr, idx, GROUP_COLOURS, colour_of, self._disc, 0.02)
-            leaders = np.ascontiguousarray(idx[env.layout.rank[idx] == 0])
             red = np.array([LEADER_RING], dtype=np.uint8)
             stamp_visible(
                 frame, self._zbuf, scr, leaders, red, np.zeros(len(leaders), np.int64), self._ring, 0.02
             )
-        arrived, fallen = env.counts()
-        marching = len(env.live_indices)
-        text = (
-            f"t = {env.time / 3600.0:5.2f} h   marching {marching}   arrived {arrived}   casualties {fallen}"
-        )
-        size = max(12, min(20, self.width // 30))
-        surface.blit(self.font(size).render(text, True, TEXT), (6, 4))
+        self.text(surface, status_text(env), (6, 4), text_size(self.width), TEXT)
 
     def __getstate__(self) -> dict:
         state = super().__getstate__()

@@ -16,12 +16,11 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets, stamp
-from antmarch.envs.common.viewer import PygameViewer
+from antmarch.envs.common.viewer import PygameViewer, stamp_column
 from antmarch.planners.terrain import bilinear_heights
 
-__all__ = ["GROUP_COLOURS", "TopDownViewer", "hillshade", "terrain_colours"]
+__all__ = ["GROUP_COLOURS", "TopDownViewer", "draw_sniper", "hillshade", "status_text", "terrain_colours"]
 
-LEADER_RING = (220, 20, 20)
 SNIPER = (215, 25, 25)
 PATH = (255, 255, 255)
 PATH_EDGE = (30, 30, 30)
@@ -61,6 +60,27 @@ def hillshade(gx: np.ndarray, gy: np.ndarray, exaggeration: float = 2.0) -> np.n
     ex, ey = exaggeration * gx, exaggeration * gy
     light = np.array([-np.sqrt(0.25), np.sqrt(0.25), np.sqrt(0.5)])  # toward the light: NW and up
     return np.clip((-ex * light[0] - ey * light[1] + light[2]) / np.sqrt(1.0 + ex * ex + ey * ey), 0.0, 1.0)
+
+
+def draw_sniper(pygame: Any, surface: Any, cx: float, cy: float, r: float) -> None:
+    """A sniper as a red triangle (the seed's Fig. 11-12) of circumradius ``r`` px round pixel (cx, cy)."""
+    pts = [(cx, cy - r), (cx - 0.87 * r, cy + 0.5 * r), (cx + 0.87 * r, cy + 0.5 * r)]
+    pygame.draw.polygon(surface, SNIPER, pts)
+    pygame.draw.polygon(surface, PATH_EDGE, pts, width=1)
+
+
+def status_text(env: Any) -> str:
+    """The line of march time and counts that both views print."""
+    arrived, fallen = env.counts()
+    return (
+        f"t = {env.time / 3600.0:5.2f} h   marching {len(env.live_indices)}   "
+        f"arrived {arrived}   casualties {fallen}"
+    )
+
+
+def text_size(width: int) -> int:
+    """Font size (px) of the status line in a view ``width`` px wide."""
+    return max(12, min(20, width // 30))
 
 
 def _contour_interval(span: float) -> float:
@@ -126,7 +146,7 @@ class TopDownViewer(PygameViewer):
         for threat in env.threats:
             cx, cy = self.to_px(np.array(threat.position))
             pygame.draw.circle(surface, SNIPER, (cx, cy), max(2.0, threat.range * self.scale), width=1)
-            self._triangle(pygame, surface, cx, cy, 7)
+            draw_sniper(pygame, surface, cx, cy, 7)
         sx, sy = self.to_px(env.start)
         pygame.draw.rect(surface, (255, 255, 255), pygame.Rect(sx - 4, sy - 4, 9, 9), width=2)
         gx, gy = self.to_px(env.goal)
@@ -134,12 +154,6 @@ class TopDownViewer(PygameViewer):
         pygame.draw.circle(surface, GOAL, (gx, gy), radius, width=3)
         pygame.draw.circle(surface, PATH_EDGE, (gx, gy), radius + 1.5, width=1)
         pygame.draw.rect(surface, PATH_EDGE, surface.get_rect(), width=1)
-
-    @staticmethod
-    def _triangle(pygame: Any, surface: Any, cx: float, cy: float, r: float) -> None:
-        pts = [(cx, cy - r), (cx - 0.87 * r, cy + 0.5 * r), (cx + 0.87 * r, cy + 0.5 * r)]
-        pygame.draw.polygon(surface, SNIPER, pts)
-        pygame.draw.polygon(surface, PATH_EDGE, pts, width=1)
 
     def _agents(self, frame: np.ndarray, transform: np.ndarray, disc: np.ndarray, ring: np.ndarray) -> None:
         env = self.env
@@ -149,19 +163,7 @@ class TopDownViewer(PygameViewer):
             stamp(frame, pos, fallen, transform, CASUALTY, np.zeros(len(fallen), np.int64), disc)
         # Agents marching, or truncated, or arrived at the goal; casualties were drawn above.
         idx = np.flatnonzero(env.status != 2)
-        if len(idx):
-            colour_of = (env.layout.group[idx] % len(GROUP_COLOURS)).astype(np.int64)
-            stamp(frame, pos, idx, transform, GROUP_COLOURS, colour_of, disc)
-            leaders = idx[env.layout.rank[idx] == 0]
-            red = np.array([LEADER_RING], dtype=np.uint8)
-            stamp(frame, pos, leaders, transform, red, np.zeros(len(leaders), np.int64), ring)
-
-    def _paths(self, pygame: Any, surface: Any, to_px) -> None:
-        for path in self.env.planned_paths.values():
-            if len(path) >= 2:
-                pts = [tuple(p) for p in to_px(path)]
-                pygame.draw.lines(surface, PATH_EDGE, False, pts, width=4)
-                pygame.draw.lines(surface, PATH, False, pts, width=2)
+        stamp_column(frame, pos, idx, env.layout, transform, GROUP_COLOURS, disc, ring)
 
     def _focus(self) -> np.ndarray:
         env = self.env
@@ -195,13 +197,8 @@ class TopDownViewer(PygameViewer):
 
     def draw_frame(self, frame: np.ndarray, surface: Any, pygame: Any) -> None:
         env = self.env
-        self._paths(pygame, surface, self.to_px)
+        self.draw_paths(surface, pygame, env.planned_paths.values(), PATH, edge=PATH_EDGE)
         self._agents(frame, self.transform, self._disc, self._ring)
         self._inset(frame, pygame, surface)
-        arrived, fallen = env.counts()
-        hours = env.time / 3600.0
-        text = (
-            f"t = {hours:5.2f} h   marching {len(env.live_indices)}   arrived {arrived}   casualties {fallen}"
-        )
-        size = max(12, min(20, self.width // 30))
-        surface.blit(self.font(size).render(text, True, TEXT), (6, self.height - size))
+        size = text_size(self.width)
+        self.text(surface, status_text(env), (6, self.height - size), size, TEXT)
