@@ -11,7 +11,7 @@ class, and this class knows nothing of numba.
 A subclass calls :meth:`WalkingEnv._init_agents` first in its ``__init__``, builds its world,
 and supplies:
 
-- ``metadata``, ``reward_terms``, ``outcomes`` (each info flag with the status code it marks),
+- its ``metadata`` name, ``reward_terms``, ``outcomes`` (each info flag with the status code it marks),
   ``info_metrics`` (each info number with its column in :meth:`_info_metric_rows`), and, where
   they differ from the defaults, ``views`` and ``path_dims``;
 - :meth:`_observation_layout`: (name, size, low, high) of each observation field;
@@ -90,7 +90,12 @@ def entry_points(raw_env: type, module: str) -> tuple[Callable[..., Any], Callab
 class WalkingEnv(ParallelEnv):
     """Base of the envs of groups of walking agents (see the module docstring)."""
 
-    metadata: ClassVar[dict[str, Any]]
+    # A subclass adds its "name": ``metadata = {**WalkingEnv.metadata, "name": ...}``.
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
     reward_terms: ClassVar[tuple[str, ...]]
     outcomes: ClassVar[tuple[tuple[str, int], ...]]  # (info flag, status code) of each way to finish
     info_metrics: ClassVar[tuple[tuple[str, int], ...]]  # (info key, column of _info_metric_rows)

@@ -245,12 +245,7 @@ def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
 class EvacuationEnv(WalkingEnv):
     """The station evacuation as a PettingZoo parallel env (see the module docstring)."""
 
-    metadata = {
-        "name": "evacuation_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": 10,
-        "is_parallelizable": True,
-    }
+    metadata = {**WalkingEnv.metadata, "name": "evacuation_v0"}
     reward_terms = REWARD_TERMS
     outcomes = (("evacuated", EVACUATED), ("dead", DEAD))
     info_metrics = (

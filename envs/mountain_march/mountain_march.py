@@ -204,12 +204,7 @@ _SEPARATION_PASSES = 50
 class MountainMarchEnv(WalkingEnv):
     """The mountain march as a PettingZoo parallel env (see the module docstring)."""
 
-    metadata = {
-        "name": "mountain_march_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": 10,
-        "is_parallelizable": True,
-    }
+    metadata = {**WalkingEnv.metadata, "name": "mountain_march_v0"}
     reward_terms = REWARD_TERMS
     outcomes = (("arrived", ARRIVED), ("casualty", CASUALTY))
     info_metrics = (
