@@ -189,3 +189,49 @@ def assert_finishers_are_not_truncated(
     assert finished and walking, (finished, walking)
     assert not any(truncs[a] for a in finished)
     assert all(truncs[a] and not terms[a] for a in walking)
+
+
+# Bad actions of each kind, with what the error says besides the agent's name.
+BAD_CONTINUOUS = [
+    (np.array([np.nan, 0.0], dtype=np.float32), "finite"),
+    (np.array([0.1, 0.2, 0.3], dtype=np.float32), "Box"),
+    (np.array([1.5, 0.0], dtype=np.float32), "outside"),
+    (0.5, "Box"),
+    ("north", "Box"),
+]
+BAD_DISCRETE = [9, -1, 2.0, 1.5, np.array([1, 2]), None, "3"]
+
+
+def assert_bad_actions_are_refused(make_env: Callable[..., Any]) -> None:
+    """Every kind of bad action raises a ValueError that names the agent, and nothing moves.
+
+    ``make_env(continuous_actions=...)`` builds an env of at least two agents.
+    """
+    env = make_env(continuous_actions=True)
+    env.reset(seed=0)
+    u = env.unwrapped
+    before = u.positions.copy()
+    victim = env.agents[-1]
+    zeros = {a: np.zeros(2, dtype=np.float32) for a in env.agents}
+    for bad, message in BAD_CONTINUOUS:
+        with pytest.raises(ValueError, match=rf"{victim}.*{message}|{message}.*{victim}"):
+            env.step({**zeros, victim: bad})
+    with pytest.raises(ValueError, match="unknown agent 'leader_99'"):
+        env.step({**zeros, "leader_99": np.zeros(2, dtype=np.float32)})
+    missing = dict(zeros)
+    del missing[victim]
+    with pytest.raises(ValueError, match=f"no action for agent '{victim}'"):
+        env.step(missing)
+    with pytest.raises(ValueError, match="dict"):
+        env.step([np.zeros(2)] * len(env.agents))
+    for space in (env.action_space, env.observation_space):
+        with pytest.raises(ValueError, match="unknown agent 'sniper_0'"):
+            space("sniper_0")
+    # The checks come before the step.
+    np.testing.assert_array_equal(u.positions, before)
+    assert u.time == 0.0
+    env = make_env(continuous_actions=False)
+    env.reset(seed=0)
+    for bad in BAD_DISCRETE:
+        with pytest.raises(ValueError, match=victim):
+            env.step({**dict.fromkeys(env.agents, 0), victim: bad})

@@ -4,60 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from env_helpers import assert_bad_actions_are_refused
 
 from antmarch.envs import evacuation_v0
 
 
-@pytest.fixture(scope="module")
-def env():
-    return evacuation_v0.parallel_env(n_groups=2, n_followers=2)
-
-
-def _actions(env, **override):
-    acts = {a: np.zeros(2, dtype=np.float32) for a in env.agents}
-    acts.update(override)
-    return acts
-
-
-@pytest.mark.parametrize(
-    "bad,message",
-    [
-        (np.array([np.nan, 0.0], dtype=np.float32), "finite"),
-        (np.array([0.1, 0.2, 0.3], dtype=np.float32), "Box"),
-        (np.array([1.5, 0.0], dtype=np.float32), "outside"),
-        (0.5, "Box"),
-        ("north", "Box"),
-    ],
-)
-def test_bad_continuous_action_names_the_agent(env, bad, message):
-    env.reset(seed=0)
-    before = env.unwrapped.positions.copy()
-    with pytest.raises(ValueError, match=rf"follower_1_0.*{message}|{message}.*follower_1_0"):
-        env.step(_actions(env, follower_1_0=bad))
-    # Nothing moved: the check comes before the step.
-    np.testing.assert_array_equal(env.unwrapped.positions, before)
-
-
-def test_unknown_missing_and_finished_agents(env):
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match="leader_7"):
-        env.step(_actions(env, leader_7=np.zeros(2, dtype=np.float32)))
-    acts = _actions(env)
-    del acts["follower_0_1"]
-    with pytest.raises(ValueError, match="follower_0_1"):
-        env.step(acts)
-    with pytest.raises(ValueError, match="dict"):
-        env.step([np.zeros(2)] * 6)
-
-
-@pytest.mark.parametrize("bad", [9, -1, 2.0, np.array([1, 2]), None, "3"])
-def test_bad_discrete_action_names_the_agent(bad):
-    env = evacuation_v0.parallel_env(n_groups=1, n_followers=2, continuous_actions=False)
-    env.reset(seed=0)
-    acts = dict.fromkeys(env.agents, 0)
-    acts["follower_0_0"] = bad
-    with pytest.raises(ValueError, match="follower_0_0"):
-        env.step(acts)
+def test_bad_actions_are_refused_by_agent_name():
+    assert_bad_actions_are_refused(lambda **kw: evacuation_v0.parallel_env(n_groups=2, n_followers=2, **kw))
 
 
 def test_good_discrete_actions_walk_the_compass():
@@ -109,9 +62,3 @@ def test_too_many_people_for_the_free_space():
     }
     with pytest.raises(ValueError, match="n_groups.*lanes"):
         evacuation_v0.parallel_env(scene=scene, n_groups=20, n_followers=9)
-
-
-def test_unknown_agent_in_spaces():
-    env = evacuation_v0.parallel_env()
-    with pytest.raises(ValueError, match="leader_3"):
-        env.action_space("leader_3")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from env_helpers import assert_bad_actions_are_refused
 
 from antmarch.envs import mountain_march_v0
 
@@ -14,55 +15,8 @@ def make(**kw):
     return mountain_march_v0.parallel_env(**{**SMALL, **kw})
 
 
-@pytest.mark.parametrize(
-    "action,match",
-    [
-        (np.array([np.nan, 0.0], np.float32), "follower_0_1.*finite"),
-        (np.array([1.0, 0.0, 0.0], np.float32), "follower_0_1"),
-        (np.array([2.0, 0.0], np.float32), "follower_0_1.*outside"),
-        ("east", "follower_0_1"),
-    ],
-)
-def test_bad_continuous_actions_name_the_agent(action, match):
-    env = make()
-    env.reset(seed=0)
-    actions = {a: np.zeros(2, np.float32) for a in env.agents}
-    actions["follower_0_1"] = action
-    with pytest.raises(ValueError, match=match):
-        env.step(actions)
-
-
-@pytest.mark.parametrize("action", [9, -1, 1.5, np.array([1, 2])])
-def test_bad_discrete_actions_name_the_agent(action):
-    env = make(continuous_actions=False)
-    env.reset(seed=0)
-    actions = dict.fromkeys(env.agents, 0)
-    actions["leader_0"] = action
-    with pytest.raises(ValueError, match="leader_0"):
-        env.step(actions)
-
-
-def test_unknown_missing_and_finished_agents():
-    env = make()
-    env.reset(seed=0)
-    actions = {a: np.zeros(2, np.float32) for a in env.agents}
-    with pytest.raises(ValueError, match="unknown agent 'leader_7'"):
-        env.step({**actions, "leader_7": np.zeros(2, np.float32)})
-    del actions["follower_0_0"]
-    with pytest.raises(ValueError, match="no action for agent 'follower_0_0'"):
-        env.step(actions)
-    with pytest.raises(ValueError, match="unknown agent"):
-        env.action_space("sniper_0")
-
-
-def test_a_bad_action_changes_nothing():
-    env = make()
-    env.reset(seed=0)
-    before = env.positions.copy()
-    bad = {a: np.array([np.nan, 0.0], np.float32) for a in env.agents}
-    with pytest.raises(ValueError):
-        env.step(bad)
-    np.testing.assert_array_equal(before, env.positions)
+def test_bad_actions_are_refused_by_agent_name():
+    assert_bad_actions_are_refused(make)
 
 
 @pytest.mark.parametrize(
