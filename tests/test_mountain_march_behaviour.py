@@ -185,3 +185,22 @@ def test_min_separation_holds_in_a_crowded_column():
             act[a] = (d / n).astype(np.float32) if n > 0 else np.zeros(2, np.float32)
         env.step(act)
     assert closest() > 0.9  # a few Jacobi passes keep pairs near 1 m even in a crush
+
+
+@pytest.mark.parametrize("n,side", [(100, 6.0), (300, 10.0)])
+def test_separation_passes_end_with_no_pair_too_close_after_a_crush(n, side):
+    from scipy.spatial import cKDTree
+
+    from antmarch.envs.mountain_march.dynamics import separate
+
+    # n agents dropped on side x side m, near three times the density that 1 m allows.
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(0.0, side, (n, 2)) + 2000.0
+    start = pos.copy()
+    flat = np.zeros((50, 50), dtype=bool)
+    passes = separate(pos, np.arange(n), 1.0, 100_000, flat, 100.0, 0.0, 0.0, 4900.0, 4900.0)
+    assert 1 < passes < 100_000
+    nearest = cKDTree(pos).query(pos, k=2)[0][:, 1]
+    assert nearest.min() >= 1.0 - 1e-4
+    # The crowd spread further than the pair list's skin, so the list was made again on the way.
+    assert np.hypot(*(pos - start).T).max() > 1.0

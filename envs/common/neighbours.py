@@ -10,7 +10,8 @@ correct (a wider cell still holds every neighbour in range) and bounds the memor
 ``(x0, y0, cell, nx, ny)``; the agents of cell ``c`` are ``items[start[c]:start[c + 1]]`` (their
 "slots"). Cells are numbered row by row, so the three cells of one row around a cell are one
 slot range (:func:`row_range`), and a scan over a copy of the positions in slot order
-(:func:`sorted_rows`) reads memory in order.
+(:func:`sorted_rows`) reads memory in order. :func:`close_pairs` lists the pairs within a
+distance once, for loops that visit them many times while the agents move a little.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["build_grid", "cell_of", "knn_candidates", "knn_query", "row_range", "sorted_rows"]
+__all__ = ["build_grid", "cell_of", "close_pairs", "knn_candidates", "knn_query", "row_range", "sorted_rows"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -88,6 +89,51 @@ def build_grid(pos, idx, cell_min, max_cells):
         items[fill[c]] = idx[k]
         fill[c] += 1
     return meta, start, items
+
+
+@njit(cache=True, error_model="numpy")
+def close_pairs(pos, idx, reach, max_cells):
+    """Every pair (i, j), i < j, of agents ``idx`` closer than ``reach``: two int64 arrays.
+
+    Found on one grid of cells at least ``reach`` wide; pairs are ordered by i in the order of
+    ``idx``, then by the grid's order of j.
+    """
+    n = idx.shape[0]
+    if n < 2:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    meta, start, items = build_grid(pos, idx, reach, max_cells)
+    ny = int(meta[4])
+    r2 = reach * reach
+    out_i = np.empty(4 * n, dtype=np.int64)
+    out_j = np.empty(4 * n, dtype=np.int64)
+    m = 0
+    for k in range(n):
+        i = idx[k]
+        x = pos[i, 0]
+        y = pos[i, 1]
+        cx, cy = cell_of(meta, x, y)
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            s0, s1 = row_range(meta, start, cx, gy)
+            for s in range(s0, s1):
+                j = items[s]
+                if j <= i:
+                    continue
+                dx = pos[j, 0] - x
+                dy = pos[j, 1] - y
+                if dx * dx + dy * dy >= r2:
+                    continue
+                if m == out_i.shape[0]:
+                    grown_i = np.empty(2 * m, dtype=np.int64)
+                    grown_j = np.empty(2 * m, dtype=np.int64)
+                    for q in range(m):
+                        grown_i[q] = out_i[q]
+                        grown_j[q] = out_j[q]
+                    out_i = grown_i
+                    out_j = grown_j
+                out_i[m] = i
+                out_j[m] = j
+                m += 1
+    return out_i[:m], out_j[:m]
 
 
 @njit(cache=True, error_model="numpy", inline="always")

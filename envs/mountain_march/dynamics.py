@@ -10,9 +10,12 @@ against the cliff mask: an agent that would enter a cliff cell stops at its edge
 bisection on the exact cell walk of ``segment_hits_mask``) and slides along it with what is
 left of its step, axis by axis, each part swept again. So no step ends on, or passes through,
 a cliff cell, however long the step. Separation then pushes apart agents closer than the
-minimum distance (neighbours from a uniform grid), each push swept the same way. Last, the
-whole step, from the old position to the new one, is swept once more, so that even the
-straight line between them touches no cliff cell.
+minimum distance, each push swept the same way, pass after pass until no pair is too close.
+The pairs that may come too close are listed once from a uniform grid, out to the minimum
+distance plus a skin, and the passes visit only them; the list is made again only when some
+agent has moved more than half the skin since, so it always holds every pair that can be too
+close. Last, the whole step, from the old position to the new one, is swept once more, so that
+even the straight line between them touches no cliff cell.
 """
 
 from __future__ import annotations
@@ -22,13 +25,14 @@ import math
 import numpy as np
 from numba import njit
 
-from antmarch.envs.common.neighbours import build_grid, cell_of
+from antmarch.envs.common.neighbours import close_pairs
 from antmarch.planners.terrain import bilinear_height, segment_hits_mask
 
-__all__ = ["clamp", "march_step", "tobler_speed"]
+__all__ = ["clamp", "march_step", "separate", "tobler_speed"]
 
 _BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
 _MAX_CELLS = 1 << 16  # cells of the separation grid at most
+_SKIN = 1.0  # the pair list reaches this many minimum separations beyond the minimum separation
 
 
 @njit(cache=True)
@@ -68,52 +72,67 @@ def _move_swept(pos, i, dx, dy, cliff, cell, x0, y0, xmax, ymax):
 
 
 @njit(cache=True)
-def _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax):
-    """One Gauss-Seidel pass pushing apart every pair of live agents closer than ``min_sep``.
+def separate(pos, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
+    """Gauss-Seidel passes pushing apart pairs of live agents closer than ``min_sep``, until none is.
 
-    Each pair (found on a uniform grid, visited once, in agent order) is moved apart along the
-    line between them, half the overlap each, every move swept against the cliffs. Returns
-    False when no pair was too close.
+    In each pass every listed pair that is too close (visited in list order) is moved apart
+    along the line between them, half the overlap each, every move swept against the cliffs.
+    The pairs come from :func:`close_pairs` out to ``min_sep`` plus a skin; a pair left out
+    was at least that far apart, so it cannot be too close before one of its agents has moved
+    half the skin, and the list is made again when any agent has. Returns the passes made.
     """
     n = live.shape[0]
     if n < 2:
-        return False
-    meta, start, items = build_grid(pos, live, min_sep, _MAX_CELLS)
-    nx = int(meta[3])
-    ny = int(meta[4])
+        return 0
+    skin = _SKIN * min_sep
     # Pairs within 0.01 % of the distance count as apart, and pushes aim 0.01 % beyond it, so
     # that rounding does not keep a resolved pair in play pass after pass.
     r2 = (min_sep * (1.0 - 1e-4)) ** 2
     target = min_sep * (1.0 + 1e-4)
-    pushed = False
-    for k in range(n):
-        i = live[k]
-        cx, cy = cell_of(meta, pos[i, 0], pos[i, 1])
-        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
-                c = gy * nx + gx
-                for s in range(start[c], start[c + 1]):
-                    j = items[s]
-                    if j <= i:
-                        continue
-                    dx = pos[j, 0] - pos[i, 0]
-                    dy = pos[j, 1] - pos[i, 1]
-                    d2 = dx * dx + dy * dy
-                    if d2 >= r2:
-                        continue
-                    pushed = True
-                    if d2 > 1e-18:
-                        d = math.sqrt(d2)
-                        f = 0.5 * (target - d) / d
-                        ux = f * dx
-                        uy = f * dy
-                    else:
-                        # Coincident agents split along x, the lower index to the west.
-                        ux = 0.5 * target
-                        uy = 0.0
-                    _move_swept(pos, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax)
-                    _move_swept(pos, j, ux, uy, cliff, cell, x0, y0, xmax, ymax)
-    return pushed
+    drift2 = (0.5 * skin) ** 2
+    listed_at = np.empty((n, 2))
+    pair_i = np.empty(0, dtype=np.int64)
+    pair_j = np.empty(0, dtype=np.int64)
+    stale = True
+    passes = 0
+    while passes < max_passes:
+        if stale:
+            pair_i, pair_j = close_pairs(pos, live, min_sep + skin, _MAX_CELLS)
+            for k in range(n):
+                listed_at[k, 0] = pos[live[k], 0]
+                listed_at[k, 1] = pos[live[k], 1]
+        passes += 1
+        pushed = False
+        for q in range(pair_i.shape[0]):
+            i = pair_i[q]
+            j = pair_j[q]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            d2 = dx * dx + dy * dy
+            if d2 >= r2:
+                continue
+            pushed = True
+            if d2 > 1e-18:
+                d = math.sqrt(d2)
+                f = 0.5 * (target - d) / d
+                ux = f * dx
+                uy = f * dy
+            else:
+                # Coincident agents split along x, the lower index to the west.
+                ux = 0.5 * target
+                uy = 0.0
+            _move_swept(pos, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax)
+            _move_swept(pos, j, ux, uy, cliff, cell, x0, y0, xmax, ymax)
+        if not pushed:
+            break
+        stale = False
+        for k in range(n):
+            dx = pos[live[k], 0] - listed_at[k, 0]
+            dy = pos[live[k], 1] - listed_at[k, 1]
+            if dx * dx + dy * dy > drift2:
+                stale = True
+                break
+    return passes
 
 
 @njit(cache=True)
@@ -160,9 +179,7 @@ def march_step(
             qx, qy, _ = _swept(cliff, cell, x0, y0, qx, qy, qx, by)
         pos[i, 0] = qx
         pos[i, 1] = qy
-    for _ in range(sep_iters):
-        if not _separate(pos, live, min_sep, cliff, cell, x0, y0, xmax, ymax):
-            break
+    separate(pos, live, min_sep, sep_iters, cliff, cell, x0, y0, xmax, ymax)
     for k in range(n):
         i = live[k]
         # The slide and the pushes are swept piece by piece; sweeping the whole step once more
