@@ -1,32 +1,42 @@
 """Benchmarks of the antmarch envs, and the registry ``antmarch bench --env NAME`` runs from.
 
 ``BENCHMARKS`` maps an env name to the function that benchmarks it (``"module:function"``,
-imported only when that env is asked for). Each function takes ``runs``, ``steps_per_run``
-and ``seed`` and returns one JSON-able dict; a new env needs one entry here.
+imported only when that env is asked for). Each takes ``runs``, ``steps_per_run``, ``seed`` and
+``counts``, and returns one JSON-able dict of the shape :func:`bench_env` makes, which
+:func:`print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
 
-The evacuation benchmark (``bench_evacuation``):
+The figures (``bench_env``):
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
-  loads its cache), and the first rgb_array frame.
+  loads its cache), and the first rgb_array frame of each view.
 - ``steps``: agent-steps/s through ``env.step`` with random actions, at 10, 100 and 1000
   agents. The actions are drawn, and each step's action dict built, outside the clock: what is
   timed is ``env.step`` (the env's work and the dicts it builds). Medians over ``runs`` runs of
   ``steps_per_run`` steps, each after a reset and one warm-up step.
-- ``floor``: the same for a no-op ParallelEnv that only reads the actions and builds the
-  dicts the way evacuation_v0 does: the cost of the PettingZoo API itself.
+- ``floor``: the same for a no-op ParallelEnv with the env's agents and observation size that
+  only reads the actions and builds the dicts the way the envs do: the cost of the PettingZoo
+  API itself.
 - ``peers``: MAgent2 battle_v4 (about 100 and 1000 agents) and MPE2 simple_spread_v3 (10 and
   100 agents) measured the same way in the same process, where installed (the ``bench``
-  extra), with evacuation's ratio to each at the nearest agent count.
-- ``render``: rgb_array frames/s at 1000 agents, medians over ``runs``.
-- ``rss_mb``: peak resident memory once the 1000-agent env has run, before any peer.
+  extra), with the env's ratio to each at the nearest agent count.
+- ``render``: rgb_array frames/s of each view at the largest agent count, medians over
+  ``runs`` (the background, drawn once per reset, is drawn before the clock starts).
+- ``rss_mb``: the peak resident memory of a fresh Python process that imports the env, builds
+  it at the largest agent count, resets it and runs ``steps_per_run`` steps of random actions,
+  and nothing else (no other env, no peer, no renderer). ``rss`` gives its parts: the peak
+  after the imports, the private and the shared-library part at the end (shared-library pages,
+  numba's LLVM most of all, are shared with every other process that maps them), and the peak
+  once the same process has also drawn rgb_array frames of each view.
 """
 
 from __future__ import annotations
 
 import importlib
-import resource
+import json
 import statistics
+import subprocess
+import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -36,15 +46,19 @@ from pettingzoo import ParallelEnv
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, LazyInfos
 
-__all__ = ["BENCHMARKS", "DictFloorEnv", "bench_evacuation", "get_benchmark", "print_evacuation"]
+__all__ = [
+    "BENCHMARKS",
+    "DictFloorEnv",
+    "bench_env",
+    "bench_evacuation",
+    "get_benchmark",
+    "print_table",
+    "rss_in_fresh_process",
+]
 
 BENCHMARKS: dict[str, str] = {
     "evacuation": "antmarch.agents.bench_envs:bench_evacuation",
     "mountain-march": "antmarch.agents.bench_march:bench_mountain_march",
-}
-PRINTERS: dict[str, str] = {
-    "evacuation": "antmarch.agents.bench_envs:print_evacuation",
-    "mountain-march": "antmarch.agents.bench_march:print_text",
 }
 
 
@@ -53,11 +67,11 @@ def _load(spec: str) -> Callable:
     return getattr(importlib.import_module(module), name)
 
 
-def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[[dict], None]]:
+def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[..., None]]:
     """The (benchmark, printer) functions registered for ``env``."""
     if env not in BENCHMARKS:
         raise ValueError(f"--env: unknown env {env!r}; known: {', '.join(BENCHMARKS)}")
-    return _load(BENCHMARKS[env]), _load(PRINTERS[env])
+    return _load(BENCHMARKS[env]), print_table
 
 
 class DictFloorEnv(ParallelEnv):
@@ -136,11 +150,6 @@ def _median_rate(make: Callable[[], Any], runs: int, steps: int, seed: int, samp
     return {"agents": n, "agent_steps_per_s": statistics.median(rates), "runs": rates}
 
 
-def _layout(count: int) -> tuple[int, int]:
-    """Groups of 10 (a leader and 9 followers), as in the default env."""
-    return max(1, count // 10), min(9, count - 1)
-
-
 def _peers(runs: int, steps: int, seed: int) -> dict:
     peers: dict[str, Any] = {}
     try:
@@ -191,11 +200,166 @@ def _ratios(ours: list[dict], peers: dict) -> list[dict]:
                 {
                     "peer": name,
                     "peer_agents": row["agents"],
-                    "evacuation_agents": near["agents"],
+                    "env_agents": near["agents"],
                     "ratio": near["agent_steps_per_s"] / row["agent_steps_per_s"],
                 }
             )
     return out
+
+
+# Run by rss_in_fresh_process: one env, nothing else, then its frames. The peak is VmHWM, the
+# high-water mark of this process's own memory: ru_maxrss would also count the parent's, as
+# Linux carries it over fork and exec. (Without /proc, ru_maxrss in KiB is the fallback.)
+_RSS_PROBE = """
+import importlib, json, resource, sys
+import numpy as np
+
+def status(key):
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
+
+def peak():
+    hwm = status("VmHWM")
+    return hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+args = json.loads(sys.argv[1])
+module = importlib.import_module(args["module"])
+out = {"imports_mb": peak()}
+env = module.parallel_env(render_mode="rgb_array", **args["kwargs"])
+env.reset(seed=args["seed"])
+rng = np.random.default_rng(args["seed"])
+for _ in range(args["steps"]):
+    if not env.agents:
+        break
+    env.step(dict(zip(env.agents, rng.uniform(-1, 1, (len(env.agents), 2)).astype(np.float32))))
+out.update(env_mb=peak(), private_mb=status("RssAnon"), shared_libs_mb=status("RssFile"))
+for view in args["views"]:
+    for _ in range(3):
+        env.unwrapped.frame(view)
+out["with_render_mb"] = peak()
+print(json.dumps(out))
+"""
+
+
+def rss_in_fresh_process(
+    module: str, kwargs: Mapping[str, Any], steps: int, seed: int, views: Sequence[str]
+) -> dict:
+    """Peak resident memory (MB) of a new Python process that runs only ``module``'s env.
+
+    The process builds ``module.parallel_env(**kwargs)``, resets it and steps it ``steps``
+    times with random actions (``env_mb``), then draws frames of ``views``
+    (``with_render_mb``); see the module docstring for the other figures.
+    """
+    args = {"module": module, "kwargs": dict(kwargs), "steps": steps, "seed": seed, "views": list(views)}
+    done = subprocess.run(
+        [sys.executable, "-c", _RSS_PROBE, json.dumps(args)], capture_output=True, text=True, timeout=600
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"the memory probe of {module} failed:\n{done.stderr}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def bench_env(
+    module: str,
+    layout: Callable[[int], dict],
+    views: Sequence[str],
+    info: Mapping[str, Any],
+    goals: Mapping[str, float],
+    runs: int = 5,
+    steps_per_run: int = 200,
+    seed: int = 0,
+    counts: Sequence[int] = (10, 100, 1000),
+    frames: int = 100,
+    render_size: int = 700,
+    peers: bool = True,
+    rss: bool = True,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> dict:
+    """Benchmark the env of ``module`` (a versioned env module); the module docstring says what.
+
+    ``layout(count)`` gives the keyword arguments (groups and followers) for about ``count``
+    agents; ``env_kwargs`` are passed to every env built. ``info`` (such as the scene) and
+    ``goals`` are copied into the result. ``peers=False`` leaves the peers out, ``rss=False``
+    the memory probe.
+    """
+    if runs < 3 or steps_per_run < 1 or frames < 1 or not counts:
+        raise ValueError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
+    env_module = importlib.import_module(module)
+    base = dict(env_kwargs or {})
+
+    def make(count: int, **kw: Any):
+        return env_module.parallel_env(**base, **layout(count), **kw)
+
+    t0 = time.perf_counter()
+    env = make(counts[0], render_mode="rgb_array", render_size=render_size)
+    env.reset(seed=seed)
+    env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    warmup: dict[str, Any] = {"env": time.perf_counter() - t0, "first_frame": {}}
+    for view in views:
+        t0 = time.perf_counter()
+        env.unwrapped.frame(view)
+        warmup["first_frame"][view] = time.perf_counter() - t0
+    env.close()
+
+    steps, floor = [], []
+    for count in counts:
+        row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
+        probe = make(count)
+        names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
+        f = _median_rate(lambda n=names, d=obs_dim: DictFloorEnv(n, d), runs, steps_per_run, seed)
+        row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
+        row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
+        steps.append(row)
+        floor.append(f)
+
+    env = make(counts[-1], render_mode="rgb_array", render_size=render_size, max_cycles=10**9)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        env.step(dict(zip(env.agents, _continuous(rng, len(env.agents)))))
+    render: dict[str, Any] = {"agents": len(env.possible_agents)}
+    for view in views:
+        shape = env.unwrapped.frame(view).shape  # the background is drawn once per reset
+        rates = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            for _ in range(frames):
+                env.unwrapped.frame(view)
+            rates.append(frames / (time.perf_counter() - t0))
+        render[view] = {"shape": list(shape), "frames_per_s": statistics.median(rates), "runs": rates}
+    env.close()
+
+    result = {
+        "env": env_module.raw_env.metadata["name"],
+        **info,
+        "jit_warmup_s": warmup,
+        "runs": runs,
+        "steps_per_run": steps_per_run,
+        "steps": steps,
+        "floor": floor,
+        "render": render,
+        "goals": dict(goals),
+    }
+    if rss:
+        kwargs = {**base, **layout(counts[-1]), "max_cycles": 10**9, "render_size": render_size}
+        probe_mb = rss_in_fresh_process(module, kwargs, steps_per_run, seed, views)
+        result["rss_mb"] = probe_mb["env_mb"]
+        result["rss"] = {"agents": counts[-1], **probe_mb}
+    if peers:
+        result["peers"] = _peers(runs, steps_per_run, seed)
+        result["ratios"] = _ratios(steps, result["peers"])
+    return result
+
+
+def _groups_of_ten(count: int) -> dict:
+    """Groups of 10 (a leader and 9 followers), as in the default evacuation env."""
+    return {"n_groups": max(1, count // 10), "n_followers": min(9, count - 1)}
 
 
 def bench_evacuation(
@@ -206,90 +370,39 @@ def bench_evacuation(
     frames: int = 100,
     render_size: int = 700,
     peers: bool = True,
+    rss: bool = True,
 ) -> dict:
-    """Run the evacuation benchmark; the module docstring says what each figure means."""
-    if runs < 3 or steps_per_run < 1 or frames < 1 or not counts:
-        raise ValueError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
-    from antmarch.envs import evacuation_v0
-
-    t0 = time.perf_counter()
-    env = evacuation_v0.parallel_env(render_mode="rgb_array", render_size=render_size)
-    env.reset(seed=seed)
-    env.step({a: np.zeros(2, np.float32) for a in env.agents})
-    warm_env = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    env.render()
-    warm_frame = time.perf_counter() - t0
-    env.close()
-
-    steps, floor = [], []
-    for count in counts:
-        groups, followers = _layout(count)
-
-        def make(g=groups, f=followers):
-            return evacuation_v0.parallel_env(n_groups=g, n_followers=f, max_cycles=10**9)
-
-        steps.append(_median_rate(make, runs, steps_per_run, seed))
-        names = make().possible_agents
-        obs_dim = evacuation_v0.parallel_env().observation_space("leader_0").shape[0]
-        floor.append(_median_rate(lambda n=names, d=obs_dim: DictFloorEnv(n, d), runs, steps_per_run, seed))
-    for row, f in zip(steps, floor):
-        row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
-        row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
-
-    groups, followers = _layout(counts[-1])
-    env = evacuation_v0.parallel_env(
-        n_groups=groups, n_followers=followers, render_mode="rgb_array", render_size=render_size
-    )
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    for _ in range(5):
-        env.step(dict(zip(env.agents, _continuous(rng, len(env.agents)))))
-    shape = env.render().shape  # the background is drawn once per reset
-    rates = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        for _ in range(frames):
-            env.render()
-        rates.append(frames / (time.perf_counter() - t0))
-    render = {
-        "agents": len(env.possible_agents),
-        "shape": list(shape),
-        "frames_per_s": statistics.median(rates),
-        "runs": rates,
-    }
-    env.close()
-    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-    result = {
-        "env": "evacuation",
-        "scene": "station",
-        "jit_warmup_s": {"env": warm_env, "first_frame": warm_frame},
-        "runs": runs,
-        "steps_per_run": steps_per_run,
-        "steps": steps,
-        "floor": floor,
-        "render": render,
-        "rss_mb": rss_mb,
-        "goals": {
+    """The evacuation benchmark, on the station (see the module docstring)."""
+    return bench_env(
+        "antmarch.envs.evacuation_v0",
+        _groups_of_ten,
+        ("topdown",),
+        {"scene": "station"},
+        {
             "agent_steps_per_s_at_1000": 1_000_000,
             "steps_per_s_at_10": 30_000,
             "frames_per_s_at_1000": 300,
             "rss_mb_at_1000": 200,
             "ratio_to_magent2": 2.0,
         },
-    }
-    if peers:
-        result["peers"] = _peers(runs, steps_per_run, seed)
-        result["ratios"] = _ratios(steps, result["peers"])
-    return result
+        runs=runs,
+        steps_per_run=steps_per_run,
+        seed=seed,
+        counts=counts,
+        frames=frames,
+        render_size=render_size,
+        peers=peers,
+        rss=rss,
+    )
 
 
-def print_evacuation(result: dict, args: Any = None) -> None:
-    """The evacuation benchmark as a table."""
+def print_table(result: dict, args: Any = None) -> None:
+    """A benchmark result as a table."""
     w = result["jit_warmup_s"]
+    where = result.get("scene") or result.get("terrain")
+    first = ", ".join(f"{view} {s:.2f} s" for view, s in w["first_frame"].items())
     print(
-        f"evacuation_v0 on {result['scene']}: JIT warm-up {w['env']:.2f} s, first frame {w['first_frame']:.2f} s "
+        f"{result['env']} on {where}: JIT warm-up {w['env']:.2f} s, first frame {first} "
         f"(medians of {result['runs']} runs of {result['steps_per_run']} steps)"
     )
     print(f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'API floor':>14} {'of floor':>9}")
@@ -306,10 +419,20 @@ def print_evacuation(result: dict, args: Any = None) -> None:
             print(f"{name:>22} {row['agents']:>5} agents {row['agent_steps_per_s']:>14,.0f} agent-steps/s")
     for r in result.get("ratios", []):
         print(
-            f"evacuation at {r['evacuation_agents']} / {r['peer']} at {r['peer_agents']} agents: {r['ratio']:.2f}x"
+            f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: {r['ratio']:.2f}x"
         )
-    r = result["render"]
-    print(
-        f"rgb_array at {r['agents']} agents, {r['shape'][1]}x{r['shape'][0]}: {r['frames_per_s']:,.0f} frames/s"
-    )
-    print(f"peak RSS {result['rss_mb']:.0f} MB")
+    render = result["render"]
+    for view, r in render.items():
+        if view == "agents":
+            continue
+        h, w_px = r["shape"][:2]
+        print(f"rgb_array {view} at {render['agents']} agents, {w_px}x{h}: {r['frames_per_s']:,.0f} frames/s")
+    rss = result.get("rss")
+    if rss is not None:
+        parts = f"after imports {rss['imports_mb']:.0f} MB"
+        if rss.get("private_mb") is not None:
+            parts += f"; at the end private {rss['private_mb']:.0f} MB, shared libraries {rss['shared_libs_mb']:.0f} MB"
+        print(
+            f"peak RSS of a fresh process running only the env at {rss['agents']} agents: {rss['env_mb']:.0f} MB "
+            f"({parts}); after rgb_array frames too: {rss['with_render_mb']:.0f} MB"
+        )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import resource
 import subprocess
 import sys
 
@@ -10,21 +11,41 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-from antmarch.agents.bench_envs import BENCHMARKS, DictFloorEnv, bench_evacuation, get_benchmark
+from antmarch.agents.bench_envs import (
+    BENCHMARKS,
+    DictFloorEnv,
+    bench_evacuation,
+    get_benchmark,
+    rss_in_fresh_process,
+)
 
 
 def test_small_benchmark_reports_every_figure():
     result = bench_evacuation(
-        runs=3, steps_per_run=3, counts=(10, 30), frames=2, render_size=120, peers=False
+        runs=3, steps_per_run=3, counts=(10, 30), frames=2, render_size=120, peers=False, rss=False
     )
+    assert result["env"] == "evacuation_v0" and result["scene"] == "station"
     assert [row["agents"] for row in result["steps"]] == [10, 30]
     for row, floor in zip(result["steps"], result["floor"]):
         assert len(row["runs"]) == 3 and row["agent_steps_per_s"] == np.median(row["runs"])
         assert 0 < row["agent_steps_per_s"] < floor["agent_steps_per_s"]
         assert row["share_of_floor"] == pytest.approx(row["agent_steps_per_s"] / floor["agent_steps_per_s"])
-    assert result["render"]["shape"] == [120, 120, 3] and result["render"]["frames_per_s"] > 0
-    assert result["jit_warmup_s"]["env"] > 0 and result["rss_mb"] > 0
-    assert "peers" not in result
+        assert row["steps_per_s"] == pytest.approx(row["agent_steps_per_s"] / row["agents"])
+    render = result["render"]
+    assert render["agents"] == 30
+    assert render["topdown"]["shape"] == [120, 120, 3] and render["topdown"]["frames_per_s"] > 0
+    assert result["jit_warmup_s"]["env"] > 0 and result["jit_warmup_s"]["first_frame"]["topdown"] > 0
+    assert "peers" not in result and "rss" not in result
+
+
+def test_the_memory_probe_runs_only_the_env_in_a_fresh_process():
+    # This process holds far more than one small env; the probe's figures are its own.
+    big = np.ones(40_000_000 // 8)  # 40 MB here, which a fresh process does not carry
+    out = rss_in_fresh_process("antmarch.envs.evacuation_v0", {"n_followers": 3}, 5, 0, ["topdown"])
+    del big
+    here = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    assert 0 < out["imports_mb"] <= out["env_mb"] <= out["with_render_mb"] < here
+    assert out["private_mb"] > 0 and out["shared_libs_mb"] > 0
 
 
 def test_the_floor_is_a_valid_parallel_env():
@@ -48,14 +69,39 @@ def test_cli_prints_one_json_object_with_the_peers():
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert [row["agents"] for row in result["steps"]] == [10, 100, 1000]
-    assert result["render"]["agents"] == 1000 and result["render"]["shape"] == [700, 700, 3]
+    assert result["render"]["agents"] == 1000 and result["render"]["topdown"]["shape"] == [700, 700, 3]
+    assert result["rss"]["agents"] == 1000 and result["rss_mb"] == result["rss"]["env_mb"] > 0
     for name in ("magent2_battle_v4", "mpe2_simple_spread_v3"):
         peer = result["peers"][name]
         assert peer["steps"] if peer["installed"] else peer["reason"]
     if result["peers"]["magent2_battle_v4"]["installed"]:
-        ratio = [
-            r for r in result["ratios"] if r["peer"] == "magent2_battle_v4" and r["evacuation_agents"] == 1000
-        ]
+        ratio = [r for r in result["ratios"] if r["peer"] == "magent2_battle_v4" and r["env_agents"] == 1000]
         assert len(ratio) == 1 and ratio[0]["ratio"] > 0
     bad = subprocess.run(cmd + ["--runs", "2"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--runs" in bad.stderr
+
+
+def test_cli_benchmarks_the_march_the_same_way(capsys):
+    cmd = [sys.executable, "-m", "antmarch.agents.cli", "bench", "--env", "mountain-march"]
+    args = ["--runs", "3", "--steps", "2", "--counts", "10", "--no-peers", "--json"]
+    done = subprocess.run(cmd + args, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["env"] == "mountain_march_v0" and result["terrain"] == "paper"
+    assert [row["agents"] for row in result["steps"]] == [10] and len(result["floor"]) == 1
+    assert set(result["render"]) == {"agents", "topdown", "perspective"}
+    assert result["render"]["perspective"]["shape"] == [450, 600, 3]
+    assert set(result["jit_warmup_s"]["first_frame"]) == {"topdown", "perspective"}
+    assert result["rss"]["agents"] == 10 and result["rss_mb"] > 0 and "peers" not in result
+    # The same table as the evacuation's.
+    _, printer = get_benchmark("mountain-march")
+    printer(result)
+    table = capsys.readouterr().out
+    for text in (
+        "mountain_march_v0 on paper",
+        "agent-steps/s",
+        "API floor",
+        "rgb_array perspective",
+        "peak RSS",
+    ):
+        assert text in table

@@ -84,10 +84,19 @@ def test_the_benchmark_reports_every_figure():
     from antmarch.agents.bench_march import bench_mountain_march
 
     out = bench_mountain_march(
-        counts=(10, 30), runs=1, steps_per_run=5, frames=1, terrain="generated:7:81", render_size=64
+        counts=(10, 30),
+        runs=3,
+        steps_per_run=5,
+        frames=1,
+        terrain="generated:7:81",
+        render_size=64,
+        peers=False,
+        rss=False,
     )
     assert [row["agents"] for row in out["steps"]] == [10, 30]
-    assert all(row["agent_steps_per_s"] > 0 for row in out["steps"])
+    assert all(
+        0 < row["agent_steps_per_s"] < f["agent_steps_per_s"] for row, f in zip(out["steps"], out["floor"])
+    )
     assert out["render"]["topdown"]["shape"] == [64, 64, 3]
     assert out["render"]["perspective"]["frames_per_s"] > 0
-    assert out["rss_mb"] > 0 and out["jit_warmup_s"]["env"] > 0
+    assert out["jit_warmup_s"]["env"] > 0 and out["terrain"] == "generated:7:81"

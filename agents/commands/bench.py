@@ -23,6 +23,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=5, help="runs per figure; medians are reported (>= 3)")
     p.add_argument("--steps", type=int, default=200, help="env steps per run")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--counts", type=int, nargs="+", default=[10, 100, 1000], help="agent counts (the last also renders)"
+    )
+    p.add_argument(
+        "--peers",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also measure the peer envs where installed (default: yes)",
+    )
     return p
 
 
@@ -32,7 +41,11 @@ def run(args: argparse.Namespace) -> dict:
         raise ValueError(f"--runs: medians need at least 3 runs, got {args.runs}")
     if args.steps < 1:
         raise ValueError(f"--steps: must be >= 1, got {args.steps}")
-    return bench(runs=args.runs, steps_per_run=args.steps, seed=args.seed)
+    if any(c < 1 for c in args.counts):
+        raise ValueError(f"--counts: agent counts must be >= 1, got {args.counts}")
+    return bench(
+        runs=args.runs, steps_per_run=args.steps, seed=args.seed, counts=tuple(args.counts), peers=args.peers
+    )
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
