@@ -184,7 +184,7 @@ def test_min_separation_holds_in_a_crowded_column():
             n = np.hypot(*d)
             act[a] = (d / n).astype(np.float32) if n > 0 else np.zeros(2, np.float32)
         env.step(act)
-    assert closest() > 0.9  # a few Jacobi passes keep pairs near 1 m even in a crush
+    assert closest() > 0.9  # the separation passes keep pairs near 1 m even in a crush
 
 
 @pytest.mark.parametrize("n,side", [(100, 6.0), (300, 10.0)])

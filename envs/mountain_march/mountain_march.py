@@ -197,7 +197,7 @@ __all__ = ["MountainMarchEnv"]
 M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE, M_HEALTH = range(6)
 # Agent status.
 MARCHING, ARRIVED, CASUALTY = WALKING, 1, 2
-# Jacobi passes of the separation at most; a marching column needs one, a crush a few more.
+# Separation passes (Gauss-Seidel) at most; a marching column needs one, a crush a few more.
 _SEPARATION_PASSES = 50
 
 
