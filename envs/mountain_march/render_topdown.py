@@ -47,6 +47,7 @@ _RAMP = np.array(
     [[86, 140, 72], [160, 178, 98], [196, 170, 110], [150, 118, 90], [236, 232, 228]], dtype=np.float64
 )
 _ROCK = np.array([78, 62, 56], dtype=np.float64)
+_BAND = 64  # pixel rows of terrain shaded at once
 
 
 def terrain_colours(h: np.ndarray, lo: float, span: float) -> np.ndarray:
@@ -130,18 +131,31 @@ class TopDownViewer(PygameViewer):
             rgb[seen] = 0.72 * rgb[seen] + 0.28 * np.array([230.0, 30.0, 30.0])
         return np.clip(rgb, 0, 255).astype(np.uint8)
 
-    def _pixel_grid(self, width: int, height: int, x0: float, y_top: float, scale: float):
+    def _pixel_grid(self, width: int, rows: range, x0: float, y_top: float, scale: float):
+        """World points (x, y), each (len(rows), width), at the centres of pixel ``rows``."""
         px = (np.arange(width) + 0.5) / scale + x0
-        py = y_top - (np.arange(height) + 0.5) / scale
+        py = y_top - (np.arange(rows.start, rows.stop) + 0.5) / scale
         gx, gy = np.meshgrid(px, py)
         xmin, ymin, xmax, ymax = self.env.world.extent
         return np.clip(gx, xmin, xmax), np.clip(gy, ymin, ymax)
 
+    def _terrain_picture(self, width: int, height: int, x0: float, y_top: float, scale: float) -> np.ndarray:
+        """(height, width, 3) uint8 shaded terrain, ``_BAND`` rows at a time to bound the temporaries.
+
+        Each band takes one row more than it keeps, so that the contours between two bands are
+        found as within one.
+        """
+        out = np.empty((height, width, 3), dtype=np.uint8)
+        for r0 in range(0, height, _BAND):
+            r1 = min(r0 + _BAND, height)
+            x, y = self._pixel_grid(width, range(r0, min(r1 + 1, height)), x0, y_top, scale)
+            out[r0:r1] = self._terrain_image(x, y, tint=True)[: r1 - r0]
+        return out
+
     # -- layers ----------------------------------------------------------------------------------
     def draw_background(self, surface: Any, pygame: Any) -> None:
         env = self.env
-        x, y = self._pixel_grid(self.width, self.height, self.transform[0], self.transform[1], self.scale)
-        img = self._terrain_image(x, y, tint=True)
+        img = self._terrain_picture(self.width, self.height, self.transform[0], self.transform[1], self.scale)
         pygame.surfarray.blit_array(surface, img.transpose(1, 0, 2))
         for threat in env.threats:
             cx, cy = self.to_px(np.array(threat.position))
@@ -181,8 +195,7 @@ class TopDownViewer(PygameViewer):
         cx, cy = self._focus()
         x0 = cx - 0.5 * self.inset_span
         y_top = cy + 0.5 * self.inset_span
-        x, y = self._pixel_grid(size, size, x0, y_top, scale)
-        sub = np.ascontiguousarray(self._terrain_image(x, y, tint=True))
+        sub = self._terrain_picture(size, size, x0, y_top, scale)
         transform = np.array([x0, y_top, scale])
         self._agents(sub, transform, self._inset_disc, self._inset_ring)
         left = self.width - size - 4
