@@ -11,13 +11,11 @@ the straight line from S to N, to show how a planner's route is drawn).
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
-import imageio.v3 as iio
 import numpy as np
 
+from antmarch.agents.media import write_animation
 from antmarch.envs import evacuation_v0
 
 
@@ -43,17 +41,7 @@ def run(out: Path, steps: int, size: int, seed: int, n_groups: int, n_followers:
         if t % every == 0 or not env.agents:
             frames.append(env.render())
     env.close()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # A GIF appears whole or not at all: written beside its place, then moved there.
-    fd, tmp = tempfile.mkstemp(suffix=out.suffix or ".gif", dir=out.parent)
-    os.close(fd)
-    try:
-        iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=100, loop=0)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    write_animation(frames, out, fps=10.0)
     return len(frames)
 
 

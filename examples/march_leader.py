@@ -20,8 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from antmarch.agents.commands.compare import markdown_table
-from antmarch.agents.commands.rollout import write_animation
 from antmarch.agents.compare import compare, run_episode
+from antmarch.agents.media import write_animation
 from antmarch.agents.scenarios import PAPER_SNIPERS
 
 TEAMS = "aco,optimal,independent,greedy"

@@ -10,13 +10,11 @@ terrain mesh. The leader's planned path drawn here is the straight line to the g
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
-import imageio.v3 as iio
 import numpy as np
 
+from antmarch.agents.media import write_animation
 from antmarch.envs import mountain_march_v0
 
 
@@ -59,16 +57,7 @@ def run(
         if t % every == 0 or not env.agents:
             frames.append(side_by_side(u.frame("topdown"), u.frame("perspective")))
     env.close()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=out.suffix or ".gif", dir=out.parent)
-    os.close(fd)
-    try:
-        iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=100, loop=0)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    write_animation(frames, out, fps=10.0)
     return len(frames)
 
 

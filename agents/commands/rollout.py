@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from antmarch.agents.commands.compare import COLUMNS
 from antmarch.agents.compare import ENVS, TEAMS, run_episode
+from antmarch.agents.media import write_animation
 from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
 
 
@@ -29,31 +28,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=480, help="frame size in px (longer side)")
     add_env_options(p)
     return p
-
-
-def write_animation(frames: list, path: Path, fps: float) -> None:
-    """Write ``frames`` (H x W x 3 uint8) with imageio, atomically (temp file, then rename)."""
-    try:
-        import imageio.v2 as imageio
-    except ImportError as exc:
-        raise ImportError("writing a GIF needs imageio: pip install 'antmarch[gif]'") from exc
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise ValueError(f"--gif: expected a .gif or .mp4 path, got {str(path)!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        if suffix == ".gif":
-            imageio.mimsave(tmp, frames, format="GIF", duration=1000.0 / fps, loop=0)
-        else:
-            imageio.mimsave(tmp, frames, fps=fps)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def run(args) -> dict:

@@ -1,0 +1,49 @@
+"""Animations of episodes: frames written as a GIF or an MP4, whole or not at all."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_animation"]
+
+
+def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) -> Path:
+    """Write ``frames`` (H x W x 3 uint8) to a ``.gif`` or ``.mp4`` at ``fps`` frames per second.
+
+    The file is written beside its place and then renamed, so a failed write leaves nothing
+    behind. MP4 needs the ``mp4`` extra (imageio-ffmpeg).
+    """
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"animation path: expected a .gif or .mp4 file, got {str(path)!r}")
+    if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps: expected a number > 0, got {fps!r}")
+    if len(frames) == 0:
+        raise ValueError("frames: no frames to write")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, list(frames), format="GIF", duration=1000.0 / fps, loop=0)
+        else:
+            try:
+                imageio.mimsave(tmp, list(frames), fps=fps)
+            except (ImportError, ValueError, RuntimeError) as exc:
+                raise ValueError(
+                    f"{path}: writing MP4 needs the mp4 extra (pip install 'antmarch[mp4]'): {exc}"
+                ) from None
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
