@@ -51,7 +51,13 @@ def plot_plan3d(
     opt = result.optimal
     if opt is not None:
         ax_map.plot(
-            opt.path[:, 0], opt.path[:, 1], "--", color="white", lw=1.6, label=f"DP optimum {opt.cost:.1f}"
+            opt.path[:, 0],
+            opt.path[:, 1],
+            "--",
+            color="black",
+            lw=1.8,
+            zorder=4,  # on top of the colony's route, which often shares most of it
+            label=f"DP optimum {opt.cost:.1f}",
         )
     ax_map.plot(
         result.path[:, 0], result.path[:, 1], "-", color="blue", lw=2.0, label=f"ACO {result.cost:.1f}"
