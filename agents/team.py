@@ -85,9 +85,11 @@ class Team:
     def actions(self, observations: Mapping[str, Any], agents: list[str] | None = None) -> dict[str, Any]:
         """The action of every agent in ``agents``; default the live ``env.agents`` of the env
         the team was reset on (a step's observations also hold the agents that just finished)."""
-        if agents is None:
-            agents = list(self.env.agents) if self.env is not None else list(observations)
-        agents = list(agents)
+        if self.env is None:
+            raise RuntimeError(
+                "Team.actions: call team.reset(env, seed=...) first; the policies plan on the env's world"
+            )
+        agents = list(self.env.agents if agents is None else agents)
         out: dict[str, Any] = {}
         for policy, names in zip(self.policies, self._split(agents)):
             if not names:
@@ -96,6 +98,10 @@ class Team:
             acts = policy.act_batch(names, obs)
             out.update(zip(names, acts))
         return {a: out[a] for a in agents}
+
+    def __call__(self, observations: Mapping[str, Any], agents: list[str] | None = None) -> dict[str, Any]:
+        """``team(observations)`` is ``team.actions(observations)``."""
+        return self.actions(observations, agents)
 
     @property
     def planning_cpu_s(self) -> float:

@@ -127,7 +127,7 @@ def main() -> None:
         )
 
     exe = shutil.which("antmarch")
-    cmd = [exe] if exe else [sys.executable, "-m", "antmarch.agents.cli"]
+    cmd = [exe] if exe else [sys.executable, "-m", "antmarch.agents.cli.main"]
     cmd += ["plan2d", "--scene", "station", "--json"]
     subprocess.run(cmd, capture_output=True, check=True)  # warms the numba cache
     times = []

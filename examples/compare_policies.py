@@ -16,8 +16,8 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.commands.compare import markdown_table, write_csv
-from antmarch.agents.compare import compare
+from antmarch.agents.cli.compare import markdown_table, write_csv
+from antmarch.agents.evaluation.compare import compare
 
 TEAMS = "aco,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
 
@@ -64,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     if args.csv is not None:
         write_csv(result, args.csv)
     if args.plot is not None:
-        from antmarch.agents.plot_compare import plot_compare
+        from antmarch.agents.cli.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
     result["checks"] = checks(result)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from antmarch.agents.compare import compare
+from antmarch.agents.evaluation.compare import compare
 
 ROWS = (
     ("planning_cpu_s", "planning CPU s", 3),

@@ -19,10 +19,10 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.commands.compare import markdown_table
-from antmarch.agents.compare import compare, run_episode
-from antmarch.agents.media import write_animation
-from antmarch.agents.scenarios import PAPER_SNIPERS
+from antmarch.agents.cli.compare import markdown_table
+from antmarch.agents.cli.media import write_animation
+from antmarch.agents.evaluation.compare import compare, run_episode
+from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 
 TEAMS = "aco,optimal,independent,greedy"
 

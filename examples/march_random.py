@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.media import write_animation
+from antmarch.agents.cli.media import write_animation
 from antmarch.envs import mountain_march_v0
 
 

@@ -17,10 +17,10 @@ import functools
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.commands.compare import markdown_table
-from antmarch.agents.compare import compare
+from antmarch.agents.cli.compare import markdown_table
+from antmarch.agents.evaluation.compare import compare
 from antmarch.agents.policies import ScriptedFollower
-from antmarch.agents.rl import read_metadata, train_ppo
+from antmarch.agents.rl.sb3 import read_metadata, train_ppo
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0
 

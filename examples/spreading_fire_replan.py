@@ -20,9 +20,9 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.commands.compare import markdown_table
-from antmarch.agents.compare import compare
-from antmarch.agents.scenarios import scene_for
+from antmarch.agents.cli.compare import markdown_table
+from antmarch.agents.evaluation.compare import compare
+from antmarch.agents.evaluation.scenarios import scene_for
 
 TEAMS = "aco,greedy,distance_field"
 
@@ -80,7 +80,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         print(f"seed {result['seeds'][0]}: leader plan at t={plan['time_s']:.1f} s ({plan['reason']}), "
               f"{plan['length']:.1f} m to exit {plan.get('exit')}")  # fmt: skip
     if args.plot is not None:
-        from antmarch.agents.plot_compare import plot_compare
+        from antmarch.agents.cli.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
     result["checks"] = checks(result)

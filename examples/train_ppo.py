@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.rl import PPOPolicy, read_metadata, train_ppo
+from antmarch.agents.rl.sb3 import PPOPolicy, read_metadata, train_ppo
 from antmarch.envs import evacuation_v0
 
 

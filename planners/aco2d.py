@@ -36,10 +36,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
 from antmarch.planners.geometry import path_length
+from antmarch.planners.jit import njit
 from antmarch.planners.link_points import LinkPoints
 from antmarch.planners.result import PlanError
 from antmarch.planners.validation import is_count, is_number
@@ -131,7 +131,7 @@ def guide_points(points: LinkPoints) -> np.ndarray:
     )
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _guides(pts, npts, nlinks, start, goal, passable, trusted):
     n_corr, lmax = npts.shape
     guide = np.zeros((n_corr, lmax), dtype=np.int64)
@@ -274,7 +274,7 @@ def _corridor_length(points: LinkPoints, k: int) -> float:
     return path_length(np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]]))
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _power(x, p, p_int):
     """x**p, by repeated squaring when p is a whole number (the common case, and much faster)."""
     if p_int < 0:
@@ -290,7 +290,7 @@ def _power(x, p, p_int):
     return out
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _pick(weights, n, q, r, q0):
     """Pseudo-random proportional rule over weights[:n] (zero weight: not allowed)."""
     total = 0.0
@@ -315,7 +315,7 @@ def _pick(weights, n, q, r, q0):
     return best
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _heuristic_table(pts, npts, nlinks, start, passable, trusted, eta_static, to_goal, beta, beta_int):
     """eta[k, i, a, j]: heuristic of point j on link i after point a of link i - 1 (a = 0: S).
 
@@ -354,7 +354,7 @@ def _heuristic_table(pts, npts, nlinks, start, passable, trusted, eta_static, to
     return eta
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _colony(
     pts,
     npts,

@@ -36,9 +36,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numba import njit
 
 from antmarch.planners.dp3d import DPResult, solve_dp
+from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat

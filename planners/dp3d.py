@@ -12,8 +12,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import PlaneLattice
 
 __all__ = ["DPResult", "dp_kernel", "solve_dp"]

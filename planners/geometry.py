@@ -15,12 +15,12 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import numba as nb
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike
 from shapely.geometry import MultiPolygon, Point, Polygon, box
 
+from antmarch.planners.jit import njit
 from antmarch.planners.result import PlanError
 from antmarch.planners.validation import is_number
 
@@ -210,7 +210,7 @@ def _disjoint_rings(polys: list[np.ndarray], bounds, eps: float) -> tuple[np.nda
     return ring_xy, off
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _orient_holes(ring_xy, ring_off, xmin, ymin, xmax, ymax, eps):
     """Make the holes clockwise (free side on the left); False if one leaves the bounds or has no area."""
     for r in range(1, len(ring_off) - 1):
@@ -237,7 +237,7 @@ def _orient_holes(ring_xy, ring_off, xmin, ymin, xmax, ymax, eps):
     return True
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _holes_simple_and_disjoint(ring_xy, ring_off, eps):
     """True when no two edges of the holes (rings 1..) meet, except neighbours at their
     shared vertex, and no hole lies inside another."""
@@ -274,7 +274,7 @@ def _holes_simple_and_disjoint(ring_xy, ring_off, eps):
     return True
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _inside_ring(px, py, ring_xy, s, e):
     inside = False
     n = e - s
@@ -289,7 +289,7 @@ def _inside_ring(px, py, ring_xy, s, e):
     return inside
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _segments_distance(ax, ay, bx, by, cx, cy, dx, dy):
     """Distance between segments a-b and c-d (0 when they cross)."""
     d1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
@@ -330,7 +330,7 @@ def path_length(path: np.ndarray) -> float:
     return float(np.sum(np.hypot(d[:, 0], d[:, 1])))
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _point_segment_distance(px, py, ax, ay, bx, by):
     dx = bx - ax
     dy = by - ay
@@ -344,7 +344,7 @@ def _point_segment_distance(px, py, ax, ay, bx, by):
     return math.sqrt(qx * qx + qy * qy)
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def point_free(px, py, ring_xy, ring_off, eps):
     """True when (px, py) is on the boundary or inside the free region (even-odd rule)."""
     inside = False
@@ -369,7 +369,7 @@ def point_free(px, py, ring_xy, ring_off, eps):
     return inside
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     """Parameters t in [0, 1] where segment a-b meets the boundary, sorted, in buf[:count].
 
@@ -437,7 +437,7 @@ def _split_params(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     return count
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def segment_free(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     """True when segment a-b stays in the closed free region (may touch or follow walls).
 
@@ -460,7 +460,7 @@ def segment_free(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     return True
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def segment_clear(ax, ay, bx, by, ring_xy, ring_off, eps, buf):
     """True when the open segment a-b lies in the interior of the free region.
 
@@ -512,7 +512,7 @@ def segments_free(
     return _segments_free(a, b, ring_xy, ring_off, float(eps))
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _segments_free(a, b, ring_xy, ring_off, eps):
     n = a.shape[0]
     out = np.empty(n, dtype=np.bool_)
@@ -522,7 +522,7 @@ def _segments_free(a, b, ring_xy, ring_off, eps):
     return out
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _reflex_vertices(ring_xy, ring_off, eps):
     out = np.empty(ring_xy.shape[0], dtype=np.int64)
     count = 0

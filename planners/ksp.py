@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import heapq
 
-import numba as nb
 import numpy as np
+
+from antmarch.planners.jit import njit
 
 __all__ = ["dijkstra_dense", "k_shortest_paths"]
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _dijkstra(w, src, dst, banned):
     n = w.shape[0]
     dist = np.full(n, np.inf)

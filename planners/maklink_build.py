@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from antmarch.planners.geometry import FreeSpace, _segments_distance, segment_clear
+from antmarch.planners.jit import njit
 from antmarch.planners.result import PlanError
 
 __all__ = ["auto_links"]
@@ -117,7 +117,7 @@ def _wedges(ring_xy: np.ndarray, ring_off: np.ndarray) -> tuple[np.ndarray, np.n
     return theta0, width, twin
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _largest_gap(offsets, count, width):
     """Largest angle between consecutive link directions (sorted offsets) within a free angle."""
     best = 0.0
@@ -128,7 +128,7 @@ def _largest_gap(offsets, count, width):
     return max(best, width - prev)
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _splits_big_gap(offsets, count, width, o):
     """True when direction offset ``o`` lies strictly inside a gap above 180 deg."""
     if o <= _ANGLE_TOL or o >= width - _ANGLE_TOL:
@@ -146,7 +146,7 @@ def _splits_big_gap(offsets, count, width, o):
     return hi - lo > math.pi + 1e-9
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _insert(offsets, counts, v, o):
     n = counts[v]
     k = n
@@ -157,7 +157,7 @@ def _insert(offsets, counts, v, o):
     counts[v] = n + 1
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _conflicts(ax, ay, bx, by, links, n_links, eps):
     """True when segment a-b meets an accepted link other than at a shared end point."""
     for k in range(n_links):
@@ -192,7 +192,7 @@ def _conflicts(ax, ay, bx, by, links, n_links, eps):
     return False
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _owner(v, angle, theta0, width, twin):
     """The ring vertex at v's point whose free angle holds direction ``angle``, and the offset there."""
     two_pi = 2.0 * math.pi
@@ -206,7 +206,7 @@ def _owner(v, angle, theta0, width, twin):
             return v, (angle - theta0[v]) % two_pi
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, eps):
     n_cand = ci.shape[0]
     offsets = np.zeros((n_ring, _MAX_DIRS))

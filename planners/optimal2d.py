@@ -13,17 +13,17 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from antmarch.planners.geometry import FreeSpace, _reflex_vertices, segment_free
+from antmarch.planners.jit import njit
 from antmarch.planners.ksp import _dijkstra
 from antmarch.planners.result import PlanError
 
 __all__ = ["point_set_optimum", "visibility_optimum"]
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _tangent(vx, vy, wx, wy, nbr, i):
     """True when the line v-w leaves both ring neighbours of corner i on one side (or on it)."""
     if nbr[i, 0] != nbr[i, 0]:  # NaN: S or T, no neighbours
@@ -35,7 +35,7 @@ def _tangent(vx, vy, wx, wy, nbr, i):
     return c1 * c2 >= 0.0
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _visibility_shortest(pts, nbr, ring_xy, ring_off, eps):
     """Dijkstra from pts[0] to pts[-1] over the visibility graph of ``pts`` (dense, O(n^2)).
 
@@ -71,7 +71,7 @@ def visibility_optimum(free: FreeSpace, start: np.ndarray, goal: np.ndarray) -> 
     return path
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _visibility_path(start, goal, ring_xy, ring_off, eps):
     """Corners with their ring neighbours, then the shortest path; empty when there is none."""
     idx = _reflex_vertices(ring_xy, ring_off, eps)
@@ -112,7 +112,7 @@ def _visibility_path(start, goal, ring_xy, ring_off, eps):
     return path
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _dp_over_links(pts, npts, nlinks, start, goal, passable, trusted):
     """Best path S -> one point per link -> T for each corridor; returns (lengths, choice).
 

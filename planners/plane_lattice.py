@@ -38,8 +38,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain, TerrainError, segment_hits_mask
 from antmarch.planners.threats import (
     DEFAULT_TARGET_HEIGHT_M,

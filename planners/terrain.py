@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numba import njit
+
+from antmarch.planners.jit import njit
 
 __all__ = [
     "DEFAULT_CLIFF_SLOPE_DEG",

@@ -21,8 +21,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import Terrain, bilinear_height
 
 __all__ = [

@@ -11,10 +11,10 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from antmarch.agents.cli import main
-from antmarch.agents.compare import compare, default_teams
-from antmarch.agents.metrics import mean_ci
-from antmarch.agents.plot_compare import PlotExtraMissing, episode_curves, plot_compare
+from antmarch.agents.cli.main import main
+from antmarch.agents.cli.plots.plot_compare import PlotExtraMissing, episode_curves, plot_compare
+from antmarch.agents.evaluation.compare import compare, default_teams
+from antmarch.agents.evaluation.metrics import mean_ci
 from antmarch.agents.policies import ScriptedFollower
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0
@@ -121,7 +121,7 @@ def leaders_only_env():
 
 def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
     pytest.importorskip("stable_baselines3")
-    from antmarch.agents.rl import PPOPolicy, train_ppo
+    from antmarch.agents.rl.sb3 import PPOPolicy, train_ppo
 
     path = train_ppo(
         functools.partial(leaders_only_env), total_timesteps=2000, seed=0, save_path=tmp_path / "m.zip"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-from antmarch.agents.bench_envs import (
+from antmarch.agents.cli.bench_envs import (
     BENCHMARKS,
     DictFloorEnv,
     bench_evacuation,
@@ -62,7 +62,7 @@ def test_registry_and_bad_names():
 
 
 def test_cli_prints_one_json_object_with_the_peers():
-    cmd = [sys.executable, "-m", "antmarch.agents.cli", "bench", "--env", "evacuation"]
+    cmd = [sys.executable, "-m", "antmarch.agents.cli.main", "bench", "--env", "evacuation"]
     done = subprocess.run(
         cmd + ["--runs", "3", "--steps", "2", "--json"], capture_output=True, text=True, timeout=600
     )
@@ -82,7 +82,7 @@ def test_cli_prints_one_json_object_with_the_peers():
 
 
 def test_cli_benchmarks_the_march_the_same_way(capsys):
-    cmd = [sys.executable, "-m", "antmarch.agents.cli", "bench", "--env", "mountain-march"]
+    cmd = [sys.executable, "-m", "antmarch.agents.cli.main", "bench", "--env", "mountain-march"]
     args = ["--runs", "3", "--steps", "2", "--counts", "10", "--no-peers", "--json"]
     done = subprocess.run(cmd + args, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from antmarch.agents.compare import make_team
+from antmarch.agents.evaluation.compare import make_team
 from antmarch.agents.policies import ScriptedFollower
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import ray  # the ray extra is part of the test install: a missing Ray fails here, loudly
 
-from antmarch.agents.executors import Task, TaskError, run_tasks
+from antmarch.agents.evaluation.executors import Task, TaskError, run_tasks
 
 # Ray workers do not have tests/ on their path: ship this module's task functions by value.
 ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])

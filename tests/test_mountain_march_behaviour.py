@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from numba import njit
 
 from antmarch.envs import mountain_march_v0
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import segment_hits_mask
 
 

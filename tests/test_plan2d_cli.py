@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from _scenes2d import enters_obstacle
 
-from antmarch.agents.cli import main
+from antmarch.agents.cli.main import main
 from antmarch.planners import METHODS_2D, path_length
 
 DATA = Path(__file__).parent / "data"
@@ -29,7 +29,7 @@ def _run_json(capsys, *args):
 def station_json():
     # one real process: stdout must hold the JSON object and nothing else
     proc = subprocess.run(
-        [sys.executable, "-m", "antmarch.agents.cli", "plan2d", "--scene", "station", "--json"],
+        [sys.executable, "-m", "antmarch.agents.cli.main", "plan2d", "--scene", "station", "--json"],
         capture_output=True,
         text=True,
         check=True,
@@ -181,7 +181,7 @@ _HEAVY_CHECK = (
 def test_plan2d_does_not_import_heavy_modules():
     code = (
         "import sys, argparse\n"
-        "from antmarch.agents.commands import plan2d\n"
+        "from antmarch.agents.cli import plan2d\n"
         "p = argparse.ArgumentParser(); sub = p.add_subparsers()\n"
         "plan2d.run(plan2d.add_parser(sub).parse_args(['--scene', 'station']))\n" + _HEAVY_CHECK
     )
@@ -193,7 +193,7 @@ def test_cli_path_does_not_import_heavy_modules():
     # the console script builds every subcommand's parser: their modules must import lightly too
     code = (
         "import sys\n"
-        "from antmarch.agents.cli import main\n"
+        "from antmarch.agents.cli.main import main\n"
         "main(['plan2d', '--scene', 'station', '--json'])\n" + _HEAVY_CHECK
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

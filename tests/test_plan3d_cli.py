@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from _march_checks import assert_march_path_valid
 
-from antmarch.agents.cli import main
+from antmarch.agents.cli.main import main
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.dp3d import solve_dp
 from antmarch.planners.plane_lattice import MarchModel, book_lattice, book_path_cost, march_path_cost
@@ -77,7 +77,7 @@ def test_march_paths_from_the_cli_keep_the_move_model_and_avoid_a_sniper(capsys,
 def test_same_seed_same_json_in_another_process(capsys, argv):
     here = run_json(capsys, *argv)
     proc = subprocess.run(
-        [sys.executable, "-m", "antmarch.agents.cli", "plan3d", *argv, "--json"],
+        [sys.executable, "-m", "antmarch.agents.cli.main", "plan3d", *argv, "--json"],
         capture_output=True,
         text=True,
         check=True,
@@ -178,7 +178,7 @@ def test_bad_terrain_files_are_one_clear_line(tmp_path, monkeypatch, capsys, hei
 
 def test_lean_import_path():
     code = (
-        "import sys, antmarch.agents.commands.plan3d; "
+        "import sys, antmarch.agents.cli.plan3d; "
         "bad = [m for m in ('pettingzoo', 'pygame', 'matplotlib') if m in sys.modules]; print(bad)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout

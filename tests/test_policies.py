@@ -7,11 +7,11 @@ import pytest
 from gymnasium import spaces
 from shapely.geometry import LineString, Polygon
 
-from antmarch.agents.compare import run_episode
+from antmarch.agents.evaluation.compare import run_episode
+from antmarch.agents.evaluation.scenarios import scene_for
 from antmarch.agents.policies import ACOLeader, to_actions
 from antmarch.agents.policies.routes import blocked_polygons, length_into, plan_evacuation, route_blocked
 from antmarch.agents.policies.steering import PurePursuit
-from antmarch.agents.scenarios import scene_for
 from antmarch.envs import evacuation_v0
 from antmarch.envs.scene import load_scene
 from antmarch.planners import PlanError, free_space, path_length

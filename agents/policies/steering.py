@@ -15,7 +15,8 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit
+
+from antmarch.planners.jit import njit
 
 __all__ = ["PurePursuit", "follow_trails", "record_trails"]
 

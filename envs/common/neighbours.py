@@ -19,7 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from antmarch.planners.jit import njit
 
 __all__ = ["build_grid", "cell_of", "close_pairs", "knn_candidates", "knn_query", "row_range", "sorted_rows"]
 

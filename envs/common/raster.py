@@ -7,7 +7,8 @@ here instead, in one call, with a precomputed list of pixel offsets for the shap
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from antmarch.planners.jit import njit
 
 __all__ = ["disc_offsets", "ring_offsets", "stamp"]
 

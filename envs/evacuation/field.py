@@ -15,9 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.evacuation.geometry import point_in_polygon, segment_distance
+from antmarch.planners.jit import njit
 
 __all__ = ["blocked_cells", "direction_field", "fast_marching", "field_query", "polygon_cells"]
 

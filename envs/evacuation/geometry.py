@@ -16,9 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.scene import Scene
+from antmarch.planners.jit import njit
 
 __all__ = ["Geometry", "point_in_polygon", "segment_distance"]
 

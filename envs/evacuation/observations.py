@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, knn_candidates, knn_query, sorted_rows
 from antmarch.envs.evacuation.geometry import point_in_polygon
@@ -27,6 +26,7 @@ from antmarch.envs.evacuation.state import (
     P_RAY_RANGE,
     P_RAYS,
 )
+from antmarch.planners.jit import njit
 
 __all__ = ["observation_layout", "observe", "ray_directions"]
 

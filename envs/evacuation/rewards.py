@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.evacuation.params import REWARD_TERMS
 from antmarch.envs.evacuation.state import DEAD, EVACUATED, F_DIST, F_HEALTH, F_SPACING
+from antmarch.planners.jit import njit
 
 __all__ = ["REWARD_TERMS", "reward_terms"]
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, row_range, sorted_rows
 from antmarch.envs.evacuation.field import field_query
@@ -57,6 +56,7 @@ from antmarch.envs.evacuation.state import (
     P_REP_B,
     P_SUBSTEPS,
 )
+from antmarch.planners.jit import njit
 
 __all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.common.neighbours import close_pairs
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_height, segment_hits_mask
 
 __all__ = ["clamp", "march_step", "separate", "tobler_speed"]

@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.mountain_march.dynamics import clamp
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_height
 
 __all__ = ["observation_layout", "observe", "patch_offsets"]

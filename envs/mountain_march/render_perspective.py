@@ -15,7 +15,6 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets
 from antmarch.envs.common.viewer import LEADER_RING, PygameViewer, column_colours
@@ -30,6 +29,7 @@ from antmarch.envs.mountain_march.render_topdown import (
     terrain_colours,
     text_size,
 )
+from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_heights
 
 __all__ = ["Camera", "PerspectiveViewer", "rasterise_mesh"]

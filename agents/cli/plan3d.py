@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from antmarch.agents.figures import check_plot_path
+from antmarch.agents.cli.plots.figures import check_plot_path
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.plane_lattice import BOOK_LEVEL_HEIGHT_M, MarchModel, book_lattice, march_lattice
@@ -196,7 +196,7 @@ def run(args: argparse.Namespace) -> dict:
         "results": {"aco": result.to_dict(), "optimal": result.optimal.to_dict()},
     }
     if args.plot:
-        from antmarch.agents.plot3d import plot_plan3d
+        from antmarch.agents.cli.plots.plot3d import plot_plan3d
 
         plot_plan3d(args.plot, terrain, result, args.objective, threats)
         out["plot"] = args.plot

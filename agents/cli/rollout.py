@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from antmarch.agents.commands.compare import COLUMNS
-from antmarch.agents.compare import ENVS, TEAMS, run_episode
-from antmarch.agents.media import write_animation
-from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.cli.media import write_animation
+from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
+from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

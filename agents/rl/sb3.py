@@ -60,7 +60,7 @@ def _require_rl():
         import torch
     except ImportError as exc:
         raise ImportError(
-            f"antmarch.agents.rl needs the 'rl' extra (stable-baselines3, supersuit, CPU torch), "
+            f"antmarch.agents.rl.sb3 needs the 'rl' extra (stable-baselines3, supersuit, CPU torch), "
             f"missing {exc.name!r}: pip install torch==2.13.0 'antmarch[rl]'"
         ) from exc
     torch.set_num_threads(1)

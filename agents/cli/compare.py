@@ -5,32 +5,12 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from antmarch.agents.compare import ENVS, TEAMS, compare, default_teams
-from antmarch.agents.scenarios import add_env_options, env_kwargs_from_args
-
-# (metric, column title) in table order; a metric a table lacks is left out.
-COLUMNS = (
-    ("evacuated_pct", "evacuated %"),
-    ("arrived_pct", "arrived %"),
-    ("casualties", "casualties"),
-    ("mean_time_s", "mean time s"),
-    ("max_time_s", "max time s"),
-    ("walked_vs_optimal", "path / optimal"),
-    ("follower_walked_vs_optimal", "followers' path / optimal"),
-    ("leader_plan_gap_pct", "leader plan gap %"),
-    ("collisions", "collisions"),
-    ("exposure", "exposure"),
-    ("spacing_error_m", "spacing error m"),
-    ("spacing_in_range_pct", "spacing in range %"),
-    ("cliff_agent_steps", "cliff agent-steps"),
-    ("replans", "replans"),
-    ("planning_cpu_s", "planning CPU s"),
-)
+from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
+from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -81,7 +61,7 @@ def run(args) -> dict:
         write_csv(result, args.csv)
         result["csv"] = str(args.csv)
     if args.plot is not None:
-        from antmarch.agents.plot_compare import plot_compare
+        from antmarch.agents.cli.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
         result["plot"] = str(args.plot)
@@ -128,21 +108,6 @@ def write_csv(result: dict, path: Path) -> None:
             ]
         writer.writerow(row)
     atomic_write(path, buf.getvalue().encode())
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temp file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def print_text(result: dict, args) -> None:

@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.commands.compare import COLUMNS, atomic_write
-from antmarch.agents.metrics import mean_ci
+from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.evaluation.compare import COLUMNS
+from antmarch.agents.evaluation.metrics import mean_ci
 
 __all__ = ["PlotExtraMissing", "plot_compare"]
 
@@ -118,7 +119,7 @@ def _draw_bars(ax, result: dict, key: str, title: str, colors: dict[str, Any]) -
 
 
 def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = None) -> Path:
-    """Draw a compare ``result`` (see :func:`antmarch.agents.compare.compare`) to ``out``.
+    """Draw a compare ``result`` (see :func:`antmarch.agents.evaluation.compare.compare`) to ``out``.
 
     out: a .png, .svg or .pdf path; its folder must exist. Written atomically.
     metrics: the metric keys to draw as bars, default every metric of the table with a value.

@@ -19,7 +19,7 @@ leaders only, ``ppo:PATH`` drives the leaders and ScriptedFollower the followers
 followers only, ACOLeader leads them; otherwise the model drives every agent.
 
 One task runs one team on one seed (:func:`run_episode`); tasks go through
-:func:`antmarch.agents.executors.run_tasks`, so the local pool and Ray return the same numbers.
+:func:`antmarch.agents.evaluation.executors.run_tasks`, so the local pool and Ray return the same numbers.
 Each worker warms the planners' numba kernels once before its first episode, so planning CPU
 time (``time.process_time`` around every planning call) holds no JIT compilation.
 """
@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.executors import Task, run_tasks
-from antmarch.agents.metrics import EpisodeRecorder, summarise
+from antmarch.agents.evaluation.executors import Task, run_tasks
+from antmarch.agents.evaluation.metrics import EpisodeRecorder, summarise
 from antmarch.agents.policies import (
     ACOLeader,
     DistanceFieldPolicy,
@@ -64,6 +64,25 @@ _LEADER_METHOD = {
     "optimal": "optimal",
 }
 _WARM: set[str] = set()
+
+# (metric, column title) in table order; a metric a table lacks is left out.
+COLUMNS = (
+    ("evacuated_pct", "evacuated %"),
+    ("arrived_pct", "arrived %"),
+    ("casualties", "casualties"),
+    ("mean_time_s", "mean time s"),
+    ("max_time_s", "max time s"),
+    ("walked_vs_optimal", "path / optimal"),
+    ("follower_walked_vs_optimal", "followers' path / optimal"),
+    ("leader_plan_gap_pct", "leader plan gap %"),
+    ("collisions", "collisions"),
+    ("exposure", "exposure"),
+    ("spacing_error_m", "spacing error m"),
+    ("spacing_in_range_pct", "spacing in range %"),
+    ("cliff_agent_steps", "cliff agent-steps"),
+    ("replans", "replans"),
+    ("planning_cpu_s", "planning CPU s"),
+)
 
 
 def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None):
@@ -121,7 +140,7 @@ def make_team(name: str) -> Team:
         return Team({"*": DistanceFieldPolicy()})
     if name == "random":
         return Team({"*": RandomPolicy()})
-    from antmarch.agents.rl import PPOPolicy
+    from antmarch.agents.rl.sb3 import PPOPolicy
 
     policy = PPOPolicy(name[4:])
     trained = list(policy.metadata.get("agents") or [])

@@ -1,6 +1,6 @@
 """``antmarch bench --env NAME``: throughput, frames/s and memory of an env, with its peers.
 
-The envs and what each figure means are in :mod:`antmarch.agents.bench_envs`.
+The envs and what each figure means are in :mod:`antmarch.agents.cli.bench_envs`.
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from antmarch.agents.bench_envs import BENCHMARKS, get_benchmark
+from antmarch.agents.cli.bench_envs import BENCHMARKS, get_benchmark
 
 __all__ = ["add_parser", "print_text", "run"]
 

@@ -51,7 +51,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> dict:
     """Plan on ``--scene`` with the chosen methods; the dict of the ``plan2d`` contract (DESIGN.md)."""
-    from antmarch.agents.figures import check_plot_path
+    from antmarch.agents.cli.plots.figures import check_plot_path
     from antmarch.envs.scene import load_scene
     from antmarch.planners.plan2d import Problem2D
 
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> dict:
         "results": {m: r.to_dict() for m, r in results.items()},
     }
     if args.plot:
-        from antmarch.agents.plot2d import plot_plan2d
+        from antmarch.agents.cli.plots.plot2d import plot_plan2d
 
         plot_plan2d(scene, problem, results, args.plot)
         out["plot"] = args.plot

@@ -2,7 +2,7 @@
 
 Every subcommand takes ``--json``: then stdout holds one JSON object and nothing else,
 and progress and logs go to stderr. Each subcommand lives in its own module under
-``antmarch.agents.commands`` with two functions, ``add_parser(subparsers)`` and
+``antmarch.agents.cli`` with two functions, ``add_parser(subparsers)`` and
 ``run(args) -> dict``; the dict is what ``--json`` prints.
 """
 
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-# name -> module under antmarch.agents.commands, in the order `antmarch --help` lists them.
+# name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.
 COMMANDS = {
     "plan2d": "plan2d",
     "plan3d": "plan3d",
@@ -59,7 +59,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     names = [only] if only is not None else list(COMMANDS)
     for name in names:
-        module = importlib.import_module(f"antmarch.agents.commands.{COMMANDS[name]}")
+        module = importlib.import_module(f"antmarch.agents.cli.{COMMANDS[name]}")
         p = module.add_parser(sub)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")
         p.set_defaults(_run=module.run, _print=getattr(module, "print_text", None))

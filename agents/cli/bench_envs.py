@@ -57,8 +57,8 @@ __all__ = [
 ]
 
 BENCHMARKS: dict[str, str] = {
-    "evacuation": "antmarch.agents.bench_envs:bench_evacuation",
-    "mountain-march": "antmarch.agents.bench_march:bench_mountain_march",
+    "evacuation": "antmarch.agents.cli.bench_envs:bench_evacuation",
+    "mountain-march": "antmarch.agents.cli.bench_march:bench_mountain_march",
 }
 
 
