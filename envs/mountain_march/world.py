@@ -170,7 +170,8 @@ def build_world(
     try:
         spec, walk = _load(terrain, dynamics.walk_cell)
     except TerrainError as exc:
-        raise TerrainError(f"terrain: {exc}") from None
+        message = str(exc)
+        raise TerrainError(message if message.startswith("terrain") else f"terrain: {message}") from None
     cliff = walk.cliff_mask(dynamics.cliff_limit_deg)
     points = {}
     for field, given, fallback in (("start", start, spec.start), ("goal", goal, spec.goal)):
