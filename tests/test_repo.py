@@ -83,3 +83,41 @@ def test_pygame_only_in_rendering_modules():
                 assert "render" in path.stem or "viewer" in path.stem or "perspective" in path.stem, (
                     f"{path.relative_to(ROOT)} imports pygame outside a rendering module"
                 )
+
+
+def test_ci_runs_both_quick_start_commands_in_order_on_a_fresh_clone():
+    """A newcomer runs command 1 and then command 2 in one venv; CI does the same, so an install that
+    command 1 leaves behind and that breaks command 2 fails CI."""
+    first, second = quick_start_commands()
+    ci = (ROOT / ".ci" / "run").read_text()
+    ci_lines = [line.strip() for line in ci.splitlines()]
+    assert first in ci_lines and second in ci_lines
+    assert ci_lines.index(first) < ci_lines.index(second)
+    assert "git clone" in ci and "python3 -m venv" in ci
+
+
+def test_compiled_kernels_are_cached_outside_the_package(tmp_path):
+    """numba writes its cache where antmarch.planners.jit says, never beside the installed modules:
+    files left in site-packages/antmarch/**/__pycache__ shadow a later editable install."""
+    import subprocess
+    import sys
+
+    code = (
+        "import pathlib\n"
+        "from antmarch.envs.terrains import load_terrain\n"
+        "from antmarch.planners import book_lattice, dp3d, jit, solve_dp\n"
+        "print(solve_dp(book_lattice(load_terrain('paper'))).cost)\n"
+        "where = pathlib.Path(dp3d.dp_kernel._cache.cache_path)\n"
+        "assert where.is_relative_to(jit.cache_dir()), where\n"
+    )
+    import os
+
+    env = dict(os.environ, ANTMARCH_CACHE_DIR=str(tmp_path / "cache"))
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "compiling kernels once for this machine" in done.stderr  # a cold cache says so
+    for folder in ("planners", "envs", "agents"):
+        assert not list((ROOT / folder).rglob("*.nbi")), f"numba cache files inside {folder}/"
+    assert list((tmp_path / "cache").rglob("*.nbi")), "no numba cache files in ANTMARCH_CACHE_DIR"
+    again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0 and "compiling" not in again.stderr  # a warm cache is silent

@@ -8,7 +8,7 @@ import io
 from pathlib import Path
 from typing import Any
 
-from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
 
@@ -17,7 +17,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "compare",
         help="run teams of policies on the same seeds and tabulate their metrics",
-        description="Run every team on the same seeds; print mean +/- 95%% CI of each metric.",
+        description="Run every team on the same seeds; print mean +/- 95% CI of each metric.",
     )
     p.add_argument("--env", choices=ENVS, default="evacuation")
     p.add_argument(
@@ -33,7 +33,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
     p.add_argument("--csv", type=Path, default=None, help="write the summary table as CSV here")
     p.add_argument(
-        "--plot", type=Path, default=None, help="write bars and the evacuated-over-time curve (PNG)"
+        "--plot",
+        type=Path,
+        default=None,
+        help="write bars and the evacuated-over-time curve (.png, .svg or .pdf; missing folders are created)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_env_options(p)
@@ -47,6 +50,11 @@ def run(args) -> dict:
         teams = default_teams(args.env)
     else:
         teams = [t.strip() for t in args.policies.split(",") if t.strip()]
+    # Refuse outputs that cannot be written before the runs, not after them.
+    if args.csv is not None:
+        check_output(args.csv, "--csv", (".csv",))
+    if args.plot is not None:
+        check_output(args.plot, "--plot", (".png", ".svg", ".pdf"))
     result = compare(
         args.env,
         teams,

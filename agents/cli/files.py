@@ -20,3 +20,29 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def check_output(path: str | Path, flag: str, suffixes: tuple[str, ...] | None = None) -> Path:
+    """Refuse an output path before any work is done, in one line that names ``flag``.
+
+    The suffix must be one of ``suffixes``; the target must not be a folder; no part of the folder
+    may be a file; missing folders are created; and a probe file must be writable there.
+    """
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise ValueError(f"{flag}: {str(path)!r} must end in one of {', '.join(suffixes)}")
+    if path.is_dir():
+        raise ValueError(f"{flag}: {str(path)!r} is a folder; give a file name")
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ValueError(f"{flag}: {str(ancestor)!r} in {str(path)!r} is a file, not a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=path.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(f"{flag}: cannot write in {str(path.parent)!r}: {exc.strerror or exc}") from None
+    return path

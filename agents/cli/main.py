@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -61,21 +63,62 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     for name in names:
         module = importlib.import_module(f"antmarch.agents.cli.{COMMANDS[name]}")
         p = module.add_parser(sub)
+        _plain_help(p)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")
         p.set_defaults(_run=module.run, _print=getattr(module, "print_text", None))
     return parser
+
+
+_ROLE = re.compile(r":(?:mod|func|class|meth|attr|data|obj|exc):`~?([^`]+)`")
+
+
+def plain(text: str | None) -> str | None:
+    """Docstring markup as a terminal shows it: ``x`` and :func:`~a.b` become x and b."""
+    if not text:
+        return text
+    text = _ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1] if m.group(0).count("~") else m.group(1), text)
+    return text.replace("``", "")
+
+
+def _plain_help(parser: argparse.ArgumentParser) -> None:
+    parser.description = plain(parser.description)
+    for action in parser._actions:
+        action.help = plain(action.help)
+
+
+def _terminate(signum, frame) -> None:
+    # SIGTERM unwinds like Ctrl-C, so that every half-written output file is removed on the way out.
+    raise SystemExit(128 + signum)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """A Ctrl-C, also when it arrived inside a compiled kernel (numba then raises SystemError)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     only = argv[0] if argv and argv[0] in COMMANDS else None
     args = build_parser(only).parse_args(argv)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         result = args._run(args)
     except (ValueError, FileNotFoundError) as exc:
-        # Bad input (scene, terrain, option): one clear line, no traceback.
-        print(f"antmarch {args.command}: error: {exc}", file=sys.stderr)
+        # Bad input (scene, terrain, option): one clear line, no traceback, in the flags the user typed.
+        from antmarch.agents.evaluation.scenarios import in_flags
+
+        print(f"antmarch {args.command}: error: {in_flags(str(exc))}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, SystemError) as exc:
+        if not _interrupted(exc):
+            raise
+        print(f"antmarch {args.command}: interrupted", file=sys.stderr)
+        return 130
     if args.json:
         emit_json(result)
     elif args._print is not None:

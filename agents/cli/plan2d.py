@@ -44,13 +44,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--plot",
         metavar="OUT.png",
         default=None,
-        help="write convergence curves and paths to this image (.png, .svg or .pdf; the folder must exist)",
+        help="write convergence curves and paths to this image (.png, .svg or .pdf; missing folders are created)",
     )
     return p
 
 
 def run(args: argparse.Namespace) -> dict:
     """Plan on ``--scene`` with the chosen methods; the dict of the ``plan2d`` contract (DESIGN.md)."""
+    from antmarch.agents.cli.files import check_output
     from antmarch.agents.cli.plots.figures import check_plot_path
     from antmarch.envs.scene import load_scene
     from antmarch.planners.plan2d import Problem2D
@@ -60,7 +61,10 @@ def run(args: argparse.Namespace) -> dict:
     if args.clearance is not None and not (math.isfinite(args.clearance) and args.clearance >= 0):
         raise ValueError(f"--clearance: must be a finite number >= 0, got {args.clearance}")
     if args.plot:
-        check_plot_path(args.plot)  # before the work, so a bad path costs nothing
+        check_output(
+            args.plot, "--plot", (".png", ".svg", ".pdf")
+        )  # before the work, so a bad path costs nothing
+        check_plot_path(args.plot)
     scene = load_scene(args.scene)
     methods = list(dict.fromkeys(args.method)) if args.method else list(METHODS_2D)
     problem = Problem2D.from_scene(scene, clearance=args.clearance)

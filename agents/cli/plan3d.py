@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from antmarch.agents.cli.files import check_output
 from antmarch.agents.cli.plots.figures import check_plot_path
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
@@ -95,7 +96,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--plot",
         default=None,
         metavar="OUT.png",
-        help="write the path map and the convergence curve (.png, .svg or .pdf; the folder must exist)",
+        help="write the path map and the convergence curve (.png, .svg or .pdf; missing folders are created)",
     )
     return p
 
@@ -130,7 +131,10 @@ def run(args: argparse.Namespace) -> dict:
         if value < low:
             raise ValueError(f"{option}: must be an integer >= {low}, got {value}")
     if args.plot:
-        check_plot_path(args.plot)  # before the work, so a bad path costs nothing
+        check_output(
+            args.plot, "--plot", (".png", ".svg", ".pdf")
+        )  # before the work, so a bad path costs nothing
+        check_plot_path(args.plot)
     spec = load_terrain_spec(args.terrain, cell_size=args.cell_size)
     terrain = spec.terrain
     extra_threats = []

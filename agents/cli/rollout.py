@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
+from antmarch.agents.cli.files import check_output
+from antmarch.agents.cli.main import log
 from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
@@ -34,6 +37,7 @@ def run(args) -> dict:
         raise ValueError(f"--frame-every: must be >= 1, got {args.frame_every}")
     kwargs = env_kwargs_from_args(args)
     if args.gif is not None:
+        check_output(args.gif, "--gif", (".gif", ".mp4"))
         kwargs["render_size"] = args.size
     result = run_episode(
         args.env,
@@ -42,6 +46,7 @@ def run(args) -> dict:
         args.seed,
         frames_every=args.frame_every if args.gif is not None else 0,
         render_mode="rgb_array" if args.gif is not None else None,
+        progress=_Progress(),
     )
     frames = result.pop("frames", None)
     if args.gif is not None:
@@ -50,6 +55,24 @@ def run(args) -> dict:
         result["frames"] = len(frames)
     result["env"] = args.env
     return result
+
+
+class _Progress:
+    """A line on stderr every few seconds of a long episode, so that a big run is never silent."""
+
+    EVERY_S = 5.0
+
+    def __init__(self) -> None:
+        self.next = time.monotonic() + self.EVERY_S
+
+    def __call__(self, steps: int, env) -> None:
+        now = time.monotonic()
+        if now >= self.next:
+            self.next = now + self.EVERY_S
+            total = len(env.possible_agents)
+            log(
+                f"rollout: step {steps} of at most {env.max_cycles}, {len(env.agents)} of {total} agents still walking"
+            )
 
 
 def print_text(result: dict, args) -> None:

@@ -215,8 +215,11 @@ def run_episode(
     optimal_sample: int = 20,
     frames_every: int = 0,
     render_mode: str | None = None,
+    progress: Any = None,
 ) -> dict[str, Any]:
     """One episode of ``team_name`` on ``env_name`` from ``reset(seed=seed)``; returns its metrics.
+
+    ``progress(steps, env)``, when given, is called after every step (the CLI logs from it).
 
     With ``frames_every > 0`` (and ``render_mode="rgb_array"``) every such step's frame is kept in
     ``result["frames"]``.
@@ -236,6 +239,8 @@ def run_episode(
             actions = team.actions(observations, env.agents)
             observations, _, _, _, infos = env.step(actions)
             recorder.observe(infos)
+            if progress is not None:
+                progress(recorder.steps, env)
             if frames_every and (recorder.steps % frames_every == 0 or not env.agents):
                 frames.append(env.render())
         result = _json_ready(recorder.finish(team, optimal))

@@ -13,9 +13,10 @@ view) on the straight line from the start to the goal.
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Any
 
-__all__ = ["SCENES", "add_env_options", "env_kwargs_from_args", "scene_for"]
+__all__ = ["KWARG_FLAGS", "SCENES", "add_env_options", "env_kwargs_from_args", "in_flags", "scene_for"]
 
 SPREADING_FIRE = {
     "name": "fire between A and C",
@@ -58,6 +59,22 @@ def add_env_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-snipers", action="store_true", help="mountain-march: remove the sniper zones")
     p.add_argument("--max-cycles", type=int, default=None, help="steps before truncation")
     p.add_argument("--discrete", action="store_true", help="Discrete(9) actions")
+
+
+# env keyword -> the command-line flag that sets it, so errors name what the user typed.
+KWARG_FLAGS = {
+    "n_groups": "--groups",
+    "n_followers": "--agents",
+    "max_cycles": "--max-cycles",
+    "continuous_actions": "--discrete",
+    "render_size": "--size",
+}
+_KWARG = re.compile(r"\b(" + "|".join(KWARG_FLAGS) + r")\b")
+
+
+def in_flags(message: str) -> str:
+    """``message`` with the env's keyword names replaced by the flags that set them."""
+    return _KWARG.sub(lambda m: KWARG_FLAGS[m.group(1)], message)
 
 
 def env_kwargs_from_args(args: Any) -> dict[str, Any]:
