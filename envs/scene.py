@@ -15,6 +15,9 @@ Required keys: ``bounds`` ``[xmin, ymin, xmax, ymax]``, ``obstacles`` (a list of
 from __future__ import annotations
 
 import json
+import math
+import numbers
+import reprlib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,6 +27,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
+from antmarch.planners.budget import MAX_POLYGONS, MAX_VERTICES, check_budget
+from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
 __all__ = [
@@ -211,35 +216,95 @@ def load_scene(spec: str | Path | dict | Scene) -> Scene:
         except (OSError, UnicodeDecodeError) as exc:
             raise SceneError(f"scene: cannot read {str(path)!r} as UTF-8 JSON text ({exc})") from None
         source = str(path)
+    return parse_scene(parse_json(text, source, SceneError), source=source)
+
+
+def _parse_int(digits: str) -> int | float:
+    # A JSON integer too long for a float is kept as inf (reported as not finite, with its field),
+    # not handed to Python's int(), which refuses more than 4300 digits without saying where.
+    return int(digits) if len(digits) <= 300 else float("inf")
+
+
+def parse_json(text: str, source: str, error: type[ValueError]) -> Any:
+    """JSON text as Python data; bad JSON, runaway nesting and huge integers raise ``error``."""
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"scene: {source} is not valid JSON: {exc}") from None
-    return parse_scene(data, source=source)
+        return json.loads(text, parse_int=_parse_int)
+    except RecursionError:
+        raise error(f"{source}: the JSON is nested too deeply") from None
+    except ValueError as exc:  # JSONDecodeError is a ValueError
+        raise error(f"{source}: not valid JSON: {exc}") from None
+
+
+_SHOW = reprlib.Repr()
+_SHOW.maxlevel = 3
+_SHOW.maxlist = 6
+_SHOW.maxstring = 40
+_SHOW.maxother = 40
+
+
+def show(value: Any) -> str:
+    """A short repr for error messages (long or deeply nested values are cut)."""
+    return _SHOW.repr(value)
 
 
 def _point(value: Any, field_name: str) -> np.ndarray:
-    arr = _floats(value, field_name)
+    arr = _floats(value, field_name, depth=1)
     if arr.shape != (2,):
-        raise SceneError(f"{field_name}: expected [x, y], got {value!r}")
+        raise SceneError(f"{field_name}: expected [x, y], got {show(value)}")
     return arr
 
 
-def _floats(value: Any, field_name: str) -> np.ndarray:
+def _floats(value: Any, field_name: str, depth: int) -> np.ndarray:
+    """Nested lists of numbers, ``depth`` levels deep, as a float64 array.
+
+    Numbers are numbers: strings and bools are refused (numpy would convert ``"200"`` and
+    ``true``), and so is a number too large for a float.
+    """
+    _check_numbers(value, field_name, depth)
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise SceneError(f"{field_name}: expected numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise SceneError(
+            f"{field_name}: expected numbers in lists of equal length, got {show(value)}"
+        ) from None
     if not np.all(np.isfinite(arr)):
-        raise SceneError(f"{field_name}: values must be finite, got {value!r}")
+        raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
     return arr
+
+
+def _check_numbers(value: Any, field_name: str, depth: int) -> None:
+    """Every leaf of ``value`` is a number at exactly ``depth`` levels of lists (tuples, arrays too)."""
+    stack = [(value, 0)]
+    while stack:
+        item, level = stack.pop()
+        if level < depth:
+            if isinstance(item, np.ndarray):
+                if item.ndim != depth - level or item.dtype.kind not in "iuf":
+                    raise SceneError(
+                        f"{field_name}: expected numbers {depth} list(s) deep, got {show(value)}"
+                    )
+                continue
+            if not isinstance(item, (list, tuple)):
+                raise SceneError(f"{field_name}: expected numbers {depth} list(s) deep, got {show(value)}")
+            stack.extend((v, level + 1) for v in item)
+            continue
+        if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
+            raise SceneError(f"{field_name}: expected numbers, got {show(item)} in {show(value)}")
+        try:
+            finite = math.isfinite(item)
+        except OverflowError:  # an int beyond the float range
+            finite = False
+        if not finite:
+            raise SceneError(f"{field_name}: values must be finite, got {show(item)}")
 
 
 def _polygon(value: Any, field_name: str) -> np.ndarray:
     """A validated simple polygon as a (k, 2) CCW array without the closing vertex."""
-    arr = _floats(value, field_name)
+    if isinstance(value, (list, tuple)):
+        check_budget(len(value), MAX_VERTICES, f"{field_name}: {len(value)} vertices", "vertices")
+    arr = _floats(value, field_name, depth=2)
     if arr.ndim != 2 or arr.shape[1] != 2:
-        raise SceneError(f"{field_name}: expected a list of [x, y] vertices, got {value!r}")
+        raise SceneError(f"{field_name}: expected a list of [x, y] vertices, got {show(value)}")
     if len(arr) >= 2 and np.array_equal(arr[0], arr[-1]):
         arr = arr[:-1]
     if len(arr) < 3:
@@ -285,7 +350,7 @@ def _list(obj: Any, field_name: str) -> list:
 def _name(obj: dict, field_name: str, default: str) -> str:
     name = obj.get("name", default)
     if not isinstance(name, str):
-        raise SceneError(f"{field_name}.name: expected a string, got {name!r}")
+        raise SceneError(f"{field_name}.name: expected a string, got {show(name)}")
     return name
 
 
@@ -295,6 +360,20 @@ def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str)
     hi = poly.max(axis=0)
     if lo[0] < xmin or lo[1] < ymin or hi[0] > xmax or hi[1] > ymax:
         raise SceneError(f"{field_name}: polygon leaves the bounds {list(bounds)}")
+
+
+def _not_inside_obstacles(
+    poly: np.ndarray, blocked, shapes: list, eps: float, field_name: str, what: str
+) -> None:
+    """An exit or a spawn region must keep some free area outside the obstacles."""
+    if blocked is None:
+        return
+    shape = Polygon(poly)
+    free = shape.difference(blocked)
+    if free.area <= max(1e-9, eps * eps):
+        inside = [j for j, o in enumerate(shapes) if o.intersects(shape)]
+        where = f"obstacles[{inside[0]}]" if len(inside) == 1 else "obstacles"
+        raise SceneError(f"{field_name}: the {what} lies entirely inside {where}")
 
 
 def parse_scene(data: Any, source: str = "<dict>") -> Scene:
@@ -307,42 +386,63 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     name = _name(data, "scene", "scene")
     units = data.get("units", "m")
     if not isinstance(units, str) or not units:
-        raise SceneError(f"units: expected a non-empty string, got {units!r}")
+        raise SceneError(f"units: expected a non-empty string, got {show(units)}")
 
-    b = _floats(data["bounds"], "bounds")
+    b = _floats(data["bounds"], "bounds", depth=1)
     if b.shape != (4,):
-        raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {data['bounds']!r}")
+        raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(data['bounds'])}")
     if not (b[2] > b[0] and b[3] > b[1]):
-        raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {data['bounds']!r}")
+        raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {show(data['bounds'])}")
     bounds = tuple(float(v) for v in b)
 
     clearance = data.get("clearance", 0.0)
     if not is_number(clearance):
-        raise SceneError(f"clearance: expected a number, got {clearance!r}")
+        raise SceneError(f"clearance: expected a number, got {show(clearance)}")
     if clearance < 0:
-        raise SceneError(f"clearance: must be >= 0, got {clearance!r}")
+        raise SceneError(f"clearance: must be >= 0, got {show(clearance)}")
 
+    raw_obstacles = _list(data["obstacles"], "obstacles")
+    n_polygons = sum(
+        len(v) for k in ("obstacles", "exits", "fires", "spawn") if isinstance(v := data.get(k), list)
+    )
+    check_budget(n_polygons, MAX_POLYGONS, f"scene: {n_polygons} polygons", "polygons")
     obstacles = []
     shapes = []
-    for i, obj in enumerate(_list(data["obstacles"], "obstacles")):
+    n_vertices = 0
+    for i, obj in enumerate(raw_obstacles):
         fname = f"obstacles[{i}]"
         obj = _check_keys(obj, _OBSTACLE_KEYS, fname)
         if "polygon" not in obj:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        n_vertices += len(poly)
+        check_budget(
+            n_vertices,
+            MAX_VERTICES,
+            f"{fname}.polygon: obstacles up to here have {n_vertices} vertices, which",
+            "vertices in all",
+        )
         _inside_bounds(poly, bounds, f"{fname}.polygon")
         label = obj.get("label", "")
         if not isinstance(label, str):
-            raise SceneError(f"{fname}.label: expected a string, got {label!r}")
-        shape = Polygon(poly)
-        for j, other in enumerate(shapes):
-            if shape.intersects(other):
-                raise SceneError(f"{fname}.polygon: overlaps or touches obstacles[{j}]")
-        shapes.append(shape)
+            raise SceneError(f"{fname}.label: expected a string, got {show(label)}")
+        shapes.append(Polygon(poly))
         obstacles.append(Obstacle(polygon=poly, name=_name(obj, fname, f"O{i}"), label=label))
+    if len(shapes) > 1:
+        # pairs whose boxes meet, from a tree: all pairs would take minutes for thousands of obstacles
+        tree = shapely.STRtree(shapes)
+        first, second = tree.query(shapes, predicate="intersects")
+        pairs = sorted((int(a), int(b)) for a, b in zip(first, second) if b < a)
+        if pairs:
+            i, j = pairs[0]
+            raise SceneError(f"obstacles[{i}].polygon: overlaps or touches obstacles[{j}]")
 
     start = _point(data["start"], "start")
     goal = _point(data["goal"], "goal")
+    try:
+        eps = coordinate_tolerance(bounds, [*(o.polygon for o in obstacles), start, goal], units)
+    except ValueError as exc:
+        raise SceneError(str(exc)) from None
     for key, pt in (("start", start), ("goal", goal)):
         if not (bounds[0] <= pt[0] <= bounds[2] and bounds[1] <= pt[1] <= bounds[3]):
             raise SceneError(f"{key}: {pt.tolist()} is outside the bounds {list(bounds)}")
@@ -362,14 +462,17 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
 
     links = None
     if "links" in data:
-        links = _floats(data["links"], "links")
+        links = _floats(data["links"], "links", depth=3)
         if links.ndim != 3 or links.shape[1:] != (2, 2):
             raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
         for k, (p, q) in enumerate(links):
-            if np.allclose(p, q):
+            # an absolute tolerance from the scene's scale: np.allclose's relative one grows with
+            # the distance from the origin (40 m counted as nothing 1e12 m away)
+            if math.hypot(*(q - p)) <= eps:
                 raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
         links = _frozen(links)
 
+    blocked = shapely.union_all(shapes) if shapes else None
     exits = []
     for i, obj in enumerate(_list(data.get("exits", []), "exits")):
         fname = f"exits[{i}]"
@@ -378,11 +481,16 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
+        _not_inside_obstacles(poly, blocked, shapes, eps, f"{fname}.polygon", "exit")
         exits.append(Exit(name=_name(obj, fname, f"exit{i}"), polygon=poly))
 
     fires = []
     for i, obj in enumerate(_list(data.get("fires", []), "fires")):
-        fires.append(_fire(obj, f"fires[{i}]"))
+        fire = _fire(obj, f"fires[{i}]")
+        _inside_bounds(
+            fire.polygon, bounds, f"fires[{i}]." + ("polygon" if fire.center is None else "radius")
+        )
+        fires.append(fire)
 
     spawn = []
     for i, obj in enumerate(_list(data.get("spawn", []), "spawn")):
@@ -392,9 +500,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
-        free = Polygon(poly).difference(shapely.union_all(shapes)) if shapes else Polygon(poly)
-        if free.area <= 1e-9:
-            raise SceneError(f"{fname}.polygon: the region lies entirely inside obstacles")
+        _not_inside_obstacles(poly, blocked, shapes, eps, f"{fname}.polygon", "region")
         spawn.append(Region(polygon=poly, name=_name(obj, fname, f"spawn{i}")))
 
     return Scene(
@@ -417,7 +523,7 @@ def _fire(obj: Any, fname: str) -> Fire:
     obj = _check_keys(obj, _FIRE_KEYS, fname)
     rate = obj.get("spread_rate", 0.0)
     if not (is_number(rate) and rate >= 0):
-        raise SceneError(f"{fname}.spread_rate: expected a number >= 0, got {rate!r}")
+        raise SceneError(f"{fname}.spread_rate: expected a number >= 0, got {show(rate)}")
     name = _name(obj, fname, f"fire{fname[6:-1]}")
     has_poly = "polygon" in obj
     has_circle = "center" in obj or "radius" in obj
@@ -429,8 +535,8 @@ def _fire(obj: Any, fname: str) -> Fire:
         raise SceneError(f"{fname}: a circular fire needs both 'center' and 'radius'")
     center = _point(obj["center"], f"{fname}.center")
     radius = obj["radius"]
-    if not (is_number(radius) and radius > 0):
-        raise SceneError(f"{fname}.radius: expected a number > 0, got {radius!r}")
+    if not (is_number(radius) and radius > 0 and math.isfinite(float(center[0]) + float(radius))):
+        raise SceneError(f"{fname}.radius: expected a number > 0, got {show(radius)}")
     angles = np.linspace(0.0, 2.0 * np.pi, _FIRE_CIRCLE_VERTICES, endpoint=False)
     poly = center + float(radius) * np.column_stack([np.cos(angles), np.sin(angles)])
     return Fire(

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_DRAWS, check_budget
 from antmarch.planners.dp3d import DPResult, solve_dp
 from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice
@@ -61,7 +62,7 @@ class ACO3DParams:
 
     n_ants: int = 20  # ants per iteration (the seed: 20)
     n_iterations: int = 120  # iterations (the seed: 120)
-    alpha: float = 1.0  # exponent of the pheromone in the roulette
+    alpha: float = 1.0  # exponent of the pheromone in the roulette, at most 20 (tau ** alpha stays finite)
     w_distance: float = 6.0  # w1, eq. 6: weight of D (inverse step cost)
     w_safety: float = 1.0  # w2, eq. 6: weight of S (eq. 8)
     w_goal: float = 4.0  # w3, eq. 6: weight of Q (inverse distance to the goal)
@@ -93,6 +94,12 @@ class ACO3DParams:
             v = getattr(self, name)
             if not (is_number(v) and 0.0 <= v < 1.0):
                 raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
+        if self.alpha > 20.0:
+            raise ValueError(f"alpha: must be <= 20 (tau ** alpha overflows past it), got {self.alpha!r}")
+        ants = int(self.n_ants) * int(self.n_iterations)
+        check_budget(
+            ants, MAX_DRAWS, f"n_ants * n_iterations: {self.n_ants} x {self.n_iterations}", "ant walks"
+        )
         if self.heuristic not in ("eq6", "book"):
             raise ValueError(f"heuristic: must be 'eq6' or 'book', got {self.heuristic!r}")
         if self.init not in ("uniform", "coarse"):
@@ -163,7 +170,33 @@ def heuristic(lattice: PlaneLattice, params: ACO3DParams) -> np.ndarray:
             eta = d**params.w_distance * safety**params.w_safety * q**params.w_goal
             if lattice.has_threats:
                 eta = eta * lattice.hinder[planes, nxt] ** params.w_hinder
+            eta = np.where(usable, eta, 0.0)
+            # Large weights underflow every move of a point to 0 (or overflow to inf), and the
+            # roulette then has nothing to choose by. Only the ratios within a point's moves
+            # matter, so such points get their heuristic again in logs, scaled by its largest.
+            bad = (usable & ~(eta > 0.0)).any(axis=2) | ~np.isfinite(eta).all(axis=2)
+            if bad.any():
+                eta[bad] = _log_eta(lattice, params, d, safety, q, usable)[bad]
+            return eta
     return np.where(usable, eta, 0.0)
+
+
+def _log_eta(lattice: PlaneLattice, params: ACO3DParams, d, safety, q, usable) -> np.ndarray:
+    """Eq. 6 evaluated as exp(log H - max log H) over each point's usable moves."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_h = params.w_distance * np.log(d) + params.w_goal * np.log(q)
+        if params.w_safety > 0:
+            log_h = log_h + params.w_safety * np.log(safety)
+        if lattice.has_threats and params.w_hinder > 0:
+            log_h = log_h + params.w_hinder * np.log(
+                lattice.hinder[
+                    np.arange(lattice.n_planes - 1)[:, None, None] + 1, np.maximum(lattice.succ, 0)
+                ]
+            )
+    log_h = np.where(usable & np.isfinite(log_h), log_h, -np.inf)
+    top = log_h.max(axis=2, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    return np.exp(log_h - top)
 
 
 @njit(cache=True)
@@ -179,7 +212,7 @@ def aco_kernel(
     tau = tau_init.copy()
     weights = np.empty(n_m)
     path = np.empty(n_p + 1, dtype=np.int64)
-    best = np.empty(n_p + 1, dtype=np.int64)
+    best = np.full(n_p + 1, -1, dtype=np.int64)  # -1 until an ant reaches the goal
     best_cost = np.inf
     best_iter = -1
     history = np.empty(n_iter)
@@ -220,7 +253,10 @@ def aco_kernel(
                 for q in range(n_p + 1):  # not best[:] = path, which compiles shape-error formatting
                     best[q] = path[q]
                 best_iter = it
-        # eq. 5: global update on the best path so far.
+        # eq. 5: global update on the best path so far (none yet: no ant reached the goal).
+        if best_iter < 0:
+            history[it] = best_cost
+            continue
         amount = deposit * cost_unit / best_cost
         for p in range(1, n_p + 1):
             s = best[p]
@@ -258,12 +294,26 @@ class ACO3D:
         lat, prm = self.lattice, self.params
         tau = self.initial_pheromone() if tau_init is None else np.asarray(tau_init, dtype=np.float64)
         t0 = time.perf_counter()
+        n_draws = prm.n_iterations * prm.n_ants * (lat.n_planes - 1)
+        check_budget(
+            n_draws,
+            MAX_DRAWS,
+            f"n_iterations: {prm.n_iterations} iterations x {prm.n_ants} ants x {lat.n_planes - 1} planes",
+            "roulette draws",
+        )
         rand = rng.random((prm.n_iterations, prm.n_ants, lat.n_planes - 1))
         states, total, best_it, history = aco_kernel(
             lat.succ, self.eta, lat.cost, tau, lat.start, rand, prm.alpha, prm.local_decay, prm.global_rate,
             prm.deposit, lat.cost_unit, prm.tau_min,
         )  # fmt: skip
         elapsed = time.perf_counter() - t0
+        if best_it < 0:
+            # every roulette had weights of 0 (tau ** alpha underflowing, or no usable move)
+            raise ValueError(
+                f"alpha: no ant reached the goal in {prm.n_iterations} iterations; the roulette weights "
+                f"tau ** alpha * eta underflowed (alpha={prm.alpha}, tau_min={prm.tau_min}, "
+                f"weights w_distance={prm.w_distance}, w_safety={prm.w_safety}, w_goal={prm.w_goal})"
+            )
         optimal = solve_dp(lat) if with_optimum else None
         return Plan3DResult(
             path=lat.path_points(states),

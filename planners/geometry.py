@@ -26,6 +26,8 @@ from antmarch.planners.validation import is_number
 
 __all__ = [
     "CLEARANCE_QUAD_SEGS",
+    "REL_TOL",
+    "coordinate_tolerance",
     "FreeSpace",
     "build_free_space",
     "check_bounds",
@@ -42,6 +44,53 @@ __all__ = [
 # A clearance buffer is approximated by a polygon with this many segments per quarter
 # circle, grown so that its edges (not only its vertices) keep the clearance.
 CLEARANCE_QUAD_SEGS = 4
+
+# Length tolerance of the geometry tests, relative to the scene's scale (see coordinate_tolerance).
+REL_TOL = 1e-9
+# Coordinates must resolve the scene to this fraction of its scale, or it is refused.
+_MIN_RESOLUTION = 1e-7
+_ULPS = 64  # float64 steps of the largest coordinate that the tolerance is never below
+
+
+def coordinate_tolerance(
+    bounds: Sequence[float], arrays: Sequence[ArrayLike], units: str = "m", field: str = "bounds"
+) -> float:
+    """The length tolerance of a scene, in its units; ValueError if float64 cannot resolve it.
+
+    The scale ``L`` is the span of the bounds, but at most 1000 times the span of the
+    geometry (``arrays``: polygons and points), so that a vast floor around small obstacles
+    does not make the tolerance as large as they are. The tolerance is ``REL_TOL * L``,
+    and never below 64 float64 steps of the largest coordinate, so that it does not depend
+    on where the origin is. Coordinates so far from the origin that those steps exceed
+    ``1e-7 * L`` cannot hold the scene's geometry (the station 1e12 m from the origin is
+    stepped by 1.2e-4 m): that is a ``ValueError`` naming ``field``.
+    """
+    b = np.asarray(bounds, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = float(max(b[2] - b[0], b[3] - b[1]))
+    if not math.isfinite(span):
+        raise PlanError(f"{field}: the span of the bounds {b.tolist()} overflows float64")
+    pts = [np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in arrays]
+    pts = [p for p in pts if len(p)]
+    mag = float(np.abs(b).max())
+    scale = span
+    if pts:
+        allp = np.vstack(pts)
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            g = float((hi - lo).max())
+        if math.isfinite(g) and g > 0:
+            scale = min(span, 1e3 * g)
+        mag = max(mag, float(np.abs(allp).max()))
+    step = _ULPS * float(np.spacing(mag))
+    if not math.isfinite(step) or step > _MIN_RESOLUTION * scale:
+        reach = _MIN_RESOLUTION * scale / (_ULPS * np.finfo(np.float64).eps)
+        raise PlanError(
+            f"{field}: coordinates reach {mag:.3g} {units}, where float64 steps by {np.spacing(mag):.2g} {units}; "
+            f"a scene of scale {scale:.3g} {units} needs them within about {reach:.2g} {units} of the origin "
+            "(move the origin into the scene)"
+        )
+    return max(REL_TOL * scale, step)
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,6 +167,9 @@ def check_bounds(bounds: Sequence[float]) -> tuple[float, float, float, float]:
         raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax], got {bounds!r}") from None
     if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[2] > b[0] and b[3] > b[1]):
         raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax] with max > min, got {bounds!r}")
+    with np.errstate(over="ignore"):
+        if not np.all(np.isfinite(b[2:] - b[:2])):
+            raise PlanError(f"bounds: the span of {b.tolist()} overflows float64")
     return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
 
@@ -160,8 +212,7 @@ def build_free_space(
         raise PlanError(f"clearance: expected a number >= 0, got {clearance!r}")
     xmin, ymin, xmax, ymax = bounds
     c = float(clearance)
-    scale = max(xmax - xmin, ymax - ymin)
-    eps = 1e-9 * scale
+    eps = coordinate_tolerance(bounds, [*polys, *keep])
     if 2 * c >= min(xmax - xmin, ymax - ymin):
         raise PlanError(f"clearance: {c} leaves no room inside the bounds {list(bounds)}")
     if c == 0:
@@ -218,12 +269,18 @@ def _orient_holes(ring_xy, ring_off, xmin, ymin, xmax, ymax, eps):
         e = ring_off[r + 1]
         n = e - s
         area2 = 0.0
+        # the shoelace about the ring's first vertex: products of offsets, not of coordinates,
+        # so that the sign does not depend on where the origin is
+        x0 = ring_xy[s, 0]
+        y0 = ring_xy[s, 1]
         for k in range(n):
             x = ring_xy[s + k, 0]
             y = ring_xy[s + k, 1]
             if x <= xmin + eps or y <= ymin + eps or x >= xmax - eps or y >= ymax - eps:
                 return False
-            area2 += x * ring_xy[s + (k + 1) % n, 1] - ring_xy[s + (k + 1) % n, 0] * y
+            area2 += (x - x0) * (ring_xy[s + (k + 1) % n, 1] - y0) - (ring_xy[s + (k + 1) % n, 0] - x0) * (
+                y - y0
+            )
         if abs(area2) <= eps:
             return False
         if area2 > 0.0:

@@ -131,7 +131,7 @@ def build_maklink(
     usable = raw.copy() if cell_free is free else _clip_links(raw, free)
     cells, convex = _cells(cell_free, raw)
     m = len(raw)
-    eps_cell = 1e-7 * max(free.bounds[2] - free.bounds[0], free.bounds[3] - free.bounds[1])
+    eps_cell = 100.0 * free.eps  # a cell holds a point this close to it (1e-7 of the scale)
     mid_pts = shapely.points(0.5 * (raw[:, 0] + raw[:, 1])) if m else np.array([])
     cell_arr = np.array(cells, dtype=object)
     if m and len(cells):

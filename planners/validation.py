@@ -14,7 +14,12 @@ __all__ = ["is_count", "is_number"]
 
 def is_number(value: object) -> bool:
     """A finite real number (numpy scalars included, bools not)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int beyond the float range
+        return False
 
 
 def is_count(value: object, minimum: int = 0) -> bool:
