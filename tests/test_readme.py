@@ -29,5 +29,5 @@ def test_readme_block_runs(index, tmp_path):
         f"README block {index} failed:\n{code}\n--- stderr ---\n{done.stderr[-3000:]}"
     )
     # the comments that show an output hold what the block prints
-    for shown in re.findall(r"print\(.*\)\s+# (.+)$", code, flags=re.M):
+    for shown in re.findall(r"print\(.*\)[ \t]+# (.+)$", code, flags=re.M):
         assert shown.strip() in done.stdout, f"block {index} printed {done.stdout!r}, README shows {shown!r}"
