@@ -7,6 +7,11 @@ behind the start, looking along the march toward the middle of the map, with hei
 exaggerated so that the relief reads at map scale. The mesh image and its z-buffer are the
 background, drawn once per reset; each frame projects the agents, the snipers and the planned
 paths with the same camera and draws only what the z-buffer says is in sight.
+
+The view sits between a header band (time and counts, as in the top-down view) and a legend
+band (leader, followers, planned route, sniper, goal). The camera's zoom and centre are fitted
+to the mesh once, so that the terrain spans the view's width (or its height) and its near
+edge sits on the bottom of the view: no empty band of sky below the ground.
 """
 
 from __future__ import annotations
@@ -17,17 +22,16 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets
-from antmarch.envs.common.viewer import LEADER_RING, PygameViewer, column_colours
+from antmarch.envs.common.viewer import LEADER_RING, LegendItem, PygameViewer, agent_radius_px, column_colours
 from antmarch.envs.mountain_march.render_topdown import (
     GOAL,
     GROUP_COLOURS,
     PATH,
     PATH_EDGE,
-    TEXT,
     draw_sniper,
+    march_legend,
     status_text,
     terrain_colours,
-    text_size,
 )
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_heights
@@ -163,6 +167,25 @@ class Camera:
         project(self.packed, pts, out)
         return out
 
+    def fit(self, pts: np.ndarray, width: int, height: int, margin: float = 0.02) -> None:
+        """Zoom and move the image centre so that ``pts`` (in front of the camera) span the view.
+
+        The points' projection is scaled to the view's width or height, whichever is reached
+        first (less ``margin`` of it), centred across, and its lowest point put on the bottom row.
+        """
+        scr = self.project(pts)
+        scr = scr[scr[:, 2] > 0]
+        if not len(scr):
+            return
+        lo, hi = scr[:, :2].min(axis=0), scr[:, :2].max(axis=0)
+        span = np.maximum(hi - lo, 1e-9)
+        k = min(width * (1.0 - margin) / span[0], height * (1.0 - margin) / span[1])
+        cx, cy = self.packed[13], self.packed[14]
+        self.packed[12] *= k
+        # After zooming about (cx, cy): centre across, lowest point on the bottom row.
+        self.packed[13] = 0.5 * width - k * (0.5 * (lo[0] + hi[0]) - cx)
+        self.packed[14] = (height - 0.5) - k * (hi[1] - cy)
+
 
 class PerspectiveViewer(PygameViewer):
     """Perspective viewer of one :class:`~antmarch.envs.mountain_march.mountain_march.MountainMarchEnv`."""
@@ -172,7 +195,10 @@ class PerspectiveViewer(PygameViewer):
     fov_deg = 55.0  # horizontal field of view
     lift = 12.0  # m (before exaggeration) agents are drawn above the ground, so slopes do not hide them
 
+    fill_scene = True  # the camera takes whatever room the bands leave
+
     def __init__(self, env: Any, render_mode: str, size: int) -> None:
+        self.env = env
         height = max(32, int(round(0.75 * size)))
         super().__init__(
             (0.0, 0.0, float(size), float(height)),
@@ -181,7 +207,6 @@ class PerspectiveViewer(PygameViewer):
             env.metadata["render_fps"],
             "mountain_march_v0",
         )
-        self.env = env
         w = env.world
         t = w.terrain
         xmin, ymin, xmax, ymax = t.extent
@@ -198,11 +223,15 @@ class PerspectiveViewer(PygameViewer):
         eye = centre + np.array(
             [-ahead[0] * dist * math.cos(pitch), -ahead[1] * dist * math.cos(pitch), dist * math.sin(pitch)]
         )
-        self.camera = Camera(eye, centre, self.width, self.height, self.fov_deg)
+        ox, oy, vw, vh = self.scene_rect
+        self.view_size = (vw, vh)  # px of the 3D view; the camera works in the view's own pixels
+        self.camera = Camera(eye, centre, vw, vh, self.fov_deg)
+        self.camera.fit(self._mesh_vertices()[0], vw, vh)
         self.near = 1e-3 * span
         self._zbuf: np.ndarray | None = None
-        self._disc = disc_offsets(1.5)
-        self._ring = ring_offsets(3.0, 4.5)
+        body = agent_radius_px(0.5 * env.config.dynamics.min_separation, 0.0)  # metres are sub-pixel here
+        self._disc = disc_offsets(body)
+        self._ring = ring_offsets(body + 1.0, body + 2.5)
 
     def _ground(self, xy: np.ndarray) -> np.ndarray:
         """World (n, 2) to exaggerated 3D points on the ground plus the lift."""
@@ -213,9 +242,15 @@ class PerspectiveViewer(PygameViewer):
         z = bilinear_heights(t.heights, t.cell_size, t.origin[0], t.origin[1], x, y)
         return np.column_stack([x, y, (z + self.lift) * self.exaggeration])
 
-    def _mesh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        w = self.env.world
-        t = w.terrain
+    def header_text(self) -> str:
+        return status_text(self.env)
+
+    def legend_items(self) -> list[LegendItem]:
+        return march_legend(self.env, topdown=False)
+
+    def _mesh_vertices(self) -> tuple[np.ndarray, np.ndarray]:
+        """The mesh's exaggerated 3D vertices and its triangles (two per grid cell)."""
+        t = self.env.world.terrain
         nr, nc = t.shape
         step = max(1, math.ceil(max(nr, nc) / self.mesh_nodes))
         rows = np.unique(np.r_[np.arange(0, nr, step), nr - 1])
@@ -228,6 +263,12 @@ class PerspectiveViewer(PygameViewer):
         tris = np.concatenate(
             [np.column_stack([base, base + 1, base + k + 1]), np.column_stack([base, base + k + 1, base + k])]
         ).astype(np.int64)
+        return verts, tris
+
+    def _mesh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        w = self.env.world
+        t = w.terrain
+        verts, tris = self._mesh_vertices()
         # Flat shade per triangle: Lambert from the north-west, the ramp colour, haze with distance.
         p0, p1, p2 = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
         n = np.cross(p1 - p0, p2 - p0)
@@ -245,7 +286,8 @@ class PerspectiveViewer(PygameViewer):
         return verts, tris, np.clip(rgb, 0, 255).astype(np.uint8)
 
     def draw_background(self, surface: Any, pygame: Any) -> None:
-        h, w = self.height, self.width
+        w, h = self.view_size
+        ox, oy = self.scene_rect[:2]
         t = np.linspace(0.0, 1.0, h)[:, None]
         sky = (1.0 - t) * SKY_TOP + t * SKY_LOW
         img = np.ascontiguousarray(np.broadcast_to(sky[:, None, :], (h, w, 3)).astype(np.uint8))
@@ -253,14 +295,15 @@ class PerspectiveViewer(PygameViewer):
         verts, tris, colours = self._mesh()
         rasterise_mesh(img, zbuf, self.camera.project(verts), tris, colours, self.near)
         self._zbuf = zbuf
-        pygame.surfarray.blit_array(surface, img.transpose(1, 0, 2))
+        surface.blit(pygame.surfarray.make_surface(img.transpose(1, 0, 2)), (ox, oy))
         env = self.env
         for threat in env.threats:
             p = self.camera.project(self._ground(np.array([threat.position])))[0]
             if self._visible(p):
-                draw_sniper(pygame, surface, p[0], p[1], 6.0)
+                draw_sniper(pygame, surface, p[0] + ox, p[1] + oy, 6.0)
         g = self.camera.project(self._ground(np.array([env.goal])))[0]
         if g[2] > 0:
+            g = (g[0] + ox, g[1] + oy)
             top = (g[0], g[1] - 18)
             pygame.draw.line(surface, PATH_EDGE, (g[0], g[1]), top, width=2)
             pygame.draw.polygon(surface, GOAL, [top, (top[0] + 10, top[1] + 4), (top[0], top[1] + 8)])
@@ -269,12 +312,14 @@ class PerspectiveViewer(PygameViewer):
         if p[2] <= 0 or self._zbuf is None:
             return False
         x, y = int(math.floor(p[0])), int(math.floor(p[1]))
-        if not (0 <= x < self.width and 0 <= y < self.height):
+        if not (0 <= x < self.view_size[0] and 0 <= y < self.view_size[1]):
             return False
         return bool(p[2] <= self._zbuf[y, x] * (1.0 + tolerance))
 
     def draw_frame(self, frame: np.ndarray, surface: Any, pygame: Any) -> None:
         env = self.env
+        ox, oy, vw, vh = self.scene_rect
+        shift = np.array([ox, oy], dtype=np.float64)
         for path in env.planned_paths.values():
             if len(path) < 2:
                 continue
@@ -286,17 +331,17 @@ class PerspectiveViewer(PygameViewer):
             vis = [self._visible(p) for p in scr]
             for a in range(len(scr) - 1):
                 if vis[a] and vis[a + 1]:
-                    pygame.draw.line(surface, PATH, scr[a, :2], scr[a + 1, :2], width=2)
+                    pygame.draw.line(surface, PATH, scr[a, :2] + shift, scr[a + 1, :2] + shift, width=2)
         scr = self.camera.project(self._ground(np.asarray(env.positions)))
         idx = np.flatnonzero(env.status != 2)
         if len(idx) and self._zbuf is not None:
+            view = frame[oy : oy + vh, ox : ox + vw]  # whole rows (the view spans the frame's width)
             colour_of, leaders = column_colours(env.layout, idx, len(GROUP_COLOURS))
-            stamp_visible(frame, self._zbuf, scr, idx, GROUP_COLOURS, colour_of, self._disc, 0.02)
+            stamp_visible(view, self._zbuf, scr, idx, GROUP_COLOURS, colour_of, self._disc, 0.02)
             red = np.array([LEADER_RING], dtype=np.uint8)
             stamp_visible(
-                frame, self._zbuf, scr, leaders, red, np.zeros(len(leaders), np.int64), self._ring, 0.02
+                view, self._zbuf, scr, leaders, red, np.zeros(len(leaders), np.int64), self._ring, 0.02
             )
-        self.text(surface, status_text(env), (6, 4), text_size(self.width), TEXT)
 
     def __getstate__(self) -> dict:
         state = super().__getstate__()

@@ -6,7 +6,12 @@ tinted red, and each sniper as a red triangle with its range circle (the seed's 
 the start and the goal region. Each frame adds the planned paths handed over by a policy, the
 agents (one colour per group, casualties in black) with a red ring round each leader (the
 seed's Fig. 14), and an inset that zooms on the head of the column, where the spacing of a
-few metres shows. The renderer only reads the env's state.
+few metres shows. Agents are drawn at half the least separation (their body), at least
+``MIN_AGENT_RADIUS_PX``; those still out when the episode is truncated stay drawn. The header
+band gives the time and the counts ("truncated N" once ``max_cycles`` cut the march off with N
+still out); the legend band names leader, followers, casualties, the planned route, sniper,
+the ground a sniper sees, cliff, start and goal (each only when the map has it). The renderer
+only reads the env's state.
 """
 
 from __future__ import annotations
@@ -16,10 +21,24 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets, stamp
-from antmarch.envs.common.viewer import PygameViewer, stamp_column
+from antmarch.envs.common.viewer import (
+    LegendItem,
+    PygameViewer,
+    agent_radius_px,
+    inside_status_text,
+    stamp_column,
+)
 from antmarch.planners.terrain import bilinear_heights
 
-__all__ = ["GROUP_COLOURS", "TopDownViewer", "draw_sniper", "hillshade", "status_text", "terrain_colours"]
+__all__ = [
+    "GROUP_COLOURS",
+    "TopDownViewer",
+    "draw_sniper",
+    "hillshade",
+    "march_legend",
+    "status_text",
+    "terrain_colours",
+]
 
 SNIPER = (215, 25, 25)
 PATH = (255, 255, 255)
@@ -47,6 +66,8 @@ _RAMP = np.array(
     [[86, 140, 72], [160, 178, 98], [196, 170, 110], [150, 118, 90], [236, 232, 228]], dtype=np.float64
 )
 _ROCK = np.array([78, 62, 56], dtype=np.float64)
+_SEEN = np.array([230.0, 30.0, 30.0])  # the tint of the ground a sniper sees
+START = (255, 255, 255)
 _BAND = 64  # pixel rows of terrain shaded at once
 
 
@@ -71,17 +92,37 @@ def draw_sniper(pygame: Any, surface: Any, cx: float, cy: float, r: float) -> No
 
 
 def status_text(env: Any) -> str:
-    """The line of march time and counts that both views print."""
+    """The line of march time and counts that both views print ("truncated N" after a cut-off)."""
     arrived, fallen = env.counts()
-    return (
-        f"t = {env.time / 3600.0:5.2f} h   marching {len(env.live_indices)}   "
-        f"arrived {arrived}   casualties {fallen}"
-    )
+    inside = int((np.asarray(env.status) == 0).sum())
+    marching = inside_status_text(len(env.live_indices), inside, "marching")
+    return f"t = {env.time / 3600.0:5.2f} h   {marching}   arrived {arrived}   casualties {fallen}"
 
 
-def text_size(width: int) -> int:
-    """Font size (px) of the status line in a view ``width`` px wide."""
-    return max(12, min(20, width // 30))
+def march_legend(env: Any, topdown: bool) -> list[LegendItem]:
+    """The legend of a march view: what the map has, of column, route, snipers, cliffs, start, goal."""
+    items = [LegendItem("leader", "leader", tuple(int(c) for c in GROUP_COLOURS[0]))]
+    if env.layout.n_followers:
+        groups = range(min(3, env.layout.n_groups))
+        items.append(
+            LegendItem(
+                "followers", "dots", colours=tuple(tuple(int(c) for c in GROUP_COLOURS[g]) for g in groups)
+            )
+        )
+    if topdown and env.threats:
+        items.append(LegendItem("casualty", "disc", tuple(int(c) for c in CASUALTY[0])))
+    items.append(LegendItem("planned route", "line", PATH, PATH_EDGE))
+    if env.threats:
+        items.append(LegendItem("sniper", "triangle", SNIPER, PATH_EDGE))
+        if topdown:
+            seen = tuple(int(c) for c in 0.72 * np.array([196.0, 170.0, 110.0]) + 0.28 * _SEEN)
+            items.append(LegendItem("sniper's view", "box", seen, SNIPER))
+    if topdown and bool(np.asarray(env.world.cliff).any()):
+        items.append(LegendItem("cliff", "box", tuple(int(c) for c in _ROCK), PATH_EDGE))
+    if topdown:
+        items.append(LegendItem("start", "square", START, (120, 120, 100)))
+    items.append(LegendItem("goal", "circle" if topdown else "box", GOAL, PATH_EDGE))
+    return items
 
 
 def _contour_interval(span: float) -> float:
@@ -97,14 +138,23 @@ class TopDownViewer(PygameViewer):
     """Top-down viewer of one :class:`~antmarch.envs.mountain_march.mountain_march.MountainMarchEnv`."""
 
     def __init__(self, env: Any, render_mode: str, size: int) -> None:
-        super().__init__(env.world.extent, size, render_mode, env.metadata["render_fps"], "mountain_march_v0")
         self.env = env
-        self._disc = disc_offsets(2.0)
-        self._ring = ring_offsets(3.5, 5.0)
-        self.inset_size = max(48, size // 3)  # px
+        super().__init__(env.world.extent, size, render_mode, env.metadata["render_fps"], "mountain_march_v0")
+        body = 0.5 * env.config.dynamics.min_separation  # m
+        self.body_px = agent_radius_px(body, self.scale)
+        self._disc = disc_offsets(self.body_px)
+        self._ring = ring_offsets(self.body_px + 1.0, self.body_px + 2.5)
+        self.inset_size = max(48, min(self.scene_rect[2], self.scene_rect[3]) // 3)  # px
         self.inset_span = 300.0  # m shown across the inset
-        self._inset_disc = disc_offsets(2.0)
-        self._inset_ring = ring_offsets(3.5, 5.0)
+        inset_body = agent_radius_px(body, self.inset_size / self.inset_span)
+        self._inset_disc = disc_offsets(inset_body)
+        self._inset_ring = ring_offsets(inset_body + 1.0, inset_body + 2.5)
+
+    def header_text(self) -> str:
+        return status_text(self.env)
+
+    def legend_items(self) -> list[LegendItem]:
+        return march_legend(self.env, topdown=True)
 
     # -- terrain images ------------------------------------------------------------------------
     def _terrain_image(self, x: np.ndarray, y: np.ndarray, tint: bool) -> np.ndarray:
@@ -128,7 +178,7 @@ class TopDownViewer(PygameViewer):
         rgb[cliff] = 0.3 * rgb[cliff] + 0.7 * _ROCK
         if tint:
             seen = bilinear_heights(w.damage_rate, *args).reshape(x.shape) > 0
-            rgb[seen] = 0.72 * rgb[seen] + 0.28 * np.array([230.0, 30.0, 30.0])
+            rgb[seen] = 0.72 * rgb[seen] + 0.28 * _SEEN
         return np.clip(rgb, 0, 255).astype(np.uint8)
 
     def _pixel_grid(self, width: int, rows: range, x0: float, y_top: float, scale: float):
@@ -155,19 +205,24 @@ class TopDownViewer(PygameViewer):
     # -- layers ----------------------------------------------------------------------------------
     def draw_background(self, surface: Any, pygame: Any) -> None:
         env = self.env
-        img = self._terrain_picture(self.width, self.height, self.transform[0], self.transform[1], self.scale)
-        pygame.surfarray.blit_array(surface, img.transpose(1, 0, 2))
+        ox, oy, sw, sh = self.scene_rect
+        x0, y_top = self.transform[0] + ox / self.scale, self.transform[1] - oy / self.scale
+        img = self._terrain_picture(sw, sh, x0, y_top, self.scale)
+        surface.blit(pygame.surfarray.make_surface(img.transpose(1, 0, 2)), (ox, oy))
         for threat in env.threats:
             cx, cy = self.to_px(np.array(threat.position))
             pygame.draw.circle(surface, SNIPER, (cx, cy), max(2.0, threat.range * self.scale), width=1)
             draw_sniper(pygame, surface, cx, cy, 7)
-        sx, sy = self.to_px(env.start)
-        pygame.draw.rect(surface, (255, 255, 255), pygame.Rect(sx - 4, sy - 4, 9, 9), width=2)
-        gx, gy = self.to_px(env.goal)
+        # Start and goal markers are kept whole inside the map (moved by at most their half-size).
+        sx, sy = self.clamp_box(*(self.to_px(env.start) - 4.5), 9, 9, pad=0)
+        sx, sy = sx + 4.5, sy + 4.5
+        pygame.draw.rect(surface, START, pygame.Rect(sx - 4, sy - 4, 9, 9), width=2)
         radius = max(5.0, env.goal_radius * self.scale)
+        gx, gy = self.clamp_box(*(self.to_px(env.goal) - radius - 1.5), 2 * radius + 3, 2 * radius + 3, pad=0)
+        gx, gy = gx + radius + 1.5, gy + radius + 1.5
         pygame.draw.circle(surface, GOAL, (gx, gy), radius, width=3)
         pygame.draw.circle(surface, PATH_EDGE, (gx, gy), radius + 1.5, width=1)
-        pygame.draw.rect(surface, PATH_EDGE, surface.get_rect(), width=1)
+        pygame.draw.rect(surface, PATH_EDGE, pygame.Rect(*self.scene_rect), width=1)
 
     def _agents(self, frame: np.ndarray, transform: np.ndarray, disc: np.ndarray, ring: np.ndarray) -> None:
         env = self.env
@@ -190,7 +245,8 @@ class TopDownViewer(PygameViewer):
         return np.array(env.positions[leaders[0] if len(leaders) else idx[0]], dtype=np.float64)
 
     def _inset(self, frame: np.ndarray, pygame: Any, surface: Any) -> None:
-        size = min(self.inset_size, self.width, self.height)
+        ox, oy, sw, sh = self.scene_rect
+        size = min(self.inset_size, sw, sh)
         scale = size / self.inset_span
         cx, cy = self._focus()
         x0 = cx - 0.5 * self.inset_span
@@ -198,9 +254,9 @@ class TopDownViewer(PygameViewer):
         sub = self._terrain_picture(size, size, x0, y_top, scale)
         transform = np.array([x0, y_top, scale])
         self._agents(sub, transform, self._inset_disc, self._inset_ring)
-        left = self.width - size - 4
-        frame[4 : 4 + size, left : left + size] = sub
-        pygame.draw.rect(surface, PATH_EDGE, pygame.Rect(left - 1, 3, size + 2, size + 2), width=1)
+        left, top = ox + sw - size - 4, oy + 4
+        frame[top : top + size, left : left + size] = sub
+        pygame.draw.rect(surface, PATH_EDGE, pygame.Rect(left - 1, top - 1, size + 2, size + 2), width=1)
         # Where the inset is, on the map.
         px, py = self.to_px(np.array([cx, cy]))
         half = max(2.0, 0.5 * self.inset_span * self.scale)
@@ -213,5 +269,3 @@ class TopDownViewer(PygameViewer):
         self.draw_paths(surface, pygame, env.planned_paths.values(), PATH, edge=PATH_EDGE)
         self._agents(frame, self.transform, self._disc, self._ring)
         self._inset(frame, pygame, surface)
-        size = text_size(self.width)
-        self.text(surface, status_text(env), (6, self.height - size), size, TEXT)
