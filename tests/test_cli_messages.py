@@ -1,0 +1,179 @@
+"""What the command line says: help without markup, errors in the user's own flags, refusals before
+the work, nothing half-written when it is stopped."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from antmarch.agents.cli import main as cli
+from antmarch.agents.cli.files import check_output
+from antmarch.agents.cli.media import write_animation
+from antmarch.agents.evaluation.scenarios import in_flags
+
+
+@pytest.mark.parametrize("command", list(cli.COMMANDS))
+def test_help_has_no_docstring_markup(command):
+    parser = cli.build_parser(command)
+    sub = parser._subparsers._group_actions[0].choices[command]
+    text = sub.format_help()
+    for markup in ("``", ":mod:", ":func:", ":class:", "%%"):
+        assert markup not in text, f"antmarch {command} --help shows {markup!r}:\n{text}"
+
+
+def test_compare_help_says_95_percent():
+    parser = cli.build_parser("compare")
+    text = parser._subparsers._group_actions[0].choices["compare"].format_help()
+    assert "95% CI" in text.replace("\n", " ")
+
+
+@pytest.mark.parametrize("command", ["plan2d", "plan3d", "compare"])
+def test_plot_help_says_missing_folders_are_created(command):
+    parser = cli.build_parser(command)
+    text = " ".join(parser._subparsers._group_actions[0].choices[command].format_help().split())
+    assert "must exist" not in text
+    assert "missing folders are created" in text
+
+
+def test_plain_keeps_the_name_a_role_points_to():
+    assert cli.plain("see :mod:`antmarch.agents.cli.bench_envs` and :func:`~a.b.run`, ``x``") == (
+        "see antmarch.agents.cli.bench_envs and run, x"
+    )
+
+
+def test_errors_name_the_flags_not_the_python_arguments(capsys):
+    rc = cli.main(["rollout", "--env", "evacuation", "--agents", "100000"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.startswith("antmarch rollout: error: --groups:"), err
+    assert "n_groups" not in err and "n_followers" not in err
+    assert "--agents" in err
+
+
+def test_in_flags_maps_whole_words_only():
+    assert in_flags("n_groups: too many; lower n_groups or n_followers") == (
+        "--groups: too many; lower --groups or --agents"
+    )
+    assert in_flags("my_n_groups stays") == "my_n_groups stays"
+
+
+def test_unknown_terrain_names_its_field_once(capsys):
+    rc = cli.main(["rollout", "--env", "mountain-march", "--terrain", "nosuch"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "terrain: unknown name 'nosuch'" in err
+    assert "terrain: terrain:" not in err
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["rollout", "--gif", "{file}/x.gif"], "--gif"),
+        (["rollout", "--gif", "{dir}"], "--gif"),
+        (["rollout", "--gif", "{dir}/x.png"], "--gif"),
+        (["compare", "--csv", "{file}/sub/x.csv"], "--csv"),
+        (["compare", "--plot", "{dir}"], "--plot"),
+        (["plan2d", "--plot", "{file}/x.png"], "--plot"),
+        (["plan3d", "--plot", "{dir}/x.jpg"], "--plot"),
+    ],
+)
+def test_unwritable_outputs_are_refused_before_the_work(tmp_path, capsys, argv, flag):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    argv = [a.format(file=a_file, dir=tmp_path) for a in argv]
+    start = time.perf_counter()
+    rc = cli.main(argv)
+    elapsed = time.perf_counter() - start
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.startswith(f"antmarch {argv[0]}: error: {flag}:"), err
+    assert err.count("\n") == 1, err  # one line, no traceback
+    assert elapsed < 5, f"the refusal took {elapsed:.1f} s: it came after the work"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_check_output_creates_missing_folders(tmp_path):
+    out = check_output(tmp_path / "new" / "deeper" / "x.csv", "--csv", (".csv",))
+    assert out.parent.is_dir() and list(out.parent.iterdir()) == []
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders; the probe is what decides")
+def test_read_only_folder_is_refused(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        with pytest.raises(ValueError, match="--gif: cannot write in"):
+            check_output(ro / "x.gif", "--gif", (".gif",))
+    finally:
+        ro.chmod(0o700)
+
+
+def test_check_output_probe_failure_is_one_clear_error(tmp_path, monkeypatch):
+    """Whatever the reason a file cannot be made there (a read-only folder, a full disk), the refusal
+    names the flag and the folder. As root, permissions do not stop a write, so the probe is forced to fail."""
+    import antmarch.agents.cli.files as files
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(files.tempfile, "mkstemp", refuse)
+    with pytest.raises(ValueError, match=r"--gif: cannot write in .*: Permission denied"):
+        check_output(tmp_path / "x.gif", "--gif", (".gif",))
+
+
+class _TermDuringWrite(list):
+    """Frames whose reading sends SIGTERM to this process halfway, as `kill` would during the write."""
+
+    def __iter__(self):
+        for k, frame in enumerate(list.__iter__(self)):
+            if k == len(self) // 2:
+                os.kill(os.getpid(), signal.SIGTERM)
+            yield frame
+
+
+def test_sigterm_during_a_write_leaves_no_temporary_file(tmp_path):
+    previous = signal.signal(signal.SIGTERM, cli._terminate)
+    try:
+        frames = _TermDuringWrite(np.full((8, 8, 3), 10 * i, dtype=np.uint8) for i in range(20))
+        with pytest.raises(SystemExit) as stopped:
+            write_animation(frames, tmp_path / "x.gif", fps=10)
+        assert stopped.value.code == 128 + signal.SIGTERM
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigterm_ends_a_rollout_without_output_or_traceback(tmp_path):
+    out = tmp_path / "x.gif"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "antmarch.agents.cli.main", "rollout", "--gif", str(out), "--agents", "5"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_interrupt_inside_a_kernel_is_recognised():
+    """numba turns a Ctrl-C inside a kernel into SystemError with the KeyboardInterrupt as its context."""
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set") from None
+    except SystemError as exc:
+        assert exc.__context__ is not None
+        assert cli._interrupted(exc)
+    assert not cli._interrupted(SystemError("a real one"))
