@@ -4,7 +4,8 @@
 
 Each frame puts the top-down view (hillshade, contours, sniper zones, the column with its
 leaders ringed, and an inset on the head of the column) beside the perspective view of the
-terrain mesh. The leader's planned path drawn here is the straight line to the goal.
+terrain mesh, drawn as tall as the top-down view so that the two panels fill the frame. The
+leader's planned path drawn here is the straight line to the goal.
 """
 
 from __future__ import annotations
@@ -16,13 +17,24 @@ import numpy as np
 
 from antmarch.agents.cli.media import write_animation
 from antmarch.envs import mountain_march_v0
+from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
 
 
 def side_by_side(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Two frames in one, the shorter padded with white below."""
-    h = max(a.shape[0], b.shape[0])
-    pad = [np.pad(f, ((0, h - f.shape[0]), (0, 0), (0, 0)), constant_values=255) for f in (a, b)]
-    return np.concatenate(pad, axis=1)
+    """Two frames of the same height in one."""
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"frames: expected the same height, got {a.shape[0]} and {b.shape[0]}")
+    return np.concatenate([a, b], axis=1)
+
+
+def perspective_viewer(env, height: int) -> PerspectiveViewer:
+    """A perspective view of ``env`` exactly ``height`` px tall (its width is 4/3 of that)."""
+    size = int(np.ceil(height / 0.75))
+    while int(round(0.75 * size)) > height:
+        size -= 1
+    while int(round(0.75 * size)) < height:
+        size += 1
+    return PerspectiveViewer(env, "rgb_array", size)
 
 
 def run(
@@ -49,13 +61,15 @@ def run(
     u.set_planned_path("leader_0", np.array([u.start, u.goal]))
     for agent in env.possible_agents:
         env.action_space(agent).seed(seed + u.agent_index(agent))
-    frames = [side_by_side(env.render(), u.frame("perspective"))]
+    top = env.render()
+    view = perspective_viewer(u, top.shape[0])
+    frames = [side_by_side(top, view.frame())]
     t = 0
     while env.agents:
         env.step({a: env.action_space(a).sample() for a in env.agents})
         t += 1
         if t % every == 0 or not env.agents:
-            frames.append(side_by_side(u.frame("topdown"), u.frame("perspective")))
+            frames.append(side_by_side(u.frame("topdown"), view.frame()))
     env.close()
     write_animation(frames, out, fps=10.0)
     return len(frames)

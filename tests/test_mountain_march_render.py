@@ -1,4 +1,8 @@
-"""mountain_march_v0 rendering: both views, headless, with the column, snipers and planned paths."""
+"""mountain_march_v0 rendering: both views, headless, with the column, snipers and planned paths.
+
+Both views carry a header band above the scene and a legend band below it; agents are at least
+``MIN_AGENT_RADIUS_PX`` wide; after a truncation the column stays drawn under "truncated N".
+"""
 
 from __future__ import annotations
 
@@ -11,6 +15,9 @@ import numpy as np
 import pytest
 
 from antmarch.envs import mountain_march_v0
+from antmarch.envs.common.viewer import LEADER_RING, MIN_AGENT_RADIUS_PX
+from antmarch.envs.mountain_march.render_topdown import GOAL, GROUP_COLOURS, status_text
+from antmarch.envs.mountain_march.render_topdown import SNIPER as SNIPER_RED
 
 ROOT = Path(__file__).resolve().parents[1]
 SNIPER = [{"position": [9000.0, 9000.0], "range": 2500.0, "damage": 0.05}]
@@ -46,9 +53,16 @@ def test_perspective_frame_draws_the_terrain_mesh_and_hides_nothing_in_front():
     assert frame.shape == (180, 240, 3) and frame.dtype == np.uint8
     viewer = next(iter(env.unwrapped._viewers.values()))
     zbuf = viewer._zbuf
+    vw, vh = viewer.view_size
+    assert zbuf.shape == (vh, vw) and vw == 240 and 100 < vh < 180
     # The middle of the view is terrain (finite depth), the top is sky.
-    assert np.isfinite(zbuf[60:150, 80:160]).all()
-    assert not np.isfinite(zbuf[:5]).any()
+    assert np.isfinite(zbuf[vh // 3 : 2 * vh // 3, 80:160]).all()
+    assert not np.isfinite(zbuf[:3]).any()
+    # The ground reaches the bottom of the view: no band of empty sky below it (the map's near
+    # corner points at the camera, so a little sky shows either side of it).
+    assert (
+        np.isfinite(zbuf[-(vh // 10) :]).mean() > 0.3 and np.isfinite(zbuf[-(vh // 10) :]).all(axis=0).any()
+    )
     # Down the middle of the view the ground comes nearer: the near mesh is drawn over the far.
     ground = zbuf[:, 120][np.isfinite(zbuf[:, 120])]
     assert ground[-1] < 0.8 * ground[0]
@@ -76,7 +90,10 @@ def test_the_example_writes_a_gif_of_both_views(tmp_path):
     assert done.returncode == 0, done.stderr
     frames = iio.imread(out, index=None)
     assert frames.shape[0] == 3  # the reset, and steps 3 and 6
-    assert frames.shape[2] == 240  # the two views side by side
+    assert frames.shape[1:3] == (120, 120 + 160)  # the two views side by side, the same height
+    # The perspective panel is filled to its bottom: terrain, not a blank band.
+    bottom = frames[:, -3:, 120:].astype(int)
+    assert (bottom.min(axis=-1) < 240).mean() > 0.9
     assert [p.name for p in tmp_path.iterdir()] == ["march.gif"]  # no temp file left behind
 
 
@@ -97,6 +114,65 @@ def test_the_benchmark_reports_every_figure():
     assert all(
         0 < row["agent_steps_per_s"] < f["agent_steps_per_s"] for row, f in zip(out["steps"], out["floor"])
     )
-    assert out["render"]["topdown"]["shape"] == [64, 64, 3]
+    assert out["render"]["topdown"]["shape"] == [
+        64,
+        64,
+        3,
+    ]  # the bands take room from the scene, not the frame
     assert out["render"]["perspective"]["frames_per_s"] > 0
     assert out["jit_warmup_s"]["env"] > 0 and out["terrain"] == "generated:7:81"
+
+
+def colour_count(img, colour):
+    return int((img == np.array(colour, dtype=np.uint8)).all(axis=-1).sum())
+
+
+def greyish(pixels):
+    p = pixels.astype(int)
+    return (np.abs(p[..., 0] - p[..., 1]) <= 3) & (np.abs(p[..., 1] - p[..., 2]) <= 3)
+
+
+@pytest.mark.parametrize("view", ["topdown", "perspective"])
+def test_both_views_have_a_legend_band_and_a_header_band_apart_from_the_scene(view):
+    env = make(render_mode="rgb_array", render_size=400, render_view=view)
+    env.reset(seed=0)
+    frame = env.render()
+    v = env.unwrapped._viewer(view, "rgb_array")
+    ox, oy, sw, sh = v.scene_rect
+    x, y, w, h = v.legend_box()
+    assert oy >= v.header_height > 10 and y >= oy + sh and y + h == frame.shape[0]
+    # The header band holds only the band's white and grey text: no terrain, no marker.
+    assert greyish(frame[:oy]).all() and (frame[:oy].max(axis=-1) < 100).sum() > 30
+    legend = frame[y:, :]
+    assert greyish(legend[:, :2]).all()
+    for colour in (SNIPER_RED, GOAL, LEADER_RING, tuple(GROUP_COLOURS[1])):
+        assert colour_count(legend, colour) >= 3, colour
+    labels = [item.label for item in v.legend_items()]
+    assert {"leader", "followers", "planned route", "sniper", "goal"} <= set(labels)
+    if view == "topdown":
+        assert {"sniper's view", "start", "casualty"} <= set(labels)
+        assert ("cliff" in labels) == bool(env.unwrapped.world.cliff.any())
+
+
+def test_a_march_without_snipers_has_no_sniper_in_its_legend():
+    env = mountain_march_v0.parallel_env(terrain="paper", snipers=[], n_followers=0, render_mode="rgb_array")
+    env.reset(seed=0)
+    labels = [item.label for item in env.unwrapped._viewer("topdown", "rgb_array").legend_items()]
+    assert "sniper" not in labels and "sniper's view" not in labels and "followers" not in labels
+
+
+def test_the_column_is_drawn_at_least_the_minimum_size_and_stays_drawn_after_truncation():
+    env = make(render_mode="rgb_array", render_size=300, max_cycles=3)
+    env.reset(seed=0)
+    u = env.unwrapped
+    v = u._viewer("topdown", "rgb_array")
+    assert v.body_px >= MIN_AGENT_RADIUS_PX and len(v._disc) >= 29
+    assert "marching 15" in status_text(u)
+    while env.agents:
+        env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    assert env.agents == [] and (u.status == 0).sum() == 15
+    assert "truncated 15" in status_text(u) and "marching" not in status_text(u)
+    frame = env.render()
+    ox, oy, sw, sh = v.scene_rect
+    scene = frame[oy : oy + sh, ox : ox + sw]
+    assert colour_count(scene, GROUP_COLOURS[1]) >= 20 and colour_count(scene, LEADER_RING) >= 3 * 8

@@ -246,7 +246,9 @@ class TopDownViewer(PygameViewer):
 
     def _inset(self, frame: np.ndarray, pygame: Any, surface: Any) -> None:
         ox, oy, sw, sh = self.scene_rect
-        size = min(self.inset_size, sw, sh)
+        size = min(self.inset_size, sw - 8, sh - 8)
+        if size < 16:  # no room for an inset in so small a view
+            return
         scale = size / self.inset_span
         cx, cy = self._focus()
         x0 = cx - 0.5 * self.inset_span
