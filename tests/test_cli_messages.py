@@ -103,18 +103,6 @@ def test_check_output_creates_missing_folders(tmp_path):
     assert out.parent.is_dir() and list(out.parent.iterdir()) == []
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders; the probe is what decides")
-def test_read_only_folder_is_refused(tmp_path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    try:
-        with pytest.raises(ValueError, match="--gif: cannot write in"):
-            check_output(ro / "x.gif", "--gif", (".gif",))
-    finally:
-        ro.chmod(0o700)
-
-
 def test_check_output_probe_failure_is_one_clear_error(tmp_path, monkeypatch):
     """Whatever the reason a file cannot be made there (a read-only folder, a full disk), the refusal
     names the flag and the folder. As root, permissions do not stop a write, so the probe is forced to fail."""
