@@ -295,13 +295,13 @@ def _check_numbers(value: Any, field_name: str, depth: int) -> None:
         except OverflowError:  # an int beyond the float range
             finite = False
         if not finite:
-            raise SceneError(f"{field_name}: values must be finite, got {show(item)}")
+            raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
 
 
 def _polygon(value: Any, field_name: str) -> np.ndarray:
     """A validated simple polygon as a (k, 2) CCW array without the closing vertex."""
     if isinstance(value, (list, tuple)):
-        check_budget(len(value), MAX_VERTICES, f"{field_name}: {len(value)} vertices", "vertices")
+        check_budget(len(value), MAX_VERTICES, f"{field_name}:", "vertices", verb="has")
     arr = _floats(value, field_name, depth=2)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise SceneError(f"{field_name}: expected a list of [x, y] vertices, got {show(value)}")
@@ -363,15 +363,15 @@ def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str)
 
 
 def _not_inside_obstacles(
-    poly: np.ndarray, blocked, shapes: list, eps: float, field_name: str, what: str
+    poly: np.ndarray, tree, shapes: list, eps: float, field_name: str, what: str
 ) -> None:
     """An exit or a spawn region must keep some free area outside the obstacles."""
-    if blocked is None:
-        return
     shape = Polygon(poly)
-    free = shape.difference(blocked)
+    inside = sorted(int(j) for j in tree.query(shape, predicate="intersects"))
+    if not inside:
+        return
+    free = shape.difference(shapely.union_all([shapes[j] for j in inside]))
     if free.area <= max(1e-9, eps * eps):
-        inside = [j for j, o in enumerate(shapes) if o.intersects(shape)]
         where = f"obstacles[{inside[0]}]" if len(inside) == 1 else "obstacles"
         raise SceneError(f"{field_name}: the {what} lies entirely inside {where}")
 
@@ -405,7 +405,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     n_polygons = sum(
         len(v) for k in ("obstacles", "exits", "fires", "spawn") if isinstance(v := data.get(k), list)
     )
-    check_budget(n_polygons, MAX_POLYGONS, f"scene: {n_polygons} polygons", "polygons")
+    check_budget(n_polygons, MAX_POLYGONS, "scene:", "polygons", verb="has")
     obstacles = []
     shapes = []
     n_vertices = 0
@@ -428,9 +428,9 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(f"{fname}.label: expected a string, got {show(label)}")
         shapes.append(Polygon(poly))
         obstacles.append(Obstacle(polygon=poly, name=_name(obj, fname, f"O{i}"), label=label))
+    tree = shapely.STRtree(shapes)
     if len(shapes) > 1:
-        # pairs whose boxes meet, from a tree: all pairs would take minutes for thousands of obstacles
-        tree = shapely.STRtree(shapes)
+        # pairs that meet, from a tree: all pairs would take minutes for thousands of obstacles
         first, second = tree.query(shapes, predicate="intersects")
         pairs = sorted((int(a), int(b)) for a, b in zip(first, second) if b < a)
         if pairs:
@@ -472,7 +472,6 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
                 raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
         links = _frozen(links)
 
-    blocked = shapely.union_all(shapes) if shapes else None
     exits = []
     for i, obj in enumerate(_list(data.get("exits", []), "exits")):
         fname = f"exits[{i}]"
@@ -481,7 +480,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
-        _not_inside_obstacles(poly, blocked, shapes, eps, f"{fname}.polygon", "exit")
+        _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", "exit")
         exits.append(Exit(name=_name(obj, fname, f"exit{i}"), polygon=poly))
 
     fires = []
@@ -500,7 +499,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
-        _not_inside_obstacles(poly, blocked, shapes, eps, f"{fname}.polygon", "region")
+        _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", "region")
         spawn.append(Region(polygon=poly, name=_name(obj, fname, f"spawn{i}")))
 
     return Scene(

@@ -33,7 +33,6 @@ The JSON terrain spec (unknown keys are an error; relative paths are relative to
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -42,6 +41,9 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.envs.scene import _floats as scene_floats
+from antmarch.envs.scene import parse_json, show
+from antmarch.planners.budget import MAX_CELLS, check_budget
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError
 from antmarch.planners.validation import is_count, is_number
@@ -112,8 +114,12 @@ def generate_terrain(
     """
     if not is_count(seed, 0):
         raise TerrainError(f"seed: must be an integer >= 0, got {seed!r}")
-    if int(size) != size or size < 3:
+    if not is_count(size, 3):
         raise TerrainError(f"size: must be an integer >= 3, got {size!r}")
+    n_pad = 1 << max(1, math.ceil(math.log2(size - 1)))
+    check_budget(
+        float(n_pad + 1) ** 2, MAX_CELLS, f"size: {size} nodes a side (padded to {n_pad + 1})", "nodes"
+    )
     if not (is_number(cell_size) and cell_size > 0):
         raise TerrainError(f"cell_size: must be a positive number of metres, got {cell_size!r}")
     if not (0.0 < roughness <= 1.0):
@@ -276,19 +282,17 @@ def _terrain_from_file(path: Path, cell_size, origin, scale: float, offset: floa
 # ---------------------------------------------------------------------- spec
 def _point(value: Any, field: str) -> tuple[float, float]:
     if not (isinstance(value, list | tuple) and len(value) == 2):
-        raise TerrainError(f"{field}: expected [x, y] in metres, got {value!r}")
-    try:
-        x, y = float(value[0]), float(value[1])
-    except (TypeError, ValueError):
-        raise TerrainError(f"{field}: expected [x, y] in metres, got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise TerrainError(f"{field}: must be finite, got {value!r}")
-    return x, y
+        raise TerrainError(f"{field}: expected [x, y] in metres, got {show(value)}")
+    x, y = value
+    # numbers are numbers: "100" and true are not coordinates
+    if not (is_number(x) and is_number(y)):
+        raise TerrainError(f"{field}: expected [x, y], two finite numbers of metres, got {show(value)}")
+    return float(x), float(y)
 
 
 def _number(value: Any, field: str) -> float:
     if not is_number(value):
-        raise TerrainError(f"{field}: expected a number, got {value!r}")
+        raise TerrainError(f"{field}: expected a finite number, got {show(value)}")
     return float(value)
 
 
@@ -323,7 +327,9 @@ def _from_dict(data: dict, base_dir: Path | None) -> TerrainSpec:
         raise TerrainError(f"terrain spec: unknown keys {sorted(unknown)} (allowed: {sorted(_SPEC_KEYS)})")
     if "heightmap" not in data:
         raise TerrainError("heightmap: required (a file path, 'paper', 'generated:SEED' or rows of numbers)")
-    name = str(data.get("name", ""))
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise TerrainError(f"name: expected a string, got {show(name)}")
     cell = _number(data["cell_size"], "cell_size") if "cell_size" in data else None
     if cell is not None and not (math.isfinite(cell) and cell > 0):
         raise TerrainError(f"cell_size: must be a positive number of metres, got {data['cell_size']!r}")
@@ -337,9 +343,9 @@ def _from_dict(data: dict, base_dir: Path | None) -> TerrainSpec:
     base_threats: tuple[Threat, ...] = ()
     if isinstance(hm, list):
         try:
-            heights = np.array(hm, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise TerrainError("heightmap: rows of numbers must all have the same length") from None
+            heights = scene_floats(hm, "heightmap", depth=2)
+        except ValueError as exc:
+            raise TerrainError(f"{exc} (rows of numbers, all of the same length)") from None
         if cell is None:
             raise TerrainError("cell_size: required when heightmap is given inline, in metres")
         try:
@@ -380,6 +386,10 @@ def load_terrain_spec(
 
     ``cell_size`` and ``origin`` apply to raw heightmap files (``.npy``, ``.csv``, ``.png``).
     """
+    if cell_size is not None and not (is_number(cell_size) and cell_size > 0):
+        raise TerrainError(f"cell_size: must be a positive number of metres, got {show(cell_size)}")
+    if origin is not None:
+        _point(list(origin) if isinstance(origin, tuple) else origin, "origin")
     if isinstance(spec, TerrainSpec):
         return spec
     if isinstance(spec, Terrain):
@@ -399,8 +409,8 @@ def load_terrain_spec(
         if not path.is_file():
             raise FileNotFoundError(f"terrain: no such file: {path}")
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            data = parse_json(path.read_text(encoding="utf-8"), str(path), TerrainError)
+        except UnicodeDecodeError as exc:
             raise TerrainError(f"{path}: not valid JSON ({exc})") from None
         except OSError as exc:
             raise TerrainError(f"{path}: cannot read the terrain spec ({exc})") from None

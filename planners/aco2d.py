@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_DRAWS, check_budget
 from antmarch.planners.geometry import path_length
 from antmarch.planners.jit import njit
 from antmarch.planners.link_points import LinkPoints
@@ -103,6 +104,8 @@ def _check_common(p) -> None:
         value = getattr(p, name)
         if not is_count(value, 1):
             raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
+    walks = int(p.n_ants) * int(p.n_iterations)
+    check_budget(walks, MAX_DRAWS, f"n_ants * n_iterations: {p.n_ants} x {p.n_iterations}", "ant walks")
     for name in ("q0", "rho_local", "rho_global"):
         value = getattr(p, name)
         if not (is_number(value) and 0.0 <= value <= 1.0):
@@ -240,6 +243,12 @@ def run_colony(
         points.pts, points.npts, points.nlinks, points.start, points.passable, points.trusted,
         eta_static, to_goal, beta, beta_int,
     )  # fmt: skip
+    check_budget(
+        params.n_iterations * params.n_ants * 2 * (lmax + 2),
+        MAX_DRAWS,
+        f"n_iterations: {params.n_iterations} iterations x {params.n_ants} ants x {2 * (lmax + 2)} draws",
+        "random draws",
+    )
     rand = rng.random((params.n_iterations, params.n_ants, 2 * (lmax + 2)))
     history, corridor, choice = _colony(
         points.pts,

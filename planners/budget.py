@@ -21,8 +21,12 @@ name               limit         what it bounds
 ``MAX_DRAWS``      5e7           random numbers a colony draws up front (400 MB of float64)
 ``MAX_WORK``       2e9           elementary tests of one set-up loop (cells x wall segments)
 ``MAX_VERTICES``   1e5           vertices of all the polygons of one scene
-``MAX_POLYGONS``   5000          polygons (obstacles, exits, fires, spawn regions) of one scene
+``MAX_PLAN_VERTICES`` 1000     obstacle vertices of one 2D planning problem (MAKLINK and the
+                                 visibility graph grow with the cube of it: seconds at the limit)
+``MAX_POLYGONS``   2000          polygons (obstacles, exits, fires, spawn regions) of one scene
 ``MAX_PIXELS``     1.7e7         pixels of one rendered frame (a side of 4096 px)
+``MAX_LANES``      1e5           spawn lanes laid across one spawn region
+``MAX_GROWTHS``    1000          times a spawn region may grow by ``spawn.grow_step``
 ``MAX_SUBSTEPS``   1000          fire growth events within one env step
 =================  ============  ===============================================================
 
@@ -37,8 +41,11 @@ import math
 __all__ = [
     "MAX_CELLS",
     "MAX_DRAWS",
+    "MAX_GROWTHS",
+    "MAX_LANES",
     "MAX_PIXELS",
     "MAX_POINTS",
+    "MAX_PLAN_VERTICES",
     "MAX_POLYGONS",
     "MAX_SUBSTEPS",
     "MAX_VERTICES",
@@ -53,16 +60,19 @@ MAX_POINTS = 1_000_000
 MAX_DRAWS = 50_000_000
 MAX_WORK = 2_000_000_000
 MAX_VERTICES = 100_000
-MAX_POLYGONS = 5_000
+MAX_POLYGONS = 2_000
+MAX_PLAN_VERTICES = 1_000
 MAX_PIXELS = 4096 * 4096
 MAX_SUBSTEPS = 1_000
+MAX_LANES = 100_000
+MAX_GROWTHS = 1_000
 
 
 class BudgetError(ValueError):
     """A parameter implies a size past its budget; the message names the parameter."""
 
 
-def check_budget(amount: float, limit: float, field: str, implies: str) -> None:
+def check_budget(amount: float, limit: float, field: str, implies: str, verb: str = "implies") -> None:
     """Raise :class:`BudgetError` if ``amount`` (an estimate, may be a float or inf) exceeds ``limit``.
 
     ``field`` names the parameter (and its value), ``implies`` what the amount counts, e.g.
@@ -70,7 +80,7 @@ def check_budget(amount: float, limit: float, field: str, implies: str) -> None:
     "cells of the exit distance field")``.
     """
     if not (amount <= limit):  # NaN and inf fail too
-        raise BudgetError(f"{field} implies {_fmt(amount)} {implies}, over the limit of {_fmt(limit)}")
+        raise BudgetError(f"{field} {verb} {_fmt(amount)} {implies}, over the limit of {_fmt(limit)}")
 
 
 def grid_size(extent: float, cell: float) -> float:

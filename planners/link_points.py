@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_CELLS, MAX_POINTS, check_budget
 from antmarch.planners.geometry import segments_free
 from antmarch.planners.maklink import MaklinkGraph
 
@@ -52,6 +53,7 @@ def even_fractions(length: float, zeta: float) -> np.ndarray:
 
     Points at k / Pi for k = 0..Pi, both end points included; at least 2 segments.
     """
+    check_budget(length / zeta, MAX_POINTS, f"zeta: {zeta} m on a link of {length:.4g} m", "division points")
     n = int(length / zeta)
     if n % 2 == 1:
         n += 1
@@ -78,6 +80,12 @@ def link_points(
     n_corr = len(seqs)
     lmax = max(1, max(len(s) for s in seqs))
     pmax = max([1, *[len(f) for f in per_link.values()]])
+    check_budget(
+        n_corr * (lmax + 1) * pmax * pmax,
+        MAX_CELLS,
+        f"zeta: {pmax} division points on a link, {n_corr} corridors of up to {lmax} links,",
+        "pairs of points to test",
+    )
     pts = np.zeros((n_corr, lmax, pmax, 2))
     frac = np.zeros((n_corr, lmax, pmax))
     npts = np.zeros((n_corr, lmax), dtype=np.int64)

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
+from antmarch.planners.budget import MAX_PLAN_VERTICES, check_budget
 from antmarch.planners.geometry import (
     FreeSpace,
     build_free_space,
@@ -30,6 +31,7 @@ from antmarch.planners.link_points import book_fractions, even_fractions, link_p
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
 from antmarch.planners.result import METHODS_2D, PlanError, PlanResult, relative_gap
+from antmarch.planners.validation import is_count
 
 __all__ = ["Problem2D", "plan_2d", "prepare_2d"]
 
@@ -144,6 +146,10 @@ class Problem2D:
                 extras=extras,
             )
             return self._with_gap(result) if with_optimum else result
+        if seed is not None and not is_count(seed, 0):
+            raise PlanError(f"seed: expected an integer >= 0 or None, got {seed!r}")
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise PlanError(f"rng: expected a numpy Generator or None, got {type(rng).__name__}")
         if rng is None:
             rng = np.random.default_rng(seed)
         elif seed is not None:
@@ -227,6 +233,13 @@ def prepare_2d(
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
     polys = check_polygons(polygons)
+    n_vertices = sum(len(p) for p in polys)
+    check_budget(
+        n_vertices,
+        MAX_PLAN_VERTICES,
+        f"polygons: {len(polys)} obstacles with {n_vertices} vertices",
+        "vertices for the 2D planners (their set-up grows with the cube of it)",
+    )
     free = build_free_space(polys, check_bounds(bounds), clearance, (start, goal))
     for name, p in (("start", start), ("goal", goal)):
         if not free.contains(p):

@@ -24,7 +24,9 @@ from functools import cached_property
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_CELLS, check_budget
 from antmarch.planners.jit import njit
+from antmarch.planners.validation import is_number
 
 __all__ = [
     "DEFAULT_CLIFF_SLOPE_DEG",
@@ -71,18 +73,25 @@ class Terrain:
             raise TerrainError(
                 f"heights: {int(bad.sum())} non-finite values (NaN/inf), first at row {r}, column {c}: {h[r, c]}"
             )
-        try:
-            cell = float(self.cell_size)
-        except (TypeError, ValueError):
-            raise TerrainError(f"cell_size: not a number: {self.cell_size!r}") from None
-        if not math.isfinite(cell) or cell <= 0.0:
+        check_budget(h.size, MAX_CELLS, f"heights: {h.shape[0]} x {h.shape[1]} nodes", "nodes", verb="is")
+        # numbers are numbers: "100" or True is not a cell size
+        if not (is_number(self.cell_size) and self.cell_size > 0):
             raise TerrainError(f"cell_size: must be a positive number of metres, got {self.cell_size!r}")
+        cell = float(self.cell_size)
         try:
-            ox, oy = (float(v) for v in self.origin)
+            ox, oy = self.origin
         except (TypeError, ValueError):
             raise TerrainError(f"origin: expected (x0, y0) in metres, got {self.origin!r}") from None
-        if not (math.isfinite(ox) and math.isfinite(oy)):
-            raise TerrainError(f"origin: must be finite, got {self.origin!r}")
+        if not (is_number(ox) and is_number(oy)):
+            raise TerrainError(f"origin: expected two finite numbers (x0, y0) in metres, got {self.origin!r}")
+        ox, oy = float(ox), float(oy)
+        far = max(abs(ox), abs(oy)) + max(h.shape) * cell
+        if not math.isfinite(far) or 64 * float(np.spacing(far)) > 1e-7 * cell:
+            # node positions must resolve far below a cell wherever they are
+            raise TerrainError(
+                f"cell_size: {cell:.4g} m cells out to {far:.3g} m from (0, 0) are not resolved by float64 "
+                f"(steps of {float(np.spacing(far)):.2g} m there); use a nearer origin"
+            )
         h = np.ascontiguousarray(h)
         h.setflags(write=False)
         object.__setattr__(self, "heights", h)

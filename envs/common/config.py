@@ -145,6 +145,7 @@ class EnvConfig:
     env_name: ClassVar[str]
     param_sets: ClassVar[Mapping[str, type]]
     min_render_size: ClassVar[int] = 16  # px
+    max_render_size: ClassVar[int] = 4096  # px: a frame of at most MAX_PIXELS (planners/budget.py)
 
     @classmethod
     def from_kwargs(cls: type[T], kwargs: Mapping[str, Any]) -> T:
@@ -162,6 +163,10 @@ class EnvConfig:
                 raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
         int_fields(self, 1, "max_cycles")
         int_fields(self, self.min_render_size, "render_size")
+        if self.render_size > self.max_render_size:
+            raise ValueError(
+                f"render_size: a side of {self.render_size} px is over the limit of {self.max_render_size} px"
+            )
         if self.render_mode not in (None, "human", "rgb_array"):
             raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
         if not isinstance(self.continuous_actions, bool):

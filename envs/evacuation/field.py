@@ -19,16 +19,27 @@ import numpy as np
 from antmarch.envs.evacuation.geometry import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
-__all__ = ["blocked_cells", "direction_field", "fast_marching", "field_query", "polygon_cells"]
+__all__ = [
+    "blocked_cells",
+    "blocked_cells_work",
+    "direction_field",
+    "fast_marching",
+    "field_query",
+    "polygon_cells",
+]
 
 INF = np.inf
 
 
 @njit(cache=True, error_model="numpy")
 def blocked_cells(bounds, walls, wall_offsets, x0, y0, h, nx, ny, radius):
-    """(ny, nx) bool: cell centre inside an obstacle or within ``radius`` of a wall or the bounds."""
+    """(ny, nx) bool: cell centre inside an obstacle or within ``radius`` of a wall or the bounds.
+
+    Each obstacle is tested only on the cells of its bounding box grown by ``radius`` (no
+    other cell can be inside it or that close to its walls), so the work is the sum over the
+    obstacles of box cells x walls (:func:`blocked_cells_work`), not all cells x all walls.
+    """
     out = np.zeros((ny, nx), dtype=np.bool_)
-    n_poly = wall_offsets.shape[0] - 1
     for cy in range(ny):
         py = y0 + (cy + 0.5) * h
         for cx in range(nx):
@@ -40,23 +51,59 @@ def blocked_cells(bounds, walls, wall_offsets, x0, y0, h, nx, ny, radius):
                 or bounds[3] - py < radius
             ):
                 out[cy, cx] = True
-                continue
-            for p in range(n_poly):
-                a = wall_offsets[p]
-                b = wall_offsets[p + 1]
+    n_poly = wall_offsets.shape[0] - 1
+    for p in range(n_poly):
+        a = wall_offsets[p]
+        b = wall_offsets[p + 1]
+        c0, c1, r0, r1 = _box_cells(walls, a, b, x0, y0, h, nx, ny, radius)
+        for cy in range(r0, r1 + 1):
+            py = y0 + (cy + 0.5) * h
+            for cx in range(c0, c1 + 1):
+                if out[cy, cx]:
+                    continue
+                px = x0 + (cx + 0.5) * h
                 if point_in_polygon(px, py, walls, a, b):
                     out[cy, cx] = True
-                    break
-                near = False
+                    continue
                 for e in range(a, b):
                     d, _, _ = segment_distance(px, py, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3])
                     if d < radius:
-                        near = True
+                        out[cy, cx] = True
                         break
-                if near:
-                    out[cy, cx] = True
-                    break
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def _box_cells(walls, a, b, x0, y0, h, nx, ny, radius):
+    """Cell index ranges (c0, c1, r0, r1), inclusive, of the box of walls[a:b] grown by ``radius``."""
+    xmin = walls[a, 0]
+    xmax = xmin
+    ymin = walls[a, 1]
+    ymax = ymin
+    for e in range(a, b):
+        xmin = min(xmin, walls[e, 0])
+        xmax = max(xmax, walls[e, 0])
+        ymin = min(ymin, walls[e, 1])
+        ymax = max(ymax, walls[e, 1])
+    c0 = max(int(math.floor((xmin - radius - x0) / h)) - 1, 0)
+    c1 = min(int(math.ceil((xmax + radius - x0) / h)) + 1, nx - 1)
+    r0 = max(int(math.floor((ymin - radius - y0) / h)) - 1, 0)
+    r1 = min(int(math.ceil((ymax + radius - y0) / h)) + 1, ny - 1)
+    return c0, c1, r0, r1
+
+
+def blocked_cells_work(walls, wall_offsets, x0, y0, h, nx, ny, radius) -> float:
+    """Estimated cell-wall tests of :func:`blocked_cells` (a float, so that it cannot overflow)."""
+    total = float(nx) * float(ny)
+    for p in range(len(wall_offsets) - 1):
+        a, b = int(wall_offsets[p]), int(wall_offsets[p + 1])
+        xy = walls[a:b, :2]
+        lo = xy.min(axis=0) - radius
+        hi = xy.max(axis=0) + radius
+        cols = min(float(nx), (hi[0] - lo[0]) / h + 3)
+        rows = min(float(ny), (hi[1] - lo[1]) / h + 3)
+        total += cols * rows * (b - a)
+    return total
 
 
 @njit(cache=True, error_model="numpy")

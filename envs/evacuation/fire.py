@@ -18,6 +18,7 @@ from shapely.geometry import Polygon, box
 
 from antmarch.envs.evacuation.field import (
     blocked_cells,
+    blocked_cells_work,
     direction_field,
     fast_marching,
     field_query_many,
@@ -26,6 +27,7 @@ from antmarch.envs.evacuation.field import (
 from antmarch.envs.evacuation.geometry import Geometry
 from antmarch.envs.evacuation.params import FireParams
 from antmarch.envs.scene import Scene
+from antmarch.planners.budget import MAX_CELLS, MAX_WORK, check_budget, grid_size
 
 __all__ = ["ExitField", "FireState"]
 
@@ -120,9 +122,23 @@ class ExitField:
         self, scene: Scene, geometry: Geometry, radius: float, cell: float, fire_cost: float
     ) -> None:
         xmin, ymin, xmax, ymax = scene.bounds
+        nx, ny = grid_size(xmax - xmin, cell), grid_size(ymax - ymin, cell)
+        check_budget(
+            nx * ny,
+            MAX_CELLS,
+            f"sensors.field_cell: {cell} m over a {scene.width:.4g} x {scene.height:.4g} m scene",
+            "cells of the exit distance field",
+        )
+        # blocked_cells tests each cell near an obstacle against that obstacle's walls
+        check_budget(
+            blocked_cells_work(geometry.walls, geometry.wall_offsets, xmin, ymin, cell, nx, ny, radius),
+            MAX_WORK,
+            f"sensors.field_cell: {cell} m with {len(geometry.walls)} wall segments",
+            "cell-wall tests",
+        )
         self.cell = cell
-        self.nx = max(1, int(np.ceil((xmax - xmin) / cell)))
-        self.ny = max(1, int(np.ceil((ymax - ymin) / cell)))
+        self.nx = int(nx)
+        self.ny = int(ny)
         self.meta = np.array([xmin, ymin, cell, self.nx, self.ny], dtype=np.float64)
         self.fire_cost = fire_cost
         self.exit_polygons = [e.polygon for e in scene.exits]

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from antmarch.envs.scene import Scene
+from antmarch.planners.budget import MAX_WORK, check_budget
 from antmarch.planners.jit import njit
 
 __all__ = ["Geometry", "point_in_polygon", "segment_distance"]
@@ -130,6 +131,12 @@ class Geometry:
         cell = max(max(xmax - xmin, ymax - ymin) / 64.0, near_reach)
         nx = int(np.ceil((xmax - xmin) / cell))
         ny = int(np.ceil((ymax - ymin) / cell))
+        check_budget(
+            float(nx * ny) * len(walls),
+            MAX_WORK,
+            f"scene: {len(walls)} wall segments over {nx} x {ny} cells of the wall lists",
+            "cell-wall tests",
+        )
         near_start, near_items = _cell_lists(walls, xmin, ymin, cell, nx, ny, near_reach)
         far_start, far_items = _cell_lists(walls, xmin, ymin, cell, nx, ny, far_reach)
         grid = np.array([xmin, ymin, cell, nx, ny], dtype=np.float64)

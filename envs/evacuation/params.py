@@ -20,6 +20,7 @@ from antmarch.envs.common.config import (
     positive_fields,
 )
 from antmarch.envs.scene import Scene
+from antmarch.planners.budget import MAX_SUBSTEPS, check_budget
 
 __all__ = [
     "EvacuationConfig",
@@ -99,7 +100,7 @@ class FireParams:
     damage_rate: float = 0.5  # health/s inside the fire (health starts at 1)
     near_range: float = 3.0  # m, distance from the fire within which it still hurts
     near_damage_rate: float = 0.05  # health/s at the fire's edge, falling linearly to 0 at near_range
-    update_interval: float = 1.0  # s, how often a spreading fire grows
+    update_interval: float = 1.0  # s, how often a spreading fire grows; >= dynamics.dt / 1000
     spread_jitter: float = 0.5  # each growth is spread_rate * interval * U(1 - j, 1 + j)
     field_refresh: float = 1.0  # m of growth after which the exit distance field is recomputed
     exit_margin: float = 2.0  # m, an exit with fire this close is blocked
@@ -199,3 +200,10 @@ class EvacuationConfig(EnvConfig):
                 self, "fire_spread_rate", check_number(self.fire_spread_rate, "fire_spread_rate", low=0.0)
             )
         self.check_spawn_spacing(2 * self.dynamics.radius, "2 * radius")
+        # Each growth of a spreading fire redraws it: a bound on how many fall within one step.
+        check_budget(
+            self.dynamics.dt / self.fire.update_interval,
+            MAX_SUBSTEPS,
+            f"fire.update_interval: {self.fire.update_interval} s within a step of dynamics.dt = {self.dynamics.dt} s",
+            "fire growths per step",
+        )

@@ -22,6 +22,7 @@ from shapely.geometry import LineString, Polygon, box
 from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.evacuation.params import SpawnParams
 from antmarch.envs.scene import Scene
+from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
 
 __all__ = ["Spawner"]
 
@@ -33,6 +34,12 @@ class _Lanes:
         segments = []
         if not area.is_empty:
             xmin, ymin, xmax, ymax = area.bounds
+            check_budget(
+                (ymax - ymin) / lane,
+                MAX_LANES,
+                f"spawn.lane_spacing: {lane} m across a region {ymax - ymin:.4g} m high",
+                "lanes",
+            )
             # As many lanes as fit, centred; one in the middle of a region thinner than a lane.
             n_lanes = max(1, int((ymax - ymin) / lane + 1e-9))
             for row in range(n_lanes):
@@ -104,6 +111,14 @@ class Spawner:
                 continue
             need = count * column + (count - 1) * params.group_gap
             grown = 0.0
+            if la.length < max(need, 1e-9):
+                check_budget(
+                    2 * max(scene.width, scene.height) / params.grow_step,
+                    MAX_GROWTHS,
+                    f"spawn.grow_step: {params.grow_step} m to grow region {name!r} up to twice the scene's "
+                    f"{max(scene.width, scene.height):.4g} m",
+                    "growth steps",
+                )
             while la.length < max(need, 1e-9):
                 grown += params.grow_step
                 bigger = region.buffer(grown, join_style="mitre").intersection(free)

@@ -20,6 +20,7 @@ from antmarch.envs.common.config import (
     non_negative_fields,
     positive_fields,
 )
+from antmarch.planners.budget import MAX_POINTS, check_budget
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain
 
 __all__ = [
@@ -100,6 +101,9 @@ class SensorParams:
             )
 
 
+LANE_STEP = 0.25  # m between the candidate points along a spawn lane
+
+
 @dataclass(frozen=True)
 class SpawnParams:
     """How the column is laid out at reset, behind the start."""
@@ -107,11 +111,17 @@ class SpawnParams:
     follower_spacing: tuple[float, float] = (2.0, 5.0)  # m, range of each follower's random spacing
     group_gap: float = 10.0  # m, between one group's last follower and the next group's leader
     lane_spacing: float = 2.0  # m, between the lanes of the serpentine the column is laid on
-    lane_width: float = 60.0  # m, the width of each lane, across the march direction
+    lane_width: float = 60.0  # m, the width of each lane, across the march direction (<= 250 km)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "follower_spacing", check_range(self.follower_spacing, "follower_spacing"))
         positive_fields(self, "group_gap", "lane_spacing", "lane_width")
+        check_budget(
+            self.lane_width / LANE_STEP,
+            MAX_POINTS,
+            f"lane_width: {self.lane_width} m at a point every {LANE_STEP} m",
+            "candidate points per lane",
+        )
 
 
 @dataclass(frozen=True)

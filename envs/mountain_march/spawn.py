@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from antmarch.envs.common.naming import GroupLayout
-from antmarch.envs.mountain_march.params import SpawnParams
+from antmarch.envs.mountain_march.params import LANE_STEP, SpawnParams
 from antmarch.envs.mountain_march.world import MarchWorld
 
 __all__ = ["column_offsets", "lay_column"]
 
-_STEP = 0.25  # m between candidate points along a lane
+_STEP = LANE_STEP  # m between candidate points along a lane
 _MAX_EMPTY = 25  # lanes in a row with no free point before a direction is given up
 _MAX_LANES = 20000
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from antmarch.envs.mountain_march.params import MarchParams, ThreatParams
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
+from antmarch.planners.budget import MAX_CELLS, check_budget
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError, viewshed
 
@@ -39,6 +40,12 @@ def walking_terrain(terrain: Terrain, walk_cell: float | None) -> Terrain:
         return terrain
     k = math.ceil(terrain.cell_size / walk_cell - 1e-9)
     nr, nc = terrain.shape
+    check_budget(
+        float((nr - 1) * k + 1) * float((nc - 1) * k + 1),
+        MAX_CELLS,
+        f"dynamics.walk_cell: {walk_cell} m on a terrain of {nr} x {nc} nodes {terrain.cell_size:.4g} m apart",
+        "walking nodes",
+    )
     x0, y0 = terrain.origin
     cell = terrain.cell_size / k
     xs = x0 + np.arange((nc - 1) * k + 1) * cell
