@@ -3,7 +3,8 @@
 No OpenGL: the mesh (the walking terrain, thinned to at most ``mesh_nodes`` per side) is cut
 into triangles, each flat-shaded (Lambert, light from the north-west, hypsometric colour, a
 little haze with distance) and rasterised by a numba kernel into a z-buffer. The camera stands
-behind the start, looking along the march toward the middle of the map, with heights
+behind the start, looking toward the middle of the map along the map's axis nearest the march's
+heading (so the map's near edge runs across the view), with heights
 exaggerated so that the relief reads at map scale. The mesh image and its z-buffer are the
 background, drawn once per reset; each frame projects the agents, the snipers and the planned
 paths with the same camera and draws only what the z-buffer says is in sight.
@@ -216,7 +217,11 @@ class PerspectiveViewer(PygameViewer):
         # Relief of about an eighth of the map's span reads well at this pitch.
         self.exaggeration = float(np.clip(0.12 * span / relief, 1.0, 10.0))
         d = w.goal - w.start
-        ahead = d / np.hypot(*d)
+        # Along the map's axis nearest the march's heading: the map's near edge then runs across
+        # the bottom of the view instead of pointing a corner at the camera.
+        ahead = np.zeros(2)
+        axis = int(np.argmax(np.abs(d)))
+        ahead[axis] = 1.0 if d[axis] >= 0 else -1.0
         centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax), float(h.mean()) * self.exaggeration])
         dist = 1.25 * span
         pitch = math.radians(self.pitch_deg)
