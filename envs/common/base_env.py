@@ -223,7 +223,10 @@ class WalkingEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode. ``options`` is accepted for the API and not used."""
         if seed is not None:
-            self.np_random, self._np_random_seed = seeding.np_random(seed)
+            # numbers are numbers: numpy integers are seeds, bools are not
+            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ValueError(f"seed: expected an integer >= 0 or None, got {seed!r}")
+            self.np_random, self._np_random_seed = seeding.np_random(int(seed))
         rng = self.np_random
         spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
         self._status[:] = WALKING
