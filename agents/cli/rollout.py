@@ -63,15 +63,18 @@ class _Progress:
     EVERY_S = 5.0
 
     def __init__(self) -> None:
-        self.next = time.monotonic() + self.EVERY_S
+        self.started = time.monotonic()
+        self.next = self.started + self.EVERY_S
 
     def __call__(self, steps: int, env) -> None:
         now = time.monotonic()
         if now >= self.next:
             self.next = now + self.EVERY_S
             total = len(env.possible_agents)
+            pace = (now - self.started) / steps
             log(
-                f"rollout: step {steps} of at most {env.max_cycles}, {len(env.agents)} of {total} agents still walking"
+                f"rollout: step {steps} of at most {env.max_cycles}, {len(env.agents)} of {total} agents "
+                f"still walking, {pace:.3g} s a step"
             )
 
 
