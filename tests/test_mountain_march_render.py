@@ -58,11 +58,8 @@ def test_perspective_frame_draws_the_terrain_mesh_and_hides_nothing_in_front():
     # The middle of the view is terrain (finite depth), the top is sky.
     assert np.isfinite(zbuf[vh // 3 : 2 * vh // 3, 80:160]).all()
     assert not np.isfinite(zbuf[:3]).any()
-    # The ground reaches the bottom of the view: no band of empty sky below it (the map's near
-    # corner points at the camera, so a little sky shows either side of it).
-    assert (
-        np.isfinite(zbuf[-(vh // 10) :]).mean() > 0.3 and np.isfinite(zbuf[-(vh // 10) :]).all(axis=0).any()
-    )
+    # The ground reaches the bottom of the view: no band of empty sky below it.
+    assert np.isfinite(zbuf[-(vh // 10) :]).mean() > 0.5 and np.isfinite(zbuf[-3:]).any()
     # Down the middle of the view the ground comes nearer: the near mesh is drawn over the far.
     ground = zbuf[:, 120][np.isfinite(zbuf[:, 120])]
     assert ground[-1] < 0.8 * ground[0]
