@@ -286,7 +286,7 @@ def _check_numbers(value: Any, field_name: str, depth: int) -> None:
                 continue
             if not isinstance(item, (list, tuple)):
                 raise SceneError(f"{field_name}: expected numbers {depth} list(s) deep, got {show(value)}")
-            stack.extend((v, level + 1) for v in item)
+            stack.extend((v, level + 1) for v in reversed(item))  # the first bad leaf is reported
             continue
         if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
             raise SceneError(f"{field_name}: expected numbers, got {show(item)} in {show(value)}")
