@@ -19,6 +19,10 @@ from collections.abc import Sequence
 import numpy as np
 
 # name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.
+# What a cold kernel cache costs each command on 2 cores (seconds, measured on an idle machine);
+# the cold-start notice of antmarch.planners.jit quotes it.
+COLD_START_S = {"plan2d": 15, "plan3d": 10, "rollout": 60, "compare": 60, "bench": 60}
+
 COMMANDS = {
     "plan2d": "plan2d",
     "plan3d": "plan3d",
@@ -104,6 +108,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     only = argv[0] if argv and argv[0] in COMMANDS else None
     args = build_parser(only).parse_args(argv)
+    from antmarch.planners import jit
+
+    jit.COLD_START_ESTIMATE_S = COLD_START_S.get(args.command, jit.COLD_START_ESTIMATE_S)
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _terminate)
     try:
