@@ -4,7 +4,9 @@ The top panel is the evacuated (evacuation) or arrived (march) share of the agen
 one curve per team: the mean over the seeds with its 95% confidence band. Below it, one panel
 per metric of the table, one bar per team at the mean over the seeds, with the 95% CI
 half-width as the error bar (none when a single seed gives no interval); a team without a
-value for the metric gets "n/a" in place of a bar.
+value for the metric gets "n/a" in place of a bar. Every metric of the table is a count, a
+time, a length ratio, a CPU time or a percentage, none of which can be negative, so an error
+bar stops at zero (and a share's at 100 %) rather than claim values that cannot occur.
 
 matplotlib (the ``plot`` extra) is imported only when a figure is drawn, through its object
 API on an Agg canvas, so no pyplot state or backend of the caller is touched. The file is
@@ -25,10 +27,29 @@ from antmarch.agents.cli.files import atomic_write
 from antmarch.agents.evaluation.compare import COLUMNS
 from antmarch.agents.evaluation.metrics import mean_ci
 
-__all__ = ["PlotExtraMissing", "plot_compare"]
+__all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "plot_compare"]
 
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 _PANELS_PER_ROW = 4
+# (least, greatest) value each metric of the table can take; None: no bound.
+_SHARES = ("evacuated_pct", "arrived_pct", "spacing_in_range_pct")
+BOUNDS: dict[str, tuple[float | None, float | None]] = {
+    key: (0.0, 100.0 if key in _SHARES else None) for key, _ in COLUMNS
+}
+
+
+def error_bar_ends(key: str, mean: float, ci: float) -> tuple[float, float]:
+    """(lower, upper) end of the error bar ``mean`` ± ``ci`` of metric ``key``, clipped to its ``BOUNDS``.
+
+    A bound the mean itself lies beyond (it cannot, for a true mean) leaves that end at the mean.
+    """
+    lo, hi = BOUNDS.get(key, (None, None))
+    lower, upper = mean - ci, mean + ci
+    if lo is not None:
+        lower = max(lower, min(lo, mean))
+    if hi is not None:
+        upper = min(upper, max(hi, mean))
+    return lower, upper
 
 
 class PlotExtraMissing(ImportError, ValueError):
@@ -106,9 +127,11 @@ def _draw_bars(ax, result: dict, key: str, title: str, colors: dict[str, Any]) -
             continue
         ci = stat["ci95"]
         ax.bar(i, mean, color=colors[name], width=0.7)
-        tops += [mean, mean + (ci or 0.0), mean - (ci or 0.0)]
+        lower, upper = error_bar_ends(key, mean, ci or 0.0)
+        tops += [mean, lower, upper]
         if ci is not None:
-            ax.errorbar(i, mean, yerr=ci, color="black", capsize=3, lw=1)
+            yerr = [[mean - lower], [upper - mean]]
+            ax.errorbar(i, mean, yerr=yerr, color="black", capsize=3, lw=1)
     if max(tops) <= 0.0 and min(tops) >= 0.0:
         ax.set_ylim(0.0, 1.0)  # all zero: a flat axis from 0, not one centred on it
     ax.set_xticks(x)
