@@ -15,13 +15,13 @@ seeds, and no agent of any team ever stands on a cliff cell.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
 from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.compare import compare, run_episode
+from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 
 TEAMS = "aco,optimal,independent,greedy"
@@ -46,21 +46,11 @@ def checks(result: dict) -> list[tuple[str, str, bool]]:
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--agents", type=int, default=10, help="agents in the column, the leader included")
-    parser.add_argument("--policies", default=TEAMS, help=f"comma-separated teams (default {TEAMS})")
-    parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
-    parser.add_argument("--workers", type=int, default=None)
+    parser = experiment_parser(__doc__, "agents in the column, the leader included", TEAMS)
     parser.add_argument("--gif", type=Path, default=None, help="also write seed 0 of the aco team as a GIF")
     args = parser.parse_args(argv)
-    teams = [t for t in args.policies.split(",") if t]
-    if "aco" not in teams:
-        parser.error("--policies: the targets are the aco team's; include aco")
     kwargs = {"terrain": "paper", "snipers": PAPER_SNIPERS, "n_groups": 1, "n_followers": args.agents - 1}
-    result = compare(
-        "mountain-march", teams, range(args.seeds), kwargs, executor=args.executor, max_workers=args.workers
-    )
+    result = compare("mountain-march", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
     print(f"paper terrain with snipers, 1 column of {args.agents}, {args.seeds} seeds")
     print(markdown_table(result))
     if args.gif is not None:
@@ -74,10 +64,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         )
         write_animation(ep["frames"], args.gif, fps=12.0)
         print(f"wrote {args.gif} ({len(ep['frames'])} frames)")
-    result["checks"] = checks(result)
-    for what, measured, met in result["checks"]:
-        print(f"{'met' if met else 'NOT MET'}: {what} ({measured})")
-    return result
+    return report(result, checks(result))
 
 
 if __name__ == "__main__":

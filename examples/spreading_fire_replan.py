@@ -16,12 +16,12 @@ least 90%, and the greedy group does measurably worse (its 95% interval lies bel
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
 from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.evaluation.compare import compare
+from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
 from antmarch.agents.evaluation.scenarios import scene_for
 
 TEAMS = "aco,greedy,distance_field"
@@ -54,25 +54,11 @@ def checks(result: dict) -> list[tuple[str, str, bool]]:
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--agents", type=int, default=10, help="agents in the group, the leader included")
-    parser.add_argument("--policies", default=TEAMS, help=f"comma-separated teams (default {TEAMS})")
-    parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
-    parser.add_argument("--workers", type=int, default=None)
+    parser = experiment_parser(__doc__, "agents in the group, the leader included", TEAMS)
     parser.add_argument("--plot", type=Path, default=None, help="bars and the evacuated curve (plot extra)")
     args = parser.parse_args(argv)
-    teams = [t for t in args.policies.split(",") if t]
-    if "aco" not in teams:
-        parser.error("--policies: the targets are the aco team's; include aco")
-    result = compare(
-        "evacuation",
-        teams,
-        range(args.seeds),
-        {"scene": scene_for("station-spreading"), "n_groups": 1, "n_followers": args.agents - 1},
-        executor=args.executor,
-        max_workers=args.workers,
-    )
+    kwargs = {"scene": scene_for("station-spreading"), "n_groups": 1, "n_followers": args.agents - 1}
+    result = compare("evacuation", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
     print(f"station-spreading, 1 group of {args.agents}, {args.seeds} seeds")
     print(markdown_table(result))
     first = result["teams"]["aco"]["episodes"][0]["plans"]
@@ -83,10 +69,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         from antmarch.agents.cli.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
-    result["checks"] = checks(result)
-    for what, measured, met in result["checks"]:
-        print(f"{'met' if met else 'NOT MET'}: {what} ({measured})")
-    return result
+    return report(result, checks(result))
 
 
 if __name__ == "__main__":
