@@ -12,7 +12,6 @@ clearance they are cut to their part in the free space, and each leg is checked.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,11 +55,6 @@ class MaklinkGraph:
     def goal(self) -> np.ndarray:
         """T, node m + 1."""
         return self.nodes[-1]
-
-    def weight(self, i: int, j: int) -> float:
-        """Euclidean length of the edge between nodes i and j."""
-        d = self.nodes[i] - self.nodes[j]
-        return math.hypot(d[0], d[1])
 
     def edges(self) -> list[tuple[int, int]]:
         """The undirected edges (i < j)."""

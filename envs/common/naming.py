@@ -78,11 +78,6 @@ class GroupLayout:
     def n_agents(self) -> int:
         return len(self.names)
 
-    @property
-    def is_leader(self) -> np.ndarray:
-        """(N,) bool, True for the leaders."""
-        return self.rank == 0
-
     def index_of(self) -> dict[str, int]:
         """Name -> index."""
         return {name: i for i, name in enumerate(self.names)}
