@@ -121,6 +121,11 @@ class ScriptedAgents(ParallelEnv):
     env: a PettingZoo ParallelEnv (an antmarch env).
     policies: ``{pattern: policy}`` for the scripted agents (see :class:`Team`).
     seed: the policies' seed when ``reset`` gets none; a reset with ``seed`` reseeds them too.
+
+    It keeps the env's conventions for its exposed agents: actions for exposed agents that have
+    finished are ignored (a scripted or unknown name raises); once no exposed agent is left the
+    episode is over for the caller, and a further ``step`` returns five empty dicts without
+    moving the scripted agents; ``render`` accepts and ignores a mode argument.
     """
 
     def __init__(self, env: ParallelEnv, policies: Mapping[str, Any] | Team, seed: int | None = 0) -> None:
@@ -132,13 +137,16 @@ class ScriptedAgents(ParallelEnv):
             raise ValueError(
                 f"policies: the patterns {self.team.patterns} cover every agent; none is left to expose"
             )
+        self._scripted = frozenset(self.scripted_agents)
+        self._exposed = frozenset(self.possible_agents)
         self.metadata = dict(getattr(env, "metadata", {}))
         self.metadata["name"] = f"scripted_{self.metadata.get('name', 'env')}"
         self.render_mode = getattr(env, "render_mode", None)
         self.agents: list[str] = []
+        self._live: set[str] = set()
         self._seed = seed
         self._episode = 0
-        self._scripted_obs: dict[str, Any] = {}
+        self._obs: Mapping[str, Any] = {}
 
     @property
     def unwrapped(self):
@@ -150,11 +158,10 @@ class ScriptedAgents(ParallelEnv):
     def action_space(self, agent: str):
         return self.env.action_space(agent)
 
-    def _split(self, d: Mapping[str, Any]) -> tuple[dict, dict]:
-        exposed, scripted = {}, {}
-        for k, v in d.items():
-            (scripted if self.team.covers(k) else exposed)[k] = v
-        return exposed, scripted
+    def _set_agents(self) -> None:
+        scripted = self._scripted
+        self.agents = [a for a in self.env.agents if a not in scripted]
+        self._live = set(self.agents)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         obs, infos = self.env.reset(seed=seed, options=options)
@@ -164,28 +171,55 @@ class ScriptedAgents(ParallelEnv):
             policy_seed = None if self._seed is None else self._seed + self._episode
         self._episode += 1
         self.team.reset(self.env, seed=policy_seed)
-        exposed, self._scripted_obs = self._split(obs)
-        self.agents = [a for a in self.env.agents if not self.team.covers(a)]
-        return exposed, {a: infos[a] for a in exposed}
+        self._obs = obs
+        self._set_agents()
+        return {a: obs[a] for a in self.agents}, {a: infos[a] for a in self.agents}
+
+    def _exposed_actions(self, actions: Mapping[str, Any]) -> Mapping[str, Any]:
+        """``actions`` without those of finished exposed agents; ValueError for any other stranger."""
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+        live = self._live
+        if len(actions) == len(live) and all(a in live for a in actions):
+            return actions
+        for agent in actions:
+            if agent not in live and agent not in self._exposed:
+                why = "scripted by the policies" if agent in self._scripted else "not an agent of the env"
+                raise ValueError(
+                    f"actions: unknown agent {agent!r} ({why}, not exposed by {self.metadata['name']})"
+                )
+        kept = {a: v for a, v in actions.items() if a in live}
+        if len(kept) != len(live):
+            missing = next(a for a in self.agents if a not in kept)
+            raise ValueError(f"actions: no action for agent {missing!r}")
+        return kept
 
     def step(self, actions: Mapping[str, Any]):
-        live = set(self.agents)
-        for agent in actions:
-            if agent not in live:
-                raise ValueError(
-                    f"actions: unknown agent {agent!r} (not an exposed live agent of {self.metadata['name']})"
-                )
-        scripted_live = [a for a in self.env.agents if self.team.covers(a)]
-        all_actions = dict(actions)
-        if scripted_live:
-            all_actions.update(self.team.actions(self._scripted_obs, scripted_live))
+        actions = self._exposed_actions(actions)
+        if not self.agents:
+            return {}, {}, {}, {}, {}
+        returned = self.agents
+        env_agents = self.env.agents
+        if len(env_agents) == len(returned):
+            all_actions = actions
+        else:
+            scripted = self._scripted
+            scripted_live = [a for a in env_agents if a in scripted]
+            acts = self.team.actions(self._obs, scripted_live)
+            all_actions = {a: acts[a] if a in scripted else actions[a] for a in env_agents}
         obs, rewards, terms, truncs, infos = self.env.step(all_actions)
-        exposed_obs, self._scripted_obs = self._split(obs)
-        self.agents = [a for a in self.env.agents if not self.team.covers(a)]
-        pick = lambda d: {a: d[a] for a in d if not self.team.covers(a)}  # noqa: E731
-        return exposed_obs, pick(rewards), pick(terms), pick(truncs), pick(infos)
+        self._obs = obs
+        self._set_agents()
+        return (
+            {a: obs[a] for a in returned},
+            {a: rewards[a] for a in returned},
+            {a: terms[a] for a in returned},
+            {a: truncs[a] for a in returned},
+            {a: infos[a] for a in returned},
+        )
 
-    def render(self):
+    def render(self, mode: str | None = None):
+        """The env's frame; ``mode`` is accepted (RLlib passes one) and ignored."""
         return self.env.render()
 
     def close(self):

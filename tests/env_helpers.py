@@ -8,6 +8,7 @@ compared by one string.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import importlib
 import json
@@ -160,14 +161,16 @@ def assert_step_arrays_is_step(make_env: Callable[[], Any], seed: int, steps: in
         c.unwrapped.step_arrays(bad)
 
 
-def assert_finishers_are_not_truncated(
+def assert_last_step_flags(
     make_env: Callable[[int], Any], policy: Callable[[Any, dict], dict], seed: int, limit: int
 ) -> None:
-    """At ``max_cycles`` an agent that finishes on that step is terminated only; the rest are truncated.
+    """At ``max_cycles`` every agent is truncated, and one that finishes on that step is terminated too.
 
-    ``make_env(max_cycles)`` builds the env and ``policy(env, obs)`` gives deterministic
-    actions: a first run finds the step k on which some agent first finishes, and a run with
-    ``max_cycles = k`` checks the flags of that last step.
+    So ``all(truncations.values())`` marks the end (what RLlib reads as ``__all__``). After it a
+    step returns five empty dicts, ignoring actions for the finished agents; an unknown name
+    still raises. ``make_env(max_cycles)`` builds the env and ``policy(env, obs)`` gives
+    deterministic actions: a first run finds the step k on which some agent first finishes,
+    and a run with ``max_cycles = k`` checks the flags of that last step.
     """
     env = make_env(limit)
     obs, _ = env.reset(seed=seed)
@@ -183,12 +186,71 @@ def assert_finishers_are_not_truncated(
     for _ in range(k):
         live = list(env.agents)
         obs, _, terms, truncs, _ = env.step(policy(env, obs))
-    assert env.agents == [] and set(terms) == set(live)
+    assert env.agents == [] and set(terms) == set(live) == set(truncs)
     finished = {a for a in live if terms[a]}
     walking = set(live) - finished
     assert finished and walking, (finished, walking)
-    assert not any(truncs[a] for a in finished)
-    assert all(truncs[a] and not terms[a] for a in walking)
+    assert all(truncs.values()), "every agent of the last step is truncated"
+    assert not any(terms[a] for a in walking)
+    time = env.unwrapped.time
+    last_actions = {a: env.action_space(a).sample() for a in live}
+    assert env.step(last_actions) == ({}, {}, {}, {}, {})
+    assert env.unwrapped.time == time, "a step after the end does nothing"
+    with pytest.raises(ValueError, match="unknown agent 'leader_99'"):
+        env.step({"leader_99": last_actions[live[0]]})
+
+
+def assert_finished_agents_actions_are_ignored(
+    make_env: Callable[[], Any], policy: Callable[[Any, dict], dict], seed: int, limit: int
+) -> None:
+    """Once an agent has finished, an action for it is dropped, not refused (TorchRL sends them).
+
+    ``policy(env, obs)`` must make some agent finish within ``limit`` steps while others walk.
+    """
+    env = make_env()
+    obs, _ = env.reset(seed=seed)
+    for _ in range(limit):
+        obs, _, terms, _, _ = env.step(policy(env, obs))
+        if any(terms.values()) and env.agents:
+            break
+    gone = set(env.possible_agents) - set(env.agents)
+    assert gone and env.agents, "no agent finished while others walked"
+    live = list(env.agents)
+    actions = {a: env.action_space(a).sample() for a in env.possible_agents}
+    obs, rewards, *_ = env.step(actions)
+    assert list(obs) == live and list(rewards) == live
+
+
+def assert_infos_are_flat(env: Any, infos: dict, rewards: dict) -> None:
+    """Every info holds flat numbers (floats, and bools for the outcome flags), the reward terms
+    as ``reward_<term>`` keys summing to the reward, and behaves as a plain dict."""
+    u = env.unwrapped
+    keys = [f"reward_{t}" for t in u.reward_terms]
+    flags = [name for name, _ in u.outcomes]
+    assert list(u.info_keys) == keys + flags + [k for k, _ in u.info_metrics]
+    terms = u.step_reward_terms
+    assert terms.shape == (len(rewards), len(u.reward_terms)) and not terms.flags.writeable
+    for row, agent in enumerate(rewards):
+        info = infos[agent]
+        assert list(info) == list(u.info_keys)
+        for key, value in info.items():
+            assert type(value) is (bool if key in flags else float), (key, value)
+        assert sum(info[k] for k in keys) == pytest.approx(rewards[agent], abs=1e-9)
+        np.testing.assert_allclose([info[k] for k in keys], terms[row], rtol=0, atol=0)
+    agent = next(iter(infos))
+    info = infos[agent]
+    plain = dict(info)
+    assert type(plain) is dict and plain == info and info.copy() == plain and {**info} == plain
+    assert copy.copy(info) == plain and copy.deepcopy(info) == plain
+    assert pickle.loads(pickle.dumps(info)) == plain and type(pickle.loads(pickle.dumps(info))) is dict
+    assert json.loads(json.dumps(plain)) == plain
+    assert pickle.loads(pickle.dumps(infos)) == {a: dict(v) for a, v in infos.items()}
+    # A caller may add keys (SuperSuit adds terminal_observation); the env's own stay put.
+    info["terminal_observation"] = np.zeros(2)
+    assert "terminal_observation" in info and len(info) == len(u.info_keys) + 1
+    assert isinstance(info, dict) and all(isinstance(v, dict) for v in infos.values())
+    with pytest.raises(KeyError):
+        info["no_such_key"]
 
 
 # Bad actions of each kind, with what the error says besides the agent's name.

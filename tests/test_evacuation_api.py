@@ -3,13 +3,19 @@ multi-step determinism (here and in a fresh process), pickling and the API detai
 
 from __future__ import annotations
 
-import copy
 import json
 import pickle
 
 import numpy as np
 import pytest
-from env_helpers import assert_pickle_roundtrip, digest_here, digest_in_subprocess, random_actions
+from env_helpers import (
+    assert_finished_agents_actions_are_ignored,
+    assert_infos_are_flat,
+    assert_pickle_roundtrip,
+    digest_here,
+    digest_in_subprocess,
+    random_actions,
+)
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
 
 from antmarch.envs import evacuation_v0
@@ -146,27 +152,38 @@ def test_spaces_are_cached_and_observations_lie_in_them():
     np.testing.assert_allclose(offset, to_leader / max(np.linalg.norm(to_leader), 10.0), atol=1e-6)
 
 
-def test_infos_carry_reward_terms_and_metrics_and_behave_as_dicts():
+def test_infos_are_flat_numbers_with_the_reward_terms_and_metrics():
     env = evacuation_v0.parallel_env(n_groups=2, n_followers=2)
-    env.reset(seed=2)
+    _, infos = env.reset(seed=2)
+    assert all(infos[a]["reward_progress"] == 0.0 for a in env.agents)
     rng = np.random.default_rng(2)
     for _ in range(10):
         obs, rewards, terms, truncs, infos = env.step(random_actions(env, rng))
+    assert_infos_are_flat(env, infos, rewards)
     info = infos["follower_0_1"]
-    assert set(info) == {"rewards", "evacuated", "dead", "time", "path_length", "fire_exposure", "health"}
-    assert list(info["rewards"]) == list(REWARD_TERMS)
-    for agent in env.agents:
-        assert rewards[agent] == pytest.approx(sum(infos[agent]["rewards"].values()), abs=1e-12)
+    assert set(info) == {f"reward_{t}" for t in REWARD_TERMS} | {
+        "evacuated", "dead", "time", "path_length", "fire_exposure", "health"
+    }  # fmt: skip
     assert info["time"] == pytest.approx(1.0)
     assert info["path_length"] > 0 and info["health"] == 1.0 and info["evacuated"] is False
-    assert infos["leader_0"]["rewards"]["spacing"] == 0.0
-    assert infos["follower_0_1"]["rewards"]["spacing"] < 0.0
-    plain = {a: infos[a] for a in infos}
-    assert dict(infos) == plain and {**infos} == plain and infos.copy() == plain
-    assert copy.copy(infos) == plain and copy.deepcopy(infos) == plain
-    assert pickle.loads(pickle.dumps(infos)) == plain
-    assert json.loads(json.dumps(infos)) == json.loads(json.dumps(plain))
-    assert isinstance(infos, dict) and all(isinstance(v, dict) for v in infos.values())
+    assert infos["leader_0"]["reward_spacing"] == 0.0
+    assert infos["follower_0_1"]["reward_spacing"] < 0.0
+    kept = dict(infos["follower_0_0"])
+    env.step(random_actions(env, rng))
+    assert dict(infos["follower_0_0"]) == kept, "an info kept from a step keeps that step's values"
+    plain = dict(infos["follower_0_1"])
+    assert json.loads(json.dumps(plain)) == plain
+
+
+def _to_the_exit(env, obs):
+    f = env.unwrapped.observation_fields["exit_direction"]
+    return {a: obs[a][f] for a in env.agents}
+
+
+def test_actions_for_agents_that_have_finished_are_ignored():
+    assert_finished_agents_actions_are_ignored(
+        lambda: evacuation_v0.parallel_env(n_groups=1, n_followers=4), _to_the_exit, seed=0, limit=2000
+    )
 
 
 def test_truncation_at_max_cycles_ends_every_agent():
@@ -177,8 +194,17 @@ def test_truncation_at_max_cycles_ends_every_agent():
         _, _, terms, truncs, _ = env.step(random_actions(env, rng))
         assert all(truncs.values()) == (step == 6)
     assert env.agents == []
+    assert env.step({}) == ({}, {}, {}, {}, {})
     with pytest.raises(ValueError, match="no agents left"):
-        env.step({})
+        env.unwrapped.step_arrays(np.zeros((0, 2)))
+
+
+def test_render_takes_and_ignores_a_mode_argument():
+    env = evacuation_v0.parallel_env(render_mode="rgb_array", render_size=120)
+    env.reset(seed=0)
+    frame = env.render()
+    np.testing.assert_array_equal(env.render("rgb_array"), frame)
+    np.testing.assert_array_equal(env.render(mode="human"), frame)
 
 
 def test_state_is_a_global_vector_in_its_space():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from env_helpers import assert_finishers_are_not_truncated, assert_step_arrays_is_step
+from env_helpers import assert_last_step_flags, assert_step_arrays_is_step
 from shapely.geometry import Polygon
 
 from antmarch.envs import evacuation_v0
@@ -156,8 +156,8 @@ def test_step_arrays_is_step_without_the_dicts():
     assert_step_arrays_is_step(lambda: evacuation_v0.parallel_env(**kwargs), seed=3, steps=200)
 
 
-def test_people_who_get_out_on_the_last_step_are_terminated_not_truncated():
-    assert_finishers_are_not_truncated(
+def test_people_who_get_out_on_the_last_step_are_terminated_and_everyone_truncated():
+    assert_last_step_flags(
         lambda cycles: evacuation_v0.parallel_env(
             scene=BURNING_ROOM, n_groups=2, n_followers=4, max_cycles=cycles
         ),
@@ -194,7 +194,7 @@ def test_fire_hurts_inside_and_near_and_kills():
             assert abs(obs["leader_0"][rays][0] * 10.0 - (13.0 - x)) < 1e-4
     info = infos["leader_0"]
     assert info["dead"] and not info["evacuated"] and info["health"] == 0.0
-    assert info["rewards"]["death"] == -10.0
+    assert info["reward_death"] == -10.0
     drops = -np.diff([1.0, *health])
     assert (drops >= 0).all() and drops.max() == pytest.approx(0.05)  # 0.5/s inside, dt = 0.1 s
     assert drops[0] == 0  # over 3 m away at first

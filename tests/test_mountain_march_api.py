@@ -7,7 +7,9 @@ import pickle
 import numpy as np
 import pytest
 from env_helpers import (
-    assert_finishers_are_not_truncated,
+    assert_finished_agents_actions_are_ignored,
+    assert_infos_are_flat,
+    assert_last_step_flags,
     assert_pickle_roundtrip,
     assert_step_arrays_is_step,
     digest_here,
@@ -85,13 +87,26 @@ def test_step_arrays_is_step_without_the_dicts():
     assert_step_arrays_is_step(lambda: mountain_march_v0.parallel_env(**kw), seed=2, steps=60)
 
 
-def test_soldiers_who_arrive_on_the_last_step_are_terminated_not_truncated():
-    def leaders_walk(env, obs):
-        f = env.unwrapped.observation_fields["goal_direction"]
-        still = np.zeros(2, np.float32)
-        return {a: obs[a][f] if a.startswith("leader") else still for a in env.agents}
+def _leaders_walk(env, obs):
+    f = env.unwrapped.observation_fields["goal_direction"]
+    still = np.zeros(2, np.float32)
+    return {a: obs[a][f] if a.startswith("leader") else still for a in env.agents}
 
-    assert_finishers_are_not_truncated(
+
+def test_actions_for_soldiers_who_have_arrived_are_ignored():
+    assert_finished_agents_actions_are_ignored(
+        lambda: mountain_march_v0.parallel_env(
+            **kwargs("generated", 3, True, goal=(800.0, 3400.0), snipers=[], max_cycles=50)
+        ),
+        _leaders_walk,
+        seed=0,
+        limit=50,
+    )
+
+
+def test_soldiers_who_arrive_on_the_last_step_are_terminated_and_everyone_truncated():
+    leaders_walk = _leaders_walk
+    assert_last_step_flags(
         lambda cycles: mountain_march_v0.parallel_env(
             **kwargs("generated", 3, True, goal=(800.0, 3400.0), snipers=[], max_cycles=cycles)
         ),
@@ -113,7 +128,7 @@ def test_truncation_ends_every_agent_at_max_cycles():
         for a in terms:
             if terms[a] or truncs[a]:
                 seen_done.add(a)
-                assert terms[a] != truncs[a]
+                assert truncs[a] and not terms[a]
     assert seen_done == set(env.possible_agents)
     assert env.unwrapped._cycles == 40
 
@@ -174,11 +189,20 @@ def test_infos_carry_the_reward_terms_and_metrics():
     env = mountain_march_v0.parallel_env(**kwargs("paper", 1, True, rewards={"time": -1.0}))
     env.reset(seed=0)
     _, rewards, _, _, infos = env.step({a: np.array([1.0, 0.0], np.float32) for a in env.agents})
-    for a, info in infos.items():
-        terms = info["rewards"]
+    assert_infos_are_flat(env, infos, rewards)
+    for info in infos.values():
+        terms = {k[len("reward_") :]: v for k, v in info.items() if k.startswith("reward_")}
         assert set(terms) == {"progress", "climb", "threat_damage", "casualty", "arrival", "time", "spacing"}
         assert terms["time"] == -1.0
-        assert sum(terms.values()) == pytest.approx(rewards[a])
         assert info["path_length"] > 0 and info["time"] == 30.0
         for key in ("arrived", "casualty", "exposure", "climb", "damage", "health"):
             assert key in info
+
+
+def test_render_takes_and_ignores_a_mode_argument():
+    env = mountain_march_v0.parallel_env(
+        **kwargs("generated", 1, True, render_mode="rgb_array", render_size=96)
+    )
+    env.reset(seed=0)
+    frame = env.render()
+    np.testing.assert_array_equal(env.render("rgb_array"), frame)

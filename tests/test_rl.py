@@ -88,24 +88,57 @@ def test_goal_reach_is_a_valid_parallel_env():
     parallel_api_test(GoalReach(continuous=False), num_cycles=100)
 
 
-def test_black_death_path_ends_episodes_on_their_last_step():
-    """The vector env reports done on the env's last real step, never stepping an empty env."""
-    stepped_empty = []
+def _exposure(which: str, max_cycles: int = 40):
+    """evacuation_v0 with every agent, the leader only or the followers only exposed."""
+    from antmarch.agents.policies import ACOLeader, ScriptedFollower
+    from antmarch.agents.team import ScriptedAgents
+    from antmarch.envs import evacuation_v0
 
-    class Watched(GoalReach):
-        def step(self, actions):
-            if not self.agents:
-                stepped_empty.append(self.t)
-            return super().step(actions)
+    env = evacuation_v0.parallel_env(n_groups=1, n_followers=3, max_cycles=max_cycles)
+    if which == "leaders":
+        return ScriptedAgents(env, {"follower_*": ScriptedFollower()})
+    if which == "followers":
+        return ScriptedAgents(env, {"leader_*": ACOLeader()})
+    return env
 
-    vec = rl.make_vec_env(lambda: Watched(n_agents=2, max_cycles=7), n_envs=1)
+
+@pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+def test_supersuit_episode_ends_on_the_step_after_the_last_without_moving_anyone(which):
+    """SuperSuit's black death steps once more after the last agent has gone; that step is empty."""
+    vec = rl.make_vec_env(lambda: _exposure(which, max_cycles=5), n_envs=1)
+    inner = vec.venv.vec_envs[0].par_env.unwrapped
+    world_steps = []
+    step_world = inner._step_world
+    inner._step_world = lambda act: (world_steps.append(inner._cycles), step_world(act))[1]
     vec.reset()
-    for step in range(1, 8):
-        _, rewards, dones, _ = vec.step(np.zeros((2, 2), np.float32))
-        assert rewards.shape == (2,)
-        assert dones.all() == (step == 7), (step, dones)
-    assert stepped_empty == []
+    n = vec.num_envs
+    for step in range(1, 7):
+        _, rewards, dones, _ = vec.step(np.zeros((n, 2), np.float32))
+        assert dones.all() == (step == 6), (step, dones)
+    assert rewards.tolist() == [0.0] * n
+    assert world_steps == [0, 1, 2, 3, 4], "the trailing step moves no agent, scripted or not"
     vec.close()
+
+
+@pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+def test_sb3_ppo_with_its_own_seed_trains_on_any_exposure(which):
+    """PettingZoo's SB3 recipe with the seed given to PPO itself, as SB3 users write it."""
+    from stable_baselines3 import PPO
+
+    def run():
+        vec = rl.make_vec_env(lambda: _exposure(which), n_envs=2)
+        model = PPO("MlpPolicy", vec, seed=7, n_steps=32, batch_size=64, n_epochs=1, device="cpu")
+        model.learn(total_timesteps=200)
+        vec.close()
+        return model
+
+    model = run()
+    assert model.num_timesteps >= 200
+    slots = {"everyone": 4, "leaders": 1, "followers": 3}[which]
+    assert model.n_envs == 2 * slots
+    again = run()
+    for (k, v), w in zip(model.policy.state_dict().items(), again.policy.state_dict().values()):
+        assert np.array_equal(v.numpy(), w.numpy()), k
 
 
 @pytest.mark.parametrize("continuous", [True, False], ids=["box", "discrete"])

@@ -94,7 +94,7 @@ class EpisodeRecorder:
         for agent, info in infos.items():
             self.last_info[agent] = info
             if self.collision_weight:
-                self.contacts += float(info["rewards"].get("collision", 0.0)) / self.collision_weight
+                self.contacts += float(info.get("reward_collision", 0.0)) / self.collision_weight
         pos = np.asarray(self.u.positions, dtype=np.float64)[:, :2]
         live = np.zeros(self.n, dtype=bool)
         live[[self.u.agent_index(a) for a in self.env.agents]] = True

@@ -10,17 +10,20 @@ wrapper); every agent the env exposes shares the one policy.
 ``PPOPolicy(path)`` plays a saved model: ``act(agent, observation, env) -> action`` in the env's
 action space, and ``act_batch(agents, observations)`` for many agents in one forward pass.
 
+:func:`make_vec_env` is that recipe as PettingZoo's SB3 tutorial writes it, for any exposure
+(every agent, or a :class:`~antmarch.agents.team.ScriptedAgents` env exposing the leaders or the
+followers), plus the one thing SuperSuit's vector env lacks for SB3: ``seed()``, so that
+``PPO(..., seed=...)`` works on it (SB3 calls ``env.seed(seed)``; the seeds reach the env copies
+at the next reset, copy ``i`` getting ``seed + i``).
+
 Notes on the libraries, as installed (stable-baselines3 2.x, SuperSuit 3.11, gymnasium 1.x):
 
-- SB3's ``PPO(seed=...)`` calls ``env.seed()``, which SuperSuit's concatenated vector env does not
-  have, so training passes ``seed=None`` and seeds through reset instead: torch, numpy and
-  Python's generators through SB3's ``set_random_seed`` (SB3 samples from torch's global
-  generator; there is no other way in), then ``reset(seed=seed)`` on the vector env, which gives
-  copy ``i`` the seed ``seed + i``. Later resets pass no seed, so each env copy carries on with the
-  generator it was seeded with.
-- SuperSuit 3.11's ``black_death_v3`` ends an episode only when every agent is terminated *and*
-  truncated. ``_MarkEpisodeEnd`` sets both flags on the step that leaves the env with no agents,
-  so an episode ends on its last real step (it stays correct once SuperSuit tests *or*).
+- SuperSuit 3.11's ``black_death_v3`` ends an episode only when every agent it is handed is
+  terminated *and* truncated, which no env does; so, with every PettingZoo env, it ends an
+  episode one step late, by stepping the env once more after its last agent has gone. The envs
+  answer that step with five empty dicts and move nothing (a ``ScriptedAgents`` env with no
+  exposed agent left does not move its scripted agents either), and the vector env reports the
+  episode's end on that step, with zero reward.
 - torch runs one thread: on these 2-core machines two threads make small MLPs 30-300x slower.
 """
 
@@ -40,13 +43,12 @@ from typing import Any
 import gymnasium
 import numpy as np
 from pettingzoo.utils.env import ParallelEnv
-from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 METADATA_NAME = "antmarch.json"  # training record stored inside the SB3 zip; SB3's loader ignores it
 _RESERVED_PPO_KWARGS = {
     "policy": "the policy= argument",
     "env": "env_fn",
-    "seed": "the seed= argument (SB3's own seeding crashes on SuperSuit vector envs)",
+    "seed": "the seed= argument",
     "device": "nothing: training runs on the CPU",
     "_init_setup_model": "nothing",
 }
@@ -65,22 +67,6 @@ def _require_rl():
         ) from exc
     torch.set_num_threads(1)
     return stable_baselines3, supersuit, torch
-
-
-class _MarkEpisodeEnd(BaseParallelWrapper):
-    """Flag the agents of an episode's last step as terminated and truncated.
-
-    SuperSuit 3.11's black_death_v3 ends an episode only when all agents are terminated AND
-    truncated; without this an episode would end one empty step late, with a spurious step of
-    the underlying env after it had no agents left.
-    """
-
-    def step(self, actions):
-        obs, rewards, terms, truncs, infos = self.env.step(actions)
-        if not self.env.agents:
-            terms = dict.fromkeys(terms, True)
-            truncs = dict.fromkeys(truncs, True)
-        return obs, rewards, terms, truncs, infos
 
 
 def _check_parallel_env(env: Any) -> ParallelEnv:
@@ -113,20 +99,54 @@ def _check_parallel_env(env: Any) -> ParallelEnv:
     return env
 
 
-def make_vec_env(env_fn: Callable[[], ParallelEnv], n_envs: int = 1):
+def make_vec_env(env_fn: Callable[[], ParallelEnv], n_envs: int = 1, num_cpus: int = 0):
     """The SB3 vector env of ``n_envs`` copies of ``env_fn()``, one slot per possible agent.
 
-    The copies are pickled from one env (SuperSuit's way), so the env must pickle.
+    SuperSuit's recipe (``black_death_v3``, ``pettingzoo_env_to_vec_env_v1``,
+    ``concat_vec_envs_v1``); ``num_cpus`` > 0 runs the copies in that many processes. The copies
+    are pickled from one env (SuperSuit's way), so the env must pickle. The result takes
+    ``seed()``, so ``PPO(policy, vec_env, seed=...)`` works.
     """
     _check_count("n_envs", n_envs)
-    return _vectorise(_check_parallel_env(env_fn()), n_envs)
+    if not isinstance(num_cpus, int | np.integer) or isinstance(num_cpus, bool) or num_cpus < 0:
+        raise ValueError(f"num_cpus must be a non-negative integer, got {num_cpus!r}")
+    return _vectorise(_check_parallel_env(env_fn()), n_envs, int(num_cpus))
 
 
-def _vectorise(env: ParallelEnv, n_envs: int):
+def _vectorise(env: ParallelEnv, n_envs: int, num_cpus: int = 0):
     _, ss, _ = _require_rl()
-    env = ss.black_death_v3(_MarkEpisodeEnd(env))
-    vec = ss.pettingzoo_env_to_vec_env_v1(env)
-    return ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
+    vec = ss.pettingzoo_env_to_vec_env_v1(ss.black_death_v3(env))
+    vec = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=num_cpus, base_class="gymnasium")
+    return _seedable_sb3_vec_env()(vec)
+
+
+def _seedable_sb3_vec_env():
+    """SuperSuit's SB3 wrapper with the ``seed()`` that SB3's ``PPO(seed=...)`` calls."""
+    global _SeedableVecEnv
+    if _SeedableVecEnv is None:
+        from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
+
+        class SeedableVecEnv(SB3VecEnvWrapper):
+            """SuperSuit's SB3 vector env; ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset."""
+
+            _pending_seed: int | None = None
+
+            def seed(self, seed: int | None = None) -> list[int | None]:
+                self._pending_seed = None if seed is None else int(seed)
+                return [None if seed is None else int(seed) + i for i in range(self.num_envs)]
+
+            def reset(self, seed: int | None = None, options: dict | None = None):
+                if seed is None:
+                    seed, self._pending_seed = self._pending_seed, None
+                observations, self.reset_infos = self.venv.reset(seed=seed, options=options)
+                return observations
+
+        SeedableVecEnv.__module__ = __name__
+        _SeedableVecEnv = SeedableVecEnv
+    return _SeedableVecEnv
+
+
+_SeedableVecEnv: Any = None
 
 
 def _check_count(name: str, value: Any) -> None:
@@ -209,8 +229,6 @@ def train_ppo(
     spaces, wall time and agent-steps/s of the training.
     """
     sb3, _, _ = _require_rl()
-    from stable_baselines3.common.utils import set_random_seed
-
     _check_count("total_timesteps", total_timesteps)
     _check_seed(seed)
     _check_count("n_envs", n_envs)
@@ -224,10 +242,7 @@ def train_ppo(
     vec_env = _vectorise(env, n_envs)
     try:
         kwargs = _resolve_ppo_kwargs(sb3.PPO, vec_env.num_envs, ppo_kwargs)
-        set_random_seed(int(seed))
-        vec_env.venv.reset(seed=int(seed))  # seeds copy i with seed + i; SB3's seed= would crash
-        model = sb3.PPO(policy, vec_env, seed=None, device="cpu", verbose=verbose, **kwargs)
-        model.action_space.seed(int(seed))
+        model = sb3.PPO(policy, vec_env, seed=int(seed), device="cpu", verbose=verbose, **kwargs)
         start = time.perf_counter()
         model.learn(total_timesteps=int(total_timesteps))
         elapsed = time.perf_counter() - start

@@ -3,7 +3,7 @@
 - :mod:`~antmarch.envs.common.base_env`: the PettingZoo parallel API of the walking-agent envs, one base class.
 - :mod:`~antmarch.envs.common.naming`: groups of a leader and its followers, agent names, follower spacing.
 - :mod:`~antmarch.envs.common.actions`: the action spaces and the check and conversion of an action dict.
-- :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and lazily built infos.
+- :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and the infos as views of one table.
 - :mod:`~antmarch.envs.common.config`: frozen parameter dataclasses built from keyword arguments, the field
   checks, and the bases of the envs' argument and reward-weight dataclasses.
 - :mod:`~antmarch.envs.common.neighbours`: uniform-grid neighbour search kernels (numba).
@@ -14,14 +14,16 @@
 
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.config import build_params, reject_unknown
-from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing, follower_name, leader_name
 
 __all__ = [
     "ActionAdapter",
     "AgentDicts",
     "GroupLayout",
-    "LazyInfos",
+    "AgentInfo",
+    "InfoSchema",
+    "InfoTable",
     "build_params",
     "draw_follower_spacing",
     "follower_name",

@@ -5,9 +5,10 @@ maximum speed. Discrete actions are ``Discrete(9)``: 0 stands still, 1-8 walk to
 NW, W, SW, S, SE at a fixed fraction of the maximum speed.
 
 An action dict becomes one ``(n, 2)`` float64 array in the order of ``env.agents``. The fast
-path reads the values with one ``np.concatenate``; any problem (an unknown or finished agent,
-a missing action, a wrong shape, a NaN, a value outside the space) falls to a slow path that
-raises a ValueError naming the agent.
+path reads the values with one ``np.concatenate``. Actions for agents that have already
+finished are dropped, as PettingZoo's own envs do; any problem (a name that is no agent of the
+env, a missing action, a wrong shape, a NaN, a value outside the space) falls to a slow path
+that raises a ValueError naming the agent.
 """
 
 from __future__ import annotations
@@ -49,14 +50,30 @@ class ActionAdapter:
     def describe(self) -> str:
         return "Box(-1, 1, (2,), float32)" if self.continuous else "Discrete(9)"
 
+    @staticmethod
+    def check_names(actions: Mapping, known: Mapping[str, int]) -> None:
+        """Raise ValueError unless ``actions`` is a mapping whose every key is in ``known``."""
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+        for name in actions:
+            if name not in known:
+                raise ValueError(
+                    f"actions: unknown agent {name!r}; agents are leader_<g> and follower_<g>_<i>"
+                )
+
     def to_array(
-        self, actions: Mapping, agents: Sequence[str], index_in_agents: Mapping[str, int]
+        self,
+        actions: Mapping,
+        agents: Sequence[str],
+        index_in_agents: Mapping[str, int],
+        known: Mapping[str, int] | None = None,
     ) -> np.ndarray:
         """The actions as an ``(len(agents), 2)`` float64 array in the order of ``agents``.
 
-        ``index_in_agents`` maps each name in ``agents`` to its row. Raises ValueError naming the
-        agent for an unknown or finished agent, a missing action, a wrong shape, a NaN or a value
-        outside the action space.
+        ``index_in_agents`` maps each name in ``agents`` to its row; an action for a name in
+        ``known`` (every agent of the env) that is not in ``agents`` (it has finished) is
+        ignored. Raises ValueError naming the agent for a name not in ``known``, a missing
+        action, a wrong shape, a NaN or a value outside the action space.
         """
         if not isinstance(actions, Mapping):
             raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
@@ -71,8 +88,10 @@ class ActionAdapter:
         for name, value in actions.items():
             row = index_in_agents.get(name)
             if row is None:
+                if known is not None and name in known:
+                    continue  # an agent that has finished: ignored
                 raise ValueError(
-                    f"actions: unknown agent {name!r} (not in env.agents: it does not exist or is done)"
+                    f"actions: unknown agent {name!r}; agents are leader_<g> and follower_<g>_<i>"
                 )
             rows[row] = value
         for row, value in enumerate(rows):

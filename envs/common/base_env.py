@@ -3,8 +3,8 @@
 :class:`WalkingEnv` does what evacuation_v0 and mountain_march_v0 do the same way: groups of a
 leader and its followers (:class:`~antmarch.envs.common.naming.GroupLayout`) and their random
 spacing, the cached spaces, the action dict turned into one array, the per-agent dicts built
-once a step, lazily built infos, retiring the agents that are done, truncation at
-``max_cycles``, ``state()``, rendering through viewers made on first use, and the read-only
+once a step, the infos as views of one table per step, retiring the agents that are done,
+truncation at ``max_cycles``, ``state()``, rendering through viewers made on first use, and the read-only
 arrays and planned paths that policies and viewers use. The kernels know nothing of this
 class, and this class knows nothing of numba.
 
@@ -24,6 +24,22 @@ and supplies:
 The state arrays are indexed like ``possible_agents``: ``_pos`` (N, 2) in m, ``_status`` (N,)
 int64 (``WALKING`` until the agent is done, then the code of how it finished); ``_idx`` holds
 the indices of ``agents``.
+
+The conventions that RL libraries rely on (each env's docstring states them too):
+
+- On the step that reaches ``max_cycles`` every agent returned is truncated, and one that
+  finishes on that very step is terminated as well. So ``all(truncations.values())`` holds on
+  the last step of a truncated episode, and ``all(terminations.values())`` on the last step of
+  one where the last agents finished: no episode ends with neither flag set for all.
+- ``step`` after the episode's end (no agents left) returns five empty dicts, as PettingZoo's
+  own envs do; ``step_arrays`` raises instead.
+- Actions for agents that have already finished are ignored; a name that is not an agent of
+  the env, or a missing action of a live agent, raises a ValueError naming it.
+- ``render()`` accepts (and ignores) a mode argument: the mode is fixed at construction.
+- ``infos[agent]`` holds flat numbers only: ``reward_<term>`` for each reward term, the outcome
+  flags as bools and the metrics as floats (:class:`~antmarch.envs.common.dicts.AgentInfo`, a
+  mapping onto one table per step). ``step_reward_terms`` is the same reward terms as one
+  ``(n, len(reward_terms))`` array.
 """
 
 from __future__ import annotations
@@ -39,7 +55,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
@@ -135,13 +151,14 @@ class WalkingEnv(ParallelEnv):
         self._dicts = AgentDicts()
         self._paths: dict[str, np.ndarray] = {}
         self._viewers: dict[str, Any] = {}
-        self._info_keys = (
-            "rewards",
-            *(name for name, _ in self.outcomes),
-            *(k for k, _ in self.info_metrics),
+        outcome_keys = [name for name, _ in self.outcomes]
+        self._info_schema = InfoSchema(
+            [*(f"reward_{t}" for t in self.reward_terms), *outcome_keys, *(k for k, _ in self.info_metrics)],
+            flags=outcome_keys,
         )
-        self._info_codes = tuple(code for _, code in self.outcomes)
-        self._info_columns = tuple(c for _, c in self.info_metrics)
+        self._info_codes = np.array([code for _, code in self.outcomes], dtype=np.int64)
+        self._info_columns = np.array([c for _, c in self.info_metrics], dtype=np.int64)
+        self._terms = read_only(np.zeros((0, len(self.reward_terms))))
         self.np_random, self._np_random_seed = seeding.np_random(None)
 
     # -- to be supplied by a subclass ------------------------------------------------------------
@@ -247,20 +264,22 @@ class WalkingEnv(ParallelEnv):
     def step(self, actions: dict):
         """Advance all agents by one step; see the module docstring for what comes back.
 
-        After ``max_cycles`` steps every agent still walking is truncated; one that finishes
-        on that step is terminated, not truncated.
+        After ``max_cycles`` steps every agent returned is truncated; one that finishes on that
+        step is terminated too. Actions for agents that have finished are ignored; with no
+        agents left (the episode is over) the step does nothing and returns five empty dicts.
         """
         agents = self.agents
         if not agents:
-            raise ValueError("step: no agents left; call reset() first")
-        act = self._adapter.to_array(actions, agents, self._dicts.index)
+            self._adapter.check_names(actions, self._index)
+            return tuple({} for _ in range(5))
+        act = self._adapter.to_array(actions, agents, self._dicts.index, self._index)
         obs, rewards, terms, done, truncate = self._step_world(act)
         dicts = self._dicts
         result = (
             dicts.observations(obs),
             dicts.rewards(rewards),
             dicts.flags(done),
-            dicts.flags(~done) if truncate else dicts.flags(None),
+            dicts.all_true() if truncate else dicts.flags(None),
             self._infos(terms),
         )
         self._retire(done, truncate)
@@ -281,7 +300,8 @@ class WalkingEnv(ParallelEnv):
         if not agents:
             raise ValueError("step_arrays: no agents left; call reset() first")
         act = self._adapter.array_to_velocity(actions, agents)
-        obs, rewards, _, done, truncate = self._step_world(act)
+        obs, rewards, terms, done, truncate = self._step_world(act)
+        self._terms = read_only(terms)
         self._retire(done, truncate)
         if self.render_mode == "human":
             self.render()
@@ -305,24 +325,31 @@ class WalkingEnv(ParallelEnv):
             self._idx = self._idx[~done]
             self._dicts.set_agents(self.agents)
 
-    def _infos(self, terms: np.ndarray) -> LazyInfos:
-        """Infos of the live agents, built on first read from this step's ``terms`` and metrics."""
-        names = self.agents
-        status = self._status[self._idx]
-        metrics = self._info_metric_rows()
-        keys, codes, columns = self._info_keys, self._info_codes, self._info_columns
-        reward_terms = self.reward_terms
+    def _infos(self, terms: np.ndarray) -> dict[str, AgentInfo]:
+        """Infos of the live agents: views of one table of this step's ``terms``, flags and metrics."""
+        self._terms = read_only(terms)
+        n, n_terms = terms.shape
+        n_out = len(self._info_codes)
+        values = np.empty((n, len(self._info_schema.keys)))
+        values[:, :n_terms] = terms
+        values[:, n_terms : n_terms + n_out] = self._status[self._idx, None] == self._info_codes
+        values[:, n_terms + n_out :] = self._info_metric_rows()[:, self._info_columns]
+        return self._dicts.infos(InfoTable(self._info_schema, values))
 
-        def build() -> dict[str, dict]:
-            out = {}
-            for name, t, f, s in zip(names, terms.tolist(), metrics.tolist(), status.tolist()):
-                values = [dict(zip(reward_terms, t))]
-                values += [s == code for code in codes]
-                values += [f[c] for c in columns]
-                out[name] = dict(zip(keys, values))
-            return out
+    @property
+    def step_reward_terms(self) -> np.ndarray:
+        """(n, len(reward_terms)) weighted reward terms of the last step (or zeros after reset).
 
-        return self._dicts.infos(build)
+        Row ``i`` belongs to the ``i``-th agent that step returned (``env.agents`` before the
+        step); column ``j`` is ``reward_terms[j]``, and each row sums to that agent's reward.
+        Read-only; ``step_arrays`` sets it too.
+        """
+        return self._terms
+
+    @property
+    def info_keys(self) -> tuple[str, ...]:
+        """The keys of every ``infos[agent]``, in order."""
+        return self._info_schema.keys
 
     def state(self) -> np.ndarray:
         """The global state (see the module docstring)."""
@@ -344,8 +371,12 @@ class WalkingEnv(ParallelEnv):
         for viewer in self._viewers.values():
             viewer.invalidate()
 
-    def render(self) -> np.ndarray | None:
-        """``rgb_array``: an (H, W, 3) uint8 frame of ``render_view``; ``human``: draw in a window."""
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """``rgb_array``: an (H, W, 3) uint8 frame of ``render_view``; ``human``: draw in a window.
+
+        ``mode`` is accepted for callers that pass one (RLlib does) and ignored: the render
+        mode is the one the env was made with.
+        """
         if self.render_mode is None:
             gymnasium.logger.warn(
                 "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"

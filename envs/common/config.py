@@ -115,7 +115,7 @@ class RewardTerms:
     """Base of a frozen dataclass of reward weights: one number field per term, in report order.
 
     The reward is the sum of the weighted terms; the field names are the names the terms are
-    reported by in ``infos[agent]["rewards"]``.
+    reported by in ``infos[agent]["reward_<term>"]``.
     """
 
     def __post_init__(self) -> None:

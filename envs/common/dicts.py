@@ -4,20 +4,22 @@ At 1000 agents the dicts are a large part of a step, so each is built in one C-l
 observations as ``dict(zip(names, rows))``, rewards from one ``tolist()``, and the flags
 copied from a shared all-False template unless some agent is done.
 
-Per-agent infos are the exception: a nested dict per agent costs more than the whole
-simulation step. :class:`LazyInfos` is a real ``dict`` keyed by agent whose values are built
-on the first read, from arrays of that step that nothing changes afterwards; a loop that never
-reads the infos does not pay for them, and one that does sees plain dicts.
+Per-agent infos are the exception: a dict of a dozen Python floats per agent costs more than
+the whole simulation step. Each step instead fills one ``(n, k)`` float64 table of every live
+agent's info values (:class:`InfoTable`, one vectorised pass) and ``infos[agent]`` is an
+:class:`AgentInfo` over its row. The table is fresh each step and nothing
+writes it afterwards, so an info kept from an earlier step still holds that step's values; an
+:class:`AgentInfo` is a real ``dict`` that fills itself from its row on the first read.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
+from itertools import repeat
 
 import numpy as np
 
-__all__ = ["AgentDicts", "LazyInfos"]
+__all__ = ["AgentDicts", "AgentInfo", "InfoSchema", "InfoTable"]
 
 
 class AgentDicts:
@@ -31,7 +33,6 @@ class AgentDicts:
         self.agents = list(agents)
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
-        self._pending = dict.fromkeys(self.agents, _PENDING)
 
     def observations(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         """``rows[i]`` (a view of a fresh per-step array) is the observation of ``agents[i]``."""
@@ -49,54 +50,89 @@ class AgentDicts:
     def all_true(self) -> dict[str, bool]:
         return dict.fromkeys(self.agents, True)
 
-    def infos(self, build: Callable[[], dict[str, Any]]) -> LazyInfos:
-        """:class:`LazyInfos` over the live agents (copied from a template: no per-agent work)."""
-        return LazyInfos._from_pending(self._pending, build)
+    def infos(self, table: InfoTable) -> dict[str, AgentInfo]:
+        """``infos[agents[i]]`` is the :class:`AgentInfo` of row ``i`` of ``table``."""
+        n = len(self.agents)
+        return dict(zip(self.agents, map(AgentInfo, repeat(table, n), range(n))))
 
 
-_PENDING = object()
+class InfoSchema:
+    """The keys of an env's infos, in order, and which of them are flags (reported as bools)."""
+
+    __slots__ = ("keys", "column", "flags")
+
+    def __init__(self, keys: Sequence[str], flags: Sequence[str] = ()) -> None:
+        self.keys = tuple(keys)
+        if len(set(self.keys)) != len(self.keys):
+            raise ValueError(f"info keys: duplicates in {self.keys}")
+        unknown = set(flags) - set(self.keys)
+        if unknown:
+            raise ValueError(f"info flags: {sorted(unknown)} are not info keys {self.keys}")
+        self.column = {k: i for i, k in enumerate(self.keys)}
+        self.flags = frozenset(self.column[k] for k in flags)
+
+    def table(self, values: np.ndarray) -> InfoTable:
+        return InfoTable(self, values)
 
 
-class LazyInfos(dict):
-    """A dict agent -> info dict whose values are built on the first read.
+class InfoTable:
+    """One step's info values: ``values[i, j]`` is key ``schema.keys[j]`` of row ``i``'s agent."""
 
-    ``build()`` returns the complete ``{agent: info}`` dict; until something reads a value the
-    keys map to a placeholder. Every way of reading values (``[]``, ``get``, ``values``,
-    ``items``, iteration into another dict, ``copy``, ``==``, ``repr``, pickling) builds them
-    first, so it behaves as the plain dict ``build()`` returns.
+    __slots__ = ("schema", "values")
+
+    def __init__(self, schema: InfoSchema, values: np.ndarray) -> None:
+        if values.ndim != 2 or values.shape[1] != len(schema.keys):
+            raise ValueError(f"info values: expected shape (n, {len(schema.keys)}), got {values.shape}")
+        values.setflags(write=False)
+        self.schema = schema
+        self.values = values
+
+
+class AgentInfo(dict):
+    """One agent's info: a real ``dict``, filled from its row of the step's table on first read.
+
+    Until something reads it, it holds only a reference to the :class:`InfoTable` and the row,
+    so handing out every agent's info costs one small object each. Every way of reading it
+    (``[]``, ``get``, ``in``, ``len``, iteration, ``keys``/``values``/``items``, ``dict(info)``,
+    ``{**info}``, ``copy``, ``==``, ``repr``, JSON, pickling) fills it first, and from then on it
+    is a plain dict of floats (flags as bools), which a caller may also write to.
     """
 
-    __slots__ = ("_build",)
+    __slots__ = ("_table", "_row")
 
-    def __init__(self, agents: Sequence[str], build: Callable[[], dict[str, Any]]) -> None:
-        super().__init__(dict.fromkeys(agents, _PENDING))
-        self._build: Callable[[], dict[str, Any]] | None = build
-
-    @classmethod
-    def _from_pending(cls, pending: dict, build: Callable[[], dict[str, Any]]) -> LazyInfos:
-        # ``pending`` maps every agent to the placeholder already: one C-level copy.
-        self = dict.__new__(cls)
-        dict.update(self, pending)
-        self._build = build
-        return self
+    def __init__(self, table: InfoTable, row: int) -> None:  # noqa: D107 (dict.__init__ not called)
+        self._table: InfoTable | None = table
+        self._row = row
 
     def _ready(self) -> None:
-        build = self._build
-        if build is not None:
-            self._build = None
-            built = build()
-            for key in dict.keys(self):
-                dict.__setitem__(self, key, built[key])
-
-    def materialize(self) -> LazyInfos:
-        """Build the values now; returns self."""
-        self._ready()
-        return self
+        table = self._table
+        if table is not None:
+            self._table = None
+            schema = table.schema
+            values = table.values[self._row].tolist()
+            for col in schema.flags:
+                values[col] = values[col] != 0.0
+            for key, value in zip(schema.keys, values):
+                if not dict.__contains__(self, key):
+                    dict.__setitem__(self, key, value)
 
     # Overriding __iter__ makes CPython's dict merge (dict(x), {**x}, update) take the
-    # keys()/__getitem__ path, which builds the values, instead of copying the placeholders.
+    # keys()/__getitem__ path, which fills the values, instead of copying the empty storage.
     def __iter__(self):
+        self._ready()
         return dict.__iter__(self)
+
+    def __reversed__(self):
+        self._ready()
+        return dict.__reversed__(self)
+
+    def __len__(self) -> int:
+        self._ready()
+        return dict.__len__(self)
+
+    def __contains__(self, key: object) -> bool:
+        self._ready()
+        return dict.__contains__(self, key)
 
     def __getitem__(self, key):
         self._ready()
@@ -106,6 +142,10 @@ class LazyInfos(dict):
         self._ready()
         return dict.get(self, key, default)
 
+    def keys(self):
+        self._ready()
+        return dict.keys(self)
+
     def values(self):
         self._ready()
         return dict.values(self)
@@ -113,6 +153,14 @@ class LazyInfos(dict):
     def items(self):
         self._ready()
         return dict.items(self)
+
+    def __setitem__(self, key, value) -> None:
+        self._ready()
+        dict.__setitem__(self, key, value)
+
+    def __delitem__(self, key) -> None:
+        self._ready()
+        dict.__delitem__(self, key)
 
     def pop(self, *args):
         self._ready()
@@ -126,21 +174,22 @@ class LazyInfos(dict):
         self._ready()
         return dict.setdefault(self, key, default)
 
-    def update(self, *args, **kwargs):
+    def update(self, *args, **kwargs) -> None:
         self._ready()
-        return dict.update(self, *args, **kwargs)
+        dict.update(self, *args, **kwargs)
 
-    def __setitem__(self, key, value):
-        self._ready()
-        dict.__setitem__(self, key, value)
+    def clear(self) -> None:
+        self._table = None
+        dict.clear(self)
 
     def copy(self) -> dict:
+        """A plain dict of the same keys and values."""
         self._ready()
         return dict(dict.items(self))
 
     __copy__ = copy
 
-    def __deepcopy__(self, memo):
+    def __deepcopy__(self, memo: dict) -> dict:
         import copy
 
         return copy.deepcopy(self.copy(), memo)
@@ -148,13 +197,13 @@ class LazyInfos(dict):
     def __reduce__(self):
         return (dict, (self.copy(),))
 
-    def __eq__(self, other):
+    def __eq__(self, other: object):
         self._ready()
-        if isinstance(other, LazyInfos):
+        if isinstance(other, AgentInfo):
             other._ready()
         return dict.__eq__(self, other)
 
-    def __ne__(self, other):
+    def __ne__(self, other: object):
         result = self.__eq__(other)
         return result if result is NotImplemented else not result
 

@@ -36,7 +36,7 @@ An agent that reaches an exit polygon is evacuated, and one whose health reaches
 either way it is terminated and leaves `env.agents`. When the agent ahead of a follower has
 left, the follower follows the next one ahead still walking (or, with none, leads: its
 `is_leader` flag turns 1). After `max_cycles` steps every agent left is truncated (one that
-finishes on that very step is terminated, not truncated).
+finishes on that very step is terminated as well).
 
 ### Dynamics
 
@@ -63,7 +63,8 @@ maximum speed (2 m/s), in world axes (x east, y north). Walking at the free spee
 speed toward E, NE, N, NW, W, SW, S, SE.
 
 A NaN, a value outside the space, a wrong shape, a missing action, or an action for an agent
-that is not in `env.agents` raises a `ValueError` that names the agent.
+that is no agent of the env raises a `ValueError` that names the agent; actions for agents
+that have finished are ignored.
 
 ### Observation space
 
@@ -89,7 +90,7 @@ by 1 m) by fast marching on a 0.5 m grid over the free space, from the safe exit
 ### Rewards
 
 The reward of each agent is the sum of these terms, each already multiplied by its weight
-(`rewards=` overrides the weights). `infos[agent]["rewards"]` reports them by name.
+(`rewards=` overrides the weights). `infos[agent]["reward_<term>"]` reports each.
 
 | term          | weight | per step                                                              |
 |---------------|--------|-----------------------------------------------------------------------|
@@ -103,10 +104,28 @@ The reward of each agent is the sum of these terms, each already multiplied by i
 
 ### Infos
 
-`infos[agent]` holds `rewards` (the terms above) and the metrics `evacuated` and `dead`
-(bools), `time` (s: now, or when the agent left), `path_length` (m walked), `fire_exposure`
-(s spent in or within 3 m of fire) and `health`. The infos dict builds each agent's entry on
-the first read, from that step's arrays, so a loop that never reads them pays nothing.
+`infos[agent]` is a flat dict of numbers: `reward_<term>` for each term above (weighted; they
+sum to the reward), the flags `evacuated` and `dead` (bools), and the floats `time` (s: now, or
+when the agent left), `path_length` (m walked), `fire_exposure` (s spent in or within 3 m of
+fire) and `health`. `env.unwrapped.info_keys` lists them in order. Each step fills one table of
+every agent's values in one pass; an agent's dict fills itself from its row on the first read,
+so handing out every info is cheap, and an info kept from an earlier step keeps its values.
+
+### Conventions for RL libraries
+
+- **The last step.** On the step that reaches `max_cycles` every agent returned is truncated, and
+  one that finishes on that very step is terminated as well (both flags). So
+  `all(truncations.values())` holds on the last step of a truncated episode and
+  `all(terminations.values())` on the last step of one whose last agents all finished: no episode
+  ends with neither flag set for every agent (RLlib reads these as `__all__`).
+- **After the end.** `step` with no agents left does nothing and returns five empty dicts, as
+  PettingZoo's own envs do (SuperSuit's `black_death_v3` makes that call); `step_arrays` raises.
+- **Finished agents.** Actions for agents that have already finished are ignored; a name that is
+  no agent of the env, or a missing action of a live agent, still raises a `ValueError`.
+- **Rendering.** `render()` accepts and ignores a mode argument (`render("rgb_array")`): the mode
+  is the `render_mode` the env was made with.
+- **Infos** are flat numbers (see Infos); `env.unwrapped.step_reward_terms` is the reward terms of
+  the last step as one `(n, n_terms)` array, rows in the order of the agents that step returned.
 
 ### State
 
