@@ -184,7 +184,7 @@ def test_min_separation_holds_in_a_crowded_column():
             n = np.hypot(*d)
             act[a] = (d / n).astype(np.float32) if n > 0 else np.zeros(2, np.float32)
         env.step(act)
-    assert closest() > 0.9  # the separation passes keep pairs near 1 m even in a crush
+    assert closest() >= 0.99  # the separation keeps every pair at 1 m (0.01 % slack) even in a crush
 
 
 @pytest.mark.parametrize("n,side", [(100, 6.0), (300, 10.0)])
@@ -198,7 +198,7 @@ def test_separation_passes_end_with_no_pair_too_close_after_a_crush(n, side):
     pos = rng.uniform(0.0, side, (n, 2)) + 2000.0
     start = pos.copy()
     flat = np.zeros((50, 50), dtype=bool)
-    passes = separate(pos, np.arange(n), 1.0, 100_000, flat, 100.0, 0.0, 0.0, 4900.0, 4900.0)
+    passes = separate(pos, start, np.arange(n), 1.0, 100_000, flat, 100.0, 0.0, 0.0, 4900.0, 4900.0)
     assert 1 < passes < 100_000
     nearest = cKDTree(pos).query(pos, k=2)[0][:, 1]
     assert nearest.min() >= 1.0 - 1e-4

@@ -13,9 +13,10 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them;
    bodies in contact add a spring push ``contact_stiffness * overlap``;
 3. speed is capped at max_speed, and the positions advance;
-4. walls are hard: a body within a radius of a wall segment is put back at a radius on its
-   outward side and loses the velocity into it (so it slides); a move that would cross a wall
-   segment, or end inside an obstacle, is undone; positions are clamped to the bounds.
+4. walls are hard: the body's disc is swept along its move; at its first contact with a wall
+   segment or a bound it stops, loses the velocity into the wall and slides along it with the
+   rest of the move, less the part into the wall. So no body overlaps a wall or passes through
+   one, however thin or sharp, and none moves further than max_speed * dt in a substep.
 Then exits evacuate and fire hurts (inside: ``damage_rate``; within ``near_range``: a linear
 share of ``near_damage_rate``).
 """
@@ -64,105 +65,151 @@ __all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
 CANDIDATES = 32
 
 
+# A move into a wall slower than this (m per substep) counts as sliding along it: the rounding
+# left in a slid move must not stop it at the same wall again.
+_INTO = 1e-12
+# Contacts a move may slide along in one substep; at the last one it stops.
+_SLIDES = 4
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _crosses(ax, ay, bx, by, cx, cy, dx, dy):
-    """True if segments a-b and c-d properly intersect."""
-    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
-    return ((d1 > 0.0) != (d2 > 0.0)) and ((d3 > 0.0) != (d4 > 0.0)) and d1 != 0.0 and d2 != 0.0
+def _disc_hits_point(x, y, dx, dy, r, px, py, t_best):
+    """First t in [0, t_best) at which a disc of radius r at (x, y) + t (dx, dy) moving into point
+    (px, py) touches it: (t, nx, ny), nx, ny the unit normal from the point to the centre; t_best
+    if none."""
+    wx = x - px
+    wy = y - py
+    b = wx * dx + wy * dy
+    if b >= -_INTO:
+        return t_best, 0.0, 0.0
+    c = wx * wx + wy * wy - r * r
+    if c <= 0.0:
+        t = 0.0
+    else:
+        a = dx * dx + dy * dy
+        disc = b * b - a * c
+        if disc <= 0.0:
+            return t_best, 0.0, 0.0
+        t = c / (-b + math.sqrt(disc))  # the smaller root, without cancellation
+    if t >= t_best:
+        return t_best, 0.0, 0.0
+    hx = wx + t * dx
+    hy = wy + t * dy
+    h = math.sqrt(hx * hx + hy * hy)
+    if h == 0.0:
+        return t_best, 0.0, 0.0
+    return t, hx / h, hy / h
 
 
 # Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
 # every call (a quarter of a step otherwise); the function allocates nothing.
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c):
-    """Inside one of the obstacles that has a wall segment in cell list c (listed in order)."""
-    last = -1
-    for s in range(near_start[c], near_start[c + 1]):
+def _first_contact(x, y, dx, dy, r, bounds, walls, near_items, a, b):
+    """The first contact of a disc of radius r moving from (x, y) by (dx, dy) with a wall segment
+    ``near_items[a:b]`` or a bound: (t, nx, ny), t the fraction of the move done at contact and
+    (nx, ny) the unit normal of the contact, pointing away from the wall; t = 2 if none.
+
+    A wall segment repels the disc when the centre comes within r of it: the edge of a capsule,
+    two straight sides and a half circle round each end. Only motion into the capsule counts,
+    so a body at contact may slide along it or leave."""
+    t_best = 2.0
+    hx = 0.0
+    hy = 0.0
+    step = math.sqrt(dx * dx + dy * dy)
+    if step == 0.0:
+        return t_best, hx, hy
+    # The bounds: a body's centre keeps a radius inside them.
+    if dx < -_INTO and x + dx < bounds[0] + r:
+        t = max((bounds[0] + r - x) / dx, 0.0)
+        if t < t_best:
+            t_best, hx, hy = t, 1.0, 0.0
+    if dx > _INTO and x + dx > bounds[2] - r:
+        t = max((bounds[2] - r - x) / dx, 0.0)
+        if t < t_best:
+            t_best, hx, hy = t, -1.0, 0.0
+    if dy < -_INTO and y + dy < bounds[1] + r:
+        t = max((bounds[1] + r - y) / dy, 0.0)
+        if t < t_best:
+            t_best, hx, hy = t, 0.0, 1.0
+    if dy > _INTO and y + dy > bounds[3] - r:
+        t = max((bounds[3] - r - y) / dy, 0.0)
+        if t < t_best:
+            t_best, hx, hy = t, 0.0, -1.0
+    for s in range(a, b):
         e = near_items[s]
-        if last >= 0 and wall_offsets[last] <= e < wall_offsets[last + 1]:
-            continue
-        lo = 0
-        hi = wall_offsets.shape[0] - 1
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if wall_offsets[mid] <= e:
-                lo = mid
-            else:
-                hi = mid
-        last = lo
-        if point_in_polygon(x, y, walls, wall_offsets[lo], wall_offsets[lo + 1]):
-            return True
-    return False
+        x1 = walls[e, 0]
+        y1 = walls[e, 1]
+        x2 = walls[e, 2]
+        y2 = walls[e, 3]
+        d, _, _ = segment_distance(x, y, x1, y1, x2, y2)
+        if d >= r + step:
+            continue  # out of reach of the whole move
+        nx = walls[e, 4]
+        ny = walls[e, 5]
+        # The straight sides, at r on either side of the segment, between its ends.
+        s0 = (x - x1) * nx + (y - y1) * ny
+        ds = dx * nx + dy * ny
+        side = 1.0 if s0 >= 0.0 else -1.0
+        if side * ds < -_INTO:
+            t = max((side * s0 - r) / (-side * ds), 0.0)
+            if t < t_best:
+                # Along the segment (tangent (-ny, nx)), the contact must lie between the ends.
+                u = (x + t * dx - x1) * (-ny) + (y + t * dy - y1) * nx
+                length = (x2 - x1) * (-ny) + (y2 - y1) * nx
+                if 0.0 <= u <= length:
+                    t_best, hx, hy = t, side * nx, side * ny
+        # The half circles round the ends.
+        t, cx, cy = _disc_hits_point(x, y, dx, dy, r, x1, y1, t_best)
+        if t < t_best:
+            t_best, hx, hy = t, cx, cy
+        t, cx, cy = _disc_hits_point(x, y, dx, dy, r, x2, y2, t_best)
+        if t < t_best:
+            t_best, hx, hy = t, cx, cy
+    return t_best, hx, hy
 
 
 # Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
 # every call (a quarter of a step otherwise); the function allocates nothing.
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _resolve_walls(ox, oy, x, y, vx, vy, r, bounds, walls, wall_offsets, wgrid, near_start, near_items):
-    """Hard walls for one body moving from (ox, oy) to (x, y): returns (x, y, vx, vy, touched)."""
+def _resolve_walls(ox, oy, dx, dy, vx, vy, r, bounds, walls, wgrid, near_start, near_items):
+    """Hard walls for one body moving from (ox, oy) by (dx, dy): returns (x, y, vx, vy, touched).
+
+    The disc is swept along the move: at its first contact with a wall (or a bound) it stops,
+    loses the velocity into the wall, and slides along the wall with the part of the rest of
+    the move that is not into it; that slide is swept the same way, up to ``_SLIDES`` contacts.
+    So a body a radius clear of every wall stays so, passes through none however thin, and
+    goes no further than the move asked (a slide is a projection of what is left of it).
+    """
     touched = False
-    cx, cy = cell_of(wgrid, x, y)
+    # Every wall within a radius of the swept path is within a radius plus a step of the start,
+    # so in the near list of the start's cell.
+    cx, cy = cell_of(wgrid, ox, oy)
     c = cy * int(wgrid[3]) + cx
     a = near_start[c]
     b = near_start[c + 1]
-    for _ in range(3):
-        moved = False
-        for s in range(a, b):
-            e = near_items[s]
-            d, px, py = segment_distance(x, y, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3])
-            if d >= r:
-                continue
-            nx = walls[e, 4]
-            ny = walls[e, 5]
-            at_vertex = (px == walls[e, 0] and py == walls[e, 1]) or (px == walls[e, 2] and py == walls[e, 3])
-            side = (x - walls[e, 0]) * nx + (y - walls[e, 1]) * ny
-            # Off a vertex the push is radial; along an edge it is to the outward side, even
-            # from behind the edge, so a body is never pushed through.
-            if d > 1e-9 and (at_vertex or side > 0.0):
-                nx = (x - px) / d
-                ny = (y - py) / d
-            x = px + nx * r
-            y = py + ny * r
-            vn = vx * nx + vy * ny
-            if vn < 0.0:
-                vx -= vn * nx
-                vy -= vn * ny
-            touched = True
-            moved = True
-        if not moved:
+    x = ox
+    y = oy
+    for k in range(_SLIDES + 1):
+        t, nx, ny = _first_contact(x, y, dx, dy, r, bounds, walls, near_items, a, b)
+        if t >= 1.0:
+            x += dx
+            y += dy
             break
-    # Bodies start a radius clear of every wall and a substep is shorter than a radius, so a
-    # body no wall touched cannot have crossed one. A pushed body is checked: its move must
-    # not cross a wall, nor end inside an obstacle; if it does, the move is undone.
-    if touched:
-        undo = False
-        for s in range(a, b):
-            e = near_items[s]
-            if _crosses(ox, oy, x, y, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3]):
-                undo = True
-                break
-        if not undo:
-            undo = _inside_any_obstacle(x, y, walls, wall_offsets, near_start, near_items, c)
-        if undo:
-            x = ox
-            y = oy
-            vx = 0.0
-            vy = 0.0
-    lo_x = bounds[0] + r
-    hi_x = bounds[2] - r
-    lo_y = bounds[1] + r
-    hi_y = bounds[3] - r
-    if x < lo_x or x > hi_x:
-        x = min(max(x, lo_x), hi_x)
-        vx = 0.0
         touched = True
-    if y < lo_y or y > hi_y:
-        y = min(max(y, lo_y), hi_y)
-        vy = 0.0
-        touched = True
+        x += t * dx
+        y += t * dy
+        vn = vx * nx + vy * ny
+        if vn < 0.0:
+            vx -= vn * nx
+            vy -= vn * ny
+        if k == _SLIDES:
+            break
+        dx *= 1.0 - t
+        dy *= 1.0 - t
+        dn = dx * nx + dy * ny
+        if dn < 0.0:
+            dx -= dn * nx
+            dy -= dn * ny
     return x, y, vx, vy, touched
 
 
@@ -208,7 +255,7 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, can
     plus twice the furthest a body can move in the step: every agent that can be a neighbour
     of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed).
     """
-    bounds, walls, wall_offsets, wgrid, near_start, near_items, _, _, exits, exit_off, exit_box = geo
+    bounds, walls, _, wgrid, near_start, near_items, _, _, exits, exit_off, exit_box = geo
     fire_e, fire_off, fire_circ = fire
     n = idx.shape[0]
     substeps = int(prm[P_SUBSTEPS])
@@ -301,16 +348,15 @@ def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, can
                 vx *= vmax / sp
                 vy *= vmax / sp
             x, y, vx, vy, touched = _resolve_walls(
-                pos[i, 0],
-                pos[i, 1],
-                x + vx * dt,
-                y + vy * dt,
+                x,
+                y,
+                vx * dt,
+                vy * dt,
                 vx,
                 vy,
                 r,
                 bounds,
                 walls,
-                wall_offsets,
                 wgrid,
                 near_start,
                 near_items,

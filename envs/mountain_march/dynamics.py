@@ -5,17 +5,20 @@ step is one call of :func:`march_step` and one of the observation kernel, so tha
 agents the dispatch cost stays small and at 1000 agents every per-agent loop runs compiled.
 
 Walking: an agent asks for a velocity as a fraction of its own top speed. Its speed is
-Tobler's hiking function of the slope along its heading, times its fitness. A step is swept
-against the cliff mask: an agent that would enter a cliff cell stops at its edge (found by
-bisection on the exact cell walk of ``segment_hits_mask``) and slides along it with what is
-left of its step, axis by axis, each part swept again. So no step ends on, or passes through,
-a cliff cell, however long the step. Separation then pushes apart agents closer than the
-minimum distance, each push swept the same way, pass after pass until no pair is too close.
-The pairs that may come too close are listed once from a uniform grid, out to the minimum
-distance plus a skin, and the passes visit only them; the list is made again only when some
-agent has moved more than half the skin since, so it always holds every pair that can be too
-close. Last, the whole step, from the old position to the new one, is swept once more, so that
-even the straight line between them touches no cliff cell.
+Tobler's hiking function of the slope along its heading, times its fitness. Every move of a
+step is swept against the cliff mask along the straight line from where the agent began the
+step: a move is cut short (by bisection on the exact cell walk of ``segment_hits_mask``) at
+the last point whose line from the start touches no cliff cell. So no step ends on, or passes
+through, a cliff cell, however long the step, and the straight line from the old position to
+the new one is clear. An agent that would enter a cliff stops at its edge and slides along it
+with what is left of its step, axis by axis. Separation then pushes apart agents closer than
+the minimum distance, pass after pass until no pair is too close; when a cliff (or the map's
+edge) stops one agent of a pair, the other takes the whole push. Where cliffs pin both (as
+where two cliff cells meet at a corner), the passes give up after ``sep_iters``, and the agents
+still too close stay where they began the step (:func:`hold_back`). The pairs that may come too
+close are listed once from a uniform grid, out to the minimum distance plus a skin, and the
+passes visit only them; the list is made again only when some agent has moved more than half
+the skin since, so it always holds every pair that can be too close.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from antmarch.envs.common.neighbours import close_pairs
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_height, segment_hits_mask
 
-__all__ = ["clamp", "march_step", "separate", "tobler_speed"]
+__all__ = ["clamp", "hold_back", "march_step", "separate", "tobler_speed"]
 
 _BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
 _MAX_CELLS = 1 << 16  # cells of the separation grid at most
@@ -42,15 +45,17 @@ def tobler_speed(slope, peak_kmh, decay):
 
 
 @njit(cache=True)
-def _swept(cliff, cell, x0, y0, ax, ay, bx, by):
-    """The furthest point of the step a->b that touches no cliff cell, and whether it was cut short."""
-    if not segment_hits_mask(cliff, cell, x0, y0, ax, ay, bx, by):
+def _swept(cliff, cell, x0, y0, ox, oy, ax, ay, bx, by):
+    """The furthest point q of the move a->b such that the straight line o->q touches no cliff
+    cell, and whether the move was cut short. The line o->a must touch none (o is where the
+    agent stood at the start of the step, so the step as a whole stays clear)."""
+    if not segment_hits_mask(cliff, cell, x0, y0, ox, oy, bx, by):
         return bx, by, False
     lo = 0.0
     hi = 1.0
     for _ in range(_BISECT):
         mid = 0.5 * (lo + hi)
-        if segment_hits_mask(cliff, cell, x0, y0, ax, ay, ax + mid * (bx - ax), ay + mid * (by - ay)):
+        if segment_hits_mask(cliff, cell, x0, y0, ox, oy, ax + mid * (bx - ax), ay + mid * (by - ay)):
             hi = mid
         else:
             lo = mid
@@ -63,23 +68,40 @@ def clamp(v, lo, hi):
 
 
 @njit(cache=True)
-def _move_swept(pos, i, dx, dy, cliff, cell, x0, y0, xmax, ymax):
+def _move_swept(pos, start, i, dx, dy, cliff, cell, x0, y0, xmax, ymax):
+    """Move agent i by (dx, dy), inside the map, as far as the line from its start stays clear.
+
+    Returns whether the move was cut short (by a cliff or the map's edge).
+    """
     ax = pos[i, 0]
     ay = pos[i, 1]
-    qx, qy, _ = _swept(cliff, cell, x0, y0, ax, ay, clamp(ax + dx, x0, xmax), clamp(ay + dy, y0, ymax))
+    bx = clamp(ax + dx, x0, xmax)
+    by = clamp(ay + dy, y0, ymax)
+    qx, qy, blocked = _swept(cliff, cell, x0, y0, start[i, 0], start[i, 1], ax, ay, bx, by)
     pos[i, 0] = qx
     pos[i, 1] = qy
+    return blocked or bx != ax + dx or by != ay + dy
 
 
 @njit(cache=True)
-def separate(pos, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
+def _gap_along(pos, i, j, ex, ey):
+    return (pos[j, 0] - pos[i, 0]) * ex + (pos[j, 1] - pos[i, 1]) * ey
+
+
+@njit(cache=True)
+def separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
     """Gauss-Seidel passes pushing apart pairs of live agents closer than ``min_sep``, until none is.
 
     In each pass every listed pair that is too close (visited in list order) is moved apart
-    along the line between them, half the overlap each, every move swept against the cliffs.
-    The pairs come from :func:`close_pairs` out to ``min_sep`` plus a skin; a pair left out
-    was at least that far apart, so it cannot be too close before one of its agents has moved
-    half the skin, and the list is made again when any agent has. Returns the passes made.
+    along the line between them, half the overlap each. Every move is swept against the cliffs
+    from where the agent began the step (its row of ``start``), so that the straight line from
+    there stays clear of cliff cells. When a cliff or the map's edge cuts one agent's half
+    short, the other takes the rest, so an agent pressed against a cliff does not keep its
+    neighbour too close. The pairs come from
+    :func:`close_pairs` out to ``min_sep`` plus a skin; a pair left out was at least that far
+    apart, so it cannot be too close before one of its agents has moved half the skin, and the
+    list is made again when any agent has. Returns the passes made, or ``max_passes`` if some
+    pair may still be too close (when the passes ran out, or a pass moved nobody).
     """
     n = live.shape[0]
     if n < 2:
@@ -103,6 +125,7 @@ def separate(pos, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
                 listed_at[k, 1] = pos[live[k], 1]
         passes += 1
         pushed = False
+        moved = False
         for q in range(pair_i.shape[0]):
             i = pair_i[q]
             j = pair_j[q]
@@ -112,18 +135,39 @@ def separate(pos, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
             if d2 >= r2:
                 continue
             pushed = True
+            ix = pos[i, 0]
+            iy = pos[i, 1]
+            jx = pos[j, 0]
+            jy = pos[j, 1]
             if d2 > 1e-18:
                 d = math.sqrt(d2)
                 f = 0.5 * (target - d) / d
                 ux = f * dx
                 uy = f * dy
+                ex = dx / d
+                ey = dy / d
             else:
                 # Coincident agents split along x, the lower index to the west.
                 ux = 0.5 * target
                 uy = 0.0
-            _move_swept(pos, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax)
-            _move_swept(pos, j, ux, uy, cliff, cell, x0, y0, xmax, ymax)
+                ex = 1.0
+                ey = 0.0
+            if _move_swept(pos, start, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax):
+                # i was cut short: j takes the rest.
+                rest = target - _gap_along(pos, i, j, ex, ey)
+                _move_swept(pos, start, j, rest * ex, rest * ey, cliff, cell, x0, y0, xmax, ymax)
+            elif _move_swept(pos, start, j, ux, uy, cliff, cell, x0, y0, xmax, ymax):
+                # j was cut short: i takes the rest.
+                rest = target - _gap_along(pos, i, j, ex, ey)
+                if rest > 0.0:
+                    _move_swept(pos, start, i, -rest * ex, -rest * ey, cliff, cell, x0, y0, xmax, ymax)
+            if pos[i, 0] != ix or pos[i, 1] != iy or pos[j, 0] != jx or pos[j, 1] != jy:
+                moved = True
         if not pushed:
+            break
+        if not moved:
+            # Every pair still too close is pinned: another pass would do the same.
+            passes = max_passes
             break
         stale = False
         for k in range(n):
@@ -133,6 +177,41 @@ def separate(pos, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
                 stale = True
                 break
     return passes
+
+
+@njit(cache=True)
+def hold_back(pos, start, live, min_sep):
+    """Agents of ``live`` that the separation left closer than ``min_sep`` stay where they began
+    the step (their row of ``start``), until no pair is too close; returns how many stayed.
+
+    The passes can leave a pair too close only where cliffs pin both agents, as at a point where
+    two cliff cells meet. Starting positions were apart, so each round either sends one more
+    agent back or finds no pair too close: it ends after at most as many rounds as agents, and
+    an agent sent back never moved into a cliff.
+    """
+    n = live.shape[0]
+    back = np.zeros(pos.shape[0], dtype=np.bool_)
+    stayed = 0
+    reach = min_sep * (1.0 - 1e-4)
+    for _ in range(n):
+        pair_i, pair_j = close_pairs(pos, live, reach, _MAX_CELLS)
+        changed = False
+        for q in range(pair_i.shape[0]):
+            dx = pos[pair_j[q], 0] - pos[pair_i[q], 0]
+            dy = pos[pair_j[q], 1] - pos[pair_i[q], 1]
+            if dx * dx + dy * dy >= reach * reach:
+                continue  # apart since an agent of an earlier pair went back
+            for i in (pair_j[q], pair_i[q]):
+                if not back[i]:
+                    back[i] = True
+                    stayed += 1
+                    pos[i, 0] = start[i, 0]
+                    pos[i, 1] = start[i, 1]
+                    changed = True
+                    break
+        if not changed:
+            break
+    return stayed
 
 
 @njit(cache=True)
@@ -150,13 +229,12 @@ def march_step(
     status (0 marching, 1 arrived, 2 casualty).
     """
     n = live.shape[0]
-    old = np.empty((n, 2))
+    # Where each agent began the step, by agent id: every move of the step is swept from there.
+    start = pos.copy()
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
         py = pos[i, 1]
-        old[k, 0] = px
-        old[k, 1] = py
         ax = act[k, 0]
         ay = act[k, 1]
         m = math.sqrt(ax * ax + ay * ay)
@@ -172,29 +250,27 @@ def march_step(
         step = tobler_speed(slope, peak_kmh, decay) * fitness[i] * m * dt
         bx = clamp(px + ux * step, x0, xmax)
         by = clamp(py + uy * step, y0, ymax)
-        qx, qy, blocked = _swept(cliff, cell, x0, y0, px, py, bx, by)
+        qx, qy, blocked = _swept(cliff, cell, x0, y0, px, py, px, py, bx, by)
         if blocked:
             # Slide along the cliff with the rest of the step, one axis at a time.
-            qx, qy, _ = _swept(cliff, cell, x0, y0, qx, qy, bx, qy)
-            qx, qy, _ = _swept(cliff, cell, x0, y0, qx, qy, qx, by)
+            qx, qy, _ = _swept(cliff, cell, x0, y0, px, py, qx, qy, bx, qy)
+            qx, qy, _ = _swept(cliff, cell, x0, y0, px, py, qx, qy, qx, by)
         pos[i, 0] = qx
         pos[i, 1] = qy
-    separate(pos, live, min_sep, sep_iters, cliff, cell, x0, y0, xmax, ymax)
+    if separate(pos, start, live, min_sep, sep_iters, cliff, cell, x0, y0, xmax, ymax) >= sep_iters:
+        hold_back(pos, start, live, min_sep)
     for k in range(n):
         i = live[k]
-        # The slide and the pushes are swept piece by piece; sweeping the whole step once more
-        # makes the straight line from the old position to the new one clear of cliffs too.
-        px, py, _ = _swept(cliff, cell, x0, y0, old[k, 0], old[k, 1], pos[i, 0], pos[i, 1])
-        pos[i, 0] = px
-        pos[i, 1] = py
+        px = pos[i, 0]
+        py = pos[i, 1]
         nz = bilinear_height(heights, cell, x0, y0, px, py)
         dz = nz - z[i]
-        dx = px - old[k, 0]
-        dy = py - old[k, 1]
+        dx = px - start[i, 0]
+        dy = py - start[i, 1]
         out_climb[k] = max(dz, 0.0)
         out_length[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
         d_new = math.sqrt((px - goal_x) ** 2 + (py - goal_y) ** 2)
-        out_progress[k] = math.sqrt((old[k, 0] - goal_x) ** 2 + (old[k, 1] - goal_y) ** 2) - d_new
+        out_progress[k] = math.sqrt((start[i, 0] - goal_x) ** 2 + (start[i, 1] - goal_y) ** 2) - d_new
         z[i] = nz
         rate = max(bilinear_height(damage_rate, cell, x0, y0, px, py), 0.0)
         out_in_view[k] = rate > 0.0

@@ -1,0 +1,257 @@
+"""Invariants of the env dynamics under adversarial random walking (issue 12).
+
+Evacuation: no agent moves faster than its maximum speed (1 % slack) and no body overlaps a wall
+by more than 1 mm, in scenes of spikes (acute corners, down to a few millimetres thin), wedges
+closing to less than a body, slots and acute notches. Mountain march: no pair of marching agents
+ends a step closer than 99 % of the minimum separation, and no step enters or crosses a cliff,
+on cliffy terrain where long steps pile the agents up against cliff edges and into the corners
+where cliff cells meet. Each env gets over 10^5 random agent-steps: 2 scenes x 100 agents x
+500-odd steps in the evacuation, 100 agents x (600 + 400) steps on the mountains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from scipy.spatial import cKDTree
+from shapely.geometry import Polygon
+
+from antmarch.envs import evacuation_v0, mountain_march_v0
+from antmarch.planners.jit import njit
+from antmarch.planners.terrain import segment_hits_mask
+
+
+def box(x0, y0, x1, y1):
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+def ccw(points) -> list[list[float]]:
+    points = [[float(x), float(y)] for x, y in points]
+    return points if Polygon(points).exterior.is_ccw else points[::-1]
+
+
+def spike(tip, angle_deg, length, width) -> list[list[float]]:
+    """A thin isosceles triangle pointing along ``angle_deg``: its tip at ``tip``, its base
+    ``length`` behind it and ``width`` wide."""
+    a = np.deg2rad(angle_deg)
+    back = -np.array([np.cos(a), np.sin(a)])
+    side = np.array([-back[1], back[0]]) * width / 2
+    tip = np.asarray(tip, dtype=float)
+    base = tip + back * length
+    return ccw([tip, base + side, base - side])
+
+
+def spike_scene() -> list[list[list[float]]]:
+    """Sixteen spikes, 2 mm to 0.6 m wide at the base, pointing every which way."""
+    rng = np.random.default_rng(12)
+    out = []
+    for cx in (6.0, 14.0, 22.0, 30.0):
+        for cy in (6.0, 14.0, 22.0, 30.0):
+            out.append(spike((cx, cy), rng.uniform(0, 360), rng.uniform(2.0, 3.5), rng.uniform(0.002, 0.6)))
+    # The spike of the issue's report (see test_one_agent_at_a_spike_tip_...), in a corner.
+    out.append(spike((35.0, 35.0), 231.5, 5.0, 0.1))
+    return out
+
+
+def gap_scene() -> list[list[list[float]]]:
+    """Wedges closing from 1.5 m to 0.1 m, slots narrower than a body, and acute notches."""
+    out = []
+    for k, cx in enumerate((7.0, 20.0, 33.0)):
+        # A wedge along x: the gap closes from 1.6 m at the west end to 0.1 m at the east end.
+        cy = 6.0
+        out.append(ccw([[cx - 4, cy + 0.8], [cx + 4, cy + 0.05], [cx + 4, cy + 3], [cx - 4, cy + 3]]))
+        out.append(ccw([[cx - 4, cy - 3], [cx + 4, cy - 3], [cx + 4, cy - 0.05], [cx - 4, cy - 0.8]]))
+        # A slot 0.3 m wide (a body is 0.5 m) between two boxes.
+        cy = 18.0
+        out.append(box(cx - 4, cy + 0.15, cx + 4, cy + 3))
+        out.append(box(cx - 4, cy - 3, cx + 4, cy - 0.15))
+        # A block with a V notch open to the north, 0.2 to 1.2 m wide at its mouth, 6 m deep.
+        cy = 31.0
+        a = (0.1, 0.35, 0.6)[k]
+        out.append(
+            ccw(
+                [
+                    [cx - 4, cy - 4],
+                    [cx + 4, cy - 4],
+                    [cx + 4, cy + 4],
+                    [cx + a, cy + 4],
+                    [cx, cy - 2],
+                    [cx - a, cy + 4],
+                    [cx - 4, cy + 4],
+                ]
+            )  # fmt: skip
+        )
+    return out
+
+
+def evacuation_env(obstacles, n_groups, n_followers, cycles, spawn=None):
+    scene = {
+        "name": "adversarial",
+        "bounds": [0, 0, 40, 40],
+        "obstacles": [{"polygon": p} for p in obstacles],
+        "start": [0.5, 0.5],
+        "goal": [39.8, 39.8],
+        "exits": [{"name": "corner", "polygon": box(39.7, 39.7, 40, 40)}],
+        "spawn": [{"polygon": spawn or box(0, 0, 40, 40)}],
+    }
+    return evacuation_v0.parallel_env(
+        scene=scene, n_groups=n_groups, n_followers=n_followers, max_cycles=cycles
+    )
+
+
+def walk_evacuation(env, obstacles, steps, seed, actions):
+    """Step ``env`` with ``actions(rng, n_live)``; check speed and wall overlap after every step.
+
+    Returns (agent-steps, fastest speed seen in m/s, deepest overlap in m, agent-steps in contact).
+    """
+    env.reset(seed=seed)
+    u = env.unwrapped
+    dyn = u.config.dynamics
+    r = dyn.radius
+    union = shapely.union_all([Polygon(p) for p in obstacles])
+    shapely.prepare(union)
+    rng = np.random.default_rng(seed)
+    agent_steps = 0
+    fastest = 0.0
+    deepest = -np.inf
+    contact = 0
+    for _ in range(steps):
+        if not env.agents:
+            break
+        idx = u.live_indices.copy()
+        before = u.positions[idx].copy()
+        env.step_arrays(actions(rng, idx))
+        after = u.positions[idx]
+        agent_steps += len(idx)
+        speed = np.hypot(*(after - before).T) / dyn.dt
+        fastest = max(fastest, float(speed.max()), float(np.hypot(*u.velocities[idx].T).max()))
+        gap = shapely.distance(union, shapely.points(after))
+        # Distance 0 is inside an obstacle: the overlap is then at least a radius.
+        deepest = max(deepest, float((r - gap).max()))
+        contact += int((gap < r + 0.02).sum())
+    return agent_steps, fastest, deepest, contact
+
+
+def headings(n, hold, seed):
+    """Actions that keep a random heading at or past full speed for ``hold`` steps, so that bodies
+    run into walls and corners, and are pressed into them."""
+    state = {"t": 0, "a": None, "rng": np.random.default_rng(seed)}
+
+    def act(rng, idx):
+        if state["t"] % hold == 0:
+            ang = state["rng"].uniform(0, 2 * np.pi, n)
+            mag = state["rng"].uniform(0.8, 1.4, n)
+            state["a"] = np.clip(np.column_stack([np.cos(ang), np.sin(ang)]) * mag[:, None], -1, 1)
+        state["t"] += 1
+        jitter = rng.uniform(-0.2, 0.2, (len(idx), 2))
+        return np.clip(state["a"][idx] + jitter, -1, 1)
+
+    return act
+
+
+@pytest.mark.parametrize("scene", ["spikes", "gaps"])
+def test_evacuation_agents_keep_to_max_speed_and_out_of_walls_in_5e4_agent_steps(scene):
+    obstacles = spike_scene() if scene == "spikes" else gap_scene()
+    steps = 530  # a few agents reach the exit and leave
+    env = evacuation_env(obstacles, n_groups=10, n_followers=9, cycles=steps)
+    dyn = env.unwrapped.config.dynamics
+    n = len(env.possible_agents)
+    assert n == 100
+    agent_steps, fastest, deepest, contact = walk_evacuation(env, obstacles, steps, 0, headings(n, 25, 1))
+    assert agent_steps >= 50_000, agent_steps
+    assert fastest <= 1.01 * dyn.max_speed, f"{fastest:.4f} m/s against max_speed {dyn.max_speed} m/s"
+    assert deepest <= 1e-3, f"a body overlapped a wall by {deepest:.4f} m"
+    # Not vacuous: bodies were pressed against the walls, spikes and notches thousands of times.
+    assert contact >= 2000, contact
+
+
+def test_one_agent_at_a_spike_tip_walks_no_faster_than_max_speed():
+    # The issue's reproduction: one thin spike pointing south-west, one agent south-east of its tip,
+    # action (-0.2, 0.9). It used to jump 0.587 m across the tip in one 0.1 s step (5.9 m/s).
+    obstacles = [spike((10.0, 10.0), 231.5, 5.0, 0.1)]
+    scene_env = evacuation_v0.parallel_env(
+        scene={
+            "name": "spike",
+            "bounds": [0, 0, 20, 20],
+            "obstacles": [{"polygon": p} for p in obstacles],
+            "start": [1, 1],
+            "goal": [19, 19],
+            "exits": [{"name": "x", "polygon": box(19.5, 19.5, 20, 20)}],
+            "spawn": [{"polygon": box(10.3, 9.35, 10.301, 9.351)}],
+        },
+        n_followers=0,
+        max_cycles=40,
+    )
+    agent_steps, fastest, deepest, contact = walk_evacuation(
+        scene_env, obstacles, 40, 0, lambda rng, idx: np.array([[-0.2, 0.9]])
+    )
+    assert agent_steps == 40
+    assert fastest <= 1.01 * 2.0, fastest
+    assert deepest <= 1e-3, deepest
+    # It did meet the spike, and got past it (it slides round the tip, it does not stop).
+    assert contact >= 3
+    assert scene_env.unwrapped.positions[0, 1] > 11.0
+
+
+@njit(cache=True)
+def _steps_touching(mask, cell, x0, y0, old, new):
+    """How many of the steps old[k] -> new[k] touch a True cell of ``mask``."""
+    hits = 0
+    for k in range(old.shape[0]):
+        if segment_hits_mask(mask, cell, x0, y0, old[k, 0], old[k, 1], new[k, 0], new[k, 1]):
+            hits += 1
+    return hits
+
+
+@pytest.mark.parametrize(
+    "terrain,cliff_deg,steps",
+    [("generated:3:211:100", 20.0, 600), ("generated:2:101", 30.0, 400)],
+)
+def test_mountain_pairs_keep_99_percent_of_min_separation_and_nobody_crosses_a_cliff(
+    terrain, cliff_deg, steps
+):
+    # 60 s steps walk up to ~115 m, a whole cell: agents pile up against cliff edges and in the
+    # corners where cliff cells meet, where the separation pushes are cut short.
+    env = mountain_march_v0.parallel_env(
+        terrain=terrain,
+        n_groups=10,
+        n_followers=9,
+        max_cycles=steps,
+        dynamics={"dt": 60.0, "cliff_limit_deg": cliff_deg},
+        spawn={"lane_width": 200.0},
+    )
+    env.reset(seed=0)
+    u = env.unwrapped
+    t = u.terrain
+    min_sep = u.config.dynamics.min_separation
+    cliff = t.cliff_mask(cliff_deg)
+    assert cliff.mean() > 0.05
+    rng = np.random.default_rng(0)
+    n = len(env.possible_agents)
+    heading = rng.uniform(0, 2 * np.pi, n)
+    agent_steps = 0
+    closest = np.inf
+    crowded = 0
+    crossed = 0
+    for _ in range(steps):
+        if not env.agents:
+            break
+        turn = rng.random(n) < 0.05
+        heading[turn] = rng.uniform(0, 2 * np.pi, int(turn.sum()))
+        idx = u.live_indices.copy()
+        old = u.positions[idx].copy()
+        env.step_arrays(np.column_stack([np.cos(heading[idx]), np.sin(heading[idx])]))
+        new = np.ascontiguousarray(u.positions[idx])
+        agent_steps += len(idx)
+        crossed += _steps_touching(cliff, t.cell_size, t.origin[0], t.origin[1], old, new)
+        pos = u.positions[u.live_indices]
+        if len(pos) > 1:
+            d = cKDTree(pos).query(pos, k=2)[0][:, 1]
+            closest = min(closest, float(d.min()))
+            crowded += int((d < 1.05 * min_sep).sum())
+    assert agent_steps >= 0.99 * n * steps, agent_steps
+    assert closest >= 0.99 * min_sep, f"closest pair {closest:.6f} m, min_separation {min_sep} m"
+    assert crossed == 0, "a step entered or crossed a cliff cell"
+    # Not vacuous: thousands of agent-steps ended touching a neighbour.
+    assert crowded >= 1000, crowded
