@@ -138,6 +138,18 @@ def test_sigterm_during_a_write_leaves_no_temporary_file(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def _wait_until_sigterm_is_caught(pid: int, timeout: float = 120.0) -> None:
+    """Wait until the process has its SIGTERM handler (bit 15 of SigCgt in /proc/PID/status)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        status = open(f"/proc/{pid}/status").read()
+        caught = int(next(line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:")), 16)
+        if caught & (1 << (signal.SIGTERM - 1)):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"process {pid} installed no SIGTERM handler in {timeout} s")
+
+
 def test_sigterm_ends_a_rollout_without_output_or_traceback(tmp_path):
     out = tmp_path / "x.gif"
     proc = subprocess.Popen(
@@ -146,7 +158,8 @@ def test_sigterm_ends_a_rollout_without_output_or_traceback(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4)
+    _wait_until_sigterm_is_caught(proc.pid)
+    time.sleep(1.0)  # into the run
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, err

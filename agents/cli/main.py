@@ -105,14 +105,14 @@ def _interrupted(exc: BaseException) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     argv = list(sys.argv[1:] if argv is None else argv)
     only = argv[0] if argv and argv[0] in COMMANDS else None
     args = build_parser(only).parse_args(argv)
     from antmarch.planners import jit
 
     jit.COLD_START_ESTIMATE_S = COLD_START_S.get(args.command, jit.COLD_START_ESTIMATE_S)
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _terminate)
     try:
         result = args._run(args)
     except (ValueError, FileNotFoundError) as exc:
