@@ -49,6 +49,7 @@ from antmarch.planners.threats import Threat, ThreatError
 from antmarch.planners.validation import is_count, is_number
 
 __all__ = [
+    "MissingTerrainFile",
     "TerrainSpec",
     "builtin_terrains",
     "generate_terrain",
@@ -70,6 +71,10 @@ _SPEC_KEYS = {
 }
 _THREAT_KEYS = {"position", "range", "hinder_strength", "eye_height", "name"}
 _RAW_SUFFIXES = {".npy", ".csv", ".png", ".tif", ".tiff"}
+
+
+class MissingTerrainFile(TerrainError, FileNotFoundError):
+    """A terrain file that does not exist: a FileNotFoundError, and a ValueError naming the field."""
 
 
 @dataclass(frozen=True)
@@ -240,7 +245,7 @@ def load_heightmap_file(path: str | Path) -> tuple[np.ndarray, float | None, tup
     """Read a heightmap file: (heights, cell size or None, origin or None). Errors name the file."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"terrain: no such file: {path}")
+        raise MissingTerrainFile(f"terrain: no such file: {path}")
     suffix = path.suffix.lower()
     if suffix == ".npy":
         try:
@@ -361,6 +366,8 @@ def _from_dict(data: dict, base_dir: Path | None) -> TerrainSpec:
         path = Path(hm)
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path
+        if not path.is_file():
+            raise MissingTerrainFile(f"heightmap: no such file: {path}")
         terrain = _terrain_from_file(path, cell, origin, scale, offset, name)
     else:
         raise TerrainError(f"heightmap: expected a path, a built-in name or rows of numbers, got {hm!r}")
@@ -407,7 +414,7 @@ def load_terrain_spec(
     suffix = path.suffix.lower()
     if suffix == ".json":
         if not path.is_file():
-            raise FileNotFoundError(f"terrain: no such file: {path}")
+            raise MissingTerrainFile(f"terrain: no such file: {path}")
         try:
             data = parse_json(path.read_text(encoding="utf-8"), str(path), TerrainError)
         except UnicodeDecodeError as exc:

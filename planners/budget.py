@@ -7,14 +7,14 @@ its kind before the allocation, and past the limit raises a ``ValueError`` that 
 parameter, what it implies and the limit, e.g.::
 
     sensors.field_cell: 0.001 m over a 200 x 200 m scene implies 4e+10 cells of the exit
-    distance field, over the limit of 2e+07
+    distance field, over the limit of 4000000
 
 The limits (all documented here, one place for the whole package):
 
 =================  ============  ===============================================================
 name               limit         what it bounds
 =================  ============  ===============================================================
-``MAX_CELLS``      2e7           cells (nodes) of one grid: the exit distance field, a walking
+``MAX_CELLS``      4e6           cells (nodes) of one grid: the exit distance field, a walking
                                  terrain, a terrain heightmap
 ``MAX_POINTS``     1e6           points of one generated set: division points on the MAKLINK
                                  links, candidate spawn points across one lane
@@ -25,6 +25,9 @@ name               limit         what it bounds
                                  visibility graph grow with the cube of it: seconds at the limit)
 ``MAX_POLYGONS``   2000          polygons (obstacles, exits, fires, spawn regions) of one scene
 ``MAX_PIXELS``     1.7e7         pixels of one rendered frame (a side of 4096 px)
+``MAX_AGENTS``     1e5           agents of one env (n_groups x (1 + n_followers))
+``MAX_CORRIDORS``  1000          MAKLINK link sequences a colony searches or ranks (Yen's k
+                                 shortest paths: seconds at the limit)
 ``MAX_LANES``      1e5           spawn lanes laid across one spawn region
 ``MAX_GROWTHS``    1000          times a spawn region may grow by ``spawn.grow_step``
 ``MAX_SUBSTEPS``   1000          fire growth events within one env step
@@ -39,7 +42,9 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "MAX_AGENTS",
     "MAX_CELLS",
+    "MAX_CORRIDORS",
     "MAX_DRAWS",
     "MAX_GROWTHS",
     "MAX_LANES",
@@ -55,7 +60,7 @@ __all__ = [
     "grid_size",
 ]
 
-MAX_CELLS = 20_000_000
+MAX_CELLS = 4_000_000
 MAX_POINTS = 1_000_000
 MAX_DRAWS = 50_000_000
 MAX_WORK = 2_000_000_000
@@ -65,6 +70,8 @@ MAX_PLAN_VERTICES = 1_000
 MAX_PIXELS = 4096 * 4096
 MAX_SUBSTEPS = 1_000
 MAX_LANES = 100_000
+MAX_AGENTS = 100_000
+MAX_CORRIDORS = 1_000
 MAX_GROWTHS = 1_000
 
 

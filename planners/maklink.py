@@ -18,6 +18,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point
 
+from antmarch.planners.budget import MAX_CORRIDORS, check_budget
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, segments_free
 from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
 from antmarch.planners.maklink_build import auto_links
@@ -75,6 +76,7 @@ class MaklinkGraph:
 
     def link_sequences(self, k: int) -> list[tuple[int, ...]]:
         """The ``k`` shortest simple node paths S..T (Yen), as 0-based link sequences, Dijkstra's first."""
+        check_budget(k, MAX_CORRIDORS, "n_corridors, corridor_pool:", "link sequences", verb="ask for")
         paths = k_shortest_paths(self.weights(), 0, len(self.nodes) - 1, k)
         if not paths:
             raise PlanError("goal: not reachable from start through the MAKLINK graph")

@@ -86,7 +86,7 @@ class Terrain:
             raise TerrainError(f"origin: expected two finite numbers (x0, y0) in metres, got {self.origin!r}")
         ox, oy = float(ox), float(oy)
         far = max(abs(ox), abs(oy)) + max(h.shape) * cell
-        if not math.isfinite(far) or 64 * float(np.spacing(far)) > 1e-7 * cell:
+        if not math.isfinite(far) or 64 * float(np.spacing(far)) > 1e-4 * cell:
             # node positions must resolve far below a cell wherever they are
             raise TerrainError(
                 f"cell_size: {cell:.4g} m cells out to {far:.3g} m from (0, 0) are not resolved by float64 "

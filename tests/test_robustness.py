@@ -322,8 +322,8 @@ def test_colony_sizes_are_estimated_before_allocation():
 
 
 def test_a_fine_but_fair_field_cell_still_works():
-    # the budget refuses only what it must: a 0.1 m field over the station is 4e6 cells
-    env = evacuation_v0.parallel_env(sensors={"field_cell": 0.1}, n_followers=1)
+    # the budget refuses only what it must: a 0.2 m field over the station is 1e6 cells
+    env = evacuation_v0.parallel_env(sensors={"field_cell": 0.2}, n_followers=1)
     env.reset(seed=0)
     env.step({a: np.zeros(2, dtype=np.float32) for a in env.agents})
 

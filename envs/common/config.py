@@ -18,6 +18,8 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_AGENTS, check_budget
+
 __all__ = [
     "EnvConfig",
     "RewardTerms",
@@ -32,6 +34,8 @@ __all__ = [
 ]
 
 T = TypeVar("T")
+
+MAX_CYCLES = 10**9  # steps of one episode
 
 
 def reject_unknown(given: Iterable[str], allowed: Iterable[str], where: str) -> None:
@@ -63,7 +67,10 @@ def check_number(value: Any, field: str, *, low: float | None = None, positive: 
     """A finite real number (not a bool), optionally > 0 or >= ``low``; the error names ``field``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{field}: expected a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise ValueError(f"{field}: must be finite, got an integer of {len(str(value))} digits") from None
     if not np.isfinite(value):
         raise ValueError(f"{field}: must be finite, got {value!r}")
     if positive and value <= 0:
@@ -162,6 +169,16 @@ class EnvConfig:
             if not isinstance(getattr(self, key), param_cls):
                 raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
         int_fields(self, 1, "max_cycles")
+        if self.max_cycles > MAX_CYCLES:
+            raise ValueError(f"max_cycles: must be <= {MAX_CYCLES}, got {self.max_cycles!r}")
+        int_fields(self, 1, "n_groups")
+        int_fields(self, 0, "n_followers")
+        check_budget(
+            self.n_groups * (self.n_followers + 1),
+            MAX_AGENTS,
+            f"n_groups, n_followers: {self.n_groups} x (1 + {self.n_followers})",
+            "agents",
+        )
         int_fields(self, self.min_render_size, "render_size")
         if self.render_size > self.max_render_size:
             raise ValueError(

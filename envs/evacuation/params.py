@@ -120,14 +120,18 @@ class FireParams:
 class SensorParams:
     """What an agent senses (see the observation table)."""
 
-    n_neighbours: int = 4  # nearest agents observed (within the interaction range)
-    n_rays: int = 8  # ray directions, evenly spread from east, counter-clockwise
+    n_neighbours: int = 4  # nearest agents observed (within the interaction range), at most 64
+    n_rays: int = 8  # ray directions, evenly spread from east, counter-clockwise, at most 360
     ray_range: float = 10.0  # m, a ray that hits nothing reads 1
     follow_range: float = 10.0  # m, the offset to the agent ahead saturates beyond this
     field_cell: float = 0.5  # m, cell of the grid the exit distance field is computed on
 
     def __post_init__(self) -> None:
         int_fields(self, 0, "n_neighbours", "n_rays")
+        # each adds to every agent's observation (5 values per neighbour, 2 per ray)
+        for name, most in (("n_neighbours", 64), ("n_rays", 360)):
+            if getattr(self, name) > most:
+                raise ValueError(f"{name}: must be <= {most}, got {getattr(self, name)!r}")
         positive_fields(self, "ray_range", "follow_range", "field_cell")
 
 

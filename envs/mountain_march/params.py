@@ -85,13 +85,15 @@ class ThreatParams:
 class SensorParams:
     """What an agent senses (see the observation table)."""
 
-    patch_size: int = 5  # nodes per side of the elevation and cliff patches (odd)
+    patch_size: int = 5  # nodes per side of the elevation and cliff patches (odd, at most 51)
     patch_spacing: float | None = None  # m between patch samples; None = the walking cell
     patch_height_scale: float = 100.0  # m; patch heights are (h - own h) / this, saturating at +-5
     follow_range: float = 50.0  # m; the offset to the agent ahead saturates beyond this
 
     def __post_init__(self) -> None:
         int_fields(self, 1, "patch_size")
+        if self.patch_size > 51:  # two patches of patch_size ** 2 values in every observation
+            raise ValueError(f"patch_size: must be <= 51, got {self.patch_size!r}")
         if self.patch_size % 2 == 0:
             raise ValueError(f"patch_size: must be odd, got {self.patch_size!r}")
         positive_fields(self, "patch_height_scale", "follow_range")
