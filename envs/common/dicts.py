@@ -14,6 +14,7 @@ writes it afterwards, so an info kept from an earlier step still holds that step
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Sequence
 from itertools import repeat
 
@@ -51,9 +52,21 @@ class AgentDicts:
         return dict.fromkeys(self.agents, True)
 
     def infos(self, table: InfoTable) -> dict[str, AgentInfo]:
-        """``infos[agents[i]]`` is the :class:`AgentInfo` of row ``i`` of ``table``."""
+        """``infos[agents[i]]`` is the :class:`AgentInfo` of row ``i`` of ``table``.
+
+        The cyclic garbage collector is paused while the objects are made (and restored as it
+        was): a thousand new objects would otherwise set off a collection or two in the
+        middle, which cost more than making them.
+        """
         n = len(self.agents)
-        return dict(zip(self.agents, map(AgentInfo, repeat(table, n), range(n))))
+        paused = n > 256 and gc.isenabled()
+        if paused:
+            gc.disable()
+        try:
+            return dict(zip(self.agents, map(AgentInfo, repeat(table, n), range(n))))
+        finally:
+            if paused:
+                gc.enable()
 
 
 class InfoSchema:
