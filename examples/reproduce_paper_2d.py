@@ -4,8 +4,10 @@
     python examples/reproduce_paper_2d.py --seeds 5
 
 For each method: the path length (min / median / max over the seeds for the colonies),
-the median best iteration, the median gap to the continuous optimum, and the seed's own
-figure beside it. The seed's "181 m" for Dijkstra is the textbook's sum of the first 5 of
+the median length at iteration 20 (where the seed reads its improved colony), the median
+and worst best iteration, the median gap to the continuous optimum, and the seed's own
+figure beside it. ``aco_improved`` is Yan's colony as the seed writes it; ``aco_plus`` is
+ours (planners/aco2d.py lists its additions; examples/ablation_2d.py measures them). The seed's "181 m" for Dijkstra is the textbook's sum of the first 5 of
 the path's 7 legs; both that sum and the true length are printed.
 """
 
@@ -16,12 +18,13 @@ import argparse
 import numpy as np
 
 from antmarch.envs import load_scene
-from antmarch.planners import Problem2D
+from antmarch.planners import METHODS_2D, Problem2D
 
 PAPER = {
     "dijkstra": "181 m",
     "aco_basic": "174 m @ iteration 380",
     "aco_improved": "172.5 m @ iteration 20",
+    "aco_plus": "(ours, not in the seed)",
     "optimal": "(not reported)",
 }
 
@@ -32,8 +35,8 @@ def summary(n_seeds: int = 20) -> tuple[list[dict], dict]:
     rows = []
     dijkstra = problem.solve("dijkstra")
     opt = problem.optimal
-    for method in ("dijkstra", "aco_basic", "aco_improved", "optimal"):
-        if method in ("aco_basic", "aco_improved"):
+    for method in METHODS_2D:
+        if method.startswith("aco_"):
             runs = [problem.solve(method, seed=s) for s in range(n_seeds)]
         else:
             runs = [dijkstra if method == "dijkstra" else opt]
@@ -47,6 +50,10 @@ def summary(n_seeds: int = 20) -> tuple[list[dict], dict]:
                 "median": float(np.median(lengths)),
                 "max": lengths.max(),
                 "best_iteration": float(np.median(iters)) if iters else None,
+                "worst_iteration": max(iters) if iters else None,
+                "at_20": float(np.median([r.history[min(19, len(r.history) - 1)] for r in runs]))
+                if iters
+                else None,
                 "gap": float(np.median([(x - opt.length) / opt.length for x in lengths])),
                 "point_set_optimum": pts[0] if pts else None,
                 "hits": sum(abs(r.length - r.point_set_optimum) <= 1e-9 * r.length for r in runs)
@@ -66,9 +73,10 @@ def summary(n_seeds: int = 20) -> tuple[list[dict], dict]:
 def markdown(rows: list[dict], facts: dict) -> str:
     n = max(r["runs"] for r in rows)
     out = [
-        f"| method | length, m (min / median / max over {n} seeds) | best iteration (median) "
-        "| gap to optimal (median) | optimum of its point set, m (seeds reaching it) | seed paper |",
-        "|---|---|---|---|---|---|",
+        f"| method | length, m (min / median / max over {n} seeds) | at iteration 20, m (median) "
+        "| best iteration (median / worst) | gap to optimal (median) | optimum of its point set, m "
+        "(seeds reaching it) | seed paper |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["runs"] > 1:
@@ -77,14 +85,15 @@ def markdown(rows: list[dict], facts: dict) -> str:
             length = f"{r['median']:.2f}"
         if r["method"] == "dijkstra":
             length += f" (the book's 5-leg sum: {facts['book_length']:.2f})"
-        it = "-" if r["best_iteration"] is None else f"{r['best_iteration']:g}"
+        it = "-" if r["best_iteration"] is None else f"{r['best_iteration']:g} / {r['worst_iteration']}"
+        at20 = "-" if r["at_20"] is None else f"{r['at_20']:.2f}"
         pts = (
             "-"
             if r["point_set_optimum"] is None
             else f"{r['point_set_optimum']:.2f} ({r['hits']}/{r['runs']})"
         )
         out.append(
-            f"| {r['method']} | {length} | {it} | {100 * r['gap']:.2f}% | {pts} | {PAPER[r['method']]} |"
+            f"| {r['method']} | {length} | {at20} | {it} | {100 * r['gap']:.2f}% | {pts} | {PAPER[r['method']]} |"
         )
     legs = " + ".join(f"{x:.2f}" for x in facts["legs"])
     out.append("")

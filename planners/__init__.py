@@ -1,6 +1,7 @@
 """antmarch.planners: pure path planners on numpy arrays (numba in the hot loops).
 
-2D: MAKLINK graph, Dijkstra, the textbook's basic ACO, Yan's improved ACO, and the exact
+2D: MAKLINK graph, Dijkstra, the textbook's basic ACO, Yan's improved ACO, our stronger
+colony (``aco_plus``), and the exact
 references (visibility-graph optimum, dynamic programming over link points). Start with
 :func:`plan_2d`, or :func:`prepare_2d` to run several methods on one problem.
 
@@ -9,7 +10,14 @@ references (visibility-graph optimum, dynamic programming over link points). Sta
 (:class:`ACO3D`) and the exact optimum by dynamic programming (:func:`solve_dp`).
 """
 
-from antmarch.planners.aco2d import BasicACOParams, ColonyRun, ImprovedACOParams, guide_points, run_colony
+from antmarch.planners.aco2d import (
+    BasicACOParams,
+    ColonyRun,
+    ImprovedACOParams,
+    PlusACOParams,
+    guide_points,
+    run_colony,
+)
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, Plan3DResult, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import DPResult, solve_dp
 from antmarch.planners.geometry import FreeSpace, free_space, path_length
@@ -43,6 +51,7 @@ __all__ = [
     "ColonyRun",
     "FreeSpace",
     "ImprovedACOParams",
+    "PlusACOParams",
     "LinkPoints",
     "MaklinkGraph",
     "PlanError",

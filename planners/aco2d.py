@@ -1,32 +1,66 @@
-"""Ant colonies over MAKLINK division points: the textbook's basic ACO and Yan's improved ACO.
+"""Ant colonies over MAKLINK division points: the textbook's basic ACO, Yan's improved ACO, and ours.
 
-Both pick one division point on each link of a corridor (a link sequence from S to T),
-with pheromone on the points:
+All three pick one division point on each link of a corridor (a link sequence from S to
+T), with pheromone on the points, and share the seed's two pheromone rules:
 
-* choice: the pseudo-random proportional rule; with probability ``q0`` an ant takes the
-  point of largest pheromone x heuristic, otherwise it draws one by roulette;
 * eq. 2, local update: a point an ant takes moves toward ``tau0``:
   tau = (1 - rho) tau + rho tau0;
 * eq. 3, global update: after each iteration the points of the best ant get
   tau = (1 - rho) tau + rho / L*.
 
-The basic colony (``BasicACOParams``) follows the textbook (chapter 23 of the MATLAB
-case book the seed used): 10 ants, 500 iterations, points at h = j/10 on the Dijkstra
-corridor, heuristic ((1.1 - |h - 0.5|) / 1.1)^2, update on the iteration's best ant.
+**Basic** (``BasicACOParams``, method ``aco_basic``): the textbook (chapter 23 of the
+MATLAB case book the seed used): 10 ants, 500 iterations, points at h = j/10 on the
+Dijkstra corridor, heuristic ((1.1 - |h - 0.5|) / 1.1)^2, the pseudo-random proportional
+rule with q0 = 0.8, eq. 3 on the iteration's best ant.
 
-The improved colony (``ImprovedACOParams``) follows Yan: the even division of eq. 1 with
-segment length zeta (end points included, so the path can turn at a corner), and the
-direction rule: on each link the division point nearest the crossing O of line ST with
-the link, taken when it is passable from the previous link's guide point, is the guide;
-the initial pheromone is highest at the guide and falls off along the link ("initial
-pheromone values decrease"). Each choice is led by the length still to go,
-1 / (|p - q_j| + |q_j - T|), since "every point choice is to decrease the total length
-from current point to the end point". So that it is not stuck in Dijkstra's corridor,
-the colony searches ``n_corridors`` link sequences at once: Dijkstra's, and the best of
-the ``corridor_pool`` shortest sequences of the MAKLINK graph ranked by a coarse taut
-length (the best path through only the end points and midpoint of each link; the
-midpoint lengths alone rank corridors poorly, as Dijkstra's own choice shows). Each ant
-first picks a corridor by the same rule, with pheromone on corridors.
+**Improved** (``ImprovedACOParams``, method ``aco_improved``): Yan's improved colony as
+the seed writes it (its "Step 4" and "Step 5"):
+
+* the link sequence is Dijkstra's ("the Dijkstra path point of S, P1, P2, Pd and T");
+* eq. 1: each link is divided from its first end point into an even number of segments
+  of about ``zeta``;
+* the transition: "the ant chooses its path from li to li+1 by Pij, and using the roulette
+  method to select a point", Pij from pheromone and a heuristic; in the improved colony
+  the heuristic is the direction rule: "we choice the nearest point leaving that point of
+  intersection O", O the crossing of line ST with the link, among the points "passable"
+  from the ant's point. So p_j ~ tau_j * eta_j with eta_j = (1 / (1 + d(q_j, O) / zeta))
+  ^ eta_power, zero where the leg from the ant's point is blocked;
+* eq. 2 on every point an ant takes, eq. 3 on the shortest path of each iteration ("when
+  all ants have travelled ... choose the shortest path from all the paths").
+
+Where the seed is silent, we chose (each a parameter):
+
+* ``zeta`` = 3 m (the seed gives no segment length); end points are division points
+  (eq. 1 divides "from the start point of every line", so both ends are points);
+* eta = 1 / (1 + d(q_j, O) / zeta): the seed ranks points by their distance to O but
+  gives no formula; the 1 keeps the point on O finite, d is counted in segments so the
+  rule does not depend on the scene's unit, and ``eta_power`` = 1;
+* where the link runs parallel to ST (no O), d is the distance to line ST;
+* rho = 0.1 in both updates, and 20 ants x 100 iterations (the seed gives neither; 0.1 is
+  the textbook's);
+* tau0 = ``tau0_rel`` / L_D, L_D the length of Dijkstra's path, with ``tau0_rel`` = 0.07:
+  the textbook's 0.0003 /m is 0.069 / L_D on the station (L_D = 229.1 m), and a relative
+  value keeps the balance of eq. 2 and eq. 3 on scenes of any size; every point starts at
+  tau0 ("the initial pheromone values decrease": eq. 2 takes back what eq. 3 laid);
+* the best length reported is the best an ant walked (the direction rule's own path,
+  before any ant, is not counted).
+
+**Plus** (``PlusACOParams``, method ``aco_plus``): our stronger colony. It is the
+improved colony with four additions (``examples/ablation_2d.py`` removes each in turn,
+20 seeds, on the station and on held-out random scenes):
+
+* ACS exploitation: with probability ``q0`` = 0.9 an ant takes the point of largest
+  pheromone x heuristic instead of drawing one by roulette (eq. 3 then on the best ant so
+  far). Removing it costs the most on random scenes: the roulette alone wanders;
+* the heuristic is the length still to go, 1 / (|p - q_j| + |q_j - T|), relative to its
+  best and raised to ``beta`` = 10 (instead of the direction rule): it steers each choice
+  to the shortest continuation, and not only toward line ST;
+* the starting pheromone is shaped around the direction rule's guide point of each link
+  (highest there, ``guide_floor`` of it at the far end);
+* corridor search: ``n_corridors`` = 8 link sequences at once, Dijkstra's and the best of
+  the ``corridor_pool`` = 40 shortest (Yen) ranked by an exact DP over each link's end
+  points and midpoint; each ant first picks a corridor by the same rule, with pheromone
+  on corridors. This is what leaves a Dijkstra corridor with no good path in it.
 
 Random numbers are drawn outside the kernel from the caller's generator and passed in.
 """
@@ -45,7 +79,15 @@ from antmarch.planners.link_points import LinkPoints
 from antmarch.planners.result import PlanError
 from antmarch.planners.validation import is_count, is_number
 
-__all__ = ["BasicACOParams", "ColonyRun", "ImprovedACOParams", "guide_points", "run_colony"]
+__all__ = [
+    "BasicACOParams",
+    "ColonyRun",
+    "ImprovedACOParams",
+    "PlusACOParams",
+    "direction_distances",
+    "guide_points",
+    "run_colony",
+]
 
 
 @dataclass(frozen=True)
@@ -62,6 +104,8 @@ class BasicACOParams:
 
     def __post_init__(self) -> None:
         _check_common(self)
+        if not (is_number(self.q0) and 0.0 <= self.q0 <= 1.0):
+            raise ValueError(f"q0: expected a number in [0, 1], got {self.q0!r}")
         if not (is_number(self.tau0) and self.tau0 > 0):
             raise ValueError(f"tau0: expected a number > 0, got {self.tau0!r}")
         if not (is_number(self.eta_power) and self.eta_power >= 0):
@@ -70,29 +114,59 @@ class BasicACOParams:
 
 @dataclass(frozen=True)
 class ImprovedACOParams:
-    """Yan's improved ACO; lengths in scene units (m)."""
+    """Yan's improved ACO as the seed writes it; lengths in scene units (m). See the module doc."""
+
+    n_ants: int = 20  # ants per iteration (the seed gives none)
+    n_iterations: int = 100  # iterations (the seed gives none)
+    zeta: float = 3.0  # eq. 1 segment length along a link, m
+    rho_local: float = 0.1  # eq. 2 evaporation of the local update
+    rho_global: float = 0.1  # eq. 3 evaporation of the global update
+    tau0_rel: float = 0.07  # initial pheromone and eq. 2 target, times 1 / (Dijkstra's length)
+    eta_power: float = 1.0  # power of the direction heuristic 1 / (1 + d(q, O) / zeta)
+    best_so_far: bool = False  # eq. 3 on the shortest path so far (True) or of the iteration (False)
+
+    def __post_init__(self) -> None:
+        _check_common(self)
+        for name in ("zeta", "tau0_rel"):
+            value = getattr(self, name)
+            if not (is_number(value) and value > 0):
+                raise ValueError(f"{name}: expected a number > 0, got {value!r}")
+        if not (is_number(self.eta_power) and self.eta_power >= 0):
+            raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
+
+
+@dataclass(frozen=True)
+class PlusACOParams:
+    """Our stronger colony (method ``aco_plus``): the improved one with four additions; see the module doc."""
 
     n_ants: int = 20  # ants per iteration
     n_iterations: int = 100  # iterations
     zeta: float = 3.0  # eq. 1 segment length along a link, m; points every ~zeta m
-    q0: float = 0.9  # probability of exploiting argmax tau * eta
+    q0: float = 0.9  # probability of exploiting argmax tau * eta (0: roulette only, as the seed)
     rho_local: float = 0.1  # eq. 2 evaporation of the local update
     rho_global: float = 0.1  # eq. 3 evaporation of the global update
     beta: float = 10.0  # power of the heuristic 1 / (|p - q_j| + |q_j - T|), relative to its best
-    guide_floor: float = 0.5  # initial pheromone at the far end of a link, relative to the guide point
-    n_corridors: int = 8  # link sequences the colony searches (Dijkstra's is the first)
+    heuristic: str = "to_go"  # "to_go" (above) or "direction": the improved colony's, to the power 1
+    guide_floor: float = (
+        0.5  # initial pheromone at the far end of a link, relative to the guide point (1: flat)
+    )
+    n_corridors: int = 8  # link sequences the colony searches (Dijkstra's is the first; 1: Dijkstra's only)
     corridor_pool: int = 40  # shortest MAKLINK link sequences the n_corridors are chosen from
     corridor_beta: float = 10.0  # power of the corridor heuristic (shortest corridor length / its length)
     best_so_far: bool = True  # eq. 3 on the best ant so far (True) or of the iteration (False)
 
     def __post_init__(self) -> None:
         _check_common(self)
+        if not (is_number(self.q0) and 0.0 <= self.q0 <= 1.0):
+            raise ValueError(f"q0: expected a number in [0, 1], got {self.q0!r}")
         for name in ("zeta", "beta", "corridor_beta"):
             value = getattr(self, name)
             if not (is_number(value) and value > 0):
                 raise ValueError(f"{name}: expected a number > 0, got {value!r}")
         if not (is_number(self.guide_floor) and 0.0 < self.guide_floor <= 1.0):
             raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
+        if self.heuristic not in ("to_go", "direction"):
+            raise ValueError(f"heuristic: expected 'to_go' or 'direction', got {self.heuristic!r}")
         for name in ("n_corridors", "corridor_pool"):
             value = getattr(self, name)
             if not is_count(value, 1):
@@ -106,7 +180,7 @@ def _check_common(p) -> None:
             raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
     walks = int(p.n_ants) * int(p.n_iterations)
     check_budget(walks, MAX_DRAWS, f"n_ants * n_iterations: {p.n_ants} x {p.n_iterations}", "ant walks")
-    for name in ("q0", "rho_local", "rho_global"):
+    for name in ("rho_local", "rho_global"):
         value = getattr(p, name)
         if not (is_number(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
@@ -194,9 +268,60 @@ def _guided_pheromone(frac, npts, guide, tau_hi, tau_lo) -> np.ndarray:
     return tau
 
 
+def direction_distances(points: LinkPoints) -> np.ndarray:
+    """Direction rule: each division point's distance to O, the crossing of line ST with its link ((K, L, P)).
+
+    Where a link runs parallel to ST (no crossing), the distance to line ST; padding is inf.
+    """
+    return _direction_distances(points.pts, points.npts, points.nlinks, points.start, points.goal)
+
+
+@njit(cache=True)
+def _direction_distances(pts, npts, nlinks, start, goal):
+    n_corr, lmax, pmax = pts.shape[0], pts.shape[1], pts.shape[2]
+    out = np.full((n_corr, lmax, pmax), np.inf)
+    dx = goal[0] - start[0]
+    dy = goal[1] - start[1]
+    norm = math.hypot(dx, dy)
+    for k in range(n_corr):
+        for i in range(nlinks[k]):
+            n = npts[k, i]
+            ax = pts[k, i, 0, 0]
+            ay = pts[k, i, 0, 1]
+            ex = pts[k, i, n - 1, 0] - ax
+            ey = pts[k, i, n - 1, 1] - ay
+            den = dx * ey - dy * ex
+            crossing = abs(den) > 1e-12 * (norm * math.hypot(ex, ey) + 1e-300)
+            ox = 0.0
+            oy = 0.0
+            if crossing:
+                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
+                ox = start[0] + u * dx
+                oy = start[1] + u * dy
+            for j in range(n):
+                qx = pts[k, i, j, 0]
+                qy = pts[k, i, j, 1]
+                if crossing:
+                    out[k, i, j] = math.hypot(qx - ox, qy - oy)
+                elif norm > 0:
+                    out[k, i, j] = abs((qx - start[0]) * dy - (qy - start[1]) * dx) / norm
+                else:
+                    out[k, i, j] = math.hypot(qx - start[0], qy - start[1])
+    return out
+
+
+def _direction_eta(points: LinkPoints, zeta: float, power: float) -> np.ndarray:
+    """The improved colony's heuristic (1 / (1 + d(q, O) / zeta)) ** power; 0 on padding."""
+    d_o = direction_distances(points)
+    out = np.zeros_like(d_o)
+    ok = np.isfinite(d_o)
+    out[ok] = (1.0 / (1.0 + d_o[ok] / zeta)) ** power
+    return out
+
+
 def run_colony(
     points: LinkPoints,
-    params: BasicACOParams | ImprovedACOParams,
+    params: BasicACOParams | ImprovedACOParams | PlusACOParams,
     rng: np.random.Generator,
     *,
     reference_length: float,
@@ -204,19 +329,25 @@ def run_colony(
 ) -> ColonyRun:
     """Run the colony ``params`` describes over ``points``.
 
-    ``reference_length`` (m) sets the pheromone scale of the improved colony (the
-    Dijkstra length); the basic colony uses the textbook's absolute values.
-    ``corridor_lengths`` (K,) lead the corridor choice (default: the midpoint lengths).
+    ``reference_length`` (m) sets the pheromone scale of the improved and plus colonies
+    (the Dijkstra length); the basic colony uses the textbook's absolute values.
+    ``corridor_lengths`` (K,) lead the plus colony's corridor choice (default: the
+    midpoint lengths).
     """
     n_corr, lmax, pmax = points.frac.shape
-    improved = isinstance(params, ImprovedACOParams)
-    if improved:
+    beta = 0.0
+    corr_eta = np.ones(n_corr)
+    best_so_far = False
+    if isinstance(params, PlusACOParams):
         tau_hi = 1.0 / reference_length
         tau0 = params.guide_floor * tau_hi
         guide = guide_points(points)
         tau = _guided_pheromone(points.frac, points.npts, guide, tau_hi, tau0)
-        eta_static = np.ones((n_corr, lmax, pmax))
-        beta = float(params.beta)
+        if params.heuristic == "to_go":
+            eta_static = np.ones((n_corr, lmax, pmax))
+            beta = float(params.beta)
+        else:
+            eta_static = _direction_eta(points, params.zeta, 1.0)
         if corridor_lengths is None:
             corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
         else:
@@ -228,15 +359,21 @@ def run_colony(
         corr_eta = (corr_len.min() / corr_len) ** params.corridor_beta
         tau_corr = np.full(n_corr, tau_hi)
         best_so_far = bool(params.best_so_far)
+        q0 = float(params.q0)
+    elif isinstance(params, ImprovedACOParams):
+        tau0 = params.tau0_rel / reference_length
+        tau = np.full((n_corr, lmax, pmax), tau0)
+        eta_static = _direction_eta(points, params.zeta, params.eta_power)
+        tau_corr = np.full(n_corr, tau0)
+        best_so_far = bool(params.best_so_far)
+        q0 = 0.0  # roulette only
     else:
         tau0 = float(params.tau0)
         tau = np.full((n_corr, lmax, pmax), tau0)
         # textbook heuristic on the position h along the link
         eta_static = ((1.1 - np.abs(points.frac - 0.5)) / 1.1) ** params.eta_power
-        beta = 0.0
-        corr_eta = np.ones(n_corr)
         tau_corr = np.full(n_corr, tau0)
-        best_so_far = False
+        q0 = float(params.q0)
     to_goal = np.hypot(points.pts[..., 0] - points.goal[0], points.pts[..., 1] - points.goal[1])
     beta_int = int(beta) if float(beta).is_integer() and beta <= 64 else -1
     eta = _heuristic_table(
@@ -262,7 +399,7 @@ def run_colony(
         tau,
         tau_corr,
         corr_eta,
-        float(params.q0),
+        q0,
         float(params.rho_local),
         float(tau0),
         float(params.rho_global),

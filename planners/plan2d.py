@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, run_colony
+from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, PlusACOParams, run_colony
 from antmarch.planners.budget import MAX_PLAN_VERTICES, check_budget
 from antmarch.planners.geometry import (
     FreeSpace,
@@ -27,7 +27,7 @@ from antmarch.planners.geometry import (
     check_polygons,
     path_length,
 )
-from antmarch.planners.link_points import book_fractions, even_fractions, link_points
+from antmarch.planners.link_points import LinkPoints, book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.optimal2d import _dp_over_links, point_set_optimum, visibility_optimum
 from antmarch.planners.result import METHODS_2D, PlanError, PlanResult, relative_gap
@@ -108,7 +108,7 @@ class Problem2D:
         *,
         rng: np.random.Generator | None = None,
         seed: int | None = None,
-        params: BasicACOParams | ImprovedACOParams | None = None,
+        params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None,
         with_optimum: bool = True,
     ) -> PlanResult:
         """Run ``method`` (one of ``METHODS_2D``); ACO methods need ``rng`` or ``seed``.
@@ -154,14 +154,11 @@ class Problem2D:
             rng = np.random.default_rng(seed)
         elif seed is not None:
             raise PlanError("seed: give either rng or seed, not both")
-        if method == "aco_basic":
-            params = BasicACOParams() if params is None else params
-            if not isinstance(params, BasicACOParams):
-                raise PlanError(f"params: aco_basic takes BasicACOParams, got {type(params).__name__}")
-        else:
-            params = ImprovedACOParams() if params is None else params
-            if not isinstance(params, ImprovedACOParams):
-                raise PlanError(f"params: aco_improved takes ImprovedACOParams, got {type(params).__name__}")
+        kinds = {"aco_basic": BasicACOParams, "aco_improved": ImprovedACOParams, "aco_plus": PlusACOParams}
+        kind = kinds[method]
+        params = kind() if params is None else params
+        if type(params) is not kind:
+            raise PlanError(f"params: {method} takes {kind.__name__}, got {type(params).__name__}")
         if np.array_equal(self.start, self.goal):
             # already there: the colony has nothing to choose, and eq. 3's 1/L* is undefined
             result = PlanResult(
@@ -177,15 +174,9 @@ class Problem2D:
             )
             return self._with_gap(result) if with_optimum else result
         t0 = time.perf_counter()
-        if method == "aco_basic":
-            seq = graph.dijkstra()
-            points = link_points(graph, [tuple(i - 1 for i in seq[1:-1])], book_fractions)
-            corridor_lengths = None
-        else:
-            zeta = params.zeta
-            seqs, corridor_lengths = self.corridors(params.n_corridors, params.corridor_pool)
-            points = link_points(graph, seqs, lambda n: even_fractions(n, zeta))
-        ref = path_length(graph.nodes[graph.dijkstra()])
+        dijkstra_seq = graph.dijkstra()
+        points, corridor_lengths = self._points(method, params)
+        ref = path_length(graph.nodes[dijkstra_seq])
         run = run_colony(points, params, rng, reference_length=ref, corridor_lengths=corridor_lengths)
         elapsed = time.perf_counter() - t0
         path = _drop_repeats(points.path(run.corridor, run.choice))
@@ -203,6 +194,26 @@ class Problem2D:
             link_sequence=points.sequences[run.corridor],
         )
         return self._with_gap(result) if with_optimum else result
+
+    def link_points(
+        self, method: str, params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None
+    ) -> LinkPoints:
+        """The division points colony ``method`` searches (its corridors, its points on their links)."""
+        kinds = {"aco_basic": BasicACOParams, "aco_improved": ImprovedACOParams, "aco_plus": PlusACOParams}
+        if method not in kinds:
+            raise PlanError(f"method: {method!r} is not a colony; choose from {', '.join(kinds)}")
+        return self._points(method, kinds[method]() if params is None else params)[0]
+
+    def _points(self, method: str, params) -> tuple[LinkPoints, np.ndarray | None]:
+        graph = self.graph
+        dijkstra_seq = tuple(i - 1 for i in graph.dijkstra()[1:-1])
+        if method == "aco_basic":
+            return link_points(graph, [dijkstra_seq], book_fractions), None
+        zeta = params.zeta
+        if method == "aco_improved":
+            return link_points(graph, [dijkstra_seq], lambda n: even_fractions(n, zeta)), None
+        seqs, corridor_lengths = self.corridors(params.n_corridors, params.corridor_pool)
+        return link_points(graph, seqs, lambda n: even_fractions(n, zeta)), corridor_lengths
 
     def _with_gap(self, result: PlanResult) -> PlanResult:
         opt = self.optimal.length
@@ -259,11 +270,12 @@ def plan_2d(
     clearance: float = 0.0,
     rng: np.random.Generator | None = None,
     seed: int | None = None,
-    params: BasicACOParams | ImprovedACOParams | None = None,
+    params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None,
 ) -> PlanResult:
     """Plan a 2D path from ``start`` to ``goal`` around ``polygons`` ((k, 2) arrays) in ``bounds``.
 
-    ``method`` is ``dijkstra``, ``aco_basic``, ``aco_improved`` or ``optimal``. ``links``
+    ``method`` is ``dijkstra``, ``aco_basic``, ``aco_improved`` (Yan's colony as the seed
+    writes it), ``aco_plus`` (ours, stronger) or ``optimal``. ``links``
     are the MAKLINK free links ((m, 2, 2)); they are built when None. ``clearance`` is
     the distance kept from obstacles and border. Randomness comes from ``rng`` (or a new
     generator seeded with ``seed``).

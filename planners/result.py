@@ -11,7 +11,7 @@ import numpy as np
 __all__ = ["METHODS_2D", "PlanError", "PlanResult", "relative_gap"]
 
 # The 2D methods, in the order the CLI reports them.
-METHODS_2D = ("dijkstra", "aco_basic", "aco_improved", "optimal")
+METHODS_2D = ("dijkstra", "aco_basic", "aco_improved", "aco_plus", "optimal")
 
 
 class PlanError(ValueError):

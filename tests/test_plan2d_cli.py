@@ -45,7 +45,7 @@ def test_station_contract_for_all_methods(station_json):
         for key in ("length", "path", "elapsed_s"):
             assert key in r, (method, key)
         assert r["length"] == pytest.approx(path_length(np.array(r["path"])), rel=1e-9)
-    for method in ("aco_basic", "aco_improved"):
+    for method in ("aco_basic", "aco_improved", "aco_plus"):
         r = results[method]
         assert isinstance(r["best_iteration"], int)
         assert r["best_iteration"] == r["history"].index(r["length"]) + 1  # 1-based, as in plan3d
@@ -70,7 +70,7 @@ def test_scene_file_without_links(capsys):
     out = _run_json(capsys, "--scene", str(DATA / "corridor_scene.json"), "--seed", "3")
     assert out["scene"] == "corridor"
     r = out["results"]
-    assert r["aco_improved"]["length"] <= 1.01 * r["optimal"]["length"]
+    assert r["aco_plus"]["length"] <= 1.01 * r["optimal"]["length"]  # its corridor search leaves Dijkstra's
     assert r["dijkstra"]["length"] > r["optimal"]["length"]
 
 

@@ -18,6 +18,7 @@ from antmarch.planners import (
     ImprovedACOParams,
     LinkPoints,
     PlanError,
+    PlusACOParams,
     Problem2D,
     book_fractions,
     even_fractions,
@@ -42,6 +43,7 @@ def station_runs(station):
     return {
         "aco_basic": [station.solve("aco_basic", seed=s) for s in SEEDS],
         "aco_improved": [station.solve("aco_improved", seed=s) for s in SEEDS],
+        "aco_plus": [station.solve("aco_plus", seed=s) for s in SEEDS],
     }
 
 
@@ -87,17 +89,88 @@ def test_basic_aco_reaches_the_optimum_of_its_point_set(station_runs, station):
     assert np.median([r.length for r in runs]) == pytest.approx(174, abs=1.0)
 
 
-def test_improved_aco_beats_basic_in_every_seed(station_runs, station):
+@pytest.mark.parametrize("method", ["aco_improved", "aco_plus"])
+def test_both_colonies_beat_basic_in_every_seed(station_runs, station, method):
     basic = station_runs["aco_basic"]
-    improved = station_runs["aco_improved"]
-    for b, i in zip(basic, improved):
-        assert i.length <= b.length
+    runs = station_runs[method]
+    for b, i in zip(basic, runs):
+        assert i.length < b.length
         assert i.gap_to_optimal is not None and i.gap_to_optimal >= -1e-12
         assert i.optimal_length == pytest.approx(station.optimal.length, rel=1e-12)
         assert i.length >= i.point_set_optimum - 1e-9
+        assert np.all(np.diff(i.history) <= 0) and i.history[i.best_iteration - 1] == i.history[-1]
         _assert_sound(i, station.polygons)
-    assert np.median([i.best_iteration for i in improved]) <= 20
-    assert len(improved[0].history) == ImprovedACOParams().n_iterations
+    assert len(runs[0].history) == 100
+
+
+def test_improved_colony_is_the_seeds(station_runs, station):
+    """Dijkstra's link sequence, eq. 1's points, roulette: it searches (the best is not found at once)."""
+    runs = station_runs["aco_improved"]
+    dijkstra = tuple(i - 1 for i in station.graph.dijkstra()[1:-1])
+    assert all(r.link_sequence == dijkstra for r in runs)
+    # roulette only: the best length falls over the iterations in (nearly) every seed
+    assert np.mean([r.history[0] > r.history[-1] for r in runs]) >= 0.9
+    assert np.median([r.best_iteration for r in runs]) > 5
+    # the seed reports 172.5 m at iteration 20; the station's optimum (168.37 m) is below it
+    at_20 = np.median([r.history[19] for r in runs])
+    assert station.optimal.length <= at_20 <= 172.5
+
+
+def test_station_is_easy_for_the_plus_colony(station_runs, station):
+    """The direction rule alone is the optimum on the station: aco_plus has it at iteration 1."""
+    points = station.link_points("aco_improved")
+    guided = path_length(points.path(0, guide_points(points)[0, : points.nlinks[0]]))
+    assert guided == pytest.approx(station.optimal.length, rel=1e-9)
+    assert all(r.length == pytest.approx(station.optimal.length, rel=1e-9) for r in station_runs["aco_plus"])
+
+
+def _greedy_gaps(problem):
+    """Gaps of one greedy ant of each colony to its own point-set optimum."""
+    from antmarch.planners import point_set_optimum
+
+    pts = problem.link_points("aco_improved")
+    guided = path_length(pts.path(0, guide_points(pts)[0, : pts.nlinks[0]]))
+    improved = guided / point_set_optimum(pts)[0] - 1
+    one = problem.solve(
+        "aco_plus", seed=0, params=PlusACOParams(n_ants=1, n_iterations=1, q0=1.0), with_optimum=False
+    )
+    return improved, one.gap_to_point_set
+
+
+@pytest.fixture(scope="module")
+def hard_scenes():
+    """Generated scenes where a single greedy ant of either colony is >= 3% above its point-set optimum."""
+    from antmarch.planners.random_scenes import random_scene
+
+    chosen = []
+    for k in range(60):
+        problem = prepare_2d(*random_scene(k, 6))
+        if min(_greedy_gaps(problem)) >= 0.03:
+            chosen.append(problem)
+        if len(chosen) == 3:
+            break
+    assert len(chosen) == 3
+    return chosen
+
+
+@pytest.mark.parametrize("method", ["aco_improved", "aco_plus"])
+def test_convergence_on_generated_scenes(hard_scenes, method):
+    runs = [p.solve(method, seed=s, with_optimum=False) for p in hard_scenes for s in range(20)]
+    first = np.array([r.history[0] for r in runs])
+    final = np.array([r.history[-1] for r in runs])
+    gaps = np.array([r.gap_to_point_set for r in runs])
+    for r in runs:
+        assert np.all(np.diff(r.history) <= 0)
+        assert r.length == pytest.approx(r.history[-1], rel=1e-9)
+    # the colony works: its best falls over the iterations, in most runs and on the median
+    assert np.mean(final < first) >= 0.9
+    assert np.median(final / first) < 0.99
+    assert np.median([r.best_iteration for r in runs]) > 1
+    if method == "aco_plus":
+        assert np.mean(gaps <= 0.005) >= 0.95
+    else:
+        # the seed's roulette-only colony ends further off (examples/random_scenes_2d.py)
+        assert np.median(gaps) <= 0.03
 
 
 def test_same_seed_same_result_in_another_process(station):
@@ -109,12 +182,12 @@ def test_same_seed_same_result_in_another_process(station):
         "from antmarch.envs import load_scene\n"
         "from antmarch.planners import Problem2D\n"
         "p = Problem2D.from_scene(load_scene('station'))\n"
-        "print(json.dumps({m: p.solve(m, seed=11).to_dict() for m in ('aco_basic', 'aco_improved')}))\n"
+        "print(json.dumps({m: p.solve(m, seed=11).to_dict() for m in ('aco_basic', 'aco_improved', 'aco_plus')}))\n"
     )
     there = json.loads(
         subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     )
-    for method in ("aco_basic", "aco_improved"):
+    for method in ("aco_basic", "aco_improved", "aco_plus"):
         here = station.solve(method, seed=11)
         assert there[method]["path"] == here.path.tolist()
         assert there[method]["history"] == here.history.tolist()
@@ -133,7 +206,7 @@ def test_same_seed_same_result(station):
     np.testing.assert_array_equal(c.history, d.history)
 
 
-def test_improved_leaves_a_worse_dijkstra_corridor():
+def test_plus_leaves_a_worse_dijkstra_corridor():
     scene = load_scene(str(DATA / "corridor_scene.json"))
     problem = Problem2D.from_scene(scene)
     dijkstra = problem.solve("dijkstra")
@@ -142,7 +215,7 @@ def test_improved_leaves_a_worse_dijkstra_corridor():
     # the Dijkstra corridor holds no path within 5% of the optimum: the basic colony is stuck
     assert basic.point_set_optimum > 1.05 * opt
     for seed in range(10):
-        r = problem.solve("aco_improved", seed=seed)
+        r = problem.solve("aco_plus", seed=seed)
         assert r.length <= 1.01 * opt
         assert r.link_sequence != dijkstra.link_sequence
         _assert_sound(r, scene.polygons)
@@ -171,8 +244,11 @@ def test_random_scenes_all_methods_sound(scene):
     opt = problem.optimal.length
     small_basic = BasicACOParams(n_ants=5, n_iterations=30)
     small_improved = ImprovedACOParams(n_ants=8, n_iterations=20)
+    small_plus = PlusACOParams(n_ants=8, n_iterations=20)
     for method in METHODS_2D:
-        params = {"aco_basic": small_basic, "aco_improved": small_improved}.get(method)
+        params = {"aco_basic": small_basic, "aco_improved": small_improved, "aco_plus": small_plus}.get(
+            method
+        )
         r = problem.solve(method, seed=1, params=params)
         _assert_sound(r, polygons)
         np.testing.assert_array_equal(r.path[0], start)
@@ -221,7 +297,7 @@ def test_clearance_with_the_books_links():
     problem = Problem2D.from_scene(scene, clearance=2.0)
     assert problem.graph.given
     shapes = [Polygon(p) for p in scene.polygons]
-    for method in ("dijkstra", "aco_basic", "aco_improved"):
+    for method in ("dijkstra", "aco_basic", "aco_improved", "aco_plus"):
         r = problem.solve(method, seed=0)
         line = LineString(r.path)
         assert min(s.distance(line) for s in shapes) >= 2.0 * (1 - 1e-6), method
@@ -241,11 +317,15 @@ def test_bad_arguments_name_themselves(station):
     with pytest.raises(ValueError, match="zeta"):
         ImprovedACOParams(zeta=-1.0)
     with pytest.raises(ValueError, match="q0"):
-        ImprovedACOParams(q0=1.5)
+        PlusACOParams(q0=1.5)
+    with pytest.raises(PlanError, match="params: aco_plus takes PlusACOParams"):
+        station.solve("aco_plus", seed=0, params=ImprovedACOParams())
+    with pytest.raises(ValueError, match="tau0_rel"):
+        ImprovedACOParams(tau0_rel=0)
     with pytest.raises(ValueError, match="tau0: expected a number > 0, got 0"):
         BasicACOParams(tau0=0)
     with pytest.raises(ValueError, match="guide_floor"):
-        ImprovedACOParams(guide_floor="high")
+        PlusACOParams(guide_floor="high")
     with pytest.raises(PlanError, match=r"polygons\[0\]: expected a \(k, 2\) array of numbers"):
         plan_2d([[[0, 0], [1, "a"], [1, 1]]], (0, 0, 10, 10), (5, 5), (6, 6), "optimal")
     with pytest.raises(PlanError, match="bounds"):
@@ -325,3 +405,13 @@ def test_guided_pheromone_peaks_at_the_guide_point():
     tau = _guided_pheromone(points.frac, points.npts, guide_points(points), 1.0, 0.5)[0, 0]
     assert tau[5] == 1.0 and tau[0] == tau[10] == 0.5
     assert np.all(np.diff(tau[:6]) > 0) and np.all(np.diff(tau[5:]) < 0)
+
+
+def test_improved_heuristic_is_the_direction_rule():
+    from antmarch.planners.aco2d import _direction_eta, direction_distances
+
+    points = _one_link(np.ones(11, dtype=bool))
+    # O = (5, 0) is point 5; the points are 1 m apart
+    np.testing.assert_allclose(direction_distances(points)[0, 0], np.abs(np.arange(11) - 5.0), atol=1e-12)
+    eta = _direction_eta(points, 1.0, 1.0)[0, 0]
+    assert np.argmax(eta) == 5 and eta[5] == 1.0 and eta[4] == eta[6] == 0.5

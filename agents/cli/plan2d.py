@@ -1,4 +1,4 @@
-"""``antmarch plan2d``: the 2D planners on a scene (Dijkstra, basic ACO, improved ACO, optimum).
+"""``antmarch plan2d``: the 2D planners on a scene (Dijkstra, basic ACO, Yan's improved ACO, ours, optimum).
 
 ``antmarch plan2d --scene station --json`` prints
 ``{"scene": str, "results": {METHOD: {"length", "path", "elapsed_s", ...}}}``; the ACO
@@ -21,7 +21,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``plan2d`` and its options on the CLI's subparsers."""
     p = subparsers.add_parser(
         "plan2d",
-        help="plan a 2D path on a scene with MAKLINK + Dijkstra, basic and improved ACO, and the optimum",
+        help="plan a 2D path on a scene with MAKLINK + Dijkstra, basic, improved (Yan) and plus (ours) ACO, "
+        "and the optimum",
         description=__doc__.split("\n\n")[0],
     )
     p.add_argument(
@@ -31,7 +32,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--method",
         action="append",
         choices=METHODS_2D,
-        help="method to run (repeat for several; default: all four)",
+        help="method to run (repeat for several; default: all five)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the ACO random generator (default: 0)")
     p.add_argument(

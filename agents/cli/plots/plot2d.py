@@ -17,7 +17,8 @@ __all__ = ["plot_plan2d"]
 _STYLE = {
     "dijkstra": {"color": "#d62728", "label": "Dijkstra"},
     "aco_basic": {"color": "#1f77b4", "label": "basic ACO"},
-    "aco_improved": {"color": "#2ca02c", "label": "improved ACO"},
+    "aco_improved": {"color": "#2ca02c", "label": "improved ACO (Yan)"},
+    "aco_plus": {"color": "#9467bd", "label": "ACO plus (ours)"},
     "optimal": {"color": "#000000", "label": "optimal (visibility graph)"},
 }
 
@@ -94,7 +95,7 @@ def _draw_convergence(ax, results) -> None:
             style = _STYLE[method]
             ax.plot(iters, np.full(n, results[method].length), "--", color=style["color"],
                     label=f"{style['label']}: {results[method].length:.1f}")  # fmt: skip
-    for method in ("aco_basic", "aco_improved"):
+    for method in ("aco_basic", "aco_improved", "aco_plus"):
         if method in results:
             r = results[method]
             style = _STYLE[method]
