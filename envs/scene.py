@@ -9,7 +9,10 @@ Required keys: ``bounds`` ``[xmin, ymin, xmax, ymax]``, ``obstacles`` (a list of
 ``units``, per obstacle ``name`` and ``label``, ``links`` (the MAKLINK free links,
 ``[[[x1, y1], [x2, y2]], ...]``), ``exits`` (``{"name", "polygon"}``), ``fires``
 (``{"polygon"}`` or ``{"center", "radius"}``, plus ``spread_rate``), ``spawn``
-(``{"polygon"}`` regions) and ``clearance``. Unknown keys are an error.
+(``{"polygon"}`` regions), ``clearance`` and ``measure``: measurement lines
+``{"name", "line": [[x1, y1], [x2, y2]]}`` whose crossings the evacuation counts, and
+measurement areas ``{"name", "polygon"}`` whose density it records (names unique).
+Unknown keys are an error.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from antmarch.planners.validation import is_number
 __all__ = [
     "Exit",
     "Fire",
+    "Measure",
     "Obstacle",
     "Region",
     "Scene",
@@ -54,12 +58,14 @@ _SCENE_KEYS = {
     "fires",
     "spawn",
     "clearance",
+    "measure",
 }
 _REQUIRED = ("bounds", "obstacles", "start", "goal")
 _OBSTACLE_KEYS = {"name", "label", "polygon"}
 _EXIT_KEYS = {"name", "polygon"}
 _FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
 _SPAWN_KEYS = {"name", "polygon"}
+_MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
 _FIRE_CIRCLE_VERTICES = 32
@@ -106,6 +112,17 @@ class Region:
 
 
 @dataclass(frozen=True)
+class Measure:
+    """A measurement line (``line`` (2, 2): crossings are counted, positive to the left of the
+    direction from its first point to its second) or area (``polygon`` (k, 2): density and speed
+    inside are recorded). Exactly one of the two is set."""
+
+    name: str
+    line: np.ndarray | None = None  # (2, 2) float64
+    polygon: np.ndarray | None = None  # (k, 2) float64
+
+
+@dataclass(frozen=True)
 class Scene:
     """A validated 2D scene. Arrays are float64 and read-only."""
 
@@ -120,6 +137,7 @@ class Scene:
     fires: tuple[Fire, ...] = ()
     spawn: tuple[Region, ...] = ()
     clearance: float = 0.0  # distance kept from obstacles, scene units
+    measure: tuple[Measure, ...] = ()
     source: str = field(default="", compare=False)
 
     @property
@@ -183,6 +201,13 @@ class Scene:
             data["fires"] = fires
         if self.spawn:
             data["spawn"] = [{"name": r.name, "polygon": r.polygon.tolist()} for r in self.spawn]
+        if self.measure:
+            data["measure"] = [
+                {"name": m.name, "line": m.line.tolist()}
+                if m.line is not None
+                else {"name": m.name, "polygon": m.polygon.tolist()}
+                for m in self.measure
+            ]
         return data
 
 
@@ -254,25 +279,25 @@ def _point(value: Any, field_name: str) -> np.ndarray:
     return arr
 
 
-def _floats(value: Any, field_name: str, depth: int) -> np.ndarray:
+def _floats(value: Any, field_name: str, depth: int, finite: bool = True) -> np.ndarray:
     """Nested lists of numbers, ``depth`` levels deep, as a float64 array.
 
     Numbers are numbers: strings and bools are refused (numpy would convert ``"200"`` and
     ``true``), and so is a number too large for a float.
     """
-    _check_numbers(value, field_name, depth)
+    _check_numbers(value, field_name, depth, finite)
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError, OverflowError):
         raise SceneError(
             f"{field_name}: expected numbers in lists of equal length, got {show(value)}"
         ) from None
-    if not np.all(np.isfinite(arr)):
+    if finite and not np.all(np.isfinite(arr)):
         raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
     return arr
 
 
-def _check_numbers(value: Any, field_name: str, depth: int) -> None:
+def _check_numbers(value: Any, field_name: str, depth: int, finite: bool = True) -> None:
     """Every leaf of ``value`` is a number at exactly ``depth`` levels of lists (tuples, arrays too)."""
     stack = [(value, 0)]
     while stack:
@@ -291,10 +316,10 @@ def _check_numbers(value: Any, field_name: str, depth: int) -> None:
         if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
             raise SceneError(f"{field_name}: expected numbers, got {show(item)} in {show(value)}")
         try:
-            finite = math.isfinite(item)
+            ok = math.isfinite(item) or not finite
         except OverflowError:  # an int beyond the float range
-            finite = False
-        if not finite:
+            ok = False
+        if not ok:
             raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
 
 
@@ -502,6 +527,8 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", "region")
         spawn.append(Region(polygon=poly, name=_name(obj, fname, f"spawn{i}")))
 
+    measure = _measures(data.get("measure", []), bounds, eps)
+
     return Scene(
         bounds=bounds,
         obstacles=tuple(obstacles),
@@ -514,8 +541,45 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         fires=tuple(fires),
         spawn=tuple(spawn),
         clearance=float(clearance),
+        measure=measure,
         source=source,
     )
+
+
+def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure, ...]:
+    """The ``measure`` list: lines of two distinct points and simple polygons, inside the bounds."""
+    out = []
+    seen: dict[str, int] = {}
+    items = _list(raw, "measure")
+    check_budget(len(items), MAX_POLYGONS, "measure:", "entries", verb="has")
+    for i, obj in enumerate(items):
+        fname = f"measure[{i}]"
+        obj = _check_keys(obj, _MEASURE_KEYS, fname)
+        if "name" not in obj:
+            raise SceneError(f"{fname}.name: required key is missing")
+        name = _name(obj, fname, "")
+        if not name:
+            raise SceneError(f"{fname}.name: expected a non-empty string, got {show(name)}")
+        if name in seen:
+            raise SceneError(f"{fname}.name: {name!r} is already the name of measure[{seen[name]}]")
+        seen[name] = i
+        if ("line" in obj) == ("polygon" in obj):
+            raise SceneError(f"{fname}: give either 'line' (a measurement line) or 'polygon' (an area)")
+        if "line" in obj:
+            line = _floats(obj["line"], f"{fname}.line", depth=2)
+            if line.shape != (2, 2):
+                raise SceneError(f"{fname}.line: expected [[x1, y1], [x2, y2]], got {show(obj['line'])}")
+            if math.hypot(*(line[1] - line[0])) <= eps:
+                raise SceneError(f"{fname}.line: the two endpoints coincide ({line[0].tolist()})")
+            lo, hi = line.min(axis=0), line.max(axis=0)
+            if lo[0] < bounds[0] or lo[1] < bounds[1] or hi[0] > bounds[2] or hi[1] > bounds[3]:
+                raise SceneError(f"{fname}.line: {line.tolist()} leaves the bounds {list(bounds)}")
+            out.append(Measure(name=name, line=_frozen(line)))
+        else:
+            poly = _polygon(obj["polygon"], f"{fname}.polygon")
+            _inside_bounds(poly, bounds, f"{fname}.polygon")
+            out.append(Measure(name=name, polygon=poly))
+    return tuple(out)
 
 
 def _fire(obj: Any, fname: str) -> Fire:

@@ -348,7 +348,8 @@ def _from_dict(data: dict, base_dir: Path | None) -> TerrainSpec:
     base_threats: tuple[Threat, ...] = ()
     if isinstance(hm, list):
         try:
-            heights = scene_floats(hm, "heightmap", depth=2)
+            # NaN is a number here: the Terrain reports where the non-finite heights are
+            heights = scene_floats(hm, "heightmap", depth=2, finite=False)
         except ValueError as exc:
             raise TerrainError(f"{exc} (rows of numbers, all of the same length)") from None
         if cell is None:

@@ -18,6 +18,7 @@ name               limit         what it bounds
                                  terrain, a terrain heightmap
 ``MAX_POINTS``     1e6           points of one generated set: division points on the MAKLINK
                                  links, candidate spawn points across one lane
+``MAX_EDGES``      2e7           edges (planes x positions x moves) of a 3D planning lattice
 ``MAX_DRAWS``      5e7           random numbers a colony draws up front (400 MB of float64)
 ``MAX_WORK``       2e9           elementary tests of one set-up loop (cells x wall segments)
 ``MAX_VERTICES``   1e5           vertices of all the polygons of one scene
@@ -46,6 +47,7 @@ __all__ = [
     "MAX_CELLS",
     "MAX_CORRIDORS",
     "MAX_DRAWS",
+    "MAX_EDGES",
     "MAX_GROWTHS",
     "MAX_LANES",
     "MAX_PIXELS",
@@ -63,6 +65,7 @@ __all__ = [
 MAX_CELLS = 4_000_000
 MAX_POINTS = 1_000_000
 MAX_DRAWS = 50_000_000
+MAX_EDGES = 20_000_000
 MAX_WORK = 2_000_000_000
 MAX_VERTICES = 100_000
 MAX_POLYGONS = 2_000

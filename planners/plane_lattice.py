@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.budget import MAX_EDGES, check_budget
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain, TerrainError, segment_hits_mask
 from antmarch.planners.threats import (
@@ -206,6 +207,13 @@ def book_lattice(
             raise TerrainError(f"{name}: (y, h) = ({y}, {h}) is off the lattice 1..{nr} x 1..{n_levels}")
     moves = _moves(max_lateral, max_level_step)
     n_states = nr * n_levels
+    n_moves = (2 * int(max_lateral) + 1) * (2 * int(max_level_step) + 1)
+    check_budget(
+        float(nc) * n_states * n_moves,
+        MAX_EDGES,
+        f"n_levels: {n_levels} levels x {nr} rows x {nc} planes x {n_moves} moves",
+        "lattice edges",
+    )
     ys = np.repeat(np.arange(1, nr + 1), n_levels)
     hs = np.tile(np.arange(1, n_levels + 1), nr)
     points = np.empty((nc, n_states, 3))
@@ -289,6 +297,14 @@ def march_lattice(
     off = (corners[:, 0] - sx) * vx + (corners[:, 1] - sy) * vy
     lmin = math.floor(off.min() / dl + 1e-9)
     lmax = math.ceil(off.max() / dl - 1e-9)
+    n_moves = 2 * int(model.max_lateral) + 1
+    check_budget(
+        float(n_planes) * float(lmax - lmin + 1) * n_moves,
+        MAX_EDGES,
+        f"plane_spacing, lateral_spacing: {ds_max:.4g} m x {dl:.4g} m over {length:.4g} m from start to goal "
+        f"({n_planes} planes x {lmax - lmin + 1} positions x {n_moves} moves)",
+        "lattice edges",
+    )
     lats = np.arange(lmin, lmax + 1) * dl
     along = np.arange(n_planes) * ds
     px = sx + along[:, None] * ux + lats[None, :] * vx

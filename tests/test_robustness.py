@@ -401,3 +401,21 @@ def test_terrain_kwargs_and_fields_take_numbers_only(tmp_path: Path):
     refused(
         r"^heightmap: expected numbers", load_terrain_spec, {"heightmap": [[1, 2], [3, "4"]], "cell_size": 1}
     )
+
+
+def test_lattice_sizes_are_estimated_before_allocation():
+    from antmarch.planners.plane_lattice import MarchModel, march_lattice
+
+    spec = load_terrain_spec("paper")
+    refused(r"^n_levels: 1000000 levels", book_lattice, spec.terrain, n_levels=10**6)
+    fine = MarchModel(plane_spacing=1.0, lateral_spacing=1.0)
+    msg = refused(
+        r"^plane_spacing, lateral_spacing: 1 m x 1 m",
+        march_lattice,
+        spec.terrain,
+        spec.start,
+        spec.goal,
+        (),
+        fine,
+    )
+    assert "lattice edges" in msg

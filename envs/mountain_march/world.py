@@ -178,7 +178,8 @@ def build_world(
         spec, walk = _load(terrain, dynamics.walk_cell)
     except TerrainError as exc:
         message = str(exc)
-        raise TerrainError(message if message.startswith("terrain") else f"terrain: {message}") from None
+        # the same class (a missing file stays a FileNotFoundError too), prefixed with the argument
+        raise type(exc)(message if message.startswith("terrain") else f"terrain: {message}") from None
     cliff = walk.cliff_mask(dynamics.cliff_limit_deg)
     points = {}
     for field, given, fallback in (("start", start, spec.start), ("goal", goal, spec.goal)):
