@@ -1,0 +1,69 @@
+"""SB3 PPO through SuperSuit on evacuation_v0: every agent, the leaders only or the followers only.
+
+    python examples/sb3_supersuit.py --exposure leaders --timesteps 20000
+
+Needs the ``rl`` extra (``pip install torch==2.13.0 -e ".[rl]"``). PettingZoo's SB3 recipe as its
+tutorial writes it: ``black_death_v3`` (agents leave early), ``pettingzoo_env_to_vec_env_v1``,
+``concat_vec_envs_v1``, then ``PPO(..., seed=...)``. ``make_vec_env`` is those three lines plus the
+``seed()`` SuperSuit's vector env lacks for SB3. ``ScriptedAgents`` drives the agents that are not
+trained (ScriptedFollower for followers, ACOLeader for leaders).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import time
+from collections.abc import Sequence
+
+from antmarch.agents.policies import ACOLeader, ScriptedFollower
+from antmarch.agents.rl.sb3 import make_vec_env
+from antmarch.agents.team import ScriptedAgents
+from antmarch.envs import evacuation_v0
+
+EXPOSURES = ("everyone", "leaders", "followers")
+
+
+def make_env(exposure: str, groups: int, followers: int, max_cycles: int):
+    env = evacuation_v0.parallel_env(n_groups=groups, n_followers=followers, max_cycles=max_cycles)
+    if exposure == "leaders":
+        return ScriptedAgents(env, {"follower_*": ScriptedFollower()})
+    if exposure == "followers":
+        return ScriptedAgents(env, {"leader_*": ACOLeader()})
+    return env
+
+
+def main(argv: Sequence[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--exposure", choices=EXPOSURES, default="leaders")
+    parser.add_argument("--timesteps", type=int, default=20000, help="agent-steps of training")
+    parser.add_argument("--groups", type=int, default=1)
+    parser.add_argument("--followers", type=int, default=4)
+    parser.add_argument("--max-cycles", type=int, default=300)
+    parser.add_argument("--envs", type=int, default=4, help="env copies side by side")
+    parser.add_argument("--n-steps", type=int, default=128, help="PPO rollout steps per slot")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    from stable_baselines3 import PPO
+
+    env_fn = functools.partial(make_env, args.exposure, args.groups, args.followers, args.max_cycles)
+    vec = make_vec_env(env_fn, n_envs=args.envs)
+    model = PPO(
+        "MlpPolicy", vec, seed=args.seed, n_steps=args.n_steps, batch_size=args.n_steps * vec.num_envs // 4,
+        device="cpu", verbose=0,
+    )  # fmt: skip
+    start = time.perf_counter()
+    model.learn(total_timesteps=args.timesteps)
+    elapsed = time.perf_counter() - start
+    vec.close()
+    rate = model.num_timesteps / elapsed
+    env_rate = rate * args.envs / vec.num_envs  # each env step fills one slot per exposed agent
+    print(
+        f"{args.exposure}: {vec.num_envs} slots, {model.num_timesteps} agent-steps in {elapsed:.1f} s "
+        f"({rate:.0f} agent-steps/s, {env_rate:.0f} env-steps/s)"
+    )
+    return {"model": model, "agent_steps_per_s": rate}
+
+
+if __name__ == "__main__":
+    main()
