@@ -21,7 +21,7 @@ from antmarch.planners.aco2d import (
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, Plan3DResult, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import DPResult, solve_dp
 from antmarch.planners.geometry import FreeSpace, free_space, path_length
-from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
+from antmarch.planners.ksp import dijkstra_dense, dijkstra_sparse, k_shortest_paths
 from antmarch.planners.link_points import LinkPoints, book_fractions, even_fractions, link_points
 from antmarch.planners.maklink import MaklinkGraph, build_maklink
 from antmarch.planners.maklink_build import auto_links
@@ -61,6 +61,7 @@ __all__ = [
     "book_fractions",
     "build_maklink",
     "dijkstra_dense",
+    "dijkstra_sparse",
     "even_fractions",
     "free_space",
     "guide_points",

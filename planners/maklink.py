@@ -13,6 +13,7 @@ clearance they are cut to their part in the free space, and each leg is checked.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -20,7 +21,7 @@ from shapely.geometry import LineString, Point
 
 from antmarch.planners.budget import MAX_CORRIDORS, check_budget
 from antmarch.planners.geometry import FreeSpace, check_point, free_space, segments_free
-from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
+from antmarch.planners.ksp import dijkstra_sparse, k_shortest_paths
 from antmarch.planners.maklink_build import auto_links
 from antmarch.planners.result import PlanError
 
@@ -67,17 +68,30 @@ class MaklinkGraph:
         d = self.nodes[:, None, :] - self.nodes[None, :, :]
         return np.where(self.adjacency, np.hypot(d[..., 0], d[..., 1]), np.inf)
 
+    @cached_property
+    def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The edges as (indptr, indices, weights), the weights the Euclidean lengths."""
+        rows, cols = np.nonzero(self.adjacency)
+        indptr = np.zeros(len(self.nodes) + 1, dtype=np.int64)
+        np.add.at(indptr, rows + 1, 1)
+        wts = np.hypot(*(self.nodes[rows] - self.nodes[cols]).T)
+        return np.cumsum(indptr), cols.astype(np.int64), wts
+
+    @cached_property
+    def _dijkstra_path(self) -> tuple[int, ...]:
+        _, path = dijkstra_sparse(self.csr, 0, len(self.nodes) - 1)
+        return tuple(path)
+
     def dijkstra(self) -> list[int]:
         """Shortest node sequence from S (0) to T (m + 1) over the midpoint graph."""
-        _, path = dijkstra_dense(self.weights(), 0, len(self.nodes) - 1)
-        if not path:
+        if not self._dijkstra_path:
             raise PlanError("goal: not reachable from start through the MAKLINK graph")
-        return path
+        return list(self._dijkstra_path)
 
     def link_sequences(self, k: int) -> list[tuple[int, ...]]:
         """The ``k`` shortest simple node paths S..T (Yen), as 0-based link sequences, Dijkstra's first."""
         check_budget(k, MAX_CORRIDORS, "n_corridors, corridor_pool:", "link sequences", verb="ask for")
-        paths = k_shortest_paths(self.weights(), 0, len(self.nodes) - 1, k)
+        paths = k_shortest_paths(self.csr, 0, len(self.nodes) - 1, k)
         if not paths:
             raise PlanError("goal: not reachable from start through the MAKLINK graph")
         return [tuple(i - 1 for i in p[1:-1]) for _, p in paths]
@@ -128,15 +142,16 @@ def build_maklink(
     cells, convex = _cells(cell_free, raw)
     m = len(raw)
     eps_cell = 100.0 * free.eps  # a cell holds a point this close to it (1e-7 of the scale)
+    tree = shapely.STRtree(cells)
     mid_pts = shapely.points(0.5 * (raw[:, 0] + raw[:, 1])) if m else np.array([])
-    cell_arr = np.array(cells, dtype=object)
+    by_cell: list[list[int]] = [[] for _ in cells]
     if m and len(cells):
-        near = shapely.distance(cell_arr[:, None], mid_pts[None, :]) <= eps_cell
-    else:
-        near = np.zeros((len(cells), m), dtype=bool)
-    cell_links = tuple(tuple(np.flatnonzero(near[c]).tolist()) for c in range(len(cells)))
-    start_cells = tuple(c for c, cell in enumerate(cells) if cell.distance(Point(start)) <= eps_cell)
-    goal_cells = tuple(c for c, cell in enumerate(cells) if cell.distance(Point(goal)) <= eps_cell)
+        link_i, cell_i = tree.query(mid_pts, predicate="dwithin", distance=eps_cell)
+        for k, c in sorted(zip(link_i.tolist(), cell_i.tolist())):
+            by_cell[c].append(k)
+    cell_links = tuple(tuple(ks) for ks in by_cell)
+    start_cells = tuple(sorted(tree.query(Point(start), predicate="dwithin", distance=eps_cell).tolist()))
+    goal_cells = tuple(sorted(tree.query(Point(goal), predicate="dwithin", distance=eps_cell).tolist()))
     nodes = np.vstack([start[None], 0.5 * (usable[:, 0] + usable[:, 1]), goal[None]])
     n = m + 2
     adjacency = np.zeros((n, n), dtype=bool)
@@ -193,21 +208,22 @@ def _clip_links(raw: np.ndarray, free: FreeSpace) -> np.ndarray:
 
 def _cells(free: FreeSpace, links: np.ndarray) -> tuple[list, list[bool]]:
     """Polygonise walls + links into cells; return the cells and whether each is convex."""
-    lines = []
-    for r in range(len(free.ring_off) - 1):
-        ring = free.ring_xy[free.ring_off[r] : free.ring_off[r + 1]]
-        lines.append(LineString(np.vstack([ring, ring[:1]])))
-    lines.extend(LineString(seg) for seg in links)
+    off = free.ring_off
+    nxt = np.arange(len(free.ring_xy)) + 1
+    nxt[off[1:] - 1] = off[:-1]  # each ring's last vertex joins its first
+    walls = shapely.linestrings(np.stack([free.ring_xy, free.ring_xy[nxt]], axis=1))
+    lines = np.concatenate([walls, shapely.linestrings(links)]) if len(links) else walls
     noded = shapely.union_all(lines)
-    faces = list(shapely.get_parts(shapely.polygonize(list(shapely.get_parts(noded)))))
-    cells = []
-    convex = []
-    for face in faces:
-        if face.area <= 0 or not free.region.covers(face.representative_point()):
-            continue
-        inside = free.region.intersection(face).area
-        if inside < 0.5 * face.area:
-            continue
-        cells.append(face)
-        convex.append(bool(face.convex_hull.area <= face.area * (1 + 1e-9) + 1e-12))
+    faces = np.array(shapely.get_parts(shapely.polygonize(list(shapely.get_parts(noded)))), dtype=object)
+    if len(faces) == 0:
+        return [], []
+    # the walls are among the lines, so each face lies wholly in the free region or wholly out of it
+    region = free.region
+    shapely.prepare(region)
+    area = shapely.area(faces)
+    inside = (area > 0) & shapely.covers(region, shapely.point_on_surface(faces))
+    faces = faces[inside]
+    hull = shapely.area(shapely.convex_hull(faces))
+    cells = list(faces)
+    convex = [bool(h <= a * (1 + 1e-9) + 1e-12) for h, a in zip(hull, area[inside])]
     return cells, convex
