@@ -1,4 +1,5 @@
-"""``antmarch rollout``: one episode with a chosen team; prints its metrics, writes a GIF or MP4."""
+"""``antmarch rollout``: one episode with a chosen team; prints its metrics, writes a GIF or MP4
+and, with ``--html``, the Web3D replay page (:mod:`antmarch.agents.cli.web3d`)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--gif", type=Path, default=None, help="output animation (.gif, or .mp4 with imageio-ffmpeg)"
     )
+    p.add_argument(
+        "--html",
+        type=Path,
+        default=None,
+        help="output Web3D replay: one self-contained .html page that plays offline (extra web: plotly)",
+    )
     p.add_argument("--frame-every", type=int, default=10, help="keep every Nth step as a frame (default 10)")
     p.add_argument("--fps", type=float, default=15.0)
     p.add_argument("--size", type=int, default=480, help="frame size in px (longer side)")
@@ -39,6 +46,19 @@ def run(args) -> dict:
     if args.gif is not None:
         check_output(args.gif, "--gif", (".gif", ".mp4"))
         kwargs["render_size"] = args.size
+    recorders = []
+    wrap = None
+    if args.html is not None:
+        from antmarch.agents.cli.web3d import check_plotly
+        from antmarch.agents.cli.web3d_recorder import ReplayRecorder
+
+        check_output(args.html, "--html", (".html", ".htm"))
+        check_plotly("--html")
+
+        def wrap(env):
+            recorders.append(ReplayRecorder(env))
+            return recorders[-1]
+
     result = run_episode(
         args.env,
         kwargs,
@@ -47,12 +67,16 @@ def run(args) -> dict:
         frames_every=args.frame_every if args.gif is not None else 0,
         render_mode="rgb_array" if args.gif is not None else None,
         progress=_Progress(),
+        wrap_env=wrap,
     )
     frames = result.pop("frames", None)
     if args.gif is not None:
         write_animation(frames, args.gif, args.fps)
         result["gif"] = str(args.gif)
         result["frames"] = len(frames)
+    if args.html is not None:
+        recorders[0].write_html(args.html)
+        result["html"] = str(args.html)
     result["env"] = args.env
     return result
 
@@ -96,3 +120,5 @@ def print_text(result: dict, args) -> None:
         )
     if "gif" in result:
         print(f"wrote {result['gif']} ({result['frames']} frames)")
+    if "html" in result:
+        print(f"wrote {result['html']} (Web3D replay)")

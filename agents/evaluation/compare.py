@@ -216,15 +216,19 @@ def run_episode(
     frames_every: int = 0,
     render_mode: str | None = None,
     progress: Any = None,
+    wrap_env: Any = None,
 ) -> dict[str, Any]:
     """One episode of ``team_name`` on ``env_name`` from ``reset(seed=seed)``; returns its metrics.
 
     ``progress(steps, env)``, when given, is called after every step (the CLI logs from it).
 
     With ``frames_every > 0`` (and ``render_mode="rgb_array"``) every such step's frame is kept in
-    ``result["frames"]``.
+    ``result["frames"]``. ``wrap_env(env)``, when given, wraps the env before the episode (the
+    CLI's ``--html`` records it through :class:`antmarch.agents.cli.web3d_recorder.ReplayRecorder`).
     """
     env = make_env(env_name, env_kwargs, render_mode)
+    if wrap_env is not None:
+        env = wrap_env(env)
     team = make_team(team_name)
     try:
         observations, _ = env.reset(seed=int(seed))
