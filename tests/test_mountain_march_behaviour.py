@@ -204,3 +204,40 @@ def test_separation_passes_end_with_no_pair_too_close_after_a_crush(n, side):
     assert nearest.min() >= 1.0 - 1e-4
     # The crowd spread further than the pair list's skin, so the list was made again on the way.
     assert np.hypot(*(pos - start).T).max() > 1.0
+
+
+def test_an_agent_pressed_against_a_cliff_leaves_the_whole_push_to_its_neighbour():
+    from antmarch.envs.mountain_march.dynamics import separate
+
+    # Column x = 2 (x in [150, 250] m, cells centred on nodes 100 m apart) is cliff; agent 1 stands
+    # against its west edge, agent 0 half a metre west of it.
+    mask = np.zeros((4, 4), dtype=bool)
+    mask[:, 2] = True
+    pos = np.array([[149.49, 100.0], [149.99, 100.0]])
+    start = pos.copy()
+    passes = separate(pos, start, np.arange(2), 1.0, 50, mask, 100.0, 0.0, 0.0, 300.0, 300.0)
+    # One pass moves agent 0 the whole way (agent 1 can go 1 cm at most), a second finds nobody too
+    # close; had agent 0 kept to its half, the overlap would only halve pass after pass.
+    assert passes == 2
+    assert pos[1, 0] < 150.0
+    assert pos[1, 0] - pos[0, 0] >= 1.0
+
+
+def test_agents_pinned_where_two_cliff_cells_meet_go_back_to_where_they_began():
+    from antmarch.envs.mountain_march.dynamics import hold_back, separate
+
+    # Cliff cells (x 150-250, y 50-150) and (x 50-150, y 150-250) meet at the corner (150, 150).
+    # Two agents came up to it from the south-west, 0.7 m apart: pushed apart along the line
+    # between them, one would enter each cliff cell.
+    mask = np.zeros((4, 4), dtype=bool)
+    mask[1, 2] = mask[2, 1] = True
+    start = np.array([[149.999, 100.0], [100.0, 149.999]])
+    pos = np.array([[149.999, 149.5], [149.5, 149.999]])
+    assert not any(segment_hits_mask(mask, 100.0, 0.0, 0.0, *start[k], *pos[k]) for k in range(2))
+    live = np.arange(2)
+    assert separate(pos, start, live, 1.0, 50, mask, 100.0, 0.0, 0.0, 300.0, 300.0) == 50
+    assert np.hypot(*(pos[1] - pos[0])) < 0.99  # the passes could not part them
+    assert hold_back(pos, start, live, 1.0) == 1
+    assert np.hypot(*(pos[1] - pos[0])) >= 1.0
+    np.testing.assert_array_equal(pos[1], start[1])  # the second went back; the first keeps its place
+    assert not any(segment_hits_mask(mask, 100.0, 0.0, 0.0, *start[k], *pos[k]) for k in range(2))

@@ -187,6 +187,10 @@ def _resolve_walls(ox, oy, dx, dy, vx, vy, r, bounds, walls, wgrid, near_start, 
     c = cy * int(wgrid[3]) + cx
     a = near_start[c]
     b = near_start[c + 1]
+    x = ox + dx
+    y = oy + dy
+    if a == b and bounds[0] + r <= x <= bounds[2] - r and bounds[1] + r <= y <= bounds[3] - r:
+        return x, y, vx, vy, False  # no wall near, and the bounds are convex
     x = ox
     y = oy
     for k in range(_SLIDES + 1):
