@@ -297,3 +297,49 @@ def test_example_trains_and_plays(tmp_path):
     assert (tmp_path / "ppo.zip").is_file()
     assert re.search(r"trained \d+ agent-steps", out.stdout), out.stdout
     assert re.search(r"agents=3 steps=60 evacuated=\d+ dead=\d+", out.stdout), out.stdout
+
+
+@pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+def test_native_vector_env_steps_the_same_episode_without_dicts(which):
+    """ArrayVecEnv (step_arrays) gives the slots SuperSuit's path gives, and ends on the last real step."""
+    from antmarch.agents.rl.vec_env import ArrayVecEnv
+
+    native = ArrayVecEnv(lambda: _exposure(which, max_cycles=6), n_envs=2)
+    superseded = rl.make_vec_env(lambda: _exposure(which, max_cycles=6), n_envs=2)
+    assert native.num_envs == superseded.num_envs
+    native.seed(4)
+    superseded.seed(4)
+    a, b = native.reset(), superseded.reset()
+    np.testing.assert_array_equal(a, b)
+    rng = np.random.default_rng(0)
+    for step in range(1, 7):
+        actions = rng.uniform(-1, 1, (native.num_envs, 2)).astype(np.float32)
+        obs_a, rew_a, done_a, info_a = native.step(actions)
+        obs_b, rew_b, done_b, _ = superseded.step(actions)
+        np.testing.assert_allclose(rew_a, rew_b, rtol=1e-6, atol=1e-6)
+        assert done_a.all() == (step == 6) and not done_b.any()  # SuperSuit ends one step later
+        if step < 6:
+            np.testing.assert_array_equal(obs_a, obs_b)
+    assert all(info["TimeLimit.truncated"] for info in info_a)
+    assert info_a[0]["terminal_observation"].shape == native.observation_space.shape
+    native.close()
+    superseded.close()
+
+
+def test_ppo_trains_through_the_native_vector_env_with_its_seed():
+    from stable_baselines3 import PPO
+
+    from antmarch.agents.rl.vec_env import ArrayVecEnv
+
+    def run():
+        vec = ArrayVecEnv(lambda: _exposure("leaders"), n_envs=4)
+        model = PPO("MlpPolicy", vec, seed=3, n_steps=32, batch_size=64, n_epochs=1, device="cpu")
+        model.learn(total_timesteps=256)
+        return model
+
+    a, b = run(), run()
+    assert a.num_timesteps >= 256
+    for (k, v), w in zip(a.policy.state_dict().items(), b.policy.state_dict().values()):
+        assert np.array_equal(v.numpy(), w.numpy()), k
+    with pytest.raises(ValueError, match="step_arrays"):
+        ArrayVecEnv(GoalReach)

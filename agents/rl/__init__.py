@@ -2,6 +2,11 @@
 
 - :mod:`antmarch.agents.rl.sb3`: Stable-Baselines3 PPO through SuperSuit (:func:`train_ppo`,
   :func:`make_vec_env`) and :class:`PPOPolicy`, which plays a saved model back.
+- :mod:`antmarch.agents.rl.benchmarl_task`: :class:`AntmarchTask`, the BenchMARL task of both envs
+  (imported on its own: it needs BenchMARL).
+
+RLlib (``ParallelPettingZooEnv``) and TorchRL (``PettingZooWrapper(env, use_mask=True)``) take
+the envs as they are; see examples/rllib_ppo.py and examples/torchrl_benchmarl.py.
 """
 
 from antmarch.agents.rl.sb3 import PPOPolicy, make_vec_env, read_metadata, train_ppo

@@ -328,12 +328,8 @@ class WalkingEnv(ParallelEnv):
     def _infos(self, terms: np.ndarray) -> dict[str, AgentInfo]:
         """Infos of the live agents: views of one table of this step's ``terms``, flags and metrics."""
         self._terms = read_only(terms)
-        n, n_terms = terms.shape
-        n_out = len(self._info_codes)
-        values = np.empty((n, len(self._info_schema.keys)))
-        values[:, :n_terms] = terms
-        values[:, n_terms : n_terms + n_out] = self._status[self._idx, None] == self._info_codes
-        values[:, n_terms + n_out :] = self._info_metric_rows()[:, self._info_columns]
+        flags = self._status[self._idx, None] == self._info_codes
+        values = np.concatenate((terms, flags, self._info_metric_rows()[:, self._info_columns]), axis=1)
         return self._dicts.infos(InfoTable(self._info_schema, values))
 
     @property

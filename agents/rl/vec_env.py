@@ -1,0 +1,168 @@
+"""A native SB3 vector env over ``step_arrays``: no per-agent dicts (extra ``rl``).
+
+:class:`ArrayVecEnv` is a Stable-Baselines3 ``VecEnv`` of ``n_envs`` copies of an antmarch env,
+one slot per agent of ``possible_agents`` (its fixed agent set), stepped through
+``env.unwrapped.step_arrays``. Agents that finish early are masked as SuperSuit's black death
+does (a zero observation and zero reward until the episode ends), and a copy's episode ends on
+its last real step: every slot of that copy is done, ``infos[slot]`` holds the
+``terminal_observation`` (and ``TimeLimit.truncated`` when the time limit ended it), and the copy
+is reset. ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset, so
+``PPO(..., seed=...)`` works.
+
+``env_fn`` may return a raw env or a :class:`~antmarch.agents.team.ScriptedAgents` over one: its
+scripted agents are then driven by its team each step, and only its exposed agents are slots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as exc:  # pragma: no cover - the message is the point
+    raise ImportError(
+        f"antmarch.agents.rl.vec_env needs stable-baselines3 (extra 'rl'), missing {exc.name!r}: "
+        "pip install torch==2.13.0 'antmarch[rl]'"
+    ) from exc
+
+__all__ = ["ArrayVecEnv"]
+
+
+class ArrayVecEnv(VecEnv):
+    """SB3 ``VecEnv`` of ``n_envs`` copies of ``env_fn()`` stepped through ``step_arrays`` (see the module)."""
+
+    def __init__(self, env_fn: Callable[[], Any], n_envs: int = 1) -> None:
+        from antmarch.agents.team import ScriptedAgents
+
+        if not isinstance(n_envs, int | np.integer) or isinstance(n_envs, bool) or n_envs < 1:
+            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
+        self.envs = [env_fn() for _ in range(int(n_envs))]
+        first = self.envs[0]
+        raw = first.unwrapped
+        if not hasattr(raw, "step_arrays"):
+            raise ValueError(f"env_fn: {type(raw).__name__} has no step_arrays(); an antmarch env is needed")
+        self.exposed = list(first.possible_agents)
+        self.k = len(self.exposed)
+        self._wrapped = isinstance(first, ScriptedAgents)
+        names = list(raw.possible_agents)
+        row = {a: i for i, a in enumerate(names)}
+        self._exposed_rows = np.array([row[a] for a in self.exposed], dtype=np.int64)
+        self._is_exposed = np.zeros(len(names), dtype=bool)
+        self._is_exposed[self._exposed_rows] = True
+        self._slot_of = np.full(len(names), -1, dtype=np.int64)
+        self._slot_of[self._exposed_rows] = np.arange(self.k)
+        obs_space = first.observation_space(self.exposed[0])
+        act_space = first.action_space(self.exposed[0])
+        super().__init__(int(n_envs) * self.k, obs_space, act_space)
+        self._continuous = act_space.shape == (2,)
+        self._seeds: list[int | None] = [None] * int(n_envs)
+        self._live_obs: list[np.ndarray] = [np.zeros((0,))] * int(n_envs)
+        self._actions: np.ndarray | None = None
+        self._zero_obs = np.zeros(obs_space.shape, dtype=np.float32)
+
+    # -- one copy ---------------------------------------------------------------------------------
+    def _reset_copy(self, i: int, seed: int | None) -> np.ndarray:
+        env = self.envs[i]
+        obs, _ = env.reset(seed=seed)
+        raw = env.unwrapped
+        if self._wrapped:
+            self._live_obs[i] = np.stack([env._obs[a] for a in raw.agents])
+        else:
+            self._live_obs[i] = np.stack([obs[a] for a in raw.agents])
+        return self._slots(i)
+
+    def _slots(self, i: int) -> np.ndarray:
+        """(k, D) observations of copy ``i``'s exposed slots; zeros for those that left."""
+        raw = self.envs[i].unwrapped
+        out = np.zeros((self.k, *self.observation_space.shape), dtype=np.float32)
+        live = raw.live_indices
+        mine = self._is_exposed[live]
+        out[self._slot_of[live[mine]]] = self._live_obs[i][mine]
+        return out
+
+    def _step_copy(self, i: int, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+        env = self.envs[i]
+        raw = env.unwrapped
+        live = raw.live_indices.copy()
+        mine = self._is_exposed[live]
+        n = len(live)
+        full = np.zeros((n, 2), dtype=np.float32) if self._continuous else np.zeros(n, dtype=np.int64)
+        full[mine] = actions[self._slot_of[live[mine]]]
+        if self._wrapped and not mine.all():
+            names = raw.agents
+            scripted = [names[j] for j in np.flatnonzero(~mine)]
+            obs_of = dict(zip(names, self._live_obs[i]))
+            acts = env.team.actions(obs_of, scripted)
+            full[~mine] = np.asarray([acts[a] for a in scripted], dtype=full.dtype).reshape(full[~mine].shape)
+        obs, rewards, terms, truncated = raw.step_arrays(full)
+        slot_rewards = np.zeros(self.k, dtype=np.float32)
+        slot_rewards[self._slot_of[live[mine]]] = rewards[mine]
+        slot_obs = np.zeros((self.k, *self.observation_space.shape), dtype=np.float32)
+        slot_obs[self._slot_of[live[mine]]] = obs[mine]
+        self._live_obs[i] = obs[~terms] if not truncated else obs[:0]
+        if self._wrapped:
+            env._set_agents()  # keep the wrapper's view of its agents in step
+        over = truncated or not self._is_exposed[raw.live_indices].any()
+        return slot_obs, slot_rewards, over, bool(truncated)
+
+    # -- the VecEnv API ---------------------------------------------------------------------------
+    def reset(self) -> np.ndarray:
+        out = [self._reset_copy(i, self._seeds[i]) for i in range(len(self.envs))]
+        self._seeds = [None] * len(self.envs)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return np.concatenate(out)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        actions = self._actions
+        k = self.k
+        obs_out, rew_out, done_out, infos = [], [], [], []
+        for i in range(len(self.envs)):
+            slot_obs, rewards, over, truncated = self._step_copy(i, actions[i * k : (i + 1) * k])
+            info = [{} for _ in range(k)]
+            if over:
+                for slot in range(k):
+                    info[slot]["terminal_observation"] = slot_obs[slot]
+                    info[slot]["TimeLimit.truncated"] = truncated
+                slot_obs = self._reset_copy(i, None)
+            obs_out.append(slot_obs)
+            rew_out.append(rewards)
+            done_out.append(np.full(k, over))
+            infos.extend(info)
+        return np.concatenate(obs_out), np.concatenate(rew_out), np.concatenate(done_out), infos
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        self._seeds = [None if seed is None else int(seed) + i for i in range(len(self.envs))]
+        return [s for s in self._seeds for _ in range(self.k)]
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.envs[i // self.k], attr_name) for i in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for i in {i // self.k for i in self._indices(indices)}:
+            setattr(self.envs[i], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [
+            getattr(self.envs[i // self.k], method_name)(*method_args, **method_kwargs)
+            for i in self._indices(indices)
+        ]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
