@@ -26,8 +26,12 @@ def test_small_benchmark_reports_every_figure():
     )
     assert result["env"] == "evacuation_v0" and result["scene"] == "station"
     assert [row["agents"] for row in result["steps"]] == [10, 30]
+    assert set(result["loops"]) == {"consuming", "step_only"}
     for row, floor in zip(result["steps"], result["floor"]):
         assert len(row["runs"]) == 3 and row["agent_steps_per_s"] == np.median(row["runs"])
+        assert row["step_only_agent_steps_per_s"] == np.median(row["step_only_runs"])
+        # The consuming loop is the step plus the work on its result, timed in the same loop.
+        assert all(c < s for c, s in zip(row["runs"], row["step_only_runs"]))
         assert 0 < row["agent_steps_per_s"] < floor["agent_steps_per_s"]
         assert row["share_of_floor"] == pytest.approx(row["agent_steps_per_s"] / floor["agent_steps_per_s"])
         assert row["steps_per_s"] == pytest.approx(row["agent_steps_per_s"] / row["agents"])
@@ -71,9 +75,16 @@ def test_cli_prints_one_json_object_with_the_peers():
     assert [row["agents"] for row in result["steps"]] == [10, 100, 1000]
     assert result["render"]["agents"] == 1000 and result["render"]["topdown"]["shape"] == [700, 700, 3]
     assert result["rss"]["agents"] == 1000 and result["rss_mb"] == result["rss"]["env_mb"] > 0
-    for name in ("magent2_battle_v4", "mpe2_simple_spread_v3"):
+    for name in ("magent2_battle_v4", "mpe2_simple_spread_v4"):
         peer = result["peers"][name]
         assert peer["steps"] if peer["installed"] else peer["reason"]
+        for row in peer.get("steps", []):
+            assert row["agent_steps_per_s"] < row["step_only_agent_steps_per_s"]
+    sc = result["scripted"]
+    assert sc["agents"] == 5 and sc["cost_ratio"] == pytest.approx(
+        sc["env_steps_per_s"] / sc["scripted_env_steps_per_s"]
+    )
+    assert 0 < sc["policy_share"] <= 1
     if result["peers"]["magent2_battle_v4"]["installed"]:
         ratio = [r for r in result["ratios"] if r["peer"] == "magent2_battle_v4" and r["env_agents"] == 1000]
         assert len(ratio) == 1 and ratio[0]["ratio"] > 0
@@ -100,6 +111,8 @@ def test_cli_benchmarks_the_march_the_same_way(capsys):
     for text in (
         "mountain_march_v0 on paper",
         "agent-steps/s",
+        "consuming loop (the headline)",
+        "step only",
         "API floor",
         "rgb_array perspective",
         "peak RSS",

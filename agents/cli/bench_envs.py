@@ -8,16 +8,24 @@ imported only when that env is asked for). Each takes ``runs``, ``steps_per_run`
 The figures (``bench_env``):
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
   loads its cache), and the first rgb_array frame of each view.
-- ``steps``: agent-steps/s through ``env.step`` with random actions, at 10, 100 and 1000
-  agents. The actions are drawn, and each step's action dict built, outside the clock: what is
-  timed is ``env.step`` (the env's work and the dicts it builds). Medians over ``runs`` runs of
-  ``steps_per_run`` steps, each after a reset and one warm-up step.
-- ``floor``: the same for a no-op ParallelEnv with the env's agents and observation size that
-  only reads the actions and builds the dicts the way the envs do: the cost of the PettingZoo
-  API itself.
-- ``peers``: MAgent2 battle_v4 (about 100 and 1000 agents) and MPE2 simple_spread_v3 (10 and
-  100 agents) measured the same way in the same process, where installed (the ``bench``
-  extra), with the env's ratio to each at the nearest agent count.
+- ``steps``: agent-steps/s of the **consuming loop** with random actions, at 10, 100 and 1000
+  agents: ``env.step``, then what a training loop does with its result (what SuperSuit's vector
+  env does): the observations stacked into one array over ``possible_agents`` (zeros for agents
+  that have left), and the rewards, terminations, truncations and every agent's info fetched for
+  each possible agent (the infos are fetched, not read key by key). ``agent_steps_per_s`` is that
+  loop; ``step_only_agent_steps_per_s``, timed in the same loop, is ``env.step`` alone. The
+  actions are drawn, and each step's action dict built, outside the clock. Medians over ``runs``
+  runs of ``steps_per_run`` steps, each after a reset and one warm-up step.
+- ``floor``: the same for a no-op ParallelEnv with the env's agents, observation size and info
+  keys that only reads the actions and builds the dicts the way the envs do: the cost of the
+  PettingZoo API itself.
+- ``peers``: MAgent2 battle_v4 (about 100 and 1000 agents) and MPE2 simple_spread_v4 (10 and
+  100 agents) measured the same way (the same consuming loop, and step-only) in the same
+  process, where installed (the ``bench`` extra), with the env's ratio to each at the nearest
+  agent count, for both loops.
+- ``scripted``: env-steps/s at 5 agents of the raw env and of ``ScriptedAgents`` exposing the
+  leader (ScriptedFollower drives the followers), and the share of the wrapper's step spent in
+  the followers' policy.
 - ``render``: rgb_array frames/s of each view at the largest agent count, medians over
   ``runs`` (the background, drawn once per reset, is drawn before the clock starts).
 - ``rss_mb``: the peak resident memory of a fresh Python process that imports the env, builds
@@ -44,7 +52,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, LazyInfos
+from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
 
 __all__ = [
     "BENCHMARKS",
@@ -59,6 +67,13 @@ __all__ = [
 BENCHMARKS: dict[str, str] = {
     "evacuation": "antmarch.agents.cli.bench_envs:bench_evacuation",
     "mountain-march": "antmarch.agents.cli.bench_march:bench_mountain_march",
+}
+
+
+LOOPS = {
+    "consuming": "env.step, then obs stacked over possible_agents, and rewards, terminations, "
+    "truncations and every agent's info fetched per possible agent (SuperSuit's vector env does this)",
+    "step_only": "env.step alone; its result is dropped",
 }
 
 
@@ -79,8 +94,9 @@ class DictFloorEnv(ParallelEnv):
 
     metadata = {"name": "dict_floor", "render_modes": []}
 
-    def __init__(self, agents: Sequence[str], obs_dim: int) -> None:
+    def __init__(self, agents: Sequence[str], obs_dim: int, n_info: int = 13) -> None:
         self.possible_agents = list(agents)
+        self._schema = InfoSchema([f"info_{k}" for k in range(n_info)])
         self._adapter = ActionAdapter(True)
         self._dicts = AgentDicts()
         self._obs_dim = obs_dim
@@ -97,45 +113,67 @@ class DictFloorEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._dicts.set_agents(self.agents)
         obs = np.zeros((len(self.agents), self._obs_dim), np.float32)
-        return self._dicts.observations(obs), LazyInfos(self.agents, dict)
+        infos = self._dicts.infos(
+            InfoTable(self._schema, np.zeros((len(self.agents), len(self._schema.keys))))
+        )
+        return self._dicts.observations(obs), infos
 
     def step(self, actions):
         d = self._dicts
         act = self._adapter.to_array(actions, self.agents, d.index)
         n = len(self.agents)
         obs = np.zeros((n, self._obs_dim), np.float32)
-        terms = np.zeros((n, 7))
-        rewards = act[:, 0] + terms[:, 0]
-        names = self.agents
-        infos = LazyInfos(names, lambda: {a: {"rewards": {}} for a in names})
+        values = np.zeros((n, len(self._schema.keys)))
+        rewards = act[:, 0] + values[:, 0]
+        infos = d.infos(InfoTable(self._schema, values))
         return d.observations(obs), d.rewards(rewards), d.flags(None), d.flags(None), infos
+
+
+_EMPTY: dict = {}
+
+
+def _consume(possible: Sequence[str], zero: np.ndarray, out: tuple) -> tuple:
+    """What a training loop does with a step's result (as SuperSuit's vector env does)."""
+    obs, rewards, terms, truncs, infos = out
+    stacked = np.stack([obs.get(a, zero) for a in possible])
+    r = np.array([rewards.get(a, 0.0) for a in possible], dtype=np.float32)
+    te = np.array([terms.get(a, False) for a in possible], dtype=np.bool_)
+    tr = np.array([truncs.get(a, False) for a in possible], dtype=np.bool_)
+    inf = [infos.get(a, _EMPTY) for a in possible]
+    return stacked, r, te, tr, inf
 
 
 def _agent_steps_per_s(
     env, seed: int, steps: int, sample: Callable[[np.random.Generator, int], Any]
-) -> float:
-    """Agent-steps/s of ``env.step`` over ``steps`` steps after a reset and a warm-up step.
+) -> tuple[float, float]:
+    """(consuming loop, step only) agent-steps/s over ``steps`` steps after a reset and a warm-up step.
 
-    The actions are drawn before and their dict built outside the clock, so only ``env.step``
-    (the env's own work and dict building) is timed.
+    The actions are drawn before and their dict built outside the clock; the step and the
+    consuming of its result are timed apart, in the same loop.
     """
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
+    possible = list(env.possible_agents)
+    zero = np.zeros(env.observation_space(possible[0]).shape, env.observation_space(possible[0]).dtype)
     n = len(env.agents)
     pool = [sample(rng, n) for _ in range(steps + 1)]
-    env.step(dict(zip(env.agents, pool[0])))
+    _consume(possible, zero, env.step(dict(zip(env.agents, pool[0]))))
     done = 0
-    elapsed = 0.0
+    stepping = consuming = 0.0
     for k in range(1, steps + 1):
         agents = env.agents
         if not agents:
             break
         actions = dict(zip(agents, pool[k][: len(agents)]))
         t0 = time.perf_counter()
-        env.step(actions)
-        elapsed += time.perf_counter() - t0
+        out = env.step(actions)
+        t1 = time.perf_counter()
+        _consume(possible, zero, out)
+        t2 = time.perf_counter()
+        stepping += t1 - t0
+        consuming += t2 - t1
         done += len(agents)
-    return done / elapsed
+    return done / (stepping + consuming), done / stepping
 
 
 def _continuous(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -144,10 +182,56 @@ def _continuous(rng: np.random.Generator, n: int) -> np.ndarray:
 
 def _median_rate(make: Callable[[], Any], runs: int, steps: int, seed: int, sample=_continuous) -> dict:
     env = make()
-    rates = [_agent_steps_per_s(env, seed + r, steps, sample) for r in range(runs)]
+    both = [_agent_steps_per_s(env, seed + r, steps, sample) for r in range(runs)]
     n = len(env.possible_agents)
     env.close()
-    return {"agents": n, "agent_steps_per_s": statistics.median(rates), "runs": rates}
+    rates = [c for c, _ in both]
+    step_only = [s for _, s in both]
+    return {
+        "agents": n,
+        "agent_steps_per_s": statistics.median(rates),
+        "runs": rates,
+        "step_only_agent_steps_per_s": statistics.median(step_only),
+        "step_only_runs": step_only,
+    }
+
+
+def _scripted(runs: int, steps: int, seed: int) -> dict:
+    """Env-steps/s at 5 agents: the raw env, and ScriptedAgents exposing the leader."""
+    from antmarch.agents.policies import ScriptedFollower
+    from antmarch.agents.team import ScriptedAgents
+    from antmarch.envs import evacuation_v0
+
+    def make() -> Any:
+        return evacuation_v0.parallel_env(n_groups=1, n_followers=4, max_cycles=10**9)
+
+    policy = ScriptedFollower()
+    act_batch = policy.act_batch
+    spent = [0.0]
+
+    def timed(*a: Any, **k: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return act_batch(*a, **k)
+        finally:
+            spent[0] += time.perf_counter() - t0
+
+    policy.act_batch = timed  # type: ignore[method-assign]
+    raw = _median_rate(make, runs, steps, seed)
+    wrapped_env = ScriptedAgents(make(), {"follower_*": policy})
+    spent[0] = 0.0
+    wrapped = _median_rate(lambda: wrapped_env, runs, steps, seed)
+    # The wrapper's stepping time (no agent finishes in these runs): env steps / step-only rate.
+    stepping = sum((steps + 1) / (r / wrapped["agents"]) for r in wrapped["step_only_runs"])
+    raw_rate = raw["step_only_agent_steps_per_s"] / raw["agents"]
+    wrapped_rate = wrapped["step_only_agent_steps_per_s"] / wrapped["agents"]
+    return {
+        "agents": raw["agents"],
+        "env_steps_per_s": raw_rate,
+        "scripted_env_steps_per_s": wrapped_rate,
+        "cost_ratio": raw_rate / wrapped_rate,
+        "policy_share": min(1.0, spent[0] / stepping),
+    }
 
 
 def _peers(runs: int, steps: int, seed: int) -> dict:
@@ -170,15 +254,15 @@ def _peers(runs: int, steps: int, seed: int) -> dict:
             )
         peers["magent2_battle_v4"] = {"installed": True, "steps": rows}
     try:
-        from mpe2 import simple_spread_v3
+        from mpe2 import simple_spread_v4 as simple_spread
     except ImportError as exc:
-        peers["mpe2_simple_spread_v3"] = {"installed": False, "reason": str(exc)}
+        peers["mpe2_simple_spread_v4"] = {"installed": False, "reason": str(exc)}
     else:
         rows = []
         for n_agents, n_steps in ((10, steps), (100, max(5, steps // 20))):
             rows.append(
                 _median_rate(
-                    lambda n=n_agents: simple_spread_v3.parallel_env(
+                    lambda n=n_agents: simple_spread.parallel_env(
                         N=n, max_cycles=10**9, continuous_actions=True
                     ),
                     runs,
@@ -187,7 +271,7 @@ def _peers(runs: int, steps: int, seed: int) -> dict:
                     sample=lambda rng, n: rng.uniform(0.0, 1.0, (n, 5)).astype(np.float32),
                 )
             )
-        peers["mpe2_simple_spread_v3"] = {"installed": True, "steps": rows}
+        peers["mpe2_simple_spread_v4"] = {"installed": True, "steps": rows}
     return peers
 
 
@@ -202,6 +286,8 @@ def _ratios(ours: list[dict], peers: dict) -> list[dict]:
                     "peer_agents": row["agents"],
                     "env_agents": near["agents"],
                     "ratio": near["agent_steps_per_s"] / row["agent_steps_per_s"],
+                    "step_only_ratio": near["step_only_agent_steps_per_s"]
+                    / row["step_only_agent_steps_per_s"],
                 }
             )
     return out
@@ -280,13 +366,14 @@ def bench_env(
     peers: bool = True,
     rss: bool = True,
     env_kwargs: Mapping[str, Any] | None = None,
+    scripted: bool = False,
 ) -> dict:
     """Benchmark the env of ``module`` (a versioned env module); the module docstring says what.
 
     ``layout(count)`` gives the keyword arguments (groups and followers) for about ``count``
     agents; ``env_kwargs`` are passed to every env built. ``info`` (such as the scene) and
     ``goals`` are copied into the result. ``peers=False`` leaves the peers out, ``rss=False``
-    the memory probe.
+    the memory probe; ``scripted=True`` adds the ScriptedAgents figure.
     """
     if runs < 3 or steps_per_run < 1 or frames < 1 or not counts:
         raise ValueError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
@@ -312,7 +399,10 @@ def bench_env(
         row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
         probe = make(count)
         names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
-        f = _median_rate(lambda n=names, d=obs_dim: DictFloorEnv(n, d), runs, steps_per_run, seed)
+        n_info = len(probe.unwrapped.info_keys)
+        f = _median_rate(
+            lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed
+        )
         row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
         row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
         steps.append(row)
@@ -337,6 +427,7 @@ def bench_env(
 
     result = {
         "env": env_module.raw_env.metadata["name"],
+        "loops": dict(LOOPS),
         **info,
         "jit_warmup_s": warmup,
         "runs": runs,
@@ -354,6 +445,8 @@ def bench_env(
     if peers:
         result["peers"] = _peers(runs, steps_per_run, seed)
         result["ratios"] = _ratios(steps, result["peers"])
+    if scripted:
+        result["scripted"] = _scripted(runs, steps_per_run, seed)
     return result
 
 
@@ -393,6 +486,7 @@ def bench_evacuation(
         render_size=render_size,
         peers=peers,
         rss=rss,
+        scripted=peers,
     )
 
 
@@ -405,10 +499,16 @@ def print_table(result: dict, args: Any = None) -> None:
         f"{result['env']} on {where}: JIT warm-up {w['env']:.2f} s, first frame {first} "
         f"(medians of {result['runs']} runs of {result['steps_per_run']} steps)"
     )
-    print(f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'API floor':>14} {'of floor':>9}")
+    loops = result.get("loops", LOOPS)
+    print(f"consuming loop (the headline): {loops['consuming']}")
+    print(f"step only: {loops['step_only']}")
+    print(
+        f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'step only':>14} {'API floor':>14} {'of floor':>9}"
+    )
     for row, f in zip(result["steps"], result["floor"]):
         print(
             f"{row['agents']:>7} {row['agent_steps_per_s']:>14,.0f} {row['steps_per_s']:>10,.0f} "
+            f"{row.get('step_only_agent_steps_per_s', float('nan')):>14,.0f} "
             f"{f['agent_steps_per_s']:>14,.0f} {row['share_of_floor']:>8.0%}"
         )
     for name, peer in result.get("peers", {}).items():
@@ -416,10 +516,22 @@ def print_table(result: dict, args: Any = None) -> None:
             print(f"{name}: not installed ({peer['reason']})")
             continue
         for row in peer["steps"]:
-            print(f"{name:>22} {row['agents']:>5} agents {row['agent_steps_per_s']:>14,.0f} agent-steps/s")
+            print(
+                f"{name:>22} {row['agents']:>5} agents {row['agent_steps_per_s']:>14,.0f} agent-steps/s consuming, "
+                f"{row['step_only_agent_steps_per_s']:>12,.0f} step only"
+            )
     for r in result.get("ratios", []):
         print(
-            f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: {r['ratio']:.2f}x"
+            f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: "
+            f"{r['ratio']:.2f}x consuming, {r['step_only_ratio']:.2f}x step only"
+        )
+    sc = result.get("scripted")
+    if sc is not None:
+        print(
+            f"ScriptedAgents at {sc['agents']} agents (leader exposed, ScriptedFollower inside): "
+            f"{sc['scripted_env_steps_per_s']:,.0f} env-steps/s vs the raw env's {sc['env_steps_per_s']:,.0f} "
+            f"({sc['cost_ratio']:.2f}x the raw step's cost; the followers' policy is "
+            f"{sc['policy_share']:.0%} of the wrapper's time)"
         )
     render = result["render"]
     for view, r in render.items():
