@@ -814,7 +814,7 @@ _PLAYER = r"""
     var cam = scene3d().getCamera();
     var eye = cam.eye, ctr = cam.center;
     var n = {x: toScene("x", sx / k), y: toScene("y", sy / k), z: toScene("z", sz / k)};
-    return {up: cam.up, center: n, projection: cam.projection,
+    return {up: cam.up, center: n,
             eye: {x: n.x + eye.x - ctr.x, y: n.y + eye.y - ctr.y, z: n.z + eye.z - ctr.z}};
   }
   function scene3d() { return gd._fullLayout.scene._scene; }
@@ -856,7 +856,11 @@ _PLAYER = r"""
       }
     }
     var cam = cameraFor(f);
-    if (cam) scene3d().setCamera(cam);
+    if (cam) {
+      var sc = scene3d();
+      sc.camera.lookAt([cam.eye.x, cam.eye.y, cam.eye.z], [cam.center.x, cam.center.y, cam.center.z],
+                       [cam.up.x, cam.up.y, cam.up.z]);
+    }
     scene3d().glplot.redraw();
     timeline.value = String(f);
     header(f);

@@ -1,0 +1,161 @@
+"""The Web3D replay pages in a real browser: headless Chromium (Debian's chromium and
+chromium-driver, which .ci/run installs) through selenium, pages from file:// with the network
+blocked. Each page must load without console errors, draw its WebGL scene, advance its time
+when play is pressed, and show at frame k the positions recorded at frame k."""
+
+from __future__ import annotations
+
+import io
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from antmarch.agents.cli.web3d_browser import browser_missing, chromium, console_errors, open_replay
+from antmarch.agents.cli.web3d_recorder import ReplayRecorder
+from antmarch.agents.evaluation.compare import make_env, make_team
+
+TIMEOUT_S = 150  # per test, generous: software WebGL on a shared machine is slow
+
+
+@pytest.fixture(autouse=True)
+def per_test_timeout():
+    def expire(signum, frame):
+        raise TimeoutError(f"browser test took more than {TIMEOUT_S} s")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(TIMEOUT_S)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, old)
+
+
+def record(env_name: str, kwargs: dict, seed: int = 0):
+    env = ReplayRecorder(make_env(env_name, kwargs))
+    team = make_team("aco")
+    obs, _ = env.reset(seed=seed)
+    team.reset(env, seed=seed)
+    while env.agents:
+        obs, *_ = env.step(team.actions(obs, env.agents))
+    return env
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("web3d")
+    march = record(
+        "mountain-march",
+        {
+            "terrain": "generated:5:61",
+            "n_groups": 2,
+            "n_followers": 4,
+            "max_cycles": 120,
+            "snipers": [{"position": [3000.0, 3500.0], "range": 1500.0, "damage": 0.6}],
+        },
+    )
+    station = record("evacuation", {"n_groups": 2, "n_followers": 4, "max_cycles": 500})
+    out = {}
+    for name, rec in (("march", march), ("station", station)):
+        out[name] = (rec.write_html(folder / f"{name}.html"), rec.replay)
+    return out
+
+
+@pytest.fixture(scope="module")
+def browser():
+    why = browser_missing()
+    assert why is None, f"the browser test needs Chromium and selenium: {why}"
+    with chromium(1024, 700) as driver:
+        yield driver
+
+
+def shown_at(driver, k: int):
+    return driver.execute_script(f"antmarchReplay.seek({k}); return antmarchReplay.shown();")
+
+
+def check_positions(driver, replay, k: int) -> None:
+    quant = driver.execute_script("return antmarchReplay.quant")
+    captures = driver.execute_script("return antmarchReplay.captures")
+    shown = shown_at(driver, k)
+    cap = captures[k]
+    status = replay.status[cap]
+    tol = np.array([quant["dx"], quant["dy"]]) / 2 + 1e-6
+    n_shown = 0
+    for a, name in enumerate(replay.agents):
+        if status[a] == replay.outcome_codes[0]:  # evacuated or arrived: no longer drawn
+            assert shown[a] is None, name
+            continue
+        assert shown[a] is not None, f"{name} is not drawn at frame {k}"
+        n_shown += 1
+        err = np.abs(np.array(shown[a][:2]) - replay.positions[cap][a])
+        assert np.all(err <= tol), (name, k, shown[a], replay.positions[cap][a])
+        if replay.kind == "march":
+            z = replay.heights[cap][a]
+            assert abs(shown[a][2] - z) < 0.05 * (np.ptp(replay.env.terrain.heights) + 1), (name, z, shown[a])
+    assert n_shown > 0 or k == len(captures) - 1
+
+
+@pytest.mark.parametrize("name", ["march", "station"])
+def test_page_plays_in_the_browser(browser, pages, name):
+    import imageio.v2 as imageio
+
+    path, replay = pages[name]
+    started = time.monotonic()
+    open_replay(browser, path, timeout_s=90)
+    assert console_errors(browser) == []
+    n = browser.execute_script("return antmarchReplay.nFrames")
+    assert n == replay.n_captures  # short episodes keep every step
+
+    # the WebGL canvas is drawn: the scene's pixels vary (a blank canvas is one colour)
+    time.sleep(0.5)
+    canvas = browser.find_element("css selector", "#antmarch-plot canvas")
+    img = imageio.imread(io.BytesIO(canvas.screenshot_as_png)).astype(np.float64)[..., :3]
+    assert img.shape[0] > 200 and img.shape[1] > 200
+    assert img.std() > 12.0, f"canvas looks blank (pixel std {img.std():.1f})"
+    assert len(np.unique(img.reshape(-1, 3)[::7], axis=0)) > 50
+
+    # pressing play advances the time shown in the header
+    browser.execute_script("antmarchReplay.seek(0)")
+    before = browser.find_element("id", "status").text
+    assert before.startswith("t = 0.0")
+    browser.find_element("id", "play").click()
+    deadline = time.monotonic() + 30
+    while browser.execute_script("return antmarchReplay.frame") < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    browser.find_element("id", "play").click()  # pause
+    frame = browser.execute_script("return antmarchReplay.frame")
+    assert frame >= 2
+    after = browser.find_element("id", "status").text
+    assert after != before and not after.startswith("t = 0.0 ")
+
+    # the positions drawn at frame k are the recorded ones, within the quantisation
+    for k in (0, n // 3, n - 1):
+        check_positions(browser, replay, k)
+    assert console_errors(browser) == []
+    print(f"{name}: loaded and checked in {time.monotonic() - started:.1f} s")
+
+
+def test_toggles_and_follow_camera(browser, pages):
+    path, replay = pages["march"]
+    open_replay(browser, path, timeout_s=90)
+    visible = "return document.getElementById('antmarch-plot').data[antmarchReplay_t].visible"
+    route = browser.execute_script("return window.antmarchReplay && 1")
+    assert route == 1
+    trace = browser.execute_script(
+        "var d = document.getElementById('antmarch-plot').data;"
+        "for (var i = 0; i < d.length; i++) if (d[i].name === 'planned route') return i; return -1;"
+    )
+    assert trace >= 0
+    browser.find_element("css selector", "input[data-toggle=routes]").click()
+    assert browser.execute_script(visible.replace("antmarchReplay_t", str(trace))) is False
+    browser.find_element("css selector", "input[data-toggle=routes]").click()
+    assert browser.execute_script(visible.replace("antmarchReplay_t", str(trace))) is True
+    cam = "return document.getElementById('antmarch-plot')._fullLayout.scene._scene.getCamera().center"
+    before = browser.execute_script(cam)
+    from selenium.webdriver.support.ui import Select
+
+    Select(browser.find_element("id", "follow")).select_by_value("1")
+    browser.execute_script(f"antmarchReplay.seek({replay.n_captures // 2})")
+    after = browser.execute_script(cam)
+    assert abs(after["x"] - before["x"]) + abs(after["y"] - before["y"]) > 1e-3
+    assert console_errors(browser) == []
