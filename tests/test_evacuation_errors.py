@@ -61,4 +61,4 @@ def test_too_many_people_for_the_free_space():
         "exits": [{"name": "E", "polygon": [[9, 9], [10, 9], [10, 10], [9, 10]]}],
     }
     with pytest.raises(ValueError, match="n_groups.*lanes"):
-        evacuation_v0.parallel_env(scene=scene, n_groups=20, n_followers=9)
+        evacuation_v0.parallel_env(scene=scene, n_groups=20, n_followers=9).reset(seed=0)  # checked at reset

@@ -174,6 +174,43 @@ walking, 1 evacuated, 2 dead) arrays indexed like `possible_agents`, and
 `set_planned_path(agent, path)` to draw a planned route. `env.unwrapped.frame()` renders a
 frame whatever the render mode.
 
+### Reset options
+
+`reset(seed=..., options={...})` sets up one episode; every key is optional, an unknown key
+or a bad value raises a `ValueError` naming it (only the placeholder key `"options"` that
+PettingZoo's API test passes is ignored), and what is not given is the env's default.
+
+| key               | value                                                                                       |
+|-------------------|---------------------------------------------------------------------------------------------|
+| `positions`       | the start of every agent: an `(N, 2)` array in the order of `possible_agents`, or a dict `{agent: [x, y]}` naming all of them. Each must be a radius inside the bounds and clear of the obstacles, and no two bodies may overlap (centres >= 2 radii apart) |
+| `spawn_regions`   | a list of polygons (`[[x, y], ...]`): the people are placed uniformly at random over their union (less the obstacles, exits and fires, with `spawn.wall_margin`), each at least `min_separation` from the others, drawn from the env's seeded `np_random` |
+| `min_separation`  | m, between the centres of randomly placed people (default 2 * radius + 0.05 m); random placement jams near 0.55 / (pi s² / 4) P/m² (2.7 P/m² at 0.5 m), so denser crowds need `positions` |
+| `closed_exits`    | names of exits closed for the episode: reaching one evacuates no one and the distance field leads to the others (the doorway stays open floor); at least one exit must stay open |
+| `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
+| `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
+
+`positions` and `spawn_regions` exclude each other. Without them the groups are laid out on
+the serpentine lanes of the scene's spawn regions; if those cannot hold them, the error
+(raised on that reset) names the spawn parameter that takes the most room.
+
+### Measurements
+
+The scene's `measure` list holds measurement lines `{"name", "line": [[x1, y1], [x2, y2]]}`
+and areas `{"name", "polygon"}`. Each step a kernel finds the moves that cross each line and
+records the agent, the direction (+1 crossing from the right of the line to its left, looking
+from its first point to its second; -1 the other way) and the time (s), interpolated within
+the step; and it counts the people in each area and their speeds. `env.unwrapped`:
+
+- `measurements(t_from=None, t_to=None)` -> `{"lines": {name: {"forward", "backward", "width"
+  (m), "flow" (P/s), "specific_flow" (P/(m s))}}, "areas": {name: {"area" (m²), "density"
+  (P/m², mean over the steps), "speed" (m/s, mean over the people inside), "steps"}}}`. The
+  flow is the net crossings over the window; without one it is (n - 1) / (t_last - t_first)
+  over the n net crossings, the rate at which the people passed.
+- `crossings(line)` -> arrays `time`, `agent` (index in `possible_agents`), `direction`.
+- `area_series(area)` -> per step `time`, `count`, `density` (P/m²), `speed` (m/s).
+
+A scene without `measure` pays nothing for it.
+
 ### Version History
 
 * v0: Initial version.
@@ -187,11 +224,13 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
+from antmarch.envs.common.config import check_number, check_range
 from antmarch.envs.evacuation.fire import ExitField, FireState
 from antmarch.envs.evacuation.geometry import Geometry
+from antmarch.envs.evacuation.measure import Measurements
 from antmarch.envs.evacuation.observations import observation_layout, observe
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig
-from antmarch.envs.evacuation.spawn import Spawner
+from antmarch.envs.evacuation.spawn import Spawner, check_positions, free_space, random_positions
 from antmarch.envs.evacuation.state import (
     ACTIVE,
     DEAD,
@@ -232,6 +271,10 @@ __all__ = ["EvacuationEnv", "pack_params"]
 
 # Neighbour grid cells per agent at most: a sparse crowd still gets a small grid.
 _CELLS_PER_AGENT = 4.0
+
+_OPTION_KEYS = ("positions", "spawn_regions", "min_separation", "closed_exits", "fires", "follower_spacing")
+# m added to 2 * radius for the default least separation of randomly placed people
+_SEPARATION_MARGIN = 0.05
 
 
 def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
@@ -281,19 +324,11 @@ class EvacuationEnv(WalkingEnv):
         self.scene = load_scene(config.scene)
         if not self.scene.exits:
             raise ValueError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
-        step = dyn.max_speed * dyn.dt / dyn.substeps
-        self._geo = Geometry.build(
-            self.scene,
-            near_reach=1.5 * dyn.radius + step + 0.05,
-            far_reach=config.sensors.ray_range,
-        )
-        self._fire = FireState(self.scene, config.fire, config.fire_spread_rate)
-        self._field = ExitField(
-            self.scene, self._geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost
-        )
-        self._field.compute(self._fire)
-        self._field_at_reset = (self._field.t, self._field.d, self._field.safe)
-        self._spawner = Spawner(self.scene, self.layout, config.spawn, dyn.radius, config.fire.near_range)
+        self._base_scene = self.scene
+        self._worlds: dict[tuple, dict] = {}
+        self._use_world(self._world_for((), None))
+        self._measure = Measurements(self.scene)
+        self._episode: dict = {}
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
         self._prm = pack_params(config, self._diagonal)
         n = self.layout.n_agents
@@ -303,6 +338,163 @@ class EvacuationEnv(WalkingEnv):
         self._bind_views()
         self._ahead = self.layout.column_ahead.copy()
         self._grown_at_field = 0.0
+
+    # -- the episode's world: the scene less its closed exits, with its fires ------------------------
+    def _world_for(self, closed: tuple[str, ...], fires: list | None) -> dict:
+        """Geometry, fire, exit field (and, lazily, the lane spawner) of a variant of the scene."""
+        key = (closed, None if fires is None else repr(fires))
+        world = self._worlds.get(key)
+        if world is not None:
+            return world
+        base = self._base_scene
+        if closed or fires is not None:
+            exits = [
+                {"name": e.name, "polygon": e.polygon.tolist()} for e in base.exits if e.name not in closed
+            ]
+            changes: dict[str, Any] = {"exits": exits}
+            if fires is not None:
+                changes["fires"] = fires if fires else None
+            scene = base.with_changes(**changes)
+        else:
+            scene = base
+        config, dyn = self.config, self.config.dynamics
+        step = dyn.max_speed * dyn.dt / dyn.substeps
+        geo = Geometry.build(
+            scene, near_reach=1.5 * dyn.radius + step + 0.05, far_reach=config.sensors.ray_range
+        )
+        fire = FireState(scene, config.fire, config.fire_spread_rate)
+        field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
+        field.compute(fire)
+        world = {"scene": scene, "geo": geo, "fire": fire, "field": field, "spawner": None}
+        world["field_at_reset"] = (field.t, field.d, field.safe)
+        if len(self._worlds) >= 16:  # a bounded cache of the variants used lately
+            self._worlds.pop(next(iter(self._worlds)))
+        self._worlds[key] = world
+        return world
+
+    def _use_world(self, world: dict) -> None:
+        self._world = world
+        self.scene = world["scene"]
+        self._geo = world["geo"]
+        self._fire = world["fire"]
+        self._field = world["field"]
+        self._field_at_reset = world["field_at_reset"]
+
+    def _lane_spawner(self) -> Spawner:
+        world = self._world
+        if world["spawner"] is None:
+            dyn = self.config.dynamics
+            world["spawner"] = Spawner(
+                world["scene"], self.layout, self.config.spawn, dyn.radius, self.config.fire.near_range
+            )
+        return world["spawner"]
+
+    def _parse_options(self, options: Any) -> dict:
+        """The episode set-up from ``reset(options=...)`` (see "Reset options"), validated."""
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise ValueError(f"options: expected a dict or None, got {type(options).__name__}")
+        # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the
+        # argument is taken: that one placeholder key is let through; any other unknown key is refused.
+        unknown = sorted(set(options) - set(_OPTION_KEYS) - {"options"})
+        if unknown:
+            raise ValueError(
+                f"options: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(_OPTION_KEYS)}"
+            )
+        out: dict[str, Any] = {}
+        radius = self.config.dynamics.radius
+        base = self._base_scene
+        names = self.possible_agents
+        if "positions" in options and "spawn_regions" in options:
+            raise ValueError("options: give either 'positions' or 'spawn_regions', not both")
+        if "min_separation" in options and "spawn_regions" not in options:
+            raise ValueError("min_separation: applies to 'spawn_regions' only; give those too")
+        closed = options.get("closed_exits", ())
+        if isinstance(closed, str) or not isinstance(closed, (list, tuple)):
+            raise ValueError(f"closed_exits: expected a list of exit names, got {closed!r}")
+        exit_names = [e.name for e in base.exits]
+        for name in closed:
+            if name not in exit_names:
+                raise ValueError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
+        if set(exit_names) <= set(closed):
+            raise ValueError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
+        fires = options.get("fires")
+        if fires is not None:
+            if not isinstance(fires, list):
+                raise ValueError(f"fires: expected a list of fire zones as in the scene JSON, got {fires!r}")
+            if len(fires) != len(base.fires):
+                raise ValueError(
+                    f"fires: expected {len(base.fires)} fire zone(s), as many as the scene has (state() has a "
+                    f"slot per fire), got {len(fires)}"
+                )
+        world = self._world_for(tuple(sorted(set(closed))), fires)  # validates the fires (fires[i]...)
+        out["world"] = world
+        if "positions" in options:
+            pos = options["positions"]
+            if isinstance(pos, dict):
+                missing = [a for a in names if a not in pos]
+                extra = sorted(str(a) for a in pos if a not in self._index)
+                if extra:
+                    raise ValueError(f"positions: {extra[0]!r} is no agent of the env")
+                if missing:
+                    raise ValueError(
+                        f"positions: no position for {missing[0]!r}; a dict must name every agent"
+                    )
+                pos = [pos[a] for a in names]
+            out["positions"] = check_positions(world["scene"], pos, len(names), radius, names)
+        if "spawn_regions" in options:
+            regions = options["spawn_regions"]
+            if not isinstance(regions, (list, tuple)) or not regions:
+                raise ValueError(f"spawn_regions: expected a non-empty list of polygons, got {regions!r}")
+            spawn = [{"name": f"spawn_regions[{i}]", "polygon": r} for i, r in enumerate(regions)]
+            try:
+                parsed = base.with_changes(spawn=spawn).spawn
+            except ValueError as exc:
+                raise ValueError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
+            sep = check_number(
+                options.get("min_separation", 2 * radius + _SEPARATION_MARGIN), "min_separation", low=0.0
+            )
+            if sep < 2 * radius:
+                raise ValueError(f"min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
+            import shapely
+            from shapely.geometry import Polygon
+
+            scene = world["scene"]
+            area = shapely.union_all([Polygon(r.polygon) for r in parsed]).intersection(
+                free_space(scene, radius + self.config.spawn.wall_margin, self.config.fire.near_range)
+            )
+            out["regions"] = (area, float(sep))
+        if "follower_spacing" in options:
+            fsp = options["follower_spacing"]
+            if isinstance(fsp, (int, float, np.integer, np.floating)) and not isinstance(fsp, bool):
+                fsp = (fsp, fsp)
+            lo, hi = check_range(fsp, "follower_spacing")
+            if lo < 2 * radius:
+                raise ValueError(
+                    f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {options['follower_spacing']!r}"
+                )
+            out["follower_spacing"] = (lo, hi)
+        return out
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode; ``options`` sets it up (see "Reset options" in the module docstring)."""
+        self._episode = self._parse_options(options)
+        self._use_world(self._episode.get("world") or self._world_for((), None))
+        return super().reset(seed=seed, options=options)
+
+    # -- measurements ------------------------------------------------------------------------------
+    def measurements(self, t_from: float | None = None, t_to: float | None = None) -> dict:
+        """Flows over the scene's measurement lines and densities over its areas (see Measurements)."""
+        return self._measure.summary(t_from, t_to)
+
+    def crossings(self, line: str) -> dict[str, np.ndarray]:
+        """Each crossing of measurement line ``line``: ``time`` (s), ``agent``, ``direction`` (+1/-1)."""
+        return self._measure.crossings(line)
+
+    def area_series(self, area: str) -> dict[str, np.ndarray]:
+        """Per step in measurement area ``area``: ``time``, ``count``, ``density`` (P/m²), ``speed``."""
+        return self._measure.series(area)
 
     def _bind_views(self) -> None:
         self._health = self._fs[:, F_HEALTH]
@@ -330,7 +522,19 @@ class EvacuationEnv(WalkingEnv):
 
     # -- the world ---------------------------------------------------------------------------------
     def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
-        self._pos[:] = self._spawner.positions(rng, spacing)
+        ep = self._episode
+        if "follower_spacing" in ep:
+            from antmarch.envs.common.naming import draw_follower_spacing
+
+            spacing = draw_follower_spacing(rng, self.layout, ep["follower_spacing"])
+        if "positions" in ep:
+            self._pos[:] = ep["positions"]
+        elif "regions" in ep:
+            area, sep = ep["regions"]
+            self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
+        else:
+            self._pos[:] = self._lane_spawner().positions(rng, spacing)
+        self._measure.reset()
         self._vel[:] = 0.0
         self._fs[:] = 0.0
         self._fs[:, F_HEALTH] = 1.0
@@ -379,6 +583,9 @@ class EvacuationEnv(WalkingEnv):
         n = len(self.agents)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
         terms = np.empty((n, len(REWARD_TERMS)))
+        measuring = self._measure.active
+        if measuring:
+            before = self._pos[self._idx]
         rewards = world_step(
             self._pos,
             self._vel,
@@ -397,6 +604,8 @@ class EvacuationEnv(WalkingEnv):
             obs,
             terms,
         )
+        if measuring:
+            self._measure.record(before, self._pos, self._vel, self._idx, t, dt)
         return obs, rewards, terms, self._status[self._idx] != ACTIVE
 
     def _info_metric_rows(self) -> np.ndarray:

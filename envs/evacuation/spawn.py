@@ -11,6 +11,10 @@ are too short for its groups at the largest spacings grows by ``grow_step`` (wit
 space) until they fit; if the whole free space is too small, that is an error. At reset the
 lane length left over is shared out at random between the gaps in front of each group, so
 the groups' places are drawn from the env's generator.
+
+``reset(options=...)`` may place the people instead (see the env's docstring):
+:func:`check_positions` validates explicit positions, and :func:`random_positions` draws them
+uniformly over given regions at a least separation, from the env's generator.
 """
 
 from __future__ import annotations
@@ -23,8 +27,172 @@ from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.evacuation.params import SpawnParams
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
+from antmarch.planners.jit import njit
 
-__all__ = ["Spawner"]
+__all__ = ["Spawner", "check_positions", "free_space", "random_positions"]
+
+# Candidate points drawn per round of random placement, per person still to place.
+_DRAWS_PER_PERSON = 8
+# Rounds of random placement before the crowd is declared not to fit.
+_ROUNDS = 400
+
+
+def free_space(scene: Scene, keep: float, fire_reach: float, fires=None, exits=None):
+    """Where a body's centre may start: the bounds less ``keep``, without the obstacles, the fires
+    (``fires``, default the scene's, grown by ``fire_reach`` too) and the exits (default the
+    scene's), each grown by ``keep``."""
+    fires = scene.fires if fires is None else fires
+    exits = scene.exits if exits is None else exits
+    free = box(*scene.bounds).buffer(-keep, join_style="mitre")
+    blocked = [Polygon(p).buffer(keep) for p in scene.polygons]
+    blocked += [Polygon(f.polygon).buffer(keep + fire_reach) for f in fires]
+    blocked += [Polygon(e.polygon).buffer(keep) for e in exits]
+    if blocked:
+        free = free.difference(shapely.union_all(blocked))
+    return free
+
+
+@njit(cache=True, error_model="numpy")
+def _closest_pair_below(pts, d):
+    """Indices (i, j) of a pair of points closer than ``d``, or (-1, -1): a sweep along x."""
+    order = np.argsort(pts[:, 0], kind="mergesort")
+    n = pts.shape[0]
+    d2 = d * d
+    for a in range(n):
+        i = order[a]
+        for b in range(a + 1, n):
+            j = order[b]
+            dx = pts[j, 0] - pts[i, 0]
+            if dx >= d:
+                break
+            dy = pts[j, 1] - pts[i, 1]
+            if dx * dx + dy * dy < d2:
+                return min(i, j), max(i, j)
+    return -1, -1
+
+
+@njit(cache=True, error_model="numpy")
+def _accept(cand, placed, m, need, sep, x0, y0, nx, ny, head, nxt):
+    """Dart throwing: take the points of ``cand`` in order that are ``sep`` clear of every placed
+    one (``placed[:m]``, hashed in a grid of cell ``sep``: ``head`` per cell, ``nxt`` per point),
+    until ``need`` are placed; returns the new count."""
+    sep2 = sep * sep
+    for c in range(cand.shape[0]):
+        if m >= need:
+            break
+        x = cand[c, 0]
+        y = cand[c, 1]
+        cx = min(max(int((x - x0) / sep), 0), nx - 1)
+        cy = min(max(int((y - y0) / sep), 0), ny - 1)
+        ok = True
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                q = head[gy * nx + gx]
+                while q >= 0:
+                    dx = placed[q, 0] - x
+                    dy = placed[q, 1] - y
+                    if dx * dx + dy * dy < sep2:
+                        ok = False
+                        break
+                    q = nxt[q]
+                if not ok:
+                    break
+            if not ok:
+                break
+        if ok:
+            placed[m, 0] = x
+            placed[m, 1] = y
+            nxt[m] = head[cy * nx + cx]
+            head[cy * nx + cx] = m
+            m += 1
+    return m
+
+
+def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: str) -> np.ndarray:
+    """(n, 2) points uniform over ``area`` (a shapely geometry), each ``sep`` from the others.
+
+    Candidates are drawn from ``rng`` uniformly over the area's bounding box, those outside it
+    dropped, and taken in order if clear of those placed (random sequential placement). A crowd
+    that does not fit after many draws is a ValueError naming ``what``, the option at fault.
+    """
+    if area.is_empty or area.area <= 0:
+        raise ValueError(f"{what}: the regions hold no free space a body can start in")
+    xmin, ymin, xmax, ymax = area.bounds
+    nx = max(1, int((xmax - xmin) / sep) + 1)
+    ny = max(1, int((ymax - ymin) / sep) + 1)
+    check_budget(
+        nx * ny,
+        4_000_000,
+        f"min_separation: {sep} m over regions {xmax - xmin:.4g} x {ymax - ymin:.4g} m",
+        "grid cells",
+    )
+    head = np.full(nx * ny, -1, dtype=np.int64)
+    nxt = np.full(n, -1, dtype=np.int64)
+    placed = np.empty((n, 2))
+    m = 0
+    for _ in range(_ROUNDS):
+        if m >= n:
+            break
+        k = _DRAWS_PER_PERSON * (n - m) + 16
+        cand = np.column_stack([rng.uniform(xmin, xmax, k), rng.uniform(ymin, ymax, k)])
+        cand = np.ascontiguousarray(cand[shapely.contains_xy(area, cand[:, 0], cand[:, 1])])
+        m = _accept(cand, placed, m, n, sep, xmin, ymin, nx, ny, head, nxt)
+    if m < n:
+        raise ValueError(
+            f"{what}: only {m} of {n} people fit at min_separation {sep} m in {area.area:.4g} m² of free "
+            f"space in the regions (random placement jams near {0.547 / (np.pi * sep * sep / 4):.3g} P/m²); "
+            "give larger regions, a smaller min_separation, or explicit positions"
+        )
+    return placed
+
+
+def check_positions(scene: Scene, positions, n: int, radius: float, names: list[str]) -> np.ndarray:
+    """Explicit start positions, (n, 2), checked: finite, a radius inside the bounds and clear of
+    the obstacles, and no two bodies overlapping (centres at least 2 radii apart)."""
+    try:
+        pts = np.array(positions, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"positions: expected an ({n}, 2) array of numbers, got {_short(positions)}"
+        ) from None
+    if pts.shape != (n, 2):
+        raise ValueError(
+            f"positions: expected an ({n}, 2) array, one [x, y] per agent, got shape {pts.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(pts).all(axis=1))
+    if len(bad):
+        raise ValueError(f"positions[{bad[0]}] ({names[bad[0]]}): not finite, got {pts[bad[0]].tolist()}")
+    b = scene.bounds
+    out = (pts[:, 0] < b[0] + radius) | (pts[:, 0] > b[2] - radius)
+    out |= (pts[:, 1] < b[1] + radius) | (pts[:, 1] > b[3] - radius)
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
+        raise ValueError(
+            f"positions[{i}] ({names[i]}): {pts[i].tolist()} is not a radius ({radius} m) inside the bounds {list(b)}"
+        )
+    if scene.obstacles:
+        walls = shapely.union_all([Polygon(p) for p in scene.polygons])
+        d = shapely.distance(shapely.points(pts), walls)
+        hit = np.flatnonzero(d < radius - 1e-9)
+        if len(hit):
+            i = int(hit[0])
+            raise ValueError(
+                f"positions[{i}] ({names[i]}): {pts[i].tolist()} is {d[i]:.3g} m from an obstacle, "
+                f"less than the body radius {radius} m"
+            )
+    i, j = _closest_pair_below(pts, 2.0 * radius - 1e-9)
+    if i >= 0:
+        raise ValueError(
+            f"positions[{j}] ({names[j]}): {pts[j].tolist()} overlaps positions[{i}] ({names[i]}) "
+            f"{pts[i].tolist()}: centres {float(np.hypot(*(pts[j] - pts[i]))):.3g} m apart, bodies need "
+            f"2 * radius = {2 * radius} m"
+        )
+    return pts
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 class _Lanes:
@@ -76,13 +244,7 @@ class Spawner:
     ):
         self.layout = layout
         self.params = params
-        keep = radius + params.wall_margin
-        free = box(*scene.bounds).buffer(-keep, join_style="mitre")
-        blocked = [Polygon(p).buffer(keep) for p in scene.polygons]
-        blocked += [Polygon(f.polygon).buffer(keep + fire_reach) for f in scene.fires]
-        blocked += [Polygon(e.polygon).buffer(keep) for e in scene.exits]
-        if blocked:
-            free = free.difference(shapely.union_all(blocked))
+        free = free_space(scene, radius + params.wall_margin, fire_reach)
         self.free = free
         if scene.spawn:
             regions = [Polygon(r.polygon) for r in scene.spawn]
@@ -125,12 +287,33 @@ class Spawner:
                 la = _Lanes(bigger, params.lane_spacing)
                 if bigger.equals(free) or grown > 2 * max(scene.width, scene.height):
                     if la.length < max(need, 1e-9):
-                        raise ValueError(
-                            f"n_groups: {count} groups of {layout.n_followers + 1} need {need:.1f} m of lanes "
-                            f"at spacing {hi} m, but the free space of the scene holds {la.length:.1f} m "
-                            f"(spawn region {name!r}); lower n_groups or n_followers, or give larger spawn regions"
-                        )
+                        raise self._short_of_lanes(count, column, need, la.length, name)
             self.regions.append((la, int(count)))
+
+    def _short_of_lanes(self, count: int, column: float, need: float, have: float, name: str) -> ValueError:
+        """The error for lanes too short, naming the parameter that takes the most of them."""
+        p = self.params
+        columns = count * column
+        gaps = (count - 1) * p.group_gap
+        hi = p.follower_spacing[1]
+        size = self.layout.n_followers + 1
+        if gaps >= columns:
+            field = "spawn.group_gap"
+            why = f"{gaps:.1f} m of it the {count - 1} gaps of group_gap {p.group_gap} m between groups"
+            if columns:
+                why += f", {columns:.1f} m the columns at follower_spacing up to {hi} m"
+        else:
+            field = "spawn.follower_spacing"
+            why = (
+                f"{columns:.1f} m of it the columns of {self.layout.n_followers} followers at follower_spacing "
+                f"up to {hi} m, {gaps:.1f} m the gaps of group_gap {p.group_gap} m"
+            )
+        return ValueError(
+            f"{field}: n_groups={count} groups of {size} need {need:.1f} m of lanes ({why}), but the free "
+            f"space of the scene holds {have:.1f} m of lanes at lane_spacing {p.lane_spacing} m (spawn region "
+            f"{name!r}); lower {field.split('.')[1]}, lane_spacing, n_groups or n_followers, or place the people "
+            "with reset(options={'positions': ...} or {'spawn_regions': ...})"
+        )
 
     def positions(self, rng: np.random.Generator, spacing: np.ndarray) -> np.ndarray:
         """(N, 2) start positions; ``spacing`` (N,) is each follower's spacing (0 for leaders)."""
