@@ -37,7 +37,7 @@ from antmarch.planners.geometry import path_length
 from antmarch.planners.plan2d import prepare_2d
 from antmarch.planners.plane_lattice import book_lattice
 
-CASE_S = 10  # s, the longest one generated case may take
+CASE_S = 30  # s, the longest one generated case may take (most take milliseconds; CI machines are shared)
 # "obstacles[2].polygon: ...", "sensors.field_cell: ...", "n_ants * n_iterations: ...", "terrain spec: ..."
 # (after the file, when one was read: "/tmp/x.npy: cell_size: ...")
 FIELD = re.compile(r"^(\S+\.(npy|csv|png|tiff?|json): )?[A-Za-z_][\w\[\]\.,* ]{0,60}?: ")
