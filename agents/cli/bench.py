@@ -32,10 +32,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=True,
         help="also measure the peer envs where installed (default: yes)",
     )
+    p.add_argument("--crowd", action="store_true", help="RiMEA 9 beside JuPedSim (extra: crowd)")
     return p
 
 
 def run(args: argparse.Namespace) -> dict:
+    if getattr(args, "crowd", False):
+        from antmarch.agents.cli import bench_crowd
+
+        return bench_crowd.run(args)
     bench, _ = get_benchmark(args.env)
     if args.runs < 3:
         raise ValueError(f"--runs: medians need at least 3 runs, got {args.runs}")
@@ -49,5 +54,9 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
+    if getattr(args, "crowd", False):
+        from antmarch.agents.cli import bench_crowd
+
+        return bench_crowd.print_bench(result)
     _, printer = get_benchmark(args.env)
     printer(result, args)

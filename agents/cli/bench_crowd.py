@@ -1,0 +1,371 @@
+"""``antmarch bench --crowd``: the RiMEA scenes, their runs, and JuPedSim beside antmarch.
+
+The crowd scenes of the RiMEA suite (tests/test_rimea.py, examples/rimea.py) are built here, so
+the tests, the example and the bench share one definition:
+
+- :func:`corridor_scene`: RiMEA 1, a 2 m wide corridor, lines 40 m apart;
+- :func:`bottleneck_scene`: a 10 m x 10 m room whose only way out is a corridor ``width`` wide
+  and ``length`` long, with a measurement line across its middle (Seyfried's bottleneck);
+- :func:`rimea9_scene`: RiMEA 9, a 30 m x 20 m room with four 1 m doors, two in each short
+  wall (``L1``, ``L2`` west, ``R1``, ``R2`` east), walls 0.5 m deep, a line across each door;
+- :func:`fd_corridor_scene`: a 40 m x 4 m corridor with a 10 m measurement area in its middle,
+  filled at a density to read speed against density (RiMEA 4).
+
+The crowd in each walks down the exit distance field at the desired speed (``walk_to_exits``).
+``bench --crowd`` runs RiMEA 9 (1000 people drawn once, the same start positions for both)
+with all doors open and with L1 and L2 closed, in antmarch and in JuPedSim's
+CollisionFreeSpeedModel (each person walking to its nearest open door, dt 0.01 s against
+antmarch's 0.1 s), in this process, and prints the evacuation times, the flow out of the room
+(P/s: (n - 1) over the span of the exit times), agent-steps/s (medians over the runs) and the
+ratio of simulated seconds per wall second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation.measure import walk_to_exits
+from antmarch.envs.evacuation.spawn import random_positions
+from antmarch.envs.evacuation.state import EVACUATED
+
+__all__ = [
+    "bottleneck_scene",
+    "corridor_scene",
+    "fd_corridor_scene",
+    "rimea9_people",
+    "rimea9_scene",
+    "print_bench",
+    "run",
+    "run_bench",
+    "run_bottleneck",
+    "run_fundamental_diagram",
+    "run_rimea1",
+    "run_rimea9",
+    "weidmann_speed",
+]
+
+
+def _box(x0, y0, x1, y1):
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+def corridor_scene(length: float = 40.0) -> dict:
+    """RiMEA 1: a corridor 2 m wide; a person starting at x = 0.3 crosses ``end`` after ``length`` m."""
+    w = length + 1.5
+    return {
+        "name": f"RiMEA 1 corridor {length:g} m",
+        "bounds": [0, 0, w, 2],
+        "obstacles": [],
+        "start": [0.3, 1.0],
+        "goal": [w - 0.25, 1.0],
+        "exits": [{"name": "end", "polygon": _box(w - 0.5, 0, w, 2)}],
+        "measure": [{"name": "end", "line": [[0.3 + length, 0], [0.3 + length, 2]]}],
+    }
+
+
+def bottleneck_scene(width: float = 1.0, length: float = 4.0) -> dict:
+    """A 10 m x 10 m room, out through a corridor ``width`` wide and ``length`` long."""
+    lo, hi = 5.0 - width / 2, 5.0 + width / 2
+    end = 10.0 + length + 3.0
+    mid = 10.0 + length / 2
+    return {
+        "name": f"bottleneck {width:g} m x {length:g} m",
+        "bounds": [0, 0, end, 10],
+        "obstacles": [{"polygon": _box(10, 0, 10 + length, lo)}, {"polygon": _box(10, hi, 10 + length, 10)}],
+        "start": [5, 5],
+        "goal": [end - 0.25, 5],
+        "exits": [{"name": "out", "polygon": _box(end - 0.5, 0, end, 10)}],
+        "measure": [{"name": "bottleneck", "line": [[mid, lo], [mid, hi]]}],
+    }
+
+
+RIMEA9_DOORS = {"L1": (0, 5.0), "L2": (0, 15.0), "R1": (1, 5.0), "R2": (1, 15.0)}
+
+
+def rimea9_scene() -> dict:
+    """RiMEA 9: the room x in [1, 31], y in [0, 20], doors 1 m wide centred at y = 5 and 15 in the
+    west and east walls (0.5 m deep), exits just beyond them, a measurement line across each door
+    at the room's face (drawn so that leaving counts forward)."""
+    obstacles, exits, measure = [], [], []
+    for side, (x0, x1, face, out) in enumerate(
+        ((0.5, 1.0, 1.0, (0.0, 0.5)), (31.0, 31.5, 31.0, (31.5, 32.0)))
+    ):
+        ys = sorted(y for s, y in RIMEA9_DOORS.values() if s == side)
+        edges = [0.0]
+        for y in ys:
+            edges += [y - 0.5, y + 0.5]
+        edges.append(20.0)
+        for a, b in zip(edges[::2], edges[1::2]):
+            obstacles.append({"polygon": _box(x0, a, x1, b)})
+        for name, (s, y) in RIMEA9_DOORS.items():
+            if s != side:
+                continue
+            exits.append({"name": name, "polygon": _box(out[0], y - 0.5, out[1], y + 0.5)})
+            line = [[face, y - 0.5], [face, y + 0.5]] if side == 0 else [[face, y + 0.5], [face, y - 0.5]]
+            measure.append({"name": name, "line": line})
+    return {
+        "name": "RiMEA 9",
+        "bounds": [0, 0, 32, 20],
+        "obstacles": obstacles,
+        "start": [16, 10],
+        "goal": [0.25, 5],
+        "exits": exits,
+        "measure": measure,
+    }
+
+
+def rimea9_people(n: int = 1000, seed: int = 0, separation: float = 0.55) -> np.ndarray:
+    """(n, 2) start positions spread uniformly over the room (0.35 m clear of its walls), drawn
+    from ``np.random.default_rng(seed)``: the same people for antmarch and JuPedSim."""
+    from shapely.geometry import box
+
+    area = box(1.35, 0.35, 30.65, 19.65)
+    return random_positions(np.random.default_rng(seed), area, n, separation, "rimea9_people")
+
+
+def fd_corridor_scene(length: float = 40.0, width: float = 4.0) -> dict:
+    """A corridor ``length`` x ``width`` m, exit at the east end, a 10 m area in the middle."""
+    mid = length / 2
+    return {
+        "name": "fundamental diagram corridor",
+        "bounds": [0, 0, length + 1.0, width],
+        "obstacles": [],
+        "start": [1, width / 2],
+        "goal": [length + 0.75, width / 2],
+        "exits": [{"name": "end", "polygon": _box(length + 0.5, 0, length + 1.0, width)}],
+        "measure": [{"name": "middle", "polygon": _box(mid - 5, 0, mid + 5, width)}],
+    }
+
+
+def weidmann_speed(density):
+    """Weidmann's (1993) speed-density relation, m/s: v0 (1 - exp(-gamma (1/rho - 1/rho_max)))
+    with v0 = 1.34 m/s, gamma = 1.913 P/m², rho_max = 5.4 P/m²."""
+    rho = np.asarray(density, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        v = 1.34 * (1.0 - np.exp(-1.913 * (1.0 / rho - 1.0 / 5.4)))
+    return np.clip(v, 0.0, None)
+
+
+def _env(scene: dict, n: int, **kw: Any):
+    return evacuation_v0.parallel_env(scene=scene, n_groups=n, n_followers=0, **kw)
+
+
+def run_rimea1(length: float = 40.0) -> float:
+    """RiMEA 1: seconds one person takes from rest to walk ``length`` m of corridor."""
+    env = _env(corridor_scene(length), 1, max_cycles=2000)
+    env.reset(seed=0, options={"positions": [[0.3, 1.0]]})
+    walk_to_exits(env)
+    return float(env.unwrapped.crossings("end")["time"][0])
+
+
+def run_bottleneck(width: float = 1.0, length: float = 4.0, n: int = 150, seed: int = 0) -> dict:
+    """The bottleneck: ``n`` people placed at random in the room walk out; the flow through the
+    line in the corridor while the crowd stands before it (crossings 10 %..90 %). Returns the
+    flow (P/s) and specific flow (P/(m s))."""
+    env = _env(bottleneck_scene(width, length), n, max_cycles=6000)
+    env.reset(seed=seed, options={"spawn_regions": [_box(0, 0, 10, 10)]})
+    walk_to_exits(env)
+    t = env.unwrapped.crossings("bottleneck")["time"]
+    a, b = int(0.1 * len(t)), int(0.9 * len(t))
+    flow = (b - a) / (t[b] - t[a])
+    return {"flow": float(flow), "specific_flow": float(flow / width), "crossed": len(t)}
+
+
+def run_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), max_cycles: int = 20000) -> dict:
+    """RiMEA 9 in antmarch with the people at ``people``: evacuation time (s, the last to leave),
+    the flow out of the room (P/s), the people through each door, wall time and agent-steps."""
+    env = _env(rimea9_scene(), len(people), max_cycles=max_cycles)
+    env.reset(seed=0, options={"positions": people, "closed_exits": list(closed)})
+    u = env.unwrapped
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    exit_times: list[float] = []
+    agent_steps = 0
+    t0 = time.perf_counter()
+    while u.agents:
+        agent_steps += len(u.agents)
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        idx = u.live_indices.copy()
+        _, _, done, _ = u.step_arrays((d * frac).astype(np.float32))
+        left = idx[done]
+        exit_times += [u.time] * int((u.status[left] == EVACUATED).sum())
+    wall = time.perf_counter() - t0
+    m = u.measurements()["lines"]
+    return {
+        "time": float(u.time),
+        "evacuated": len(exit_times),
+        "flow": _flow(exit_times),
+        "doors": {name: m[name]["forward"] for name in RIMEA9_DOORS},
+        "wall": wall,
+        "agent_steps": agent_steps,
+        "sim_seconds": float(u.time),
+    }
+
+
+def _flow(times: list[float]) -> float:
+    t = np.sort(np.asarray(times))
+    return float((len(t) - 1) / (t[-1] - t[0])) if len(t) >= 2 and t[-1] > t[0] else math.nan
+
+
+def run_fundamental_diagram(densities=(0.5, 1.0, 1.5, 2.0, 3.0, 4.0), window=(2.0, 8.0)) -> list[dict]:
+    """Speed against density (RiMEA 4) in the 40 m x 4 m corridor filled on a triangular lattice
+    at each density (every person walking east), read in the 10 m area in its middle over
+    ``window`` (s), before the crowd's front and back thin it: density (P/m²), speed (m/s) and
+    specific flow (density x speed, P/(m s))."""
+    out = []
+    for rho in densities:
+        a = math.sqrt(2.0 / (math.sqrt(3.0) * rho))  # lattice spacing of a triangular lattice at rho
+        rows = int(4.0 / (a * math.sqrt(3) / 2))
+        dy = 4.0 / rows
+        dx = 1.0 / (rho * dy)  # people per row spaced so that the density is rho exactly
+        pts = []
+        for r in range(rows):
+            y = (r + 0.5) * dy
+            x = 0.3 + (0.5 * dx if r % 2 else 0.0)
+            while x <= 39.7:
+                pts.append((x, y))
+                x += dx
+        pts = np.array(pts)
+        env = _env(fd_corridor_scene(), len(pts), max_cycles=int(window[1] / 0.1) + 1)
+        env.reset(seed=0, options={"positions": pts})
+        walk_to_exits(env, max_steps=int(round(window[1] / 0.1)))
+        s = env.unwrapped.measurements(*window)["areas"]["middle"]
+        out.append(
+            {
+                "set": rho,
+                "density": s["density"],
+                "speed": s["speed"],
+                "specific_flow": s["density"] * s["speed"],
+            }
+        )
+    return out
+
+
+# -- JuPedSim ------------------------------------------------------------------------------------
+def jupedsim_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), radius: float = 0.2) -> dict:
+    """RiMEA 9 in JuPedSim's CollisionFreeSpeedModel (dt 0.01 s), the same room and people, each
+    walking to its nearest open door's exit at 1.34 m/s."""
+    import jupedsim as jps
+    import shapely
+    from shapely.geometry import Polygon, box
+
+    scene = rimea9_scene()
+    walk = box(*scene["bounds"]).difference(
+        shapely.union_all([Polygon(o["polygon"]) for o in scene["obstacles"]])
+    )
+    sim = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=walk, dt=0.01)
+    targets = {}
+    for e in scene["exits"]:
+        if e["name"] in closed:
+            continue
+        sid = sim.add_exit_stage(e["polygon"])
+        targets[e["name"]] = (sid, sim.add_journey(jps.JourneyDescription([sid])))
+    names = list(targets)
+    centres = np.array([[0.25 if RIMEA9_DOORS[k][0] == 0 else 31.75, RIMEA9_DOORS[k][1]] for k in names])
+    for p in people:
+        k = names[int(np.hypot(*(centres - p).T).argmin())]
+        sid, jid = targets[k]
+        sim.add_agent(
+            jps.CollisionFreeSpeedModelAgentParameters(
+                journey_id=jid,
+                stage_id=sid,
+                position=(float(p[0]), float(p[1])),
+                radius=radius,
+                desired_speed=1.34,
+            )
+        )
+    exit_times: list[float] = []
+    agent_steps = 0
+    t0 = time.perf_counter()
+    while sim.agent_count() > 0 and sim.elapsed_time() < 2000:
+        agent_steps += sim.agent_count()
+        sim.iterate()
+        gone = len(sim.removed_agents())
+        if gone:
+            exit_times += [sim.elapsed_time()] * gone
+    wall = time.perf_counter() - t0
+    return {
+        "time": float(sim.elapsed_time()),
+        "evacuated": len(exit_times),
+        "flow": _flow(exit_times),
+        "wall": wall,
+        "agent_steps": agent_steps,
+        "sim_seconds": float(sim.elapsed_time()),
+    }
+
+
+def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
+    """RiMEA 9 in both, open and with L1 and L2 closed: medians over ``runs``."""
+    try:
+        import jupedsim  # noqa: F401
+    except ImportError:
+        raise ValueError("--crowd: JuPedSim is not installed; pip install 'antmarch[crowd]'") from None
+    people = rimea9_people(n, seed)
+    out: dict = {"n": n, "runs": runs, "cases": {}}
+    for label, closed in (("4 doors", ()), ("L1, L2 closed", ("L1", "L2"))):
+        case = {}
+        for name, fn in (("antmarch", run_rimea9), ("JuPedSim", jupedsim_rimea9)):
+            rs = [fn(people, closed) for _ in range(runs)]
+            case[name] = {
+                "time": statistics.median(r["time"] for r in rs),
+                "flow": statistics.median(r["flow"] for r in rs),
+                "evacuated": rs[0]["evacuated"],
+                "agent_steps_per_s": statistics.median(r["agent_steps"] / r["wall"] for r in rs),
+                "sim_s_per_wall_s": statistics.median(r["sim_seconds"] / r["wall"] for r in rs),
+            }
+            if name == "antmarch":
+                case[name]["doors"] = rs[0]["doors"]
+        out["cases"][label] = case
+    return out
+
+
+def print_bench(result: dict) -> None:
+    import jupedsim
+
+    print(
+        f"RiMEA 9: {result['n']} people in a 30 m x 20 m room, four 1 m doors; medians of {result['runs']} runs. "
+        f"antmarch evacuation_v0 (dt 0.1 s, r 0.25 m) vs JuPedSim {jupedsim.__version__} "
+        "CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, same process."
+    )
+    print(
+        "| case | sim | evacuated | evacuation time (s) | flow out (P/s) | agent-steps/s | sim s per wall s |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for label, case in result["cases"].items():
+        for name, r in case.items():
+            print(
+                f"| {label} | {name} | {r['evacuated']} | {r['time']:.1f} | {r['flow']:.2f} | "
+                f"{r['agent_steps_per_s']:,.0f} | {r['sim_s_per_wall_s']:.1f} |"
+            )
+    cases = list(result["cases"].values())
+    for name in ("antmarch", "JuPedSim"):
+        print(
+            f"{name}: t(L1, L2 closed) / t(4 doors) = {cases[1][name]['time'] / cases[0][name]['time']:.2f}"
+        )
+    ratios = [c["antmarch"]["sim_s_per_wall_s"] / c["JuPedSim"]["sim_s_per_wall_s"] for c in cases]
+    print(
+        "antmarch / JuPedSim, simulated seconds per wall second: "
+        + ", ".join(f"{r:.1f}x" for r in ratios)
+        + " (agent-steps are not the same unit: JuPedSim takes 10 steps per antmarch step)"
+    )
+    print(
+        "antmarch people per door (4 doors): "
+        + ", ".join(f"{k} {v}" for k, v in cases[0]["antmarch"]["doors"].items())
+    )
+
+
+def run(args: argparse.Namespace) -> dict:
+    """``antmarch bench --crowd``: people from the last of ``--counts``, ``--runs`` runs."""
+    runs = getattr(args, "runs", 3)
+    if runs < 3:
+        raise ValueError(f"--runs: medians need at least 3 runs, got {runs}")
+    counts = getattr(args, "counts", None) or [1000]
+    if counts[-1] < 2:
+        raise ValueError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
+    return run_bench(n=int(counts[-1]), runs=runs, seed=getattr(args, "seed", 0))

@@ -1,0 +1,90 @@
+"""The RiMEA suite (RiMEA guideline 3.0, the tests the 2D scene format allows) and a bottleneck
+flow test, on evacuation_v0 with the crowd walking down the exit distance field.
+
+Not here, because a scene is one level without stairs: RiMEA 2 and 3 (walking up and down a
+staircase) and RiMEA 8 (a three-storey building). The scenes are built in
+antmarch.agents.cli.bench_crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Polygon
+
+from antmarch.agents.cli import bench_crowd as crowd
+from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation.state import EVACUATED
+
+
+def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s():
+    # RiMEA 1: a person at 1.33 m/s walks 40 m of a 2 m corridor in 26-34 s.
+    t = crowd.run_rimea1(40.0)
+    assert 26.0 <= t <= 34.0, t
+    # and the time is the walk, not a constant: 20 m take about half
+    assert crowd.run_rimea1(20.0) == pytest.approx(t / 2, rel=0.05)
+
+
+def test_rimea_4_speed_falls_with_density_near_weidmann():
+    # RiMEA 4: the speed at held densities follows the empirical fundamental diagram. The
+    # guideline leaves the tolerance to the user; here the mean speed must fall as the density
+    # rises and stay within 0.35 m/s of Weidmann's curve from 0.5 to 2 P/m².
+    rows = crowd.run_fundamental_diagram(densities=(0.5, 1.0, 2.0))
+    dens = np.array([r["density"] for r in rows])
+    speed = np.array([r["speed"] for r in rows])
+    assert np.allclose(dens, [0.5, 1.0, 2.0], atol=0.05), dens  # the areas held the density
+    assert np.all(np.diff(speed) < 0), speed
+    assert np.all(np.abs(speed - crowd.weidmann_speed(dens)) <= 0.35), (speed, crowd.weidmann_speed(dens))
+
+
+def test_rimea_6_twenty_people_round_a_corner_and_none_through_its_wall():
+    # RiMEA 6: 20 people walk round a left corner of a 2 m corridor (12 m, then 12 m north)
+    # and must pass it without walking through the walls.
+    corner = [[0, 2], [12, 2], [12, 14], [0, 14]]
+    scene = {
+        "bounds": [0, 0, 14, 14],
+        "obstacles": [{"polygon": corner}],
+        "start": [1, 1],
+        "goal": [13, 13.75],
+        "exits": [{"name": "top", "polygon": [[12, 13.5], [14, 13.5], [14, 14], [12, 14]]}],
+    }
+    env = evacuation_v0.parallel_env(scene=scene, n_groups=20, n_followers=0, max_cycles=600)
+    env.reset(seed=3, options={"spawn_regions": [[[0, 0], [6, 0], [6, 2], [0, 2]]]})
+    u = env.unwrapped
+    wall = Polygon(corner)
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    closest = np.inf
+    while u.agents:
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        live = u.live_indices
+        if len(live):
+            closest = min(closest, float(shapely.distance(shapely.points(u.positions[live]), wall).min()))
+    assert (u.status == EVACUATED).sum() == 20
+    assert closest >= u.config.dynamics.radius - 1e-9, closest
+    assert closest < 0.5  # they did cut the corner close, so the wall was tested
+
+
+@pytest.mark.parametrize("length", [4.0, 0.5])
+def test_bottleneck_specific_flow_in_seyfrieds_range(length):
+    # A 1 m wide bottleneck: Seyfried et al. (2009) measured 1.6-1.9 P/(m s); design guides use
+    # 1.3-1.6. The flow through a line in the bottleneck while the crowd stands before it must
+    # lie in 1.3-1.9, for a 4 m long corridor and for a 0.5 m deep door.
+    r = crowd.run_bottleneck(width=1.0, length=length, n=150, seed=0)
+    assert r["crossed"] == 150
+    assert 1.3 <= r["specific_flow"] <= 1.9, r
+
+
+def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time():
+    # RiMEA 9: 1000 people leave a 30 m x 20 m room by four 1 m doors; with two of them closed
+    # the evacuation takes about twice as long (taken as 1.7-2.3 times).
+    people = crowd.rimea9_people(1000, seed=0)
+    a = crowd.run_rimea9(people)
+    b = crowd.run_rimea9(people, closed=("L1", "L2"))
+    assert a["evacuated"] == b["evacuated"] == 1000
+    assert 1.7 <= b["time"] / a["time"] <= 2.3, (a["time"], b["time"])
+    assert b["doors"]["L1"] == b["doors"]["L2"] == 0
+    assert b["doors"]["R1"] + b["doors"]["R2"] == 1000
+    # with all four open, each takes a fair share (the people are spread evenly)
+    assert min(a["doors"].values()) >= 200, a["doors"]
