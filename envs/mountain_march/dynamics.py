@@ -97,10 +97,9 @@ def separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, y
     from where the agent began the step (its row of ``start``), so that the straight line from
     there stays clear of cliff cells. When a cliff or the map's edge cuts one agent's half
     short, the other takes the rest, so an agent pressed against a cliff does not keep its
-    neighbour too close. The pairs come from
-    :func:`close_pairs` out to ``min_sep`` plus a skin; a pair left out was at least that far
-    apart, so it cannot be too close before one of its agents has moved half the skin, and the
-    list is made again when any agent has. Returns the passes made, or ``max_passes`` if some
+    neighbour too close. The pairs come from :func:`close_pairs` out to ``min_sep`` plus a
+    skin; a pair left out was at least that far apart, so it cannot be too close before one of
+    its agents has moved half the skin, and the list is made again when any agent has. Returns the passes made, or ``max_passes`` if some
     pair may still be too close (when the passes ran out, or a pass moved nobody).
     """
     n = live.shape[0]
@@ -155,7 +154,8 @@ def separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, y
             if _move_swept(pos, start, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax):
                 # i was cut short: j takes the rest.
                 rest = target - _gap_along(pos, i, j, ex, ey)
-                _move_swept(pos, start, j, rest * ex, rest * ey, cliff, cell, x0, y0, xmax, ymax)
+                if rest > 0.0:
+                    _move_swept(pos, start, j, rest * ex, rest * ey, cliff, cell, x0, y0, xmax, ymax)
             elif _move_swept(pos, start, j, ux, uy, cliff, cell, x0, y0, xmax, ymax):
                 # j was cut short: i takes the rest.
                 rest = target - _gap_along(pos, i, j, ex, ey)
