@@ -262,3 +262,29 @@ def test_cli_rollout_writes_the_page(tmp_path, capsys):
     assert rc != 0
     assert "--html: " in capsys.readouterr().err
     assert not Path(tmp_path / "x.png").exists()
+
+
+def test_example_writes_a_page_from_python(tmp_path, capsys):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "web3d_replay.py"
+    spec = importlib.util.spec_from_file_location("example_web3d_replay", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = module.main(
+        [
+            "--env",
+            "evacuation",
+            "--groups",
+            "1",
+            "--agents",
+            "3",
+            "--max-cycles",
+            "30",
+            "--out",
+            str(tmp_path / "s.html"),
+        ]
+    )
+    assert "page " in capsys.readouterr().out
+    _, data, _ = page_parts(out["path"].read_text())
+    assert data["kind"] == "evacuation" and data["frames"] == 31 and data["n"] == 3

@@ -131,31 +131,38 @@ def test_page_plays_in_the_browser(browser, pages, name):
     # the positions drawn at frame k are the recorded ones, within the quantisation
     for k in (0, n // 3, n - 1):
         check_positions(browser, replay, k)
+    if name == "march":
+        check_toggles_and_follow(browser, replay)
     assert console_errors(browser) == []
     print(f"{name}: loaded and checked in {time.monotonic() - started:.1f} s")
 
 
-def test_toggles_and_follow_camera(browser, pages):
-    path, replay = pages["march"]
-    open_replay(browser, path, timeout_s=90)
-    visible = "return document.getElementById('antmarch-plot').data[antmarchReplay_t].visible"
-    route = browser.execute_script("return window.antmarchReplay && 1")
-    assert route == 1
+def check_toggles_and_follow(browser, replay) -> None:
+    """The routes toggle hides and shows the route trace; following a group moves the camera to it."""
+    from selenium.webdriver.support.ui import Select
+
     trace = browser.execute_script(
         "var d = document.getElementById('antmarch-plot').data;"
         "for (var i = 0; i < d.length; i++) if (d[i].name === 'planned route') return i; return -1;"
     )
     assert trace >= 0
-    browser.find_element("css selector", "input[data-toggle=routes]").click()
-    assert browser.execute_script(visible.replace("antmarchReplay_t", str(trace))) is False
-    browser.find_element("css selector", "input[data-toggle=routes]").click()
-    assert browser.execute_script(visible.replace("antmarchReplay_t", str(trace))) is True
+    visible = f"return document.getElementById('antmarch-plot').data[{trace}].visible"
+    box = browser.find_element("css selector", "input[data-toggle=routes]")
+    box.click()
+    assert browser.execute_script(visible) is False
+    box.click()
+    assert browser.execute_script(visible) is True
+    colours = "return document.getElementById('antmarch-plot').data[0].vertexcolor.join(' ')"
+    tinted = browser.execute_script(colours)
+    views = browser.find_element("css selector", "input[data-toggle=viewsheds]")
+    views.click()  # the ground the sniper sees loses its red tint
+    plain = browser.execute_script(colours)
+    assert plain != tinted and len(plain.split(" ")) == len(tinted.split(" "))
+    views.click()
+    assert browser.execute_script(colours) == tinted
     cam = "return document.getElementById('antmarch-plot')._fullLayout.scene._scene.getCamera().center"
     before = browser.execute_script(cam)
-    from selenium.webdriver.support.ui import Select
-
     Select(browser.find_element("id", "follow")).select_by_value("1")
     browser.execute_script(f"antmarchReplay.seek({replay.n_captures // 2})")
     after = browser.execute_script(cam)
     assert abs(after["x"] - before["x"]) + abs(after["y"] - before["y"]) > 1e-3
-    assert console_errors(browser) == []

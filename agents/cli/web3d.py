@@ -347,6 +347,7 @@ class _MarchScene(_Scene):
         self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": ar_z}
         self.route_step = t.cell_size
         self.eye = {"x": -0.35, "y": -0.85, "z": 0.62}
+        self.marker = 5  # px, a follower's dot
         self.route_colour = "rgb(255,255,255)"
         self.route_width = 5
         self.time_unit = "h"
@@ -454,7 +455,8 @@ class _StationScene(_Scene):
         # walls drawn twice their height against the floor, so that they read as walls from afar
         self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
         self.route_step = None
-        self.eye = {"x": -0.3, "y": -0.8, "z": 0.75}
+        self.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
+        self.marker = 6
         self.route_colour = "rgb(40,90,220)"
         self.route_width = 5
         self.time_unit = "s"
@@ -565,12 +567,12 @@ def build_page(
         )  # fmt: skip
     t_foll = scene.add(
         {"type": "scatter3d", "mode": "markers", "name": "followers", "x": [], "y": [], "z": [],
-         "marker": {"size": 4 if big else 5, "color": [colour[i] for i in foll_idx], "line": {"width": 0}},
+         "marker": {"size": scene.marker - (1 if big else 0), "color": [colour[i] for i in foll_idx], "line": {"width": 0}},
          "hoverinfo": "skip"}
     )  # fmt: skip
     t_lead = scene.add(
         {"type": "scatter3d", "mode": "markers", "name": "leaders", "x": [], "y": [], "z": [],
-         "marker": {"symbol": "diamond", "size": 9, "color": [colour[i] for i in lead_idx],
+         "marker": {"symbol": "diamond", "size": scene.marker + 4, "color": [colour[i] for i in lead_idx],
                     "line": {"color": "rgb(220,20,20)", "width": 2}},
          "text": [rep.agents[i] for i in lead_idx], "hoverinfo": "text"}
     )  # fmt: skip
@@ -800,8 +802,9 @@ _PLAYER = r"""
     statusEl.textContent = s + "   (frame " + (f + 1) + " of " + F + ")";
   }
   function toScene(axis, v) {
-    var r = D.axes[axis], mid = 0.5 * (r[0] + r[1]);
-    return (v - mid) / (r[1] - r[0]) * D.aspect[axis];
+    // data -> the camera's (model) coordinates, through the scene's own scale and model matrix
+    var i = {x: 0, y: 1, z: 2}[axis], sc = scene3d(), M = sc.glplot.cameraParams.model;
+    return M[5 * i] * v * sc.dataScale[i] + M[12 + i];
   }
   function cameraFor(f) {
     if (follow < 0) return null;
