@@ -87,15 +87,17 @@ def plot(rows: list[dict], out: Path) -> None:
         ms=7,
         label="antmarch, no steady state",
     )
-    ax2.axhspan(1.6, 1.9, color="tab:blue", alpha=0.12, label="bottleneck flow, Seyfried (2009)")
+    ax2.axhspan(1.6, 1.9, color="tab:blue", alpha=0.12, label="1 m bottleneck, Seyfried (2009)")
     ax2.set_xlabel("density (persons / m²)")
     ax2.set_ylabel("specific flow (persons / (m s))")
     ax2.set_title("Specific flow against density")
+    ax1.set_ylim(0, 1.5)
+    ax2.set_ylim(0, max(2.5, float(np.nanmax(rho * v)) + 0.3))
+    ax1.legend(loc="upper right", fontsize=9)
+    ax2.legend(loc="upper left", fontsize=9)
     for ax in (ax1, ax2):
         ax.set_xlim(0, 5.5)
-        ax.set_ylim(0, None)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=9)
     fig.suptitle(
         "Fundamental diagram: a 40 m x 4 m corridor filled at each density, everyone walking east; "
         "speed read in a 10 m area in the middle, 2-8 s after the start",
@@ -104,8 +106,8 @@ def plot(rows: list[dict], out: Path) -> None:
     fig.text(
         0.5,
         0.01,
-        f"Hollow: above {STEADY_UP_TO:g} P/m² the filled lattice does not settle within the window "
-        "(it locks at 2.5-3 P/m², then slides along its lanes at 3.5-4), so those readings are not a fundamental diagram.",
+        f"Hollow: above {STEADY_UP_TO:g} P/m² the filled corridor does not settle to a steady speed within the window "
+        "(0.1 m/s at 3 P/m², faster again at 4), so those readings are not a fundamental diagram.",
         ha="center",
         fontsize=8.5,
         color="0.25",
