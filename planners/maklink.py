@@ -154,34 +154,51 @@ def build_maklink(
     goal_cells = tuple(sorted(tree.query(Point(goal), predicate="dwithin", distance=eps_cell).tolist()))
     nodes = np.vstack([start[None], 0.5 * (usable[:, 0] + usable[:, 1]), goal[None]])
     n = m + 2
-    adjacency = np.zeros((n, n), dtype=bool)
-    trusted = np.zeros((n, n), dtype=bool)
     usable_ok = np.hypot(*(usable[:, 1] - usable[:, 0]).T) > 0 if m else np.zeros(0, dtype=bool)
+    # joined pairs (a, b), both ways, and whether their cell is convex (the leg needs no test)
+    pa: list[np.ndarray] = []
+    pb: list[np.ndarray] = []
+    pt: list[np.ndarray] = []
+    start_set, goal_set = set(start_cells), set(goal_cells)
     for c in range(len(cells)):
         members = [k + 1 for k in cell_links[c] if usable_ok[k]]
-        if c in start_cells:
+        if c in start_set:
             members.append(0)
-        if c in goal_cells:
+        if c in goal_set:
             members.append(n - 1)
-        for a in members:
-            for b in members:
-                if a != b:
-                    adjacency[a, b] = True
-                    if convex[c] and cell_free is free:
-                        trusted[a, b] = True
+        if len(members) < 2:
+            continue
+        mem = np.array(members, dtype=np.int64)
+        a = np.repeat(mem, len(mem))
+        b = np.tile(mem, len(mem))
+        keep = a != b
+        pa.append(a[keep])
+        pb.append(b[keep])
+        pt.append(np.full(int(keep.sum()), bool(convex[c] and cell_free is free)))
+    ii = np.concatenate(pa) if pa else np.zeros(0, dtype=np.int64)
+    jj = np.concatenate(pb) if pb else np.zeros(0, dtype=np.int64)
+    tt = np.concatenate(pt) if pt else np.zeros(0, dtype=bool)
+    adjacency = np.zeros((n, n), dtype=bool)
+    trusted = np.zeros((n, n), dtype=bool)
+    adjacency[ii, jj] = True
+    trusted[ii[tt], jj[tt]] = True
     # legs not known to lie in one convex cell of the free space are checked
-    ii, jj = np.nonzero(adjacency & ~trusted)
-    if len(ii):
-        ok = segments_free(nodes[ii], nodes[jj], free.ring_xy, free.ring_off, free.eps)
-        adjacency[ii[~ok], jj[~ok]] = False
-    adjacency &= adjacency.T
+    check = adjacency[ii, jj] & ~trusted[ii, jj]
+    ci, cj = ii[check], jj[check]
+    if len(ci):
+        ok = segments_free(nodes[ci], nodes[cj], free.ring_xy, free.ring_off, free.eps)
+        adjacency[ci[~ok], cj[~ok]] = False
+    # symmetric: a pair stays joined only when both ways passed
+    both = adjacency[ii, jj] & adjacency[jj, ii]
+    adjacency[ii, jj] = both
+    trusted[ii, jj] &= both
     return MaklinkGraph(
         free=free,
         links=usable,
         given=given,
         nodes=nodes,
         adjacency=adjacency,
-        trusted=trusted & adjacency,
+        trusted=trusted,
         cells=tuple(cells),
         cell_links=cell_links,
         start_cells=start_cells,

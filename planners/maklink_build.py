@@ -13,8 +13,9 @@ sees another vertex strictly inside its angle, and the cell vertices are all can
 so the greedy pass ends with convex cells; the result is checked all the same.
 
 Scale: a corner's link is short, so each corner first takes only its ``_NEAREST`` nearest
-candidate ends (and its own border feet); should a corner be left with a free angle above
-180 deg, the pass is run again with four times as many, up to all of them. Each test of a
+candidate ends in the directions that would resolve it (and its own border feet); the
+corners still left with a free angle above 180 deg then take 16 times as many ends in
+their free angle, then every end, each time on top of the links so far. Each test of a
 candidate looks only at the rings and links whose bounding boxes meet the candidate's, so
 a scene of n obstacles is linked in about n log n time rather than n^3.
 """
@@ -63,33 +64,66 @@ def auto_links(free: FreeSpace) -> np.ndarray:
     is_reflex = np.zeros(n_ring, dtype=np.bool_)
     is_reflex[reflex] = True
     ring_box = _ring_boxes(ring_xy, ring_off)
-    nearest = _NEAREST
-    while True:
-        full = nearest >= len(ends)
-        if full:
-            ci = np.repeat(reflex, len(ends))
-            ce = np.tile(np.arange(len(ends)), len(reflex))
-        else:
-            near = _nearest_ends(rv, ends, nearest)  # (n_reflex, nearest)
-            own = n_ring + np.arange(len(rv))[:, None] + len(rv) * np.arange(4)[None, :]  # its border feet
-            ce = np.concatenate([near, own], axis=1).ravel()
-            ci = np.repeat(reflex, near.shape[1] + 4)
-        links, worst_vertex, worst_gap = _link_pass(
-            ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box, free.eps
-        )
-        if worst_gap <= math.pi + 1e-6 or full:
+    offsets = np.zeros((n_ring, _MAX_DIRS))
+    counts = np.zeros(n_ring, dtype=np.int64)
+    links = np.zeros((4 * n_ring + 8, 2, 2))
+    # first pass: each corner's nearest ends in the directions that resolve it, and its border feet
+    near = _nearest_ends(reflex, theta0, width, twin, ends, _NEAREST, True)  # (n_reflex, k), -1 padded
+    own = n_ring + np.arange(len(rv))[:, None] + len(rv) * np.arange(4)[None, :]
+    ce = np.concatenate([near, own], axis=1).ravel()
+    ci = np.repeat(reflex, near.shape[1] + 4)
+    n_links = _link_pass(
+        ci[ce >= 0], ce[ce >= 0], ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box,
+        free.eps, offsets, counts, links, np.int64(0),
+    )  # fmt: skip
+    gaps = _gaps(offsets, counts, width, is_reflex)
+    for k in (16 * _NEAREST, len(ends)):
+        left = np.flatnonzero(gaps > math.pi + 1e-6)
+        if not len(left):
             break
-        nearest *= 4
+        # the corners still open take more ends in their free angle, then every end, on top of the links so far
+        if k < len(ends):
+            near = _nearest_ends(left, theta0, width, twin, ends, k, False)
+            ci = np.repeat(left, near.shape[1])
+            ce = near.ravel()
+            ci, ce = ci[ce >= 0], ce[ce >= 0]
+        else:
+            ci = np.repeat(left, len(ends))
+            ce = np.tile(np.arange(len(ends)), len(left))
+        n_links = _link_pass(
+            ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box,
+            free.eps, offsets, counts, links, n_links,
+        )  # fmt: skip
+        gaps = _gaps(offsets, counts, width, is_reflex)
+    worst_vertex = int(np.argmax(gaps))
+    worst_gap = float(gaps[worst_vertex])
     if worst_gap > math.pi + 1e-6:
         v = ring_xy[worst_vertex]
         raise PlanError(
             f"links: could not build MAKLINK links; a free angle of {math.degrees(worst_gap):.1f} deg is left "
             f"at the corner {v.tolist()}"
         )
-    return links
+    return links[:n_links].copy()
 
 
-def _link_pass(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box, eps):
+def _link_pass(
+    ci,
+    ce,
+    ends,
+    n_ring,
+    is_reflex,
+    theta0,
+    width,
+    twin,
+    ring_xy,
+    ring_off,
+    ring_box,
+    eps,
+    offsets,
+    counts,
+    links,
+    n_links,
+):
     """One greedy pass over the (corner, end) candidates ``ci``, ``ce``, shortest first."""
     # a pair of two corners is kept once, from the lower one
     keep = ce != ci
@@ -106,8 +140,9 @@ def _link_pass(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ri
     order = np.lexsort((ce, ci, length))
     ci, ce = ci[order], ce[order]
     return _greedy_links(
-        ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box, eps
-    )
+        ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box, eps, offsets, counts,
+        links, n_links,
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -130,26 +165,93 @@ def _ring_boxes(ring_xy, ring_off):
 
 
 @njit(cache=True)
-def _nearest_ends(pts, ends, k):
-    """Indices of the ``k`` ends nearest each point (ties: the lower index), (len(pts), k)."""
-    k = min(k, ends.shape[0])
-    out = np.empty((pts.shape[0], k), dtype=np.int64)
+def _nearest_ends(pts, theta0, width, twin, ends, k, resolve):
+    """Per corner, the ``k`` nearest ends in the directions that resolve it (ties: lower index).
+
+    ``pts`` are ring vertices (indices). A link from corner v whose direction lies more than
+    ``width - 180 deg`` and less than 180 deg into v's free angle leaves both sides of it at
+    most 180 deg: one such link resolves v. With ``resolve`` False, any direction strictly
+    inside the free angle is kept (and at a pinch point, every direction). Ends are bucketed on a grid and searched ring by ring of cells outward, so a query
+    costs about k cells, not all the ends. Rows are padded with -1.
+    """
+    n_end = ends.shape[0]
+    k = min(k, n_end)
+    out = np.full((pts.shape[0], k), -1, dtype=np.int64)
+    lo_x = ends[0, 0]
+    lo_y = ends[0, 1]
+    hi_x = lo_x
+    hi_y = lo_y
+    for j in range(n_end):
+        lo_x = min(lo_x, ends[j, 0])
+        lo_y = min(lo_y, ends[j, 1])
+        hi_x = max(hi_x, ends[j, 0])
+        hi_y = max(hi_y, ends[j, 1])
+    span = max(hi_x - lo_x, hi_y - lo_y, 1e-300)
+    side = max(1, min(2048, int(math.sqrt(n_end / 4.0))))
+    h = span / side
+    cell = np.empty(n_end, dtype=np.int64)
+    for j in range(n_end):
+        cx = min(side - 1, int((ends[j, 0] - lo_x) / h))
+        cy = min(side - 1, int((ends[j, 1] - lo_y) / h))
+        cell[j] = cy * side + cx
+    order = np.argsort(cell, kind="mergesort")
+    first = np.zeros(side * side + 1, dtype=np.int64)
+    for j in range(n_end):
+        first[cell[j] + 1] += 1
+    for c in range(side * side):
+        first[c + 1] += first[c]
     best = np.empty(k)
+    two_pi = 2.0 * math.pi
     for i in range(pts.shape[0]):
+        v = pts[i]
+        px = ends[v, 0]
+        py = ends[v, 1]
+        pinched = twin[v] != v
+        gx = min(side - 1, max(0, int((px - lo_x) / h)))
+        gy = min(side - 1, max(0, int((py - lo_y) / h)))
         count = 0
-        for j in range(ends.shape[0]):
-            d = (ends[j, 0] - pts[i, 0]) ** 2 + (ends[j, 1] - pts[i, 1]) ** 2
-            if count == k and d >= best[k - 1]:
-                continue
-            m = count if count < k else k - 1
-            while m > 0 and best[m - 1] > d:
-                best[m] = best[m - 1]
-                out[i, m] = out[i, m - 1]
-                m -= 1
-            best[m] = d
-            out[i, m] = j
-            if count < k:
-                count += 1
+        r = 0
+        while True:
+            for yy in range(gy - r, gy + r + 1):
+                if yy < 0 or yy >= side:
+                    continue
+                step = 1 if (yy == gy - r or yy == gy + r) else 2 * r
+                xx = gx - r
+                while xx <= gx + r:
+                    if 0 <= xx < side:
+                        c = yy * side + xx
+                        for q in range(first[c], first[c + 1]):
+                            j = order[q]
+                            if j == v:
+                                continue
+                            dx = ends[j, 0] - px
+                            dy = ends[j, 1] - py
+                            d = dx * dx + dy * dy
+                            if d <= 0.0 or (count == k and d >= best[k - 1]):
+                                continue
+                            if not pinched:
+                                o = (math.atan2(dy, dx) - theta0[v]) % two_pi
+                                if resolve:
+                                    # one link this way leaves no free angle above 180 deg at v
+                                    if o <= width[v] - math.pi + _ANGLE_TOL or o >= math.pi - _ANGLE_TOL:
+                                        continue
+                                elif o <= _ANGLE_TOL or o >= width[v] - _ANGLE_TOL:
+                                    continue
+                            m = count if count < k else k - 1
+                            while m > 0 and (best[m - 1] > d or (best[m - 1] == d and out[i, m - 1] > j)):
+                                best[m] = best[m - 1]
+                                out[i, m] = out[i, m - 1]
+                                m -= 1
+                            best[m] = d
+                            out[i, m] = j
+                            if count < k:
+                                count += 1
+                    xx += step if step > 0 else 1
+            if count == k and best[k - 1] <= (r * h) ** 2:
+                break
+            if r > side:
+                break
+            r += 1
     return out
 
 
@@ -254,14 +356,91 @@ def _insert(offsets, counts, v, o):
     counts[v] = n + 1
 
 
+_GRID_SPAN = 64  # cells a link may cover in the grid; a longer one goes on the list every query reads
+
+
 @njit(cache=True)
-def _conflicts(ax, ay, bx, by, links, n_links, eps):
-    """True when segment a-b meets an accepted link other than at a shared end point."""
+def _grid_new(ring_xy, cap):
+    """A bucket grid over the rings' extent for up to ``cap`` links (they are added by _grid_add)."""
+    lo_x = ring_xy[:, 0].min()
+    lo_y = ring_xy[:, 1].min()
+    span = max(ring_xy[:, 0].max() - lo_x, ring_xy[:, 1].max() - lo_y, 1e-300)
+    side = max(1, min(1024, int(math.sqrt(cap / 2.0))))
+    geo = np.array([lo_x, lo_y, span / side])
+    meta = np.array([side, 0, 0, 0], dtype=np.int64)  # side, entries, big links, query stamp
+    head = np.full(side * side, -1, dtype=np.int64)
+    nxt = np.empty(cap * _GRID_SPAN, dtype=np.int64)
+    item = np.empty(cap * _GRID_SPAN, dtype=np.int64)
+    big = np.empty(cap, dtype=np.int64)
+    stamp = np.full(cap, -1, dtype=np.int64)
+    return geo, meta, head, nxt, item, big, stamp
+
+
+@njit(cache=True)
+def _grid_cells(geo, side, x0, y0, x1, y1):
+    h = geo[2]
+    gx0 = min(side - 1, max(0, int((min(x0, x1) - geo[0]) / h)))
+    gx1 = min(side - 1, max(0, int((max(x0, x1) - geo[0]) / h)))
+    gy0 = min(side - 1, max(0, int((min(y0, y1) - geo[1]) / h)))
+    gy1 = min(side - 1, max(0, int((max(y0, y1) - geo[1]) / h)))
+    return gx0, gx1, gy0, gy1
+
+
+@njit(cache=True)
+def _grid_add(geo, meta, head, nxt, item, big, links, k):
+    side = meta[0]
+    gx0, gx1, gy0, gy1 = _grid_cells(
+        geo, side, links[k, 0, 0], links[k, 0, 1], links[k, 1, 0], links[k, 1, 1]
+    )
+    if (gx1 - gx0 + 1) * (gy1 - gy0 + 1) > _GRID_SPAN:
+        big[meta[2]] = k
+        meta[2] += 1
+        return
+    for gy in range(gy0, gy1 + 1):
+        for gx in range(gx0, gx1 + 1):
+            c = gy * side + gx
+            e = meta[1]
+            item[e] = k
+            nxt[e] = head[c]
+            head[c] = e
+            meta[1] = e + 1
+
+
+@njit(cache=True)
+def _grid_near(geo, meta, head, nxt, item, big, stamp, ax, ay, bx, by, eps, out):
+    """Links whose cells meet segment a-b's box (grown by eps), each once, into ``out``; their count."""
+    side = meta[0]
+    meta[3] += 1
+    tag = meta[3]
+    n = 0
+    for q in range(meta[2]):
+        out[n] = big[q]
+        n += 1
+    gx0, gx1, gy0, gy1 = _grid_cells(
+        geo, side, min(ax, bx) - eps, min(ay, by) - eps, max(ax, bx) + eps, max(ay, by) + eps
+    )
+    for gy in range(gy0, gy1 + 1):
+        for gx in range(gx0, gx1 + 1):
+            e = head[gy * side + gx]
+            while e >= 0:
+                k = item[e]
+                if stamp[k] != tag:
+                    stamp[k] = tag
+                    out[n] = k
+                    n += 1
+                e = nxt[e]
+    return n
+
+
+@njit(cache=True)
+def _conflicts(ax, ay, bx, by, links, near, n_near, eps):
+    """True when segment a-b meets one of the accepted links ``near[:n_near]`` other than at a shared end point."""
     lo_x = min(ax, bx) - eps
     lo_y = min(ay, by) - eps
     hi_x = max(ax, bx) + eps
     hi_y = max(ay, by) + eps
-    for k in range(n_links):
+    for q in range(n_near):
+        k = near[q]
         cx = links[k, 0, 0]
         cy = links[k, 0, 1]
         dx = links[k, 1, 0]
@@ -310,15 +489,33 @@ def _owner(v, angle, theta0, width, twin):
 
 
 @njit(cache=True)
-def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy, ring_off, ring_box, eps):
+def _greedy_links(
+    ci,
+    ce,
+    ends,
+    n_ring,
+    is_reflex,
+    theta0,
+    width,
+    twin,
+    ring_xy,
+    ring_off,
+    ring_box,
+    eps,
+    offsets,
+    counts,
+    links,
+    n_links,
+):
+    """Accept candidates in order; ``offsets``, ``counts`` and ``links[:n_links]`` carry the links so far."""
     n_cand = ci.shape[0]
-    offsets = np.zeros((n_ring, _MAX_DIRS))
-    counts = np.zeros(n_ring, dtype=np.int64)
-    links = np.zeros((min(n_cand, 4 * n_ring + 8), 2, 2))
-    n_links = np.int64(0)  # not a literal 0, which would compile _conflicts a second time
     buf = np.empty(2 * ring_xy.shape[0] + 2)
     sub_xy = np.empty_like(ring_xy)
     sub_off = np.empty(len(ring_off), dtype=ring_off.dtype)
+    geo, meta, head, nxt, item, big, stamp = _grid_new(ring_xy, links.shape[0])
+    for k in range(n_links):
+        _grid_add(geo, meta, head, nxt, item, big, links, k)
+    near = np.empty(links.shape[0], dtype=np.int64)
     for c in range(n_cand):
         if n_links >= links.shape[0]:
             break
@@ -343,23 +540,27 @@ def _greedy_links(ci, ce, ends, n_ring, is_reflex, theta0, width, twin, ring_xy,
         n_sub = _local_rings(ax, ay, bx, by, ring_xy, ring_off, ring_box, eps, sub_xy, sub_off)
         if not segment_clear(ax, ay, bx, by, sub_xy, sub_off[: n_sub + 1], eps, buf):
             continue
-        if _conflicts(ax, ay, bx, by, links, n_links, eps):
+        n_near = _grid_near(geo, meta, head, nxt, item, big, stamp, ax, ay, bx, by, eps, near)
+        if _conflicts(ax, ay, bx, by, links, near, n_near, eps):
             continue
         links[n_links, 0, 0] = ax
         links[n_links, 0, 1] = ay
         links[n_links, 1, 0] = bx
         links[n_links, 1, 1] = by
+        _grid_add(geo, meta, head, nxt, item, big, links, n_links)
         n_links += 1
         if v_reflex and counts[v] < _MAX_DIRS:
             _insert(offsets, counts, v, ov)
         if e_reflex and counts[e] < _MAX_DIRS:
             _insert(offsets, counts, e, oe)
-    worst_gap = 0.0
-    worst_vertex = -1
-    for v in range(n_ring):
+    return n_links
+
+
+@njit(cache=True)
+def _gaps(offsets, counts, width, is_reflex):
+    """Largest free angle between links at each corner (0 where not reflex)."""
+    out = np.zeros(len(width))
+    for v in range(len(width)):
         if is_reflex[v]:
-            g = _largest_gap(offsets[v], counts[v], width[v])
-            if g > worst_gap:
-                worst_gap = g
-                worst_vertex = v
-    return links[:n_links].copy(), worst_vertex, worst_gap
+            out[v] = _largest_gap(offsets[v], counts[v], width[v])
+    return out
