@@ -350,8 +350,10 @@ def run_env(make, kwargs):
     env = outcome(make, **kwargs)
     if env is None:
         return
+    # the spawner may be built at the first reset: its refusal is a ValueError naming a field too
+    if outcome(env.reset, seed=0) is None:
+        return
     with time_limit():
-        obs, _ = env.reset(seed=0)
         for _ in range(3):
             if not env.agents:
                 break
