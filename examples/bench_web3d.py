@@ -38,6 +38,43 @@ def rollout(env_name: str, n_agents: int, steps: int, seed: int):
     return env, time.monotonic() - started
 
 
+_BARE = """<canvas id=c style="position:fixed;inset:0;width:100%;height:100%"></canvas><script>
+var c = document.getElementById("c"); c.width = innerWidth; c.height = innerHeight;
+var gl = c.getContext("webgl", {antialias: false}), v = [], n = 128;
+function sh(t, s) { var x = gl.createShader(t); gl.shaderSource(x, s); gl.compileShader(x); return x; }
+var pr = gl.createProgram();
+gl.attachShader(pr, sh(gl.VERTEX_SHADER, "attribute vec2 p; uniform float t; void main() { gl_Position = vec4(p.x + 0.01 * sin(t), p.y, 0.5, 1.0); }"));
+gl.attachShader(pr, sh(gl.FRAGMENT_SHADER, "precision mediump float; void main() { gl_FragColor = vec4(0.5, 0.6, 0.3, 1.0); }"));
+gl.linkProgram(pr); gl.useProgram(pr);
+for (var i = 0; i < n - 1; i++) for (var j = 0; j < n - 1; j++) {
+  var x = i / n * 2 - 1, y = j / n * 2 - 1, d = 2 / n; v.push(x, y, x + d, y, x + d, y + d, x, y, x + d, y + d, x, y + d); }
+gl.bindBuffer(gl.ARRAY_BUFFER, gl.createBuffer()); gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(v), gl.STATIC_DRAW);
+var l = gl.getAttribLocation(pr, "p"); gl.enableVertexAttribArray(l); gl.vertexAttribPointer(l, 2, gl.FLOAT, false, 0, 0);
+var u = gl.getUniformLocation(pr, "t");
+window.bare = function (ms, done) { var s = [];
+  function f(ts) { s.push(ts); gl.clear(gl.COLOR_BUFFER_BIT); gl.uniform1f(u, ts); gl.drawArrays(gl.TRIANGLES, 0, v.length / 2);
+    if (ts - s[0] < ms) requestAnimationFrame(f); else done((s.length - 1) * 1000 / (s[s.length - 1] - s[0])); }
+  requestAnimationFrame(f); };
+</script>"""
+
+
+def bare_webgl_fps(driver, seconds: float) -> float:
+    """Frames/s of a bare WebGL page in the same browser: the ceiling software WebGL sets here."""
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".html", delete=False) as fh:
+        fh.write(_BARE)
+    try:
+        driver.get(Path(fh.name).as_uri())
+        return float(
+            driver.execute_async_script(
+                f"var done = arguments[arguments.length - 1]; bare({int(seconds * 1000)}, done);"
+            )
+        )
+    finally:
+        os.unlink(fh.name)
+
+
 def main(argv=None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--agents", default="100,1000", help="comma-separated agent counts")
@@ -58,7 +95,7 @@ def main(argv=None) -> list[dict]:
             page = env.write_html(args.out / f"{env_name}-{n}.html")
             write_s = time.monotonic() - started
             rep = env.replay
-            with chromium(width, height) as driver:
+            with chromium(width, height, timeout_s=600) as driver:
                 started = time.monotonic()
                 open_replay(driver, page, timeout_s=300)
                 load_s = time.monotonic() - started
@@ -98,7 +135,12 @@ def main(argv=None) -> list[dict]:
             f"| {r['env']} | {r['agents']} | {r['steps']} | {r['mb']:.1f} | {r['rollout_s']:.1f} | "
             f"{r['write_s']:.1f} | {r['load_s']:.1f} | {r['fps']:.1f} |"
         )
-    print(f"\nload average while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    with chromium(width, height) as driver:
+        reference = bare_webgl_fps(driver, args.seconds)
+    print(
+        f"\nfor scale: a bare WebGL page (one full-window triangle mesh of 32k triangles, no plotly) draws "
+        f"{reference:.1f} frames/s here; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
     return rows
 
 

@@ -115,7 +115,8 @@ def test_page_holds_the_recorded_positions_within_the_quantisation(march_replay)
     assert np.all(np.abs(xy - truth) <= step / 2 + 1e-6)
     z = data["quant"]["z0"] + q[..., 2] * data["quant"]["dz"]
     lift = z - np.stack(rep.heights)
-    assert np.ptp(lift) <= data["quant"]["dz"] + 1e-6 and lift.min() > 0  # drawn just above the ground
+    span = np.ptp(rep.env.terrain.heights)
+    assert lift.min() > 0 and lift.max() < 0.1 * span  # drawn just above the ground
     names = [t.get("name") for t in fig["data"]]
     for name in ("terrain", "sniper", "sniper range", "planned route", "followers", "leaders", "casualties"):
         assert name in names, names

@@ -272,6 +272,7 @@ class _MarchScene(_Scene):
         ys = t.origin[1] + kept_frames(h.shape[0], s) * t.cell_size
         xs[-1], ys[-1] = t.extent[2], t.extent[3]
         hd = _decimate(h, s)
+        self._grid = (np.asarray(xs, dtype=np.float64), np.asarray(ys, dtype=np.float64), hd)
         cliff = _decimate(np.asarray(u.world.cliff, dtype=np.uint8), s, np.max).astype(bool)
         self.lo, hi = float(h.min()), float(h.max())
         span = max(hi - self.lo, 1e-6)
@@ -370,12 +371,27 @@ class _MarchScene(_Scene):
         return [p for p in parts if len(p) >= 2]
 
     def ground(self, pts: np.ndarray) -> np.ndarray:
-        """The terrain height under points (k, 2), lifted so that lines and markers show above it."""
+        """The height to draw at points (k, 2): above both the terrain and the coarser mesh on the page."""
         pts = np.asarray(pts, dtype=np.float64)
+        return self.draw_height(pts[:, 0], pts[:, 1], None)
+
+    def draw_height(self, x: np.ndarray, y: np.ndarray, true_h: np.ndarray | None) -> np.ndarray:
+        """max(true height, the page's mesh there) + lift, so nothing drawn sinks into the mesh."""
         x0, y0, x1, y1 = self.terrain.extent
-        x = np.clip(pts[:, 0], x0, x1)
-        y = np.clip(pts[:, 1], y0, y1)
-        return np.asarray(self.terrain.height_at(x, y), dtype=np.float64) + self.lift
+        x = np.clip(np.asarray(x, dtype=np.float64), x0, x1)
+        y = np.clip(np.asarray(y, dtype=np.float64), y0, y1)
+        if true_h is None:
+            true_h = np.asarray(self.terrain.height_at(x, y), dtype=np.float64)
+        xs, ys, hd = self._grid
+        i = np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2)
+        j = np.clip(np.searchsorted(ys, y) - 1, 0, len(ys) - 2)
+        tx = np.clip((x - xs[i]) / (xs[i + 1] - xs[i]), 0.0, 1.0)
+        ty = np.clip((y - ys[j]) / (ys[j + 1] - ys[j]), 0.0, 1.0)
+        mesh = (
+            hd[j, i] * (1 - tx) * (1 - ty) + hd[j, i + 1] * tx * (1 - ty)
+            + hd[j + 1, i] * (1 - tx) * ty + hd[j + 1, i + 1] * tx * ty
+        )  # fmt: skip
+        return np.maximum(true_h, mesh) + self.lift
 
     def agent_z_bounds(self) -> tuple[float, float]:
         return self.z_range
@@ -496,7 +512,8 @@ def build_page(
     quant = {"x0": x0, "dx": dx, "y0": y0, "dy": dy}
     if dims == 3:
         zlo, zhi = scene.agent_z_bounds()
-        hz = np.stack([rep.heights[i] for i in kept]) + scene.lift
+        true_h = np.stack([rep.heights[i] for i in kept]).astype(np.float64)
+        hz = scene.draw_height(pos[..., 0], pos[..., 1], true_h)
         qz, dz = quantise(hz, zlo, zhi + scene.lift)
         cols.append(qz)
         quant.update({"z0": zlo, "dz": dz})

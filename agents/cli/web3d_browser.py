@@ -48,8 +48,11 @@ def browser_missing() -> str | None:
 
 
 @contextlib.contextmanager
-def chromium(width: int = 1280, height: int = 800) -> Iterator[Any]:
-    """A selenium driver of headless Chromium, network blocked; quits and removes its profile after."""
+def chromium(width: int = 1280, height: int = 800, timeout_s: float = 180.0) -> Iterator[Any]:
+    """A selenium driver of headless Chromium, network blocked; quits and removes its profile after.
+
+    ``timeout_s`` bounds a page load and a script (a 1000-agent page parses 13 MB).
+    """
     why = browser_missing()
     if why is not None:
         raise RuntimeError(f"browser: {why}")
@@ -64,8 +67,8 @@ def chromium(width: int = 1280, height: int = 800) -> Iterator[Any]:
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
     try:
-        driver.set_page_load_timeout(60)
-        driver.set_script_timeout(60)
+        driver.set_page_load_timeout(timeout_s)
+        driver.set_script_timeout(timeout_s)
         driver.execute_cdp_cmd("Network.enable", {})
         driver.execute_cdp_cmd("Network.setBlockedURLs", {"urls": _BLOCKED})
         driver.execute_cdp_cmd(
