@@ -88,6 +88,9 @@ def test_cli_prints_one_json_object_with_the_peers():
     if result["peers"]["magent2_battle_v4"]["installed"]:
         ratio = [r for r in result["ratios"] if r["peer"] == "magent2_battle_v4" and r["env_agents"] == 1000]
         assert len(ratio) == 1 and ratio[0]["ratio"] > 0
+        h2h = result["head_to_head"]
+        assert h2h["agents"] == 1000 and h2h["peer_agents"] == 968 and len(h2h["consuming"]["runs"]) == 3
+        assert h2h["consuming"]["ratio"] == np.median(h2h["consuming"]["runs"]) > 0
     bad = subprocess.run(cmd + ["--runs", "2"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--runs" in bad.stderr
 

@@ -22,7 +22,9 @@ The figures (``bench_env``):
 - ``peers``: MAgent2 battle_v4 (about 100 and 1000 agents) and MPE2 simple_spread_v4 (10 and
   100 agents) measured the same way (the same consuming loop, and step-only) in the same
   process, where installed (the ``bench`` extra), with the env's ratio to each at the nearest
-  agent count, for both loops.
+  agent count, for both loops. ``head_to_head``: the env at the largest count and battle_v4 at
+  968 agents with their runs alternating, the median of the per-run ratios (robust to a load
+  that drifts over the benchmark).
 - ``scripted``: env-steps/s at 5 agents of the raw env and of ``ScriptedAgents`` exposing the
   leader (ScriptedFollower drives the followers), and the share of the wrapper's step spent in
   the followers' policy.
@@ -275,6 +277,35 @@ def _peers(runs: int, steps: int, seed: int) -> dict:
     return peers
 
 
+def _head_to_head(make_ours: Callable[[], Any], runs: int, steps: int, seed: int) -> dict | None:
+    """Ours at the largest count against MAgent2 battle_v4 at 968 agents, their runs alternating.
+
+    A shared machine's load drifts over a benchmark; alternating the two envs run by run puts
+    both under the same load, so their ratio holds better than that of figures taken minutes apart.
+    """
+    try:
+        from magent2.environments import battle_v4
+    except ImportError:
+        return None
+    ours, peer = make_ours(), battle_v4.parallel_env(map_size=112, max_cycles=10**9)
+    discrete = lambda rng, n: rng.integers(0, 21, n).tolist()  # noqa: E731
+    a, b = [], []
+    for r in range(runs):
+        a.append(_agent_steps_per_s(ours, seed + r, steps, _continuous))
+        b.append(_agent_steps_per_s(peer, seed + r, steps, discrete))
+    out = {
+        "agents": len(ours.possible_agents),
+        "peer": "magent2_battle_v4",
+        "peer_agents": len(peer.possible_agents),
+    }
+    for k, name in ((0, "consuming"), (1, "step_only")):
+        ratios = [x[k] / y[k] for x, y in zip(a, b)]
+        out[name] = {"ratio": statistics.median(ratios), "runs": ratios}
+    ours.close()
+    peer.close()
+    return out
+
+
 def _ratios(ours: list[dict], peers: dict) -> list[dict]:
     out = []
     for name, peer in peers.items():
@@ -445,6 +476,9 @@ def bench_env(
     if peers:
         result["peers"] = _peers(runs, steps_per_run, seed)
         result["ratios"] = _ratios(steps, result["peers"])
+        h2h = _head_to_head(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed)
+        if h2h is not None:
+            result["head_to_head"] = h2h
     if scripted:
         result["scripted"] = _scripted(runs, steps_per_run, seed)
     return result
@@ -524,6 +558,13 @@ def print_table(result: dict, args: Any = None) -> None:
         print(
             f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: "
             f"{r['ratio']:.2f}x consuming, {r['step_only_ratio']:.2f}x step only"
+        )
+    h2h = result.get("head_to_head")
+    if h2h is not None:
+        print(
+            f"head to head, runs alternating: {result['env']} at {h2h['agents']} / {h2h['peer']} at "
+            f"{h2h['peer_agents']} agents: {h2h['consuming']['ratio']:.2f}x consuming, "
+            f"{h2h['step_only']['ratio']:.2f}x step only (medians of the per-run ratios)"
         )
     sc = result.get("scripted")
     if sc is not None:
