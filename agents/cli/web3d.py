@@ -13,7 +13,16 @@ leader's planned route draped on the ground; followers as dots coloured by group
 larger diamonds; casualties as black crosses where they fell. The station: the floor, the
 obstacles extruded to ``WALL_HEIGHT`` and labelled with their names (A-D) and labels, the
 gangways (green when safe, amber when fire blocks them) labelled M and N, the start S, the fire
-as a translucent volume that is rebuilt whenever it spreads, the people and the leaders' routes.
+as an orange volume (its outline extruded to ``FIRE_HEIGHT``) rebuilt whenever it spreads, the
+people and the leaders' routes.
+
+**Playing.** The frames are not plotly animation frames: ``Plotly.animate`` and
+``Plotly.restyle`` re-run the whole figure (every trace, every text label) on each frame,
+seconds per frame in software WebGL. The player decodes a frame's positions and hands them to
+the agents' WebGL traces directly, then redraws the scene once. That reaches into plotly.js's
+3D scene object (``_fullLayout.scene._scene``: its traces, ``glplot``, camera), checked with
+plotly 7.2; the ``web`` extra pins plotly below 8. On software WebGL (SwiftShader) the scene's
+context is made without antialiasing.
 
 **Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
 march also the height, over the terrain's range), so an error of at most half a step, which
