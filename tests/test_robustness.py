@@ -284,6 +284,11 @@ def test_many_obstacles_load_fast():
     refused(r"^obstacles\[1599\]\.polygon: overlaps or touches obstacles\[1598\]", parse_scene, d)
 
 
+def _built_and_reset(module, kwargs):
+    # the refusal may come from the constructor or from the first reset (the lane spawner is built there)
+    module.parallel_env(**kwargs).reset(seed=0)
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [
@@ -294,7 +299,7 @@ def test_many_obstacles_load_fast():
     ],
 )
 def test_evacuation_kwargs_that_would_hang_name_themselves(kwargs, field):
-    msg = refused(field, evacuation_v0.parallel_env, **kwargs)
+    msg = refused(field, _built_and_reset, evacuation_v0, kwargs)
     assert "limit" in msg
 
 
@@ -307,7 +312,7 @@ def test_evacuation_kwargs_that_would_hang_name_themselves(kwargs, field):
     ],
 )
 def test_march_kwargs_that_would_hang_name_themselves(kwargs, field):
-    msg = refused(field, mountain_march_v0.parallel_env, **kwargs)
+    msg = refused(field, _built_and_reset, mountain_march_v0, kwargs)
     assert "limit" in msg
 
 
