@@ -264,3 +264,14 @@ def test_measurements_are_reset_and_cost_nothing_without_lines():
     plain = env_of(2)
     plain.reset(seed=0)
     assert plain.unwrapped.measurements() == {"lines": {}, "areas": {}}
+
+
+def test_the_crowd_bench_refuses_too_few_runs_and_people():
+    import argparse
+
+    from antmarch.agents.cli import bench_crowd
+
+    with pytest.raises(ValueError, match="--runs: medians need at least 3 runs, got 2"):
+        bench_crowd.run(argparse.Namespace(runs=2, counts=[1000], seed=0))
+    with pytest.raises(ValueError, match="--counts: the crowd bench needs at least 2 people, got 1"):
+        bench_crowd.run(argparse.Namespace(runs=3, counts=[1], seed=0))
