@@ -424,3 +424,21 @@ def test_lattice_sizes_are_estimated_before_allocation():
         fine,
     )
     assert "lattice edges" in msg
+
+
+@pytest.mark.parametrize("env_module", ["evacuation_v0", "mountain_march_v0"])
+def test_a_discrete_bool_is_refused_alone_and_among_integers(env_module):
+    """One rule for bools: not an action, whether every agent sends one or one agent among integers."""
+    import importlib
+
+    module = importlib.import_module(f"antmarch.envs.{env_module}")
+    env = module.parallel_env(n_groups=1, n_followers=2, continuous_actions=False)
+    env.reset(seed=0)
+    agents = list(env.agents)
+    mixed = {a: (True if k == 1 else 3) for k, a in enumerate(agents)}
+    with pytest.raises(ValueError, match=rf"action of agent '{agents[1]}'.*integer"):
+        env.step(mixed)
+    with pytest.raises(ValueError, match=rf"action of agent '{agents[0]}'.*integer"):
+        env.step({a: np.bool_(False) for a in agents})
+    env.step({a: 3 for a in agents})  # integers still walk
+    env.close()

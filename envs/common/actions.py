@@ -21,6 +21,9 @@ from gymnasium import spaces
 __all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter"]
 
 _S = float(np.sqrt(0.5))
+# A bool is not an action, alone or among integers (numpy would read True as 1).
+_BOOL_TYPES = frozenset({bool, np.bool_})
+
 # Unit vectors of the 9 discrete actions: stand, then E, NE, N, NW, W, SW, S, SE.
 DISCRETE_DIRECTIONS = np.array(
     [[0, 0], [1, 0], [_S, _S], [0, 1], [-_S, _S], [-1, 0], [-_S, -_S], [0, -1], [_S, -_S]],
@@ -134,6 +137,8 @@ class ActionAdapter:
             if not (np.abs(arr) <= 1.0).all():  # also false for NaN
                 return None
             return arr
+        if _BOOL_TYPES & set(map(type, values)):
+            return None  # numpy would read True among ints as 1: the slow path refuses it by name
         try:
             arr = np.array(values)
         except (ValueError, TypeError):
@@ -166,7 +171,7 @@ class ActionAdapter:
             if not (np.abs(arr) <= 1.0).all():
                 raise ValueError(f"{where}: outside {self.describe()}, got {value!r}")
             return arr
-        if arr.shape != () or arr.dtype.kind not in "iu":
+        if arr.shape != () or arr.dtype.kind not in "iu" or type(value) in _BOOL_TYPES:
             raise ValueError(f"{where}: expected an integer of {self.describe()}, got {value!r}")
         k = int(arr)
         if not 0 <= k <= 8:
