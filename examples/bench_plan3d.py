@@ -2,8 +2,10 @@
 
 - ACO3D, 20 ants x 120 iterations, paper terrain, book model (target <= 20 ms);
 - the exact DP on the same lattice (target <= 5 ms), beside scipy's Dijkstra on the same DAG;
-- a march over a 21 km x 21 km generated map at 100 m with two sniper zones: lattice
-  building, DP and the coarse-to-fine colony (target: well under a second in total);
+- the march table: on 21 km x 21 km generated maps at 100 m (211 x 211 nodes) with two
+  sniper zones on the unthreatened optimum, each mountain planner's gap to the exact DP
+  optimum (median and worst over maps x 3 seeds) and its median time a plan, on maps
+  ``generated:6`` onwards (``MARCH_PARAMS`` were chosen on maps 1-5);
 - the JIT warm-up: loading the cached kernels in a new process, and compiling them cold.
 
     python examples/bench_plan3d.py [--repeats 7]
@@ -24,7 +26,7 @@ import numpy as np
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.dp3d import solve_dp
-from antmarch.planners.plane_lattice import book_lattice, march_lattice
+from antmarch.planners.plane_lattice import MarchModel, book_lattice, march_lattice
 from antmarch.planners.threats import Threat
 
 
@@ -50,9 +52,80 @@ def warmup_in_new_process(cold: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _snipers(spec):
+    """Two sniper zones a third and two thirds along the unthreatened optimum, so they matter."""
+    free = solve_dp(march_lattice(spec.terrain, spec.start, spec.goal)).path
+    k = len(free)
+    return (Threat(tuple(free[k // 3, :2]), 3000.0, 2.0), Threat(tuple(free[2 * k // 3, :2]), 3000.0, 2.0))
+
+
+def _plans(t, spec, threats, lat, seed):
+    """The mountain planners on one map, as functions returning the cost of the route each returns."""
+    from antmarch.agents.policies.routes import MARCH_PARAMS, coarse_dijkstra
+    from antmarch.planners.plane_lattice import march_path_cost
+
+    def rng():
+        return np.random.default_rng(seed)
+
+    runs = {
+        "aco_improved (ACO3D, uniform start)": lambda: ACO3D(lat).plan(rng(), with_optimum=False).cost,
+        "ACO3D, coarse-to-fine start": lambda: (
+            plan_march_coarse_to_fine(
+                t, spec.start, spec.goal, threats, rng=rng(), fine=lat, with_optimum=False
+            ).cost
+        ),
+        "aco_plus (ACO3D, MARCH_PARAMS)": lambda: (
+            ACO3D(lat, MARCH_PARAMS).plan(rng(), with_optimum=False).cost
+        ),
+        "aco_basic (textbook q = S*M*D)": lambda: (
+            ACO3D(lat, ACO3DParams.textbook()).plan(rng(), with_optimum=False).cost
+        ),
+    }
+    if seed == 0:
+        runs["dijkstra (4x coarser lattice)"] = lambda: march_path_cost(
+            t, coarse_dijkstra(t, spec.start, spec.goal, threats, MarchModel()), threats
+        )
+        runs["optimal (exact DP)"] = lambda: solve_dp(lat).cost
+    return runs
+
+
+def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
+    """Gap to the DP optimum and time a plan of each mountain planner on generated maps with 2 snipers."""
+    rows = {
+        "aco_improved (ACO3D, uniform start)": [],
+        "ACO3D, coarse-to-fine start": [],
+        "aco_plus (ACO3D, MARCH_PARAMS)": [],
+        "aco_basic (textbook q = S*M*D)": [],
+        "dijkstra (4x coarser lattice)": [],
+        "optimal (exact DP)": [],
+    }
+    for m in range(first, first + n_maps):
+        spec = load_terrain_spec(f"generated:{m}")
+        t, threats = spec.terrain, _snipers(spec)
+        lat = march_lattice(t, spec.start, spec.goal, threats)
+        opt = solve_dp(lat).cost
+        for seed in range(3):
+            runs = _plans(t, spec, threats, lat, seed)
+            for name, fn in runs.items():
+                ms, cost = median_ms(fn, max(1, repeats // 3))
+                rows[name].append((cost / opt - 1.0, ms))
+    print(
+        f"\nmarch table: {n_maps} generated maps (generated:{first}..{first + n_maps - 1}), 211 x 211 nodes, 2 snipers"
+    )
+    print("| planner | gap to the DP optimum (median / worst) | time a plan, ms (median) |")
+    print("|---|---|---|")
+    for name, vals in rows.items():
+        g = np.array([v[0] for v in vals])
+        ms = np.array([v[1] for v in vals])
+        print(f"| {name} | {100 * np.median(g):.2f}% / {100 * g.max():.2f}% | {np.median(ms):.1f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument(
+        "--maps", type=int, default=10, help="held-out generated maps in the march table (default 10)"
+    )
     args = parser.parse_args()
     n = max(5, args.repeats)
     warm_up_kernels()
@@ -86,39 +159,7 @@ def main() -> None:
     except ImportError:
         print("scipy not installed: no peer figure for the DP")
 
-    spec = load_terrain_spec("generated:1")
-    t = spec.terrain
-    # Snipers on the unthreatened optimum, a third and two thirds of the way, so they matter.
-    free = solve_dp(march_lattice(t, spec.start, spec.goal)).path
-    k = len(free)
-    threats = (Threat(tuple(free[k // 3, :2]), 3000.0, 2.0), Threat(tuple(free[2 * k // 3, :2]), 3000.0, 2.0))
-    lat_ms, big = median_ms(lambda: march_lattice(t, spec.start, spec.goal, threats), n)
-    big_dp_ms, big_opt = median_ms(lambda: solve_dp(big), n)
-    c2f_ms, big_res = median_ms(
-        lambda: plan_march_coarse_to_fine(t, spec.start, spec.goal, threats, rng=np.random.default_rng(0), fine=big,
-                                          with_optimum=False), n)  # fmt: skip
-    uni_ms, uni_res = median_ms(lambda: ACO3D(big).plan(np.random.default_rng(0), with_optimum=False), n)
-    total = lat_ms + big_dp_ms + uni_ms
-    print(
-        f"21 km x 21 km at 100 m ({t.shape[0]}x{t.shape[1]} nodes, lattice {big.n_planes} planes x {big.n_states} "
-        f"positions), 2 snipers:"
-    )
-    print(
-        f"  free-route optimum {solve_dp(march_lattice(t, spec.start, spec.goal)).cost:.1f}; with the snipers:"
-    )
-    print(f"  lattice (heights, cliffs, line of sight, edges): median {lat_ms:.1f} ms")
-    print(
-        f"  exact DP:                                       median {big_dp_ms:.2f} ms, cost {big_opt.cost:.1f}"
-    )
-    print(
-        f"  ACO3D coarse-to-fine 20 x 120:                  median {c2f_ms:.1f} ms, cost {big_res.cost:.1f}, "
-        f"gap {100 * (big_res.cost / big_opt.cost - 1):.2f}%"
-    )
-    print(
-        f"  ACO3D uniform start 20 x 120:                   median {uni_ms:.1f} ms, cost {uni_res.cost:.1f}, "
-        f"gap {100 * (uni_res.cost / big_opt.cost - 1):.2f}%"
-    )
-    print(f"  march plan total (lattice + DP + uniform-start ACO, the CLI default): {total:.1f} ms")
+    march_table(n, args.maps)
     print(f"JIT warm-up in a new process: {warmup_in_new_process(cold=False):.2f} s from the cache, "
           f"{warmup_in_new_process(cold=True):.2f} s compiling cold")  # fmt: skip
 

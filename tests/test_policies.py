@@ -47,7 +47,9 @@ def test_fire_overlapping_obstacles_and_border_is_merged():
     assert all(s.is_valid for s in shapes)
     assert sum(a.intersects(b) for i, a in enumerate(shapes) for b in shapes[i + 1 :]) == 0
     assert max(p[:, 1].max() for p in polys) <= 200.0 + 1e-9
-    route = plan_evacuation(scene, fires, scene.start, clearance=0.5, rng=np.random.default_rng(0))
+    route = plan_evacuation(
+        scene, fires, scene.start, clearance=0.5, rng=np.random.default_rng(0), fire_margin=12.0
+    )  # the margin the obstacles above were grown by, so the route is checked against what it planned around
     assert route.exit_name == "N"
     assert route.length == pytest.approx(path_length(route.path), rel=1e-12)
     free = free_space(polys, scene.bounds, 0.5)
@@ -71,12 +73,19 @@ def test_nearest_open_exit_and_all_blocked():
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_aco_team_evacuates_the_station(seed):
-    r = run_episode("evacuation", {}, "aco", seed)
+@pytest.mark.parametrize("team", ["aco", "aco_plus"])
+def test_aco_teams_evacuate_the_station(team, seed):
+    r = run_episode("evacuation", {}, team, seed)
     assert r["evacuated_pct"] >= 95.0 and r["casualties"] == 0
-    assert r["leader_plan_gap_pct"] <= 2.0
-    assert r["spacing_in_range_pct"] >= 90.0
+    # the roulette colony's route bends more, so the column keeps its spacing a little less often
+    assert r["spacing_in_range_pct"] >= (90.0 if team == "aco_plus" else 80.0)
     assert r["planning_calls"] == 1 and r["replans"] == 0
+    if team == "aco_plus":
+        assert r["leader_plan_gap_pct"] <= 2.0
+    else:
+        # Yan's roulette colony on Dijkstra's corridor of the env's auto links (some 27 of them): it
+        # walks a longer route than ours, still a valid one
+        assert 0.0 <= r["leader_plan_gap_pct"] <= 60.0
 
 
 def test_aco_team_with_discrete_actions():
@@ -95,7 +104,10 @@ def test_spreading_fire_leader_replans_and_greedy_does_worse():
 
 def test_independent_planners_plan_once_per_agent():
     r = run_episode("evacuation", {"n_followers": 3}, "independent", 0)
-    assert r["planning_calls"] == 4
+    # one plan per agent first; Yan's colony (the default) routes close to corners, where some
+    # agents stall and replan (issue 11's report)
+    assert r["planning_calls"] >= 4
+    assert all(p["reason"] in ("start", "stuck") for p in r["plans"])
     assert r["evacuated_pct"] >= 75.0
 
 

@@ -56,9 +56,21 @@ __all__ = [
 ]
 
 ENVS = ("evacuation", "mountain-march")
-TEAMS = ("aco", "aco_basic", "dijkstra", "optimal", "independent", "greedy", "distance_field", "random")
+TEAMS = (
+    "aco",
+    "aco_plus",
+    "aco_basic",
+    "dijkstra",
+    "optimal",
+    "independent",
+    "greedy",
+    "distance_field",
+    "random",
+)
+# the planner each leader team names: aco is Yan's colony, aco_plus ours (agents/policies/routes.py)
 _LEADER_METHOD = {
     "aco": "aco_improved",
+    "aco_plus": "aco_plus",
     "aco_basic": "aco_basic",
     "dijkstra": "dijkstra",
     "optimal": "optimal",
@@ -161,7 +173,7 @@ def _warm_up(env_name: str, env: Any) -> None:
     rng = np.random.default_rng(0)
     if env_name == "evacuation":
         start = np.asarray(u.positions[0], dtype=np.float64)
-        for method in ("aco_improved", "aco_basic", "dijkstra"):
+        for method in ("aco_improved", "aco_plus", "aco_basic", "dijkstra"):
             plan_evacuation(
                 u.scene, [f.polygon for f in u.scene.fires], start, clearance=0.5, method=method, rng=rng
             )

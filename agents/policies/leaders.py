@@ -15,8 +15,9 @@ limit; it steers so that the straight walk to its aim point enters no cliff cell
 the pace of the slowest soldier of its column, so that the column keeps up. In both it steers
 along the waypoints by pure pursuit, and hands its path to the env for rendering.
 
-The other planning leaders are the same class with ``method="aco_basic"``, ``"dijkstra"`` or
-``"optimal"`` (the exact optimum: an oracle).
+The other planning leaders are the same class with ``method="aco_plus"`` (our stronger
+colony), ``"aco_basic"``, ``"dijkstra"`` or ``"optimal"`` (the exact optimum: an oracle); each
+name runs its own planner in both envs (agents/policies/routes.py).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ __all__ = ["ACOLeader", "RoutePlanner"]
 class RoutePlanner(Policy):
     """Plans one route per driven agent and steers along it (shared by leaders and independents).
 
-    method: ``aco_improved`` (default), ``aco_basic``, ``dijkstra`` or ``optimal``.
+    method: ``aco_improved`` (default), ``aco_plus``, ``aco_basic``, ``dijkstra`` or ``optimal``.
     margin: metres kept from walls on top of the body radius (the planning clearance).
     fire_margin: metres the fire zones are grown by as obstacles; None = the env's range within
         which a fire still hurts (1 m when the env says nothing).
