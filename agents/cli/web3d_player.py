@@ -1,0 +1,314 @@
+"""The Web3D replay page's HTML shell and its JavaScript player (see :mod:`antmarch.agents.cli.web3d`)."""
+
+TEMPLATE = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{title} - antmarch replay</title>
+<style>
+html, body {{ margin: 0; height: 100%; font: 14px/1.35 system-ui, sans-serif; color: #1a1a1a; background: #fafaf8; }}
+#head {{ padding: 6px 10px 4px; border-bottom: 1px solid #bbb; background: #fcfcfa; }}
+#head h1 {{ font-size: 16px; margin: 0 12px 0 0; display: inline; }}
+#status {{ font-variant-numeric: tabular-nums; font-weight: 600; }}
+#controls {{ margin-top: 4px; display: flex; flex-wrap: wrap; gap: 6px 14px; align-items: center; }}
+#controls input[type=range] {{ width: 280px; }}
+#legend {{ margin-top: 3px; font-size: 12px; color: #333; }}
+.lg {{ margin-right: 12px; white-space: nowrap; }}
+.sw {{ display: inline-block; width: 11px; height: 11px; margin-right: 4px; vertical-align: -1px; background: var(--c); border: 1px solid #444; }}
+.sw.dot {{ border-radius: 50%; border: 0; }}
+.sw.diamond {{ transform: rotate(45deg) scale(0.8); border-color: #dc1414; border-width: 2px; }}
+.sw.line {{ height: 3px; width: 16px; vertical-align: 3px; border: 1px solid #555; }}
+.sw.cross {{ background: none; border: 0; width: auto; height: auto; }}
+.sw.cross::before {{ content: "\\2715"; color: var(--c); font-style: normal; font-weight: 700; }}
+#antmarch-scene {{ position: absolute; left: 0; right: 0; bottom: 0; top: 90px; }}
+</style></head>
+<body>
+<div id="head">
+ <h1>{title}</h1><span id="status">loading</span>
+ <div id="controls">
+  <button id="play" type="button">&#9654; play</button>
+  <input id="timeline" type="range" min="0" max="0" value="0" step="1" aria-label="timeline">
+  <label>speed <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option><option>4</option><option>8</option></select>x</label>
+  <label>camera <select id="follow"><option value="-1">free</option>{groups}</select></label>
+  {toggles}
+ </div>
+ <div id="legend">{legend}</div>
+</div>
+<div id="antmarch-scene"><div id="antmarch-plot"></div></div>
+<script>{plotlyjs}</script>
+<script type="application/json" id="antmarch-figure">{figure}</script>
+<script type="application/json" id="antmarch-data">{data}</script>
+<script type="text/plain" id="antmarch-positions">{positions}</script>
+<script>{player}</script>
+</body></html>
+"""
+
+PLAYER = r"""
+(function () {
+  "use strict";
+  var D = JSON.parse(document.getElementById("antmarch-data").textContent);
+  var raw = atob(document.getElementById("antmarch-positions").textContent.trim());
+  var bytes = new Uint8Array(raw.length);
+  for (var b = 0; b < raw.length; b++) bytes[b] = raw.charCodeAt(b);
+  var Q = new Uint16Array(bytes.buffer);
+  var N = D.n, F = D.frames, DIMS = D.dims, q = D.quant, T = D.traces;
+  var holder = document.getElementById("antmarch-scene");
+  var gd = document.getElementById("antmarch-plot");
+  var FIG = JSON.parse(document.getElementById("antmarch-figure").textContent);
+  var head = document.getElementById("head");
+  var statusEl = document.getElementById("status");
+  var playBtn = document.getElementById("play");
+  var timeline = document.getElementById("timeline");
+  var speedSel = document.getElementById("speed");
+  var followSel = document.getElementById("follow");
+  var BASE_FPS = 30;  // frames shown per second at speed 1
+  var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, follow = -1;
+  var measuring = null;
+  timeline.max = String(F - 1);
+
+  function layoutHolder() {
+    holder.style.top = head.offsetHeight + "px";
+    gd.style.height = (window.innerHeight - head.offsetHeight) + "px";
+    gd.style.width = "100%";
+  }
+  function coord(f, a, out) {
+    var o = (f * N + a) * DIMS;
+    out[0] = q.x0 + Q[o] * q.dx;
+    out[1] = q.y0 + Q[o + 1] * q.dy;
+    out[2] = DIMS === 3 ? q.z0 + Q[o + 2] * q.dz : q.z0;
+    return out;
+  }
+  function stateAt(f, a) {  // 0 inside, 1 out (evacuated / arrived), 2 dead
+    var fin = D.finish[a];
+    return fin >= 0 && f >= fin ? D.outcome[a] : 0;
+  }
+  function version(list, f) {
+    var v = -1;
+    for (var i = 0; i < list.length && list[i].frame <= f; i++) v = i;
+    return v;
+  }
+  function fill(idx, f, wantDead) {
+    var n = idx.length, x = new Float64Array(n), y = new Float64Array(n), z = new Float64Array(n), c = [0, 0, 0];
+    for (var i = 0; i < n; i++) {
+      var a = idx[i], s = stateAt(f, a);
+      var show = wantDead ? s === 2 : s === 0;
+      if (!show) { x[i] = NaN; y[i] = NaN; z[i] = NaN; continue; }
+      coord(wantDead ? D.finish[a] : f, a, c);
+      x[i] = c[0]; y[i] = c[1]; z[i] = c[2];
+    }
+    return [x, y, z];
+  }
+  var ALL = []; for (var a0 = 0; a0 < N; a0++) ALL.push(a0);
+  function header(f) {
+    var c = D.counts[f], t = D.times[f];
+    var ts = D.timeUnit === "h" ? "t = " + (t / 3600).toFixed(2) + " h" : "t = " + t.toFixed(1) + " s";
+    var s = ts + "   " + D.words.walking + " " + c[0] + "   " + D.words.out + " " + c[1] + "   " + D.words.dead + " " + c[2];
+    if (c[3] > 0) s += "   truncated " + c[3];
+    statusEl.textContent = s + "   (frame " + (f + 1) + " of " + F + ")";
+  }
+  function toScene(axis, v) {
+    // data -> the camera's (model) coordinates, through the scene's own scale and model matrix
+    var i = {x: 0, y: 1, z: 2}[axis], sc = scene3d(), M = sc.glplot.cameraParams.model;
+    return M[5 * i] * v * sc.dataScale[i] + M[12 + i];
+  }
+  function cameraFor(f) {
+    if (follow < 0) return null;
+    var sx = 0, sy = 0, sz = 0, k = 0, c = [0, 0, 0];
+    for (var a = 0; a < N; a++) {
+      if (D.groups[a] !== follow || stateAt(f, a) !== 0) continue;
+      coord(f, a, c); sx += c[0]; sy += c[1]; sz += c[2]; k++;
+    }
+    if (!k) return null;
+    var cam = scene3d().getCamera();
+    var eye = cam.eye, ctr = cam.center;
+    var n = {x: toScene("x", sx / k), y: toScene("y", sy / k), z: toScene("z", sz / k)};
+    return {up: cam.up, center: n,
+            eye: {x: n.x + eye.x - ctr.x, y: n.y + eye.y - ctr.y, z: n.z + eye.z - ctr.z}};
+  }
+  function scene3d() { return gd._fullLayout.scene._scene; }
+  function seed(ti, props) {
+    // a trace drawn from no points gets no WebGL object, so each starts with at least one
+    var tr = FIG.data[ti];
+    for (var key in props) tr[key] = props[key];
+    if (!tr.x.length) { tr.x = [NaN]; tr.y = [NaN]; tr.z = [NaN]; }
+  }
+  function put(ti, props) {
+    // Set a trace's arrays and hand them to its WebGL object directly: Plotly.restyle would
+    // re-run the whole figure (every trace, the text labels) on every frame.
+    var full = gd._fullData[ti], user = gd.data[ti];
+    if (!props.x.length) { props.x = [NaN]; props.y = [NaN]; props.z = [NaN]; }
+    for (var key in props) { full[key] = props[key]; user[key] = props[key]; }
+    full._length = full.x.length;
+    var obj = scene3d().traces[full.uid];
+    if (obj) obj.update(full);
+  }
+  function render(f) {
+    frame = f;
+    var fo = fill(D.followers, f, false), le = fill(D.leaders, f, false), de = fill(ALL, f, true);
+    put(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
+    put(T.leaders, {x: le[0], y: le[1], z: le[2]});
+    put(T.dead, {x: de[0], y: de[1], z: de[2]});
+    var rv = version(D.routes, f);
+    if (rv !== routeV) {
+      routeV = rv;
+      var r = rv >= 0 ? D.routes[rv] : {x: [], y: [], z: []};
+      put(T.routes, {x: r.x.slice(), y: r.y.slice(), z: r.z.slice()});
+    }
+    if (T.fire !== null) {
+      var fv = version(D.fires, f);
+      if (fv !== fireV) {
+        fireV = fv;
+        var m = fv >= 0 ? D.fires[fv] : {x: [], y: [], z: [], i: [], j: [], k: []};
+        m = {x: m.x.slice(), y: m.y.slice(), z: m.z.slice(), i: m.i, j: m.j, k: m.k};
+        put(T.fire, {x: m.x, y: m.y, z: m.z, i: m.i, j: m.j, k: m.k});
+      }
+    }
+    var cam = cameraFor(f);
+    if (cam) {
+      var sc = scene3d();
+      sc.camera.lookAt([cam.eye.x, cam.eye.y, cam.eye.z], [cam.center.x, cam.center.y, cam.center.z],
+                       [cam.up.x, cam.up.y, cam.up.z]);
+    }
+    scene3d().glplot.redraw();
+    timeline.value = String(f);
+    header(f);
+  }
+  function setPlaying(p) {
+    playing = p && F > 1;
+    if (playing && frame >= F - 1) render(0);
+    playBtn.innerHTML = playing ? "&#10074;&#10074; pause" : "&#9654; play";
+    last = null; acc = 0;
+  }
+  function tick(ts) {
+    if (measuring) {
+      measuring.stamps.push(ts);
+      render((frame + 1) % F);
+      if (ts - measuring.stamps[0] >= measuring.ms) {
+        var m = measuring; measuring = null;
+        var s = m.stamps, fps = (s.length - 1) * 1000 / (s[s.length - 1] - s[0]);
+        m.resolve({fps: fps, frames: s.length - 1, ms: s[s.length - 1] - s[0]});
+      }
+    } else if (playing) {
+      if (last !== null) {
+        acc += (ts - last) / 1000 * BASE_FPS * parseFloat(speedSel.value);
+        var k = Math.floor(acc);
+        if (k >= 1) {
+          acc -= k;
+          var f = Math.min(frame + k, F - 1);
+          render(f);
+          if (f >= F - 1) setPlaying(false);
+        }
+      }
+      last = ts;
+    }
+    requestAnimationFrame(tick);
+  }
+  playBtn.addEventListener("click", function () { setPlaying(!playing); });
+  timeline.addEventListener("input", function () { render(parseInt(timeline.value, 10)); });
+  followSel.addEventListener("change", function () { follow = parseInt(followSel.value, 10); render(frame); });
+  Array.prototype.forEach.call(document.querySelectorAll("input[data-toggle]"), function (box) {
+    box.addEventListener("change", function () { setToggle(box.getAttribute("data-toggle"), box.checked); });
+  });
+  window.addEventListener("resize", function () { layoutHolder(); Plotly.Plots.resize(gd); });
+
+  window.antmarchReplay = {
+    nFrames: F, agents: D.agents, times: D.times, quant: q, stride: D.stride, captures: D.captures,
+    get frame() { return frame; },
+    get playing() { return playing; },
+    counts: function (k) { return D.counts[k]; },
+    seek: function (k) { render(Math.max(0, Math.min(F - 1, k | 0))); return frame; },
+    play: function () { setPlaying(true); },
+    pause: function () { setPlaying(false); },
+    recorded: function (k) {
+      var out = [];
+      for (var a = 0; a < N; a++) out.push(coord(k, a, [0, 0, 0]));
+      return out;
+    },
+    shown: function () {
+      var out = new Array(N).fill(null);
+      [[T.followers, D.followers], [T.leaders, D.leaders], [T.dead, ALL]].forEach(function (p) {
+        var t = gd.data[p[0]];
+        for (var i = 0; i < p[1].length; i++) {
+          if (!isNaN(t.x[i])) out[p[1][i]] = [t.x[i], t.y[i], t.z[i]];
+        }
+      });
+      return out;
+    },
+    measureFps: function (ms) {
+      setPlaying(false);
+      return new Promise(function (resolve) { measuring = {ms: ms || 2000, stamps: [], resolve: resolve}; });
+    },
+    software: null,
+    ready: false,
+  };
+  function unpack(b64) {
+    var s = atob(b64), out = new Uint8Array(s.length);
+    for (var i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
+    return out;
+  }
+  function colours(b64) {
+    var c = unpack(b64), out = new Array(c.length / 3);
+    for (var i = 0; i < out.length; i++) out[i] = "rgb(" + c[3 * i] + "," + c[3 * i + 1] + "," + c[3 * i + 2] + ")";
+    return out;
+  }
+  var terrainColours = null;
+  function terrainMesh(t) {
+    // the terrain grid as one mesh: a vertex per node, two triangles per cell
+    var nx = t.xs.length, ny = t.ys.length, x = [], y = [], ii = [], jj = [], kk = [];
+    for (var r = 0; r < ny; r++) for (var c = 0; c < nx; c++) { x.push(t.xs[c]); y.push(t.ys[r]); }
+    for (r = 0; r < ny - 1; r++) for (c = 0; c < nx - 1; c++) {
+      var a = r * nx + c;
+      ii.push(a, a); jj.push(a + 1, a + nx + 1); kk.push(a + nx + 1, a + nx);
+    }
+    terrainColours = {plain: colours(t.rgb), seen: t.rgbSeen ? colours(t.rgbSeen) : null};
+    var tr = FIG.data[t.trace];
+    tr.x = x; tr.y = y; tr.z = t.z; tr.i = ii; tr.j = jj; tr.k = kk;
+    tr.vertexcolor = terrainColours.seen || terrainColours.plain;
+  }
+  function setToggle(name, on) {
+    var idx = D.toggles[name] || [];
+    if (idx.length) Plotly.restyle(gd, {visible: on}, idx);
+    if (name === "viewsheds" && terrainColours && terrainColours.seen) {
+      var full = gd._fullData[D.terrain.trace];
+      full.vertexcolor = gd.data[D.terrain.trace].vertexcolor = on ? terrainColours.seen : terrainColours.plain;
+      scene3d().traces[full.uid].update(full);
+      scene3d().glplot.redraw();
+    }
+  }
+  // Software WebGL (SwiftShader, as in headless browsers without a GPU) pays for antialiasing on
+  // every pixel of every frame; there the scene's context is made without it.
+  var software = (function () {
+    try {
+      var g = document.createElement("canvas").getContext("webgl");
+      var ext = g && g.getExtension("WEBGL_debug_renderer_info");
+      return !!ext && /swiftshader|llvmpipe|software/i.test(String(g.getParameter(ext.UNMASKED_RENDERER_WEBGL)));
+    } catch (e) { return false; }
+  })();
+  window.antmarchReplay.software = software;
+  if (software) {
+    var getContext = HTMLCanvasElement.prototype.getContext;
+    HTMLCanvasElement.prototype.getContext = function (type, attrs) {
+      if (/webgl/.test(String(type))) attrs = Object.assign({}, attrs || {}, {antialias: false});
+      return getContext.call(this, type, attrs);
+    };
+  }
+  if (D.terrain) terrainMesh(D.terrain);
+  (function () {
+    var fo = fill(D.followers, 0, false), le = fill(D.leaders, 0, false), de = fill(ALL, 0, true);
+    seed(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
+    seed(T.leaders, {x: le[0], y: le[1], z: le[2]});
+    seed(T.dead, {x: de[0], y: de[1], z: de[2]});
+    seed(T.routes, {x: [], y: [], z: []});
+    if (T.fire !== null) {
+      var m = D.fires[0];
+      seed(T.fire, {x: m.x, y: m.y, z: m.z, i: m.i, j: m.j, k: m.k});
+      fireV = D.fires[0].frame === 0 ? 0 : -2;
+    }
+  })();
+  layoutHolder();
+  Plotly.newPlot(gd, FIG.data, FIG.layout, FIG.config).then(function () {
+    render(0);
+    window.antmarchReplay.ready = true;
+    requestAnimationFrame(tick);
+  });
+})();
+"""

@@ -1,0 +1,383 @@
+"""What the Web3D replay page draws of each env: the static scene (terrain or floor plan, obstacles,
+snipers, exits, fire) and its legend, built from a recorded :class:`Replay` (see :mod:`antmarch.agents.cli.web3d`)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+
+import numpy as np
+
+from antmarch.agents.cli.web3d_frames import kept_frames
+from antmarch.agents.cli.web3d_recorder import Replay
+
+MAX_SURFACE = 128  # terrain nodes a side at most on the page
+WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to
+FIRE_HEIGHT = 6.0  # m, the height of the fire volume
+PERSON_HEIGHT = 0.9  # m, where a person's marker sits above the station floor
+FOLLOWER_COLOURS = {
+    # the same colours by group as the pygame views
+    "march": [[31, 119, 180], [148, 103, 189], [255, 127, 14], [23, 190, 207], [227, 119, 194],
+              [140, 86, 75], [188, 189, 34], [127, 127, 127]],
+    "evacuation": [[31, 119, 180], [44, 160, 44], [148, 103, 189], [140, 86, 75], [227, 119, 194],
+                   [127, 127, 127], [188, 189, 34], [23, 190, 207], [255, 127, 14]],
+}  # fmt: skip
+_RAMP = [(0.0, (86, 140, 72)), (0.25, (160, 178, 98)), (0.5, (196, 170, 110)), (0.75, (150, 118, 90)),
+         (1.0, (236, 232, 228))]  # fmt: skip
+_ROCK = (78, 62, 56)
+_SEEN = (235, 30, 30)  # the tint of the ground a sniper sees
+
+
+# -- geometry helpers ------------------------------------------------------------------------------
+def _ramp_rgb(t: np.ndarray) -> np.ndarray:
+    """(..., 3) uint8 colours of heights scaled to [0, 1] on the elevation ramp."""
+    t = np.clip(t, 0.0, 1.0)
+    at = [a for a, _ in _RAMP]
+    return np.rint(np.stack([np.interp(t, at, [c[k] for _, c in _RAMP]) for k in range(3)], axis=-1)).astype(
+        np.uint8
+    )
+
+
+def _b64(arr: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(arr, dtype=np.uint8).tobytes()).decode("ascii")
+
+
+def _rgb(c) -> str:
+    return f"rgb({int(c[0])},{int(c[1])},{int(c[2])})"
+
+
+def _stride(n: int) -> int:
+    return max(1, math.ceil((n - 1) / (MAX_SURFACE - 1)))
+
+
+def _decimate(grid: np.ndarray, s: int, reduce=None) -> np.ndarray:
+    """Every s-th node of ``grid`` (and the last row and column); with ``reduce`` (np.max) each kept
+    node takes the reduction over the nodes up to the next kept one, so thin features survive."""
+    rows = kept_frames(grid.shape[0], s)
+    cols = kept_frames(grid.shape[1], s)
+    if reduce is None:
+        return grid[np.ix_(rows, cols)]
+    out = np.empty((len(rows), len(cols)), dtype=grid.dtype)
+    for i, r in enumerate(rows):
+        r1 = rows[i + 1] if i + 1 < len(rows) else r + 1
+        for j, c in enumerate(cols):
+            c1 = cols[j + 1] if j + 1 < len(cols) else c + 1
+            out[i, j] = reduce(grid[r : max(r1, r + 1), c : max(c1, c + 1)])
+    return out
+
+
+def _densify(path: np.ndarray, step: float) -> np.ndarray:
+    """Points along ``path`` (k, 2) at most ``step`` apart, so a route can follow the ground."""
+    pts = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(math.ceil(float(np.hypot(*(b - a))) / step)))
+        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        pts.extend(a + t * (b - a))
+    return np.asarray(pts)
+
+
+def _prism(rings: list[np.ndarray], z0: float, z1: float) -> dict[str, list]:
+    """One mesh (x, y, z, i, j, k) of every ring (k, 2) extruded from z0 to z1, walls and top."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    xs: list[float] = []
+    ys: list[float] = []
+    zs: list[float] = []
+    ii: list[int] = []
+    jj: list[int] = []
+    kk: list[int] = []
+    for ring in rings:
+        ring = np.asarray(ring, dtype=np.float64)
+        if len(ring) >= 2 and np.allclose(ring[0], ring[-1]):
+            ring = ring[:-1]
+        n = len(ring)
+        if n < 3:
+            continue
+        base = len(xs)
+        for z in (z0, z1):
+            xs.extend(ring[:, 0].tolist())
+            ys.extend(ring[:, 1].tolist())
+            zs.extend([z] * n)
+        for a in range(n):
+            b = (a + 1) % n
+            ii += [base + a, base + b]
+            jj += [base + b, base + n + b]
+            kk += [base + n + a, base + n + a]
+        poly = Polygon(ring)
+        if not poly.is_valid:
+            poly = poly.buffer(0)
+        tris = shapely.constrained_delaunay_triangles(poly)
+        for tri in getattr(tris, "geoms", []):
+            coords = np.asarray(tri.exterior.coords)[:3]
+            top = len(xs)
+            xs.extend(coords[:, 0].tolist())
+            ys.extend(coords[:, 1].tolist())
+            zs.extend([z1] * 3)
+            ii.append(top)
+            jj.append(top + 1)
+            kk.append(top + 2)
+    r = 3
+    return {
+        "x": [round(v, r) for v in xs],
+        "y": [round(v, r) for v in ys],
+        "z": [round(v, r) for v in zs],
+        "i": ii,
+        "j": jj,
+        "k": kk,
+    }
+
+
+def _lines(paths: list[np.ndarray], z_of) -> tuple[list, list, list]:
+    """x, y, z lists of polylines separated by None (plotly's gaps)."""
+    xs: list = []
+    ys: list = []
+    zs: list = []
+    for p in paths:
+        z = z_of(p)
+        xs.extend(np.round(p[:, 0], 2).tolist() + [None])
+        ys.extend(np.round(p[:, 1], 2).tolist() + [None])
+        zs.extend(np.round(z, 2).tolist() + [None])
+    return xs, ys, zs
+
+
+# -- the scenes --------------------------------------------------------------------------------------
+class _Scene:
+    """The static traces, the axes and how to place routes and fires, of one env kind."""
+
+    def __init__(self, rep: Replay) -> None:
+        self.rep = rep
+        self.traces: list[dict] = []
+        self.legend: list[tuple[str, str, str]] = []  # (label, css colour, shape)
+        self.toggles: dict[str, list[int]] = {}  # toggle name -> trace indices
+
+    def add(self, trace: dict, toggle: str | None = None) -> int:
+        self.traces.append(trace)
+        if toggle is not None:
+            self.toggles.setdefault(toggle, []).append(len(self.traces) - 1)
+        return len(self.traces) - 1
+
+
+class _MarchScene(_Scene):
+    def __init__(self, rep: Replay) -> None:
+        super().__init__(rep)
+        u = rep.env
+        t = u.terrain
+        self.terrain = t
+        h = np.asarray(t.heights, dtype=np.float64)
+        s = _stride(max(h.shape))
+        xs = t.origin[0] + kept_frames(h.shape[1], s) * t.cell_size
+        ys = t.origin[1] + kept_frames(h.shape[0], s) * t.cell_size
+        xs[-1], ys[-1] = t.extent[2], t.extent[3]
+        hd = _decimate(h, s)
+        self._grid = (np.asarray(xs, dtype=np.float64), np.asarray(ys, dtype=np.float64), hd)
+        cliff = _decimate(np.asarray(u.world.cliff, dtype=np.uint8), s, np.max).astype(bool)
+        self.lo, hi = float(h.min()), float(h.max())
+        span = max(hi - self.lo, 1e-6)
+        self.z_range = (self.lo, hi)
+        self.lift = 0.006 * span + 2.0  # m drawn above the ground, so lines are not hidden in it
+        rgb = _ramp_rgb((hd - self.lo) / span)
+        rgb[cliff] = _ROCK
+        # the terrain is a lit mesh filled in by the page from this grid (see _PLAYER's terrainMesh)
+        self.grid = {"xs": np.round(xs, 1).tolist(), "ys": np.round(ys, 1).tolist(),
+                     "z": np.round(hd, 1).ravel().tolist(), "rgb": _b64(rgb), "rgbSeen": None}  # fmt: skip
+        self.terrain_trace = self.add(
+            {"type": "mesh3d", "name": "terrain", "x": [], "y": [], "z": [], "i": [], "j": [], "k": [],
+             "vertexcolor": [], "hoverinfo": "skip", "flatshading": False,
+             "lighting": {"ambient": 0.5, "diffuse": 0.8, "specular": 0.04, "roughness": 0.9, "fresnel": 0.05},
+             "lightposition": {"x": -5e4, "y": 5e4, "z": 1e5}}
+        )  # fmt: skip
+        self.legend.append(("low ground", _rgb(_RAMP[0][1]), "box"))
+        self.legend.append(("high ground", _rgb(_RAMP[-2][1]), "box"))
+        if cliff.any():
+            self.legend.append(("cliff", _rgb(_ROCK), "box"))
+        threats = list(u.threats)
+        if threats:
+            seen = _decimate(np.asarray(u.world.damage_rate) > 0, s, np.max)
+            tinted = rgb.astype(np.float64)
+            tinted[seen] = 0.55 * tinted[seen] + 0.45 * np.array(_SEEN)
+            self.grid["rgbSeen"] = _b64(np.rint(tinted).astype(np.uint8))
+            self.toggles["viewsheds"] = []
+            rings = []
+            for th in threats:
+                a = np.linspace(0.0, 2 * np.pi, 97)
+                ring = np.column_stack(
+                    [th.position[0] + th.range * np.cos(a), th.position[1] + th.range * np.sin(a)]
+                )
+                rings.extend(self._clip(ring))
+            x, y, z = _lines(rings, self.ground)
+            self.add(
+                {"type": "scatter3d", "mode": "lines", "name": "sniper range", "x": x, "y": y, "z": z,
+                 "line": {"color": "rgb(200,20,20)", "width": 4}, "hoverinfo": "skip"},
+                toggle="viewsheds",
+            )  # fmt: skip
+            pos = np.array([th.position for th in threats], dtype=np.float64)
+            eye = self.ground(pos) + np.array([th.eye_height for th in threats]) + 4 * self.lift
+            self.add(
+                {"type": "scatter3d", "mode": "markers", "name": "sniper",
+                 "x": pos[:, 0].round(1).tolist(), "y": pos[:, 1].round(1).tolist(), "z": eye.round(1).tolist(),
+                 "text": [th.name for th in threats], "hoverinfo": "text",
+                 "marker": {"symbol": "diamond", "size": 9, "color": "rgb(215,25,25)",
+                            "line": {"color": "rgb(30,30,30)", "width": 1}}}
+            )  # fmt: skip
+            self.legend.append(("sniper", "rgb(215,25,25)", "diamond"))
+            self.legend.append(("sniper's range and view", "rgba(230,30,30,0.45)", "box"))
+        goal = np.asarray(u.goal, dtype=np.float64)
+        a = np.linspace(0.0, 2 * np.pi, 49)
+        ring = np.column_stack([goal[0] + u.goal_radius * np.cos(a), goal[1] + u.goal_radius * np.sin(a)])
+        x, y, z = _lines(self._clip(ring), self.ground)
+        self.add(
+            {"type": "scatter3d", "mode": "lines", "name": "goal radius", "x": x, "y": y, "z": z,
+             "line": {"color": "rgb(250,210,40)", "width": 6}, "hoverinfo": "skip"}
+        )  # fmt: skip
+        ends = np.array([np.asarray(u.start, dtype=np.float64), goal])
+        self.add(
+            {"type": "scatter3d", "mode": "markers+text", "name": "start and goal",
+             "x": ends[:, 0].tolist(), "y": ends[:, 1].tolist(), "z": (self.ground(ends) + 6 * self.lift).tolist(),
+             "text": ["start", "goal"], "textposition": "top center", "textfont": {"size": 14, "color": "rgb(20,20,20)"},
+             "marker": {"symbol": "square", "size": 7, "color": ["rgb(255,255,255)", "rgb(250,210,40)"],
+                        "line": {"color": "rgb(30,30,30)", "width": 1}}, "hoverinfo": "text"}
+        )  # fmt: skip
+        self.legend.append(("goal", "rgb(250,210,40)", "box"))
+        x0, y0, x1, y1 = t.extent
+        ar_z = 0.35
+        self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (self.lo, hi + 0.15 * span)}
+        side = max(x1 - x0, y1 - y0)
+        self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": ar_z}
+        self.route_step = t.cell_size
+        self.eye = {"x": -0.35, "y": -0.85, "z": 0.62}
+        self.marker = 5  # px, a follower's dot
+        self.route_colour = "rgb(255,255,255)"
+        self.route_width = 5
+        self.time_unit = "h"
+        self.out_word = "arrived"
+        self.dead_word = "casualties"
+        self.walking_word = "marching"
+
+    def _clip(self, ring: np.ndarray) -> list[np.ndarray]:
+        """The parts of a polyline inside the terrain."""
+        inside = np.asarray(self.terrain.contains(ring[:, 0], ring[:, 1]), dtype=bool)
+        parts, cur = [], []
+        for p, ok in zip(ring, inside):
+            if ok:
+                cur.append(p)
+            elif cur:
+                parts.append(np.asarray(cur))
+                cur = []
+        if cur:
+            parts.append(np.asarray(cur))
+        return [p for p in parts if len(p) >= 2]
+
+    def ground(self, pts: np.ndarray) -> np.ndarray:
+        """The height to draw at points (k, 2): above both the terrain and the coarser mesh on the page."""
+        pts = np.asarray(pts, dtype=np.float64)
+        return self.draw_height(pts[:, 0], pts[:, 1], None)
+
+    def draw_height(self, x: np.ndarray, y: np.ndarray, true_h: np.ndarray | None) -> np.ndarray:
+        """max(true height, the page's mesh there) + lift, so nothing drawn sinks into the mesh."""
+        x0, y0, x1, y1 = self.terrain.extent
+        x = np.clip(np.asarray(x, dtype=np.float64), x0, x1)
+        y = np.clip(np.asarray(y, dtype=np.float64), y0, y1)
+        if true_h is None:
+            true_h = np.asarray(self.terrain.height_at(x, y), dtype=np.float64)
+        xs, ys, hd = self._grid
+        i = np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2)
+        j = np.clip(np.searchsorted(ys, y) - 1, 0, len(ys) - 2)
+        tx = np.clip((x - xs[i]) / (xs[i + 1] - xs[i]), 0.0, 1.0)
+        ty = np.clip((y - ys[j]) / (ys[j + 1] - ys[j]), 0.0, 1.0)
+        mesh = (
+            hd[j, i] * (1 - tx) * (1 - ty) + hd[j, i + 1] * tx * (1 - ty)
+            + hd[j + 1, i] * (1 - tx) * ty + hd[j + 1, i + 1] * tx * ty
+        )  # fmt: skip
+        return np.maximum(true_h, mesh) + self.lift
+
+    def agent_z_bounds(self) -> tuple[float, float]:
+        return self.z_range
+
+
+class _StationScene(_Scene):
+    def __init__(self, rep: Replay) -> None:
+        super().__init__(rep)
+        u = rep.env
+        scene = u.scene
+        x0, y0, x1, y1 = scene.bounds
+        self.add(
+            {"type": "mesh3d", "name": "floor", "x": [x0, x1, x1, x0], "y": [y0, y0, y1, y1], "z": [0, 0, 0, 0],
+             "i": [0, 0], "j": [1, 2], "k": [2, 3], "color": "rgb(246,244,236)", "hoverinfo": "skip",
+             "lighting": {"ambient": 1.0, "diffuse": 0.0, "specular": 0.0}, "flatshading": True}
+        )  # fmt: skip
+        if scene.spawn:
+            m = _prism([r.polygon for r in scene.spawn], 0.0, 0.02)
+            self.add(
+                {"type": "mesh3d", "name": "start area", **m, "color": "rgb(205,220,244)", "hoverinfo": "skip",
+                 "lighting": {"ambient": 1.0, "diffuse": 0.0, "specular": 0.0}, "flatshading": True}
+            )  # fmt: skip
+            self.legend.append(("start area", "rgb(205,220,244)", "box"))
+        m = _prism([o.polygon for o in scene.obstacles], 0.0, WALL_HEIGHT)
+        self.add(
+            {"type": "mesh3d", "name": "obstacles", **m, "color": "rgb(176,168,156)", "flatshading": True,
+             "lighting": {"ambient": 0.5, "diffuse": 0.8, "specular": 0.05, "roughness": 0.9},
+             "lightposition": {"x": -300, "y": 500, "z": 800}, "hoverinfo": "skip"}
+        )  # fmt: skip
+        edges = []
+        for o in scene.obstacles:
+            ring = np.vstack([o.polygon, o.polygon[:1]])
+            edges.append(np.column_stack([ring, np.full(len(ring), WALL_HEIGHT)]))
+        x, y, z = _lines([e[:, :2] for e in edges], lambda p: np.full(len(p), WALL_HEIGHT + 0.02))
+        self.add(
+            {"type": "scatter3d", "mode": "lines", "name": "walls", "x": x, "y": y, "z": z,
+             "line": {"color": "rgb(70,64,58)", "width": 3}, "hoverinfo": "skip"}
+        )  # fmt: skip
+        safe = set(rep.safe_exits)
+        for ok, colour, word in (
+            (True, "rgb(90,180,100)", "exit"),
+            (False, "rgb(215,150,50)", "blocked exit"),
+        ):
+            polys = [e.polygon for e in scene.exits if (e.name in safe) == ok]
+            if polys:
+                m = _prism(polys, 0.0, 0.3)
+                self.add(
+                    {"type": "mesh3d", "name": word, **m, "color": colour, "flatshading": True, "hoverinfo": "skip",
+                     "lighting": {"ambient": 0.9, "diffuse": 0.2, "specular": 0.0}}
+                )  # fmt: skip
+                self.legend.append((word, colour, "box"))
+        labels, lx, ly, lz = [], [], [], []
+        for o in scene.obstacles:
+            c = np.asarray(o.polygon).mean(axis=0)
+            labels.append(f"<b>{html.escape(o.name)}</b> {html.escape(o.label)}".strip())
+            lx.append(float(c[0]))
+            ly.append(float(c[1]))
+            lz.append(WALL_HEIGHT + 1.5)
+        for e in scene.exits:
+            c = np.asarray(e.polygon).mean(axis=0)
+            labels.append(f"<b>{html.escape(e.name)}</b>")
+            lx.append(float(c[0]))
+            ly.append(float(c[1]))
+            lz.append(3.0)
+        labels.append("<b>S</b>")
+        lx.append(float(scene.start[0]))
+        ly.append(float(scene.start[1]))
+        lz.append(2.5)
+        self.add(
+            {"type": "scatter3d", "mode": "text", "name": "labels", "x": lx, "y": ly, "z": lz, "text": labels,
+             "textfont": {"size": 16, "color": "rgb(25,25,25)"}, "hoverinfo": "skip"}
+        )  # fmt: skip
+        if rep.fires:
+            self.legend.append(("fire", "rgb(232,80,30)", "box"))
+        self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
+        side = max(x1 - x0, y1 - y0)
+        # walls drawn twice their height against the floor, so that they read as walls from afar
+        self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
+        self.route_step = None
+        self.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
+        self.marker = 6
+        self.route_colour = "rgb(40,90,220)"
+        self.route_width = 5
+        self.time_unit = "s"
+        self.out_word = "evacuated"
+        self.dead_word = "dead"
+        self.walking_word = "walking"
+
+    def ground(self, pts: np.ndarray) -> np.ndarray:
+        return np.full(len(pts), 0.08)
