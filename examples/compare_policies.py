@@ -4,8 +4,8 @@
 
 One group (a leader and its followers) evacuates the built-in station, the fire at gangway M
 blocking that exit, once per seed and team, all teams on the same seeds. The table gives each
-metric as mean +/- 95% CI. Then the ``aco`` team (the improved-ACO leader, scripted followers)
-is held to its targets: at least 95% evacuated and no deaths on every seed, the leader's
+metric as mean +/- 95% CI. Then the ``aco`` team (our colony, ``aco_plus``, leads; scripted followers;
+``aco_improved`` is Yan's colony as the seed writes it) is held to its targets: at least 95% evacuated and no deaths on every seed, the leader's
 planned path within 2% of the exact optimum with the same clearance (every seed), and the
 followers within their spacing range on at least 90% of their steps.
 """
@@ -19,7 +19,7 @@ from antmarch.agents.cli.compare import markdown_table, write_csv
 from antmarch.agents.evaluation.compare import compare
 from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
 
-TEAMS = "aco,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
+TEAMS = "aco,aco_improved,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
 
 
 def checks(result: dict) -> list[tuple[str, str, bool]]:

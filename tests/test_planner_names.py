@@ -26,7 +26,8 @@ def march():
 
 
 def test_every_leader_team_names_its_own_method():
-    assert {"aco", "aco_plus", "aco_basic", "dijkstra", "optimal"} <= set(TEAMS)
+    assert {"aco", "aco_improved", "aco_basic", "dijkstra", "optimal"} <= set(TEAMS)
+    assert _LEADER_METHOD["aco"] == "aco_plus" and _LEADER_METHOD["aco_improved"] == "aco_improved"
     assert len(set(_LEADER_METHOD.values())) == len(_LEADER_METHOD)
     assert set(_LEADER_METHOD.values()) == set(METHODS)
     assert set(METHODS) <= set(METHODS_2D)

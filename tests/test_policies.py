@@ -73,14 +73,14 @@ def test_nearest_open_exit_and_all_blocked():
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("team", ["aco", "aco_plus"])
+@pytest.mark.parametrize("team", ["aco", "aco_improved"])
 def test_aco_teams_evacuate_the_station(team, seed):
     r = run_episode("evacuation", {}, team, seed)
     assert r["evacuated_pct"] >= 95.0 and r["casualties"] == 0
     # the roulette colony's route bends more, so the column keeps its spacing a little less often
-    assert r["spacing_in_range_pct"] >= (90.0 if team == "aco_plus" else 80.0)
+    assert r["spacing_in_range_pct"] >= (90.0 if team == "aco" else 80.0)
     assert r["planning_calls"] == 1 and r["replans"] == 0
-    if team == "aco_plus":
+    if team == "aco":  # our colony (aco_plus)
         assert r["leader_plan_gap_pct"] <= 2.0
     else:
         # Yan's roulette colony on Dijkstra's corridor of the env's auto links (some 27 of them): it
@@ -104,10 +104,7 @@ def test_spreading_fire_leader_replans_and_greedy_does_worse():
 
 def test_independent_planners_plan_once_per_agent():
     r = run_episode("evacuation", {"n_followers": 3}, "independent", 0)
-    # one plan per agent first; Yan's colony (the default) routes close to corners, where some
-    # agents stall and replan (issue 11's report)
-    assert r["planning_calls"] >= 4
-    assert all(p["reason"] in ("start", "stuck") for p in r["plans"])
+    assert r["planning_calls"] == 4
     assert r["evacuated_pct"] >= 75.0
 
 

@@ -58,7 +58,7 @@ __all__ = [
 ENVS = ("evacuation", "mountain-march")
 TEAMS = (
     "aco",
-    "aco_plus",
+    "aco_improved",
     "aco_basic",
     "dijkstra",
     "optimal",
@@ -67,10 +67,11 @@ TEAMS = (
     "distance_field",
     "random",
 )
-# the planner each leader team names: aco is Yan's colony, aco_plus ours (agents/policies/routes.py)
+# the planner each leader team runs (agents/policies/routes.py): aco leads with our colony
+# (aco_plus), aco_improved with Yan's as the seed writes it
 _LEADER_METHOD = {
-    "aco": "aco_improved",
-    "aco_plus": "aco_plus",
+    "aco": "aco_plus",
+    "aco_improved": "aco_improved",
     "aco_basic": "aco_basic",
     "dijkstra": "dijkstra",
     "optimal": "optimal",
@@ -144,8 +145,10 @@ def make_team(name: str) -> Team:
     check_team_name(name)
     if name in _LEADER_METHOD:
         return Team({"leader_*": ACOLeader(_LEADER_METHOD[name]), "follower_*": ScriptedFollower()})
-    if name == "independent":
-        return Team({"*": IndependentPlanners()})
+    if (
+        name == "independent"
+    ):  # every agent plans with the aco team's planner, so the two compare like for like
+        return Team({"*": IndependentPlanners(_LEADER_METHOD["aco"])})
     if name == "greedy":
         return Team({"*": GreedyPolicy()})
     if name == "distance_field":
