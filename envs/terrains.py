@@ -395,7 +395,9 @@ def load_terrain_spec(
     ``cell_size`` and ``origin`` apply to raw heightmap files (``.npy``, ``.csv``, ``.png``).
     """
     if cell_size is not None and not (is_number(cell_size) and cell_size > 0):
-        raise TerrainError(f"cell_size: must be a positive number of metres, got {show(cell_size)}")
+        named = isinstance(spec, str | Path) and Path(str(spec)).suffix
+        where = f"{Path(str(spec)).name}: " if named else ""
+        raise TerrainError(f"{where}cell_size: must be a positive number of metres, got {show(cell_size)}")
     if origin is not None:
         _point(list(origin) if isinstance(origin, tuple) else origin, "origin")
     if isinstance(spec, TerrainSpec):

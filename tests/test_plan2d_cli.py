@@ -114,7 +114,7 @@ def test_text_output_is_a_table(capsys):
         ({}, ["--clearance", "nan"], "--clearance: must be a finite number >= 0, got nan"),
         ({}, ["--clearance", "6"], "clearance: 6.0 leaves no room inside the bounds"),
         ({}, ["--plot", "out.gif"], "--plot: 'out.gif' must end in one of .png, .svg, .pdf"),
-        ({}, ["--plot", "nowhere/out.png"], "--plot: folder 'nowhere' of 'nowhere/out.png' does not exist"),
+        ({}, ["--plot", "bad.json/out.png"], "--plot: 'bad.json' in 'bad.json/out.png' is a file, not a folder"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_clear_line(tmp_path, monkeypatch, capsys, scene, argv, message):
@@ -133,7 +133,7 @@ def test_bad_scene_files_and_names(tmp_path, capsys):
     for spec, message in (
         ("nowhere", "scene: unknown built-in scene 'nowhere'; built-in: station"),
         (str(tmp_path / "missing.json"), "scene: no such file"),
-        (str(tmp_path / "broken.json"), "is not valid JSON"),
+        (str(tmp_path / "broken.json"), "not valid JSON"),
     ):
         assert main(["plan2d", "--scene", spec, "--json"]) == 2
         captured = capsys.readouterr()

@@ -143,7 +143,10 @@ def test_a_failed_plot_leaves_no_file(tmp_path, capsys, monkeypatch):
         (["--terrain", "generated:1:21:-5"], "cell_size: must be a positive number of metres, got -5.0"),
         (["--terrain", "missing.npy", "--cell-size", "10"], "no such file: missing.npy"),
         (["--plot", "out.gif"], "--plot: 'out.gif' must end in one of .png, .svg, .pdf"),
-        (["--plot", "nowhere/out.png"], "--plot: folder 'nowhere' of 'nowhere/out.png' does not exist"),
+        (
+            ["--plot", f"{__file__}/out.png"],
+            f"--plot: '{__file__}' in '{__file__}/out.png' is a file, not a folder",
+        ),
     ],
 )
 def test_bad_options_are_one_clear_line(capsys, argv, message):
