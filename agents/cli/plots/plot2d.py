@@ -74,11 +74,14 @@ def _draw_map(ax, scene, problem, results) -> None:
     ax.plot(*t, "k*", ms=11, zorder=6)
     ax.annotate("S", s, textcoords="offset points", xytext=(5, 5))
     ax.annotate("T", t, textcoords="offset points", xytext=(5, 5))
-    ax.set_xlim(xmin, xmax)
-    ax.set_ylim(ymin, ymax)
+    # a margin beyond the bounds, so labels of exits on the border are drawn whole
+    pad = 0.03 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
     ax.set_aspect("equal")
     ax.set_title(f"{scene.name}: paths over the MAKLINK graph")
-    ax.legend(loc="lower left", fontsize=8)
+    # below the map, so it covers none of it
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3, fontsize=8, frameon=False)
 
 
 def _border(xmin, ymin, xmax, ymax):
