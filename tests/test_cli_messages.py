@@ -51,9 +51,9 @@ def test_errors_name_the_flags_not_the_python_arguments(capsys):
     rc = cli.main(["rollout", "--env", "evacuation", "--agents", "100000"])
     err = capsys.readouterr().err
     assert rc == 2
-    assert err.startswith("antmarch rollout: error: --groups:"), err
+    assert err.startswith("antmarch rollout: error: "), err
     assert "n_groups" not in err and "n_followers" not in err
-    assert "--agents" in err
+    assert "--groups" in err and "--agents" in err
 
 
 def test_in_flags_maps_whole_words_only():

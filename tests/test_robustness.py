@@ -395,8 +395,8 @@ def test_plan_2d_seed_must_be_an_integer():
 def test_terrain_kwargs_and_fields_take_numbers_only(tmp_path: Path):
     path = tmp_path / "h.npy"
     np.save(path, np.arange(16.0).reshape(4, 4))
-    refused(r"^cell_size: must be a positive number", load_terrain_spec, path, cell_size="100")
-    refused(r"^cell_size: must be a positive number", load_terrain_spec, path, cell_size=True)
+    refused(r"^h\.npy: cell_size: must be a positive number", load_terrain_spec, path, cell_size="100")
+    refused(r"^h\.npy: cell_size: must be a positive number", load_terrain_spec, path, cell_size=True)
     refused(r"^origin: expected \[x, y\]", load_terrain_spec, path, cell_size=10.0, origin=("0", 0))
     assert load_terrain_spec(path, cell_size=np.float32(10.0)).terrain.cell_size == 10.0
     refused(r"^start: expected \[x, y\]", load_terrain_spec, {"heightmap": "paper", "start": ["1000", 10000]})
