@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from antmarch.agents.cli.files import atomic_write, check_output
+from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
 
@@ -54,7 +55,7 @@ def run(args) -> dict:
     if args.csv is not None:
         check_output(args.csv, "--csv", (".csv",))
     if args.plot is not None:
-        check_output(args.plot, "--plot", (".png", ".svg", ".pdf"))
+        check_output(args.plot, "--plot", tuple(FORMATS))
     result = compare(
         args.env,
         teams,

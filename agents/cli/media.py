@@ -9,7 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_animation"]
+__all__ = ["SUFFIXES", "write_animation"]
+
+SUFFIXES = (".gif", ".mp4")  # the animation formats write_animation takes
 
 
 def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) -> Path:
@@ -22,7 +24,7 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) 
 
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
+    if suffix not in SUFFIXES:
         raise ValueError(f"animation path: expected a .gif or .mp4 file, got {str(path)!r}")
     if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps: expected a number > 0, got {fps!r}")

@@ -53,7 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> dict:
     """Plan on ``--scene`` with the chosen methods; the dict of the ``plan2d`` contract (DESIGN.md)."""
     from antmarch.agents.cli.files import check_output
-    from antmarch.agents.cli.plots.figures import check_plot_path
+    from antmarch.agents.cli.plots.figures import FORMATS
     from antmarch.envs.scene import load_scene
     from antmarch.planners.plan2d import Problem2D
 
@@ -62,10 +62,7 @@ def run(args: argparse.Namespace) -> dict:
     if args.clearance is not None and not (math.isfinite(args.clearance) and args.clearance >= 0):
         raise ValueError(f"--clearance: must be a finite number >= 0, got {args.clearance}")
     if args.plot:
-        check_output(
-            args.plot, "--plot", (".png", ".svg", ".pdf")
-        )  # before the work, so a bad path costs nothing
-        check_plot_path(args.plot)
+        check_output(args.plot, "--plot", tuple(FORMATS))  # before the work, so a bad path costs nothing
     scene = load_scene(args.scene)
     methods = list(dict.fromkeys(args.method)) if args.method else list(METHODS_2D)
     problem = Problem2D.from_scene(scene, clearance=args.clearance)

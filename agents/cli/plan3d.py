@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from antmarch.agents.cli.files import check_output
-from antmarch.agents.cli.plots.figures import check_plot_path
+from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.plane_lattice import BOOK_LEVEL_HEIGHT_M, MarchModel, book_lattice, march_lattice
@@ -131,10 +131,7 @@ def run(args: argparse.Namespace) -> dict:
         if value < low:
             raise ValueError(f"{option}: must be an integer >= {low}, got {value}")
     if args.plot:
-        check_output(
-            args.plot, "--plot", (".png", ".svg", ".pdf")
-        )  # before the work, so a bad path costs nothing
-        check_plot_path(args.plot)
+        check_output(args.plot, "--plot", tuple(FORMATS))  # before the work, so a bad path costs nothing
     spec = load_terrain_spec(args.terrain, cell_size=args.cell_size)
     terrain = spec.terrain
     extra_threats = []

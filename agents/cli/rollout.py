@@ -9,6 +9,7 @@ from pathlib import Path
 
 from antmarch.agents.cli.files import check_output
 from antmarch.agents.cli.main import log
+from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
 from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
@@ -44,15 +45,15 @@ def run(args) -> dict:
         raise ValueError(f"--frame-every: must be >= 1, got {args.frame_every}")
     kwargs = env_kwargs_from_args(args)
     if args.gif is not None:
-        check_output(args.gif, "--gif", (".gif", ".mp4"))
+        check_output(args.gif, "--gif", ANIMATION_SUFFIXES)
         kwargs["render_size"] = args.size
     recorders = []
     wrap = None
     if args.html is not None:
-        from antmarch.agents.cli.web3d import check_plotly
+        from antmarch.agents.cli.web3d import HTML_SUFFIXES, check_plotly
         from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 
-        check_output(args.html, "--html", (".html", ".htm"))
+        check_output(args.html, "--html", HTML_SUFFIXES)
         check_plotly("--html")
 
         def wrap(env):

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.web3d_frames import MAX_BYTES, MAX_FRAMES, frame_stride, kept_frames, quantise
 from antmarch.agents.cli.web3d_player import PLAYER, TEMPLATE
 from antmarch.agents.cli.web3d_recorder import Replay
@@ -71,6 +71,7 @@ from antmarch.agents.cli.web3d_scenes import (
 )
 
 __all__ = [
+    "HTML_SUFFIXES",
     "MAX_BYTES",
     "MAX_FRAMES",
     "MAX_SURFACE",
@@ -82,6 +83,8 @@ __all__ = [
     "quantise",
     "write_replay_html",
 ]
+
+HTML_SUFFIXES = (".html", ".htm")  # the files write_replay_html writes
 
 
 def check_plotly(flag: str = "html") -> None:
@@ -321,9 +324,7 @@ def write_replay_html(
     validate: bool = False,
 ) -> Path:
     """Write the replay page of ``replay`` to ``path`` (``.html``), whole or not at all."""
-    from antmarch.agents.cli.files import check_output
-
-    path = check_output(path, "html", (".html", ".htm"))
+    path = check_output(path, "html", HTML_SUFFIXES)
     text = build_page(replay, max_frames=max_frames, max_bytes=max_bytes, title=title, validate=validate)
     atomic_write(path, text.encode("utf-8"))
     return path
