@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 try:
@@ -99,9 +102,6 @@ def test_ci_runs_both_quick_start_commands_in_order_on_a_fresh_clone():
 def test_compiled_kernels_are_cached_outside_the_package(tmp_path):
     """numba writes its cache where antmarch.planners.jit says, never beside the installed modules:
     files left in site-packages/antmarch/**/__pycache__ shadow a later editable install."""
-    import subprocess
-    import sys
-
     code = (
         "import pathlib\n"
         "from antmarch.envs.terrains import load_terrain\n"
@@ -110,8 +110,6 @@ def test_compiled_kernels_are_cached_outside_the_package(tmp_path):
         "where = pathlib.Path(dp3d.dp_kernel._cache.cache_path)\n"
         "assert where.is_relative_to(jit.cache_dir()), where\n"
     )
-    import os
-
     env = dict(os.environ, ANTMARCH_CACHE_DIR=str(tmp_path / "cache"))
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
