@@ -67,14 +67,14 @@ Random numbers are drawn outside the kernel from the caller's generator and pass
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from antmarch.planners.aco2d_kernels import _colony, _direction_distances, _guides, _heuristic_table
 from antmarch.planners.budget import MAX_DRAWS, check_budget
 from antmarch.planners.geometry import path_length
-from antmarch.planners.jit import njit
 from antmarch.planners.link_points import LinkPoints
 from antmarch.planners.result import PlanError
 from antmarch.planners.validation import is_count, is_number
@@ -82,12 +82,26 @@ from antmarch.planners.validation import is_count, is_number
 __all__ = [
     "BasicACOParams",
     "ColonyRun",
+    "ColonyStart",
     "ImprovedACOParams",
     "PlusACOParams",
     "direction_distances",
     "guide_points",
     "run_colony",
 ]
+
+
+class ColonyStart(NamedTuple):
+    """A colony's rules as its kernel takes them: the starting pheromone, heuristic and choice rule."""
+
+    tau: np.ndarray  # (K, L, P) starting pheromone on the division points, 1/m
+    tau0: float  # eq. 2 target of the local update, 1/m
+    tau_corr: np.ndarray  # (K,) starting pheromone on the corridors, 1/m
+    corr_eta: np.ndarray  # (K,) corridor heuristic (1 with one corridor)
+    eta_static: np.ndarray  # (K, L, P) heuristic of each point that does not depend on the ant's point
+    beta: float  # power of the "length still to go" heuristic (0: not used)
+    q0: float  # probability of exploiting argmax tau * eta (0: roulette only)
+    best_so_far: bool  # eq. 3 on the best ant so far (True) or of the iteration (False)
 
 
 @dataclass(frozen=True)
@@ -111,6 +125,16 @@ class BasicACOParams:
         if not (is_number(self.eta_power) and self.eta_power >= 0):
             raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
 
+    def colony_start(self, points: LinkPoints, reference_length: float, corridor_lengths=None) -> ColonyStart:
+        """The textbook's rules: flat pheromone tau0 (1/m), heuristic on the position h along the link."""
+        n_corr = points.frac.shape[0]
+        tau0 = float(self.tau0)
+        eta_static = ((1.1 - np.abs(points.frac - 0.5)) / 1.1) ** self.eta_power
+        tau = np.full(points.frac.shape, tau0)
+        return ColonyStart(
+            tau, tau0, np.full(n_corr, tau0), np.ones(n_corr), eta_static, 0.0, float(self.q0), False
+        )
+
 
 @dataclass(frozen=True)
 class ImprovedACOParams:
@@ -133,6 +157,16 @@ class ImprovedACOParams:
                 raise ValueError(f"{name}: expected a number > 0, got {value!r}")
         if not (is_number(self.eta_power) and self.eta_power >= 0):
             raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
+
+    def colony_start(self, points: LinkPoints, reference_length: float, corridor_lengths=None) -> ColonyStart:
+        """Yan's rules: flat pheromone tau0 = tau0_rel / L_D, the direction rule, roulette only."""
+        n_corr = points.frac.shape[0]
+        tau0 = self.tau0_rel / reference_length
+        eta_static = _direction_eta(points, self.zeta, self.eta_power)
+        tau = np.full(points.frac.shape, tau0)
+        return ColonyStart(
+            tau, tau0, np.full(n_corr, tau0), np.ones(n_corr), eta_static, 0.0, 0.0, bool(self.best_so_far)
+        )
 
 
 @dataclass(frozen=True)
@@ -172,6 +206,38 @@ class PlusACOParams:
             if not is_count(value, 1):
                 raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
 
+    def colony_start(
+        self, points: LinkPoints, reference_length: float, corridor_lengths: np.ndarray | None = None
+    ) -> ColonyStart:
+        """Our rules: pheromone shaped around the guide points, length-to-go heuristic, ACS, corridors."""
+        n_corr = points.frac.shape[0]
+        tau_hi = 1.0 / reference_length
+        tau0 = self.guide_floor * tau_hi
+        tau = _guided_pheromone(points.frac, points.npts, guide_points(points), tau_hi, tau0)
+        if self.heuristic == "to_go":
+            eta_static, beta = np.ones(points.frac.shape), float(self.beta)
+        else:
+            eta_static, beta = _direction_eta(points, self.zeta, 1.0), 0.0
+        if corridor_lengths is None:
+            corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
+        else:
+            corr_len = np.asarray(corridor_lengths, dtype=np.float64)
+            if corr_len.shape != (n_corr,) or not np.all(corr_len > 0):
+                raise ValueError(
+                    f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}"
+                )
+        corr_eta = (corr_len.min() / corr_len) ** self.corridor_beta
+        return ColonyStart(
+            tau,
+            tau0,
+            np.full(n_corr, tau_hi),
+            corr_eta,
+            eta_static,
+            beta,
+            float(self.q0),
+            bool(self.best_so_far),
+        )
+
 
 def _check_common(p) -> None:
     for name in ("n_ants", "n_iterations"):
@@ -208,53 +274,6 @@ def guide_points(points: LinkPoints) -> np.ndarray:
     )
 
 
-@njit(cache=True)
-def _guides(pts, npts, nlinks, start, goal, passable, trusted):
-    n_corr, lmax = npts.shape
-    guide = np.zeros((n_corr, lmax), dtype=np.int64)
-    dx = goal[0] - start[0]
-    dy = goal[1] - start[1]
-    for k in range(n_corr):
-        prev = 0  # S is row 0 of the first leg
-        for i in range(nlinks[k]):
-            n = npts[k, i]
-            ax = pts[k, i, 0, 0]
-            ay = pts[k, i, 0, 1]
-            ex = pts[k, i, n - 1, 0] - ax
-            ey = pts[k, i, n - 1, 1] - ay
-            den = dx * ey - dy * ex
-            crossing = abs(den) > 1e-12 * (math.hypot(dx, dy) * math.hypot(ex, ey) + 1e-300)
-            ox = 0.0
-            oy = 0.0
-            if crossing:
-                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
-                ox = start[0] + u * dx
-                oy = start[1] + u * dy
-            # the nearest point that is passable (ties: the lower index), else the nearest
-            chosen = -1
-            best = np.inf
-            nearest = 0
-            best_any = np.inf
-            for j in range(n):
-                qx = pts[k, i, j, 0]
-                qy = pts[k, i, j, 1]
-                if crossing:
-                    rank = math.hypot(qx - ox, qy - oy)
-                else:
-                    rank = abs((qx - start[0]) * dy - (qy - start[1]) * dx)
-                if rank < best_any:
-                    best_any = rank
-                    nearest = j
-                if rank < best and (trusted[k, i] or passable[k, i, prev, j]):
-                    best = rank
-                    chosen = j
-            if chosen < 0:
-                chosen = nearest
-            guide[k, i] = chosen
-            prev = chosen
-    return guide
-
-
 def _guided_pheromone(frac, npts, guide, tau_hi, tau_lo) -> np.ndarray:
     """Initial pheromone: tau_hi at the guide point, falling linearly to tau_lo at the far end.
 
@@ -274,40 +293,6 @@ def direction_distances(points: LinkPoints) -> np.ndarray:
     Where a link runs parallel to ST (no crossing), the distance to line ST; padding is inf.
     """
     return _direction_distances(points.pts, points.npts, points.nlinks, points.start, points.goal)
-
-
-@njit(cache=True)
-def _direction_distances(pts, npts, nlinks, start, goal):
-    n_corr, lmax, pmax = pts.shape[0], pts.shape[1], pts.shape[2]
-    out = np.full((n_corr, lmax, pmax), np.inf)
-    dx = goal[0] - start[0]
-    dy = goal[1] - start[1]
-    norm = math.hypot(dx, dy)
-    for k in range(n_corr):
-        for i in range(nlinks[k]):
-            n = npts[k, i]
-            ax = pts[k, i, 0, 0]
-            ay = pts[k, i, 0, 1]
-            ex = pts[k, i, n - 1, 0] - ax
-            ey = pts[k, i, n - 1, 1] - ay
-            den = dx * ey - dy * ex
-            crossing = abs(den) > 1e-12 * (norm * math.hypot(ex, ey) + 1e-300)
-            ox = 0.0
-            oy = 0.0
-            if crossing:
-                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
-                ox = start[0] + u * dx
-                oy = start[1] + u * dy
-            for j in range(n):
-                qx = pts[k, i, j, 0]
-                qy = pts[k, i, j, 1]
-                if crossing:
-                    out[k, i, j] = math.hypot(qx - ox, qy - oy)
-                elif norm > 0:
-                    out[k, i, j] = abs((qx - start[0]) * dy - (qy - start[1]) * dx) / norm
-                else:
-                    out[k, i, j] = math.hypot(qx - start[0], qy - start[1])
-    return out
 
 
 def _direction_eta(points: LinkPoints, zeta: float, power: float) -> np.ndarray:
@@ -332,53 +317,15 @@ def run_colony(
     ``reference_length`` (m) sets the pheromone scale of the improved and plus colonies
     (the Dijkstra length); the basic colony uses the textbook's absolute values.
     ``corridor_lengths`` (K,) lead the plus colony's corridor choice (default: the
-    midpoint lengths).
+    midpoint lengths). Each params class carries its own rules (``colony_start``).
     """
-    n_corr, lmax, pmax = points.frac.shape
-    beta = 0.0
-    corr_eta = np.ones(n_corr)
-    best_so_far = False
-    if isinstance(params, PlusACOParams):
-        tau_hi = 1.0 / reference_length
-        tau0 = params.guide_floor * tau_hi
-        guide = guide_points(points)
-        tau = _guided_pheromone(points.frac, points.npts, guide, tau_hi, tau0)
-        if params.heuristic == "to_go":
-            eta_static = np.ones((n_corr, lmax, pmax))
-            beta = float(params.beta)
-        else:
-            eta_static = _direction_eta(points, params.zeta, 1.0)
-        if corridor_lengths is None:
-            corr_len = np.array([_corridor_length(points, k) for k in range(n_corr)])
-        else:
-            corr_len = np.asarray(corridor_lengths, dtype=np.float64)
-            if corr_len.shape != (n_corr,) or not np.all(corr_len > 0):
-                raise ValueError(
-                    f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}"
-                )
-        corr_eta = (corr_len.min() / corr_len) ** params.corridor_beta
-        tau_corr = np.full(n_corr, tau_hi)
-        best_so_far = bool(params.best_so_far)
-        q0 = float(params.q0)
-    elif isinstance(params, ImprovedACOParams):
-        tau0 = params.tau0_rel / reference_length
-        tau = np.full((n_corr, lmax, pmax), tau0)
-        eta_static = _direction_eta(points, params.zeta, params.eta_power)
-        tau_corr = np.full(n_corr, tau0)
-        best_so_far = bool(params.best_so_far)
-        q0 = 0.0  # roulette only
-    else:
-        tau0 = float(params.tau0)
-        tau = np.full((n_corr, lmax, pmax), tau0)
-        # textbook heuristic on the position h along the link
-        eta_static = ((1.1 - np.abs(points.frac - 0.5)) / 1.1) ** params.eta_power
-        tau_corr = np.full(n_corr, tau0)
-        q0 = float(params.q0)
+    s = params.colony_start(points, reference_length, corridor_lengths)
+    lmax = points.frac.shape[1]
     to_goal = np.hypot(points.pts[..., 0] - points.goal[0], points.pts[..., 1] - points.goal[1])
-    beta_int = int(beta) if float(beta).is_integer() and beta <= 64 else -1
+    beta_int = int(s.beta) if float(s.beta).is_integer() and s.beta <= 64 else -1
     eta = _heuristic_table(
         points.pts, points.npts, points.nlinks, points.start, points.passable, points.trusted,
-        eta_static, to_goal, beta, beta_int,
+        s.eta_static, to_goal, s.beta, beta_int,
     )  # fmt: skip
     check_budget(
         params.n_iterations * params.n_ants * 2 * (lmax + 2),
@@ -388,24 +335,10 @@ def run_colony(
     )
     rand = rng.random((params.n_iterations, params.n_ants, 2 * (lmax + 2)))
     history, corridor, choice = _colony(
-        points.pts,
-        points.npts,
-        points.nlinks,
-        points.start,
-        points.goal,
-        points.passable,
-        points.trusted,
-        eta,
-        tau,
-        tau_corr,
-        corr_eta,
-        q0,
-        float(params.rho_local),
-        float(tau0),
-        float(params.rho_global),
-        best_so_far,
-        rand,
-    )
+        points.pts, points.npts, points.nlinks, points.start, points.goal, points.passable, points.trusted,
+        eta, s.tau, s.tau_corr, s.corr_eta, s.q0, float(params.rho_local), s.tau0, float(params.rho_global),
+        s.best_so_far, rand,
+    )  # fmt: skip
     if corridor < 0:
         raise PlanError("goal: no ant found a passable path over the link division points")
     final = history[-1]
@@ -418,184 +351,3 @@ def _corridor_length(points: LinkPoints, k: int) -> float:
     nl = int(points.nlinks[k])
     mids = [0.5 * (points.pts[k, i, 0] + points.pts[k, i, points.npts[k, i] - 1]) for i in range(nl)]
     return path_length(np.vstack([points.start[None], *[m[None] for m in mids], points.goal[None]]))
-
-
-@njit(cache=True)
-def _power(x, p, p_int):
-    """x**p, by repeated squaring when p is a whole number (the common case, and much faster)."""
-    if p_int < 0:
-        return x**p
-    out = 1.0
-    base = x
-    e = p_int
-    while e > 0:
-        if e & 1:
-            out *= base
-        base *= base
-        e >>= 1
-    return out
-
-
-@njit(cache=True)
-def _pick(weights, n, q, r, q0):
-    """Pseudo-random proportional rule over weights[:n] (zero weight: not allowed)."""
-    total = 0.0
-    best = -1
-    best_w = 0.0
-    for j in range(n):
-        w = weights[j]
-        total += w
-        if w > best_w:
-            best_w = w
-            best = j
-    if best < 0:
-        return -1
-    if q < q0:
-        return best
-    target = r * total
-    acc = 0.0
-    for j in range(n):
-        acc += weights[j]
-        if weights[j] > 0.0 and acc >= target:
-            return j
-    return best
-
-
-@njit(cache=True)
-def _heuristic_table(pts, npts, nlinks, start, passable, trusted, eta_static, to_goal, beta, beta_int):
-    """eta[k, i, a, j]: heuristic of point j on link i after point a of link i - 1 (a = 0: S).
-
-    It does not change during a run, so it is computed once: zero where the leg is not
-    passable, else the static term times (best length to go / length to go via j)^beta.
-    """
-    n_corr, lmax, pmax = eta_static.shape
-    eta = np.zeros((n_corr, lmax, pmax, pmax))
-    togo = np.empty(pmax)
-    for k in range(n_corr):
-        for i in range(nlinks[k]):
-            n_prev = 1 if i == 0 else npts[k, i - 1]
-            n = npts[k, i]
-            for a in range(n_prev):
-                if i == 0:
-                    cx = start[0]
-                    cy = start[1]
-                else:
-                    cx = pts[k, i - 1, a, 0]
-                    cy = pts[k, i - 1, a, 1]
-                togo_min = np.inf
-                for j in range(n):
-                    if trusted[k, i] or passable[k, i, a, j]:
-                        d = math.sqrt((pts[k, i, j, 0] - cx) ** 2 + (pts[k, i, j, 1] - cy) ** 2)
-                        togo[j] = d + to_goal[k, i, j]
-                        togo_min = min(togo_min, togo[j])
-                    else:
-                        togo[j] = np.inf
-                for j in range(n):
-                    if togo[j] < np.inf:
-                        w = eta_static[k, i, j]
-                        if beta > 0.0:
-                            # length still to go through each point, relative to the best of them
-                            w *= _power(togo_min / togo[j], beta, beta_int)
-                        eta[k, i, a, j] = w
-    return eta
-
-
-@njit(cache=True)
-def _colony(
-    pts,
-    npts,
-    nlinks,
-    start,
-    goal,
-    passable,
-    trusted,
-    eta,
-    tau,
-    tau_corr,
-    corr_eta,
-    q0,
-    rho_local,
-    tau0,
-    rho_global,
-    best_so_far,
-    rand,
-):
-    n_iter = rand.shape[0]
-    n_ants = rand.shape[1]
-    n_corr = pts.shape[0]
-    lmax = pts.shape[1]
-    pmax = pts.shape[2]
-    history = np.empty(n_iter)
-    weights = np.empty(max(pmax, n_corr))
-    ant_corr = np.empty(n_ants, dtype=np.int64)
-    ant_choice = np.empty((n_ants, lmax), dtype=np.int64)
-    ant_len = np.empty(n_ants)
-    best_len = np.inf
-    best_corr = -1
-    best_choice = np.full(lmax, -1, dtype=np.int64)
-    for it in range(n_iter):
-        for a in range(n_ants):
-            r = rand[it, a]
-            # corridor choice (trivial with one corridor)
-            for k in range(n_corr):
-                weights[k] = tau_corr[k] * corr_eta[k]
-            k = _pick(weights, n_corr, r[0], r[1], q0) if n_corr > 1 else 0
-            tau_corr[k] = (1.0 - rho_local) * tau_corr[k] + rho_local * tau0  # eq. 2 on the corridor
-            ant_corr[a] = k
-            cx = start[0]
-            cy = start[1]
-            prev = 0
-            length = 0.0
-            alive = True
-            nl = nlinks[k]
-            for i in range(nl):
-                n = npts[k, i]
-                for j in range(n):
-                    weights[j] = tau[k, i, j] * eta[k, i, prev, j]
-                j = _pick(weights, n, r[2 + 2 * i], r[3 + 2 * i], q0)
-                if j < 0:
-                    alive = False
-                    break
-                tau[k, i, j] = (1.0 - rho_local) * tau[k, i, j] + rho_local * tau0  # eq. 2
-                ant_choice[a, i] = j
-                nx = pts[k, i, j, 0]
-                ny = pts[k, i, j, 1]
-                length += math.sqrt((nx - cx) ** 2 + (ny - cy) ** 2)
-                cx = nx
-                cy = ny
-                prev = j
-            if alive and not (trusted[k, nl] or passable[k, nl, prev, 0]):
-                alive = False
-            if alive:
-                gx = goal[0] - cx
-                gy = goal[1] - cy
-                length += math.sqrt(gx * gx + gy * gy)
-                ant_len[a] = length
-            else:
-                ant_len[a] = np.inf
-        it_best = 0
-        for a in range(1, n_ants):
-            if ant_len[a] < ant_len[it_best]:
-                it_best = a
-        if ant_len[it_best] < best_len:
-            best_len = ant_len[it_best]
-            best_corr = ant_corr[it_best]
-            for i in range(nlinks[best_corr]):
-                best_choice[i] = ant_choice[it_best, i]
-        history[it] = best_len
-        # eq. 3: global update on the best ant (of the iteration, or so far)
-        if best_so_far and best_corr >= 0:
-            k = best_corr
-            deposit = 1.0 / best_len
-            for i in range(nlinks[k]):
-                j = best_choice[i]
-                tau[k, i, j] = (1.0 - rho_global) * tau[k, i, j] + rho_global * deposit
-            tau_corr[k] = (1.0 - rho_global) * tau_corr[k] + rho_global * deposit
-        elif not best_so_far and ant_len[it_best] < np.inf:
-            k = ant_corr[it_best]
-            deposit = 1.0 / ant_len[it_best]
-            for i in range(nlinks[k]):
-                j = ant_choice[it_best, i]
-                tau[k, i, j] = (1.0 - rho_global) * tau[k, i, j] + rho_global * deposit
-            tau_corr[k] = (1.0 - rho_global) * tau_corr[k] + rho_global * deposit
-    return history, best_corr, best_choice

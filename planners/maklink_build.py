@@ -26,9 +26,10 @@ import math
 
 import numpy as np
 
-from antmarch.planners.geometry import FreeSpace, _segments_distance, segment_clear
+from antmarch.planners.geometry import FreeSpace, segment_clear
 from antmarch.planners.jit import njit
 from antmarch.planners.result import PlanError
+from antmarch.planners.rings import _segments_distance
 
 __all__ = ["auto_links"]
 

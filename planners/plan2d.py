@@ -115,64 +115,52 @@ class Problem2D:
 
         With ``with_optimum`` the result carries its gap to the continuous optimum.
         """
-        if method not in METHODS_2D:
+        solver = _SOLVERS.get(method) if method in METHODS_2D else None
+        if solver is None:
             raise PlanError(f"method: unknown method {method!r}; choose from {', '.join(METHODS_2D)}")
-        if method == "optimal":
-            t0 = time.perf_counter()
-            path = visibility_optimum(self.free, self.start, self.goal)
-            elapsed = time.perf_counter() - t0
-            length = path_length(path)
-            return PlanResult("optimal", path, length, elapsed, optimal_length=length, gap_to_optimal=0.0)
+        result = solver(self, method, rng, seed, params)
+        return self._with_gap(result) if with_optimum and method != "optimal" else result
+
+    def _solve_optimal(self, method, rng, seed, params) -> PlanResult:
+        t0 = time.perf_counter()
+        path = visibility_optimum(self.free, self.start, self.goal)
+        elapsed = time.perf_counter() - t0
+        length = path_length(path)
+        return PlanResult("optimal", path, length, elapsed, optimal_length=length, gap_to_optimal=0.0)
+
+    def _solve_dijkstra(self, method, rng, seed, params) -> PlanResult:
         graph = self.graph
-        if method == "dijkstra":
-            if params is not None:
-                raise PlanError("params: dijkstra takes no parameters")
-            t0 = time.perf_counter()
-            seq = graph.dijkstra()
-            elapsed = time.perf_counter() - t0
-            path = graph.nodes[seq].copy()
-            legs = np.hypot(*np.diff(path, axis=0).T)
-            extras = {
-                "leg_lengths": legs.tolist(),
-                # what the textbook's code prints: it leaves the last two legs out (181 m on the station)
-                "book_length": float(np.sum(legs[:-2])) if len(legs) > 2 else 0.0,
-            }
-            result = PlanResult(
-                "dijkstra",
-                path,
-                path_length(path),
-                elapsed,
-                link_sequence=tuple(i - 1 for i in seq[1:-1]),
-                extras=extras,
-            )
-            return self._with_gap(result) if with_optimum else result
-        if seed is not None and not is_count(seed, 0):
-            raise PlanError(f"seed: expected an integer >= 0 or None, got {seed!r}")
-        if rng is not None and not isinstance(rng, np.random.Generator):
-            raise PlanError(f"rng: expected a numpy Generator or None, got {type(rng).__name__}")
-        if rng is None:
-            rng = np.random.default_rng(seed)
-        elif seed is not None:
-            raise PlanError("seed: give either rng or seed, not both")
-        kinds = {"aco_basic": BasicACOParams, "aco_improved": ImprovedACOParams, "aco_plus": PlusACOParams}
-        kind = kinds[method]
+        if params is not None:
+            raise PlanError("params: dijkstra takes no parameters")
+        t0 = time.perf_counter()
+        seq = graph.dijkstra()
+        elapsed = time.perf_counter() - t0
+        path = graph.nodes[seq].copy()
+        legs = np.hypot(*np.diff(path, axis=0).T)
+        extras = {
+            "leg_lengths": legs.tolist(),
+            # what the textbook's code prints: it leaves the last two legs out (181 m on the station)
+            "book_length": float(np.sum(legs[:-2])) if len(legs) > 2 else 0.0,
+        }
+        seq_links = tuple(i - 1 for i in seq[1:-1])
+        return PlanResult(
+            "dijkstra", path, path_length(path), elapsed, link_sequence=seq_links, extras=extras
+        )
+
+    def _solve_colony(self, method, rng, seed, params) -> PlanResult:
+        graph = self.graph
+        rng = _generator(rng, seed)
+        kind = _COLONIES[method][0]
         params = kind() if params is None else params
         if type(params) is not kind:
             raise PlanError(f"params: {method} takes {kind.__name__}, got {type(params).__name__}")
         if np.array_equal(self.start, self.goal):
             # already there: the colony has nothing to choose, and eq. 3's 1/L* is undefined
-            result = PlanResult(
-                method,
-                np.vstack([self.start, self.goal]),
-                0.0,
-                0.0,
-                best_iteration=1,
-                history=np.zeros(params.n_iterations),
-                point_set_optimum=0.0,
-                gap_to_point_set=0.0,
+            return PlanResult(
+                method, np.vstack([self.start, self.goal]), 0.0, 0.0, best_iteration=1,
+                history=np.zeros(params.n_iterations), point_set_optimum=0.0, gap_to_point_set=0.0,
                 link_sequence=(),
-            )
-            return self._with_gap(result) if with_optimum else result
+            )  # fmt: skip
         t0 = time.perf_counter()
         dijkstra_seq = graph.dijkstra()
         points, corridor_lengths = self._points(method, params)
@@ -182,42 +170,67 @@ class Problem2D:
         path = _drop_repeats(points.path(run.corridor, run.choice))
         length = path_length(path)
         dp_len, _, _ = point_set_optimum(points)
-        result = PlanResult(
-            method,
-            path,
-            length,
-            elapsed,
-            best_iteration=run.best_iteration,
-            history=run.history,
-            point_set_optimum=dp_len,
-            gap_to_point_set=relative_gap(length, dp_len),
+        return PlanResult(
+            method, path, length, elapsed, best_iteration=run.best_iteration, history=run.history,
+            point_set_optimum=dp_len, gap_to_point_set=relative_gap(length, dp_len),
             link_sequence=points.sequences[run.corridor],
-        )
-        return self._with_gap(result) if with_optimum else result
+        )  # fmt: skip
 
     def link_points(
         self, method: str, params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None
     ) -> LinkPoints:
         """The division points colony ``method`` searches (its corridors, its points on their links)."""
-        kinds = {"aco_basic": BasicACOParams, "aco_improved": ImprovedACOParams, "aco_plus": PlusACOParams}
-        if method not in kinds:
-            raise PlanError(f"method: {method!r} is not a colony; choose from {', '.join(kinds)}")
-        return self._points(method, kinds[method]() if params is None else params)[0]
+        if method not in _COLONIES:
+            raise PlanError(f"method: {method!r} is not a colony; choose from {', '.join(_COLONIES)}")
+        return self._points(method, _COLONIES[method][0]() if params is None else params)[0]
 
     def _points(self, method: str, params) -> tuple[LinkPoints, np.ndarray | None]:
+        return _COLONIES[method][1](self, params)
+
+    def _dijkstra_points(self, fractions) -> tuple[LinkPoints, None]:
         graph = self.graph
         dijkstra_seq = tuple(i - 1 for i in graph.dijkstra()[1:-1])
-        if method == "aco_basic":
-            return link_points(graph, [dijkstra_seq], book_fractions), None
-        zeta = params.zeta
-        if method == "aco_improved":
-            return link_points(graph, [dijkstra_seq], lambda n: even_fractions(n, zeta)), None
+        return link_points(graph, [dijkstra_seq], fractions), None
+
+    def _book_points(self, params: BasicACOParams) -> tuple[LinkPoints, None]:
+        return self._dijkstra_points(book_fractions)
+
+    def _even_points(self, params: ImprovedACOParams) -> tuple[LinkPoints, None]:
+        return self._dijkstra_points(lambda n: even_fractions(n, params.zeta))
+
+    def _corridor_points(self, params: PlusACOParams) -> tuple[LinkPoints, np.ndarray]:
         seqs, corridor_lengths = self.corridors(params.n_corridors, params.corridor_pool)
-        return link_points(graph, seqs, lambda n: even_fractions(n, zeta)), corridor_lengths
+        return link_points(self.graph, seqs, lambda n: even_fractions(n, params.zeta)), corridor_lengths
 
     def _with_gap(self, result: PlanResult) -> PlanResult:
         opt = self.optimal.length
         return replace(result, optimal_length=opt, gap_to_optimal=relative_gap(result.length, opt))
+
+
+# each colony: its parameters, and the division points it searches (the seed's corridor or ours)
+_COLONIES = {
+    "aco_basic": (BasicACOParams, Problem2D._book_points),
+    "aco_improved": (ImprovedACOParams, Problem2D._even_points),
+    "aco_plus": (PlusACOParams, Problem2D._corridor_points),
+}
+_SOLVERS = {
+    "optimal": Problem2D._solve_optimal,
+    "dijkstra": Problem2D._solve_dijkstra,
+    **dict.fromkeys(_COLONIES, Problem2D._solve_colony),
+}
+
+
+def _generator(rng: np.random.Generator | None, seed: int | None) -> np.random.Generator:
+    """The caller's generator, or a new one seeded with ``seed`` (not both)."""
+    if seed is not None and not is_count(seed, 0):
+        raise PlanError(f"seed: expected an integer >= 0 or None, got {seed!r}")
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        raise PlanError(f"rng: expected a numpy Generator or None, got {type(rng).__name__}")
+    if rng is None:
+        return np.random.default_rng(seed)
+    if seed is not None:
+        raise PlanError("seed: give either rng or seed, not both")
+    return rng
 
 
 def _coarse_fractions(length: float) -> np.ndarray:
