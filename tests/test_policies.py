@@ -114,15 +114,16 @@ def test_fire_margin_covers_the_spread_while_the_column_passes():
     u = env.unwrapped
     leader = ACOLeader()
     leader.reset(env, seed=0)
-    base, full = leader._fire_margins("leader_0")
+    base, full = leader.task.fire_margins(leader, "leader_0")
     column = float(u.follower_spacing[u.layout.group == 0].sum())
     assert base == u.config.fire.near_range
     assert full == pytest.approx(base + 0.25 * (1.0 + column / u.config.dynamics.desired_speed))
     fixed = _reset(ACOLeader(fire_margin=1.0, fire_lead_time=10.0), env)
-    assert fixed._fire_margins("leader_0") == (1.0, pytest.approx(1.0 + 0.25 * 10.0))
+    assert fixed.task.fire_margins(fixed, "leader_0") == (1.0, pytest.approx(1.0 + 0.25 * 10.0))
     static = evacuation_v0.parallel_env(n_followers=4)
     static.reset(seed=0)
-    assert _reset(ACOLeader(), static)._fire_margins("leader_0") == (base, base)
+    plain = _reset(ACOLeader(), static)
+    assert plain.task.fire_margins(plain, "leader_0") == (base, base)
 
 
 def _reset(policy, env):

@@ -56,14 +56,15 @@ def test_planning_threats_weigh_sniper_damage():
     env.reset(seed=0)
     leader = ACOLeader()
     leader.reset(env, seed=0)
-    threats = leader._planning_threats()
+    threats = leader.task.planning_threats(leader)
     w = leader.world
     straight = float(np.hypot(*(w.goal - env.unwrapped.start)))
-    per_metre = 0.05 / 60.0 / w.march_speed  # health lost per metre walked in view
+    per_metre = 0.05 / 60.0 / leader.task.march_speed  # health lost per metre walked in view
+    assert leader.task.march_speed == pytest.approx(0.9 * 6.0 / 3.6 * np.exp(-3.5 * 0.05))
     assert [t.hinder_strength for t in threats] == pytest.approx([straight * per_metre] * 2)
     blind = ACOLeader(health_value=0.0)
     blind.reset(env, seed=0)
-    assert [t.hinder_strength for t in blind._planning_threats()] == [0.0, 0.0]
+    assert [t.hinder_strength for t in blind.task.planning_threats(blind)] == [0.0, 0.0]
     with pytest.raises(ValueError, match="health_value"):
         ACOLeader(health_value=-1.0)
 

@@ -42,6 +42,7 @@ from antmarch.agents.policies import (
     RandomPolicy,
     ScriptedFollower,
 )
+from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
 
 __all__ = [
@@ -170,54 +171,26 @@ def _warm_up(env_name: str, env: Any) -> None:
     """Compile or load the planners' kernels once per process, off every planning clock."""
     if env_name in _WARM:
         return
-    from antmarch.agents.policies.routes import plan_evacuation, plan_march
-
-    u = env.unwrapped
-    rng = np.random.default_rng(0)
-    if env_name == "evacuation":
-        start = np.asarray(u.positions[0], dtype=np.float64)
-        for method in ("aco_improved", "aco_plus", "aco_basic", "dijkstra"):
-            plan_evacuation(
-                u.scene, [f.polygon for f in u.scene.fires], start, clearance=0.5, method=method, rng=rng
-            )
-    else:
-        from antmarch.planners.aco3d import warm_up_kernels
-
-        warm_up_kernels()
-        del plan_march
+    task_of(env.unwrapped.view()).warm_up()
     _WARM.add(env_name)
 
 
-def _optimal_lengths(env_name: str, env: Any, sample: int) -> dict[str, float]:
+def _optimal_lengths(env: Any, sample: int) -> dict[str, float]:
     """Each sampled agent's optimal route length from its start (same clearance as the leader)."""
-    u = env.unwrapped
-    names = list(u.possible_agents)
+    view = env.unwrapped.view()
+    task = task_of(view)
+    names = list(view.names)
     chosen = [n for n in names if n.startswith("leader_")]
     followers = [n for n in names if not n.startswith("leader_")]
     if len(followers) > sample:
         followers = [followers[i] for i in np.linspace(0, len(followers) - 1, sample).round().astype(int)]
     chosen += followers
     out = {}
-    if env_name == "evacuation":
-        from antmarch.agents.policies.routes import length_into, plan_evacuation
-
-        clearance = u.config.dynamics.radius + ACOLeader().margin
-        fires = [np.asarray(r) for r in u.fire_rings]
-        exits = {e.name: e.polygon for e in u.scene.exits}
-        for n in chosen:
-            try:
-                route = plan_evacuation(
-                    u.scene, fires, u.positions[u.agent_index(n)], clearance=clearance, method="optimal"
-                )
-            except ValueError:
-                continue
-            # an agent is out once inside the exit, so the walk is measured to there, not to its centre
-            out[n] = length_into(route.path, exits[route.exit_name])
-    else:
-        # the straight line on the ground is the lower bound a march can be measured against
-        goal = np.asarray(u.goal, dtype=np.float64)[:2]
-        for n in chosen:
-            out[n] = float(np.hypot(*(goal - np.asarray(u.positions[u.agent_index(n)])[:2])))
+    margin = ACOLeader().margin
+    for n in chosen:
+        length = task.optimal_length(view.positions[view.index[n]], margin)
+        if length is not None:
+            out[n] = length
     return out
 
 
@@ -248,7 +221,7 @@ def run_episode(
     try:
         observations, _ = env.reset(seed=int(seed))
         _warm_up(env_name, env)
-        optimal = _optimal_lengths(env_name, env, optimal_sample)
+        optimal = _optimal_lengths(env, optimal_sample)
         team.reset(env, seed=int(seed))
         recorder = EpisodeRecorder(env)
         frames = []

@@ -4,8 +4,11 @@
 it) and :meth:`EpisodeRecorder.finish` returns a flat dict of numbers. :func:`summarise` turns
 a list of such dicts into ``{metric: {"mean", "ci95", "n"}}`` with Student's t interval.
 
-``exposure`` is the mean per agent of the env's ``fire_exposure`` (evacuation: seconds in or near
-fire) or ``exposure`` (march: seconds in a sniper's view). Follower spacing is measured between a follower and the agent ahead of it in its column (both
+The recorder reads the env through its view (``env.unwrapped.view()``) alone: the share that got
+out is named after the view's ``success_flag`` (``evacuated_pct``, ``arrived_pct``), and
+``exposure`` is the mean per agent of the info the view names ``exposure_key`` (evacuation:
+seconds in or near fire; march: seconds in a sniper's view). The env's task adds its own counts
+(march: ``cliff_agent_steps``, live agents on a cliff cell, summed over steps). Follower spacing is measured between a follower and the agent ahead of it in its column (both
 still walking): the error is ``|distance - own spacing|``, and a step is *in range* when the
 distance lies within the env's spacing range ``[lo, hi]`` widened by ``spacing_tolerance``.
 """
@@ -17,6 +20,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
+from antmarch.agents.policies.tasks import task_of
 
 __all__ = ["EpisodeRecorder", "mean_ci", "summarise"]
 
@@ -62,19 +67,16 @@ class EpisodeRecorder:
 
     def __init__(self, env: Any, curve_points: int = 60, spacing_tolerance: float = 0.25) -> None:
         self.env = env
-        self.u = env.unwrapped
-        self.kind = "evacuation" if getattr(self.u, "scene", None) is not None else "march"
-        layout = self.u.layout
-        self.names = list(self.u.possible_agents)
+        self.view = view = env.unwrapped.view()
+        self.task = task_of(view)
+        self.names = list(view.names)
         self.n = len(self.names)
-        self.ahead = np.asarray(layout.column_ahead, dtype=np.int64)
+        self.ahead = view.column_ahead
         self.followers = np.nonzero(self.ahead >= 0)[0]
         self.curve_points = int(curve_points)
         self.tol = float(spacing_tolerance)
-        spawn = getattr(self.u.config, "spawn", None)
-        self.spacing_range = tuple(getattr(spawn, "follower_spacing", (0.0, math.inf)))
-        weights = getattr(self.u.config, "rewards", None)
-        self.collision_weight = float(getattr(weights, "collision", 0.0) or 0.0)
+        self.spacing_range = view.spacing_range
+        self.collision_weight = float(view.reward_weights.get("collision", 0.0))
         self.last_info: dict[str, dict] = {}
         self.steps = 0
         self.done_curve: list[tuple[float, int]] = []
@@ -82,56 +84,43 @@ class EpisodeRecorder:
         self.spacing_in = 0
         self.spacing_total = 0
         self.contacts = 0.0
-        self.cliff_steps = 0
-        self.start_positions = np.array(self.u.positions, dtype=np.float64)[:, :2]
-        if self.kind == "march":
-            terrain = self.u.terrain
-            self._cliff = lambda p: terrain.cliff_at(p[:, 0], p[:, 1], float(self.u.cliff_limit_deg))
+        self.counts = [0] * len(self.task.counters)
 
     def observe(self, infos: dict[str, dict]) -> None:
         """Call after every ``env.step`` with its infos."""
+        view = self.view
         self.steps += 1
         for agent, info in infos.items():
             self.last_info[agent] = info
             if self.collision_weight:
                 self.contacts += float(info.get("reward_collision", 0.0)) / self.collision_weight
-        pos = np.asarray(self.u.positions, dtype=np.float64)[:, :2]
-        live = np.zeros(self.n, dtype=bool)
-        live[[self.u.agent_index(a) for a in self.env.agents]] = True
+        pos = view.positions
+        live = view.active
         f = self.followers[live[self.followers] & live[self.ahead[self.followers]]]
         if f.size:
             gap = np.hypot(*(pos[f] - pos[self.ahead[f]]).T)
-            spacing = np.asarray(self.u.follower_spacing, dtype=np.float64)[f]
+            spacing = view.spacing[f]
             self.spacing_err_sum += float(np.abs(gap - spacing).sum())
             lo, hi = self.spacing_range
             self.spacing_in += int(((gap >= lo - self.tol) & (gap <= hi + self.tol)).sum())
             self.spacing_total += int(f.size)
-        if self.kind == "march" and live.any():
-            self.cliff_steps += int(np.count_nonzero(self._cliff(pos[live])))
-        counts = getattr(self.u, "counts", None)
-        if counts is not None:
-            ok = counts()[0]
-        else:
-            ok = sum(1 for info in self.last_info.values() if info.get(self._ok_key, False))
-        self.done_curve.append((float(self.u.time), ok))
-
-    @property
-    def _ok_key(self) -> str:
-        return "evacuated" if self.kind == "evacuation" else "arrived"
+        if self.counts and live.any():
+            for k, c in enumerate(self.task.count(pos[live])):
+                self.counts[k] += c
+        ok = int(np.count_nonzero(view.status == view.success_status))
+        self.done_curve.append((float(view.clock()), ok))
 
     def finish(self, team: Any = None, optimal_lengths: dict[str, float] | None = None) -> dict[str, Any]:
         """The episode's metrics; ``optimal_lengths`` maps agents to their optimal route length."""
         infos = self.last_info
-        ok = np.array([bool(infos.get(a, {}).get(self._ok_key, False)) for a in self.names])
-        dead_key = "dead" if self.kind == "evacuation" else "casualty"
-        dead = np.array([bool(infos.get(a, {}).get(dead_key, False)) for a in self.names])
+        view = self.view
+        ok = np.array([bool(infos.get(a, {}).get(view.success_flag, False)) for a in self.names])
+        dead = np.array([bool(infos.get(a, {}).get(view.casualty_flag, False)) for a in self.names])
         times = np.array([float(infos.get(a, {}).get("time", math.nan)) for a in self.names])
         walked = np.array([float(infos.get(a, {}).get("path_length", math.nan)) for a in self.names])
-        expo_key = "fire_exposure" if self.kind == "evacuation" else "exposure"
-        expo = np.array([float(infos.get(a, {}).get(expo_key, math.nan)) for a in self.names])
-        share = "evacuated_pct" if self.kind == "evacuation" else "arrived_pct"
+        expo = np.array([float(infos.get(a, {}).get(view.exposure_key, math.nan)) for a in self.names])
         out: dict[str, Any] = {
-            share: 100.0 * ok.mean(),
+            f"{view.success_flag}_pct": 100.0 * ok.mean(),
             "casualties": int(dead.sum()),
             "mean_time_s": float(times[ok].mean()) if ok.any() else math.nan,
             "max_time_s": float(times[ok].max()) if ok.any() else math.nan,
@@ -143,8 +132,7 @@ class EpisodeRecorder:
             else math.nan,
             "steps": self.steps,
         }
-        if self.kind == "march":
-            out["cliff_agent_steps"] = self.cliff_steps
+        out.update(zip(self.task.counters, self.counts))
         if optimal_lengths:
             ratios = {
                 a: walked[self.names.index(a)] / L

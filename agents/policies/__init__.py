@@ -6,10 +6,13 @@
   :class:`IndependentPlanners` (every agent plans; no leader).
 
 Every policy has ``reset(env, seed=None)`` and ``act_batch(agents, observations) -> actions``.
+It reads the env only through the env's view, ``env.unwrapped.view()``
+(:mod:`antmarch.envs.common.view`); what differs between the envs is one task per env
+(:mod:`antmarch.agents.policies.tasks`).
 :class:`antmarch.agents.team.Team` maps agent-name patterns to them.
 """
 
-from antmarch.agents.policies.base import Policy, WorldView, to_actions
+from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.baselines import (
     DistanceFieldPolicy,
     GreedyPolicy,
@@ -28,6 +31,5 @@ __all__ = [
     "RandomPolicy",
     "RoutePlanner",
     "ScriptedFollower",
-    "WorldView",
     "to_actions",
 ]

@@ -16,11 +16,9 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from shapely.geometry import Polygon
 
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.leaders import RoutePlanner
-from antmarch.agents.policies.routes import exit_open
 
 __all__ = ["DistanceFieldPolicy", "GreedyPolicy", "IndependentPlanners", "RandomPolicy"]
 
@@ -49,33 +47,21 @@ class GreedyPolicy(Policy):
 
     name = "greedy"
 
-    def _targets(self, pos: np.ndarray) -> np.ndarray:
-        w = self.world
-        if w.kind == "march":
-            return np.broadcast_to(w.goal, pos.shape)
-        fires = w.fire_polygons()
-        exits = [e.polygon for e in w.u.scene.exits if exit_open(e.polygon, fires, w.exit_margin)]
-        if not exits:
-            exits = [e.polygon for e in w.u.scene.exits]
-        centres = np.array([[Polygon(p).centroid.x, Polygon(p).centroid.y] for p in exits])
-        d = np.hypot(pos[:, None, 0] - centres[None, :, 0], pos[:, None, 1] - centres[None, :, 1])
-        return centres[np.argmin(d, axis=1)]
-
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
         w = self.world
         if not agents:
             return []
         rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
         pos = w.positions[rows]
-        d = self._targets(pos) - pos
+        d = self.task.greedy_targets(pos) - pos
         n = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
-        return to_actions(d / n[:, None] * (w.desired_speed / w.max_speed), w.action_space(agents[0]))
+        return to_actions(d / n[:, None] * self.task.pace, w.action_space(agents[0]))
 
 
 class DistanceFieldPolicy(Policy):
     """Steepest descent of the env's geodesic distance field, at the desired speed.
 
-    The field is the env's own (``env.unwrapped.distance_field_direction``; evacuation only):
+    The field is the env's own (the view's ``distance_field_direction``; evacuation only):
     the fast-marching distance to the nearest exit that fire does not block. The env recomputes
     it as a spreading fire grows, so it follows the fire as it is now, but it knows nothing of
     how the fire will spread, and it treats fire cells as ground ``field_cost`` times slower
@@ -89,9 +75,9 @@ class DistanceFieldPolicy(Policy):
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         super().reset(env, seed)
-        if not callable(getattr(self.world.u, "distance_field_direction", None)):
+        if self.task.distance_field is None:
             raise ValueError(
-                f"env: {type(self.world.u).__name__} has no distance field "
+                f"env: {type(env.unwrapped).__name__} has no distance field "
                 "(distance_field_direction(positions)); DistanceFieldPolicy needs one"
             )
 
@@ -99,11 +85,10 @@ class DistanceFieldPolicy(Policy):
         w = self.world
         if not agents:
             return []
-        hook = w.u.distance_field_direction
         rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
-        direction, _ = hook(w.positions[rows])
+        direction, _ = self.task.distance_field(w.positions[rows])
         direction = np.asarray(direction, dtype=np.float64).reshape(len(rows), 2)
-        return to_actions(direction * (w.desired_speed / w.max_speed), w.action_space(agents[0]))
+        return to_actions(direction * self.task.pace, w.action_space(agents[0]))
 
 
 class IndependentPlanners(RoutePlanner):

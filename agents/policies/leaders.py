@@ -23,17 +23,15 @@ name runs its own planner in both envs (agents/policies/routes.py).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from antmarch.agents.policies.base import Policy, to_actions
-from antmarch.agents.policies.routes import METHODS, exit_open, plan_evacuation, plan_march, route_blocked
+from antmarch.agents.policies.routes import METHODS
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.planners import PlanError
 from antmarch.planners.plane_lattice import MarchModel
-from antmarch.planners.terrain import segment_hits_mask
 
 __all__ = ["ACOLeader", "RoutePlanner"]
 
@@ -130,102 +128,15 @@ class RoutePlanner(Policy):
 
     # ------------------------------------------------------------------ planning
     def _plan(self, agent: str, position: np.ndarray, reason: str) -> None:
-        w = self.world
-        if w.kind == "evacuation":
-            fires = w.fire_polygons()
-            clearance = w.radius + self.margin
-            base, full = self._fire_margins(agent)
-            with self.clock:
-                route, fire_margin = self._plan_evacuation(fires, position, clearance, (full, base, 0.0))
-            cpu = self.clock.last
-            optimal = None
-            if self.measure_gap:
-                optimal = plan_evacuation(
-                    w.u.scene, fires, position, clearance=clearance, method="optimal",
-                    fire_margin=fire_margin, exit_margin=w.exit_margin,
-                ).length  # fmt: skip
-            path, length = route.path, route.length
-            extra = {"exit": route.exit_name, "fire_margin": fire_margin}
-            lookahead = self.lookahead
-        else:
-            model = self._march_model()
-            with self.clock:
-                path3, length, optimal = plan_march(
-                    w.u.terrain, position, w.goal, self._planning_threats(), method=self.method, rng=self.rng,
-                    model=model,
-                    with_optimum=self.measure_gap,
-                )  # fmt: skip
-            cpu = self.clock.last
-            path, extra = path3[:, :2], {}
-            lookahead = self.march_lookahead or 2.0 * w.step_length
-        self.routes[agent] = PurePursuit(path, lookahead)
+        plan = self.task.plan(self, agent, position)
+        self.routes[agent] = PurePursuit(plan.path, plan.lookahead)
         self.plans.append(
-            {"agent": agent, "time_s": self._t, "reason": reason, "length": length, "optimal": optimal,
-             "cpu_s": cpu, **extra}
+            {"agent": agent, "time_s": self._t, "reason": reason, "length": plan.length,
+             "optimal": plan.optimal, "cpu_s": plan.cpu_s, **plan.extra}
         )  # fmt: skip
         self._since_check[agent] = 0.0
         self._last_progress[agent] = (0.0, self._t)
-        w.set_planned_path(agent, path3 if w.kind == "march" else path)
-
-    def _plan_evacuation(self, fires, position, clearance, margins) -> tuple:
-        """The route with the widest of ``margins`` around the fire that leaves a way out."""
-        w = self.world
-        tried = []
-        for margin in margins:
-            if margin in tried:
-                continue
-            tried.append(margin)
-            try:
-                route = plan_evacuation(
-                    w.u.scene, fires, position, clearance=clearance, method=self.method, rng=self.rng,
-                    fire_margin=margin, exit_margin=w.exit_margin,
-                )  # fmt: skip
-            except PlanError:
-                if margin == margins[-1]:
-                    raise
-                continue
-            return route, margin
-        raise PlanError(f"fire_margin: no way out with any of {tried} m around the fire")
-
-    def _fire_margins(self, agent: str) -> tuple[float, float]:
-        """(base, full) metres kept from the fire: ``fire_margin``, and that plus the spread in the
-        lead time (see the class docstring)."""
-        w = self.world
-        base = self.fire_margin
-        if base is None:
-            base = w.fire_near_range if w.fire_near_range is not None else 1.0
-        if not w.fire_spreads:
-            return base, base
-        lead = self.fire_lead_time
-        if lead is None:
-            lead = self.check_interval
-            if self.leads_column:
-                r = w.index[agent]
-                column = (w.group == w.group[r]) & (w.rank > w.rank[r]) & w.active
-                lead += float(w.spacing[column].sum()) / w.desired_speed
-        return base, base + w.fire_spread_rate * lead
-
-    def _march_model(self) -> MarchModel:
-        """The march model, never more permissive on slopes than the env's cliff limit, with the
-        height the env's snipers aim at."""
-        w = self.world
-        model = self.march_model or MarchModel()
-        limit = min(model.cliff_slope_deg, w.cliff_slope_deg)
-        target = w.target_height if w.target_height is not None else model.target_height
-        return replace(model, cliff_slope_deg=limit, target_height=target)
-
-    def _planning_threats(self) -> tuple:
-        """The env's snipers, each with the exposure cost its damage deserves (see ``health_value``)."""
-        w = self.world
-        threats = w.threats
-        rates = w.sniper_damage_rate
-        if not threats or rates is None:
-            return threats
-        value = self.health_value
-        if value is None:
-            value = float(np.hypot(*(w.goal - np.asarray(w.u.start, dtype=np.float64)[:2])))
-        per_metre = np.asarray(rates, dtype=np.float64) / w.march_speed
-        return tuple(replace(t, hinder_strength=float(value * r)) for t, r in zip(threats, per_metre))
+        self.world.set_planned_path(agent, plan.drawn)
 
     @property
     def stuck_window(self) -> float:
@@ -233,27 +144,12 @@ class RoutePlanner(Policy):
         return max(self.stuck_time, 3.0 * self.world.dt)
 
     def _needs_replan(self, agent: str, route: PurePursuit) -> str | None:
-        w = self.world
         prog, t_prog = self._last_progress[agent]
         if route.progress > prog + 0.5:
             self._last_progress[agent] = (route.progress, self._t)
         elif self.stuck_time > 0 and self._t - t_prog >= self.stuck_window:
             return "stuck"
-        if w.kind != "evacuation" or not w.fire_spreads:
-            return None
-        self._since_check[agent] += w.dt
-        if self._since_check[agent] < self.check_interval:
-            return None
-        self._since_check[agent] = 0.0
-        fires = w.fire_polygons()
-        planned = self.plans_of(agent)[-1].get("fire_margin", 0.0)
-        if route_blocked(route.remaining(), fires, w.radius + self.margin + 0.5 * planned):
-            return "fire on route"
-        exit_name = self.plans_of(agent)[-1].get("exit")
-        for ex in w.u.scene.exits:
-            if ex.name == exit_name and not exit_open(ex.polygon, fires, w.exit_margin):
-                return "fire at exit"
-        return None
+        return self.task.replan_reason(self, agent, route)
 
     def plans_of(self, agent: str) -> list[dict]:
         return [p for p in self.plans if p["agent"] == agent]
@@ -265,8 +161,8 @@ class RoutePlanner(Policy):
             return []
         pos = w.positions
         rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
-        speed = self._pace(rows)
-        clear = self._clear_walk() if w.kind == "march" else None
+        speed = self.task.column_pace(self, rows)
+        clear = self.task.clear_walk()
         out = np.zeros((len(agents), 2))
         for n, agent in enumerate(agents):
             p = pos[rows[n]]
@@ -285,39 +181,6 @@ class RoutePlanner(Policy):
             out[n] = route.steer(p, speed[n], clear)
         self._t += w.dt  # one call per env step
         return to_actions(out, w.action_space(agents[0]))
-
-    def _pace(self, rows: np.ndarray) -> np.ndarray:
-        """(n,) action fraction each driven agent walks at.
-
-        Evacuation: the env's desired speed. March: the pace fraction of the slowest live
-        soldier of the agent's group (fitness), so that its column can keep up with it.
-        """
-        w = self.world
-        pace = np.full(len(rows), w.pace)
-        if w.kind != "march" or not self.leads_column:
-            return pace
-        active = w.active
-        fit_all = w.fitness_of(np.arange(len(w.names)))
-        own = fit_all[rows]
-        for n, r in enumerate(rows):
-            members = (w.group == w.group[r]) & active
-            members[r] = True
-            pace[n] *= float(fit_all[members].min()) / float(own[n])
-        return pace
-
-    def _clear_walk(self):
-        """``clear(a, b)``: the straight walk a -> b enters no cliff cell of the env."""
-        t = self.world.u.terrain
-        mask = t.cliff_mask(self.world.cliff_slope_deg)
-        x0, y0 = t.origin
-        cell = t.cell_size
-
-        def clear(a: np.ndarray, b: np.ndarray) -> bool:
-            return not segment_hits_mask(
-                mask, cell, x0, y0, float(a[0]), float(a[1]), float(b[0]), float(b[1])
-            )
-
-        return clear
 
 
 class ACOLeader(RoutePlanner):

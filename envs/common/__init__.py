@@ -1,6 +1,9 @@
 """Pieces shared by the antmarch environments.
 
 - :mod:`~antmarch.envs.common.base_env`: the PettingZoo parallel API of the walking-agent envs, one base class.
+- :mod:`~antmarch.envs.common.view`: the one interface from an env to its policies, ``env.unwrapped.view()``:
+  a frozen dataclass of read-only arrays and scalars with units, built per reset by the ``view.py`` of each
+  env package (:class:`~antmarch.envs.common.view.AgentsView` holds what every env shares).
 - :mod:`~antmarch.envs.common.naming`: groups of a leader and its followers, agent names, follower spacing.
 - :mod:`~antmarch.envs.common.actions`: the action spaces and the check and conversion of an action dict.
 - :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and the infos as views of one table.

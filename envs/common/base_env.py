@@ -4,8 +4,9 @@
 leader and its followers (:class:`~antmarch.envs.common.naming.GroupLayout`) and their random
 spacing, the cached spaces, the action dict turned into one array, the per-agent dicts built
 once a step, the infos as views of one table per step, retiring the agents that are done,
-truncation at ``max_cycles``, ``state()``, rendering through viewers made on first use, and the read-only
-arrays and planned paths that policies and viewers use. The kernels know nothing of this
+truncation at ``max_cycles``, ``state()``, rendering through viewers made on first use, the read-only
+arrays and planned paths that viewers use, and :meth:`WalkingEnv.view`, the one typed view that
+policies read (:mod:`antmarch.envs.common.view`; each env package's ``view.py`` builds it). The kernels know nothing of this
 class, and this class knows nothing of numba.
 
 A subclass calls :meth:`WalkingEnv._init_agents` first in its ``__init__``, builds its world,
@@ -44,6 +45,7 @@ The conventions that RL libraries rely on (each env's docstring states them too)
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
@@ -145,7 +147,9 @@ class WalkingEnv(ParallelEnv):
         n = self.layout.n_agents
         self._pos = np.zeros((n, 2))
         self._status = np.full(n, WALKING, dtype=np.int64)
+        self._live = np.zeros(n, dtype=np.bool_)  # True for the agents in ``agents``
         self._idx = np.zeros(0, dtype=np.int64)
+        self._view: Any = None
         self._time = 0.0
         self._cycles = 0
         self._dicts = AgentDicts()
@@ -201,9 +205,15 @@ class WalkingEnv(ParallelEnv):
     def _bind_views(self) -> None:
         """Bind named views of packed state arrays (again after unpickling, which copies views apart)."""
 
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_view"] = None  # holds views and bound methods of this env; made again on demand
+        return state
+
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_views()
+        self._view = None
 
     # -- spaces --------------------------------------------------------------------------------
     def observation_space(self, agent: str) -> spaces.Box:
@@ -252,6 +262,8 @@ class WalkingEnv(ParallelEnv):
         self._cycles = 0
         self.agents = list(self.possible_agents)
         self._idx = np.arange(len(self.agents), dtype=np.int64)
+        self._live[:] = True
+        self._view = None
         self._dicts.set_agents(self.agents)
         self._paths = {}
         obs = self._observe_reset()
@@ -317,10 +329,12 @@ class WalkingEnv(ParallelEnv):
     def _retire(self, done: np.ndarray, truncate: bool) -> None:
         """Drop the agents that are done (all of them when truncated) from ``agents``."""
         if truncate:
+            self._live[:] = False
             self.agents = []
             self._idx = self._idx[:0]
             self._dicts.set_agents(self.agents)
         elif done.any():
+            self._live[self._idx[done]] = False
             self.agents = [a for a, d in zip(self.agents, done.tolist()) if not d]
             self._idx = self._idx[~done]
             self._dicts.set_agents(self.agents)
@@ -390,6 +404,24 @@ class WalkingEnv(ParallelEnv):
         self._viewers = {}
 
     # -- for policies and the renderer ---------------------------------------------------------------
+    def view(self) -> Any:
+        """The read-only view policies and metrics read (see :mod:`antmarch.envs.common.view`).
+
+        Built on the first call after each reset by ``build_view(env)`` of the ``view`` module
+        of the env's package; its arrays follow the env as it steps.
+        """
+        if self._view is None:
+            if self._cycles == 0 and not self._live.any():
+                raise ValueError(f"view: {type(self).__name__} has no episode yet; call reset() first")
+            package = type(self).__module__.rpartition(".")[0]
+            self._view = importlib.import_module(f"{package}.view").build_view(self)
+        return self._view
+
+    @property
+    def active_mask(self) -> np.ndarray:
+        """(N,) bool, True for the agents in ``agents``; read-only."""
+        return read_only(self._live)
+
     @property
     def positions(self) -> np.ndarray:
         """(N, 2) positions (m), indexed like ``possible_agents``; read-only."""
