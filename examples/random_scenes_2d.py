@@ -2,9 +2,13 @@
 
     python examples/random_scenes_2d.py                 # 30 scenes x 20 seeds
     python examples/random_scenes_2d.py --scenes 10 --seeds 5
+    # the short corridors of the convergence test: greedy ant >= 3% off, <= 5 links, 20 x 500
+    python examples/random_scenes_2d.py --obstacles 2 3 4 6 --scenes 150 --hard --max-links 5 --iterations 500
 
-Scenes are ``antmarch.planners.random_scenes.random_scene(k, 6)`` for k = 0..scenes-1: up to
-six random convex obstacles in 200 m x 200 m. For each colony (``aco_improved``, Yan's as
+Scenes are ``antmarch.planners.random_scenes.random_scene(k, n)`` for k = 0..scenes-1 and each
+n of ``--obstacles`` (default 6): up to n random convex obstacles in 200 m x 200 m. ``--hard``
+keeps the scenes where a greedy ant of each colony is >= 3% above its point-set optimum,
+``--max-links`` those whose Dijkstra corridor has at most that many links. For each colony (``aco_improved``, Yan's as
 the seed writes it; ``aco_plus``, ours), over all scenes and seeds: the gap of a single
 greedy ant (one ant, one iteration, always the best pheromone x heuristic) to the colony's
 point-set optimum (the exact best over the same division points, by DP), the median and
@@ -18,7 +22,14 @@ import argparse
 
 import numpy as np
 
-from antmarch.planners import PlusACOParams, guide_points, path_length, point_set_optimum, prepare_2d
+from antmarch.planners import (
+    ImprovedACOParams,
+    PlusACOParams,
+    guide_points,
+    path_length,
+    point_set_optimum,
+    prepare_2d,
+)
 from antmarch.planners.random_scenes import random_scene
 
 COLONIES = ("aco_improved", "aco_plus")
@@ -41,24 +52,41 @@ def greedy_gap(problem, method: str) -> float:
     return path_length(points.path(0, guide_points(points)[0, : points.nlinks[0]])) / best - 1.0
 
 
-def measure(n_scenes: int, n_seeds: int, first: int = 0) -> dict[str, dict]:
-    """Per colony: greedy gaps (per scene), best iterations and final gaps (per run)."""
+def scenes(n_scenes: int, obstacles=(6,), hard: bool = False, max_links: int | None = None) -> list:
+    """The prepared problems of the chosen generated scenes, with their greedy gaps per colony."""
+    chosen = []
+    for n in obstacles:
+        for k in range(n_scenes):
+            problem = prepare_2d(*random_scene(k, n))
+            if max_links is not None and problem.link_points("aco_improved").nlinks[0] > max_links:
+                continue
+            greedy = {m: greedy_gap(problem, m) for m in COLONIES}
+            if hard and min(greedy.values()) < 0.03:
+                continue
+            chosen.append((problem, greedy))
+    return chosen
+
+
+def measure(chosen: list, n_seeds: int, n_iterations: int = 100) -> dict[str, dict]:
+    """Per colony: greedy gaps (per scene), best iterations and final gaps (per run), 20 ants."""
     out = {m: {"greedy": [], "iterations": [], "gaps": []} for m in COLONIES}
-    for k in range(first, first + n_scenes):
-        polygons, bounds, start, goal = random_scene(k, 6)
-        problem = prepare_2d(polygons, bounds, start, goal)
+    params = {
+        "aco_improved": ImprovedACOParams(n_iterations=n_iterations),
+        "aco_plus": PlusACOParams(n_iterations=n_iterations),
+    }
+    for problem, greedy in chosen:
         for m in COLONIES:
-            out[m]["greedy"].append(greedy_gap(problem, m))
+            out[m]["greedy"].append(greedy[m])
             for seed in range(n_seeds):
-                r = problem.solve(m, seed=seed, with_optimum=False)
+                r = problem.solve(m, seed=seed, params=params[m], with_optimum=False)
                 out[m]["iterations"].append(r.best_iteration)
                 out[m]["gaps"].append(r.gap_to_point_set)
     return out
 
 
-def markdown(res: dict[str, dict], n_scenes: int, n_seeds: int) -> str:
+def markdown(res: dict[str, dict], n_scenes: int, n_seeds: int, n_iterations: int = 100) -> str:
     lines = [
-        f"{n_scenes} random scenes x {n_seeds} seeds, 20 ants x 100 iterations",
+        f"{n_scenes} random scenes x {n_seeds} seeds, 20 ants x {n_iterations} iterations",
         "",
         "| colony | greedy ant's gap (median / worst) | best iteration (median / worst) "
         "| final gap to point-set optimum (median / worst) | runs within 0.5 % |",
@@ -79,10 +107,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=30, help="generated scenes (default 30)")
     parser.add_argument("--seeds", type=int, default=20, help="seeds per scene and colony (default 20)")
+    parser.add_argument("--obstacles", type=int, nargs="+", default=[6], help="obstacle counts (default 6)")
+    parser.add_argument("--iterations", type=int, default=100, help="iterations of each colony (default 100)")
+    parser.add_argument("--hard", action="store_true", help="only scenes where a greedy ant is >= 3%% off")
+    parser.add_argument(
+        "--max-links", type=int, default=None, help="only corridors of at most this many links"
+    )
     args = parser.parse_args()
-    if args.scenes < 1 or args.seeds < 1:
-        parser.error("--scenes and --seeds: must be >= 1")
-    print(markdown(measure(args.scenes, args.seeds), args.scenes, args.seeds))
+    if min(args.scenes, args.seeds, args.iterations, *args.obstacles) < 1:
+        parser.error("--scenes, --seeds, --iterations and --obstacles: must be >= 1")
+    chosen = scenes(args.scenes, args.obstacles, args.hard, args.max_links)
+    if not chosen:
+        parser.error("no generated scene meets --hard / --max-links; try more --scenes")
+    print(markdown(measure(chosen, args.seeds, args.iterations), len(chosen), args.seeds, args.iterations))
 
 
 if __name__ == "__main__":

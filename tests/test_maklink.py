@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _scenes2d import BOUNDS, PINCHED, random_scene, scenes
+from _scenes2d import PINCHED, scenes
 from hypothesis import HealthCheck, example, given, settings
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import polygonize, unary_union
@@ -14,6 +14,7 @@ from shapely.ops import polygonize, unary_union
 from antmarch.envs import load_scene
 from antmarch.planners import PlanError, auto_links, build_maklink, free_space
 from antmarch.planners.ksp import dijkstra_dense, k_shortest_paths
+from antmarch.planners.random_scenes import BOUNDS, random_scene
 
 DATA = Path(__file__).parent / "data"
 # The book's Dijkstra path over nodes S=0, v1..v20, T=21.
@@ -167,7 +168,7 @@ def test_shorter_links_are_preferred():
 @given(scenes)
 @example(random_scene(316, 1))  # an obstacle touching the border at one vertex
 def test_automatic_links_cross_nothing_and_cut_convex_cells(scene):
-    polygons, start, goal = scene
+    polygons, _, start, goal = scene
     g = build_maklink(polygons, BOUNDS, start, goal)
     _check_links(polygons, start, goal, g)
     assert g.start_cells and g.goal_cells

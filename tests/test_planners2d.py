@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _scenes2d import BOUNDS, PINCHED, enters_obstacle, random_scene, scenes
+from _scenes2d import PINCHED, enters_obstacle, scenes
 from hypothesis import HealthCheck, given, settings
 from shapely.geometry import LineString, Polygon
 
@@ -27,6 +27,7 @@ from antmarch.planners import (
     plan_2d,
     prepare_2d,
 )
+from antmarch.planners.random_scenes import BOUNDS, random_scene
 
 DATA = Path(__file__).parent / "data"
 SEEDS = range(20)
@@ -140,8 +141,6 @@ def _greedy_gaps(problem):
 @pytest.fixture(scope="module")
 def hard_scenes():
     """Generated scenes where a single greedy ant of either colony is >= 3% above its point-set optimum."""
-    from antmarch.planners.random_scenes import random_scene
-
     chosen = []
     for k in range(60):
         problem = prepare_2d(*random_scene(k, 6))
@@ -153,24 +152,77 @@ def hard_scenes():
     return chosen
 
 
-@pytest.mark.parametrize("method", ["aco_improved", "aco_plus"])
-def test_convergence_on_generated_scenes(hard_scenes, method):
-    runs = [p.solve(method, seed=s, with_optimum=False) for p in hard_scenes for s in range(20)]
+def _assert_converges(runs):
+    """The best length falls over the iterations, in most runs and on the median."""
     first = np.array([r.history[0] for r in runs])
     final = np.array([r.history[-1] for r in runs])
-    gaps = np.array([r.gap_to_point_set for r in runs])
     for r in runs:
         assert np.all(np.diff(r.history) <= 0)
         assert r.length == pytest.approx(r.history[-1], rel=1e-9)
-    # the colony works: its best falls over the iterations, in most runs and on the median
     assert np.mean(final < first) >= 0.9
     assert np.median(final / first) < 0.99
     assert np.median([r.best_iteration for r in runs]) > 1
-    if method == "aco_plus":
-        assert np.mean(gaps <= 0.005) >= 0.95
-    else:
-        # the seed's roulette-only colony ends further off (examples/random_scenes_2d.py)
-        assert np.median(gaps) <= 0.03
+    return np.array([r.gap_to_point_set for r in runs])
+
+
+# Generated scenes (random_scene(k, n_obstacles)) whose Dijkstra corridor has at most
+# SHORT_CORRIDOR_LINKS links and where a greedy ant of either colony is >= 3% above the
+# point-set optimum: all such scenes among k < 150 for 2, 3, 4 and 6 obstacles.
+SHORT_CORRIDOR_SCENES = [(2, 56), (3, 5), (3, 17), (3, 124), (4, 99), (6, 23), (6, 129)]
+SHORT_CORRIDOR_LINKS = 5
+# Yan's colony needs more iterations than the default 100 there (at 20 x 100: 96% of runs
+# within 0.5% on 4 links, 95% on 5); both colonies run this budget in the test
+SHORT_CORRIDOR_BUDGET = {"n_ants": 20, "n_iterations": 500}
+
+
+@pytest.fixture(scope="module")
+def short_corridor_scenes():
+    problems = [prepare_2d(*random_scene(k, n)) for n, k in SHORT_CORRIDOR_SCENES]
+    for p in problems:
+        assert min(_greedy_gaps(p)) >= 0.03
+        assert p.link_points("aco_improved").nlinks[0] <= SHORT_CORRIDOR_LINKS
+    return problems
+
+
+@pytest.mark.parametrize("method", ["aco_improved", "aco_plus"])
+def test_both_colonies_converge_on_short_corridors(short_corridor_scenes, method):
+    params = (ImprovedACOParams if method == "aco_improved" else PlusACOParams)(**SHORT_CORRIDOR_BUDGET)
+    runs = [
+        p.solve(method, seed=s, params=params, with_optimum=False)
+        for p in short_corridor_scenes
+        for s in SEEDS
+    ]
+    gaps = _assert_converges(runs)
+    assert np.mean(gaps <= 0.005) >= 0.95
+
+
+def test_plus_colony_converges_on_long_corridors(hard_scenes):
+    """Corridors of 9, 8 and 5 links: ours ends within 0.5% of the point-set optimum in >= 95% of runs (20 x 100)."""
+    runs = [p.solve("aco_plus", seed=s, with_optimum=False) for p in hard_scenes for s in SEEDS]
+    assert np.mean(_assert_converges(runs) <= 0.005) >= 0.95
+
+
+# Yan's colony as the seed writes it, on the same corridors (9, 8 and 5 links), 20 x 100: 30% of the 60
+# runs end within 0.5% (measured); 20 x 2000 reaches 37%. Eq. 2 on every point an ant takes
+# and eq. 3 once an iteration hold the pheromone of a point at ~3 tau0, so the roulette's
+# chance of the optimal point stays ~1-20% on each link and the colony never concentrates.
+YAN_LONG_CORRIDOR_WITHIN_HALF_PERCENT = 0.2
+# The same rules with a 100x lower starting pheromone (tau0_rel, where the seed gives no
+# value) lift that ceiling: 98% of the runs within 0.5% at 20 x 500 (measured).
+YAN_LOW_TAU0 = {"n_ants": 20, "n_iterations": 500, "tau0_rel": 0.0007}
+YAN_LOW_TAU0_WITHIN_HALF_PERCENT = 0.9
+
+
+def test_yan_colony_on_long_corridors_is_held_by_its_pheromone_ceiling(hard_scenes):
+    runs = [p.solve("aco_improved", seed=s, with_optimum=False) for p in hard_scenes for s in SEEDS]
+    gaps = _assert_converges(runs)
+    assert np.mean(gaps <= 0.005) >= YAN_LONG_CORRIDOR_WITHIN_HALF_PERCENT
+    assert np.median(gaps) <= 0.03
+    low = ImprovedACOParams(**YAN_LOW_TAU0)
+    runs = [
+        p.solve("aco_improved", seed=s, params=low, with_optimum=False) for p in hard_scenes for s in SEEDS
+    ]
+    assert np.mean(_assert_converges(runs) <= 0.005) >= YAN_LOW_TAU0_WITHIN_HALF_PERCENT
 
 
 def test_same_seed_same_result_in_another_process(station):
@@ -225,7 +277,7 @@ def test_optimal_matches_pyvisgraph():
     import pyvisgraph  # in the test extra, with tqdm, which it imports undeclared
 
     for seed in range(6):
-        polygons, s, t = random_scene(seed, 5)
+        polygons, _, s, t = random_scene(seed, 5)
         # pyvisgraph knows no border: keep the border out of the way
         big = (-400.0, -400.0, 600.0, 600.0)
         ours = plan_2d(polygons, big, s, t, "optimal").length
@@ -239,7 +291,7 @@ def test_optimal_matches_pyvisgraph():
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes)
 def test_random_scenes_all_methods_sound(scene):
-    polygons, start, goal = scene
+    polygons, _, start, goal = scene
     problem = prepare_2d(polygons, BOUNDS, start, goal)
     opt = problem.optimal.length
     small_basic = BasicACOParams(n_ants=5, n_iterations=30)
