@@ -34,37 +34,15 @@ from antmarch.planners.budget import MAX_POLYGONS, MAX_VERTICES, check_budget
 from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
-__all__ = [
-    "Exit",
-    "Fire",
-    "Measure",
-    "Obstacle",
-    "Region",
-    "Scene",
-    "SceneError",
-    "builtin_scenes",
-    "load_scene",
-]
+__all__ = ["Exit", "Fire", "Measure", "Obstacle", "Region", "Scene", "SceneError", "builtin_scenes"]
+__all__ += ["load_scene"]
 
-_SCENE_KEYS = {
-    "name",
-    "units",
-    "bounds",
-    "obstacles",
-    "start",
-    "goal",
-    "links",
-    "exits",
-    "fires",
-    "spawn",
-    "clearance",
-    "measure",
-}
+_SCENE_KEYS = {"name", "units", "bounds", "obstacles", "start", "goal", "links", "exits", "fires", "spawn"}
+_SCENE_KEYS |= {"clearance", "measure"}
 _REQUIRED = ("bounds", "obstacles", "start", "goal")
 _OBSTACLE_KEYS = {"name", "label", "polygon"}
-_EXIT_KEYS = {"name", "polygon"}
+_EXIT_KEYS = {"name", "polygon"}  # and of a spawn region
 _FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
-_SPAWN_KEYS = {"name", "polygon"}
 _MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
@@ -185,19 +163,10 @@ class Scene:
         if self.fires:
             fires = []
             for f in self.fires:
+                shape = {"polygon": f.polygon.tolist()}
                 if f.center is not None:
-                    fires.append(
-                        {
-                            "name": f.name,
-                            "center": f.center.tolist(),
-                            "radius": f.radius,
-                            "spread_rate": f.spread_rate,
-                        }
-                    )
-                else:
-                    fires.append(
-                        {"name": f.name, "polygon": f.polygon.tolist(), "spread_rate": f.spread_rate}
-                    )
+                    shape = {"center": f.center.tolist(), "radius": f.radius}
+                fires.append({"name": f.name, **shape, "spread_rate": f.spread_rate})
             data["fires"] = fires
         if self.spawn:
             data["spawn"] = [{"name": r.name, "polygon": r.polygon.tolist()} for r in self.spawn]
@@ -407,34 +376,68 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     for key in _REQUIRED:
         if key not in data:
             raise SceneError(f"{key}: required key is missing")
-
     name = _name(data, "scene", "scene")
+    units, bounds, clearance = _units_bounds_clearance(data)
+    n_polygons = sum(
+        len(v) for k in ("obstacles", "exits", "fires", "spawn") if isinstance(v := data.get(k), list)
+    )
+    check_budget(n_polygons, MAX_POLYGONS, "scene:", "polygons", verb="has")
+    obstacles, shapes, tree = _obstacles(data["obstacles"], bounds)
+    start = _point(data["start"], "start")
+    goal = _point(data["goal"], "goal")
+    try:
+        eps = coordinate_tolerance(bounds, [*(o.polygon for o in obstacles), start, goal], units)
+    except ValueError as exc:
+        raise SceneError(str(exc)) from None
+    for key, pt in (("start", start), ("goal", goal)):
+        _check_endpoint(key, pt, bounds, shapes, obstacles, clearance)
+    links = _links(data["links"], eps) if "links" in data else None
+    near = (bounds, tree, shapes, eps)
+    exits = [Exit(name=nm, polygon=pl) for nm, pl in _named_polygons(data, "exits", "exit", *near)]
+    fires = [_fire(obj, f"fires[{i}]", bounds) for i, obj in enumerate(_list(data.get("fires", []), "fires"))]
+    spawn = [Region(polygon=pl, name=nm) for nm, pl in _named_polygons(data, "spawn", "region", *near)]
+    return Scene(
+        bounds=bounds,
+        obstacles=tuple(obstacles),
+        start=_frozen(start),
+        goal=_frozen(goal),
+        name=name,
+        units=units,
+        links=links,
+        exits=tuple(exits),
+        fires=tuple(fires),
+        spawn=tuple(spawn),
+        clearance=float(clearance),
+        measure=_measures(data.get("measure", []), bounds, eps),
+        source=source,
+    )
+
+
+def _units_bounds_clearance(data: dict) -> tuple[str, tuple[float, float, float, float], Any]:
+    """``units``; ``bounds`` ``[xmin, ymin, xmax, ymax]`` with xmax > xmin and ymax > ymin; ``clearance``."""
     units = data.get("units", "m")
     if not isinstance(units, str) or not units:
         raise SceneError(f"units: expected a non-empty string, got {show(units)}")
-
-    b = _floats(data["bounds"], "bounds", depth=1)
+    raw = data["bounds"]
+    b = _floats(raw, "bounds", depth=1)
     if b.shape != (4,):
-        raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(data['bounds'])}")
+        raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(raw)}")
     if not (b[2] > b[0] and b[3] > b[1]):
-        raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {show(data['bounds'])}")
-    bounds = tuple(float(v) for v in b)
-
+        raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {show(raw)}")
     clearance = data.get("clearance", 0.0)
     if not is_number(clearance):
         raise SceneError(f"clearance: expected a number, got {show(clearance)}")
     if clearance < 0:
         raise SceneError(f"clearance: must be >= 0, got {show(clearance)}")
+    return units, tuple(float(v) for v in b), clearance
 
-    raw_obstacles = _list(data["obstacles"], "obstacles")
-    n_polygons = sum(
-        len(v) for k in ("obstacles", "exits", "fires", "spawn") if isinstance(v := data.get(k), list)
-    )
-    check_budget(n_polygons, MAX_POLYGONS, "scene:", "polygons", verb="has")
+
+def _obstacles(raw: Any, bounds: tuple[float, ...]) -> tuple[list[Obstacle], list[Polygon], Any]:
+    """The obstacles, their shapely polygons and an STRtree of them; no two may meet."""
     obstacles = []
     shapes = []
     n_vertices = 0
-    for i, obj in enumerate(raw_obstacles):
+    for i, obj in enumerate(_list(raw, "obstacles")):
         fname = f"obstacles[{i}]"
         obj = _check_keys(obj, _OBSTACLE_KEYS, fname)
         if "polygon" not in obj:
@@ -461,89 +464,59 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         if pairs:
             i, j = pairs[0]
             raise SceneError(f"obstacles[{i}].polygon: overlaps or touches obstacles[{j}]")
+    return obstacles, shapes, tree
 
-    start = _point(data["start"], "start")
-    goal = _point(data["goal"], "goal")
-    try:
-        eps = coordinate_tolerance(bounds, [*(o.polygon for o in obstacles), start, goal], units)
-    except ValueError as exc:
-        raise SceneError(str(exc)) from None
-    for key, pt in (("start", start), ("goal", goal)):
-        if not (bounds[0] <= pt[0] <= bounds[2] and bounds[1] <= pt[1] <= bounds[3]):
-            raise SceneError(f"{key}: {pt.tolist()} is outside the bounds {list(bounds)}")
+
+def _check_endpoint(
+    key: str, pt: np.ndarray, bounds: tuple, shapes: list, obstacles: list, clearance: float
+) -> None:
+    """``start`` or ``goal``: inside the bounds, outside every obstacle, and the clearance clear."""
+    if not (bounds[0] <= pt[0] <= bounds[2] and bounds[1] <= pt[1] <= bounds[3]):
+        raise SceneError(f"{key}: {pt.tolist()} is outside the bounds {list(bounds)}")
+    for j, shape in enumerate(shapes):
+        if shape.intersects(Point(pt)):
+            raise SceneError(f"{key}: {pt.tolist()} is inside obstacles[{j}] ({obstacles[j].name})")
+    if clearance > 0:
+        # the planners keep the clearance from the border too
+        border = min(pt[0] - bounds[0], bounds[2] - pt[0], pt[1] - bounds[1], bounds[3] - pt[1])
+        if border < clearance:
+            raise SceneError(f"{key}: {pt.tolist()} is closer than clearance={clearance} to the bounds")
         for j, shape in enumerate(shapes):
-            if shape.intersects(Point(pt)):
-                raise SceneError(f"{key}: {pt.tolist()} is inside obstacles[{j}] ({obstacles[j].name})")
-        if clearance > 0:
-            # the planners keep the clearance from the border too
-            border = min(pt[0] - bounds[0], bounds[2] - pt[0], pt[1] - bounds[1], bounds[3] - pt[1])
-            if border < clearance:
-                raise SceneError(f"{key}: {pt.tolist()} is closer than clearance={clearance} to the bounds")
-            for j, shape in enumerate(shapes):
-                if shape.distance(Point(pt)) < clearance:
-                    raise SceneError(
-                        f"{key}: {pt.tolist()} is closer than clearance={clearance} to obstacles[{j}]"
-                    )
+            if shape.distance(Point(pt)) < clearance:
+                raise SceneError(
+                    f"{key}: {pt.tolist()} is closer than clearance={clearance} to obstacles[{j}]"
+                )
 
-    links = None
-    if "links" in data:
-        links = _floats(data["links"], "links", depth=3)
-        if links.ndim != 3 or links.shape[1:] != (2, 2):
-            raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
-        for k, (p, q) in enumerate(links):
-            # an absolute tolerance from the scene's scale: np.allclose's relative one grows with
-            # the distance from the origin (40 m counted as nothing 1e12 m away)
-            if math.hypot(*(q - p)) <= eps:
-                raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
-        links = _frozen(links)
 
-    exits = []
-    for i, obj in enumerate(_list(data.get("exits", []), "exits")):
-        fname = f"exits[{i}]"
+def _links(raw: Any, eps: float) -> np.ndarray:
+    """The MAKLINK free links ``[[[x1, y1], [x2, y2]], ...]``, each of two distinct points."""
+    links = _floats(raw, "links", depth=3)
+    if links.ndim != 3 or links.shape[1:] != (2, 2):
+        raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
+    for k, (p, q) in enumerate(links):
+        # an absolute tolerance from the scene's scale: np.allclose's relative one grows with
+        # the distance from the origin (40 m counted as nothing 1e12 m away)
+        if math.hypot(*(q - p)) <= eps:
+            raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
+    return _frozen(links)
+
+
+def _named_polygons(
+    data: dict, key: str, what: str, bounds: tuple, tree: Any, shapes: list, eps: float
+) -> list[tuple[str, np.ndarray]]:
+    """(name, polygon) of each ``{"name", "polygon"}`` of list ``key`` (exits, spawn regions),
+    inside the bounds and not inside an obstacle; the i-th unnamed one is ``exit<i>``, ``spawn<i>``."""
+    out = []
+    for i, obj in enumerate(_list(data.get(key, []), key)):
+        fname = f"{key}[{i}]"
         obj = _check_keys(obj, _EXIT_KEYS, fname)
         if "polygon" not in obj:
             raise SceneError(f"{fname}.polygon: required key is missing")
         poly = _polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
-        _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", "exit")
-        exits.append(Exit(name=_name(obj, fname, f"exit{i}"), polygon=poly))
-
-    fires = []
-    for i, obj in enumerate(_list(data.get("fires", []), "fires")):
-        fire = _fire(obj, f"fires[{i}]")
-        _inside_bounds(
-            fire.polygon, bounds, f"fires[{i}]." + ("polygon" if fire.center is None else "radius")
-        )
-        fires.append(fire)
-
-    spawn = []
-    for i, obj in enumerate(_list(data.get("spawn", []), "spawn")):
-        fname = f"spawn[{i}]"
-        obj = _check_keys(obj, _SPAWN_KEYS, fname)
-        if "polygon" not in obj:
-            raise SceneError(f"{fname}.polygon: required key is missing")
-        poly = _polygon(obj["polygon"], f"{fname}.polygon")
-        _inside_bounds(poly, bounds, f"{fname}.polygon")
-        _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", "region")
-        spawn.append(Region(polygon=poly, name=_name(obj, fname, f"spawn{i}")))
-
-    measure = _measures(data.get("measure", []), bounds, eps)
-
-    return Scene(
-        bounds=bounds,
-        obstacles=tuple(obstacles),
-        start=_frozen(start),
-        goal=_frozen(goal),
-        name=name,
-        units=units,
-        links=links,
-        exits=tuple(exits),
-        fires=tuple(fires),
-        spawn=tuple(spawn),
-        clearance=float(clearance),
-        measure=measure,
-        source=source,
-    )
+        _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", what)
+        out.append((_name(obj, fname, f"{key.removesuffix('s')}{i}"), poly))
+    return out
 
 
 def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure, ...]:
@@ -582,7 +555,14 @@ def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure,
     return tuple(out)
 
 
-def _fire(obj: Any, fname: str) -> Fire:
+def _fire(obj: Any, fname: str, bounds: tuple[float, ...]) -> Fire:
+    """A fire zone, a polygon or a circle (stored as a polygon too), inside the bounds."""
+    fire = _fire_shape(obj, fname)
+    _inside_bounds(fire.polygon, bounds, f"{fname}." + ("polygon" if fire.center is None else "radius"))
+    return fire
+
+
+def _fire_shape(obj: Any, fname: str) -> Fire:
     obj = _check_keys(obj, _FIRE_KEYS, fname)
     rate = obj.get("spread_rate", 0.0)
     if not (is_number(rate) and rate >= 0):

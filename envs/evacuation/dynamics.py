@@ -1,4 +1,4 @@
-"""The evacuation world's dynamics kernels (numba). They know nothing of PettingZoo.
+"""The evacuation's step kernels (numba). They know nothing of PettingZoo.
 
 State lives in flat arrays indexed by agent: ``pos`` and ``vel`` (N, 2), ``fs`` (N, NF) for
 the float state (health, path length, fire exposure, spacing, finish time), ``status`` (N,)
@@ -6,6 +6,9 @@ the float state (health, path length, fire exposure, spacing, finish time), ``st
 
 One call of :func:`world_step` advances the live agents ``idx`` by one env step and writes
 their observations and reward terms, so a step costs one kernel dispatch at any agent count.
+The parameters come as one ``p`` (:class:`~antmarch.envs.evacuation.params.KernelParams`) and
+the world's arrays as one ``w`` (:class:`~antmarch.envs.evacuation.world.KernelWorld`), read by
+name (the convention of :mod:`antmarch.envs.evacuation.world`).
 
 Per substep (social force model, Helbing & Molnár 1995, with soft parameters for dt = 0.1 s):
 1. velocity relaxes toward the desired velocity, exactly: v += (v0 - v) (1 - exp(-dt / tau));
@@ -29,7 +32,6 @@ import numpy as np
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, row_range, sorted_rows
 from antmarch.envs.evacuation.field import field_query
-from antmarch.envs.evacuation.geometry import point_in_polygon, segment_distance
 from antmarch.envs.evacuation.observations import observe
 from antmarch.envs.evacuation.rewards import reward_terms
 from antmarch.envs.evacuation.state import (
@@ -41,22 +43,8 @@ from antmarch.envs.evacuation.state import (
     F_HEALTH,
     F_PATH,
     F_TIME,
-    P_ANISO,
-    P_CONTACT,
-    P_CUTOFF,
-    P_DT,
-    P_FIRE_RATE,
-    P_MAX_CELLS,
-    P_MAX_SPEED,
-    P_NEAR_RANGE,
-    P_NEAR_RATE,
-    P_RADIUS,
-    P_RANGE,
-    P_RELAX,
-    P_REP_A,
-    P_REP_B,
-    P_SUBSTEPS,
 )
+from antmarch.envs.evacuation.world import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
 __all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
@@ -252,205 +240,233 @@ def _in_exit(x, y, exits, exit_off, exit_box):
 
 
 @njit(cache=True, error_model="numpy")
-def move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, cand, ncand):
+def _live_grid(pos, status, idx, live, reach, max_cells):
+    """The rows k of ``idx`` still walking, and a grid over them: (rows, meta, start, items, spos).
+
+    The grid holds rows of ``rows`` (not agent ids), so per-row arrays index it directly."""
+    n = idx.shape[0]
+    m = 0
+    for k in range(n):
+        if status[idx[k]] == ACTIVE:
+            live[m] = k
+            m += 1
+    rows = live[:m]
+    rpos = np.empty((m, 2))
+    for q in range(m):
+        i = idx[rows[q]]
+        rpos[q, 0] = pos[i, 0]
+        rpos[q, 1] = pos[i, 1]
+    meta, start, items = build_grid(rpos, np.arange(m), reach, max_cells * max(m, 1))
+    return rows, meta, start, items, sorted_rows(rpos, items)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _heading(wx, wy, vx, vy):
+    """Unit heading: the desired velocity's direction, else the velocity's, else (0, 0)."""
+    speed_w = math.sqrt(wx * wx + wy * wy)
+    if speed_w > 1e-9:
+        return wx / speed_w, wy / speed_w
+    sv = math.sqrt(vx * vx + vy * vy)
+    ex = vx / sv if sv > 1e-9 else 0.0
+    ey = vy / sv if sv > 1e-9 else 0.0
+    return ex, ey
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand):
+    """The neighbours' push on row k at (x, y) heading (ex, ey): (ax, ay, contacts).
+
+    With ``record``, every agent within sqrt(``reach2``) goes into ``cand[k]``."""
+    rows, meta, start, items, spos = grid
+    two_r = 2.0 * p.radius
+    inv_b = 1.0 / p.repulsion_range
+    cut2 = p.repulsion_cutoff * p.repulsion_cutoff
+    lam = p.anisotropy
+    cap = cand.shape[1]
+    ax = 0.0
+    ay = 0.0
+    touches = 0.0
+    cx, cy = cell_of(meta, x, y)
+    for gy in range(max(cy - 1, 0), min(cy + 2, int(meta[4]))):
+        s0, s1 = row_range(meta, start, cx, gy)
+        for s in range(s0, s1):
+            dx = x - spos[s, 0]
+            dy = y - spos[s, 1]
+            d2 = dx * dx + dy * dy
+            if record and d2 < reach2:
+                c = ncand[k]
+                if c < cap:
+                    cand[k, c] = idx[rows[items[s]]]
+                ncand[k] = c + 1
+            if d2 >= cut2 or d2 == 0.0:
+                continue
+            d = math.sqrt(d2)
+            ux = dx / d
+            uy = dy / d
+            cos_phi = -(ux * ex + uy * ey)
+            f = (
+                p.repulsion_strength
+                * math.exp((two_r - d) * inv_b)
+                * (lam + (1.0 - lam) * 0.5 * (1.0 + cos_phi))
+            )
+            if d < two_r:
+                # Bodies in contact also push like springs, so crowds do not interpenetrate.
+                f += p.contact_stiffness * (two_r - d)
+                touches += 1.0
+            ax += f * ux
+            ay += f * uy
+    return ax, ay, touches
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand):
+    """One substep of row k (agent i): social force, speed cap, hard walls. Returns (x, y, vx, vy)."""
+    x = pos[i, 0]
+    y = pos[i, 1]
+    vx = vel[i, 0]
+    vy = vel[i, 1]
+    dt = p.dt
+    vmax = p.max_speed
+    wx = act[k, 0] * vmax
+    wy = act[k, 1] * vmax
+    ex, ey = _heading(wx, wy, vx, vy)
+    ax, ay, touches = _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand)
+    contacts[k] += touches
+    relax = 1.0 - math.exp(-dt / p.relaxation_time)
+    vx += (wx - vx) * relax + ax * dt
+    vy += (wy - vy) * relax + ay * dt
+    sp = math.sqrt(vx * vx + vy * vy)
+    if sp > vmax:
+        vx *= vmax / sp
+        vy *= vmax / sp
+    x, y, vx, vy, touched = _resolve_walls(
+        x, y, vx * dt, vy * dt, vx, vy, p.radius, w.bounds, w.walls, w.wall_grid, w.near_start, w.near_items
+    )
+    if touched:
+        contacts[k] += 1.0
+    return x, y, vx, vy
+
+
+@njit(cache=True, error_model="numpy")
+def _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, t_sub):
+    """Move rows ``rows`` to ``nxt``, ``nvel`` at time ``t_sub``; evacuate at exits, hurt by fire."""
+    dt = p.dt
+    near = p.near_range
+    for q in range(rows.shape[0]):
+        k = rows[q]
+        i = idx[k]
+        x = nxt[k, 0]
+        y = nxt[k, 1]
+        dx = x - pos[i, 0]
+        dy = y - pos[i, 1]
+        fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
+        pos[i, 0] = x
+        pos[i, 1] = y
+        vel[i, 0] = nvel[k, 0]
+        vel[i, 1] = nvel[k, 1]
+        fs[i, F_TIME] = t_sub
+        if _in_exit(x, y, w.exits, w.exit_offsets, w.exit_boxes):
+            status[i] = EVACUATED
+            continue
+        fd = fire_distance(x, y, w.fire_edges, w.fire_offsets, w.fire_circles, near)
+        if fd <= near:
+            fs[i, F_EXPOSURE] += dt
+            if fd == 0.0:
+                fs[i, F_HEALTH] -= p.fire_damage_rate * dt
+            elif near > 0.0:
+                fs[i, F_HEALTH] -= p.near_damage_rate * (1.0 - fd / near) * dt
+            if fs[i, F_HEALTH] <= 0.0:
+                fs[i, F_HEALTH] = 0.0
+                status[i] = DEAD
+                vel[i, 0] = 0.0
+                vel[i, 1] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     """Advance agents ``idx`` by one env step (all substeps); count contacts per agent.
 
     On the first substep, ``cand[k, :ncand[k]]`` gets the agents within the neighbour range
     plus twice the furthest a body can move in the step: every agent that can be a neighbour
     of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed).
     """
-    bounds, walls, _, wgrid, near_start, near_items, _, _, exits, exit_off, exit_box = geo
-    fire_e, fire_off, fire_circ = fire
     n = idx.shape[0]
-    substeps = int(prm[P_SUBSTEPS])
-    dt = prm[P_DT]
-    r = prm[P_RADIUS]
-    vmax = prm[P_MAX_SPEED]
-    relax = 1.0 - math.exp(-dt / prm[P_RELAX])
-    rep_a = prm[P_REP_A]
-    inv_b = 1.0 / prm[P_REP_B]
-    stiff = prm[P_CONTACT]
-    rng = prm[P_RANGE]
-    cut = prm[P_CUTOFF]
-    cut2 = cut * cut
-    lam = prm[P_ANISO]
-    two_r = 2.0 * r
-    fire_rate = prm[P_FIRE_RATE]
-    near = prm[P_NEAR_RANGE]
-    near_rate = prm[P_NEAR_RATE]
     nxt = np.empty((n, 2))
     nvel = np.empty((n, 2))
     live = np.empty(n, dtype=np.int64)
-    cap = cand.shape[1]
-    reach = rng + 2.0 * vmax * dt * substeps
+    reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
     reach2 = reach * reach
-    for sub in range(substeps):
-        m = 0
-        for k in range(n):
-            if status[idx[k]] == ACTIVE:
-                live[m] = k
-                m += 1
-        # The grid holds rows k of idx (not agent ids), so per-row arrays index it directly.
-        rows = live[:m]
-        rpos = np.empty((m, 2))
-        for q in range(m):
-            i = idx[rows[q]]
-            rpos[q, 0] = pos[i, 0]
-            rpos[q, 1] = pos[i, 1]
-        record = sub == 0
-        meta, start, items = build_grid(rpos, np.arange(m), reach, prm[P_MAX_CELLS] * max(m, 1))
-        spos = sorted_rows(rpos, items)
-        ny = int(meta[4])
-        for q in range(m):
+    for sub in range(p.substeps):
+        grid = _live_grid(pos, status, idx, live, reach, p.max_cells)
+        rows = grid[0]
+        for q in range(rows.shape[0]):
             k = rows[q]
-            i = idx[k]
-            x = pos[i, 0]
-            y = pos[i, 1]
-            vx = vel[i, 0]
-            vy = vel[i, 1]
-            wx = act[k, 0] * vmax
-            wy = act[k, 1] * vmax
-            speed_w = math.sqrt(wx * wx + wy * wy)
-            if speed_w > 1e-9:
-                ex = wx / speed_w
-                ey = wy / speed_w
-            else:
-                sv = math.sqrt(vx * vx + vy * vy)
-                ex = vx / sv if sv > 1e-9 else 0.0
-                ey = vy / sv if sv > 1e-9 else 0.0
-            ax = 0.0
-            ay = 0.0
-            cx, cy = cell_of(meta, x, y)
-            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-                s0, s1 = row_range(meta, start, cx, gy)
-                for s in range(s0, s1):
-                    dx = x - spos[s, 0]
-                    dy = y - spos[s, 1]
-                    d2 = dx * dx + dy * dy
-                    if record and d2 < reach2:
-                        c = ncand[k]
-                        if c < cap:
-                            cand[k, c] = idx[rows[items[s]]]
-                        ncand[k] = c + 1
-                    if d2 >= cut2 or d2 == 0.0:
-                        continue
-                    d = math.sqrt(d2)
-                    ux = dx / d
-                    uy = dy / d
-                    cos_phi = -(ux * ex + uy * ey)
-                    f = rep_a * math.exp((two_r - d) * inv_b) * (lam + (1.0 - lam) * 0.5 * (1.0 + cos_phi))
-                    if d < two_r:
-                        # Bodies in contact also push like springs, so crowds do not interpenetrate.
-                        f += stiff * (two_r - d)
-                        contacts[k] += 1.0
-                    ax += f * ux
-                    ay += f * uy
-            vx += (wx - vx) * relax + ax * dt
-            vy += (wy - vy) * relax + ay * dt
-            sp = math.sqrt(vx * vx + vy * vy)
-            if sp > vmax:
-                vx *= vmax / sp
-                vy *= vmax / sp
-            x, y, vx, vy, touched = _resolve_walls(
-                x,
-                y,
-                vx * dt,
-                vy * dt,
-                vx,
-                vy,
-                r,
-                bounds,
-                walls,
-                wgrid,
-                near_start,
-                near_items,
+            x, y, vx, vy = _step_one(
+                k, idx[k], pos, vel, act, p, w, grid, idx, sub == 0, reach2, contacts, cand, ncand
             )
-            if touched:
-                contacts[k] += 1.0
             nxt[k, 0] = x
             nxt[k, 1] = y
             nvel[k, 0] = vx
             nvel[k, 1] = vy
         # Positions change only once every row has read the old ones.
-        t_sub = time_now + (sub + 1) * dt
-        for q in range(m):
-            k = rows[q]
-            i = idx[k]
-            x = nxt[k, 0]
-            y = nxt[k, 1]
-            dx = x - pos[i, 0]
-            dy = y - pos[i, 1]
-            fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
-            pos[i, 0] = x
-            pos[i, 1] = y
-            vel[i, 0] = nvel[k, 0]
-            vel[i, 1] = nvel[k, 1]
-            fs[i, F_TIME] = t_sub
-            if _in_exit(x, y, exits, exit_off, exit_box):
-                status[i] = EVACUATED
-                continue
-            fd = fire_distance(x, y, fire_e, fire_off, fire_circ, near)
-            if fd <= near:
-                fs[i, F_EXPOSURE] += dt
-                if fd == 0.0:
-                    fs[i, F_HEALTH] -= fire_rate * dt
-                elif near > 0.0:
-                    fs[i, F_HEALTH] -= near_rate * (1.0 - fd / near) * dt
-                if fs[i, F_HEALTH] <= 0.0:
-                    fs[i, F_HEALTH] = 0.0
-                    status[i] = DEAD
-                    vel[i, 0] = 0.0
-                    vel[i, 1] = 0.0
+        _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, time_now + (sub + 1) * p.dt)
 
 
 @njit(cache=True, error_model="numpy")
-def world_step(
-    pos, vel, fs, status, ahead, idx, act, prm, weights, geo, field, fire, time_now, refresh, obs, terms
-):
-    """One env step of agents ``idx``: move, score, relink columns, observe.
-
-    ``geo``, ``field`` and ``fire`` are tuples of the packed scene arrays (see evacuation.py).
-    ``fs[:, F_DIST]`` holds each agent's geodesic distance from the last observation; with
-    ``refresh`` (the field has changed since) it is measured again first. Writes ``obs``
-    (n, D) and ``terms`` (n, T) for the rows of ``idx`` and returns the reward of each row
-    (the sum of its weighted terms).
-    """
-    n = idx.shape[0]
-    ft, fd, fmeta = field
-    dist_before = np.empty(n)
-    health_before = np.empty(n)
-    for k in range(n):
-        i = idx[k]
-        if refresh:
-            fs[i, F_DIST], _, _ = field_query(ft, fd, fmeta, pos[i, 0], pos[i, 1])
-        dist_before[k] = fs[i, F_DIST]
-        health_before[k] = fs[i, F_HEALTH]
-    contacts = np.zeros(n)
-    start = np.empty((n, 2))
-    for k in range(n):
-        start[k, 0] = pos[idx[k], 0]
-        start[k, 1] = pos[idx[k], 1]
-    cand = np.empty((n, CANDIDATES), dtype=np.int64)
-    ncand = np.zeros(n, dtype=np.int64)
-    move(pos, vel, fs, status, idx, act, prm, geo, fire, time_now, contacts, cand, ncand)
-    # The lists hold every possible neighbour only if no body moved further than it can walk.
-    limit = prm[P_MAX_SPEED] * prm[P_DT] * prm[P_SUBSTEPS] + 1e-9
-    use_cand = True
-    for k in range(n):
-        dx = pos[idx[k], 0] - start[k, 0]
-        dy = pos[idx[k], 1] - start[k, 1]
-        if dx * dx + dy * dy > limit * limit:
-            use_cand = False
-            break
-    dirs = np.empty((n, 2))
-    for k in range(n):
+def _exit_distances(pos, fs, status, idx, w, dirs):
+    """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
+    for k in range(idx.shape[0]):
         i = idx[k]
         if status[i] == EVACUATED:
             fs[i, F_DIST] = 0.0
             dirs[k, 0] = 0.0
             dirs[k, 1] = 0.0
         else:
-            fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(ft, fd, fmeta, pos[i, 0], pos[i, 1])
+            fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(
+                w.field_t, w.field_d, w.field_meta, pos[i, 0], pos[i, 1]
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def _moved_within(pos, idx, start, limit):
+    """Whether no agent ``idx[k]`` moved further than ``limit`` (m) from ``start[k]``."""
+    for k in range(idx.shape[0]):
+        dx = pos[idx[k], 0] - start[k, 0]
+        dy = pos[idx[k], 1] - start[k, 1]
+        if dx * dx + dy * dy > limit * limit:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, refresh, obs, terms):
+    """One env step of agents ``idx``: move, score, relink columns, observe.
+
+    ``p`` is the :class:`KernelParams` and ``w`` the :class:`KernelWorld`. ``fs[:, F_DIST]``
+    holds each agent's geodesic distance from the last observation; with ``refresh`` (the field
+    has changed since) it is measured again first. Writes ``obs`` (n, D) and ``terms`` (n, T)
+    for the rows of ``idx`` and returns the reward of each row (the sum of its weighted terms).
+    """
+    n = idx.shape[0]
+    dist_before = np.empty(n)
+    health_before = np.empty(n)
+    start = np.empty((n, 2))
+    for k in range(n):
+        i = idx[k]
+        if refresh:
+            fs[i, F_DIST], _, _ = field_query(w.field_t, w.field_d, w.field_meta, pos[i, 0], pos[i, 1])
+        dist_before[k] = fs[i, F_DIST]
+        health_before[k] = fs[i, F_HEALTH]
+        start[k, 0] = pos[i, 0]
+        start[k, 1] = pos[i, 1]
+    contacts = np.zeros(n)
+    cand = np.empty((n, CANDIDATES), dtype=np.int64)
+    ncand = np.zeros(n, dtype=np.int64)
+    move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
+    # The lists hold every possible neighbour only if no body moved further than it can walk.
+    use_cand = _moved_within(pos, idx, start, p.max_speed * p.dt * p.substeps + 1e-9)
+    dirs = np.empty((n, 2))
+    _exit_distances(pos, fs, status, idx, w, dirs)
     rewards = reward_terms(pos, fs, status, ahead, idx, weights, dist_before, health_before, contacts, terms)
     # Followers whose agent ahead has left now follow the next one still walking.
     for k in range(n):
@@ -459,5 +475,5 @@ def world_step(
         while a >= 0 and status[a] != ACTIVE:
             a = ahead[a]
         ahead[i] = a
-    observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand, use_cand, obs)
+    observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs)
     return rewards

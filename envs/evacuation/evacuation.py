@@ -224,13 +224,13 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
-from antmarch.envs.common.config import check_number, check_range
+from antmarch.envs.evacuation.dynamics import world_step
 from antmarch.envs.evacuation.fire import ExitField, FireState
-from antmarch.envs.evacuation.geometry import Geometry
 from antmarch.envs.evacuation.measure import Measurements
 from antmarch.envs.evacuation.observations import observation_layout, observe
-from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig
-from antmarch.envs.evacuation.spawn import Spawner, check_positions, free_space, random_positions
+from antmarch.envs.evacuation.options import parse_options
+from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
+from antmarch.envs.evacuation.spawn import Spawner, random_positions
 from antmarch.envs.evacuation.state import (
     ACTIVE,
     DEAD,
@@ -242,66 +242,11 @@ from antmarch.envs.evacuation.state import (
     F_SPACING,
     F_TIME,
     NF,
-    NP,
-    P_ANISO,
-    P_CONTACT,
-    P_CUTOFF,
-    P_DIST_SCALE,
-    P_DT,
-    P_FIRE_RATE,
-    P_FOLLOW,
-    P_K,
-    P_MAX_CELLS,
-    P_MAX_SPEED,
-    P_NEAR_RANGE,
-    P_NEAR_RATE,
-    P_RADIUS,
-    P_RANGE,
-    P_RAY_RANGE,
-    P_RAYS,
-    P_RELAX,
-    P_REP_A,
-    P_REP_B,
-    P_SUBSTEPS,
 )
-from antmarch.envs.evacuation.world import world_step
+from antmarch.envs.evacuation.world import Geometry, kernel_world
 from antmarch.envs.scene import load_scene
 
-__all__ = ["EvacuationEnv", "pack_params"]
-
-# Neighbour grid cells per agent at most: a sparse crowd still gets a small grid.
-_CELLS_PER_AGENT = 4.0
-
-_OPTION_KEYS = ("positions", "spawn_regions", "min_separation", "closed_exits", "fires", "follower_spacing")
-# m added to 2 * radius for the default least separation of randomly placed people
-_SEPARATION_MARGIN = 0.05
-
-
-def pack_params(config: EvacuationConfig, diagonal: float) -> np.ndarray:
-    """The kernels' parameter vector (see ``state.P_*``)."""
-    dyn, fire, sen = config.dynamics, config.fire, config.sensors
-    p = np.zeros(NP, dtype=np.float64)
-    p[P_DT] = dyn.dt / dyn.substeps
-    p[P_SUBSTEPS] = dyn.substeps
-    p[P_RADIUS] = dyn.radius
-    p[P_MAX_SPEED] = dyn.max_speed
-    p[P_RELAX] = dyn.relaxation_time
-    p[P_REP_A] = dyn.repulsion_strength
-    p[P_REP_B] = dyn.repulsion_range
-    p[P_CONTACT] = dyn.contact_stiffness
-    p[P_CUTOFF] = dyn.repulsion_cutoff
-    p[P_RANGE] = dyn.interaction_range
-    p[P_ANISO] = dyn.anisotropy
-    p[P_FIRE_RATE] = fire.damage_rate
-    p[P_NEAR_RANGE] = fire.near_range
-    p[P_NEAR_RATE] = fire.near_damage_rate
-    p[P_K] = sen.n_neighbours
-    p[P_RAYS] = sen.n_rays
-    p[P_RAY_RANGE] = sen.ray_range
-    p[P_FOLLOW] = sen.follow_range
-    p[P_DIST_SCALE] = diagonal
-    p[P_MAX_CELLS] = _CELLS_PER_AGENT
-    return p
+__all__ = ["EvacuationEnv"]
 
 
 class EvacuationEnv(WalkingEnv):
@@ -330,7 +275,7 @@ class EvacuationEnv(WalkingEnv):
         self._measure = Measurements(self.scene)
         self._episode: dict = {}
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
-        self._prm = pack_params(config, self._diagonal)
+        self._kp = kernel_params(config, self._diagonal)
         n = self.layout.n_agents
         self.state_space = spaces.Box(-1.0, 1.0, (8 * n + 1 + len(self.scene.fires),), np.float32)
         self._vel = np.zeros((n, 2))
@@ -389,97 +334,9 @@ class EvacuationEnv(WalkingEnv):
             )
         return world["spawner"]
 
-    def _parse_options(self, options: Any) -> dict:
-        """The episode set-up from ``reset(options=...)`` (see "Reset options"), validated."""
-        if options is None:
-            return {}
-        if not isinstance(options, dict):
-            raise ValueError(f"options: expected a dict or None, got {type(options).__name__}")
-        # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the
-        # argument is taken: that one placeholder key is let through; any other unknown key is refused.
-        unknown = sorted(set(options) - set(_OPTION_KEYS) - {"options"})
-        if unknown:
-            raise ValueError(
-                f"options: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(_OPTION_KEYS)}"
-            )
-        out: dict[str, Any] = {}
-        radius = self.config.dynamics.radius
-        base = self._base_scene
-        names = self.possible_agents
-        if "positions" in options and "spawn_regions" in options:
-            raise ValueError("options: give either 'positions' or 'spawn_regions', not both")
-        if "min_separation" in options and "spawn_regions" not in options:
-            raise ValueError("min_separation: applies to 'spawn_regions' only; give those too")
-        closed = options.get("closed_exits", ())
-        if isinstance(closed, str) or not isinstance(closed, (list, tuple)):
-            raise ValueError(f"closed_exits: expected a list of exit names, got {closed!r}")
-        exit_names = [e.name for e in base.exits]
-        for name in closed:
-            if name not in exit_names:
-                raise ValueError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
-        if set(exit_names) <= set(closed):
-            raise ValueError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
-        fires = options.get("fires")
-        if fires is not None:
-            if not isinstance(fires, list):
-                raise ValueError(f"fires: expected a list of fire zones as in the scene JSON, got {fires!r}")
-            if len(fires) != len(base.fires):
-                raise ValueError(
-                    f"fires: expected {len(base.fires)} fire zone(s), as many as the scene has (state() has a "
-                    f"slot per fire), got {len(fires)}"
-                )
-        world = self._world_for(tuple(sorted(set(closed))), fires)  # validates the fires (fires[i]...)
-        out["world"] = world
-        if "positions" in options:
-            pos = options["positions"]
-            if isinstance(pos, dict):
-                missing = [a for a in names if a not in pos]
-                extra = sorted(str(a) for a in pos if a not in self._index)
-                if extra:
-                    raise ValueError(f"positions: {extra[0]!r} is no agent of the env")
-                if missing:
-                    raise ValueError(
-                        f"positions: no position for {missing[0]!r}; a dict must name every agent"
-                    )
-                pos = [pos[a] for a in names]
-            out["positions"] = check_positions(world["scene"], pos, len(names), radius, names)
-        if "spawn_regions" in options:
-            regions = options["spawn_regions"]
-            if not isinstance(regions, (list, tuple)) or not regions:
-                raise ValueError(f"spawn_regions: expected a non-empty list of polygons, got {regions!r}")
-            spawn = [{"name": f"spawn_regions[{i}]", "polygon": r} for i, r in enumerate(regions)]
-            try:
-                parsed = base.with_changes(spawn=spawn).spawn
-            except ValueError as exc:
-                raise ValueError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
-            sep = check_number(
-                options.get("min_separation", 2 * radius + _SEPARATION_MARGIN), "min_separation", low=0.0
-            )
-            if sep < 2 * radius:
-                raise ValueError(f"min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
-            import shapely
-            from shapely.geometry import Polygon
-
-            scene = world["scene"]
-            area = shapely.union_all([Polygon(r.polygon) for r in parsed]).intersection(
-                free_space(scene, radius + self.config.spawn.wall_margin, self.config.fire.near_range)
-            )
-            out["regions"] = (area, float(sep))
-        if "follower_spacing" in options:
-            fsp = options["follower_spacing"]
-            if isinstance(fsp, (int, float, np.integer, np.floating)) and not isinstance(fsp, bool):
-                fsp = (fsp, fsp)
-            lo, hi = check_range(fsp, "follower_spacing")
-            if lo < 2 * radius:
-                raise ValueError(
-                    f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {options['follower_spacing']!r}"
-                )
-            out["follower_spacing"] = (lo, hi)
-        return out
-
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; ``options`` sets it up (see "Reset options" in the module docstring)."""
-        self._episode = self._parse_options(options)
+        self._episode = parse_options(self, options)
         self._use_world(self._episode.get("world") or self._world_for((), None))
         return super().reset(seed=seed, options=options)
 
@@ -503,22 +360,9 @@ class EvacuationEnv(WalkingEnv):
     def _observation_layout(self):
         return observation_layout(self.config.sensors.n_neighbours, self.config.sensors.n_rays)
 
-    # -- packed arrays for the kernels ------------------------------------------------------------
-    def _geo_tuple(self):
-        g = self._geo
-        return (
-            g.bounds,
-            g.walls,
-            g.wall_offsets,
-            g.grid,
-            g.near_start,
-            g.near_items,
-            g.far_start,
-            g.far_items,
-            g.exits,
-            g.exit_offsets,
-            g.exit_boxes,
-        )
+    # -- the world's arrays for the kernels ---------------------------------------------------------
+    def _pack_world(self) -> None:
+        self._kw = kernel_world(self._geo, self._fire.arrays(), self._field.arrays())
 
     # -- the world ---------------------------------------------------------------------------------
     def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
@@ -544,8 +388,7 @@ class EvacuationEnv(WalkingEnv):
         if self._fire.spreading:
             self._field.t, self._field.d, self._field.safe = self._field_at_reset
         self._grown_at_field = 0.0
-        self._geo_packed = self._geo_tuple()
-        self._fire_packed = self._fire.arrays()
+        self._pack_world()
 
     def _observe_reset(self) -> np.ndarray:
         n = len(self._idx)
@@ -558,10 +401,9 @@ class EvacuationEnv(WalkingEnv):
             self._status,
             self._ahead,
             self._idx,
-            self._prm,
-            self._geo_packed,
+            self._kp,
+            self._kw,
             dirs,
-            self._fire_packed,
             np.zeros((n, 1), dtype=np.int64),
             np.zeros(n, dtype=np.int64),
             False,
@@ -573,13 +415,13 @@ class EvacuationEnv(WalkingEnv):
         dt = self._dt
         refresh = False
         if self._fire.spreading and self._fire.advance(dt, self.np_random):
-            self._fire_packed = self._fire.arrays()
             grown = float(self._fire.offsets.max(initial=0.0))
             if grown - self._grown_at_field >= self.config.fire.field_refresh:
                 self._field.compute(self._fire)
                 self._grown_at_field = grown
                 refresh = True
                 self._invalidate_viewers()
+            self._pack_world()
         n = len(self.agents)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
         terms = np.empty((n, len(REWARD_TERMS)))
@@ -594,11 +436,9 @@ class EvacuationEnv(WalkingEnv):
             self._ahead,
             self._idx,
             act,
-            self._prm,
+            self._kp,
             self._weights,
-            self._geo_packed,
-            self._field.arrays(),
-            self._fire_packed,
+            self._kw,
             t,
             refresh,
             obs,

@@ -24,8 +24,8 @@ from antmarch.envs.evacuation.field import (
     field_query_many,
     polygon_cells,
 )
-from antmarch.envs.evacuation.geometry import Geometry
 from antmarch.envs.evacuation.params import FireParams
+from antmarch.envs.evacuation.world import Geometry
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_CELLS, MAX_WORK, check_budget, grid_size
 

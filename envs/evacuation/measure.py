@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from antmarch.envs.evacuation.geometry import point_in_polygon
+from antmarch.envs.evacuation.world import point_in_polygon
 from antmarch.envs.scene import Scene
 from antmarch.planners.jit import njit
 

@@ -3,6 +3,9 @@
 Every entry is normalised; :func:`observation_layout` gives each field's slice and bounds,
 and the env's docstring documents them. The rays point in fixed world directions, evenly
 spread counter-clockwise from east, like the velocity and offsets (all in world axes).
+
+The kernel :func:`observe` takes the parameters as one ``p`` (``KernelParams``) and the world's
+arrays as one ``w`` (``KernelWorld``), read by name (see :mod:`antmarch.envs.evacuation.world`).
 """
 
 from __future__ import annotations
@@ -12,20 +15,8 @@ import math
 import numpy as np
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, knn_candidates, knn_query, sorted_rows
-from antmarch.envs.evacuation.geometry import point_in_polygon
-from antmarch.envs.evacuation.state import (
-    ACTIVE,
-    F_DIST,
-    F_HEALTH,
-    P_DIST_SCALE,
-    P_FOLLOW,
-    P_K,
-    P_MAX_CELLS,
-    P_MAX_SPEED,
-    P_RANGE,
-    P_RAY_RANGE,
-    P_RAYS,
-)
+from antmarch.envs.evacuation.state import ACTIVE, F_DIST, F_HEALTH
+from antmarch.envs.evacuation.world import point_in_polygon
 from antmarch.planners.jit import njit
 
 __all__ = ["observation_layout", "observe", "ray_directions"]
@@ -90,36 +81,15 @@ def _ray_segment(x, y, dx, dy, x1, y1, x2, y2, t):
 
 
 @njit(cache=True, error_model="numpy")
-def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand, use_cand, obs):
-    """Write the observation of each agent ``idx[k]`` into ``obs[k]``.
-
-    ``dirs[k]`` is the exit direction at the agent and ``fs[i, F_DIST]`` the distance there.
-    With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
-    the neighbour range of row k (:func:`~antmarch.envs.evacuation.world.move` records them);
-    rows whose list overflowed, or all rows without ``use_cand``, search a grid instead. Both
-    ways give the same neighbours.
-    """
-    bounds, walls, _, wgrid, _, _, far_start, far_items, _, _, _ = geo
-    fire_e, fire_off, fire_circ = fire
-    n = idx.shape[0]
-    vmax = prm[P_MAX_SPEED]
-    inv_v = 1.0 / vmax
-    inv_2v = 0.5 / vmax
-    rng = prm[P_RANGE]
-    inv_rng = 1.0 / rng
-    k_nb = int(prm[P_K])
-    n_rays = int(prm[P_RAYS])
-    ray_range = prm[P_RAY_RANGE]
-    inv_ray = 1.0 / ray_range
-    follow = prm[P_FOLLOW]
-    scale = prm[P_DIST_SCALE]
+def _ray_table(n_rays, walls):
+    """Ray directions (dx, dy), and 1 / (ray x wall) for every wall and ray (0 if parallel):
+    the only division of a ray-segment test."""
     ray_dx = np.empty(n_rays)
     ray_dy = np.empty(n_rays)
     for q in range(n_rays):
         a = 2.0 * math.pi * q / n_rays
         ray_dx[q] = math.cos(a)
         ray_dy[q] = math.sin(a)
-    # 1 / (ray x wall) for every pair: the only division of a ray-segment test.
     n_walls = walls.shape[0]
     inv_den = np.zeros((n_walls, n_rays))
     for e in range(n_walls):
@@ -129,9 +99,14 @@ def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand,
             den = ray_dx[q] * ey - ray_dy[q] * ex
             if abs(den) > 1e-12:
                 inv_den[e, q] = 1.0 / den
-    ray_t = np.empty(n_rays)
-    live_mask = status == ACTIVE
-    cap = cand.shape[1]
+    return ray_dx, ray_dy, inv_den
+
+
+@njit(cache=True, error_model="numpy")
+def _neighbour_grid(pos, status, idx, ncand, use_cand, cap, p):
+    """A grid over the live agents when some row needs one (no lists, or a list overflowed):
+    (m, meta, start, items, spos), m = 0 and an empty grid otherwise."""
+    n = idx.shape[0]
     need_grid = not use_cand
     if use_cand:
         for k in range(n):
@@ -146,115 +121,169 @@ def observe(pos, vel, fs, status, ahead, idx, prm, geo, dirs, fire, cand, ncand,
                 live[m] = idx[k]
                 m += 1
     live = live[:m]
-    meta, start, items = build_grid(pos, live, rng, prm[P_MAX_CELLS] * max(m, 1))
-    spos = sorted_rows(pos, items)
+    meta, start, items = build_grid(pos, live, p.interaction_range, p.max_cells * max(m, 1))
+    return m, meta, start, items, sorted_rows(pos, items)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _own_fields(obs, k, i, pos, vel, fs, ahead, dirs, p):
+    """Velocity, exit direction and distance, leader flag, the agent ahead: ``obs[k, 0:10]``."""
+    inv_v = 1.0 / p.max_speed
+    inv_2v = 0.5 / p.max_speed
+    x = pos[i, 0]
+    y = pos[i, 1]
+    vx = vel[i, 0]
+    vy = vel[i, 1]
+    obs[k, 0] = _clip(vx * inv_v, -1.0, 1.0)
+    obs[k, 1] = _clip(vy * inv_v, -1.0, 1.0)
+    dist = fs[i, F_DIST]
+    obs[k, 2] = dirs[k, 0]
+    obs[k, 3] = dirs[k, 1]
+    obs[k, 4] = dist / (dist + p.dist_scale) if np.isfinite(dist) else 1.0
+    a = ahead[i]
+    if a < 0:
+        obs[k, 5] = 1.0
+        obs[k, 6] = 0.0
+        obs[k, 7] = 0.0
+        obs[k, 8] = 0.0
+        obs[k, 9] = 0.0
+    else:
+        ox = pos[a, 0] - x
+        oy = pos[a, 1] - y
+        norm = max(math.sqrt(ox * ox + oy * oy), p.follow_range)
+        obs[k, 5] = 0.0
+        obs[k, 6] = ox / norm
+        obs[k, 7] = oy / norm
+        obs[k, 8] = _clip((vel[a, 0] - vx) * inv_2v, -1.0, 1.0)
+        obs[k, 9] = _clip((vel[a, 1] - vy) * inv_2v, -1.0, 1.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _neighbour_fields(obs, k, i, pos, vel, slots, got, c, p):
+    """The K nearest (agent ids ``slots[:got]``) from column ``c`` of ``obs[k]``, 5 values each."""
+    inv_rng = 1.0 / p.interaction_range
+    inv_2v = 0.5 / p.max_speed
+    x = pos[i, 0]
+    y = pos[i, 1]
+    vx = vel[i, 0]
+    vy = vel[i, 1]
+    for q in range(p.n_neighbours):
+        if q < got:
+            j = slots[q]
+            obs[k, c] = 1.0
+            obs[k, c + 1] = _clip((pos[j, 0] - x) * inv_rng, -1.0, 1.0)
+            obs[k, c + 2] = _clip((pos[j, 1] - y) * inv_rng, -1.0, 1.0)
+            obs[k, c + 3] = _clip((vel[j, 0] - vx) * inv_2v, -1.0, 1.0)
+            obs[k, c + 4] = _clip((vel[j, 1] - vy) * inv_2v, -1.0, 1.0)
+        else:
+            obs[k, c] = 0.0
+            obs[k, c + 1] = 0.0
+            obs[k, c + 2] = 0.0
+            obs[k, c + 3] = 0.0
+            obs[k, c + 4] = 0.0
+        c += 5
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wall_rays(obs, k, x, y, w, rays, ray_t, c, p):
+    """Distance along each ray to the first wall or bound, / ray range, from column ``c``."""
+    ray_dx, ray_dy, inv_den = rays
+    walls = w.walls
+    gx, gy = cell_of(w.wall_grid, x, y)
+    cell = gy * int(w.wall_grid[3]) + gx
+    lo_x = w.bounds[0] - x
+    hi_x = w.bounds[2] - x
+    lo_y = w.bounds[1] - y
+    hi_y = w.bounds[3] - y
+    for q in range(p.n_rays):
+        ray_t[q] = _ray_bounds(lo_x, hi_x, lo_y, hi_y, ray_dx[q], ray_dy[q], p.ray_range)
+    for s in range(w.far_start[cell], w.far_start[cell + 1]):
+        e = w.far_items[s]
+        qx = walls[e, 0] - x
+        qy = walls[e, 1] - y
+        cross_qe = qx * (walls[e, 3] - walls[e, 1]) - qy * (walls[e, 2] - walls[e, 0])
+        for q in range(p.n_rays):
+            inv = inv_den[e, q]
+            hit = cross_qe * inv
+            u = (qx * ray_dy[q] - qy * ray_dx[q]) * inv
+            if inv != 0.0 and 0.0 <= hit < ray_t[q] and 0.0 <= u <= 1.0:
+                ray_t[q] = hit
+    inv_ray = 1.0 / p.ray_range
+    for q in range(p.n_rays):
+        obs[k, c + q] = ray_t[q] * inv_ray
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _fire_rays(obs, k, x, y, w, rays, c, p):
+    """Distance along each ray to the first fire, / ray range (0 inside fire), from column ``c``."""
+    ray_dx, ray_dy, _ = rays
+    ray_range = p.ray_range
+    inv_ray = 1.0 / ray_range
+    fire_e = w.fire_edges
+    for q in range(p.n_rays):
+        obs[k, c + q] = 1.0
+    for f in range(w.fire_offsets.shape[0] - 1):
+        fcx = w.fire_circles[f, 0] - x
+        fcy = w.fire_circles[f, 1] - y
+        rad = w.fire_circles[f, 2]
+        dcen = math.sqrt(fcx * fcx + fcy * fcy)
+        if dcen - rad > ray_range:
+            continue
+        e0 = w.fire_offsets[f]
+        e1 = w.fire_offsets[f + 1]
+        inside = dcen <= rad and point_in_polygon(x, y, fire_e, e0, e1)
+        for q in range(p.n_rays):
+            if inside:
+                obs[k, c + q] = 0.0
+                continue
+            dx = ray_dx[q]
+            dy = ray_dy[q]
+            # Skip the edges when the ray misses the fire's bounding circle.
+            along = fcx * dx + fcy * dy
+            if dcen > rad and (along < 0.0 or dcen * dcen - along * along > rad * rad):
+                continue
+            t = obs[k, c + q] * ray_range
+            for e in range(e0, e1):
+                t = _ray_segment(x, y, dx, dy, fire_e[e, 0], fire_e[e, 1], fire_e[e, 2], fire_e[e, 3], t)
+            obs[k, c + q] = t * inv_ray
+
+
+@njit(cache=True, error_model="numpy")
+def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs):
+    """Write the observation of each agent ``idx[k]`` into ``obs[k]``.
+
+    ``dirs[k]`` is the exit direction at the agent and ``fs[i, F_DIST]`` the distance there.
+    With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
+    the neighbour range of row k (:func:`~antmarch.envs.evacuation.dynamics.move` records them);
+    rows whose list overflowed, or all rows without ``use_cand``, search a grid instead. Both
+    ways give the same neighbours.
+    """
+    k_nb = p.n_neighbours
+    rays = _ray_table(p.n_rays, w.walls)
+    ray_t = np.empty(p.n_rays)
+    live_mask = status == ACTIVE
+    cap = cand.shape[1]
+    m, meta, start, items, spos = _neighbour_grid(pos, status, idx, ncand, use_cand, cap, p)
     nb_slot = np.empty(max(k_nb, 1), dtype=np.int64)
     nb_d2 = np.empty(max(k_nb, 1))
-    n_fire = fire_off.shape[0] - 1
-    wnx = int(wgrid[3])
-    c_nb = 10
-    c_wall = c_nb + 5 * k_nb
-    c_fire = c_wall + n_rays
-    c_health = c_fire + n_rays
-    for k in range(n):
+    c_wall = 10 + 5 * k_nb
+    c_fire = c_wall + p.n_rays
+    for k in range(idx.shape[0]):
         i = idx[k]
         x = pos[i, 0]
         y = pos[i, 1]
-        vx = vel[i, 0]
-        vy = vel[i, 1]
-        obs[k, 0] = _clip(vx * inv_v, -1.0, 1.0)
-        obs[k, 1] = _clip(vy * inv_v, -1.0, 1.0)
-        dist = fs[i, F_DIST]
-        obs[k, 2] = dirs[k, 0]
-        obs[k, 3] = dirs[k, 1]
-        obs[k, 4] = dist / (dist + scale) if np.isfinite(dist) else 1.0
-        a = ahead[i]
-        if a < 0:
-            obs[k, 5] = 1.0
-            obs[k, 6] = 0.0
-            obs[k, 7] = 0.0
-            obs[k, 8] = 0.0
-            obs[k, 9] = 0.0
-        else:
-            ox = pos[a, 0] - x
-            oy = pos[a, 1] - y
-            norm = max(math.sqrt(ox * ox + oy * oy), follow)
-            obs[k, 5] = 0.0
-            obs[k, 6] = ox / norm
-            obs[k, 7] = oy / norm
-            obs[k, 8] = _clip((vel[a, 0] - vx) * inv_2v, -1.0, 1.0)
-            obs[k, 9] = _clip((vel[a, 1] - vy) * inv_2v, -1.0, 1.0)
+        _own_fields(obs, k, i, pos, vel, fs, ahead, dirs, p)
         got = 0
         if use_cand and ncand[k] <= cap:
-            got = knn_candidates(pos, live_mask, cand[k], ncand[k], x, y, i, k_nb, rng, nb_slot, nb_d2)
+            got = knn_candidates(
+                pos, live_mask, cand[k], ncand[k], x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2
+            )
         elif m > 0:
             # An agent that has just left is not in the grid but still observes the others.
-            got = knn_query(spos, items, meta, start, x, y, i, k_nb, rng, nb_slot, nb_d2)
+            got = knn_query(spos, items, meta, start, x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2)
             for q in range(got):
                 nb_slot[q] = items[nb_slot[q]]
-        c = c_nb
-        for q in range(k_nb):
-            if q < got:
-                j = nb_slot[q]
-                obs[k, c] = 1.0
-                obs[k, c + 1] = _clip((pos[j, 0] - x) * inv_rng, -1.0, 1.0)
-                obs[k, c + 2] = _clip((pos[j, 1] - y) * inv_rng, -1.0, 1.0)
-                obs[k, c + 3] = _clip((vel[j, 0] - vx) * inv_2v, -1.0, 1.0)
-                obs[k, c + 4] = _clip((vel[j, 1] - vy) * inv_2v, -1.0, 1.0)
-            else:
-                obs[k, c] = 0.0
-                obs[k, c + 1] = 0.0
-                obs[k, c + 2] = 0.0
-                obs[k, c + 3] = 0.0
-                obs[k, c + 4] = 0.0
-            c += 5
-        gx, gy = cell_of(wgrid, x, y)
-        cell = gy * wnx + gx
-        w0 = far_start[cell]
-        w1 = far_start[cell + 1]
-        lo_x = bounds[0] - x
-        hi_x = bounds[2] - x
-        lo_y = bounds[1] - y
-        hi_y = bounds[3] - y
-        for q in range(n_rays):
-            ray_t[q] = _ray_bounds(lo_x, hi_x, lo_y, hi_y, ray_dx[q], ray_dy[q], ray_range)
-        for s in range(w0, w1):
-            e = far_items[s]
-            qx = walls[e, 0] - x
-            qy = walls[e, 1] - y
-            cross_qe = qx * (walls[e, 3] - walls[e, 1]) - qy * (walls[e, 2] - walls[e, 0])
-            for q in range(n_rays):
-                inv = inv_den[e, q]
-                hit = cross_qe * inv
-                u = (qx * ray_dy[q] - qy * ray_dx[q]) * inv
-                if inv != 0.0 and 0.0 <= hit < ray_t[q] and 0.0 <= u <= 1.0:
-                    ray_t[q] = hit
-        for q in range(n_rays):
-            obs[k, c_wall + q] = ray_t[q] * inv_ray
-        for q in range(n_rays):
-            obs[k, c_fire + q] = 1.0
-        for f in range(n_fire):
-            fcx = fire_circ[f, 0] - x
-            fcy = fire_circ[f, 1] - y
-            rad = fire_circ[f, 2]
-            dcen = math.sqrt(fcx * fcx + fcy * fcy)
-            if dcen - rad > ray_range:
-                continue
-            e0 = fire_off[f]
-            e1 = fire_off[f + 1]
-            inside = dcen <= rad and point_in_polygon(x, y, fire_e, e0, e1)
-            for q in range(n_rays):
-                if inside:
-                    obs[k, c_fire + q] = 0.0
-                    continue
-                dx = ray_dx[q]
-                dy = ray_dy[q]
-                # Skip the edges when the ray misses the fire's bounding circle.
-                along = fcx * dx + fcy * dy
-                if dcen > rad and (along < 0.0 or dcen * dcen - along * along > rad * rad):
-                    continue
-                t = obs[k, c_fire + q] * ray_range
-                for e in range(e0, e1):
-                    t = _ray_segment(x, y, dx, dy, fire_e[e, 0], fire_e[e, 1], fire_e[e, 2], fire_e[e, 3], t)
-                obs[k, c_fire + q] = t * inv_ray
-        obs[k, c_health] = _clip(fs[i, F_HEALTH], 0.0, 1.0)
+        _neighbour_fields(obs, k, i, pos, vel, nb_slot, got, 10, p)
+        _wall_rays(obs, k, x, y, w, rays, ray_t, c_wall, p)
+        _fire_rays(obs, k, x, y, w, rays, c_fire, p)
+        obs[k, c_fire + p.n_rays] = _clip(fs[i, F_HEALTH], 0.0, 1.0)

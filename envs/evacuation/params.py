@@ -1,5 +1,8 @@
 """The evacuation env's parameters: one typed place for every default, with units.
 
+The kernels take them as one :class:`KernelParams`, built once by :func:`kernel_params` (the
+kernel convention is set out in :mod:`antmarch.envs.evacuation.world`).
+
 Each set is a frozen dataclass; the env takes an instance or a dict of overrides for each
 (``dynamics=``, ``fire=``, ``sensors=``, ``spawn=``, ``rewards=``), and an unknown key is an
 error naming it (see :func:`antmarch.envs.common.config.build_params`).
@@ -9,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 from antmarch.envs.common.config import (
     EnvConfig,
@@ -25,10 +29,12 @@ from antmarch.planners.budget import MAX_SUBSTEPS, check_budget
 __all__ = [
     "EvacuationConfig",
     "FireParams",
+    "KernelParams",
     "PedestrianParams",
     "RewardWeights",
     "SensorParams",
     "SpawnParams",
+    "kernel_params",
 ]
 
 
@@ -211,3 +217,59 @@ class EvacuationConfig(EnvConfig):
             f"fire.update_interval: {self.fire.update_interval} s within a step of dynamics.dt = {self.dynamics.dt} s",
             "fire growths per step",
         )
+
+
+# Neighbour grid cells per agent at most: a sparse crowd still gets a small grid.
+_CELLS_PER_AGENT = 4.0
+
+
+class KernelParams(NamedTuple):
+    """The scalars the kernels read, by name (``p.dt``); built by :func:`kernel_params`."""
+
+    dt: float  # s, one substep (dynamics.dt / dynamics.substeps)
+    substeps: int  # substeps per env step
+    radius: float  # m, body radius
+    max_speed: float  # m/s
+    relaxation_time: float  # s
+    repulsion_strength: float  # m/s², A
+    repulsion_range: float  # m, B
+    contact_stiffness: float  # 1/s², push per m of overlap
+    repulsion_cutoff: float  # m
+    interaction_range: float  # m, interaction and neighbour range
+    anisotropy: float  # lambda, weight of the push from behind
+    fire_damage_rate: float  # health/s inside fire
+    near_range: float  # m, fire still hurts within this
+    near_damage_rate: float  # health/s at the fire's edge
+    n_neighbours: int  # neighbours observed
+    n_rays: int  # ray directions
+    ray_range: float  # m
+    follow_range: float  # m, the offset to the agent ahead saturates beyond this
+    dist_scale: float  # m, a geodesic distance d is observed as d / (d + dist_scale)
+    max_cells: float  # neighbour grid cells per agent at most
+
+
+def kernel_params(config: EvacuationConfig, diagonal: float) -> KernelParams:
+    """The kernels' parameters from ``config``; ``diagonal`` (m, the scene's) scales distances."""
+    dyn, fire, sen = config.dynamics, config.fire, config.sensors
+    return KernelParams(
+        dt=dyn.dt / dyn.substeps,
+        substeps=int(dyn.substeps),
+        radius=float(dyn.radius),
+        max_speed=float(dyn.max_speed),
+        relaxation_time=float(dyn.relaxation_time),
+        repulsion_strength=float(dyn.repulsion_strength),
+        repulsion_range=float(dyn.repulsion_range),
+        contact_stiffness=float(dyn.contact_stiffness),
+        repulsion_cutoff=float(dyn.repulsion_cutoff),
+        interaction_range=float(dyn.interaction_range),
+        anisotropy=float(dyn.anisotropy),
+        fire_damage_rate=float(fire.damage_rate),
+        near_range=float(fire.near_range),
+        near_damage_rate=float(fire.near_damage_rate),
+        n_neighbours=int(sen.n_neighbours),
+        n_rays=int(sen.n_rays),
+        ray_range=float(sen.ray_range),
+        follow_range=float(sen.follow_range),
+        dist_scale=float(diagonal),
+        max_cells=_CELLS_PER_AGENT,
+    )

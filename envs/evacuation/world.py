@@ -1,4 +1,4 @@
-"""Walls and exits as flat arrays for the kernels, and the cell lists that keep lookups local.
+"""The evacuation's static world: walls, exits and their cell lists, packed for the kernels.
 
 The obstacle polygons become wall segments ``(E, 6)``: ``x1, y1, x2, y2`` and the outward unit
 normal (polygons are counter-clockwise, so the outside is on the right of each edge). The
@@ -9,11 +9,26 @@ Two cell lists (CSR: ``start`` of length ncell + 1, ``items``) over a uniform gr
 cell, the walls that can matter there: ``near`` those within a body radius plus one step of the
 cell (for collisions), ``far`` those within the ray range (for the ray kernel). Most cells of
 an open floor list none, so an agent in the open pays nothing for walls.
+
+The kernel convention (the same in every env; the pattern for the next one):
+
+- ``params.py`` builds a ``KernelParams`` (a :class:`typing.NamedTuple` of scalars, with units)
+  once from the frozen parameter dataclasses, by one function (:func:`~antmarch.envs.evacuation.
+  params.kernel_params`);
+- ``world.py`` (this module) packs the world's arrays into a ``KernelWorld`` (a NamedTuple of
+  arrays) by one function (:func:`kernel_world`);
+- ``dynamics.py`` holds the step kernels and ``observations.py`` the observation kernel; each
+  takes the state arrays, then ``p: KernelParams`` and ``w: KernelWorld`` as one argument each,
+  and reads them by field name (``p.dt``, ``w.walls``), never by position or index constant.
+
+numba types a NamedTuple by its fields, so the kernels compile once per env configuration and
+a field read costs what a local variable does.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,7 +36,7 @@ from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_WORK, check_budget
 from antmarch.planners.jit import njit
 
-__all__ = ["Geometry", "point_in_polygon", "segment_distance"]
+__all__ = ["Geometry", "KernelWorld", "kernel_world", "point_in_polygon", "segment_distance"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -153,3 +168,54 @@ class Geometry:
             far_start=far_start,
             far_items=far_items,
         )
+
+
+class KernelWorld(NamedTuple):
+    """The world's arrays as the kernels take them (one argument), read by name (``w.walls``).
+
+    The static part comes from :class:`Geometry`; the fire and the exit field change during an
+    episode (a spreading fire, a recomputed field), and :func:`kernel_world` packs them anew.
+    """
+
+    bounds: np.ndarray  # (4,) m, xmin, ymin, xmax, ymax
+    walls: np.ndarray  # (E, 6) wall segments x1, y1, x2, y2 (m) and outward unit normal
+    wall_offsets: np.ndarray  # (P + 1,) first segment of each obstacle polygon
+    wall_grid: np.ndarray  # (5,) x0, y0 (m), cell (m), nx, ny of the wall cell lists
+    near_start: np.ndarray  # (ncell + 1,) CSR starts: walls within a radius plus a step
+    near_items: np.ndarray  # wall indices of the near lists
+    far_start: np.ndarray  # (ncell + 1,) CSR starts: walls within the ray range
+    far_items: np.ndarray  # wall indices of the far lists
+    exits: np.ndarray  # (X, 6) segments of the exit polygons
+    exit_offsets: np.ndarray  # (nX + 1,) first segment of each exit
+    exit_boxes: np.ndarray  # (nX, 4) m, bounding box of each exit
+    fire_edges: np.ndarray  # (F, 4) m, segments of the fire outlines
+    fire_offsets: np.ndarray  # (nF + 1,) first segment of each fire
+    fire_circles: np.ndarray  # (nF, 3) m, bounding circle (x, y, r) of each fire
+    field_t: np.ndarray  # (ny, nx) m, geodesic distance to the nearest safe exit (inf: none)
+    field_d: np.ndarray  # (ny, nx, 2) unit direction of steepest descent
+    field_meta: np.ndarray  # (5,) x0, y0 (m), cell (m), nx, ny of the field grid
+
+
+def kernel_world(geo: Geometry, fire_arrays: tuple, field_arrays: tuple) -> KernelWorld:
+    """The kernels' world from the geometry, the fire's ``arrays()`` and the exit field's ``arrays()``."""
+    fire_edges, fire_offsets, fire_circles = fire_arrays
+    field_t, field_d, field_meta = field_arrays
+    return KernelWorld(
+        bounds=geo.bounds,
+        walls=geo.walls,
+        wall_offsets=geo.wall_offsets,
+        wall_grid=geo.grid,
+        near_start=geo.near_start,
+        near_items=geo.near_items,
+        far_start=geo.far_start,
+        far_items=geo.far_items,
+        exits=geo.exits,
+        exit_offsets=geo.exit_offsets,
+        exit_boxes=geo.exit_boxes,
+        fire_edges=fire_edges,
+        fire_offsets=fire_offsets,
+        fire_circles=fire_circles,
+        field_t=field_t,
+        field_d=field_d,
+        field_meta=field_meta,
+    )

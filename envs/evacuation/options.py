@@ -1,0 +1,132 @@
+"""``reset(options=...)`` of the evacuation: each key checked, with an error that names it.
+
+:func:`parse_options` turns the options of one reset into the episode's set-up (the world
+variant with its closed exits and fires, and the placement of the people); the env's docstring
+documents the keys ("Reset options").
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from antmarch.envs.common.config import check_number, check_range
+from antmarch.envs.evacuation.spawn import check_positions, free_space
+
+__all__ = ["OPTION_KEYS", "parse_options"]
+
+OPTION_KEYS = ("positions", "spawn_regions", "min_separation", "closed_exits", "fires", "follower_spacing")
+# m added to 2 * radius for the default least separation of randomly placed people
+SEPARATION_MARGIN = 0.05
+
+
+def parse_options(env: Any, options: Any) -> dict:
+    """The episode set-up of ``env`` (an ``EvacuationEnv``) from ``reset(options=...)``, validated.
+
+    Keys of the result: ``world`` (the scene variant, always), and as given ``positions``
+    ((N, 2) m), ``regions`` (the shapely area and the least separation in m) and
+    ``follower_spacing`` ((lo, hi) m).
+    """
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"options: expected a dict or None, got {type(options).__name__}")
+    # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the
+    # argument is taken: that one placeholder key is let through; any other unknown key is refused.
+    unknown = sorted(set(options) - set(OPTION_KEYS) - {"options"})
+    if unknown:
+        raise ValueError(
+            f"options: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(OPTION_KEYS)}"
+        )
+    if "positions" in options and "spawn_regions" in options:
+        raise ValueError("options: give either 'positions' or 'spawn_regions', not both")
+    if "min_separation" in options and "spawn_regions" not in options:
+        raise ValueError("min_separation: applies to 'spawn_regions' only; give those too")
+    base = env._base_scene
+    closed = _closed_exits(base, options.get("closed_exits", ()))
+    fires = _fires(base, options.get("fires"))
+    world = env._world_for(closed, fires)  # validates the fires (fires[i]...)
+    out: dict[str, Any] = {"world": world}
+    if "positions" in options:
+        out["positions"] = _positions(env, world, options["positions"])
+    if "spawn_regions" in options:
+        sep = options.get("min_separation", 2 * env.config.dynamics.radius + SEPARATION_MARGIN)
+        out["regions"] = _regions(env, world, options["spawn_regions"], sep)
+    if "follower_spacing" in options:
+        out["follower_spacing"] = _follower_spacing(options["follower_spacing"], env.config.dynamics.radius)
+    return out
+
+
+def _closed_exits(base: Any, closed: Any) -> tuple[str, ...]:
+    """The names of the exits closed for the episode, sorted and unique."""
+    if isinstance(closed, str) or not isinstance(closed, (list, tuple)):
+        raise ValueError(f"closed_exits: expected a list of exit names, got {closed!r}")
+    exit_names = [e.name for e in base.exits]
+    for name in closed:
+        if name not in exit_names:
+            raise ValueError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
+    if set(exit_names) <= set(closed):
+        raise ValueError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
+    return tuple(sorted(set(closed)))
+
+
+def _fires(base: Any, fires: Any) -> list | None:
+    """The episode's fire zones (as in the scene JSON), or None for the scene's."""
+    if fires is None:
+        return None
+    if not isinstance(fires, list):
+        raise ValueError(f"fires: expected a list of fire zones as in the scene JSON, got {fires!r}")
+    if len(fires) != len(base.fires):
+        raise ValueError(
+            f"fires: expected {len(base.fires)} fire zone(s), as many as the scene has (state() has a "
+            f"slot per fire), got {len(fires)}"
+        )
+    return fires
+
+
+def _positions(env: Any, world: dict, pos: Any) -> np.ndarray:
+    """(N, 2) start positions, from an array or a dict naming every agent."""
+    names = env.possible_agents
+    if isinstance(pos, dict):
+        missing = [a for a in names if a not in pos]
+        extra = sorted(str(a) for a in pos if a not in env._index)
+        if extra:
+            raise ValueError(f"positions: {extra[0]!r} is no agent of the env")
+        if missing:
+            raise ValueError(f"positions: no position for {missing[0]!r}; a dict must name every agent")
+        pos = [pos[a] for a in names]
+    return check_positions(world["scene"], pos, len(names), env.config.dynamics.radius, names)
+
+
+def _regions(env: Any, world: dict, regions: Any, min_separation: Any) -> tuple[Any, float]:
+    """The union of the spawn regions less the unsafe space (shapely), and the least separation (m)."""
+    if not isinstance(regions, (list, tuple)) or not regions:
+        raise ValueError(f"spawn_regions: expected a non-empty list of polygons, got {regions!r}")
+    radius = env.config.dynamics.radius
+    spawn = [{"name": f"spawn_regions[{i}]", "polygon": r} for i, r in enumerate(regions)]
+    try:
+        parsed = env._base_scene.with_changes(spawn=spawn).spawn
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
+    sep = check_number(min_separation, "min_separation", low=0.0)
+    if sep < 2 * radius:
+        raise ValueError(f"min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
+    import shapely
+    from shapely.geometry import Polygon
+
+    area = shapely.union_all([Polygon(r.polygon) for r in parsed]).intersection(
+        free_space(world["scene"], radius + env.config.spawn.wall_margin, env.config.fire.near_range)
+    )
+    return area, float(sep)
+
+
+def _follower_spacing(fsp: Any, radius: float) -> tuple[float, float]:
+    """The followers' spacing range (m) for the episode, from a number or a range."""
+    given = fsp
+    if isinstance(fsp, (int, float, np.integer, np.floating)) and not isinstance(fsp, bool):
+        fsp = (fsp, fsp)
+    lo, hi = check_range(fsp, "follower_spacing")
+    if lo < 2 * radius:
+        raise ValueError(f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {given!r}")
+    return lo, hi
