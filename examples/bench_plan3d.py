@@ -5,7 +5,9 @@
 - the march table: on 21 km x 21 km generated maps at 100 m (211 x 211 nodes) with two
   sniper zones on the unthreatened optimum, each mountain planner's gap to the exact DP
   optimum (median and worst over maps x 3 seeds) and its median time a plan, on maps
-  ``generated:6`` onwards (``MARCH_PARAMS`` were chosen on maps 1-5);
+  ``generated:6`` onwards (``MARCH_PARAMS`` and ``POLISH_WIDTH`` were chosen on maps 1-5),
+  with the CPU time a plan beside the wall time (the machine may be shared); the row
+  ``aco_plus + band polish`` is our colony followed by the band polish (planners/polish3d.py);
 - the JIT warm-up: loading the cached kernels in a new process, and compiling them cold.
 
     python examples/bench_plan3d.py [--repeats 7]
@@ -20,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -28,6 +31,10 @@ from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fin
 from antmarch.planners.dp3d import solve_dp
 from antmarch.planners.plane_lattice import MarchModel, book_lattice, march_lattice
 from antmarch.planners.threats import Threat
+
+# ours: the band polish of planners/polish3d.py, as wide as one move (MarchModel.max_lateral),
+# chosen on maps 1-5 (widths 1, 2, 4, 8: median gaps 1.65, 1.35, 0.78, 0.00%)
+POLISH_WIDTH = 2
 
 
 def median_ms(fn, repeats: int) -> tuple[float, object]:
@@ -77,6 +84,9 @@ def _plans(t, spec, threats, lat, seed):
         "aco_plus (ACO3D, MARCH_PARAMS)": lambda: (
             ACO3D(lat, MARCH_PARAMS).plan(rng(), with_optimum=False).cost
         ),
+        f"aco_plus + band polish (width {POLISH_WIDTH})": lambda: (
+            ACO3D(lat, replace(MARCH_PARAMS, polish_width=POLISH_WIDTH)).plan(rng(), with_optimum=False).cost
+        ),
         "aco_basic (textbook q = S*M*D)": lambda: (
             ACO3D(lat, ACO3DParams.textbook()).plan(rng(), with_optimum=False).cost
         ),
@@ -95,6 +105,7 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
         "aco_improved (ACO3D, uniform start)": [],
         "ACO3D, coarse-to-fine start": [],
         "aco_plus (ACO3D, MARCH_PARAMS)": [],
+        f"aco_plus + band polish (width {POLISH_WIDTH})": [],
         "aco_basic (textbook q = S*M*D)": [],
         "dijkstra (4x coarser lattice)": [],
         "optimal (exact DP)": [],
@@ -107,17 +118,25 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
         for seed in range(3):
             runs = _plans(t, spec, threats, lat, seed)
             for name, fn in runs.items():
+                c0 = time.process_time()
                 ms, cost = median_ms(fn, max(1, repeats // 3))
-                rows[name].append((cost / opt - 1.0, ms))
+                cpu = 1000.0 * (time.process_time() - c0) / (1 + max(1, repeats // 3))
+                rows[name].append((cost / opt - 1.0, ms, cpu))
     print(
         f"\nmarch table: {n_maps} generated maps (generated:{first}..{first + n_maps - 1}), 211 x 211 nodes, 2 snipers"
     )
-    print("| planner | gap to the DP optimum (median / worst) | time a plan, ms (median) |")
-    print("|---|---|---|")
+    print(f"load average {os.getloadavg()[0]:.2f}")
+    print(
+        "| planner | gap to the DP optimum (median / worst) | time a plan, ms (median) | CPU ms a plan (median) |"
+    )
+    print("|---|---|---|---|")
     for name, vals in rows.items():
         g = np.array([v[0] for v in vals])
         ms = np.array([v[1] for v in vals])
-        print(f"| {name} | {100 * np.median(g):.2f}% / {100 * g.max():.2f}% | {np.median(ms):.1f} |")
+        cpu = np.array([v[2] for v in vals])
+        print(
+            f"| {name} | {100 * np.median(g):.2f}% / {100 * g.max():.2f}% | {np.median(ms):.1f} | {np.median(cpu):.1f} |"
+        )
 
 
 def main() -> None:

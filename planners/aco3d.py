@@ -27,6 +27,12 @@ Big maps: the kernels are linear in planes x positions x moves, so a 21 km map a
 ``coarse_factor`` times coarser and starts the fine colony with pheromone raised along
 that route. On the generated 21 km maps it has not narrowed the gap to the optimum
 (eq. 4's local decay soon evens the raised pheromone out), so it is not the default.
+
+``polish_width`` (ours, not the seed's; 0 by default, so the seed's colony is unchanged)
+hands the best route to the band polish of :mod:`antmarch.planners.polish3d`: the exact best
+route within that many lateral positions of it. It is never worse than the colony's route;
+``extra["colony_cost"]`` keeps the colony's own cost, and ``history`` and
+``best_iteration`` stay the colony's.
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ from antmarch.planners.budget import MAX_DRAWS, check_budget
 from antmarch.planners.dp3d import DPResult, solve_dp
 from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice
+from antmarch.planners.polish3d import band_polish
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat
 from antmarch.planners.validation import is_number
@@ -76,12 +83,16 @@ class ACO3DParams:
     init: str = "uniform"  # "uniform" (the seed) or "coarse" (coarse-to-fine pheromone start, march only)
     coarse_factor: int = 4  # lattice coarsening of init="coarse"
     coarse_boost: float = 4.0  # pheromone multiple along the coarse route (init="coarse")
+    polish_width: int = 0  # ours, not the seed's: band polish of the best route, lateral positions (0: none)
 
     def __post_init__(self) -> None:
         for name in ("n_ants", "n_iterations", "coarse_factor"):
             v = getattr(self, name)
             if not (is_number(v) and int(v) == v and v >= 1):
                 raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")
+        v = self.polish_width
+        if not (is_number(v) and int(v) == v and v >= 0):
+            raise ValueError(f"polish_width: must be an integer >= 0, got {v!r}")
         for name in ("alpha", "w_distance", "w_safety", "w_goal", "w_hinder", "coarse_boost"):
             v = getattr(self, name)
             if not (is_number(v) and v >= 0.0):
@@ -306,6 +317,11 @@ class ACO3D:
             lat.succ, self.eta, lat.cost, tau, lat.start, rand, prm.alpha, prm.local_decay, prm.global_rate,
             prm.deposit, lat.cost_unit, prm.tau_min,
         )  # fmt: skip
+        extra = {}
+        if best_it >= 0 and prm.polish_width > 0:
+            # ours: the exact best route within polish_width positions of the colony's (polish3d)
+            extra["colony_cost"] = float(total)
+            states, total = band_polish(lat.succ, lat.cost, states, lat.n_levels, int(prm.polish_width))
         elapsed = time.perf_counter() - t0
         if best_it < 0:
             # every roulette had weights of 0 (tau ** alpha underflowing, or no usable move)
@@ -323,6 +339,7 @@ class ACO3D:
             elapsed_s=elapsed,
             states=states,
             optimal=optimal,
+            extra=extra,
         )
 
 
@@ -388,5 +405,5 @@ def warm_up_kernels() -> float:
         np.random.default_rng(0)
     )
     lat = march_lattice(tiny, (0.0, 10.0), (20.0, 10.0), (Threat((0.0, 0.0), 5.0, 1.0),))
-    ACO3D(lat, ACO3DParams(n_ants=1, n_iterations=1)).plan(np.random.default_rng(0))
+    ACO3D(lat, ACO3DParams(n_ants=1, n_iterations=1, polish_width=1)).plan(np.random.default_rng(0))
     return time.perf_counter() - t0

@@ -222,3 +222,49 @@ def test_hinder_factor_enters_only_with_threats():
 def test_bad_march_models_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=f"^{field}: "):
         MarchModel(**kwargs)
+
+
+def test_band_polish_is_the_dp_when_the_band_covers_the_map_and_never_worse():
+    from antmarch.planners.polish3d import band_polish
+
+    spec = load_terrain_spec("generated:2:41:100")
+    lat = march_lattice(spec.terrain, spec.start, spec.goal)
+    colony = ACO3D(lat, SMALL).plan(np.random.default_rng(0))
+    full, cost = band_polish(lat.succ, lat.cost, colony.states, lat.n_levels, lat.n_lateral)
+    assert cost == pytest.approx(colony.optimal.cost, rel=1e-12)
+    for width in (0, 1, 2, 4):
+        states, c = band_polish(lat.succ, lat.cost, colony.states, lat.n_levels, width)
+        assert c <= colony.cost * (1 + 1e-12) and c >= colony.optimal.cost * (1 - 1e-12)
+        assert path_cost(lat, lat.path_points(states), spec.terrain) == pytest.approx(c, rel=1e-9)
+        assert np.all(np.abs(states // lat.n_levels - colony.states // lat.n_levels) <= width)
+    unchanged, c0 = band_polish(lat.succ, lat.cost, colony.states, lat.n_levels, 0)
+    np.testing.assert_array_equal(unchanged, colony.states)
+    # the seed's colony is untouched by default; with polish_width the colony's own cost is kept
+    polished = ACO3D(lat, replace(SMALL, polish_width=2)).plan(np.random.default_rng(0))
+    assert polished.extra["colony_cost"] == colony.cost and polished.cost <= colony.cost
+    np.testing.assert_array_equal(polished.history, colony.history)
+    assert ACO3DParams().polish_width == 0
+
+
+def _two_snipers(spec):
+    free = solve_dp(march_lattice(spec.terrain, spec.start, spec.goal)).path
+    k = len(free)
+    return (Threat(tuple(free[k // 3, :2]), 3000.0, 2.0), Threat(tuple(free[2 * k // 3, :2]), 3000.0, 2.0))
+
+
+def test_march_colony_with_band_polish_is_within_two_percent_on_held_out_maps():
+    """211 x 211 generated maps, two snipers on the free optimum: median gap <= 2% (colony alone ~4%)."""
+    from antmarch.agents.policies.routes import MARCH_PARAMS
+
+    polish = replace(MARCH_PARAMS, polish_width=2)
+    gaps, alone = [], []
+    for m in range(6, 11):
+        spec = load_terrain_spec(f"generated:{m}")
+        lat = march_lattice(spec.terrain, spec.start, spec.goal, _two_snipers(spec))
+        assert lat.n_lateral >= 200 and lat.n_planes >= 150
+        r = ACO3D(lat, polish).plan(np.random.default_rng(0))
+        assert r.cost <= r.extra["colony_cost"]
+        gaps.append(r.gap)
+        alone.append(r.extra["colony_cost"] / r.optimal.cost - 1.0)
+    assert np.median(gaps) <= 0.02
+    assert np.median(gaps) < np.median(alone)
