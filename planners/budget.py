@@ -22,8 +22,10 @@ name               limit         what it bounds
 ``MAX_DRAWS``      5e7           random numbers a colony draws up front (400 MB of float64)
 ``MAX_WORK``       2e9           elementary tests of one set-up loop (cells x wall segments)
 ``MAX_VERTICES``   1e5           vertices of all the polygons of one scene
-``MAX_PLAN_VERTICES`` 1000     obstacle vertices of one 2D planning problem (MAKLINK and the
-                                 visibility graph grow with the cube of it: seconds at the limit)
+``MAX_PLAN_VERTICES`` 5000     obstacle vertices of one 2D planning problem for the MAKLINK
+                                 planners (graph, Dijkstra, colonies: about 1 s CPU at 4000)
+``MAX_VISIBILITY_VERTICES`` 1000  obstacle vertices for the visibility-graph optimum
+                                 (``optimal``; it grows with the cube: 40 s CPU at 4000)
 ``MAX_POLYGONS``   2000          polygons (obstacles, exits, fires, spawn regions) of one scene
 ``MAX_PIXELS``     1.7e7         pixels of one rendered frame (a side of 4096 px)
 ``MAX_AGENTS``     1e5           agents of one env (n_groups x (1 + n_followers))
@@ -53,6 +55,7 @@ __all__ = [
     "MAX_PIXELS",
     "MAX_POINTS",
     "MAX_PLAN_VERTICES",
+    "MAX_VISIBILITY_VERTICES",
     "MAX_POLYGONS",
     "MAX_SUBSTEPS",
     "MAX_VERTICES",
@@ -69,7 +72,8 @@ MAX_EDGES = 20_000_000
 MAX_WORK = 2_000_000_000
 MAX_VERTICES = 100_000
 MAX_POLYGONS = 2_000
-MAX_PLAN_VERTICES = 1_000
+MAX_PLAN_VERTICES = 5_000
+MAX_VISIBILITY_VERTICES = 1_000
 MAX_PIXELS = 4096 * 4096
 MAX_SUBSTEPS = 1_000
 MAX_LANES = 100_000

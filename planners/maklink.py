@@ -63,11 +63,6 @@ class MaklinkGraph:
         ii, jj = np.nonzero(np.triu(self.adjacency, 1))
         return list(zip(ii.tolist(), jj.tolist()))
 
-    def weights(self) -> np.ndarray:
-        """Dense edge weights ((m + 2, m + 2), inf where nodes are not joined)."""
-        d = self.nodes[:, None, :] - self.nodes[None, :, :]
-        return np.where(self.adjacency, np.hypot(d[..., 0], d[..., 1]), np.inf)
-
     @cached_property
     def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The edges as (indptr, indices, weights), the weights the Euclidean lengths."""
@@ -128,56 +123,77 @@ def build_maklink(
         if not free.contains(p):
             raise PlanError(f"{name}: {p.tolist()} is not in the free space (clearance={free.clearance})")
     if links is None:
-        raw = auto_links(free)
-        cell_free = free
-        given = False
+        raw, cell_free, given = auto_links(free), free, False
     else:
-        raw = _check_links(links)
-        given = True
+        raw, given = _check_links(links), True
         cell_free = free if free.clearance == 0 else free_space(polygons, bounds, 0.0)
         ok = segments_free(raw[:, 0], raw[:, 1], cell_free.ring_xy, cell_free.ring_off, cell_free.eps)
         for k in np.flatnonzero(~ok):
             raise PlanError(f"links[{k}]: {raw[k].tolist()} crosses an obstacle")
     usable = raw.copy() if cell_free is free else _clip_links(raw, free)
     cells, convex = _cells(cell_free, raw)
-    m = len(raw)
     eps_cell = 100.0 * free.eps  # a cell holds a point this close to it (1e-7 of the scale)
     tree = shapely.STRtree(cells)
-    mid_pts = shapely.points(0.5 * (raw[:, 0] + raw[:, 1])) if m else np.array([])
+    link_i, cell_i = _links_by_cell(tree, raw, len(cells), eps_cell)
     by_cell: list[list[int]] = [[] for _ in cells]
-    if m and len(cells):
-        link_i, cell_i = tree.query(mid_pts, predicate="dwithin", distance=eps_cell)
-        for k, c in sorted(zip(link_i.tolist(), cell_i.tolist())):
-            by_cell[c].append(k)
-    cell_links = tuple(tuple(ks) for ks in by_cell)
+    for k, c in zip(link_i.tolist(), cell_i.tolist()):
+        by_cell[c].append(k)
     start_cells = tuple(sorted(tree.query(Point(start), predicate="dwithin", distance=eps_cell).tolist()))
     goal_cells = tuple(sorted(tree.query(Point(goal), predicate="dwithin", distance=eps_cell).tolist()))
     nodes = np.vstack([start[None], 0.5 * (usable[:, 0] + usable[:, 1]), goal[None]])
-    n = m + 2
-    usable_ok = np.hypot(*(usable[:, 1] - usable[:, 0]).T) > 0 if m else np.zeros(0, dtype=bool)
-    # joined pairs (a, b), both ways, and whether their cell is convex (the leg needs no test)
-    pa: list[np.ndarray] = []
-    pb: list[np.ndarray] = []
-    pt: list[np.ndarray] = []
-    start_set, goal_set = set(start_cells), set(goal_cells)
-    for c in range(len(cells)):
-        members = [k + 1 for k in cell_links[c] if usable_ok[k]]
-        if c in start_set:
-            members.append(0)
-        if c in goal_set:
-            members.append(n - 1)
-        if len(members) < 2:
-            continue
-        mem = np.array(members, dtype=np.int64)
-        a = np.repeat(mem, len(mem))
-        b = np.tile(mem, len(mem))
-        keep = a != b
-        pa.append(a[keep])
-        pb.append(b[keep])
-        pt.append(np.full(int(keep.sum()), bool(convex[c] and cell_free is free)))
-    ii = np.concatenate(pa) if pa else np.zeros(0, dtype=np.int64)
-    jj = np.concatenate(pb) if pb else np.zeros(0, dtype=np.int64)
-    tt = np.concatenate(pt) if pt else np.zeros(0, dtype=bool)
+    usable_ok = np.hypot(*(usable[:, 1] - usable[:, 0]).T) > 0 if len(raw) else np.zeros(0, dtype=bool)
+    cell_trusted = np.asarray(convex, dtype=bool) & (cell_free is free)
+    adjacency, trusted = _join_cells(
+        link_i, cell_i, usable_ok, start_cells, goal_cells, cell_trusted, nodes, free
+    )
+    return MaklinkGraph(
+        free=free,
+        links=usable,
+        given=given,
+        nodes=nodes,
+        adjacency=adjacency,
+        trusted=trusted,
+        cells=tuple(cells),
+        cell_links=tuple(tuple(ks) for ks in by_cell),
+        start_cells=start_cells,
+        goal_cells=goal_cells,
+    )
+
+
+def _links_by_cell(tree, raw: np.ndarray, n_cells: int, eps_cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """(link, cell) pairs, sorted: the cells each link's midpoint touches (a link bounds two cells)."""
+    if not (len(raw) and n_cells):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    mid_pts = shapely.points(0.5 * (raw[:, 0] + raw[:, 1]))
+    link_i, cell_i = tree.query(mid_pts, predicate="dwithin", distance=eps_cell)
+    order = np.lexsort((cell_i, link_i))
+    return link_i[order].astype(np.int64), cell_i[order].astype(np.int64)
+
+
+def _join_cells(link_i, cell_i, usable_ok, start_cells, goal_cells, cell_trusted, nodes, free):
+    """Adjacency and trust of the nodes: every ordered pair of one cell's nodes, legs tested unless trusted.
+
+    A pair in a convex cell of the free space needs no test; the others are tested with
+    ``segments_free``, and a pair stays joined only when both ways passed.
+    """
+    n = len(nodes)
+    keep = usable_ok[link_i] if len(link_i) else np.zeros(0, dtype=bool)
+    cell = np.concatenate(
+        [cell_i[keep], np.array(start_cells, dtype=np.int64), np.array(goal_cells, dtype=np.int64)]
+    )
+    node = np.concatenate(
+        [link_i[keep] + 1, np.zeros(len(start_cells), np.int64), np.full(len(goal_cells), n - 1)]
+    )
+    order = np.argsort(cell, kind="stable")
+    cell, node = cell[order], node[order]
+    first = np.searchsorted(cell, cell, side="left")  # each member's group start
+    size = np.searchsorted(cell, cell, side="right") - first
+    a = np.repeat(node, size)
+    step = np.arange(len(a)) - np.repeat(np.cumsum(size) - size, size)
+    b = node[np.repeat(first, size) + step]
+    pair_cell = np.repeat(cell, size)
+    ii, jj = a[a != b], b[a != b]
+    tt = cell_trusted[pair_cell[a != b]] if len(ii) else np.zeros(0, dtype=bool)
     adjacency = np.zeros((n, n), dtype=bool)
     trusted = np.zeros((n, n), dtype=bool)
     adjacency[ii, jj] = True
@@ -192,18 +208,7 @@ def build_maklink(
     both = adjacency[ii, jj] & adjacency[jj, ii]
     adjacency[ii, jj] = both
     trusted[ii, jj] &= both
-    return MaklinkGraph(
-        free=free,
-        links=usable,
-        given=given,
-        nodes=nodes,
-        adjacency=adjacency,
-        trusted=trusted,
-        cells=tuple(cells),
-        cell_links=cell_links,
-        start_cells=start_cells,
-        goal_cells=goal_cells,
-    )
+    return adjacency, trusted
 
 
 def _clip_links(raw: np.ndarray, free: FreeSpace) -> np.ndarray:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, PlusACOParams, run_colony
-from antmarch.planners.budget import MAX_PLAN_VERTICES, check_budget
+from antmarch.planners.budget import MAX_PLAN_VERTICES, MAX_VISIBILITY_VERTICES, check_budget
 from antmarch.planners.geometry import (
     FreeSpace,
     build_free_space,
@@ -122,6 +122,14 @@ class Problem2D:
         return self._with_gap(result) if with_optimum and method != "optimal" else result
 
     def _solve_optimal(self, method, rng, seed, params) -> PlanResult:
+        n_vertices = sum(len(p) for p in self.polygons)
+        check_budget(
+            n_vertices,
+            MAX_VISIBILITY_VERTICES,
+            f"polygons: {len(self.polygons)} obstacles with {n_vertices} vertices",
+            "vertices for the visibility-graph optimum (it grows with the cube of it; "
+            "the MAKLINK planners take more, with with_optimum=False)",
+        )
         t0 = time.perf_counter()
         path = visibility_optimum(self.free, self.start, self.goal)
         elapsed = time.perf_counter() - t0
@@ -262,7 +270,7 @@ def prepare_2d(
         n_vertices,
         MAX_PLAN_VERTICES,
         f"polygons: {len(polys)} obstacles with {n_vertices} vertices",
-        "vertices for the 2D planners (their set-up grows with the cube of it)",
+        "vertices for the MAKLINK planners",
     )
     free = build_free_space(polys, check_bounds(bounds), clearance, (start, goal))
     for name, p in (("start", start), ("goal", goal)):

@@ -98,7 +98,8 @@ def test_station_corridors_are_distinct_and_shortest_first(station_graph):
     seqs = station_graph.link_sequences(30)
     assert len(set(seqs)) == len(seqs) == 30
     assert seqs[0] == tuple(i - 1 for i in BOOK_DIJKSTRA[1:-1])
-    w = station_graph.weights()
+    d = station_graph.nodes[:, None, :] - station_graph.nodes[None, :, :]
+    w = np.where(station_graph.adjacency, np.hypot(d[..., 0], d[..., 1]), np.inf)
 
     def length(seq):
         nodes = [0, *[i + 1 for i in seq], station_graph.n_links + 1]

@@ -65,26 +65,47 @@ def test_mountain_methods_are_different_planners(march):
     assert out["aco_plus"][1] >= opt * (1 - 1e-9) and out["aco_improved"][1] >= opt * (1 - 1e-9)
 
 
-def test_two_hundred_obstacles_plan_fast():
+@pytest.mark.parametrize("clearance", [0.0, 0.9])
+def test_two_hundred_obstacles_plan_fast(clearance):
     polygons, bounds, start, goal = grid_scene(200)
     prepare_2d(polygons, bounds, start, goal).solve("aco_improved", seed=0, with_optimum=False)  # warm
     times = []
     for seed in range(3):
         c0 = time.process_time()
-        problem = prepare_2d(polygons, bounds, start, goal)
+        problem = prepare_2d(polygons, bounds, start, goal, clearance=clearance)
         assert problem.graph.n_links > 200
         r = problem.solve("aco_improved", seed=seed, with_optimum=False)
         times.append(time.process_time() - c0)
         assert r.length == pytest.approx(path_length(r.path), rel=1e-9)
-    # CPU time (the machine may be shared): the issue's target is 0.5 s; a margin for slow runners
-    assert np.median(times) <= 1.5
+    # CPU time (the machine may be shared). The issue's target is 0.5 s: measured 0.23 s without
+    # clearance; with 0.9 the round buffer has 5x the vertices (4010) and it takes ~0.7 s
+    assert np.median(times) <= (1.0 if clearance == 0 else 2.0)
+
+
+def test_a_thousand_obstacles_plan_and_the_optimum_names_its_budget():
+    """4057 vertices: the MAKLINK planners take them (MAX_PLAN_VERTICES), the visibility graph refuses."""
+    polygons, bounds, start, goal = grid_scene(1000)
+    problem = prepare_2d(polygons, bounds, start, goal)
+    dijkstra = problem.solve("dijkstra", with_optimum=False)
+    improved = problem.solve("aco_improved", seed=0, with_optimum=False)
+    for r in (dijkstra, improved):
+        assert problem.free.path_free(r.path)
+        assert r.length == pytest.approx(path_length(r.path), rel=1e-9)
+    with pytest.raises(ValueError, match="polygons: 1000 obstacles with 4057 vertices.*visibility"):
+        problem.solve("optimal")
+    with pytest.raises(ValueError, match="polygons: 1000 obstacles"):
+        problem.solve("dijkstra")  # its gap to the optimum is asked for by default
 
 
 @pytest.mark.parametrize(
-    ("scene", "clearance"), [("grid50", 0.9), ("grid50", 2.5), ("random3", 0.9), ("random7", 4.0)]
+    ("scene", "clearance"),
+    [("grid50", 0.9), ("grid50", 2.5), ("grid200", 0.9), ("random3", 0.9), ("random7", 4.0)],
 )
 def test_every_method_plans_where_optimal_does(scene, clearance):
-    polygons, bounds, start, goal = grid_scene(50) if scene == "grid50" else random_scene(int(scene[6:]), 8)
+    if scene.startswith("grid"):
+        polygons, bounds, start, goal = grid_scene(int(scene[4:]))
+    else:
+        polygons, bounds, start, goal = random_scene(int(scene[6:]), 8)
     problem = prepare_2d(polygons, bounds, start, goal, clearance=clearance)
     opt = problem.optimal.length
     for method in METHODS_2D:
