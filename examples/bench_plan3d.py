@@ -87,6 +87,11 @@ def _plans(t, spec, threats, lat, seed):
         f"aco_plus + band polish (width {POLISH_WIDTH})": lambda: (
             ACO3D(lat, replace(MARCH_PARAMS, polish_width=POLISH_WIDTH)).plan(rng(), with_optimum=False).cost
         ),
+        f"aco_plus 10 ants x 60 it. + band polish (width {POLISH_WIDTH})": lambda: (
+            ACO3D(lat, replace(MARCH_PARAMS, polish_width=POLISH_WIDTH, n_ants=10, n_iterations=60))
+            .plan(rng(), with_optimum=False)
+            .cost
+        ),
         "aco_basic (textbook q = S*M*D)": lambda: (
             ACO3D(lat, ACO3DParams.textbook()).plan(rng(), with_optimum=False).cost
         ),
@@ -106,6 +111,7 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
         "ACO3D, coarse-to-fine start": [],
         "aco_plus (ACO3D, MARCH_PARAMS)": [],
         f"aco_plus + band polish (width {POLISH_WIDTH})": [],
+        f"aco_plus 10 ants x 60 it. + band polish (width {POLISH_WIDTH})": [],
         "aco_basic (textbook q = S*M*D)": [],
         "dijkstra (4x coarser lattice)": [],
         "optimal (exact DP)": [],

@@ -1,6 +1,6 @@
 """Planning time against the number of obstacles: the MAKLINK graph and ``aco_improved``.
 
-    python examples/bench_scaling_2d.py [--repeats 5] [--sizes 10 50 200 1000]
+    python examples/bench_scaling_2d.py [--repeats 5] [--sizes 10 50 200 1000] [--clearance 0.9]
 
 Scenes are ``antmarch.planners.random_scenes.grid_scene(n)``: one random convex obstacle
 (3 to 6 corners) in each 20 m cell of a square grid, S left and T right. For each n: the
@@ -9,13 +9,15 @@ free space, the MAKLINK graph (links built automatically), ``aco_improved`` with
 time and, as the machine may be shared, the process's CPU time), plus the growth exponent
 b of time ~ n^b fitted between consecutive sizes and over all of them. The number of
 obstacle vertices is capped by ``MAX_PLAN_VERTICES`` (planners/budget.py); sizes past it
-are reported as refused.
+are reported as refused. ``--clearance`` plans for a body of that radius (the obstacles grown
+by it); the load average is printed with the table.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 
 import numpy as np
@@ -30,12 +32,14 @@ def _timed(fn):
     return out, time.perf_counter() - w0, time.process_time() - c0
 
 
-def measure(n: int, repeats: int) -> dict:
+def measure(n: int, repeats: int, clearance: float = 0.0) -> dict:
     polygons, bounds, start, goal = grid_scene(n, seed=0)
     prepare_2d(polygons, bounds, start, goal).solve("aco_improved", seed=0, with_optimum=False)  # warm-up
     rows = []
     for k in range(repeats):
-        problem, w_free, c_free = _timed(lambda: prepare_2d(polygons, bounds, start, goal))
+        problem, w_free, c_free = _timed(
+            lambda: prepare_2d(polygons, bounds, start, goal, clearance=clearance)
+        )
         graph, w_graph, c_graph = _timed(lambda p=problem: p.graph)
         result, w_aco, c_aco = _timed(
             lambda p=problem, k=k: p.solve("aco_improved", seed=k, with_optimum=False)
@@ -60,8 +64,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5, help="fresh problems per size (default 5)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200, 1000], help="obstacle counts")
+    parser.add_argument("--clearance", type=float, default=0.0, help="radius of the body, m (default 0)")
     args = parser.parse_args()
     rows = []
+    print(f"clearance {args.clearance} m; load average {os.getloadavg()[0]:.2f} at the start\n")
     print(
         "| obstacles | vertices | links | free space, s | MAKLINK graph, s | aco_improved 20x100, s "
         "| graph + aco, s (wall) | graph + aco, s (CPU) | aco gap to its point-set optimum |"
@@ -69,7 +75,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         try:
-            r = measure(n, max(1, args.repeats))
+            r = measure(n, max(1, args.repeats), args.clearance)
         except (PlanError, ValueError) as e:
             print(f"| {n} | - | - | refused: {e} | | | | | |")
             continue
@@ -88,6 +94,7 @@ def main() -> None:
         )
         b = np.polyfit(np.log(ns), np.log(ts), 1)[0]
         print(f"\ngrowth exponent b of CPU time (graph + aco) ~ n^b: {steps}; fitted over all sizes: {b:.2f}")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
 
 
 if __name__ == "__main__":
