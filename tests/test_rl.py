@@ -275,28 +275,45 @@ def test_train_only_the_leader_with_scripted_followers(tmp_path):
     assert steps == 50
 
 
-def test_example_trains_and_plays(tmp_path):
-    args = [
-        "--timesteps",
-        "512",
-        "--followers",
-        "2",
-        "--max-cycles",
-        "60",
-        "--out",
-        str(tmp_path / "ppo.zip"),
-    ]
+def test_example_trains_plots_and_compares(tmp_path):
+    args = ["--out", str(tmp_path / "run"), "--env-steps", "300", "--groups", "2", "--agents", "3"]
+    args += ["--n-envs", "1", "--max-cycles", "60", "--seeds", "2", "--workers", "1"]
     out = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "train_ppo.py"), *args],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,
         env={**os.environ, "SDL_VIDEODRIVER": "dummy"},
     )
     assert out.returncode == 0, out.stderr
-    assert (tmp_path / "ppo.zip").is_file()
-    assert re.search(r"trained \d+ agent-steps", out.stdout), out.stdout
-    assert re.search(r"agents=3 steps=60 evacuated=\d+ dead=\d+", out.stdout), out.stdout
+    run = tmp_path / "run"
+    assert re.search(r"trained 3\d\d env steps \(\d+ leader steps, \d+ episodes\)", out.stdout), out.stdout
+    from antmarch.agents.rl.train import read_curve
+
+    rows = read_curve(run / "curve.csv")
+    assert len(rows) >= 4 and all(r["leaders_evacuated_pct"] in (0.0, 50.0, 100.0) for r in rows)
+    assert (run / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = (run / "compare.md").read_text()
+    assert f"--policies ppo:{run / 'model.zip'},greedy,random --seeds 2 --seed-offset 1000" in table
+    assert re.search(r"^\| ppo:\S+ \| \d", table, re.M) and "| greedy |" in table and "| random |" in table
+    assert rl.read_metadata(run / "model.zip")["agents"] == ["leader_0", "leader_1"]
+
+
+def test_training_resumes_from_its_checkpoint_within_its_budget(tmp_path):
+    from antmarch.agents.rl.train import read_curve, train_leaders
+
+    kw = dict(groups=1, followers=1, n_envs=1, max_cycles=40, ppo_kwargs={"n_steps": 40, "n_epochs": 1})
+    first = train_leaders(tmp_path, max_env_steps=120, seed=1, **kw)
+    assert 120 <= first["env_steps"] < 160 and len(read_curve(tmp_path / "curve.csv")) == 3
+    again = train_leaders(tmp_path, max_env_steps=240, seed=1, resume=True, **kw)
+    rows = read_curve(tmp_path / "curve.csv")
+    assert 240 <= again["env_steps"] < 280 and len(rows) == 6
+    assert [r["env_steps"] for r in rows] == sorted(r["env_steps"] for r in rows)
+    assert again["train_seconds"] > first["train_seconds"]
+    fresh = train_leaders(tmp_path, max_env_steps=80, seed=1, **kw)
+    assert fresh["env_steps"] < 120 and len(read_curve(tmp_path / "curve.csv")) == 2
+    with pytest.raises(ValueError, match="minutes"):
+        train_leaders(tmp_path, minutes=0, **kw)
 
 
 @pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])

@@ -4,9 +4,13 @@
 one slot per agent of ``possible_agents`` (its fixed agent set), stepped through
 ``env.unwrapped.step_arrays``. Agents that finish early are masked as SuperSuit's black death
 does (a zero observation and zero reward until the episode ends), and a copy's episode ends on
-its last real step: every slot of that copy is done, ``infos[slot]`` holds the
-``terminal_observation`` (and ``TimeLimit.truncated`` when the time limit ended it), and the copy
-is reset. ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset, so
+its last real step: every slot of that copy is done, and the copy is reset. ``infos[slot]`` is
+empty on other steps; on that step it holds the ``terminal_observation``,
+``TimeLimit.truncated`` (whether the time limit ended it), ``episode`` (``{"r": return, "l":
+steps}`` of the slot's agent, as SB3's ``Monitor`` writes it, so PPO logs ``ep_rew_mean``),
+``is_success`` (the agent finished the first way of the env's ``outcomes``: evacuated,
+arrived; SB3 logs its rate) and ``copy_success_pct`` (the share of all the copy's agents,
+scripted ones too, that finished that way). ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset, so
 ``PPO(..., seed=...)`` works.
 
 ``env_fn`` may return a raw env or a :class:`~antmarch.agents.team.ScriptedAgents` over one: its
@@ -62,6 +66,9 @@ class ArrayVecEnv(VecEnv):
         self._live_obs: list[np.ndarray] = [np.zeros((0,))] * int(n_envs)
         self._actions: np.ndarray | None = None
         self._zero_obs = np.zeros(obs_space.shape, dtype=np.float32)
+        self._returns = np.zeros((int(n_envs), self.k))
+        self._lengths = np.zeros(int(n_envs), dtype=np.int64)
+        self._success_code = raw.outcomes[0][1]
 
     # -- one copy ---------------------------------------------------------------------------------
     def _reset_copy(self, i: int, seed: int | None) -> np.ndarray:
@@ -111,6 +118,8 @@ class ArrayVecEnv(VecEnv):
     # -- the VecEnv API ---------------------------------------------------------------------------
     def reset(self) -> np.ndarray:
         out = [self._reset_copy(i, self._seeds[i]) for i in range(len(self.envs))]
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
         self._seeds = [None] * len(self.envs)
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return np.concatenate(out)
@@ -124,17 +133,33 @@ class ArrayVecEnv(VecEnv):
         obs_out, rew_out, done_out, infos = [], [], [], []
         for i in range(len(self.envs)):
             slot_obs, rewards, over, truncated = self._step_copy(i, actions[i * k : (i + 1) * k])
+            self._returns[i] += rewards
+            self._lengths[i] += 1
             info = [{} for _ in range(k)]
             if over:
-                for slot in range(k):
-                    info[slot]["terminal_observation"] = slot_obs[slot]
-                    info[slot]["TimeLimit.truncated"] = truncated
+                self._episode_end(i, info, slot_obs, truncated)
                 slot_obs = self._reset_copy(i, None)
             obs_out.append(slot_obs)
             rew_out.append(rewards)
             done_out.append(np.full(k, over))
             infos.extend(info)
         return np.concatenate(obs_out), np.concatenate(rew_out), np.concatenate(done_out), infos
+
+    def _episode_end(self, i: int, info: list[dict], slot_obs: np.ndarray, truncated: bool) -> None:
+        status = self.envs[i].unwrapped.status
+        success = status[self._exposed_rows] == self._success_code
+        copy_pct = 100.0 * float(np.mean(status == self._success_code))
+        length = int(self._lengths[i])
+        for slot in range(self.k):
+            info[slot].update(
+                terminal_observation=slot_obs[slot],
+                **{"TimeLimit.truncated": truncated},
+                episode={"r": float(self._returns[i, slot]), "l": length},
+                is_success=bool(success[slot]),
+                copy_success_pct=copy_pct,
+            )
+        self._returns[i] = 0.0
+        self._lengths[i] = 0
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
         self._seeds = [None if seed is None else int(seed) + i for i in range(len(self.envs))]
