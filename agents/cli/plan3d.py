@@ -133,50 +133,13 @@ def run(args: argparse.Namespace) -> dict:
     if args.plot:
         check_output(args.plot, "--plot", tuple(FORMATS))  # before the work, so a bad path costs nothing
     spec = load_terrain_spec(args.terrain, cell_size=args.cell_size)
-    terrain = spec.terrain
-    extra_threats = []
-    for i, text in enumerate(args.threat):
-        x, y, rng_m, hinder = _floats(text, 4, f"--threat[{i}]")
-        try:
-            t = Threat((x, y), rng_m, hinder, name=f"cli{i}")
-            t.check_on(terrain)
-        except ValueError as exc:
-            raise ValueError(f"--threat[{i}] {text!r}: {exc}") from None
-        extra_threats.append(t)
-    threats = tuple(spec.threats) + tuple(extra_threats)
+    threats = tuple(spec.threats) + _cli_threats(args.threat, spec.terrain)
     # Timings below exclude the JIT: compile or cache-load first, and report it apart.
     warmup_s = warm_up_kernels()
     params = ACO3DParams(n_ants=args.ants, n_iterations=args.iterations, heuristic=args.heuristic)
     rng = np.random.default_rng(args.seed)
-    model = None
-    if args.objective == "book":
-        if threats:
-            raise ValueError(
-                "--threat: sniper zones (given or from the terrain spec) belong to the march objective; the book's fitness has none"
-            )
-        if args.init == "coarse":
-            raise ValueError("--init: coarse-to-fine applies to the march objective only")
-        n_levels = 21
-        start = _book_endpoint(spec, args.start, (10, 4), "start", n_levels)
-        goal = _book_endpoint(spec, args.goal, (8, 5), "goal", n_levels)
-        lattice = book_lattice(terrain, start, goal, n_levels)
-        result = ACO3D(lattice, params).plan(rng)
-    else:
-        model = MarchModel(
-            max_lateral=args.max_lateral, max_grade_deg=args.max_grade, cliff_slope_deg=args.cliff_slope,
-            climb_weight=args.climb_weight,
-        )  # fmt: skip
-        start = _floats(args.start, 2, "start") if args.start else spec.start
-        goal = _floats(args.goal, 2, "goal") if args.goal else spec.goal
-        if start is None or goal is None:
-            raise ValueError("start, goal: the terrain names none; give --start X,Y and --goal X,Y in metres")
-        lattice = march_lattice(terrain, start, goal, threats, model)
-        if args.init == "coarse":
-            result = plan_march_coarse_to_fine(
-                terrain, start, goal, threats, model, params, rng, fine=lattice
-            )
-        else:
-            result = ACO3D(lattice, params).plan(rng)
+    plan = _plan_book if args.objective == "book" else _plan_march
+    start, goal, result = plan(args, spec, threats, params, rng)
     out = {
         "terrain": spec.name or str(args.terrain),
         "objective": args.objective,
@@ -199,9 +162,58 @@ def run(args: argparse.Namespace) -> dict:
     if args.plot:
         from antmarch.agents.cli.plots.plot3d import plot_plan3d
 
-        plot_plan3d(args.plot, terrain, result, args.objective, threats)
+        plot_plan3d(args.plot, spec.terrain, result, args.objective, threats)
         out["plot"] = args.plot
     return out
+
+
+def _cli_threats(texts: list[str], terrain) -> tuple[Threat, ...]:
+    """The ``--threat X,Y,RANGE,HINDER`` zones, each checked on the terrain."""
+    out = []
+    for i, text in enumerate(texts):
+        x, y, rng_m, hinder = _floats(text, 4, f"--threat[{i}]")
+        try:
+            t = Threat((x, y), rng_m, hinder, name=f"cli{i}")
+            t.check_on(terrain)
+        except ValueError as exc:
+            raise ValueError(f"--threat[{i}] {text!r}: {exc}") from None
+        out.append(t)
+    return tuple(out)
+
+
+def _plan_book(args, spec, threats, params, rng):
+    """The book's objective on its 21-level lattice: (start, goal, result)."""
+    if threats:
+        raise ValueError(
+            "--threat: sniper zones (given or from the terrain spec) belong to the march objective; the book's fitness has none"
+        )
+    if args.init == "coarse":
+        raise ValueError("--init: coarse-to-fine applies to the march objective only")
+    n_levels = 21
+    start = _book_endpoint(spec, args.start, (10, 4), "start", n_levels)
+    goal = _book_endpoint(spec, args.goal, (8, 5), "goal", n_levels)
+    lattice = book_lattice(spec.terrain, start, goal, n_levels)
+    return start, goal, ACO3D(lattice, params).plan(rng)
+
+
+def _plan_march(args, spec, threats, params, rng):
+    """A march on the ground: (start, goal, result)."""
+    model = MarchModel(
+        max_lateral=args.max_lateral, max_grade_deg=args.max_grade, cliff_slope_deg=args.cliff_slope,
+        climb_weight=args.climb_weight,
+    )  # fmt: skip
+    start = _floats(args.start, 2, "start") if args.start else spec.start
+    goal = _floats(args.goal, 2, "goal") if args.goal else spec.goal
+    if start is None or goal is None:
+        raise ValueError("start, goal: the terrain names none; give --start X,Y and --goal X,Y in metres")
+    lattice = march_lattice(spec.terrain, start, goal, threats, model)
+    if args.init == "coarse":
+        result = plan_march_coarse_to_fine(
+            spec.terrain, start, goal, threats, model, params, rng, fine=lattice
+        )
+    else:
+        result = ACO3D(lattice, params).plan(rng)
+    return start, goal, result
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
