@@ -187,6 +187,17 @@ def test_min_separation_holds_in_a_crowded_column():
     assert closest() >= 0.99  # the separation keeps every pair at 1 m (0.01 % slack) even in a crush
 
 
+def _grid(cliff, edge):
+    """A kernel world of ``cliff`` cells 100 m apart from the origin to ``edge`` m (flat, no snipers)."""
+    from antmarch.envs.mountain_march.world import KernelWorld
+
+    flat = np.zeros(cliff.shape)
+    return KernelWorld(
+        heights=flat, grad_x=flat, grad_y=flat, slope=flat, cliff=cliff, damage_rate=flat,
+        snipers=np.zeros((0, 3)), patch=np.zeros((1, 2)), cell=100.0, x0=0.0, y0=0.0, xmax=edge, ymax=edge,
+    )  # fmt: skip
+
+
 @pytest.mark.parametrize("n,side", [(100, 6.0), (300, 10.0)])
 def test_separation_passes_end_with_no_pair_too_close_after_a_crush(n, side):
     from scipy.spatial import cKDTree
@@ -198,7 +209,7 @@ def test_separation_passes_end_with_no_pair_too_close_after_a_crush(n, side):
     pos = rng.uniform(0.0, side, (n, 2)) + 2000.0
     start = pos.copy()
     flat = np.zeros((50, 50), dtype=bool)
-    passes = separate(pos, start, np.arange(n), 1.0, 100_000, flat, 100.0, 0.0, 0.0, 4900.0, 4900.0)
+    passes = separate(pos, start, np.arange(n), 1.0, 100_000, _grid(flat, 4900.0))
     assert 1 < passes < 100_000
     nearest = cKDTree(pos).query(pos, k=2)[0][:, 1]
     assert nearest.min() >= 1.0 - 1e-4
@@ -215,7 +226,7 @@ def test_an_agent_pressed_against_a_cliff_leaves_the_whole_push_to_its_neighbour
     mask[:, 2] = True
     pos = np.array([[149.49, 100.0], [149.99, 100.0]])
     start = pos.copy()
-    passes = separate(pos, start, np.arange(2), 1.0, 50, mask, 100.0, 0.0, 0.0, 300.0, 300.0)
+    passes = separate(pos, start, np.arange(2), 1.0, 50, _grid(mask, 300.0))
     # One pass moves agent 0 the whole way (agent 1 can go 1 cm at most), a second finds nobody too
     # close; had agent 0 kept to its half, the overlap would only halve pass after pass.
     assert passes == 2
@@ -235,7 +246,7 @@ def test_agents_pinned_where_two_cliff_cells_meet_go_back_to_where_they_began():
     pos = np.array([[149.999, 149.5], [149.5, 149.999]])
     assert not any(segment_hits_mask(mask, 100.0, 0.0, 0.0, *start[k], *pos[k]) for k in range(2))
     live = np.arange(2)
-    assert separate(pos, start, live, 1.0, 50, mask, 100.0, 0.0, 0.0, 300.0, 300.0) == 50
+    assert separate(pos, start, live, 1.0, 50, _grid(mask, 300.0)) == 50
     assert np.hypot(*(pos[1] - pos[0])) < 0.99  # the passes could not part them
     assert hold_back(pos, start, live, 1.0) == 1
     assert np.hypot(*(pos[1] - pos[0])) >= 1.0

@@ -1,8 +1,9 @@
 """The march's dynamics kernel: walking on the ground, cliffs, separation, sniper damage.
 
 Pure functions of arrays; they know nothing of PettingZoo and draw no random numbers. A
-step is one call of :func:`march_step` and one of the observation kernel, so that at 10
-agents the dispatch cost stays small and at 1000 agents every per-agent loop runs compiled.
+step is one kernel call, :func:`~antmarch.envs.mountain_march.observations.step_and_observe`
+(:func:`march_step`, then the observations), so that at 10 agents the dispatch cost stays
+small and at 1000 agents every per-agent loop runs compiled.
 
 Walking: an agent asks for a velocity as a fraction of its own top speed. Its speed is
 Tobler's hiking function of the slope along its heading, times its fitness. Every move of a
@@ -19,6 +20,22 @@ still too close stay where they began the step (:func:`hold_back`). The pairs th
 close are listed once from a uniform grid, out to the minimum distance plus a skin, and the
 passes visit only them; the list is made again only when some agent has moved more than half
 the skin since, so it always holds every pair that can be too close.
+
+The kernel convention (the same in both envs; the pattern for the next one):
+
+- ``params.py`` builds a ``KernelParams`` (a :class:`typing.NamedTuple` of scalars, with units)
+  once from the frozen parameter dataclasses, by one function
+  (:func:`~antmarch.envs.mountain_march.params.kernel_params`);
+- ``world.py`` packs the world's arrays, with the grid they lie on, into a ``KernelWorld`` (a
+  NamedTuple) by one function (:func:`~antmarch.envs.mountain_march.world.kernel_world`);
+- ``dynamics.py`` (this module) holds the step kernels and ``observations.py`` the observation
+  kernel; each takes the state arrays, then ``p: KernelParams`` and ``w: KernelWorld`` as one
+  argument each, and reads them by field name (``p.dt``, ``w.cliff``), never by position. A
+  kernel reads the fields once and hands its inner helpers the few it needs (numba passes a
+  NamedTuple by value, and these helpers run per agent and per pair).
+
+numba types a NamedTuple by its fields, so the kernels compile once per env configuration and
+a field read costs what a local variable does.
 """
 
 from __future__ import annotations
@@ -89,7 +106,14 @@ def _gap_along(pos, i, j, ex, ey):
 
 
 @njit(cache=True)
-def separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
+def separate(pos, start, live, min_sep, max_passes, w):
+    """Gauss-Seidel passes pushing apart pairs of live agents closer than ``min_sep`` (see
+    :func:`_separate`), on the cliffs and the map of the :class:`KernelWorld` ``w``."""
+    return _separate(pos, start, live, min_sep, max_passes, w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax)
+
+
+@njit(cache=True)
+def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, ymax):
     """Gauss-Seidel passes pushing apart pairs of live agents closer than ``min_sep``, until none is.
 
     In each pass every listed pair that is too close (visited in list order) is moved apart
@@ -216,12 +240,13 @@ def hold_back(pos, start, live, min_sep):
 
 @njit(cache=True)
 def march_step(
-    pos, z, health, live, act, fitness,
-    heights, grad_x, grad_y, cliff, damage_rate, cell, x0, y0, xmax, ymax,
-    goal_x, goal_y, goal_radius, dt, peak_kmh, decay, min_sep, sep_iters,
+    pos, z, health, live, act, fitness, p, w,
     out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
 ):  # fmt: skip
-    """Advance the live agents ``live`` by one step of ``dt`` seconds, in place.
+    """Advance the live agents ``live`` by one step of ``p.dt`` seconds, in place.
+
+    ``p`` is the :class:`~antmarch.envs.mountain_march.params.KernelParams` and ``w`` the
+    :class:`~antmarch.envs.mountain_march.world.KernelWorld`.
 
     ``act[k]`` is the desired velocity of agent ``live[k]`` as a fraction of its top speed (the
     norm is capped at 1). Per live agent it writes: metres of straight-line distance to the goal
@@ -229,6 +254,7 @@ def march_step(
     status (0 marching, 1 arrived, 2 casualty).
     """
     n = live.shape[0]
+    cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
     # Where each agent began the step, by agent id: every move of the step is swept from there.
     start = pos.copy()
     for k in range(n):
@@ -244,10 +270,10 @@ def march_step(
         uy = ay / m
         m = min(m, 1.0)
         slope = (
-            bilinear_height(grad_x, cell, x0, y0, px, py) * ux
-            + bilinear_height(grad_y, cell, x0, y0, px, py) * uy
+            bilinear_height(w.grad_x, cell, x0, y0, px, py) * ux
+            + bilinear_height(w.grad_y, cell, x0, y0, px, py) * uy
         )
-        step = tobler_speed(slope, peak_kmh, decay) * fitness[i] * m * dt
+        step = tobler_speed(slope, p.peak_kmh, p.decay) * fitness[i] * m * p.dt
         bx = clamp(px + ux * step, x0, xmax)
         by = clamp(py + uy * step, y0, ymax)
         qx, qy, blocked = _swept(cliff, cell, x0, y0, px, py, px, py, bx, by)
@@ -257,30 +283,30 @@ def march_step(
             qx, qy, _ = _swept(cliff, cell, x0, y0, px, py, qx, qy, qx, by)
         pos[i, 0] = qx
         pos[i, 1] = qy
-    if separate(pos, start, live, min_sep, sep_iters, cliff, cell, x0, y0, xmax, ymax) >= sep_iters:
-        hold_back(pos, start, live, min_sep)
+    if _separate(pos, start, live, p.min_sep, p.sep_iters, cliff, cell, x0, y0, xmax, ymax) >= p.sep_iters:
+        hold_back(pos, start, live, p.min_sep)
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
         py = pos[i, 1]
-        nz = bilinear_height(heights, cell, x0, y0, px, py)
+        nz = bilinear_height(w.heights, cell, x0, y0, px, py)
         dz = nz - z[i]
         dx = px - start[i, 0]
         dy = py - start[i, 1]
         out_climb[k] = max(dz, 0.0)
         out_length[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
-        d_new = math.sqrt((px - goal_x) ** 2 + (py - goal_y) ** 2)
-        out_progress[k] = math.sqrt((start[i, 0] - goal_x) ** 2 + (start[i, 1] - goal_y) ** 2) - d_new
+        d_new = math.sqrt((px - p.goal_x) ** 2 + (py - p.goal_y) ** 2)
+        out_progress[k] = math.sqrt((start[i, 0] - p.goal_x) ** 2 + (start[i, 1] - p.goal_y) ** 2) - d_new
         z[i] = nz
-        rate = max(bilinear_height(damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
         out_in_view[k] = rate > 0.0
-        loss = min(rate * dt, health[i])
+        loss = min(rate * p.dt, health[i])
         health[i] -= loss
         out_damage[k] = loss
         if health[i] <= 1e-12:
             health[i] = 0.0
             out_status[k] = 2
-        elif d_new <= goal_radius:
+        elif d_new <= p.goal_radius:
             out_status[k] = 1
         else:
             out_status[k] = 0

@@ -202,11 +202,15 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WALKING, WalkingEnv, read_only
-from antmarch.envs.mountain_march.dynamics import march_step
-from antmarch.envs.mountain_march.observations import observation_layout, observe, patch_offsets
-from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig
+from antmarch.envs.mountain_march.observations import (
+    observation_layout,
+    observe,
+    patch_offsets,
+    step_and_observe,
+)
+from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig, kernel_params
 from antmarch.envs.mountain_march.spawn import lay_column
-from antmarch.envs.mountain_march.world import MarchWorld, build_world
+from antmarch.envs.mountain_march.world import MarchWorld, build_world, kernel_world
 from antmarch.planners.terrain import Terrain, bilinear_heights
 from antmarch.planners.threats import Threat
 
@@ -216,8 +220,6 @@ __all__ = ["MountainMarchEnv"]
 M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE, M_HEALTH = range(6)
 # Agent status.
 MARCHING, ARRIVED, CASUALTY = WALKING, 1, 2
-# Separation passes (Gauss-Seidel) at most; a marching column needs one, a crush a few more.
-_SEPARATION_PASSES = 50
 
 
 class MountainMarchEnv(WalkingEnv):
@@ -247,9 +249,11 @@ class MountainMarchEnv(WalkingEnv):
         )
         sen = config.sensors
         spacing = sen.patch_spacing if sen.patch_spacing is not None else self.world.terrain.cell_size
-        self._patch = patch_offsets(sen.patch_size, spacing)
         xmin, ymin, xmax, ymax = self.world.extent
         self._diagonal = float(np.hypot(xmax - xmin, ymax - ymin))
+        # the kernels' parameters and world, each one argument (see dynamics.py)
+        self._kp = kernel_params(config, self.world.goal, self._diagonal)
+        self._kw = kernel_world(self.world, patch_offsets(sen.patch_size, spacing))
         h = self.world.terrain.heights
         self._z_range = (float(h.min()), float(max(h.max() - h.min(), 1e-9)))
         n = self.layout.n_agents
@@ -265,25 +269,18 @@ class MountainMarchEnv(WalkingEnv):
         return observation_layout(self.config.sensors.patch_size)
 
     # -- kernels -------------------------------------------------------------------------------
-    def _rasters(self) -> tuple:
-        w = self.world
-        heights, cell, x0, y0, xmax, ymax = w.kernel_terrain
-        return heights, w.grad_x, w.grad_y, w.cliff, w.damage_rate, cell, x0, y0, xmax, ymax
-
     def _observe(self) -> tuple[np.ndarray, np.ndarray]:
-        w = self.world
-        heights, cell, x0, y0, xmax, ymax = w.kernel_terrain
         n = len(self._idx)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
         gap = np.empty(n)
         observe(
             obs, gap, self._idx, self._active, self.layout.column_ahead, self._pos, self._z,
-            self._health, self._spacing, heights, w.grad_x, w.grad_y, w.slope, w.cliff,
-            w.damage_rate, cell, x0, y0, xmax, ymax, w.goal[0], w.goal[1], self._diagonal,
-            w.sniper_array, self.config.sensors.follow_range, self._patch,
-            self.config.sensors.patch_height_scale, min(self._cycles / self.max_cycles, 1.0),
+            self._health, self._spacing, self._kp, self._kw, self._time_frac(),
         )  # fmt: skip
         return obs, gap
+
+    def _time_frac(self) -> float:
+        return min(self._cycles / self.max_cycles, 1.0)
 
     # -- the world ---------------------------------------------------------------------------------
     def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
@@ -304,7 +301,6 @@ class MountainMarchEnv(WalkingEnv):
 
     def _advance(self, act: np.ndarray, t: float):
         dyn = self.config.dynamics
-        w = self.world
         idx = self._idx
         n = len(idx)
         terms = np.zeros((n, len(REWARD_TERMS)))
@@ -312,11 +308,12 @@ class MountainMarchEnv(WalkingEnv):
         length = np.empty(n)
         in_view = np.empty(n, dtype=np.bool_)
         status = np.empty(n, dtype=np.int64)
-        march_step(
-            self._pos, self._z, self._health, idx, act, self._fitness, *self._rasters(),
-            w.goal[0], w.goal[1], dyn.goal_radius, dyn.dt, dyn.tobler_peak_kmh, dyn.tobler_decay,
-            dyn.min_separation, _SEPARATION_PASSES,
-            terms[:, 0], terms[:, 1], damage, length, in_view, status,
+        obs = np.empty((n, self._obs_dim), dtype=np.float32)
+        gap = np.empty(n)
+        step_and_observe(
+            self._pos, self._z, self._health, idx, act, self._fitness, self._active,
+            self.layout.column_ahead, self._spacing, self._kp, self._kw, self._time_frac(),
+            obs, gap, terms[:, 0], terms[:, 1], damage, length, in_view, status,
         )  # fmt: skip
         m = self._metrics
         m[idx, M_TIME] = self._time
@@ -327,8 +324,6 @@ class MountainMarchEnv(WalkingEnv):
         done = status != MARCHING
         if done.any():
             self._status[idx] = status
-            self._active[idx[done]] = False
-        obs, gap = self._observe()
         terms[:, 2] = damage
         terms[:, 3] = status == CASUALTY
         terms[:, 4] = status == ARRIVED

@@ -1,6 +1,9 @@
 """Observations of the march: the field layout, its bounds, and the numba kernel that fills them.
 
 See the observation table in the env's docstring; :func:`observation_layout` is its source.
+:func:`step_and_observe` is the env's one kernel call per step: the march step, then these
+observations (a call of a kernel costs microseconds of dispatch, which at 10 agents is much
+of a step).
 """
 
 from __future__ import annotations
@@ -9,11 +12,11 @@ import math
 
 import numpy as np
 
-from antmarch.envs.mountain_march.dynamics import clamp
+from antmarch.envs.mountain_march.dynamics import clamp, march_step
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_height
 
-__all__ = ["observation_layout", "observe", "patch_offsets"]
+__all__ = ["observation_layout", "observe", "patch_offsets", "step_and_observe"]
 
 
 def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
@@ -56,27 +59,31 @@ def _cliff_at(cliff, cell, x0, y0, x, y):
 
 
 @njit(cache=True)
-def observe(
-    out, out_spacing, live, active, ahead_of, pos, z, health, spacing,
-    heights, grad_x, grad_y, slope, cliff, damage_rate, cell, x0, y0, xmax, ymax,
-    goal_x, goal_y, diag, snipers, follow_range, patch, patch_scale, time_frac,
-):  # fmt: skip
+def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac):
     """Observation rows ``out[k]`` of agents ``live[k]`` (see the env's observation table).
+
+    ``p`` is the :class:`~antmarch.envs.mountain_march.params.KernelParams` and ``w`` the
+    :class:`~antmarch.envs.mountain_march.world.KernelWorld` (the convention is set out in
+    :mod:`antmarch.envs.mountain_march.dynamics`); ``time_frac`` is steps / max_cycles.
 
     ``ahead_of[i]`` is the agent ahead of i in its column (-1 for a leader); agents no longer
     ``active`` are skipped, so a follower whose predecessor is gone follows the next one up.
-    ``out_spacing[k]`` gets min(|gap to the agent ahead - own spacing|, follow_range) in m, and
+    ``out_spacing[k]`` gets min(|gap to the agent ahead - own spacing|, p.follow_range) in m, and
     0 for an agent with nobody ahead.
     """
     n = live.shape[0]
+    patch = w.patch
+    snipers = w.snipers
+    cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
+    follow_range = p.follow_range
     m = patch.shape[0]
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
         py = pos[i, 1]
         o = out[k]
-        gx = goal_x - px
-        gy = goal_y - py
+        gx = p.goal_x - px
+        gy = p.goal_y - py
         gd = math.sqrt(gx * gx + gy * gy)
         if gd > 0.0:
             o[0] = gx / gd
@@ -84,10 +91,10 @@ def observe(
         else:
             o[0] = 0.0
             o[1] = 0.0
-        o[2] = min(gd / diag, 1.0)
-        o[3] = min(max(bilinear_height(slope, cell, x0, y0, px, py) / 90.0, 0.0), 1.0)
-        o[4] = clamp(bilinear_height(grad_x, cell, x0, y0, px, py), -2.0, 2.0)
-        o[5] = clamp(bilinear_height(grad_y, cell, x0, y0, px, py), -2.0, 2.0)
+        o[2] = min(gd / p.diag, 1.0)
+        o[3] = min(max(bilinear_height(w.slope, cell, x0, y0, px, py) / 90.0, 0.0), 1.0)
+        o[4] = clamp(bilinear_height(w.grad_x, cell, x0, y0, px, py), -2.0, 2.0)
+        o[5] = clamp(bilinear_height(w.grad_y, cell, x0, y0, px, py), -2.0, 2.0)
         j = ahead_of[i]
         while j >= 0 and not active[j]:
             j = ahead_of[j]
@@ -106,7 +113,7 @@ def observe(
             o[8] = 0.0
             o[9] = 0.0
             out_spacing[k] = 0.0
-        rate = max(bilinear_height(damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
         o[10] = min(rate * 60.0, 1.0)
         best = -1
         best_d = 0.0
@@ -130,8 +137,26 @@ def observe(
         o[14] = health[i]
         o[15] = time_frac
         zi = z[i]
-        for p in range(m):
-            qx = clamp(px + patch[p, 0], x0, xmax)
-            qy = clamp(py + patch[p, 1], y0, ymax)
-            o[16 + p] = clamp((bilinear_height(heights, cell, x0, y0, qx, qy) - zi) / patch_scale, -5.0, 5.0)
-            o[16 + m + p] = 1.0 if _cliff_at(cliff, cell, x0, y0, px + patch[p, 0], py + patch[p, 1]) else 0.0
+        for q in range(m):
+            qx = clamp(px + patch[q, 0], x0, xmax)
+            qy = clamp(py + patch[q, 1], y0, ymax)
+            dz = bilinear_height(w.heights, cell, x0, y0, qx, qy) - zi
+            o[16 + q] = clamp(dz / p.patch_scale, -5.0, 5.0)
+            o[16 + m + q] = 1.0 if _cliff_at(cliff, cell, x0, y0, px + patch[q, 0], py + patch[q, 1]) else 0.0
+
+
+@njit(cache=True)
+def step_and_observe(
+    pos, z, health, live, act, fitness, active, ahead_of, spacing, p, w, time_frac,
+    out_obs, out_spacing, out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+):  # fmt: skip
+    """One env step in one call: :func:`~antmarch.envs.mountain_march.dynamics.march_step` of
+    agents ``live``, the agents that finished leave ``active``, then :func:`observe` of them all."""
+    march_step(
+        pos, z, health, live, act, fitness, p, w,
+        out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+    )  # fmt: skip
+    for k in range(live.shape[0]):
+        if out_status[k] != 0:
+            active[live[k]] = False
+    observe(out_obs, out_spacing, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)

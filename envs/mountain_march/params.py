@@ -3,13 +3,16 @@
 Each set is a frozen dataclass; the env takes an instance or a dict of overrides for each
 (``dynamics=``, ``threat=``, ``sensors=``, ``spawn=``, ``rewards=``), and an unknown key is an
 error naming it (see :func:`antmarch.envs.common.config.build_params`).
+
+The kernels take them as one :class:`KernelParams`, built once by :func:`kernel_params` (the
+kernel convention is set out in :mod:`antmarch.envs.mountain_march.dynamics`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from antmarch.envs.common.config import (
     EnvConfig,
@@ -25,12 +28,14 @@ from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain
 
 __all__ = [
     "REWARD_TERMS",
+    "KernelParams",
     "MarchConfig",
     "MarchParams",
     "RewardWeights",
     "SensorParams",
     "SpawnParams",
     "ThreatParams",
+    "kernel_params",
 ]
 
 
@@ -184,3 +189,41 @@ class MarchConfig(EnvConfig):
         if self.render_view not in VIEWS:
             raise ValueError(f"render_view: expected one of {VIEWS}, got {self.render_view!r}")
         self.check_spawn_spacing(self.dynamics.min_separation, "dynamics.min_separation")
+
+
+# Separation passes (Gauss-Seidel) at most; a marching column needs one, a crush a few more.
+SEPARATION_PASSES = 50
+
+
+class KernelParams(NamedTuple):
+    """The scalars the kernels read, by name (``p.dt``); built by :func:`kernel_params`."""
+
+    dt: float  # s of march time per step
+    peak_kmh: float  # km/h, Tobler's top speed
+    decay: float  # Tobler's exponent per unit of |slope + 0.05|
+    min_sep: float  # m, least distance between two agents' centres
+    sep_iters: int  # separation passes at most
+    goal_x: float  # m
+    goal_y: float  # m
+    goal_radius: float  # m, an agent this close to the goal has arrived
+    diag: float  # m, the map's diagonal (the goal distance is observed as a share of it)
+    follow_range: float  # m, the offset to the agent ahead saturates beyond this
+    patch_scale: float  # m, patch heights are (h - own h) / this
+
+
+def kernel_params(config: MarchConfig, goal: Any, diagonal: float) -> KernelParams:
+    """The kernels' parameters from ``config``, the ``goal`` (x, y) in m and the map's ``diagonal`` (m)."""
+    dyn, sen = config.dynamics, config.sensors
+    return KernelParams(
+        dt=float(dyn.dt),
+        peak_kmh=float(dyn.tobler_peak_kmh),
+        decay=float(dyn.tobler_decay),
+        min_sep=float(dyn.min_separation),
+        sep_iters=SEPARATION_PASSES,
+        goal_x=float(goal[0]),
+        goal_y=float(goal[1]),
+        goal_radius=float(dyn.goal_radius),
+        diag=float(diagonal),
+        follow_range=float(sen.follow_range),
+        patch_scale=float(sen.patch_height_scale),
+    )

@@ -17,7 +17,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from antmarch.planners.budget import MAX_CELLS, check_budget
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError, viewshed
 
-__all__ = ["MarchWorld", "build_world", "parse_snipers", "walking_terrain"]
+__all__ = ["KernelWorld", "MarchWorld", "build_world", "kernel_world", "parse_snipers", "walking_terrain"]
 
 _SNIPER_KEYS = {"position", "range", "damage", "eye_height", "name"}
 _CACHE: OrderedDict[tuple, tuple[TerrainSpec, Terrain]] = OrderedDict()
@@ -163,11 +163,44 @@ class MarchWorld:
     def extent(self) -> tuple[float, float, float, float]:
         return self.terrain.extent
 
-    @property
-    def kernel_terrain(self) -> tuple:
-        """(heights, cell, x0, y0, xmax, ymax) for the kernels."""
-        t = self.terrain
-        return (t.heights, t.cell_size, t.origin[0], t.origin[1], t.extent[2], t.extent[3])
+
+class KernelWorld(NamedTuple):
+    """The world's arrays, and the grid they lie on, as the kernels take them (one argument), read
+    by name (``w.cliff``); built by :func:`kernel_world`. Rasters are (H, W) on the terrain's nodes."""
+
+    heights: np.ndarray  # (H, W) m
+    grad_x: np.ndarray  # (H, W) dz/dx
+    grad_y: np.ndarray  # (H, W) dz/dy
+    slope: np.ndarray  # (H, W) degrees
+    cliff: np.ndarray  # (H, W) bool, cells no agent may enter
+    damage_rate: np.ndarray  # (H, W) health/s lost standing at the node
+    snipers: np.ndarray  # (k, 3) x, y, range of each sniper (m)
+    patch: np.ndarray  # (m, 2) m, offsets of the observed patch samples
+    cell: float  # m between nodes
+    x0: float  # m, world x of node column 0
+    y0: float  # m, world y of node row 0
+    xmax: float  # m, the map's east edge
+    ymax: float  # m, the map's north edge
+
+
+def kernel_world(world: MarchWorld, patch: np.ndarray) -> KernelWorld:
+    """The kernels' world from the march ``world`` and the patch offsets ``patch`` (m, 2) in m."""
+    t = world.terrain
+    return KernelWorld(
+        heights=t.heights,
+        grad_x=world.grad_x,
+        grad_y=world.grad_y,
+        slope=world.slope,
+        cliff=world.cliff,
+        damage_rate=world.damage_rate,
+        snipers=world.sniper_array,
+        patch=patch,
+        cell=float(t.cell_size),
+        x0=float(t.origin[0]),
+        y0=float(t.origin[1]),
+        xmax=float(t.extent[2]),
+        ymax=float(t.extent[3]),
+    )
 
 
 def build_world(
