@@ -79,6 +79,45 @@ def test_imports_run_one_way():
             assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
 
 
+# What agents/ may import of envs/ where policies and metrics live: the versioned envs, the views
+# they read (antmarch.envs.common.view, each env's view.py) and the public scene and terrain loaders.
+_PUBLIC_ENV_MODULES = {
+    "antmarch.envs",
+    "antmarch.envs.evacuation_v0",
+    "antmarch.envs.mountain_march_v0",
+    "antmarch.envs.common.view",
+    "antmarch.envs.evacuation.view",
+    "antmarch.envs.mountain_march.view",
+    "antmarch.envs.scene",
+    "antmarch.envs.terrains",
+}
+
+
+def _env_imports(path: Path) -> list[tuple[str, str]]:
+    """(module, name) of every ``antmarch.envs`` import in ``path`` (name "" for ``import m``)."""
+    import ast
+
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(a.name, "") for a in node.names if a.name.startswith("antmarch.envs")]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("antmarch.envs"):
+            out += [(node.module, a.name) for a in node.names]
+    return out
+
+
+def test_policies_and_metrics_read_the_envs_through_their_views():
+    """agents/policies and agents/evaluation import of envs/ only the versioned envs, the views and the
+    public loaders; nowhere in agents/ is a private name (``_x``) of envs/ imported."""
+    for path in (ROOT / "agents").rglob("*.py"):
+        rel = path.relative_to(ROOT)
+        for module, name in _env_imports(path):
+            parts = [*module.split("."), name]
+            assert not any(p.startswith("_") for p in parts if p), f"{rel} imports private {module}.{name}"
+            if rel.parts[1] in ("policies", "evaluation"):
+                assert module in _PUBLIC_ENV_MODULES, f"{rel} imports env internals: {module}"
+
+
 def test_pygame_only_in_rendering_modules():
     for folder in ("planners", "envs", "agents"):
         for path in (ROOT / folder).rglob("*.py"):
