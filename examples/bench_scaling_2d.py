@@ -1,6 +1,6 @@
 """Planning time against the number of obstacles: the MAKLINK graph and ``aco_improved``.
 
-    python examples/bench_scaling_2d.py [--repeats 5] [--sizes 10 50 200 1000] [--clearance 0.9]
+    python examples/bench_scaling_2d.py [--repeats 5] [--sizes 10 50 200 1000] [--clearance 0.9 [--join mitre]]
 
 Scenes are ``antmarch.planners.random_scenes.grid_scene(n)``: one random convex obstacle
 (3 to 6 corners) in each 20 m cell of a square grid, S left and T right. For each n: the
@@ -10,7 +10,7 @@ time and, as the machine may be shared, the process's CPU time), plus the growth
 b of time ~ n^b fitted between consecutive sizes and over all of them. The number of
 obstacle vertices is capped by ``MAX_PLAN_VERTICES`` (planners/budget.py); sizes past it
 are reported as refused. ``--clearance`` plans for a body of that radius (the obstacles grown
-by it); the load average is printed with the table.
+by it, ``--join`` the shape of their grown corners); the load average is printed with the table.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def _timed(fn):
     return out, time.perf_counter() - w0, time.process_time() - c0
 
 
-def measure(n: int, repeats: int, clearance: float = 0.0) -> dict:
+def measure(n: int, repeats: int, clearance: float = 0.0, join: str = "round") -> dict:
     polygons, bounds, start, goal = grid_scene(n, seed=0)
     prepare_2d(polygons, bounds, start, goal).solve("aco_improved", seed=0, with_optimum=False)  # warm-up
     rows = []
@@ -65,9 +65,14 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="fresh problems per size (default 5)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200, 1000], help="obstacle counts")
     parser.add_argument("--clearance", type=float, default=0.0, help="radius of the body, m (default 0)")
+    parser.add_argument(
+        "--join", choices=("round", "mitre"), default="round", help="grown corners (default round)"
+    )
     args = parser.parse_args()
     rows = []
-    print(f"clearance {args.clearance} m; load average {os.getloadavg()[0]:.2f} at the start\n")
+    print(
+        f"clearance {args.clearance} m, {args.join} corners; load average {os.getloadavg()[0]:.2f} at the start\n"
+    )
     print(
         "| obstacles | vertices | links | free space, s | MAKLINK graph, s | aco_improved 20x100, s "
         "| graph + aco, s (wall) | graph + aco, s (CPU) | aco gap to its point-set optimum |"
@@ -75,7 +80,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         try:
-            r = measure(n, max(1, args.repeats), args.clearance)
+            r = measure(n, max(1, args.repeats), args.clearance, args.join)
         except (PlanError, ValueError) as e:
             print(f"| {n} | - | - | refused: {e} | | | | | |")
             continue

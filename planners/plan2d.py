@@ -260,8 +260,13 @@ def prepare_2d(
     *,
     links: ArrayLike | None = None,
     clearance: float = 0.0,
+    clearance_join: str = "round",
 ) -> Problem2D:
-    """Validate the inputs and build the free space of a 2D problem."""
+    """Validate the inputs and build the free space of a 2D problem.
+
+    ``clearance_join`` shapes the grown corners (:func:`~antmarch.planners.geometry.free_space`'s
+    ``join``): "mitre" plans large scenes with a clearance several times faster.
+    """
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
     polys = check_polygons(polygons)
@@ -272,7 +277,7 @@ def prepare_2d(
         f"polygons: {len(polys)} obstacles with {n_vertices} vertices",
         "vertices for the MAKLINK planners",
     )
-    free = build_free_space(polys, check_bounds(bounds), clearance, (start, goal))
+    free = build_free_space(polys, check_bounds(bounds), clearance, (start, goal), clearance_join)
     for name, p in (("start", start), ("goal", goal)):
         if not free.contains(p):
             raise PlanError(f"{name}: {p.tolist()} is not in the free space (clearance={free.clearance})")

@@ -7,6 +7,7 @@ import pytest
 from shapely.geometry import Point, Polygon
 
 from antmarch.planners import PlanError, free_space, path_length
+from antmarch.planners.random_scenes import random_scene
 
 SQUARE = np.array([[40.0, 40.0], [60.0, 40.0], [60.0, 60.0], [40.0, 60.0]])
 BOUNDS = (0.0, 0.0, 100.0, 100.0)
@@ -122,3 +123,23 @@ def test_obstacle_touching_the_border():
     assert not fs.segment_free(np.array([10.0, 20.0]), np.array([10.0, 80.0]))
     corners = {tuple(p) for p in fs.ring_xy[fs.reflex_vertices()].tolist()}
     assert corners == {(30.0, 40.0), (30.0, 60.0)}
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_mitre_corners_keep_the_clearance(seed):
+    """A mitred clearance keeps the whole clearance from every obstacle, corners included, with fewer vertices.
+
+    The round join's polygon keeps 98-99.3% of it on these scenes (GEOS spreads a corner's arc
+    over segments of its own choosing).
+    """
+    polygons, bounds, _, _ = random_scene(seed, 6)
+    kept = {}
+    for join in ("round", "mitre"):
+        free = free_space(polygons, bounds, 2.0, join=join)
+        kept[join] = min(free.region.distance(Polygon(p)) for p in polygons)
+    assert kept["mitre"] >= 2.0 * (1 - 1e-9)
+    assert kept["round"] >= 2.0 * 0.97
+    rings = {j: len(free_space(polygons, bounds, 2.0, join=j).ring_xy) for j in ("round", "mitre")}
+    assert rings["mitre"] < rings["round"] / 2
+    with pytest.raises(PlanError, match="clearance_join"):
+        free_space(polygons, bounds, 2.0, join="square")

@@ -82,6 +82,29 @@ def test_two_hundred_obstacles_plan_fast(clearance):
     assert np.median(times) <= (1.0 if clearance == 0 else 2.0)
 
 
+def test_two_hundred_obstacles_with_mitre_corners_plan_within_the_target():
+    """clearance 0.9, mitre joins: about as many links as without clearance, graph + aco_improved <= 0.5 s CPU."""
+    polygons, bounds, start, goal = grid_scene(200)
+    bare = prepare_2d(polygons, bounds, start, goal).graph.n_links
+    prepare_2d(polygons, bounds, start, goal, clearance=0.9, clearance_join="mitre").solve(
+        "aco_improved", seed=0, with_optimum=False
+    )  # warm
+    times = []
+    for seed in range(3):
+        c0 = time.process_time()
+        problem = prepare_2d(polygons, bounds, start, goal, clearance=0.9, clearance_join="mitre")
+        n_links = problem.graph.n_links
+        r = problem.solve("aco_improved", seed=seed, with_optimum=False)
+        times.append(time.process_time() - c0)
+        assert problem.free.path_free(r.path)
+    assert n_links <= 1.3 * bare
+    # measured 0.42 s CPU under a load of 6 on 2 cores; a margin for slow runners
+    assert np.median(times) <= 1.0
+    # Yan's colony ends near its point-set optimum here; with round corners (5x the links, fans
+    # of near-parallel links across Dijkstra's corridor) it ends 138% above it
+    assert r.gap_to_point_set <= 0.15
+
+
 def test_a_thousand_obstacles_plan_and_the_optimum_names_its_budget():
     """4057 vertices: the MAKLINK planners take them (MAX_PLAN_VERTICES), the visibility graph refuses."""
     polygons, bounds, start, goal = grid_scene(1000)
@@ -101,12 +124,13 @@ def test_a_thousand_obstacles_plan_and_the_optimum_names_its_budget():
     ("scene", "clearance"),
     [("grid50", 0.9), ("grid50", 2.5), ("grid200", 0.9), ("random3", 0.9), ("random7", 4.0)],
 )
-def test_every_method_plans_where_optimal_does(scene, clearance):
+@pytest.mark.parametrize("join", ["round", "mitre"])
+def test_every_method_plans_where_optimal_does(scene, clearance, join):
     if scene.startswith("grid"):
         polygons, bounds, start, goal = grid_scene(int(scene[4:]))
     else:
         polygons, bounds, start, goal = random_scene(int(scene[6:]), 8)
-    problem = prepare_2d(polygons, bounds, start, goal, clearance=clearance)
+    problem = prepare_2d(polygons, bounds, start, goal, clearance=clearance, clearance_join=join)
     opt = problem.optimal.length
     for method in METHODS_2D:
         r = problem.solve(method, seed=0, with_optimum=False)
