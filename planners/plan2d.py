@@ -294,6 +294,7 @@ def plan_2d(
     *,
     links: ArrayLike | None = None,
     clearance: float = 0.0,
+    clearance_join: str = "round",
     rng: np.random.Generator | None = None,
     seed: int | None = None,
     params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None,
@@ -303,8 +304,11 @@ def plan_2d(
     ``method`` is ``dijkstra``, ``aco_basic``, ``aco_improved`` (Yan's colony as the seed
     writes it), ``aco_plus`` (ours, stronger) or ``optimal``. ``links``
     are the MAKLINK free links ((m, 2, 2)); they are built when None. ``clearance`` is
-    the distance kept from obstacles and border. Randomness comes from ``rng`` (or a new
+    the distance kept from obstacles and border, ``clearance_join`` the shape of the grown
+    corners ("round" or "mitre", see :func:`prepare_2d`). Randomness comes from ``rng`` (or a new
     generator seeded with ``seed``).
     """
-    problem = prepare_2d(polygons, bounds, start, goal, links=links, clearance=clearance)
+    problem = prepare_2d(
+        polygons, bounds, start, goal, links=links, clearance=clearance, clearance_join=clearance_join
+    )
     return problem.solve(method, rng=rng, seed=seed, params=params)
