@@ -38,7 +38,7 @@ def measure(n: int, repeats: int, clearance: float = 0.0, join: str = "round") -
     rows = []
     for k in range(repeats):
         problem, w_free, c_free = _timed(
-            lambda: prepare_2d(polygons, bounds, start, goal, clearance=clearance)
+            lambda: prepare_2d(polygons, bounds, start, goal, clearance=clearance, clearance_join=join)
         )
         graph, w_graph, c_graph = _timed(lambda p=problem: p.graph)
         result, w_aco, c_aco = _timed(
