@@ -22,7 +22,12 @@ seconds per frame in software WebGL. The player decodes a frame's positions and 
 the agents' WebGL traces directly, then redraws the scene once. That reaches into plotly.js's
 3D scene object (``_fullLayout.scene._scene``: its traces, ``glplot``, camera), checked with
 plotly 7.2; the ``web`` extra pins plotly below 8. On software WebGL (SwiftShader) the scene's
-context is made without antialiasing.
+context is made without antialiasing. What a frame costs there, and what the page does about it:
+the meshes' per-pixel Cook-Torrance shader was most of it, so every mesh is lit per vertex with
+the same ambient and diffuse terms (no specular highlight); plotly redraws every object into its
+pick buffer whenever one changes, so picking is off while the replay plays (hover works when
+paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (2 triangles,
+a circle is 19); the casualties' trace is rebuilt only when someone falls.
 
 **Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
 march also the height, over the terrain's range), so an error of at most half a step, which
@@ -85,6 +90,9 @@ __all__ = [
 ]
 
 HTML_SUFFIXES = (".html", ".htm")  # the files write_replay_html writes
+# plotly draws a 3D marker as its symbol's glyph in triangles: a circle is 19, a square 2, so a
+# crowd of squares costs a tenth of the vertices (at a follower's few pixels the two look alike)
+FOLLOWER_SYMBOL = "square"
 
 
 def check_plotly(flag: str = "html") -> None:
@@ -203,7 +211,8 @@ def build_page(
         )  # fmt: skip
     t_foll = scene.add(
         {"type": "scatter3d", "mode": "markers", "name": "followers", "x": [], "y": [], "z": [],
-         "marker": {"size": scene.marker - (1 if big else 0), "color": [colour[i] for i in foll_idx], "line": {"width": 0}},
+         "marker": {"symbol": FOLLOWER_SYMBOL, "size": scene.marker - (1 if big else 0),
+                    "color": [colour[i] for i in foll_idx], "line": {"width": 0}},
          "hoverinfo": "skip"}
     )  # fmt: skip
     t_lead = scene.add(

@@ -61,7 +61,7 @@ PLAYER = r"""
   var speedSel = document.getElementById("speed");
   var followSel = document.getElementById("follow");
   var BASE_FPS = 30;  // frames shown per second at speed 1
-  var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, follow = -1;
+  var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, deadV = -1, follow = -1;
   var measuring = null;
   timeline.max = String(F - 1);
 
@@ -97,7 +97,12 @@ PLAYER = r"""
     }
     return [x, y, z];
   }
-  var ALL = []; for (var a0 = 0; a0 < N; a0++) ALL.push(a0);
+  var ALL = [], DEAD_BY = new Int32Array(F);  // DEAD_BY[f]: how many lie dead at frame f
+  for (var a0 = 0; a0 < N; a0++) {
+    ALL.push(a0);
+    if (D.outcome[a0] === 2 && D.finish[a0] >= 0) DEAD_BY[D.finish[a0]]++;
+  }
+  for (var f0 = 1; f0 < F; f0++) DEAD_BY[f0] += DEAD_BY[f0 - 1];
   function header(f) {
     var c = D.counts[f], t = D.times[f];
     var ts = D.timeUnit === "h" ? "t = " + (t / 3600).toFixed(2) + " h" : "t = " + t.toFixed(1) + " s";
@@ -141,12 +146,26 @@ PLAYER = r"""
     var obj = scene3d().traces[full.uid];
     if (obj) obj.update(full);
   }
+  function picking(on) {
+    // gl-plot3d redraws every object into its pick buffer whenever one changes; while the replay
+    // plays nothing is hovered, so that second pass (as costly as the picture) is left out.
+    scene3d().glplot.objects.forEach(function (o) {
+      if (!("_drawPick" in o)) o._drawPick = o.drawPick;
+      o.drawPick = on ? o._drawPick : null;
+    });
+    if (on) scene3d().glplot.update({});
+  }
   function render(f) {
     frame = f;
-    var fo = fill(D.followers, f, false), le = fill(D.leaders, f, false), de = fill(ALL, f, true);
+    var fo = fill(D.followers, f, false), le = fill(D.leaders, f, false);
     put(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
     put(T.leaders, {x: le[0], y: le[1], z: le[2]});
-    put(T.dead, {x: de[0], y: de[1], z: de[2]});
+    var dv = DEAD_BY[f];  // the dead only grow with time, so their count names the set
+    if (dv !== deadV) {
+      deadV = dv;
+      var de = fill(ALL, f, true);
+      put(T.dead, {x: de[0], y: de[1], z: de[2]});
+    }
     var rv = version(D.routes, f);
     if (rv !== routeV) {
       routeV = rv;
@@ -174,6 +193,7 @@ PLAYER = r"""
   }
   function setPlaying(p) {
     playing = p && F > 1;
+    picking(!playing);
     if (playing && frame >= F - 1) render(0);
     playBtn.innerHTML = playing ? "&#10074;&#10074; pause" : "&#9654; play";
     last = null; acc = 0;
@@ -185,6 +205,7 @@ PLAYER = r"""
       if (ts - measuring.stamps[0] >= measuring.ms) {
         var m = measuring; measuring = null;
         var s = m.stamps, fps = (s.length - 1) * 1000 / (s[s.length - 1] - s[0]);
+        picking(true);
         m.resolve({fps: fps, frames: s.length - 1, ms: s[s.length - 1] - s[0]});
       }
     } else if (playing) {
@@ -208,7 +229,7 @@ PLAYER = r"""
   Array.prototype.forEach.call(document.querySelectorAll("input[data-toggle]"), function (box) {
     box.addEventListener("change", function () { setToggle(box.getAttribute("data-toggle"), box.checked); });
   });
-  window.addEventListener("resize", function () { layoutHolder(); Plotly.Plots.resize(gd); });
+  window.addEventListener("resize", function () { layoutHolder(); Plotly.Plots.resize(gd).then(vertexLit); });
 
   window.antmarchReplay = {
     nFrames: F, agents: D.agents, times: D.times, quant: q, stride: D.stride, captures: D.captures,
@@ -235,6 +256,7 @@ PLAYER = r"""
     },
     measureFps: function (ms) {
       setPlaying(false);
+      picking(false);
       return new Promise(function (resolve) { measuring = {ms: ms || 2000, stamps: [], resolve: resolve}; });
     },
     software: null,
@@ -264,9 +286,47 @@ PLAYER = r"""
     tr.x = x; tr.y = y; tr.z = t.z; tr.i = ii; tr.j = jj; tr.k = kk;
     tr.vertexcolor = terrainColours.seen || terrainColours.plain;
   }
+  // Every mesh (terrain, floor, walls, fire) is lit per vertex by the same diffuse term plotly
+  // computes per pixel (its ambient and diffuse; the specular highlight, at most 0.05 here, is
+  // left out). plotly's own fragment shader (Cook-Torrance, a texture read) costs software WebGL
+  // more than all the rest of a frame.
+  var LIT_VERT = [
+    "precision highp float;",
+    "attribute vec3 position, normal; attribute vec4 color; attribute vec2 uv;",
+    "uniform mat4 model, view, projection, inverseModel; uniform vec3 lightPosition; uniform float kambient, kdiffuse;",
+    "varying vec3 f_data; varying vec4 f_color;",
+    "void main() {",
+    "  gl_Position = projection * (view * (model * vec4(position, 1.0)));",
+    "  vec4 c = view * vec4(position, 1.0);",
+    "  vec3 L = normalize(lightPosition - c.xyz / c.w), N = normalize((vec4(normal, 0.0) * inverseModel).xyz);",
+    "  f_color = vec4(min(kambient + kdiffuse * abs(dot(N, L)), 1.0) * color.rgb, color.a);",
+    "  f_data = position;",
+    "}"].join("\n");
+  var LIT_FRAG = [
+    "precision highp float;",
+    "uniform vec3 clipBounds[2]; varying vec3 f_data; varying vec4 f_color;",
+    "void main() {",
+    "  vec3 lo = min(clipBounds[0], clipBounds[1]), hi = max(clipBounds[0], clipBounds[1]);",
+    "  if (f_color.a == 0.0 || any(lessThan(f_data, lo)) || any(greaterThan(f_data, hi))) discard;",
+    "  gl_FragColor = vec4(f_color.rgb, 1.0) * f_color.a;",
+    "}"].join("\n");
+  function vertexLit() {
+    var traces = scene3d().traces, n = 0;
+    for (var uid in traces) {
+      var sh = traces[uid].mesh && traces[uid].mesh.triShader;
+      if (!sh || sh._antmarchLit || !sh.types || !sh.update) continue;
+      var at = sh.types.attributes, attrs = Object.keys(at).map(function (a) {
+        return {name: a, type: at[a], location: sh.attributes[a].location};  // the mesh's buffers stay bound
+      });
+      sh.update(LIT_VERT, LIT_FRAG, undefined, attrs);
+      sh._antmarchLit = true;
+      n++;
+    }
+    return n;
+  }
   function setToggle(name, on) {
     var idx = D.toggles[name] || [];
-    if (idx.length) Plotly.restyle(gd, {visible: on}, idx);
+    if (idx.length) Plotly.restyle(gd, {visible: on}, idx).then(vertexLit);
     if (name === "viewsheds" && terrainColours && terrainColours.seen) {
       var full = gd._fullData[D.terrain.trace];
       full.vertexcolor = gd.data[D.terrain.trace].vertexcolor = on ? terrainColours.seen : terrainColours.plain;
@@ -306,6 +366,7 @@ PLAYER = r"""
   })();
   layoutHolder();
   Plotly.newPlot(gd, FIG.data, FIG.layout, FIG.config).then(function () {
+    window.antmarchReplay.vertexLit = vertexLit();
     render(0);
     window.antmarchReplay.ready = true;
     requestAnimationFrame(tick);

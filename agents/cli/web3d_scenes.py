@@ -12,7 +12,7 @@ import numpy as np
 from antmarch.agents.cli.web3d_frames import kept_frames
 from antmarch.agents.cli.web3d_recorder import Replay
 
-MAX_SURFACE = 128  # terrain nodes a side at most on the page
+MAX_SURFACE = 64  # terrain nodes a side at most on the page
 WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to
 FIRE_HEIGHT = 6.0  # m, the height of the fire volume
 PERSON_HEIGHT = 0.9  # m, where a person's marker sits above the station floor
