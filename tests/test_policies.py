@@ -136,3 +136,43 @@ def test_length_into_stops_where_the_path_enters_the_exit():
     assert length_into(np.array([[0.0, 0.0], [20.0, 0.0]]), exit_square) == pytest.approx(10.0)
     assert length_into(np.array([[0.0, 5.0], [11.0, 5.0], [11.0, 0.0]]), exit_square) == pytest.approx(15.0)
     assert length_into(np.array([[0.0, 0.0], [5.0, 0.0]]), exit_square) == pytest.approx(5.0)  # never in
+
+
+@pytest.mark.parametrize("name", ["evacuation", "mountain-march"])
+def test_the_view_is_read_only_live_and_made_once_per_reset(name):
+    import dataclasses
+    import pickle
+
+    from antmarch.agents.evaluation.compare import make_env
+    from antmarch.agents.policies.tasks import task_of
+
+    env = make_env(name, {"n_followers": 3})
+    with pytest.raises(ValueError, match="reset"):
+        env.unwrapped.view()
+    env.reset(seed=0)
+    view = env.unwrapped.view()
+    assert env.unwrapped.view() is view and dataclasses.is_dataclass(view)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        view.dt = 1.0
+    for field in ("positions", "health", "status", "active", "spacing", "column_ahead"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(view, field)[0] = 0
+    before = view.positions.copy()
+    act = {a: np.array([0.5, 0.5], np.float32) for a in env.agents}
+    env.step(act)
+    assert not np.array_equal(view.positions, before)  # live: it follows the env without a call
+    np.testing.assert_array_equal(view.positions, env.unwrapped.positions)
+    assert view.clock() == pytest.approx(view.dt)
+    assert view.success_flag in env.unwrapped.info_keys and view.exposure_key in env.unwrapped.info_keys
+    assert task_of(view).pace == pytest.approx(task_of(view).desired_speed / view.max_speed)
+    clone = pickle.loads(pickle.dumps(env))  # a copy gets a view of its own arrays
+    assert not np.shares_memory(clone.unwrapped.view().positions, view.positions)
+    env.reset(seed=1)
+    assert env.unwrapped.view() is not view and view.active.all()
+
+
+def test_a_view_no_task_knows_is_refused_by_name():
+    from antmarch.agents.policies.tasks import task_of
+
+    with pytest.raises(ValueError, match="no policy task for a float"):
+        task_of(1.0)

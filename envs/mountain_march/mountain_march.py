@@ -183,11 +183,14 @@ An unknown argument or a bad value (terrain, start, goal, sniper, parameter) rai
 `env.unwrapped.step_arrays(actions)` is `step` without the dicts: an action array in the
 order of `env.agents` in, arrays of observations, rewards and terminations out.
 
-For policies, `env.unwrapped` exposes the walking `terrain`, the `threats` (as
-`antmarch.planners.threats.Threat`), `start`, `goal`, `goal_radius`, `cliff_limit_deg`, the
-read-only `positions`, `elevations`, `health`, `fitness`, `follower_spacing`, `ahead` and
-`status` (0 marching, 1 arrived, 2 casualty) arrays indexed like `possible_agents`, and `set_planned_path(agent, path)` to draw a planned
-route. `env.unwrapped.frame(view)` renders either view whatever `render_view` is.
+For policies, `env.unwrapped.view()` is the one interface: a frozen `MarchView`
+(`antmarch.envs.mountain_march.view`) of read-only arrays indexed like `possible_agents`, live
+as the env steps (`positions`, `elevations`, `health`, `status`, `active`), the episode's
+`fitness` and spacings, the walking `terrain` with its `cliff` mask, the `threats` (as
+`antmarch.planners.threats.Threat`) and their damage rates, `start`, `goal`, `goal_radius`,
+`top_speed(rows, directions)` (the env's walking rule) and `set_planned_path(agent, path)` to
+draw a planned route; it is built once per reset. `env.unwrapped.frame(view)` renders either
+render view whatever `render_view` is.
 
 ### Version History
 
