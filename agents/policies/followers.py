@@ -72,6 +72,8 @@ class ScriptedFollower(Policy):
         record_trails(self.xy, self.s, self.count, pos[first], np.ones(n, dtype=bool), self._crumb)
         record_trails(self.xy, self.s, self.count, pos, np.ones(n, dtype=bool), 1e-12)
         self._prev = None
+        self._rows_key: tuple[str, ...] = ()
+        self._rows_of = np.zeros(0, dtype=np.int64)
 
     def _record(self) -> None:
         # Idempotent within a step: a crumb is laid only once an agent moved ``crumb`` m.
@@ -81,24 +83,34 @@ class ScriptedFollower(Policy):
     def _ahead_of(self, rows: np.ndarray) -> np.ndarray:
         """The agent each follower follows: the one ahead, or the next live one up the column."""
         w = self.world
-        ahead = w.column_ahead[rows].copy()
-        dead = w.dead
-        for n in np.nonzero(ahead >= 0)[0]:
-            a = ahead[n]
-            while a >= 0 and dead[a] and w.column_ahead[a] >= 0:
-                a = w.column_ahead[a]
-            ahead[n] = a
+        column_ahead = w.column_ahead
+        ahead = column_ahead[rows]
         if np.any(ahead < 0):
             bad = w.names[int(rows[np.argmax(ahead < 0)])]
             raise ValueError(f"agents: {bad!r} is a leader; ScriptedFollower drives followers only")
+        dead = w.dead
+        # all followers at once, one column link a pass, while some is behind a casualty
+        skip = dead[ahead] & (column_ahead[ahead] >= 0)
+        while skip.any():
+            ahead = np.where(skip, column_ahead[ahead], ahead)
+            skip = dead[ahead] & (column_ahead[ahead] >= 0)
         return ahead
+
+    def _rows(self, agents: Sequence[str]) -> np.ndarray:
+        """Rows of ``agents``, kept while the same list comes back (it changes only when agents leave)."""
+        key = tuple(agents)
+        if key != self._rows_key:
+            index = self.world.index
+            self._rows_key = key
+            self._rows_of = np.fromiter((index[a] for a in agents), dtype=np.int64, count=len(agents))
+        return self._rows_of
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
         w = self.world
         if not agents:
             return []
         self._record()
-        rows = np.fromiter((w.index[a] for a in agents), dtype=np.int64, count=len(agents))
+        rows = self._rows(agents)
         ahead = self._ahead_of(rows)
         # an agent that left through an exit is followed to the end of its trail, not held at spacing
         spacing = np.where(w.finished_ok[ahead], 0.0, w.spacing[rows])
