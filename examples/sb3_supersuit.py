@@ -43,10 +43,19 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser.add_argument("--envs", type=int, default=4, help="env copies side by side")
     parser.add_argument("--n-steps", type=int, default=128, help="PPO rollout steps per slot")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--compare-native",
+        type=int,
+        default=0,
+        metavar="RUNS",
+        help="also time the native vector env: RUNS runs of each path, alternating, where the time goes",
+    )
     args = parser.parse_args(argv)
     from stable_baselines3 import PPO
 
     env_fn = functools.partial(make_env, args.exposure, args.groups, args.followers, args.max_cycles)
+    if args.compare_native:
+        return compare_native(env_fn, args)
     vec = make_vec_env(env_fn, n_envs=args.envs)
     model = PPO(
         "MlpPolicy", vec, seed=args.seed, n_steps=args.n_steps, batch_size=args.n_steps * vec.num_envs // 4,
@@ -63,6 +72,29 @@ def main(argv: Sequence[str] | None = None) -> dict:
         f"({rate:.0f} agent-steps/s, {env_rate:.0f} env-steps/s)"
     )
     return {"model": model, "agent_steps_per_s": rate}
+
+
+def compare_native(env_fn, args) -> dict:
+    """SuperSuit's path and the native one, timed in one run (antmarch.agents.rl.bench_paths)."""
+    from antmarch.agents.rl.bench_paths import time_paths
+
+    slots = len(env_fn().possible_agents) * args.envs
+    ppo = {"n_steps": args.n_steps, "batch_size": args.n_steps * slots // 4}
+    out = time_paths(env_fn, args.envs, args.timesteps, seed=args.seed, runs=args.compare_native, **ppo)
+    for name in ("supersuit", "native"):
+        m = out[f"{name}_median"]
+        print(
+            f"{name:>9}: {m['env_steps_per_s']:7.0f} env-steps/s training; of its wall time "
+            f"{m['env_s'] / m['wall_s']:.0%} stepping the vector env ({m['env_only_env_steps_per_s']:.0f} env-steps/s "
+            f"alone), {m['collect_other_s'] / m['wall_s']:.0%} PPO collecting, {m['update_s'] / m['wall_s']:.0%} "
+            f"PPO's update (medians of {args.compare_native} runs)"
+        )
+    print(
+        f"native / supersuit: {out['ratio_env_steps_per_s']:.2f}x training, {out['ratio_env_only']:.2f}x "
+        f"stepping the vector env alone; a free env would make the native path at most "
+        f"{out['native_bound_if_env_free']:.2f}x (PPO's own time bounds it)"
+    )
+    return out
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ def plot_curve(curve_csv: Path, png: Path, window: int = 10) -> None:
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
     for key, label, colour in (
         ("leaders_evacuated_pct", "leaders evacuated %", "tab:blue"),
-        ("evacuated_pct", "everyone out when the leaders are", "tab:green"),
+        ("evacuated_pct", "everyone out as the last leader leaves", "tab:green"),
     ):
         y = np.array([r[key] for r in rows])
         left.plot(steps, y, ".", color=colour, alpha=0.25, markersize=4)
@@ -76,6 +76,7 @@ def plot_curve(curve_csv: Path, png: Path, window: int = 10) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110)
+        os.chmod(tmp, 0o644)  # mkstemp makes it owner-only
         os.replace(tmp, png)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
