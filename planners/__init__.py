@@ -7,7 +7,8 @@ references (visibility-graph optimum, dynamic programming over link points). Sta
 
 3D: the plane-by-plane lattice over a terrain (:func:`book_lattice` for the book's model,
 :func:`march_lattice` for a march on the ground with cliffs and snipers), the 3D ACO
-(:class:`ACO3D`) and the exact optimum by dynamic programming (:func:`solve_dp`).
+(:class:`ACO3D`; ``polish_width`` adds our band polish, :mod:`antmarch.planners.polish3d`)
+and the exact optimum by dynamic programming (:func:`solve_dp`).
 """
 
 from antmarch.planners.aco2d import (

@@ -41,7 +41,12 @@ Where the seed is silent, we chose (each a parameter):
 * tau0 = ``tau0_rel`` / L_D, L_D the length of Dijkstra's path, with ``tau0_rel`` = 0.07:
   the textbook's 0.0003 /m is 0.069 / L_D on the station (L_D = 229.1 m), and a relative
   value keeps the balance of eq. 2 and eq. 3 on scenes of any size; every point starts at
-  tau0 ("the initial pheromone values decrease": eq. 2 takes back what eq. 3 laid);
+  tau0 ("the initial pheromone values decrease": eq. 2 takes back what eq. 3 laid).
+  With it, eq. 2 on every point taken holds a point's pheromone at ~3 tau0, so on
+  corridors of 8 or more links the colony does not converge (30-37% of runs within 0.5% of
+  the point-set optimum at 20 x 100 to 20 x 2000); ``tau0_rel`` = 0.0007 lifts that to 98%
+  at 20 x 500, but on the station it is then at 168.65 m at iteration 20 (median; 169.63
+  with 0.07), further from the seed's 172.5 m (tests/test_planners2d.py);
 * the best length reported is the best an ant walked (the direction rule's own path,
   before any ant, is not counted).
 
@@ -62,6 +67,9 @@ improved colony with four additions (``examples/ablation_2d.py`` removes each in
   points and midpoint; each ant first picks a corridor by the same rule, with pheromone
   on corridors. This is what leaves a Dijkstra corridor with no good path in it.
 
+Each params class carries its own rules: ``colony_start`` returns the starting pheromone,
+the heuristic and the choice rule (:class:`ColonyStart`) that the one kernel
+(``aco2d_kernels._colony``) runs; ``run_colony`` does not ask which colony it runs.
 Random numbers are drawn outside the kernel from the caller's generator and passed in.
 """
 
