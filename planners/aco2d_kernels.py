@@ -182,24 +182,9 @@ def _heuristic_table(pts, npts, nlinks, start, passable, trusted, eta_static, to
 
 @njit(cache=True)
 def _walk(
-    pts,
-    npts,
-    nlinks,
-    start,
-    goal,
-    passable,
-    trusted,
-    eta,
-    tau,
-    tau_corr,
-    corr_eta,
-    q0,
-    rho_local,
-    tau0,
-    r,
-    weights,
+    pts, npts, nlinks, start, goal, passable, trusted, eta, tau, tau_corr, corr_eta, q0, rho_local, tau0, r, weights,
     choice,
-):
+):  # fmt: skip
     """One ant: a corridor, then a point on each link (eq. 2 on each); returns (corridor, length or inf)."""
     n_corr = pts.shape[0]
     for k in range(n_corr):
@@ -245,24 +230,9 @@ def _deposit(tau, tau_corr, k, nl, choice, length, rho_global):
 
 @njit(cache=True)
 def _colony(
-    pts,
-    npts,
-    nlinks,
-    start,
-    goal,
-    passable,
-    trusted,
-    eta,
-    tau,
-    tau_corr,
-    corr_eta,
-    q0,
-    rho_local,
-    tau0,
-    rho_global,
-    best_so_far,
-    rand,
-):
+    pts, npts, nlinks, start, goal, passable, trusted, eta, tau, tau_corr, corr_eta, q0, rho_local, tau0, rho_global,
+    best_so_far, rand,
+):  # fmt: skip
     """All iterations; returns (best length so far per iteration, best corridor, its points)."""
     n_iter = rand.shape[0]
     n_ants = rand.shape[1]
