@@ -329,16 +329,23 @@ def test_native_vector_env_steps_the_same_episode_without_dicts(which):
     a, b = native.reset(), superseded.reset()
     np.testing.assert_array_equal(a, b)
     rng = np.random.default_rng(0)
+    returns = np.zeros(native.num_envs)
     for step in range(1, 7):
         actions = rng.uniform(-1, 1, (native.num_envs, 2)).astype(np.float32)
         obs_a, rew_a, done_a, info_a = native.step(actions)
         obs_b, rew_b, done_b, _ = superseded.step(actions)
+        returns += rew_a
+        assert step == 6 or not any(info_a)
         np.testing.assert_allclose(rew_a, rew_b, rtol=1e-6, atol=1e-6)
         assert done_a.all() == (step == 6) and not done_b.any()  # SuperSuit ends one step later
         if step < 6:
             np.testing.assert_array_equal(obs_a, obs_b)
     assert all(info["TimeLimit.truncated"] for info in info_a)
     assert info_a[0]["terminal_observation"].shape == native.observation_space.shape
+    # the episode record SB3 logs: each slot's return and length, and who got out
+    np.testing.assert_allclose([info["episode"]["r"] for info in info_a], returns, rtol=1e-5)
+    assert all(info["episode"]["l"] == 6 and info["is_success"] is False for info in info_a)
+    assert all(info["copy_success_pct"] == 0.0 for info in info_a)
     native.close()
     superseded.close()
 
@@ -360,3 +367,14 @@ def test_ppo_trains_through_the_native_vector_env_with_its_seed():
         assert np.array_equal(v.numpy(), w.numpy()), k
     with pytest.raises(ValueError, match="step_arrays"):
         ArrayVecEnv(GoalReach)
+
+
+def test_both_sb3_paths_are_timed_in_one_run_with_where_the_time_goes():
+    from antmarch.agents.rl.bench_paths import time_paths
+
+    out = time_paths(lambda: _exposure("leaders", max_cycles=20), 2, 64, runs=1, n_steps=32, batch_size=32)
+    for name in ("supersuit", "native"):
+        m = out[f"{name}_median"]
+        assert m["env_steps"] == 64 and 0 < m["env_s"] < m["wall_s"] and 0 < m["update_s"] < m["wall_s"]
+        assert m["collect_other_s"] > 0
+    assert out["ratio_env_steps_per_s"] > 0 and out["native_bound_if_env_free"] > 1
