@@ -42,6 +42,9 @@ class MaklinkGraph:
     cell_links: tuple[tuple[int, ...], ...]  # 0-based links on each cell's boundary
     start_cells: tuple[int, ...]  # cells that hold S
     goal_cells: tuple[int, ...]  # cells that hold T
+    # flat indices (row * (m + 2) + col) of the True entries of ``adjacency``, ascending, when
+    # the builder knows them (it saves a scan of the whole matrix); None: scanned on first use
+    joined: np.ndarray | None = None
 
     @property
     def n_links(self) -> int:
@@ -66,7 +69,10 @@ class MaklinkGraph:
     @cached_property
     def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The edges as (indptr, indices, weights), the weights the Euclidean lengths."""
-        rows, cols = np.nonzero(self.adjacency)
+        if self.joined is None:
+            rows, cols = np.nonzero(self.adjacency)
+        else:
+            rows, cols = np.divmod(self.joined, len(self.nodes))
         indptr = np.zeros(len(self.nodes) + 1, dtype=np.int64)
         np.add.at(indptr, rows + 1, 1)
         wts = np.hypot(*(self.nodes[rows] - self.nodes[cols]).T)
@@ -143,7 +149,7 @@ def build_maklink(
     nodes = np.vstack([start[None], 0.5 * (usable[:, 0] + usable[:, 1]), goal[None]])
     usable_ok = np.hypot(*(usable[:, 1] - usable[:, 0]).T) > 0 if len(raw) else np.zeros(0, dtype=bool)
     cell_trusted = np.asarray(convex, dtype=bool) & (cell_free is free)
-    adjacency, trusted = _join_cells(
+    adjacency, trusted, joined = _join_cells(
         link_i, cell_i, usable_ok, start_cells, goal_cells, cell_trusted, nodes, free
     )
     return MaklinkGraph(
@@ -157,6 +163,7 @@ def build_maklink(
         cell_links=tuple(tuple(ks) for ks in by_cell),
         start_cells=start_cells,
         goal_cells=goal_cells,
+        joined=joined,
     )
 
 
@@ -171,7 +178,8 @@ def _links_by_cell(tree, raw: np.ndarray, n_cells: int, eps_cell: float) -> tupl
 
 
 def _join_cells(link_i, cell_i, usable_ok, start_cells, goal_cells, cell_trusted, nodes, free):
-    """Adjacency and trust of the nodes: every ordered pair of one cell's nodes, legs tested unless trusted.
+    """Adjacency, trust and the joined pairs (flat, ascending) of the nodes: every ordered pair of one cell's
+    nodes, legs tested unless trusted.
 
     A pair in a convex cell of the free space needs no test; the others are tested with
     ``segments_free``, and a pair stays joined only when both ways passed.
@@ -208,7 +216,7 @@ def _join_cells(link_i, cell_i, usable_ok, start_cells, goal_cells, cell_trusted
     both = adjacency[ii, jj] & adjacency[jj, ii]
     adjacency[ii, jj] = both
     trusted[ii, jj] &= both
-    return adjacency, trusted
+    return adjacency, trusted, np.unique(ii[both] * n + jj[both])
 
 
 def _clip_links(raw: np.ndarray, free: FreeSpace) -> np.ndarray:
