@@ -2,12 +2,11 @@
 
     python examples/rimea.py [--out examples/figures/fundamental_diagram.png] [--no-rimea9]
 
-Runs the checks of tests/test_rimea.py (RiMEA 1, 4, 6 as its pass/fail, 9, and Seyfried's
-bottleneck), prints their table, and plots speed and specific flow against density in a 40 m x
-4 m corridor filled on a triangular lattice at each density (0.5 to 4 P/m²) and read in a 10 m
-measurement area in its middle between 2 s and 8 s, beside Weidmann's curve. There is no inflow
-source or periodic corridor: the density is held by filling the whole corridor, and read before
-the crowd's front and back thin the middle.
+Runs the checks of tests/test_rimea.py (RiMEA 1, 9, and Seyfried's bottleneck), prints their
+table, and plots speed and specific flow against density beside Weidmann's curve: a 40 m x 4 m
+corridor, periodic in x (``reset(options={"periodic": ...})``), is filled on a triangular
+lattice at each density (0.5 to 4 P/m²), which it then holds, and read in a 10 m measurement
+area in its middle from 10 s to 30 s. It also prints the worst overlap of two bodies seen.
 """
 
 from __future__ import annotations
@@ -21,8 +20,8 @@ from antmarch.agents.cli import bench_crowd as crowd
 
 FIGURE = Path(__file__).resolve().parent / "figures" / "fundamental_diagram.png"
 DENSITIES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
-# Set densities up to which the filled corridor reaches a steady speed within the window.
-STEADY_UP_TO = 2.0
+# Densities (P/m²) up to which the speed follows Weidmann's curve within 0.1 m/s.
+AGREES_UP_TO = 2.0
 
 
 def table(rimea9: bool = True) -> list[tuple[str, str, str, bool]]:
@@ -67,55 +66,44 @@ def plot(rows: list[dict], out: Path) -> None:
     grid = np.linspace(0.3, 5.4, 200)
     vw = crowd.weidmann_speed(grid)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
-    steady = np.array([r["set"] for r in rows]) <= STEADY_UP_TO
-    ax1.plot(grid, vw, color="0.3", lw=2, label="Weidmann (1993)")
-    ax1.plot(rho[steady], v[steady], "o-", color="tab:red", ms=7, label="antmarch evacuation_v0")
-    ax1.plot(
-        rho[~steady], v[~steady], "o", mfc="none", color="tab:red", ms=7, label="antmarch, no steady state"
-    )
-    ax1.set_xlabel("density (persons / m²)")
-    ax1.set_ylabel("mean speed (m/s)")
-    ax1.set_title("Speed against density")
-    ax2.plot(grid, grid * vw, color="0.3", lw=2, label="Weidmann (1993)")
-    ax2.plot(rho[steady], (rho * v)[steady], "o-", color="tab:red", ms=7, label="antmarch evacuation_v0")
-    ax2.plot(
-        rho[~steady],
-        (rho * v)[~steady],
-        "o",
-        mfc="none",
-        color="tab:red",
-        ms=7,
-        label="antmarch, no steady state",
-    )
+    for ax, ours, ref, label in (
+        (ax1, v, vw, "mean speed (m/s)"),
+        (ax2, rho * v, grid * vw, "specific flow (persons / (m s))"),
+    ):
+        ax.plot(grid, ref, color="0.3", lw=2, label="Weidmann (1993)")
+        ax.plot(rho, ours, "o-", color="tab:red", ms=7, label="antmarch evacuation_v0, periodic corridor")
+        ax.axvspan(AGREES_UP_TO + 0.25, 5.5, color="0.5", alpha=0.08)
+        ax.set_xlabel("density (persons / m²)")
+        ax.set_ylabel(label)
+        ax.set_xlim(0, 5.5)
+        ax.grid(alpha=0.3)
     ax2.axhspan(1.6, 1.9, color="tab:blue", alpha=0.12, label="1 m bottleneck, Seyfried (2009)")
-    ax2.set_xlabel("density (persons / m²)")
-    ax2.set_ylabel("specific flow (persons / (m s))")
+    ax1.set_title("Speed against density")
     ax2.set_title("Specific flow against density")
     ax1.set_ylim(0, 1.5)
     ax2.set_ylim(0, max(2.5, float(np.nanmax(rho * v)) + 0.3))
     ax1.legend(loc="upper right", fontsize=9)
     ax2.legend(loc="upper left", fontsize=9)
-    for ax in (ax1, ax2):
-        ax.set_xlim(0, 5.5)
-        ax.grid(alpha=0.3)
     fig.suptitle(
-        "Fundamental diagram: a 40 m x 4 m corridor filled at each density, everyone walking east; "
-        "speed read in a 10 m area in the middle, 2-8 s after the start",
+        "Fundamental diagram at held densities: a 40 m x 4 m corridor, periodic in x, everyone walking east; "
+        "read in a 10 m area, 10-30 s",
         fontsize=10,
     )
     fig.text(
         0.5,
         0.01,
-        f"Hollow: above {STEADY_UP_TO:g} P/m² the filled corridor does not settle to a steady speed within the window "
-        "(0.1 m/s at 3 P/m², faster again at 4), so those readings are not a fundamental diagram.",
+        f"Shaded: above {AGREES_UP_TO:g} P/m² the social force model leaves Weidmann's curve: stop-and-go at "
+        "2.5-3 P/m² (slower), a packed block that slides as a whole at 3.5-4 P/m² (faster).",
         ha="center",
         fontsize=8.5,
         color="0.25",
     )
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    tmp = out.with_name(out.stem + ".tmp" + out.suffix)
+    fig.savefig(tmp, dpi=110)
     plt.close(fig)
+    tmp.replace(out)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -131,13 +119,15 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"| {name} | {ref} | {ours} | {'yes' if ok else 'NO'} |")
     fd = crowd.run_fundamental_diagram(densities=tuple(args.densities))
     print(
-        "\n| set density (P/m²) | measured density | speed (m/s) | Weidmann (m/s) | specific flow (P/(m s)) |"
+        "\n| set density (P/m²) | measured density | speed (m/s) | Weidmann (m/s) | specific flow (P/(m s)) "
+        "| worst overlap (cm) |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for r in fd:
         w = float(crowd.weidmann_speed(r["density"]))
         print(
-            f"| {r['set']:.1f} | {r['density']:.2f} | {r['speed']:.2f} | {w:.2f} | {r['specific_flow']:.2f} |"
+            f"| {r['set']:.1f} | {r['density']:.2f} | {r['speed']:.2f} | {w:.2f} | {r['specific_flow']:.2f} "
+            f"| {100 * r['overlap']:.1f} |"
         )
     plot(fd, args.out)
     print(f"\nwrote {args.out}")

@@ -8,8 +8,10 @@ the tests, the example and the bench share one definition:
   and ``length`` long, with a measurement line across its middle (Seyfried's bottleneck);
 - :func:`rimea9_scene`: RiMEA 9, a 30 m x 20 m room with four 1 m doors, two in each short
   wall (``L1``, ``L2`` west, ``R1``, ``R2`` east), walls 0.5 m deep, a line across each door;
-- :func:`fd_corridor_scene`: a 40 m x 4 m corridor with a 10 m measurement area in its middle,
-  filled at a density to read speed against density (RiMEA 4).
+- :func:`fd_corridor_scene`: a 40 m x 4 m corridor with a 10 m measurement area in its middle;
+  :func:`run_fundamental_diagram` makes it periodic (``reset(options={"periodic": ...})``) and
+  fills it on a lattice at each density, which the corridor then holds, to read speed against
+  density (RiMEA 4) beside Weidmann's curve.
 
 The crowd in each walks down the exit distance field at the desired speed (``walk_to_exits``).
 ``bench --crowd`` runs RiMEA 9 (1000 people drawn once, the same start positions for both)
@@ -37,6 +39,7 @@ from antmarch.envs.evacuation.state import EVACUATED
 
 __all__ = [
     "bottleneck_scene",
+    "corridor_lattice",
     "corridor_scene",
     "fd_corridor_scene",
     "rimea9_people",
@@ -213,38 +216,76 @@ def _flow(times: list[float]) -> float:
     return float((len(t) - 1) / (t[-1] - t[0])) if len(t) >= 2 and t[-1] > t[0] else math.nan
 
 
-def run_fundamental_diagram(densities=(0.5, 1.0, 1.5, 2.0, 3.0, 4.0), window=(2.0, 8.0)) -> list[dict]:
-    """Speed against density (RiMEA 4) in the 40 m x 4 m corridor filled on a triangular lattice
-    at each density (every person walking east), read in the 10 m area in its middle over
-    ``window`` (s), before the crowd's front and back thin it: density (P/m²), speed (m/s) and
-    specific flow (density x speed, P/(m s))."""
+FD_PERIOD = (0.5, 40.5)  # m, the periodic strip of fd_corridor_scene (a radius clear of its ends)
+
+
+def corridor_lattice(
+    density: float, period: tuple[float, float] = FD_PERIOD, width: float = 4.0
+) -> np.ndarray:
+    """(n, 2) people on a triangular lattice over the periodic strip ``period`` x [0, ``width``] at
+    ``density`` P/m² (to the rounding of whole people), rows a radius clear of the side walls."""
+    length = period[1] - period[0]
+    a = math.sqrt(2.0 / (math.sqrt(3.0) * density))  # spacing of a triangular lattice at the density
+    rows = max(int(width / (a * math.sqrt(3.0) / 2.0)), 1)
+    dy = width / rows
+    if dy < 0.5:
+        raise ValueError(f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body (0.5 m)")
+    ncol = max(int(round(length * density * dy)), 1)
+    dx = length / ncol
+    pts = np.array([((c + 0.5 * (r % 2)) * dx, (r + 0.5) * dy) for r in range(rows) for c in range(ncol)])
+    pts[:, 0] = period[0] + np.mod(pts[:, 0], length)
+    return pts
+
+
+def run_fundamental_diagram(
+    densities=(0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0), warmup: float = 10.0, window: float = 20.0, **dynamics
+) -> list[dict]:
+    """Speed against density (RiMEA 4) at held densities: the 40 m x 4 m corridor, periodic in x,
+    filled on a lattice at each density, everyone walking east at the desired speed; read in
+    the 10 m area in its middle over ``window`` s after ``warmup`` s. Returns per density the
+    set and measured density (P/m²), speed (m/s) and specific flow (density x speed, P/(m s)),
+    and the worst overlap of two bodies (m) seen at the end of a step."""
     out = []
+    length = FD_PERIOD[1] - FD_PERIOD[0]
     for rho in densities:
-        a = math.sqrt(2.0 / (math.sqrt(3.0) * rho))  # lattice spacing of a triangular lattice at rho
-        rows = int(4.0 / (a * math.sqrt(3) / 2))
-        dy = 4.0 / rows
-        dx = 1.0 / (rho * dy)  # people per row spaced so that the density is rho exactly
-        pts = []
-        for r in range(rows):
-            y = (r + 0.5) * dy
-            x = 0.3 + (0.5 * dx if r % 2 else 0.0)
-            while x <= 39.7:
-                pts.append((x, y))
-                x += dx
-        pts = np.array(pts)
-        env = _env(fd_corridor_scene(), len(pts), max_cycles=int(window[1] / 0.1) + 1)
-        env.reset(seed=0, options={"positions": pts})
-        walk_to_exits(env, max_steps=int(round(window[1] / 0.1)))
-        s = env.unwrapped.measurements(*window)["areas"]["middle"]
+        pts = corridor_lattice(rho)
+        steps = int(round((warmup + window) / 0.1))
+        env = _env(fd_corridor_scene(), len(pts), max_cycles=steps + 1, dynamics=dynamics)
+        env.reset(seed=0, options={"positions": pts, "periodic": list(FD_PERIOD)})
+        u = env.unwrapped
+        frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+        worst = 0.0
+        for _ in range(steps):
+            d, _ = u.distance_field_direction(u.positions[u.live_indices])
+            u.step_arrays((d * frac).astype(np.float32))
+            worst = max(worst, _worst_overlap(u.positions[u.live_indices], u.config.dynamics.radius, length))
+        s = u.measurements(warmup, warmup + window)["areas"]["middle"]
         out.append(
             {
                 "set": rho,
                 "density": s["density"],
                 "speed": s["speed"],
                 "specific_flow": s["density"] * s["speed"],
+                "overlap": worst,
+                "people": len(pts),
             }
         )
     return out
+
+
+def _worst_overlap(pos: np.ndarray, radius: float, period: float | None = None) -> float:
+    """The largest overlap 2 radius - d (m) of two bodies at ``pos`` (x periodic over ``period``),
+    over all pairs (a check independent of the env's neighbour grid)."""
+    worst = 0.0
+    for a in range(0, len(pos), 256):  # blocks of rows against all, so memory stays small
+        d = pos[a : a + 256, None, :] - pos[None, :, :]
+        if period is not None:
+            d[..., 0] -= period * np.round(d[..., 0] / period)
+        d2 = (d * d).sum(axis=2)
+        rows = np.arange(a, min(a + 256, len(pos)))
+        d2[rows - a, rows] = np.inf  # not a body against itself
+        worst = max(worst, 2 * radius - float(np.sqrt(d2.min())))
+    return worst
 
 
 # -- JuPedSim ------------------------------------------------------------------------------------

@@ -19,7 +19,15 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
 4. walls are hard: the body's disc is swept along its move; at its first contact with a wall
    segment or a bound it stops, loses the velocity into the wall and slides along it with the
    rest of the move, less the part into the wall. So no body overlaps a wall or passes through
-   one, however thin or sharp, and none moves further than max_speed * dt in a substep.
+   one, however thin or sharp, and none walks further than max_speed * dt in a substep;
+5. with ``max_overlap`` (default 0.05 m), the pairs whose new centres are nearer than
+   2 radius - max_overlap are set apart to that distance, pass after pass (each body half of
+   it, swept against the walls), and lose their closing velocity, so that no two bodies
+   overlap by more than ``max_overlap`` at the end of a substep where the passes converge
+   (measured: at most 5.0 cm in RiMEA 9's doors and a 1 m bottleneck, 4.5 cm at a held 4 P/m²).
+In a periodic corridor (``KernelWorld.period``) a body that passes x1 comes back at x0 and
+the other way round; rows near a seam are mirrored across it for the forces and the overlap
+bound, so the crowd feels no seam.
 Then exits evacuate and fire hurts (inside: ``damage_rate``; within ``near_range``: a linear
 share of ``near_damage_rate``).
 """
@@ -51,6 +59,12 @@ __all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
 
 # Neighbour candidates kept per agent; a crowd denser than this falls back to a grid search.
 CANDIDATES = 32
+# Close pairs kept per agent for the overlap bound (about 20 within reach at 6 P/m²).
+CLOSE = 32
+# m a pair is set apart beyond the overlap bound.
+_SLACK = 1e-6
+# Passes of the overlap correction per substep.
+_SEPARATION_PASSES = 16
 
 
 # A move into a wall slower than this (m per substep) counts as sliding along it: the rounding
@@ -240,24 +254,42 @@ def _in_exit(x, y, exits, exit_off, exit_box):
 
 
 @njit(cache=True, error_model="numpy")
-def _live_grid(pos, status, idx, live, reach, max_cells):
+def _live_grid(pos, status, idx, live, reach, max_cells, period):
     """The rows k of ``idx`` still walking, and a grid over them: (rows, meta, start, items, spos).
 
-    The grid holds rows of ``rows`` (not agent ids), so per-row arrays index it directly."""
+    The grid holds rows of ``rows`` (not agent ids), so per-row arrays index it directly. In a
+    periodic corridor (``period`` x0 < x1), ``rows`` goes on past the live rows with ghosts: the
+    rows within ``reach`` of a seam again, shifted by the period, so forces act across it."""
     n = idx.shape[0]
     m = 0
     for k in range(n):
         if status[idx[k]] == ACTIVE:
             live[m] = k
             m += 1
-    rows = live[:m]
-    rpos = np.empty((m, 2))
+    length = period[1] - period[0]
+    g = 0
+    if length > 0.0:
+        for q in range(m):
+            x = pos[idx[live[q]], 0]
+            if x < period[0] + reach or x >= period[1] - reach:
+                g += 1
+    rows = np.empty(m + g, dtype=np.int64)
+    rpos = np.empty((m + g, 2))
     for q in range(m):
-        i = idx[rows[q]]
+        rows[q] = live[q]
+        i = idx[live[q]]
         rpos[q, 0] = pos[i, 0]
         rpos[q, 1] = pos[i, 1]
-    meta, start, items = build_grid(rpos, np.arange(m), reach, max_cells * max(m, 1))
-    return rows, meta, start, items, sorted_rows(rpos, items)
+    c = m
+    for q in range(m if g > 0 else 0):
+        x = rpos[q, 0]
+        if x < period[0] + reach or x >= period[1] - reach:
+            rows[c] = rows[q]
+            rpos[c, 0] = x + length if x < period[0] + reach else x - length
+            rpos[c, 1] = rpos[q, 1]
+            c += 1
+    meta, start, items = build_grid(rpos, np.arange(m + g), reach, max_cells * max(m + g, 1))
+    return rows, meta, start, items, sorted_rows(rpos, items), m
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -273,11 +305,12 @@ def _heading(wx, wy, vx, vy):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand):
+def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2):
     """The neighbours' push on row k at (x, y) heading (ex, ey): (ax, ay, contacts).
 
-    With ``record``, every agent within sqrt(``reach2``) goes into ``cand[k]``."""
-    rows, meta, start, items, spos = grid
+    With ``record``, every agent within sqrt(``reach2``) goes into ``cand[k]``; every row after
+    k within sqrt(``close2``) goes into ``close[k]`` (the pairs :func:`_separate` may visit)."""
+    rows, meta, start, items, spos, _ = grid
     two_r = 2.0 * p.radius
     inv_b = 1.0 / p.repulsion_range
     cut2 = p.repulsion_cutoff * p.repulsion_cutoff
@@ -298,6 +331,12 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand):
                 if c < cap:
                     cand[k, c] = idx[rows[items[s]]]
                 ncand[k] = c + 1
+            if d2 < close2:
+                k2 = rows[items[s]]
+                c = nclose[k]
+                if k2 > k and c < close.shape[1]:
+                    close[k, c] = k2
+                    nclose[k] = c + 1
             if d2 >= cut2 or d2 == 0.0:
                 continue
             d = math.sqrt(d2)
@@ -319,7 +358,7 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand):
+def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close):
     """One substep of row k (agent i): social force, speed cap, hard walls. Returns (x, y, vx, vy)."""
     x = pos[i, 0]
     y = pos[i, 1]
@@ -330,7 +369,10 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
     wx = act[k, 0] * vmax
     wy = act[k, 1] * vmax
     ex, ey = _heading(wx, wy, vx, vy)
-    ax, ay, touches = _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand)
+    close_rows, nclose, close2 = close
+    ax, ay, touches = _push(
+        k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2
+    )
     contacts[k] += touches
     relax = 1.0 - math.exp(-dt / p.relaxation_time)
     vx += (wx - vx) * relax + ax * dt
@@ -340,7 +382,18 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
         vx *= vmax / sp
         vy *= vmax / sp
     x, y, vx, vy, touched = _resolve_walls(
-        x, y, vx * dt, vy * dt, vx, vy, p.radius, w.bounds, w.walls, w.wall_grid, w.near_start, w.near_items
+        x,
+        y,
+        vx * dt,
+        vy * dt,
+        vx,
+        vy,
+        p.radius,
+        w.move_bounds,
+        w.walls,
+        w.wall_grid,
+        w.near_start,
+        w.near_items,
     )
     if touched:
         contacts[k] += 1.0
@@ -360,6 +413,11 @@ def _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, t_sub):
         dx = x - pos[i, 0]
         dy = y - pos[i, 1]
         fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
+        if w.period[1] > w.period[0]:
+            if x >= w.period[1]:
+                x -= w.period[1] - w.period[0]
+            elif x < w.period[0]:
+                x += w.period[1] - w.period[0]
         pos[i, 0] = x
         pos[i, 1] = y
         vel[i, 0] = nvel[k, 0]
@@ -382,13 +440,100 @@ def _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, t_sub):
                 vel[i, 1] = 0.0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _nudge(nxt, k, dx, dy, p, w):
+    """Move row k's new position by (dx, dy), swept against the walls; the part done along (dx, dy)."""
+    x0 = nxt[k, 0]
+    y0 = nxt[k, 1]
+    x, y, _, _, _ = _resolve_walls(
+        x0, y0, dx, dy, 0.0, 0.0, p.radius, w.move_bounds, w.walls, w.wall_grid, w.near_start, w.near_items
+    )
+    nxt[k, 0] = x
+    nxt[k, 1] = y
+    d2 = dx * dx + dy * dy
+    return ((x - x0) * dx + (y - y0) * dy) / d2 if d2 > 0.0 else 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _inelastic(nvel, k, j, ux, uy):
+    """Take out the part of rows k and j's relative velocity that closes them along (ux, uy)
+    (from j to k), half from each: their sum is kept."""
+    vn = (nvel[k, 0] - nvel[j, 0]) * ux + (nvel[k, 1] - nvel[j, 1]) * uy
+    if vn < 0.0:
+        nvel[k, 0] -= 0.5 * vn * ux
+        nvel[k, 1] -= 0.5 * vn * uy
+        nvel[j, 0] += 0.5 * vn * ux
+        nvel[j, 1] += 0.5 * vn * uy
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nearest_image(dx, period):
+    """An x offset (m) as the shortest across the seam of a periodic corridor, if there is one."""
+    length = period[1] - period[0]
+    if length > 0.0:
+        if dx > 0.5 * length:
+            return dx - length
+        if dx < -0.5 * length:
+            return dx + length
+    return dx
+
+
+@njit(cache=True, error_model="numpy")
+def _separate(nxt, nvel, rows, close, nclose, moved, p, w):
+    """Push apart the pairs of ``close`` whose new centres are nearer than 2 radius - max_overlap.
+
+    Pass after pass (Gauss-Seidel, in row order, so the same every run), each such pair is set
+    apart to that distance: each body takes half, swept against the walls, and when a wall
+    stops one the other takes what is left; the pair's closing velocity is taken out (an
+    inelastic contact), so the next substep does not press it in again. A body moves at most
+    one step (max_speed * dt) per correction, so the walls' near lists still hold every wall it
+    can meet. A pass after the first visits only pairs of which a body moved in the one before.
+    Returns the largest excess (m) found in the last pass (0 when every pair met the bound).
+    """
+    gap = 2.0 * p.radius - p.max_overlap
+    most = p.max_speed * p.dt
+    worst = 0.0
+    for q in range(rows.shape[0]):
+        moved[rows[q]] = 1
+    for it in range(_SEPARATION_PASSES):
+        worst = 0.0
+        for q in range(rows.shape[0]):
+            k = rows[q]
+            for c in range(nclose[k]):
+                j = close[k, c]
+                if moved[k] < it + 1 and moved[j] < it + 1:
+                    continue  # neither moved in the last pass: checked already
+                dx = _nearest_image(nxt[k, 0] - nxt[j, 0], w.period)
+                dy = nxt[k, 1] - nxt[j, 1]
+                d2 = dx * dx + dy * dy
+                if d2 >= gap * gap:
+                    continue
+                d = math.sqrt(d2)
+                ux = dx / d if d > 0.0 else 1.0
+                uy = dy / d if d > 0.0 else 0.0
+                excess = gap - d
+                worst = max(worst, excess)
+                excess += _SLACK  # set a little beyond the bound, so rounding keeps them within it
+                half = min(0.5 * excess, most)
+                done = half * _nudge(nxt, k, ux * half, uy * half, p, w)
+                rest = min(excess - done, most)
+                _nudge(nxt, j, -ux * rest, -uy * rest, p, w)
+                _inelastic(nvel, k, j, ux, uy)
+                moved[k] = it + 2
+                moved[j] = it + 2
+        if worst == 0.0:
+            break
+    return worst
+
+
 @njit(cache=True, error_model="numpy")
 def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     """Advance agents ``idx`` by one env step (all substeps); count contacts per agent.
 
     On the first substep, ``cand[k, :ncand[k]]`` gets the agents within the neighbour range
     plus twice the furthest a body can move in the step: every agent that can be a neighbour
-    of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed).
+    of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed). With a
+    finite ``p.max_overlap``, :func:`_separate` then holds every pair to it.
     """
     n = idx.shape[0]
     nxt = np.empty((n, 2))
@@ -396,18 +541,41 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     live = np.empty(n, dtype=np.int64)
     reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
     reach2 = reach * reach
+    bounded = p.max_overlap < 2.0 * p.radius
+    # Pairs that may come within the bound after the move (and its corrections) start within this.
+    close_r = 2.0 * p.radius - p.max_overlap + 4.0 * p.max_speed * p.dt if bounded else 0.0
+    close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
+    nclose = np.zeros(n, dtype=np.int64)
+    moved = np.zeros(n, dtype=np.int64)
     for sub in range(p.substeps):
-        grid = _live_grid(pos, status, idx, live, reach, p.max_cells)
-        rows = grid[0]
+        grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
+        rows = grid[0][: grid[5]]  # the live rows, without ghosts
+        nclose[:] = 0
         for q in range(rows.shape[0]):
             k = rows[q]
             x, y, vx, vy = _step_one(
-                k, idx[k], pos, vel, act, p, w, grid, idx, sub == 0, reach2, contacts, cand, ncand
+                k,
+                idx[k],
+                pos,
+                vel,
+                act,
+                p,
+                w,
+                grid,
+                idx,
+                sub == 0,
+                reach2,
+                contacts,
+                cand,
+                ncand,
+                (close, nclose, close_r * close_r),
             )
             nxt[k, 0] = x
             nxt[k, 1] = y
             nvel[k, 0] = vx
             nvel[k, 1] = vy
+        if bounded:
+            _separate(nxt, nvel, rows, close, nclose, moved, p, w)
         # Positions change only once every row has read the old ones.
         _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, time_now + (sub + 1) * p.dt)
 

@@ -43,7 +43,11 @@ finishes on that very step is terminated as well).
 Each person is a disc (radius 0.25 m) pushed by a social force toward its desired velocity
 (Helbing & Molnar 1995): relaxation time 0.5 s, free walking speed 1.34 m/s (RiMEA), maximum
 speed 2 m/s, an exponential push from neighbours within 1.5 m (found on a uniform grid, not
-by all pairs) and a spring push between bodies in contact. Walls are hard:
+by all pairs) and a spring push between bodies in contact. Two bodies overlap by at most
+`max_overlap` (5 cm; centres at least 0.45 m apart): closer pairs are set apart at the end of
+each substep and lose their closing velocity (measured at most 5.0 cm at the doors of RiMEA 9
+and of a 1 m bottleneck, 4.5 cm at a held 4 P/m²; `max_overlap=None` leaves it to the
+forces, which let 14.8 cm through at the doors). Walls are hard:
 no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
 step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
 `PedestrianParams` for every parameter.
@@ -188,6 +192,7 @@ PettingZoo's API test passes is ignored), and what is not given is the env's def
 | `closed_exits`    | names of exits closed for the episode: reaching one evacuates no one and the distance field leads to the others (the doorway stays open floor); at least one exit must stay open |
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
 | `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
+| `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people across the seam; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, no obstacle may cross either seam, and the corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Observations do not see neighbours across the seam; a measurement line counts a move across a seam where it was walked |
 
 `positions` and `spawn_regions` exclude each other. Without them the groups are laid out on
 the serpentine lanes of the scene's spawn regions; if those cannot hold them, the error
@@ -362,7 +367,8 @@ class EvacuationEnv(WalkingEnv):
 
     # -- the world's arrays for the kernels ---------------------------------------------------------
     def _pack_world(self) -> None:
-        self._kw = kernel_world(self._geo, self._fire.arrays(), self._field.arrays())
+        period = self._episode.get("periodic")
+        self._kw = kernel_world(self._geo, self._fire.arrays(), self._field.arrays(), period)
 
     # -- the world ---------------------------------------------------------------------------------
     def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
@@ -378,6 +384,15 @@ class EvacuationEnv(WalkingEnv):
             self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
         else:
             self._pos[:] = self._lane_spawner().positions(rng, spacing)
+        period = ep.get("periodic")
+        if period is not None:
+            outside = np.flatnonzero((self._pos[:, 0] < period[0]) | (self._pos[:, 0] >= period[1]))
+            if len(outside):
+                a = outside[0]
+                raise ValueError(
+                    f"periodic: {self.possible_agents[a]!r} starts at x = {self._pos[a, 0]:.6g}, outside "
+                    f"the periodic corridor [{period[0]}, {period[1]})"
+                )
         self._measure.reset()
         self._vel[:] = 0.0
         self._fs[:] = 0.0
@@ -445,7 +460,14 @@ class EvacuationEnv(WalkingEnv):
             terms,
         )
         if measuring:
-            self._measure.record(before, self._pos, self._vel, self._idx, t, dt)
+            after = self._pos
+            period = self._episode.get("periodic")
+            if period is not None:  # a move across a seam counts where it was walked, not as a jump back
+                after = after.copy()
+                length = period[1] - period[0]
+                jump = after[self._idx, 0] - before[:, 0]
+                after[self._idx, 0] -= length * np.round(jump / length)
+            self._measure.record(before, after, self._vel, self._idx, t, dt)
         return obs, rewards, terms, self._status[self._idx] != ACTIVE
 
     def _info_metric_rows(self) -> np.ndarray:

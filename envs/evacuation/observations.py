@@ -191,10 +191,10 @@ def _wall_rays(obs, k, x, y, w, rays, ray_t, c, p):
     walls = w.walls
     gx, gy = cell_of(w.wall_grid, x, y)
     cell = gy * int(w.wall_grid[3]) + gx
-    lo_x = w.bounds[0] - x
-    hi_x = w.bounds[2] - x
-    lo_y = w.bounds[1] - y
-    hi_y = w.bounds[3] - y
+    lo_x = w.move_bounds[0] - x
+    hi_x = w.move_bounds[2] - x
+    lo_y = w.move_bounds[1] - y
+    hi_y = w.move_bounds[3] - y
     for q in range(p.n_rays):
         ray_t[q] = _ray_bounds(lo_x, hi_x, lo_y, hi_y, ray_dx[q], ray_dy[q], p.ray_range)
     for s in range(w.far_start[cell], w.far_start[cell + 1]):

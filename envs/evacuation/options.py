@@ -16,7 +16,15 @@ from antmarch.envs.evacuation.spawn import check_positions, free_space
 
 __all__ = ["OPTION_KEYS", "parse_options"]
 
-OPTION_KEYS = ("positions", "spawn_regions", "min_separation", "closed_exits", "fires", "follower_spacing")
+OPTION_KEYS = (
+    "positions",
+    "spawn_regions",
+    "min_separation",
+    "closed_exits",
+    "fires",
+    "follower_spacing",
+    "periodic",
+)
 # m added to 2 * radius for the default least separation of randomly placed people
 SEPARATION_MARGIN = 0.05
 
@@ -25,8 +33,8 @@ def parse_options(env: Any, options: Any) -> dict:
     """The episode set-up of ``env`` (an ``EvacuationEnv``) from ``reset(options=...)``, validated.
 
     Keys of the result: ``world`` (the scene variant, always), and as given ``positions``
-    ((N, 2) m), ``regions`` (the shapely area and the least separation in m) and
-    ``follower_spacing`` ((lo, hi) m).
+    ((N, 2) m), ``regions`` (the shapely area and the least separation in m),
+    ``follower_spacing`` ((lo, hi) m) and ``periodic`` ((x0, x1) m).
     """
     if options is None:
         return {}
@@ -55,7 +63,35 @@ def parse_options(env: Any, options: Any) -> dict:
         out["regions"] = _regions(env, world, options["spawn_regions"], sep)
     if "follower_spacing" in options:
         out["follower_spacing"] = _follower_spacing(options["follower_spacing"], env.config.dynamics.radius)
+    if options.get("periodic") is not None:
+        out["periodic"] = _periodic(env, world, options["periodic"])
     return out
+
+
+def _periodic(env: Any, world: dict, value: Any) -> tuple[float, float]:
+    """(x0, x1) m of a periodic corridor: inside the bounds, no obstacle across either seam, and
+    longer than twice the reach of a body's interactions in a step (so a ghost is never doubled)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ValueError(f"periodic: expected [x0, x1] (m), got {value!r}")
+    x0, x1 = (check_number(v, f"periodic[{i}]") for i, v in enumerate(value))
+    xmin, ymin, xmax, ymax = world["scene"].bounds
+    if not (xmin <= x0 < x1 <= xmax):
+        raise ValueError(f"periodic: need xmin <= x0 < x1 <= xmax = {xmin} .. {xmax}, got {list(value)!r}")
+    dyn = env.config.dynamics
+    reach = dyn.interaction_range + 2.0 * dyn.max_speed * dyn.dt
+    if x1 - x0 <= 2.0 * reach:
+        raise ValueError(
+            f"periodic: the corridor must be longer than 2 * (interaction_range + 2 * max_speed * dt) = "
+            f"{2 * reach:.3g} m, got x1 - x0 = {x1 - x0:.3g} m"
+        )
+    from shapely.geometry import LineString, Polygon
+
+    for i, x in enumerate((x0, x1)):
+        seam = LineString([(x, ymin), (x, ymax)])
+        for o in world["scene"].obstacles:
+            if Polygon(o.polygon).intersects(seam):
+                raise ValueError(f"periodic[{i}]: the seam x = {x} crosses obstacle {o.name!r}")
+    return x0, x1
 
 
 def _closed_exits(base: Any, closed: Any) -> tuple[str, ...]:

@@ -54,6 +54,9 @@ class PedestrianParams:
     repulsion_cutoff: float = 1.5  # m, beyond this the push (under 4% of its contact value) is dropped
     interaction_range: float = 2.0  # m, the neighbour sensing range (and cell of the neighbour grid)
     anisotropy: float = 0.35  # weight (0..1) of the push from people behind, relative to ahead
+    # m, the most two bodies may overlap at the end of a substep (centres >= 2 radius - this);
+    # None leaves overlaps to the forces alone
+    max_overlap: float | None = 0.05
 
     def __post_init__(self) -> None:
         positive_fields(
@@ -68,6 +71,11 @@ class PedestrianParams:
             "interaction_range",
         )
         non_negative_fields(self, "repulsion_strength", "anisotropy", "contact_stiffness")
+        if self.max_overlap is not None:
+            mo = check_number(self.max_overlap, "max_overlap", low=0.0)
+            if mo >= 2 * self.radius:
+                raise ValueError(f"max_overlap: must be < 2 * radius = {2 * self.radius} m, got {mo!r}")
+            object.__setattr__(self, "max_overlap", float(mo))
         int_fields(self, 1, "substeps")
         if self.desired_speed > self.max_speed:
             raise ValueError(
@@ -237,6 +245,7 @@ class KernelParams(NamedTuple):
     repulsion_cutoff: float  # m
     interaction_range: float  # m, interaction and neighbour range
     anisotropy: float  # lambda, weight of the push from behind
+    max_overlap: float  # m, the most two bodies overlap after a substep (inf: no bound)
     fire_damage_rate: float  # health/s inside fire
     near_range: float  # m, fire still hurts within this
     near_damage_rate: float  # health/s at the fire's edge
@@ -263,6 +272,7 @@ def kernel_params(config: EvacuationConfig, diagonal: float) -> KernelParams:
         repulsion_cutoff=float(dyn.repulsion_cutoff),
         interaction_range=float(dyn.interaction_range),
         anisotropy=float(dyn.anisotropy),
+        max_overlap=float("inf") if dyn.max_overlap is None else float(dyn.max_overlap),
         fire_damage_rate=float(fire.damage_rate),
         near_range=float(fire.near_range),
         near_damage_rate=float(fire.near_damage_rate),

@@ -178,6 +178,9 @@ class KernelWorld(NamedTuple):
     """
 
     bounds: np.ndarray  # (4,) m, xmin, ymin, xmax, ymax
+    # (4,) m, the bounds a body is stopped at: the bounds, with x open (-inf, inf) when periodic
+    move_bounds: np.ndarray
+    period: np.ndarray  # (2,) m, x0, x1 of a periodic corridor (x1 - x0 <= 0: not periodic)
     walls: np.ndarray  # (E, 6) wall segments x1, y1, x2, y2 (m) and outward unit normal
     wall_offsets: np.ndarray  # (P + 1,) first segment of each obstacle polygon
     wall_grid: np.ndarray  # (5,) x0, y0 (m), cell (m), nx, ny of the wall cell lists
@@ -196,12 +199,22 @@ class KernelWorld(NamedTuple):
     field_meta: np.ndarray  # (5,) x0, y0 (m), cell (m), nx, ny of the field grid
 
 
-def kernel_world(geo: Geometry, fire_arrays: tuple, field_arrays: tuple) -> KernelWorld:
-    """The kernels' world from the geometry, the fire's ``arrays()`` and the exit field's ``arrays()``."""
+def kernel_world(
+    geo: Geometry, fire_arrays: tuple, field_arrays: tuple, period: tuple[float, float] | None = None
+) -> KernelWorld:
+    """The kernels' world from the geometry, the fire's ``arrays()`` and the exit field's ``arrays()``;
+    ``period`` (x0, x1) m makes the strip x0 <= x < x1 periodic in x."""
     fire_edges, fire_offsets, fire_circles = fire_arrays
     field_t, field_d, field_meta = field_arrays
+    move_bounds = geo.bounds
+    per = np.zeros(2)
+    if period is not None:
+        per = np.array(period, dtype=np.float64)
+        move_bounds = np.array([-np.inf, geo.bounds[1], np.inf, geo.bounds[3]])
     return KernelWorld(
         bounds=geo.bounds,
+        move_bounds=move_bounds,
+        period=per,
         walls=geo.walls,
         wall_offsets=geo.wall_offsets,
         wall_grid=geo.grid,

@@ -1,0 +1,125 @@
+"""Contact and periodic corridors on evacuation_v0: the overlap bound (``max_overlap``) holds
+where the crowd presses hardest, and a periodic corridor holds its density with no seam."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from antmarch.agents.cli import bench_crowd as crowd
+from antmarch.envs import evacuation_v0
+
+PERIOD = list(crowd.FD_PERIOD)
+
+
+def _door_run(max_overlap):
+    """150 people out of a room through a 1 m x 0.5 m door: worst overlap (m), closest approach
+    to a wall (m) and the specific flow through the door (P/(m s))."""
+    env = crowd._env(
+        crowd.bottleneck_scene(1.0, 0.5), 150, max_cycles=6000, dynamics={"max_overlap": max_overlap}
+    )
+    env.reset(seed=0, options={"spawn_regions": [crowd._box(0, 0, 10, 10)]})
+    u = env.unwrapped
+    walls = shapely.union_all([shapely.Polygon(p) for p in u.scene.polygons])
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    worst, closest = 0.0, np.inf
+    while u.agents:
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        live = u.positions[u.live_indices]
+        worst = max(worst, crowd._worst_overlap(live, u.config.dynamics.radius))
+        if len(live):
+            closest = min(closest, float(shapely.distance(shapely.points(live), walls).min()))
+    t = u.crossings("bottleneck")["time"]
+    a, b = int(0.1 * len(t)), int(0.9 * len(t))
+    return worst, closest, (b - a) / (t[b] - t[a])
+
+
+def test_overlap_is_bounded_at_a_door_and_the_flow_kept():
+    bounded, wall_b, flow_b = _door_run(0.05)
+    free, wall_f, flow_f = _door_run(None)
+    assert bounded <= 0.05 + 1e-9, bounded
+    assert free > 0.1, free  # without the bound the door presses bodies 13.6 cm into each other
+    assert min(wall_b, wall_f) >= 0.25 - 1e-9  # and no body enters a wall either way
+    # the bound does not slow the crowd: the flow stays in Seyfried's range and within 5 %
+    assert 1.3 <= flow_b <= 1.9 and flow_b == pytest.approx(flow_f, rel=0.05), (flow_b, flow_f)
+
+
+def test_max_overlap_is_checked():
+    for bad, message in (
+        (-0.01, "max_overlap: must be >= 0"),
+        (0.5, r"max_overlap: must be < 2 \* radius"),
+        ("x", "max_overlap: expected a number"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            evacuation_v0.parallel_env(dynamics={"max_overlap": bad})
+
+
+def test_a_periodic_corridor_holds_its_density_and_people_cross_the_seam():
+    pts = crowd.corridor_lattice(1.0)
+    env = crowd._env(crowd.fd_corridor_scene(), len(pts), max_cycles=200)
+    env.reset(seed=0, options={"positions": pts, "periodic": PERIOD})
+    u = env.unwrapped
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    wrapped = 0
+    for _ in range(150):
+        before = u.positions[:, 0].copy()
+        d, _ = u.distance_field_direction(u.positions)
+        u.step_arrays((d * frac).astype(np.float32))
+        wrapped += int((u.positions[:, 0] < before - 20.0).sum())
+        assert len(u.agents) == len(pts)  # nobody leaves: the exit beyond x1 is never reached
+        assert ((u.positions[:, 0] >= PERIOD[0]) & (u.positions[:, 0] < PERIOD[1])).all()
+    assert wrapped >= 40  # 15 s at ~1.1 m/s: the people near the end crossed the seam
+    s = u.measurements(5.0, 15.0)["areas"]["middle"]
+    assert s["density"] == pytest.approx(1.0, abs=0.05), s
+    assert s["speed"] == pytest.approx(float(crowd.weidmann_speed(1.0)), abs=0.15), s
+
+
+def test_the_seam_pushes_as_the_middle_does():
+    # Two people 0.55 m apart, the second walking into the first: once in the middle of the
+    # corridor, once astride the seam. Their moves must be the same, step after step.
+    def run(first, second):
+        env = crowd._env(crowd.fd_corridor_scene(), 2, max_cycles=50)
+        env.reset(seed=0, options={"positions": np.array([first, second]), "periodic": PERIOD})
+        u = env.unwrapped
+        path = []
+        for _ in range(20):
+            u.step_arrays(np.array([[0.1, 0.0], [0.67, 0.0]], dtype=np.float32))
+            path.append(u.positions.copy())
+        return np.array(path)
+
+    middle = run([20.3, 2.0], [19.75, 2.0])
+    seam = run([40.3, 2.0], [39.75, 2.0])
+    length = PERIOD[1] - PERIOD[0]
+    shift = np.mod(seam[..., 0] - middle[..., 0] - 20.0 + length / 2, length) - length / 2
+    assert np.abs(shift).max() < 1e-9, np.abs(shift).max()
+    assert np.allclose(seam[..., 1], middle[..., 1], atol=1e-9)
+    assert (seam[:, 0, 0] < 20).any()  # the first one did cross the seam
+
+
+@pytest.mark.parametrize(
+    ("periodic", "positions", "message"),
+    [
+        ([5.0], None, r"periodic: expected \[x0, x1\]"),
+        (["a", 10.0], None, r"periodic\[0\]: expected a number"),
+        ([30.0, 10.0], None, "periodic: need xmin <= x0 < x1 <= xmax"),
+        ([0.5, 4.0], None, "periodic: the corridor must be longer than"),
+        ([0.5, 40.5], [[0.3, 1.0]], "periodic: 'leader_0' starts at x = 0.3"),
+    ],
+)
+def test_bad_periodic_options_are_named(periodic, positions, message):
+    env = crowd._env(crowd.fd_corridor_scene(), 1, max_cycles=10)
+    options = {"periodic": periodic}
+    if positions is not None:
+        options["positions"] = positions
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=0, options=options)
+
+
+def test_a_seam_across_an_obstacle_is_refused():
+    scene = crowd.fd_corridor_scene()
+    scene["obstacles"] = [{"polygon": crowd._box(9.5, 1.0, 10.5, 2.0)}]
+    env = crowd._env(scene, 1, max_cycles=10)
+    with pytest.raises(ValueError, match=r"periodic\[0\]: the seam x = 10.0 crosses obstacle"):
+        env.reset(seed=0, options={"periodic": [10.0, 40.0], "positions": [[20.0, 3.0]]})
