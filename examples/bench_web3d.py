@@ -1,14 +1,18 @@
 """Size and speed of the Web3D replay: page size, write time against rollout time, and the
 frame rate in headless Chromium with software WebGL (SwiftShader).
 
-    python examples/bench_web3d.py                       # 100 and 1000 agents, 1000 steps, both envs
+    python examples/bench_web3d.py                       # the table: 100 and 1000 agents, 1000 steps, both envs
     python examples/bench_web3d.py --agents 100 --steps 200
 
 Each row is one real rollout of the aco team (leaders plan, followers follow), recorded by
-ReplayRecorder and written as a page. The frame rate is measured in the page by
-``antmarchReplay.measureFps``: for a few seconds every requestAnimationFrame callback draws the
-next frame, and the rate is the callbacks counted over the span of their timestamps. It is
-not a timed test; it depends on the machine (software WebGL shares the CPU with everything else).
+ReplayRecorder and written as a page, then opened in one headless Chromium (1280x720 window).
+The frame rate is measured in the page by ``antmarchReplay.measureFps``: for ``--seconds`` every
+requestAnimationFrame callback draws the next frame, and the rate is the callbacks counted over
+the span of their timestamps. In the same browser, right after, a bare WebGL page with a canvas
+of the same size (one mesh of 32k triangles, no plotly) is measured the same way: the ratio of
+the two is what a loaded machine cannot blur much. Beside each rate, the CPU the browser's
+processes spent per frame (user + system, read from /proc), and the load average. It is not a
+timed test; software WebGL shares the CPU with everything else on the machine.
 """
 
 from __future__ import annotations
@@ -38,8 +42,9 @@ def rollout(env_name: str, n_agents: int, steps: int, seed: int):
     return env, time.monotonic() - started
 
 
-_BARE = """<canvas id=c style="position:fixed;inset:0;width:100%;height:100%"></canvas><script>
-var c = document.getElementById("c"); c.width = innerWidth; c.height = innerHeight;
+_BARE = """<body style="margin:0"><canvas id=c style="position:fixed;left:0;top:0"></canvas><script>
+var c = document.getElementById("c"), size = location.hash.slice(1).split("x");
+c.width = +size[0]; c.height = +size[1]; c.style.width = size[0] + "px"; c.style.height = size[1] + "px";
 var gl = c.getContext("webgl", {antialias: false}), v = [], n = 128;
 function sh(t, s) { var x = gl.createShader(t); gl.shaderSource(x, s); gl.compileShader(x); return x; }
 var pr = gl.createProgram();
@@ -58,21 +63,70 @@ window.bare = function (ms, done) { var s = [];
 </script>"""
 
 
-def bare_webgl_fps(driver, seconds: float) -> float:
-    """Frames/s of a bare WebGL page in the same browser: the ceiling software WebGL sets here."""
+def bare_webgl_fps(driver, seconds: float, width: int, height: int) -> tuple[float, float]:
+    """Frames/s and CPU ms per frame of a bare WebGL page (a width x height canvas) in the same browser."""
     import tempfile
 
     with tempfile.NamedTemporaryFile("w", suffix=".html", delete=False) as fh:
         fh.write(_BARE)
     try:
-        driver.get(Path(fh.name).as_uri())
-        return float(
+        driver.get(f"{Path(fh.name).as_uri()}#{width}x{height}")
+        cpu = browser_cpu_s(driver)
+        fps = float(
             driver.execute_async_script(
                 f"var done = arguments[arguments.length - 1]; bare({int(seconds * 1000)}, done);"
             )
         )
+        return fps, 1000 * (browser_cpu_s(driver) - cpu) / max(fps * seconds, 1.0)
     finally:
         os.unlink(fh.name)
+
+
+def browser_cpu_s(driver) -> float:
+    """CPU seconds (user + system) spent so far by chromedriver and every process under it (Linux)."""
+    parent, cpu = {}, {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for pid in (p for p in os.listdir("/proc") if p.isdigit()):
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # the process ended meanwhile
+        parent[int(pid)] = int(fields[1])
+        cpu[int(pid)] = (int(fields[11]) + int(fields[12])) / tick
+    tree, todo = set(), [driver.service.process.pid]
+    while todo:
+        pid = todo.pop()
+        tree.add(pid)
+        todo.extend(c for c, p in parent.items() if p == pid and c not in tree)
+    return sum(cpu.get(p, 0.0) for p in tree)
+
+
+def measure(driver, page: Path, seconds: float) -> dict:
+    """Load ``page``, play it from a third of the way for ``seconds``; the page's and the bare page's figures."""
+    from antmarch.agents.cli.web3d_browser import console_errors, open_replay
+
+    started = time.monotonic()
+    open_replay(driver, page, timeout_s=300)
+    load_s = time.monotonic() - started
+    driver.execute_script("antmarchReplay.seek(Math.floor(antmarchReplay.nFrames / 3))")
+    cpu = browser_cpu_s(driver)
+    fps = driver.execute_async_script(
+        "var done = arguments[arguments.length - 1];"
+        f"antmarchReplay.measureFps({int(seconds * 1000)}).then(done);"
+    )
+    cpu_ms = 1000 * (browser_cpu_s(driver) - cpu) / max(fps["frames"], 1)
+    w, h = driver.execute_script(
+        "var c = document.querySelector('#antmarch-plot canvas'); return [c.width, c.height]"
+    )
+    software = driver.execute_script("return antmarchReplay.software")
+    errors = console_errors(driver)
+    bare_fps, bare_cpu_ms = bare_webgl_fps(driver, seconds, w, h)
+    return {
+        "load_s": load_s, "fps": fps["fps"], "measured_frames": fps["frames"], "cpu_ms": cpu_ms,
+        "canvas": f"{w}x{h}", "bare_fps": bare_fps, "bare_cpu_ms": bare_cpu_ms,
+        "software": software, "errors": len(errors), "loadavg": os.getloadavg()[0],
+    }  # fmt: skip
 
 
 def main(argv=None) -> list[dict]:
@@ -80,66 +134,50 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--agents", default="100,1000", help="comma-separated agent counts")
     p.add_argument("--steps", type=int, default=1000, help="max_cycles of each rollout")
     p.add_argument("--envs", default="mountain-march,evacuation")
-    p.add_argument("--seconds", type=float, default=4.0, help="how long the frame rate is measured")
+    p.add_argument("--seconds", type=float, default=5.0, help="how long each frame rate is measured")
     p.add_argument("--size", default="1280x720", help="browser window, px")
     p.add_argument("--out", type=Path, default=Path("bench_web3d"), help="folder for the pages")
     args = p.parse_args(argv)
-    from antmarch.agents.cli.web3d_browser import chromium, console_errors, open_replay
+    from antmarch.agents.cli.web3d_browser import chromium
 
     width, height = (int(v) for v in args.size.split("x"))
     rows = []
-    for env_name in args.envs.split(","):
-        for n in (int(v) for v in args.agents.split(",")):
-            env, rollout_s = rollout(env_name, n, args.steps, 0)
-            started = time.monotonic()
-            page = env.write_html(args.out / f"{env_name}-{n}.html")
-            write_s = time.monotonic() - started
-            rep = env.replay
-            with chromium(width, height, timeout_s=600) as driver:
+    with chromium(width, height, timeout_s=600) as driver:
+        for env_name in args.envs.split(","):
+            for n in (int(v) for v in args.agents.split(",")):
+                env, rollout_s = rollout(env_name, n, args.steps, 0)
                 started = time.monotonic()
-                open_replay(driver, page, timeout_s=300)
-                load_s = time.monotonic() - started
-                driver.execute_script("antmarchReplay.seek(Math.floor(antmarchReplay.nFrames / 3))")
-                fps = driver.execute_async_script(
-                    "var done = arguments[arguments.length - 1];"
-                    f"antmarchReplay.measureFps({int(args.seconds * 1000)}).then(done);"
+                page = env.write_html(args.out / f"{env_name}-{n}.html")
+                write_s = time.monotonic() - started
+                rep = env.replay
+                row = {"env": env_name, "agents": len(rep.agents), "steps": rep.n_captures - 1,
+                       "mb": os.path.getsize(page) / 1e6, "rollout_s": rollout_s, "write_s": write_s,
+                       **measure(driver, page, args.seconds)}  # fmt: skip
+                rows.append(row)
+                print(
+                    f"{env_name:15s} {row['agents']:5d} agents {row['steps']:5d} steps: page {row['mb']:5.1f} MB, "
+                    f"rollout {rollout_s:6.1f} s, write {write_s:5.1f} s, load {row['load_s']:5.1f} s, "
+                    f"{row['fps']:5.1f} frames/s ({row['measured_frames']} frames, {row['cpu_ms']:.0f} CPU ms each), "
+                    f"bare WebGL {row['bare_fps']:5.1f} frames/s ({row['bare_cpu_ms']:.0f} CPU ms each), "
+                    f"canvas {row['canvas']}, software WebGL {row['software']}, {row['errors']} console errors, "
+                    f"load average {row['loadavg']:.1f}",
+                    flush=True,
                 )
-                software = driver.execute_script("return antmarchReplay.software")
-                errors = console_errors(driver)
-            frames = fps["frames"]
-            row = {
-                "env": env_name,
-                "agents": len(rep.agents),
-                "steps": rep.n_captures - 1,
-                "mb": os.path.getsize(page) / 1e6,
-                "rollout_s": rollout_s,
-                "write_s": write_s,
-                "load_s": load_s,
-                "fps": fps["fps"],
-                "measured_frames": frames,
-                "software": software,
-                "errors": len(errors),
-            }
-            rows.append(row)
-            print(
-                f"{env_name:15s} {row['agents']:5d} agents {row['steps']:5d} steps: page {row['mb']:5.1f} MB, "
-                f"rollout {rollout_s:6.1f} s, write {write_s:5.1f} s, load {load_s:5.1f} s, "
-                f"{row['fps']:5.1f} frames/s ({frames} frames, software WebGL {software}, {len(errors)} console errors)",
-                flush=True,
-            )
     print()
-    print(f"| env | agents | steps | page MB | rollout s | write s | load s | frames/s ({args.size}) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| env | agents | steps | page MB | rollout s | write s | load s | frames/s | CPU ms/frame "
+        "| bare WebGL frames/s | page / bare | load avg |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['env']} | {r['agents']} | {r['steps']} | {r['mb']:.1f} | {r['rollout_s']:.1f} | "
-            f"{r['write_s']:.1f} | {r['load_s']:.1f} | {r['fps']:.1f} |"
+            f"{r['write_s']:.1f} | {r['load_s']:.1f} | {r['fps']:.1f} | {r['cpu_ms']:.0f} | "
+            f"{r['bare_fps']:.1f} | {r['fps'] / r['bare_fps']:.2f} | {r['loadavg']:.1f} |"
         )
-    with chromium(width, height) as driver:
-        reference = bare_webgl_fps(driver, args.seconds)
     print(
-        f"\nfor scale: a bare WebGL page (one full-window triangle mesh of 32k triangles, no plotly) draws "
-        f"{reference:.1f} frames/s here; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+        f"\n{args.size} window, canvas {rows[-1]['canvas'] if rows else '-'}; the bare page is one canvas of the "
+        f"same size with one mesh of 32k triangles and no plotly; {os.cpu_count()} cores"
     )
     return rows
 

@@ -114,15 +114,23 @@ def test_page_plays_in_the_browser(browser, pages, name):
     assert img.std() > 12.0, f"canvas looks blank (pixel std {img.std():.1f})"
     assert len(np.unique(img.reshape(-1, 3)[::7], axis=0)) > 50
 
+    # every mesh is lit per vertex (plotly's per-pixel shader swapped for the page's own)
+    lit, meshes = browser.execute_script("return antmarchReplay.lit()")
+    assert meshes >= 1 and lit == meshes
+    assert browser.execute_script("return antmarchReplay.picking") is True  # hover works when paused
+
     # pressing play advances the time shown in the header
     browser.execute_script("antmarchReplay.seek(0)")
     before = browser.find_element("id", "status").text
     assert before.startswith("t = 0.0")
     browser.find_element("id", "play").click()
+    assert browser.execute_script("return antmarchReplay.picking") is False  # no pick pass while playing
     deadline = time.monotonic() + 30
     while browser.execute_script("return antmarchReplay.frame") < 2 and time.monotonic() < deadline:
         time.sleep(0.2)
-    browser.find_element("id", "play").click()  # pause
+    browser.execute_script("antmarchReplay.pause()")  # (a click could race the end of a short replay)
+    assert browser.execute_script("return antmarchReplay.playing") is False
+    assert browser.execute_script("return antmarchReplay.picking") is True
     frame = browser.execute_script("return antmarchReplay.frame")
     assert frame >= 2
     after = browser.find_element("id", "status").text
@@ -152,6 +160,9 @@ def check_toggles_and_follow(browser, replay) -> None:
     assert browser.execute_script(visible) is False
     box.click()
     assert browser.execute_script(visible) is True
+    time.sleep(0.3)  # the restyle's promise re-lights a mesh plotly made anew
+    lit, meshes = browser.execute_script("return antmarchReplay.lit()")
+    assert lit == meshes
     colours = "return document.getElementById('antmarch-plot').data[0].vertexcolor.join(' ')"
     tinted = browser.execute_script(colours)
     views = browser.find_element("css selector", "input[data-toggle=viewsheds]")

@@ -259,6 +259,17 @@ PLAYER = r"""
       picking(false);
       return new Promise(function (resolve) { measuring = {ms: ms || 2000, stamps: [], resolve: resolve}; });
     },
+    get picking() {  // whether the scene's objects are drawn into the pick buffer (hover)
+      return scene3d().glplot.objects.some(function (o) { return !!o.drawPick; });
+    },
+    lit: function () {  // [meshes lit per vertex, meshes]
+      var traces = scene3d().traces, lit = 0, all = 0;
+      for (var uid in traces) {
+        var sh = traces[uid].mesh && traces[uid].mesh.triShader;
+        if (sh) { all++; if (sh._antmarchLit) lit++; }
+      }
+      return [lit, all];
+    },
     software: null,
     ready: false,
   };
@@ -366,7 +377,7 @@ PLAYER = r"""
   })();
   layoutHolder();
   Plotly.newPlot(gd, FIG.data, FIG.layout, FIG.config).then(function () {
-    window.antmarchReplay.vertexLit = vertexLit();
+    vertexLit();
     render(0);
     window.antmarchReplay.ready = true;
     requestAnimationFrame(tick);
