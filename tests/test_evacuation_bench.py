@@ -40,6 +40,10 @@ def test_small_benchmark_reports_every_figure():
     assert render["topdown"]["shape"] == [120, 120, 3] and render["topdown"]["frames_per_s"] > 0
     assert result["jit_warmup_s"]["env"] > 0 and result["jit_warmup_s"]["first_frame"]["topdown"] > 0
     assert "peers" not in result and "rss" not in result
+    # the infos' cost: the same consuming loop with and without them, at the largest count
+    ic = result["infos_cost"]
+    assert ic["agents"] == 30 and len(ic["shares"]) == 3 and ic["share"] == np.median(ic["shares"])
+    assert ic["step_ms"] > 0 and ic["step_without_infos_ms"] > 0
 
 
 def test_the_memory_probe_runs_only_the_env_in_a_fresh_process():

@@ -53,6 +53,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from antmarch.agents.cli.bench_infos import infos_cost
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
 
@@ -456,7 +457,9 @@ def bench_env(
         render[view] = {"shape": list(shape), "frames_per_s": statistics.median(rates), "runs": rates}
     env.close()
 
+    infos = infos_cost(lambda: make(counts[-1], max_cycles=10**9), runs, min(steps_per_run, 40), seed)
     result = {
+        "infos_cost": infos,
         "env": env_module.raw_env.metadata["name"],
         "loops": dict(LOOPS),
         **info,
@@ -565,6 +568,12 @@ def print_table(result: dict, args: Any = None) -> None:
             f"head to head, runs alternating: {result['env']} at {h2h['agents']} / {h2h['peer']} at "
             f"{h2h['peer_agents']} agents: {h2h['consuming']['ratio']:.2f}x consuming, "
             f"{h2h['step_only']['ratio']:.2f}x step only (medians of the per-run ratios)"
+        )
+    ic = result.get("infos_cost")
+    if ic is not None:
+        print(
+            f"infos at {ic['agents']} agents: +{ic['share']:.0%} of a consuming step in CPU time, GC included "
+            f"({ic['step_ms']:.2f} ms against {ic['step_without_infos_ms']:.2f} ms without them; goal <= 15%)"
         )
     sc = result.get("scripted")
     if sc is not None:
