@@ -96,6 +96,8 @@ class Team:
                 continue
             obs = np.stack([np.asarray(observations[a]) for a in names])
             acts = policy.act_batch(names, obs)
+            if len(names) == len(agents):  # one policy drives them all, in their order
+                return dict(zip(agents, acts))
             out.update(zip(names, acts))
         return {a: out[a] for a in agents}
 
@@ -205,8 +207,9 @@ class ScriptedAgents(ParallelEnv):
         else:
             scripted = self._scripted
             scripted_live = [a for a in env_agents if a in scripted]
-            acts = self.team.actions(self._obs, scripted_live)
-            all_actions = {a: acts[a] if a in scripted else actions[a] for a in env_agents}
+            # the env reads its actions by name, so the two dicts are joined in any order
+            all_actions = self.team.actions(self._obs, scripted_live)
+            all_actions.update(actions)
         obs, rewards, terms, truncs, infos = self.env.step(all_actions)
         self._obs = obs
         self._set_agents()
