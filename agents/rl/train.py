@@ -186,6 +186,9 @@ def train_leaders(
             callback=_make_callback(BaseCallback)(run),
             reset_num_timesteps=not (resume and checkpoint.exists()),
         )
+    except KeyboardInterrupt:  # Ctrl-C (or SIGTERM, where the CLI turns it into this): keep the work so far
+        run.checkpoint(model)
+        raise
     finally:
         vec.close()
     run.checkpoint(model)
