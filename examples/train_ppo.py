@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import tempfile
 from pathlib import Path
 
@@ -105,7 +106,12 @@ def compare_trained(model: Path, seeds: int, agents: int, workers: int | None) -
     return f"`{command}`\n\n{markdown_table(result)}\n"
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main() -> None:
+    signal.signal(signal.SIGTERM, _interrupt)  # a killed run checkpoints as Ctrl-C does
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/leaders"), help="folder of the run")
     parser.add_argument("--minutes", type=float, default=10.0, help="training wall-clock budget")

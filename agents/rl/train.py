@@ -186,7 +186,7 @@ def train_leaders(
             callback=_make_callback(BaseCallback)(run),
             reset_num_timesteps=not (resume and checkpoint.exists()),
         )
-    except KeyboardInterrupt:  # Ctrl-C (or SIGTERM, where the CLI turns it into this): keep the work so far
+    except KeyboardInterrupt:  # Ctrl-C (examples/train_ppo.py turns SIGTERM into it): keep the work so far
         run.checkpoint(model)
         raise
     finally:
