@@ -12,13 +12,15 @@ class, and this class knows nothing of numba.
 A subclass calls :meth:`WalkingEnv._init_agents` first in its ``__init__``, builds its world,
 and supplies:
 
-- its ``metadata`` name, ``reward_terms``, ``outcomes`` (each info flag with the status code it marks),
+- its ``metadata`` name, ``reward_terms``, ``outcomes`` (each info flag with the status code it marks:
+  the way out first, the casualty second, as the view names them),
   ``info_metrics`` (each info number with its column in :meth:`_info_metric_rows`), and, where
   they differ from the defaults, ``views`` and ``path_dims``;
 - :meth:`_observation_layout`: (name, size, low, high) of each observation field;
 - :meth:`_reset_world`, :meth:`_observe_reset` and :meth:`_advance`: the world at reset and per step;
 - :meth:`_info_metric_rows`, :meth:`_agent_state` and :meth:`_state_tail`;
 - :meth:`_make_viewer`;
+- a ``view.py`` module in its package with ``build_view(env)``: the view its policies read;
 - ``_health`` and ``_spacing``, (N,) float arrays (views bound in :meth:`_bind_views` when they
   are columns of a packed array).
 

@@ -105,6 +105,40 @@ def _gap_along(pos, i, j, ex, ey):
     return (pos[j, 0] - pos[i, 0]) * ex + (pos[j, 1] - pos[i, 1]) * ey
 
 
+@njit(cache=True, inline="always")  # a call per agent (pair) would pay for its array arguments
+def _push_apart(pos, start, i, j, dx, dy, d2, target, cliff, cell, x0, y0, xmax, ymax):
+    """Push agents i and j (``dx, dy`` from i to j, ``d2`` its square) apart to ``target`` m, half
+    each, the rest to one when a cliff or the map's edge cuts the other short; whether either moved."""
+    ix = pos[i, 0]
+    iy = pos[i, 1]
+    jx = pos[j, 0]
+    jy = pos[j, 1]
+    if d2 > 1e-18:
+        d = math.sqrt(d2)
+        f = 0.5 * (target - d) / d
+        ux = f * dx
+        uy = f * dy
+        ex = dx / d
+        ey = dy / d
+    else:
+        # Coincident agents split along x, the lower index to the west.
+        ux = 0.5 * target
+        uy = 0.0
+        ex = 1.0
+        ey = 0.0
+    if _move_swept(pos, start, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax):
+        # i was cut short: j takes the rest.
+        rest = target - _gap_along(pos, i, j, ex, ey)
+        if rest > 0.0:
+            _move_swept(pos, start, j, rest * ex, rest * ey, cliff, cell, x0, y0, xmax, ymax)
+    elif _move_swept(pos, start, j, ux, uy, cliff, cell, x0, y0, xmax, ymax):
+        # j was cut short: i takes the rest.
+        rest = target - _gap_along(pos, i, j, ex, ey)
+        if rest > 0.0:
+            _move_swept(pos, start, i, -rest * ex, -rest * ey, cliff, cell, x0, y0, xmax, ymax)
+    return pos[i, 0] != ix or pos[i, 1] != iy or pos[j, 0] != jx or pos[j, 1] != jy
+
+
 @njit(cache=True)
 def separate(pos, start, live, min_sep, max_passes, w):
     """Gauss-Seidel passes pushing apart pairs of live agents closer than ``min_sep`` (see
@@ -158,34 +192,7 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
             if d2 >= r2:
                 continue
             pushed = True
-            ix = pos[i, 0]
-            iy = pos[i, 1]
-            jx = pos[j, 0]
-            jy = pos[j, 1]
-            if d2 > 1e-18:
-                d = math.sqrt(d2)
-                f = 0.5 * (target - d) / d
-                ux = f * dx
-                uy = f * dy
-                ex = dx / d
-                ey = dy / d
-            else:
-                # Coincident agents split along x, the lower index to the west.
-                ux = 0.5 * target
-                uy = 0.0
-                ex = 1.0
-                ey = 0.0
-            if _move_swept(pos, start, i, -ux, -uy, cliff, cell, x0, y0, xmax, ymax):
-                # i was cut short: j takes the rest.
-                rest = target - _gap_along(pos, i, j, ex, ey)
-                if rest > 0.0:
-                    _move_swept(pos, start, j, rest * ex, rest * ey, cliff, cell, x0, y0, xmax, ymax)
-            elif _move_swept(pos, start, j, ux, uy, cliff, cell, x0, y0, xmax, ymax):
-                # j was cut short: i takes the rest.
-                rest = target - _gap_along(pos, i, j, ex, ey)
-                if rest > 0.0:
-                    _move_swept(pos, start, i, -rest * ex, -rest * ey, cliff, cell, x0, y0, xmax, ymax)
-            if pos[i, 0] != ix or pos[i, 1] != iy or pos[j, 0] != jx or pos[j, 1] != jy:
+            if _push_apart(pos, start, i, j, dx, dy, d2, target, cliff, cell, x0, y0, xmax, ymax):
                 moved = True
         if not pushed:
             break
@@ -253,10 +260,23 @@ def march_step(
     gained, metres climbed, health lost, 3D path length, whether a sniper saw it, and its
     status (0 marching, 1 arrived, 2 casualty).
     """
-    n = live.shape[0]
-    cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
     # Where each agent began the step, by agent id: every move of the step is swept from there.
     start = pos.copy()
+    _walk(pos, live, act, fitness, p, w)
+    cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
+    if _separate(pos, start, live, p.min_sep, p.sep_iters, cliff, cell, x0, y0, xmax, ymax) >= p.sep_iters:
+        hold_back(pos, start, live, p.min_sep)
+    _score(
+        pos, z, health, live, start, p, w,
+        out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")  # a call per agent (pair) would pay for its array arguments
+def _walk(pos, live, act, fitness, p, w):
+    """Each live agent walks its action for one step, swept against the cliffs (module docstring)."""
+    n = live.shape[0]
+    cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
@@ -283,8 +303,16 @@ def march_step(
             qx, qy, _ = _swept(cliff, cell, x0, y0, px, py, qx, qy, qx, by)
         pos[i, 0] = qx
         pos[i, 1] = qy
-    if _separate(pos, start, live, p.min_sep, p.sep_iters, cliff, cell, x0, y0, xmax, ymax) >= p.sep_iters:
-        hold_back(pos, start, live, p.min_sep)
+
+
+@njit(cache=True, inline="always")  # a call per agent (pair) would pay for its array arguments
+def _score(
+    pos, z, health, live, start, p, w,
+    out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+):  # fmt: skip
+    """After the moves: each live agent's height, climb, path, progress, sniper damage and status."""
+    n = live.shape[0]
+    cell, x0, y0 = w.cell, w.x0, w.y0
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
