@@ -1,4 +1,5 @@
-"""The mountain march env: terrain and threats, dynamics kernels, observations, rendering.
+"""The mountain march env: terrain and threats, dynamics kernels, observations, rendering, and the
+view its policies read (``view.py``, from ``env.unwrapped.view()``).
 
 The versioned entry point is :mod:`antmarch.envs.mountain_march_v0`.
 """
