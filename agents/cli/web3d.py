@@ -26,7 +26,7 @@ context is made without antialiasing. What a frame costs there, and what the pag
 the meshes' per-pixel Cook-Torrance shader was most of it, so every mesh is lit per vertex with
 the same ambient and diffuse terms (no specular highlight); plotly redraws every object into its
 pick buffer whenever one changes, so picking is off while the replay plays (hover works when
-paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (2 triangles,
+paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (6 triangles,
 a circle is 19); the casualties' trace is rebuilt only when someone falls.
 
 **Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
@@ -90,8 +90,8 @@ __all__ = [
 ]
 
 HTML_SUFFIXES = (".html", ".htm")  # the files write_replay_html writes
-# plotly draws a 3D marker as its symbol's glyph in triangles: a circle is 19, a square 2, so a
-# crowd of squares costs a tenth of the vertices (at a follower's few pixels the two look alike)
+# plotly draws a 3D marker as its symbol's glyph in triangles: a circle is 19, a square 6, so a
+# crowd of squares costs a third of the vertices (at a follower's few pixels the two look alike)
 FOLLOWER_SYMBOL = "square"
 
 
@@ -226,7 +226,7 @@ def build_page(
          "marker": {"symbol": "x", "size": 4, "color": "rgb(20,20,20)"}, "hoverinfo": "skip"}
     )  # fmt: skip
     scene.legend.append(("leader", _rgb(palette[0]), "diamond"))
-    scene.legend.append(("followers by group", _rgb(palette[0]), "dot"))
+    scene.legend.append(("followers by group", _rgb(palette[0]), "box"))
     scene.legend.append(("planned route", scene.route_colour, "line"))
     scene.legend.append((scene.dead_word, "rgb(20,20,20)", "cross"))
     ax = scene.axes
