@@ -180,6 +180,7 @@ def train_leaders(
         vec.seed(seed + 1000 * (1 + len(run.rows)))
     else:
         model = sb3.PPO("MlpPolicy", vec, seed=int(seed), device="cpu", verbose=verbose, **kwargs)
+    run.started = run.last_checkpoint = time.perf_counter()  # the budget counts training, not loading torch
     try:
         model.learn(
             total_timesteps=10**12,
