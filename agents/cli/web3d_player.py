@@ -329,9 +329,13 @@ PLAYER = r"""
       var at = sh.types.attributes, attrs = Object.keys(at).map(function (a) {
         return {name: a, type: at[a], location: sh.attributes[a].location};  // the mesh's buffers stay bound
       });
-      sh.update(LIT_VERT, LIT_FRAG, undefined, attrs);
-      sh._antmarchLit = true;
-      n++;
+      try {
+        sh.update(LIT_VERT, LIT_FRAG, undefined, attrs);
+        sh._antmarchLit = true;
+        n++;
+      } catch (e) {  // a plotly.js whose meshes differ: keep its own shading, say so (lit() tells)
+        console.warn("antmarch: a mesh keeps plotly's per-pixel lighting: " + e);
+      }
     }
     return n;
   }
