@@ -2,6 +2,10 @@
 
 - :mod:`antmarch.agents.rl.sb3`: Stable-Baselines3 PPO through SuperSuit (:func:`train_ppo`,
   :func:`make_vec_env`) and :class:`PPOPolicy`, which plays a saved model back.
+- :mod:`antmarch.agents.rl.vec_env`: :class:`ArrayVecEnv`, the native SB3 vector env over ``step_arrays``.
+- :mod:`antmarch.agents.rl.train`: :func:`train_leaders`, PPO for the station's leaders (followers
+  scripted) through the native vector env, with a learning curve, checkpoints and resume.
+- :mod:`antmarch.agents.rl.bench_paths`: :func:`time_paths`, SB3 through SuperSuit and natively, timed.
 - :mod:`antmarch.agents.rl.benchmarl_task`: :class:`AntmarchTask`, the BenchMARL task of both envs
   (imported on its own: it needs BenchMARL).
 
