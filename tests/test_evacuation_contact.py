@@ -123,3 +123,81 @@ def test_a_seam_across_an_obstacle_is_refused():
     env = crowd._env(scene, 1, max_cycles=10)
     with pytest.raises(ValueError, match=r"periodic\[0\]: the seam x = 10.0 crosses obstacle"):
         env.reset(seed=0, options={"periodic": [10.0, 40.0], "positions": [[20.0, 3.0]]})
+
+
+def _inflow_run(rate=1.5, n=60, steps=1000):
+    scene = crowd.corridor_scene(30.0)
+    scene["measure"].append({"name": "mid", "line": [[15.0, 2.0], [15.0, 0.0]]})  # eastward counts +1
+    env = crowd._env(scene, n, max_cycles=2000)
+    region = crowd._box(0.0, 0.0, 2.0, 2.0)
+    env.reset(seed=4, options={"inflow": {"region": region, "rate": rate}})
+    u = env.unwrapped
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    entered, worst = [], 0.0
+    for _ in range(steps):
+        if not u.agents:
+            break
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        walking = u.status == 0
+        entered.append((u.time, int((u.status != 3).sum())))
+        worst = max(worst, crowd._worst_overlap(u.positions[walking], 0.25))
+    return u, np.array(entered), worst
+
+
+def test_an_inflow_source_lets_people_in_at_its_rate():
+    u, entered, worst = _inflow_run()
+    t, count = entered[:, 0], entered[:, 1]
+    # agent k is let in on the first step from (k + 1) / rate s: the count follows the rate
+    assert np.all(np.abs(count - np.minimum(np.floor(1.5 * (t - 0.1) + 1e-9), 60)) <= 1), (t[:20], count[:20])
+    assert count[-1] == 60 and (u.status == 1).sum() == 60  # all let in, all out by the exit
+    assert worst <= 0.05 + 1e-9  # nobody is let in on top of someone
+    # the flow through the middle is the source's: 1.5 P/s
+    assert u.measurements()["lines"]["mid"]["flow"] == pytest.approx(1.5, rel=0.05)
+    assert u.measurements()["lines"]["mid"]["forward"] + u.measurements()["lines"]["mid"]["backward"] == 60
+
+
+def test_waiting_people_stay_out_of_the_way_and_are_seeded():
+    env = crowd._env(crowd.corridor_scene(30.0), 5, max_cycles=100)
+    region = crowd._box(0.0, 0.0, 2.0, 2.0)
+    env.reset(seed=1, options={"inflow": {"region": region, "rate": 0.5}})
+    u = env.unwrapped
+    assert (u.status == 3).all() and len(u.agents) == 5  # waiting, but agents of the episode
+    parked = u.positions[1:].copy()
+    u.step_arrays(np.tile([[0.67, 0.0]], (5, 1)).astype(np.float32))
+    assert (u.status == 3).all()  # the first is due at 2 s
+    for _ in range(20):
+        u.step_arrays(np.tile([[0.67, 0.0]], (len(u.agents), 1)).astype(np.float32))
+    assert u.status[0] == 0 and (u.status[1:] == 3).all()
+    assert np.array_equal(u.positions[1:], parked)  # a waiting body does not move
+    first = u.positions[0].copy()
+    env.reset(seed=1, options={"inflow": {"region": region, "rate": 0.5}})
+    for _ in range(21):
+        u.step_arrays(np.tile([[0.67, 0.0]], (len(u.agents), 1)).astype(np.float32))
+    assert np.array_equal(u.positions[0], first)  # the same seed lets them in at the same spots
+
+
+@pytest.mark.parametrize(
+    ("inflow", "message"),
+    [
+        ({"rate": 1.0}, "inflow: expected"),
+        ({"region": [[0, 0], [2, 0], [2, 2], [0, 2]], "rate": 0}, "inflow.rate: must be > 0"),
+        (
+            {"region": [[0, 0], [2, 0], [2, 2], [0, 2]], "rate": 1, "min_separation": 0.3},
+            "inflow.min_separation",
+        ),
+        ({"region": [[0, 0], [2, 0]], "rate": 1}, r"spawn_regions\[0\]"),
+    ],
+)
+def test_bad_inflow_is_named(inflow, message):
+    env = crowd._env(crowd.corridor_scene(30.0), 2, max_cycles=10)
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=0, options={"inflow": inflow})
+    with pytest.raises(ValueError, match="inflow: the source places every person"):
+        env.reset(
+            seed=0,
+            options={
+                "inflow": {"region": [[0, 0], [2, 0], [2, 2], [0, 2]], "rate": 1},
+                "positions": [[1, 1], [3, 1]],
+            },
+        )

@@ -192,6 +192,7 @@ PettingZoo's API test passes is ignored), and what is not given is the env's def
 | `closed_exits`    | names of exits closed for the episode: reaching one evacuates no one and the distance field leads to the others (the doorway stays open floor); at least one exit must stay open |
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
 | `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
+| `inflow`          | `{"region": polygon, "rate": P/s, "min_separation": m}`: an inflow source. Everyone starts waiting (status 3: in `env.agents`, but not moving, felt by no one, on no measurement line); agent k of `possible_agents` (from 0) is let in on the first step starting at or after (k + 1) / `rate` s, at a uniform random spot of the region's free floor (seeded) at least `min_separation` (default 2 * radius + 0.05 m) from every body walking, or a step later when there is no room. Excludes `positions` and `spawn_regions` |
 | `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people across the seam; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, no obstacle may cross either seam, and the corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Observations do not see neighbours across the seam; a measurement line counts a move across a seam where it was walked |
 
 `positions` and `spawn_regions` exclude each other. Without them the groups are laid out on
@@ -247,11 +248,15 @@ from antmarch.envs.evacuation.state import (
     F_SPACING,
     F_TIME,
     NF,
+    WAITING,
 )
 from antmarch.envs.evacuation.world import Geometry, kernel_world
 from antmarch.envs.scene import load_scene
 
 __all__ = ["EvacuationEnv"]
+
+# random spots tried per step for a person an inflow source lets in
+_INFLOW_TRIES = 50
 
 
 class EvacuationEnv(WalkingEnv):
@@ -377,7 +382,11 @@ class EvacuationEnv(WalkingEnv):
             from antmarch.envs.common.naming import draw_follower_spacing
 
             spacing = draw_follower_spacing(rng, self.layout, ep["follower_spacing"])
-        if "positions" in ep:
+        if "inflow" in ep:
+            # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
+            self._pos[:] = np.array(ep["inflow"][0].representative_point().coords[0])
+            self._entered = 0
+        elif "positions" in ep:
             self._pos[:] = ep["positions"]
         elif "regions" in ep:
             area, sep = ep["regions"]
@@ -398,6 +407,8 @@ class EvacuationEnv(WalkingEnv):
         self._fs[:] = 0.0
         self._fs[:, F_HEALTH] = 1.0
         self._fs[:, F_SPACING] = spacing
+        if "inflow" in ep:
+            self._status[:] = WAITING
         self._ahead[:] = self.layout.column_ahead
         self._fire.reset()
         if self._fire.spreading:
@@ -426,8 +437,37 @@ class EvacuationEnv(WalkingEnv):
         )
         return obs
 
+    def _let_in(self, t_end: float) -> None:
+        """The inflow source lets in, in index order, everyone due by ``t_end`` (agent k at
+        (k + 1) / rate s), each at a uniform random free spot of its region at least the least
+        separation from every body walking; one for whom there is no room waits a step."""
+        import shapely
+
+        area, rate, sep = self._episode["inflow"]
+        n = self.layout.n_agents
+        x0, y0, x1, y1 = area.bounds
+        rng = self.np_random
+        while self._entered < n and (self._entered + 1) / rate <= t_end + 1e-9:
+            walking = self._pos[self._status == ACTIVE]
+            for _ in range(_INFLOW_TRIES):
+                pt = rng.uniform((x0, y0), (x1, y1))
+                if shapely.contains_xy(area, pt[0], pt[1]) and (
+                    not len(walking) or np.hypot(*(walking - pt).T).min() >= sep
+                ):
+                    break
+            else:
+                return
+            i = self._entered
+            self._pos[i] = pt
+            self._status[i] = ACTIVE
+            self._fs[i, F_TIME] = t_end
+            self._fs[i, F_DIST] = self._field.query(pt[None])[1][0]  # no progress for being let in
+            self._entered += 1
+
     def _advance(self, act: np.ndarray, t: float):
         dt = self._dt
+        if "inflow" in self._episode:
+            self._let_in(t)
         refresh = False
         if self._fire.spreading and self._fire.advance(dt, self.np_random):
             grown = float(self._fire.offsets.max(initial=0.0))
@@ -467,8 +507,10 @@ class EvacuationEnv(WalkingEnv):
                 length = period[1] - period[0]
                 jump = after[self._idx, 0] - before[:, 0]
                 after[self._idx, 0] -= length * np.round(jump / length)
-            self._measure.record(before, after, self._vel, self._idx, t, dt)
-        return obs, rewards, terms, self._status[self._idx] != ACTIVE
+            rec = self._status[self._idx] != WAITING  # a waiting body is on no line and in no area
+            self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt)
+        status = self._status[self._idx]
+        return obs, rewards, terms, (status != ACTIVE) & (status != WAITING)
 
     def _info_metric_rows(self) -> np.ndarray:
         return self._fs[self._idx]

@@ -24,6 +24,7 @@ OPTION_KEYS = (
     "fires",
     "follower_spacing",
     "periodic",
+    "inflow",
 )
 # m added to 2 * radius for the default least separation of randomly placed people
 SEPARATION_MARGIN = 0.05
@@ -51,6 +52,8 @@ def parse_options(env: Any, options: Any) -> dict:
         raise ValueError("options: give either 'positions' or 'spawn_regions', not both")
     if "min_separation" in options and "spawn_regions" not in options:
         raise ValueError("min_separation: applies to 'spawn_regions' only; give those too")
+    if "inflow" in options and ("positions" in options or "spawn_regions" in options):
+        raise ValueError("inflow: the source places every person; give no 'positions' or 'spawn_regions'")
     base = env._base_scene
     closed = _closed_exits(base, options.get("closed_exits", ()))
     fires = _fires(base, options.get("fires"))
@@ -63,6 +66,8 @@ def parse_options(env: Any, options: Any) -> dict:
         out["regions"] = _regions(env, world, options["spawn_regions"], sep)
     if "follower_spacing" in options:
         out["follower_spacing"] = _follower_spacing(options["follower_spacing"], env.config.dynamics.radius)
+    if "inflow" in options:
+        out["inflow"] = _inflow(env, world, options["inflow"])
     if options.get("periodic") is not None:
         out["periodic"] = _periodic(env, world, options["periodic"])
     return out
@@ -166,3 +171,24 @@ def _follower_spacing(fsp: Any, radius: float) -> tuple[float, float]:
     if lo < 2 * radius:
         raise ValueError(f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {given!r}")
     return lo, hi
+
+
+def _inflow(env: Any, world: dict, value: Any) -> tuple[Any, float, float]:
+    """An inflow source: (the free part of its region (shapely), rate P/s, least separation m)."""
+    if (
+        not isinstance(value, dict)
+        or set(value) - {"region", "rate", "min_separation"}
+        or "region" not in value
+    ):
+        raise ValueError(
+            f"inflow: expected {{'region': polygon, 'rate': P/s, 'min_separation': m}}, got {value!r}"
+        )
+    rate = check_number(value.get("rate"), "inflow.rate", positive=True)
+    radius = env.config.dynamics.radius
+    sep = check_number(value.get("min_separation", 2 * radius + SEPARATION_MARGIN), "inflow.min_separation")
+    if sep < 2 * radius:
+        raise ValueError(f"inflow.min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
+    area, _ = _regions(env, world, [value["region"]], sep)
+    if area.is_empty:
+        raise ValueError("inflow.region: no free floor in it (less the obstacles, exits and fires)")
+    return area, float(rate), float(sep)

@@ -1,6 +1,6 @@
 """Layout of the evacuation world's flat state arrays, shared by the kernels.
 
-- ``status`` (N,) int64: ACTIVE, EVACUATED or DEAD.
+- ``status`` (N,) int64: ACTIVE, EVACUATED, DEAD or WAITING.
 - ``fs`` (N, NF) float64: the F_* columns.
 
 The kernels' parameters are a :class:`~antmarch.envs.evacuation.params.KernelParams` and the
@@ -10,6 +10,7 @@ world's arrays a :class:`~antmarch.envs.evacuation.world.KernelWorld`, both read
 ACTIVE = 0  # antmarch.envs.common.base_env.WALKING: the base env resets every status to it
 EVACUATED = 1
 DEAD = 2
+WAITING = 3  # not yet let in by an inflow source: it does not move, and no one feels it
 
 F_HEALTH = 0  # 1 at reset, 0 is death
 F_PATH = 1  # m walked
