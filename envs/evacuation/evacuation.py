@@ -174,7 +174,7 @@ order of `env.agents` in, arrays of observations, rewards and terminations out.
 
 For policies, `env.unwrapped` exposes the `scene`, `distance_field_direction(positions)`,
 read-only `positions`, `velocities`, `health`, `follower_spacing`, `ahead` and `status` (0
-walking, 1 evacuated, 2 dead) arrays indexed like `possible_agents`, and
+walking, 1 evacuated, 2 dead, 3 waiting for an inflow source) arrays indexed like `possible_agents`, and
 `set_planned_path(agent, path)` to draw a planned route. `env.unwrapped.frame()` renders a
 frame whatever the render mode.
 
