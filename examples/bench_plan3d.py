@@ -5,9 +5,10 @@
 - the march table: on 21 km x 21 km generated maps at 100 m (211 x 211 nodes) with two
   sniper zones on the unthreatened optimum, each mountain planner's gap to the exact DP
   optimum (median and worst over maps x 3 seeds) and its median time a plan, on maps
-  ``generated:6`` onwards (``MARCH_PARAMS`` and ``POLISH_WIDTH`` were chosen on maps 1-5),
-  with the CPU time a plan beside the wall time (the machine may be shared); the row
-  ``aco_plus + band polish`` is our colony followed by the band polish (planners/polish3d.py);
+  ``generated:6`` onwards (``MARCH_PARAMS``, the ``aco_plus`` team's colony, was chosen on maps
+  1-5), with the CPU time a plan beside the wall time (the machine may be shared); the
+  ``aco_plus weights`` rows take out its two budget choices in turn: the seed's 20 ants x 120
+  iterations, with and without the band polish (planners/polish3d.py, ours);
 - the JIT warm-up: loading the cached kernels in a new process, and compiling them cold.
 
     python examples/bench_plan3d.py [--repeats 7]
@@ -26,6 +27,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from antmarch.agents.policies.routes import MARCH_PARAMS, coarse_dijkstra
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.dp3d import solve_dp
@@ -34,7 +36,8 @@ from antmarch.planners.threats import Threat
 
 # ours: the band polish of planners/polish3d.py, as wide as one move (MarchModel.max_lateral),
 # chosen on maps 1-5 (widths 1, 2, 4, 8: median gaps 1.65, 1.35, 0.78, 0.00%)
-POLISH_WIDTH = 2
+POLISH_WIDTH = MARCH_PARAMS.polish_width
+SEED_BUDGET = {"n_ants": 20, "n_iterations": 120}  # the seed's colony size
 
 
 def median_ms(fn, repeats: int) -> tuple[float, object]:
@@ -68,7 +71,6 @@ def _snipers(spec):
 
 def _plans(t, spec, threats, lat, seed):
     """The mountain planners on one map, as functions returning the cost of the route each returns."""
-    from antmarch.agents.policies.routes import MARCH_PARAMS, coarse_dijkstra
     from antmarch.planners.plane_lattice import march_path_cost
 
     def rng():
@@ -81,16 +83,16 @@ def _plans(t, spec, threats, lat, seed):
                 t, spec.start, spec.goal, threats, rng=rng(), fine=lat, with_optimum=False
             ).cost
         ),
-        "aco_plus (ACO3D, MARCH_PARAMS)": lambda: (
-            ACO3D(lat, MARCH_PARAMS).plan(rng(), with_optimum=False).cost
-        ),
-        f"aco_plus + band polish (width {POLISH_WIDTH})": lambda: (
-            ACO3D(lat, replace(MARCH_PARAMS, polish_width=POLISH_WIDTH)).plan(rng(), with_optimum=False).cost
-        ),
-        f"aco_plus 10 ants x 60 it. + band polish (width {POLISH_WIDTH})": lambda: (
-            ACO3D(lat, replace(MARCH_PARAMS, polish_width=POLISH_WIDTH, n_ants=10, n_iterations=60))
+        "aco_plus weights, 20 ants x 120 it., no polish": lambda: (
+            ACO3D(lat, replace(MARCH_PARAMS, **SEED_BUDGET, polish_width=0))
             .plan(rng(), with_optimum=False)
             .cost
+        ),
+        f"aco_plus weights, 20 ants x 120 it. + band polish (width {POLISH_WIDTH})": lambda: (
+            ACO3D(lat, replace(MARCH_PARAMS, **SEED_BUDGET)).plan(rng(), with_optimum=False).cost
+        ),
+        f"aco_plus (MARCH_PARAMS: 10 ants x 60 it. + band polish, width {POLISH_WIDTH})": lambda: (
+            ACO3D(lat, MARCH_PARAMS).plan(rng(), with_optimum=False).cost
         ),
         "aco_basic (textbook q = S*M*D)": lambda: (
             ACO3D(lat, ACO3DParams.textbook()).plan(rng(), with_optimum=False).cost
@@ -109,9 +111,9 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
     rows = {
         "aco_improved (ACO3D, uniform start)": [],
         "ACO3D, coarse-to-fine start": [],
-        "aco_plus (ACO3D, MARCH_PARAMS)": [],
-        f"aco_plus + band polish (width {POLISH_WIDTH})": [],
-        f"aco_plus 10 ants x 60 it. + band polish (width {POLISH_WIDTH})": [],
+        "aco_plus weights, 20 ants x 120 it., no polish": [],
+        f"aco_plus weights, 20 ants x 120 it. + band polish (width {POLISH_WIDTH})": [],
+        f"aco_plus (MARCH_PARAMS: 10 ants x 60 it. + band polish, width {POLISH_WIDTH})": [],
         "aco_basic (textbook q = S*M*D)": [],
         "dijkstra (4x coarser lattice)": [],
         "optimal (exact DP)": [],

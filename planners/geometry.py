@@ -53,6 +53,9 @@ CLEARANCE_QUAD_SEGS = 4
 # buffer still holds the clearance's disk around every corner).
 CLEARANCE_JOINS = ("round", "mitre")
 MITRE_LIMIT = 2.0
+# The default join: "mitre" keeps the whole clearance (the round polygon keeps 98-99% of it at
+# corners) with one vertex per corner, so a grown scene plans about as fast as a bare one.
+DEFAULT_CLEARANCE_JOIN = "mitre"
 
 # Length tolerance of the geometry tests, relative to the scene's scale (see coordinate_tolerance).
 REL_TOL = 1e-9
@@ -198,14 +201,14 @@ def free_space(
     bounds: Sequence[float],
     clearance: float = 0.0,
     keep: Sequence[ArrayLike] = (),
-    join: str = "round",
+    join: str = DEFAULT_CLEARANCE_JOIN,
 ) -> FreeSpace:
     """Build the free space of ``polygons`` inside ``bounds`` for a body of radius ``clearance``.
 
-    ``join`` shapes the grown corners (``CLEARANCE_JOINS``): "round" approximates the round
-    buffer; "mitre" keeps one vertex per convex corner, so the MAKLINK graph has about as
-    many links as without a clearance (4x fewer at 200 obstacles), at the cost of a wider
-    berth round sharp corners.
+    ``join`` shapes the grown corners (``CLEARANCE_JOINS``): "mitre" (the default) keeps one
+    vertex per convex corner, so the MAKLINK graph has about as many links as without a
+    clearance (4x fewer at 200 obstacles), at the cost of a wider berth round sharp corners;
+    "round" approximates the round buffer.
 
     With ``clearance > 0`` the obstacles are grown by it and the bounds shrunk by it. The
     "round" polygon keeps 98-99% of the clearance at corners (GEOS spreads the arc over
@@ -222,7 +225,7 @@ def build_free_space(
     bounds: tuple[float, float, float, float],
     clearance: float,
     keep: Sequence[ArrayLike],
-    join: str = "round",
+    join: str = DEFAULT_CLEARANCE_JOIN,
 ) -> FreeSpace:
     """:func:`free_space` on polygons and bounds already checked by ``check_polygons``/``check_bounds``."""
     if not (is_number(clearance) and clearance >= 0):

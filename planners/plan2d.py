@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 from antmarch.planners.aco2d import BasicACOParams, ImprovedACOParams, PlusACOParams, run_colony
 from antmarch.planners.budget import MAX_PLAN_VERTICES, MAX_VISIBILITY_VERTICES, check_budget
 from antmarch.planners.geometry import (
+    DEFAULT_CLEARANCE_JOIN,
     FreeSpace,
     build_free_space,
     check_bounds,
@@ -260,12 +261,13 @@ def prepare_2d(
     *,
     links: ArrayLike | None = None,
     clearance: float = 0.0,
-    clearance_join: str = "round",
+    clearance_join: str = DEFAULT_CLEARANCE_JOIN,
 ) -> Problem2D:
     """Validate the inputs and build the free space of a 2D problem.
 
     ``clearance_join`` shapes the grown corners (:func:`~antmarch.planners.geometry.free_space`'s
-    ``join``): "mitre" plans large scenes with a clearance several times faster.
+    ``join``): "mitre" (the default) plans large scenes with a clearance several times faster
+    than "round".
     """
     start = check_point(start, "start")
     goal = check_point(goal, "goal")
@@ -294,7 +296,7 @@ def plan_2d(
     *,
     links: ArrayLike | None = None,
     clearance: float = 0.0,
-    clearance_join: str = "round",
+    clearance_join: str = DEFAULT_CLEARANCE_JOIN,
     rng: np.random.Generator | None = None,
     seed: int | None = None,
     params: BasicACOParams | ImprovedACOParams | PlusACOParams | None = None,
@@ -305,7 +307,7 @@ def plan_2d(
     writes it), ``aco_plus`` (ours, stronger) or ``optimal``. ``links``
     are the MAKLINK free links ((m, 2, 2)); they are built when None. ``clearance`` is
     the distance kept from obstacles and border, ``clearance_join`` the shape of the grown
-    corners ("round" or "mitre", see :func:`prepare_2d`). Randomness comes from ``rng`` (or a new
+    corners ("mitre", the default, or "round"; see :func:`prepare_2d`). Randomness comes from ``rng`` (or a new
     generator seeded with ``seed``).
     """
     problem = prepare_2d(

@@ -253,10 +253,12 @@ def _two_snipers(spec):
 
 
 def test_march_colony_with_band_polish_is_within_two_percent_on_held_out_maps():
-    """211 x 211 generated maps, two snipers on the free optimum: median gap <= 2% (colony alone ~4%)."""
+    """The aco_plus team's colony on 211 x 211 generated maps, two snipers on the free optimum:
+    median gap <= 2% (colony alone ~4%)."""
     from antmarch.agents.policies.routes import MARCH_PARAMS
 
-    polish = replace(MARCH_PARAMS, polish_width=2)
+    assert MARCH_PARAMS.polish_width > 0
+    polish = MARCH_PARAMS
     gaps, alone = [], []
     for m in range(6, 11):
         spec = load_terrain_spec(f"generated:{m}")

@@ -11,7 +11,8 @@ March (each name its own planner, over the ``march`` lattice of the terrain and 
 * ``aco_improved``: Yan's 3D colony (ACO3D with its default weights: the eq. 6 heuristic in
   the visual area) from the uniform starting pheromone, which plans better than the
   coarse-to-fine start (examples/bench_plan3d.py);
-* ``aco_plus``: the same colony with ``MARCH_PARAMS``, our weights for marches;
+* ``aco_plus``: the same colony with ``MARCH_PARAMS``: our weights for marches, 10 ants x 60
+  iterations, and the band polish of its best route (ours);
 * ``aco_basic``: the textbook's chapter-24 colony (``ACO3DParams.textbook()``, q = S*M*D);
 * ``dijkstra``: Dijkstra (binary heap) over the lattice ``DIJKSTRA_COARSENING`` times coarser
   in both directions, as the 2D Dijkstra runs over the coarse MAKLINK graph; its cost is
@@ -47,8 +48,11 @@ __all__ = [
 METHODS = ("aco_improved", "aco_plus", "aco_basic", "dijkstra", "optimal")
 
 # The march colony: ACO3D's weights with a stronger pull to cheap steps (w1) and a milder local
-# decay (eq. 4), chosen on generated maps 1-5; examples/bench_plan3d.py measures them on others.
-MARCH_PARAMS = ACO3DParams(w_distance=16.0, local_decay=0.2)
+# decay (eq. 4), then the band polish of the best route (planners/polish3d.py, ours), all chosen
+# on generated maps 1-5. 10 ants x 60 iterations with the polish end closer to the DP optimum
+# than the seed's 20 x 120 without it, in half the time; examples/bench_plan3d.py measures each
+# of these choices on held-out maps.
+MARCH_PARAMS = ACO3DParams(w_distance=16.0, local_decay=0.2, n_ants=10, n_iterations=60, polish_width=2)
 DIJKSTRA_COARSENING = 4  # lattice coarsening of the mountain ``dijkstra`` planner
 
 
