@@ -17,7 +17,7 @@ import numpy as np
 
 from antmarch.agents.cli.media import write_animation
 from antmarch.envs import mountain_march_v0
-from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
+from antmarch.envs.mountain_march.rendering_perspective import PerspectiveViewer
 
 
 def side_by_side(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -16,8 +16,8 @@ import pytest
 
 from antmarch.envs import mountain_march_v0
 from antmarch.envs.common.viewer import LEADER_RING, MIN_AGENT_RADIUS_PX
-from antmarch.envs.mountain_march.render_topdown import GOAL, GROUP_COLOURS, status_text
-from antmarch.envs.mountain_march.render_topdown import SNIPER as SNIPER_RED
+from antmarch.envs.mountain_march.rendering import GOAL, GROUP_COLOURS, status_text
+from antmarch.envs.mountain_march.rendering import SNIPER as SNIPER_RED
 
 ROOT = Path(__file__).resolve().parents[1]
 SNIPER = [{"position": [9000.0, 9000.0], "range": 2500.0, "damage": 0.05}]

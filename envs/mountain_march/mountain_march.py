@@ -363,10 +363,10 @@ class MountainMarchEnv(WalkingEnv):
 
     def _make_viewer(self, view: str, mode: str) -> Any:
         if view == "topdown":
-            from antmarch.envs.mountain_march.render_topdown import TopDownViewer
+            from antmarch.envs.mountain_march.rendering import TopDownViewer
 
             return TopDownViewer(self, mode, self.config.render_size)
-        from antmarch.envs.mountain_march.render_perspective import PerspectiveViewer
+        from antmarch.envs.mountain_march.rendering_perspective import PerspectiveViewer
 
         return PerspectiveViewer(self, mode, self.config.render_size)
 

@@ -1,4 +1,4 @@
-"""The top-down view: a hillshade with contours, cliffs, sniper zones, the column, planned paths.
+"""The march's rendering (top-down view): a hillshade with contours, cliffs, sniper zones, the column, paths.
 
 The background is drawn once per reset: the terrain hillshaded (light from the north-west)
 in hypsometric colours, contour lines, cliff cells in dark rock, the ground each sniper sees

@@ -24,7 +24,7 @@ import numpy as np
 
 from antmarch.envs.common.raster import disc_offsets, ring_offsets
 from antmarch.envs.common.viewer import LEADER_RING, LegendItem, PygameViewer, agent_radius_px, column_colours
-from antmarch.envs.mountain_march.render_topdown import (
+from antmarch.envs.mountain_march.rendering import (
     GOAL,
     GROUP_COLOURS,
     PATH,
