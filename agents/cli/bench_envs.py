@@ -3,7 +3,7 @@
 ``BENCHMARKS`` maps an env name to the function that benchmarks it (``"module:function"``,
 imported only when that env is asked for). Each takes ``runs``, ``steps_per_run``, ``seed`` and
 ``counts``, and returns one JSON-able dict of the shape :func:`bench_env` makes, which
-:func:`print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
+:func:`~antmarch.agents.cli.bench_print.print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
 
 The figures (``bench_env``):
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
@@ -54,6 +54,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from antmarch.agents.cli.bench_infos import infos_cost
+from antmarch.agents.cli.bench_print import print_table
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
 
@@ -415,47 +416,9 @@ def bench_env(
     def make(count: int, **kw: Any):
         return env_module.parallel_env(**base, **layout(count), **kw)
 
-    t0 = time.perf_counter()
-    env = make(counts[0], render_mode="rgb_array", render_size=render_size)
-    env.reset(seed=seed)
-    env.step({a: np.zeros(2, np.float32) for a in env.agents})
-    warmup: dict[str, Any] = {"env": time.perf_counter() - t0, "first_frame": {}}
-    for view in views:
-        t0 = time.perf_counter()
-        env.unwrapped.frame(view)
-        warmup["first_frame"][view] = time.perf_counter() - t0
-    env.close()
-
-    steps, floor = [], []
-    for count in counts:
-        row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
-        probe = make(count)
-        names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
-        n_info = len(probe.unwrapped.info_keys)
-        f = _median_rate(
-            lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed
-        )
-        row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
-        row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
-        steps.append(row)
-        floor.append(f)
-
-    env = make(counts[-1], render_mode="rgb_array", render_size=render_size, max_cycles=10**9)
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    for _ in range(5):
-        env.step(dict(zip(env.agents, _continuous(rng, len(env.agents)))))
-    render: dict[str, Any] = {"agents": len(env.possible_agents)}
-    for view in views:
-        shape = env.unwrapped.frame(view).shape  # the background is drawn once per reset
-        rates = []
-        for _ in range(runs):
-            t0 = time.perf_counter()
-            for _ in range(frames):
-                env.unwrapped.frame(view)
-            rates.append(frames / (time.perf_counter() - t0))
-        render[view] = {"shape": list(shape), "frames_per_s": statistics.median(rates), "runs": rates}
-    env.close()
+    warmup = _warm_up(make, counts[0], views, render_size, seed)
+    steps, floor = _step_rates(make, counts, runs, steps_per_run, seed)
+    render = _render_rates(make, counts[-1], views, runs, frames, render_size, seed)
 
     infos = infos_cost(lambda: make(counts[-1], max_cycles=10**9), runs, min(steps_per_run, 40), seed)
     result = {
@@ -485,6 +448,70 @@ def bench_env(
     if scripted:
         result["scripted"] = _scripted(runs, steps_per_run, seed)
     return result
+
+
+def _warm_up(make: Callable[..., Any], count: int, views: Sequence[str], render_size: int, seed: int) -> dict:
+    """Seconds to the first step (JIT load or compile included) and to each view's first frame."""
+    t0 = time.perf_counter()
+    env = make(count, render_mode="rgb_array", render_size=render_size)
+    env.reset(seed=seed)
+    env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    warmup: dict[str, Any] = {"env": time.perf_counter() - t0, "first_frame": {}}
+    for view in views:
+        t0 = time.perf_counter()
+        env.unwrapped.frame(view)
+        warmup["first_frame"][view] = time.perf_counter() - t0
+    env.close()
+    return warmup
+
+
+def _step_rates(
+    make: Callable[..., Any], counts: Sequence[int], runs: int, steps_per_run: int, seed: int
+) -> tuple[list, list]:
+    """The consuming loop's rates at each agent count, and the dict-API floor's at the same sizes."""
+    steps, floor = [], []
+    for count in counts:
+        row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
+        probe = make(count)
+        names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
+        n_info = len(probe.unwrapped.info_keys)
+        f = _median_rate(
+            lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed
+        )
+        row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
+        row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
+        steps.append(row)
+        floor.append(f)
+    return steps, floor
+
+
+def _render_rates(
+    make: Callable[..., Any],
+    count: int,
+    views: Sequence[str],
+    runs: int,
+    frames: int,
+    render_size: int,
+    seed: int,
+) -> dict:
+    """rgb_array frames per second of each view at ``count`` agents (medians over ``runs``)."""
+    env = make(count, render_mode="rgb_array", render_size=render_size, max_cycles=10**9)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        env.step(dict(zip(env.agents, _continuous(rng, len(env.agents)))))
+    render: dict[str, Any] = {"agents": len(env.possible_agents)}
+    for view in views:
+        shape = env.unwrapped.frame(view).shape  # the background is drawn once per reset
+        rates = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            for _ in range(frames):
+                env.unwrapped.frame(view)
+            rates.append(frames / (time.perf_counter() - t0))
+        render[view] = {"shape": list(shape), "frames_per_s": statistics.median(rates), "runs": rates}
+    env.close()
+    return render
 
 
 def _groups_of_ten(count: int) -> dict:
@@ -525,76 +552,3 @@ def bench_evacuation(
         rss=rss,
         scripted=peers,
     )
-
-
-def print_table(result: dict, args: Any = None) -> None:
-    """A benchmark result as a table."""
-    w = result["jit_warmup_s"]
-    where = result.get("scene") or result.get("terrain")
-    first = ", ".join(f"{view} {s:.2f} s" for view, s in w["first_frame"].items())
-    print(
-        f"{result['env']} on {where}: JIT warm-up {w['env']:.2f} s, first frame {first} "
-        f"(medians of {result['runs']} runs of {result['steps_per_run']} steps)"
-    )
-    loops = result.get("loops", LOOPS)
-    print(f"consuming loop (the headline): {loops['consuming']}")
-    print(f"step only: {loops['step_only']}")
-    print(
-        f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'step only':>14} {'API floor':>14} {'of floor':>9}"
-    )
-    for row, f in zip(result["steps"], result["floor"]):
-        print(
-            f"{row['agents']:>7} {row['agent_steps_per_s']:>14,.0f} {row['steps_per_s']:>10,.0f} "
-            f"{row.get('step_only_agent_steps_per_s', float('nan')):>14,.0f} "
-            f"{f['agent_steps_per_s']:>14,.0f} {row['share_of_floor']:>8.0%}"
-        )
-    for name, peer in result.get("peers", {}).items():
-        if not peer["installed"]:
-            print(f"{name}: not installed ({peer['reason']})")
-            continue
-        for row in peer["steps"]:
-            print(
-                f"{name:>22} {row['agents']:>5} agents {row['agent_steps_per_s']:>14,.0f} agent-steps/s consuming, "
-                f"{row['step_only_agent_steps_per_s']:>12,.0f} step only"
-            )
-    for r in result.get("ratios", []):
-        print(
-            f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: "
-            f"{r['ratio']:.2f}x consuming, {r['step_only_ratio']:.2f}x step only"
-        )
-    h2h = result.get("head_to_head")
-    if h2h is not None:
-        print(
-            f"head to head, runs alternating: {result['env']} at {h2h['agents']} / {h2h['peer']} at "
-            f"{h2h['peer_agents']} agents: {h2h['consuming']['ratio']:.2f}x consuming, "
-            f"{h2h['step_only']['ratio']:.2f}x step only (medians of the per-run ratios)"
-        )
-    ic = result.get("infos_cost")
-    if ic is not None:
-        print(
-            f"infos at {ic['agents']} agents: +{ic['share']:.0%} of a consuming step in CPU time, GC included "
-            f"({ic['step_ms']:.2f} ms against {ic['step_without_infos_ms']:.2f} ms without them; goal <= 15%)"
-        )
-    sc = result.get("scripted")
-    if sc is not None:
-        print(
-            f"ScriptedAgents at {sc['agents']} agents (leader exposed, ScriptedFollower inside): "
-            f"{sc['scripted_env_steps_per_s']:,.0f} env-steps/s vs the raw env's {sc['env_steps_per_s']:,.0f} "
-            f"({sc['cost_ratio']:.2f}x the raw step's cost; the followers' policy is "
-            f"{sc['policy_share']:.0%} of the wrapper's time)"
-        )
-    render = result["render"]
-    for view, r in render.items():
-        if view == "agents":
-            continue
-        h, w_px = r["shape"][:2]
-        print(f"rgb_array {view} at {render['agents']} agents, {w_px}x{h}: {r['frames_per_s']:,.0f} frames/s")
-    rss = result.get("rss")
-    if rss is not None:
-        parts = f"after imports {rss['imports_mb']:.0f} MB"
-        if rss.get("private_mb") is not None:
-            parts += f"; at the end private {rss['private_mb']:.0f} MB, shared libraries {rss['shared_libs_mb']:.0f} MB"
-        print(
-            f"peak RSS of a fresh process running only the env at {rss['agents']} agents: {rss['env_mb']:.0f} MB "
-            f"({parts}); after rgb_array frames too: {rss['with_render_mb']:.0f} MB"
-        )

@@ -1,0 +1,95 @@
+"""How ``antmarch bench`` prints an env benchmark's result (the dict :func:`bench_env` returns).
+
+The first lines say what each loop consumes; then the rates at each agent count beside the
+dict-API floor, the peers and our ratio to each, what the infos and the ScriptedAgents wrapper
+cost a step, the frame rates, and the memory of a fresh process.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["print_table"]
+
+
+def print_table(result: dict, args: Any = None) -> None:
+    """A benchmark result as a table."""
+    w = result["jit_warmup_s"]
+    where = result.get("scene") or result.get("terrain")
+    first = ", ".join(f"{view} {s:.2f} s" for view, s in w["first_frame"].items())
+    print(
+        f"{result['env']} on {where}: JIT warm-up {w['env']:.2f} s, first frame {first} "
+        f"(medians of {result['runs']} runs of {result['steps_per_run']} steps)"
+    )
+    loops = result["loops"]
+    print(f"consuming loop (the headline): {loops['consuming']}")
+    print(f"step only: {loops['step_only']}")
+    print(
+        f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'step only':>14} {'API floor':>14} {'of floor':>9}"
+    )
+    for row, f in zip(result["steps"], result["floor"]):
+        print(
+            f"{row['agents']:>7} {row['agent_steps_per_s']:>14,.0f} {row['steps_per_s']:>10,.0f} "
+            f"{row.get('step_only_agent_steps_per_s', float('nan')):>14,.0f} "
+            f"{f['agent_steps_per_s']:>14,.0f} {row['share_of_floor']:>8.0%}"
+        )
+    _print_peers(result)
+    _print_costs(result)
+    render = result["render"]
+    for view, r in render.items():
+        if view == "agents":
+            continue
+        h, w_px = r["shape"][:2]
+        print(f"rgb_array {view} at {render['agents']} agents, {w_px}x{h}: {r['frames_per_s']:,.0f} frames/s")
+    rss = result.get("rss")
+    if rss is not None:
+        parts = f"after imports {rss['imports_mb']:.0f} MB"
+        if rss.get("private_mb") is not None:
+            parts += f"; at the end private {rss['private_mb']:.0f} MB, shared libraries {rss['shared_libs_mb']:.0f} MB"
+        print(
+            f"peak RSS of a fresh process running only the env at {rss['agents']} agents: {rss['env_mb']:.0f} MB "
+            f"({parts}); after rgb_array frames too: {rss['with_render_mb']:.0f} MB"
+        )
+
+
+def _print_peers(result: dict) -> None:
+    """The peers' rates and our ratio to each, as :func:`print_table` prints them."""
+    for name, peer in result.get("peers", {}).items():
+        if not peer["installed"]:
+            print(f"{name}: not installed ({peer['reason']})")
+            continue
+        for row in peer["steps"]:
+            print(
+                f"{name:>22} {row['agents']:>5} agents {row['agent_steps_per_s']:>14,.0f} agent-steps/s consuming, "
+                f"{row['step_only_agent_steps_per_s']:>12,.0f} step only"
+            )
+    for r in result.get("ratios", []):
+        print(
+            f"{result['env']} at {r['env_agents']} / {r['peer']} at {r['peer_agents']} agents: "
+            f"{r['ratio']:.2f}x consuming, {r['step_only_ratio']:.2f}x step only"
+        )
+    h2h = result.get("head_to_head")
+    if h2h is not None:
+        print(
+            f"head to head, runs alternating: {result['env']} at {h2h['agents']} / {h2h['peer']} at "
+            f"{h2h['peer_agents']} agents: {h2h['consuming']['ratio']:.2f}x consuming, "
+            f"{h2h['step_only']['ratio']:.2f}x step only (medians of the per-run ratios)"
+        )
+
+
+def _print_costs(result: dict) -> None:
+    """What the infos and the ScriptedAgents wrapper cost a step, as :func:`print_table` prints them."""
+    ic = result.get("infos_cost")
+    if ic is not None:
+        print(
+            f"infos at {ic['agents']} agents: +{ic['share']:.0%} of a consuming step in CPU time, GC included "
+            f"({ic['step_ms']:.2f} ms against {ic['step_without_infos_ms']:.2f} ms without them; goal <= 15%)"
+        )
+    sc = result.get("scripted")
+    if sc is not None:
+        print(
+            f"ScriptedAgents at {sc['agents']} agents (leader exposed, ScriptedFollower inside): "
+            f"{sc['scripted_env_steps_per_s']:,.0f} env-steps/s vs the raw env's {sc['env_steps_per_s']:,.0f} "
+            f"({sc['cost_ratio']:.2f}x the raw step's cost; the followers' policy is "
+            f"{sc['policy_share']:.0%} of the wrapper's time)"
+        )
