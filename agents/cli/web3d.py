@@ -293,6 +293,7 @@ def build_page(
         "words": {"walking": scene.walking_word, "out": scene.out_word, "dead": scene.dead_word},
         "truncated": rep.truncated,
         "terrain": {"trace": scene.terrain_trace, **scene.grid} if rep.kind == "march" else None,
+        "layers": True,
     }
     b64 = base64.b64encode(packed.tobytes()).decode("ascii")
     heading = title or ("Mountain march" if rep.kind == "march" else "Station evacuation")

@@ -63,6 +63,7 @@ PLAYER = r"""
   var BASE_FPS = 30;  // frames shown per second at speed 1
   var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, deadV = -1, follow = -1;
   var measuring = null;
+  var LAYERS = !!D.layers, DEPTH = [], EXTENT = [], staleBelow = false;  // the depth-only occluders' and the extents' traces
   timeline.max = String(F - 1);
 
   function layoutHolder() {
@@ -123,13 +124,29 @@ PLAYER = r"""
       coord(f, a, c); sx += c[0]; sy += c[1]; sz += c[2]; k++;
     }
     if (!k) return null;
-    var cam = scene3d().getCamera();
+    var cam = top3d().getCamera();
     var eye = cam.eye, ctr = cam.center;
     var n = {x: toScene("x", sx / k), y: toScene("y", sy / k), z: toScene("z", sz / k)};
     return {up: cam.up, center: n,
             eye: {x: n.x + eye.x - ctr.x, y: n.y + eye.y - ctr.y, z: n.z + eye.z - ctr.z}};
   }
-  function scene3d() { return gd._fullLayout.scene._scene; }
+  function scene3d() { return gd._fullLayout.scene._scene; }  // the static scene (terrain, walls, routes)
+  function top3d() { return (gd._fullLayout.scene2 || gd._fullLayout.scene)._scene; }  // agents; takes the mouse
+  function scenes() { return LAYERS ? [scene3d(), top3d()] : [scene3d()]; }
+  function sceneOf(ti) { return gd._fullLayout[gd._fullData[ti].scene || "scene"]._scene; }
+  var camKey = "";
+  function syncCamera() {
+    // the agents' scene takes the mouse; the static scene below takes its camera and redraws
+    // only when it moved
+    if (!LAYERS) return;
+    var c = top3d().getCamera(), e = c.eye, t = c.center, u = c.up;
+    var key = [e.x, e.y, e.z, t.x, t.y, t.z, u.x, u.y, u.z].join();
+    if (key === camKey) return;
+    camKey = key;
+    var b = scene3d();
+    b.camera.lookAt([e.x, e.y, e.z], [t.x, t.y, t.z], [u.x, u.y, u.z]);
+    b.glplot.redraw();
+  }
   function seed(ti, props) {
     // a trace drawn from no points gets no WebGL object, so each starts with at least one
     var tr = FIG.data[ti];
@@ -143,17 +160,20 @@ PLAYER = r"""
     if (!props.x.length) { props.x = [NaN]; props.y = [NaN]; props.z = [NaN]; }
     for (var key in props) { full[key] = props[key]; user[key] = props[key]; }
     full._length = full.x.length;
-    var obj = scene3d().traces[full.uid];
+    var sc = sceneOf(ti), obj = sc.traces[full.uid];
     if (obj) obj.update(full);
+    if (LAYERS && sc === scene3d()) staleBelow = true;
   }
   function picking(on) {
     // gl-plot3d redraws every object into its pick buffer whenever one changes; while the replay
     // plays nothing is hovered, so that second pass (as costly as the picture) is left out.
-    scene3d().glplot.objects.forEach(function (o) {
-      if (!("_drawPick" in o)) o._drawPick = o.drawPick;
-      o.drawPick = on ? o._drawPick : null;
+    scenes().forEach(function (sc) {
+      sc.glplot.objects.forEach(function (o) {
+        if (!("_drawPick" in o)) o._drawPick = o.drawPick;
+        o.drawPick = on ? o._drawPick : null;
+      });
+      if (on) sc.glplot.update({});
     });
-    if (on) scene3d().glplot.update({});
   }
   function render(f) {
     frame = f;
@@ -183,11 +203,14 @@ PLAYER = r"""
     }
     var cam = cameraFor(f);
     if (cam) {
-      var sc = scene3d();
+      var sc = top3d();
       sc.camera.lookAt([cam.eye.x, cam.eye.y, cam.eye.z], [cam.center.x, cam.center.y, cam.center.z],
                        [cam.up.x, cam.up.y, cam.up.z]);
     }
-    scene3d().glplot.redraw();
+    syncCamera();
+    top3d().glplot.redraw();  // redraw() draws even when nothing changed: the static scene only when it did
+    if (LAYERS && staleBelow) scene3d().glplot.redraw();
+    staleBelow = false;
     timeline.value = String(f);
     header(f);
   }
@@ -199,6 +222,7 @@ PLAYER = r"""
     last = null; acc = 0;
   }
   function tick(ts) {
+    syncCamera();
     if (measuring) {
       measuring.stamps.push(ts);
       render((frame + 1) % F);
@@ -260,14 +284,16 @@ PLAYER = r"""
       return new Promise(function (resolve) { measuring = {ms: ms || 2000, stamps: [], resolve: resolve}; });
     },
     get picking() {  // whether the scene's objects are drawn into the pick buffer (hover)
-      return scene3d().glplot.objects.some(function (o) { return !!o.drawPick; });
+      return scenes().some(function (sc) { return sc.glplot.objects.some(function (o) { return !!o.drawPick; }); });
     },
     lit: function () {  // [meshes lit per vertex, meshes]
-      var traces = scene3d().traces, lit = 0, all = 0;
-      for (var uid in traces) {
-        var sh = traces[uid].mesh && traces[uid].mesh.triShader;
-        if (sh) { all++; if (sh._antmarchLit) lit++; }
-      }
+      var lit = 0, all = 0;
+      scenes().forEach(function (sc) {
+        for (var uid in sc.traces) {
+          var sh = sc.traces[uid].mesh && sc.traces[uid].mesh.triShader;
+          if (sh) { all++; if (sh._antmarchLit) lit++; }
+        }
+      });
       return [lit, all];
     },
     software: null,
@@ -322,7 +348,13 @@ PLAYER = r"""
     "  gl_FragColor = vec4(f_color.rgb, 1.0) * f_color.a;",
     "}"].join("\n");
   function vertexLit() {
-    var traces = scene3d().traces, n = 0;
+    var n = 0;
+    scenes().forEach(function (sc) { n += litScene(sc.traces); });
+    depthOnly();
+    return n;
+  }
+  function litScene(traces) {
+    var n = 0;
     for (var uid in traces) {
       var sh = traces[uid].mesh && traces[uid].mesh.triShader;
       if (!sh || sh._antmarchLit || !sh.types || !sh.update) continue;
@@ -338,6 +370,113 @@ PLAYER = r"""
       }
     }
     return n;
+  }
+  // Two scenes in the same place. Below, the static one (terrain, walls, routes, the dead, the axes),
+  // drawn again only when the camera, a toggle or its contents change; above it, on a transparent
+  // canvas, the agents and the fire, drawn every frame. So that the ground still hides an agent
+  // behind it, the scene above first writes the depth (no colour) of what can: a coarse copy of the
+  // terrain that lies nowhere above the real one (each node the lowest of the real nodes around it),
+  // and every other mesh that rises above the lowest marker (the walls).
+  function layers() {
+    // plotly ignores the range of a hidden axis, so no axis is hidden: the two scenes' scales must agree
+    var L = FIG.layout, s2 = JSON.parse(JSON.stringify(L.scene));
+    ["xaxis", "yaxis", "zaxis"].forEach(function (a) {
+      if (L.scene[a].visible === false) blankAxis(L.scene[a]);
+      blankAxis(s2[a]);
+    });
+    s2.bgcolor = "rgba(0,0,0,0)";
+    L.scene.domain = s2.domain = {x: [0, 1], y: [0, 1]};  // (plotly would set two scenes side by side)
+    L.scene2 = s2;
+    [T.followers, T.leaders, T.fire].forEach(function (ti) { if (ti !== null) FIG.data[ti].scene = "scene2"; });
+    var n0 = FIG.data.length;
+    for (var ti = 0; ti < n0; ti++) {
+      var tr = FIG.data[ti];
+      if (tr.type !== "mesh3d" || ti === T.fire || (D.terrain && ti === D.terrain.trace)) continue;
+      if (Math.max.apply(null, tr.z) > q.z0) occluder(tr.x, tr.y, tr.z, tr.i, tr.j, tr.k);
+    }
+    if (D.terrain) coarseTerrain(D.terrain, 4);
+    extent(n0);
+  }
+  function extent(n0) {
+    // plotly scales a scene to its data's bounding box, so each scene gets one (undrawn) trace
+    // spanning the box of both: the same scale, so one camera puts both in the same place
+    var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity], keys = ["x", "y", "z"];
+    function span(v, d) {
+      for (var i = 0; i < v.length; i++) if (typeof v[i] === "number" && isFinite(v[i])) { lo[d] = Math.min(lo[d], v[i]); hi[d] = Math.max(hi[d], v[i]); }
+    }
+    for (var ti = 0; ti < FIG.data.length; ti++) {
+      var tr = FIG.data[ti];
+      if (ti < n0 || tr.type === "mesh3d") keys.forEach(function (k, d) { if (tr[k]) span(tr[k], d); });
+    }
+    for (var d = 0; d < DIMS; d++) {  // and every position the agents take
+      var qlo = 65535, qhi = 0;
+      for (var o = d; o < Q.length; o += DIMS) { qlo = Math.min(qlo, Q[o]); qhi = Math.max(qhi, Q[o]); }
+      var k0 = keys[d] + "0", kd = "d" + keys[d];
+      if (qlo <= qhi) span([q[k0] + qlo * q[kd], q[k0] + qhi * q[kd]], d);
+    }
+    ["scene", "scene2"].forEach(function (sc) {
+      EXTENT.push(FIG.data.length);
+      FIG.data.push({type: "scatter3d", mode: "markers", name: "extent", scene: sc, x: [lo[0], hi[0]],
+                     y: [lo[1], hi[1]], z: [lo[2], hi[2]], hoverinfo: "skip", marker: {size: 1}});
+    });
+  }
+  function blankAxis(a) {
+    a.visible = true;
+    ["showgrid", "showline", "zeroline", "showticklabels", "showbackground", "showspikes", "showaxeslabels"].forEach(
+      function (k) { a[k] = false; });
+    a.ticks = "";
+    a.title = {text: ""};
+  }
+  function occluder(x, y, z, i, j, k) {
+    DEPTH.push(FIG.data.length);
+    FIG.data.push({type: "mesh3d", name: "occluder", scene: "scene2", x: x, y: y, z: z, i: i, j: j, k: k,
+                   color: "rgb(0,0,0)", hoverinfo: "skip", showscale: false});
+  }
+  function coarseTerrain(t, step) {
+    var nx = t.xs.length, ny = t.ys.length, cs = [], rs = [], x = [], y = [], z = [], ii = [], jj = [], kk = [];
+    for (var c = 0; c < nx - 1; c += step) cs.push(c);
+    cs.push(nx - 1);
+    for (var r = 0; r < ny - 1; r += step) rs.push(r);
+    rs.push(ny - 1);
+    rs.forEach(function (r) {
+      cs.forEach(function (c) {
+        var lo = Infinity;
+        for (var rr = Math.max(0, r - step); rr <= Math.min(ny - 1, r + step); rr++)
+          for (var cc = Math.max(0, c - step); cc <= Math.min(nx - 1, c + step); cc++) lo = Math.min(lo, t.z[rr * nx + cc]);
+        x.push(t.xs[c]); y.push(t.ys[r]); z.push(lo);
+      });
+    });
+    var m = cs.length;
+    for (var a = 0; a < rs.length - 1; a++) for (var b = 0; b < m - 1; b++) {
+      var v = a * m + b;
+      ii.push(v, v); jj.push(v + 1, v + m + 1); kk.push(v + m + 1, v + m);
+    }
+    occluder(x, y, z, ii, jj, kk);
+  }
+  function depthOnly() {
+    // the occluders write depth only, and are drawn before the agents
+    if (!LAYERS) return;
+    var sc = top3d(), gp = sc.glplot, gl = gp.gl, fresh = false;
+    gp.axes.enable = false;  // the static scene draws them
+    EXTENT.forEach(function (ti) {
+      var o = sceneOf(ti).traces[gd._fullData[ti].uid];
+      if (o) ["scatterPlot", "linePlot", "textMarkers", "delaunayMesh", "errorBars"].forEach(function (k) {
+        if (o[k]) { o[k].draw = function () {}; o[k].drawPick = o[k]._drawPick = null; }
+      });
+    });
+    DEPTH.forEach(function (ti) {
+      var o = sc.traces[gd._fullData[ti].uid], m = o && o.mesh;
+      if (!m || m._antmarchDepth) return;
+      var draw = m.draw;
+      m.draw = function (p) {
+        gl.colorMask(false, false, false, false);
+        draw.call(m, p);
+        gl.colorMask(true, true, true, true);
+      };
+      m.drawPick = m._drawPick = null;
+      m._antmarchDepth = fresh = true;
+    });
+    if (fresh) gp.objects.slice().forEach(function (o) { if (!o._antmarchDepth) { gp.remove(o); gp.add(o); } });
   }
   function setToggle(name, on) {
     var idx = D.toggles[name] || [];
@@ -379,6 +518,7 @@ PLAYER = r"""
       fireV = D.fires[0].frame === 0 ? 0 : -2;
     }
   })();
+  if (LAYERS) layers();
   layoutHolder();
   Plotly.newPlot(gd, FIG.data, FIG.layout, FIG.config).then(function () {
     vertexLit();
