@@ -3,6 +3,7 @@ frame rate in headless Chromium with software WebGL (SwiftShader).
 
     python examples/bench_web3d.py                       # the table: 100 and 1000 agents, 1000 steps, both envs
     python examples/bench_web3d.py --agents 100 --steps 200
+    python examples/bench_web3d.py --steps 300 --one-scene    # and each page drawn as one scene, alternately
 
 Each row is one real rollout of the aco team (leaders plan, followers follow), recorded by
 ReplayRecorder and written as a page, then opened in one headless Chromium (1280x720 window).
@@ -129,6 +130,32 @@ def measure(driver, page: Path, seconds: float) -> dict:
     }  # fmt: skip
 
 
+MARK = '"layers":true'
+
+
+def one_scene(page: Path) -> Path:
+    """A copy of ``page`` that draws the static scene and the agents in one plotly scene."""
+    text = page.read_text()
+    if text.count(MARK) != 1:
+        raise ValueError(f"page {page}: expected {MARK} once in its data, found it {text.count(MARK)} times")
+    out = page.with_name(page.stem + "-one-scene.html")
+    out.write_text(text.replace(MARK, '"layers":false'))
+    return out
+
+
+def report(row: dict) -> None:
+    """Print one measured page."""
+    print(
+        f"{row['env']:26s} {row['agents']:5d} agents {row['steps']:5d} steps: page {row['mb']:5.1f} MB, "
+        f"rollout {row['rollout_s']:6.1f} s, write {row['write_s']:5.1f} s, load {row['load_s']:5.1f} s, "
+        f"{row['fps']:5.1f} frames/s ({row['measured_frames']} frames, {row['cpu_ms']:.0f} CPU ms each), "
+        f"bare WebGL {row['bare_fps']:5.1f} frames/s ({row['bare_cpu_ms']:.0f} CPU ms each), "
+        f"canvas {row['canvas']}, software WebGL {row['software']}, {row['errors']} console errors, "
+        f"load average {row['loadavg']:.1f}",
+        flush=True,
+    )
+
+
 def main(argv=None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--agents", default="100,1000", help="comma-separated agent counts")
@@ -137,6 +164,9 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--seconds", type=float, default=5.0, help="how long each frame rate is measured")
     p.add_argument("--size", default="1280x720", help="browser window, px")
     p.add_argument("--out", type=Path, default=Path("bench_web3d"), help="folder for the pages")
+    p.add_argument("--one-scene", action="store_true",
+                   help="also measure each page with the static scene and the agents in one scene, "
+                        "redrawn whole every frame, alternating with the page as written")  # fmt: skip
     args = p.parse_args(argv)
     from antmarch.agents.cli.web3d_browser import chromium
 
@@ -150,19 +180,15 @@ def main(argv=None) -> list[dict]:
                 page = env.write_html(args.out / f"{env_name}-{n}.html")
                 write_s = time.monotonic() - started
                 rep = env.replay
-                row = {"env": env_name, "agents": len(rep.agents), "steps": rep.n_captures - 1,
-                       "mb": os.path.getsize(page) / 1e6, "rollout_s": rollout_s, "write_s": write_s,
-                       **measure(driver, page, args.seconds)}  # fmt: skip
-                rows.append(row)
-                print(
-                    f"{env_name:15s} {row['agents']:5d} agents {row['steps']:5d} steps: page {row['mb']:5.1f} MB, "
-                    f"rollout {rollout_s:6.1f} s, write {write_s:5.1f} s, load {row['load_s']:5.1f} s, "
-                    f"{row['fps']:5.1f} frames/s ({row['measured_frames']} frames, {row['cpu_ms']:.0f} CPU ms each), "
-                    f"bare WebGL {row['bare_fps']:5.1f} frames/s ({row['bare_cpu_ms']:.0f} CPU ms each), "
-                    f"canvas {row['canvas']}, software WebGL {row['software']}, {row['errors']} console errors, "
-                    f"load average {row['loadavg']:.1f}",
-                    flush=True,
-                )
+                pages = [("", page)]
+                if args.one_scene:
+                    pages = [("one scene", one_scene(page)), ("", page)] * 2
+                for variant, path in pages:
+                    row = {"env": env_name + (f" ({variant})" if variant else ""), "agents": len(rep.agents),
+                           "steps": rep.n_captures - 1, "mb": os.path.getsize(page) / 1e6, "rollout_s": rollout_s,
+                           "write_s": write_s, **measure(driver, path, args.seconds)}  # fmt: skip
+                    rows.append(row)
+                    report(row)
     print()
     print(
         "| env | agents | steps | page MB | rollout s | write s | load s | frames/s | CPU ms/frame "

@@ -136,6 +136,8 @@ def test_page_plays_in_the_browser(browser, pages, name):
     after = browser.find_element("id", "status").text
     assert after != before and not after.startswith("t = 0.0 ")
 
+    check_static_scene_kept(browser)
+
     # the positions drawn at frame k are the recorded ones, within the quantisation
     for k in (0, n // 3, n - 1):
         check_positions(browser, replay, k)
@@ -177,3 +179,25 @@ def check_toggles_and_follow(browser, replay) -> None:
     browser.execute_script(f"antmarchReplay.seek({replay.n_captures // 2})")
     after = browser.execute_script(cam)
     assert abs(after["x"] - before["x"]) + abs(after["y"] - before["y"]) > 1e-3
+    # the agents' scene above moved with it: one camera for both
+    top = browser.execute_script(cam.replace("scene._scene", "scene2._scene"))
+    assert all(abs(top[k] - after[k]) < 1e-9 for k in "xyz"), (top, after)
+
+
+def check_static_scene_kept(browser) -> None:
+    """While frames play, only the agents' scene is drawn: the static one below is left as it is,
+    at the same scale, under one camera."""
+    draws = browser.execute_async_script(
+        "var done = arguments[arguments.length - 1], L = document.getElementById('antmarch-plot')._fullLayout;"
+        "var n = [0, 0];"
+        "[L.scene._scene, L.scene2._scene].forEach(function (s, i) {"
+        "  var g = s.glplot, f = g.onrender; g.onrender = function () { n[i]++; if (f) return f.apply(this, arguments); };"
+        "});"
+        "antmarchReplay.seek(0);"
+        "antmarchReplay.measureFps(800).then(function (m) { done([m.frames, n[0], n[1],"
+        "  JSON.stringify(L.scene._scene.dataScale) === JSON.stringify(L.scene2._scene.dataScale)]); });"
+    )
+    frames, below, above, same_scale = draws
+    assert frames >= 2 and above >= frames, draws
+    assert 2 * below < above, draws  # redrawn when the routes or the dead change, not every frame
+    assert same_scale

@@ -27,7 +27,14 @@ the meshes' per-pixel Cook-Torrance shader was most of it, so every mesh is lit 
 the same ambient and diffuse terms (no specular highlight); plotly redraws every object into its
 pick buffer whenever one changes, so picking is off while the replay plays (hover works when
 paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (6 triangles,
-a circle is 19); the casualties' trace is rebuilt only when someone falls.
+a circle is 19); the casualties' trace is rebuilt only when someone falls. The page holds two
+plotly scenes in the same place with one camera: below, the static scene (terrain, walls, snipers,
+routes, the casualties, the axes), drawn again only when the camera, a toggle or its contents
+change; above it, on a transparent canvas, the agents (and the fire), the only scene drawn every
+frame. So that a ridge or a wall still hides an agent behind it, the scene above first writes the
+depth, no colour, of a coarse copy of the terrain (every 4th node, each the lowest of the real
+nodes around it, so it lies nowhere above the real ground) and of the walls; an agent just behind
+a crest that the coarse copy lowers can show through it.
 
 **Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
 march also the height, over the terrain's range), so an error of at most half a step, which
