@@ -182,6 +182,16 @@ def check_toggles_and_follow(browser, replay) -> None:
     # the agents' scene above moved with it: one camera for both
     top = browser.execute_script(cam.replace("scene._scene", "scene2._scene"))
     assert all(abs(top[k] - after[k]) < 1e-9 for k in "xyz"), (top, after)
+    # a relayout of the static scene's camera (as plotly's API allows) moves the agents' scene too
+    Select(browser.find_element("id", "follow")).select_by_value("-1")
+    browser.execute_async_script(
+        "var done = arguments[arguments.length - 1], gd = document.getElementById('antmarch-plot');"
+        "Plotly.relayout(gd, {'scene.camera.eye': {x: 0.9, y: -1.1, z: 0.7}})"
+        ".then(function () { requestAnimationFrame(function () { requestAnimationFrame(done); }); });"
+    )
+    eye = cam.replace("center", "eye")
+    top = browser.execute_script(eye.replace("scene._scene", "scene2._scene"))
+    assert abs(top["x"] - 0.9) + abs(top["y"] + 1.1) + abs(top["z"] - 0.7) < 1e-6, top
 
 
 def check_static_scene_kept(browser) -> None:

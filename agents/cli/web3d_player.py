@@ -134,18 +134,34 @@ PLAYER = r"""
   function top3d() { return (gd._fullLayout.scene2 || gd._fullLayout.scene)._scene; }  // agents; takes the mouse
   function scenes() { return LAYERS ? [scene3d(), top3d()] : [scene3d()]; }
   function sceneOf(ti) { return gd._fullLayout[gd._fullData[ti].scene || "scene"]._scene; }
-  var camKey = "";
+  var camKeys = ["", ""];  // the cameras of the static scene and the agents' scene as last synced
+  function camKey(sc) {
+    var c = sc.getCamera(), e = c.eye, t = c.center, u = c.up;
+    return [e.x, e.y, e.z, t.x, t.y, t.z, u.x, u.y, u.z].join();
+  }
   function syncCamera() {
-    // the agents' scene takes the mouse; the static scene below takes its camera and redraws
-    // only when it moved
+    // the agents' scene takes the mouse (and the follow camera); the static scene takes its camera
+    // and is drawn again, only then
     if (!LAYERS) return;
-    var c = top3d().getCamera(), e = c.eye, t = c.center, u = c.up;
-    var key = [e.x, e.y, e.z, t.x, t.y, t.z, u.x, u.y, u.z].join();
-    if (key === camKey) return;
-    camKey = key;
-    var b = scene3d();
-    b.camera.lookAt([e.x, e.y, e.z], [t.x, t.y, t.z], [u.x, u.y, u.z]);
-    b.glplot.redraw();
+    var b = scene3d(), t = top3d(), kb = camKey(b), kt = camKey(t);
+    if (kb === camKeys[0] && kt === camKeys[1]) return;
+    copyCamera(kt !== camKeys[1] ? t : b, kt !== camKeys[1] ? b : t);
+  }
+  function copyCamera(src, dst) {
+    var c = src.getCamera();
+    dst.camera.lookAt([c.eye.x, c.eye.y, c.eye.z], [c.center.x, c.center.y, c.center.z], [c.up.x, c.up.y, c.up.z]);
+    dst.glplot.redraw();
+    camKeys = [camKey(scene3d()), camKey(top3d())];
+  }
+  function relayoutCamera(ev) {
+    // A camera set by relayout ("scene.camera" from the API, "scene2.camera" when a drag ends) goes to
+    // the other scene too, and into its layout, so that a later replot sets both alike.
+    var keys = Object.keys(ev || {}), from = null;
+    keys.forEach(function (k) { if (/^scene2?\.camera/.test(k)) from = k.split(".")[0]; });
+    if (!LAYERS || !from) return;
+    var to = from === "scene" ? "scene2" : "scene", src = gd._fullLayout[from]._scene;
+    gd.layout[to].camera = src.getCamera();
+    copyCamera(src, gd._fullLayout[to]._scene);
   }
   function seed(ti, props) {
     // a trace drawn from no points gets no WebGL object, so each starts with at least one
@@ -177,6 +193,7 @@ PLAYER = r"""
   }
   function render(f) {
     frame = f;
+    syncCamera();
     var fo = fill(D.followers, f, false), le = fill(D.leaders, f, false);
     put(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
     put(T.leaders, {x: le[0], y: le[1], z: le[2]});
@@ -522,6 +539,7 @@ PLAYER = r"""
   layoutHolder();
   Plotly.newPlot(gd, FIG.data, FIG.layout, FIG.config).then(function () {
     vertexLit();
+    gd.on("plotly_relayout", relayoutCamera);
     render(0);
     window.antmarchReplay.ready = true;
     requestAnimationFrame(tick);
