@@ -80,9 +80,12 @@ def test_imports_run_one_way():
 
 
 # What agents/ may import of envs/ where policies and metrics live: the versioned envs, the views
-# they read (antmarch.envs.common.view, each env's view.py) and the public scene and terrain loaders.
+# they read (antmarch.envs.common.view, each env's view.py), each env package's exports and the public
+# scene and terrain loaders.
 _PUBLIC_ENV_MODULES = {
     "antmarch.envs",
+    "antmarch.envs.evacuation",
+    "antmarch.envs.mountain_march",
     "antmarch.envs.evacuation_v0",
     "antmarch.envs.mountain_march_v0",
     "antmarch.envs.common.view",

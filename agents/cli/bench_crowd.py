@@ -33,9 +33,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs import evacuation_v0
-from antmarch.envs.evacuation.measure import walk_to_exits
-from antmarch.envs.evacuation.spawn import random_positions
-from antmarch.envs.evacuation.state import EVACUATED
+from antmarch.envs.evacuation import EVACUATED, random_positions, walk_to_exits
 
 __all__ = [
     "bottleneck_scene",
