@@ -85,7 +85,7 @@ def gap_scene() -> list[list[list[float]]]:
     return out
 
 
-def evacuation_env(obstacles, n_groups, n_followers, cycles, spawn=None):
+def evacuation_env(obstacles, n_groups, n_followers, cycles, spawn=None, **kwargs):
     scene = {
         "name": "adversarial",
         "bounds": [0, 0, 40, 40],
@@ -96,14 +96,15 @@ def evacuation_env(obstacles, n_groups, n_followers, cycles, spawn=None):
         "spawn": [{"polygon": spawn or box(0, 0, 40, 40)}],
     }
     return evacuation_v0.parallel_env(
-        scene=scene, n_groups=n_groups, n_followers=n_followers, max_cycles=cycles
+        scene=scene, n_groups=n_groups, n_followers=n_followers, max_cycles=cycles, **kwargs
     )
 
 
 def walk_evacuation(env, obstacles, steps, seed, actions):
     """Step ``env`` with ``actions(rng, n_live)``; check speed and wall overlap after every step.
 
-    Returns (agent-steps, fastest speed seen in m/s, deepest overlap in m, agent-steps in contact).
+    Returns (agent-steps, fastest speed seen in m/s, deepest overlap in m, agent-steps in contact,
+    fastest velocity in m/s). The fastest speed is the step's displacement over dt.
     """
     env.reset(seed=seed)
     u = env.unwrapped
@@ -113,7 +114,7 @@ def walk_evacuation(env, obstacles, steps, seed, actions):
     shapely.prepare(union)
     rng = np.random.default_rng(seed)
     agent_steps = 0
-    fastest = 0.0
+    fastest = fastest_v = 0.0
     deepest = -np.inf
     contact = 0
     for _ in range(steps):
@@ -125,12 +126,13 @@ def walk_evacuation(env, obstacles, steps, seed, actions):
         after = u.positions[idx]
         agent_steps += len(idx)
         speed = np.hypot(*(after - before).T) / dyn.dt
-        fastest = max(fastest, float(speed.max()), float(np.hypot(*u.velocities[idx].T).max()))
+        fastest = max(fastest, float(speed.max()))
+        fastest_v = max(fastest_v, float(np.hypot(*u.velocities[idx].T).max()))
         gap = shapely.distance(union, shapely.points(after))
         # Distance 0 is inside an obstacle: the overlap is then at least a radius.
         deepest = max(deepest, float((r - gap).max()))
         contact += int((gap < r + 0.02).sum())
-    return agent_steps, fastest, deepest, contact
+    return agent_steps, fastest, deepest, contact, fastest_v
 
 
 def headings(n, hold, seed):
@@ -150,17 +152,28 @@ def headings(n, hold, seed):
     return act
 
 
+@pytest.mark.parametrize("bound", ["no contact bound", "contact bound"])
 @pytest.mark.parametrize("scene", ["spikes", "gaps"])
-def test_evacuation_agents_keep_to_max_speed_and_out_of_walls_in_5e4_agent_steps(scene):
+def test_evacuation_agents_keep_to_max_speed_and_out_of_walls_in_5e4_agent_steps(scene, bound):
+    """Walking never outruns max_speed, and no body enters a wall. The contact bound
+    (``max_overlap``) sets squeezed pairs apart: a displacement, not a walk, so with it on the
+    velocities stay capped while a body may be set further than a step (documented in dynamics)."""
     obstacles = spike_scene() if scene == "spikes" else gap_scene()
     steps = 530  # a few agents reach the exit and leave
-    env = evacuation_env(obstacles, n_groups=10, n_followers=9, cycles=steps)
+    max_overlap = None if bound == "no contact bound" else 0.05
+    env = evacuation_env(
+        obstacles, n_groups=10, n_followers=9, cycles=steps, dynamics={"max_overlap": max_overlap}
+    )
     dyn = env.unwrapped.config.dynamics
     n = len(env.possible_agents)
     assert n == 100
-    agent_steps, fastest, deepest, contact = walk_evacuation(env, obstacles, steps, 0, headings(n, 25, 1))
+    agent_steps, fastest, deepest, contact, fastest_v = walk_evacuation(
+        env, obstacles, steps, 0, headings(n, 25, 1)
+    )
     assert agent_steps >= 50_000, agent_steps
-    assert fastest <= 1.01 * dyn.max_speed, f"{fastest:.4f} m/s against max_speed {dyn.max_speed} m/s"
+    assert fastest_v <= 1.01 * dyn.max_speed, f"{fastest_v:.4f} m/s against max_speed {dyn.max_speed} m/s"
+    if max_overlap is None:
+        assert fastest <= 1.01 * dyn.max_speed, f"{fastest:.4f} m/s against max_speed {dyn.max_speed} m/s"
     assert deepest <= 1e-3, f"a body overlapped a wall by {deepest:.4f} m"
     # Not vacuous: bodies were pressed against the walls, spikes and notches thousands of times.
     assert contact >= 2000, contact
@@ -183,7 +196,7 @@ def test_one_agent_at_a_spike_tip_walks_no_faster_than_max_speed():
         n_followers=0,
         max_cycles=40,
     )
-    agent_steps, fastest, deepest, contact = walk_evacuation(
+    agent_steps, fastest, deepest, contact, _ = walk_evacuation(
         scene_env, obstacles, 40, 0, lambda rng, idx: np.array([[-0.2, 0.9]])
     )
     assert agent_steps == 40

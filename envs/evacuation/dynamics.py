@@ -25,6 +25,10 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    it, swept against the walls), and lose their closing velocity, so that no two bodies
    overlap by more than ``max_overlap`` at the end of a substep where the passes converge
    (measured: at most 5.0 cm in RiMEA 9's doors and a 1 m bottleneck, 4.5 cm at a held 4 P/m²).
+   This is a displacement, not a walk: the velocities stay capped at max_speed (the exchange of
+   closing velocity is capped too), but a squeezed
+   body may be set further than max_speed * dt from where it began the substep (each correction
+   is at most one step; ``max_overlap=None`` turns the bound off, and then no body moves further).
 In a periodic corridor (``KernelWorld.period``) a body that passes x1 comes back at x0 and
 the other way round; rows near a seam are mirrored across it for the forces and the overlap
 bound, so the crowd feels no seam.
@@ -304,15 +308,20 @@ def _nudge(nxt, k, dx, dy, p, w):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _inelastic(nvel, k, j, ux, uy):
+def _inelastic(nvel, k, j, ux, uy, vmax):
     """Take out the part of rows k and j's relative velocity that closes them along (ux, uy)
-    (from j to k), half from each: their sum is kept."""
+    (from j to k), half from each, so their sum is kept; then each speed capped at ``vmax``."""
     vn = (nvel[k, 0] - nvel[j, 0]) * ux + (nvel[k, 1] - nvel[j, 1]) * uy
     if vn < 0.0:
         nvel[k, 0] -= 0.5 * vn * ux
         nvel[k, 1] -= 0.5 * vn * uy
         nvel[j, 0] += 0.5 * vn * ux
         nvel[j, 1] += 0.5 * vn * uy
+        for r in (k, j):
+            sp = math.hypot(nvel[r, 0], nvel[r, 1])
+            if sp > vmax:
+                nvel[r, 0] *= vmax / sp
+                nvel[r, 1] *= vmax / sp
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -367,7 +376,7 @@ def _separate(nxt, nvel, rows, close, nclose, moved, p, w):
                 done = half * _nudge(nxt, k, ux * half, uy * half, p, w)
                 rest = min(excess - done, most)
                 _nudge(nxt, j, -ux * rest, -uy * rest, p, w)
-                _inelastic(nvel, k, j, ux, uy)
+                _inelastic(nvel, k, j, ux, uy, p.max_speed)
                 moved[k] = it + 2
                 moved[j] = it + 2
         if worst == 0.0:
