@@ -132,12 +132,53 @@ def build_page(
     rep = replay
     if not isinstance(rep, Replay):
         raise ValueError(f"replay: expected a Replay (ReplayRecorder.replay), got {type(rep).__name__}")
-    n_cap = rep.n_captures
-    n = len(rep.agents)
     scene: _Scene = _MarchScene(rep) if rep.kind == "march" else _StationScene(rep)
     dims = 3 if rep.kind == "march" else 2
-    stride = frame_stride(n_cap, n, dims, max_frames, max_bytes)
-    kept = kept_frames(n_cap, stride)
+    stride = frame_stride(rep.n_captures, len(rep.agents), dims, max_frames, max_bytes)
+    kept = kept_frames(rep.n_captures, stride)
+    packed, quant = _packed_positions(rep, scene, kept, dims)
+    status = np.stack([rep.status[i] for i in kept]).astype(np.int64)  # (F, N)
+    finish, outcome = _outcomes(rep, status)
+    traces = _add_traces(rep, scene, has_fire=bool(rep.fires))
+    fig = {"data": scene.traces, "layout": _layout(rep, scene)}
+    if validate:
+        go.Figure(fig)  # plotly's own check of every attribute (the tests run it)
+    config = {"displaylogo": False, "responsive": True, "scrollZoom": True, "plotGlPixelRatio": 1}
+    n = len(rep.agents)
+    data = {
+        "kind": rep.kind,
+        "agents": rep.agents,
+        "n": n,
+        "dims": dims,
+        "frames": len(kept),
+        "stride": stride,
+        "captures": kept.tolist(),
+        "times": [round(rep.times[i], 3) for i in kept],
+        "counts": _counts(rep, status, kept),
+        "quant": quant,
+        "finish": finish.tolist(),
+        "outcome": outcome.tolist(),
+        "groups": rep.groups.tolist(),
+        "nGroups": int(rep.groups.max()) + 1 if n else 0,
+        "leaders": np.flatnonzero(rep.leaders).tolist(),
+        "followers": np.flatnonzero(~rep.leaders).tolist(),
+        "traces": traces,
+        "toggles": scene.toggles,
+        "routes": _route_versions(rep, scene, kept),
+        "fires": _fire_versions(rep, kept),
+        "axes": scene.axes,
+        "aspect": scene.aspect,
+        "timeUnit": scene.time_unit,
+        "words": {"walking": scene.walking_word, "out": scene.out_word, "dead": scene.dead_word},
+        "truncated": rep.truncated,
+        "terrain": {"trace": scene.terrain_trace, **scene.grid} if rep.kind == "march" else None,
+        "layers": True,
+    }
+    return _html(rep, scene, title, get_plotlyjs(), {**fig, "config": config}, data, packed)
+
+
+def _packed_positions(rep: Replay, scene: _Scene, kept: np.ndarray, dims: int) -> tuple[np.ndarray, dict]:
+    """The kept frames' positions quantised to uint16, ``(F, N, dims)``, and the quantisation."""
     pos = np.stack([rep.positions[i] for i in kept])  # (F, N, 2)
     (x0, x1), (y0, y1) = scene.axes["x"], scene.axes["y"]
     qx, dx = quantise(pos[..., 0], x0, x1)
@@ -153,8 +194,13 @@ def build_page(
         quant.update({"z0": zlo, "dz": dz})
     else:
         quant.update({"z0": PERSON_HEIGHT, "dz": 0.0})
-    packed = np.stack(cols, axis=-1).astype("<u2")  # (F, N, dims)
-    status = np.stack([rep.status[i] for i in kept]).astype(np.int64)  # (F, N)
+    return np.stack(cols, axis=-1).astype("<u2"), quant
+
+
+def _outcomes(rep: Replay, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each agent's first kept frame out of the walk (-1: never) and its outcome (index + 1 into
+    ``rep.outcome_codes``; 0 while walking)."""
+    n = status.shape[1]
     codes = rep.outcome_codes
     finish = np.full(n, -1, dtype=np.int64)
     outcome = np.zeros(n, dtype=np.int64)
@@ -164,6 +210,11 @@ def build_page(
     for a in np.flatnonzero(any_done):
         code = int(status[finish[a], a])
         outcome[a] = codes.index(code) + 1 if code in codes else 1
+    return finish, outcome
+
+
+def _counts(rep: Replay, status: np.ndarray, kept: np.ndarray) -> list[list[int]]:
+    """The header's counts per kept frame: walking, out, dead, truncated."""
     counts = []
     for f, cap in enumerate(kept):
         c = rep.counts[cap]
@@ -171,7 +222,11 @@ def build_page(
         last = f == len(kept) - 1
         trunc = inside if (last and rep.truncated) else 0
         counts.append([inside - trunc, int(c[0]), int(sum(c[1:])), trunc])
-    # leaders' routes, one version each time one changes (in kept-frame numbers)
+    return counts
+
+
+def _route_versions(rep: Replay, scene: _Scene, kept: np.ndarray) -> list[dict]:
+    """The leaders' routes, one version each time one changes (in kept-frame numbers)."""
     leaders = {name for name, lead in zip(rep.agents, rep.leaders) if lead}
     current: dict[str, np.ndarray] = {}
     versions: list[dict] = []
@@ -190,7 +245,12 @@ def build_page(
             versions[-1] = v
         else:
             versions.append(v)
-    fires = []
+    return versions
+
+
+def _fire_versions(rep: Replay, kept: np.ndarray) -> list[dict]:
+    """The fire's prisms, one version each time it grows (in kept-frame numbers)."""
+    fires: list[dict] = []
     for cap, rings in rep.fires:
         f = int(np.searchsorted(kept, cap))
         m = _prism(rings, 0.0, FIRE_HEIGHT)
@@ -199,18 +259,23 @@ def build_page(
             fires[-1] = m
         else:
             fires.append(m)
+    return fires
+
+
+def _add_traces(rep: Replay, scene: _Scene, has_fire: bool) -> dict:
+    """Add the traces the player fills frame by frame, and their legend rows; their indices by role."""
     palette = FOLLOWER_COLOURS[rep.kind]
     colour = [_rgb(palette[g % len(palette)]) for g in rep.groups]
     lead_idx = np.flatnonzero(rep.leaders)
     foll_idx = np.flatnonzero(~rep.leaders)
-    big = n > 300
+    big = len(rep.agents) > 300
     t_routes = scene.add(
         {"type": "scatter3d", "mode": "lines", "name": "planned route", "x": [], "y": [], "z": [],
          "line": {"color": scene.route_colour, "width": scene.route_width}, "hoverinfo": "skip"},
         toggle="routes",
     )  # fmt: skip
     t_fire = None
-    if rep.kind == "evacuation" and fires:
+    if rep.kind == "evacuation" and has_fire:
         t_fire = scene.add(
             {"type": "mesh3d", "name": "fire", "x": [], "y": [], "z": [], "i": [], "j": [], "k": [],
              "color": "rgb(235,85,30)", "flatshading": True, "hoverinfo": "skip",
@@ -236,6 +301,11 @@ def build_page(
     scene.legend.append(("followers by group", _rgb(palette[0]), "box"))
     scene.legend.append(("planned route", scene.route_colour, "line"))
     scene.legend.append((scene.dead_word, "rgb(20,20,20)", "cross"))
+    return {"routes": t_routes, "fire": t_fire, "followers": t_foll, "leaders": t_lead, "dead": t_dead}
+
+
+def _layout(rep: Replay, scene: _Scene) -> dict:
+    """The plotly layout: one 3D scene over the axes' ranges, orbiting, seen from ``scene.eye``."""
     ax = scene.axes
     axis = {
         "showbackground": False,
@@ -243,7 +313,7 @@ def build_page(
         "title": {"text": ""},
         "gridcolor": "rgb(215,215,215)",
     }
-    layout = {
+    return {
         "margin": {"l": 0, "r": 0, "t": 0, "b": 0},
         "showlegend": False,
         "paper_bgcolor": "rgb(250,250,248)",
@@ -263,45 +333,12 @@ def build_page(
             "dragmode": "orbit",
         },
     }
-    fig = {"data": scene.traces, "layout": layout}
-    if validate:
-        go.Figure(fig)  # plotly's own check of every attribute (the tests run it)
-    config = {"displaylogo": False, "responsive": True, "scrollZoom": True, "plotGlPixelRatio": 1}
-    data = {
-        "kind": rep.kind,
-        "agents": rep.agents,
-        "n": n,
-        "dims": dims,
-        "frames": len(kept),
-        "stride": stride,
-        "captures": kept.tolist(),
-        "times": [round(rep.times[i], 3) for i in kept],
-        "counts": counts,
-        "quant": quant,
-        "finish": finish.tolist(),
-        "outcome": outcome.tolist(),
-        "groups": rep.groups.tolist(),
-        "nGroups": int(rep.groups.max()) + 1 if n else 0,
-        "leaders": lead_idx.tolist(),
-        "followers": foll_idx.tolist(),
-        "traces": {
-            "routes": t_routes,
-            "fire": t_fire,
-            "followers": t_foll,
-            "leaders": t_lead,
-            "dead": t_dead,
-        },
-        "toggles": scene.toggles,
-        "routes": versions,
-        "fires": fires,
-        "axes": ax,
-        "aspect": scene.aspect,
-        "timeUnit": scene.time_unit,
-        "words": {"walking": scene.walking_word, "out": scene.out_word, "dead": scene.dead_word},
-        "truncated": rep.truncated,
-        "terrain": {"trace": scene.terrain_trace, **scene.grid} if rep.kind == "march" else None,
-        "layers": True,
-    }
+
+
+def _html(
+    rep: Replay, scene: _Scene, title: str | None, plotlyjs: str, figure: dict, data: dict, packed
+) -> str:
+    """The page's HTML: plotly's script, the figure, the replay's data and packed positions, the player."""
     b64 = base64.b64encode(packed.tobytes()).decode("ascii")
     heading = title or ("Mountain march" if rep.kind == "march" else "Station evacuation")
     legend = "".join(
@@ -315,8 +352,8 @@ def build_page(
     groups = "".join(f'<option value="{g}">group {g}</option>' for g in range(data["nGroups"]))
     return TEMPLATE.format(
         title=html.escape(heading),
-        plotlyjs=get_plotlyjs(),
-        figure=_json({**fig, "config": config}),
+        plotlyjs=plotlyjs,
+        figure=_json(figure),
         data=_json(data),
         positions=b64,
         legend=legend,
