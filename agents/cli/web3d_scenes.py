@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+from typing import Any
 
 import numpy as np
 
@@ -165,6 +166,15 @@ class _MarchScene(_Scene):
         u = rep.env
         t = u.terrain
         self.terrain = t
+        rgb, s = self._add_terrain(u)
+        if list(u.threats):
+            self._add_snipers(u, rgb, s)
+        self._add_goal(u)
+        self._set_view(t)
+
+    def _add_terrain(self, u: Any) -> tuple[np.ndarray, int]:
+        """The terrain mesh's grid (decimated by the stride returned) and colours; its legend rows."""
+        t = self.terrain
         h = np.asarray(t.heights, dtype=np.float64)
         s = _stride(max(h.shape))
         xs = t.origin[0] + kept_frames(h.shape[1], s) * t.cell_size
@@ -192,37 +202,43 @@ class _MarchScene(_Scene):
         self.legend.append(("high ground", _rgb(_RAMP[-2][1]), "box"))
         if cliff.any():
             self.legend.append(("cliff", _rgb(_ROCK), "box"))
+        return rgb, s
+
+    def _add_snipers(self, u: Any, rgb: np.ndarray, s: int) -> None:
+        """Each sniper's range ring and marker, and the ground it sees tinted (toggle: viewsheds)."""
         threats = list(u.threats)
-        if threats:
-            seen = _decimate(np.asarray(u.world.damage_rate) > 0, s, np.max)
-            tinted = rgb.astype(np.float64)
-            tinted[seen] = 0.55 * tinted[seen] + 0.45 * np.array(_SEEN)
-            self.grid["rgbSeen"] = _b64(np.rint(tinted).astype(np.uint8))
-            self.toggles["viewsheds"] = []
-            rings = []
-            for th in threats:
-                a = np.linspace(0.0, 2 * np.pi, 97)
-                ring = np.column_stack(
-                    [th.position[0] + th.range * np.cos(a), th.position[1] + th.range * np.sin(a)]
-                )
-                rings.extend(self._clip(ring))
-            x, y, z = _lines(rings, self.ground)
-            self.add(
-                {"type": "scatter3d", "mode": "lines", "name": "sniper range", "x": x, "y": y, "z": z,
-                 "line": {"color": "rgb(200,20,20)", "width": 4}, "hoverinfo": "skip"},
-                toggle="viewsheds",
-            )  # fmt: skip
-            pos = np.array([th.position for th in threats], dtype=np.float64)
-            eye = self.ground(pos) + np.array([th.eye_height for th in threats]) + 4 * self.lift
-            self.add(
-                {"type": "scatter3d", "mode": "markers", "name": "sniper",
-                 "x": pos[:, 0].round(1).tolist(), "y": pos[:, 1].round(1).tolist(), "z": eye.round(1).tolist(),
-                 "text": [th.name for th in threats], "hoverinfo": "text",
-                 "marker": {"symbol": "diamond", "size": 9, "color": "rgb(215,25,25)",
-                            "line": {"color": "rgb(30,30,30)", "width": 1}}}
-            )  # fmt: skip
-            self.legend.append(("sniper", "rgb(215,25,25)", "diamond"))
-            self.legend.append(("sniper's range and view", "rgba(230,30,30,0.45)", "box"))
+        seen = _decimate(np.asarray(u.world.damage_rate) > 0, s, np.max)
+        tinted = rgb.astype(np.float64)
+        tinted[seen] = 0.55 * tinted[seen] + 0.45 * np.array(_SEEN)
+        self.grid["rgbSeen"] = _b64(np.rint(tinted).astype(np.uint8))
+        self.toggles["viewsheds"] = []
+        rings = []
+        for th in threats:
+            a = np.linspace(0.0, 2 * np.pi, 97)
+            ring = np.column_stack(
+                [th.position[0] + th.range * np.cos(a), th.position[1] + th.range * np.sin(a)]
+            )
+            rings.extend(self._clip(ring))
+        x, y, z = _lines(rings, self.ground)
+        self.add(
+            {"type": "scatter3d", "mode": "lines", "name": "sniper range", "x": x, "y": y, "z": z,
+             "line": {"color": "rgb(200,20,20)", "width": 4}, "hoverinfo": "skip"},
+            toggle="viewsheds",
+        )  # fmt: skip
+        pos = np.array([th.position for th in threats], dtype=np.float64)
+        eye = self.ground(pos) + np.array([th.eye_height for th in threats]) + 4 * self.lift
+        self.add(
+            {"type": "scatter3d", "mode": "markers", "name": "sniper",
+             "x": pos[:, 0].round(1).tolist(), "y": pos[:, 1].round(1).tolist(), "z": eye.round(1).tolist(),
+             "text": [th.name for th in threats], "hoverinfo": "text",
+             "marker": {"symbol": "diamond", "size": 9, "color": "rgb(215,25,25)",
+                        "line": {"color": "rgb(30,30,30)", "width": 1}}}
+        )  # fmt: skip
+        self.legend.append(("sniper", "rgb(215,25,25)", "diamond"))
+        self.legend.append(("sniper's range and view", "rgba(230,30,30,0.45)", "box"))
+
+    def _add_goal(self, u: Any) -> None:
+        """The goal's radius on the ground, and the start and goal marked."""
         goal = np.asarray(u.goal, dtype=np.float64)
         a = np.linspace(0.0, 2 * np.pi, 49)
         ring = np.column_stack([goal[0] + u.goal_radius * np.cos(a), goal[1] + u.goal_radius * np.sin(a)])
@@ -240,6 +256,11 @@ class _MarchScene(_Scene):
                         "line": {"color": "rgb(30,30,30)", "width": 1}}, "hoverinfo": "text"}
         )  # fmt: skip
         self.legend.append(("goal", "rgb(250,210,40)", "box"))
+
+    def _set_view(self, t: Any) -> None:
+        """Axes, aspect, camera and the words and sizes the page uses for a march."""
+        lo, hi = self.z_range
+        span = max(hi - lo, 1e-6)
         x0, y0, x1, y1 = t.extent
         ar_z = 0.35
         self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (self.lo, hi + 0.15 * span)}
