@@ -320,8 +320,17 @@ class _MarchScene(_Scene):
 class _StationScene(_Scene):
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
-        u = rep.env
-        scene = u.scene
+        scene = rep.env.scene
+        self._add_floor(scene)
+        self._add_walls(scene)
+        self._add_exits(scene, set(rep.safe_exits))
+        self._add_labels(scene)
+        if rep.fires:
+            self.legend.append(("fire", "rgb(232,80,30)", "box"))
+        self._set_view(scene)
+
+    def _add_floor(self, scene: Any) -> None:
+        """The floor, and the start area on it."""
         x0, y0, x1, y1 = scene.bounds
         self.add(
             {"type": "mesh3d", "name": "floor", "x": [x0, x1, x1, x0], "y": [y0, y0, y1, y1], "z": [0, 0, 0, 0],
@@ -335,6 +344,9 @@ class _StationScene(_Scene):
                  "lighting": {"ambient": 1.0, "diffuse": 0.0, "specular": 0.0}, "flatshading": True}
             )  # fmt: skip
             self.legend.append(("start area", "rgb(205,220,244)", "box"))
+
+    def _add_walls(self, scene: Any) -> None:
+        """The obstacles extruded to the wall height, with their top edges drawn."""
         m = _prism([o.polygon for o in scene.obstacles], 0.0, WALL_HEIGHT)
         self.add(
             {"type": "mesh3d", "name": "obstacles", **m, "color": "rgb(176,168,156)", "flatshading": True,
@@ -350,7 +362,9 @@ class _StationScene(_Scene):
             {"type": "scatter3d", "mode": "lines", "name": "walls", "x": x, "y": y, "z": z,
              "line": {"color": "rgb(70,64,58)", "width": 3}, "hoverinfo": "skip"}
         )  # fmt: skip
-        safe = set(rep.safe_exits)
+
+    def _add_exits(self, scene: Any, safe: set) -> None:
+        """The exits: safe ones green, blocked ones orange."""
         for ok, colour, word in (
             (True, "rgb(90,180,100)", "exit"),
             (False, "rgb(215,150,50)", "blocked exit"),
@@ -363,6 +377,9 @@ class _StationScene(_Scene):
                      "lighting": {"ambient": 0.9, "diffuse": 0.2, "specular": 0.0}}
                 )  # fmt: skip
                 self.legend.append((word, colour, "box"))
+
+    def _add_labels(self, scene: Any) -> None:
+        """The obstacles' and exits' names above them, and S at the start."""
         labels, lx, ly, lz = [], [], [], []
         for o in scene.obstacles:
             c = np.asarray(o.polygon).mean(axis=0)
@@ -384,8 +401,10 @@ class _StationScene(_Scene):
             {"type": "scatter3d", "mode": "text", "name": "labels", "x": lx, "y": ly, "z": lz, "text": labels,
              "textfont": {"size": 16, "color": "rgb(25,25,25)"}, "hoverinfo": "skip"}
         )  # fmt: skip
-        if rep.fires:
-            self.legend.append(("fire", "rgb(232,80,30)", "box"))
+
+    def _set_view(self, scene: Any) -> None:
+        """Axes, aspect, camera and the words and sizes the page uses for the station."""
+        x0, y0, x1, y1 = scene.bounds
         self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
         side = max(x1 - x0, y1 - y0)
         # walls drawn twice their height against the floor, so that they read as walls from afar
