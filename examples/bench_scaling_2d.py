@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from antmarch.planners import PlanError, prepare_2d
+from antmarch.planners.geometry import CLEARANCE_JOINS, DEFAULT_CLEARANCE_JOIN
 from antmarch.planners.random_scenes import grid_scene
 
 
@@ -32,7 +33,7 @@ def _timed(fn):
     return out, time.perf_counter() - w0, time.process_time() - c0
 
 
-def measure(n: int, repeats: int, clearance: float = 0.0, join: str = "round") -> dict:
+def measure(n: int, repeats: int, clearance: float = 0.0, join: str = DEFAULT_CLEARANCE_JOIN) -> dict:
     polygons, bounds, start, goal = grid_scene(n, seed=0)
     prepare_2d(polygons, bounds, start, goal).solve("aco_improved", seed=0, with_optimum=False)  # warm-up
     rows = []
@@ -66,7 +67,10 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200, 1000], help="obstacle counts")
     parser.add_argument("--clearance", type=float, default=0.0, help="radius of the body, m (default 0)")
     parser.add_argument(
-        "--join", choices=("round", "mitre"), default="round", help="grown corners (default round)"
+        "--join",
+        choices=CLEARANCE_JOINS,
+        default=DEFAULT_CLEARANCE_JOIN,
+        help=f"grown corners (default {DEFAULT_CLEARANCE_JOIN}, as the planners')",
     )
     args = parser.parse_args()
     rows = []
