@@ -311,7 +311,9 @@ def _layout(rep: Replay, scene: _Scene) -> dict:
         "showbackground": False,
         "showspikes": False,
         "title": {"text": ""},
-        "gridcolor": "rgb(215,215,215)",
+        # no grid: with the camera near the ground (following a group) plotly draws the grid of a
+        # box face between the camera and the terrain, a line across the view; the ticks stay
+        "showgrid": False,
     }
     return {
         "margin": {"l": 0, "r": 0, "t": 0, "b": 0},
