@@ -2,7 +2,8 @@
 
 ``Team({"leader_*": ACOLeader(), "follower_*": ScriptedFollower()})`` maps agent-name patterns
 (``fnmatch``, first match wins) to policies. Each step it hands every policy the live agents it
-drives, with their stacked observations, in one call, so a policy can vectorise over them.
+drives, with their stacked observations (None for a policy whose ``reads_observations`` is
+False), in one call, so a policy can vectorise over them.
 
 ``ScriptedAgents(env, {pattern: policy})`` is a PettingZoo ParallelEnv: the agents matching a
 pattern are driven by their policy inside ``step``, the others are exposed to the caller (an RL
@@ -94,7 +95,11 @@ class Team:
         for policy, names in zip(self.policies, self._split(agents)):
             if not names:
                 continue
-            obs = np.stack([np.asarray(observations[a]) for a in names])
+            obs = (
+                np.stack([np.asarray(observations[a]) for a in names])
+                if getattr(policy, "reads_observations", True)
+                else None
+            )
             acts = policy.act_batch(names, obs)
             if len(names) == len(agents):  # one policy drives them all, in their order
                 return dict(zip(agents, acts))
@@ -146,6 +151,8 @@ class ScriptedAgents(ParallelEnv):
         self.render_mode = getattr(env, "render_mode", None)
         self.agents: list[str] = []
         self._live: set[str] = set()
+        self._env_agents: list[str] | None = None  # the env's agents list the two below were made from
+        self._scripted_live: list[str] = []
         self._seed = seed
         self._episode = 0
         self._obs: Mapping[str, Any] = {}
@@ -161,8 +168,13 @@ class ScriptedAgents(ParallelEnv):
         return self.env.action_space(agent)
 
     def _set_agents(self) -> None:
+        env_agents = self.env.agents
+        if env_agents is self._env_agents:  # the env replaces its list only when agents finish
+            return
         scripted = self._scripted
-        self.agents = [a for a in self.env.agents if a not in scripted]
+        self._env_agents = env_agents
+        self.agents = [a for a in env_agents if a not in scripted]
+        self._scripted_live = [a for a in env_agents if a in scripted]
         self._live = set(self.agents)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
@@ -174,6 +186,7 @@ class ScriptedAgents(ParallelEnv):
         self._episode += 1
         self.team.reset(self.env, seed=policy_seed)
         self._obs = obs
+        self._env_agents = None
         self._set_agents()
         return {a: obs[a] for a in self.agents}, {a: infos[a] for a in self.agents}
 
@@ -205,11 +218,10 @@ class ScriptedAgents(ParallelEnv):
         if len(env_agents) == len(returned):
             all_actions = actions
         else:
-            scripted = self._scripted
-            scripted_live = [a for a in env_agents if a in scripted]
-            # the env reads its actions by name, so the two dicts are joined in any order
-            all_actions = self.team.actions(self._obs, scripted_live)
-            all_actions.update(actions)
+            # the env reads its actions by name; given in its own order (as leaders then
+            # followers usually are) it takes them in one pass
+            all_actions = dict(actions)
+            all_actions.update(self.team.actions(self._obs, self._scripted_live))
         obs, rewards, terms, truncs, infos = self.env.step(all_actions)
         self._obs = obs
         self._set_agents()

@@ -85,9 +85,10 @@ def test_cli_prints_one_json_object_with_the_peers():
         for row in peer.get("steps", []):  # rates only: 2 steps a run do not order them
             assert 0 < row["agent_steps_per_s"] < np.inf and 0 < row["step_only_agent_steps_per_s"] < np.inf
     sc = result["scripted"]
-    assert sc["agents"] == 5 and sc["cost_ratio"] == pytest.approx(
-        sc["env_steps_per_s"] / sc["scripted_env_steps_per_s"]
-    )
+    assert sc["agents"] == 5 and len(sc["cost_ratios"]) == 3 and min(sc["cost_ratios"]) > 0
+    assert sc["cost_ratio"] == pytest.approx(
+        np.median(sc["cost_ratios"])
+    )  # each run pair's raw / wrapped rate
     assert 0 < sc["policy_share"] <= 1
     if result["peers"]["magent2_battle_v4"]["installed"]:
         ratio = [r for r in result["ratios"] if r["peer"] == "magent2_battle_v4" and r["env_agents"] == 1000]

@@ -377,4 +377,9 @@ def test_both_sb3_paths_are_timed_in_one_run_with_where_the_time_goes():
         m = out[f"{name}_median"]
         assert m["env_steps"] == 64 and 0 < m["env_s"] < m["wall_s"] and 0 < m["update_s"] < m["wall_s"]
         assert m["collect_other_s"] > 0
-    assert out["ratio_env_steps_per_s"] > 0 and out["native_bound_if_env_free"] > 1
+    s, n = out["supersuit_median"], out["native_median"]
+    assert out["ratio_env_steps_per_s"] == pytest.approx(n["env_steps_per_s"] / s["env_steps_per_s"])
+    # the bound is a ratio of two runs' times, which load can order either way in runs this short
+    assert out["native_bound_if_env_free"] == pytest.approx(
+        s["wall_s"] / (n["update_s"] + n["collect_other_s"])
+    )

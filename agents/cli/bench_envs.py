@@ -26,8 +26,9 @@ The figures (``bench_env``):
   968 agents with their runs alternating, the median of the per-run ratios (robust to a load
   that drifts over the benchmark).
 - ``scripted``: env-steps/s at 5 agents of the raw env and of ``ScriptedAgents`` exposing the
-  leader (ScriptedFollower drives the followers), and the share of the wrapper's step spent in
-  the followers' policy.
+  leader (ScriptedFollower drives the followers), their runs alternating; ``cost_ratio`` is the
+  median of the per-pair ratios (``cost_ratios``), and ``policy_share`` the share of the
+  wrapper's step spent in the followers' policy.
 - ``render``: rgb_array frames/s of each view at the largest agent count, medians over
   ``runs`` (the background, drawn once per reset, is drawn before the clock starts).
 - ``rss_mb``: the peak resident memory of a fresh Python process that imports the env, builds
@@ -221,19 +222,26 @@ def _scripted(runs: int, steps: int, seed: int) -> dict:
             spent[0] += time.perf_counter() - t0
 
     policy.act_batch = timed  # type: ignore[method-assign]
-    raw = _median_rate(make, runs, steps, seed)
-    wrapped_env = ScriptedAgents(make(), {"follower_*": policy})
-    spent[0] = 0.0
-    wrapped = _median_rate(lambda: wrapped_env, runs, steps, seed)
-    # The wrapper's stepping time (no agent finishes in these runs): env steps / step-only rate.
-    stepping = sum((steps + 1) / (r / wrapped["agents"]) for r in wrapped["step_only_runs"])
-    raw_rate = raw["step_only_agent_steps_per_s"] / raw["agents"]
-    wrapped_rate = wrapped["step_only_agent_steps_per_s"] / wrapped["agents"]
+    raw_env, wrapped_env = make(), ScriptedAgents(make(), {"follower_*": policy})
+    raw_runs, wrapped_runs, stepping = [], [], 0.0
+    for r in range(runs):  # alternating, so that both see the same machine; env-steps/s
+        raw_runs.append(
+            _agent_steps_per_s(raw_env, seed + r, steps, _continuous)[1] / len(raw_env.possible_agents)
+        )
+        rate = _agent_steps_per_s(wrapped_env, seed + r, steps, _continuous)[1] / len(
+            wrapped_env.possible_agents
+        )
+        wrapped_runs.append(rate)
+        stepping += (steps + 1) / rate  # the wrapper's stepping time (no agent finishes in these runs)
+    raw_env.close()
+    wrapped_env.close()
+    ratios = [a / b for a, b in zip(raw_runs, wrapped_runs)]
     return {
-        "agents": raw["agents"],
-        "env_steps_per_s": raw_rate,
-        "scripted_env_steps_per_s": wrapped_rate,
-        "cost_ratio": raw_rate / wrapped_rate,
+        "agents": 5,
+        "env_steps_per_s": statistics.median(raw_runs),
+        "scripted_env_steps_per_s": statistics.median(wrapped_runs),
+        "cost_ratio": statistics.median(ratios),
+        "cost_ratios": ratios,
         "policy_share": min(1.0, spent[0] / stepping),
     }
 

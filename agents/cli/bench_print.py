@@ -90,6 +90,6 @@ def _print_costs(result: dict) -> None:
         print(
             f"ScriptedAgents at {sc['agents']} agents (leader exposed, ScriptedFollower inside): "
             f"{sc['scripted_env_steps_per_s']:,.0f} env-steps/s vs the raw env's {sc['env_steps_per_s']:,.0f} "
-            f"({sc['cost_ratio']:.2f}x the raw step's cost; the followers' policy is "
-            f"{sc['policy_share']:.0%} of the wrapper's time)"
+            f"({sc['cost_ratio']:.2f}x the raw step's cost, the median of {len(sc['cost_ratios'])} alternating run "
+            f"pairs; goal <= 1.5x; the followers' policy is {sc['policy_share']:.0%} of the wrapper's time)"
         )

@@ -2,7 +2,8 @@
 
 A policy is an object with ``reset(env, seed=None)`` at the start of an episode and
 ``act_batch(agents, observations) -> actions`` once per step, for the agents it drives
-(``observations`` is the ``(n, obs_dim)`` stack of theirs). Scripted policies read the world
+(``observations`` is the ``(n, obs_dim)`` stack of theirs, or None for a policy whose
+``reads_observations`` is False: the team then skips stacking them). Scripted policies read the world
 through the env's view alone, ``env.unwrapped.view()`` (:mod:`antmarch.envs.common.view`,
 and each env's ``view`` module for its fields and units), kept in ``policy.world``; what they
 do differently per env is its task, ``policy.task`` (:mod:`antmarch.agents.policies.tasks`).
@@ -16,6 +17,7 @@ the nearest of the eight headings (0, stand, for a slow request).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -24,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.agents.policies.tasks import task_of
+from antmarch.planners.jit import njit
 
 __all__ = ["PlanningClock", "Policy", "to_actions"]
 
@@ -38,6 +41,9 @@ class Policy:
 
     #: short name used in tables
     name = "policy"
+    #: whether ``act_batch`` reads its ``observations``; the built-in scripted policies read the
+    #: world through the env's view instead, and get None
+    reads_observations = True
 
     def __init__(self) -> None:
         self.env: Any = None
@@ -96,14 +102,33 @@ def to_actions(velocity: np.ndarray, space: spaces.Space) -> list:
     request, or 0 when the request is below a quarter of the discrete speed.
     """
     v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
+    if isinstance(space, spaces.Box):
+        out = np.empty(v.shape, dtype=np.float32)
+        bad = _into_unit_disc(v, out)
+        if bad >= 0:
+            raise ValueError(f"velocity: must be finite, got {v[bad].tolist()}")
+        return list(out)
     if not np.all(np.isfinite(v)):
         raise ValueError(f"velocity: must be finite, got {v[~np.isfinite(v).all(axis=1)][:1].tolist()}")
     speed = np.hypot(v[:, 0], v[:, 1])
-    if isinstance(space, spaces.Box):
-        scale = np.where(speed > 1.0, 1.0 / np.maximum(speed, 1e-12), 1.0)
-        out = np.clip(v * scale[:, None], -1.0, 1.0).astype(np.float32)
-        return list(out)
     if isinstance(space, spaces.Discrete) and space.n == 9:
         best = np.argmax(v @ _HEADINGS.T, axis=1) + 1
         return np.where(speed < _STAND_BELOW, 0, best).astype(np.int64).tolist()
     raise ValueError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
+
+
+@njit(cache=True)
+def _into_unit_disc(v, out):
+    """Each row of ``v`` (n, 2) scaled into the unit disc, into ``out`` (float32); -1, or the first non-finite row."""
+    for i in range(v.shape[0]):
+        x = v[i, 0]
+        y = v[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return i
+        speed = math.hypot(x, y)
+        if speed > 1.0:
+            x /= speed
+            y /= speed
+        out[i, 0] = min(1.0, max(-1.0, x))
+        out[i, 1] = min(1.0, max(-1.0, y))
+    return -1

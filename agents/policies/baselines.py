@@ -27,6 +27,7 @@ class RandomPolicy(Policy):
     """Uniform random actions, drawn from a generator seeded by ``reset(seed=...)``."""
 
     name = "random"
+    reads_observations = False
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
         if not agents:
@@ -46,6 +47,7 @@ class GreedyPolicy(Policy):
     """Straight at the nearest open exit's centroid (evacuation) or at the goal (march)."""
 
     name = "greedy"
+    reads_observations = False
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
         w = self.world
@@ -72,6 +74,7 @@ class DistanceFieldPolicy(Policy):
     """
 
     name = "distance_field"
+    reads_observations = False
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         super().reset(env, seed)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.policies.base import Policy, to_actions
-from antmarch.agents.policies.steering import follow_trails, record_trails
+from antmarch.agents.policies.steering import follow_columns, record_trails
 
 __all__ = ["ScriptedFollower"]
 
@@ -38,6 +38,7 @@ class ScriptedFollower(Policy):
     """
 
     name = "follower"
+    reads_observations = False
 
     def __init__(self, crumb: float = 0.25, capacity: int = 1024, lookahead: float = 1.0, gain: float = 1.5):
         super().__init__()
@@ -75,27 +76,6 @@ class ScriptedFollower(Policy):
         self._rows_key: tuple[str, ...] = ()
         self._rows_of = np.zeros(0, dtype=np.int64)
 
-    def _record(self) -> None:
-        # Idempotent within a step: a crumb is laid only once an agent moved ``crumb`` m.
-        w = self.world
-        record_trails(self.xy, self.s, self.count, w.positions, w.active, self._crumb)
-
-    def _ahead_of(self, rows: np.ndarray) -> np.ndarray:
-        """The agent each follower follows: the one ahead, or the next live one up the column."""
-        w = self.world
-        column_ahead = w.column_ahead
-        ahead = column_ahead[rows]
-        if np.any(ahead < 0):
-            bad = w.names[int(rows[np.argmax(ahead < 0)])]
-            raise ValueError(f"agents: {bad!r} is a leader; ScriptedFollower drives followers only")
-        dead = w.dead
-        # all followers at once, one column link a pass, while some is behind a casualty
-        skip = dead[ahead] & (column_ahead[ahead] >= 0)
-        while skip.any():
-            ahead = np.where(skip, column_ahead[ahead], ahead)
-            skip = dead[ahead] & (column_ahead[ahead] >= 0)
-        return ahead
-
     def _rows(self, agents: Sequence[str]) -> np.ndarray:
         """Rows of ``agents``, kept while the same list comes back (it changes only when agents leave)."""
         key = tuple(agents)
@@ -109,21 +89,19 @@ class ScriptedFollower(Policy):
         w = self.world
         if not agents:
             return []
-        self._record()
         rows = self._rows(agents)
-        ahead = self._ahead_of(rows)
-        # an agent that left through an exit is followed to the end of its trail, not held at spacing
-        spacing = np.where(w.finished_ok[ahead], 0.0, w.spacing[rows])
-        proj = self.proj[rows]
-        out = np.empty((len(rows), 2))
         pos = w.positions
         vel = w.velocities
         if vel is None:  # the env gives no velocities: take them from the last step's positions
             vel = (pos - self._prev) / w.dt if self._prev is not None else np.zeros_like(pos)
-        self._prev = pos.copy()
-        follow_trails(
-            self.xy, self.s, self.count, pos, vel, rows, ahead, spacing, proj,
-            self._lookahead, self._gain, w.max_speed, w.dt, out,
+            self._prev = pos.copy()
+        out = np.empty((len(rows), 2))
+        leader = follow_columns(
+            self.xy, self.s, self.count, pos, vel, w.active, w.health, w.column_ahead, rows, w.spacing,
+            self.proj, self._crumb, self._lookahead, self._gain, w.max_speed, w.dt, out,
         )  # fmt: skip
-        self.proj[rows] = proj
+        if leader >= 0:
+            raise ValueError(
+                f"agents: {w.names[leader]!r} is a leader; ScriptedFollower drives followers only"
+            )
         return to_actions(w.action_fraction(rows, out), w.action_space(agents[0]))

@@ -65,6 +65,7 @@ class RoutePlanner(Policy):
     """
 
     name = "planner"
+    reads_observations = False
     #: True: a planner leads a column and walks at the pace of its slowest member (march)
     leads_column = True
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from antmarch.planners.jit import njit
 
-__all__ = ["PurePursuit", "follow_trails", "record_trails"]
+__all__ = ["PurePursuit", "follow_columns", "follow_trails", "record_trails"]
 
 
 class PurePursuit:
@@ -266,3 +266,41 @@ def follow_trails(
             continue
         out[n, 0] = dx / dn * speed
         out[n, 1] = dy / dn * speed
+
+
+@njit(cache=True)
+def follow_columns(
+    xy, s, count, positions, velocities, active, health, column_ahead, rows, spacing, proj,
+    crumb, lookahead, gain, max_speed, dt, out,
+):  # fmt: skip
+    """One step of column following for the followers ``rows``, in one call.
+
+    Lays this step's breadcrumbs of the ``active`` agents (:func:`record_trails`), picks the
+    agent each follower follows (the one ahead in its column, or past casualties, health at 0,
+    the next live one further up), follows it to the end of its trail when it got out (it is no
+    longer active and not a casualty) and at the follower's ``spacing[row]`` otherwise, and
+    writes the desired velocities (m/s) to ``out`` (:func:`follow_trails`); ``proj[row]`` is
+    each follower's projection on that trail, updated in place. Returns -1, or the first row of
+    ``rows`` that is a leader (it has no agent ahead), in which case nothing is written.
+    """
+    n = rows.shape[0]
+    for i in range(n):
+        if column_ahead[rows[i]] < 0:
+            return rows[i]
+    record_trails(xy, s, count, positions, active, crumb)
+    ahead = np.empty(n, dtype=np.int64)
+    gap = np.empty(n)
+    mine = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        a = column_ahead[rows[i]]
+        while health[a] <= 0.0 and column_ahead[a] >= 0:
+            a = column_ahead[a]
+        ahead[i] = a
+        gap[i] = 0.0 if (not active[a] and health[a] > 0.0) else spacing[rows[i]]
+        mine[i] = proj[rows[i]]
+    follow_trails(
+        xy, s, count, positions, velocities, rows, ahead, gap, mine, lookahead, gain, max_speed, dt, out
+    )
+    for i in range(n):
+        proj[rows[i]] = mine[i]
+    return -1
