@@ -20,27 +20,33 @@ from antmarch.planners.jit import njit
 
 
 @njit(cache=True)
+def _crossing(pts, k, i, n, start, dx, dy, norm):
+    """Where line ST (from ``start`` along (dx, dy), of length ``norm``) crosses the line of link
+    ``i`` of corridor ``k`` (its first and last of ``n`` points): (True, ox, oy), or (False, 0, 0)
+    when the two are parallel."""
+    ax = pts[k, i, 0, 0]
+    ay = pts[k, i, 0, 1]
+    ex = pts[k, i, n - 1, 0] - ax
+    ey = pts[k, i, n - 1, 1] - ay
+    den = dx * ey - dy * ex
+    if not abs(den) > 1e-12 * (norm * math.hypot(ex, ey) + 1e-300):
+        return False, 0.0, 0.0
+    u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
+    return True, start[0] + u * dx, start[1] + u * dy
+
+
+@njit(cache=True)
 def _guides(pts, npts, nlinks, start, goal, passable, trusted):
     n_corr, lmax = npts.shape
     guide = np.zeros((n_corr, lmax), dtype=np.int64)
     dx = goal[0] - start[0]
     dy = goal[1] - start[1]
+    norm = math.hypot(dx, dy)
     for k in range(n_corr):
         prev = 0  # S is row 0 of the first leg
         for i in range(nlinks[k]):
             n = npts[k, i]
-            ax = pts[k, i, 0, 0]
-            ay = pts[k, i, 0, 1]
-            ex = pts[k, i, n - 1, 0] - ax
-            ey = pts[k, i, n - 1, 1] - ay
-            den = dx * ey - dy * ex
-            crossing = abs(den) > 1e-12 * (math.hypot(dx, dy) * math.hypot(ex, ey) + 1e-300)
-            ox = 0.0
-            oy = 0.0
-            if crossing:
-                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
-                ox = start[0] + u * dx
-                oy = start[1] + u * dy
+            crossing, ox, oy = _crossing(pts, k, i, n, start, dx, dy, norm)
             # the nearest point that is passable (ties: the lower index), else the nearest
             chosen = -1
             best = np.inf
@@ -76,18 +82,7 @@ def _direction_distances(pts, npts, nlinks, start, goal):
     for k in range(n_corr):
         for i in range(nlinks[k]):
             n = npts[k, i]
-            ax = pts[k, i, 0, 0]
-            ay = pts[k, i, 0, 1]
-            ex = pts[k, i, n - 1, 0] - ax
-            ey = pts[k, i, n - 1, 1] - ay
-            den = dx * ey - dy * ex
-            crossing = abs(den) > 1e-12 * (norm * math.hypot(ex, ey) + 1e-300)
-            ox = 0.0
-            oy = 0.0
-            if crossing:
-                u = ((ax - start[0]) * ey - (ay - start[1]) * ex) / den
-                ox = start[0] + u * dx
-                oy = start[1] + u * dy
+            crossing, ox, oy = _crossing(pts, k, i, n, start, dx, dy, norm)
             for j in range(n):
                 qx = pts[k, i, j, 0]
                 qy = pts[k, i, j, 1]

@@ -1,10 +1,13 @@
-"""Checks of a march path against the move model: on the ground, off cliffs, inside the visual area."""
+"""Checks of march paths and steps: on the ground, off cliffs, inside the visual area."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from antmarch.planners.jit import njit
+from antmarch.planners.terrain import segment_hits_mask
 
 
 def assert_march_path_valid(terrain, path, model) -> None:
@@ -29,3 +32,13 @@ def assert_march_path_valid(terrain, path, model) -> None:
     for a, b in zip(xy[:-1], xy[1:]):
         seg = a + ts[:, None] * (b - a)
         assert not terrain.cliff_at(seg[:, 0], seg[:, 1], model.cliff_slope_deg).any()
+
+
+@njit(cache=True)
+def steps_touching(mask, cell, x0, y0, old, new):
+    """How many of the steps old[k] -> new[k] touch a True cell of ``mask``."""
+    hits = 0
+    for k in range(old.shape[0]):
+        if segment_hits_mask(mask, cell, x0, y0, old[k, 0], old[k, 1], new[k, 0], new[k, 1]):
+            hits += 1
+    return hits

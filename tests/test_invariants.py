@@ -14,12 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from _march_checks import steps_touching
 from scipy.spatial import cKDTree
 from shapely.geometry import Polygon
 
 from antmarch.envs import evacuation_v0, mountain_march_v0
-from antmarch.planners.jit import njit
-from antmarch.planners.terrain import segment_hits_mask
 
 
 def box(x0, y0, x1, y1):
@@ -207,16 +206,6 @@ def test_one_agent_at_a_spike_tip_walks_no_faster_than_max_speed():
     assert scene_env.unwrapped.positions[0, 1] > 11.0
 
 
-@njit(cache=True)
-def _steps_touching(mask, cell, x0, y0, old, new):
-    """How many of the steps old[k] -> new[k] touch a True cell of ``mask``."""
-    hits = 0
-    for k in range(old.shape[0]):
-        if segment_hits_mask(mask, cell, x0, y0, old[k, 0], old[k, 1], new[k, 0], new[k, 1]):
-            hits += 1
-    return hits
-
-
 @pytest.mark.parametrize(
     "terrain,cliff_deg,steps",
     [("generated:3:211:100", 20.0, 600), ("generated:2:101", 30.0, 400)],
@@ -257,7 +246,7 @@ def test_mountain_pairs_keep_99_percent_of_min_separation_and_nobody_crosses_a_c
         env.step_arrays(np.column_stack([np.cos(heading[idx]), np.sin(heading[idx])]))
         new = np.ascontiguousarray(u.positions[idx])
         agent_steps += len(idx)
-        crossed += _steps_touching(cliff, t.cell_size, t.origin[0], t.origin[1], old, new)
+        crossed += steps_touching(cliff, t.cell_size, t.origin[0], t.origin[1], old, new)
         pos = u.positions[u.live_indices]
         if len(pos) > 1:
             d = cKDTree(pos).query(pos, k=2)[0][:, 1]

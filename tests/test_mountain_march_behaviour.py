@@ -4,20 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _march_checks import steps_touching
 
 from antmarch.envs import mountain_march_v0
-from antmarch.planners.jit import njit
 from antmarch.planners.terrain import segment_hits_mask
-
-
-@njit(cache=True)
-def _steps_touching(mask, cell, x0, y0, old, new):
-    """How many of the steps old[k] -> new[k] touch a True cell of ``mask``."""
-    hits = 0
-    for k in range(old.shape[0]):
-        if segment_hits_mask(mask, cell, x0, y0, old[k, 0], old[k, 1], new[k, 0], new[k, 1]):
-            hits += 1
-    return hits
 
 
 def column_policy(env, obs) -> dict:
@@ -74,7 +64,7 @@ def test_no_agent_ever_enters_or_crosses_a_cliff_in_1e5_random_agent_steps():
         new = u.positions[idx]
         agent_steps += len(idx)
         assert not t.cliff_at(new[:, 0], new[:, 1], 30.0).any()
-        touched += _steps_touching(
+        touched += steps_touching(
             cliff, t.cell_size, t.origin[0], t.origin[1], old, np.ascontiguousarray(new)
         )
         near = new[:, None, :] + probe[None]

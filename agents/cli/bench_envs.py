@@ -223,6 +223,10 @@ def _scripted(runs: int, steps: int, seed: int) -> dict:
 
     policy.act_batch = timed  # type: ignore[method-assign]
     raw_env, wrapped_env = make(), ScriptedAgents(make(), {"follower_*": policy})
+    _agent_steps_per_s(
+        wrapped_env, seed, 3, _continuous
+    )  # the followers' kernels compiled (or loaded) off the clock
+    spent[0] = 0.0
     raw_runs, wrapped_runs, stepping = [], [], 0.0
     for r in range(runs):  # alternating, so that both see the same machine; env-steps/s
         raw_runs.append(
