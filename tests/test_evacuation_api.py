@@ -175,6 +175,24 @@ def test_infos_are_flat_numbers_with_the_reward_terms_and_metrics():
     assert json.loads(json.dumps(plain)) == plain
 
 
+def test_an_info_read_key_by_key_gives_what_it_holds_once_filled():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, fire_spread_rate=1.0)
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        infos = env.step(random_actions(env, rng))[4]
+    for agent in env.agents:
+        info = infos[agent]  # nothing read yet: each key below comes from the step's table
+        singles = {key: info[key] for key in env.unwrapped.info_keys}
+        assert info.get("episode") is None and info.get("episode", 7) == 7 and "episode" not in info
+        assert "health" in info and info.get("health") == singles["health"]
+        with pytest.raises(KeyError):
+            info["episode"]
+        full = dict(info)  # now filled
+        assert singles == full and [type(v) for v in singles.values()] == [type(v) for v in full.values()]
+        assert type(singles["evacuated"]) is bool and type(singles["time"]) is float
+
+
 def _to_the_exit(env, obs):
     f = env.unwrapped.observation_fields["exit_direction"]
     return {a: obs[a][f] for a in env.agents}

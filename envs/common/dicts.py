@@ -105,10 +105,11 @@ class AgentInfo(dict):
     """One agent's info: a real ``dict``, filled from its row of the step's table on first read.
 
     Until something reads it, it holds only a reference to the :class:`InfoTable` and the row,
-    so handing out every agent's info costs one small object each. Every way of reading it
-    (``[]``, ``get``, ``in``, ``len``, iteration, ``keys``/``values``/``items``, ``dict(info)``,
-    ``{**info}``, ``copy``, ``==``, ``repr``, JSON, pickling) fills it first, and from then on it
-    is a plain dict of floats (flags as bools), which a caller may also write to.
+    so handing out every agent's info costs one small object each. Reading one key (``[]``,
+    ``get``, ``in``) reads that key's cell of the table; every other way of reading it (``len``,
+    iteration, ``keys``/``values``/``items``, ``dict(info)``, ``{**info}``, ``copy``, ``==``,
+    ``repr``, JSON, pickling) and every write fill it first, and from then on it is a plain dict
+    of floats (flags as bools), which a caller may also write to.
     """
 
     __slots__ = ("_table", "_row")
@@ -143,16 +144,34 @@ class AgentInfo(dict):
         self._ready()
         return dict.__len__(self)
 
+    # Reading one key before the rest are filled looks it up in the table alone: a training loop
+    # that asks every info for a key or two each step (SB3 asks for "episode" and "is_success")
+    # pays a lookup per key, not the filling of every info. A key not in the schema is in no
+    # info until a caller writes it, and writing fills first.
     def __contains__(self, key: object) -> bool:
-        self._ready()
+        table = self._table
+        if table is not None:
+            return key in table.schema.column
         return dict.__contains__(self, key)
 
     def __getitem__(self, key):
-        self._ready()
+        table = self._table
+        if table is not None:
+            col = table.schema.column.get(key)
+            if col is None:
+                raise KeyError(key)
+            value = table.values.item(self._row, col)
+            return value != 0.0 if col in table.schema.flags else value
         return dict.__getitem__(self, key)
 
     def get(self, key, default=None):
-        self._ready()
+        table = self._table
+        if table is not None:
+            col = table.schema.column.get(key)
+            if col is None:
+                return default
+            value = table.values.item(self._row, col)
+            return value != 0.0 if col in table.schema.flags else value
         return dict.get(self, key, default)
 
     def keys(self):
