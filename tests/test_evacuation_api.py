@@ -175,6 +175,24 @@ def test_infos_are_flat_numbers_with_the_reward_terms_and_metrics():
     assert json.loads(json.dumps(plain)) == plain
 
 
+def test_an_info_held_unread_keeps_its_step_and_dropped_ones_come_back():
+    env = evacuation_v0.parallel_env(n_groups=3, n_followers=3)
+    env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    infos = env.step(random_actions(env, rng))[4]
+    held, row = infos["follower_1_2"], env.agents.index("follower_1_2")
+    expected = env.unwrapped.step_reward_terms[row].copy()
+    seen = []
+    for _ in range(6):
+        infos = env.step(random_actions(env, rng))[4]
+        seen.append({id(v) for v in infos.values()})
+    # still unread, it holds its own step's reward terms, not a later step's
+    assert [held[f"reward_{t}"] for t in REWARD_TERMS] == expected.tolist()
+    assert id(held) not in set().union(*seen)
+    # the infos this loop dropped are handed out again two steps later, not made anew
+    assert len(seen[4] & seen[2]) == len(seen[4]) == len(env.agents)
+
+
 def test_an_info_read_key_by_key_gives_what_it_holds_once_filled():
     env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, fire_spread_rate=1.0)
     env.reset(seed=3)

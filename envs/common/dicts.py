@@ -9,12 +9,16 @@ the whole simulation step. Each step instead fills one ``(n, k)`` float64 table 
 agent's info values (:class:`InfoTable`, one vectorised pass) and ``infos[agent]`` is an
 :class:`AgentInfo` over its row. The table is fresh each step and nothing
 writes it afterwards, so an info kept from an earlier step still holds that step's values; an
-:class:`AgentInfo` is a real ``dict`` that fills itself from its row on the first read.
+:class:`AgentInfo` is a real ``dict`` that reads one key from its row, and fills itself from it
+on any other read. The objects themselves are pooled: one that nobody but the env refers to any
+more is pointed at a later step's table instead of being made again (:meth:`AgentDicts.infos`).
 """
 
 from __future__ import annotations
 
 import gc
+import sys
+from collections import deque
 from collections.abc import Sequence
 from itertools import repeat
 
@@ -32,6 +36,9 @@ class AgentDicts:
     def set_agents(self, agents: Sequence[str]) -> None:
         """Take a new list of live agents (after a reset or once agents are done)."""
         self.agents = list(agents)
+        if not hasattr(self, "_pools"):
+            self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
+            self._turn = 0
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
 
@@ -54,19 +61,39 @@ class AgentDicts:
     def infos(self, table: InfoTable) -> dict[str, AgentInfo]:
         """``infos[agents[i]]`` is the :class:`AgentInfo` of row ``i`` of ``table``.
 
-        The cyclic garbage collector is paused while the objects are made (and restored as it
-        was): a thousand new objects would otherwise set off a collection or two in the
-        middle, which cost more than making them.
+        The objects are kept in two pools, used by turns: a step hands out the pool of two
+        steps before, whose objects a training loop has dropped by then, so that none is made
+        anew. An object is reused only if nothing but its pool refers to it (its CPython
+        reference count says so); one that a caller still holds keeps its step's values and is
+        replaced by a new object in the pool. So an info kept from an earlier step still holds
+        that step's values, and a loop that drops its infos allocates no object for them.
         """
         n = len(self.agents)
-        paused = n > 256 and gc.isenabled()
-        if paused:
-            gc.disable()
-        try:
-            return dict(zip(self.agents, map(AgentInfo, repeat(table, n), range(n))))
-        finally:
+        self._turn ^= 1
+        pool = self._pools[self._turn]
+        if len(pool) > n:
+            del pool[n:]
+        # Only the pool and getrefcount's own argument refer to a free object.
+        counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
+        for i in np.flatnonzero(counts != 2).tolist():
+            pool[i] = AgentInfo(table, i)
+        deque(map(dict.clear, pool), maxlen=0)  # what an earlier step filled
+        deque(map(setattr, pool, repeat("_table"), repeat(table, len(pool))), maxlen=0)
+        if len(pool) < n:
+            paused = n - len(pool) > 256 and gc.isenabled()
             if paused:
-                gc.enable()
+                gc.disable()  # a thousand new objects would set off collections in the middle
+            try:
+                pool.extend(map(AgentInfo, repeat(table, n - len(pool)), range(len(pool), n)))
+            finally:
+                if paused:
+                    gc.enable()
+        return dict(zip(self.agents, pool))
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_pools"] = ([], [])  # made again as the steps need them
+        return state
 
 
 class InfoSchema:
