@@ -193,6 +193,17 @@ def test_an_info_held_unread_keeps_its_step_and_dropped_ones_come_back():
     assert len(seen[4] & seen[2]) == len(seen[4]) == len(env.agents)
 
 
+def test_pooled_infos_filled_and_dropped_read_their_own_step_when_handed_out_again():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
+    env.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(8):
+        infos = env.step(random_actions(env, rng))[4]
+        terms = env.unwrapped.step_reward_terms.tolist()
+        filled = [dict(info) for info in infos.values()]  # every info filled, then dropped
+        assert [[f[f"reward_{t}"] for t in REWARD_TERMS] for f in filled] == terms
+
+
 def test_an_info_read_key_by_key_gives_what_it_holds_once_filled():
     env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, fire_spread_rate=1.0)
     env.reset(seed=3)

@@ -59,7 +59,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable
+from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
@@ -188,8 +188,8 @@ class WalkingEnv(ParallelEnv):
         """
         raise NotImplementedError
 
-    def _info_metric_rows(self) -> np.ndarray:
-        """(n, m) float array for the live agents, holding the ``info_metrics`` columns (a copy)."""
+    def _info_metric_source(self) -> np.ndarray:
+        """(N, m) float array over every possible agent holding the ``info_metrics`` columns."""
         raise NotImplementedError
 
     def _agent_state(self) -> np.ndarray:
@@ -344,8 +344,16 @@ class WalkingEnv(ParallelEnv):
     def _infos(self, terms: np.ndarray) -> dict[str, AgentInfo]:
         """Infos of the live agents: views of one table of this step's ``terms``, flags and metrics."""
         self._terms = read_only(terms)
-        flags = self._status[self._idx, None] == self._info_codes
-        values = np.concatenate((terms, flags, self._info_metric_rows()[:, self._info_columns]), axis=1)
+        values = np.empty((len(self._idx), len(self._info_schema.keys)))
+        info_rows(
+            terms,
+            self._status,
+            self._idx,
+            self._info_codes,
+            self._info_metric_source(),
+            self._info_columns,
+            values,
+        )
         return self._dicts.infos(InfoTable(self._info_schema, values))
 
     @property

@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import gc
 import sys
-from collections import deque
 from collections.abc import Sequence
 from itertools import repeat
 
 import numpy as np
 
-__all__ = ["AgentDicts", "AgentInfo", "InfoSchema", "InfoTable"]
+from antmarch.planners.jit import njit
+
+__all__ = ["AgentDicts", "AgentInfo", "InfoSchema", "InfoTable", "info_rows"]
 
 
 class AgentDicts:
@@ -38,6 +39,7 @@ class AgentDicts:
         self.agents = list(agents)
         if not hasattr(self, "_pools"):
             self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
+            self._tables: list[InfoTable | None] = [None, None]  # the table each pool's objects read
             self._turn = 0
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
@@ -59,32 +61,44 @@ class AgentDicts:
         return dict.fromkeys(self.agents, True)
 
     def infos(self, table: InfoTable) -> dict[str, AgentInfo]:
-        """``infos[agents[i]]`` is the :class:`AgentInfo` of row ``i`` of ``table``.
+        """``infos[agents[i]]`` is an :class:`AgentInfo` of row ``i`` of ``table``'s values.
 
-        The objects are kept in two pools, used by turns: a step hands out the pool of two
-        steps before, whose objects a training loop has dropped by then, so that none is made
-        anew. An object is reused only if nothing but its pool refers to it (its CPython
-        reference count says so); one that a caller still holds keeps its step's values and is
-        replaced by a new object in the pool. So an info kept from an earlier step still holds
-        that step's values, and a loop that drops its infos allocates no object for them.
+        The objects are kept in two pools, used by turns, each with its own table that its
+        objects read: a step hands out the pool of two steps before, whose objects a training
+        loop has dropped by then, and points that pool's table at the step's values. So a loop
+        that drops its infos makes no object for them, and points a thousand of them at a new
+        step with one assignment. An object is reused only if nothing but its pool refers to it
+        (its CPython reference count says so); one that a caller still holds is given a table
+        of its own with its step's values and is replaced in the pool by a new object. So an
+        info kept from an earlier step still holds that step's values.
         """
         n = len(self.agents)
         self._turn ^= 1
-        pool = self._pools[self._turn]
+        pool, shared = self._pools[self._turn], self._tables[self._turn]
+        if shared is None or shared.schema is not table.schema:
+            pool.clear()
+            shared = self._tables[self._turn] = InfoTable(table.schema, table.values)
         if len(pool) > n:
             del pool[n:]
         # Only the pool and getrefcount's own argument refer to a free object.
         counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
         for i in np.flatnonzero(counts != 2).tolist():
-            pool[i] = AgentInfo(table, i)
-        deque(map(dict.clear, pool), maxlen=0)  # what an earlier step filled
-        deque(map(setattr, pool, repeat("_table"), repeat(table, len(pool))), maxlen=0)
+            held = pool[i]
+            if held._table is shared:  # unread: it keeps its step's values
+                held._table = InfoTable(shared.schema, shared.values)
+            pool[i] = AgentInfo(shared, i)
+        for i in shared.filled:  # filled objects nobody holds: emptied, reading the table again
+            if i < len(pool) and pool[i]._table is None:
+                dict.clear(pool[i])
+                pool[i]._table = shared
+        shared.filled = []
+        shared.values = table.values
         if len(pool) < n:
             paused = n - len(pool) > 256 and gc.isenabled()
             if paused:
                 gc.disable()  # a thousand new objects would set off collections in the middle
             try:
-                pool.extend(map(AgentInfo, repeat(table, n - len(pool)), range(len(pool), n)))
+                pool.extend(map(AgentInfo, repeat(shared, n - len(pool)), range(len(pool), n)))
             finally:
                 if paused:
                     gc.enable()
@@ -93,6 +107,7 @@ class AgentDicts:
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state["_pools"] = ([], [])  # made again as the steps need them
+        state["_tables"] = [None, None]
         return state
 
 
@@ -116,9 +131,13 @@ class InfoSchema:
 
 
 class InfoTable:
-    """One step's info values: ``values[i, j]`` is key ``schema.keys[j]`` of row ``i``'s agent."""
+    """One step's info values: ``values[i, j]`` is key ``schema.keys[j]`` of row ``i``'s agent.
 
-    __slots__ = ("schema", "values")
+    ``filled`` lists the rows whose :class:`AgentInfo` has filled itself (the pool that reuses
+    them empties those).
+    """
+
+    __slots__ = ("schema", "values", "filled")
 
     def __init__(self, schema: InfoSchema, values: np.ndarray) -> None:
         if values.ndim != 2 or values.shape[1] != len(schema.keys):
@@ -126,6 +145,7 @@ class InfoTable:
         values.setflags(write=False)
         self.schema = schema
         self.values = values
+        self.filled: list[int] = []
 
 
 class AgentInfo(dict):
@@ -149,6 +169,7 @@ class AgentInfo(dict):
         table = self._table
         if table is not None:
             self._table = None
+            table.filled.append(self._row)
             schema = table.schema
             values = table.values[self._row].tolist()
             for col in schema.flags:
@@ -238,7 +259,9 @@ class AgentInfo(dict):
         dict.update(self, *args, **kwargs)
 
     def clear(self) -> None:
-        self._table = None
+        if self._table is not None:
+            self._table.filled.append(self._row)
+            self._table = None
         dict.clear(self)
 
     def copy(self) -> dict:
@@ -281,3 +304,23 @@ class AgentInfo(dict):
     def __repr__(self) -> str:
         self._ready()
         return dict.__repr__(self)
+
+
+@njit(cache=True)
+def info_rows(terms, status, idx, codes, source, columns, out):
+    """One step's info values into ``out`` (n, T + F + M), row ``k`` for agent ``idx[k]``.
+
+    ``terms`` (n, T) are its reward terms, then one flag (1.0 or 0.0) per code of ``codes``
+    (F) for whether ``status[idx[k]]`` is that code, then the ``columns`` (M) of ``source``
+    (N, m), the env's per-agent metrics.
+    """
+    t = terms.shape[1]
+    f = codes.shape[0]
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        for j in range(t):
+            out[k, j] = terms[k, j]
+        for j in range(f):
+            out[k, t + j] = 1.0 if status[i] == codes[j] else 0.0
+        for j in range(columns.shape[0]):
+            out[k, t + f + j] = source[i, columns[j]]

@@ -512,8 +512,8 @@ class EvacuationEnv(WalkingEnv):
         status = self._status[self._idx]
         return obs, rewards, terms, (status != ACTIVE) & (status != WAITING)
 
-    def _info_metric_rows(self) -> np.ndarray:
-        return self._fs[self._idx]
+    def _info_metric_source(self) -> np.ndarray:
+        return self._fs
 
     def _agent_state(self) -> np.ndarray:
         b = self._geo.bounds

@@ -335,9 +335,8 @@ class MountainMarchEnv(WalkingEnv):
         terms *= self._weights
         return obs, terms.sum(axis=1), terms, done
 
-    def _info_metric_rows(self) -> np.ndarray:
-        idx = self._idx
-        return np.column_stack([self._metrics[idx], self._health[idx]])
+    def _info_metric_source(self) -> np.ndarray:
+        return np.column_stack((self._metrics, self._health))
 
     def _agent_state(self) -> np.ndarray:
         xmin, ymin, xmax, ymax = self.world.extent
