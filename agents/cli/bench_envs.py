@@ -432,7 +432,10 @@ def bench_env(
     steps, floor = _step_rates(make, counts, runs, steps_per_run, seed)
     render = _render_rates(make, counts[-1], views, runs, frames, render_size, seed)
 
-    infos = infos_cost(lambda: make(counts[-1], max_cycles=10**9), runs, min(steps_per_run, 40), seed)
+    # a difference of two noisy loops: at least 15 run pairs, whatever --runs says
+    infos = infos_cost(
+        lambda: make(counts[-1], max_cycles=10**9), max(runs, 15), min(steps_per_run, 40), seed
+    )
     result = {
         "infos_cost": infos,
         "env": env_module.raw_env.metadata["name"],
@@ -458,7 +461,8 @@ def bench_env(
         if h2h is not None:
             result["head_to_head"] = h2h
     if scripted:
-        result["scripted"] = _scripted(runs, steps_per_run, seed)
+        # short runs at 5 agents last ~0.1 s, which a noisy machine orders at random: longer runs, and more
+        result["scripted"] = _scripted(max(runs, 9), max(steps_per_run, 1500), seed)
     return result
 
 

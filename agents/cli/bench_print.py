@@ -82,8 +82,9 @@ def _print_costs(result: dict) -> None:
     ic = result.get("infos_cost")
     if ic is not None:
         print(
-            f"infos at {ic['agents']} agents: +{ic['share']:.0%} of a consuming step in CPU time, GC included "
-            f"({ic['step_ms']:.2f} ms against {ic['step_without_infos_ms']:.2f} ms without them; goal <= 15%)"
+            f"infos at {ic['agents']} agents: +{ic['share']:.1%} of a consuming step in CPU time, GC included "
+            f"({ic['step_ms']:.2f} ms against {ic['step_without_infos_ms']:.2f} ms without them, medians of "
+            f"{len(ic['shares'])} alternating run pairs; goal <= 15%)"
         )
     sc = result.get("scripted")
     if sc is not None:

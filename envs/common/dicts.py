@@ -82,7 +82,7 @@ class AgentDicts:
             del pool[n:]
         # Only the pool and getrefcount's own argument refer to a free object.
         counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
-        for i in np.flatnonzero(counts != 2).tolist():
+        for i in (counts != 2).nonzero()[0].tolist():
             held = pool[i]
             if held._table is shared:  # unread: it keeps its step's values
                 held._table = InfoTable(shared.schema, shared.values)
