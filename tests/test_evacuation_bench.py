@@ -42,7 +42,8 @@ def test_small_benchmark_reports_every_figure():
     assert "peers" not in result and "rss" not in result
     # the infos' cost: the same consuming loop with and without them, at the largest count
     ic = result["infos_cost"]
-    assert ic["agents"] == 30 and len(ic["shares"]) == 3 and ic["share"] == np.median(ic["shares"])
+    # a difference of two noisy loops: never fewer than 15 run pairs, whatever --runs says
+    assert ic["agents"] == 30 and len(ic["shares"]) == 15 and ic["share"] == np.median(ic["shares"])
     assert ic["step_ms"] > 0 and ic["step_without_infos_ms"] > 0
 
 
@@ -85,7 +86,7 @@ def test_cli_prints_one_json_object_with_the_peers():
         for row in peer.get("steps", []):  # rates only: 2 steps a run do not order them
             assert 0 < row["agent_steps_per_s"] < np.inf and 0 < row["step_only_agent_steps_per_s"] < np.inf
     sc = result["scripted"]
-    assert sc["agents"] == 5 and len(sc["cost_ratios"]) == 3 and min(sc["cost_ratios"]) > 0
+    assert sc["agents"] == 5 and len(sc["cost_ratios"]) == 9 and min(sc["cost_ratios"]) > 0  # at least 9 pairs
     assert sc["cost_ratio"] == pytest.approx(
         np.median(sc["cost_ratios"])
     )  # each run pair's raw / wrapped rate
