@@ -86,7 +86,9 @@ def test_cli_prints_one_json_object_with_the_peers():
         for row in peer.get("steps", []):  # rates only: 2 steps a run do not order them
             assert 0 < row["agent_steps_per_s"] < np.inf and 0 < row["step_only_agent_steps_per_s"] < np.inf
     sc = result["scripted"]
-    assert sc["agents"] == 5 and len(sc["cost_ratios"]) == 9 and min(sc["cost_ratios"]) > 0  # at least 9 pairs
+    assert (
+        sc["agents"] == 5 and len(sc["cost_ratios"]) == 9 and min(sc["cost_ratios"]) > 0
+    )  # at least 9 pairs
     assert sc["cost_ratio"] == pytest.approx(
         np.median(sc["cost_ratios"])
     )  # each run pair's raw / wrapped rate
