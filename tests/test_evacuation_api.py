@@ -193,6 +193,21 @@ def test_an_info_held_unread_keeps_its_step_and_dropped_ones_come_back():
     assert len(seen[4] & seen[2]) == len(seen[4]) == len(env.agents)
 
 
+def test_infos_kept_over_an_episode_while_agents_leave_hold_their_own_steps():
+    # as a metrics recorder keeps them: agents leave, each step has fewer rows, and kept infos stay as they were
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=2000)
+    obs, _ = env.reset(seed=6)
+    kept, last = [], {}
+    while env.agents:
+        obs, _, _, _, infos = env.step(_to_the_exit(env, obs))
+        kept.append((list(infos.values()), env.unwrapped.step_reward_terms.tolist()))  # held, unread
+        last.update(infos)
+    assert len(kept[-1][0]) < len(kept[0][0])  # agents left on the way
+    for infos, terms in kept:
+        assert [[info[f"reward_{t}"] for t in REWARD_TERMS] for info in infos] == terms
+    assert all(last[a]["evacuated"] for a in env.possible_agents)
+
+
 def test_pooled_infos_filled_and_dropped_read_their_own_step_when_handed_out_again():
     env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
     env.reset(seed=5)

@@ -78,15 +78,16 @@ class AgentDicts:
         if shared is None or shared.schema is not table.schema:
             pool.clear()
             shared = self._tables[self._turn] = InfoTable(table.schema, table.values)
-        if len(pool) > n:
-            del pool[n:]
-        # Only the pool and getrefcount's own argument refer to a free object.
+        # Only the pool and getrefcount's own argument refer to a free object. Every held one,
+        # also one past the rows this step needs (agents have finished), is cut loose first.
         counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
         for i in (counts != 2).nonzero()[0].tolist():
             held = pool[i]
             if held._table is shared:  # unread: it keeps its step's values
                 held._table = InfoTable(shared.schema, shared.values)
             pool[i] = AgentInfo(shared, i)
+        if len(pool) > n:
+            del pool[n:]
         for i in shared.filled:  # filled objects nobody holds: emptied, reading the table again
             if i < len(pool) and pool[i]._table is None:
                 dict.clear(pool[i])
