@@ -241,7 +241,7 @@ def _scripted(runs: int, steps: int, seed: int) -> dict:
     wrapped_env.close()
     ratios = [a / b for a, b in zip(raw_runs, wrapped_runs)]
     return {
-        "agents": 5,
+        "agents": len(raw_env.possible_agents),
         "env_steps_per_s": statistics.median(raw_runs),
         "scripted_env_steps_per_s": statistics.median(wrapped_runs),
         "cost_ratio": statistics.median(ratios),

@@ -32,15 +32,14 @@ class AgentDicts:
     """Builds the per-agent dicts for one list of live agents."""
 
     def __init__(self, agents: Sequence[str] = ()) -> None:
+        self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
+        self._tables: list[InfoTable | None] = [None, None]  # the table each pool's objects read
+        self._turn = 0
         self.set_agents(agents)
 
     def set_agents(self, agents: Sequence[str]) -> None:
         """Take a new list of live agents (after a reset or once agents are done)."""
         self.agents = list(agents)
-        if not hasattr(self, "_pools"):
-            self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
-            self._tables: list[InfoTable | None] = [None, None]  # the table each pool's objects read
-            self._turn = 0
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
 
@@ -149,6 +148,12 @@ class InfoTable:
         self.filled: list[int] = []
 
 
+def _cell(table: InfoTable, row: int, col: int) -> float | bool:
+    """One value of ``table`` as an info holds it: a float, or a bool for a flag column."""
+    value = table.values.item(row, col)
+    return value != 0.0 if col in table.schema.flags else value
+
+
 class AgentInfo(dict):
     """One agent's info: a real ``dict``, filled from its row of the step's table on first read.
 
@@ -209,18 +214,14 @@ class AgentInfo(dict):
             col = table.schema.column.get(key)
             if col is None:
                 raise KeyError(key)
-            value = table.values.item(self._row, col)
-            return value != 0.0 if col in table.schema.flags else value
+            return _cell(table, self._row, col)
         return dict.__getitem__(self, key)
 
     def get(self, key, default=None):
         table = self._table
         if table is not None:
             col = table.schema.column.get(key)
-            if col is None:
-                return default
-            value = table.values.item(self._row, col)
-            return value != 0.0 if col in table.schema.flags else value
+            return default if col is None else _cell(table, self._row, col)
         return dict.get(self, key, default)
 
     def keys(self):

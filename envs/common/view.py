@@ -71,9 +71,7 @@ class AgentsView:
     def action_fraction(self, rows: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Desired velocities (n, 2) in m/s as fractions of each agent's top speed on its heading."""
         v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
-        return v * (
-            1.0 / self.max_speed
-        )  # top_speed is max_speed for all; an env with its own rule overrides both
+        return v / self.top_speed(rows, v)[:, None]
 
     @property
     def step_length(self) -> float:

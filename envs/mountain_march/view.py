@@ -69,11 +69,6 @@ class MarchView(AgentsView):
         tob = np.array([tobler_speed(s, self.tobler_peak_kmh, self.tobler_decay) for s in slope.tolist()])
         return tob * fit
 
-    def action_fraction(self, rows: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """Desired velocities (n, 2) in m/s as fractions of each agent's top speed on its heading."""
-        v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
-        return v / self.top_speed(rows, v)[:, None]
-
 
 def build_view(env: Any) -> MarchView:
     """The view of the march ``env`` (a ``MountainMarchEnv``) for the episode just reset."""
