@@ -12,8 +12,9 @@ import time
 import numpy as np
 import pytest
 
+from antmarch.agents.cli import interrupts
 from antmarch.agents.cli import main as cli
-from antmarch.agents.cli.files import check_output
+from antmarch.agents.cli.files import atomic_output, check_output
 from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.scenarios import in_flags
 
@@ -127,7 +128,7 @@ class _TermDuringWrite(list):
 
 
 def test_sigterm_during_a_write_leaves_no_temporary_file(tmp_path):
-    previous = signal.signal(signal.SIGTERM, cli._terminate)
+    previous = signal.signal(signal.SIGTERM, interrupts.on_sigterm)
     try:
         frames = _TermDuringWrite(np.full((8, 8, 3), 10 * i, dtype=np.uint8) for i in range(20))
         with pytest.raises(SystemExit) as stopped:
@@ -178,3 +179,67 @@ def test_interrupt_inside_a_kernel_is_recognised():
         assert exc.__context__ is not None
         assert cli._interrupted(exc)
     assert not cli._interrupted(SystemError("a real one"))
+
+
+class _StopInFinalizer:
+    """An object whose finalizer raises ``stop``, as a signal handler does when it runs inside one."""
+
+    def __init__(self, stop: BaseException) -> None:
+        self.stop = stop
+
+    def __del__(self):
+        raise self.stop
+
+
+def test_a_stop_swallowed_by_a_finalizer_is_raised_at_the_next_safe_point(tmp_path, capsys):
+    hook = sys.unraisablehook
+    try:
+        interrupts.install()
+        _StopInFinalizer(SystemExit(128 + signal.SIGTERM))  # Python swallows it on the spot
+        interrupts_seen = capsys.readouterr().err
+        target = tmp_path / "out.json"
+        with pytest.raises(SystemExit) as stopped:
+            with atomic_output(target) as tmp:
+                open(tmp, "w").write("{}")
+        assert stopped.value.code == 128 + signal.SIGTERM
+        interrupts.raise_if_interrupted()  # raised once only
+        _StopInFinalizer(KeyboardInterrupt())
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.raise_if_interrupted()
+    finally:
+        sys.unraisablehook = hook
+    assert "Traceback" not in interrupts_seen and "Exception ignored" not in interrupts_seen
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_other_errors_in_finalizers_are_still_reported():
+    seen = []
+    hook = sys.unraisablehook
+    try:
+        sys.unraisablehook = seen.append
+        interrupts.install()
+        _StopInFinalizer(RuntimeError("broken finalizer"))
+        interrupts.raise_if_interrupted()
+    finally:
+        sys.unraisablehook = hook
+    assert [type(u.exc_value) for u in seen] == [RuntimeError]
+
+
+def test_a_swallowed_stop_wins_over_the_error_it_caused():
+    """numba, stopped inside a compile callback, later fails with an unrelated RuntimeError."""
+    hook = sys.unraisablehook
+    try:
+        interrupts.install()
+        with pytest.raises(SystemExit) as stopped:
+            with interrupts.stops_first():
+                _StopInFinalizer(SystemExit(128 + signal.SIGTERM))
+                raise RuntimeError("no compiled object yet")
+        assert stopped.value.code == 128 + signal.SIGTERM
+        with pytest.raises(SystemExit):
+            with interrupts.stops_first():
+                _StopInFinalizer(SystemExit(128 + signal.SIGTERM))  # and over a result
+        with pytest.raises(RuntimeError):
+            with interrupts.stops_first():
+                raise RuntimeError("a real error, with no stop")
+    finally:
+        sys.unraisablehook = hook

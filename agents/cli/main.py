@@ -12,11 +12,12 @@ import argparse
 import importlib
 import json
 import re
-import signal
 import sys
 from collections.abc import Sequence
 
 import numpy as np
+
+from antmarch.agents.cli import interrupts
 
 # name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.
 # What a cold kernel cache costs each command on 2 cores (seconds, measured on an idle machine);
@@ -90,11 +91,6 @@ def _plain_help(parser: argparse.ArgumentParser) -> None:
         action.help = plain(action.help)
 
 
-def _terminate(signum, frame) -> None:
-    # SIGTERM unwinds like Ctrl-C, so that every half-written output file is removed on the way out.
-    raise SystemExit(128 + signum)
-
-
 def _interrupted(exc: BaseException) -> bool:
     """A Ctrl-C, also when it arrived inside a compiled kernel (numba then raises SystemError)."""
     while exc is not None:
@@ -105,8 +101,7 @@ def _interrupted(exc: BaseException) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _terminate)
+    interrupts.install()
     argv = list(sys.argv[1:] if argv is None else argv)
     only = argv[0] if argv and argv[0] in COMMANDS else None
     args = build_parser(only).parse_args(argv)
@@ -114,7 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     jit.COLD_START_ESTIMATE_S = COLD_START_S.get(args.command, jit.COLD_START_ESTIMATE_S)
     try:
-        result = args._run(args)
+        with interrupts.stops_first():
+            result = args._run(args)
     except (ValueError, FileNotFoundError) as exc:
         # Bad input (scene, terrain, option): one clear line, no traceback, in the flags the user typed.
         from antmarch.agents.evaluation.scenarios import in_flags

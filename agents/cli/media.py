@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from antmarch.agents.cli.files import atomic_output
 
 __all__ = ["SUFFIXES", "write_animation"]
 
@@ -30,10 +30,7 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) 
         raise ValueError(f"fps: expected a number > 0, got {fps!r}")
     if len(frames) == 0:
         raise ValueError("frames: no frames to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path, suffix=suffix) as tmp:
         if suffix == ".gif":
             imageio.mimsave(tmp, list(frames), format="GIF", duration=1000.0 / fps, loop=0)
         else:
@@ -43,9 +40,4 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) 
                 raise ValueError(
                     f"{path}: writing MP4 needs the mp4 extra (pip install 'antmarch[mp4]'): {exc}"
                 ) from None
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path

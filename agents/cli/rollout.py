@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from antmarch.agents.cli.files import check_output
+from antmarch.agents.cli.interrupts import raise_if_interrupted
 from antmarch.agents.cli.main import log
 from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
 from antmarch.agents.cli.media import write_animation
@@ -92,6 +93,7 @@ class _Progress:
         self.next = self.started + self.EVERY_S
 
     def __call__(self, steps: int, env) -> None:
+        raise_if_interrupted()  # a stop that a finalizer swallowed ends the run here
         now = time.monotonic()
         if now >= self.next:
             self.next = now + self.EVERY_S

@@ -33,7 +33,6 @@ import inspect
 import json
 import math
 import os
-import tempfile
 import time
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
@@ -43,6 +42,8 @@ from typing import Any
 import gymnasium
 import numpy as np
 from pettingzoo.utils.env import ParallelEnv
+
+from antmarch.agents.cli.files import atomic_output
 
 METADATA_NAME = "antmarch.json"  # training record stored inside the SB3 zip; SB3's loader ignores it
 _RESERVED_PPO_KWARGS = {
@@ -187,18 +188,11 @@ def _resolve_ppo_kwargs(ppo_cls, num_slots: int, ppo_kwargs: Mapping[str, Any] |
 
 
 def _save_atomically(model, save_path: Path, metadata: dict[str, Any]) -> Path:
-    save_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{save_path.name}.", suffix=".tmp", dir=save_path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    with atomic_output(save_path) as tmp:
+        with open(tmp, "wb") as fh:
             model.save(fh)
         with zipfile.ZipFile(tmp, mode="a") as archive:
             archive.writestr(METADATA_NAME, json.dumps(metadata, indent=2))
-        os.chmod(tmp, 0o644)  # mkstemp makes it owner-only; a model is an ordinary shared file
-        os.replace(tmp, save_path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return save_path
 
 

@@ -6,10 +6,10 @@ API on an Agg canvas, so the caller's pyplot state and backend are left alone.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from antmarch.agents.cli.files import atomic_output
 
 __all__ = ["FORMATS", "check_plot_path", "new_figure", "save_figure"]
 
@@ -43,19 +43,11 @@ def new_figure(**kwargs: Any):
 
 
 def save_figure(fig, out: str | Path, dpi: int = 120) -> Path:
-    """Write ``fig`` to ``out`` through a temporary file in the same folder, then ``os.replace``.
+    """Write ``fig`` to ``out`` through a temporary file in the same folder, then rename it.
 
     On any error the temporary file is removed and ``out`` is left as it was.
     """
     path = check_plot_path(out)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path, suffix=path.suffix) as tmp:
         fig.savefig(tmp, dpi=dpi, format=FORMATS[path.suffix.lower()])
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; an image is an ordinary output file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
