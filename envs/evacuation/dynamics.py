@@ -210,7 +210,9 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
     return ax, ay, touches
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
+# every call; it allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close):
     """One substep of row k (agent i): social force, speed cap, hard walls. Returns (x, y, vx, vy)."""
     x = pos[i, 0]
@@ -256,44 +258,52 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
 @njit(cache=True, error_model="numpy")
 def _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, t_sub):
     """Move rows ``rows`` to ``nxt``, ``nvel`` at time ``t_sub``; evacuate at exits, hurt by fire."""
+    for q in range(rows.shape[0]):
+        _commit_row(rows[q], pos, vel, fs, status, idx, nxt, nvel, p, w, t_sub)
+
+
+# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
+# every call; it allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _commit_row(k, pos, vel, fs, status, idx, nxt, nvel, p, w, t_sub):
+    """Move row k (see :func:`_commit`)."""
     dt = p.dt
     near = p.near_range
-    for q in range(rows.shape[0]):
-        k = rows[q]
-        i = idx[k]
-        x = nxt[k, 0]
-        y = nxt[k, 1]
-        dx = x - pos[i, 0]
-        dy = y - pos[i, 1]
-        fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
-        if w.period[1] > w.period[0]:
-            if x >= w.period[1]:
-                x -= w.period[1] - w.period[0]
-            elif x < w.period[0]:
-                x += w.period[1] - w.period[0]
-        pos[i, 0] = x
-        pos[i, 1] = y
-        vel[i, 0] = nvel[k, 0]
-        vel[i, 1] = nvel[k, 1]
-        fs[i, F_TIME] = t_sub
-        if _in_exit(x, y, w.exits, w.exit_offsets, w.exit_boxes):
-            status[i] = EVACUATED
-            continue
-        fd = fire_distance(x, y, w.fire_edges, w.fire_offsets, w.fire_circles, near)
-        if fd <= near:
-            fs[i, F_EXPOSURE] += dt
-            if fd == 0.0:
-                fs[i, F_HEALTH] -= p.fire_damage_rate * dt
-            elif near > 0.0:
-                fs[i, F_HEALTH] -= p.near_damage_rate * (1.0 - fd / near) * dt
-            if fs[i, F_HEALTH] <= 0.0:
-                fs[i, F_HEALTH] = 0.0
-                status[i] = DEAD
-                vel[i, 0] = 0.0
-                vel[i, 1] = 0.0
+    i = idx[k]
+    x = nxt[k, 0]
+    y = nxt[k, 1]
+    dx = x - pos[i, 0]
+    dy = y - pos[i, 1]
+    fs[i, F_PATH] += math.sqrt(dx * dx + dy * dy)
+    if w.period[1] > w.period[0]:
+        if x >= w.period[1]:
+            x -= w.period[1] - w.period[0]
+        elif x < w.period[0]:
+            x += w.period[1] - w.period[0]
+    pos[i, 0] = x
+    pos[i, 1] = y
+    vel[i, 0] = nvel[k, 0]
+    vel[i, 1] = nvel[k, 1]
+    fs[i, F_TIME] = t_sub
+    if _in_exit(x, y, w.exits, w.exit_offsets, w.exit_boxes):
+        status[i] = EVACUATED
+        return
+    fd = fire_distance(x, y, w.fire_edges, w.fire_offsets, w.fire_circles, near)
+    if fd <= near:
+        fs[i, F_EXPOSURE] += dt
+        if fd == 0.0:
+            fs[i, F_HEALTH] -= p.fire_damage_rate * dt
+        elif near > 0.0:
+            fs[i, F_HEALTH] -= p.near_damage_rate * (1.0 - fd / near) * dt
+        if fs[i, F_HEALTH] <= 0.0:
+            fs[i, F_HEALTH] = 0.0
+            status[i] = DEAD
+            vel[i, 0] = 0.0
+            vel[i, 1] = 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Called per pair: _nrt=False, as _step_one; it allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _nudge(nxt, k, dx, dy, p, w):
     """Move row k's new position by (dx, dy), swept against the walls; the part done along (dx, dy)."""
     x0 = nxt[k, 0]

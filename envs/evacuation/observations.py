@@ -63,43 +63,48 @@ def _ray_bounds(lo_x, hi_x, lo_y, hi_y, dx, dy, t):
     return max(t, 0.0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _ray_segment(x, y, dx, dy, x1, y1, x2, y2, t):
-    """Nearer of ``t`` and the ray's hit on segment (x1, y1)-(x2, y2)."""
-    ex = x2 - x1
-    ey = y2 - y1
-    denom = dx * ey - dy * ex
-    if abs(denom) < 1e-12:
-        return t
-    qx = x1 - x
-    qy = y1 - y
-    s = (qx * ey - qy * ex) / denom
-    u = (qx * dy - qy * dx) / denom
-    if 0.0 <= s < t and 0.0 <= u <= 1.0:
-        return s
-    return t
-
-
 @njit(cache=True, error_model="numpy")
-def _ray_table(n_rays, walls):
-    """Ray directions (dx, dy), and 1 / (ray x wall) for every wall and ray (0 if parallel):
-    the only division of a ray-segment test."""
+def _ray_directions(n_rays):
+    """The rays' unit directions (dx, dy), counter-clockwise from east."""
     ray_dx = np.empty(n_rays)
     ray_dy = np.empty(n_rays)
     for q in range(n_rays):
         a = 2.0 * math.pi * q / n_rays
         ray_dx[q] = math.cos(a)
         ray_dy[q] = math.sin(a)
-    n_walls = walls.shape[0]
-    inv_den = np.zeros((n_walls, n_rays))
-    for e in range(n_walls):
-        ex = walls[e, 2] - walls[e, 0]
-        ey = walls[e, 3] - walls[e, 1]
+    return ray_dx, ray_dy
+
+
+@njit(cache=True, error_model="numpy")
+def _inverse_crosses(ray_dx, ray_dy, segments):
+    """1 / (ray x segment) for every segment (x1, y1, x2, y2, ...) and ray, 0 if parallel:
+    the only division of a ray-segment test, done once per step rather than per agent."""
+    n_rays = ray_dx.shape[0]
+    inv_den = np.zeros((segments.shape[0], n_rays))
+    for e in range(segments.shape[0]):
+        ex = segments[e, 2] - segments[e, 0]
+        ey = segments[e, 3] - segments[e, 1]
         for q in range(n_rays):
             den = ray_dx[q] * ey - ray_dy[q] * ex
             if abs(den) > 1e-12:
                 inv_den[e, q] = 1.0 / den
-    return ray_dx, ray_dy, inv_den
+    return inv_den
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nearest_hits(x, y, segments, e, inv_den, ray_dx, ray_dy, active, ray_t):
+    """Shorten ``ray_t[q]`` of each ray with ``active[q]`` to its hit on segment ``e``, if nearer."""
+    qx = segments[e, 0] - x
+    qy = segments[e, 1] - y
+    cross_qe = qx * (segments[e, 3] - segments[e, 1]) - qy * (segments[e, 2] - segments[e, 0])
+    for q in range(ray_dx.shape[0]):
+        inv = inv_den[e, q]
+        if not active[q] or inv == 0.0:
+            continue
+        hit = cross_qe * inv
+        u = (qx * ray_dy[q] - qy * ray_dx[q]) * inv
+        if 0.0 <= hit < ray_t[q] and 0.0 <= u <= 1.0:
+            ray_t[q] = hit
 
 
 @njit(cache=True, error_model="numpy")
@@ -185,10 +190,10 @@ def _neighbour_fields(obs, k, i, pos, vel, slots, got, c, p):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _wall_rays(obs, k, x, y, w, rays, ray_t, c, p):
+def _wall_rays(obs, k, x, y, w, rays, scratch, c, p):
     """Distance along each ray to the first wall or bound, / ray range, from column ``c``."""
-    ray_dx, ray_dy, inv_den = rays
-    walls = w.walls
+    ray_dx, ray_dy, wall_inv, _ = rays
+    ray_t, active = scratch
     gx, gy = cell_of(w.wall_grid, x, y)
     cell = gy * int(w.wall_grid[3]) + gx
     lo_x = w.move_bounds[0] - x
@@ -197,31 +202,23 @@ def _wall_rays(obs, k, x, y, w, rays, ray_t, c, p):
     hi_y = w.move_bounds[3] - y
     for q in range(p.n_rays):
         ray_t[q] = _ray_bounds(lo_x, hi_x, lo_y, hi_y, ray_dx[q], ray_dy[q], p.ray_range)
+        active[q] = True
     for s in range(w.far_start[cell], w.far_start[cell + 1]):
-        e = w.far_items[s]
-        qx = walls[e, 0] - x
-        qy = walls[e, 1] - y
-        cross_qe = qx * (walls[e, 3] - walls[e, 1]) - qy * (walls[e, 2] - walls[e, 0])
-        for q in range(p.n_rays):
-            inv = inv_den[e, q]
-            hit = cross_qe * inv
-            u = (qx * ray_dy[q] - qy * ray_dx[q]) * inv
-            if inv != 0.0 and 0.0 <= hit < ray_t[q] and 0.0 <= u <= 1.0:
-                ray_t[q] = hit
+        _nearest_hits(x, y, w.walls, w.far_items[s], wall_inv, ray_dx, ray_dy, active, ray_t)
     inv_ray = 1.0 / p.ray_range
     for q in range(p.n_rays):
         obs[k, c + q] = ray_t[q] * inv_ray
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _fire_rays(obs, k, x, y, w, rays, c, p):
+def _fire_rays(obs, k, x, y, w, rays, scratch, c, p):
     """Distance along each ray to the first fire, / ray range (0 inside fire), from column ``c``."""
-    ray_dx, ray_dy, _ = rays
+    ray_dx, ray_dy, _, fire_inv = rays
+    ray_t, active = scratch
     ray_range = p.ray_range
-    inv_ray = 1.0 / ray_range
     fire_e = w.fire_edges
     for q in range(p.n_rays):
-        obs[k, c + q] = 1.0
+        ray_t[q] = ray_range
     for f in range(w.fire_offsets.shape[0] - 1):
         fcx = w.fire_circles[f, 0] - x
         fcy = w.fire_circles[f, 1] - y
@@ -231,21 +228,22 @@ def _fire_rays(obs, k, x, y, w, rays, c, p):
             continue
         e0 = w.fire_offsets[f]
         e1 = w.fire_offsets[f + 1]
-        inside = dcen <= rad and point_in_polygon(x, y, fire_e, e0, e1)
+        if dcen <= rad and point_in_polygon(x, y, fire_e, e0, e1):
+            for q in range(p.n_rays):
+                ray_t[q] = 0.0
+            break
+        # Only the rays that meet the fire's bounding circle test its edges.
+        hits_circle = False
         for q in range(p.n_rays):
-            if inside:
-                obs[k, c + q] = 0.0
-                continue
-            dx = ray_dx[q]
-            dy = ray_dy[q]
-            # Skip the edges when the ray misses the fire's bounding circle.
-            along = fcx * dx + fcy * dy
-            if dcen > rad and (along < 0.0 or dcen * dcen - along * along > rad * rad):
-                continue
-            t = obs[k, c + q] * ray_range
+            along = fcx * ray_dx[q] + fcy * ray_dy[q]
+            active[q] = dcen <= rad or (along >= 0.0 and dcen * dcen - along * along <= rad * rad)
+            hits_circle = hits_circle or active[q]
+        if hits_circle:
             for e in range(e0, e1):
-                t = _ray_segment(x, y, dx, dy, fire_e[e, 0], fire_e[e, 1], fire_e[e, 2], fire_e[e, 3], t)
-            obs[k, c + q] = t * inv_ray
+                _nearest_hits(x, y, fire_e, e, fire_inv, ray_dx, ray_dy, active, ray_t)
+    inv_ray = 1.0 / ray_range
+    for q in range(p.n_rays):
+        obs[k, c + q] = ray_t[q] * inv_ray
 
 
 @njit(cache=True, error_model="numpy")
@@ -259,31 +257,69 @@ def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand,
     ways give the same neighbours.
     """
     k_nb = p.n_neighbours
-    rays = _ray_table(p.n_rays, w.walls)
-    ray_t = np.empty(p.n_rays)
+    ray_dx, ray_dy = _ray_directions(p.n_rays)
+    rays = (
+        ray_dx,
+        ray_dy,
+        _inverse_crosses(ray_dx, ray_dy, w.walls),
+        _inverse_crosses(ray_dx, ray_dy, w.fire_edges),
+    )
+    scratch = (np.empty(p.n_rays), np.empty(p.n_rays, dtype=np.bool_))
     live_mask = status == ACTIVE
-    cap = cand.shape[1]
-    m, meta, start, items, spos = _neighbour_grid(pos, status, idx, ncand, use_cand, cap, p)
-    nb_slot = np.empty(max(k_nb, 1), dtype=np.int64)
-    nb_d2 = np.empty(max(k_nb, 1))
+    m, meta, start, items, spos = _neighbour_grid(pos, status, idx, ncand, use_cand, cand.shape[1], p)
+    nb = (np.empty(max(k_nb, 1), dtype=np.int64), np.empty(max(k_nb, 1)))
+    grid = (m, meta, start, items, spos)
+    for k in range(idx.shape[0]):
+        _observe_row(
+            obs,
+            k,
+            pos,
+            vel,
+            fs,
+            ahead,
+            idx,
+            p,
+            w,
+            dirs,
+            cand,
+            ncand,
+            use_cand,
+            live_mask,
+            grid,
+            rays,
+            scratch,
+            nb,
+        )
+
+
+# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
+# every call (measured at 1000 agents: 1.0-1.4 ms inlined in the loop, 0.55-0.64 ms so); it
+# allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _observe_row(
+    obs, k, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
+):
+    """Write ``obs[k]``, the observation of agent ``idx[k]`` (see :func:`observe`)."""
+    m, meta, start, items, spos = grid
+    nb_slot, nb_d2 = nb
+    k_nb = p.n_neighbours
     c_wall = 10 + 5 * k_nb
     c_fire = c_wall + p.n_rays
-    for k in range(idx.shape[0]):
-        i = idx[k]
-        x = pos[i, 0]
-        y = pos[i, 1]
-        _own_fields(obs, k, i, pos, vel, fs, ahead, dirs, p)
-        got = 0
-        if use_cand and ncand[k] <= cap:
-            got = knn_candidates(
-                pos, live_mask, cand[k], ncand[k], x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2
-            )
-        elif m > 0:
-            # An agent that has just left is not in the grid but still observes the others.
-            got = knn_query(spos, items, meta, start, x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2)
-            for q in range(got):
-                nb_slot[q] = items[nb_slot[q]]
-        _neighbour_fields(obs, k, i, pos, vel, nb_slot, got, 10, p)
-        _wall_rays(obs, k, x, y, w, rays, ray_t, c_wall, p)
-        _fire_rays(obs, k, x, y, w, rays, c_fire, p)
-        obs[k, c_fire + p.n_rays] = _clip(fs[i, F_HEALTH], 0.0, 1.0)
+    i = idx[k]
+    x = pos[i, 0]
+    y = pos[i, 1]
+    _own_fields(obs, k, i, pos, vel, fs, ahead, dirs, p)
+    got = 0
+    if use_cand and ncand[k] <= cand.shape[1]:
+        got = knn_candidates(
+            pos, live_mask, cand[k], ncand[k], x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2
+        )
+    elif m > 0:
+        # An agent that has just left is not in the grid but still observes the others.
+        got = knn_query(spos, items, meta, start, x, y, i, k_nb, p.interaction_range, nb_slot, nb_d2)
+        for q in range(got):
+            nb_slot[q] = items[nb_slot[q]]
+    _neighbour_fields(obs, k, i, pos, vel, nb_slot, got, 10, p)
+    _wall_rays(obs, k, x, y, w, rays, scratch, c_wall, p)
+    _fire_rays(obs, k, x, y, w, rays, scratch, c_fire, p)
+    obs[k, c_fire + p.n_rays] = _clip(fs[i, F_HEALTH], 0.0, 1.0)
