@@ -90,7 +90,7 @@ class Team:
             raise RuntimeError(
                 "Team.actions: call team.reset(env, seed=...) first; the policies plan on the env's world"
             )
-        agents = list(self.env.agents if agents is None else agents)
+        agents = self.env.agents if agents is None else agents
         out: dict[str, Any] = {}
         for policy, names in zip(self.policies, self._split(agents)):
             if not names:
@@ -225,13 +225,15 @@ class ScriptedAgents(ParallelEnv):
         obs, rewards, terms, truncs, infos = self.env.step(all_actions)
         self._obs = obs
         self._set_agents()
-        return (
-            {a: obs[a] for a in returned},
-            {a: rewards[a] for a in returned},
-            {a: terms[a] for a in returned},
-            {a: truncs[a] for a in returned},
-            {a: infos[a] for a in returned},
-        )
+        out: tuple[dict, dict, dict, dict, dict] = ({}, {}, {}, {}, {})
+        o, r, te, tr, inf = out
+        for a in returned:  # one pass for the five dicts (usually a few agents of many)
+            o[a] = obs[a]
+            r[a] = rewards[a]
+            te[a] = terms[a]
+            tr[a] = truncs[a]
+            inf[a] = infos[a]
+        return out
 
     def render(self, mode: str | None = None):
         """The env's frame; ``mode`` is accepted (RLlib passes one) and ignored."""

@@ -27,6 +27,23 @@ def test_to_actions_continuous_and_discrete():
         to_actions(np.array([[np.nan, 0.0]]), spaces.Discrete(9))
 
 
+@pytest.mark.parametrize("space", [spaces.Box(-1, 1, (2,), np.float32), spaces.Discrete(9)])
+def test_to_actions_divides_by_the_top_speed_per_row_or_for_all(space):
+    v = np.array([[3.0, 0.0], [0.0, 0.5], [-0.2, 0.0]])  # m/s
+    per_row = to_actions(v, space, np.array([1.5, 1.0, 2.0]))
+    for_all = to_actions(v, space, 2.0)
+    if isinstance(space, spaces.Box):
+        np.testing.assert_allclose(per_row, [[1.0, 0.0], [0.0, 0.5], [-0.1, 0.0]], rtol=1e-6)
+        np.testing.assert_allclose(for_all, [[1.0, 0.0], [0.0, 0.25], [-0.1, 0.0]], rtol=1e-6)
+        assert per_row.dtype == np.float32 and per_row.shape == (3, 2)
+    else:
+        assert per_row == [1, 3, 0] and for_all == [1, 3, 0]  # E, N, then 0.1 of the speed: stand
+    with pytest.raises(ValueError, match="top_speed: must be finite and positive, got 0.0"):
+        to_actions(v, space, np.array([1.0, 0.0, 1.0]))
+    with pytest.raises(ValueError, match="top_speed: expected 3 speeds"):
+        to_actions(v, space, np.array([1.0, 1.0]))
+
+
 def test_pure_pursuit_moves_forward_and_aims_ahead():
     pp = PurePursuit(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]), lookahead=2.0)
     v = pp.steer(np.array([5.0, 1.0]), 1.0)

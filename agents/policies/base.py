@@ -10,9 +10,10 @@ do differently per env is its task, ``policy.task`` (:mod:`antmarch.agents.polic
 They never change the env, except to hand a planned path over for rendering. A policy for a
 new env is written against that env's view.
 
-Actions are desired velocities as a fraction of the maximum speed, ``(n, 2)``; :func:`to_actions`
-turns them into the env's action space: ``Box(-1, 1, (2,))`` rows, or ``Discrete(9)`` indices of
-the nearest of the eight headings (0, stand, for a slow request).
+Actions are desired velocities as a fraction of the maximum speed (or in m/s with the env's top
+speeds), ``(n, 2)``; :func:`to_actions` turns them into the env's action space: the rows of one
+``(n, 2)`` float32 array for ``Box(-1, 1, (2,))``, or ``Discrete(9)`` indices of the nearest of
+the eight headings (0, stand, for a slow request).
 """
 
 from __future__ import annotations
@@ -95,21 +96,39 @@ class PlanningClock:
         self.calls += 1
 
 
-def to_actions(velocity: np.ndarray, space: spaces.Space) -> list:
-    """Desired velocities ``(n, 2)`` (fractions of max speed) as actions of ``space``.
+def to_actions(
+    velocity: np.ndarray, space: spaces.Space, top_speed: np.ndarray | float | None = None
+) -> np.ndarray | list:
+    """Desired velocities ``(n, 2)`` as actions of ``space``, one per row.
 
-    Continuous: each row scaled into the unit disc, float32. Discrete(9): the heading nearest the
-    request, or 0 when the request is below a quarter of the discrete speed.
+    The rows are fractions of the maximum speed, or, given ``top_speed`` (the env's walking
+    rule, ``view.top_speed(rows, velocity)``: ``(n,)`` m/s, or one float for every row),
+    velocities in m/s that are divided by it first. Continuous: an ``(n, 2)`` float32 array,
+    each row scaled into the unit disc (its rows are the agents' actions). Discrete(9): a list
+    of the indices of the heading nearest each request, or 0 when the request is below a
+    quarter of the discrete speed.
     """
     v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
+    if top_speed is None or isinstance(top_speed, int | float | np.number):
+        top, top_all = _NO_SCALE, 1.0 if top_speed is None else float(top_speed)
+    else:
+        top, top_all = np.asarray(top_speed, dtype=np.float64).reshape(-1), 1.0
+        if top.shape[0] != v.shape[0]:
+            raise ValueError(
+                f"top_speed: expected {v.shape[0]} speeds, one per velocity, got shape {top.shape}"
+            )
     if isinstance(space, spaces.Box):
         out = np.empty(v.shape, dtype=np.float32)
-        bad = _into_unit_disc(v, out)
+        bad = _into_unit_disc(v, top, top_all, out)
         if bad >= 0:
-            raise ValueError(f"velocity: must be finite, got {v[bad].tolist()}")
-        return list(out)
-    if not np.all(np.isfinite(v)):
-        raise ValueError(f"velocity: must be finite, got {v[~np.isfinite(v).all(axis=1)][:1].tolist()}")
+            _raise_not_finite(v[bad], float(top[bad]) if top.shape[0] else top_all)
+        return out
+    t = top if top.shape[0] else np.full(v.shape[0], top_all)
+    ok = np.isfinite(v).all(axis=1) & np.isfinite(t) & (t > 0.0)
+    if not ok.all():
+        k = int(np.argmin(ok))
+        _raise_not_finite(v[k], float(t[k]))
+    v = v / t[:, None]
     speed = np.hypot(v[:, 0], v[:, 1])
     if isinstance(space, spaces.Discrete) and space.n == 9:
         best = np.argmax(v @ _HEADINGS.T, axis=1) + 1
@@ -117,12 +136,27 @@ def to_actions(velocity: np.ndarray, space: spaces.Space) -> list:
     raise ValueError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
 
 
+def _raise_not_finite(velocity: np.ndarray, top_speed: float) -> None:
+    if not (math.isfinite(top_speed) and top_speed > 0.0):
+        raise ValueError(f"top_speed: must be finite and positive, got {top_speed}")
+    raise ValueError(f"velocity: must be finite, got {velocity.tolist()}")
+
+
+_NO_SCALE = np.empty(0)  # to_actions' top speeds when one holds for every row
+
+
 @njit(cache=True)
-def _into_unit_disc(v, out):
-    """Each row of ``v`` (n, 2) scaled into the unit disc, into ``out`` (float32); -1, or the first non-finite row."""
+def _into_unit_disc(v, top, top_all, out):
+    """Each row of ``v`` (n, 2), divided by its top speed (``top[i]``, or ``top_all`` when
+    ``top`` is empty), scaled into the unit disc, into ``out`` (float32); -1, or the first row
+    that is not finite or whose top speed is not finite and positive."""
+    each = top.shape[0] > 0
     for i in range(v.shape[0]):
-        x = v[i, 0]
-        y = v[i, 1]
+        t = top[i] if each else top_all
+        if not (math.isfinite(t) and t > 0.0):
+            return i
+        x = v[i, 0] / t
+        y = v[i, 1] / t
         if not (math.isfinite(x) and math.isfinite(y)):
             return i
         speed = math.hypot(x, y)

@@ -75,6 +75,7 @@ class ScriptedFollower(Policy):
         self._prev = None
         self._rows_key: tuple[str, ...] = ()
         self._rows_of = np.zeros(0, dtype=np.int64)
+        self._space: Any = None  # the action space of the agents in _rows_key
 
     def _rows(self, agents: Sequence[str]) -> np.ndarray:
         """Rows of ``agents``, kept while the same list comes back (it changes only when agents leave)."""
@@ -83,6 +84,7 @@ class ScriptedFollower(Policy):
             index = self.world.index
             self._rows_key = key
             self._rows_of = np.fromiter((index[a] for a in agents), dtype=np.int64, count=len(agents))
+            self._space = self.world.action_space(agents[0]) if key else None
         return self._rows_of
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
@@ -104,4 +106,4 @@ class ScriptedFollower(Policy):
             raise ValueError(
                 f"agents: {w.names[leader]!r} is a leader; ScriptedFollower drives followers only"
             )
-        return to_actions(w.action_fraction(rows, out), w.action_space(agents[0]))
+        return to_actions(out, self._space, w.top_speed(rows, out))

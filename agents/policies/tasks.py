@@ -3,9 +3,9 @@
 A policy reads the env only through its view (``env.unwrapped.view()``, see
 :mod:`antmarch.envs.common.view`). Most of what it does is the same in every env: it steers
 along a route, follows the agent ahead, turns a speed into an action through the view's
-``action_fraction``. What is not the same (what a leader plans on and when it replans, the
-speed a walker asks for, where "straight at the goal" points) is a *task*, chosen once per
-reset by :func:`task_of` from the type of the view:
+``top_speed`` (:func:`~antmarch.agents.policies.base.to_actions`). What is not the same (what
+a leader plans on and when it replans, the speed a walker asks for, where "straight at the
+goal" points) is a *task*, chosen once per reset by :func:`task_of` from the type of the view:
 
 - :class:`EvacuationTask`: reach the nearest exit that fire does not block, around the fire;
 - :class:`MarchTask`: reach the goal past the snipers, off the cliffs, at the column's pace.

@@ -60,18 +60,14 @@ class AgentsView:
     set_planned_path: Callable[[str, np.ndarray], None]  # agent, (k, 2|3) world m: draw a planned route
     clock: Callable[[], float]  # s of simulated time since reset
 
-    def top_speed(self, rows: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """(n,) m/s agents ``rows`` walk at with a full action toward ``directions`` (n, 2).
+    def top_speed(self, rows: np.ndarray, directions: np.ndarray) -> np.ndarray | float:
+        """m/s agents ``rows`` walk at with a full action toward ``directions`` (n, 2): ``(n,)``,
+        or one float that holds for all of them.
 
-        Here ``max_speed`` for every agent; an env whose speed depends on more (the ground
-        under the agent) overrides it with its own rule.
+        Here ``max_speed``, the same for every agent; an env whose speed depends on more (the
+        ground under the agent) overrides it with its own rule.
         """
-        return np.full(len(rows), self.max_speed)
-
-    def action_fraction(self, rows: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """Desired velocities (n, 2) in m/s as fractions of each agent's top speed on its heading."""
-        v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
-        return v / self.top_speed(rows, v)[:, None]
+        return self.max_speed
 
     @property
     def step_length(self) -> float:
