@@ -451,6 +451,9 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
 @njit(cache=True, error_model="numpy")
 def _exit_distances(pos, fs, status, idx, w, dirs):
     """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
+    # The arrays taken from ``w`` once: taken in the loop, each costs atomic reference counting
+    # per agent (0.17-0.22 ms against 0.11-0.14 ms at 1000 agents).
+    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
     for k in range(idx.shape[0]):
         i = idx[k]
         if status[i] == EVACUATED:
@@ -459,7 +462,7 @@ def _exit_distances(pos, fs, status, idx, w, dirs):
             dirs[k, 1] = 0.0
         else:
             fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(
-                w.field_t, w.field_d, w.field_meta, pos[i, 0], pos[i, 1]
+                field_t, field_d, field_meta, pos[i, 0], pos[i, 1]
             )
 
 
@@ -487,10 +490,11 @@ def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, r
     dist_before = np.empty(n)
     health_before = np.empty(n)
     start = np.empty((n, 2))
+    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
     for k in range(n):
         i = idx[k]
         if refresh:
-            fs[i, F_DIST], _, _ = field_query(w.field_t, w.field_d, w.field_meta, pos[i, 0], pos[i, 1])
+            fs[i, F_DIST], _, _ = field_query(field_t, field_d, field_meta, pos[i, 0], pos[i, 1])
         dist_before[k] = fs[i, F_DIST]
         health_before[k] = fs[i, F_HEALTH]
         start[k, 0] = pos[i, 0]
