@@ -177,8 +177,8 @@ def test_interrupt_inside_a_kernel_is_recognised():
             raise SystemError("CPUDispatcher(...) returned a result with an exception set") from None
     except SystemError as exc:
         assert exc.__context__ is not None
-        assert cli._interrupted(exc)
-    assert not cli._interrupted(SystemError("a real one"))
+        assert interrupts.is_ctrl_c(exc)
+    assert not interrupts.is_ctrl_c(SystemError("a real one"))
 
 
 class _StopInFinalizer:

@@ -18,7 +18,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["install", "on_sigterm", "raise_if_interrupted", "stops_first"]
+__all__ = ["install", "is_ctrl_c", "on_sigterm", "raise_if_interrupted", "stops_first"]
 
 _STOPS = (SystemExit, KeyboardInterrupt)
 _swallowed: list[BaseException] = []
@@ -64,3 +64,12 @@ def stops_first() -> Iterator[None]:
         raise_if_interrupted()
         raise
     raise_if_interrupted()
+
+
+def is_ctrl_c(exc: BaseException | None) -> bool:
+    """A Ctrl-C, also when it arrived inside a compiled kernel (numba then raises SystemError)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False

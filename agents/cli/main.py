@@ -91,15 +91,6 @@ def _plain_help(parser: argparse.ArgumentParser) -> None:
         action.help = plain(action.help)
 
 
-def _interrupted(exc: BaseException) -> bool:
-    """A Ctrl-C, also when it arrived inside a compiled kernel (numba then raises SystemError)."""
-    while exc is not None:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        exc = exc.__cause__ or exc.__context__
-    return False
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     interrupts.install()
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -118,7 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"antmarch {args.command}: error: {in_flags(str(exc))}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, SystemError) as exc:
-        if not _interrupted(exc):
+        if not interrupts.is_ctrl_c(exc):
             raise
         print(f"antmarch {args.command}: interrupted", file=sys.stderr)
         return 130
