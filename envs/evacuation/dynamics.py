@@ -360,6 +360,7 @@ def _separate(nxt, nvel, rows, close, nclose, moved, p, w):
     """
     gap = 2.0 * p.radius - p.max_overlap
     most = p.max_speed * p.dt
+    period = w.period  # taken once: per pair it would cost atomic reference counting
     worst = 0.0
     for q in range(rows.shape[0]):
         moved[rows[q]] = 1
@@ -371,7 +372,7 @@ def _separate(nxt, nvel, rows, close, nclose, moved, p, w):
                 j = close[k, c]
                 if moved[k] < it + 1 and moved[j] < it + 1:
                     continue  # neither moved in the last pass: checked already
-                dx = _nearest_image(nxt[k, 0] - nxt[j, 0], w.period)
+                dx = _nearest_image(nxt[k, 0] - nxt[j, 0], period)
                 dy = nxt[k, 1] - nxt[j, 1]
                 d2 = dx * dx + dy * dy
                 if d2 >= gap * gap:
@@ -415,6 +416,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
     nclose = np.zeros(n, dtype=np.int64)
     moved = np.zeros(n, dtype=np.int64)
+    close_lists = (close, nclose, close_r * close_r)  # made once: a tuple of arrays per row costs refcounting
     for sub in range(p.substeps):
         grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
         rows = grid[0][: grid[5]]  # the live rows, without ghosts
@@ -436,7 +438,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
                 contacts,
                 cand,
                 ncand,
-                (close, nclose, close_r * close_r),
+                close_lists,
             )
             nxt[k, 0] = x
             nxt[k, 1] = y
