@@ -91,6 +91,8 @@ class Team:
                 "Team.actions: call team.reset(env, seed=...) first; the policies plan on the env's world"
             )
         agents = self.env.agents if agents is None else agents
+        if not isinstance(agents, list | tuple):
+            agents = list(agents)  # read twice below: once to split, once for the order
         out: dict[str, Any] = {}
         for policy, names in zip(self.policies, self._split(agents)):
             if not names:

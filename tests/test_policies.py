@@ -42,6 +42,11 @@ def test_to_actions_divides_by_the_top_speed_per_row_or_for_all(space):
         to_actions(v, space, np.array([1.0, 0.0, 1.0]))
     with pytest.raises(ValueError, match="top_speed: expected 3 speeds"):
         to_actions(v, space, np.array([1.0, 1.0]))
+    with pytest.raises(ValueError, match="top_speed: expected a number or an"):
+        to_actions(v, space, True)
+    with pytest.raises(ValueError, match=r"velocity / top_speed: not finite, got \[3.0, 0.0\] / 1e-320"):
+        to_actions(v, space, 1e-320)  # 3 / 1e-320 overflows to inf: no heading or row can come of it
+    np.testing.assert_array_equal(to_actions(v, space, np.asarray(2.0)), to_actions(v, space, 2.0))
 
 
 def test_pure_pursuit_moves_forward_and_aims_ahead():

@@ -60,8 +60,9 @@ class Policy:
         self.rng = np.random.default_rng(seed)
         self.clock = PlanningClock()
 
-    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
-        """Actions of ``agents`` (live agents of the env) in the env's action space."""
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray | list:
+        """Actions of ``agents`` (live agents of the env) in the env's action space, one per agent
+        (the rows of an array, or a list)."""
         raise NotImplementedError
 
     def __getstate__(self) -> dict:
@@ -109,7 +110,9 @@ def to_actions(
     quarter of the discrete speed.
     """
     v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
-    if top_speed is None or isinstance(top_speed, int | float | np.number):
+    if isinstance(top_speed, bool | np.bool_):
+        raise ValueError(f"top_speed: expected a number or an (n,) array of m/s, got {top_speed!r}")
+    if top_speed is None or isinstance(top_speed, int | float | np.number) or np.ndim(top_speed) == 0:
         top, top_all = _NO_SCALE, 1.0 if top_speed is None else float(top_speed)
     else:
         top, top_all = np.asarray(top_speed, dtype=np.float64).reshape(-1), 1.0
@@ -124,22 +127,26 @@ def to_actions(
             _raise_not_finite(v[bad], float(top[bad]) if top.shape[0] else top_all)
         return out
     t = top if top.shape[0] else np.full(v.shape[0], top_all)
-    ok = np.isfinite(v).all(axis=1) & np.isfinite(t) & (t > 0.0)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        f = v / t[:, None]
+    ok = np.isfinite(f).all(axis=1) & np.isfinite(t) & (t > 0.0)
     if not ok.all():
         k = int(np.argmin(ok))
         _raise_not_finite(v[k], float(t[k]))
-    v = v / t[:, None]
-    speed = np.hypot(v[:, 0], v[:, 1])
+    speed = np.hypot(f[:, 0], f[:, 1])
     if isinstance(space, spaces.Discrete) and space.n == 9:
-        best = np.argmax(v @ _HEADINGS.T, axis=1) + 1
+        best = np.argmax(f @ _HEADINGS.T, axis=1) + 1
         return np.where(speed < _STAND_BELOW, 0, best).astype(np.int64).tolist()
     raise ValueError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
 
 
 def _raise_not_finite(velocity: np.ndarray, top_speed: float) -> None:
+    """The error for a row of :func:`to_actions` that gives no finite action, naming what is wrong."""
     if not (math.isfinite(top_speed) and top_speed > 0.0):
         raise ValueError(f"top_speed: must be finite and positive, got {top_speed}")
-    raise ValueError(f"velocity: must be finite, got {velocity.tolist()}")
+    if not np.isfinite(velocity).all():
+        raise ValueError(f"velocity: must be finite, got {velocity.tolist()}")
+    raise ValueError(f"velocity / top_speed: not finite, got {velocity.tolist()} / {top_speed}")
 
 
 _NO_SCALE = np.empty(0)  # to_actions' top speeds when one holds for every row

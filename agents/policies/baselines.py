@@ -49,7 +49,7 @@ class GreedyPolicy(Policy):
     name = "greedy"
     reads_observations = False
 
-    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray | list:
         w = self.world
         if not agents:
             return []
@@ -84,7 +84,7 @@ class DistanceFieldPolicy(Policy):
                 "(distance_field_direction(positions)); DistanceFieldPolicy needs one"
             )
 
-    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray | list:
         w = self.world
         if not agents:
             return []

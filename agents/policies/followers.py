@@ -87,7 +87,7 @@ class ScriptedFollower(Policy):
             self._space = self.world.action_space(agents[0]) if key else None
         return self._rows_of
 
-    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray | list:
         w = self.world
         if not agents:
             return []

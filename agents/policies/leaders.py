@@ -156,7 +156,7 @@ class RoutePlanner(Policy):
         return [p for p in self.plans if p["agent"] == agent]
 
     # ------------------------------------------------------------------ acting
-    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> list:
+    def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray | list:
         w = self.world
         if not agents:
             return []
