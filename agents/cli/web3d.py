@@ -69,17 +69,15 @@ from antmarch.agents.cli.web3d_player import PLAYER, TEMPLATE
 from antmarch.agents.cli.web3d_recorder import Replay
 from antmarch.agents.cli.web3d_scenes import (
     FIRE_HEIGHT,
-    FOLLOWER_COLOURS,
     MAX_SURFACE,
     PERSON_HEIGHT,
     WALL_HEIGHT,
     _densify,
     _lines,
-    _MarchScene,
     _prism,
     _rgb,
     _Scene,
-    _StationScene,
+    scene_of,
 )
 
 __all__ = [
@@ -132,8 +130,8 @@ def build_page(
     rep = replay
     if not isinstance(rep, Replay):
         raise ValueError(f"replay: expected a Replay (ReplayRecorder.replay), got {type(rep).__name__}")
-    scene: _Scene = _MarchScene(rep) if rep.kind == "march" else _StationScene(rep)
-    dims = 3 if rep.kind == "march" else 2
+    scene = scene_of(rep)
+    dims = scene.dims
     stride = frame_stride(rep.n_captures, len(rep.agents), dims, max_frames, max_bytes)
     kept = kept_frames(rep.n_captures, stride)
     packed, quant = _packed_positions(rep, scene, kept, dims)
@@ -146,7 +144,7 @@ def build_page(
     config = {"displaylogo": False, "responsive": True, "scrollZoom": True, "plotGlPixelRatio": 1}
     n = len(rep.agents)
     data = {
-        "kind": rep.kind,
+        "kind": scene.kind,
         "agents": rep.agents,
         "n": n,
         "dims": dims,
@@ -171,7 +169,7 @@ def build_page(
         "timeUnit": scene.time_unit,
         "words": {"walking": scene.walking_word, "out": scene.out_word, "dead": scene.dead_word},
         "truncated": rep.truncated,
-        "terrain": {"trace": scene.terrain_trace, **scene.grid} if rep.kind == "march" else None,
+        "terrain": {"trace": scene.terrain_trace, **scene.grid} if scene.shows_height else None,
         "layers": True,
     }
     return _html(rep, scene, title, get_plotlyjs(), {**fig, "config": config}, data, packed)
@@ -264,7 +262,7 @@ def _fire_versions(rep: Replay, kept: np.ndarray) -> list[dict]:
 
 def _add_traces(rep: Replay, scene: _Scene, has_fire: bool) -> dict:
     """Add the traces the player fills frame by frame, and their legend rows; their indices by role."""
-    palette = FOLLOWER_COLOURS[rep.kind]
+    palette = scene.palette
     colour = [_rgb(palette[g % len(palette)]) for g in rep.groups]
     lead_idx = np.flatnonzero(rep.leaders)
     foll_idx = np.flatnonzero(~rep.leaders)
@@ -275,7 +273,7 @@ def _add_traces(rep: Replay, scene: _Scene, has_fire: bool) -> dict:
         toggle="routes",
     )  # fmt: skip
     t_fire = None
-    if rep.kind == "evacuation" and has_fire:
+    if scene.draws_fire and has_fire:
         t_fire = scene.add(
             {"type": "mesh3d", "name": "fire", "x": [], "y": [], "z": [], "i": [], "j": [], "k": [],
              "color": "rgb(235,85,30)", "flatshading": True, "hoverinfo": "skip",
@@ -327,7 +325,7 @@ def _layout(rep: Replay, scene: _Scene) -> dict:
                 **axis,
                 "range": list(ax["z"]),
                 "title": {"text": "z (m)"},
-                "visible": rep.kind == "march",
+                "visible": scene.shows_height,
             },
             "aspectmode": "manual",
             "aspectratio": scene.aspect,
@@ -342,7 +340,7 @@ def _html(
 ) -> str:
     """The page's HTML: plotly's script, the figure, the replay's data and packed positions, the player."""
     b64 = base64.b64encode(packed.tobytes()).decode("ascii")
-    heading = title or ("Mountain march" if rep.kind == "march" else "Station evacuation")
+    heading = title or scene.heading
     legend = "".join(
         f'<span class="lg"><i class="sw {shape}" style="--c:{css}"></i>{html.escape(label)}</span>'
         for label, css, shape in scene.legend

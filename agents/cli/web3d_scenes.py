@@ -145,7 +145,18 @@ def _lines(paths: list[np.ndarray], z_of) -> tuple[list, list, list]:
 
 # -- the scenes --------------------------------------------------------------------------------------
 class _Scene:
-    """The static traces, the axes and how to place routes and fires, of one env kind."""
+    """The static traces, the axes and how to place routes and fires, of one env kind.
+
+    What differs between the envs' pages is here, in the subclass of each kind (chosen once, by
+    :func:`scene_of`); the page code asks the scene and never the kind.
+    """
+
+    kind = ""  # Replay.kind of the env the scene draws
+    heading = ""  # the page's title when none is given
+    dims = 2  # coordinates stored per agent and frame: 2 (x, y) or 3 (x, y, z)
+    palette: list = []  # the followers' colours by group
+    shows_height = False  # whether the z axis is drawn
+    draws_fire = False  # whether the env has fire to draw
 
     def __init__(self, rep: Replay) -> None:
         self.rep = rep
@@ -161,6 +172,12 @@ class _Scene:
 
 
 class _MarchScene(_Scene):
+    kind = "march"
+    heading = "Mountain march"
+    dims = 3
+    palette = FOLLOWER_COLOURS["march"]
+    shows_height = True
+
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
         u = rep.env
@@ -318,6 +335,11 @@ class _MarchScene(_Scene):
 
 
 class _StationScene(_Scene):
+    kind = "evacuation"
+    heading = "Station evacuation"
+    palette = FOLLOWER_COLOURS["evacuation"]
+    draws_fire = True
+
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
         scene = rep.env.scene
@@ -421,3 +443,11 @@ class _StationScene(_Scene):
 
     def ground(self, pts: np.ndarray) -> np.ndarray:
         return np.full(len(pts), 0.08)
+
+
+_SCENES = {scene.kind: scene for scene in (_MarchScene, _StationScene)}
+
+
+def scene_of(rep: Replay) -> _Scene:
+    """The scene of the replay's env kind."""
+    return _SCENES[rep.kind](rep)
