@@ -120,23 +120,19 @@ def to_actions(
             raise ValueError(
                 f"top_speed: expected {v.shape[0]} speeds, one per velocity, got shape {top.shape}"
             )
-    if isinstance(space, spaces.Box):
-        out = np.empty(v.shape, dtype=np.float32)
-        bad = _into_unit_disc(v, top, top_all, out)
-        if bad >= 0:
-            _raise_not_finite(v[bad], float(top[bad]) if top.shape[0] else top_all)
+    box = isinstance(space, spaces.Box)
+    # One pass checks and scales every row for both spaces: the unit disc changes neither a
+    # request's heading nor whether it is below the stand threshold.
+    out = np.empty(v.shape, dtype=np.float32 if box else np.float64)
+    bad = _into_unit_disc(v, top, top_all, out)
+    if bad >= 0:
+        _raise_not_finite(v[bad], float(top[bad]) if top.shape[0] else top_all)
+    if box:
         return out
-    t = top if top.shape[0] else np.full(v.shape[0], top_all)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        f = v / t[:, None]
-    ok = np.isfinite(f).all(axis=1) & np.isfinite(t) & (t > 0.0)
-    if not ok.all():
-        k = int(np.argmin(ok))
-        _raise_not_finite(v[k], float(t[k]))
-    speed = np.hypot(f[:, 0], f[:, 1])
     if isinstance(space, spaces.Discrete) and space.n == 9:
-        best = np.argmax(f @ _HEADINGS.T, axis=1) + 1
-        return np.where(speed < _STAND_BELOW, 0, best).astype(np.int64).tolist()
+        best = np.argmax(out @ _HEADINGS.T, axis=1) + 1
+        stand = np.hypot(out[:, 0], out[:, 1]) < _STAND_BELOW
+        return np.where(stand, 0, best).astype(np.int64).tolist()
     raise ValueError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
 
 
@@ -155,7 +151,7 @@ _NO_SCALE = np.empty(0)  # to_actions' top speeds when one holds for every row
 @njit(cache=True)
 def _into_unit_disc(v, top, top_all, out):
     """Each row of ``v`` (n, 2), divided by its top speed (``top[i]``, or ``top_all`` when
-    ``top`` is empty), scaled into the unit disc, into ``out`` (float32); -1, or the first row
+    ``top`` is empty), scaled into the unit disc, into ``out``; -1, or the first row
     that is not finite or whose top speed is not finite and positive."""
     each = top.shape[0] > 0
     for i in range(v.shape[0]):
