@@ -210,9 +210,23 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
     return ax, ay, touches
 
 
-# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
-# every call; it allocates nothing.
+# The per-agent loops run in functions compiled with _nrt=False, their per-agent bodies inlined:
+# no atomic reference counting of the arrays read, and no call per agent. Neither allocates.
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _step_rows(rows, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, nxt, nvel):
+    """One substep of each row of ``rows`` (see :func:`_step_one`), into ``nxt`` and ``nvel``."""
+    for q in range(rows.shape[0]):
+        k = rows[q]
+        x, y, vx, vy = _step_one(
+            k, idx[k], pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close
+        )
+        nxt[k, 0] = x
+        nxt[k, 1] = y
+        nvel[k, 0] = vx
+        nvel[k, 1] = vy
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close):
     """One substep of row k (agent i): social force, speed cap, hard walls. Returns (x, y, vx, vy)."""
     x = pos[i, 0]
@@ -255,16 +269,14 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
     return x, y, vx, vy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, t_sub):
     """Move rows ``rows`` to ``nxt``, ``nvel`` at time ``t_sub``; evacuate at exits, hurt by fire."""
     for q in range(rows.shape[0]):
         _commit_row(rows[q], pos, vel, fs, status, idx, nxt, nvel, p, w, t_sub)
 
 
-# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
-# every call; it allocates nothing.
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
 def _commit_row(k, pos, vel, fs, status, idx, nxt, nvel, p, w, t_sub):
     """Move row k (see :func:`_commit`)."""
     dt = p.dt
@@ -421,29 +433,24 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
         grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
         rows = grid[0][: grid[5]]  # the live rows, without ghosts
         nclose[:] = 0
-        for q in range(rows.shape[0]):
-            k = rows[q]
-            x, y, vx, vy = _step_one(
-                k,
-                idx[k],
-                pos,
-                vel,
-                act,
-                p,
-                w,
-                grid,
-                idx,
-                sub == 0,
-                reach2,
-                contacts,
-                cand,
-                ncand,
-                close_lists,
-            )
-            nxt[k, 0] = x
-            nxt[k, 1] = y
-            nvel[k, 0] = vx
-            nvel[k, 1] = vy
+        _step_rows(
+            rows,
+            pos,
+            vel,
+            act,
+            p,
+            w,
+            grid,
+            idx,
+            sub == 0,
+            reach2,
+            contacts,
+            cand,
+            ncand,
+            close_lists,
+            nxt,
+            nvel,
+        )
         if bounded:
             _separate(nxt, nvel, rows, close, nclose, moved, p, w)
         # Positions change only once every row has read the old ones.

@@ -269,6 +269,19 @@ def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand,
     m, meta, start, items, spos = _neighbour_grid(pos, status, idx, ncand, use_cand, cand.shape[1], p)
     nb = (np.empty(max(k_nb, 1), dtype=np.int64), np.empty(max(k_nb, 1)))
     grid = (m, meta, start, items, spos)
+    _observe_rows(
+        obs, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
+    )
+
+
+# The loop over agents runs with _nrt=False and the row's body inlined: no atomic reference
+# counting of the arrays read, and no call per agent (1000 agents: 0.33-0.62 ms against
+# 0.72-0.88 ms with a _nrt=False call per row). It allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _observe_rows(
+    obs, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
+):
+    """Write ``obs[k]`` for every row k of ``idx`` (see :func:`observe`)."""
     for k in range(idx.shape[0]):
         _observe_row(
             obs,
@@ -292,10 +305,9 @@ def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand,
         )
 
 
-# Called per agent: _nrt=False spares the atomic reference counting of the arrays it reads on
-# every call (measured at 1000 agents: 1.0-1.4 ms inlined in the loop, 0.55-0.64 ms so); it
-# allocates nothing.
-@njit(cache=True, error_model="numpy", _nrt=False)
+# Inlined into _observe_rows. (Inlined into observe's own loop, compiled with reference
+# counting, it cost 1.0-1.4 ms at 1000 agents.)
+@njit(cache=True, error_model="numpy", inline="always")
 def _observe_row(
     obs, k, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
 ):
