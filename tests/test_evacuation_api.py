@@ -18,7 +18,7 @@ from env_helpers import (
 )
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
 
-from antmarch.envs import evacuation_v0
+from antmarch.envs import evacuation_v0, mountain_march_v0
 from antmarch.envs.evacuation.params import REWARD_TERMS
 
 MODULE = "antmarch.envs.evacuation_v0"
@@ -235,6 +235,36 @@ def test_an_info_read_key_by_key_gives_what_it_holds_once_filled():
         full = dict(info)  # now filled
         assert singles == full and [type(v) for v in singles.values()] == [type(v) for v in full.values()]
         assert type(singles["evacuated"]) is bool and type(singles["time"]) is float
+
+
+@pytest.mark.parametrize("module", [evacuation_v0, mountain_march_v0], ids=["evacuation", "mountain_march"])
+def test_observations_held_keep_their_step_and_dropped_arrays_come_back(module):
+    # the arrays behind the observations are pooled: only those nothing refers to are written again
+    env = module.parallel_env(n_groups=2, n_followers=3)
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    first = env.step(random_actions(env, rng))[0]  # the whole dict held
+    kept_first = {a: v.copy() for a, v in first.items()}
+    agent = env.agents[1]
+    row = env.step(random_actions(env, rng))[0][agent]  # one agent's view held
+    kept_row = row.copy()
+    part = env.step(random_actions(env, rng))[0][agent][2:5]  # a slice of one held
+    kept_part = part.copy()
+    with_arrays = env.unwrapped.step_arrays(np.zeros((len(env.agents), 2)))[0]  # step_arrays' array held
+    kept_arrays = with_arrays.copy()
+    bases = []
+    for _ in range(12):
+        obs = env.step(random_actions(env, rng))[0]
+        bases.append(id(obs[agent].base))
+        obs[agent][:] = 7.0  # a caller may write into its own copy
+        del obs
+    assert all(np.array_equal(first[a], kept_first[a]) for a in kept_first)
+    assert np.array_equal(row, kept_row) and np.array_equal(part, kept_part)
+    assert np.array_equal(with_arrays, kept_arrays)
+    # a loop that drops each step's observations is handed the same few arrays again
+    assert len(set(bases[2:])) <= 2 < len(bases)
+    fresh = env.step(random_actions(env, rng))[0]
+    assert not (fresh[agent] == 7.0).all(), "a reused array is written whole"
 
 
 def _to_the_exit(env, obs):

@@ -127,7 +127,8 @@ class DictFloorEnv(ParallelEnv):
         d = self._dicts
         act = self._adapter.to_array(actions, self.agents, d.index)
         n = len(self.agents)
-        obs = np.zeros((n, self._obs_dim), np.float32)
+        obs = d.new_observations(self._obs_dim)
+        obs[:] = 0.0
         values = np.zeros((n, len(self._schema.keys)))
         rewards = act[:, 0] + values[:, 0]
         infos = d.infos(InfoTable(self._schema, values))

@@ -4,6 +4,12 @@ At 1000 agents the dicts are a large part of a step, so each is built in one C-l
 observations as ``dict(zip(names, rows))``, rewards from one ``tolist()``, and the flags
 copied from a shared all-False template unless some agent is done.
 
+The observations are rows of one array per step, and ``obs[agent]`` a view of its row. Making a
+thousand views costs more than the rest of the dict, so the arrays are pooled with views of
+all their rows made once (:meth:`AgentDicts.new_observations`): a step reuses an array only when
+nothing but the pool refers to it or to any of its rows (the CPython reference counts say so),
+so an observation kept from an earlier step, or any view of it, still holds that step's values.
+
 Per-agent infos are the exception: a dict of a dozen Python floats per agent costs more than
 the whole simulation step. Each step instead fills one ``(n, k)`` float64 table of every live
 agent's info values (:class:`InfoTable`, one vectorised pass) and ``infos[agent]`` is an
@@ -25,7 +31,7 @@ import numpy as np
 
 from antmarch.planners.jit import njit
 
-__all__ = ["AgentDicts", "AgentInfo", "InfoSchema", "InfoTable", "info_rows"]
+__all__ = ["OBS_POOL", "AgentDicts", "AgentInfo", "InfoSchema", "InfoTable", "info_rows"]
 
 
 class AgentDicts:
@@ -35,6 +41,8 @@ class AgentDicts:
         self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
         self._tables: list[InfoTable | None] = [None, None]  # the table each pool's objects read
         self._turn = 0
+        self._obs_pool: list[tuple[np.ndarray, list[np.ndarray]]] = []
+        self._obs_next = 0  # the pooled array to try first
         self.set_agents(agents)
 
     def set_agents(self, agents: Sequence[str]) -> None:
@@ -43,18 +51,55 @@ class AgentDicts:
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
 
+    def new_observations(self, dim: int, dtype: type = np.float32) -> np.ndarray:
+        """An ``(len(agents), dim)`` array for a step's observations, to fill and pass to
+        :meth:`observations`, which then hands out views of its rows made once.
+
+        It is one of the last :data:`OBS_POOL` arrays made here that nothing but the pool refers
+        to any more, neither to it nor to a view of one of its rows; or a new one. So nothing a
+        caller still holds is written to. Its contents are undefined until filled.
+        """
+        n = len(self.agents)
+        pool = self._obs_pool
+        for t in range(len(pool)):
+            q = (self._obs_next + t) % len(pool)
+            entry = pool[q]
+            if entry[0].shape[0] >= n and entry[0].shape[1] == dim and entry[0].dtype == dtype:
+                if _unheld(entry):
+                    self._obs_next = (q + 1) % len(pool)
+                    return entry[0][:n]
+        array = np.empty((n, dim), dtype=dtype)
+        entry = (array, list(array))
+        if len(pool) < OBS_POOL:
+            pool.append(entry)
+            self._obs_next = 0
+        else:  # the one tried first is held: the caller keeps it, the pool lets it go
+            pool[self._obs_next] = entry
+            self._obs_next = (self._obs_next + 1) % len(pool)
+        return array[:n]
+
     def observations(self, rows: np.ndarray) -> dict[str, np.ndarray]:
-        """``rows[i]`` (a view of a fresh per-step array) is the observation of ``agents[i]``."""
+        """``rows[i]`` is the observation of ``agents[i]``; ``rows`` is a fresh array of this
+        step, best from :meth:`new_observations` (any other is handed out as views made now)."""
+        base = rows.base
+        for array, views in self._obs_pool:
+            if array is base and rows.shape[0] == len(self.agents):
+                out = self._false.copy()  # the keys in order, sized once
+                out.update(zip(self.agents, views))
+                return out
         return dict(zip(self.agents, rows))
 
     def rewards(self, values: np.ndarray) -> dict[str, float]:
-        return dict(zip(self.agents, values.tolist()))
+        out = self._false.copy()
+        out.update(zip(self.agents, values.tolist()))
+        return out
 
     def flags(self, mask: np.ndarray | None) -> dict[str, bool]:
         """A bool per agent; the shared all-False template when nothing is set."""
-        if mask is None or not mask.any():
-            return self._false.copy()
-        return dict(zip(self.agents, mask.tolist()))
+        out = self._false.copy()
+        if mask is not None and mask.any():
+            out.update(zip(self.agents, mask.tolist()))
+        return out
 
     def all_true(self) -> dict[str, bool]:
         return dict.fromkeys(self.agents, True)
@@ -79,8 +124,11 @@ class AgentDicts:
             shared = self._tables[self._turn] = InfoTable(table.schema, table.values)
         # Only the pool and getrefcount's own argument refer to a free object. Every held one,
         # also one past the rows this step needs (agents have finished), is cut loose first.
-        counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
-        for i in (counts != 2).nonzero()[0].tolist():
+        busy: list[int] = []
+        if sum(map(sys.getrefcount, pool)) != 2 * len(pool):  # some is held: find which
+            counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
+            busy = (counts != 2).nonzero()[0].tolist()
+        for i in busy:
             held = pool[i]
             if held._table is shared:  # unread: it keeps its step's values
                 held._table = InfoTable(shared.schema, shared.values)
@@ -102,13 +150,36 @@ class AgentDicts:
             finally:
                 if paused:
                     gc.enable()
-        return dict(zip(self.agents, pool))
+        out = self._false.copy()
+        out.update(zip(self.agents, pool))
+        return out
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state["_pools"] = ([], [])  # made again as the steps need them
         state["_tables"] = [None, None]
+        state["_obs_pool"] = []
+        state["_obs_next"] = 0
         return state
+
+
+# How many observation arrays the pool keeps: a loop holds the last step's while it steps,
+# a wrapper may hold one more.
+OBS_POOL = 3
+
+
+def _unheld(entry: tuple[np.ndarray, list[np.ndarray]]) -> bool:
+    """Whether nothing but the pool refers to ``entry``'s array or to any view of its rows.
+
+    The array is referred to by the entry, by getrefcount's argument and by each row view (its
+    base); each view by the list and by getrefcount's argument. A view of a view, or a slice of
+    the array, has the array as its base, so it counts on the array."""
+    views = entry[1]
+    if sys.getrefcount(entry[0]) != 2 + len(views):
+        return False
+    if views and sys.getrefcount(views[0]) != 2:  # a held dict holds every row: seen at the first
+        return False
+    return sum(map(sys.getrefcount, views)) == 2 * len(views)
 
 
 class InfoSchema:

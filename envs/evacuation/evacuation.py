@@ -478,7 +478,7 @@ class EvacuationEnv(WalkingEnv):
                 self._invalidate_viewers()
             self._pack_world()
         n = len(self.agents)
-        obs = np.empty((n, self._obs_dim), dtype=np.float32)
+        obs = self._dicts.new_observations(self._obs_dim)
         terms = np.empty((n, len(REWARD_TERMS)))
         measuring = self._measure.active
         if measuring:

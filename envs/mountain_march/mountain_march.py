@@ -311,7 +311,7 @@ class MountainMarchEnv(WalkingEnv):
         length = np.empty(n)
         in_view = np.empty(n, dtype=np.bool_)
         status = np.empty(n, dtype=np.int64)
-        obs = np.empty((n, self._obs_dim), dtype=np.float32)
+        obs = self._dicts.new_observations(self._obs_dim)
         gap = np.empty(n)
         step_and_observe(
             self._pos, self._z, self._health, idx, act, self._fitness, self._active,
