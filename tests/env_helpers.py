@@ -278,6 +278,10 @@ def assert_bad_actions_are_refused(make_env: Callable[..., Any]) -> None:
     for bad, message in BAD_CONTINUOUS:
         with pytest.raises(ValueError, match=rf"{victim}.*{message}|{message}.*{victim}"):
             env.step({**zeros, victim: bad})
+    # lengths that add up to two per agent are still the wrong shape, for the first of them
+    first = env.agents[0]
+    with pytest.raises(ValueError, match=rf"{first}.*Box"):
+        env.step({**zeros, first: np.array([0.1], np.float32), victim: np.array([0.1, 0.2, 0.3], np.float32)})
     with pytest.raises(ValueError, match="unknown agent 'leader_99'"):
         env.step({**zeros, "leader_99": np.zeros(2, dtype=np.float32)})
     missing = dict(zeros)

@@ -5,7 +5,8 @@ maximum speed. Discrete actions are ``Discrete(9)``: 0 stands still, 1-8 walk to
 NW, W, SW, S, SE at a fixed fraction of the maximum speed.
 
 An action dict becomes one ``(n, 2)`` float64 array in the order of ``env.agents``. The fast
-path reads the values with one ``np.concatenate``. Actions for agents that have already
+path reads the values with one ``np.array``, which also finds whether they all have one shape.
+Actions for agents that have already
 finished are dropped, as PettingZoo's own envs do; any problem (a name that is no agent of the
 env, a missing action, a wrong shape, a NaN, a value outside the space) falls to a slow path
 that raises a ValueError naming the agent.
@@ -127,13 +128,15 @@ class ActionAdapter:
         if n == 0:
             return np.zeros((0, 2), dtype=np.float64)
         if self.continuous:
+            # One (n, 2) array only if every value has shape (2,): a concatenation would also take
+            # lengths that merely add up to 2n, and so hand one agent's numbers to the next.
             try:
-                arr = np.concatenate(values)
+                arr = np.array(values)
             except (ValueError, TypeError):
                 return None
-            if arr.shape != (2 * n,) or arr.dtype.kind not in "fiu":
+            if arr.shape != (n, 2) or arr.dtype.kind not in "fiu":
                 return None
-            arr = arr.astype(np.float64, copy=False).reshape(n, 2)
+            arr = arr.astype(np.float64, copy=False)
             if not (np.abs(arr) <= 1.0).all():  # also false for NaN
                 return None
             return arr

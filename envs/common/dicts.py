@@ -1,8 +1,9 @@
 """Fast building of the PettingZoo per-agent dicts.
 
-At 1000 agents the dicts are a large part of a step, so each is built in one C-level pass:
-observations as ``dict(zip(names, rows))``, rewards from one ``tolist()``, and the flags
-copied from a shared all-False template unless some agent is done.
+At 1000 agents the dicts are a large part of a step, so each is built in C-level passes: a
+copy of a template dict of the live agents' names (sized once, so never resized), then one
+``update`` with the values (the rewards from one ``tolist()``; the flags only when some agent
+is done).
 
 The observations are rows of one array per step, and ``obs[agent]`` a view of its row. Making a
 thousand views costs more than the rest of the dict, so the arrays are pooled with views of
