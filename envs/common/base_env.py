@@ -43,6 +43,9 @@ The conventions that RL libraries rely on (each env's docstring states them too)
   flags as bools and the metrics as floats (:class:`~antmarch.envs.common.dicts.AgentInfo`, a
   mapping onto one table per step). ``step_reward_terms`` is the same reward terms as one
   ``(n, len(reward_terms))`` array.
+- ``obs[agent]`` is a view of its row of the step's array; one kept (or any view of it) keeps its
+  values, since a step writes only into a pooled array that nothing refers to
+  (:meth:`~antmarch.envs.common.dicts.AgentDicts.new_observations`).
 """
 
 from __future__ import annotations

@@ -130,6 +130,10 @@ so handing out every info is cheap, and an info kept from an earlier step keeps 
   is the `render_mode` the env was made with.
 - **Infos** are flat numbers (see Infos); `env.unwrapped.step_reward_terms` is the reward terms of
   the last step as one `(n, n_terms)` array, rows in the order of the agents that step returned.
+- **Observations kept.** `obs[agent]` is a view of its row of one array per step. A replay buffer
+  may keep it without a copy: the env writes a step's observations only into an array that
+  nothing refers to any more, neither it nor a view of one of its rows (it reuses a few arrays,
+  and their reference counts tell). The same holds for the array `step_arrays` returns.
 
 ### State
 
