@@ -42,8 +42,11 @@ class AgentDicts:
         self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])
         self._tables: list[InfoTable | None] = [None, None]  # the table each pool's objects read
         self._turn = 0
-        self._obs_pool: list[tuple[np.ndarray, list[np.ndarray]]] = []
+        # Each entry: [array, a view of each of its rows, the dict agent -> view of the live
+        # agents or None]; the dicts handed out are copies of that dict.
+        self._obs_pool: list[list] = []
         self._obs_next = 0  # the pooled array to try first
+        self._info_dicts: list[dict | None] = [None, None]  # each pool's dict agent -> object
         self.set_agents(agents)
 
     def set_agents(self, agents: Sequence[str]) -> None:
@@ -51,6 +54,10 @@ class AgentDicts:
         self.agents = list(agents)
         self.index = {name: i for i, name in enumerate(self.agents)}
         self._false = dict.fromkeys(self.agents, False)
+        # The dicts of the pooled objects hold the old agents' names: made again when needed.
+        self._info_dicts = [None, None]
+        for entry in self._obs_pool:
+            entry[2] = None
 
     def new_observations(self, dim: int, dtype: type = np.float32) -> np.ndarray:
         """An ``(len(agents), dim)`` array for a step's observations, to fill and pass to
@@ -70,7 +77,7 @@ class AgentDicts:
                     self._obs_next = (q + 1) % len(pool)
                     return entry[0][:n]
         array = np.empty((n, dim), dtype=dtype)
-        entry = (array, list(array))
+        entry = [array, list(array), None]
         if len(pool) < OBS_POOL:
             pool.append(entry)
             self._obs_next = 0
@@ -83,11 +90,12 @@ class AgentDicts:
         """``rows[i]`` is the observation of ``agents[i]``; ``rows`` is a fresh array of this
         step, best from :meth:`new_observations` (any other is handed out as views made now)."""
         base = rows.base
-        for array, views in self._obs_pool:
-            if array is base and rows.shape[0] == len(self.agents):
-                out = self._false.copy()  # the keys in order, sized once
-                out.update(zip(self.agents, views))
-                return out
+        for entry in self._obs_pool:
+            if entry[0] is base and rows.shape[0] == len(self.agents):
+                if entry[2] is None:
+                    entry[2] = self._false.copy()  # the keys in order, sized once
+                    entry[2].update(zip(self.agents, entry[1]))
+                return entry[2].copy()
         return dict(zip(self.agents, rows))
 
     def rewards(self, values: np.ndarray) -> dict[str, float]:
@@ -122,18 +130,26 @@ class AgentDicts:
         pool, shared = self._pools[self._turn], self._tables[self._turn]
         if shared is None or shared.schema is not table.schema:
             pool.clear()
+            self._info_dicts[self._turn] = None
             shared = self._tables[self._turn] = InfoTable(table.schema, table.values)
-        # Only the pool and getrefcount's own argument refer to a free object. Every held one,
-        # also one past the rows this step needs (agents have finished), is cut loose first.
+        # The pool's dict (agent -> object), when it is there, holds every object of the pool.
+        named = self._info_dicts[self._turn]
+        if named is not None and len(named) != len(pool):
+            named = self._info_dicts[self._turn] = None
+        # Only the pool, its dict and getrefcount's own argument refer to a free object. Every
+        # held one, also one past the rows this step needs (agents have finished), is cut loose.
+        free = 2 if named is None else 3
         busy: list[int] = []
-        if sum(map(sys.getrefcount, pool)) != 2 * len(pool):  # some is held: find which
+        if sum(map(sys.getrefcount, pool)) != free * len(pool):  # some is held: find which
             counts = np.fromiter(map(sys.getrefcount, pool), dtype=np.int64, count=len(pool))
-            busy = (counts != 2).nonzero()[0].tolist()
+            busy = (counts != free).nonzero()[0].tolist()
         for i in busy:
             held = pool[i]
             if held._table is shared:  # unread: it keeps its step's values
                 held._table = InfoTable(shared.schema, shared.values)
             pool[i] = AgentInfo(shared, i)
+            if named is not None:
+                named[self.agents[i]] = pool[i]
         if len(pool) > n:
             del pool[n:]
         for i in shared.filled:  # filled objects nobody holds: emptied, reading the table again
@@ -151,9 +167,11 @@ class AgentDicts:
             finally:
                 if paused:
                     gc.enable()
-        out = self._false.copy()
-        out.update(zip(self.agents, pool))
-        return out
+        if named is None or len(named) != n:
+            named = self._false.copy()
+            named.update(zip(self.agents, pool))
+            self._info_dicts[self._turn] = named
+        return named.copy()
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
@@ -161,6 +179,7 @@ class AgentDicts:
         state["_tables"] = [None, None]
         state["_obs_pool"] = []
         state["_obs_next"] = 0
+        state["_info_dicts"] = [None, None]
         return state
 
 
@@ -169,18 +188,21 @@ class AgentDicts:
 OBS_POOL = 3
 
 
-def _unheld(entry: tuple[np.ndarray, list[np.ndarray]]) -> bool:
+def _unheld(entry: list) -> bool:
     """Whether nothing but the pool refers to ``entry``'s array or to any view of its rows.
 
     The array is referred to by the entry, by getrefcount's argument and by each row view (its
-    base); each view by the list and by getrefcount's argument. A view of a view, or a slice of
-    the array, has the array as its base, so it counts on the array."""
-    views = entry[1]
+    base); each view by the list, by getrefcount's argument and, for the live agents' rows, by
+    the entry's dict. A view of a view, or a slice of the array, has the array as its base, so it
+    counts on the array."""
+    views, named = entry[1], entry[2]
     if sys.getrefcount(entry[0]) != 2 + len(views):
         return False
-    if views and sys.getrefcount(views[0]) != 2:  # a held dict holds every row: seen at the first
+    # The entry's dict refers to the first len(named) views once more.
+    in_dict = 0 if named is None else len(named)
+    if views and sys.getrefcount(views[0]) != 2 + (in_dict > 0):  # a held dict holds every row
         return False
-    return sum(map(sys.getrefcount, views)) == 2 * len(views)
+    return sum(map(sys.getrefcount, views)) == 2 * len(views) + in_dict
 
 
 class InfoSchema:
