@@ -125,8 +125,17 @@ def _map_numbers(obj, f):
     if isinstance(obj, list):
         return [_map_numbers(v, f) for v in obj]
     if isinstance(obj, (int, float)) and not isinstance(obj, bool):
-        return f(obj)
+        return _number_op(f, obj)
     return obj
+
+
+def _number_op(f, value):
+    """``f(value)``, or ``value`` itself when it is an integer too large for float arithmetic (a
+    10**400 put there by an earlier edit stays, for the parser to refuse)."""
+    try:
+        return f(value)
+    except OverflowError:
+        return value
 
 
 @st.composite
@@ -142,7 +151,8 @@ def scene_data(draw):
         if op == "replace":
             _set(data, path, draw(ODD))
         elif op == "nudge" and isinstance(_get(data, path), (int, float)):
-            _set(data, path, _get(data, path) + draw(st.floats(-60, 60)))
+            dv = draw(st.floats(-60, 60))
+            _set(data, path, _number_op(lambda v, dv=dv: v + dv, _get(data, path)))
         elif op == "delete" and isinstance(_get(data, path[:-1]), dict):
             _get(data, path[:-1]).pop(path[-1], None)
         elif op == "unknown":
