@@ -6,10 +6,9 @@ NW, W, SW, S, SE at a fixed fraction of the maximum speed.
 
 An action dict becomes one ``(n, 2)`` float64 array in the order of ``env.agents``. The fast
 path reads the values with one ``np.array``, which also finds whether they all have one shape.
-Actions for agents that have already
-finished are dropped, as PettingZoo's own envs do; any problem (a name that is no agent of the
-env, a missing action, a wrong shape, a NaN, a value outside the space) falls to a slow path
-that raises a ValueError naming the agent.
+Actions for agents that have already finished are dropped, as PettingZoo's own envs do; any
+problem (a name that is no agent of the env, a missing action, a wrong shape, a NaN, a value
+outside the space) falls to a slow path that raises a ValueError naming the agent.
 """
 
 from __future__ import annotations

@@ -45,7 +45,6 @@ class AgentDicts:
         # Each entry: [array, a view of each of its rows, the dict agent -> view of the live
         # agents or None]; the dicts handed out are copies of that dict.
         self._obs_pool: list[list] = []
-        self._obs_next = 0  # the pooled array to try first
         self._info_dicts: list[dict | None] = [None, None]  # each pool's dict agent -> object
         self.set_agents(agents)
 
@@ -63,27 +62,22 @@ class AgentDicts:
         """An ``(len(agents), dim)`` array for a step's observations, to fill and pass to
         :meth:`observations`, which then hands out views of its rows made once.
 
-        It is one of the last :data:`OBS_POOL` arrays made here that nothing but the pool refers
+        It is the first of the :data:`OBS_POOL` arrays kept here that nothing but the pool refers
         to any more, neither to it nor to a view of one of its rows; or a new one. So nothing a
         caller still holds is written to. Its contents are undefined until filled.
         """
         n = len(self.agents)
         pool = self._obs_pool
-        for t in range(len(pool)):
-            q = (self._obs_next + t) % len(pool)
-            entry = pool[q]
+        for entry in pool:
             if entry[0].shape[0] >= n and entry[0].shape[1] == dim and entry[0].dtype == dtype:
                 if _unheld(entry):
-                    self._obs_next = (q + 1) % len(pool)
                     return entry[0][:n]
         array = np.empty((n, dim), dtype=dtype)
         entry = [array, list(array), None]
         if len(pool) < OBS_POOL:
             pool.append(entry)
-            self._obs_next = 0
-        else:  # the one tried first is held: the caller keeps it, the pool lets it go
-            pool[self._obs_next] = entry
-            self._obs_next = (self._obs_next + 1) % len(pool)
+        else:  # every kept one is held: the pool lets the last go (its holder keeps it)
+            pool[-1] = entry
         return array[:n]
 
     def observations(self, rows: np.ndarray) -> dict[str, np.ndarray]:
@@ -93,21 +87,24 @@ class AgentDicts:
         for entry in self._obs_pool:
             if entry[0] is base and rows.shape[0] == len(self.agents):
                 if entry[2] is None:
-                    entry[2] = self._false.copy()  # the keys in order, sized once
-                    entry[2].update(zip(self.agents, entry[1]))
+                    entry[2] = self._by_agent(entry[1])
                 return entry[2].copy()
         return dict(zip(self.agents, rows))
 
     def rewards(self, values: np.ndarray) -> dict[str, float]:
-        out = self._false.copy()
-        out.update(zip(self.agents, values.tolist()))
-        return out
+        return self._by_agent(values.tolist())
 
     def flags(self, mask: np.ndarray | None) -> dict[str, bool]:
         """A bool per agent; the shared all-False template when nothing is set."""
+        if mask is None or not mask.any():
+            return self._false.copy()
+        return self._by_agent(mask.tolist())
+
+    def _by_agent(self, values) -> dict:
+        """``agents[i] -> values[i]``: a copy of the names' template (sized once, so the dict is
+        never resized as it fills), updated in one pass."""
         out = self._false.copy()
-        if mask is not None and mask.any():
-            out.update(zip(self.agents, mask.tolist()))
+        out.update(zip(self.agents, values))
         return out
 
     def all_true(self) -> dict[str, bool]:
@@ -168,9 +165,7 @@ class AgentDicts:
                 if paused:
                     gc.enable()
         if named is None or len(named) != n:
-            named = self._false.copy()
-            named.update(zip(self.agents, pool))
-            self._info_dicts[self._turn] = named
+            named = self._info_dicts[self._turn] = self._by_agent(pool)
         return named.copy()
 
     def __getstate__(self) -> dict:
@@ -178,7 +173,6 @@ class AgentDicts:
         state["_pools"] = ([], [])  # made again as the steps need them
         state["_tables"] = [None, None]
         state["_obs_pool"] = []
-        state["_obs_next"] = 0
         state["_info_dicts"] = [None, None]
         return state
 
