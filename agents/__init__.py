@@ -35,6 +35,7 @@ _EXPORTS = {
     "train_ppo": "antmarch.agents.rl",
     "make_vec_env": "antmarch.agents.rl",
     "PPOPolicy": "antmarch.agents.rl",
+    "InputError": "antmarch.planners.errors",
 }
 
 __all__ = sorted(_EXPORTS)

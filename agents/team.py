@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 from pettingzoo.utils.env import ParallelEnv
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["ScriptedAgents", "Team"]
 
 
@@ -27,13 +29,13 @@ class Team:
 
     def __init__(self, policies: Mapping[str, Any]) -> None:
         if not isinstance(policies, Mapping) or not policies:
-            raise ValueError(f"policies: expected a non-empty dict pattern -> policy, got {policies!r}")
+            raise InputError(f"policies: expected a non-empty dict pattern -> policy, got {policies!r}")
         for pattern, policy in policies.items():
             if not isinstance(pattern, str):
-                raise ValueError(f"policies: pattern {pattern!r} must be a string")
+                raise InputError(f"policies: pattern {pattern!r} must be a string")
             for method in ("reset", "act_batch"):
                 if not callable(getattr(policy, method, None)):
-                    raise ValueError(f"policies[{pattern!r}]: {type(policy).__name__} has no {method}()")
+                    raise InputError(f"policies[{pattern!r}]: {type(policy).__name__} has no {method}()")
         self.patterns = list(policies)
         self.policies = list(policies.values())
         self._cache: dict[tuple[str, ...], list[list[str]]] = {}
@@ -74,7 +76,7 @@ class Team:
             for agent in agents:
                 k = self.match(agent)
                 if k is None:
-                    raise ValueError(
+                    raise InputError(
                         f"agents: no policy pattern matches agent {agent!r} (patterns {self.patterns})"
                     )
                 groups[k].append(agent)
@@ -143,7 +145,7 @@ class ScriptedAgents(ParallelEnv):
         self.possible_agents = [a for a in env.possible_agents if not self.team.covers(a)]
         self.scripted_agents = [a for a in env.possible_agents if self.team.covers(a)]
         if not self.possible_agents:
-            raise ValueError(
+            raise InputError(
                 f"policies: the patterns {self.team.patterns} cover every agent; none is left to expose"
             )
         self._scripted = frozenset(self.scripted_agents)
@@ -195,20 +197,20 @@ class ScriptedAgents(ParallelEnv):
     def _exposed_actions(self, actions: Mapping[str, Any]) -> Mapping[str, Any]:
         """``actions`` without those of finished exposed agents; ValueError for any other stranger."""
         if not isinstance(actions, Mapping):
-            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+            raise InputError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
         live = self._live
         if len(actions) == len(live) and all(a in live for a in actions):
             return actions
         for agent in actions:
             if agent not in live and agent not in self._exposed:
                 why = "scripted by the policies" if agent in self._scripted else "not an agent of the env"
-                raise ValueError(
+                raise InputError(
                     f"actions: unknown agent {agent!r} ({why}, not exposed by {self.metadata['name']})"
                 )
         kept = {a: v for a, v in actions.items() if a in live}
         if len(kept) != len(live):
             missing = next(a for a in self.agents if a not in kept)
-            raise ValueError(f"actions: no action for agent {missing!r}")
+            raise InputError(f"actions: no action for agent {missing!r}")
         return kept
 
     def step(self, actions: Mapping[str, Any]):

@@ -16,11 +16,12 @@ import importlib
 from types import ModuleType
 
 from antmarch.envs.scene import Scene, SceneError, builtin_scenes, load_scene
+from antmarch.planners.errors import InputError
 
 #: Every environment module of the package, by name.
 ENV_MODULES = ("evacuation_v0", "mountain_march_v0")
 
-__all__ = ["ENV_MODULES", "Scene", "SceneError", "builtin_scenes", "load_scene", *ENV_MODULES]
+__all__ = ["ENV_MODULES", "InputError", "Scene", "SceneError", "builtin_scenes", "load_scene", *ENV_MODULES]
 
 
 def __getattr__(name: str) -> ModuleType:

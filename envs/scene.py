@@ -31,6 +31,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from antmarch.planners.budget import MAX_POLYGONS, MAX_VERTICES, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
@@ -49,7 +50,7 @@ _MEASURE_KEYS = {"name", "line", "polygon"}
 _FIRE_CIRCLE_VERTICES = 32
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """A scene that is not valid; the message starts with the offending field."""
 
 
@@ -219,7 +220,7 @@ def _parse_int(digits: str) -> int | float:
     return int(digits) if len(digits) <= 300 else float("inf")
 
 
-def parse_json(text: str, source: str, error: type[ValueError]) -> Any:
+def parse_json(text: str, source: str, error: type[InputError]) -> Any:
     """JSON text as Python data; bad JSON, runaway nesting and huge integers raise ``error``."""
     try:
         return json.loads(text, parse_int=_parse_int)

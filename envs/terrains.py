@@ -44,6 +44,7 @@ import numpy as np
 from antmarch.envs.scene import _floats as scene_floats
 from antmarch.envs.scene import parse_json, show
 from antmarch.planners.budget import MAX_CELLS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError
 from antmarch.planners.validation import is_count, is_number
@@ -182,7 +183,7 @@ def _generated(spec: str) -> TerrainSpec:
         size = int(parts[2]) if len(parts) > 2 else 211
         cell = float(parts[3]) if len(parts) > 3 else 100.0
         if len(parts) > 4:
-            raise ValueError
+            raise InputError
     except (ValueError, IndexError):
         raise TerrainError(f"terrain: expected 'generated:SEED[:SIZE[:CELL]]', got {spec!r}") from None
     t = generate_terrain(seed, size, cell)

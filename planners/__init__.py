@@ -21,6 +21,7 @@ from antmarch.planners.aco2d import (
 )
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, Plan3DResult, plan_march_coarse_to_fine
 from antmarch.planners.dp3d import DPResult, solve_dp
+from antmarch.planners.errors import InputError
 from antmarch.planners.geometry import FreeSpace, free_space, path_length
 from antmarch.planners.ksp import dijkstra_dense, dijkstra_sparse, k_shortest_paths
 from antmarch.planners.link_points import LinkPoints, book_fractions, even_fractions, link_points
@@ -34,6 +35,7 @@ from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat
 
 __all__ = [
+    "InputError",
     "ACO3D",
     "ACO3DParams",
     "DPResult",

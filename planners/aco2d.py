@@ -82,6 +82,7 @@ import numpy as np
 
 from antmarch.planners.aco2d_kernels import _colony, _direction_distances, _guides, _heuristic_table
 from antmarch.planners.budget import MAX_DRAWS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.geometry import path_length
 from antmarch.planners.link_points import LinkPoints
 from antmarch.planners.result import PlanError
@@ -127,11 +128,11 @@ class BasicACOParams:
     def __post_init__(self) -> None:
         _check_common(self)
         if not (is_number(self.q0) and 0.0 <= self.q0 <= 1.0):
-            raise ValueError(f"q0: expected a number in [0, 1], got {self.q0!r}")
+            raise InputError(f"q0: expected a number in [0, 1], got {self.q0!r}")
         if not (is_number(self.tau0) and self.tau0 > 0):
-            raise ValueError(f"tau0: expected a number > 0, got {self.tau0!r}")
+            raise InputError(f"tau0: expected a number > 0, got {self.tau0!r}")
         if not (is_number(self.eta_power) and self.eta_power >= 0):
-            raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
+            raise InputError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
 
     def colony_start(self, points: LinkPoints, reference_length: float, corridor_lengths=None) -> ColonyStart:
         """The textbook's rules: flat pheromone tau0 (1/m), heuristic on the position h along the link."""
@@ -162,9 +163,9 @@ class ImprovedACOParams:
         for name in ("zeta", "tau0_rel"):
             value = getattr(self, name)
             if not (is_number(value) and value > 0):
-                raise ValueError(f"{name}: expected a number > 0, got {value!r}")
+                raise InputError(f"{name}: expected a number > 0, got {value!r}")
         if not (is_number(self.eta_power) and self.eta_power >= 0):
-            raise ValueError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
+            raise InputError(f"eta_power: expected a number >= 0, got {self.eta_power!r}")
 
     def colony_start(self, points: LinkPoints, reference_length: float, corridor_lengths=None) -> ColonyStart:
         """Yan's rules: flat pheromone tau0 = tau0_rel / L_D, the direction rule, roulette only."""
@@ -200,19 +201,19 @@ class PlusACOParams:
     def __post_init__(self) -> None:
         _check_common(self)
         if not (is_number(self.q0) and 0.0 <= self.q0 <= 1.0):
-            raise ValueError(f"q0: expected a number in [0, 1], got {self.q0!r}")
+            raise InputError(f"q0: expected a number in [0, 1], got {self.q0!r}")
         for name in ("zeta", "beta", "corridor_beta"):
             value = getattr(self, name)
             if not (is_number(value) and value > 0):
-                raise ValueError(f"{name}: expected a number > 0, got {value!r}")
+                raise InputError(f"{name}: expected a number > 0, got {value!r}")
         if not (is_number(self.guide_floor) and 0.0 < self.guide_floor <= 1.0):
-            raise ValueError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
+            raise InputError(f"guide_floor: expected 0 < guide_floor <= 1, got {self.guide_floor!r}")
         if self.heuristic not in ("to_go", "direction"):
-            raise ValueError(f"heuristic: expected 'to_go' or 'direction', got {self.heuristic!r}")
+            raise InputError(f"heuristic: expected 'to_go' or 'direction', got {self.heuristic!r}")
         for name in ("n_corridors", "corridor_pool"):
             value = getattr(self, name)
             if not is_count(value, 1):
-                raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
+                raise InputError(f"{name}: expected an int >= 1, got {value!r}")
 
     def colony_start(
         self, points: LinkPoints, reference_length: float, corridor_lengths: np.ndarray | None = None
@@ -231,7 +232,7 @@ class PlusACOParams:
         else:
             corr_len = np.asarray(corridor_lengths, dtype=np.float64)
             if corr_len.shape != (n_corr,) or not np.all(corr_len > 0):
-                raise ValueError(
+                raise InputError(
                     f"corridor_lengths: expected {n_corr} positive lengths, got {corridor_lengths!r}"
                 )
         corr_eta = (corr_len.min() / corr_len) ** self.corridor_beta
@@ -251,13 +252,13 @@ def _check_common(p) -> None:
     for name in ("n_ants", "n_iterations"):
         value = getattr(p, name)
         if not is_count(value, 1):
-            raise ValueError(f"{name}: expected an int >= 1, got {value!r}")
+            raise InputError(f"{name}: expected an int >= 1, got {value!r}")
     walks = int(p.n_ants) * int(p.n_iterations)
     check_budget(walks, MAX_DRAWS, f"n_ants * n_iterations: {p.n_ants} x {p.n_iterations}", "ant walks")
     for name in ("rho_local", "rho_global"):
         value = getattr(p, name)
         if not (is_number(value) and 0.0 <= value <= 1.0):
-            raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
+            raise InputError(f"{name}: expected a number in [0, 1], got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ import numpy as np
 
 from antmarch.planners.budget import MAX_DRAWS, check_budget
 from antmarch.planners.dp3d import DPResult, solve_dp
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice
 from antmarch.planners.polish3d import band_polish
@@ -89,32 +90,32 @@ class ACO3DParams:
         for name in ("n_ants", "n_iterations", "coarse_factor"):
             v = getattr(self, name)
             if not (is_number(v) and int(v) == v and v >= 1):
-                raise ValueError(f"{name}: must be an integer >= 1, got {v!r}")
+                raise InputError(f"{name}: must be an integer >= 1, got {v!r}")
         v = self.polish_width
         if not (is_number(v) and int(v) == v and v >= 0):
-            raise ValueError(f"polish_width: must be an integer >= 0, got {v!r}")
+            raise InputError(f"polish_width: must be an integer >= 0, got {v!r}")
         for name in ("alpha", "w_distance", "w_safety", "w_goal", "w_hinder", "coarse_boost"):
             v = getattr(self, name)
             if not (is_number(v) and v >= 0.0):
-                raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
+                raise InputError(f"{name}: must be finite and >= 0, got {v!r}")
         for name in ("tau0", "deposit", "tau_min"):
             v = getattr(self, name)
             if not (is_number(v) and v > 0.0):
-                raise ValueError(f"{name}: must be finite and > 0, got {v!r}")
+                raise InputError(f"{name}: must be finite and > 0, got {v!r}")
         for name in ("local_decay", "global_rate"):
             v = getattr(self, name)
             if not (is_number(v) and 0.0 <= v < 1.0):
-                raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
+                raise InputError(f"{name}: must be in [0, 1), got {v!r}")
         if self.alpha > 20.0:
-            raise ValueError(f"alpha: must be <= 20 (tau ** alpha overflows past it), got {self.alpha!r}")
+            raise InputError(f"alpha: must be <= 20 (tau ** alpha overflows past it), got {self.alpha!r}")
         ants = int(self.n_ants) * int(self.n_iterations)
         check_budget(
             ants, MAX_DRAWS, f"n_ants * n_iterations: {self.n_ants} x {self.n_iterations}", "ant walks"
         )
         if self.heuristic not in ("eq6", "book"):
-            raise ValueError(f"heuristic: must be 'eq6' or 'book', got {self.heuristic!r}")
+            raise InputError(f"heuristic: must be 'eq6' or 'book', got {self.heuristic!r}")
         if self.init not in ("uniform", "coarse"):
-            raise ValueError(f"init: must be 'uniform' or 'coarse', got {self.init!r}")
+            raise InputError(f"init: must be 'uniform' or 'coarse', got {self.init!r}")
 
     @classmethod
     def textbook(cls, **overrides) -> ACO3DParams:
@@ -325,7 +326,7 @@ class ACO3D:
         elapsed = time.perf_counter() - t0
         if best_it < 0:
             # every roulette had weights of 0 (tau ** alpha underflowing, or no usable move)
-            raise ValueError(
+            raise InputError(
                 f"alpha: no ant reached the goal in {prm.n_iterations} iterations; the roulette weights "
                 f"tau ** alpha * eta underflowed (alpha={prm.alpha}, tau_min={prm.tau_min}, "
                 f"weights w_distance={prm.w_distance}, w_safety={prm.w_safety}, w_goal={prm.w_goal})"
@@ -361,7 +362,7 @@ def plan_march_coarse_to_fine(
     within one coarse lateral step of it.
     """
     if rng is None:
-        raise ValueError("rng: a seeded numpy Generator is required")
+        raise InputError("rng: a seeded numpy Generator is required")
     model = MarchModel() if model is None else model
     params = ACO3DParams(init="coarse") if params is None else params
     f = params.coarse_factor

@@ -44,6 +44,8 @@ from __future__ import annotations
 
 import math
 
+from antmarch.planners.errors import InputError
+
 __all__ = [
     "MAX_AGENTS",
     "MAX_CELLS",
@@ -82,7 +84,7 @@ MAX_CORRIDORS = 1_000
 MAX_GROWTHS = 1_000
 
 
-class BudgetError(ValueError):
+class BudgetError(InputError):
     """A parameter implies a size past its budget; the message names the parameter."""
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 from antmarch.planners.plane_lattice import PlaneLattice
 
@@ -75,5 +76,5 @@ def solve_dp(lattice: PlaneLattice) -> DPResult:
     states, total = dp_kernel(lattice.succ, lattice.cost, lattice.start, lattice.goal)
     elapsed = time.perf_counter() - t0
     if not math.isfinite(total):
-        raise ValueError("start, goal: no feasible path joins them under this move model")
+        raise InputError("start, goal: no feasible path joins them under this move model")
     return DPResult(states=states, path=lattice.path_points(states), cost=float(total), elapsed_s=elapsed)

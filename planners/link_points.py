@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from antmarch.planners.budget import MAX_CELLS, MAX_POINTS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.geometry import segments_free
 from antmarch.planners.maklink import MaklinkGraph
 
@@ -69,7 +70,7 @@ def link_points(
     """Place ``fractions(link_length)`` points on every link of every corridor."""
     seqs = tuple(tuple(int(i) for i in s) for s in sequences)
     if not seqs:
-        raise ValueError("sequences: need at least one corridor")
+        raise InputError("sequences: need at least one corridor")
     links = graph.links
     per_link: dict[int, np.ndarray] = {}
     for s in seqs:

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from antmarch.planners.budget import MAX_EDGES, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain, TerrainError, segment_hits_mask
 from antmarch.planners.threats import (
@@ -80,19 +81,19 @@ class MarchModel:
     def __post_init__(self) -> None:
         v = self.max_lateral
         if not (is_number(v) and int(v) == v and v >= 0):
-            raise ValueError(f"max_lateral: must be an integer >= 0, got {v!r}")
+            raise InputError(f"max_lateral: must be an integer >= 0, got {v!r}")
         if not (is_number(self.max_grade_deg) and 0.0 < self.max_grade_deg < 90.0):
-            raise ValueError(f"max_grade_deg: must be in (0, 90), got {self.max_grade_deg!r}")
+            raise InputError(f"max_grade_deg: must be in (0, 90), got {self.max_grade_deg!r}")
         if not (is_number(self.cliff_slope_deg) and 0.0 < self.cliff_slope_deg <= 90.0):
-            raise ValueError(f"cliff_slope_deg: must be in (0, 90], got {self.cliff_slope_deg!r}")
+            raise InputError(f"cliff_slope_deg: must be in (0, 90], got {self.cliff_slope_deg!r}")
         for name in ("climb_weight", "target_height"):
             v = getattr(self, name)
             if not (is_number(v) and v >= 0.0):
-                raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
+                raise InputError(f"{name}: must be finite and >= 0, got {v!r}")
         for name in ("plane_spacing", "lateral_spacing"):
             v = getattr(self, name)
             if v is not None and not (is_number(v) and v > 0.0):
-                raise ValueError(f"{name}: must be a positive number of metres or None, got {v!r}")
+                raise InputError(f"{name}: must be a positive number of metres or None, got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -400,5 +401,5 @@ def path_cost(
     if lattice.model == "book":
         return book_path_cost(path)
     if terrain is None:
-        raise ValueError("terrain: required to recompute a march cost")
+        raise InputError("terrain: required to recompute a march cost")
     return march_path_cost(terrain, path, threats, model)

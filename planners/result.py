@@ -8,13 +8,15 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["METHODS_2D", "PlanError", "PlanResult", "relative_gap"]
 
 # The 2D methods, in the order the CLI reports them.
 METHODS_2D = ("dijkstra", "aco_basic", "aco_improved", "aco_plus", "optimal")
 
 
-class PlanError(ValueError):
+class PlanError(InputError):
     """Bad planner input (the message names the argument), or a problem with no path."""
 
 

@@ -25,6 +25,7 @@ from functools import cached_property
 import numpy as np
 
 from antmarch.planners.budget import MAX_CELLS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 from antmarch.planners.validation import is_number
 
@@ -41,7 +42,7 @@ __all__ = [
 DEFAULT_CLIFF_SLOPE_DEG = 35.0
 
 
-class TerrainError(ValueError):
+class TerrainError(InputError):
     """A terrain, or a query on it, that is not valid; the message names the field."""
 
 

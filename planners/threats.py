@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import Terrain, bilinear_height
 
@@ -44,7 +45,7 @@ __all__ = [
 DEFAULT_TARGET_HEIGHT_M = 1.7
 
 
-class ThreatError(ValueError):
+class ThreatError(InputError):
     """A threat zone that is not valid; the message names the field."""
 
 

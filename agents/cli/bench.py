@@ -9,6 +9,7 @@ import argparse
 from typing import Any
 
 from antmarch.agents.cli.bench_envs import BENCHMARKS, get_benchmark
+from antmarch.planners.errors import InputError
 
 __all__ = ["add_parser", "print_text", "run"]
 
@@ -43,11 +44,11 @@ def run(args: argparse.Namespace) -> dict:
         return bench_crowd.run(args)
     bench, _ = get_benchmark(args.env)
     if args.runs < 3:
-        raise ValueError(f"--runs: medians need at least 3 runs, got {args.runs}")
+        raise InputError(f"--runs: medians need at least 3 runs, got {args.runs}")
     if args.steps < 1:
-        raise ValueError(f"--steps: must be >= 1, got {args.steps}")
+        raise InputError(f"--steps: must be >= 1, got {args.steps}")
     if any(c < 1 for c in args.counts):
-        raise ValueError(f"--counts: agent counts must be >= 1, got {args.counts}")
+        raise InputError(f"--counts: agent counts must be >= 1, got {args.counts}")
     return bench(
         runs=args.runs, steps_per_run=args.steps, seed=args.seed, counts=tuple(args.counts), peers=args.peers
     )

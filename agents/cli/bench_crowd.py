@@ -34,6 +34,7 @@ import numpy as np
 
 from antmarch.envs import evacuation_v0
 from antmarch.envs.evacuation import EVACUATED, random_positions, walk_to_exits
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "bottleneck_scene",
@@ -227,7 +228,7 @@ def corridor_lattice(
     rows = max(int(width / (a * math.sqrt(3.0) / 2.0)), 1)
     dy = width / rows
     if dy < 0.5:
-        raise ValueError(f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body (0.5 m)")
+        raise InputError(f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body (0.5 m)")
     ncol = max(int(round(length * density * dy)), 1)
     dx = length / ncol
     pts = np.array([((c + 0.5 * (r % 2)) * dx, (r + 0.5) * dy) for r in range(rows) for c in range(ncol)])
@@ -344,7 +345,7 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
     try:
         import jupedsim  # noqa: F401
     except ImportError:
-        raise ValueError("--crowd: JuPedSim is not installed; pip install 'antmarch[crowd]'") from None
+        raise InputError("--crowd: JuPedSim is not installed; pip install 'antmarch[crowd]'") from None
     people = rimea9_people(n, seed)
     out: dict = {"n": n, "runs": runs, "cases": {}}
     for label, closed in (("4 doors", ()), ("L1, L2 closed", ("L1", "L2"))):
@@ -403,8 +404,8 @@ def run(args: argparse.Namespace) -> dict:
     """``antmarch bench --crowd``: people from the last of ``--counts``, ``--runs`` runs."""
     runs = getattr(args, "runs", 3)
     if runs < 3:
-        raise ValueError(f"--runs: medians need at least 3 runs, got {runs}")
+        raise InputError(f"--runs: medians need at least 3 runs, got {runs}")
     counts = getattr(args, "counts", None) or [1000]
     if counts[-1] < 2:
-        raise ValueError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
+        raise InputError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
     return run_bench(n=int(counts[-1]), runs=runs, seed=getattr(args, "seed", 0))

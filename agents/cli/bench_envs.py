@@ -58,6 +58,7 @@ from antmarch.agents.cli.bench_infos import infos_cost
 from antmarch.agents.cli.bench_print import print_table
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "BENCHMARKS",
@@ -90,7 +91,7 @@ def _load(spec: str) -> Callable:
 def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[..., None]]:
     """The (benchmark, printer) functions registered for ``env``."""
     if env not in BENCHMARKS:
-        raise ValueError(f"--env: unknown env {env!r}; known: {', '.join(BENCHMARKS)}")
+        raise InputError(f"--env: unknown env {env!r}; known: {', '.join(BENCHMARKS)}")
     return _load(BENCHMARKS[env]), print_table
 
 
@@ -422,7 +423,7 @@ def bench_env(
     the memory probe; ``scripted=True`` adds the ScriptedAgents figure.
     """
     if runs < 3 or steps_per_run < 1 or frames < 1 or not counts:
-        raise ValueError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
+        raise InputError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
     env_module = importlib.import_module(module)
     base = dict(env_kwargs or {})
 

@@ -12,6 +12,7 @@ from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.planners.errors import InputError
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -46,7 +47,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> dict:
     if args.seeds < 1:
-        raise ValueError(f"--seeds: must be >= 1, got {args.seeds}")
+        raise InputError(f"--seeds: must be >= 1, got {args.seeds}")
     if args.policies is None:
         teams = default_teams(args.env)
     else:

@@ -9,6 +9,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from antmarch.agents.cli.interrupts import raise_if_interrupted
+from antmarch.planners.errors import InputError
 
 
 @contextmanager
@@ -48,19 +49,19 @@ def check_output(path: str | Path, flag: str, suffixes: tuple[str, ...] | None =
     """
     path = Path(path)
     if suffixes and path.suffix.lower() not in suffixes:
-        raise ValueError(f"{flag}: {str(path)!r} must end in one of {', '.join(suffixes)}")
+        raise InputError(f"{flag}: {str(path)!r} must end in one of {', '.join(suffixes)}")
     if path.is_dir():
-        raise ValueError(f"{flag}: {str(path)!r} is a folder; give a file name")
+        raise InputError(f"{flag}: {str(path)!r} is a folder; give a file name")
     ancestor = path.parent
     while not ancestor.exists() and ancestor != ancestor.parent:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
-        raise ValueError(f"{flag}: {str(ancestor)!r} in {str(path)!r} is a file, not a folder")
+        raise InputError(f"{flag}: {str(ancestor)!r} in {str(path)!r} is a file, not a folder")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=path.parent)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise ValueError(f"{flag}: cannot write in {str(path.parent)!r}: {exc.strerror or exc}") from None
+        raise InputError(f"{flag}: cannot write in {str(path.parent)!r}: {exc.strerror or exc}") from None
     return path

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from antmarch.agents.cli import interrupts
+from antmarch.planners.errors import InputError
 
 # name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.
 # What a cold kernel cache costs each command on 2 cores (seconds, measured on an idle machine);
@@ -102,8 +103,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with interrupts.stops_first():
             result = args._run(args)
-    except (ValueError, FileNotFoundError) as exc:
-        # Bad input (scene, terrain, option): one clear line, no traceback, in the flags the user typed.
+    except (InputError, FileNotFoundError) as exc:
+        # Bad input (scene, terrain, option, file): one clear line, no traceback, in the flags the user
+        # typed. Any other exception is a bug and keeps its traceback.
         from antmarch.agents.evaluation.scenarios import in_flags
 
         print(f"antmarch {args.command}: error: {in_flags(str(exc))}", file=sys.stderr)

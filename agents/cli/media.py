@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from antmarch.agents.cli.files import atomic_output
+from antmarch.planners.errors import InputError
 
 __all__ = ["SUFFIXES", "write_animation"]
 
@@ -25,11 +26,11 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
-        raise ValueError(f"animation path: expected a .gif or .mp4 file, got {str(path)!r}")
+        raise InputError(f"animation path: expected a .gif or .mp4 file, got {str(path)!r}")
     if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps: expected a number > 0, got {fps!r}")
+        raise InputError(f"fps: expected a number > 0, got {fps!r}")
     if len(frames) == 0:
-        raise ValueError("frames: no frames to write")
+        raise InputError("frames: no frames to write")
     with atomic_output(path, suffix=suffix) as tmp:
         if suffix == ".gif":
             imageio.mimsave(tmp, list(frames), format="GIF", duration=1000.0 / fps, loop=0)
@@ -37,7 +38,7 @@ def write_animation(frames: Sequence[np.ndarray], path: str | Path, fps: float) 
             try:
                 imageio.mimsave(tmp, list(frames), fps=fps)
             except (ImportError, ValueError, RuntimeError) as exc:
-                raise ValueError(
+                raise InputError(
                     f"{path}: writing MP4 needs the mp4 extra (pip install 'antmarch[mp4]'): {exc}"
                 ) from None
     return path

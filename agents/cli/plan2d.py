@@ -12,6 +12,7 @@ import argparse
 import math
 import sys
 
+from antmarch.planners.errors import InputError
 from antmarch.planners.result import METHODS_2D
 
 __all__ = ["add_parser", "print_text", "run"]
@@ -58,9 +59,9 @@ def run(args: argparse.Namespace) -> dict:
     from antmarch.planners.plan2d import Problem2D
 
     if args.seed < 0:
-        raise ValueError(f"--seed: must be an integer >= 0, got {args.seed}")
+        raise InputError(f"--seed: must be an integer >= 0, got {args.seed}")
     if args.clearance is not None and not (math.isfinite(args.clearance) and args.clearance >= 0):
-        raise ValueError(f"--clearance: must be a finite number >= 0, got {args.clearance}")
+        raise InputError(f"--clearance: must be a finite number >= 0, got {args.clearance}")
     if args.plot:
         check_output(args.plot, "--plot", tuple(FORMATS))  # before the work, so a bad path costs nothing
     scene = load_scene(args.scene)

@@ -19,6 +19,7 @@ from antmarch.agents.cli.files import check_output
 from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
+from antmarch.planners.errors import InputError
 from antmarch.planners.plane_lattice import BOOK_LEVEL_HEIGHT_M, MarchModel, book_lattice, march_lattice
 from antmarch.planners.threats import Threat
 
@@ -27,9 +28,9 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
     try:
         vals = tuple(float(v) for v in text.split(","))
     except ValueError:
-        raise ValueError(f"{what}: expected {n} comma-separated numbers, got {text!r}") from None
+        raise InputError(f"{what}: expected {n} comma-separated numbers, got {text!r}") from None
     if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise ValueError(f"{what}: expected {n} comma-separated finite numbers, got {text!r}")
+        raise InputError(f"{what}: expected {n} comma-separated finite numbers, got {text!r}")
     return vals
 
 
@@ -107,20 +108,20 @@ def _book_endpoint(
     if text is not None:
         y, h = _floats(text, 2, which)
         if y != int(y) or h != int(h):
-            raise ValueError(f"{which}: book start/goal are integer Y,H grid indices, got {text!r}")
+            raise InputError(f"{which}: book start/goal are integer Y,H grid indices, got {text!r}")
         return int(y), int(h)
     if spec.name == "paper":
         return default_paper
     point = spec.start if which == "start" else spec.goal
     if point is None:
-        raise ValueError(f"{which}: the terrain names none; give --{which} Y,H")
+        raise InputError(f"{which}: the terrain names none; give --{which} Y,H")
     t = spec.terrain
     r, c = t.nearest_node(point[0], point[1])
     col = 0 if which == "start" else t.shape[1] - 1
     ground = t.heights[int(r), col]
     h = int(math.floor(ground / BOOK_LEVEL_HEIGHT_M)) + 1
     if h > n_levels:
-        raise ValueError(f"{which}: the ground ({ground} m) is above the top level {n_levels}")
+        raise InputError(f"{which}: the ground ({ground} m) is above the top level {n_levels}")
     return int(r) + 1, h
 
 
@@ -129,7 +130,7 @@ def run(args: argparse.Namespace) -> dict:
     for option, value in (("--seed", args.seed), ("--ants", args.ants), ("--iterations", args.iterations)):
         low = 0 if option == "--seed" else 1
         if value < low:
-            raise ValueError(f"{option}: must be an integer >= {low}, got {value}")
+            raise InputError(f"{option}: must be an integer >= {low}, got {value}")
     if args.plot:
         check_output(args.plot, "--plot", tuple(FORMATS))  # before the work, so a bad path costs nothing
     spec = load_terrain_spec(args.terrain, cell_size=args.cell_size)
@@ -176,7 +177,7 @@ def _cli_threats(texts: list[str], terrain) -> tuple[Threat, ...]:
             t = Threat((x, y), rng_m, hinder, name=f"cli{i}")
             t.check_on(terrain)
         except ValueError as exc:
-            raise ValueError(f"--threat[{i}] {text!r}: {exc}") from None
+            raise InputError(f"--threat[{i}] {text!r}: {exc}") from None
         out.append(t)
     return tuple(out)
 
@@ -184,11 +185,11 @@ def _cli_threats(texts: list[str], terrain) -> tuple[Threat, ...]:
 def _plan_book(args, spec, threats, params, rng):
     """The book's objective on its 21-level lattice: (start, goal, result)."""
     if threats:
-        raise ValueError(
+        raise InputError(
             "--threat: sniper zones (given or from the terrain spec) belong to the march objective; the book's fitness has none"
         )
     if args.init == "coarse":
-        raise ValueError("--init: coarse-to-fine applies to the march objective only")
+        raise InputError("--init: coarse-to-fine applies to the march objective only")
     n_levels = 21
     start = _book_endpoint(spec, args.start, (10, 4), "start", n_levels)
     goal = _book_endpoint(spec, args.goal, (8, 5), "goal", n_levels)
@@ -205,7 +206,7 @@ def _plan_march(args, spec, threats, params, rng):
     start = _floats(args.start, 2, "start") if args.start else spec.start
     goal = _floats(args.goal, 2, "goal") if args.goal else spec.goal
     if start is None or goal is None:
-        raise ValueError("start, goal: the terrain names none; give --start X,Y and --goal X,Y in metres")
+        raise InputError("start, goal: the terrain names none; give --start X,Y and --goal X,Y in metres")
     lattice = march_lattice(spec.terrain, start, goal, threats, model)
     if args.init == "coarse":
         result = plan_march_coarse_to_fine(

@@ -14,6 +14,7 @@ from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
 from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.planners.errors import InputError
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -43,7 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> dict:
     if args.frame_every < 1:
-        raise ValueError(f"--frame-every: must be >= 1, got {args.frame_every}")
+        raise InputError(f"--frame-every: must be >= 1, got {args.frame_every}")
     kwargs = env_kwargs_from_args(args)
     if args.gif is not None:
         check_output(args.gif, "--gif", ANIMATION_SUFFIXES)

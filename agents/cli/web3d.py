@@ -79,6 +79,7 @@ from antmarch.agents.cli.web3d_scenes import (
     _Scene,
     scene_of,
 )
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "HTML_SUFFIXES",
@@ -110,7 +111,7 @@ def _plotly(flag: str = "html"):
         import plotly.graph_objects as go
         from plotly.offline import get_plotlyjs
     except ImportError:
-        raise ValueError(
+        raise InputError(
             f"{flag}: the Web3D replay needs plotly, in the web extra: pip install 'antmarch[web]'"
         ) from None
     return go, get_plotlyjs
@@ -129,7 +130,7 @@ def build_page(
     go, get_plotlyjs = _plotly()
     rep = replay
     if not isinstance(rep, Replay):
-        raise ValueError(f"replay: expected a Replay (ReplayRecorder.replay), got {type(rep).__name__}")
+        raise InputError(f"replay: expected a Replay (ReplayRecorder.replay), got {type(rep).__name__}")
     scene = scene_of(rep)
     dims = scene.dims
     stride = frame_stride(rep.n_captures, len(rep.agents), dims, max_frames, max_bytes)

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
+
 MAX_FRAMES = 2000  # frames a page holds at most (default)
 MAX_BYTES = 9_000_000  # bytes of quantised positions a page holds at most (default), before base64
 _Q = 65535  # the largest 16-bit step
@@ -15,14 +17,14 @@ _Q = 65535  # the largest 16-bit step
 def frame_stride(n_captures: int, n_agents: int, dims: int, max_frames: int, max_bytes: int) -> int:
     """The k of the frame rule (see the module docstring): every k-th capture and the last are kept."""
     if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
-        raise ValueError(f"max_frames: expected an integer >= 2, got {max_frames!r}")
+        raise InputError(f"max_frames: expected an integer >= 2, got {max_frames!r}")
     if isinstance(max_bytes, bool) or not isinstance(max_bytes, int) or max_bytes < 1:
-        raise ValueError(f"max_bytes: expected an integer >= 1, got {max_bytes!r}")
+        raise InputError(f"max_bytes: expected an integer >= 1, got {max_bytes!r}")
     if n_captures < 1:
-        raise ValueError("replay: nothing recorded; call reset() first")
+        raise InputError("replay: nothing recorded; call reset() first")
     per_frame = n_agents * dims * 2
     if 2 * per_frame > max_bytes and n_captures > 1:
-        raise ValueError(
+        raise InputError(
             f"max_bytes: {max_bytes} bytes cannot hold two frames of {n_agents} agents ({per_frame} bytes each)"
         )
     k = max(1, math.ceil((n_captures - 1) / (max_frames - 1)))

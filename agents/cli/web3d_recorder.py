@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["Replay", "ReplayRecorder", "env_kind"]
 
 
@@ -29,7 +31,7 @@ def env_kind(u: Any) -> str:
         return "evacuation"
     if name == "mountain_march_v0" and hasattr(u, "terrain"):
         return "march"
-    raise ValueError(
+    raise InputError(
         f"env: the Web3D replay records evacuation_v0 or mountain_march_v0, got {type(u).__name__} "
         f"(metadata name {name!r})"
     )
@@ -81,7 +83,7 @@ class ReplayRecorder(BaseParallelWrapper):
     def replay(self) -> Replay:
         """The episode recorded since the last ``reset``."""
         if self._replay is None:
-            raise ValueError("replay: nothing recorded yet; call reset() first")
+            raise InputError("replay: nothing recorded yet; call reset() first")
         return self._replay
 
     def reset(self, seed: int | None = None, options: dict | None = None):

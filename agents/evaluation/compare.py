@@ -44,6 +44,7 @@ from antmarch.agents.policies import (
 )
 from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "ENVS",
@@ -112,14 +113,14 @@ def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mod
         from antmarch.envs import mountain_march_v0
 
         return mountain_march_v0.parallel_env(**kwargs)
-    raise ValueError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
 
 
 def check_team_name(name: str) -> str:
     """``name`` if it is a team name (see the module docstring), else ValueError."""
     if name in TEAMS or (name.startswith("ppo:") and len(name) > 4):
         return name
-    raise ValueError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
+    raise InputError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
 
 
 # Teams that need something only one env has.
@@ -137,7 +138,7 @@ def check_team_for_env(name: str, env_name: str) -> str:
     check_team_name(name)
     need = _ENV_ONLY.get(name)
     if need is not None and need[0] != env_name:
-        raise ValueError(f"policies: team {name!r} needs {need[1]}, which only --env {need[0]} has")
+        raise InputError(f"policies: team {name!r} needs {need[1]}, which only --env {need[0]} has")
     return name
 
 
@@ -277,12 +278,12 @@ def compare(
     the mean evacuated (arrived) share over time.
     """
     if env_name not in ENVS:
-        raise ValueError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+        raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
     teams = [check_team_for_env(t, env_name) for t in teams]
     if not teams:
-        raise ValueError("policies: give at least one team")
+        raise InputError("policies: give at least one team")
     if len(set(teams)) != len(teams):
-        raise ValueError(f"policies: a team is listed twice in {teams}")
+        raise InputError(f"policies: a team is listed twice in {teams}")
     seeds = [int(s) for s in seeds]
     kwargs = dict(env_kwargs or {})
     tasks = [

@@ -32,6 +32,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any
 
+from antmarch.planners.errors import InputError
+
 EXECUTORS = ("local", "serial", "ray")
 
 
@@ -71,12 +73,12 @@ def _as_tasks(tasks: Iterable[Task | Callable[[], Any] | tuple]) -> list[Task]:
             args = tuple(rest[0]) if len(rest) >= 1 else ()
             kwargs = dict(rest[1]) if len(rest) >= 2 else {}
             if len(rest) > 2:
-                raise ValueError(f"tasks[{i}]: a task tuple is (fn, args, kwargs), got {len(item)} items")
+                raise InputError(f"tasks[{i}]: a task tuple is (fn, args, kwargs), got {len(item)} items")
             task = Task(fn, args, kwargs)
         elif callable(item):
             task = Task(item)
         else:
-            raise ValueError(f"tasks[{i}]: expected a Task, a callable or (fn, args, kwargs), got {item!r}")
+            raise InputError(f"tasks[{i}]: expected a Task, a callable or (fn, args, kwargs), got {item!r}")
         if not task.name:
             task = Task(task.fn, task.args, task.kwargs, f"{getattr(task.fn, '__name__', 'task')}#{i}")
         out.append(task)
@@ -89,7 +91,7 @@ def _check_picklable(tasks: Sequence[Task]) -> None:
         try:
             pickle.dumps(task)
         except Exception as exc:  # pickle raises PicklingError, AttributeError or TypeError
-            raise ValueError(
+            raise InputError(
                 f"tasks[{i}] ({task.name}) cannot be pickled for a worker process: {exc}. "
                 "Use a module-level function and picklable arguments."
             ) from exc
@@ -109,7 +111,7 @@ def _default_workers(max_workers: int | None, n_tasks: int) -> int:
     if max_workers is None:
         max_workers = os.cpu_count() or 1
     if not isinstance(max_workers, int) or isinstance(max_workers, bool) or max_workers < 1:
-        raise ValueError(f"max_workers must be a positive integer, got {max_workers!r}")
+        raise InputError(f"max_workers must be a positive integer, got {max_workers!r}")
     return max(1, min(max_workers, n_tasks))
 
 
@@ -140,9 +142,9 @@ def run_tasks(
     unpicklable tasks, and ``ImportError`` naming the ``ray`` extra when Ray is missing.
     """
     if executor not in EXECUTORS:
-        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+        raise InputError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
     if address is not None and executor != "ray":
-        raise ValueError(f"address={address!r} is for executor='ray' only, got executor={executor!r}")
+        raise InputError(f"address={address!r} is for executor='ray' only, got executor={executor!r}")
     task_list = _as_tasks(tasks)
     workers = _default_workers(max_workers, len(task_list))
     if not task_list:
@@ -221,7 +223,7 @@ def _run_ray(
             init_kwargs.update(num_cpus=_default_workers(max_workers, sys.maxsize), include_dashboard=False)
         else:
             if ray.is_initialized():
-                raise ValueError(
+                raise InputError(
                     f"address={address!r}: this process is already connected to a Ray session; "
                     "pass address=None to use it"
                 )

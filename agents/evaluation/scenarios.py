@@ -16,6 +16,8 @@ import argparse
 import re
 from typing import Any
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["KWARG_FLAGS", "SCENES", "add_env_options", "env_kwargs_from_args", "in_flags", "scene_for"]
 
 SPREADING_FIRE = {
@@ -84,7 +86,7 @@ def env_kwargs_from_args(args: Any) -> dict[str, Any]:
         kw["n_groups"] = args.groups
     if args.agents is not None:
         if args.agents < 1:
-            raise ValueError(f"--agents: must be >= 1 (the leader), got {args.agents}")
+            raise InputError(f"--agents: must be >= 1 (the leader), got {args.agents}")
         kw["n_followers"] = args.agents - 1
     if args.max_cycles is not None:
         kw["max_cycles"] = args.max_cycles
@@ -92,14 +94,14 @@ def env_kwargs_from_args(args: Any) -> dict[str, Any]:
         kw["continuous_actions"] = False
     if args.env == "evacuation":
         if args.terrain is not None or args.no_snipers:
-            raise ValueError("--terrain/--no-snipers: only for --env mountain-march")
+            raise InputError("--terrain/--no-snipers: only for --env mountain-march")
         if args.scene is not None:
             kw["scene"] = scene_for(args.scene)
         if args.fire_spread is not None:
             kw["fire_spread_rate"] = args.fire_spread
     else:
         if args.scene is not None or args.fire_spread is not None:
-            raise ValueError("--scene/--fire-spread: only for --env evacuation")
+            raise InputError("--scene/--fire-spread: only for --env evacuation")
         if args.terrain == "paper-snipers":
             kw["terrain"] = "paper"
             kw["snipers"] = PAPER_SNIPERS

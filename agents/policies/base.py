@@ -27,6 +27,7 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.agents.policies.tasks import task_of
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
 __all__ = ["PlanningClock", "Policy", "to_actions"]
@@ -111,13 +112,13 @@ def to_actions(
     """
     v = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
     if isinstance(top_speed, bool | np.bool_):
-        raise ValueError(f"top_speed: expected a number or an (n,) array of m/s, got {top_speed!r}")
+        raise InputError(f"top_speed: expected a number or an (n,) array of m/s, got {top_speed!r}")
     if top_speed is None or isinstance(top_speed, int | float | np.number) or np.ndim(top_speed) == 0:
         top, top_all = _NO_SCALE, 1.0 if top_speed is None else float(top_speed)
     else:
         top, top_all = np.asarray(top_speed, dtype=np.float64).reshape(-1), 1.0
         if top.shape[0] != v.shape[0]:
-            raise ValueError(
+            raise InputError(
                 f"top_speed: expected {v.shape[0]} speeds, one per velocity, got shape {top.shape}"
             )
     box = isinstance(space, spaces.Box)
@@ -133,16 +134,16 @@ def to_actions(
         best = np.argmax(out @ _HEADINGS.T, axis=1) + 1
         stand = np.hypot(out[:, 0], out[:, 1]) < _STAND_BELOW
         return np.where(stand, 0, best).astype(np.int64).tolist()
-    raise ValueError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
+    raise InputError(f"action space: expected Box(-1, 1, (2,)) or Discrete(9), got {space}")
 
 
 def _raise_not_finite(velocity: np.ndarray, top_speed: float) -> None:
     """The error for a row of :func:`to_actions` that gives no finite action, naming what is wrong."""
     if not (math.isfinite(top_speed) and top_speed > 0.0):
-        raise ValueError(f"top_speed: must be finite and positive, got {top_speed}")
+        raise InputError(f"top_speed: must be finite and positive, got {top_speed}")
     if not np.isfinite(velocity).all():
-        raise ValueError(f"velocity: must be finite, got {velocity.tolist()}")
-    raise ValueError(f"velocity / top_speed: not finite, got {velocity.tolist()} / {top_speed}")
+        raise InputError(f"velocity: must be finite, got {velocity.tolist()}")
+    raise InputError(f"velocity / top_speed: not finite, got {velocity.tolist()} / {top_speed}")
 
 
 _NO_SCALE = np.empty(0)  # to_actions' top speeds when one holds for every row

@@ -19,6 +19,7 @@ from gymnasium import spaces
 
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.leaders import RoutePlanner
+from antmarch.planners.errors import InputError
 
 __all__ = ["DistanceFieldPolicy", "GreedyPolicy", "IndependentPlanners", "RandomPolicy"]
 
@@ -79,7 +80,7 @@ class DistanceFieldPolicy(Policy):
     def reset(self, env: Any, seed: int | None = None) -> None:
         super().reset(env, seed)
         if self.task.distance_field is None:
-            raise ValueError(
+            raise InputError(
                 f"env: {type(env.unwrapped).__name__} has no distance field "
                 "(distance_field_direction(positions)); DistanceFieldPolicy needs one"
             )

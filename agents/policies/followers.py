@@ -18,6 +18,7 @@ import numpy as np
 
 from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.steering import follow_columns, record_trails
+from antmarch.planners.errors import InputError
 
 __all__ = ["ScriptedFollower"]
 
@@ -44,9 +45,9 @@ class ScriptedFollower(Policy):
         super().__init__()
         for field, value in (("crumb", crumb), ("lookahead", lookahead), ("gain", gain)):
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-                raise ValueError(f"{field}: must be a positive number, got {value!r}")
+                raise InputError(f"{field}: must be a positive number, got {value!r}")
         if not isinstance(capacity, int) or capacity < 2:
-            raise ValueError(f"capacity: must be an integer >= 2, got {capacity!r}")
+            raise InputError(f"capacity: must be an integer >= 2, got {capacity!r}")
         self.crumb = float(crumb)
         self.capacity = capacity
         self.lookahead = float(lookahead)
@@ -103,7 +104,7 @@ class ScriptedFollower(Policy):
             self.proj, self._crumb, self._lookahead, self._gain, w.max_speed, w.dt, out,
         )  # fmt: skip
         if leader >= 0:
-            raise ValueError(
+            raise InputError(
                 f"agents: {w.names[leader]!r} is a leader; ScriptedFollower drives followers only"
             )
         return to_actions(out, self._space, w.top_speed(rows, out))

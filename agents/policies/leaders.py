@@ -31,6 +31,7 @@ from antmarch.agents.policies.base import Policy, to_actions
 from antmarch.agents.policies.routes import METHODS
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.planners import PlanError
+from antmarch.planners.errors import InputError
 from antmarch.planners.plane_lattice import MarchModel
 
 __all__ = ["ACOLeader", "RoutePlanner"]
@@ -86,7 +87,7 @@ class RoutePlanner(Policy):
     ) -> None:
         super().__init__()
         if method not in METHODS:
-            raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+            raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
         for field, value in (
             ("margin", margin),
             ("fire_margin", 0.0 if fire_margin is None else fire_margin),
@@ -96,17 +97,17 @@ class RoutePlanner(Policy):
             ("stuck_time", stuck_time),
         ):
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"{field}: must be a number >= 0, got {value!r}")
+                raise InputError(f"{field}: must be a number >= 0, got {value!r}")
         if lookahead <= 0:
-            raise ValueError(f"lookahead: must be > 0 m, got {lookahead!r}")
+            raise InputError(f"lookahead: must be > 0 m, got {lookahead!r}")
         if health_value is not None and not (
             isinstance(health_value, int | float) and np.isfinite(health_value) and health_value >= 0
         ):
-            raise ValueError(f"health_value: must be a number >= 0 m or None, got {health_value!r}")
+            raise InputError(f"health_value: must be a number >= 0 m or None, got {health_value!r}")
         if march_lookahead is not None and not (
             isinstance(march_lookahead, int | float) and np.isfinite(march_lookahead) and march_lookahead > 0
         ):
-            raise ValueError(f"march_lookahead: must be a number > 0 m or None, got {march_lookahead!r}")
+            raise InputError(f"march_lookahead: must be a number > 0 m or None, got {march_lookahead!r}")
         self.method = method
         self.margin = float(margin)
         self.fire_margin = None if fire_margin is None else float(fire_margin)

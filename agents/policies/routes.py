@@ -32,6 +32,7 @@ from shapely.ops import nearest_points
 from antmarch.planners import PlanError, PlanResult, free_space, prepare_2d
 from antmarch.planners.aco3d import ACO3D, ACO3DParams
 from antmarch.planners.dp3d import solve_dp
+from antmarch.planners.errors import InputError
 from antmarch.planners.ksp import dijkstra_sparse
 from antmarch.planners.plane_lattice import MarchModel, PlaneLattice, march_lattice, march_path_cost
 
@@ -128,7 +129,7 @@ def plan_evacuation(
     Raises PlanError when every exit is blocked by fire or out of reach.
     """
     if method not in METHODS:
-        raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     start = np.asarray(start, dtype=np.float64)[:2]
     polys = blocked_polygons(scene, fires, fire_margin)
     free = free_space(polys, scene.bounds, clearance)
@@ -193,7 +194,7 @@ def plan_march(
 ) -> tuple[np.ndarray, float, float | None]:
     """(path (P, 3) world metres, its march cost, the DP optimum's cost or None)."""
     if method not in METHODS:
-        raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     model = MarchModel() if model is None else model
     if method == "dijkstra":
         path = coarse_dijkstra(terrain, start, goal, tuple(threats), model)
@@ -210,7 +211,7 @@ def plan_march(
         path = lattice.path_points(dp.states)
         return path, float(dp.cost), float(dp.cost) if with_optimum else None
     if rng is None:
-        raise ValueError("rng: ACO methods need a seeded numpy Generator")
+        raise InputError("rng: ACO methods need a seeded numpy Generator")
     if method in ("aco_improved", "aco_plus"):
         default = ACO3DParams() if method == "aco_improved" else MARCH_PARAMS
         res = ACO3D(lattice, default if params is None else params).plan(rng, with_optimum=with_optimum)

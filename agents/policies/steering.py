@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
 __all__ = ["PurePursuit", "follow_columns", "follow_trails", "record_trails"]
@@ -32,11 +33,11 @@ class PurePursuit:
     def __init__(self, path: np.ndarray, lookahead: float, window: float | None = None) -> None:
         path = np.asarray(path, dtype=np.float64)[:, :2]
         if path.ndim != 2 or len(path) < 1 or not np.all(np.isfinite(path)):
-            raise ValueError(f"path: expected a finite (n, 2) array with n >= 1, got shape {path.shape}")
+            raise InputError(f"path: expected a finite (n, 2) array with n >= 1, got shape {path.shape}")
         if not lookahead > 0:
-            raise ValueError(f"lookahead: must be > 0 m, got {lookahead!r}")
+            raise InputError(f"lookahead: must be > 0 m, got {lookahead!r}")
         if window is not None and not window > 0:
-            raise ValueError(f"window: must be > 0 m, got {window!r}")
+            raise InputError(f"window: must be > 0 m, got {window!r}")
         if len(path) == 1:
             path = np.vstack([path, path])
         self.path = path

@@ -27,6 +27,7 @@ from antmarch.envs.evacuation.view import EvacuationView
 from antmarch.envs.mountain_march.view import MarchView
 from antmarch.planners import PlanError
 from antmarch.planners.aco3d import warm_up_kernels
+from antmarch.planners.errors import InputError
 from antmarch.planners.plane_lattice import MarchModel
 from antmarch.planners.terrain import segment_hits_mask
 
@@ -309,5 +310,5 @@ def task_of(view: Any) -> EvacuationTask | MarchTask:
     task = TASKS.get(type(view))
     if task is None:
         known = ", ".join(t.__name__ for t in TASKS)
-        raise ValueError(f"env: no policy task for a {type(view).__name__}; the policies know {known}")
+        raise InputError(f"env: no policy task for a {type(view).__name__}; the policies know {known}")
     return task(view)

@@ -26,6 +26,8 @@ import copy
 from collections.abc import Callable
 from typing import Any
 
+from antmarch.planners.errors import InputError
+
 try:
     from benchmarl.environments.pettingzoo.common import PettingZooClass
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
@@ -48,7 +50,7 @@ class AntmarchTask(PettingZooClass):
 
     def __init__(self, name: str, config: dict[str, Any] | None = None) -> None:
         if name not in _ENVS:
-            raise ValueError(f"name: expected one of {sorted(_ENVS)}, got {name!r}")
+            raise InputError(f"name: expected one of {sorted(_ENVS)}, got {name!r}")
         config = dict(config or {})
         config.setdefault("max_cycles", 3000)
         super().__init__(name=name, config=config)

@@ -44,6 +44,7 @@ import numpy as np
 from pettingzoo.utils.env import ParallelEnv
 
 from antmarch.agents.cli.files import atomic_output
+from antmarch.planners.errors import InputError
 
 METADATA_NAME = "antmarch.json"  # training record stored inside the SB3 zip; SB3's loader ignores it
 _RESERVED_PPO_KWARGS = {
@@ -72,28 +73,28 @@ def _require_rl():
 
 def _check_parallel_env(env: Any) -> ParallelEnv:
     if not isinstance(env, ParallelEnv):
-        raise ValueError(f"env_fn must return a pettingzoo ParallelEnv, got {type(env).__name__}")
+        raise InputError(f"env_fn must return a pettingzoo ParallelEnv, got {type(env).__name__}")
     agents = list(env.possible_agents)
     if not agents:
-        raise ValueError("env_fn's env has no possible_agents to train")
+        raise InputError("env_fn's env has no possible_agents to train")
     obs_space = env.observation_space(agents[0])
     act_space = env.action_space(agents[0])
     if not isinstance(obs_space, gymnasium.spaces.Box):
-        raise ValueError(f"observation_space({agents[0]!r}) must be a Box for PPO here, got {obs_space}")
+        raise InputError(f"observation_space({agents[0]!r}) must be a Box for PPO here, got {obs_space}")
     if not isinstance(act_space, gymnasium.spaces.Box | gymnasium.spaces.Discrete):
-        raise ValueError(f"action_space({agents[0]!r}) must be a Box or Discrete, got {act_space}")
+        raise InputError(f"action_space({agents[0]!r}) must be a Box or Discrete, got {act_space}")
     if isinstance(act_space, gymnasium.spaces.Discrete) and act_space.start != 0:
         # SB3 emits 0..n-1 and hands it to the env unshifted.
-        raise ValueError(f"action_space({agents[0]!r}) = {act_space} must start at 0 for SB3")
+        raise InputError(f"action_space({agents[0]!r}) = {act_space} must start at 0 for SB3")
     for agent in agents[1:]:
         # One shared policy needs one observation and action space for all agents.
         if env.observation_space(agent) != obs_space:
-            raise ValueError(
+            raise InputError(
                 f"observation_space({agent!r}) = {env.observation_space(agent)} differs from "
                 f"observation_space({agents[0]!r}) = {obs_space}; a shared policy needs one space"
             )
         if env.action_space(agent) != act_space:
-            raise ValueError(
+            raise InputError(
                 f"action_space({agent!r}) = {env.action_space(agent)} differs from "
                 f"action_space({agents[0]!r}) = {act_space}; a shared policy needs one space"
             )
@@ -110,7 +111,7 @@ def make_vec_env(env_fn: Callable[[], ParallelEnv], n_envs: int = 1, num_cpus: i
     """
     _check_count("n_envs", n_envs)
     if not isinstance(num_cpus, int | np.integer) or isinstance(num_cpus, bool) or num_cpus < 0:
-        raise ValueError(f"num_cpus must be a non-negative integer, got {num_cpus!r}")
+        raise InputError(f"num_cpus must be a non-negative integer, got {num_cpus!r}")
     return _vectorise(_check_parallel_env(env_fn()), n_envs, int(num_cpus))
 
 
@@ -152,12 +153,12 @@ _SeedableVecEnv: Any = None
 
 def _check_count(name: str, value: Any) -> None:
     if not isinstance(value, int | np.integer) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
 
 
 def _check_seed(seed: Any) -> None:
     if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
 
 
 def default_ppo_kwargs(num_slots: int, rollout: int = 2048, minibatches: int = 8) -> dict[str, int]:
@@ -177,9 +178,9 @@ def _resolve_ppo_kwargs(ppo_cls, num_slots: int, ppo_kwargs: Mapping[str, Any] |
     allowed = set(inspect.signature(ppo_cls.__init__).parameters) - {"self"}
     for key in user:
         if key in _RESERVED_PPO_KWARGS:
-            raise ValueError(f"ppo_kwargs[{key!r}] is not allowed here; use {_RESERVED_PPO_KWARGS[key]}")
+            raise InputError(f"ppo_kwargs[{key!r}] is not allowed here; use {_RESERVED_PPO_KWARGS[key]}")
         if key not in allowed:
-            raise ValueError(f"ppo_kwargs[{key!r}] is not a PPO argument; PPO takes {sorted(allowed)}")
+            raise InputError(f"ppo_kwargs[{key!r}] is not a PPO argument; PPO takes {sorted(allowed)}")
     kwargs = default_ppo_kwargs(num_slots)
     if "n_steps" in user and "batch_size" not in user:
         kwargs["batch_size"] = max(1, int(user["n_steps"]) * num_slots // 8)
@@ -228,7 +229,7 @@ def train_ppo(
     _check_count("n_envs", n_envs)
     save_path = Path(save_path)
     if save_path.is_dir():
-        raise ValueError(f"save_path {str(save_path)!r} is a directory; give the model file's path")
+        raise InputError(f"save_path {str(save_path)!r} is a directory; give the model file's path")
     env = _check_parallel_env(env_fn())
     agents = list(env.possible_agents)
     obs_space, act_space = env.observation_space(agents[0]), env.action_space(agents[0])
@@ -285,12 +286,12 @@ class PPOPolicy:
         try:
             self.model = sb3.PPO.load(self.path, device="cpu")
         except (zipfile.BadZipFile, KeyError, ValueError) as exc:
-            raise ValueError(f"{str(self.path)!r} is not a saved PPO model: {exc}") from exc
+            raise InputError(f"{str(self.path)!r} is not a saved PPO model: {exc}") from exc
         self.model.policy.set_training_mode(False)
         self.observation_space = self.model.observation_space
         self.action_space = self.model.action_space
         if not isinstance(self.action_space, gymnasium.spaces.Box | gymnasium.spaces.Discrete):
-            raise ValueError(f"{str(self.path)!r}: action space {self.action_space} is not Box or Discrete")
+            raise InputError(f"{str(self.path)!r}: action space {self.action_space} is not Box or Discrete")
         self.metadata = read_metadata(self.path)
         self._torch = torch
         self._generator = torch.Generator().manual_seed(0)
@@ -311,13 +312,13 @@ class PPOPolicy:
         obs = np.asarray(observations, dtype=np.float32)
         shape = self.observation_space.shape
         if obs.shape != (len(agents), *shape):
-            raise ValueError(
+            raise InputError(
                 f"observations for {list(agents)[:3]}{'...' if len(agents) > 3 else ''} have shape "
                 f"{np.shape(observations)}, the model expects {(len(agents), *shape)}"
             )
         bad = ~np.isfinite(obs).reshape(len(agents), -1).all(axis=1)
         if bad.any():
-            raise ValueError(f"observation of agent {agents[int(np.argmax(bad))]!r} holds NaN or inf")
+            raise InputError(f"observation of agent {agents[int(np.argmax(bad))]!r} holds NaN or inf")
         return obs
 
     def act_batch(self, agents: Sequence[str], observations: np.ndarray) -> np.ndarray:

@@ -36,6 +36,7 @@ import numpy as np
 
 from antmarch.agents.cli.files import atomic_write
 from antmarch.agents.rl.sb3 import _require_rl, _resolve_ppo_kwargs, _save_atomically
+from antmarch.planners.errors import InputError
 
 __all__ = ["CURVE_COLUMNS", "leader_env", "read_curve", "train_leaders"]
 
@@ -161,10 +162,10 @@ def train_leaders(
 
     for name, value in (("minutes", minutes), ("checkpoint_s", checkpoint_s)):
         if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-            raise ValueError(f"{name}: must be a positive number, got {value!r}")
+            raise InputError(f"{name}: must be a positive number, got {value!r}")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"out_dir: {str(out)!r} is a file; give a folder")
+        raise InputError(f"out_dir: {str(out)!r} is a file; give a folder")
     out.mkdir(parents=True, exist_ok=True)
     checkpoint = out / "checkpoint.zip"
     if not resume:

@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
+
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 except ImportError as exc:  # pragma: no cover - the message is the point
@@ -42,12 +44,12 @@ class ArrayVecEnv(VecEnv):
         from antmarch.agents.team import ScriptedAgents
 
         if not isinstance(n_envs, int | np.integer) or isinstance(n_envs, bool) or n_envs < 1:
-            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
+            raise InputError(f"n_envs must be a positive integer, got {n_envs!r}")
         self.envs = [env_fn() for _ in range(int(n_envs))]
         first = self.envs[0]
         raw = first.unwrapped
         if not hasattr(raw, "step_arrays"):
-            raise ValueError(f"env_fn: {type(raw).__name__} has no step_arrays(); an antmarch env is needed")
+            raise InputError(f"env_fn: {type(raw).__name__} has no step_arrays(); an antmarch env is needed")
         self.exposed = list(first.possible_agents)
         self.k = len(self.exposed)
         self._wrapped = isinstance(first, ScriptedAgents)

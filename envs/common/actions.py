@@ -18,6 +18,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from gymnasium import spaces
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter"]
 
 _S = float(np.sqrt(0.5))
@@ -38,9 +40,9 @@ class ActionAdapter:
     def __init__(self, continuous: bool, discrete_fraction: float = 1.0) -> None:
         """``discrete_fraction``: the speed of a discrete move, as a fraction of the maximum speed."""
         if not isinstance(continuous, (bool, np.bool_)):
-            raise ValueError(f"continuous_actions: expected True or False, got {continuous!r}")
+            raise InputError(f"continuous_actions: expected True or False, got {continuous!r}")
         if not 0.0 < discrete_fraction <= 1.0:
-            raise ValueError(f"discrete_fraction: must be in (0, 1], got {discrete_fraction!r}")
+            raise InputError(f"discrete_fraction: must be in (0, 1], got {discrete_fraction!r}")
         self.continuous = bool(continuous)
         self._table = DISCRETE_DIRECTIONS * float(discrete_fraction)
 
@@ -57,10 +59,10 @@ class ActionAdapter:
     def check_names(actions: Mapping, known: Mapping[str, int]) -> None:
         """Raise ValueError unless ``actions`` is a mapping whose every key is in ``known``."""
         if not isinstance(actions, Mapping):
-            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+            raise InputError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
         for name in actions:
             if name not in known:
-                raise ValueError(
+                raise InputError(
                     f"actions: unknown agent {name!r}; agents are leader_<g> and follower_<g>_<i>"
                 )
 
@@ -79,7 +81,7 @@ class ActionAdapter:
         action, a wrong shape, a NaN or a value outside the action space.
         """
         if not isinstance(actions, Mapping):
-            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+            raise InputError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
         n = len(agents)
         if len(actions) == n and list(actions) == agents:
             values = list(actions.values())
@@ -93,13 +95,13 @@ class ActionAdapter:
             if row is None:
                 if known is not None and name in known:
                     continue  # an agent that has finished: ignored
-                raise ValueError(
+                raise InputError(
                     f"actions: unknown agent {name!r}; agents are leader_<g> and follower_<g>_<i>"
                 )
             rows[row] = value
         for row, value in enumerate(rows):
             if value is None:
-                raise ValueError(f"actions: no action for agent {agents[row]!r}")
+                raise InputError(f"actions: no action for agent {agents[row]!r}")
         fast = self._fast(rows, n)
         return fast if fast is not None else self._slow(rows, agents)
 
@@ -113,7 +115,7 @@ class ActionAdapter:
         n = len(agents)
         want = (n, 2) if self.continuous else (n,)
         if arr.shape != want:
-            raise ValueError(f"actions: expected shape {want} for {n} agents, got {arr.shape}")
+            raise InputError(f"actions: expected shape {want} for {n} agents, got {arr.shape}")
         if self.continuous:
             if arr.dtype.kind in "fiu":
                 out = arr.astype(np.float64)
@@ -163,19 +165,19 @@ class ActionAdapter:
         try:
             arr = np.asarray(value)
         except (ValueError, TypeError):
-            raise ValueError(f"{where}: expected {self.describe()}, got {value!r}") from None
+            raise InputError(f"{where}: expected {self.describe()}, got {value!r}") from None
         if self.continuous:
             if arr.shape != (2,) or arr.dtype.kind not in "fiu":
-                raise ValueError(f"{where}: expected {self.describe()}, got {value!r}")
+                raise InputError(f"{where}: expected {self.describe()}, got {value!r}")
             arr = arr.astype(np.float64)
             if not np.isfinite(arr).all():
-                raise ValueError(f"{where}: must be finite, got {value!r}")
+                raise InputError(f"{where}: must be finite, got {value!r}")
             if not (np.abs(arr) <= 1.0).all():
-                raise ValueError(f"{where}: outside {self.describe()}, got {value!r}")
+                raise InputError(f"{where}: outside {self.describe()}, got {value!r}")
             return arr
         if arr.shape != () or arr.dtype.kind not in "iu" or type(value) in _BOOL_TYPES:
-            raise ValueError(f"{where}: expected an integer of {self.describe()}, got {value!r}")
+            raise InputError(f"{where}: expected an integer of {self.describe()}, got {value!r}")
         k = int(arr)
         if not 0 <= k <= 8:
-            raise ValueError(f"{where}: outside {self.describe()}, got {value!r}")
+            raise InputError(f"{where}: outside {self.describe()}, got {value!r}")
         return self._table[k]

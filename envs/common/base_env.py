@@ -64,6 +64,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.planners.errors import InputError
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
 
@@ -239,7 +240,7 @@ class WalkingEnv(ParallelEnv):
 
     def _check_agent(self, agent: str) -> None:
         if agent not in self._index:
-            raise ValueError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
+            raise InputError(f"agent: unknown agent {agent!r}; agents are leader_<g> and follower_<g>_<i>")
 
     @property
     def observation_fields(self) -> dict[str, slice]:
@@ -257,7 +258,7 @@ class WalkingEnv(ParallelEnv):
         if seed is not None:
             # numbers are numbers: numpy integers are seeds, bools are not
             if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ValueError(f"seed: expected an integer >= 0 or None, got {seed!r}")
+                raise InputError(f"seed: expected an integer >= 0 or None, got {seed!r}")
             self.np_random, self._np_random_seed = seeding.np_random(int(seed))
         rng = self.np_random
         spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
@@ -315,7 +316,7 @@ class WalkingEnv(ParallelEnv):
         """
         agents = self.agents
         if not agents:
-            raise ValueError("step_arrays: no agents left; call reset() first")
+            raise InputError("step_arrays: no agents left; call reset() first")
         act = self._adapter.array_to_velocity(actions, agents)
         obs, rewards, terms, done, truncate = self._step_world(act)
         self._terms = read_only(terms)
@@ -384,7 +385,7 @@ class WalkingEnv(ParallelEnv):
         viewer = self._viewers.get(key)
         if viewer is None:
             if view not in self.views:
-                raise ValueError(f"view: expected {' or '.join(map(repr, self.views))}, got {view!r}")
+                raise InputError(f"view: expected {' or '.join(map(repr, self.views))}, got {view!r}")
             viewer = self._make_viewer(view, mode)
             self._viewers[key] = viewer
         return viewer
@@ -425,7 +426,7 @@ class WalkingEnv(ParallelEnv):
         """
         if self._view is None:
             if self._cycles == 0 and not self._live.any():
-                raise ValueError(f"view: {type(self).__name__} has no episode yet; call reset() first")
+                raise InputError(f"view: {type(self).__name__} has no episode yet; call reset() first")
             package = type(self).__module__.rpartition(".")[0]
             self._view = importlib.import_module(f"{package}.view").build_view(self)
         return self._view
@@ -488,7 +489,7 @@ class WalkingEnv(ParallelEnv):
         arr = np.array(path, dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] not in self.path_dims or len(arr) < 1 or not np.isfinite(arr).all():
             shapes = " or ".join(f"(k, {d})" for d in self.path_dims)
-            raise ValueError(
+            raise InputError(
                 f"path of agent {agent!r}: expected a finite {shapes} array, got shape {arr.shape}"
             )
         if arr.shape[1] != 2:

@@ -19,6 +19,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 
 from antmarch.planners.budget import MAX_AGENTS, check_budget
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "EnvConfig",
@@ -43,7 +44,7 @@ def reject_unknown(given: Iterable[str], allowed: Iterable[str], where: str) -> 
     allowed = sorted(allowed)
     unknown = sorted(set(given) - set(allowed))
     if unknown:
-        raise ValueError(
+        raise InputError(
             f"{where}: unknown argument(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(allowed)}"
         )
 
@@ -55,28 +56,28 @@ def build_params(cls: type[T], value: T | Mapping[str, Any] | None, field: str) 
     if isinstance(value, cls):
         return value
     if not isinstance(value, Mapping):
-        raise ValueError(f"{field}: expected a {cls.__name__} or a dict, got {type(value).__name__}")
+        raise InputError(f"{field}: expected a {cls.__name__} or a dict, got {type(value).__name__}")
     reject_unknown(value.keys(), (f.name for f in dataclasses.fields(cls)), field)
     try:
         return cls(**value)
     except ValueError as exc:
-        raise ValueError(f"{field}.{exc}") from None
+        raise InputError(f"{field}.{exc}") from None
 
 
 def check_number(value: Any, field: str, *, low: float | None = None, positive: bool = False) -> float:
     """A finite real number (not a bool), optionally > 0 or >= ``low``; the error names ``field``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{field}: expected a number, got {value!r}")
+        raise InputError(f"{field}: expected a number, got {value!r}")
     try:
         value = float(value)
     except OverflowError:  # an int beyond the float range
-        raise ValueError(f"{field}: must be finite, got an integer of {len(str(value))} digits") from None
+        raise InputError(f"{field}: must be finite, got an integer of {len(str(value))} digits") from None
     if not np.isfinite(value):
-        raise ValueError(f"{field}: must be finite, got {value!r}")
+        raise InputError(f"{field}: must be finite, got {value!r}")
     if positive and value <= 0:
-        raise ValueError(f"{field}: must be > 0, got {value!r}")
+        raise InputError(f"{field}: must be > 0, got {value!r}")
     if low is not None and value < low:
-        raise ValueError(f"{field}: must be >= {low}, got {value!r}")
+        raise InputError(f"{field}: must be >= {low}, got {value!r}")
     return value
 
 
@@ -85,18 +86,18 @@ def check_range(value: Any, field: str, *, low: float = 0.0) -> tuple[float, flo
     try:
         lo, hi = value
     except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a pair (lo, hi), got {value!r}") from None
+        raise InputError(f"{field}: expected a pair (lo, hi), got {value!r}") from None
     lo = check_number(lo, field, low=low)
     hi = check_number(hi, field, low=low)
     if hi < lo:
-        raise ValueError(f"{field}: need lo <= hi, got {value!r}")
+        raise InputError(f"{field}: need lo <= hi, got {value!r}")
     return (lo, hi)
 
 
 def check_int(value: Any, field: str, low: int) -> int:
     """An integer (not a bool) >= ``low``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{field}: expected an integer >= {low}, got {value!r}")
+        raise InputError(f"{field}: expected an integer >= {low}, got {value!r}")
     return int(value)
 
 
@@ -156,7 +157,7 @@ class EnvConfig:
 
     @classmethod
     def from_kwargs(cls: type[T], kwargs: Mapping[str, Any]) -> T:
-        """Build from env keyword arguments; unknown keys and bad values raise ValueError."""
+        """Build from env keyword arguments; unknown keys and bad values raise InputError."""
         reject_unknown(kwargs, (f.name for f in dataclasses.fields(cls)), cls.env_name)
         values = dict(kwargs)
         for key, param_cls in cls.param_sets.items():
@@ -167,10 +168,10 @@ class EnvConfig:
         """The parameter sets' types, the counts, the render mode and the action kind."""
         for key, param_cls in self.param_sets.items():
             if not isinstance(getattr(self, key), param_cls):
-                raise ValueError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
+                raise InputError(f"{key}: expected a {param_cls.__name__}, got {getattr(self, key)!r}")
         int_fields(self, 1, "max_cycles")
         if self.max_cycles > MAX_CYCLES:
-            raise ValueError(f"max_cycles: must be <= {MAX_CYCLES}, got {self.max_cycles!r}")
+            raise InputError(f"max_cycles: must be <= {MAX_CYCLES}, got {self.max_cycles!r}")
         int_fields(self, 1, "n_groups")
         int_fields(self, 0, "n_followers")
         check_budget(
@@ -181,23 +182,23 @@ class EnvConfig:
         )
         int_fields(self, self.min_render_size, "render_size")
         if self.render_size > self.max_render_size:
-            raise ValueError(
+            raise InputError(
                 f"render_size: a side of {self.render_size} px is over the limit of {self.max_render_size} px"
             )
         if self.render_mode not in (None, "human", "rgb_array"):
-            raise ValueError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
+            raise InputError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
         if not isinstance(self.continuous_actions, bool):
-            raise ValueError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
+            raise InputError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
 
     def check_spawn_spacing(self, least: float, what: str) -> None:
         """Followers and lanes at least ``least`` m apart (``what`` says where that comes from)."""
         lo, _ = self.spawn.follower_spacing
         if lo < least:
-            raise ValueError(
+            raise InputError(
                 f"spawn.follower_spacing: the least spacing must be >= {what} = {least} m, "
                 f"got {self.spawn.follower_spacing!r}"
             )
         if self.spawn.lane_spacing < least:
-            raise ValueError(
+            raise InputError(
                 f"spawn.lane_spacing: must be >= {what} = {least} m, got {self.spawn.lane_spacing!r}"
             )

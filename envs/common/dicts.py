@@ -30,6 +30,7 @@ from itertools import repeat
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
 __all__ = ["OBS_POOL", "AgentDicts", "AgentInfo", "InfoSchema", "InfoTable", "info_rows"]
@@ -207,10 +208,10 @@ class InfoSchema:
     def __init__(self, keys: Sequence[str], flags: Sequence[str] = ()) -> None:
         self.keys = tuple(keys)
         if len(set(self.keys)) != len(self.keys):
-            raise ValueError(f"info keys: duplicates in {self.keys}")
+            raise InputError(f"info keys: duplicates in {self.keys}")
         unknown = set(flags) - set(self.keys)
         if unknown:
-            raise ValueError(f"info flags: {sorted(unknown)} are not info keys {self.keys}")
+            raise InputError(f"info flags: {sorted(unknown)} are not info keys {self.keys}")
         self.column = {k: i for i, k in enumerate(self.keys)}
         self.flags = frozenset(self.column[k] for k in flags)
 
@@ -229,7 +230,7 @@ class InfoTable:
 
     def __init__(self, schema: InfoSchema, values: np.ndarray) -> None:
         if values.ndim != 2 or values.shape[1] != len(schema.keys):
-            raise ValueError(f"info values: expected shape (n, {len(schema.keys)}), got {values.shape}")
+            raise InputError(f"info values: expected shape (n, {len(schema.keys)}), got {values.shape}")
         values.setflags(write=False)
         self.schema = schema
         self.values = values

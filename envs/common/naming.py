@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from antmarch.planners.errors import InputError
+
 __all__ = ["GroupLayout", "draw_follower_spacing", "follower_name", "leader_name"]
 
 
@@ -32,9 +34,9 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
 
 def _count(value: object, field: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{field}: expected an integer, got {value!r}")
+        raise InputError(f"{field}: expected an integer, got {value!r}")
     if value < minimum:
-        raise ValueError(f"{field}: must be >= {minimum}, got {value!r}")
+        raise InputError(f"{field}: must be >= {minimum}, got {value!r}")
     return int(value)
 
 

@@ -34,6 +34,7 @@ from gymnasium.error import DependencyNotInstalled
 
 from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.common.raster import stamp
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "BAND",
@@ -174,7 +175,7 @@ class PygameViewer:
         caption: str,
     ) -> None:
         if render_mode not in self.metadata_modes:
-            raise ValueError(f"render_mode: expected one of {self.metadata_modes}, got {render_mode!r}")
+            raise InputError(f"render_mode: expected one of {self.metadata_modes}, got {render_mode!r}")
         xmin, ymin, xmax, ymax = bounds
         full = size / max(xmax - xmin, ymax - ymin)
         self.width = max(1, int(round((xmax - xmin) * full)))
@@ -323,7 +324,7 @@ class PygameViewer:
         """Rows of (item, its width in px) that each fit the frame's width."""
         for item in items:
             if item.kind not in _KINDS:
-                raise ValueError(
+                raise InputError(
                     f"legend item {item.label!r}: kind must be one of {_KINDS}, got {item.kind!r}"
                 )
         font = self.font(self.band_font)

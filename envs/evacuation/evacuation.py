@@ -256,6 +256,7 @@ from antmarch.envs.evacuation.state import (
 )
 from antmarch.envs.evacuation.world import Geometry, kernel_world
 from antmarch.envs.scene import load_scene
+from antmarch.planners.errors import InputError
 
 __all__ = ["EvacuationEnv"]
 
@@ -282,7 +283,7 @@ class EvacuationEnv(WalkingEnv):
         self._init_agents(config, dyn.desired_speed / dyn.max_speed)
         self.scene = load_scene(config.scene)
         if not self.scene.exits:
-            raise ValueError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
+            raise InputError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
         self._base_scene = self.scene
         self._worlds: dict[tuple, dict] = {}
         self._use_world(self._world_for((), None))
@@ -402,7 +403,7 @@ class EvacuationEnv(WalkingEnv):
             outside = np.flatnonzero((self._pos[:, 0] < period[0]) | (self._pos[:, 0] >= period[1]))
             if len(outside):
                 a = outside[0]
-                raise ValueError(
+                raise InputError(
                     f"periodic: {self.possible_agents[a]!r} starts at x = {self._pos[a, 0]:.6g}, outside "
                     f"the periodic corridor [{period[0]}, {period[1]})"
                 )
@@ -573,5 +574,5 @@ class EvacuationEnv(WalkingEnv):
         """
         positions = np.asarray(positions, dtype=np.float64)
         if positions.ndim != 2 or positions.shape[1] != 2 or not np.isfinite(positions).all():
-            raise ValueError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
+            raise InputError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
         return self._field.query(positions)

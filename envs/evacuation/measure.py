@@ -20,6 +20,7 @@ import numpy as np
 
 from antmarch.envs.evacuation.world import point_in_polygon
 from antmarch.envs.scene import Scene
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
 __all__ = ["Measurements", "area_step", "line_crossings", "walk_to_exits"]
@@ -145,7 +146,7 @@ class Measurements:
         """Crossings of line ``name``: ``time`` (s), ``agent`` (index in possible_agents) and
         ``direction`` (+1 right to left, -1 left to right), in time order."""
         if name not in self.line_names:
-            raise ValueError(
+            raise InputError(
                 f"line: no measurement line {name!r}; lines: {', '.join(self.line_names) or 'none'}"
             )
         e = self.line_names.index(name)
@@ -171,9 +172,9 @@ class Measurements:
         """
         for key, v in (("t_from", t_from), ("t_to", t_to)):
             if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"{key}: expected a finite number of seconds or None, got {v!r}")
+                raise InputError(f"{key}: expected a finite number of seconds or None, got {v!r}")
         if t_from is not None and t_to is not None and t_to <= t_from:
-            raise ValueError(f"t_to: must be > t_from={t_from}, got {t_to}")
+            raise InputError(f"t_to: must be > t_from={t_from}, got {t_to}")
         out: dict = {"lines": {}, "areas": {}}
         for name, width in zip(self.line_names, self.line_widths):
             c = self.crossings(name)
@@ -223,7 +224,7 @@ class Measurements:
         """Per step in area ``name``: ``time`` (s), ``count`` (persons), ``density`` (P/m²) and
         ``speed`` (mean m/s of those inside, NaN when none)."""
         if name not in self.area_names:
-            raise ValueError(
+            raise InputError(
                 f"area: no measurement area {name!r}; areas: {', '.join(self.area_names) or 'none'}"
             )
         a = self.area_names.index(name)

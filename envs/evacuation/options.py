@@ -13,6 +13,7 @@ import numpy as np
 
 from antmarch.envs.common.config import check_number, check_range
 from antmarch.envs.evacuation.spawn import check_positions, free_space
+from antmarch.planners.errors import InputError
 
 __all__ = ["OPTION_KEYS", "parse_options"]
 
@@ -40,20 +41,20 @@ def parse_options(env: Any, options: Any) -> dict:
     if options is None:
         return {}
     if not isinstance(options, dict):
-        raise ValueError(f"options: expected a dict or None, got {type(options).__name__}")
+        raise InputError(f"options: expected a dict or None, got {type(options).__name__}")
     # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the
     # argument is taken: that one placeholder key is let through; any other unknown key is refused.
     unknown = sorted(set(options) - set(OPTION_KEYS) - {"options"})
     if unknown:
-        raise ValueError(
+        raise InputError(
             f"options: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(OPTION_KEYS)}"
         )
     if "positions" in options and "spawn_regions" in options:
-        raise ValueError("options: give either 'positions' or 'spawn_regions', not both")
+        raise InputError("options: give either 'positions' or 'spawn_regions', not both")
     if "min_separation" in options and "spawn_regions" not in options:
-        raise ValueError("min_separation: applies to 'spawn_regions' only; give those too")
+        raise InputError("min_separation: applies to 'spawn_regions' only; give those too")
     if "inflow" in options and ("positions" in options or "spawn_regions" in options):
-        raise ValueError("inflow: the source places every person; give no 'positions' or 'spawn_regions'")
+        raise InputError("inflow: the source places every person; give no 'positions' or 'spawn_regions'")
     base = env._base_scene
     closed = _closed_exits(base, options.get("closed_exits", ()))
     fires = _fires(base, options.get("fires"))
@@ -77,15 +78,15 @@ def _periodic(env: Any, world: dict, value: Any) -> tuple[float, float]:
     """(x0, x1) m of a periodic corridor: inside the bounds, no obstacle across either seam, and
     longer than twice the reach of a body's interactions in a step (so a ghost is never doubled)."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise ValueError(f"periodic: expected [x0, x1] (m), got {value!r}")
+        raise InputError(f"periodic: expected [x0, x1] (m), got {value!r}")
     x0, x1 = (check_number(v, f"periodic[{i}]") for i, v in enumerate(value))
     xmin, ymin, xmax, ymax = world["scene"].bounds
     if not (xmin <= x0 < x1 <= xmax):
-        raise ValueError(f"periodic: need xmin <= x0 < x1 <= xmax = {xmin} .. {xmax}, got {list(value)!r}")
+        raise InputError(f"periodic: need xmin <= x0 < x1 <= xmax = {xmin} .. {xmax}, got {list(value)!r}")
     dyn = env.config.dynamics
     reach = dyn.interaction_range + 2.0 * dyn.max_speed * dyn.dt
     if x1 - x0 <= 2.0 * reach:
-        raise ValueError(
+        raise InputError(
             f"periodic: the corridor must be longer than 2 * (interaction_range + 2 * max_speed * dt) = "
             f"{2 * reach:.3g} m, got x1 - x0 = {x1 - x0:.3g} m"
         )
@@ -95,20 +96,20 @@ def _periodic(env: Any, world: dict, value: Any) -> tuple[float, float]:
         seam = LineString([(x, ymin), (x, ymax)])
         for o in world["scene"].obstacles:
             if Polygon(o.polygon).intersects(seam):
-                raise ValueError(f"periodic[{i}]: the seam x = {x} crosses obstacle {o.name!r}")
+                raise InputError(f"periodic[{i}]: the seam x = {x} crosses obstacle {o.name!r}")
     return x0, x1
 
 
 def _closed_exits(base: Any, closed: Any) -> tuple[str, ...]:
     """The names of the exits closed for the episode, sorted and unique."""
     if isinstance(closed, str) or not isinstance(closed, (list, tuple)):
-        raise ValueError(f"closed_exits: expected a list of exit names, got {closed!r}")
+        raise InputError(f"closed_exits: expected a list of exit names, got {closed!r}")
     exit_names = [e.name for e in base.exits]
     for name in closed:
         if name not in exit_names:
-            raise ValueError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
+            raise InputError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
     if set(exit_names) <= set(closed):
-        raise ValueError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
+        raise InputError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
     return tuple(sorted(set(closed)))
 
 
@@ -117,9 +118,9 @@ def _fires(base: Any, fires: Any) -> list | None:
     if fires is None:
         return None
     if not isinstance(fires, list):
-        raise ValueError(f"fires: expected a list of fire zones as in the scene JSON, got {fires!r}")
+        raise InputError(f"fires: expected a list of fire zones as in the scene JSON, got {fires!r}")
     if len(fires) != len(base.fires):
-        raise ValueError(
+        raise InputError(
             f"fires: expected {len(base.fires)} fire zone(s), as many as the scene has (state() has a "
             f"slot per fire), got {len(fires)}"
         )
@@ -133,9 +134,9 @@ def _positions(env: Any, world: dict, pos: Any) -> np.ndarray:
         missing = [a for a in names if a not in pos]
         extra = sorted(str(a) for a in pos if a not in env._index)
         if extra:
-            raise ValueError(f"positions: {extra[0]!r} is no agent of the env")
+            raise InputError(f"positions: {extra[0]!r} is no agent of the env")
         if missing:
-            raise ValueError(f"positions: no position for {missing[0]!r}; a dict must name every agent")
+            raise InputError(f"positions: no position for {missing[0]!r}; a dict must name every agent")
         pos = [pos[a] for a in names]
     return check_positions(world["scene"], pos, len(names), env.config.dynamics.radius, names)
 
@@ -143,16 +144,16 @@ def _positions(env: Any, world: dict, pos: Any) -> np.ndarray:
 def _regions(env: Any, world: dict, regions: Any, min_separation: Any) -> tuple[Any, float]:
     """The union of the spawn regions less the unsafe space (shapely), and the least separation (m)."""
     if not isinstance(regions, (list, tuple)) or not regions:
-        raise ValueError(f"spawn_regions: expected a non-empty list of polygons, got {regions!r}")
+        raise InputError(f"spawn_regions: expected a non-empty list of polygons, got {regions!r}")
     radius = env.config.dynamics.radius
     spawn = [{"name": f"spawn_regions[{i}]", "polygon": r} for i, r in enumerate(regions)]
     try:
         parsed = env._base_scene.with_changes(spawn=spawn).spawn
     except ValueError as exc:
-        raise ValueError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
+        raise InputError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
     sep = check_number(min_separation, "min_separation", low=0.0)
     if sep < 2 * radius:
-        raise ValueError(f"min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
+        raise InputError(f"min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
     import shapely
     from shapely.geometry import Polygon
 
@@ -169,7 +170,7 @@ def _follower_spacing(fsp: Any, radius: float) -> tuple[float, float]:
         fsp = (fsp, fsp)
     lo, hi = check_range(fsp, "follower_spacing")
     if lo < 2 * radius:
-        raise ValueError(f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {given!r}")
+        raise InputError(f"follower_spacing: must be >= 2 * radius = {2 * radius} m, got {given!r}")
     return lo, hi
 
 
@@ -180,15 +181,15 @@ def _inflow(env: Any, world: dict, value: Any) -> tuple[Any, float, float]:
         or set(value) - {"region", "rate", "min_separation"}
         or "region" not in value
     ):
-        raise ValueError(
+        raise InputError(
             f"inflow: expected {{'region': polygon, 'rate': P/s, 'min_separation': m}}, got {value!r}"
         )
     rate = check_number(value.get("rate"), "inflow.rate", positive=True)
     radius = env.config.dynamics.radius
     sep = check_number(value.get("min_separation", 2 * radius + SEPARATION_MARGIN), "inflow.min_separation")
     if sep < 2 * radius:
-        raise ValueError(f"inflow.min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
+        raise InputError(f"inflow.min_separation: must be >= 2 * radius = {2 * radius} m, got {sep!r}")
     area, _ = _regions(env, world, [value["region"]], sep)
     if area.is_empty:
-        raise ValueError("inflow.region: no free floor in it (less the obstacles, exits and fires)")
+        raise InputError("inflow.region: no free floor in it (less the obstacles, exits and fires)")
     return area, float(rate), float(sep)

@@ -25,6 +25,7 @@ from antmarch.envs.common.config import (
 )
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_SUBSTEPS, check_budget
+from antmarch.planners.errors import InputError
 
 __all__ = [
     "EvacuationConfig",
@@ -74,34 +75,34 @@ class PedestrianParams:
         if self.max_overlap is not None:
             mo = check_number(self.max_overlap, "max_overlap", low=0.0)
             if mo >= 2 * self.radius:
-                raise ValueError(f"max_overlap: must be < 2 * radius = {2 * self.radius} m, got {mo!r}")
+                raise InputError(f"max_overlap: must be < 2 * radius = {2 * self.radius} m, got {mo!r}")
             object.__setattr__(self, "max_overlap", float(mo))
         int_fields(self, 1, "substeps")
         if self.desired_speed > self.max_speed:
-            raise ValueError(
+            raise InputError(
                 f"desired_speed: must be <= max_speed={self.max_speed}, got {self.desired_speed!r}"
             )
         if self.anisotropy > 1:
-            raise ValueError(f"anisotropy: must be in [0, 1], got {self.anisotropy!r}")
+            raise InputError(f"anisotropy: must be in [0, 1], got {self.anisotropy!r}")
         step = self.max_speed * self.dt / self.substeps
         if step >= self.radius:
             # A substep shorter than the radius is what keeps a disc from crossing a wall.
-            raise ValueError(
+            raise InputError(
                 f"dt: max_speed * dt / substeps = {step:.3g} m must be < radius = {self.radius} m; "
                 "raise substeps or lower dt"
             )
         if self.repulsion_cutoff > self.interaction_range:
-            raise ValueError(
+            raise InputError(
                 f"repulsion_cutoff: must be <= interaction_range={self.interaction_range}, "
                 f"got {self.repulsion_cutoff!r}"
             )
         if self.repulsion_cutoff < 2 * self.radius + step:
-            raise ValueError(
+            raise InputError(
                 f"repulsion_cutoff: must be >= 2 * radius + max step = {2 * self.radius + step:.3g} m, "
                 f"got {self.repulsion_cutoff!r}"
             )
         if self.interaction_range < 2 * self.radius + step:
-            raise ValueError(
+            raise InputError(
                 f"interaction_range: must be >= 2 * radius + max step = {2 * self.radius + step:.3g} m, "
                 f"got {self.interaction_range!r}"
             )
@@ -126,7 +127,7 @@ class FireParams:
         object.__setattr__(self, "field_cost", check_number(self.field_cost, "field_cost", low=1.0))
         jitter = check_number(self.spread_jitter, "spread_jitter", low=0.0)
         if jitter > 1:
-            raise ValueError(f"spread_jitter: must be in [0, 1], got {jitter!r}")
+            raise InputError(f"spread_jitter: must be in [0, 1], got {jitter!r}")
         object.__setattr__(self, "spread_jitter", jitter)
 
 
@@ -145,7 +146,7 @@ class SensorParams:
         # each adds to every agent's observation (5 values per neighbour, 2 per ray)
         for name, most in (("n_neighbours", 64), ("n_rays", 360)):
             if getattr(self, name) > most:
-                raise ValueError(f"{name}: must be <= {most}, got {getattr(self, name)!r}")
+                raise InputError(f"{name}: must be <= {most}, got {getattr(self, name)!r}")
         positive_fields(self, "ray_range", "follow_range", "field_cell")
 
 

@@ -27,6 +27,7 @@ from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.evacuation.params import SpawnParams
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
 __all__ = ["Spawner", "check_positions", "free_space", "random_positions"]
@@ -116,7 +117,7 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
     that does not fit after many draws is a ValueError naming ``what``, the option at fault.
     """
     if area.is_empty or area.area <= 0:
-        raise ValueError(f"{what}: the regions hold no free space a body can start in")
+        raise InputError(f"{what}: the regions hold no free space a body can start in")
     xmin, ymin, xmax, ymax = area.bounds
     nx = max(1, int((xmax - xmin) / sep) + 1)
     ny = max(1, int((ymax - ymin) / sep) + 1)
@@ -138,7 +139,7 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
         cand = np.ascontiguousarray(cand[shapely.contains_xy(area, cand[:, 0], cand[:, 1])])
         m = _accept(cand, placed, m, n, sep, xmin, ymin, nx, ny, head, nxt)
     if m < n:
-        raise ValueError(
+        raise InputError(
             f"{what}: only {m} of {n} people fit at min_separation {sep} m in {area.area:.4g} m² of free "
             f"space in the regions (random placement jams near {0.547 / (np.pi * sep * sep / 4):.3g} P/m²); "
             "give larger regions, a smaller min_separation, or explicit positions"
@@ -152,22 +153,22 @@ def check_positions(scene: Scene, positions, n: int, radius: float, names: list[
     try:
         pts = np.array(positions, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(
+        raise InputError(
             f"positions: expected an ({n}, 2) array of numbers, got {_short(positions)}"
         ) from None
     if pts.shape != (n, 2):
-        raise ValueError(
+        raise InputError(
             f"positions: expected an ({n}, 2) array, one [x, y] per agent, got shape {pts.shape}"
         )
     bad = np.flatnonzero(~np.isfinite(pts).all(axis=1))
     if len(bad):
-        raise ValueError(f"positions[{bad[0]}] ({names[bad[0]]}): not finite, got {pts[bad[0]].tolist()}")
+        raise InputError(f"positions[{bad[0]}] ({names[bad[0]]}): not finite, got {pts[bad[0]].tolist()}")
     b = scene.bounds
     out = (pts[:, 0] < b[0] + radius) | (pts[:, 0] > b[2] - radius)
     out |= (pts[:, 1] < b[1] + radius) | (pts[:, 1] > b[3] - radius)
     if out.any():
         i = int(np.flatnonzero(out)[0])
-        raise ValueError(
+        raise InputError(
             f"positions[{i}] ({names[i]}): {pts[i].tolist()} is not a radius ({radius} m) inside the bounds {list(b)}"
         )
     if scene.obstacles:
@@ -176,13 +177,13 @@ def check_positions(scene: Scene, positions, n: int, radius: float, names: list[
         hit = np.flatnonzero(d < radius - 1e-9)
         if len(hit):
             i = int(hit[0])
-            raise ValueError(
+            raise InputError(
                 f"positions[{i}] ({names[i]}): {pts[i].tolist()} is {d[i]:.3g} m from an obstacle, "
                 f"less than the body radius {radius} m"
             )
     i, j = _closest_pair_below(pts, 2.0 * radius - 1e-9)
     if i >= 0:
-        raise ValueError(
+        raise InputError(
             f"positions[{j}] ({names[j]}): {pts[j].tolist()} overlaps positions[{i}] ({names[i]}) "
             f"{pts[i].tolist()}: centres {float(np.hypot(*(pts[j] - pts[i]))):.3g} m apart, bodies need "
             f"2 * radius = {2 * radius} m"
@@ -290,7 +291,7 @@ class Spawner:
                         raise self._short_of_lanes(count, column, need, la.length, name)
             self.regions.append((la, int(count)))
 
-    def _short_of_lanes(self, count: int, column: float, need: float, have: float, name: str) -> ValueError:
+    def _short_of_lanes(self, count: int, column: float, need: float, have: float, name: str) -> InputError:
         """The error for lanes too short, naming the parameter that takes the most of them."""
         p = self.params
         columns = count * column
@@ -308,7 +309,7 @@ class Spawner:
                 f"{columns:.1f} m of it the columns of {self.layout.n_followers} followers at follower_spacing "
                 f"up to {hi} m, {gaps:.1f} m the gaps of group_gap {p.group_gap} m"
             )
-        return ValueError(
+        return InputError(
             f"{field}: n_groups={count} groups of {size} need {need:.1f} m of lanes ({why}), but the free "
             f"space of the scene holds {have:.1f} m of lanes at lane_spacing {p.lane_spacing} m (spawn region "
             f"{name!r}); lower {field.split('.')[1]}, lane_spacing, n_groups or n_followers, or place the people "

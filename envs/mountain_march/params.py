@@ -24,6 +24,7 @@ from antmarch.envs.common.config import (
     positive_fields,
 )
 from antmarch.planners.budget import MAX_POINTS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.terrain import DEFAULT_CLIFF_SLOPE_DEG, Terrain
 
 __all__ = [
@@ -57,14 +58,14 @@ class MarchParams:
     def __post_init__(self) -> None:
         positive_fields(self, "dt", "tobler_peak_kmh", "tobler_decay", "min_separation", "goal_radius")
         if self.dt > 120.0:
-            raise ValueError(f"dt: a step is seconds to a minute of march time (<= 120 s), got {self.dt!r}")
+            raise InputError(f"dt: a step is seconds to a minute of march time (<= 120 s), got {self.dt!r}")
         lo, hi = check_range(self.fitness, "fitness")
         if lo <= 0:
-            raise ValueError(f"fitness: the least factor must be > 0, got {self.fitness!r}")
+            raise InputError(f"fitness: the least factor must be > 0, got {self.fitness!r}")
         object.__setattr__(self, "fitness", (lo, hi))
         limit = check_number(self.cliff_limit_deg, "cliff_limit_deg", positive=True)
         if limit > 90:
-            raise ValueError(f"cliff_limit_deg: must be in (0, 90] degrees, got {self.cliff_limit_deg!r}")
+            raise InputError(f"cliff_limit_deg: must be in (0, 90] degrees, got {self.cliff_limit_deg!r}")
         object.__setattr__(self, "cliff_limit_deg", limit)
         if self.walk_cell is not None:
             object.__setattr__(self, "walk_cell", check_number(self.walk_cell, "walk_cell", positive=True))
@@ -98,9 +99,9 @@ class SensorParams:
     def __post_init__(self) -> None:
         int_fields(self, 1, "patch_size")
         if self.patch_size > 51:  # two patches of patch_size ** 2 values in every observation
-            raise ValueError(f"patch_size: must be <= 51, got {self.patch_size!r}")
+            raise InputError(f"patch_size: must be <= 51, got {self.patch_size!r}")
         if self.patch_size % 2 == 0:
-            raise ValueError(f"patch_size: must be odd, got {self.patch_size!r}")
+            raise InputError(f"patch_size: must be odd, got {self.patch_size!r}")
         positive_fields(self, "patch_height_scale", "follow_range")
         if self.patch_spacing is not None:
             object.__setattr__(
@@ -187,7 +188,7 @@ class MarchConfig(EnvConfig):
     def __post_init__(self) -> None:
         self.check_common()
         if self.render_view not in VIEWS:
-            raise ValueError(f"render_view: expected one of {VIEWS}, got {self.render_view!r}")
+            raise InputError(f"render_view: expected one of {VIEWS}, got {self.render_view!r}")
         self.check_spawn_spacing(self.dynamics.min_separation, "dynamics.min_separation")
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.mountain_march.params import LANE_STEP, SpawnParams
 from antmarch.envs.mountain_march.world import MarchWorld
+from antmarch.planners.errors import InputError
 
 __all__ = ["column_offsets", "lay_column"]
 
@@ -80,7 +81,7 @@ def lay_column(
     if lanes is None:
         lanes = _lanes(world, params, 1.0, need, goal_radius)
         if lanes is None:
-            raise ValueError(
+            raise InputError(
                 f"spawn: the free ground around start {world.start.tolist()} cannot hold a column of "
                 f"{need:.0f} m ({layout.n_agents} agents)"
             )
@@ -93,5 +94,5 @@ def lay_column(
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     idx = np.searchsorted(arc, offsets - 1e-9)
     if idx[-1] >= len(path):
-        raise ValueError(f"spawn: the free ground around start {world.start.tolist()} is too small")
+        raise InputError(f"spawn: the free ground around start {world.start.tolist()} is too small")
     return path[idx].copy()

@@ -24,6 +24,7 @@ import numpy as np
 from antmarch.envs.mountain_march.params import MarchParams, ThreatParams
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.budget import MAX_CELLS, check_budget
+from antmarch.planners.errors import InputError
 from antmarch.planners.terrain import Terrain, TerrainError
 from antmarch.planners.threats import Threat, ThreatError, viewshed
 
@@ -76,11 +77,11 @@ def _point(value: Any, field: str, terrain: Terrain) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected [x, y] in metres, got {value!r}") from None
+        raise InputError(f"{field}: expected [x, y] in metres, got {value!r}") from None
     if arr.shape != (2,) or not np.isfinite(arr).all():
-        raise ValueError(f"{field}: expected two finite numbers [x, y] in metres, got {value!r}")
+        raise InputError(f"{field}: expected two finite numbers [x, y] in metres, got {value!r}")
     if not bool(terrain.contains(arr[0], arr[1])):
-        raise ValueError(f"{field}: {arr.tolist()} lies outside the terrain extent {terrain.extent}")
+        raise InputError(f"{field}: {arr.tolist()} lies outside the terrain extent {terrain.extent}")
     return arr
 
 
@@ -101,7 +102,7 @@ def parse_snipers(
     elif isinstance(raw, (list, tuple)):
         items = list(raw)
     else:
-        raise ValueError(f"snipers: expected a list of sniper dicts or Threats, got {type(raw).__name__}")
+        raise InputError(f"snipers: expected a list of sniper dicts or Threats, got {type(raw).__name__}")
     threats: list[Threat] = []
     damage = np.zeros(len(items))
     for i, item in enumerate(items):
@@ -112,15 +113,15 @@ def parse_snipers(
         elif isinstance(item, dict):
             unknown = set(item) - _SNIPER_KEYS
             if unknown:
-                raise ValueError(f"{field}: unknown keys {sorted(unknown)} (allowed: {sorted(_SNIPER_KEYS)})")
+                raise InputError(f"{field}: unknown keys {sorted(unknown)} (allowed: {sorted(_SNIPER_KEYS)})")
             for key in ("position", "range", "damage"):
                 if key not in item:
-                    raise ValueError(f"{field}.{key}: required")
+                    raise InputError(f"{field}.{key}: required")
             dmg = item["damage"]
             if isinstance(dmg, bool) or not isinstance(dmg, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{field}.damage: expected a number (health/min), got {dmg!r}")
+                raise InputError(f"{field}.damage: expected a number (health/min), got {dmg!r}")
             if not (math.isfinite(dmg) and dmg >= 0):
-                raise ValueError(f"{field}.damage: must be finite and >= 0 (health/min), got {dmg!r}")
+                raise InputError(f"{field}.damage: must be finite and >= 0 (health/min), got {dmg!r}")
             try:
                 threat = Threat(
                     position=item["position"],
@@ -130,14 +131,14 @@ def parse_snipers(
                     name=str(item.get("name", f"sniper {i}")),
                 )
             except ThreatError as exc:
-                raise ValueError(f"{field}.{exc}") from None
+                raise InputError(f"{field}.{exc}") from None
             damage[i] = float(dmg)
         else:
-            raise ValueError(f"{field}: expected a dict or a Threat, got {item!r}")
+            raise InputError(f"{field}: expected a dict or a Threat, got {item!r}")
         try:
             threat.check_on(terrain)
         except ThreatError as exc:
-            raise ValueError(f"{field}.{exc}") from None
+            raise InputError(f"{field}.{exc}") from None
         threats.append(threat)
     return tuple(threats), damage / 60.0
 
@@ -218,17 +219,17 @@ def build_world(
     for field, given, fallback in (("start", start, spec.start), ("goal", goal, spec.goal)):
         value = given if given is not None else fallback
         if value is None:
-            raise ValueError(f"{field}: the terrain spec gives none; pass {field}=(x, y) in metres")
+            raise InputError(f"{field}: the terrain spec gives none; pass {field}=(x, y) in metres")
         p = _point(value, field, walk)
         r, c = walk.nearest_node(p[0], p[1])
         if cliff[r, c]:
-            raise ValueError(
+            raise InputError(
                 f"{field}: {p.tolist()} lies on a cliff cell (slope {walk.slope_deg[r, c]:.1f} deg > "
                 f"cliff_limit_deg {dynamics.cliff_limit_deg})"
             )
         points[field] = p
     if np.hypot(*(points["start"] - points["goal"])) <= dynamics.goal_radius:
-        raise ValueError(
+        raise InputError(
             f"start: {points['start'].tolist()} lies inside the goal region "
             f"(within goal_radius {dynamics.goal_radius} m of {points['goal'].tolist()})"
         )

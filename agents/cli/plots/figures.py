@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from antmarch.agents.cli.files import atomic_output
+from antmarch.planners.errors import InputError
 
 __all__ = ["FORMATS", "check_plot_path", "new_figure", "save_figure"]
 
@@ -21,9 +22,9 @@ def check_plot_path(out: str | Path) -> Path:
     """Validate ``--plot OUT`` before any work is done: a known suffix, in a folder that exists."""
     path = Path(out)
     if path.suffix.lower() not in FORMATS:
-        raise ValueError(f"--plot: {str(path)!r} must end in one of {', '.join(FORMATS)}")
+        raise InputError(f"--plot: {str(path)!r} must end in one of {', '.join(FORMATS)}")
     if not path.parent.is_dir():
-        raise ValueError(f"--plot: folder {str(path.parent)!r} of {str(path)!r} does not exist")
+        raise InputError(f"--plot: folder {str(path.parent)!r} of {str(path)!r} does not exist")
     return path
 
 
@@ -34,7 +35,7 @@ def new_figure(**kwargs: Any):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
     except ImportError:
-        raise ValueError(
+        raise InputError(
             "--plot: matplotlib is not installed; install the plot extra: pip install 'antmarch[plot]'"
         ) from None
     fig = Figure(**kwargs)

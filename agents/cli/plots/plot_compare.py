@@ -26,6 +26,7 @@ import numpy as np
 from antmarch.agents.cli.files import atomic_write
 from antmarch.agents.evaluation.compare import COLUMNS
 from antmarch.agents.evaluation.metrics import mean_ci
+from antmarch.planners.errors import InputError
 
 __all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "plot_compare"]
 
@@ -52,7 +53,7 @@ def error_bar_ends(key: str, mean: float, ci: float) -> tuple[float, float]:
     return lower, upper
 
 
-class PlotExtraMissing(ImportError, ValueError):
+class PlotExtraMissing(ImportError, InputError):
     """matplotlib is not installed: the ``plot`` extra is needed for figures."""
 
 
@@ -78,7 +79,7 @@ def _metrics(result: dict, metrics: Sequence[str] | None) -> list[tuple[str, str
     out = []
     for k in metrics:
         if k not in present:
-            raise ValueError(f"metrics: {k!r} has no value in this result (it has {sorted(present)})")
+            raise InputError(f"metrics: {k!r} has no value in this result (it has {sorted(present)})")
         out.append((k, titles.get(k, k)))
     return out
 
@@ -153,11 +154,11 @@ def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = 
     out = Path(out)
     fmt = FORMATS.get(out.suffix.lower())
     if fmt is None:
-        raise ValueError(f"--plot: expected a {', '.join(FORMATS)} path, got {str(out)!r}")
+        raise InputError(f"--plot: expected a {', '.join(FORMATS)} path, got {str(out)!r}")
     if not out.parent.is_dir():
-        raise ValueError(f"--plot: folder {str(out.parent)!r} does not exist")
+        raise InputError(f"--plot: folder {str(out.parent)!r} does not exist")
     if not result.get("teams"):
-        raise ValueError("result: holds no teams to plot")
+        raise InputError("result: holds no teams to plot")
     chosen = _metrics(result, metrics)
     figure_cls, canvas_cls = _figure_api()
     share = "evacuated" if result.get("env") == "evacuation" else "arrived"
