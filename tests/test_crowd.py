@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from antmarch.envs import evacuation_v0
-from antmarch.envs.evacuation.measure import walk_to_exits
+from antmarch.envs.crowd.measure import walk_to_exits
 from antmarch.envs.scene import SceneError, load_scene
 
 EXIT_E = [[29.5, 9], [30, 9], [30, 11], [29.5, 11]]

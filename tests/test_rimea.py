@@ -15,7 +15,7 @@ from shapely.geometry import Polygon
 
 from antmarch.agents.cli import bench_crowd as crowd
 from antmarch.envs import evacuation_v0
-from antmarch.envs.evacuation.state import EVACUATED
+from antmarch.envs.crowd.state import EVACUATED
 
 
 def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s():

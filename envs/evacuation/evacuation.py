@@ -234,14 +234,9 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
-from antmarch.envs.evacuation.dynamics import world_step
-from antmarch.envs.evacuation.fire import ExitField, FireState
-from antmarch.envs.evacuation.measure import Measurements
-from antmarch.envs.evacuation.observations import observation_layout, observe
-from antmarch.envs.evacuation.options import parse_options
-from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
-from antmarch.envs.evacuation.spawn import Spawner, random_positions
-from antmarch.envs.evacuation.state import (
+from antmarch.envs.crowd.fire import ExitField, FireState
+from antmarch.envs.crowd.measure import Measurements
+from antmarch.envs.crowd.state import (
     ACTIVE,
     DEAD,
     EVACUATED,
@@ -254,7 +249,12 @@ from antmarch.envs.evacuation.state import (
     NF,
     WAITING,
 )
-from antmarch.envs.evacuation.world import Geometry, kernel_world
+from antmarch.envs.crowd.world import Geometry, kernel_world
+from antmarch.envs.evacuation.observations import observation_layout, observe
+from antmarch.envs.evacuation.options import parse_options
+from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
+from antmarch.envs.evacuation.spawn import Spawner, random_positions
+from antmarch.envs.evacuation.step import world_step
 from antmarch.envs.scene import load_scene
 from antmarch.planners.errors import InputError
 

@@ -5,7 +5,7 @@ and the env's docstring documents them. The rays point in fixed world directions
 spread counter-clockwise from east, like the velocity and offsets (all in world axes).
 
 The kernel :func:`observe` takes the parameters as one ``p`` (``KernelParams``) and the world's
-arrays as one ``w`` (``KernelWorld``), read by name (see :mod:`antmarch.envs.evacuation.world`).
+arrays as one ``w`` (``KernelWorld``), read by name (see :mod:`antmarch.envs.crowd.world`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, knn_candidates, knn_query, sorted_rows
-from antmarch.envs.evacuation.state import ACTIVE, F_DIST, F_HEALTH
-from antmarch.envs.evacuation.world import point_in_polygon
+from antmarch.envs.crowd.state import ACTIVE, F_DIST, F_HEALTH
+from antmarch.envs.crowd.world import point_in_polygon
 from antmarch.planners.jit import njit
 
 __all__ = ["observation_layout", "observe", "ray_directions"]
@@ -252,7 +252,7 @@ def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand,
 
     ``dirs[k]`` is the exit direction at the agent and ``fs[i, F_DIST]`` the distance there.
     With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
-    the neighbour range of row k (:func:`~antmarch.envs.evacuation.dynamics.move` records them);
+    the neighbour range of row k (:func:`~antmarch.envs.crowd.social_force.move` records them);
     rows whose list overflowed, or all rows without ``use_cand``, search a grid instead. Both
     ways give the same neighbours.
     """

@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
+from antmarch.envs.crowd.state import DEAD, EVACUATED, F_DIST, F_HEALTH, F_SPACING
 from antmarch.envs.evacuation.params import REWARD_TERMS
-from antmarch.envs.evacuation.state import DEAD, EVACUATED, F_DIST, F_HEALTH, F_SPACING
 from antmarch.planners.jit import njit
 
 __all__ = ["REWARD_TERMS", "reward_terms"]

@@ -1,10 +1,10 @@
-"""Layout of the evacuation world's flat state arrays, shared by the kernels.
+"""Layout of a crowd's flat state arrays, shared by the engine's and the envs' kernels.
 
 - ``status`` (N,) int64: ACTIVE, EVACUATED, DEAD or WAITING.
 - ``fs`` (N, NF) float64: the F_* columns.
 
-The kernels' parameters are a :class:`~antmarch.envs.evacuation.params.KernelParams` and the
-world's arrays a :class:`~antmarch.envs.evacuation.world.KernelWorld`, both read by name.
+The kernels' parameters are an env's ``KernelParams`` (the evacuation's, say) and the
+world's arrays a :class:`~antmarch.envs.crowd.world.KernelWorld`, both read by name.
 """
 
 ACTIVE = 0  # antmarch.envs.common.base_env.WALKING: the base env resets every status to it

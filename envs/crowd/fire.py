@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from antmarch.envs.evacuation.field import (
+from antmarch.envs.crowd.field import (
     blocked_cells,
     blocked_cells_work,
     direction_field,
@@ -24,8 +24,8 @@ from antmarch.envs.evacuation.field import (
     field_query_many,
     polygon_cells,
 )
-from antmarch.envs.evacuation.params import FireParams
-from antmarch.envs.evacuation.world import Geometry
+from antmarch.envs.crowd.params import FireParams
+from antmarch.envs.crowd.world import Geometry
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_CELLS, MAX_WORK, check_budget, grid_size
 

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from antmarch.envs.evacuation.world import point_in_polygon
+from antmarch.envs.crowd.world import point_in_polygon
 from antmarch.envs.scene import Scene
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit

@@ -1,14 +1,11 @@
-"""The evacuation's step kernels (numba). They know nothing of PettingZoo.
+"""The social force model of the crowd engine (numba): one env step of walking bodies.
 
 State lives in flat arrays indexed by agent: ``pos`` and ``vel`` (N, 2), ``fs`` (N, NF) for
-the float state (health, path length, fire exposure, spacing, finish time), ``status`` (N,)
-(ACTIVE, EVACUATED, DEAD) and ``ahead`` (N,), the agent ahead in the column or -1.
-
-One call of :func:`world_step` advances the live agents ``idx`` by one env step and writes
-their observations and reward terms, so a step costs one kernel dispatch at any agent count.
-The parameters come as one ``p`` (:class:`~antmarch.envs.evacuation.params.KernelParams`) and
-the world's arrays as one ``w`` (:class:`~antmarch.envs.evacuation.world.KernelWorld`), read by
-name (the convention of :mod:`antmarch.envs.evacuation.world`).
+the float state (:mod:`.state`), ``status`` (N,) and the live rows ``idx``. :func:`move`
+advances them by one env step; it takes the parameters as one ``p`` (a NamedTuple with the
+fields the evacuation's ``KernelParams`` has) and the world's arrays as one ``w``
+(:class:`~antmarch.envs.crowd.world.KernelWorld`), read by name. It knows nothing of
+observations, rewards or PettingZoo: a crowd env calls it from its own step kernel.
 
 Per substep (social force model, Helbing & Molnár 1995, with soft parameters for dt = 0.1 s):
 1. velocity relaxes toward the desired velocity, exactly: v += (v0 - v) (1 - exp(-dt / tau));
@@ -16,7 +13,7 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them;
    bodies in contact add a spring push ``contact_stiffness * overlap``;
 3. speed is capped at max_speed, and the positions advance;
-4. walls are hard (:mod:`~antmarch.envs.evacuation.walls`): the body's disc is swept along its
+4. walls are hard (:mod:`~antmarch.envs.crowd.walls`): the body's disc is swept along its
    move; at its first contact with a wall segment or a bound it stops, loses the velocity into
    the wall and slides along it with the rest of the move, less the part into the wall. So no body overlaps a wall or passes through
    one, however thin or sharp, and none walks further than max_speed * dt in a substep;
@@ -43,24 +40,20 @@ import math
 import numpy as np
 
 from antmarch.envs.common.neighbours import build_grid, cell_of, row_range, sorted_rows
-from antmarch.envs.evacuation.field import field_query
-from antmarch.envs.evacuation.observations import observe
-from antmarch.envs.evacuation.rewards import reward_terms
-from antmarch.envs.evacuation.state import (
+from antmarch.envs.crowd.state import (
     ACTIVE,
     DEAD,
     EVACUATED,
-    F_DIST,
     F_EXPOSURE,
     F_HEALTH,
     F_PATH,
     F_TIME,
 )
-from antmarch.envs.evacuation.walls import resolve_walls
-from antmarch.envs.evacuation.world import point_in_polygon, segment_distance
+from antmarch.envs.crowd.walls import resolve_walls
+from antmarch.envs.crowd.world import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
-__all__ = ["CANDIDATES", "fire_distance", "move", "world_step"]
+__all__ = ["CANDIDATES", "fire_distance", "move"]
 
 # Neighbour candidates kept per agent; a crowd denser than this falls back to a grid search.
 CANDIDATES = 32
@@ -455,74 +448,3 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             _separate(nxt, nvel, rows, close, nclose, moved, p, w)
         # Positions change only once every row has read the old ones.
         _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, time_now + (sub + 1) * p.dt)
-
-
-@njit(cache=True, error_model="numpy")
-def _exit_distances(pos, fs, status, idx, w, dirs):
-    """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
-    # The arrays taken from ``w`` once: taken in the loop, each costs atomic reference counting
-    # per agent (0.17-0.22 ms against 0.11-0.14 ms at 1000 agents).
-    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
-    for k in range(idx.shape[0]):
-        i = idx[k]
-        if status[i] == EVACUATED:
-            fs[i, F_DIST] = 0.0
-            dirs[k, 0] = 0.0
-            dirs[k, 1] = 0.0
-        else:
-            fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(
-                field_t, field_d, field_meta, pos[i, 0], pos[i, 1]
-            )
-
-
-@njit(cache=True, error_model="numpy")
-def _moved_within(pos, idx, start, limit):
-    """Whether no agent ``idx[k]`` moved further than ``limit`` (m) from ``start[k]``."""
-    for k in range(idx.shape[0]):
-        dx = pos[idx[k], 0] - start[k, 0]
-        dy = pos[idx[k], 1] - start[k, 1]
-        if dx * dx + dy * dy > limit * limit:
-            return False
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, refresh, obs, terms):
-    """One env step of agents ``idx``: move, score, relink columns, observe.
-
-    ``p`` is the :class:`KernelParams` and ``w`` the :class:`KernelWorld`. ``fs[:, F_DIST]``
-    holds each agent's geodesic distance from the last observation; with ``refresh`` (the field
-    has changed since) it is measured again first. Writes ``obs`` (n, D) and ``terms`` (n, T)
-    for the rows of ``idx`` and returns the reward of each row (the sum of its weighted terms).
-    """
-    n = idx.shape[0]
-    dist_before = np.empty(n)
-    health_before = np.empty(n)
-    start = np.empty((n, 2))
-    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
-    for k in range(n):
-        i = idx[k]
-        if refresh:
-            fs[i, F_DIST], _, _ = field_query(field_t, field_d, field_meta, pos[i, 0], pos[i, 1])
-        dist_before[k] = fs[i, F_DIST]
-        health_before[k] = fs[i, F_HEALTH]
-        start[k, 0] = pos[i, 0]
-        start[k, 1] = pos[i, 1]
-    contacts = np.zeros(n)
-    cand = np.empty((n, CANDIDATES), dtype=np.int64)
-    ncand = np.zeros(n, dtype=np.int64)
-    move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
-    # The lists hold every possible neighbour only if no body moved further than it can walk.
-    use_cand = _moved_within(pos, idx, start, p.max_speed * p.dt * p.substeps + 1e-9)
-    dirs = np.empty((n, 2))
-    _exit_distances(pos, fs, status, idx, w, dirs)
-    rewards = reward_terms(pos, fs, status, ahead, idx, weights, dist_before, health_before, contacts, terms)
-    # Followers whose agent ahead has left now follow the next one still walking.
-    for k in range(n):
-        i = idx[k]
-        a = ahead[i]
-        while a >= 0 and status[a] != ACTIVE:
-            a = ahead[a]
-        ahead[i] = a
-    observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs)
-    return rewards

@@ -1,9 +1,9 @@
 """Hard walls for the evacuation's bodies (numba): a disc swept along its move against the wall
 segments and the bounds, stopping at the first contact and sliding along the wall.
 
-:func:`resolve_walls` is what :mod:`antmarch.envs.evacuation.dynamics` calls per body and
+:func:`resolve_walls` is what :mod:`antmarch.envs.crowd.social_force` calls per body and
 substep (and per correction of the overlap bound); it reads the near wall lists of
-:class:`~antmarch.envs.evacuation.world.Geometry`.
+:class:`~antmarch.envs.crowd.world.Geometry`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from antmarch.envs.common.neighbours import cell_of
-from antmarch.envs.evacuation.world import segment_distance
+from antmarch.envs.crowd.world import segment_distance
 from antmarch.planners.jit import njit
 
 __all__ = ["resolve_walls"]

@@ -1,4 +1,4 @@
-"""The evacuation's static world: walls, exits and their cell lists, packed for the kernels.
+"""The crowd engine's static world: walls, exits and their cell lists, packed for the kernels.
 
 The obstacle polygons become wall segments ``(E, 6)``: ``x1, y1, x2, y2`` and the outward unit
 normal (polygons are counter-clockwise, so the outside is on the right of each edge). The
@@ -12,14 +12,14 @@ an open floor list none, so an agent in the open pays nothing for walls.
 
 The kernel convention (the same in every env; the pattern for the next one):
 
-- ``params.py`` builds a ``KernelParams`` (a :class:`typing.NamedTuple` of scalars, with units)
-  once from the frozen parameter dataclasses, by one function (:func:`~antmarch.envs.evacuation.
-  params.kernel_params`);
+- the env's ``params.py`` builds a ``KernelParams`` (a :class:`typing.NamedTuple` of scalars,
+  with units) once from the frozen parameter dataclasses, by one function (the evacuation's
+  :func:`~antmarch.envs.evacuation.params.kernel_params`);
 - ``world.py`` (this module) packs the world's arrays into a ``KernelWorld`` (a NamedTuple of
   arrays) by one function (:func:`kernel_world`);
-- ``dynamics.py`` holds the step kernels and ``observations.py`` the observation kernel; each
-  takes the state arrays, then ``p: KernelParams`` and ``w: KernelWorld`` as one argument each,
-  and reads them by field name (``p.dt``, ``w.walls``), never by position or index constant.
+- the step kernels (the engine's :mod:`.social_force`, the env's own step and observation
+  kernels) take the state arrays, then ``p: KernelParams`` and ``w: KernelWorld`` as one
+  argument each, and read them by field name (``p.dt``, ``w.walls``), never by position.
 
 numba types a NamedTuple by its fields, so the kernels compile once per env configuration and
 a field read costs what a local variable does.

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from antmarch.envs.evacuation.world import point_in_polygon, segment_distance
+from antmarch.envs.crowd.world import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
 __all__ = [

@@ -1,0 +1,91 @@
+"""The evacuation's step kernel (numba): the crowd engine's move, then the scenario's scoring.
+
+:func:`world_step` advances the live agents ``idx`` by one env step with the crowd engine
+(:func:`antmarch.envs.crowd.social_force.move`: walking, walls, exits, fire), then measures
+the geodesic distance to the safe exits, scores the reward terms, relinks the columns and
+writes the observations, so a step costs one kernel dispatch at any agent count.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from antmarch.envs.crowd.field import field_query
+from antmarch.envs.crowd.social_force import CANDIDATES, move
+from antmarch.envs.crowd.state import ACTIVE, EVACUATED, F_DIST, F_HEALTH
+from antmarch.envs.evacuation.observations import observe
+from antmarch.envs.evacuation.rewards import reward_terms
+from antmarch.planners.jit import njit
+
+__all__ = ["world_step"]
+
+
+@njit(cache=True, error_model="numpy")
+def _exit_distances(pos, fs, status, idx, w, dirs):
+    """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
+    # The arrays taken from ``w`` once: taken in the loop, each costs atomic reference counting
+    # per agent (0.17-0.22 ms against 0.11-0.14 ms at 1000 agents).
+    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        if status[i] == EVACUATED:
+            fs[i, F_DIST] = 0.0
+            dirs[k, 0] = 0.0
+            dirs[k, 1] = 0.0
+        else:
+            fs[i, F_DIST], dirs[k, 0], dirs[k, 1] = field_query(
+                field_t, field_d, field_meta, pos[i, 0], pos[i, 1]
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def _moved_within(pos, idx, start, limit):
+    """Whether no agent ``idx[k]`` moved further than ``limit`` (m) from ``start[k]``."""
+    for k in range(idx.shape[0]):
+        dx = pos[idx[k], 0] - start[k, 0]
+        dy = pos[idx[k], 1] - start[k, 1]
+        if dx * dx + dy * dy > limit * limit:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, refresh, obs, terms):
+    """One env step of agents ``idx``: move, score, relink columns, observe.
+
+    ``p`` is the :class:`KernelParams` and ``w`` the :class:`KernelWorld`. ``fs[:, F_DIST]``
+    holds each agent's geodesic distance from the last observation; with ``refresh`` (the field
+    has changed since) it is measured again first. Writes ``obs`` (n, D) and ``terms`` (n, T)
+    for the rows of ``idx`` and returns the reward of each row (the sum of its weighted terms).
+    """
+    n = idx.shape[0]
+    dist_before = np.empty(n)
+    health_before = np.empty(n)
+    start = np.empty((n, 2))
+    field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
+    for k in range(n):
+        i = idx[k]
+        if refresh:
+            fs[i, F_DIST], _, _ = field_query(field_t, field_d, field_meta, pos[i, 0], pos[i, 1])
+        dist_before[k] = fs[i, F_DIST]
+        health_before[k] = fs[i, F_HEALTH]
+        start[k, 0] = pos[i, 0]
+        start[k, 1] = pos[i, 1]
+    contacts = np.zeros(n)
+    cand = np.empty((n, CANDIDATES), dtype=np.int64)
+    ncand = np.zeros(n, dtype=np.int64)
+    move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
+    # The lists hold every possible neighbour only if no body moved further than it can walk.
+    use_cand = _moved_within(pos, idx, start, p.max_speed * p.dt * p.substeps + 1e-9)
+    dirs = np.empty((n, 2))
+    _exit_distances(pos, fs, status, idx, w, dirs)
+    rewards = reward_terms(pos, fs, status, ahead, idx, weights, dist_before, health_before, contacts, terms)
+    # Followers whose agent ahead has left now follow the next one still walking.
+    for k in range(n):
+        i = idx[k]
+        a = ahead[i]
+        while a >= 0 and status[a] != ACTIVE:
+            a = ahead[a]
+        ahead[i] = a
+    observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs)
+    return rewards
