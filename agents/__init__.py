@@ -7,7 +7,10 @@ Rooms:
   :class:`ScriptedAgents` (a ParallelEnv wrapper that drives some agents itself);
 - :mod:`antmarch.agents.evaluation`: :func:`compare`, metrics, executors, scenarios;
 - :mod:`antmarch.agents.rl`: the RL library adapters (extra ``rl``);
-- :mod:`antmarch.agents.cli`: the ``antmarch`` command, its benchmarks, plots and media.
+- :mod:`antmarch.agents.benchmark`: the envs' and the crowd's benchmarks (``antmarch bench``);
+- :mod:`antmarch.agents.replay`: the Web3D replay (:class:`ReplayRecorder`);
+- :mod:`antmarch.agents.plots` and :mod:`antmarch.agents.output`: figures, files and animations;
+- :mod:`antmarch.agents.cli`: the ``antmarch`` command, which parses and prints.
 
 The names below are imported on first use, so ``import antmarch.agents`` stays cheap and
 the RL entry points do not import torch until they are called.
@@ -36,6 +39,7 @@ _EXPORTS = {
     "make_vec_env": "antmarch.agents.rl",
     "PPOPolicy": "antmarch.agents.rl",
     "InputError": "antmarch.planners.errors",
+    "ReplayRecorder": "antmarch.agents.replay",
 }
 
 __all__ = sorted(_EXPORTS)

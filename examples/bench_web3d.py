@@ -23,9 +23,9 @@ import os
 import time
 from pathlib import Path
 
-from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 from antmarch.agents.evaluation.compare import make_env, make_team
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
+from antmarch.agents.replay.recorder import ReplayRecorder
 
 
 def rollout(env_name: str, n_agents: int, steps: int, seed: int):
@@ -105,7 +105,7 @@ def browser_cpu_s(driver) -> float:
 
 def measure(driver, page: Path, seconds: float) -> dict:
     """Load ``page``, play it from a third of the way for ``seconds``; the page's and the bare page's figures."""
-    from antmarch.agents.cli.web3d_browser import console_errors, open_replay
+    from antmarch.agents.replay.browser import console_errors, open_replay
 
     started = time.monotonic()
     open_replay(driver, page, timeout_s=300)
@@ -168,7 +168,7 @@ def main(argv=None) -> list[dict]:
                    help="also measure each page with the static scene and the agents in one scene, "
                         "redrawn whole every frame, alternating with the page as written")  # fmt: skip
     args = p.parse_args(argv)
-    from antmarch.agents.cli.web3d_browser import chromium
+    from antmarch.agents.replay.browser import chromium
 
     width, height = (int(v) for v in args.size.split("x"))
     rows = []

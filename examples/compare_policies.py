@@ -50,7 +50,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     if args.csv is not None:
         write_csv(result, args.csv)
     if args.plot is not None:
-        from antmarch.agents.cli.plots.plot_compare import plot_compare
+        from antmarch.agents.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
     return report(result, checks(result))

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.cli.media import write_animation
+from antmarch.agents.output.media import write_animation
 from antmarch.envs import evacuation_v0
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.cli import bench_crowd as crowd
+from antmarch.agents.benchmark import crowd
 
 FIGURE = Path(__file__).resolve().parent / "figures" / "fundamental_diagram.png"
 DENSITIES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)

@@ -66,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         print(f"seed {result['seeds'][0]}: leader plan at t={plan['time_s']:.1f} s ({plan['reason']}), "
               f"{plan['length']:.1f} m to exit {plan.get('exit')}")  # fmt: skip
     if args.plot is not None:
-        from antmarch.agents.cli.plots.plot_compare import plot_compare
+        from antmarch.agents.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
     return report(result, checks(result))

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.output.files import atomic_write
 from antmarch.agents.rl.train import read_curve, train_leaders
 
 HELD_OUT = 1000  # first evaluation seed

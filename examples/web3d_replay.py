@@ -16,9 +16,9 @@ import argparse
 import time
 from pathlib import Path
 
-from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 from antmarch.agents.evaluation.compare import make_env, make_team
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
+from antmarch.agents.replay.recorder import ReplayRecorder
 
 
 def record(env_name: str, groups: int, agents: int, max_cycles: int, seed: int, team_name: str):
@@ -39,7 +39,7 @@ def screenshot(
     page: Path, png: Path, at: float, follow: int | None, zoom: float = 1.0, size=(1280, 800)
 ) -> None:
     """A screenshot of ``page`` at the fraction ``at`` of its frames, taken by headless Chromium."""
-    from antmarch.agents.cli.web3d_browser import chromium, console_errors, open_replay
+    from antmarch.agents.replay.browser import chromium, console_errors, open_replay
 
     with chromium(*size) as driver:
         open_replay(driver, page)

@@ -12,11 +12,11 @@ import time
 import numpy as np
 import pytest
 
-from antmarch.agents.cli import interrupts
 from antmarch.agents.cli import main as cli
-from antmarch.agents.cli.files import atomic_output, check_output
-from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.scenarios import in_flags
+from antmarch.agents.output import interrupts
+from antmarch.agents.output.files import atomic_output, check_output
+from antmarch.agents.output.media import write_animation
 
 
 @pytest.mark.parametrize("command", list(cli.COMMANDS))
@@ -43,8 +43,8 @@ def test_plot_help_says_missing_folders_are_created(command):
 
 
 def test_plain_keeps_the_name_a_role_points_to():
-    assert cli.plain("see :mod:`antmarch.agents.cli.bench_envs` and :func:`~a.b.run`, ``x``") == (
-        "see antmarch.agents.cli.bench_envs and run, x"
+    assert cli.plain("see :mod:`antmarch.agents.benchmark.envs` and :func:`~a.b.run`, ``x``") == (
+        "see antmarch.agents.benchmark.envs and run, x"
     )
 
 
@@ -107,7 +107,7 @@ def test_check_output_creates_missing_folders(tmp_path):
 def test_check_output_probe_failure_is_one_clear_error(tmp_path, monkeypatch):
     """Whatever the reason a file cannot be made there (a read-only folder, a full disk), the refusal
     names the flag and the folder. As root, permissions do not stop a write, so the probe is forced to fail."""
-    import antmarch.agents.cli.files as files
+    import antmarch.agents.output.files as files
 
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from antmarch.agents.cli.main import main
-from antmarch.agents.cli.plots.plot_compare import PlotExtraMissing, episode_curves, plot_compare
 from antmarch.agents.evaluation.compare import compare, default_teams
 from antmarch.agents.evaluation.metrics import mean_ci
+from antmarch.agents.plots.plot_compare import PlotExtraMissing, episode_curves, plot_compare
 from antmarch.agents.policies import ScriptedFollower
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0

@@ -269,7 +269,7 @@ def test_measurements_are_reset_and_cost_nothing_without_lines():
 def test_the_crowd_bench_refuses_too_few_runs_and_people():
     import argparse
 
-    from antmarch.agents.cli import bench_crowd
+    from antmarch.agents.benchmark import crowd as bench_crowd
 
     with pytest.raises(ValueError, match="--runs: medians need at least 3 runs, got 2"):
         bench_crowd.run(argparse.Namespace(runs=2, counts=[1000], seed=0))

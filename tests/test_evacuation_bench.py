@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-from antmarch.agents.cli.bench_envs import (
+from antmarch.agents.benchmark.envs import (
     BENCHMARKS,
     DictFloorEnv,
     bench_evacuation,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import shapely
 
-from antmarch.agents.cli import bench_crowd as crowd
+from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
 
 PERIOD = list(crowd.FD_PERIOD)

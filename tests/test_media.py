@@ -6,7 +6,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from antmarch.agents.cli.media import write_animation
+from antmarch.agents.output.media import write_animation
 
 
 def _frames(n: int = 3) -> list[np.ndarray]:

@@ -95,7 +95,7 @@ def test_the_example_writes_a_gif_of_both_views(tmp_path):
 
 
 def test_the_benchmark_reports_every_figure():
-    from antmarch.agents.cli.bench_march import bench_mountain_march
+    from antmarch.agents.benchmark.march import bench_mountain_march
 
     out = bench_mountain_march(
         counts=(10, 30),

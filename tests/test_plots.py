@@ -10,15 +10,15 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from antmarch.agents.cli.plots.figures import new_figure  # noqa: E402
-from antmarch.agents.cli.plots.plot3d import draw_plan3d  # noqa: E402
-from antmarch.agents.cli.plots.plot_compare import (  # noqa: E402
+from antmarch.agents.evaluation.compare import COLUMNS  # noqa: E402
+from antmarch.agents.plots.figures import new_figure  # noqa: E402
+from antmarch.agents.plots.plot3d import draw_plan3d  # noqa: E402
+from antmarch.agents.plots.plot_compare import (  # noqa: E402
     BOUNDS,
     _draw_bars,
     error_bar_ends,
     plot_compare,
 )
-from antmarch.agents.evaluation.compare import COLUMNS  # noqa: E402
 from antmarch.planners.terrain import Terrain  # noqa: E402
 
 

@@ -3,7 +3,7 @@ flow test, on evacuation_v0 with the crowd walking down the exit distance field.
 
 Not here, because a scene is one level without stairs: RiMEA 2 and 3 (walking up and down a
 staircase) and RiMEA 8 (a three-storey building). The scenes are built in
-antmarch.agents.cli.bench_crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
+antmarch.agents.benchmark.crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from antmarch.agents.cli import bench_crowd as crowd
+from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
 from antmarch.envs.crowd.state import EVACUATED
 

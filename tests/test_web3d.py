@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from antmarch.agents.cli import main as cli
-from antmarch.agents.cli.web3d import (
+from antmarch.agents.evaluation.compare import make_env, make_team
+from antmarch.agents.policies import ACOLeader, ScriptedFollower
+from antmarch.agents.replay.page import (
     MAX_BYTES,
     build_page,
     frame_stride,
@@ -21,9 +23,7 @@ from antmarch.agents.cli.web3d import (
     quantise,
     write_replay_html,
 )
-from antmarch.agents.cli.web3d_recorder import ReplayRecorder
-from antmarch.agents.evaluation.compare import make_env, make_team
-from antmarch.agents.policies import ACOLeader, ScriptedFollower
+from antmarch.agents.replay.recorder import ReplayRecorder
 from antmarch.agents.team import ScriptedAgents
 
 SNIPERS = [{"name": "west", "position": [8000.0, 9300.0], "range": 3000.0, "damage": 0.05}]
@@ -243,7 +243,7 @@ def test_write_is_atomic(tmp_path, monkeypatch, station_replay):
     def boom(*args, **kwargs):
         raise RuntimeError("stopped while writing")
 
-    monkeypatch.setattr("antmarch.agents.cli.web3d.build_page", boom)
+    monkeypatch.setattr("antmarch.agents.replay.page.build_page", boom)
     with pytest.raises(RuntimeError):
         write_replay_html(station_replay[0], target)
     assert target.read_bytes() == before

@@ -12,9 +12,9 @@ import time
 import numpy as np
 import pytest
 
-from antmarch.agents.cli.web3d_browser import browser_missing, chromium, console_errors, open_replay
-from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 from antmarch.agents.evaluation.compare import make_env, make_team
+from antmarch.agents.replay.browser import browser_missing, chromium, console_errors, open_replay
+from antmarch.agents.replay.recorder import ReplayRecorder
 
 TIMEOUT_S = 150  # per test, generous: software WebGL on a shared machine is slow
 

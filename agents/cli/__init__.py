@@ -1,3 +1,4 @@
 """antmarch.agents.cli: the ``antmarch`` command (:mod:`~antmarch.agents.cli.main`), one module per
-subcommand, the env benchmarks, the output files and media, and the plots (:mod:`~antmarch.agents.cli.plots`).
+subcommand. Each parses its flags and prints; the work is done by the rooms it calls (policies,
+evaluation, benchmark, replay, plots, output).
 """

@@ -1,6 +1,6 @@
 """``antmarch bench --env NAME``: throughput, frames/s and memory of an env, with its peers.
 
-The envs and what each figure means are in :mod:`antmarch.agents.cli.bench_envs`.
+The envs and what each figure means are in :mod:`antmarch.agents.benchmark.envs`.
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from antmarch.agents.cli.bench_envs import BENCHMARKS, get_benchmark
+from antmarch.agents.benchmark.envs import BENCHMARKS, get_benchmark
 from antmarch.planners.errors import InputError
 
 __all__ = ["add_parser", "print_text", "run"]
@@ -39,7 +39,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> dict:
     if getattr(args, "crowd", False):
-        from antmarch.agents.cli import bench_crowd
+        from antmarch.agents.benchmark import crowd as bench_crowd
 
         return bench_crowd.run(args)
     bench, _ = get_benchmark(args.env)
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> dict:
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
     if getattr(args, "crowd", False):
-        from antmarch.agents.cli import bench_crowd
+        from antmarch.agents.benchmark import crowd as bench_crowd
 
         return bench_crowd.print_bench(result)
     _, printer = get_benchmark(args.env)

@@ -8,10 +8,10 @@ import io
 from pathlib import Path
 from typing import Any
 
-from antmarch.agents.cli.files import atomic_write, check_output
-from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.output.files import atomic_write, check_output
+from antmarch.agents.plots.figures import FORMATS
 from antmarch.planners.errors import InputError
 
 
@@ -71,7 +71,7 @@ def run(args) -> dict:
         write_csv(result, args.csv)
         result["csv"] = str(args.csv)
     if args.plot is not None:
-        from antmarch.agents.cli.plots.plot_compare import plot_compare
+        from antmarch.agents.plots.plot_compare import plot_compare
 
         plot_compare(result, args.plot)
         result["plot"] = str(args.plot)

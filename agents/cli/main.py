@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from antmarch.agents.cli import interrupts
+from antmarch.agents.output import interrupts
 from antmarch.planners.errors import InputError
 
 # name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.

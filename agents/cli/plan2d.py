@@ -53,8 +53,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> dict:
     """Plan on ``--scene`` with the chosen methods; the dict of the ``plan2d`` contract (DESIGN.md)."""
-    from antmarch.agents.cli.files import check_output
-    from antmarch.agents.cli.plots.figures import FORMATS
+    from antmarch.agents.output.files import check_output
+    from antmarch.agents.plots.figures import FORMATS
     from antmarch.envs.scene import load_scene
     from antmarch.planners.plan2d import Problem2D
 
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> dict:
         "results": {m: r.to_dict() for m, r in results.items()},
     }
     if args.plot:
-        from antmarch.agents.cli.plots.plot2d import plot_plan2d
+        from antmarch.agents.plots.plot2d import plot_plan2d
 
         plot_plan2d(scene, problem, results, args.plot)
         out["plot"] = args.plot

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from antmarch.agents.cli.files import check_output
-from antmarch.agents.cli.plots.figures import FORMATS
+from antmarch.agents.output.files import check_output
+from antmarch.agents.plots.figures import FORMATS
 from antmarch.envs.terrains import TerrainSpec, load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.errors import InputError
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> dict:
         "results": {"aco": result.to_dict(), "optimal": result.optimal.to_dict()},
     }
     if args.plot:
-        from antmarch.agents.cli.plots.plot3d import plot_plan3d
+        from antmarch.agents.plots.plot3d import plot_plan3d
 
         plot_plan3d(args.plot, spec.terrain, result, args.objective, threats)
         out["plot"] = args.plot

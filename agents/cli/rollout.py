@@ -1,5 +1,5 @@
 """``antmarch rollout``: one episode with a chosen team; prints its metrics, writes a GIF or MP4
-and, with ``--html``, the Web3D replay page (:mod:`antmarch.agents.cli.web3d`)."""
+and, with ``--html``, the Web3D replay page (:mod:`antmarch.agents.replay.page`)."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import argparse
 import time
 from pathlib import Path
 
-from antmarch.agents.cli.files import check_output
-from antmarch.agents.cli.interrupts import raise_if_interrupted
 from antmarch.agents.cli.main import log
-from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
-from antmarch.agents.cli.media import write_animation
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
 from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.output.files import check_output
+from antmarch.agents.output.interrupts import raise_if_interrupted
+from antmarch.agents.output.media import SUFFIXES as ANIMATION_SUFFIXES
+from antmarch.agents.output.media import write_animation
 from antmarch.planners.errors import InputError
 
 
@@ -52,8 +52,8 @@ def run(args) -> dict:
     recorders = []
     wrap = None
     if args.html is not None:
-        from antmarch.agents.cli.web3d import HTML_SUFFIXES, check_plotly
-        from antmarch.agents.cli.web3d_recorder import ReplayRecorder
+        from antmarch.agents.replay.page import HTML_SUFFIXES, check_plotly
+        from antmarch.agents.replay.recorder import ReplayRecorder
 
         check_output(args.html, "--html", HTML_SUFFIXES)
         check_plotly("--html")

@@ -213,7 +213,7 @@ def run_episode(
 
     With ``frames_every > 0`` (and ``render_mode="rgb_array"``) every such step's frame is kept in
     ``result["frames"]``. ``wrap_env(env)``, when given, wraps the env before the episode (the
-    CLI's ``--html`` records it through :class:`antmarch.agents.cli.web3d_recorder.ReplayRecorder`).
+    CLI's ``--html`` records it through :class:`antmarch.agents.replay.recorder.ReplayRecorder`).
     """
     env = make_env(env_name, env_kwargs, render_mode)
     if wrap_env is not None:

@@ -43,7 +43,7 @@ import gymnasium
 import numpy as np
 from pettingzoo.utils.env import ParallelEnv
 
-from antmarch.agents.cli.files import atomic_output
+from antmarch.agents.output.files import atomic_output
 from antmarch.planners.errors import InputError
 
 METADATA_NAME = "antmarch.json"  # training record stored inside the SB3 zip; SB3's loader ignores it

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_write
+from antmarch.agents.output.files import atomic_write
 from antmarch.agents.rl.sb3 import _require_rl, _resolve_ppo_kwargs, _save_atomically
 from antmarch.planners.errors import InputError
 

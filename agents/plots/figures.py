@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from antmarch.agents.cli.files import atomic_output
+from antmarch.agents.output.files import atomic_output
 from antmarch.planners.errors import InputError
 
 __all__ = ["FORMATS", "check_plot_path", "new_figure", "save_figure"]

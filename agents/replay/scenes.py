@@ -1,5 +1,5 @@
 """What the Web3D replay page draws of each env: the static scene (terrain or floor plan, obstacles,
-snipers, exits, fire) and its legend, built from a recorded :class:`Replay` (see :mod:`antmarch.agents.cli.web3d`)."""
+snipers, exits, fire) and its legend, built from a recorded :class:`Replay` (see :mod:`antmarch.agents.replay.page`)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.web3d_frames import kept_frames
-from antmarch.agents.cli.web3d_recorder import Replay
+from antmarch.agents.replay.frames import kept_frames
+from antmarch.agents.replay.recorder import Replay
 
 MAX_SURFACE = 64  # terrain nodes a side at most on the page
 WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to

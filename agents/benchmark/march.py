@@ -1,8 +1,7 @@
-"""Benchmark of mountain_march_v0: the figures of :mod:`antmarch.agents.cli.bench_envs`, on the march.
+"""Benchmark of mountain_march_v0: the figures of :mod:`antmarch.agents.benchmark.envs`, on the march.
 
 ``bench_mountain_march()`` returns one JSON-able dict; ``antmarch bench --env mountain-march``
-calls it (``--json`` prints it as one JSON object), and ``python -m antmarch.agents.cli.bench_march``
-is the same command. Agent-steps/s at 10, 100 and 1000 agents (columns of at most 100), the API
+calls it (``--json`` prints it as one JSON object). Agent-steps/s at 10, 100 and 1000 agents (columns of at most 100), the API
 floor, the peers where installed, rgb_array frames/s of the top-down and the perspective view,
 the peak RSS of a fresh process running only the env, and the JIT warm-up.
 """
@@ -11,9 +10,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from antmarch.agents.cli.bench_envs import bench_env
+from antmarch.agents.benchmark.envs import bench_env
 
-__all__ = ["bench_mountain_march", "main"]
+__all__ = ["bench_mountain_march"]
 
 
 def _columns(n_agents: int) -> dict:
@@ -33,7 +32,7 @@ def bench_mountain_march(
     rss: bool = True,
     terrain: str = "paper",
 ) -> dict:
-    """Run the benchmark on ``terrain``; see :mod:`antmarch.agents.cli.bench_envs` for each figure."""
+    """Run the benchmark on ``terrain``; see :mod:`antmarch.agents.benchmark.envs` for each figure."""
     return bench_env(
         "antmarch.envs.mountain_march_v0",
         _columns,
@@ -50,17 +49,3 @@ def bench_mountain_march(
         rss=rss,
         env_kwargs={"terrain": terrain},
     )
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``antmarch bench --env mountain-march`` with the rest of the arguments."""
-    import sys
-
-    from antmarch.agents.cli.main import main as cli_main
-
-    rest = list(sys.argv[1:] if argv is None else argv)
-    return cli_main(["bench", "--env", "mountain-march", *rest])
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

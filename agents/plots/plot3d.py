@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.cli.plots.figures import new_figure, save_figure
+from antmarch.agents.plots.figures import new_figure, save_figure
 from antmarch.planners.aco3d import Plan3DResult
 from antmarch.planners.terrain import Terrain
 from antmarch.planners.threats import Threat

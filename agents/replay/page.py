@@ -63,11 +63,11 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_write, check_output
-from antmarch.agents.cli.web3d_frames import MAX_BYTES, MAX_FRAMES, frame_stride, kept_frames, quantise
-from antmarch.agents.cli.web3d_player import PLAYER, TEMPLATE
-from antmarch.agents.cli.web3d_recorder import Replay
-from antmarch.agents.cli.web3d_scenes import (
+from antmarch.agents.output.files import atomic_write, check_output
+from antmarch.agents.replay.frames import MAX_BYTES, MAX_FRAMES, frame_stride, kept_frames, quantise
+from antmarch.agents.replay.player import PLAYER, TEMPLATE
+from antmarch.agents.replay.recorder import Replay
+from antmarch.agents.replay.scenes import (
     FIRE_HEIGHT,
     MAX_SURFACE,
     PERSON_HEIGHT,

@@ -1,4 +1,4 @@
-"""The Web3D replay page's HTML shell and its JavaScript player (see :mod:`antmarch.agents.cli.web3d`)."""
+"""The Web3D replay page's HTML shell and its JavaScript player (see :mod:`antmarch.agents.replay.page`)."""
 
 TEMPLATE = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">

@@ -8,7 +8,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from antmarch.agents.cli.interrupts import raise_if_interrupted
+from antmarch.agents.output.interrupts import raise_if_interrupted
 from antmarch.planners.errors import InputError
 
 

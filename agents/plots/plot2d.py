@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.plots.figures import new_figure, save_figure
+from antmarch.agents.plots.figures import new_figure, save_figure
 
 __all__ = ["plot_plan2d"]
 

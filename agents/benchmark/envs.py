@@ -3,7 +3,7 @@
 ``BENCHMARKS`` maps an env name to the function that benchmarks it (``"module:function"``,
 imported only when that env is asked for). Each takes ``runs``, ``steps_per_run``, ``seed`` and
 ``counts``, and returns one JSON-able dict of the shape :func:`bench_env` makes, which
-:func:`~antmarch.agents.cli.bench_print.print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
+:func:`~antmarch.agents.benchmark.report.print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
 
 The figures (``bench_env``):
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
@@ -54,8 +54,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from antmarch.agents.cli.bench_infos import infos_cost
-from antmarch.agents.cli.bench_print import print_table
+from antmarch.agents.benchmark.infos import infos_cost
+from antmarch.agents.benchmark.report import print_table
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
 from antmarch.planners.errors import InputError
@@ -71,8 +71,8 @@ __all__ = [
 ]
 
 BENCHMARKS: dict[str, str] = {
-    "evacuation": "antmarch.agents.cli.bench_envs:bench_evacuation",
-    "mountain-march": "antmarch.agents.cli.bench_march:bench_mountain_march",
+    "evacuation": "antmarch.agents.benchmark.envs:bench_evacuation",
+    "mountain-march": "antmarch.agents.benchmark.march:bench_mountain_march",
 }
 
 

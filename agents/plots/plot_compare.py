@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_write
 from antmarch.agents.evaluation.compare import COLUMNS
 from antmarch.agents.evaluation.metrics import mean_ci
+from antmarch.agents.output.files import atomic_write
 from antmarch.planners.errors import InputError
 
 __all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "plot_compare"]

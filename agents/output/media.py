@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.cli.files import atomic_output
+from antmarch.agents.output.files import atomic_output
 from antmarch.planners.errors import InputError
 
 __all__ = ["SUFFIXES", "write_animation"]

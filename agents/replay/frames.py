@@ -1,4 +1,4 @@
-"""The Web3D replay's frame rule and quantisation (see :mod:`antmarch.agents.cli.web3d`)."""
+"""The Web3D replay's frame rule and quantisation (see :mod:`antmarch.agents.replay.page`)."""
 
 from __future__ import annotations
 

@@ -7,7 +7,7 @@ the planned routes (kept only when they change) and, in the evacuation, the fire
 only when they change). It never changes the env, so whatever drives it (a :class:`~antmarch.agents.team.Team`,
 :class:`~antmarch.agents.team.ScriptedAgents` around or inside it, an RL policy) the episode
 is the same as without it. ``recorder.replay`` is the episode so far; ``recorder.write_html(path)``
-writes the page (:func:`antmarch.agents.cli.web3d.write_replay_html`).
+writes the page (:func:`antmarch.agents.replay.page.write_replay_html`).
 """
 
 from __future__ import annotations
@@ -113,8 +113,8 @@ class ReplayRecorder(BaseParallelWrapper):
         return out
 
     def write_html(self, path: str | Path, **kwargs: Any) -> Path:
-        """Write the page of the recorded episode (see :func:`antmarch.agents.cli.web3d.write_replay_html`)."""
-        from antmarch.agents.cli.web3d import write_replay_html
+        """Write the page of the recorded episode (see :func:`antmarch.agents.replay.page.write_replay_html`)."""
+        from antmarch.agents.replay.page import write_replay_html
 
         return write_replay_html(self.replay, path, **kwargs)
 

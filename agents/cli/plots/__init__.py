@@ -1,1 +1,0 @@
-"""antmarch.agents.cli.plots: the matplotlib figures of plan2d, plan3d and compare (extra ``plot``)."""
