@@ -15,29 +15,53 @@ The folder is, in order of precedence:
 numba keeps one sub-folder per source folder (named after its full path), so a regular and an
 editable install never read each other's machine code. Delete the folder to force a recompile.
 
+A cache never stops a run, and nothing is ever written beside the installed modules:
+
+- a folder that does not exist is created;
+- a read-only folder (a warm cache baked into an image, say) is read, and kernels missing from
+  it compile in memory for this run only;
+- a folder that cannot be used at all (a file in its place, no permission) is left alone, and
+  every kernel compiles in memory;
+- a damaged cache file (truncated, overwritten) is ignored and its kernel compiles again; in a
+  writable folder the new build replaces it, and in a read-only one the notice names the
+  folder to delete.
+
 The first time a kernel compiles in a process (a cold cache), one line goes to stderr,
 "antmarch: compiling kernels once for this machine, about N s", and, when stderr is a
-terminal, a count of the kernels compiled so far. Nothing is printed when the cache is warm.
+terminal, a count of the kernels compiled so far. The line says so when the kernels will not be
+saved, and why. Nothing is printed when the cache is warm. A command that knows what its own
+cold start costs says so with :func:`cold_start_estimate`.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
+import inspect
 import os
 import sys
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numba
-from numba.core import config as _numba_config
 from numba.core import event as _numba_event
+from numba.core.caching import (
+    CompileResultCacheImpl,
+    FunctionCache,
+    IndexDataCacheFile,
+    _CacheLocator,
+    _SourceFileBackedLocatorMixin,
+)
 
 CACHE_ENV = "ANTMARCH_CACHE_DIR"
 # What a cold start costs on 2 cores, measured (`antmarch rollout` compiles the most: the env,
 # the observations, the planners and the steering).
 COLD_START_ESTIMATE_S = 60
+_estimate_s = COLD_START_ESTIMATE_S
 
 
 def cache_dir() -> Path:
@@ -45,10 +69,29 @@ def cache_dir() -> Path:
     for env in (CACHE_ENV, "NUMBA_CACHE_DIR"):
         value = os.environ.get(env, "").strip()
         if value:
-            return Path(value).expanduser()
+            return Path(value).expanduser().absolute()
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("antmarch", appauthor=False)) / "numba"
+
+
+@contextlib.contextmanager
+def cold_start_estimate(seconds: float) -> Iterator[None]:
+    """Within the block, the cold-start notice quotes ``seconds`` as what compiling costs.
+
+    The CLI wraps each command in it with that command's measured cold start.
+    """
+    global _estimate_s
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not seconds >= 0:
+        from antmarch.planners.errors import InputError
+
+        raise InputError(f"cold_start_estimate: seconds must be a number >= 0, got {seconds!r}")
+    previous = _estimate_s
+    _estimate_s = seconds
+    try:
+        yield
+    finally:
+        _estimate_s = previous
 
 
 def njit(*args: Any, **options: Any) -> Any:
@@ -67,15 +110,158 @@ def njit(*args: Any, **options: Any) -> Any:
 
 
 def _compile_cached(fn: Callable, options: dict[str, Any]) -> Any:
-    # numba fixes a function's cache folder when the decorator runs, from config.CACHE_DIR, so
-    # setting it for the decoration alone leaves the user's other numba code as it was.
+    # numba's own cache=True walks a list of locations that ends in the __pycache__ beside the
+    # module, and gives up with a RuntimeError where none is writable; antmarch's cache object
+    # only ever touches cache_dir(), and falls back to compiling in memory.
     _listen_for_cold_start()
-    previous = _numba_config.CACHE_DIR
-    _numba_config.CACHE_DIR = str(cache_dir())
+    options = {key: value for key, value in options.items() if key != "cache"}
+    dispatcher = numba.njit(**options)(fn)
+    dispatcher._cache = _KernelCache(fn, cache_dir())
+    return dispatcher
+
+
+@dataclass
+class _Folder:
+    """One cache sub-folder (one per source folder) and what this process may do with it."""
+
+    root: Path  # the configured cache folder, as the notices name it
+    path: Path  # root / numba's sub-folder for one source folder
+    readable: bool
+    writable: bool
+    reason: str = ""  # why it is not writable
+    damage_told: bool = False
+
+
+_folders: dict[Path, _Folder] = {}
+
+
+def _folder(root: Path, path: Path) -> _Folder:
+    if path not in _folders:
+        _folders[path] = _probe(root, path)
+    return _folders[path]
+
+
+def _probe(root: Path, path: Path) -> _Folder:
+    if root.exists() and not root.is_dir():
+        return _Folder(root, path, readable=False, writable=False, reason="it is not a folder")
     try:
-        return numba.njit(**options)(fn)
-    finally:
-        _numba_config.CACHE_DIR = previous
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as exc:
+        readable = path.is_dir() and os.access(path, os.R_OK | os.X_OK)
+        why = "it is read-only" if readable else "it cannot be created or written"
+        return _Folder(root, path, readable=readable, writable=False, reason=f"{why}: {exc.strerror or exc}")
+    return _Folder(root, path, readable=True, writable=True)
+
+
+class _Locator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """numba's user-provided-folder locator, fixed to one antmarch folder: it never falls back to
+    the module's own __pycache__, and it refuses to create anything in a folder found read-only."""
+
+    def __init__(self, py_func: Callable, py_file: str, folder: _Folder) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._folder = folder
+
+    def get_cache_path(self) -> str:
+        return str(self._folder.path)
+
+    def ensure_cache_path(self) -> None:
+        if not self._folder.writable:
+            raise PermissionError(f"antmarch kernel cache {self._folder.root}: {self._folder.reason}")
+        super().ensure_cache_path()
+
+
+class _Impl(CompileResultCacheImpl):
+    def __init__(self, py_func: Callable, root: Path) -> None:
+        # CacheImpl.__init__ without its search over locators (see _Locator).
+        self._lineno = py_func.__code__.co_firstlineno
+        qualname = getattr(py_func, "__qualname__", py_func.__name__)
+        source_path = inspect.getfile(py_func)
+        subpath = _CacheLocator.get_suitable_cache_subpath(source_path)
+        self._locator = _Locator(py_func, source_path, _folder(root, root / subpath))
+        modname = os.path.splitext(os.path.basename(source_path))[0]
+        self._filename_base = self.get_filename_base(f"{modname}.{qualname}", getattr(sys, "abiflags", ""))
+
+
+class _TolerantIndex(IndexDataCacheFile):
+    """numba's index and data files, where a file that does not unpickle is a cache miss."""
+
+    def __init__(self, folder: _Folder, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._folder = folder
+
+    def _load_index(self) -> dict:
+        try:
+            return super()._load_index()
+        except Exception as exc:  # a damaged file raises whatever unpickling its bytes raises
+            _tell_damage(self._folder, self._index_path, exc)
+            return {}
+
+    def _load_data(self, name: str) -> Any:
+        try:
+            return super()._load_data(name)
+        except Exception as exc:
+            _tell_damage(self._folder, self._data_path(name), exc)
+            return None
+
+
+class _KernelCache(FunctionCache):
+    """numba's per-function cache on antmarch's folder: reading and writing it never fail a run."""
+
+    def __init__(self, py_func: Callable, root: Path) -> None:
+        # Cache.__init__ with antmarch's implementation and index (see _Impl, _TolerantIndex).
+        self._name = repr(py_func)
+        self._py_func = py_func
+        self._impl = _Impl(py_func, root)
+        self.folder: _Folder = self._impl.locator._folder
+        self._cache_path = self._impl.locator.get_cache_path()
+        self._cache_file = _TolerantIndex(
+            self.folder,
+            cache_path=self._cache_path,
+            filename_base=self._impl.filename_base,
+            source_stamp=self._impl.locator.get_source_stamp(),
+        )
+        self.enable()
+
+    def load_overload(self, sig: Any, target_context: Any) -> Any:
+        if not self.folder.readable:
+            return None
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as exc:  # a file that unpickles but does not rebuild is damaged too
+            _tell_damage(self.folder, self._cache_path, exc)
+            return None
+
+    def save_overload(self, sig: Any, data: Any) -> None:
+        if not self.folder.writable:
+            return
+        try:
+            super().save_overload(sig, data)
+        except OSError as exc:  # disk full, folder removed or made read-only while running
+            self.folder.writable = False
+            self.folder.reason = f"writing failed: {exc.strerror or exc}"
+            print(
+                f"antmarch: kernels are no longer saved to the cache {self.folder.root} "
+                f"({self.folder.reason}); they compile in memory for this run",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+def _tell_damage(folder: _Folder, where: str | os.PathLike, exc: BaseException) -> None:
+    if folder.damage_told:
+        return
+    folder.damage_told = True
+    if folder.writable:
+        then = "its kernels compile again and replace it"
+    else:
+        then = f"its kernels compile in memory; delete the folder {folder.path} to clear it"
+    print(
+        f"antmarch: ignored a damaged kernel cache file {where} ({type(exc).__name__}: {exc}); {then}",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 class _ColdStartNotice(_numba_event.Listener):
@@ -94,12 +280,7 @@ class _ColdStartNotice(_numba_event.Listener):
         self.depth += 1
         if self.started is None:
             self.started = time.perf_counter()
-            print(
-                f"antmarch: compiling kernels once for this machine, about {COLD_START_ESTIMATE_S} s "
-                f"(cached in {cache_dir()})",
-                file=sys.stderr,
-                flush=True,
-            )
+            print(_cold_start_line(event), file=sys.stderr, flush=True)
 
     def on_end(self, event: Any) -> None:
         if not _is_ours(event):
@@ -120,6 +301,24 @@ class _ColdStartNotice(_numba_event.Listener):
         if self.line_open:
             print(file=sys.stderr, flush=True)
             self.line_open = False
+
+
+def _cold_start_line(event: Any) -> str:
+    cache = getattr((event.data or {}).get("dispatcher"), "_cache", None)
+    folder = getattr(cache, "folder", None)
+    if folder is None or folder.writable:
+        where = folder.root if folder is not None else cache_dir()
+        return f"antmarch: compiling kernels once for this machine, about {_estimate_s} s (cached in {where})"
+    hint = f"set {CACHE_ENV} to a writable folder to keep them"
+    if folder.readable:
+        return (
+            f"antmarch: compiling kernels missing from the read-only cache {folder.root}, about "
+            f"{_estimate_s} s, in memory for this run ({hint})"
+        )
+    return (
+        f"antmarch: compiling kernels in memory for this run, about {_estimate_s} s: the cache "
+        f"{folder.root} is not usable, {folder.reason} ({hint})"
+    )
 
 
 def _is_ours(event: Any) -> bool:
