@@ -12,3 +12,17 @@ from __future__ import annotations
 
 class InputError(ValueError):
     """Bad input, refused with a message naming the field and the value."""
+
+
+class MissingFileError(InputError, FileNotFoundError):
+    """An input file (a checkpoint, a plan, a scene or terrain file) that does not exist.
+
+    Also a :class:`FileNotFoundError`, so ``except FileNotFoundError`` keeps working.
+    """
+
+
+class MissingExtraError(InputError, ImportError):
+    """An optional dependency that is not installed; the message gives the ``pip install`` line.
+
+    Also an :class:`ImportError`, so ``except ImportError`` keeps working.
+    """

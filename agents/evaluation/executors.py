@@ -32,7 +32,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any
 
-from antmarch.planners.errors import InputError
+from antmarch.planners.errors import InputError, MissingExtraError
 
 EXECUTORS = ("local", "serial", "ray")
 
@@ -204,7 +204,7 @@ def _import_ray():
     try:
         import ray
     except ImportError as exc:
-        raise ImportError(
+        raise MissingExtraError(
             "executor='ray' needs Ray, which the 'ray' extra installs: pip install 'antmarch[ray]'"
         ) from exc
     return ray

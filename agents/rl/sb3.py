@@ -44,7 +44,7 @@ import numpy as np
 from pettingzoo.utils.env import ParallelEnv
 
 from antmarch.agents.cli.files import atomic_output
-from antmarch.planners.errors import InputError
+from antmarch.planners.errors import InputError, MissingExtraError, MissingFileError
 
 METADATA_NAME = "antmarch.json"  # training record stored inside the SB3 zip; SB3's loader ignores it
 _RESERVED_PPO_KWARGS = {
@@ -63,7 +63,7 @@ def _require_rl():
         import supersuit
         import torch
     except ImportError as exc:
-        raise ImportError(
+        raise MissingExtraError(
             f"antmarch.agents.rl.sb3 needs the 'rl' extra (stable-baselines3, supersuit, CPU torch), "
             f"missing {exc.name!r}: pip install torch==2.13.0 'antmarch[rl]'"
         ) from exc
@@ -281,7 +281,7 @@ class PPOPolicy:
         sb3, _, torch = _require_rl()
         self.path = Path(path)
         if not self.path.is_file():
-            raise FileNotFoundError(f"PPO model file not found: {str(self.path)!r}")
+            raise MissingFileError(f"PPO model file not found: {str(self.path)!r}")
         self.deterministic = bool(deterministic)
         try:
             self.model = sb3.PPO.load(self.path, device="cpu")
