@@ -39,6 +39,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> dict:
     if getattr(args, "crowd", False):
+        if args.env != "evacuation":
+            raise InputError(
+                f"--crowd: the crowd bench (RiMEA 9) is the evacuation's; drop --env {args.env} or --crowd"
+            )
         from antmarch.agents.cli import bench_crowd
 
         return bench_crowd.run(args)

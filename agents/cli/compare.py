@@ -8,6 +8,7 @@ import io
 from pathlib import Path
 from typing import Any
 
+from antmarch.agents.cli.checks import check_at_least, check_executor, check_teams
 from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.plots.figures import FORMATS
 from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
@@ -52,6 +53,11 @@ def run(args) -> dict:
         teams = default_teams(args.env)
     else:
         teams = [t.strip() for t in args.policies.split(",") if t.strip()]
+    # Refuse in the flags as typed here: deeper down they are keyword names, or errors inside workers.
+    check_at_least("--seed-offset", args.seed_offset, 0)
+    check_at_least("--workers", args.workers, 1)
+    check_executor(args.executor, args.address)
+    check_teams("--policies", teams)
     # Refuse outputs that cannot be written before the runs, not after them.
     if args.csv is not None:
         check_output(args.csv, "--csv", (".csv",))

@@ -99,22 +99,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser(only).parse_args(argv)
     from antmarch.planners import jit
 
-    jit.COLD_START_ESTIMATE_S = COLD_START_S.get(args.command, jit.COLD_START_ESTIMATE_S)
     try:
-        with interrupts.stops_first():
+        with interrupts.stops_first(), jit.cold_start_estimate(COLD_START_S[args.command]):
             result = args._run(args)
-    except (InputError, FileNotFoundError) as exc:
-        # Bad input (scene, terrain, option, file): one clear line, no traceback, in the flags the user
-        # typed. Any other exception is a bug and keeps its traceback.
-        from antmarch.agents.evaluation.scenarios import in_flags
-
-        print(f"antmarch {args.command}: error: {in_flags(str(exc))}", file=sys.stderr)
-        return 2
     except (KeyboardInterrupt, SystemError) as exc:
         if not interrupts.is_ctrl_c(exc):
             raise
         print(f"antmarch {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        # Bad input (scene, terrain, option, missing file or extra), also when a worker process met
+        # it: one clear line, no traceback, in the flags the user typed. Any other exception is a bug
+        # and keeps its traceback.
+        refusal = _refusal(exc)
+        if refusal is None:
+            raise
+        from antmarch.agents.evaluation.scenarios import in_flags
+
+        print(f"antmarch {args.command}: error: {in_flags(refusal)}", file=sys.stderr)
+        return 2
     if args.json:
         emit_json(result)
     elif args._print is not None:
@@ -122,6 +125,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         print(json.dumps(result, default=_jsonable, indent=2))
     return 0
+
+
+def _refusal(exc: BaseException) -> str | None:
+    """The one-line message of a refusal, or None for an exception that is a bug."""
+    if isinstance(exc, InputError):
+        return str(exc)
+    from antmarch.agents.evaluation.executors import TaskError
+
+    if isinstance(exc, TaskError) and isinstance(exc.__cause__, InputError):
+        return str(exc)
+    return None
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import argparse
 import time
 from pathlib import Path
 
+from antmarch.agents.cli.checks import check_at_least, check_teams
 from antmarch.agents.cli.files import check_output
 from antmarch.agents.cli.interrupts import raise_if_interrupted
 from antmarch.agents.cli.main import log
@@ -45,6 +46,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> dict:
     if args.frame_every < 1:
         raise InputError(f"--frame-every: must be >= 1, got {args.frame_every}")
+    check_at_least("--seed", args.seed, 0)
+    check_teams("--team", [args.team])
     kwargs = env_kwargs_from_args(args)
     if args.gif is not None:
         check_output(args.gif, "--gif", ANIMATION_SUFFIXES)
