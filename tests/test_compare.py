@@ -119,8 +119,8 @@ def leaders_only_env():
     )
 
 
+@pytest.mark.rl
 def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
-    pytest.importorskip("stable_baselines3")
     from antmarch.agents.rl.sb3 import PPOPolicy, train_ppo
 
     path = train_ppo(

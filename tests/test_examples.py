@@ -66,8 +66,8 @@ def test_march_leader_arrives_past_the_snipers(capsys):
     assert [met for *_, met in out["checks"]] == [True] * 3, out["checks"]
 
 
+@pytest.mark.rl
 def test_scripted_agents_rl_trains_the_leader_and_compares_it(capsys, tmp_path):
-    pytest.importorskip("stable_baselines3")
     model = tmp_path / "leader.zip"
     out = load("scripted_agents_rl").main(
         ["--timesteps", "256", "--n-steps", "64", "--agents", "3", "--max-cycles", "60", "--seeds", "1",

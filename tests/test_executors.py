@@ -7,12 +7,18 @@ import time
 
 import numpy as np
 import pytest
-import ray  # the ray extra is part of the test install: a missing Ray fails here, loudly
+
+try:
+    import ray
+except ImportError:  # the tests marked rl("ray") skip, naming the extra (and fail under CI)
+    ray = None
 
 from antmarch.agents.evaluation.executors import Task, TaskError, run_tasks
 
 # Ray workers do not have tests/ on their path: ship this module's task functions by value.
-ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+if ray is not None:
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+NEEDS_RAY = pytest.mark.rl("ray")
 
 
 def noisy_walk(seed: int, n: int) -> dict:
@@ -70,6 +76,7 @@ def _same(a: list, b: list) -> None:
 TASKS = [Task(noisy_walk, (seed, 20_000)) for seed in range(8)]
 
 
+@NEEDS_RAY
 def test_ray_started_here_is_shut_down_and_matches_serial():
     assert not ray.is_initialized()
     got = run_tasks(TASKS[:3], executor="ray", max_workers=2, progress=False)
@@ -83,12 +90,14 @@ def test_local_matches_serial_in_task_order():
     _same(run_tasks(TASKS, executor="local", max_workers=2), serial)
 
 
+@NEEDS_RAY
 def test_ray_matches_local(ray_session):
     local = run_tasks(TASKS, executor="local", max_workers=2, progress=False)
     _same(run_tasks(TASKS, executor="ray"), local)
     assert ray_session.is_initialized(), "a session run_tasks did not start stays up"
 
 
+@NEEDS_RAY
 def test_env_rollouts_agree_across_executors(ray_session):
     tasks = [Task(evacuation_rollout, (seed, 30)) for seed in range(4)]
     serial = run_tasks(tasks, executor="serial", progress=False)
@@ -98,7 +107,7 @@ def test_env_rollouts_agree_across_executors(ray_session):
     _same(run_tasks(tasks, executor="ray", progress=False), local)
 
 
-@pytest.mark.parametrize("executor", ["local", "ray"])
+@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=NEEDS_RAY)])
 def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")
@@ -106,7 +115,7 @@ def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, reques
     assert run_tasks(tasks, executor=executor, max_workers=2, progress=False) == [0, 1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("executor", ["serial", "local", "ray"])
+@pytest.mark.parametrize("executor", ["serial", "local", pytest.param("ray", marks=NEEDS_RAY)])
 def test_a_failing_task_is_named(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")

@@ -12,9 +12,13 @@ import time
 import numpy as np
 import pytest
 
-from antmarch.agents.cli.web3d_browser import browser_missing, chromium, console_errors, open_replay
+from antmarch.agents.cli.web3d_browser import chromium, console_errors, open_replay
 from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 from antmarch.agents.evaluation.compare import make_env, make_team
+
+# Where Chromium, chromedriver or selenium is missing these tests skip, naming what to install
+# (tests/conftest.py); under CI, which installs them, that is an error instead.
+pytestmark = pytest.mark.browser
 
 TIMEOUT_S = 150  # per test, generous: software WebGL on a shared machine is slow
 
@@ -63,8 +67,6 @@ def pages(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser():
-    why = browser_missing()
-    assert why is None, f"the browser test needs Chromium and selenium: {why}"
     with chromium(1024, 700) as driver:
         yield driver
 
