@@ -243,3 +243,141 @@ def test_a_swallowed_stop_wins_over_the_error_it_caused():
                 raise RuntimeError("a real error, with no stop")
     finally:
         sys.unraisablehook = hook
+
+
+# Every subcommand, with and without --json: a refusal is one line on stderr naming the flag as
+# typed, nothing on stdout, exit 2 ({missing} is a file that does not exist).
+REFUSALS = [
+    (["plan2d", "--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
+    (["plan2d", "--scene", "{missing}.json"], "scene: no such file"),
+    (["plan3d", "--seed", "-1"], "--seed: must be"),
+    (["plan3d", "--terrain", "{missing}.json"], "terrain: no such file"),
+    (["rollout", "--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
+    (["rollout", "--team", "ppo:{missing}.zip"], "--team ppo:{missing}.zip: no such PPO model file"),
+    (["compare", "--seed-offset", "-5"], "--seed-offset: must be an integer >= 0, got -5"),
+    (["compare", "--workers", "0"], "--workers: must be an integer >= 1, got 0"),
+    (["compare", "--address", "auto"], "--address: only with --executor ray"),
+    (
+        ["compare", "--policies", "random,ppo:{missing}.zip"],
+        "--policies ppo:{missing}.zip: no such PPO model file",
+    ),
+    (
+        ["bench", "--crowd", "--env", "mountain-march"],
+        "--crowd: the crowd bench (RiMEA 9) is the evacuation's",
+    ),
+    (["bench", "--runs", "1"], "--runs: medians need at least 3 runs, got 1"),
+]
+
+
+@pytest.mark.parametrize("json_flag", [[], ["--json"]], ids=["text", "json"])
+@pytest.mark.parametrize("argv, message", REFUSALS, ids=[" ".join(a) for a, _ in REFUSALS])
+def test_every_refusal_is_one_line_and_exit_2(tmp_path, capsys, argv, message, json_flag):
+    missing = str(tmp_path / "missing")
+    argv = [a.format(missing=missing) for a in argv] + json_flag
+    rc = cli.main(argv)
+    out, err = capsys.readouterr()
+    assert rc == 2, err
+    assert out == ""
+    assert err == f"antmarch {argv[0]}: error: {err.split('error: ', 1)[1]}" and err.count("\n") == 1, err
+    assert message.format(missing=missing) in err, err
+    assert "max_workers" not in err and "seed_offset" not in err
+
+
+@pytest.mark.parametrize(
+    "argv, module, install",
+    [
+        (["rollout", "--team", "ppo:x.zip"], "stable_baselines3", 'pip install torch==2.13.0 "antmarch[rl]"'),
+        (["compare", "--policies", "ppo:x.zip"], "torch", 'pip install torch==2.13.0 "antmarch[rl]"'),
+        (["compare", "--executor", "ray", "--policies", "random"], "ray", 'pip install "antmarch[ray]"'),
+    ],
+)
+@pytest.mark.parametrize("json_flag", [[], ["--json"]], ids=["text", "json"])
+def test_a_missing_extra_is_one_line_with_its_install_line(
+    capsys, monkeypatch, argv, module, install, json_flag
+):
+    monkeypatch.setitem(sys.modules, module, None)  # makes `import module` raise ImportError
+    rc = cli.main(argv + json_flag)
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, ""), err
+    assert err.startswith(f"antmarch {argv[0]}: error: ") and err.count("\n") == 1, err
+    assert install in err and f"missing {module}" in err and "Traceback" not in err
+
+
+def test_a_missing_extra_in_a_fresh_process_has_no_traceback():
+    code = (
+        "import sys\n"
+        "sys.modules['ray'] = None\n"
+        "from antmarch.agents.cli.main import main\n"
+        "sys.exit(main(['compare', '--executor', 'ray', '--json']))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert done.stdout == ""
+    assert (
+        done.stderr
+        == 'antmarch compare: error: --executor ray: needs the ray extra (missing ray): pip install "antmarch[ray]"\n'
+    )
+
+
+@pytest.mark.parametrize("exc", ["ValueError('a numpy-style bug')", "RuntimeError('internal')"])
+@pytest.mark.parametrize("json_flag", [[], ["--json"]], ids=["text", "json"])
+def test_an_internal_error_keeps_its_traceback_and_exits_1(exc, json_flag):
+    code = (
+        "import sys\n"
+        "import antmarch.agents.cli.plan2d as command\n"
+        "def broken(args):\n"
+        f"    raise {exc}\n"
+        "command.run = broken\n"
+        "from antmarch.agents.cli.main import main\n"
+        f"sys.exit(main(['plan2d'] + {json_flag!r}))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1, done.stderr
+    assert done.stdout == ""
+    assert "Traceback (most recent call last)" in done.stderr
+    assert done.stderr.rstrip().endswith(exc.replace("('", ": ").replace("')", "")), done.stderr
+    assert "error:" not in done.stderr.splitlines()[0]
+
+
+def test_an_input_error_met_by_a_worker_task_is_a_refusal(capsys, monkeypatch):
+    """A refusal raised inside a compare task is one line, not a TaskError traceback."""
+    from antmarch.agents.evaluation import executors
+    from antmarch.planners.errors import InputError
+
+    def refuse(*args, **kwargs):
+        raise executors.TaskError("task random/seed=0 failed: InputError: seed: bad") from InputError(
+            "seed: bad"
+        )
+
+    import antmarch.agents.evaluation.compare as evaluation
+
+    monkeypatch.setattr(evaluation, "run_tasks", refuse)
+    rc = cli.main(["compare", "--policies", "random", "--seeds", "1", "--json"])
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, ""), err
+    assert err == "antmarch compare: error: task random/seed=0 failed: InputError: seed: bad\n"
+
+
+def test_a_task_error_from_a_bug_keeps_its_traceback(monkeypatch):
+    from antmarch.agents.evaluation import executors
+
+    def broken(*args, **kwargs):
+        raise executors.TaskError("task random/seed=0 failed: ZeroDivisionError") from ZeroDivisionError()
+
+    import antmarch.agents.evaluation.compare as evaluation
+
+    monkeypatch.setattr(evaluation, "run_tasks", broken)
+    with pytest.raises(executors.TaskError):
+        cli.main(["compare", "--policies", "random", "--seeds", "1"])
+
+
+def test_the_cli_passes_its_cold_start_estimate_without_poking_jit(monkeypatch):
+    from antmarch.planners import jit
+
+    seen = []
+    monkeypatch.setattr(
+        "antmarch.agents.cli.plan2d.run", lambda args: seen.append(jit._estimate_s) or {"results": {}}
+    )
+    assert cli.main(["plan2d", "--json"]) == 0
+    assert seen == [cli.COLD_START_S["plan2d"]]
+    assert jit._estimate_s == jit.COLD_START_ESTIMATE_S  # restored after the command

@@ -13,12 +13,12 @@ RAY_INSTALL = 'pip install "antmarch[ray]"'
 
 
 def missing_module(names: Iterable[str]) -> str | None:
-    """The first of ``names`` that does not import, or None."""
+    """The first module that ``names`` need and that does not import, or None."""
     for name in names:
         try:
             importlib.import_module(name)
-        except ImportError:
-            return name
+        except ImportError as exc:
+            return exc.name or name  # torch missing under stable_baselines3 names torch
     return None
 
 
@@ -45,5 +45,6 @@ def check_teams(flag: str, teams: Iterable[str]) -> None:
 def check_executor(executor: str, address: str | None) -> None:
     if address is not None and executor != "ray":
         raise InputError(f"--address: only with --executor ray, got --executor {executor}")
-    if executor == "ray" and missing_module(("ray",)) is not None:
-        raise MissingExtraError(f"--executor ray: Ray is not installed: {RAY_INSTALL}")
+    missing = missing_module(("ray",)) if executor == "ray" else None
+    if missing is not None:
+        raise MissingExtraError(f"--executor ray: needs the ray extra (missing {missing}): {RAY_INSTALL}")
