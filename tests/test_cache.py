@@ -51,14 +51,18 @@ def result_of(done: subprocess.CompletedProcess) -> dict:
     return out
 
 
-@pytest.fixture(scope="module")
-def warm(tmp_path_factory):
+def warm_cache(tmp_path_factory) -> tuple[Path, dict]:
     """A warm cache and the results of a run on it."""
     folder = tmp_path_factory.mktemp("warm") / "cache"
     done = run(folder)
     assert "compiling kernels once for this machine, about 15 s" in done.stderr  # plan2d's own estimate
     assert list(folder.rglob("*.nbi"))
     return folder, result_of(done)
+
+
+@pytest.fixture(scope="module")
+def warm(tmp_path_factory):
+    return warm_cache(tmp_path_factory)
 
 
 def copy_of(warm_folder: Path, where: Path) -> Path:
