@@ -381,3 +381,33 @@ def test_the_cli_passes_its_cold_start_estimate_without_poking_jit(monkeypatch):
     assert cli.main(["plan2d", "--json"]) == 0
     assert seen == [cli.COLD_START_S["plan2d"]]
     assert jit._estimate_s == jit.COLD_START_ESTIMATE_S  # restored after the command
+
+
+def test_missing_input_files_are_input_errors(tmp_path):
+    """Scenes, terrains and PPO models that are not there are refusals (InputError) and still
+    FileNotFoundError where they were one, so the CLI needs to catch InputError alone."""
+    from antmarch.envs.scene import load_scene
+    from antmarch.envs.terrains import load_heightmap_file, load_terrain_spec
+    from antmarch.planners.errors import InputError, MissingExtraError, MissingFileError
+
+    missing = tmp_path / "missing"
+    for load, path in (
+        (load_scene, f"{missing}.json"),
+        (load_terrain_spec, f"{missing}.json"),
+        (load_terrain_spec, f"{missing}.npy"),
+        (load_heightmap_file, f"{missing}.csv"),
+    ):
+        with pytest.raises(InputError, match="no such file"):
+            load(path)
+    assert issubclass(MissingFileError, InputError) and issubclass(MissingFileError, FileNotFoundError)
+    assert issubclass(MissingExtraError, InputError) and issubclass(MissingExtraError, ImportError)
+
+
+@pytest.mark.rl
+def test_a_missing_ppo_model_is_a_missing_file_error(tmp_path):
+    from antmarch.agents.rl.sb3 import PPOPolicy, read_metadata
+    from antmarch.planners.errors import MissingFileError
+
+    for load in (PPOPolicy, read_metadata):
+        with pytest.raises(MissingFileError, match="PPO model file not found"):
+            load(tmp_path / "missing.zip")

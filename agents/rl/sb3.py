@@ -262,6 +262,8 @@ def train_ppo(
 
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """The training record ``train_ppo`` stored in a model zip ({} for a plain SB3 zip)."""
+    if not Path(path).is_file():
+        raise MissingFileError(f"PPO model file not found: {str(path)!r}")
     with zipfile.ZipFile(path) as archive:
         if METADATA_NAME not in archive.namelist():
             return {}
