@@ -289,3 +289,95 @@ def test_example_writes_a_page_from_python(tmp_path, capsys):
     assert "page " in capsys.readouterr().out
     _, data, _ = page_parts(out["path"].read_text())
     assert data["kind"] == "evacuation" and data["frames"] == 31 and data["n"] == 3
+
+
+# -- every way of stepping is recorded; a person waiting at an inflow source is drawn waiting -------
+def _walk_east(u):
+    """Continuous actions for the live agents: east at half speed."""
+    return np.tile(np.array([[0.5, 0.0]], dtype=np.float32), (len(u.agents), 1))
+
+
+def test_every_way_of_stepping_is_recorded():
+    kw = {"n_groups": 1, "n_followers": 2, "max_cycles": 50}
+    env = ReplayRecorder(make_env("evacuation", kw))
+    env.reset(seed=0)
+    u = env.unwrapped
+    env.step_arrays(_walk_east(u))  # through the recorder
+    u.step_arrays(_walk_east(u))  # on the env itself, past the recorder
+    env.step({a: np.array([0.5, 0.0], dtype=np.float32) for a in env.agents})
+    rep = env.replay
+    assert rep.n_captures == 4
+    np.testing.assert_allclose(rep.times, [0.0, u.config.dynamics.dt, 2 * u.config.dynamics.dt, u.time])
+    for cap in range(1, 4):  # each capture holds the positions after its own step
+        assert (rep.positions[cap][:, 0] > rep.positions[cap - 1][:, 0]).all()
+    np.testing.assert_allclose(rep.positions[-1], u.positions, atol=1e-3)
+    _, data, q = page_parts(build_page(rep))
+    assert data["frames"] == 4 and data["times"][-1] > 0
+
+
+def test_a_recorder_no_longer_held_stops_recording():
+    import gc
+
+    raw = make_env("evacuation", {"n_groups": 1, "n_followers": 0, "max_cycles": 20})
+    rec = ReplayRecorder(raw)
+    rec.reset(seed=0)
+    u = raw.unwrapped
+    assert len(u._step_watchers) == 1
+    del rec
+    gc.collect()
+    assert u._step_watchers == []
+    u.step_arrays(_walk_east(u))  # nothing left to call
+
+
+def test_scripted_agents_step_arrays_through_a_recorder_inside_is_recorded():
+    kw = {"n_groups": 1, "n_followers": 3, "max_cycles": 30}
+    inner = ReplayRecorder(make_env("evacuation", kw))
+    env = ScriptedAgents(inner, {"follower_*": ScriptedFollower()})
+    env.reset(seed=1)
+    u = env.unwrapped
+    for _ in range(5):
+        u.step_arrays(_walk_east(u))
+    assert inner.replay.n_captures == 6
+    assert inner.replay.times[-1] == pytest.approx(u.time)
+
+
+def test_people_waiting_at_an_inflow_source_are_drawn_waiting_not_evacuated():
+    from antmarch.agents.cli import bench_crowd as crowd
+
+    env = ReplayRecorder(crowd._env(crowd.corridor_scene(30.0), 6, max_cycles=12))
+    env.reset(seed=4, options={"inflow": {"region": crowd._box(0.0, 0.0, 2.0, 2.0), "rate": 1.0}})
+    u = env.unwrapped
+    while env.agents:
+        env.step_arrays(_walk_east(u))
+    rep = env.replay
+    assert rep.waiting_code == u.waiting_status == 3
+    status = np.stack(rep.status)
+    assert (status[0] == 3).all()  # everyone waits at reset
+    assert (status[-1] == 3).any() and (status[-1] == 0).any()  # some let in, some still waiting
+    assert rep.truncated
+    fig, data, _ = page_parts(build_page(rep, validate=True))
+    # no one reached an outcome: nobody is drawn evacuated, whatever their status code
+    assert data["outcome"] == [0] * 6 and data["finish"] == [-1] * 6
+    entered = np.array(data["entered"])
+    first_in = np.argmax(status != 3, axis=0)
+    never = (status == 3).all(axis=0)
+    np.testing.assert_array_equal(entered[~never], first_in[~never])
+    assert (entered[never] == data["frames"]).all()
+    waiting = np.array(data["waiting"])
+    np.testing.assert_array_equal(waiting[:-1], (status[:-1] == 3).sum(axis=1))
+    assert waiting[0] == 6 and waiting[-1] == 0  # at the truncated end they count as truncated
+    walking, out, dead, trunc = data["counts"][-1]
+    assert (walking, out, dead, trunc) == (0, 0, 0, 6)
+    walking, out, dead, trunc = data["counts"][1]
+    assert walking == int((status[1] == 0).sum()) and out == dead == trunc == 0
+    names = [t.get("name") for t in fig["data"]]
+    t_wait = data["traces"]["waiting"]
+    assert t_wait is not None and names[t_wait] == "waiting"
+    assert data["words"]["waiting"] == "waiting"
+
+
+def test_a_page_without_anyone_waiting_has_no_waiting_trace(station_replay):
+    fig, data, _ = page_parts(build_page(station_replay[0]))
+    assert data["traces"]["waiting"] is None
+    assert "waiting" not in [t.get("name") for t in fig["data"]]
+    assert sum(data["waiting"]) == 0 and data["entered"] == [0] * data["n"]

@@ -14,7 +14,9 @@ larger diamonds; casualties as black crosses where they fell. The station: the f
 obstacles extruded to ``WALL_HEIGHT`` and labelled with their names (A-D) and labels, the
 gangways (green when safe, amber when fire blocks them) labelled M and N, the start S, the fire
 as an orange volume (its outline extruded to ``FIRE_HEIGHT``) rebuilt whenever it spreads, the
-people and the leaders' routes.
+people and the leaders' routes. People not yet in the world (the env's ``waiting_status``, as at
+an evacuation's inflow source) are grey rings where they wait, counted as "waiting" in the
+header, until they enter; only an outcome of the env (evacuated, dead, ...) is drawn as one.
 
 **Playing.** The frames are not plotly animation frames: ``Plotly.animate`` and
 ``Plotly.restyle`` re-run the whole figure (every trace, every text label) on each frame,
@@ -96,6 +98,8 @@ __all__ = [
 ]
 
 HTML_SUFFIXES = (".html", ".htm")  # the files write_replay_html writes
+WAITING_WORD = "waiting"  # the header's and the legend's word for those waiting to enter
+WAITING_COLOUR = "rgb(130,130,130)"
 # plotly draws a 3D marker as its symbol's glyph in triangles: a circle is 19, a square 6, so a
 # crowd of squares costs a third of the vertices (at a follower's few pixels the two look alike)
 FOLLOWER_SYMBOL = "square"
@@ -138,7 +142,8 @@ def build_page(
     packed, quant = _packed_positions(rep, scene, kept, dims)
     status = np.stack([rep.status[i] for i in kept]).astype(np.int64)  # (F, N)
     finish, outcome = _outcomes(rep, status)
-    traces = _add_traces(rep, scene, has_fire=bool(rep.fires))
+    entered, waiting = _waiting(rep, status)
+    traces = _add_traces(rep, scene, has_fire=bool(rep.fires), has_waiting=bool(waiting.any()))
     fig = {"data": scene.traces, "layout": _layout(rep, scene)}
     if validate:
         go.Figure(fig)  # plotly's own check of every attribute (the tests run it)
@@ -157,6 +162,8 @@ def build_page(
         "quant": quant,
         "finish": finish.tolist(),
         "outcome": outcome.tolist(),
+        "entered": entered.tolist(),
+        "waiting": waiting.tolist(),
         "groups": rep.groups.tolist(),
         "nGroups": int(rep.groups.max()) + 1 if n else 0,
         "leaders": np.flatnonzero(rep.leaders).tolist(),
@@ -168,7 +175,12 @@ def build_page(
         "axes": scene.axes,
         "aspect": scene.aspect,
         "timeUnit": scene.time_unit,
-        "words": {"walking": scene.walking_word, "out": scene.out_word, "dead": scene.dead_word},
+        "words": {
+            "walking": scene.walking_word,
+            "out": scene.out_word,
+            "dead": scene.dead_word,
+            "waiting": WAITING_WORD,
+        },
         "truncated": rep.truncated,
         "terrain": {"trace": scene.terrain_trace, **scene.grid} if scene.shows_height else None,
         "layers": True,
@@ -203,7 +215,7 @@ def _outcomes(rep: Replay, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     codes = rep.outcome_codes
     finish = np.full(n, -1, dtype=np.int64)
     outcome = np.zeros(n, dtype=np.int64)
-    done = status != 0
+    done = np.isin(status, codes)  # waiting to enter is no outcome
     any_done = done.any(axis=0)
     finish[any_done] = done.argmax(axis=0)[any_done]
     for a in np.flatnonzero(any_done):
@@ -212,15 +224,33 @@ def _outcomes(rep: Replay, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return finish, outcome
 
 
+def _waiting(rep: Replay, status: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each agent's first kept frame in the world (0: never waited; the frame count: still
+    waiting at the end), and how many wait at each kept frame (cut off at the last frame of a
+    truncated episode, where they count as truncated)."""
+    n_frames, n = status.shape
+    if rep.waiting_code is None:
+        return np.zeros(n, dtype=np.int64), np.zeros(n_frames, dtype=np.int64)
+    waits = status == rep.waiting_code
+    entered = np.where(waits.all(axis=0), n_frames, (~waits).argmax(axis=0)).astype(np.int64)
+    per_frame = waits.sum(axis=1).astype(np.int64)
+    if rep.truncated and n_frames:
+        per_frame[-1] = 0
+    return entered, per_frame
+
+
 def _counts(rep: Replay, status: np.ndarray, kept: np.ndarray) -> list[list[int]]:
-    """The header's counts per kept frame: walking, out, dead, truncated."""
+    """The header's counts per kept frame: walking, out, dead, truncated (those waiting to enter
+    are in ``_waiting``; at the end of a truncated episode they count as truncated)."""
     counts = []
     for f, cap in enumerate(kept):
         c = rep.counts[cap]
-        inside = int((status[f] == 0).sum())
-        last = f == len(kept) - 1
-        trunc = inside if (last and rep.truncated) else 0
-        counts.append([inside - trunc, int(c[0]), int(sum(c[1:])), trunc])
+        walking = int((status[f] == 0).sum())
+        trunc = 0
+        if f == len(kept) - 1 and rep.truncated:
+            waiting = 0 if rep.waiting_code is None else int((status[f] == rep.waiting_code).sum())
+            walking, trunc = 0, walking + waiting
+        counts.append([walking, int(c[0]), int(sum(c[1:])), trunc])
     return counts
 
 
@@ -261,7 +291,7 @@ def _fire_versions(rep: Replay, kept: np.ndarray) -> list[dict]:
     return fires
 
 
-def _add_traces(rep: Replay, scene: _Scene, has_fire: bool) -> dict:
+def _add_traces(rep: Replay, scene: _Scene, has_fire: bool, has_waiting: bool = False) -> dict:
     """Add the traces the player fills frame by frame, and their legend rows; their indices by role."""
     palette = scene.palette
     colour = [_rgb(palette[g % len(palette)]) for g in rep.groups]
@@ -296,11 +326,27 @@ def _add_traces(rep: Replay, scene: _Scene, has_fire: bool) -> dict:
         {"type": "scatter3d", "mode": "markers", "name": scene.dead_word, "x": [], "y": [], "z": [],
          "marker": {"symbol": "x", "size": 4, "color": "rgb(20,20,20)"}, "hoverinfo": "skip"}
     )  # fmt: skip
+    t_wait = None
+    if has_waiting:
+        t_wait = scene.add(
+            {"type": "scatter3d", "mode": "markers", "name": WAITING_WORD, "x": [], "y": [], "z": [],
+             "marker": {"symbol": "circle-open", "size": scene.marker, "color": WAITING_COLOUR},
+             "hoverinfo": "skip"}
+        )  # fmt: skip
     scene.legend.append(("leader", _rgb(palette[0]), "diamond"))
     scene.legend.append(("followers by group", _rgb(palette[0]), "box"))
     scene.legend.append(("planned route", scene.route_colour, "line"))
     scene.legend.append((scene.dead_word, "rgb(20,20,20)", "cross"))
-    return {"routes": t_routes, "fire": t_fire, "followers": t_foll, "leaders": t_lead, "dead": t_dead}
+    if has_waiting:
+        scene.legend.append((WAITING_WORD, WAITING_COLOUR, "ring"))
+    return {
+        "routes": t_routes,
+        "fire": t_fire,
+        "followers": t_foll,
+        "leaders": t_lead,
+        "dead": t_dead,
+        "waiting": t_wait,
+    }
 
 
 def _layout(rep: Replay, scene: _Scene) -> dict:

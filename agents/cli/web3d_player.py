@@ -16,6 +16,7 @@ html, body {{ margin: 0; height: 100%; font: 14px/1.35 system-ui, sans-serif; co
 .sw {{ display: inline-block; width: 11px; height: 11px; margin-right: 4px; vertical-align: -1px; background: var(--c); border: 1px solid #444; }}
 .sw.dot {{ border-radius: 50%; border: 0; }}
 .sw.diamond {{ transform: rotate(45deg) scale(0.8); border-color: #dc1414; border-width: 2px; }}
+.sw.ring {{ border-radius: 50%; background: none; border: 2px solid var(--c); }}
 .sw.line {{ height: 3px; width: 16px; vertical-align: 3px; border: 1px solid #555; }}
 .sw.cross {{ background: none; border: 0; width: auto; height: auto; }}
 .sw.cross::before {{ content: "\\2715"; color: var(--c); font-style: normal; font-weight: 700; }}
@@ -61,7 +62,7 @@ PLAYER = r"""
   var speedSel = document.getElementById("speed");
   var followSel = document.getElementById("follow");
   var BASE_FPS = 30;  // frames shown per second at speed 1
-  var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, deadV = -1, follow = -1;
+  var frame = 0, playing = false, acc = 0, last = null, routeV = -2, fireV = -2, deadV = -1, waitV = -1, follow = -1;
   var measuring = null;
   var LAYERS = !!D.layers, DEPTH = [], EXTENT = [], staleBelow = false;  // the depth-only occluders' and the extents' traces
   timeline.max = String(F - 1);
@@ -78,7 +79,8 @@ PLAYER = r"""
     out[2] = DIMS === 3 ? q.z0 + Q[o + 2] * q.dz : q.z0;
     return out;
   }
-  function stateAt(f, a) {  // 0 inside, 1 out (evacuated / arrived), 2 dead
+  function stateAt(f, a) {  // 0 inside, 1 out (evacuated / arrived), 2 dead, 3 waiting to enter
+    if (f < D.entered[a]) return 3;
     var fin = D.finish[a];
     return fin >= 0 && f >= fin ? D.outcome[a] : 0;
   }
@@ -87,13 +89,12 @@ PLAYER = r"""
     for (var i = 0; i < list.length && list[i].frame <= f; i++) v = i;
     return v;
   }
-  function fill(idx, f, wantDead) {
+  function fill(idx, f, want) {  // the agents of idx in state want (0 walking, 2 dead, 3 waiting) at frame f
     var n = idx.length, x = new Float64Array(n), y = new Float64Array(n), z = new Float64Array(n), c = [0, 0, 0];
     for (var i = 0; i < n; i++) {
       var a = idx[i], s = stateAt(f, a);
-      var show = wantDead ? s === 2 : s === 0;
-      if (!show) { x[i] = NaN; y[i] = NaN; z[i] = NaN; continue; }
-      coord(wantDead ? D.finish[a] : f, a, c);
+      if (s !== want) { x[i] = NaN; y[i] = NaN; z[i] = NaN; continue; }
+      coord(want === 2 ? D.finish[a] : f, a, c);
       x[i] = c[0]; y[i] = c[1]; z[i] = c[2];
     }
     return [x, y, z];
@@ -108,6 +109,7 @@ PLAYER = r"""
     var c = D.counts[f], t = D.times[f];
     var ts = D.timeUnit === "h" ? "t = " + (t / 3600).toFixed(2) + " h" : "t = " + t.toFixed(1) + " s";
     var s = ts + "   " + D.words.walking + " " + c[0] + "   " + D.words.out + " " + c[1] + "   " + D.words.dead + " " + c[2];
+    if (D.waiting[f] > 0) s += "   " + D.words.waiting + " " + D.waiting[f];
     if (c[3] > 0) s += "   truncated " + c[3];
     statusEl.textContent = s + "   (frame " + (f + 1) + " of " + F + ")";
   }
@@ -194,14 +196,19 @@ PLAYER = r"""
   function render(f) {
     frame = f;
     syncCamera();
-    var fo = fill(D.followers, f, false), le = fill(D.leaders, f, false);
+    var fo = fill(D.followers, f, 0), le = fill(D.leaders, f, 0);
     put(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
     put(T.leaders, {x: le[0], y: le[1], z: le[2]});
     var dv = DEAD_BY[f];  // the dead only grow with time, so their count names the set
     if (dv !== deadV) {
       deadV = dv;
-      var de = fill(ALL, f, true);
+      var de = fill(ALL, f, 2);
       put(T.dead, {x: de[0], y: de[1], z: de[2]});
+    }
+    if (T.waiting !== null && D.waiting[f] !== waitV) {  // those waiting only leave, so their count names the set
+      waitV = D.waiting[f];
+      var wa = fill(ALL, f, 3);
+      put(T.waiting, {x: wa[0], y: wa[1], z: wa[2]});
     }
     var rv = version(D.routes, f);
     if (rv !== routeV) {
@@ -287,7 +294,8 @@ PLAYER = r"""
     },
     shown: function () {
       var out = new Array(N).fill(null);
-      [[T.followers, D.followers], [T.leaders, D.leaders], [T.dead, ALL]].forEach(function (p) {
+      [[T.followers, D.followers], [T.leaders, D.leaders], [T.dead, ALL], [T.waiting, ALL]].forEach(function (p) {
+        if (p[0] === null) return;
         var t = gd.data[p[0]];
         for (var i = 0; i < p[1].length; i++) {
           if (!isNaN(t.x[i])) out[p[1][i]] = [t.x[i], t.y[i], t.z[i]];
@@ -524,10 +532,11 @@ PLAYER = r"""
   }
   if (D.terrain) terrainMesh(D.terrain);
   (function () {
-    var fo = fill(D.followers, 0, false), le = fill(D.leaders, 0, false), de = fill(ALL, 0, true);
+    var fo = fill(D.followers, 0, 0), le = fill(D.leaders, 0, 0), de = fill(ALL, 0, 2);
     seed(T.followers, {x: fo[0], y: fo[1], z: fo[2]});
     seed(T.leaders, {x: le[0], y: le[1], z: le[2]});
     seed(T.dead, {x: de[0], y: de[1], z: de[2]});
+    if (T.waiting !== null) { var wa = fill(ALL, 0, 3); seed(T.waiting, {x: wa[0], y: wa[1], z: wa[2]}); }
     seed(T.routes, {x: [], y: [], z: []});
     if (T.fire !== null) {
       var m = D.fires[0];

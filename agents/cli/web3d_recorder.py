@@ -1,8 +1,11 @@
 """Recording an episode for the Web3D replay: a wrapper that reads the env after reset and each step.
 
 ``ReplayRecorder(env)`` is a PettingZoo parallel wrapper. It passes every call through and, after
-``reset`` and after each ``step``, copies what the page shows from ``env.unwrapped``: the time,
-every agent's position (and, on the march, its ground height), its status, the outcome counts,
+``reset`` and after each step, however it is taken (``step`` or ``step_arrays``, on the recorder,
+on a wrapper around or inside it, or on ``env.unwrapped``: it watches the env's steps through
+``watch_steps``), copies what the page shows from ``env.unwrapped``: the time,
+every agent's position (and, on the march, its ground height), its status (walking, each
+outcome, or waiting to enter, as at an evacuation's inflow source), the outcome counts,
 the planned routes (kept only when they change) and, in the evacuation, the fire outlines (kept
 only when they change). It never changes the env, so whatever drives it (a :class:`~antmarch.agents.team.Team`,
 :class:`~antmarch.agents.team.ScriptedAgents` around or inside it, an RL policy) the episode
@@ -12,6 +15,7 @@ writes the page (:func:`antmarch.agents.cli.web3d.write_replay_html`).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +63,7 @@ class Replay:
     fires: list[tuple[int, list[np.ndarray]]] = field(default_factory=list)
     truncated: bool = False  # the episode was cut off at max_cycles with agents still inside
     safe_exits: tuple[str, ...] = ()  # evacuation: the exits not blocked by fire at reset
+    waiting_code: int | None = None  # the status of an agent waiting to enter (the env's waiting_status)
 
     @property
     def n_captures(self) -> int:
@@ -78,6 +83,7 @@ class ReplayRecorder(BaseParallelWrapper):
         self._replay: Replay | None = None
         self._last_paths: dict[str, np.ndarray] = {}
         self._last_fire: list[np.ndarray] | None = None
+        self._unwatch: Any = None
 
     @property
     def replay(self) -> Replay:
@@ -100,17 +106,33 @@ class ReplayRecorder(BaseParallelWrapper):
             outcome_names=tuple(name for name, _ in u.outcomes),
             outcome_codes=tuple(int(code) for _, code in u.outcomes),
             safe_exits=tuple(u.safe_exits) if self._kind == "evacuation" else (),
+            waiting_code=u.waiting_status,
         )
         self._last_paths = {}
         self._last_fire = None
         self._capture()
+        if self._unwatch is None:
+            # a weak reference: the env does not keep a recorder alive that nobody holds
+            ref = weakref.ref(self)
+
+            def watch() -> None:
+                recorder = ref()
+                if recorder is not None and recorder._replay is not None:
+                    recorder._capture()
+
+            self._unwatch = u.watch_steps(watch)
         return out
 
     def step(self, actions):
-        out = self.env.step(actions)
-        if self._replay is not None:
-            self._capture()
-        return out
+        return self.env.step(actions)
+
+    def step_arrays(self, actions):
+        """The env's ``step_arrays`` (recorded like every step)."""
+        return self.env.step_arrays(actions)
+
+    def __del__(self) -> None:
+        if getattr(self, "_unwatch", None) is not None:
+            self._unwatch()
 
     def write_html(self, path: str | Path, **kwargs: Any) -> Path:
         """Write the page of the recorded episode (see :func:`antmarch.agents.cli.web3d.write_replay_html`)."""
@@ -129,7 +151,7 @@ class ReplayRecorder(BaseParallelWrapper):
         status = np.asarray(u.status)
         rep.status.append(status.astype(np.int8))
         rep.counts.append(tuple(int(c) for c in u.counts()))
-        inside = int((status == 0).sum())
+        inside = int((~np.isin(status, rep.outcome_codes)).sum())  # walking or waiting
         rep.truncated = bool(k > 0 and not u.agents and inside > 0)
         paths = u.planned_paths
         for name, arr in paths.items():

@@ -125,6 +125,8 @@ class WalkingEnv(ParallelEnv):
     info_metrics: ClassVar[tuple[tuple[str, int], ...]]  # (info key, column of _info_metric_rows)
     views: ClassVar[tuple[str, ...]] = ("topdown",)  # the render views; the first is the default
     path_dims: ClassVar[tuple[int, ...]] = (2,)  # columns a planned path may have (the first 2 are kept)
+    # status code of an agent in ``agents`` that is not yet in the world (waiting to enter), if any
+    waiting_status: ClassVar[int | None] = None
 
     _health: np.ndarray
     _spacing: np.ndarray
@@ -161,6 +163,7 @@ class WalkingEnv(ParallelEnv):
         self._dicts = AgentDicts()
         self._paths: dict[str, np.ndarray] = {}
         self._viewers: dict[str, Any] = {}
+        self._step_watchers: list[Callable[[], None]] = []
         outcome_keys = [name for name, _ in self.outcomes]
         self._info_schema = InfoSchema(
             [*(f"reward_{t}" for t in self.reward_terms), *outcome_keys, *(k for k, _ in self.info_metrics)],
@@ -214,6 +217,7 @@ class WalkingEnv(ParallelEnv):
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state["_view"] = None  # holds views and bound methods of this env; made again on demand
+        state["_step_watchers"] = []  # the watchers' (recorders'), not the env's
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -301,6 +305,7 @@ class WalkingEnv(ParallelEnv):
             self._infos(terms),
         )
         self._retire(done, truncate)
+        self._notify_step()
         if self.render_mode == "human":
             self.render()
         return result
@@ -321,9 +326,29 @@ class WalkingEnv(ParallelEnv):
         obs, rewards, terms, done, truncate = self._step_world(act)
         self._terms = read_only(terms)
         self._retire(done, truncate)
+        self._notify_step()
         if self.render_mode == "human":
             self.render()
         return obs, rewards, done, truncate
+
+    def watch_steps(self, callback: Callable[[], None]) -> Callable[[], None]:
+        """Call ``callback()`` after every step, however it is taken (``step``, ``step_arrays``,
+        through any wrapper), once the step is done; returns the function that stops it.
+
+        For observers that read the env after each step, such as a replay recorder; a callback
+        must not change the env. Watchers are not pickled."""
+        self._step_watchers.append(callback)
+
+        def unwatch() -> None:
+            if callback in self._step_watchers:
+                self._step_watchers.remove(callback)
+
+        return unwatch
+
+    def _notify_step(self) -> None:
+        if self._step_watchers:
+            for callback in tuple(self._step_watchers):
+                callback()
 
     def _step_world(self, act: np.ndarray):
         t = self._time

@@ -270,6 +270,7 @@ class EvacuationEnv(WalkingEnv):
     metadata = {**WalkingEnv.metadata, "name": "evacuation_v0"}
     reward_terms = REWARD_TERMS
     outcomes = (("evacuated", EVACUATED), ("dead", DEAD))
+    waiting_status = WAITING
     info_metrics = (
         ("time", F_TIME),
         ("path_length", F_PATH),
