@@ -251,3 +251,35 @@ def test_station_people_walking_down_the_field_evacuate_through_n():
     # They left through N (160, 90), not the burning M.
     pos = env.unwrapped.positions
     assert (np.abs(pos - [160, 90]).max(axis=1) <= 4.0 + 1e-9).mean() >= 0.95
+
+
+def test_a_reset_puts_back_the_exit_field_a_spreading_fire_changed():
+    # The field a spreading fire recomputed mid-episode (ExitField.compute) is the reset's again
+    # after the next reset (ExitField.restore), exits and distances alike.
+    scene = {
+        "name": "two-doors",
+        "bounds": [0, 0, 40, 10],
+        "obstacles": [],
+        "start": [20, 5],
+        "goal": [1, 5],
+        "exits": [
+            {"name": "west", "polygon": box(0, 0, 1, 10)},
+            {"name": "east", "polygon": box(39, 0, 40, 10)},
+        ],
+        "fires": [{"name": "blaze", "center": [32, 5], "radius": 2, "spread_rate": 1.0}],
+        "spawn": [{"polygon": box(22, 4, 24, 6)}],
+    }
+    env = evacuation_v0.parallel_env(scene=scene, n_followers=0, max_cycles=200)
+    u = env.unwrapped
+    probe = np.array([[25.0, 5.0], [5.0, 5.0], [36.0, 2.0]])
+    env.reset(seed=4)
+    dirs0, dist0 = u.distance_field_direction(probe)
+    for _ in range(60):
+        env.step({"leader_0": np.zeros(2, dtype=np.float32)})
+    _, dist_mid = u.distance_field_direction(probe)
+    assert u.safe_exits == ["west"] and not np.allclose(dist_mid, dist0)  # the fire moved the field
+    env.reset(seed=5)
+    assert sorted(u.safe_exits) == ["east", "west"]
+    dirs, dist = u.distance_field_direction(probe)
+    np.testing.assert_array_equal(dist, dist0)
+    np.testing.assert_array_equal(dirs, dirs0)

@@ -327,7 +327,7 @@ class EvacuationEnv(WalkingEnv):
         field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
         field.compute(fire)
         world = {"scene": scene, "geo": geo, "fire": fire, "field": field, "spawner": None}
-        world["field_at_reset"] = (field.t, field.d, field.safe)
+        world["field_at_reset"] = field.snapshot()
         if len(self._worlds) >= 16:  # a bounded cache of the variants used lately
             self._worlds.pop(next(iter(self._worlds)))
         self._worlds[key] = world
@@ -418,7 +418,7 @@ class EvacuationEnv(WalkingEnv):
         self._ahead[:] = self.layout.column_ahead
         self._fire.reset()
         if self._fire.spreading:
-            self._field.t, self._field.d, self._field.safe = self._field_at_reset
+            self._field.restore(self._field_at_reset)
         self._grown_at_field = 0.0
         self._pack_world()
 

@@ -190,6 +190,15 @@ class ExitField:
         self.t = fast_marching(self.blocked, cost, sources, self.cell)
         self.d = direction_field(self.t, self.cell)
 
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The field as it is now (distances, directions, safe exits), for :meth:`restore`."""
+        return self.t, self.d, self.safe
+
+    def restore(self, snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Put back the field of a :meth:`snapshot` (as at reset, after a spreading fire moved it);
+        :meth:`compute` replaces the arrays and never writes into them, so a snapshot stays valid."""
+        self.t, self.d, self.safe = snapshot
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.t, self.d, self.meta
 
