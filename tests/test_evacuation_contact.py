@@ -201,3 +201,76 @@ def test_bad_inflow_is_named(inflow, message):
                 "positions": [[1, 1], [3, 1]],
             },
         )
+
+
+# -- the seams measure across themselves: start positions, obstacles near a seam (issue 25) ----------
+def test_start_positions_overlapping_across_the_seam_are_refused():
+    env = crowd._env(crowd.fd_corridor_scene(), 2, max_cycles=10)
+    x0, x1 = PERIOD
+    with pytest.raises(ValueError, match=r"periodic: 'leader_1' at \[40\.49, 2\.0\] overlaps 'leader_0' .* across the seam: centres 0\.02 m apart"):  # fmt: skip
+        env.reset(seed=0, options={"positions": [[x0 + 0.01, 2.0], [x1 - 0.01, 2.0]], "periodic": PERIOD})
+    # 2 radii apart across the seam is touching, not overlapping
+    env.reset(seed=0, options={"positions": [[x0 + 0.25, 2.0], [x1 - 0.25, 2.0]], "periodic": PERIOD})
+
+
+def test_a_start_position_in_an_obstacle_across_the_seam_is_refused():
+    scene = crowd.fd_corridor_scene()
+    scene["obstacles"] = [{"name": "pillar", "polygon": crowd._box(0.6, 1.0, 2.0, 3.0)}]
+    scene["start"] = [20.0, 2.0]
+    env = crowd._env(scene, 1, max_cycles=10)
+    with pytest.raises(ValueError, match=r"periodic: 'leader_0' starts at \[40\.45, 2\.0\], 0\.15 m across the seam from an obstacle"):  # fmt: skip
+        env.reset(seed=0, options={"positions": [[40.45, 2.0]], "periodic": PERIOD})
+    env.reset(seed=0, options={"positions": [[40.3, 2.0]], "periodic": PERIOD})  # 0.35 m: clear
+
+
+def test_an_obstacle_outside_the_corridor_near_a_seam_is_refused():
+    scene = crowd.fd_corridor_scene()
+    scene["obstacles"] = [{"name": "post", "polygon": crowd._box(40.6, 1.0, 40.8, 1.2)}]
+    env = crowd._env(scene, 1, max_cycles=10)
+    with pytest.raises(ValueError, match=r"periodic\[1\]: obstacle 'post' lies outside the corridor 0\.1 m from the seam x = 40\.5"):  # fmt: skip
+        env.reset(seed=0, options={"periodic": PERIOD, "positions": [[20.0, 2.0]]})
+    env.reset(
+        seed=0, options={"periodic": [0.5, 40.0], "positions": [[20.0, 2.0]]}
+    )  # 0.6 m away: felt by no one
+
+
+def test_random_starts_keep_clear_of_the_seams_obstacles_and_bodies():
+    # spawn regions and an inflow source over the whole strip, with a pillar 5 cm inside each
+    # seam: no one starts (or is let in) overlapping an obstacle or a body across the seam
+    from shapely.affinity import translate
+
+    scene = crowd.fd_corridor_scene()
+    x0, x1 = PERIOD
+    pillars = [crowd._box(x0 + 0.05, 0.5, x0 + 1.0, 2.0), crowd._box(x1 - 1.0, 2.5, x1 - 0.05, 3.5)]
+    scene["obstacles"] = [{"polygon": p} for p in pillars]
+    scene["start"] = [20.0, 2.0]
+    length = x1 - x0
+    walls = shapely.union_all(
+        [translate(shapely.Polygon(p), xoff=s) for p in pillars for s in (0.0, length, -length)]
+    )
+    strip = crowd._box(x0, 0.0, x1, 4.0)
+    env = crowd._env(scene, 120, max_cycles=200)
+    u = env.unwrapped
+    r = u.config.dynamics.radius
+
+    def check(pos, sep):
+        assert (shapely.distance(walls, shapely.points(pos)) >= r - 1e-9).all()
+        dx = pos[:, None, 0] - pos[None, :, 0]
+        dx -= length * np.round(dx / length)
+        d = np.hypot(dx, pos[:, None, 1] - pos[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        assert d.min(initial=np.inf) >= sep - 1e-9, d.min()
+
+    for seed in range(3):
+        env.reset(seed=seed, options={"spawn_regions": [strip], "periodic": PERIOD})
+        check(u.positions, 2 * r + 0.05)
+    # a source along the west seam, across it from the east pillar: all 120 due by 0.6 s, as many
+    # let in as there is room for, each clear of the pillar's image and of those before it
+    source = crowd._box(x0, 2.0, x0 + 1.2, 4.0)
+    for seed in range(3):
+        env.reset(seed=seed, options={"inflow": {"region": source, "rate": 200.0}, "periodic": PERIOD})
+        for _ in range(15):
+            u.step_arrays(np.zeros((len(u.agents), 2), dtype=np.float32))
+            live = u.status == 0
+            check(u.positions[live], 2 * r - u.config.dynamics.max_overlap)
+        assert live.sum() >= 5, live.sum()

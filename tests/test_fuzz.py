@@ -475,3 +475,82 @@ def test_fuzz_plan_2d_coordinates(scale, offset, grow, method, seed):
     assert result.length == pytest.approx(path_length(result.path), rel=1e-12)
     if method == "optimal":
         assert result.length == pytest.approx(OPTIMUM * scale, rel=1e-6)
+
+
+# -- periodic seams with obstacles at random places at and near them (issue 25) --------------------
+# Kept apart from the cases above. Either the corridor is refused with a ValueError naming the
+# field, or a short random rollout never has a body in an obstacle or two bodies overlapping,
+# both measured by the nearest image across the seam.
+from test_invariants import min_image_pairs, with_images  # noqa: E402
+
+
+@st.composite
+def seam_case(draw):
+    """A corridor, its periodic strip, and 1-4 boxes or triangles within 1.5 m of either seam."""
+    width = draw(st.sampled_from([16.0, 22.0]))
+    height = draw(st.sampled_from([4.0, 6.0]))
+    inset = draw(st.sampled_from([0.0, 0.5, 1.0]))
+    period = (inset, width - draw(st.sampled_from([0.0, 0.5, 1.0])))
+    shapes = []
+    for _ in range(draw(st.integers(1, 4))):
+        seam = period[draw(st.integers(0, 1))]
+        w = draw(st.floats(0.02, 1.5))
+        h = draw(st.floats(0.02, 1.5))
+        # inside the bounds (the scene's own check is fuzzed above): x within 1.5 m of the seam
+        cx = min(max(seam + draw(st.floats(-1.5, 1.5)), w / 2 + 0.01), width - w / 2 - 0.01)
+        cy = draw(st.floats(h / 2 + 0.01, height - h / 2 - 0.01))
+        if draw(st.booleans()):
+            shapes.append(box(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2))
+        else:
+            shapes.append(Polygon([(cx, cy + h / 2), (cx - w / 2, cy - h / 2), (cx + w / 2, cy - h / 2)]))
+    obstacles = [[[float(x), float(y)] for x, y in list(p.exterior.coords)[:-1]] for p in shapes]
+    return width, height, period, obstacles
+
+
+def _seam_env(width, height, obstacles):
+    scene = {
+        "name": "fuzzed periodic corridor",
+        "bounds": [0.0, 0.0, width, height],
+        "obstacles": [{"polygon": p} for p in obstacles],
+        "start": [width / 2, 0.3],
+        "goal": [width / 2, height - 0.1],
+        "exits": [{"name": "slot", "polygon": [[width / 2 - 0.2, height - 0.15], [width / 2 + 0.2, height - 0.15],
+                                                [width / 2 + 0.2, height], [width / 2 - 0.2, height]]}],
+    }  # fmt: skip
+    return evacuation_v0.parallel_env(scene=scene, n_groups=4, n_followers=3, max_cycles=60)
+
+
+@settings(max_examples=100, derandomize=True, **FUZZ)
+@given(seam_case(), st.integers(0, 3))
+def test_fuzz_periodic_seams_refuse_or_keep_bodies_out_of_obstacles_and_apart(case, seed):
+    width, height, period, obstacles = case
+    env = outcome(_seam_env, width, height, obstacles)
+    if env is None:
+        return
+    options = {"periodic": list(period), "spawn_regions": [[[period[0], 0], [period[1], 0], [period[1], height],
+                                                            [period[0], height]]]}  # fmt: skip
+    if outcome(env.reset, seed=seed, options=options) is None:
+        return
+    u = env.unwrapped
+    dyn = u.config.dynamics
+    walls = with_images(obstacles, period)
+    rng = np.random.default_rng(seed)
+    heading = rng.uniform(0, 2 * np.pi, len(env.possible_agents))
+    with time_limit():
+        for step in range(40):
+            pos = u.positions[u.live_indices]
+            gap = shapely.distance(walls, shapely.points(pos))
+            assert (gap >= dyn.radius - 1e-3).all(), (
+                f"step {step}: a body {dyn.radius - gap.min():.4f} m in an obstacle"
+            )
+            closest, _ = min_image_pairs(pos, period)
+            assert closest >= 2 * dyn.radius - dyn.max_overlap - 1e-3, (
+                f"step {step}: closest pair {closest:.4f} m"
+            )
+            if not env.agents:
+                break
+            turn = rng.random(len(heading)) < 0.1
+            heading[turn] = rng.uniform(0, 2 * np.pi, int(turn.sum()))
+            h = heading[u.live_indices]
+            env.step_arrays(np.column_stack([np.cos(h), np.sin(h)]))
+    event("rolled out")

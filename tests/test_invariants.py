@@ -257,3 +257,165 @@ def test_mountain_pairs_keep_99_percent_of_min_separation_and_nobody_crosses_a_c
     assert crossed == 0, "a step entered or crossed a cliff cell"
     # Not vacuous: thousands of agent-steps ended touching a neighbour.
     assert crowded >= 1000, crowded
+
+
+# -- periodic corridors with obstacles at and near the seam (issue 25) -----------------------------
+# The strip x0 <= x < x1 closes on itself in x: distances are taken to the nearest image, and an
+# obstacle near one seam must be felt across it by a body at the other.
+
+
+def seam_scene(x0, x1, height=8.0):
+    """Obstacles 1 cm to 0.6 m from each seam of the strip [x0, x1]: boxes, a thin wall, a spike
+    pointing at the seam, and two blocks that leave a gap narrower than a body across it."""
+    e = x1
+    return [
+        box(x0 + 0.01, 1.0, x0 + 1.5, 2.0),  # at the west seam
+        box(e - 1.2, 0.6, e - 0.02, 1.4),  # at the east seam, facing the one above
+        box(e - 0.3, 2.6, e - 0.28, 4.0),  # a 2 cm wall 0.28 m from the east seam
+        spike((x0 + 0.05, 5.0), 180.0, 2.0, 0.4),  # a spike whose tip is 5 cm from the west seam
+        box(e - 0.8, 6.0, e - 0.05, 6.6),  # with the next: a 0.4 m gap across the seam, 0.1 m wide
+        box(x0 + 0.05, 6.7, x0 + 0.8, 7.3),
+        box(0.5 * (x0 + x1) - 1.0, 3.0, 0.5 * (x0 + x1) + 1.0, 5.0),  # one in the middle
+    ]
+
+
+def seam_env(obstacles, bounds, n_groups, n_followers, cycles):
+    scene = {
+        "name": "periodic corridor",
+        "bounds": bounds,
+        "obstacles": [{"polygon": p} for p in obstacles],
+        "start": [bounds[0] + 3.0, 0.5],
+        "goal": [bounds[0] + 3.0, bounds[3] - 0.15],
+        # a slot high up in the middle: the walkers, in the strip, seldom meet it
+        "exits": [
+            {"name": "slot", "polygon": box(bounds[0] + 3.0, bounds[3] - 0.2, bounds[0] + 3.5, bounds[3])}
+        ],
+    }
+    return evacuation_v0.parallel_env(
+        scene=scene, n_groups=n_groups, n_followers=n_followers, max_cycles=cycles
+    )
+
+
+def with_images(obstacles, period):
+    """The obstacles, and the copies shifted by the period either way of those in the strip (the
+    corridor's own; one outside it, beyond a body's reach of a seam, is in no image)."""
+    length = period[1] - period[0]
+    polys = [Polygon(p) for p in obstacles]
+    own = [p for p in polys if period[0] <= p.bounds[0] and p.bounds[2] <= period[1]]
+    polys += [shapely.affinity.translate(p, xoff=s) for p in own for s in (length, -length)]
+    union = shapely.union_all(polys)
+    shapely.prepare(union)
+    return union
+
+
+def min_image_pairs(pos, period):
+    """The least centre distance (m) over pairs by the nearest image, and the least over the
+    pairs whose nearest image is across the seam."""
+    length = period[1] - period[0]
+    raw = pos[:, None, 0] - pos[None, :, 0]
+    dx = raw - length * np.round(raw / length)
+    d = np.hypot(dx, pos[:, None, 1] - pos[None, :, 1])
+    np.fill_diagonal(d, np.inf)
+    if len(pos) < 2:
+        return np.inf, np.inf
+    across = np.abs(raw) > 0.5 * length
+    return float(d.min()), float(d[across].min()) if across.any() else np.inf
+
+
+def walk_seams(env, obstacles, period, steps, seed, actions):
+    """Step ``env`` (reset with ``period``, people at random over the strip); after reset and every
+    step check the walls and the pairs by the min-image metric. Returns (agent-steps, deepest
+    overlap of a wall in m, closest pair in m, closest pair across the seam in m, crossings of
+    a seam, agent-steps touching an obstacle across the seam)."""
+    x0, x1 = period
+    b = env.unwrapped.scene.bounds
+    env.reset(seed=seed, options={"periodic": list(period), "spawn_regions": [box(x0, b[1], x1, b[3])]})
+    u = env.unwrapped
+    r = u.config.dynamics.radius
+    walls = with_images(obstacles, period)
+    length = x1 - x0
+    across = shapely.union_all(
+        [shapely.affinity.translate(Polygon(p), xoff=s) for p in obstacles for s in (length, -length)]
+    )
+    rng = np.random.default_rng(seed)
+    agent_steps = crossings = touching_across = 0
+    pos = u.positions[u.live_indices]
+    deepest = float((r - shapely.distance(walls, shapely.points(pos))).max())
+    closest, closest_across = min_image_pairs(pos, period)
+    for _ in range(steps):
+        if not env.agents:
+            break
+        idx = u.live_indices.copy()
+        before = u.positions[idx, 0].copy()
+        env.step_arrays(actions(rng, idx))
+        after = u.positions[idx]
+        agent_steps += len(idx)
+        crossings += int((np.abs(after[:, 0] - before) > 0.5 * length).sum())
+        assert ((after[:, 0] >= x0) & (after[:, 0] < x1)).all()
+        gap = shapely.distance(walls, shapely.points(after))
+        deepest = max(deepest, float((r - gap).max()))
+        touching_across += int((shapely.distance(across, shapely.points(after)) < r + 0.02).sum())
+        near, near_across = min_image_pairs(u.positions[u.live_indices], period)
+        closest, closest_across = min(closest, near), min(closest_across, near_across)
+    return agent_steps, deepest, closest, closest_across, crossings, touching_across
+
+
+def along_x(n, hold, seed):
+    """Actions mostly east or west at or past full speed, turned every ``hold`` steps, so that
+    bodies cross the seams and run into the obstacles at them."""
+    state = {"t": 0, "a": None, "rng": np.random.default_rng(seed)}
+
+    def act(rng, idx):
+        if state["t"] % hold == 0:
+            g = state["rng"]
+            ang = np.where(g.random(n) < 0.5, 0.0, np.pi) + g.normal(0.0, 0.5, n)
+            mag = g.uniform(0.8, 1.4, n)
+            state["a"] = np.clip(np.column_stack([np.cos(ang), np.sin(ang)]) * mag[:, None], -1, 1)
+        state["t"] += 1
+        return np.clip(state["a"][idx] + rng.uniform(-0.2, 0.2, (len(idx), 2)), -1, 1)
+
+    return act
+
+
+@pytest.mark.parametrize(
+    ("bounds", "period"),
+    [([0.0, 0.0, 24.0, 8.0], (0.0, 24.0)), ([0.0, 0.0, 26.0, 8.0], (1.0, 25.0))],
+    ids=["seams-at-the-bounds", "seams-inside-the-bounds"],
+)
+def test_periodic_seams_keep_bodies_out_of_obstacles_and_apart_in_1e5_agent_steps(bounds, period):
+    obstacles = seam_scene(*period)
+    steps = 1010
+    env = seam_env(obstacles, bounds, n_groups=10, n_followers=9, cycles=steps)
+    dyn = env.unwrapped.config.dynamics
+    agent_steps, deepest, closest, closest_across, crossings, touching = walk_seams(
+        env, obstacles, period, steps, 0, along_x(100, 30, 1)
+    )
+    assert agent_steps >= 100_000, agent_steps
+    assert deepest <= 1e-3, f"a body overlapped an obstacle (min-image) by {deepest:.4f} m"
+    # The overlap bound holds where its passes converge (see dynamics): within 1 mm, as the walls,
+    # where a pair is squeezed against a wall; across the seam as anywhere else.
+    bound = 2 * dyn.radius - dyn.max_overlap - 1e-3
+    assert closest >= bound, f"closest pair (min-image) {closest:.5f} m"
+    assert bound <= closest_across < 2 * dyn.radius, f"closest pair across the seam {closest_across:.5f} m"
+    # Not vacuous: people crossed the seams and pressed against obstacles across them.
+    assert crossings >= 200, crossings
+    assert touching >= 1000, touching
+
+
+def test_a_body_walking_past_x1_stops_at_an_obstacle_just_past_x0():
+    # The issue's report: an obstacle 5 cm inside the west seam; one body walks east into the east
+    # seam at its height. It used to come back at x0 inside the obstacle and walk on in it.
+    period = (0.0, 20.0)
+    obstacles = [box(0.05, 1.5, 2.0, 3.5)]
+    env = seam_env(obstacles, [0.0, 0.0, 20.0, 5.0], n_groups=1, n_followers=0, cycles=60)
+    env.reset(seed=0, options={"periodic": list(period), "positions": [[18.0, 2.5]]})
+    u = env.unwrapped
+    r = u.config.dynamics.radius
+    walls = with_images(obstacles, period)
+    for _ in range(40):
+        env.step_arrays(np.array([[1.0, 0.0]]))
+        gap = float(shapely.distance(walls, shapely.points(u.positions[:1]))[0])
+        assert gap >= r - 1e-9, (u.positions[0], gap)
+    # it stopped against the obstacle across the seam, just left of x1
+    assert u.positions[0, 0] == pytest.approx(period[1] - (r - 0.05), abs=1e-6)
+    assert gap <= r + 1e-6

@@ -31,7 +31,9 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    is at most one step; ``max_overlap=None`` turns the bound off, and then no body moves further).
 In a periodic corridor (``KernelWorld.period``) a body that passes x1 comes back at x0 and
 the other way round; rows near a seam are mirrored across it for the forces and the overlap
-bound, so the crowd feels no seam.
+bound, and the walls hold the obstacles' images across the seams
+(:mod:`~antmarch.envs.evacuation.seams`), so the crowd feels no seam and no wrap lands a body
+in an obstacle.
 Then exits evacuate and fire hurts (inside: ``damage_rate``; within ``near_range``: a linear
 share of ``near_damage_rate``).
 """
@@ -320,9 +322,29 @@ def _nudge(nxt, k, dx, dy, p, w):
     """Move row k's new position by (dx, dy), swept against the walls; the part done along (dx, dy)."""
     x0 = nxt[k, 0]
     y0 = nxt[k, 1]
+    # A row already past a seam is swept from its image in the strip, where the wall lists hold
+    # every wall near it (those across the seam as images); the walls are periodic there.
+    shift = 0.0
+    if w.period[1] > w.period[0]:
+        if x0 >= w.period[1]:
+            shift = w.period[0] - w.period[1]
+        elif x0 < w.period[0]:
+            shift = w.period[1] - w.period[0]
     x, y, _, _, _ = resolve_walls(
-        x0, y0, dx, dy, 0.0, 0.0, p.radius, w.move_bounds, w.walls, w.wall_grid, w.near_start, w.near_items
+        x0 + shift,
+        y0,
+        dx,
+        dy,
+        0.0,
+        0.0,
+        p.radius,
+        w.move_bounds,
+        w.walls,
+        w.wall_grid,
+        w.near_start,
+        w.near_items,
     )
+    x -= shift
     nxt[k, 0] = x
     nxt[k, 1] = y
     d2 = dx * dx + dy * dy

@@ -197,7 +197,7 @@ PettingZoo's API test passes is ignored), and what is not given is the env's def
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
 | `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
 | `inflow`          | `{"region": polygon, "rate": P/s, "min_separation": m}`: an inflow source. Everyone starts waiting (status 3: in `env.agents`, but not moving, felt by no one, on no measurement line); agent k of `possible_agents` (from 0) is let in on the first step starting at or after (k + 1) / `rate` s, at a uniform random spot of the region's free floor (seeded) at least `min_separation` (default 2 * radius + 0.05 m) from every body walking, or a step later when there is no room. Excludes `positions` and `spawn_regions` |
-| `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people across the seam; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, no obstacle may cross either seam, and the corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Observations do not see neighbours across the seam; a measurement line counts a move across a seam where it was walked |
+| `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people and the obstacles across the seam: distances are to the nearest image, so a body just left of x1 is stopped by an obstacle just past x0, and no wrap lands a body in an obstacle; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, clear of the obstacles and of the others across the seam too; spawn regions and an inflow source keep half their separation clear of each seam. Refused, naming `periodic[i]`: an obstacle across or touching either seam, or outside the strip within `radius` + `max_speed` `dt` of a seam (it would be felt on one side only); obstacles outside the strip further off have no image. The corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Rays see the obstacles across the seam; observations do not see neighbours across it; a measurement line counts a move across a seam where it was walked |
 
 `positions` and `spawn_regions` exclude each other. Without them the groups are laid out on
 the serpentine lanes of the scene's spawn regions; if those cannot hold them, the error
@@ -240,6 +240,7 @@ from antmarch.envs.evacuation.measure import Measurements
 from antmarch.envs.evacuation.observations import observation_layout, observe
 from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
+from antmarch.envs.evacuation.seams import check_seam_start, seam_clear_area, seam_offset
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
 from antmarch.envs.evacuation.state import (
     ACTIVE,
@@ -262,6 +263,14 @@ __all__ = ["EvacuationEnv"]
 
 # random spots tried per step for a person an inflow source lets in
 _INFLOW_TRIES = 50
+
+
+def _nearest(pts: np.ndarray, pt: np.ndarray, period: tuple[float, float] | None) -> float:
+    """The distance (m) from ``pt`` to the nearest of ``pts``, across the seams when periodic."""
+    dx = pts[:, 0] - pt[0]
+    if period is not None:
+        dx = seam_offset(dx, period)
+    return float(np.hypot(dx, pts[:, 1] - pt[1]).min())
 
 
 class EvacuationEnv(WalkingEnv):
@@ -320,13 +329,14 @@ class EvacuationEnv(WalkingEnv):
             scene = base
         config, dyn = self.config, self.config.dynamics
         step = dyn.max_speed * dyn.dt / dyn.substeps
-        geo = Geometry.build(
-            scene, near_reach=1.5 * dyn.radius + step + 0.05, far_reach=config.sensors.ray_range
-        )
+        reaches = {"near_reach": 1.5 * dyn.radius + step + 0.05, "far_reach": config.sensors.ray_range}
+        geo = Geometry.build(scene, **reaches)
         fire = FireState(scene, config.fire, config.fire_spread_rate)
         field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
         field.compute(fire)
         world = {"scene": scene, "geo": geo, "fire": fire, "field": field, "spawner": None}
+        world["reaches"] = reaches
+        world["seam_geo"] = {}  # period -> the geometry with the obstacles' images across its seams
         world["field_at_reset"] = field.snapshot()
         if len(self._worlds) >= 16:  # a bounded cache of the variants used lately
             self._worlds.pop(next(iter(self._worlds)))
@@ -379,7 +389,13 @@ class EvacuationEnv(WalkingEnv):
     # -- the world's arrays for the kernels ---------------------------------------------------------
     def _pack_world(self) -> None:
         period = self._episode.get("periodic")
-        self._kw = kernel_world(self._geo, self._fire.arrays(), self._field.arrays(), period)
+        geo = self._geo
+        if period is not None:
+            cache = self._world["seam_geo"]
+            if period not in cache:
+                cache[period] = Geometry.build(self.scene, **self._world["reaches"], period=period)
+            geo = cache[period]
+        self._kw = kernel_world(geo, self._fire.arrays(), self._field.arrays(), period)
 
     # -- the world ---------------------------------------------------------------------------------
     def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
@@ -389,6 +405,11 @@ class EvacuationEnv(WalkingEnv):
 
             spacing = draw_follower_spacing(rng, self.layout, ep["follower_spacing"])
         if "inflow" in ep:
+            if ep.get("periodic") is not None and "inflow_area" not in ep:
+                area, _, sep = ep["inflow"]
+                ep["inflow_area"] = self._seam_clear(area, sep)
+                if ep["inflow_area"].is_empty:
+                    raise InputError("inflow.region: no free floor in it clear of the periodic seams")
             # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
             self._pos[:] = np.array(ep["inflow"][0].representative_point().coords[0])
             self._entered = 0
@@ -396,6 +417,8 @@ class EvacuationEnv(WalkingEnv):
             self._pos[:] = ep["positions"]
         elif "regions" in ep:
             area, sep = ep["regions"]
+            if ep.get("periodic") is not None:
+                area = self._seam_clear(area, sep)
             self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
         else:
             self._pos[:] = self._lane_spawner().positions(rng, spacing)
@@ -407,6 +430,10 @@ class EvacuationEnv(WalkingEnv):
                 raise InputError(
                     f"periodic: {self.possible_agents[a]!r} starts at x = {self._pos[a, 0]:.6g}, outside "
                     f"the periodic corridor [{period[0]}, {period[1]})"
+                )
+            if "inflow" not in ep:  # a waiting body is felt by no one; _let_in places it clear
+                check_seam_start(
+                    self._pos, self.scene.polygons, period, self.config.dynamics.radius, self.possible_agents
                 )
         self._measure.reset()
         self._vel[:] = 0.0
@@ -421,6 +448,12 @@ class EvacuationEnv(WalkingEnv):
             self._field.restore(self._field_at_reset)
         self._grown_at_field = 0.0
         self._pack_world()
+
+    def _seam_clear(self, area: Any, sep: float) -> Any:
+        """``area`` (a spawn or inflow region) less what is too near an obstacle or a body across
+        the seams of the periodic corridor (see :func:`~antmarch.envs.evacuation.seams.seam_clear_area`)."""
+        keep = self.config.dynamics.radius + self.config.spawn.wall_margin
+        return seam_clear_area(area, self.scene.polygons, self._episode["periodic"], keep, sep)
 
     def _observe_reset(self) -> np.ndarray:
         n = len(self._idx)
@@ -450,6 +483,8 @@ class EvacuationEnv(WalkingEnv):
         import shapely
 
         area, rate, sep = self._episode["inflow"]
+        area = self._episode.get("inflow_area", area)
+        period = self._episode.get("periodic")
         n = self.layout.n_agents
         x0, y0, x1, y1 = area.bounds
         rng = self.np_random
@@ -458,7 +493,7 @@ class EvacuationEnv(WalkingEnv):
             for _ in range(_INFLOW_TRIES):
                 pt = rng.uniform((x0, y0), (x1, y1))
                 if shapely.contains_xy(area, pt[0], pt[1]) and (
-                    not len(walking) or np.hypot(*(walking - pt).T).min() >= sep
+                    not len(walking) or _nearest(walking, pt, period) >= sep
                 ):
                     break
             else:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs.common.config import check_number, check_range
+from antmarch.envs.evacuation.seams import check_seams
 from antmarch.envs.evacuation.spawn import check_positions, free_space
 from antmarch.planners.errors import InputError
 
@@ -75,12 +76,13 @@ def parse_options(env: Any, options: Any) -> dict:
 
 
 def _periodic(env: Any, world: dict, value: Any) -> tuple[float, float]:
-    """(x0, x1) m of a periodic corridor: inside the bounds, no obstacle across either seam, and
-    longer than twice the reach of a body's interactions in a step (so a ghost is never doubled)."""
+    """(x0, x1) m of a periodic corridor: inside the bounds, no obstacle across either seam or
+    outside the strip near one (:func:`~antmarch.envs.evacuation.seams.check_seams`), and longer
+    than twice the reach of a body's interactions in a step (so a ghost is never doubled)."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise InputError(f"periodic: expected [x0, x1] (m), got {value!r}")
     x0, x1 = (check_number(v, f"periodic[{i}]") for i, v in enumerate(value))
-    xmin, ymin, xmax, ymax = world["scene"].bounds
+    xmin, _, xmax, _ = world["scene"].bounds
     if not (xmin <= x0 < x1 <= xmax):
         raise InputError(f"periodic: need xmin <= x0 < x1 <= xmax = {xmin} .. {xmax}, got {list(value)!r}")
     dyn = env.config.dynamics
@@ -90,13 +92,7 @@ def _periodic(env: Any, world: dict, value: Any) -> tuple[float, float]:
             f"periodic: the corridor must be longer than 2 * (interaction_range + 2 * max_speed * dt) = "
             f"{2 * reach:.3g} m, got x1 - x0 = {x1 - x0:.3g} m"
         )
-    from shapely.geometry import LineString, Polygon
-
-    for i, x in enumerate((x0, x1)):
-        seam = LineString([(x, ymin), (x, ymax)])
-        for o in world["scene"].obstacles:
-            if Polygon(o.polygon).intersects(seam):
-                raise InputError(f"periodic[{i}]: the seam x = {x} crosses obstacle {o.name!r}")
+    check_seams(world["scene"], (x0, x1), dyn.radius + dyn.max_speed * dyn.dt)
     return x0, x1
 
 

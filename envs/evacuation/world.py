@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from antmarch.envs.evacuation.seams import seam_images
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_WORK, check_budget
 from antmarch.planners.jit import njit
@@ -134,9 +135,16 @@ class Geometry:
     far_items: np.ndarray
 
     @classmethod
-    def build(cls, scene: Scene, near_reach: float, far_reach: float) -> Geometry:
-        """Pack ``scene``; ``near_reach`` / ``far_reach`` (m) size the two wall cell lists."""
-        walls, wall_offsets = _segments(scene.polygons)
+    def build(
+        cls, scene: Scene, near_reach: float, far_reach: float, period: tuple[float, float] | None = None
+    ) -> Geometry:
+        """Pack ``scene``; ``near_reach`` / ``far_reach`` (m) size the two wall cell lists. With
+        ``period`` (x0, x1) m, the walls also hold the obstacles' images across the seams of the
+        periodic corridor (:func:`~antmarch.envs.evacuation.seams.seam_images`)."""
+        polygons = scene.polygons
+        if period is not None:
+            polygons = polygons + seam_images(polygons, period, far_reach)
+        walls, wall_offsets = _segments(polygons)
         exits, exit_offsets = _segments([e.polygon for e in scene.exits])
         boxes = np.array(
             [[*e.polygon.min(axis=0), *e.polygon.max(axis=0)] for e in scene.exits], dtype=np.float64
