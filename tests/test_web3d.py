@@ -323,6 +323,11 @@ def test_a_recorder_no_longer_held_stops_recording():
     rec.reset(seed=0)
     u = raw.unwrapped
     assert len(u._step_watchers) == 1
+    import pickle
+
+    copy = pickle.loads(pickle.dumps(u))  # a watched env still pickles; the copy is watched by no one
+    copy.step_arrays(_walk_east(copy))
+    assert rec.replay.n_captures == 1 and copy._step_watchers == []
     del rec
     gc.collect()
     assert u._step_watchers == []
