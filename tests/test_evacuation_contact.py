@@ -274,3 +274,29 @@ def test_random_starts_keep_clear_of_the_seams_obstacles_and_bodies():
             live = u.status == 0
             check(u.positions[live], 2 * r - u.config.dynamics.max_overlap)
         assert live.sum() >= 5, live.sum()
+
+
+def test_the_east_ray_sees_an_obstacle_across_the_seam_as_one_in_the_strip():
+    from antmarch.envs.evacuation.observations import observation_layout
+
+    scene = crowd.fd_corridor_scene()
+    scene["start"] = [20.0, 1.0]
+    x0, x1 = PERIOD
+    # the same block twice: 5 cm past the west seam, and in the middle of the strip
+    scene["obstacles"] = [{"polygon": crowd._box(x0 + 0.05, 2.0, x0 + 2.0, 3.0)}, {"polygon": crowd._box(20.05, 2.0, 22.0, 3.0)}]  # fmt: skip
+    env = crowd._env(scene, 2, max_cycles=10)
+    # each 1.05 m west of its block, across the seam and not
+    obs, _ = env.reset(seed=0, options={"positions": [[x1 - 1.0, 2.5], [19.0, 2.5]], "periodic": PERIOD})
+    layout = observation_layout(
+        env.unwrapped.config.sensors.n_neighbours, env.unwrapped.config.sensors.n_rays
+    )
+    start = 0
+    for name, size, _, _ in layout:
+        if name == "wall_rays":
+            break
+        start += size
+    seam, middle = obs["leader_0"][start], obs["leader_1"][start]  # ray 0 points east
+    assert (
+        seam == pytest.approx(middle, abs=1e-6)
+        and middle < 1.05 / env.unwrapped.config.sensors.ray_range + 1e-6
+    )
