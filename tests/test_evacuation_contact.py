@@ -300,3 +300,13 @@ def test_the_east_ray_sees_an_obstacle_across_the_seam_as_one_in_the_strip():
         seam == pytest.approx(middle, abs=1e-6)
         and middle < 1.05 / env.unwrapped.config.sensors.ray_range + 1e-6
     )
+
+
+def test_a_spawn_or_inflow_region_reaching_outside_the_corridor_is_refused():
+    env = crowd._env(crowd.fd_corridor_scene(), 4, max_cycles=10)
+    whole = crowd._box(0.0, 0.0, 41.0, 4.0)  # the scene's floor, wider than the strip [0.5, 40.5)
+    with pytest.raises(ValueError, match=r"spawn_regions: its free floor spans x = 0\.35 \.\. 40\.15, outside the periodic corridor \[0\.5, 40\.5\)"):  # fmt: skip
+        env.reset(seed=0, options={"spawn_regions": [whole], "periodic": PERIOD})
+    with pytest.raises(ValueError, match=r"inflow\.region: its free floor spans x = 0\.35 \.\. 2, outside the periodic corridor"):  # fmt: skip
+        env.reset(seed=0, options={"inflow": {"region": crowd._box(0.0, 0.0, 2.0, 4.0), "rate": 1.0}, "periodic": PERIOD})  # fmt: skip
+    env.reset(seed=0, options={"spawn_regions": [crowd._box(0.5, 0.0, 40.5, 4.0)], "periodic": PERIOD})

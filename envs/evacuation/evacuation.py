@@ -197,7 +197,7 @@ PettingZoo's API test passes is ignored), and what is not given is the env's def
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
 | `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
 | `inflow`          | `{"region": polygon, "rate": P/s, "min_separation": m}`: an inflow source. Everyone starts waiting (status 3: in `env.agents`, but not moving, felt by no one, on no measurement line); agent k of `possible_agents` (from 0) is let in on the first step starting at or after (k + 1) / `rate` s, at a uniform random spot of the region's free floor (seeded) at least `min_separation` (default 2 * radius + 0.05 m) from every body walking, or a step later when there is no room. Excludes `positions` and `spawn_regions` |
-| `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people and the obstacles across the seam: distances are to the nearest image, so a body just left of x1 is stopped by an obstacle just past x0, and no wrap lands a body in an obstacle; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, clear of the obstacles and of the others across the seam too; spawn regions and an inflow source keep half their separation clear of each seam. Refused, naming `periodic[i]`: an obstacle across or touching either seam, or outside the strip within `radius` + `max_speed` `dt` of a seam (it would be felt on one side only); obstacles outside the strip further off have no image. The corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Rays see the obstacles across the seam; observations do not see neighbours across it, and fires and the exit distance field do not wrap; a measurement line counts a move across a seam where it was walked |
+| `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people and the obstacles across the seam: distances are to the nearest image, so a body just left of x1 is stopped by an obstacle just past x0, and no wrap lands a body in an obstacle; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, clear of the obstacles and of the others across the seam too; spawn regions and an inflow source must lie within the strip, and keep half their separation clear of each seam. Refused, naming `periodic[i]`: an obstacle across or touching either seam, or outside the strip within `radius` + `max_speed` `dt` of a seam (it would be felt on one side only); obstacles outside the strip further off have no image. The corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Rays see the obstacles across the seam; observations do not see neighbours across it, and fires and the exit distance field do not wrap; a measurement line counts a move across a seam where it was walked |
 
 `positions` and `spawn_regions` exclude each other. Without them the groups are laid out on
 the serpentine lanes of the scene's spawn regions; if those cannot hold them, the error
@@ -409,7 +409,7 @@ class EvacuationEnv(WalkingEnv):
         if "inflow" in ep:
             if ep.get("periodic") is not None and "inflow_area" not in ep:
                 area, _, sep = ep["inflow"]
-                ep["inflow_area"] = self._seam_clear(area, sep)
+                ep["inflow_area"] = self._seam_clear(area, sep, "inflow.region")
                 if ep["inflow_area"].is_empty:
                     raise InputError("inflow.region: no free floor in it clear of the periodic seams")
             # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
@@ -420,7 +420,7 @@ class EvacuationEnv(WalkingEnv):
         elif "regions" in ep:
             area, sep = ep["regions"]
             if ep.get("periodic") is not None:
-                area = self._seam_clear(area, sep)
+                area = self._seam_clear(area, sep, "spawn_regions")
             self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
         else:
             self._pos[:] = self._lane_spawner().positions(rng, spacing)
@@ -451,11 +451,19 @@ class EvacuationEnv(WalkingEnv):
         self._grown_at_field = 0.0
         self._pack_world()
 
-    def _seam_clear(self, area: Any, sep: float) -> Any:
-        """``area`` (a spawn or inflow region) less what is too near an obstacle or a body across
-        the seams of the periodic corridor (see :func:`~antmarch.envs.evacuation.seams.seam_clear_area`)."""
+    def _seam_clear(self, area: Any, sep: float, what: str) -> Any:
+        """``area`` (the free floor of option ``what``, a spawn or inflow region) less what is too
+        near an obstacle or a body across the seams of the periodic corridor (see
+        :func:`~antmarch.envs.evacuation.seams.seam_clear_area`); InputError if it reaches
+        outside the corridor, where no one may start."""
+        x0, x1 = self._episode["periodic"]
+        if not area.is_empty and (area.bounds[0] < x0 or area.bounds[2] > x1):
+            raise InputError(
+                f"{what}: its free floor spans x = {area.bounds[0]:.6g} .. {area.bounds[2]:.6g}, outside the "
+                f"periodic corridor [{x0}, {x1}); keep it within the corridor"
+            )
         keep = self.config.dynamics.radius + self.config.spawn.wall_margin
-        return seam_clear_area(area, self.scene.polygons, self._episode["periodic"], keep, sep)
+        return seam_clear_area(area, self.scene.polygons, (x0, x1), keep, sep)
 
     def _observe_reset(self) -> np.ndarray:
         n = len(self._idx)
