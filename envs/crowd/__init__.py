@@ -11,6 +11,7 @@ step kernel, then scores and observes as it likes. The engine imports nothing of
 - ``fire.py``: fire zones that may spread, and the exit field that depends on them;
 - ``social_force.py``: the operational model, one env step of walking bodies;
 - ``measure.py``: measurement lines and areas (flow, density, speed);
+- ``seams.py``: periodic corridors, whose walls and distances wrap across the seams;
 - ``params.py``: the body, walking and fire parameters; ``state.py``: the state layout.
 
 Floors and stairs (RiMEA tests 2, 3, 8, 13 and 14), as they would enter: a floor is a plane
