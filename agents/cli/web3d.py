@@ -66,7 +66,7 @@ import numpy as np
 from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.web3d_frames import MAX_BYTES, MAX_FRAMES, frame_stride, kept_frames, quantise
 from antmarch.agents.cli.web3d_player import PLAYER, TEMPLATE
-from antmarch.agents.cli.web3d_recorder import Replay
+from antmarch.agents.cli.web3d_replay import Replay
 from antmarch.agents.cli.web3d_scenes import (
     FIRE_HEIGHT,
     MAX_SURFACE,

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.cli.web3d_frames import kept_frames
-from antmarch.agents.cli.web3d_recorder import Replay
+from antmarch.agents.cli.web3d_replay import Replay
 
 MAX_SURFACE = 64  # terrain nodes a side at most on the page
 WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to
