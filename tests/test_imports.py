@@ -187,3 +187,65 @@ def test_web3d_modules_import_one_way_even_inside_functions():
     assert "antmarch.agents.cli.web3d" in graph["antmarch.agents.cli.web3d_recorder"]
     cycle = find_cycle(graph, web3d)
     assert cycle is None, "import circle: " + " -> ".join(cycle)
+
+
+def _loaded_after(code: str) -> list[str]:
+    """The antmarch modules loaded in a fresh interpreter after running ``code``."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            code + "\nimport sys\nprint(' '.join(m for m in sys.modules if m.startswith('antmarch')))",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return out.stdout.split()
+
+
+def test_planners_package_loads_its_submodules_on_first_use():
+    """``import antmarch.planners`` loads no planner; a name loads the submodule that defines it alone."""
+    assert sorted(_loaded_after("import antmarch.planners")) == ["antmarch", "antmarch.planners"]
+    loaded = set(_loaded_after("from antmarch.planners import path_length"))
+    assert "antmarch.planners.geometry" in loaded
+    assert not loaded & {"antmarch.planners.aco2d", "antmarch.planners.aco3d", "antmarch.planners.dp3d"}
+    # a submodule named as its export (link_points) loaded first does not replace the export
+    code = (
+        "import sys\n"
+        "import antmarch.planners.link_points\n"
+        "from antmarch.planners import link_points\n"
+        "assert link_points is sys.modules['antmarch.planners.link_points'].link_points, link_points\n"
+    )
+    assert "antmarch.planners.link_points" in _loaded_after(code)
+
+
+def test_every_planners_export_is_importable_as_before():
+    """Each name of ``__all__`` is the object its submodule defines, the static (TYPE_CHECKING) imports
+    list the same names from the same modules, and submodules stay reachable as attributes."""
+    import importlib
+
+    import antmarch.planners as planners
+
+    source = Path(planners.__file__).read_text()
+    static = {}
+    for node in _module_level_imports(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and node.module.startswith("antmarch.planners."):
+            static.update({alias.name: node.module for alias in node.names})
+    assert static == planners._EXPORTS
+    assert sorted(planners.__all__) == sorted(planners._EXPORTS)
+    for name in planners.__all__:
+        assert getattr(planners, name) is getattr(importlib.import_module(planners._EXPORTS[name]), name), (
+            name
+        )
+    assert planners.aco3d is importlib.import_module("antmarch.planners.aco3d")
+    assert "solve_dp" in dir(planners)
+    try:
+        planners.no_such_planner  # noqa: B018
+    except AttributeError as err:
+        assert "no_such_planner" in str(err)
+    else:
+        raise AssertionError("an unknown name must raise AttributeError")
