@@ -8,68 +8,10 @@ T), with pheromone on the points, and share the seed's two pheromone rules:
 * eq. 3, global update: after each iteration the points of the best ant get
   tau = (1 - rho) tau + rho / L*.
 
-**Basic** (``BasicACOParams``, method ``aco_basic``): the textbook (chapter 23 of the
-MATLAB case book the seed used): 10 ants, 500 iterations, points at h = j/10 on the
-Dijkstra corridor, heuristic ((1.1 - |h - 0.5|) / 1.1)^2, the pseudo-random proportional
-rule with q0 = 0.8, eq. 3 on the iteration's best ant.
-
-**Improved** (``ImprovedACOParams``, method ``aco_improved``): Yan's improved colony as
-the seed writes it (its "Step 4" and "Step 5"):
-
-* the link sequence is Dijkstra's ("the Dijkstra path point of S, P1, P2, Pd and T");
-* eq. 1: each link is divided from its first end point into an even number of segments
-  of about ``zeta``;
-* the transition: "the ant chooses its path from li to li+1 by Pij, and using the roulette
-  method to select a point", Pij from pheromone and a heuristic; in the improved colony
-  the heuristic is the direction rule: "we choice the nearest point leaving that point of
-  intersection O", O the crossing of line ST with the link, among the points "passable"
-  from the ant's point. So p_j ~ tau_j * eta_j with eta_j = (1 / (1 + d(q_j, O) / zeta))
-  ^ eta_power, zero where the leg from the ant's point is blocked;
-* eq. 2 on every point an ant takes, eq. 3 on the shortest path of each iteration ("when
-  all ants have travelled ... choose the shortest path from all the paths").
-
-Where the seed is silent, we chose (each a parameter):
-
-* ``zeta`` = 3 m (the seed gives no segment length); end points are division points
-  (eq. 1 divides "from the start point of every line", so both ends are points);
-* eta = 1 / (1 + d(q_j, O) / zeta): the seed ranks points by their distance to O but
-  gives no formula; the 1 keeps the point on O finite, d is counted in segments so the
-  rule does not depend on the scene's unit, and ``eta_power`` = 1;
-* where the link runs parallel to ST (no O), d is the distance to line ST;
-* rho = 0.1 in both updates, and 20 ants x 100 iterations (the seed gives neither; 0.1 is
-  the textbook's);
-* tau0 = ``tau0_rel`` / L_D, L_D the length of Dijkstra's path, with ``tau0_rel`` = 0.07:
-  the textbook's 0.0003 /m is 0.069 / L_D on the station (L_D = 229.1 m), and a relative
-  value keeps the balance of eq. 2 and eq. 3 on scenes of any size; every point starts at
-  tau0 ("the initial pheromone values decrease": eq. 2 takes back what eq. 3 laid).
-  With it, eq. 2 on every point taken holds a point's pheromone at ~3 tau0, so on
-  corridors of 8 or more links the colony does not converge (30-37% of runs within 0.5% of
-  the point-set optimum at 20 x 100 to 20 x 2000); ``tau0_rel`` = 0.0007 lifts that to 98%
-  at 20 x 500, but on the station it is then at 168.65 m at iteration 20 (median; 169.63
-  with 0.07), further from the seed's 172.5 m (tests/test_planners2d.py);
-* the best length reported is the best an ant walked (the direction rule's own path,
-  before any ant, is not counted).
-
-**Plus** (``PlusACOParams``, method ``aco_plus``): our stronger colony. It is the
-improved colony with four additions (``examples/ablation_2d.py`` removes each in turn,
-20 seeds, on the station and on held-out random scenes):
-
-* ACS exploitation: with probability ``q0`` = 0.9 an ant takes the point of largest
-  pheromone x heuristic instead of drawing one by roulette (eq. 3 then on the best ant so
-  far). Removing it costs the most on random scenes: the roulette alone wanders;
-* the heuristic is the length still to go, 1 / (|p - q_j| + |q_j - T|), relative to its
-  best and raised to ``beta`` = 10 (instead of the direction rule): it steers each choice
-  to the shortest continuation, and not only toward line ST;
-* the starting pheromone is shaped around the direction rule's guide point of each link
-  (highest there, ``guide_floor`` of it at the far end);
-* corridor search: ``n_corridors`` = 8 link sequences at once, Dijkstra's and the best of
-  the ``corridor_pool`` = 40 shortest (Yen) ranked by an exact DP over each link's end
-  points and midpoint; each ant first picks a corridor by the same rule, with pheromone
-  on corridors. This is what leaves a Dijkstra corridor with no good path in it.
-
-Each params class carries its own rules: ``colony_start`` returns the starting pheromone,
-the heuristic and the choice rule (:class:`ColonyStart`) that the one kernel
-(``aco2d_kernels._colony``) runs; ``run_colony`` does not ask which colony it runs.
+Each params class (:class:`BasicACOParams`, :class:`ImprovedACOParams`,
+:class:`PlusACOParams`) documents its colony and carries its rules: ``colony_start`` returns
+the starting pheromone, the heuristic and the choice rule (:class:`ColonyStart`) that the one
+kernel (``aco2d_kernels._colony``) runs; :func:`run_colony` does not ask which colony it runs.
 Random numbers are drawn outside the kernel from the caller's generator and passed in.
 """
 
@@ -115,7 +57,12 @@ class ColonyStart(NamedTuple):
 
 @dataclass(frozen=True)
 class BasicACOParams:
-    """The textbook's basic ACO (its defaults)."""
+    """The textbook's basic ACO, method ``aco_basic`` (its defaults).
+
+    Chapter 23 of the MATLAB case book the seed used: 10 ants, 500 iterations, points at
+    h = j/10 on the Dijkstra corridor, heuristic ((1.1 - |h - 0.5|) / 1.1)^2, the
+    pseudo-random proportional rule with q0 = 0.8, eq. 3 on the iteration's best ant.
+    """
 
     n_ants: int = 10  # ants per iteration
     n_iterations: int = 500  # iterations
@@ -147,7 +94,42 @@ class BasicACOParams:
 
 @dataclass(frozen=True)
 class ImprovedACOParams:
-    """Yan's improved ACO as the seed writes it; lengths in scene units (m). See the module doc."""
+    """Yan's improved ACO as the seed writes it (its "Step 4" and "Step 5"), method ``aco_improved``;
+    lengths in scene units (m).
+
+    * the link sequence is Dijkstra's ("the Dijkstra path point of S, P1, P2, Pd and T");
+    * eq. 1: each link is divided from its first end point into an even number of segments
+      of about ``zeta``;
+    * the transition: "the ant chooses its path from li to li+1 by Pij, and using the roulette
+      method to select a point", Pij from pheromone and a heuristic; in the improved colony
+      the heuristic is the direction rule: "we choice the nearest point leaving that point of
+      intersection O", O the crossing of line ST with the link, among the points "passable"
+      from the ant's point. So p_j ~ tau_j * eta_j with eta_j = (1 / (1 + d(q_j, O) / zeta))
+      ^ eta_power, zero where the leg from the ant's point is blocked;
+    * eq. 2 on every point an ant takes, eq. 3 on the shortest path of each iteration ("when
+      all ants have travelled ... choose the shortest path from all the paths").
+
+    Where the seed is silent, we chose (each a parameter):
+
+    * ``zeta`` = 3 m (the seed gives no segment length); end points are division points
+      (eq. 1 divides "from the start point of every line", so both ends are points);
+    * eta = 1 / (1 + d(q_j, O) / zeta): the seed ranks points by their distance to O but
+      gives no formula; the 1 keeps the point on O finite, d is counted in segments so the
+      rule does not depend on the scene's unit, and ``eta_power`` = 1;
+    * where the link runs parallel to ST (no O), d is the distance to line ST;
+    * rho = 0.1 in both updates, and 20 ants x 100 iterations (the seed gives neither; 0.1 is
+      the textbook's);
+    * tau0 = ``tau0_rel`` / L_D, L_D the length of Dijkstra's path, with ``tau0_rel`` = 0.07:
+      the textbook's 0.0003 /m is 0.069 / L_D on the station (L_D = 229.1 m), and a relative
+      value keeps the balance of eq. 2 and eq. 3 on scenes of any size; every point starts at
+      tau0 ("the initial pheromone values decrease": eq. 2 takes back what eq. 3 laid). Eq. 2
+      on every point taken then holds a point's pheromone at ~3 tau0, so on corridors of 8 or
+      more links the colony seldom converges; a smaller ``tau0_rel`` converges more often
+      there, but on the station it ends further from the seed's 172.5 m
+      (tests/test_planners2d.py);
+    * the best length reported is the best an ant walked (the direction rule's own path,
+      before any ant, is not counted).
+    """
 
     n_ants: int = 20  # ants per iteration (the seed gives none)
     n_iterations: int = 100  # iterations (the seed gives none)
@@ -180,7 +162,23 @@ class ImprovedACOParams:
 
 @dataclass(frozen=True)
 class PlusACOParams:
-    """Our stronger colony (method ``aco_plus``): the improved one with four additions; see the module doc."""
+    """Our stronger colony (method ``aco_plus``): the improved one with four additions.
+
+    ``examples/ablation_2d.py`` removes each in turn, on the station and on held-out random scenes:
+
+    * ACS exploitation: with probability ``q0`` an ant takes the point of largest
+      pheromone x heuristic instead of drawing one by roulette (eq. 3 then on the best ant so
+      far). Without it the roulette alone wanders on random scenes;
+    * the heuristic is the length still to go, 1 / (|p - q_j| + |q_j - T|), relative to its
+      best and raised to ``beta`` (instead of the direction rule): it steers each choice
+      to the shortest continuation, and not only toward line ST;
+    * the starting pheromone is shaped around the direction rule's guide point of each link
+      (highest there, ``guide_floor`` of it at the far end);
+    * corridor search: ``n_corridors`` link sequences at once, Dijkstra's and the best of
+      the ``corridor_pool`` shortest (Yen) ranked by an exact DP over each link's end
+      points and midpoint; each ant first picks a corridor by the same rule, with pheromone
+      on corridors. This is what leaves a Dijkstra corridor with no good path in it.
+    """
 
     n_ants: int = 20  # ants per iteration
     n_iterations: int = 100  # iterations

@@ -23,9 +23,9 @@ name               limit         what it bounds
 ``MAX_WORK``       2e9           elementary tests of one set-up loop (cells x wall segments)
 ``MAX_VERTICES``   1e5           vertices of all the polygons of one scene
 ``MAX_PLAN_VERTICES`` 5000     obstacle vertices of one 2D planning problem for the MAKLINK
-                                 planners (graph, Dijkstra, colonies: about 1 s CPU at 4000)
+                                 planners (graph, Dijkstra, colonies)
 ``MAX_VISIBILITY_VERTICES`` 1000  obstacle vertices for the visibility-graph optimum
-                                 (``optimal``; it grows with the cube: 40 s CPU at 4000)
+                                 (``optimal``; its time grows with the cube of the vertices)
 ``MAX_POLYGONS``   2000          polygons (obstacles, exits, fires, spawn regions) of one scene
 ``MAX_PIXELS``     1.7e7         pixels of one rendered frame (a side of 4096 px)
 ``MAX_AGENTS``     1e5           agents of one env (n_groups x (1 + n_followers))

@@ -53,7 +53,7 @@ CLEARANCE_QUAD_SEGS = 4
 # buffer still holds the clearance's disk around every corner).
 CLEARANCE_JOINS = ("round", "mitre")
 MITRE_LIMIT = 2.0
-# The default join: "mitre" keeps the whole clearance (the round polygon keeps 98-99% of it at
+# The default join: "mitre" keeps the whole clearance (the round polygon's chords cut into it at
 # corners) with one vertex per corner, so a grown scene plans about as fast as a bare one.
 DEFAULT_CLEARANCE_JOIN = "mitre"
 
@@ -207,15 +207,16 @@ def free_space(
 
     ``join`` shapes the grown corners (``CLEARANCE_JOINS``): "mitre" (the default) keeps one
     vertex per convex corner, so the MAKLINK graph has about as many links as without a
-    clearance (4x fewer at 200 obstacles), at the cost of a wider berth round sharp corners;
+    clearance (a round corner's vertices each add links), at the cost of a wider berth round
+    sharp corners;
     "round" approximates the round buffer.
 
     With ``clearance > 0`` the obstacles are grown by it and the bounds shrunk by it. The
-    "round" polygon keeps 98-99% of the clearance at corners (GEOS spreads the arc over
-    its own segments); "mitre" keeps all of it. The points in ``keep`` (start and goal) must stay
+    "round" polygon keeps a little less than the clearance at corners (GEOS spreads the arc
+    over its own segments); "mitre" keeps all of it. The points in ``keep`` (start and goal) must stay
     reachable: one that lies at ``>= clearance`` from the obstacles but inside the polygonal
     approximation of the buffer is joined to the free region by a small disk reaching the
-    nearest free point (there the clearance may drop by the approximation error, under 2%).
+    nearest free point (there the clearance may drop by the approximation error).
     """
     return build_free_space(check_polygons(polygons), check_bounds(bounds), clearance, keep, join)
 

@@ -266,8 +266,8 @@ def prepare_2d(
     """Validate the inputs and build the free space of a 2D problem.
 
     ``clearance_join`` shapes the grown corners (:func:`~antmarch.planners.geometry.free_space`'s
-    ``join``): "mitre" (the default) plans large scenes with a clearance several times faster
-    than "round".
+    ``join``): "mitre" (the default) plans large scenes with a clearance faster than "round",
+    whose several vertices per corner each add MAKLINK links.
     """
     start = check_point(start, "start")
     goal = check_point(goal, "goal")

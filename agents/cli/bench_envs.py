@@ -463,7 +463,7 @@ def bench_env(
         if h2h is not None:
             result["head_to_head"] = h2h
     if scripted:
-        # short runs at 5 agents last ~0.1 s, which a noisy machine orders at random: longer runs, and more
+        # short runs at 5 agents are so brief that a noisy machine orders them at random: longer runs, and more
         result["scripted"] = _scripted(max(runs, 9), max(steps_per_run, 1500), seed)
     return result
 

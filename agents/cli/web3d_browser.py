@@ -51,7 +51,7 @@ def browser_missing() -> str | None:
 def chromium(width: int = 1280, height: int = 800, timeout_s: float = 180.0) -> Iterator[Any]:
     """A selenium driver of headless Chromium, network blocked; quits and removes its profile after.
 
-    ``timeout_s`` bounds a page load and a script (a 1000-agent page parses 13 MB).
+    ``timeout_s`` bounds a page load and a script (a 1000-agent page holds megabytes of data to parse).
     """
     why = browser_missing()
     if why is not None:

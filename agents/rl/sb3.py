@@ -24,7 +24,8 @@ Notes on the libraries, as installed (stable-baselines3 2.x, SuperSuit 3.11, gym
   answer that step with five empty dicts and move nothing (a ``ScriptedAgents`` env with no
   exposed agent left does not move its scripted agents either), and the vector env reports the
   episode's end on that step, with zero reward.
-- torch runs one thread: on these 2-core machines two threads make small MLPs 30-300x slower.
+- torch runs one thread: on machines with few cores, more threads make small MLPs far slower
+  (the threads contend for the cores the envs need).
 """
 
 from __future__ import annotations

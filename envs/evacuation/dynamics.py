@@ -24,7 +24,7 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    2 radius - max_overlap are set apart to that distance, pass after pass (each body half of
    it, swept against the walls), and lose their closing velocity, so that no two bodies
    overlap by more than ``max_overlap`` at the end of a substep where the passes converge
-   (measured: at most 5.0 cm in RiMEA 9's doors and a 1 m bottleneck, 4.5 cm at a held 4 P/m²).
+   (tests/test_evacuation_contact.py holds it at a 1 m door).
    This is a displacement, not a walk: the velocities stay capped at max_speed (the exchange of
    closing velocity is capped too), but a squeezed
    body may be set further than max_speed * dt from where it began the substep (each correction
@@ -461,7 +461,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
 def _exit_distances(pos, fs, status, idx, w, dirs):
     """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
     # The arrays taken from ``w`` once: taken in the loop, each costs atomic reference counting
-    # per agent (0.17-0.22 ms against 0.11-0.14 ms at 1000 agents).
+    # per agent.
     field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
     for k in range(idx.shape[0]):
         i = idx[k]

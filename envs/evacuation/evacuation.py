@@ -45,9 +45,9 @@ Each person is a disc (radius 0.25 m) pushed by a social force toward its desire
 speed 2 m/s, an exponential push from neighbours within 1.5 m (found on a uniform grid, not
 by all pairs) and a spring push between bodies in contact. Two bodies overlap by at most
 `max_overlap` (5 cm; centres at least 0.45 m apart): closer pairs are set apart at the end of
-each substep and lose their closing velocity (measured at most 5.0 cm at the doors of RiMEA 9
-and of a 1 m bottleneck, 4.5 cm at a held 4 P/m²; `max_overlap=None` leaves it to the
-forces, which let 14.8 cm through at the doors). Walls are hard:
+each substep and lose their closing velocity (tests/test_evacuation_contact.py holds the bound
+at a 1 m door; `max_overlap=None` leaves it to the forces, which let bodies press much further
+into each other at the doors). Walls are hard:
 no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
 step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
 `PedestrianParams` for every parameter.

@@ -275,8 +275,8 @@ def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand,
 
 
 # The loop over agents runs with _nrt=False and the row's body inlined: no atomic reference
-# counting of the arrays read, and no call per agent (1000 agents: 0.33-0.62 ms against
-# 0.72-0.88 ms with a _nrt=False call per row). It allocates nothing.
+# counting of the arrays read, and no call per agent (which a _nrt=False call per row would
+# still make). It allocates nothing.
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _observe_rows(
     obs, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
@@ -305,8 +305,8 @@ def _observe_rows(
         )
 
 
-# Inlined into _observe_rows. (Inlined into observe's own loop, compiled with reference
-# counting, it cost 1.0-1.4 ms at 1000 agents.)
+# Inlined into _observe_rows, compiled without reference counting (inlined into observe's own
+# loop, which counts references, every array it reads would be counted per agent).
 @njit(cache=True, error_model="numpy", inline="always")
 def _observe_row(
     obs, k, pos, vel, fs, ahead, idx, p, w, dirs, cand, ncand, use_cand, live_mask, grid, rays, scratch, nb
