@@ -179,12 +179,19 @@ def test_no_import_circle():
 
 
 def test_web3d_modules_import_one_way_even_inside_functions():
-    """The replay page's modules (``agents/cli/web3d*``) form no circle even through a deferred import:
-    the recorder writes through the page writer, which reads the record from a leaf module."""
+    """The replay page's modules (``web3d*``, or a ``replay`` package) form no circle even through a
+    deferred import: the recorder writes through the page writer, which reads the record from a
+    module that imports neither."""
     graph = import_graph(functions=True)
-    web3d = {m for m in graph if m.startswith("antmarch.agents.cli.web3d")}
-    assert {"antmarch.agents.cli.web3d", "antmarch.agents.cli.web3d_recorder"} <= web3d
-    assert "antmarch.agents.cli.web3d" in graph["antmarch.agents.cli.web3d_recorder"]
+    sources = {m: p.read_text() for m, p in _modules().items()}
+    web3d = {
+        m
+        for m in graph
+        if m.rpartition(".")[2].startswith("web3d") or ".replay." in m or m.endswith(".replay")
+    }
+    (recorder,) = [m for m in web3d if "class ReplayRecorder(" in sources[m]]
+    (writer,) = [m for m in web3d if "def write_replay_html(" in sources[m]]
+    assert writer in graph[recorder], "the recorder writes the page through the writer"
     cycle = find_cycle(graph, web3d)
     assert cycle is None, "import circle: " + " -> ".join(cycle)
 
