@@ -71,6 +71,7 @@ def brute_force_march(lat, terrain, threats, model) -> float:
     return best
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_dp_matches_brute_force_on_tiny_march_terrains(seed):
     t = generate_terrain(seed, size=6, cell_size=100.0, relief=150.0)

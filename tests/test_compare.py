@@ -41,6 +41,8 @@ def test_mean_ci():
     assert mean_ci([float("nan")])["n"] == 0
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_local_and_ray_give_the_same_numbers():
     teams, seeds = ["aco", "greedy"], [0, 1]
     local = compare("evacuation", teams, seeds, SMALL, executor="local", max_workers=2, progress=False)
@@ -49,6 +51,7 @@ def test_local_and_ray_give_the_same_numbers():
     assert local["teams"]["aco"]["summary"]["evacuated_pct"]["n"] == 2
 
 
+@pytest.mark.slow
 def test_compare_cli_json_csv_and_plot(tmp_path, capsys):
     out_csv, out_png = tmp_path / "table.csv", tmp_path / "compare.png"
     code = main(
@@ -103,6 +106,7 @@ def test_compare_march_defaults_and_env_only_teams(capsys):
         compare("mountain-march", ["distance_field"], [0], progress=False)
 
 
+@pytest.mark.slow
 def test_rollout_writes_a_gif(tmp_path, capsys):
     gif = tmp_path / "evac.gif"
     assert main(["rollout", "--agents", "3", "--gif", str(gif), "--frame-every", "50", "--size", "160"]) == 0
@@ -119,6 +123,8 @@ def leaders_only_env():
     )
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
     pytest.importorskip("stable_baselines3")
     from antmarch.agents.rl.sb3 import PPOPolicy, train_ppo
@@ -134,6 +140,7 @@ def test_ppo_trains_on_scripted_agents_and_is_compared(tmp_path):
     assert ppo["evacuated_pct"]["n"] == 1 and ppo["steps"]["mean"] == 200
 
 
+@pytest.mark.slow
 def test_march_compare_and_rollout_cli(tmp_path, capsys):
     code = main(
         ["compare", "--env", "mountain-march", "--terrain", "paper-snipers", "--policies", "aco,greedy",

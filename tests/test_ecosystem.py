@@ -30,6 +30,8 @@ def load(name: str):
     return module
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_rllib_ppo_trains_on_the_leaders_with_scripted_followers(capsys):
     """Episodes end (RLlib's __all__ flags come out True on every last step) and PPO trains."""
     out = load("rllib_ppo").main(
@@ -41,6 +43,7 @@ def test_rllib_ppo_trains_on_the_leaders_with_scripted_followers(capsys):
     assert "iteration 2:" in capsys.readouterr().out
 
 
+@pytest.mark.rl
 def test_rllib_wrapper_renders_and_ends_every_episode():
     from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
@@ -67,6 +70,7 @@ def test_rllib_wrapper_renders_and_ends_every_episode():
     ],
     ids=["evacuation", "mountain_march"],
 )  # fmt: skip
+@pytest.mark.rl
 def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
     from torchrl.envs.utils import check_env_specs
@@ -86,6 +90,7 @@ def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
     assert td["next", "done"].any(), "the 40-step episode ended inside the rollout"
 
 
+@pytest.mark.rl
 def test_benchmarl_mappo_trains_on_the_task():
     out = load("torchrl_benchmarl").main(
         ["--frames", "200", "--batch", "100", "--followers", "2", "--max-cycles", "40"]
@@ -93,6 +98,7 @@ def test_benchmarl_mappo_trains_on_the_task():
     assert out["frames"] >= 200
 
 
+@pytest.mark.rl
 def test_benchmarl_task_names_a_bad_argument():
     from antmarch.agents.rl.benchmarl_task import AntmarchTask
 

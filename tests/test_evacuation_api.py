@@ -70,6 +70,7 @@ def test_shim_functions_pickle_by_reference():
         assert pickle.loads(pickle.dumps(fn)) is fn
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "kwargs", [{"n_groups": 3, "n_followers": 4}, {"fire_spread_rate": 0.5, "continuous_actions": False}]
 )
@@ -291,6 +292,7 @@ def test_truncation_at_max_cycles_ends_every_agent():
         env.unwrapped.step_arrays(np.zeros((0, 2)))
 
 
+@pytest.mark.slow
 def test_render_takes_and_ignores_a_mode_argument():
     env = evacuation_v0.parallel_env(render_mode="rgb_array", render_size=120)
     env.reset(seed=0)

@@ -20,6 +20,7 @@ from antmarch.agents.cli.bench_envs import (
 )
 
 
+@pytest.mark.slow
 def test_small_benchmark_reports_every_figure():
     result = bench_evacuation(
         runs=3, steps_per_run=3, counts=(10, 30), frames=2, render_size=120, peers=False, rss=False
@@ -70,6 +71,7 @@ def test_registry_and_bad_names():
         bench_evacuation(runs=2)
 
 
+@pytest.mark.slow
 def test_cli_prints_one_json_object_with_the_peers():
     cmd = [sys.executable, "-m", "antmarch.agents.cli.main", "bench", "--env", "evacuation"]
     done = subprocess.run(
@@ -103,6 +105,7 @@ def test_cli_prints_one_json_object_with_the_peers():
     assert bad.returncode == 2 and "--runs" in bad.stderr
 
 
+@pytest.mark.slow
 def test_cli_benchmarks_the_march_the_same_way(capsys):
     cmd = [sys.executable, "-m", "antmarch.agents.cli.main", "bench", "--env", "mountain-march"]
     args = ["--runs", "3", "--steps", "2", "--counts", "10", "--no-peers", "--json"]

@@ -36,6 +36,8 @@ def _door_run(max_overlap):
     return worst, closest, (b - a) / (t[b] - t[a])
 
 
+@pytest.mark.slow
+@pytest.mark.crowd
 def test_overlap_is_bounded_at_a_door_and_the_flow_kept():
     bounded, wall_b, flow_b = _door_run(0.05)
     free, wall_f, flow_f = _door_run(None)
@@ -56,6 +58,7 @@ def test_max_overlap_is_checked():
             evacuation_v0.parallel_env(dynamics={"max_overlap": bad})
 
 
+@pytest.mark.crowd
 def test_a_periodic_corridor_holds_its_density_and_people_cross_the_seam():
     pts = crowd.corridor_lattice(1.0)
     env = crowd._env(crowd.fd_corridor_scene(), len(pts), max_cycles=200)

@@ -39,6 +39,7 @@ def field_actions(env):
     return dict(zip(env.agents, (dirs * frac).astype(np.float32)))
 
 
+@pytest.mark.crowd
 def test_rimea_1_one_person_walks_40_m_of_corridor_in_26_to_34_s():
     scene = {
         "name": "rimea-1",
@@ -64,6 +65,7 @@ def test_rimea_1_one_person_walks_40_m_of_corridor_in_26_to_34_s():
     assert info["path_length"] >= walked
 
 
+@pytest.mark.crowd
 def test_rimea_6_twenty_people_round_a_left_corner_never_enter_it():
     # An L-shaped corridor 2 m wide: east along y in [0, 2], then north along x in [12, 14].
     inner = box(0, 2, 12, 14)
@@ -102,6 +104,7 @@ def test_rimea_6_twenty_people_round_a_left_corner_never_enter_it():
     assert (trajectory[:, 1] > 8).sum() > 20
 
 
+@pytest.mark.slow
 def test_1e5_random_steps_of_200_agents_stay_out_of_obstacles_and_observe_no_nan():
     obstacles = [
         box(5, 5, 9, 9),

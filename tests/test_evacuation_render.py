@@ -87,6 +87,7 @@ def test_a_spreading_fire_grows_on_screen_and_agents_move():
     assert not np.array_equal(first, later)
 
 
+@pytest.mark.slow
 def test_human_mode_runs_headless_and_returns_none(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
@@ -105,6 +106,7 @@ def test_render_without_a_mode_warns_and_returns_none():
         assert env.render() is None
 
 
+@pytest.mark.slow
 def test_a_rendering_env_still_pickles():
     import pickle
 
@@ -115,6 +117,7 @@ def test_a_rendering_env_still_pickles():
     np.testing.assert_array_equal(clone.render(), a)
 
 
+@pytest.mark.slow
 def test_example_writes_a_gif(tmp_path):
     out = tmp_path / "sub" / "evac.gif"
     cmd = [sys.executable, str(ROOT / "examples" / "evacuation_random.py"), "--out", str(out)]

@@ -15,6 +15,7 @@ from antmarch.agents.evaluation.compare import make_team
 from antmarch.agents.policies import ScriptedFollower
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+pytestmark = pytest.mark.slow
 
 
 def load(name: str):
@@ -66,6 +67,7 @@ def test_march_leader_arrives_past_the_snipers(capsys):
     assert [met for *_, met in out["checks"]] == [True] * 3, out["checks"]
 
 
+@pytest.mark.rl
 def test_scripted_agents_rl_trains_the_leader_and_compares_it(capsys, tmp_path):
     pytest.importorskip("stable_baselines3")
     model = tmp_path / "leader.zip"

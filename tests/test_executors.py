@@ -70,6 +70,8 @@ def _same(a: list, b: list) -> None:
 TASKS = [Task(noisy_walk, (seed, 20_000)) for seed in range(8)]
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_ray_started_here_is_shut_down_and_matches_serial():
     assert not ray.is_initialized()
     got = run_tasks(TASKS[:3], executor="ray", max_workers=2, progress=False)
@@ -83,12 +85,16 @@ def test_local_matches_serial_in_task_order():
     _same(run_tasks(TASKS, executor="local", max_workers=2), serial)
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_ray_matches_local(ray_session):
     local = run_tasks(TASKS, executor="local", max_workers=2, progress=False)
     _same(run_tasks(TASKS, executor="ray"), local)
     assert ray_session.is_initialized(), "a session run_tasks did not start stays up"
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_env_rollouts_agree_across_executors(ray_session):
     tasks = [Task(evacuation_rollout, (seed, 30)) for seed in range(4)]
     serial = run_tasks(tasks, executor="serial", progress=False)
@@ -98,7 +104,7 @@ def test_env_rollouts_agree_across_executors(ray_session):
     _same(run_tasks(tasks, executor="ray", progress=False), local)
 
 
-@pytest.mark.parametrize("executor", ["local", "ray"])
+@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=pytest.mark.rl)])
 def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")
@@ -106,7 +112,7 @@ def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, reques
     assert run_tasks(tasks, executor=executor, max_workers=2, progress=False) == [0, 1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("executor", ["serial", "local", "ray"])
+@pytest.mark.parametrize("executor", ["serial", "local", pytest.param("ray", marks=pytest.mark.rl)])
 def test_a_failing_task_is_named(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")

@@ -133,6 +133,7 @@ def test_truncation_ends_every_agent_at_max_cycles():
     assert env.unwrapped._cycles == 40
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("terrain,groups,continuous", [("paper", 3, True), ("generated", 1, False)])
 def test_multi_step_determinism_here_and_in_a_subprocess(terrain, groups, continuous):
     kw = kwargs(terrain, groups, continuous)
@@ -157,6 +158,7 @@ def test_reset_reseeds_everything():
     np.testing.assert_array_equal(fitness, env.fitness)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("terrain", ["paper", "generated"])
 def test_pickle_round_trip(terrain):
     env = mountain_march_v0.parallel_env(**kwargs(terrain, 3, True, render_mode="rgb_array", render_size=96))

@@ -79,6 +79,7 @@ def test_frame_gives_either_view_whatever_the_render_mode():
         env.unwrapped.frame("side")
 
 
+@pytest.mark.slow
 def test_the_example_writes_a_gif_of_both_views(tmp_path):
     out = tmp_path / "march.gif"
     cmd = [sys.executable, str(ROOT / "examples" / "march_random.py"), "--out", str(out), "--steps", "6",

@@ -178,6 +178,7 @@ _HEAVY_CHECK = (
 )
 
 
+@pytest.mark.slow
 def test_plan2d_does_not_import_heavy_modules():
     code = (
         "import sys, argparse\n"

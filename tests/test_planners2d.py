@@ -225,6 +225,7 @@ def test_yan_colony_on_long_corridors_is_held_by_its_pheromone_ceiling(hard_scen
     assert np.mean(_assert_converges(runs) <= 0.005) >= YAN_LOW_TAU0_WITHIN_HALF_PERCENT
 
 
+@pytest.mark.slow
 def test_same_seed_same_result_in_another_process(station):
     import subprocess
     import sys

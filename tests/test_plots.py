@@ -44,6 +44,7 @@ def marker_boxes_inside(fig, ax) -> list[tuple[str, bool]]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["book", "march"])
 def test_start_and_goal_markers_at_the_map_corners_are_drawn_whole_and_there_is_a_colour_bar(objective):
     rng = np.random.default_rng(0)

@@ -115,6 +115,7 @@ def test_aco_team_with_discrete_actions():
     assert r["evacuated_pct"] >= 95.0 and r["casualties"] == 0
 
 
+@pytest.mark.slow
 def test_spreading_fire_leader_replans_and_greedy_does_worse():
     kwargs = {"scene": scene_for("station-spreading"), "n_followers": 5}
     aco = run_episode("evacuation", kwargs, "aco", 0)

@@ -69,6 +69,7 @@ def test_planning_threats_weigh_sniper_damage():
         ACOLeader(health_value=-1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_aco_column_arrives_on_paper_with_snipers_and_greedy_dies(seed):
     aco = run_episode("mountain-march", PAPER_SNIPED, "aco", seed)

@@ -18,6 +18,7 @@ def test_the_readme_has_python_examples():
     assert len(BLOCKS) >= 4, f"README.md has {len(BLOCKS)} python blocks"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("index", range(len(BLOCKS)), ids=[f"block{i}" for i in range(len(BLOCKS))])
 def test_readme_block_runs(index, tmp_path):
     code = BLOCKS[index]

@@ -44,6 +44,23 @@ def test_ci_runs_ruff():
     assert "ruff check" in ci and "ruff format --check" in ci
 
 
+TEST_MARKERS = ("slow", "rl", "browser", "crowd")
+
+
+def test_test_markers_are_registered_and_strict(pytestconfig):
+    """pyproject registers the four markers and turns on --strict-markers, so a misspelt marker is an
+    error rather than a test that ``-m "not slow"`` silently keeps or drops; each marks some test."""
+    ini = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    assert [m.split(":")[0] for m in ini["markers"]] == list(TEST_MARKERS), ini["markers"]
+    assert "--strict-markers" in ini["addopts"].split(), ini["addopts"]
+    registered = {line.split(":")[0].split("(")[0].strip() for line in pytestconfig.getini("markers")}
+    assert set(TEST_MARKERS) <= registered, registered
+    assert pytestconfig.getoption("strict_markers") is True
+    sources = "\n".join(p.read_text() for p in (ROOT / "tests").glob("test_*.py"))
+    for name in TEST_MARKERS:
+        assert f"pytest.mark.{name}" in sources, f"no test is marked {name}"
+
+
 def test_every_package_folder_is_installed():
     """Each folder with an __init__.py under planners/, envs/, agents/ is listed in pyproject's packages."""
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]

@@ -17,6 +17,8 @@ from antmarch.agents.cli import bench_crowd as crowd
 from antmarch.envs import evacuation_v0
 from antmarch.envs.evacuation.state import EVACUATED
 
+pytestmark = pytest.mark.crowd
+
 
 def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s():
     # RiMEA 1: a person at 1.33 m/s walks 40 m of a 2 m corridor in 26-34 s.
@@ -26,6 +28,7 @@ def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s():
     assert crowd.run_rimea1(20.0) == pytest.approx(t / 2, rel=0.05)
 
 
+@pytest.mark.slow
 def test_rimea_4_speed_falls_with_density_near_weidmann():
     # RiMEA 4: the speed at held densities follows the empirical fundamental diagram. The
     # guideline leaves the tolerance to the user; here the mean speed must fall as the density
@@ -76,6 +79,7 @@ def test_bottleneck_specific_flow_in_seyfrieds_range(length):
     assert 1.3 <= r["specific_flow"] <= 1.9, r
 
 
+@pytest.mark.slow
 def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time():
     # RiMEA 9: 1000 people leave a 30 m x 20 m room by four 1 m doors; with two of them closed
     # the evacuation takes about twice as long (taken as 1.7-2.3 times).

@@ -103,6 +103,7 @@ def _exposure(which: str, max_cycles: int = 40):
 
 
 @pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+@pytest.mark.rl
 def test_supersuit_episode_ends_on_the_step_after_the_last_without_moving_anyone(which):
     """SuperSuit's black death steps once more after the last agent has gone; that step is empty."""
     vec = rl.make_vec_env(lambda: _exposure(which, max_cycles=5), n_envs=1)
@@ -121,6 +122,7 @@ def test_supersuit_episode_ends_on_the_step_after_the_last_without_moving_anyone
 
 
 @pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+@pytest.mark.rl
 def test_sb3_ppo_with_its_own_seed_trains_on_any_exposure(which):
     """PettingZoo's SB3 recipe with the seed given to PPO itself, as SB3 users write it."""
     from stable_baselines3 import PPO
@@ -141,7 +143,9 @@ def test_sb3_ppo_with_its_own_seed_trains_on_any_exposure(which):
         assert np.array_equal(v.numpy(), w.numpy()), k
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("continuous", [True, False], ids=["box", "discrete"])
+@pytest.mark.rl
 def test_train_save_load_act(tmp_path, continuous):
     path = rl.train_ppo(
         lambda: GoalReach(continuous=continuous),
@@ -187,6 +191,8 @@ def test_train_save_load_act(tmp_path, continuous):
     )
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_training_is_deterministic_for_a_seed(tmp_path):
     def params(path):
         policy = rl.PPOPolicy(path)
@@ -202,6 +208,8 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
     assert any(not np.array_equal(a[k], c[k]) for k in a), "another seed trains another policy"
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_stochastic_play_repeats_with_the_policy_seed(tmp_path):
     path = rl.train_ppo(GoalReach, total_timesteps=256, seed=0, save_path=tmp_path / "m.zip")
     policy = rl.PPOPolicy(path, deterministic=False)
@@ -215,6 +223,8 @@ def test_stochastic_play_repeats_with_the_policy_seed(tmp_path):
     assert np.all(np.abs(first) <= 1.0)
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_bad_input_is_named(tmp_path):
     with pytest.raises(ValueError, match="total_timesteps"):
         rl.train_ppo(GoalReach, total_timesteps=0, seed=0, save_path=tmp_path / "m.zip")
@@ -249,6 +259,8 @@ def test_bad_input_is_named(tmp_path):
         policy.act_batch(["agent_0", "agent_1"], np.array([[0, 0, 0, 0], [0, np.nan, 0, 0]], np.float32))
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_train_only_the_leader_with_scripted_followers(tmp_path):
     """A subset of agents trains through ScriptedAgents; the saved policy then plays in a Team."""
     from antmarch.agents.policies import ScriptedFollower
@@ -275,6 +287,8 @@ def test_train_only_the_leader_with_scripted_followers(tmp_path):
     assert steps == 50
 
 
+@pytest.mark.slow
+@pytest.mark.rl
 def test_example_trains_plots_and_compares(tmp_path):
     args = ["--out", str(tmp_path / "run"), "--env-steps", "300", "--groups", "2", "--agents", "3"]
     args += ["--n-envs", "1", "--max-cycles", "60", "--seeds", "2", "--workers", "1"]
@@ -299,6 +313,7 @@ def test_example_trains_plots_and_compares(tmp_path):
     assert rl.read_metadata(run / "model.zip")["agents"] == ["leader_0", "leader_1"]
 
 
+@pytest.mark.rl
 def test_training_resumes_from_its_checkpoint_within_its_budget(tmp_path):
     from antmarch.agents.rl.train import read_curve, train_leaders
 
@@ -317,6 +332,7 @@ def test_training_resumes_from_its_checkpoint_within_its_budget(tmp_path):
 
 
 @pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+@pytest.mark.rl
 def test_native_vector_env_steps_the_same_episode_without_dicts(which):
     """ArrayVecEnv (step_arrays) gives the slots SuperSuit's path gives, and ends on the last real step."""
     from antmarch.agents.rl.vec_env import ArrayVecEnv
@@ -350,6 +366,7 @@ def test_native_vector_env_steps_the_same_episode_without_dicts(which):
     superseded.close()
 
 
+@pytest.mark.rl
 def test_ppo_trains_through_the_native_vector_env_with_its_seed():
     from stable_baselines3 import PPO
 
@@ -369,6 +386,7 @@ def test_ppo_trains_through_the_native_vector_env_with_its_seed():
         ArrayVecEnv(GoalReach)
 
 
+@pytest.mark.rl
 def test_both_sb3_paths_are_timed_in_one_run_with_where_the_time_goes():
     from antmarch.agents.rl.bench_paths import time_paths
 

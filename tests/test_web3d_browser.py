@@ -16,6 +16,8 @@ from antmarch.agents.cli.web3d_browser import browser_missing, chromium, console
 from antmarch.agents.cli.web3d_recorder import ReplayRecorder
 from antmarch.agents.evaluation.compare import make_env, make_team
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 TIMEOUT_S = 150  # per test, generous: software WebGL on a shared machine is slow
 
 
