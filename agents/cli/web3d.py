@@ -6,9 +6,51 @@ and the counts, play/pause, a timeline, the playback speed, a camera that follow
 group, and toggles for the routes and (on the march) the snipers' viewsheds. Drag to orbit,
 scroll to zoom, right-drag (or the mode bar) to pan.
 
-:func:`write_replay_html` writes the page of a :class:`~antmarch.agents.cli.web3d_replay.Replay`
-whole or not at all; :func:`build_page` says what is drawn, how it plays, how large it gets
-and the hook the browser test reads.
+**What is drawn.** The march: the terrain as a lit surface coloured by elevation, with cliff
+cells in rock colour; each sniper (a red diamond at eye height) with its range as a ring on
+the ground and the ground it sees tinted red; the start and the goal with its radius; each
+leader's planned route draped on the ground; followers as dots coloured by group, leaders as
+larger diamonds; casualties as black crosses where they fell. The station: the floor, the
+obstacles extruded to ``WALL_HEIGHT`` and labelled with their names (A-D) and labels, the
+gangways (green when safe, amber when fire blocks them) labelled M and N, the start S, the fire
+as an orange volume (its outline extruded to ``FIRE_HEIGHT``) rebuilt whenever it spreads, the
+people and the leaders' routes.
+
+**Playing.** The frames are not plotly animation frames: ``Plotly.animate`` and
+``Plotly.restyle`` re-run the whole figure (every trace, every text label) on each frame,
+seconds per frame in software WebGL. The player decodes a frame's positions and hands them to
+the agents' WebGL traces directly, then redraws the scene once. That reaches into plotly.js's
+3D scene object (``_fullLayout.scene._scene``: its traces, ``glplot``, camera), checked with
+plotly 7.2; the ``web`` extra pins plotly below 8. On software WebGL (SwiftShader) the scene's
+context is made without antialiasing. What a frame costs there, and what the page does about it:
+the meshes' per-pixel Cook-Torrance shader was most of it, so every mesh is lit per vertex with
+the same ambient and diffuse terms (no specular highlight); plotly redraws every object into its
+pick buffer whenever one changes, so picking is off while the replay plays (hover works when
+paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (6 triangles,
+a circle is 19); the casualties' trace is rebuilt only when someone falls. The page holds two
+plotly scenes in the same place with one camera: below, the static scene (terrain, walls, snipers,
+routes, the casualties, the axes), drawn again only when the camera, a toggle or its contents
+change; above it, on a transparent canvas, the agents (and the fire), the only scene drawn every
+frame. So that a ridge or a wall still hides an agent behind it, the scene above first writes the
+depth, no colour, of a coarse copy of the terrain (every 4th node, each the lowest of the real
+nodes around it, so it lies nowhere above the real ground) and of the walls; an agent just behind
+a crest that the coarse copy lowers can show through it.
+
+**Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
+march also the height, over the terrain's range), so an error of at most half a step, which
+the page reports as ``antmarchReplay.quant``. Frames are dropped by one rule: keep every k-th
+capture and always the last, with k the smallest integer >= 1 such that the page holds at
+most ``max_frames`` frames and at most ``max_bytes`` bytes of positions. With the defaults
+(2000 frames, 9 MB) a rollout of 1000 agents over 1000 steps keeps every step. The static
+scene is decimated to at most ``MAX_SURFACE`` nodes a side (cliffs and viewsheds by their
+maximum over the dropped nodes, so none disappears).
+
+**The test hook.** ``window.antmarchReplay`` has ``nFrames``, ``frame``, ``times``,
+``counts(k)``, ``seek(k)``, ``play()``, ``pause()``, ``recorded(k)`` (the decoded positions of
+frame k, one ``[x, y, z]`` per agent), ``shown()`` (the positions drawn now, read back from the
+plotted traces; ``null`` for an agent not drawn), ``quant`` and ``measureFps(ms)`` (a promise of
+the frames per second from requestAnimationFrame timestamps while every frame draws the next
+step).
 """
 
 from __future__ import annotations
@@ -84,54 +126,7 @@ def build_page(
     title: str | None = None,
     validate: bool = False,
 ) -> str:
-    """The HTML text of the replay page.
-
-    **What is drawn.** The march: the terrain as a lit surface coloured by elevation, with cliff
-    cells in rock colour; each sniper (a red diamond at eye height) with its range as a ring on
-    the ground and the ground it sees tinted red; the start and the goal with its radius; each
-    leader's planned route draped on the ground; followers as dots coloured by group, leaders as
-    larger diamonds; casualties as black crosses where they fell. The station: the floor, the
-    obstacles extruded to ``WALL_HEIGHT`` and labelled with their names (A-D) and labels, the
-    gangways (green when safe, amber when fire blocks them) labelled M and N, the start S, the fire
-    as an orange volume (its outline extruded to ``FIRE_HEIGHT``) rebuilt whenever it spreads, the
-    people and the leaders' routes.
-
-    **Playing.** The frames are not plotly animation frames: ``Plotly.animate`` and
-    ``Plotly.restyle`` re-run the whole figure (every trace, every text label) on each frame,
-    too slow to play in software WebGL. The player decodes a frame's positions and hands them to
-    the agents' WebGL traces directly, then redraws the scene once. That reaches into plotly.js's
-    3D scene object (``_fullLayout.scene._scene``: its traces, ``glplot``, camera), checked with
-    plotly 7.2; the ``web`` extra pins plotly below 8. On software WebGL (SwiftShader) the scene's
-    context is made without antialiasing. What a frame costs there, and what the page does about it:
-    the meshes' per-pixel Cook-Torrance shader was most of it, so every mesh is lit per vertex with
-    the same ambient and diffuse terms (no specular highlight); plotly redraws every object into its
-    pick buffer whenever one changes, so picking is off while the replay plays (hover works when
-    paused); a 3D marker is its symbol's glyph in triangles, so followers are squares (6 triangles,
-    a circle is 19); the casualties' trace is rebuilt only when someone falls. The page holds two
-    plotly scenes in the same place with one camera: below, the static scene (terrain, walls, snipers,
-    routes, the casualties, the axes), drawn again only when the camera, a toggle or its contents
-    change; above it, on a transparent canvas, the agents (and the fire), the only scene drawn every
-    frame. So that a ridge or a wall still hides an agent behind it, the scene above first writes the
-    depth, no colour, of a coarse copy of the terrain (every 4th node, each the lowest of the real
-    nodes around it, so it lies nowhere above the real ground) and of the walls; an agent just behind
-    a crest that the coarse copy lowers can show through it.
-
-    **Size.** Positions are quantised to 16 bits per coordinate over the map (x and y; on the
-    march also the height, over the terrain's range), so an error of at most half a step, which
-    the page reports as ``antmarchReplay.quant``. Frames are dropped by one rule: keep every k-th
-    capture and always the last, with k the smallest integer >= 1 such that the page holds at
-    most ``max_frames`` frames and at most ``max_bytes`` bytes of positions. With the defaults
-    (2000 frames, 9 MB) a rollout of 1000 agents over 1000 steps keeps every step. The static
-    scene is decimated to at most ``MAX_SURFACE`` nodes a side (cliffs and viewsheds by their
-    maximum over the dropped nodes, so none disappears).
-
-    **The test hook.** ``window.antmarchReplay`` has ``nFrames``, ``frame``, ``times``,
-    ``counts(k)``, ``seek(k)``, ``play()``, ``pause()``, ``recorded(k)`` (the decoded positions of
-    frame k, one ``[x, y, z]`` per agent), ``shown()`` (the positions drawn now, read back from the
-    plotted traces; ``null`` for an agent not drawn), ``quant`` and ``measureFps(ms)`` (a promise of
-    the frames per second from requestAnimationFrame timestamps while every frame draws the next
-    step).
-    """
+    """The HTML text of the replay page (see the module docstring)."""
     go, get_plotlyjs = _plotly()
     rep = replay
     if not isinstance(rep, Replay):
