@@ -1,34 +1,8 @@
 """Terrain sources: the built-in maps, a seeded generator, file loaders and the JSON terrain spec.
 
-``load_terrain_spec(spec)`` accepts:
-
-- ``"paper"``: the textbook's chapter-24 terrain (21 x 21 nodes, 1 km cells). Its origin is
-  (1000, 1000) m, so world ``x / 1000`` and ``y / 1000`` are the book's 1-based column and
-  row indices. Default start (1000, 10000) and goal (21000, 8000): the book's (x, y).
-- ``"generated:SEED[:SIZE[:CELL]]"``: a seeded diamond-square terrain of SIZE x SIZE nodes
-  (default 211, i.e. 21 km at the default CELL of 100 m). The default start and goal are
-  the gentlest nodes near the middle of the west and east edges.
-- a path to a ``.npy``, ``.csv``, 16-bit (or 8-bit) grayscale ``.png``, or GeoTIFF
-  (``.tif``/``.tiff``, needs the ``geotiff`` extra) heightmap. Raw arrays carry no cell
-  size, so ``cell_size`` must be given (GeoTIFF takes its own from the file). Image rows
-  run north to south, so PNG and GeoTIFF rows are flipped to make row index grow with y.
-- a path to a ``.json`` terrain spec, or the same spec as a dict.
-
-The JSON terrain spec (unknown keys are an error; relative paths are relative to the spec file)::
-
-    {
-      "name": "ridge",                       # optional
-      "heightmap": "ridge.npy",              # required: a path, "paper", "generated:...", or rows of numbers
-      "cell_size": 100.0,                    # metres; required for raw arrays, else an override
-      "origin": [0.0, 0.0],                  # world (x, y) of node [0, 0], metres
-      "height_scale": 1.0,                   # metres per stored unit (e.g. for PNG counts)
-      "height_offset": 0.0,                  # metres added after scaling
-      "start": [x, y], "goal": [x, y],       # world metres, optional
-      "threats": [{"position": [x, y], "range": 3000.0, "hinder_strength": 2.0,
-                   "eye_height": 2.0, "name": "sniper A"}]
-    }
-
-``load_terrain(spec)`` returns only the :class:`~antmarch.planners.terrain.Terrain`.
+:func:`load_terrain_spec` loads a terrain with its start, goal and threats from any of them
+(its docstring lists what ``spec`` may be, and the JSON terrain spec); ``load_terrain(spec)``
+returns only the :class:`~antmarch.planners.terrain.Terrain`.
 """
 
 from __future__ import annotations
@@ -391,7 +365,35 @@ def load_terrain_spec(
     cell_size: float | None = None,
     origin: tuple[float, float] | None = None,
 ) -> TerrainSpec:
-    """Load a terrain with its start, goal and threats; see the module docstring for ``spec``.
+    """Load a terrain with its start, goal and threats.
+
+    ``spec`` is one of:
+
+    - ``"paper"``: the textbook's chapter-24 terrain (21 x 21 nodes, 1 km cells). Its origin is
+      (1000, 1000) m, so world ``x / 1000`` and ``y / 1000`` are the book's 1-based column and
+      row indices. Default start (1000, 10000) and goal (21000, 8000): the book's (x, y).
+    - ``"generated:SEED[:SIZE[:CELL]]"``: a seeded diamond-square terrain of SIZE x SIZE nodes
+      (default 211, i.e. 21 km at the default CELL of 100 m). The default start and goal are
+      the gentlest nodes near the middle of the west and east edges.
+    - a path to a ``.npy``, ``.csv``, 16-bit (or 8-bit) grayscale ``.png``, or GeoTIFF
+      (``.tif``/``.tiff``, needs the ``geotiff`` extra) heightmap. Raw arrays carry no cell
+      size, so ``cell_size`` must be given (GeoTIFF takes its own from the file). Image rows
+      run north to south, so PNG and GeoTIFF rows are flipped to make row index grow with y.
+    - a path to a ``.json`` terrain spec, or the same spec as a dict.
+
+    The JSON terrain spec (unknown keys are an error; relative paths are relative to the spec file)::
+
+        {
+          "name": "ridge",                       # optional
+          "heightmap": "ridge.npy",              # required: a path, "paper", "generated:...", or rows of numbers
+          "cell_size": 100.0,                    # metres; required for raw arrays, else an override
+          "origin": [0.0, 0.0],                  # world (x, y) of node [0, 0], metres
+          "height_scale": 1.0,                   # metres per stored unit (e.g. for PNG counts)
+          "height_offset": 0.0,                  # metres added after scaling
+          "start": [x, y], "goal": [x, y],       # world metres, optional
+          "threats": [{"position": [x, y], "range": 3000.0, "hinder_strength": 2.0,
+                       "eye_height": 2.0, "name": "sniper A"}]
+        }
 
     ``cell_size`` and ``origin`` apply to raw heightmap files (``.npy``, ``.csv``, ``.png``).
     """

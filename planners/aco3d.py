@@ -1,38 +1,16 @@
 """ACO3D: the seed's 3D ant colony, plane by plane along the main axis.
 
 From its point in plane p an ant picks the next point in plane p+1 inside the visual
-search area (the lattice's moves) by a roulette over ``tau^alpha * H`` with the eq. 6
-heuristic ``H = D^w1 * S^w2 * Q^w3 * Z^w4``:
+search area (the lattice's moves, cut to points from which the goal stays reachable, so no
+ant dies in a pocket) by a roulette over ``tau^alpha * H``, H the eq. 6 heuristic
+(:func:`heuristic`). Each visit decays the pheromone of a point (eq. 4, local update); after
+each iteration the best path so far gets ``tau = (1-rho) tau + rho * deposit / f_best``
+(eq. 5, global update), ``f_best`` in lattice steps (``cost / cost_unit``) so the deposit is
+comparable across objectives. The kernels are linear in planes x positions x moves.
 
-- D (eq. 7): the inverse of the step's cost, so cheap, near points are preferred. In the
-  ``book`` objective that cost is the fitness term ``sqrt(1+dy^2+dh^2) + h_j``, which holds
-  the book's preference for low flight (its M = 30/(h+1)); in ``march`` it is the step's
-  metres including climbing and exposure.
-- S (eq. 8): the share of feasible moves out of the candidate point.
-- Q (eq. 9): ``1 / (1 + straight distance to the goal)`` in lattice steps.
-- Z: ``1 / (1 + exposure)`` at the candidate; w4 is forced to 0 where there are no threats.
-
-The visual area is also cut to points from which the goal stays reachable (one backward
-sweep of booleans when the lattice is built), so no ant dies in a pocket.
-
-Each visit decays the pheromone of a point (eq. 4, local update); after each iteration
-the best path so far gets ``tau = (1-rho) tau + rho * deposit / f_best`` (eq. 5, global
-update), ``f_best`` in lattice steps (``cost / cost_unit``) so the deposit is comparable
-across objectives.
-
-Big maps: the kernels are linear in planes x positions x moves, so a 21 km map at 100 m
-(about 200 planes x 200 positions) plans in tens of milliseconds with the seed's 20 ants x
-120 iterations; the exact DP over the same lattice takes under a millisecond.
-``init="coarse"`` (:func:`plan_march_coarse_to_fine`) first solves the march on a lattice
-``coarse_factor`` times coarser and starts the fine colony with pheromone raised along
-that route. On the generated 21 km maps it has not narrowed the gap to the optimum
-(eq. 4's local decay soon evens the raised pheromone out), so it is not the default.
-
-``polish_width`` (ours, not the seed's; 0 by default, so the seed's colony is unchanged)
-hands the best route to the band polish of :mod:`antmarch.planners.polish3d`: the exact best
-route within that many lateral positions of it. It is never worse than the colony's route;
-``extra["colony_cost"]`` keeps the colony's own cost, and ``history`` and
-``best_iteration`` stay the colony's.
+Two options of :class:`ACO3DParams` go beyond the seed's colony, and both are off by default:
+``init="coarse"`` (:func:`plan_march_coarse_to_fine`) and ``polish_width`` (the band polish
+of :mod:`antmarch.planners.polish3d`); :class:`ACO3D` says what each does.
 """
 
 from __future__ import annotations
@@ -162,7 +140,18 @@ class Plan3DResult:
 
 
 def heuristic(lattice: PlaneLattice, params: ACO3DParams) -> np.ndarray:
-    """(P-1, N, M) heuristic of every edge (0 where infeasible or the goal is out of reach)."""
+    """(P-1, N, M) heuristic of every edge (0 where infeasible or the goal is out of reach).
+
+    Eq. 6: ``H = D^w1 * S^w2 * Q^w3 * Z^w4``, with
+
+    - D (eq. 7): the inverse of the step's cost, so cheap, near points are preferred. In the
+      ``book`` objective that cost is the fitness term ``sqrt(1+dy^2+dh^2) + h_j``, which holds
+      the book's preference for low flight (its M = 30/(h+1)); in ``march`` it is the step's
+      metres including climbing and exposure.
+    - S (eq. 8): the share of feasible moves out of the candidate point.
+    - Q (eq. 9): ``1 / (1 + straight distance to the goal)`` in lattice steps.
+    - Z: ``1 / (1 + exposure)`` at the candidate; w4 is forced to 0 where there are no threats.
+    """
     succ = lattice.succ
     nxt = np.maximum(succ, 0)
     planes = np.arange(lattice.n_planes - 1)[:, None, None] + 1
@@ -279,6 +268,17 @@ def aco_kernel(
 
 class ACO3D:
     """The 3D ant colony over a :class:`PlaneLattice`.
+
+    ``init="coarse"`` (:func:`plan_march_coarse_to_fine`) first solves the march on a lattice
+    ``coarse_factor`` times coarser and starts the fine colony with pheromone raised along
+    that route. On the generated 21 km maps it has not narrowed the gap to the optimum
+    (eq. 4's local decay soon evens the raised pheromone out), so it is not the default.
+
+    ``polish_width`` (ours, not the seed's; 0 by default, so the seed's colony is unchanged)
+    hands the best route to the band polish of :mod:`antmarch.planners.polish3d`: the exact best
+    route within that many lateral positions of it. It is never worse than the colony's route;
+    ``extra["colony_cost"]`` keeps the colony's own cost, and ``history`` and
+    ``best_iteration`` stay the colony's.
 
     >>> from antmarch.planners.plane_lattice import book_lattice
     >>> from antmarch.envs.terrains import load_terrain

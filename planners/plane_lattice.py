@@ -6,29 +6,8 @@ agent moves to the next plane only, inside the seed's visual search area: a move
 a pair ``(d_lateral, d_level)`` from :attr:`PlaneLattice.moves`. Every edge
 ``(p, s, m)`` has a feasibility flag and an additive cost, so the planes form a DAG.
 
-``book`` (the textbook's chapter-24 experiment)
-    Planes are the terrain columns x = 1..W, lateral positions the rows y = 1..H, levels
-    h = 1..n_levels at altitude 200*h m (1-based, as in the book; the arrays are 0-based,
-    ``state = (y-1) * n_levels + (h-1)``). A point is feasible where the ground is lower,
-    ``heights[y-1, x-1] < 200*h``. |dy| <= 2 and |dh| <= 2. Step cost
-    ``sqrt(1 + dy^2 + dh^2) + h_j`` with h_j the level reached. The start and goal are
-    fixed by the experiment and exempt from the feasibility test: the book's goal
-    (y, h) = (8, 5) at x = 21 sits exactly on the ground (1000 m). Path points are
-    (x, y, altitude m), x and y the 1-based grid indices.
-
-``march`` (walking on the ground)
-    The main axis runs from the start to the goal (any two points on the map). Planes are
-    spaced at most ``plane_spacing`` apart so that the goal is the last plane's centre
-    point; lateral positions are ``lateral_spacing`` apart and cover the whole map.
-    Heights are the bilinear ground. A step is feasible when both ends are on the map and
-    off cliff cells, its straight ground track enters no cliff cell (exact supercover
-    walk), its lateral move is at most ``max_lateral`` positions and its grade
-    ``|dz| / horizontal`` is at most ``tan(max_grade_deg)``. Step cost, in metres::
-
-        length_3d * (1 + (E_a + E_b) / 2) + climb_weight * max(dz, 0)
-
-    with E the threat exposure at the two ends (:mod:`antmarch.planners.threats`). Path
-    points are world (x, y, z) in metres.
+Two objectives build one: :func:`book_lattice` (the textbook's chapter-24 experiment) and
+:func:`march_lattice` (walking on the ground); each says its planes, moves and step cost.
 """
 
 from __future__ import annotations
@@ -201,7 +180,17 @@ def book_lattice(
     max_lateral: int = 2,
     max_level_step: int = 2,
 ) -> PlaneLattice:
-    """The book's lattice: start (y, h) in column x = 1, goal (y, h) in column x = W (1-based)."""
+    """The book's lattice: start (y, h) in column x = 1, goal (y, h) in column x = W (1-based).
+
+    Planes are the terrain columns x = 1..W, lateral positions the rows y = 1..H, levels
+    h = 1..n_levels at altitude 200*h m (1-based, as in the book; the arrays are 0-based,
+    ``state = (y-1) * n_levels + (h-1)``). A point is feasible where the ground is lower,
+    ``heights[y-1, x-1] < 200*h``. |dy| <= 2 and |dh| <= 2. Step cost
+    ``sqrt(1 + dy^2 + dh^2) + h_j`` with h_j the level reached. The start and goal are
+    fixed by the experiment and exempt from the feasibility test: the book's goal
+    (y, h) = (8, 5) at x = 21 sits exactly on the ground (1000 m). Path points are
+    (x, y, altitude m), x and y the 1-based grid indices.
+    """
     nr, nc = terrain.shape
     for name, (y, h) in (("start", start), ("goal", goal)):
         if not (1 <= int(y) <= nr and 1 <= int(h) <= n_levels):
@@ -276,7 +265,21 @@ def march_lattice(
     threats: Sequence[Threat] = (),
     model: MarchModel = MarchModel(),
 ) -> PlaneLattice:
-    """The march lattice between world points ``start`` and ``goal`` (metres)."""
+    """The march lattice between world points ``start`` and ``goal`` (metres).
+
+    The main axis runs from the start to the goal (any two points on the map). Planes are
+    spaced at most ``plane_spacing`` apart so that the goal is the last plane's centre
+    point; lateral positions are ``lateral_spacing`` apart and cover the whole map.
+    Heights are the bilinear ground. A step is feasible when both ends are on the map and
+    off cliff cells, its straight ground track enters no cliff cell (exact supercover
+    walk), its lateral move is at most ``max_lateral`` positions and its grade
+    ``|dz| / horizontal`` is at most ``tan(max_grade_deg)``. Step cost, in metres::
+
+        length_3d * (1 + (E_a + E_b) / 2) + climb_weight * max(dz, 0)
+
+    with E the threat exposure at the two ends (:mod:`antmarch.planners.threats`). Path
+    points are world (x, y, z) in metres.
+    """
     sx, sy = (float(v) for v in start)
     gx, gy = (float(v) for v in goal)
     for name, (px, py) in (("start", (sx, sy)), ("goal", (gx, gy))):

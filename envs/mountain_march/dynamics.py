@@ -3,39 +3,17 @@
 Pure functions of arrays; they know nothing of PettingZoo and draw no random numbers. A
 step is one kernel call, :func:`~antmarch.envs.mountain_march.observations.step_and_observe`
 (:func:`march_step`, then the observations), so that at 10 agents the dispatch cost stays
-small and at 1000 agents every per-agent loop runs compiled.
+small and at 1000 agents every per-agent loop runs compiled. :func:`march_step` says how
+agents walk, meet cliffs and keep apart.
 
-Walking: an agent asks for a velocity as a fraction of its own top speed. Its speed is
-Tobler's hiking function of the slope along its heading, times its fitness. Every move of a
-step is swept against the cliff mask along the straight line from where the agent began the
-step: a move is cut short (by bisection on the exact cell walk of ``segment_hits_mask``) at
-the last point whose line from the start touches no cliff cell. So no step ends on, or passes
-through, a cliff cell, however long the step, and the straight line from the old position to
-the new one is clear. An agent that would enter a cliff stops at its edge and slides along it
-with what is left of its step, axis by axis. Separation then pushes apart agents closer than
-the minimum distance, pass after pass until no pair is too close; when a cliff (or the map's
-edge) stops one agent of a pair, the other takes the whole push. Where cliffs pin both (as
-where two cliff cells meet at a corner), the passes give up after ``sep_iters``, and the agents
-still too close stay where they began the step (:func:`hold_back`). The pairs that may come too
-close are listed once from a uniform grid, out to the minimum distance plus a skin, and the
-passes visit only them; the list is made again only when some agent has moved more than half
-the skin since, so it always holds every pair that can be too close.
-
-The kernel convention (the same in both envs; the pattern for the next one):
-
-- ``params.py`` builds a ``KernelParams`` (a :class:`typing.NamedTuple` of scalars, with units)
-  once from the frozen parameter dataclasses, by one function
-  (:func:`~antmarch.envs.mountain_march.params.kernel_params`);
-- ``world.py`` packs the world's arrays, with the grid they lie on, into a ``KernelWorld`` (a
-  NamedTuple) by one function (:func:`~antmarch.envs.mountain_march.world.kernel_world`);
-- ``dynamics.py`` (this module) holds the step kernels and ``observations.py`` the observation
-  kernel; each takes the state arrays, then ``p: KernelParams`` and ``w: KernelWorld`` as one
-  argument each, and reads them by field name (``p.dt``, ``w.cliff``), never by position. A
-  kernel reads the fields once and hands its inner helpers the few it needs (numba passes a
-  NamedTuple by value, and these helpers run per agent and per pair).
-
-numba types a NamedTuple by its fields, so the kernels compile once per env configuration and
-a field read costs what a local variable does.
+The kernel convention (the same in both envs; the pattern for the next one): ``params.py``
+builds a ``KernelParams`` NamedTuple of scalars, with units, by one function
+(:func:`~antmarch.envs.mountain_march.params.kernel_params`); ``world.py`` packs the world's
+arrays into a ``KernelWorld`` NamedTuple (:func:`~antmarch.envs.mountain_march.world.kernel_world`);
+each kernel takes the state arrays, then ``p`` and ``w``, and reads them by field name
+(``p.dt``, ``w.cliff``), never by position, once, handing its per-agent and per-pair helpers
+the few fields they need (numba passes a NamedTuple by value, and types it by its fields, so
+the kernels compile once per env configuration and a field read costs what a local does).
 """
 
 from __future__ import annotations
@@ -255,6 +233,22 @@ def march_step(
     ``p`` is the :class:`~antmarch.envs.mountain_march.params.KernelParams` and ``w`` the
     :class:`~antmarch.envs.mountain_march.world.KernelWorld`.
 
+    Walking: an agent asks for a velocity as a fraction of its own top speed. Its speed is
+    Tobler's hiking function of the slope along its heading, times its fitness. Every move of a
+    step is swept against the cliff mask along the straight line from where the agent began the
+    step: a move is cut short (by bisection on the exact cell walk of ``segment_hits_mask``) at
+    the last point whose line from the start touches no cliff cell. So no step ends on, or passes
+    through, a cliff cell, however long the step, and the straight line from the old position to
+    the new one is clear. An agent that would enter a cliff stops at its edge and slides along it
+    with what is left of its step, axis by axis. Separation then pushes apart agents closer than
+    the minimum distance, pass after pass until no pair is too close; when a cliff (or the map's
+    edge) stops one agent of a pair, the other takes the whole push. Where cliffs pin both (as
+    where two cliff cells meet at a corner), the passes give up after ``sep_iters``, and the agents
+    still too close stay where they began the step (:func:`hold_back`). The pairs that may come too
+    close are listed once from a uniform grid, out to the minimum distance plus a skin, and the
+    passes visit only them; the list is made again only when some agent has moved more than half
+    the skin since, so it always holds every pair that can be too close.
+
     ``act[k]`` is the desired velocity of agent ``live[k]`` as a fraction of its top speed (the
     norm is capped at 1). Per live agent it writes: metres of straight-line distance to the goal
     gained, metres climbed, health lost, 3D path length, whether a sniper saw it, and its
@@ -274,7 +268,7 @@ def march_step(
 
 @njit(cache=True, inline="always")  # a call per agent (pair) would pay for its array arguments
 def _walk(pos, live, act, fitness, p, w):
-    """Each live agent walks its action for one step, swept against the cliffs (module docstring)."""
+    """Each live agent walks its action for one step, swept against the cliffs (see :func:`march_step`)."""
     n = live.shape[0]
     cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
     for k in range(n):
