@@ -43,6 +43,7 @@ def test_rllib_ppo_trains_on_the_leaders_with_scripted_followers(capsys):
     assert "iteration 2:" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_rllib_wrapper_renders_and_ends_every_episode():
     from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
@@ -59,6 +60,7 @@ def test_rllib_wrapper_renders_and_ends_every_episode():
         assert truncs["__all__"] == (step == 12) and not terms["__all__"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "make",
     [
@@ -90,6 +92,7 @@ def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
     assert td["next", "done"].any(), "the 40-step episode ended inside the rollout"
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_benchmarl_mappo_trains_on_the_task():
     out = load("torchrl_benchmarl").main(

@@ -104,7 +104,7 @@ def test_env_rollouts_agree_across_executors(ray_session):
     _same(run_tasks(tasks, executor="ray", progress=False), local)
 
 
-@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=pytest.mark.rl)])
+@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=[pytest.mark.rl, pytest.mark.slow])])
 def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")
@@ -112,7 +112,9 @@ def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, reques
     assert run_tasks(tasks, executor=executor, max_workers=2, progress=False) == [0, 1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("executor", ["serial", "local", pytest.param("ray", marks=pytest.mark.rl)])
+@pytest.mark.parametrize(
+    "executor", ["serial", "local", pytest.param("ray", marks=[pytest.mark.rl, pytest.mark.slow])]
+)
 def test_a_failing_task_is_named(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")

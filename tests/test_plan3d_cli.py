@@ -66,6 +66,7 @@ def test_march_paths_from_the_cli_keep_the_move_model_and_avoid_a_sniper(capsys,
         assert exposure(spec.terrain, threats, path[:, 0], path[:, 1]).sum() < seen_free, key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "argv",
     [

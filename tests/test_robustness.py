@@ -82,6 +82,7 @@ def _aco3d_in_subprocess(kwargs: dict) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kwargs", [{"w_distance": 400.0}, {"w_goal": 1e6}, {"w_safety": 1e6}])
 def test_aco3d_with_underflowing_weights_plans_a_real_path(kwargs):
     proc = _aco3d_in_subprocess(kwargs)
