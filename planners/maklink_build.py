@@ -11,13 +11,6 @@ crosses no obstacle and touches no accepted link except at a shared end point.
 Every corner has a candidate that resolves it (in a simple polygon a reflex vertex always
 sees another vertex strictly inside its angle, and the cell vertices are all candidates),
 so the greedy pass ends with convex cells; the result is checked all the same.
-
-Scale: a corner's link is short, so each corner first takes only its ``_NEAREST`` nearest
-candidate ends in the directions that would resolve it (and its own border feet); the
-corners still left with a free angle above 180 deg then take 16 times as many ends in
-their free angle, then every end, each time on top of the links so far. Each test of a
-candidate looks only at the rings and links whose bounding boxes meet the candidate's, so
-a scene of n obstacles is linked in about n log n time rather than n^3.
 """
 
 from __future__ import annotations
@@ -39,7 +32,15 @@ _NEAREST = 24  # candidate ends per corner in the first pass
 
 
 def auto_links(free: FreeSpace) -> np.ndarray:
-    """MAKLINK free links ((m, 2, 2) float64) for the free space ``free``."""
+    """MAKLINK free links ((m, 2, 2) float64) for the free space ``free``.
+
+    Scale: a corner's link is short, so each corner first takes only its ``_NEAREST`` nearest
+    candidate ends in the directions that would resolve it (and its own border feet); the
+    corners still left with a free angle above 180 deg then take 16 times as many ends in
+    their free angle, then every end, each time on top of the links so far. Each test of a
+    candidate looks only at the rings and links whose bounding boxes meet the candidate's, so
+    a scene of n obstacles is linked in about n log n time rather than n^3.
+    """
     ring_xy, ring_off = free.ring_xy, free.ring_off
     theta0, width, twin = _wedges(ring_xy, ring_off)
     # a corner where rings pinch (an obstacle touching the border or another one at a point)

@@ -5,20 +5,8 @@ copy of a template dict of the live agents' names (sized once, so never resized)
 ``update`` with the values (the rewards from one ``tolist()``; the flags only when some agent
 is done).
 
-The observations are rows of one array per step, and ``obs[agent]`` a view of its row. Making a
-thousand views costs more than the rest of the dict, so the arrays are pooled with views of
-all their rows made once (:meth:`AgentDicts.new_observations`): a step reuses an array only when
-nothing but the pool refers to it or to any of its rows (the CPython reference counts say so),
-so an observation kept from an earlier step, or any view of it, still holds that step's values.
-
-Per-agent infos are the exception: a dict of a dozen Python floats per agent costs more than
-the whole simulation step. Each step instead fills one ``(n, k)`` float64 table of every live
-agent's info values (:class:`InfoTable`, one vectorised pass) and ``infos[agent]`` is an
-:class:`AgentInfo` over its row. The table is fresh each step and nothing
-writes it afterwards, so an info kept from an earlier step still holds that step's values; an
-:class:`AgentInfo` is a real ``dict`` that reads one key from its row, and fills itself from it
-on any other read. The objects themselves are pooled: one that nobody but the env refers to any
-more is pointed at a later step's table instead of being made again (:meth:`AgentDicts.infos`).
+The observations and the infos are pooled views of one array or table per step;
+:class:`AgentDicts` says how, and why one kept from an earlier step still holds its values.
 """
 
 from __future__ import annotations
@@ -37,7 +25,23 @@ __all__ = ["OBS_POOL", "AgentDicts", "AgentInfo", "InfoSchema", "InfoTable", "in
 
 
 class AgentDicts:
-    """Builds the per-agent dicts for one list of live agents."""
+    """Builds the per-agent dicts for one list of live agents.
+
+    The observations are rows of one array per step, and ``obs[agent]`` a view of its row. Making a
+    thousand views costs more than the rest of the dict, so the arrays are pooled with views of
+    all their rows made once (:meth:`AgentDicts.new_observations`): a step reuses an array only when
+    nothing but the pool refers to it or to any of its rows (the CPython reference counts say so),
+    so an observation kept from an earlier step, or any view of it, still holds that step's values.
+
+    Per-agent infos are the exception: a dict of a dozen Python floats per agent costs more than
+    the whole simulation step. Each step instead fills one ``(n, k)`` float64 table of every live
+    agent's info values (:class:`InfoTable`, one vectorised pass) and ``infos[agent]`` is an
+    :class:`AgentInfo` over its row. The table is fresh each step and nothing
+    writes it afterwards, so an info kept from an earlier step still holds that step's values; an
+    :class:`AgentInfo` is a real ``dict`` that reads one key from its row, and fills itself from it
+    on any other read. The objects themselves are pooled: one that nobody but the env refers to any
+    more is pointed at a later step's table instead of being made again (:meth:`AgentDicts.infos`).
+    """
 
     def __init__(self, agents: Sequence[str] = ()) -> None:
         self._pools: tuple[list[AgentInfo], list[AgentInfo]] = ([], [])

@@ -5,13 +5,7 @@ layer on every frame (``draw_frame``). The frame is an ``(H, W, 3)`` uint8 array
 Surface shares (``pygame.image.frombuffer``), so pygame shapes and numba stamps draw into the
 same memory and ``rgb_array`` needs no conversion.
 
-A frame is laid out in three bands, so that nothing written covers the scene: a header band
-on top (one line of text, :meth:`PygameViewer.header_text`), the scene in the middle (scaled to
-fit, centred), and a legend band at the bottom (:meth:`PygameViewer.legend_items`, wrapped over
-as many rows as it needs). The frame keeps the size it would have without the bands; the scene
-shrinks to make room. Drawing in the scene is clipped to it, and whatever a stamp spills over
-its edge is wiped before the bands are drawn. A frame too small for the bands drops the legend,
-then the header.
+A frame is laid out in three bands (header, scene, legend; see :class:`PygameViewer`).
 
 The helpers below draw what every walking-agent view shows alike: the column, one colour per
 group with each leader ringed red (the seed's Fig. 14), the planned paths, the legend's swatches,
@@ -161,6 +155,14 @@ class PygameViewer:
     ``scene_rect`` (x, y, w, h) is where the scene is in the frame; ``to_px`` and ``transform``
     map world points into it. A subclass sets what ``header_text`` and ``legend_items`` read
     before calling ``__init__``, which lays the bands out.
+
+    A frame is laid out in three bands, so that nothing written covers the scene: a header band
+    on top (one line of text, :meth:`PygameViewer.header_text`), the scene in the middle (scaled to
+    fit, centred), and a legend band at the bottom (:meth:`PygameViewer.legend_items`, wrapped over
+    as many rows as it needs). The frame keeps the size it would have without the bands; the scene
+    shrinks to make room. Drawing in the scene is clipped to it, and whatever a stamp spills over
+    its edge is wiped before the bands are drawn. A frame too small for the bands drops the legend,
+    then the header.
     """
 
     metadata_modes = ("human", "rgb_array")
