@@ -1,23 +1,8 @@
 """The planning problems of a leader: a scene with its fire, or a terrain with its snipers.
 
-Evacuation: each method is the 2D planner of that name (planners/plan2d.py). The obstacles are the scene's polygons plus the fire zones grown by ``fire_margin``.
-Fire may overlap obstacles or run past the border, so the union of all of them is taken and
-clipped to the bounds (shapely) before the 2D planners see simple, disjoint polygons. The goal
-is the nearest exit (by the exact geodesic length) that no fire reaches within ``exit_margin``;
-its target point is the exit's centroid, or the free point of the exit nearest to it.
-
-March (each name its own planner, over the ``march`` lattice of the terrain and threats):
-
-* ``aco_improved``: Yan's 3D colony (ACO3D with its default weights: the eq. 6 heuristic in
-  the visual area) from the uniform starting pheromone, which plans better than the
-  coarse-to-fine start (examples/bench_plan3d.py);
-* ``aco_plus``: the same colony with ``MARCH_PARAMS``: our weights for marches, 10 ants x 60
-  iterations, and the band polish of its best route (ours);
-* ``aco_basic``: the textbook's chapter-24 colony (``ACO3DParams.textbook()``, q = S*M*D);
-* ``dijkstra``: Dijkstra (binary heap) over the lattice ``DIJKSTRA_COARSENING`` times coarser
-  in both directions, as the 2D Dijkstra runs over the coarse MAKLINK graph; its cost is
-  that of the route it returns (``march_path_cost``);
-* ``optimal``: the exact DP optimum of the lattice (an oracle).
+:func:`plan_evacuation` plans on a scene with the 2D planner of each method's name, around
+the fire; :func:`plan_march` plans over the ``march`` lattice of a terrain and its threats,
+each name its own 3D planner. Each says how.
 """
 
 from __future__ import annotations
@@ -126,6 +111,13 @@ def plan_evacuation(
 ) -> EvacuationRoute:
     """Plan from ``start`` to the nearest open exit, around obstacles and fire.
 
+    Each method is the 2D planner of that name (planners/plan2d.py). The obstacles are the
+    scene's polygons plus the fire zones grown by ``fire_margin``. Fire may overlap obstacles or
+    run past the border, so the union of all of them is taken and clipped to the bounds
+    (shapely) before the 2D planners see simple, disjoint polygons. The goal is the nearest exit
+    (by the exact geodesic length) that no fire reaches within ``exit_margin``; its target point
+    is the exit's centroid, or the free point of the exit nearest to it.
+
     Raises PlanError when every exit is blocked by fire or out of reach.
     """
     if method not in METHODS:
@@ -192,7 +184,21 @@ def plan_march(
     params: ACO3DParams | None = None,
     with_optimum: bool = False,
 ) -> tuple[np.ndarray, float, float | None]:
-    """(path (P, 3) world metres, its march cost, the DP optimum's cost or None)."""
+    """(path (P, 3) world metres, its march cost, the DP optimum's cost or None).
+
+    Each method name is its own planner, over the ``march`` lattice of the terrain and threats:
+
+    * ``aco_improved``: Yan's 3D colony (ACO3D with its default weights: the eq. 6 heuristic in
+      the visual area) from the uniform starting pheromone, which plans better than the
+      coarse-to-fine start (examples/bench_plan3d.py);
+    * ``aco_plus``: the same colony with ``MARCH_PARAMS``: our weights for marches, 10 ants x 60
+      iterations, and the band polish of its best route (ours);
+    * ``aco_basic``: the textbook's chapter-24 colony (``ACO3DParams.textbook()``, q = S*M*D);
+    * ``dijkstra``: Dijkstra (binary heap) over the lattice ``DIJKSTRA_COARSENING`` times coarser
+      in both directions, as the 2D Dijkstra runs over the coarse MAKLINK graph; its cost is
+      that of the route it returns (``march_path_cost``);
+    * ``optimal``: the exact DP optimum of the lattice (an oracle).
+    """
     if method not in METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     model = MarchModel() if model is None else model

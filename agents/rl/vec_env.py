@@ -1,20 +1,8 @@
 """A native SB3 vector env over ``step_arrays``: no per-agent dicts (extra ``rl``).
 
-:class:`ArrayVecEnv` is a Stable-Baselines3 ``VecEnv`` of ``n_envs`` copies of an antmarch env,
-one slot per agent of ``possible_agents`` (its fixed agent set), stepped through
-``env.unwrapped.step_arrays``. Agents that finish early are masked as SuperSuit's black death
-does (a zero observation and zero reward until the episode ends), and a copy's episode ends on
-its last real step: every slot of that copy is done, and the copy is reset. ``infos[slot]`` is
-empty on other steps; on that step it holds the ``terminal_observation``,
-``TimeLimit.truncated`` (whether the time limit ended it), ``episode`` (``{"r": return, "l":
-steps}`` of the slot's agent, as SB3's ``Monitor`` writes it, so PPO logs ``ep_rew_mean``),
-``is_success`` (the agent finished the first way of the env's ``outcomes``: evacuated,
-arrived; SB3 logs its rate) and ``copy_success_pct`` (the share of all the copy's agents,
-scripted ones too, that finished that way). ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset, so
-``PPO(..., seed=...)`` works.
-
-``env_fn`` may return a raw env or a :class:`~antmarch.agents.team.ScriptedAgents` over one: its
-scripted agents are then driven by its team each step, and only its exposed agents are slots.
+:class:`ArrayVecEnv` is a Stable-Baselines3 ``VecEnv`` of copies of an antmarch env, one slot
+per agent, that masks finished agents as SuperSuit's black death does; its docstring gives
+the slots, the infos and the seeding.
 """
 
 from __future__ import annotations
@@ -38,7 +26,24 @@ __all__ = ["ArrayVecEnv"]
 
 
 class ArrayVecEnv(VecEnv):
-    """SB3 ``VecEnv`` of ``n_envs`` copies of ``env_fn()`` stepped through ``step_arrays`` (see the module)."""
+    """SB3 ``VecEnv`` of ``n_envs`` copies of ``env_fn()`` stepped through ``step_arrays``.
+
+    :class:`ArrayVecEnv` is a Stable-Baselines3 ``VecEnv`` of ``n_envs`` copies of an antmarch env,
+    one slot per agent of ``possible_agents`` (its fixed agent set), stepped through
+    ``env.unwrapped.step_arrays``. Agents that finish early are masked as SuperSuit's black death
+    does (a zero observation and zero reward until the episode ends), and a copy's episode ends on
+    its last real step: every slot of that copy is done, and the copy is reset. ``infos[slot]`` is
+    empty on other steps; on that step it holds the ``terminal_observation``,
+    ``TimeLimit.truncated`` (whether the time limit ended it), ``episode`` (``{"r": return, "l":
+    steps}`` of the slot's agent, as SB3's ``Monitor`` writes it, so PPO logs ``ep_rew_mean``),
+    ``is_success`` (the agent finished the first way of the env's ``outcomes``: evacuated,
+    arrived; SB3 logs its rate) and ``copy_success_pct`` (the share of all the copy's agents,
+    scripted ones too, that finished that way). ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset, so
+    ``PPO(..., seed=...)`` works.
+
+    ``env_fn`` may return a raw env or a :class:`~antmarch.agents.team.ScriptedAgents` over one: its
+    scripted agents are then driven by its team each step, and only its exposed agents are slots.
+    """
 
     def __init__(self, env_fn: Callable[[], Any], n_envs: int = 1) -> None:
         from antmarch.agents.team import ScriptedAgents
