@@ -3,29 +3,15 @@
 Training runs the canonical PettingZoo path: SuperSuit ``black_death_v3`` (agents that finish
 early keep a zero observation and zero reward until the episode ends), then
 ``pettingzoo_env_to_vec_env_v1`` (every agent is one slot of a vector env), then
-``concat_vec_envs_v1`` (``n_envs`` copies side by side), then Stable-Baselines3 PPO. To train
-only some agents, pass an ``env_fn`` whose env drives the others itself (a scripted-agents
-wrapper); every agent the env exposes shares the one policy.
+``concat_vec_envs_v1`` (``n_envs`` copies side by side), then Stable-Baselines3 PPO
+(:func:`make_vec_env`, :func:`train_ppo`). To train only some agents, pass an ``env_fn`` whose
+env drives the others itself (a scripted-agents wrapper); every agent the env exposes shares
+the one policy. ``PPOPolicy(path)`` plays a saved model: ``act(agent, observation, env) ->
+action`` in the env's action space, and ``act_batch(agents, observations)`` for many agents in
+one forward pass.
 
-``PPOPolicy(path)`` plays a saved model: ``act(agent, observation, env) -> action`` in the env's
-action space, and ``act_batch(agents, observations)`` for many agents in one forward pass.
-
-:func:`make_vec_env` is that recipe as PettingZoo's SB3 tutorial writes it, for any exposure
-(every agent, or a :class:`~antmarch.agents.team.ScriptedAgents` env exposing the leaders or the
-followers), plus the one thing SuperSuit's vector env lacks for SB3: ``seed()``, so that
-``PPO(..., seed=...)`` works on it (SB3 calls ``env.seed(seed)``; the seeds reach the env copies
-at the next reset, copy ``i`` getting ``seed + i``).
-
-Notes on the libraries, as installed (stable-baselines3 2.x, SuperSuit 3.11, gymnasium 1.x):
-
-- SuperSuit 3.11's ``black_death_v3`` ends an episode only when every agent it is handed is
-  terminated *and* truncated, which no env does; so, with every PettingZoo env, it ends an
-  episode one step late, by stepping the env once more after its last agent has gone. The envs
-  answer that step with five empty dicts and move nothing (a ``ScriptedAgents`` env with no
-  exposed agent left does not move its scripted agents either), and the vector env reports the
-  episode's end on that step, with zero reward.
-- torch runs one thread: on machines with few cores, more threads make small MLPs far slower
-  (the threads contend for the cores the envs need).
+torch runs one thread: on machines with few cores, more threads make small MLPs far slower
+(the threads contend for the cores the envs need).
 """
 
 from __future__ import annotations
@@ -105,10 +91,23 @@ def _check_parallel_env(env: Any) -> ParallelEnv:
 def make_vec_env(env_fn: Callable[[], ParallelEnv], n_envs: int = 1, num_cpus: int = 0):
     """The SB3 vector env of ``n_envs`` copies of ``env_fn()``, one slot per possible agent.
 
-    SuperSuit's recipe (``black_death_v3``, ``pettingzoo_env_to_vec_env_v1``,
-    ``concat_vec_envs_v1``); ``num_cpus`` > 0 runs the copies in that many processes. The copies
-    are pickled from one env (SuperSuit's way), so the env must pickle. The result takes
-    ``seed()``, so ``PPO(policy, vec_env, seed=...)`` works.
+    SuperSuit's recipe as PettingZoo's SB3 tutorial writes it (``black_death_v3``,
+    ``pettingzoo_env_to_vec_env_v1``, ``concat_vec_envs_v1``), for any exposure (every agent, or a
+    :class:`~antmarch.agents.team.ScriptedAgents` env exposing the leaders or the followers);
+    ``num_cpus`` > 0 runs the copies in that many processes. The copies are pickled from one env
+    (SuperSuit's way), so the env must pickle. It adds the one thing SuperSuit's vector env lacks
+    for SB3, ``seed()``, so that ``PPO(policy, vec_env, seed=...)`` works (SB3 calls
+    ``env.seed(seed)``; the seeds reach the env copies at the next reset, copy ``i`` getting
+    ``seed + i``).
+
+    Notes on the libraries, as installed (stable-baselines3 2.x, SuperSuit 3.11, gymnasium 1.x):
+
+    - SuperSuit 3.11's ``black_death_v3`` ends an episode only when every agent it is handed is
+      terminated *and* truncated, which no env does; so, with every PettingZoo env, it ends an
+      episode one step late, by stepping the env once more after its last agent has gone. The envs
+      answer that step with five empty dicts and move nothing (a ``ScriptedAgents`` env with no
+      exposed agent left does not move its scripted agents either), and the vector env reports the
+      episode's end on that step, with zero reward.
     """
     _check_count("n_envs", n_envs)
     if not isinstance(num_cpus, int | np.integer) or isinstance(num_cpus, bool) or num_cpus < 0:
