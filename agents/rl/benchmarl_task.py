@@ -1,8 +1,23 @@
 """BenchMARL tasks of the antmarch envs (BenchMARL and TorchRL, extra ``rl``).
 
-:class:`AntmarchTask` is the :class:`benchmarl.environments.TaskClass` of evacuation_v0 and
-mountain_march_v0, built on BenchMARL's own PettingZoo task; its docstring shows an
-experiment.
+BenchMARL runs an env it does not ship through a :class:`benchmarl.environments.TaskClass`;
+:class:`AntmarchTask` is that class for evacuation_v0 and mountain_march_v0, built on
+BenchMARL's own PettingZoo task (the same specs: ``observation``, ``info`` and ``state`` per group), with the env made through TorchRL's ``PettingZooWrapper`` with masks
+(agents leave the env early)::
+
+    from benchmarl.algorithms import MappoConfig
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models.mlp import MlpConfig
+    from antmarch.agents.rl.benchmarl_task import AntmarchTask
+
+    task = AntmarchTask.evacuation(n_groups=1, n_followers=3, max_cycles=100)
+    Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(),
+               model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
+               seed=0, config=ExperimentConfig.get_from_yaml()).run()
+
+``config`` holds the env's keyword arguments; ``max_cycles`` is the episode length BenchMARL
+is told. The groups are ``leader`` (every leader) and ``follower_<g>`` (group g's followers):
+TorchRL groups agents by the name before the last underscore.
 """
 
 from __future__ import annotations
@@ -31,27 +46,7 @@ _ENVS = {
 
 
 class AntmarchTask(PettingZooClass):
-    """A BenchMARL task: ``name`` is ``"EVACUATION"`` or ``"MOUNTAIN_MARCH"``, ``config`` the env's kwargs.
-
-    BenchMARL runs an env it does not ship through a :class:`benchmarl.environments.TaskClass`;
-    :class:`AntmarchTask` is that class for evacuation_v0 and mountain_march_v0, built on
-    BenchMARL's own PettingZoo task (the same specs: ``observation``, ``info`` and ``state`` per group), with the env made through TorchRL's ``PettingZooWrapper`` with masks
-    (agents leave the env early)::
-
-        from benchmarl.algorithms import MappoConfig
-        from benchmarl.experiment import Experiment, ExperimentConfig
-        from benchmarl.models.mlp import MlpConfig
-        from antmarch.agents.rl.benchmarl_task import AntmarchTask
-
-        task = AntmarchTask.evacuation(n_groups=1, n_followers=3, max_cycles=100)
-        Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(),
-                   model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
-                   seed=0, config=ExperimentConfig.get_from_yaml()).run()
-
-    ``config`` holds the env's keyword arguments; ``max_cycles`` is the episode length BenchMARL
-    is told. The groups are ``leader`` (every leader) and ``follower_<g>`` (group g's followers):
-    TorchRL groups agents by the name before the last underscore.
-    """
+    """A BenchMARL task: ``name`` is ``"EVACUATION"`` or ``"MOUNTAIN_MARCH"``, ``config`` the env's kwargs."""
 
     def __init__(self, name: str, config: dict[str, Any] | None = None) -> None:
         if name not in _ENVS:
