@@ -5,20 +5,9 @@ A *task* is a picklable callable with its arguments, a deterministic function of
 So the executor changes where a task runs, never what it returns, and
 ``run_tasks(tasks, executor="local") == run_tasks(tasks, executor="ray")`` holds exactly.
 
-Executors:
-
-- ``"local"`` (default): a ``concurrent.futures.ProcessPoolExecutor`` with the ``forkserver``
-  start method where the platform has it, else ``spawn``, so no worker inherits the parent's
-  threads or locks. ``max_workers`` defaults to ``os.cpu_count()``.
-- ``"serial"``: every task in this process, one after the other (debugging, profiling).
-- ``"ray"`` (extra ``ray``): one ``ray.remote`` task per item. ``address=None`` starts a local
-  Ray with ``num_cpus=max_workers`` (or joins the Ray already initialised in this process);
-  ``address="auto"`` or ``"host:port"`` joins a cluster from one of its nodes (a remote
-  ``"ray://host:port"`` client needs ``ray[client]`` too). Whatever Ray session ``run_tasks``
-  started or joined, it shuts down before returning (a joined cluster keeps running). The
-  workers import the task functions by module name, so antmarch must be installed on every node.
-
-Results come back in task order. A tqdm progress bar goes to stderr when tqdm is installed.
+The executors are ``"local"`` (a process pool, the default), ``"serial"`` and ``"ray"`` (extra
+``ray``); :func:`run_tasks` says how each runs. Results come back in task order. A tqdm progress
+bar goes to stderr when tqdm is installed.
 """
 
 from __future__ import annotations
@@ -132,7 +121,19 @@ def run_tasks(
     """Run independent tasks and return their results in task order.
 
     tasks: ``Task`` objects, bare callables, or ``(fn, args[, kwargs])`` tuples.
-    executor: ``"local"`` (process pool), ``"serial"`` (this process) or ``"ray"``.
+    executor: ``"local"`` (process pool), ``"serial"`` (this process) or ``"ray"``:
+
+        - ``"local"`` (default): a ``concurrent.futures.ProcessPoolExecutor`` with the ``forkserver``
+          start method where the platform has it, else ``spawn``, so no worker inherits the parent's
+          threads or locks. ``max_workers`` defaults to ``os.cpu_count()``.
+        - ``"serial"``: every task in this process, one after the other (debugging, profiling).
+        - ``"ray"`` (extra ``ray``): one ``ray.remote`` task per item. ``address=None`` starts a local
+          Ray with ``num_cpus=max_workers`` (or joins the Ray already initialised in this process);
+          ``address="auto"`` or ``"host:port"`` joins a cluster from one of its nodes (a remote
+          ``"ray://host:port"`` client needs ``ray[client]`` too). Whatever Ray session ``run_tasks``
+          started or joined, it shuts down before returning (a joined cluster keeps running). The
+          workers import the task functions by module name, so antmarch must be installed on every node.
+
     max_workers: worker processes (local) or CPUs of a Ray started here; default ``os.cpu_count()``.
     address: Ray only: None starts a local Ray (or uses the one this process already runs),
         ``"auto"`` or an address joins a cluster.
