@@ -4,17 +4,7 @@
 station while :class:`~antmarch.agents.policies.ScriptedFollower` drives every follower inside
 the env (:class:`~antmarch.agents.team.ScriptedAgents`), stepped through
 :class:`~antmarch.agents.rl.vec_env.ArrayVecEnv`, the fastest path (no per-agent dicts). It
-writes into one folder:
-
-- ``model.zip``: the trained policy, with its training record (``antmarch.json``: the agents it
-  drove, so ``antmarch compare --policies ppo:model.zip`` runs it as the leaders of a team whose
-  followers are scripted);
-- ``curve.csv``: one row per finished training episode of an env copy: env steps so far, the
-  wall seconds of training so far, the leaders' mean return, and the share of the leaders and of
-  all the people of that copy that were evacuated when its episode ended;
-- ``checkpoint.zip`` and ``state.json``, rewritten every ``checkpoint_s`` seconds of training, so
-  that a run stopped at any point resumes (``resume=True``) from its last checkpoint, with the
-  same budget: the wall time and env steps already spent count against it.
+writes the trained model, its training curve and a checkpoint into one folder.
 
 Every file is written to a temporary file in the folder and renamed. The reward is the env's
 own (its named terms and default weights; see the evacuation docstring): no shaping is added.
@@ -146,7 +136,19 @@ def train_leaders(
     ppo_kwargs: Mapping[str, Any] | None = None,
     verbose: int = 0,
 ) -> dict[str, Any]:
-    """Train the leaders' PPO policy into ``out_dir`` (see the module docstring) and return its record.
+    """Train the leaders' PPO policy into ``out_dir`` and return its record.
+
+    It writes into ``out_dir``:
+
+    - ``model.zip``: the trained policy, with its training record (``antmarch.json``: the agents it
+      drove, so ``antmarch compare --policies ppo:model.zip`` runs it as the leaders of a team whose
+      followers are scripted);
+    - ``curve.csv``: one row per finished training episode of an env copy: env steps so far, the
+      wall seconds of training so far, the leaders' mean return, and the share of the leaders and of
+      all the people of that copy that were evacuated when its episode ended;
+    - ``checkpoint.zip`` and ``state.json``, rewritten every ``checkpoint_s`` seconds of training, so
+      that a run stopped at any point resumes (``resume=True``) from its last checkpoint, with the
+      same budget: the wall time and env steps already spent count against it.
 
     minutes: wall-clock budget of the training, over every resumed run together.
     max_env_steps: stop after this many env steps (every copy's step counts once), if sooner.
