@@ -7,7 +7,8 @@ failing scenes are found (then pinned with ``@example``).
 Tests that need an optional piece say so with a marker (registered in pyproject.toml):
 ``@pytest.mark.rl`` (the rl extra; ``@pytest.mark.rl("ray")`` names the modules when a test
 needs fewer or others), ``@pytest.mark.browser`` (the system Chromium and chromedriver, and
-selenium) and ``@pytest.mark.crowd`` (JuPedSim). Where the piece is missing such a test skips,
+selenium) and ``@pytest.mark.crowd("jupedsim")`` (the crowd extra; a bare ``crowd`` marks crowd
+validation, which needs nothing more). Where the piece is missing such a test skips,
 and the reason names what is missing and the line that installs it, so ``pytest -q`` passes on a
 machine with only the ``test`` extra. CI (.ci/run) installs the rl and ray extras and the
 browser: there a missing one is an error, not a skip, so those tests cannot silently stop running.
@@ -46,7 +47,7 @@ def why_missing(marker: str, args: tuple = ()) -> str | None:
         missing = _missing_modules(args or RL_MODULES)
         return f"needs {', '.join(missing)} (extras rl, ray): {TEST_INSTALL}" if missing else None
     if marker == "crowd":
-        missing = _missing_modules(args or ("jupedsim",))
+        missing = _missing_modules(args)
         return f"needs {', '.join(missing)} (extra crowd): {CROWD_INSTALL}" if missing else None
     if marker == "browser":
         from antmarch.agents.replay.browser import browser_missing

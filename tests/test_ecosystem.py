@@ -29,6 +29,7 @@ def load(name: str):
     return module
 
 
+@pytest.mark.slow
 @pytest.mark.rl("ray", "torch")
 def test_rllib_ppo_trains_on_the_leaders_with_scripted_followers(capsys):
     """Episodes end (RLlib's __all__ flags come out True on every last step) and PPO trains."""
@@ -41,6 +42,7 @@ def test_rllib_ppo_trains_on_the_leaders_with_scripted_followers(capsys):
     assert "iteration 2:" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 @pytest.mark.rl("ray", "torch")
 def test_rllib_wrapper_renders_and_ends_every_episode():
     from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
@@ -57,6 +59,7 @@ def test_rllib_wrapper_renders_and_ends_every_episode():
         assert truncs["__all__"] == (step == 12) and not terms["__all__"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "make",
     [
@@ -89,6 +92,7 @@ def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
     assert td["next", "done"].any(), "the 40-step episode ended inside the rollout"
 
 
+@pytest.mark.slow
 @pytest.mark.rl("benchmarl", "torchrl", "tensordict", "torch")
 def test_benchmarl_mappo_trains_on_the_task():
     out = load("torchrl_benchmarl").main(

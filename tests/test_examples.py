@@ -15,6 +15,7 @@ from antmarch.agents.evaluation.compare import make_team
 from antmarch.agents.policies import ScriptedFollower
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+pytestmark = pytest.mark.slow
 
 
 def load(name: str):

@@ -76,6 +76,7 @@ def _same(a: list, b: list) -> None:
 TASKS = [Task(noisy_walk, (seed, 20_000)) for seed in range(8)]
 
 
+@pytest.mark.slow
 @NEEDS_RAY
 def test_ray_started_here_is_shut_down_and_matches_serial():
     assert not ray.is_initialized()
@@ -90,6 +91,7 @@ def test_local_matches_serial_in_task_order():
     _same(run_tasks(TASKS, executor="local", max_workers=2), serial)
 
 
+@pytest.mark.slow
 @NEEDS_RAY
 def test_ray_matches_local(ray_session):
     local = run_tasks(TASKS, executor="local", max_workers=2, progress=False)
@@ -97,6 +99,7 @@ def test_ray_matches_local(ray_session):
     assert ray_session.is_initialized(), "a session run_tasks did not start stays up"
 
 
+@pytest.mark.slow
 @NEEDS_RAY
 def test_env_rollouts_agree_across_executors(ray_session):
     tasks = [Task(evacuation_rollout, (seed, 30)) for seed in range(4)]
@@ -107,7 +110,7 @@ def test_env_rollouts_agree_across_executors(ray_session):
     _same(run_tasks(tasks, executor="ray", progress=False), local)
 
 
-@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=NEEDS_RAY)])
+@pytest.mark.parametrize("executor", ["local", pytest.param("ray", marks=[NEEDS_RAY, pytest.mark.slow])])
 def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")
@@ -115,7 +118,9 @@ def test_results_keep_task_order_when_tasks_finish_out_of_order(executor, reques
     assert run_tasks(tasks, executor=executor, max_workers=2, progress=False) == [0, 1, 2, 3, 4]
 
 
-@pytest.mark.parametrize("executor", ["serial", "local", pytest.param("ray", marks=NEEDS_RAY)])
+@pytest.mark.parametrize(
+    "executor", ["serial", "local", pytest.param("ray", marks=[NEEDS_RAY, pytest.mark.slow])]
+)
 def test_a_failing_task_is_named(executor, request):
     if executor == "ray":
         request.getfixturevalue("ray_session")

@@ -143,6 +143,7 @@ def test_sb3_ppo_with_its_own_seed_trains_on_any_exposure(which):
         assert np.array_equal(v.numpy(), w.numpy()), k
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("continuous", [True, False], ids=["box", "discrete"])
 @pytest.mark.rl
 def test_train_save_load_act(tmp_path, continuous):
@@ -190,6 +191,7 @@ def test_train_save_load_act(tmp_path, continuous):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_training_is_deterministic_for_a_seed(tmp_path):
     def params(path):
@@ -206,6 +208,7 @@ def test_training_is_deterministic_for_a_seed(tmp_path):
     assert any(not np.array_equal(a[k], c[k]) for k in a), "another seed trains another policy"
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_stochastic_play_repeats_with_the_policy_seed(tmp_path):
     path = rl.train_ppo(GoalReach, total_timesteps=256, seed=0, save_path=tmp_path / "m.zip")
@@ -220,6 +223,7 @@ def test_stochastic_play_repeats_with_the_policy_seed(tmp_path):
     assert np.all(np.abs(first) <= 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_bad_input_is_named(tmp_path):
     with pytest.raises(ValueError, match="total_timesteps"):
@@ -255,6 +259,7 @@ def test_bad_input_is_named(tmp_path):
         policy.act_batch(["agent_0", "agent_1"], np.array([[0, 0, 0, 0], [0, np.nan, 0, 0]], np.float32))
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_train_only_the_leader_with_scripted_followers(tmp_path):
     """A subset of agents trains through ScriptedAgents; the saved policy then plays in a Team."""
@@ -282,6 +287,7 @@ def test_train_only_the_leader_with_scripted_followers(tmp_path):
     assert steps == 50
 
 
+@pytest.mark.slow
 @pytest.mark.rl
 def test_example_trains_plots_and_compares(tmp_path):
     args = ["--out", str(tmp_path / "run"), "--env-steps", "300", "--groups", "2", "--agents", "3"]

@@ -20,6 +20,8 @@ from antmarch.agents.replay.recorder import ReplayRecorder
 # (tests/conftest.py); under CI, which installs them, that is an error instead.
 pytestmark = pytest.mark.browser
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 TIMEOUT_S = 150  # per test, generous: software WebGL on a shared machine is slow
 
 

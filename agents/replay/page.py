@@ -66,9 +66,9 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.output.files import atomic_write, check_output
+from antmarch.agents.replay.episode import Replay
 from antmarch.agents.replay.frames import MAX_BYTES, MAX_FRAMES, frame_stride, kept_frames, quantise
 from antmarch.agents.replay.player import PLAYER, TEMPLATE
-from antmarch.agents.replay.recorder import Replay
 from antmarch.agents.replay.scenes import (
     FIRE_HEIGHT,
     MAX_SURFACE,

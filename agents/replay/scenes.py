@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.agents.replay.episode import Replay
 from antmarch.agents.replay.frames import kept_frames
-from antmarch.agents.replay.recorder import Replay
 
 MAX_SURFACE = 64  # terrain nodes a side at most on the page
 WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to

@@ -21,7 +21,7 @@ Per substep (social force model, Helbing & Molnár 1995, with soft parameters fo
    2 radius - max_overlap are set apart to that distance, pass after pass (each body half of
    it, swept against the walls), and lose their closing velocity, so that no two bodies
    overlap by more than ``max_overlap`` at the end of a substep where the passes converge
-   (measured: at most 5.0 cm in RiMEA 9's doors and a 1 m bottleneck, 4.5 cm at a held 4 P/m²).
+   (tests/test_evacuation_contact.py holds it at a 1 m door).
    This is a displacement, not a walk: the velocities stay capped at max_speed (the exchange of
    closing velocity is capped too), but a squeezed
    body may be set further than max_speed * dt from where it began the substep (each correction

@@ -24,7 +24,7 @@ __all__ = ["world_step"]
 def _exit_distances(pos, fs, status, idx, w, dirs):
     """Geodesic distance (into ``fs[:, F_DIST]``) and direction (``dirs``) to the nearest safe exit."""
     # The arrays taken from ``w`` once: taken in the loop, each costs atomic reference counting
-    # per agent (0.17-0.22 ms against 0.11-0.14 ms at 1000 agents).
+    # per agent.
     field_t, field_d, field_meta = w.field_t, w.field_d, w.field_meta
     for k in range(idx.shape[0]):
         i = idx[k]
