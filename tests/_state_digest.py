@@ -1,0 +1,76 @@
+"""A digest of the whole state of an env, for tests that a refused call changed nothing.
+
+Every attribute of ``env.unwrapped`` is walked: arrays by dtype, shape and bytes, generators
+by their bit generator's state, numbers and strings by repr, containers and plain objects
+(the world, fire, field and measurement records) by their items, shapely geometries by WKB.
+Only the caches of derived, immutable set-ups are left out (the world variants and spawners
+kept for reuse, the renderers), since building one more of those is no change of state.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import numpy as np
+
+# memoised set-ups, not state: a refused reset may add an entry without changing the episode
+CACHES = frozenset({"_worlds", "_spawners", "_viewers"})
+
+
+def state_digest(env: Any) -> str:
+    """sha256 over every part of the state of ``env`` (see the module docstring)."""
+    u = getattr(env, "unwrapped", env)
+    h = hashlib.sha256()
+    seen: set[int] = set()
+    for key in sorted(vars(u)):
+        if key in CACHES:
+            continue
+        h.update(key.encode())
+        _feed(h, getattr(u, key), seen, 0)
+    return h.hexdigest()
+
+
+def _feed(h: Any, value: Any, seen: set[int], depth: int) -> None:
+    if value is None or isinstance(value, (bool, int, float, complex, str, bytes, np.generic)):
+        h.update(repr(value).encode())
+        return
+    if isinstance(value, np.ndarray):
+        h.update(f"{value.dtype}{value.shape}".encode())
+        if value.dtype.kind == "O":
+            for item in value.ravel():
+                _feed(h, item, seen, depth + 1)
+        else:
+            h.update(np.ascontiguousarray(value).tobytes())
+        return
+    if isinstance(value, np.random.Generator):
+        h.update(repr(value.bit_generator.state).encode())
+        return
+    if hasattr(value, "wkb"):  # a shapely geometry
+        h.update(value.wkb)
+        return
+    if id(value) in seen or depth > 6 or callable(value) and not hasattr(value, "__dict__"):
+        h.update(type(value).__name__.encode())
+        return
+    seen.add(id(value))
+    if isinstance(value, dict):
+        for k in sorted(value, key=repr):
+            if k in CACHES:
+                continue
+            h.update(repr(k).encode())
+            _feed(h, value[k], seen, depth + 1)
+    elif isinstance(value, (list, tuple, set, frozenset)):
+        h.update(f"{type(value).__name__}{len(value)}".encode())
+        items = sorted(value, key=repr) if isinstance(value, (set, frozenset)) else value
+        for item in items:
+            _feed(h, item, seen, depth + 1)
+    elif hasattr(value, "__dict__") or hasattr(value, "__slots__"):
+        h.update(type(value).__name__.encode())
+        names = sorted(getattr(value, "__dict__", {})) or sorted(getattr(value, "__slots__", ()))
+        for k in names:
+            if k in CACHES:
+                continue
+            h.update(k.encode())
+            _feed(h, getattr(value, k, None), seen, depth + 1)
+    else:
+        h.update(repr(value).encode())
