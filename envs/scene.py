@@ -36,7 +36,7 @@ from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
 __all__ = ["Exit", "Fire", "Measure", "Obstacle", "Region", "Scene", "SceneError", "builtin_scenes"]
-__all__ += ["load_scene"]
+__all__ += ["MAX_SPREAD_RATE", "load_scene", "number_array"]
 
 _SCENE_KEYS = {"name", "units", "bounds", "obstacles", "start", "goal", "links", "exits", "fires", "spawn"}
 _SCENE_KEYS |= {"clearance", "measure"}
@@ -44,6 +44,9 @@ _REQUIRED = ("bounds", "obstacles", "start", "goal")
 _OBSTACLE_KEYS = {"name", "label", "polygon"}
 _EXIT_KEYS = {"name", "polygon"}  # and of a spawn region
 _FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
+# scene units per second: a fire's growth stays far inside the float range over any episode
+# (max_cycles steps), where a grown outline is still a polygon
+MAX_SPREAD_RATE = 1e6
 _MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
@@ -247,6 +250,15 @@ def _point(value: Any, field_name: str) -> np.ndarray:
     if arr.shape != (2,):
         raise SceneError(f"{field_name}: expected [x, y], got {show(value)}")
     return arr
+
+
+def number_array(value: Any, field_name: str, depth: int, finite: bool = True) -> np.ndarray:
+    """Nested lists (or arrays) of real numbers, ``depth`` levels deep, as a float64 array.
+
+    For values other than scenes that must be numbers too (reset options): strings, bools,
+    complex numbers and integers beyond the float range are a SceneError naming ``field_name``.
+    """
+    return _floats(value, field_name, depth, finite)
 
 
 def _floats(value: Any, field_name: str, depth: int, finite: bool = True) -> np.ndarray:
@@ -566,8 +578,10 @@ def _fire(obj: Any, fname: str, bounds: tuple[float, ...]) -> Fire:
 def _fire_shape(obj: Any, fname: str) -> Fire:
     obj = _check_keys(obj, _FIRE_KEYS, fname)
     rate = obj.get("spread_rate", 0.0)
-    if not (is_number(rate) and rate >= 0):
-        raise SceneError(f"{fname}.spread_rate: expected a number >= 0, got {show(rate)}")
+    if not (is_number(rate) and 0 <= rate <= MAX_SPREAD_RATE):
+        raise SceneError(
+            f"{fname}.spread_rate: expected a number in [0, {MAX_SPREAD_RATE:g}], got {show(rate)}"
+        )
     name = _name(obj, fname, f"fire{fname[6:-1]}")
     has_poly = "polygon" in obj
     has_circle = "center" in obj or "radius" in obj

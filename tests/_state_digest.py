@@ -2,7 +2,8 @@
 
 Every attribute of ``env.unwrapped`` is walked: arrays by dtype, shape and bytes, generators
 by their bit generator's state, numbers and strings by repr, containers and plain objects
-(the world, fire, field and measurement records) by their items, shapely geometries by WKB.
+(the world, fire, field and measurement records) by their own attributes, read without
+triggering anything lazy, and shapely geometries by WKB.
 Only the caches of derived, immutable set-ups are left out (the world variants and spawners
 kept for reuse, the renderers), since building one more of those is no change of state.
 """
@@ -13,6 +14,7 @@ import hashlib
 from typing import Any
 
 import numpy as np
+import shapely
 
 # memoised set-ups, not state: a refused reset may add an entry without changing the episode
 CACHES = frozenset({"_worlds", "_spawners", "_viewers"})
@@ -46,7 +48,7 @@ def _feed(h: Any, value: Any, seen: set[int], depth: int) -> None:
     if isinstance(value, np.random.Generator):
         h.update(repr(value.bit_generator.state).encode())
         return
-    if hasattr(value, "wkb"):  # a shapely geometry
+    if isinstance(value, shapely.Geometry):
         h.update(value.wkb)
         return
     if id(value) in seen or depth > 6 or callable(value) and not hasattr(value, "__dict__"):
@@ -54,23 +56,41 @@ def _feed(h: Any, value: Any, seen: set[int], depth: int) -> None:
         return
     seen.add(id(value))
     if isinstance(value, dict):
-        for k in sorted(value, key=repr):
+        # dict's own storage, and a subclass's slots (an info that fills itself on first read
+        # holds its table and row there)
+        for k in sorted(dict.keys(value), key=repr):
             if k in CACHES:
                 continue
             h.update(repr(k).encode())
-            _feed(h, value[k], seen, depth + 1)
+            _feed(h, dict.__getitem__(value, k), seen, depth + 1)
+        if type(value) is not dict:
+            _feed_attributes(h, value, seen, depth)
     elif isinstance(value, (list, tuple, set, frozenset)):
         h.update(f"{type(value).__name__}{len(value)}".encode())
         items = sorted(value, key=repr) if isinstance(value, (set, frozenset)) else value
         for item in items:
             _feed(h, item, seen, depth + 1)
-    elif hasattr(value, "__dict__") or hasattr(value, "__slots__"):
-        h.update(type(value).__name__.encode())
-        names = sorted(getattr(value, "__dict__", {})) or sorted(getattr(value, "__slots__", ()))
-        for k in names:
-            if k in CACHES:
-                continue
-            h.update(k.encode())
-            _feed(h, getattr(value, k, None), seen, depth + 1)
+    elif hasattr(type(value), "__dict__"):
+        _feed_attributes(h, value, seen, depth)
     else:
         h.update(repr(value).encode())
+
+
+def _feed_attributes(h: Any, value: Any, seen: set[int], depth: int) -> None:
+    """The instance's own attributes and slots, read without getattr: a lazy record must not
+    change by being digested."""
+    h.update(type(value).__name__.encode())
+    own = dict(vars(value)) if hasattr(value, "__dict__") else {}
+    for cls in type(value).__mro__:
+        for slot in getattr(cls, "__slots__", ()):
+            if slot not in own and slot != "__dict__":
+                descriptor = cls.__dict__.get(slot)
+                try:
+                    own[slot] = descriptor.__get__(value, cls) if descriptor is not None else None
+                except AttributeError:  # a slot not set
+                    own[slot] = None
+    for k in sorted(own):
+        if k in CACHES:
+            continue
+        h.update(k.encode())
+        _feed(h, own[k], seen, depth + 1)

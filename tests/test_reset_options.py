@@ -72,7 +72,7 @@ def test_follower_spacing_option_never_overlaps(spacing):
 
 def test_follower_spacing_too_long_for_the_scene_is_refused():
     env = evacuation_v0.parallel_env()
-    with pytest.raises(InputError, match=r"^follower_spacing: .*1e\+?0?5"):
+    with pytest.raises(InputError, match=r"^follower_spacing: .*up to 100000.0 m"):
         env.reset(seed=0, options={"follower_spacing": 1e5})
 
 
@@ -98,7 +98,10 @@ def test_follower_spacing_too_long_for_the_scene_is_refused():
         ({"follower_spacing": "3"}, "follower_spacing"),
         ({"closed_exits": [["N"]]}, "closed_exits"),
         ({"closed_exits": [True]}, "closed_exits"),
-        ({"spawn_regions": [[[10, 150], [40, 150], [40, 190], [10, 190]]], "min_separation": True}, "min_separation"),
+        (
+            {"spawn_regions": [[[10, 150], [40, 150], [40, 190], [10, 190]]], "min_separation": True},
+            "min_separation",
+        ),
         ({"spawn_regions": [[[10, 150], [40, 150], [40, 190], ["10", 190]]]}, "spawn_regions"),
         ({"inflow": {"region": [[10, 150], [40, 150], [40, 190], [10, 190]], "rate": True}}, "inflow.rate"),
         ({"fires": [{"center": [110, 189], "radius": 9, "spread_rate": 1e200}]}, "fires"),
@@ -115,7 +118,9 @@ def test_bad_options_are_one_input_error_naming_the_field(options, field):
     "make",
     [
         lambda: _evac(fire_spread_rate=1e200),
-        lambda: _evac(scene={**_station(), "fires": [{"center": [110, 189], "radius": 9, "spread_rate": 1e200}]}),
+        lambda: _evac(
+            scene={**_station(), "fires": [{"center": [110, 189], "radius": 9, "spread_rate": 1e200}]}
+        ),
     ],
 )
 def test_fire_spread_rate_beyond_the_bound_is_refused_up_front(make):
@@ -229,7 +234,7 @@ def test_a_spawn_region_that_fits_still_fills():
 REFUSED = [
     {"positions": _column(N - 1)},
     {"positions": _column(N - 1) + [[20.0, 170.0]]},  # overlaps the first
-    {"spawn_regions": [[[10, 150], [12, 150], [12, 152], [10, 152]]]},  # over-full
+    {"spawn_regions": [[[10, 150], [11, 150], [11, 151], [10, 151]]]},  # over-full
     {"follower_spacing": 1e5},
     {"periodic": [105.0, 190.0]},  # the people start outside the corridor
     {"closed_exits": ["M", "N"]},

@@ -8,12 +8,14 @@ An action dict becomes one ``(n, 2)`` float64 array in the order of ``env.agents
 path reads the values with one ``np.array``, which also finds whether they all have one shape.
 Actions for agents that have already finished are dropped, as PettingZoo's own envs do; any
 problem (a name that is no agent of the env, a missing action, a wrong shape, a NaN, a value
-outside the space) falls to a slow path that raises a ValueError naming the agent.
+outside the space, a bool where a number belongs) falls to a slow path that raises an
+InputError naming the agent.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from operator import attrgetter
 
 import numpy as np
 from gymnasium import spaces
@@ -25,6 +27,27 @@ __all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter"]
 _S = float(np.sqrt(0.5))
 # A bool is not an action, alone or among integers (numpy would read True as 1).
 _BOOL_TYPES = frozenset({bool, np.bool_})
+_BOOL_DTYPE = np.dtype(np.bool_)
+_dtype_of = attrgetter("dtype")
+
+
+def _holds_bool(values: list) -> bool:
+    """Whether a bool hides among continuous action values: numpy stacks ``[True, False]`` or a
+    bool array among float arrays as numbers. Arrays are judged by their dtypes alone (no Python
+    loop over numbers); only lists and tuples are looked into."""
+    if set(map(type, values)) == {np.ndarray}:
+        return _BOOL_DTYPE in set(map(_dtype_of, values))
+    for v in values:
+        if isinstance(v, np.ndarray):
+            if v.dtype == _BOOL_DTYPE:
+                return True
+        elif isinstance(v, (list, tuple)):
+            if _BOOL_TYPES & set(map(type, v)):
+                return True
+        elif type(v) in _BOOL_TYPES:
+            return True
+    return False
+
 
 # Unit vectors of the 9 discrete actions: stand, then E, NE, N, NW, W, SW, S, SE.
 DISCRETE_DIRECTIONS = np.array(
@@ -113,6 +136,8 @@ class ActionAdapter:
         """
         arr = np.asarray(actions)
         n = len(agents)
+        if arr.dtype == _BOOL_DTYPE:
+            raise InputError(f"actions: expected numbers, got an array of bools of shape {arr.shape}")
         want = (n, 2) if self.continuous else (n,)
         if arr.shape != want:
             raise InputError(f"actions: expected shape {want} for {n} agents, got {arr.shape}")
@@ -135,7 +160,7 @@ class ActionAdapter:
                 arr = np.array(values)
             except (ValueError, TypeError):
                 return None
-            if arr.shape != (n, 2) or arr.dtype.kind not in "fiu":
+            if arr.shape != (n, 2) or arr.dtype.kind not in "fiu" or _holds_bool(values):
                 return None
             arr = arr.astype(np.float64, copy=False)
             if not (np.abs(arr) <= 1.0).all():  # also false for NaN
@@ -167,7 +192,7 @@ class ActionAdapter:
         except (ValueError, TypeError):
             raise InputError(f"{where}: expected {self.describe()}, got {value!r}") from None
         if self.continuous:
-            if arr.shape != (2,) or arr.dtype.kind not in "fiu":
+            if arr.shape != (2,) or arr.dtype.kind not in "fiu" or _holds_bool([value]):
                 raise InputError(f"{where}: expected {self.describe()}, got {value!r}")
             arr = arr.astype(np.float64)
             if not np.isfinite(arr).all():

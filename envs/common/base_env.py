@@ -17,7 +17,9 @@ and supplies:
   ``info_metrics`` (each info number with its column in :meth:`_info_metric_rows`), and, where
   they differ from the defaults, ``views`` and ``path_dims``;
 - :meth:`_observation_layout`: (name, size, low, high) of each observation field;
-- :meth:`_reset_world`, :meth:`_observe_reset` and :meth:`_advance`: the world at reset and per step;
+- :meth:`_prepare_reset` (where it takes reset options), :meth:`_reset_world`, :meth:`_observe_reset`
+  and :meth:`_advance`: the world at reset and per step; a reset checks and draws everything in
+  :meth:`_prepare_reset` before :meth:`_reset_world` changes anything, so a refused one changes nothing;
 - :meth:`_info_metric_rows`, :meth:`_agent_state` and :meth:`_state_tail`;
 - :meth:`_make_viewer`;
 - a ``view.py`` module in its package with ``build_view(env)``: the view its policies read;
@@ -176,8 +178,28 @@ class WalkingEnv(ParallelEnv):
         """(name, size, low, high) of each observation field, in order."""
         raise NotImplementedError
 
-    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
-        """Lay out the agents and reset the world; ``spacing`` is each follower's, drawn from ``rng``."""
+    # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the argument
+    # is taken: that one placeholder key is let through by every env.
+    API_TEST_OPTION = "options"
+
+    def _prepare_reset(self, rng: np.random.Generator, spacing: np.ndarray, options: Any) -> Any:
+        """Everything a reset may refuse, done without changing the env: check ``options``, draw
+        the episode's start from ``rng`` (``spacing`` is each follower's, drawn from it first) and
+        return it for :meth:`_reset_world`. The default takes no options (None or an empty dict)."""
+        if options is not None:
+            if not isinstance(options, dict):
+                raise InputError(f"options: expected a dict or None, got {type(options).__name__}")
+            unknown = [k for k in options if k != self.API_TEST_OPTION]
+            if unknown:
+                raise InputError(
+                    f"options: unknown key(s) {', '.join(map(repr, unknown))}; "
+                    f"{self.metadata['name']} takes no reset options"
+                )
+        return spacing
+
+    def _reset_world(self, start: Any) -> None:
+        """Lay out the agents and reset the world from ``start`` (:meth:`_prepare_reset`'s result).
+        It draws nothing and refuses nothing: a reset that got this far goes through."""
         raise NotImplementedError
 
     def _observe_reset(self) -> np.ndarray:
@@ -254,16 +276,27 @@ class WalkingEnv(ParallelEnv):
 
     # -- the PettingZoo API ------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode. ``options`` is accepted for the API and not used."""
+        """Start an episode; ``options`` sets it up where the env takes any (see its docstring).
+
+        All or nothing: a refused reset (an InputError) leaves the env as it was, its
+        generator's state included, and the episode under way goes on.
+        """
+        rng, rng_seed = self.np_random, self._np_random_seed
         if seed is not None:
             # numbers are numbers: numpy integers are seeds, bools are not
             if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
                 raise InputError(f"seed: expected an integer >= 0 or None, got {seed!r}")
-            self.np_random, self._np_random_seed = seeding.np_random(int(seed))
-        rng = self.np_random
-        spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+            rng, rng_seed = seeding.np_random(int(seed))
+        drawn_from = rng.bit_generator.state
+        try:
+            spacing = draw_follower_spacing(rng, self.layout, self.config.spawn.follower_spacing)
+            start = self._prepare_reset(rng, spacing, options)
+        except BaseException:
+            rng.bit_generator.state = drawn_from
+            raise
+        self.np_random, self._np_random_seed = rng, rng_seed
         self._status[:] = WALKING
-        self._reset_world(rng, spacing)
+        self._reset_world(start)
         self._time = 0.0
         self._cycles = 0
         self.agents = list(self.possible_agents)

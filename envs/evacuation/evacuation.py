@@ -228,12 +228,14 @@ A scene without `measure` pays nothing for it.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
+from antmarch.envs.common.naming import draw_follower_spacing
 from antmarch.envs.evacuation.dynamics import world_step
 from antmarch.envs.evacuation.fire import ExitField, FireState
 from antmarch.envs.evacuation.measure import Measurements
@@ -286,7 +288,8 @@ class EvacuationEnv(WalkingEnv):
             raise InputError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
         self._base_scene = self.scene
         self._worlds: dict[tuple, dict] = {}
-        self._use_world(self._world_for((), None))
+        self._spawners: dict[tuple, Spawner] = {}
+        self._use_world(self.world_variant((), None))
         self._measure = Measurements(self.scene)
         self._episode: dict = {}
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
@@ -300,8 +303,18 @@ class EvacuationEnv(WalkingEnv):
         self._grown_at_field = 0.0
 
     # -- the episode's world: the scene less its closed exits, with its fires ------------------------
-    def _world_for(self, closed: tuple[str, ...], fires: list | None) -> dict:
-        """Geometry, fire, exit field (and, lazily, the lane spawner) of a variant of the scene."""
+    @property
+    def base_scene(self):
+        """The scene as loaded, before any reset option closed an exit or changed a fire."""
+        return self._base_scene
+
+    def world_variant(self, closed: tuple[str, ...], fires: list | None) -> dict:
+        """Geometry, fire and exit field of a variant of the scene: the exits ``closed`` (names)
+        closed, and the fire zones ``fires`` (as in the scene JSON; None keeps the scene's).
+
+        For the reset options: it changes nothing of the episode under way (variants are built
+        once and kept), and a bad fire zone is an InputError naming it (``fires[i]...``).
+        """
         key = (closed, None if fires is None else repr(fires))
         world = self._worlds.get(key)
         if world is not None:
@@ -325,7 +338,7 @@ class EvacuationEnv(WalkingEnv):
         fire = FireState(scene, config.fire, config.fire_spread_rate)
         field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
         field.compute(fire)
-        world = {"scene": scene, "geo": geo, "fire": fire, "field": field, "spawner": None}
+        world = {"key": key, "scene": scene, "geo": geo, "fire": fire, "field": field}
         world["field_at_reset"] = (field.t, field.d, field.safe)
         if len(self._worlds) >= 16:  # a bounded cache of the variants used lately
             self._worlds.pop(next(iter(self._worlds)))
@@ -340,20 +353,28 @@ class EvacuationEnv(WalkingEnv):
         self._field = world["field"]
         self._field_at_reset = world["field_at_reset"]
 
-    def _lane_spawner(self) -> Spawner:
-        world = self._world
-        if world["spawner"] is None:
+    def _lane_spawner(self, world: dict, spacing_range: tuple[float, float] | None = None) -> Spawner:
+        """The lanes of ``world`` for columns at the followers' ``spacing_range`` (m; None: the
+        ``spawn`` argument's), built on first use and kept."""
+        params = self.config.spawn
+        if spacing_range is not None:
+            params = dataclasses.replace(params, follower_spacing=spacing_range)
+        key = (world["key"], params.follower_spacing)
+        spawner = self._spawners.get(key)
+        if spawner is None:
             dyn = self.config.dynamics
-            world["spawner"] = Spawner(
-                world["scene"], self.layout, self.config.spawn, dyn.radius, self.config.fire.near_range
+            spawner = Spawner(
+                world["scene"],
+                self.layout,
+                params,
+                dyn.radius,
+                self.config.fire.near_range,
+                spacing_field="spawn.follower_spacing" if spacing_range is None else "follower_spacing",
             )
-        return world["spawner"]
-
-    def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode; ``options`` sets it up (see "Reset options" in the module docstring)."""
-        self._episode = parse_options(self, options)
-        self._use_world(self._episode.get("world") or self._world_for((), None))
-        return super().reset(seed=seed, options=options)
+            if len(self._spawners) >= 16:  # a bounded cache, as of the worlds
+                self._spawners.pop(next(iter(self._spawners)))
+            self._spawners[key] = spawner
+        return spawner
 
     # -- measurements ------------------------------------------------------------------------------
     def measurements(self, t_from: float | None = None, t_to: float | None = None) -> dict:
@@ -381,32 +402,46 @@ class EvacuationEnv(WalkingEnv):
         self._kw = kernel_world(self._geo, self._fire.arrays(), self._field.arrays(), period)
 
     # -- the world ---------------------------------------------------------------------------------
-    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
-        ep = self._episode
+    def _prepare_reset(self, rng: np.random.Generator, spacing: np.ndarray, options: Any) -> dict:
+        """The episode's set-up from ``options`` and its start, drawn from ``rng``; the env is
+        left as it is until :meth:`_reset_world` (a refused reset changes nothing)."""
+        ep = parse_options(self, options)
+        world = ep.get("world") or self.world_variant((), None)
+        n = self.layout.n_agents
         if "follower_spacing" in ep:
-            from antmarch.envs.common.naming import draw_follower_spacing
-
             spacing = draw_follower_spacing(rng, self.layout, ep["follower_spacing"])
         if "inflow" in ep:
             # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
-            self._pos[:] = np.array(ep["inflow"][0].representative_point().coords[0])
-            self._entered = 0
+            pos = np.tile(np.array(ep["inflow"][0].representative_point().coords[0]), (n, 1))
         elif "positions" in ep:
-            self._pos[:] = ep["positions"]
+            pos = ep["positions"]
         elif "regions" in ep:
             area, sep = ep["regions"]
-            self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
+            pos = random_positions(rng, area, n, sep, "spawn_regions")
         else:
-            self._pos[:] = self._lane_spawner().positions(rng, spacing)
+            spawner = self._lane_spawner(world)
+            if "follower_spacing" in ep and not spawner.fits(spacing):
+                # longer columns than the spawn argument's lanes were laid for: lanes for the option's
+                spawner = self._lane_spawner(world, ep["follower_spacing"])
+            pos = spawner.positions(rng, spacing)
         period = ep.get("periodic")
         if period is not None:
-            outside = np.flatnonzero((self._pos[:, 0] < period[0]) | (self._pos[:, 0] >= period[1]))
+            outside = np.flatnonzero((pos[:, 0] < period[0]) | (pos[:, 0] >= period[1]))
             if len(outside):
                 a = outside[0]
                 raise InputError(
-                    f"periodic: {self.possible_agents[a]!r} starts at x = {self._pos[a, 0]:.6g}, outside "
+                    f"periodic: {self.possible_agents[a]!r} starts at x = {pos[a, 0]:.6g}, outside "
                     f"the periodic corridor [{period[0]}, {period[1]})"
                 )
+        return {"episode": ep, "world": world, "spacing": spacing, "positions": pos}
+
+    def _reset_world(self, start: dict) -> None:
+        self._episode = ep = start["episode"]
+        self._use_world(start["world"])
+        self._pos[:] = start["positions"]
+        spacing = start["spacing"]
+        if "inflow" in ep:
+            self._entered = 0
         self._measure.reset()
         self._vel[:] = 0.0
         self._fs[:] = 0.0

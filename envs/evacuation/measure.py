@@ -19,9 +19,10 @@ import math
 import numpy as np
 
 from antmarch.envs.evacuation.world import point_in_polygon
-from antmarch.envs.scene import Scene
+from antmarch.envs.scene import Scene, show
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
+from antmarch.planners.validation import is_number
 
 __all__ = ["Measurements", "area_step", "line_crossings", "walk_to_exits"]
 
@@ -171,8 +172,10 @@ class Measurements:
         were) and ``steps``.
         """
         for key, v in (("t_from", t_from), ("t_to", t_to)):
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise InputError(f"{key}: expected a finite number of seconds or None, got {v!r}")
+            if v is not None and not is_number(v):  # bools are not seconds; numpy numbers are
+                raise InputError(f"{key}: expected a finite number of seconds or None, got {show(v)}")
+        t_from = None if t_from is None else float(t_from)
+        t_to = None if t_to is None else float(t_to)
         if t_from is not None and t_to is not None and t_to <= t_from:
             raise InputError(f"t_to: must be > t_from={t_from}, got {t_to}")
         out: dict = {"lines": {}, "areas": {}}

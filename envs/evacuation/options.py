@@ -42,9 +42,11 @@ def parse_options(env: Any, options: Any) -> dict:
         return {}
     if not isinstance(options, dict):
         raise InputError(f"options: expected a dict or None, got {type(options).__name__}")
-    # PettingZoo's parallel_api_test resets with options={"options": 1} to check that the
-    # argument is taken: that one placeholder key is let through; any other unknown key is refused.
-    unknown = sorted(set(options) - set(OPTION_KEYS) - {"options"})
+    for key in options:
+        if not isinstance(key, str):
+            raise InputError(f"options: keys are option names (strings), got {key!r} ({type(key).__name__})")
+    # the placeholder key of PettingZoo's API test is let through; any other unknown key is refused
+    unknown = sorted(set(options) - set(OPTION_KEYS) - {env.API_TEST_OPTION})
     if unknown:
         raise InputError(
             f"options: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(OPTION_KEYS)}"
@@ -55,10 +57,10 @@ def parse_options(env: Any, options: Any) -> dict:
         raise InputError("min_separation: applies to 'spawn_regions' only; give those too")
     if "inflow" in options and ("positions" in options or "spawn_regions" in options):
         raise InputError("inflow: the source places every person; give no 'positions' or 'spawn_regions'")
-    base = env._base_scene
+    base = env.base_scene
     closed = _closed_exits(base, options.get("closed_exits", ()))
     fires = _fires(base, options.get("fires"))
-    world = env._world_for(closed, fires)  # validates the fires (fires[i]...)
+    world = env.world_variant(closed, fires)  # validates the fires (fires[i]...)
     out: dict[str, Any] = {"world": world}
     if "positions" in options:
         out["positions"] = _positions(env, world, options["positions"])
@@ -106,7 +108,7 @@ def _closed_exits(base: Any, closed: Any) -> tuple[str, ...]:
         raise InputError(f"closed_exits: expected a list of exit names, got {closed!r}")
     exit_names = [e.name for e in base.exits]
     for name in closed:
-        if name not in exit_names:
+        if not isinstance(name, str) or name not in exit_names:
             raise InputError(f"closed_exits: no exit {name!r}; exits: {', '.join(map(str, exit_names))}")
     if set(exit_names) <= set(closed):
         raise InputError(f"closed_exits: {list(closed)!r} closes every exit; at least one must stay open")
@@ -132,9 +134,10 @@ def _positions(env: Any, world: dict, pos: Any) -> np.ndarray:
     names = env.possible_agents
     if isinstance(pos, dict):
         missing = [a for a in names if a not in pos]
-        extra = sorted(str(a) for a in pos if a not in env._index)
+        known = set(names)
+        extra = sorted(repr(a) for a in pos if a not in known)
         if extra:
-            raise InputError(f"positions: {extra[0]!r} is no agent of the env")
+            raise InputError(f"positions: {extra[0]} is no agent of the env")
         if missing:
             raise InputError(f"positions: no position for {missing[0]!r}; a dict must name every agent")
         pos = [pos[a] for a in names]
@@ -148,7 +151,7 @@ def _regions(env: Any, world: dict, regions: Any, min_separation: Any) -> tuple[
     radius = env.config.dynamics.radius
     spawn = [{"name": f"spawn_regions[{i}]", "polygon": r} for i, r in enumerate(regions)]
     try:
-        parsed = env._base_scene.with_changes(spawn=spawn).spawn
+        parsed = env.base_scene.with_changes(spawn=spawn).spawn
     except ValueError as exc:
         raise InputError(str(exc).replace("spawn[", "spawn_regions[", 1)) from None
     sep = check_number(min_separation, "min_separation", low=0.0)

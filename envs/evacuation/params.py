@@ -23,7 +23,7 @@ from antmarch.envs.common.config import (
     non_negative_fields,
     positive_fields,
 )
-from antmarch.envs.scene import Scene
+from antmarch.envs.scene import MAX_SPREAD_RATE, Scene
 from antmarch.planners.budget import MAX_SUBSTEPS, check_budget
 from antmarch.planners.errors import InputError
 
@@ -215,9 +215,10 @@ class EvacuationConfig(EnvConfig):
     def __post_init__(self) -> None:
         self.check_common()
         if self.fire_spread_rate is not None:
-            object.__setattr__(
-                self, "fire_spread_rate", check_number(self.fire_spread_rate, "fire_spread_rate", low=0.0)
-            )
+            rate = check_number(self.fire_spread_rate, "fire_spread_rate", low=0.0)
+            if rate > MAX_SPREAD_RATE:
+                raise InputError(f"fire_spread_rate: must be <= {MAX_SPREAD_RATE:g} m/s, got {rate!r}")
+            object.__setattr__(self, "fire_spread_rate", rate)
         self.check_spawn_spacing(2 * self.dynamics.radius, "2 * radius")
         # Each growth of a spreading fire redraws it: a bound on how many fall within one step.
         check_budget(

@@ -25,7 +25,7 @@ from shapely.geometry import LineString, Polygon, box
 
 from antmarch.envs.common.naming import GroupLayout
 from antmarch.envs.evacuation.params import SpawnParams
-from antmarch.envs.scene import Scene
+from antmarch.envs.scene import Scene, number_array
 from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
@@ -36,6 +36,15 @@ __all__ = ["Spawner", "check_positions", "free_space", "random_positions"]
 _DRAWS_PER_PERSON = 8
 # Rounds of random placement before the crowd is declared not to fit.
 _ROUNDS = 400
+# m: columns this much longer than their lanes still fit (rounding of the arc lengths)
+_LANE_EPS = 1e-9
+# Random sequential placement jams when the discs of diameter sep cover this fraction of the
+# plane (Feder 1980).
+_JAM_COVERAGE = 0.547
+# A crowd more than this many times the jam estimate of its regions is refused before any
+# placement: the placement itself has reached at most 1.05 times the estimate (a strip thinner
+# than sep, where the people line up), and about 0.9 to 1 times it in squares and corridors.
+_JAM_MARGIN = 1.25
 
 
 def free_space(scene: Scene, keep: float, fire_reach: float, fires=None, exits=None):
@@ -114,10 +123,20 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
 
     Candidates are drawn from ``rng`` uniformly over the area's bounding box, those outside it
     dropped, and taken in order if clear of those placed (random sequential placement). A crowd
-    that does not fit after many draws is a ValueError naming ``what``, the option at fault.
+    well beyond what the area holds when the placement jams is refused before any draw, and one
+    that does not fit after many draws too: an InputError naming ``what``, the option at fault.
     """
     if area.is_empty or area.area <= 0:
         raise InputError(f"{what}: the regions hold no free space a body can start in")
+    # The discs of diameter sep around the centres lie in the area grown by sep / 2.
+    jam = _JAM_COVERAGE * area.buffer(0.5 * sep).area / (np.pi * sep * sep / 4)
+    if n > _JAM_MARGIN * jam:
+        density = _JAM_COVERAGE / (np.pi * sep * sep / 4)
+        raise InputError(
+            f"{what}: only about {jam:.0f} of {n} people fit at min_separation {sep} m in {area.area:.4g} m² "
+            f"of free space in the regions (random placement jams near {density:.3g} P/m²); give larger "
+            "regions, a smaller min_separation, or explicit positions"
+        )
     xmin, ymin, xmax, ymax = area.bounds
     nx = max(1, int((xmax - xmin) / sep) + 1)
     ny = max(1, int((ymax - ymin) / sep) + 1)
@@ -150,12 +169,9 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
 def check_positions(scene: Scene, positions, n: int, radius: float, names: list[str]) -> np.ndarray:
     """Explicit start positions, (n, 2), checked: finite, a radius inside the bounds and clear of
     the obstacles, and no two bodies overlapping (centres at least 2 radii apart)."""
-    try:
-        pts = np.array(positions, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"positions: expected an ({n}, 2) array of numbers, got {_short(positions)}"
-        ) from None
+    # numbers only: numpy would read "20", True and 2+0j as numbers; the checks of non-finite
+    # values below name the agent
+    pts = number_array(positions, "positions", depth=2, finite=False)
     if pts.shape != (n, 2):
         raise InputError(
             f"positions: expected an ({n}, 2) array, one [x, y] per agent, got shape {pts.shape}"
@@ -189,11 +205,6 @@ def check_positions(scene: Scene, positions, n: int, radius: float, names: list[
             f"2 * radius = {2 * radius} m"
         )
     return pts
-
-
-def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 class _Lanes:
@@ -241,10 +252,19 @@ class Spawner:
     """Lays the groups of ``layout`` out in the scene's spawn regions."""
 
     def __init__(
-        self, scene: Scene, layout: GroupLayout, params: SpawnParams, radius: float, fire_reach: float
+        self,
+        scene: Scene,
+        layout: GroupLayout,
+        params: SpawnParams,
+        radius: float,
+        fire_reach: float,
+        spacing_field: str = "spawn.follower_spacing",
     ):
+        """``spacing_field`` names where ``params.follower_spacing`` came from, for the error
+        when the lanes cannot hold the columns."""
         self.layout = layout
         self.params = params
+        self.spacing_field = spacing_field
         free = free_space(scene, radius + params.wall_margin, fire_reach)
         self.free = free
         if scene.spawn:
@@ -299,12 +319,12 @@ class Spawner:
         hi = p.follower_spacing[1]
         size = self.layout.n_followers + 1
         if gaps >= columns:
-            field = "spawn.group_gap"
+            field, knob = "spawn.group_gap", "group_gap"
             why = f"{gaps:.1f} m of it the {count - 1} gaps of group_gap {p.group_gap} m between groups"
             if columns:
                 why += f", {columns:.1f} m the columns at follower_spacing up to {hi} m"
         else:
-            field = "spawn.follower_spacing"
+            field, knob = self.spacing_field, "follower_spacing"
             why = (
                 f"{columns:.1f} m of it the columns of {self.layout.n_followers} followers at follower_spacing "
                 f"up to {hi} m, {gaps:.1f} m the gaps of group_gap {p.group_gap} m"
@@ -312,24 +332,52 @@ class Spawner:
         return InputError(
             f"{field}: n_groups={count} groups of {size} need {need:.1f} m of lanes ({why}), but the free "
             f"space of the scene holds {have:.1f} m of lanes at lane_spacing {p.lane_spacing} m (spawn region "
-            f"{name!r}); lower {field.split('.')[1]}, lane_spacing, n_groups or n_followers, or place the people "
+            f"{name!r}); lower {knob}, lane_spacing, n_groups or n_followers, or place the people "
             "with reset(options={'positions': ...} or {'spawn_regions': ...})"
         )
 
+    def _columns(self, spacing: np.ndarray) -> list[tuple[list[np.ndarray], float]]:
+        """Per region: the arc length from each leader back to each of its followers, and the
+        length of lane its columns and gaps take."""
+        size = self.layout.n_followers + 1
+        out = []
+        g = 0
+        for _, count in self.regions:
+            back = [
+                np.concatenate([[0.0], np.cumsum(spacing[q * size + 1 : (q + 1) * size])])
+                for q in range(g, g + count)
+            ]
+            out.append((back, sum(b[-1] for b in back) + (count - 1) * self.params.group_gap))
+            g += count
+        return out
+
+    def fits(self, spacing: np.ndarray) -> bool:
+        """Whether columns at ``spacing`` (N,) fit on the lanes of every region."""
+        return all(
+            used <= lanes.length + _LANE_EPS
+            for (lanes, _), (_, used) in zip(self.regions, self._columns(spacing))
+        )
+
     def positions(self, rng: np.random.Generator, spacing: np.ndarray) -> np.ndarray:
-        """(N, 2) start positions; ``spacing`` (N,) is each follower's spacing (0 for leaders)."""
+        """(N, 2) start positions; ``spacing`` (N,) is each follower's spacing (0 for leaders).
+
+        Columns longer than the lanes (spacings beyond those the lanes were laid for) are an
+        InputError: they would be bunched at the lanes' end, bodies on top of each other."""
         layout = self.layout
         size = layout.n_followers + 1
         gap = self.params.group_gap
+        columns = self._columns(spacing)
+        for (lanes, count), (_, used) in zip(self.regions, columns):
+            if used > lanes.length + _LANE_EPS:
+                raise InputError(
+                    f"{self.spacing_field}: columns of {count} group(s) at the spacings drawn take "
+                    f"{used:.1f} m of lanes, more than the {lanes.length:.1f} m laid for spacings up "
+                    f"to {self.params.follower_spacing[1]} m"
+                )
         out = np.empty((layout.n_agents, 2), dtype=np.float64)
         g = 0
-        for lanes, count in self.regions:
+        for (lanes, count), (back, used) in zip(self.regions, columns):
             groups = range(g, g + count)
-            # Arc length from each leader back to each of its followers.
-            back = [
-                np.concatenate([[0.0], np.cumsum(spacing[q * size + 1 : (q + 1) * size])]) for q in groups
-            ]
-            used = sum(b[-1] for b in back) + (count - 1) * gap
             slack = max(lanes.length - used, 0.0)
             extra = rng.dirichlet(np.ones(count + 1)) * slack
             s = 0.0

@@ -184,6 +184,14 @@ env.close()
 An unknown argument or a bad value (terrain, start, goal, sniper, parameter) raises a
 `ValueError` that names it.
 
+### Reset options
+
+`reset(seed=..., options=None)`: the march takes no reset options. `None` and `{}` start the
+episode the arguments describe (only the placeholder key `"options"` that PettingZoo's API
+test passes is ignored); any other key raises an `InputError` that names it, and a refused
+reset leaves the env as it was. The start, goal, threats and spacings are arguments of the
+env.
+
 `env.unwrapped.step_arrays(actions)` is `step` without the dicts: an action array in the
 order of `env.agents` in, arrays of observations, rewards and terminations out.
 
@@ -290,11 +298,17 @@ class MountainMarchEnv(WalkingEnv):
         return min(self._cycles / self.max_cycles, 1.0)
 
     # -- the world ---------------------------------------------------------------------------------
-    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
+    def _prepare_reset(self, rng: np.random.Generator, spacing: np.ndarray, options: Any) -> dict:
+        spacing = super()._prepare_reset(rng, spacing, options)  # the march takes no options
         dyn = self.config.dynamics
-        self._spacing[:] = spacing
-        self._fitness[:] = rng.uniform(dyn.fitness[0], dyn.fitness[1], size=self.layout.n_agents)
-        self._pos[:] = lay_column(self.world, self.layout, self._spacing, self.config.spawn, dyn.goal_radius)
+        fitness = rng.uniform(dyn.fitness[0], dyn.fitness[1], size=self.layout.n_agents)
+        pos = lay_column(self.world, self.layout, spacing, self.config.spawn, dyn.goal_radius)
+        return {"spacing": spacing, "fitness": fitness, "positions": pos}
+
+    def _reset_world(self, start: dict) -> None:
+        self._spacing[:] = start["spacing"]
+        self._fitness[:] = start["fitness"]
+        self._pos[:] = start["positions"]
         t = self.world.terrain
         self._z[:] = bilinear_heights(
             t.heights, t.cell_size, t.origin[0], t.origin[1], self._pos[:, 0].copy(), self._pos[:, 1].copy()
