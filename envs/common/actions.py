@@ -29,22 +29,23 @@ _S = float(np.sqrt(0.5))
 _BOOL_TYPES = frozenset({bool, np.bool_})
 _BOOL_DTYPE = np.dtype(np.bool_)
 _dtype_of = attrgetter("dtype")
+# agents from which a vectorised look at the stacked actions comes before a look at each value
+_MANY = 100
 
 
 def _holds_bool(values: list) -> bool:
     """Whether a bool hides among continuous action values: numpy stacks ``[True, False]`` or a
-    bool array among float arrays as numbers. Arrays are judged by their dtypes alone (no Python
-    loop over numbers); only lists and tuples are looked into."""
-    if set(map(type, values)) == {np.ndarray}:
+    bool array among float arrays as numbers. Arrays (and numpy scalars) are judged by their
+    dtypes in one pass, with no look at their numbers; only lists and tuples are looked into."""
+    try:
         return _BOOL_DTYPE in set(map(_dtype_of, values))
+    except AttributeError:  # a list, a tuple or a Python number among them
+        pass
     for v in values:
-        if isinstance(v, np.ndarray):
-            if v.dtype == _BOOL_DTYPE:
-                return True
-        elif isinstance(v, (list, tuple)):
+        if isinstance(v, (list, tuple)):
             if _BOOL_TYPES & set(map(type, v)):
                 return True
-        elif type(v) in _BOOL_TYPES:
+        elif type(v) in _BOOL_TYPES or getattr(v, "dtype", None) == _BOOL_DTYPE:
             return True
     return False
 
@@ -160,7 +161,12 @@ class ActionAdapter:
                 arr = np.array(values)
             except (ValueError, TypeError):
                 return None
-            if arr.shape != (n, 2) or arr.dtype.kind not in "fiu" or _holds_bool(values):
+            if arr.shape != (n, 2) or arr.dtype.kind not in "fiu":
+                return None
+            # A bool can only have become a row of 0s and 1s: in a large crowd the values are
+            # looked at only when the stacked array has such a row (one pass over the array costs
+            # less than one over the values); a few values are looked at directly.
+            if (n < _MANY or (np.abs(arr - 0.5) == 0.5).all(axis=1).any()) and _holds_bool(values):
                 return None
             arr = arr.astype(np.float64, copy=False)
             if not (np.abs(arr) <= 1.0).all():  # also false for NaN
