@@ -285,3 +285,19 @@ def test_options_reach_the_env_only_through_its_public_methods():
 
     text = Path(options.__file__).read_text()
     assert "env._" not in text
+
+
+@pytest.mark.parametrize("bad", [[["20", "170"]], [[True, 170.0]], [[20 + 1j, 170.0]], [[10**400, 170.0]]])
+def test_positions_for_the_field_and_planned_paths_are_numbers(bad):
+    env = _evac()
+    env.reset(seed=0)
+    u = env.unwrapped
+    with pytest.raises(InputError, match=r"^positions: "):
+        u.distance_field_direction(bad)
+    with pytest.raises(InputError, match=r"^path of agent 'leader_0': "):
+        u.set_planned_path("leader_0", bad + [[30.0, 170.0]])
+    assert u.planned_paths == {}
+    given = np.array([[20.0, 170.0], [30.0, 170.0]])
+    u.set_planned_path("leader_0", given)
+    assert given.flags.writeable  # the env keeps a copy and leaves the caller's array alone
+    np.testing.assert_array_equal(u.planned_paths["leader_0"], given)

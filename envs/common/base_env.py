@@ -66,6 +66,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
+from antmarch.envs.scene import number_array
 from antmarch.planners.errors import InputError
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
@@ -519,7 +520,7 @@ class WalkingEnv(ParallelEnv):
         if path is None:
             self._paths.pop(agent, None)
             return
-        arr = np.array(path, dtype=np.float64)
+        arr = number_array(path, f"path of agent {agent!r}", depth=2, finite=False).copy()  # numbers only
         if arr.ndim != 2 or arr.shape[1] not in self.path_dims or len(arr) < 1 or not np.isfinite(arr).all():
             shapes = " or ".join(f"(k, {d})" for d in self.path_dims)
             raise InputError(

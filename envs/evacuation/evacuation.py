@@ -257,7 +257,7 @@ from antmarch.envs.evacuation.state import (
     WAITING,
 )
 from antmarch.envs.evacuation.world import Geometry, kernel_world
-from antmarch.envs.scene import load_scene
+from antmarch.envs.scene import load_scene, number_array
 from antmarch.planners.errors import InputError
 
 __all__ = ["EvacuationEnv"]
@@ -607,7 +607,7 @@ class EvacuationEnv(WalkingEnv):
         At each point of ``positions`` (n, 2): the way toward the nearest safe exit, and how far
         it is along free space (inf, with direction (0, 0), where no exit can be reached).
         """
-        positions = np.asarray(positions, dtype=np.float64)
+        positions = number_array(positions, "positions", depth=2, finite=False)  # numbers only
         if positions.ndim != 2 or positions.shape[1] != 2 or not np.isfinite(positions).all():
             raise InputError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
         return self._field.query(positions)
