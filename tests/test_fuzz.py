@@ -538,8 +538,12 @@ def _points(draw, n):
 
 @st.composite
 def evac_options(draw):
-    keys = draw(
-        st.lists(st.sampled_from([*evac_options_module.OPTION_KEYS, "options", "bogus", 7, None]), max_size=3)
+    # one option, sometimes with another (or a key that is none), so each option's own checks are reached
+    keys = [draw(st.sampled_from(evac_options_module.OPTION_KEYS))]
+    if keys[0] == "min_separation" and draw(st.integers(0, 3)):
+        keys.append("spawn_regions")
+    keys += draw(
+        st.lists(st.sampled_from([*evac_options_module.OPTION_KEYS, "options", "bogus", 7, None]), max_size=1)
     )
     out: dict = {}
     for key in keys:
@@ -607,6 +611,16 @@ def test_fuzz_evacuation_reset_options(options):
     with time_limit():
         obs, *_ = env.step({a: np.zeros(2, np.float32) for a in env.agents})
     assert all(np.isfinite(o).all() for o in obs.values())
+
+
+@settings(max_examples=60, **FUZZ)
+@given(_points(EVAC_N))
+def test_fuzz_evacuation_reset_positions(positions):
+    env = _fuzz_env(lambda: evacuation_v0.parallel_env(n_groups=2, n_followers=2), "evacuation")
+    if _refused_or_works(env, env.reset, {"positions"}, seed=3, options={"positions": positions}) is None:
+        return
+    given = positions.values() if isinstance(positions, dict) else positions
+    np.testing.assert_array_equal(env.unwrapped.positions, np.asarray(list(given), dtype=np.float64))
 
 
 @settings(max_examples=40, **FUZZ)
