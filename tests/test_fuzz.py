@@ -38,6 +38,7 @@ from antmarch.planners.aco3d import ACO3D, ACO3DParams
 from antmarch.planners.geometry import path_length
 from antmarch.planners.plan2d import prepare_2d
 from antmarch.planners.plane_lattice import book_lattice
+from antmarch.planners.validation import is_number
 
 CASE_S = 30  # s, the longest one generated case may take (most take milliseconds; CI machines are shared)
 # "obstacles[2].polygon: ...", "sensors.field_cell: ...", "n_ants * n_iterations: ...", "terrain spec: ..."
@@ -578,6 +579,18 @@ def evac_options(draw):
     return out
 
 
+def _numbers_only(value) -> bool:
+    """Whether every leaf of ``value`` is a real number (no bool, string or complex number, no int
+    past the float range): what an accepted position must have been."""
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "fiu"
+    if isinstance(value, dict):
+        value = list(value.values())
+    if isinstance(value, (list, tuple)):
+        return all(map(_numbers_only, value))
+    return is_number(value) or (isinstance(value, float) and not math.isfinite(value))
+
+
 def _refused_or_works(env, call, fields, *args, **kwargs):
     """``call(*args, **kwargs)`` on ``env``: its result, or None after an InputError whose message
     starts with one of ``fields`` (a refusal that left the state of the env as it was)."""
@@ -602,6 +615,7 @@ def test_fuzz_evacuation_reset_options(options):
     fields = OPTION_FIELDS | {"inflow", "positions", "fires"}
     if _refused_or_works(env, env.reset, fields, seed=3, options=options) is None:
         return
+    assert _numbers_only(options.get("positions", [])), "accepted positions that are not numbers"
     u = env.unwrapped
     walking = u.status == 0
     pos = u.positions[walking]
@@ -619,6 +633,7 @@ def test_fuzz_evacuation_reset_positions(positions):
     env = _fuzz_env(lambda: evacuation_v0.parallel_env(n_groups=2, n_followers=2), "evacuation")
     if _refused_or_works(env, env.reset, {"positions"}, seed=3, options={"positions": positions}) is None:
         return
+    assert _numbers_only(positions), f"accepted positions that are not numbers: {positions!r}"
     given = positions.values() if isinstance(positions, dict) else positions
     np.testing.assert_array_equal(env.unwrapped.positions, np.asarray(list(given), dtype=np.float64))
 
@@ -657,6 +672,7 @@ def test_fuzz_measurement_specs(t_from, t_to, line, area):
     u = env.unwrapped
     summary = _refused_or_works(env, u.measurements, {"t_from", "t_to"}, t_from=t_from, t_to=t_to)
     if summary is not None:
+        assert all(t is None or is_number(t) for t in (t_from, t_to)), "accepted a window that is not seconds"
         assert set(summary["lines"]) == {"door"} and set(summary["areas"]) == {"hall"}
         assert summary["areas"]["hall"]["steps"] >= 0
     crossings = _refused_or_works(env, u.crossings, {"line"}, line)
