@@ -1,4 +1,5 @@
-"""Property-based fuzzing of what users hand in: scene JSON, terrain specs, env kwargs, planner parameters.
+"""Property-based fuzzing of what users hand in: scene JSON, terrain specs, env kwargs, planner parameters,
+reset options, measurement windows and actions.
 
 Each generated case must end in a working object or in a ``ValueError`` whose message starts
 with the field it is about; any other exception, a case that runs past ``CASE_S`` seconds, or
@@ -660,10 +661,14 @@ MEASURED = {
 }
 
 
+# what a window's seconds are not, drawn often: bools, an int past the float range, a string, NaN
+SECONDS_GONE_WRONG = st.sampled_from([True, np.bool_(False), 10**400, "1", float("nan"), 1j])
+
+
 @settings(max_examples=60, **FUZZ)
 @given(
-    t_from=st.one_of(st.none(), NUMBERS, WEIRD),
-    t_to=st.one_of(st.none(), NUMBERS, WEIRD),
+    t_from=st.one_of(st.none(), NUMBERS, SECONDS_GONE_WRONG, WEIRD),
+    t_to=st.one_of(st.none(), NUMBERS, SECONDS_GONE_WRONG, WEIRD),
     line=st.one_of(st.sampled_from(["door", "hall", "", "DOOR"]), WEIRD),
     area=st.one_of(st.sampled_from(["hall", "door"]), WEIRD),
 )
