@@ -6,7 +6,7 @@ with the field it is about; any other exception, a case that runs past ``CASE_S`
 an accepted input that builds a wrong world (an obstacle outside the bounds, an exit inside a
 wall, a path through an obstacle, a length that is not the path's) fails. Under CI
 (``CI=true``, see conftest.py) hypothesis is derandomised; the example counts below add up to
-over 500 cases, and the whole file runs in well under a minute.
+over 1000 cases, and the whole file runs in well under a minute.
 """
 
 from __future__ import annotations

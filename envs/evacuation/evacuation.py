@@ -66,9 +66,9 @@ maximum speed (2 m/s), in world axes (x east, y north). Walking at the free spee
 0.67. With `continuous_actions=False`: `Discrete(9)`, 0 stands still and 1-8 walk at the free
 speed toward E, NE, N, NW, W, SW, S, SE.
 
-A NaN, a value outside the space, a wrong shape, a missing action, or an action for an agent
-that is no agent of the env raises a `ValueError` that names the agent; actions for agents
-that have finished are ignored.
+A NaN, a value outside the space, a wrong shape, a bool where a number belongs, a missing
+action, or an action for an agent that is no agent of the env raises a `ValueError` (an
+`InputError`) that names the agent; actions for agents that have finished are ignored.
 
 ### Observation space
 
@@ -185,17 +185,21 @@ frame whatever the render mode.
 ### Reset options
 
 `reset(seed=..., options={...})` sets up one episode; every key is optional, an unknown key
-or a bad value raises a `ValueError` naming it (only the placeholder key `"options"` that
-PettingZoo's API test passes is ignored), and what is not given is the env's default.
+or a bad value raises an `InputError` (a `ValueError`) naming it and the value (only the
+placeholder key `"options"` that PettingZoo's API test passes is ignored), and what is not
+given is the env's default. Values are what they say: positions and numbers are real numbers
+(a string, a bool or a complex number is refused, not converted). A reset is all or nothing:
+one refused, even while it places the people, leaves the env as it was (the episode under way,
+its agents and the generator's state), so `step()` goes on as if it had not been called.
 
 | key               | value                                                                                       |
 |-------------------|---------------------------------------------------------------------------------------------|
 | `positions`       | the start of every agent: an `(N, 2)` array in the order of `possible_agents`, or a dict `{agent: [x, y]}` naming all of them. Each must be a radius inside the bounds and clear of the obstacles, and no two bodies may overlap (centres >= 2 radii apart) |
-| `spawn_regions`   | a list of polygons (`[[x, y], ...]`): the people are placed uniformly at random over their union (less the obstacles, exits and fires, with `spawn.wall_margin`), each at least `min_separation` from the others, drawn from the env's seeded `np_random` |
+| `spawn_regions`   | a list of polygons (`[[x, y], ...]`): the people are placed uniformly at random over their union (less the obstacles, exits and fires, with `spawn.wall_margin`), each at least `min_separation` from the others, drawn from the env's seeded `np_random`; a crowd well beyond what the regions hold when random placement jams is refused before any placement |
 | `min_separation`  | m, between the centres of randomly placed people (default 2 * radius + 0.05 m); random placement jams near 0.55 / (pi s² / 4) P/m² (2.7 P/m² at 0.5 m), so denser crowds need `positions` |
 | `closed_exits`    | names of exits closed for the episode: reaching one evacuates no one and the distance field leads to the others (the doorway stays open floor); at least one exit must stay open |
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
-| `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
+| `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from; columns longer than the spawn lanes get lanes laid for them (grown within the free space), and columns no lanes of the scene can hold are refused |
 | `inflow`          | `{"region": polygon, "rate": P/s, "min_separation": m}`: an inflow source. Everyone starts waiting (status 3: in `env.agents`, but not moving, felt by no one, on no measurement line); agent k of `possible_agents` (from 0) is let in on the first step starting at or after (k + 1) / `rate` s, at a uniform random spot of the region's free floor (seeded) at least `min_separation` (default 2 * radius + 0.05 m) from every body walking, or a step later when there is no room. Excludes `positions` and `spawn_regions` |
 | `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people across the seam; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, no obstacle may cross either seam, and the corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Observations do not see neighbours across the seam; a measurement line counts a move across a seam where it was walked |
 
