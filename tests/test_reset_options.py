@@ -301,3 +301,21 @@ def test_positions_for_the_field_and_planned_paths_are_numbers(bad):
     u.set_planned_path("leader_0", given)
     assert given.flags.writeable  # the env keeps a copy and leaves the caller's array alone
     np.testing.assert_array_equal(u.planned_paths["leader_0"], given)
+
+
+def test_the_quick_refusal_never_refuses_a_crowd_the_placement_fits():
+    from shapely.geometry import box
+
+    from antmarch.envs.evacuation.spawn import random_positions
+
+    # A strip thinner than a body: the people line up, denser than the jam of a plane allows.
+    strip = box(0.0, 0.0, 100.0, 1e-3)
+    pts = random_positions(np.random.default_rng(0), strip, 130, 0.55, "spawn_regions")
+    assert _min_gap(pts) >= 0.55
+    square = box(0.0, 0.0, 30.0, 30.0)
+    pts = random_positions(np.random.default_rng(0), square, 2000, 0.55, "spawn_regions")
+    assert _min_gap(pts) >= 0.55
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=r"^spawn_regions: only up to about \d+ of 6000 people fit"):
+        random_positions(np.random.default_rng(0), square, 6000, 0.55, "spawn_regions")
+    assert time.perf_counter() - t0 < 1.0

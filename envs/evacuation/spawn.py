@@ -45,6 +45,9 @@ _JAM_COVERAGE = 0.547
 # placement: the placement itself has reached at most 1.05 times the estimate (a strip thinner
 # than sep, where the people line up), and about 0.9 to 1 times it in squares and corridors.
 _JAM_MARGIN = 1.25
+# A piece of the regions smaller than this many discs of diameter sep is counted at what it
+# could hold at all (its discs cannot overlap), not at the jam estimate: a speck holds one person.
+_SMALL_PIECE = 20.0
 
 
 def free_space(scene: Scene, keep: float, fire_reach: float, fires=None, exits=None):
@@ -118,6 +121,16 @@ def _accept(cand, placed, m, need, sep, x0, y0, nx, ny, head, nxt):
     return m
 
 
+def _room(area, sep: float) -> float:
+    """How many people random placement can put ``sep`` apart in ``area``, at most (an estimate
+    with a margin): the discs of diameter sep around the centres lie in the area grown by
+    sep / 2, without overlapping; a large piece holds _JAM_MARGIN times the jam estimate of that
+    grown area, a small one as many discs as would cover it."""
+    pieces = np.asarray(getattr(area, "geoms", [area]), dtype=object)
+    discs = shapely.area(shapely.buffer(pieces, 0.5 * sep)) / (np.pi * sep * sep / 4)
+    return float(np.where(discs < _SMALL_PIECE, discs, _JAM_MARGIN * _JAM_COVERAGE * discs).sum())
+
+
 def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: str) -> np.ndarray:
     """(n, 2) points uniform over ``area`` (a shapely geometry), each ``sep`` from the others.
 
@@ -128,12 +141,11 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
     """
     if area.is_empty or area.area <= 0:
         raise InputError(f"{what}: the regions hold no free space a body can start in")
-    # The discs of diameter sep around the centres lie in the area grown by sep / 2.
-    jam = _JAM_COVERAGE * area.buffer(0.5 * sep).area / (np.pi * sep * sep / 4)
-    if n > _JAM_MARGIN * jam:
+    room = _room(area, sep)
+    if n > room:
         density = _JAM_COVERAGE / (np.pi * sep * sep / 4)
         raise InputError(
-            f"{what}: only about {jam:.0f} of {n} people fit at min_separation {sep} m in {area.area:.4g} m² "
+            f"{what}: only up to about {room:.0f} of {n} people fit at min_separation {sep} m in {area.area:.4g} m² "
             f"of free space in the regions (random placement jams near {density:.3g} P/m²); give larger "
             "regions, a smaller min_separation, or explicit positions"
         )
