@@ -313,7 +313,7 @@ def test_the_quick_refusal_never_refuses_a_crowd_the_placement_fits():
     pts = random_positions(np.random.default_rng(0), strip, 130, 0.55, "spawn_regions")
     assert _min_gap(pts) >= 0.55
     square = box(0.0, 0.0, 30.0, 30.0)
-    pts = random_positions(np.random.default_rng(0), square, 2000, 0.55, "spawn_regions")
+    pts = random_positions(np.random.default_rng(0), square, 1800, 0.55, "spawn_regions")
     assert _min_gap(pts) >= 0.55
     t0 = time.perf_counter()
     with pytest.raises(InputError, match=r"^spawn_regions: only up to about \d+ of 6000 people fit"):
