@@ -319,3 +319,23 @@ def test_the_quick_refusal_never_refuses_a_crowd_the_placement_fits():
     with pytest.raises(InputError, match=r"^spawn_regions: only up to about \d+ of 6000 people fit"):
         random_positions(np.random.default_rng(0), square, 6000, 0.55, "spawn_regions")
     assert time.perf_counter() - t0 < 1.0
+
+
+@pytest.mark.parametrize("name", [np.array(["door", "hall"]), ["door"], b"door", 1, None])
+def test_measurement_names_are_strings(name):
+    from antmarch.envs.scene import load_scene
+
+    scene = {
+        **load_scene("station").to_dict(),
+        "measure": [
+            {"name": "door", "line": [[150.0, 80.0], [150.0, 100.0]]},
+            {"name": "hall", "polygon": [[130.0, 80.0], [155.0, 80.0], [155.0, 100.0], [130.0, 100.0]]},
+        ],
+    }
+    env = _evac(scene=scene)
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=r"^line: no measurement line"):
+        env.unwrapped.crossings(name)
+    with pytest.raises(InputError, match=r"^area: no measurement area"):
+        env.unwrapped.area_series(name)
+    assert set(env.unwrapped.crossings("door")) == {"time", "agent", "direction"}

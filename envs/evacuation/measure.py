@@ -146,9 +146,9 @@ class Measurements:
     def crossings(self, name: str) -> dict[str, np.ndarray]:
         """Crossings of line ``name``: ``time`` (s), ``agent`` (index in possible_agents) and
         ``direction`` (+1 right to left, -1 left to right), in time order."""
-        if name not in self.line_names:
+        if not isinstance(name, str) or name not in self.line_names:  # an array of names is none
             raise InputError(
-                f"line: no measurement line {name!r}; lines: {', '.join(self.line_names) or 'none'}"
+                f"line: no measurement line {show(name)}; lines: {', '.join(self.line_names) or 'none'}"
             )
         e = self.line_names.index(name)
         if self._events:
@@ -226,9 +226,9 @@ class Measurements:
     def series(self, name: str) -> dict[str, np.ndarray]:
         """Per step in area ``name``: ``time`` (s), ``count`` (persons), ``density`` (P/m²) and
         ``speed`` (mean m/s of those inside, NaN when none)."""
-        if name not in self.area_names:
+        if not isinstance(name, str) or name not in self.area_names:
             raise InputError(
-                f"area: no measurement area {name!r}; areas: {', '.join(self.area_names) or 'none'}"
+                f"area: no measurement area {show(name)}; areas: {', '.join(self.area_names) or 'none'}"
             )
         a = self.area_names.index(name)
         times, counts, speeds = self._area_arrays()
