@@ -19,9 +19,10 @@ import math
 import numpy as np
 
 from antmarch.envs.crowd.world import point_in_polygon
-from antmarch.envs.scene import Scene
+from antmarch.envs.scene import Scene, show
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
+from antmarch.planners.validation import is_number
 
 __all__ = ["Measurements", "area_step", "line_crossings", "walk_to_exits"]
 
@@ -145,9 +146,9 @@ class Measurements:
     def crossings(self, name: str) -> dict[str, np.ndarray]:
         """Crossings of line ``name``: ``time`` (s), ``agent`` (index in possible_agents) and
         ``direction`` (+1 right to left, -1 left to right), in time order."""
-        if name not in self.line_names:
+        if not isinstance(name, str) or name not in self.line_names:  # an array of names is none
             raise InputError(
-                f"line: no measurement line {name!r}; lines: {', '.join(self.line_names) or 'none'}"
+                f"line: no measurement line {show(name)}; lines: {', '.join(self.line_names) or 'none'}"
             )
         e = self.line_names.index(name)
         if self._events:
@@ -171,8 +172,10 @@ class Measurements:
         were) and ``steps``.
         """
         for key, v in (("t_from", t_from), ("t_to", t_to)):
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise InputError(f"{key}: expected a finite number of seconds or None, got {v!r}")
+            if v is not None and not is_number(v):  # bools are not seconds; numpy numbers are
+                raise InputError(f"{key}: expected a finite number of seconds or None, got {show(v)}")
+        t_from = None if t_from is None else float(t_from)
+        t_to = None if t_to is None else float(t_to)
         if t_from is not None and t_to is not None and t_to <= t_from:
             raise InputError(f"t_to: must be > t_from={t_from}, got {t_to}")
         out: dict = {"lines": {}, "areas": {}}
@@ -223,9 +226,9 @@ class Measurements:
     def series(self, name: str) -> dict[str, np.ndarray]:
         """Per step in area ``name``: ``time`` (s), ``count`` (persons), ``density`` (P/m²) and
         ``speed`` (mean m/s of those inside, NaN when none)."""
-        if name not in self.area_names:
+        if not isinstance(name, str) or name not in self.area_names:
             raise InputError(
-                f"area: no measurement area {name!r}; areas: {', '.join(self.area_names) or 'none'}"
+                f"area: no measurement area {show(name)}; areas: {', '.join(self.area_names) or 'none'}"
             )
         a = self.area_names.index(name)
         times, counts, speeds = self._area_arrays()

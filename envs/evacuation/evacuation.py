@@ -66,9 +66,9 @@ maximum speed (2 m/s), in world axes (x east, y north). Walking at the free spee
 0.67. With `continuous_actions=False`: `Discrete(9)`, 0 stands still and 1-8 walk at the free
 speed toward E, NE, N, NW, W, SW, S, SE.
 
-A NaN, a value outside the space, a wrong shape, a missing action, or an action for an agent
-that is no agent of the env raises a `ValueError` that names the agent; actions for agents
-that have finished are ignored.
+A NaN, a value outside the space, a wrong shape, a bool where a number belongs, a missing
+action, or an action for an agent that is no agent of the env raises a `ValueError` (an
+`InputError`) that names the agent; actions for agents that have finished are ignored.
 
 ### Observation space
 
@@ -185,17 +185,21 @@ frame whatever the render mode.
 ### Reset options
 
 `reset(seed=..., options={...})` sets up one episode; every key is optional, an unknown key
-or a bad value raises a `ValueError` naming it (only the placeholder key `"options"` that
-PettingZoo's API test passes is ignored), and what is not given is the env's default.
+or a bad value raises an `InputError` (a `ValueError`) naming it and the value (only the
+placeholder key `"options"` that PettingZoo's API test passes is ignored), and what is not
+given is the env's default. Values are what they say: positions and numbers are real numbers
+(a string, a bool or a complex number is refused, not converted). A reset is all or nothing:
+one refused, even while it places the people, leaves the env as it was (the episode under way,
+its agents and the generator's state), so `step()` goes on as if it had not been called.
 
 | key               | value                                                                                       |
 |-------------------|---------------------------------------------------------------------------------------------|
 | `positions`       | the start of every agent: an `(N, 2)` array in the order of `possible_agents`, or a dict `{agent: [x, y]}` naming all of them. Each must be a radius inside the bounds and clear of the obstacles, and no two bodies may overlap (centres >= 2 radii apart) |
-| `spawn_regions`   | a list of polygons (`[[x, y], ...]`): the people are placed uniformly at random over their union (less the obstacles, exits and fires, with `spawn.wall_margin`), each at least `min_separation` from the others, drawn from the env's seeded `np_random` |
+| `spawn_regions`   | a list of polygons (`[[x, y], ...]`): the people are placed uniformly at random over their union (less the obstacles, exits and fires, with `spawn.wall_margin`), each at least `min_separation` from the others, drawn from the env's seeded `np_random`; a crowd well beyond what the regions hold when random placement jams is refused before any placement |
 | `min_separation`  | m, between the centres of randomly placed people (default 2 * radius + 0.05 m); random placement jams near 0.55 / (pi s² / 4) P/m² (2.7 P/m² at 0.5 m), so denser crowds need `positions` |
 | `closed_exits`    | names of exits closed for the episode: reaching one evacuates no one and the distance field leads to the others (the doorway stays open floor); at least one exit must stay open |
 | `fires`           | the episode's fire zones instead of the scene's, as in the scene JSON (`{"center", "radius"}` or `{"polygon"}`, plus `spread_rate`); as many as the scene has, since `state()` has a slot per fire |
-| `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from |
+| `follower_spacing`| m, the followers' spacing for the episode: a number, or a range `(lo, hi)` drawn from; columns longer than the spawn lanes get lanes laid for them (grown within the free space), and columns no lanes of the scene can hold are refused |
 | `inflow`          | `{"region": polygon, "rate": P/s, "min_separation": m}`: an inflow source. Everyone starts waiting (status 3: in `env.agents`, but not moving, felt by no one, on no measurement line); agent k of `possible_agents` (from 0) is let in on the first step starting at or after (k + 1) / `rate` s, at a uniform random spot of the region's free floor (seeded) at least `min_separation` (default 2 * radius + 0.05 m) from every body walking, or a step later when there is no room. Excludes `positions` and `spawn_regions` |
 | `periodic`        | `[x0, x1]` m: a periodic corridor. A body that walks past x1 comes back at x0 (and the other way), keeping its y and velocity, and feels the people and the obstacles across the seam: distances are to the nearest image, so a body just left of x1 is stopped by an obstacle just past x0, and no wrap lands a body in an obstacle; x is open there (the bounds stop no one at x0 or x1). Every agent must start in x0 <= x < x1, clear of the obstacles and of the others across the seam too; spawn regions and an inflow source must lie within the strip, and keep half their separation clear of each seam. Refused, naming `periodic[i]`: an obstacle across or touching either seam, or outside the strip within `radius` + `max_speed` `dt` of a seam (it would be felt on one side only); obstacles outside the strip further off have no image. The corridor must be longer than 2 (`interaction_range` + 2 `max_speed` `dt`). Rays see the obstacles across the seam; observations do not see neighbours across it, and fires and the exit distance field do not wrap; a measurement line counts a move across a seam where it was walked |
 
@@ -228,12 +232,14 @@ A scene without `measure` pays nothing for it.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
+from antmarch.envs.common.naming import draw_follower_spacing
 from antmarch.envs.crowd.fire import ExitField, FireState
 from antmarch.envs.crowd.measure import Measurements
 from antmarch.envs.crowd.seams import check_seam_start, seam_clear_area, seam_offset
@@ -256,7 +262,7 @@ from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
 from antmarch.envs.evacuation.step import world_step
-from antmarch.envs.scene import load_scene
+from antmarch.envs.scene import load_scene, number_array
 from antmarch.planners.errors import InputError
 
 __all__ = ["EvacuationEnv"]
@@ -296,7 +302,8 @@ class EvacuationEnv(WalkingEnv):
             raise InputError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
         self._base_scene = self.scene
         self._worlds: dict[tuple, dict] = {}
-        self._use_world(self._world_for((), None))
+        self._spawners: dict[tuple, Spawner] = {}
+        self._use_world(self.world_variant((), None))
         self._measure = Measurements(self.scene)
         self._episode: dict = {}
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
@@ -310,8 +317,18 @@ class EvacuationEnv(WalkingEnv):
         self._grown_at_field = 0.0
 
     # -- the episode's world: the scene less its closed exits, with its fires ------------------------
-    def _world_for(self, closed: tuple[str, ...], fires: list | None) -> dict:
-        """Geometry, fire, exit field (and, lazily, the lane spawner) of a variant of the scene."""
+    @property
+    def base_scene(self):
+        """The scene as loaded, before any reset option closed an exit or changed a fire."""
+        return self._base_scene
+
+    def world_variant(self, closed: tuple[str, ...], fires: list | None) -> dict:
+        """Geometry, fire and exit field of a variant of the scene: the exits ``closed`` (names)
+        closed, and the fire zones ``fires`` (as in the scene JSON; None keeps the scene's).
+
+        For the reset options: it changes nothing of the episode under way (variants are built
+        once and kept), and a bad fire zone is an InputError naming it (``fires[i]...``).
+        """
         key = (closed, None if fires is None else repr(fires))
         world = self._worlds.get(key)
         if world is not None:
@@ -334,7 +351,7 @@ class EvacuationEnv(WalkingEnv):
         fire = FireState(scene, config.fire, config.fire_spread_rate)
         field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
         field.compute(fire)
-        world = {"scene": scene, "geo": geo, "fire": fire, "field": field, "spawner": None}
+        world = {"key": key, "scene": scene, "geo": geo, "fire": fire, "field": field}
         world["reaches"] = reaches
         world["seam_geo"] = {}  # period -> the geometry with the obstacles' images across its seams
         world["field_at_reset"] = field.snapshot()
@@ -351,20 +368,28 @@ class EvacuationEnv(WalkingEnv):
         self._field = world["field"]
         self._field_at_reset = world["field_at_reset"]
 
-    def _lane_spawner(self) -> Spawner:
-        world = self._world
-        if world["spawner"] is None:
+    def _lane_spawner(self, world: dict, spacing_range: tuple[float, float] | None = None) -> Spawner:
+        """The lanes of ``world`` for columns at the followers' ``spacing_range`` (m; None: the
+        ``spawn`` argument's), built on first use and kept."""
+        params = self.config.spawn
+        if spacing_range is not None:
+            params = dataclasses.replace(params, follower_spacing=spacing_range)
+        key = (world["key"], params.follower_spacing)
+        spawner = self._spawners.get(key)
+        if spawner is None:
             dyn = self.config.dynamics
-            world["spawner"] = Spawner(
-                world["scene"], self.layout, self.config.spawn, dyn.radius, self.config.fire.near_range
+            spawner = Spawner(
+                world["scene"],
+                self.layout,
+                params,
+                dyn.radius,
+                self.config.fire.near_range,
+                spacing_field="spawn.follower_spacing" if spacing_range is None else "follower_spacing",
             )
-        return world["spawner"]
-
-    def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode; ``options`` sets it up (see "Reset options" in the module docstring)."""
-        self._episode = parse_options(self, options)
-        self._use_world(self._episode.get("world") or self._world_for((), None))
-        return super().reset(seed=seed, options=options)
+            if len(self._spawners) >= 16:  # a bounded cache, as of the worlds
+                self._spawners.pop(next(iter(self._spawners)))
+            self._spawners[key] = spawner
+        return spawner
 
     # -- measurements ------------------------------------------------------------------------------
     def measurements(self, t_from: float | None = None, t_to: float | None = None) -> dict:
@@ -400,43 +425,57 @@ class EvacuationEnv(WalkingEnv):
         self._kw = kernel_world(geo, self._fire.arrays(), self._field.arrays(), period)
 
     # -- the world ---------------------------------------------------------------------------------
-    def _reset_world(self, rng: np.random.Generator, spacing: np.ndarray) -> None:
-        ep = self._episode
+    def _prepare_reset(self, rng: np.random.Generator, spacing: np.ndarray, options: Any) -> dict:
+        """The episode's set-up from ``options`` and its start, drawn from ``rng``; the env is
+        left as it is until :meth:`_reset_world` (a refused reset changes nothing)."""
+        ep = parse_options(self, options)
+        world = ep.get("world") or self.world_variant((), None)
+        n = self.layout.n_agents
         if "follower_spacing" in ep:
-            from antmarch.envs.common.naming import draw_follower_spacing
-
             spacing = draw_follower_spacing(rng, self.layout, ep["follower_spacing"])
         if "inflow" in ep:
             if ep.get("periodic") is not None and "inflow_area" not in ep:
                 area, _, sep = ep["inflow"]
-                ep["inflow_area"] = self._seam_clear(area, sep, "inflow.region")
+                ep["inflow_area"] = self._seam_clear(area, sep, "inflow.region", ep["periodic"])
                 if ep["inflow_area"].is_empty:
                     raise InputError("inflow.region: no free floor in it clear of the periodic seams")
             # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
-            self._pos[:] = np.array(ep["inflow"][0].representative_point().coords[0])
-            self._entered = 0
+            pos = np.tile(np.array(ep["inflow"][0].representative_point().coords[0]), (n, 1))
         elif "positions" in ep:
-            self._pos[:] = ep["positions"]
+            pos = ep["positions"]
         elif "regions" in ep:
             area, sep = ep["regions"]
             if ep.get("periodic") is not None:
-                area = self._seam_clear(area, sep, "spawn_regions")
-            self._pos[:] = random_positions(rng, area, self.layout.n_agents, sep, "spawn_regions")
+                area = self._seam_clear(area, sep, "spawn_regions", ep["periodic"])
+            pos = random_positions(rng, area, n, sep, "spawn_regions")
         else:
-            self._pos[:] = self._lane_spawner().positions(rng, spacing)
+            spawner = self._lane_spawner(world)
+            if "follower_spacing" in ep and not spawner.fits(spacing):
+                # longer columns than the spawn argument's lanes were laid for: lanes for the option's
+                spawner = self._lane_spawner(world, ep["follower_spacing"])
+            pos = spawner.positions(rng, spacing)
         period = ep.get("periodic")
         if period is not None:
-            outside = np.flatnonzero((self._pos[:, 0] < period[0]) | (self._pos[:, 0] >= period[1]))
+            outside = np.flatnonzero((pos[:, 0] < period[0]) | (pos[:, 0] >= period[1]))
             if len(outside):
                 a = outside[0]
                 raise InputError(
-                    f"periodic: {self.possible_agents[a]!r} starts at x = {self._pos[a, 0]:.6g}, outside "
+                    f"periodic: {self.possible_agents[a]!r} starts at x = {pos[a, 0]:.6g}, outside "
                     f"the periodic corridor [{period[0]}, {period[1]})"
                 )
             if "inflow" not in ep:  # a waiting body is felt by no one; _let_in places it clear
                 check_seam_start(
-                    self._pos, self.scene.polygons, period, self.config.dynamics.radius, self.possible_agents
+                    pos, world["scene"].polygons, period, self.config.dynamics.radius, self.possible_agents
                 )
+        return {"episode": ep, "world": world, "spacing": spacing, "positions": pos}
+
+    def _reset_world(self, start: dict) -> None:
+        self._episode = ep = start["episode"]
+        self._use_world(start["world"])
+        self._pos[:] = start["positions"]
+        spacing = start["spacing"]
+        if "inflow" in ep:
+            self._entered = 0
         self._measure.reset()
         self._vel[:] = 0.0
         self._fs[:] = 0.0
@@ -451,12 +490,13 @@ class EvacuationEnv(WalkingEnv):
         self._grown_at_field = 0.0
         self._pack_world()
 
-    def _seam_clear(self, area: Any, sep: float, what: str) -> Any:
+    def _seam_clear(self, area: Any, sep: float, what: str, period: tuple[float, float] | None = None) -> Any:
         """``area`` (the free floor of option ``what``, a spawn or inflow region) less what is too
         near an obstacle or a body across the seams of the periodic corridor (see
         :func:`~antmarch.envs.crowd.seams.seam_clear_area`); InputError if it reaches
-        outside the corridor, where no one may start."""
-        x0, x1 = self._episode["periodic"]
+        outside the corridor, where no one may start. ``period`` is the episode's being set up
+        (default: the episode's running)."""
+        x0, x1 = self._episode["periodic"] if period is None else period
         if not area.is_empty and (area.bounds[0] < x0 or area.bounds[2] > x1):
             raise InputError(
                 f"{what}: its free floor spans x = {area.bounds[0]:.6g} .. {area.bounds[2]:.6g}, outside the "
@@ -618,7 +658,7 @@ class EvacuationEnv(WalkingEnv):
         At each point of ``positions`` (n, 2): the way toward the nearest safe exit, and how far
         it is along free space (inf, with direction (0, 0), where no exit can be reached).
         """
-        positions = np.asarray(positions, dtype=np.float64)
+        positions = number_array(positions, "positions", depth=2, finite=False)  # numbers only
         if positions.ndim != 2 or positions.shape[1] != 2 or not np.isfinite(positions).all():
             raise InputError(f"positions: expected a finite (n, 2) array, got shape {positions.shape}")
         return self._field.query(positions)
