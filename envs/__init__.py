@@ -8,6 +8,14 @@ The environments are versioned modules, each exporting ``env`` (AEC), ``parallel
     env = evacuation_v0.parallel_env(n_groups=3, n_followers=9)
 
 They are imported on first use, so that loading a scene does not load pettingzoo.
+
+Each env declares itself once, in an :class:`~antmarch.envs.registry.EnvSpec` of its package
+(``antmarch.envs.evacuation.spec``); the registry (``register``, ``get_spec``, ``env_names``,
+:mod:`antmarch.envs.registry`) is what the tools in ``antmarch.agents`` read::
+
+    from antmarch.envs import get_spec
+
+    env = get_spec("evacuation").parallel_env(n_groups=3)
 """
 
 from __future__ import annotations
@@ -15,13 +23,29 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from antmarch.envs.registry import EnvOption, EnvSpec, register
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import names as env_names
 from antmarch.envs.scene import Scene, SceneError, builtin_scenes, load_scene
 from antmarch.planners.errors import InputError
 
 #: Every environment module of the package, by name.
 ENV_MODULES = ("evacuation_v0", "mountain_march_v0")
 
-__all__ = ["ENV_MODULES", "InputError", "Scene", "SceneError", "builtin_scenes", "load_scene", *ENV_MODULES]
+__all__ = [
+    "ENV_MODULES",
+    "EnvOption",
+    "EnvSpec",
+    "InputError",
+    "Scene",
+    "SceneError",
+    "builtin_scenes",
+    "env_names",
+    "get_spec",
+    "load_scene",
+    "register",
+    *ENV_MODULES,
+]
 
 
 def __getattr__(name: str) -> ModuleType:

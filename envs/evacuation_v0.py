@@ -8,8 +8,9 @@
 from antmarch.envs.common.base_env import entry_points
 from antmarch.envs.evacuation import evacuation as _evacuation
 from antmarch.envs.evacuation.evacuation import EvacuationEnv as raw_env
+from antmarch.envs.evacuation.spec import SPEC
 
-__all__ = ["env", "parallel_env", "raw_env"]
+__all__ = ["SPEC", "env", "parallel_env", "raw_env"]
 __doc__ = _evacuation.__doc__
 
 env, parallel_env = entry_points(raw_env, __name__)

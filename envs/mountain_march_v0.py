@@ -8,8 +8,9 @@
 from antmarch.envs.common.base_env import entry_points
 from antmarch.envs.mountain_march import mountain_march as _mountain_march
 from antmarch.envs.mountain_march.mountain_march import MountainMarchEnv as raw_env
+from antmarch.envs.mountain_march.spec import SPEC
 
-__all__ = ["env", "parallel_env", "raw_env"]
+__all__ = ["SPEC", "env", "parallel_env", "raw_env"]
 __doc__ = _mountain_march.__doc__
 
 env, parallel_env = entry_points(raw_env, __name__)

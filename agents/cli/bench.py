@@ -8,7 +8,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from antmarch.agents.cli.bench_envs import BENCHMARKS, get_benchmark
+from antmarch.agents.cli.bench_envs import get_benchmark
+from antmarch.agents.evaluation.scenarios import ENV_HELP
 from antmarch.planners.errors import InputError
 
 __all__ = ["add_parser", "print_text", "run"]
@@ -20,7 +21,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="benchmark an env: agent-steps/s at 10/100/1000 agents, API floor, peers, frames/s, RSS",
         description=__doc__,
     )
-    p.add_argument("--env", default="evacuation", choices=sorted(BENCHMARKS), help="env to benchmark")
+    p.add_argument("--env", default="evacuation", help=f"env to benchmark: {ENV_HELP}")
     p.add_argument("--runs", type=int, default=5, help="runs per figure; medians are reported (>= 3)")
     p.add_argument("--steps", type=int, default=200, help="env steps per run")
     p.add_argument("--seed", type=int, default=0)

@@ -1,9 +1,10 @@
-"""Benchmarks of the antmarch envs, and the registry ``antmarch bench --env NAME`` runs from.
+"""Benchmarks of the antmarch envs: ``antmarch bench --env NAME`` measures any registered env.
 
-``BENCHMARKS`` maps an env name to the function that benchmarks it (``"module:function"``,
-imported only when that env is asked for). Each takes ``runs``, ``steps_per_run``, ``seed`` and
-``counts``, and returns one JSON-able dict of the shape :func:`bench_env` makes, which
-:func:`~antmarch.agents.cli.bench_print.print_table` prints; a new env needs one entry here and a call of :func:`bench_env`.
+What an env is measured on (its agent layouts, views, goals, frame size, extra keyword
+arguments) is its registry entry's ``bench`` (:class:`~antmarch.envs.registry.BenchDefaults`);
+:func:`get_benchmark` reads it and returns the function that runs :func:`bench_env` on the
+env, with ``runs``, ``steps_per_run``, ``seed`` and ``counts``. The dict it returns is what
+:func:`~antmarch.agents.cli.bench_print.print_table` prints. A new env needs nothing here.
 
 The figures (``bench_env``):
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
@@ -25,8 +26,8 @@ The figures (``bench_env``):
   agent count, for both loops. ``head_to_head``: the env at the largest count and battle_v4 at
   968 agents with their runs alternating, the median of the per-run ratios (robust to a load
   that drifts over the benchmark).
-- ``scripted``: env-steps/s at 5 agents of the raw env and of ``ScriptedAgents`` exposing the
-  leader (ScriptedFollower drives the followers), their runs alternating; ``cost_ratio`` is the
+- ``scripted`` (envs whose bench defaults ask for it): env-steps/s at 5 agents of the raw env
+  and of ``ScriptedAgents`` exposing the leader (ScriptedFollower drives the followers), their runs alternating; ``cost_ratio`` is the
   median of the per-pair ratios (``cost_ratios``), and ``policy_share`` the share of the
   wrapper's step spent in the followers' policy.
 - ``render``: rgb_array frames/s of each view at the largest agent count, medians over
@@ -41,6 +42,7 @@ The figures (``bench_env``):
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import statistics
@@ -58,6 +60,9 @@ from antmarch.agents.cli.bench_infos import infos_cost
 from antmarch.agents.cli.bench_print import print_table
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
+from antmarch.envs.registry import EnvSpec
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import names as env_names
 from antmarch.planners.errors import InputError
 
 __all__ = [
@@ -65,15 +70,13 @@ __all__ = [
     "DictFloorEnv",
     "bench_env",
     "bench_evacuation",
+    "bench_spec",
     "get_benchmark",
     "print_table",
     "rss_in_fresh_process",
 ]
 
-BENCHMARKS: dict[str, str] = {
-    "evacuation": "antmarch.agents.cli.bench_envs:bench_evacuation",
-    "mountain-march": "antmarch.agents.cli.bench_march:bench_mountain_march",
-}
+BENCHMARKS = env_names()  # the built-in envs; any registered env (or module:NAME) with bench defaults runs
 
 
 LOOPS = {
@@ -83,16 +86,12 @@ LOOPS = {
 }
 
 
-def _load(spec: str) -> Callable:
-    module, name = spec.split(":")
-    return getattr(importlib.import_module(module), name)
-
-
 def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[..., None]]:
-    """The (benchmark, printer) functions registered for ``env``."""
-    if env not in BENCHMARKS:
-        raise InputError(f"--env: unknown env {env!r}; known: {', '.join(BENCHMARKS)}")
-    return _load(BENCHMARKS[env]), print_table
+    """The (benchmark, printer) functions of ``env``, from its registry entry's bench defaults."""
+    spec = get_spec(env)
+    if spec.bench is None:
+        raise InputError(f"--env: env {spec.name!r} declares no bench defaults (EnvSpec.bench)")
+    return functools.partial(bench_spec, spec), print_table
 
 
 class DictFloorEnv(ParallelEnv):
@@ -203,14 +202,13 @@ def _median_rate(make: Callable[[], Any], runs: int, steps: int, seed: int, samp
     }
 
 
-def _scripted(runs: int, steps: int, seed: int) -> dict:
+def _scripted(env_module: Any, env_kwargs: Mapping[str, Any], runs: int, steps: int, seed: int) -> dict:
     """Env-steps/s at 5 agents: the raw env, and ScriptedAgents exposing the leader."""
     from antmarch.agents.policies import ScriptedFollower
     from antmarch.agents.team import ScriptedAgents
-    from antmarch.envs import evacuation_v0
 
     def make() -> Any:
-        return evacuation_v0.parallel_env(n_groups=1, n_followers=4, max_cycles=10**9)
+        return env_module.parallel_env(**env_kwargs, n_groups=1, n_followers=4, max_cycles=10**9)
 
     policy = ScriptedFollower()
     act_batch = policy.act_batch
@@ -464,7 +462,7 @@ def bench_env(
             result["head_to_head"] = h2h
     if scripted:
         # short runs at 5 agents last ~0.1 s, which a noisy machine orders at random: longer runs, and more
-        result["scripted"] = _scripted(max(runs, 9), max(steps_per_run, 1500), seed)
+        result["scripted"] = _scripted(env_module, base, max(runs, 9), max(steps_per_run, 1500), seed)
     return result
 
 
@@ -532,41 +530,39 @@ def _render_rates(
     return render
 
 
-def _groups_of_ten(count: int) -> dict:
-    """Groups of 10 (a leader and 9 followers), as in the default evacuation env."""
-    return {"n_groups": max(1, count // 10), "n_followers": min(9, count - 1)}
-
-
-def bench_evacuation(
+def bench_spec(
+    spec: EnvSpec,
     runs: int = 5,
     steps_per_run: int = 200,
     seed: int = 0,
     counts: Sequence[int] = (10, 100, 1000),
-    frames: int = 100,
-    render_size: int = 700,
+    frames: int | None = None,
+    render_size: int | None = None,
     peers: bool = True,
     rss: bool = True,
 ) -> dict:
-    """The evacuation benchmark, on the station (see the module docstring)."""
+    """The benchmark of the env ``spec`` on its bench defaults (see the module docstring);
+    ``frames`` and ``render_size`` default to those."""
+    b = spec.bench
     return bench_env(
-        "antmarch.envs.evacuation_v0",
-        _groups_of_ten,
-        ("topdown",),
-        {"scene": "station"},
-        {
-            "agent_steps_per_s_at_1000": 1_000_000,
-            "steps_per_s_at_10": 30_000,
-            "frames_per_s_at_1000": 300,
-            "rss_mb_at_1000": 200,
-            "ratio_to_magent2": 2.0,
-        },
+        spec.module,
+        b.layout,
+        b.views,
+        dict(b.info),
+        dict(b.goals),
         runs=runs,
         steps_per_run=steps_per_run,
         seed=seed,
         counts=counts,
-        frames=frames,
-        render_size=render_size,
+        frames=b.frames if frames is None else frames,
+        render_size=b.render_size if render_size is None else render_size,
         peers=peers,
         rss=rss,
-        scripted=peers,
+        env_kwargs=b.env_kwargs,
+        scripted=b.scripted and peers,
     )
+
+
+def bench_evacuation(**kwargs: Any) -> dict:
+    """The benchmark of the built-in default env, the station evacuation (see :func:`bench_spec`)."""
+    return bench_spec(get_spec("evacuation"), **kwargs)

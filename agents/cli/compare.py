@@ -10,8 +10,8 @@ from typing import Any
 
 from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.plots.figures import FORMATS
-from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, compare, default_teams
-from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.evaluation.compare import COLUMNS, TEAMS, compare, default_teams
+from antmarch.agents.evaluation.scenarios import ENV_HELP, add_env_options, env_kwargs_from_args
 from antmarch.planners.errors import InputError
 
 
@@ -21,12 +21,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="run teams of policies on the same seeds and tabulate their metrics",
         description="Run every team on the same seeds; print mean +/- 95% CI of each metric.",
     )
-    p.add_argument("--env", choices=ENVS, default="evacuation")
+    p.add_argument("--env", default="evacuation", help=ENV_HELP)
     p.add_argument(
         "--policies",
         default=None,
         help=f"comma-separated teams: {', '.join(TEAMS)}, ppo:PATH "
-        "(default: aco,independent,greedy,distance_field,random; no distance_field on mountain-march)",
+        "(default: aco,independent,greedy,distance_field,random, those the env supports)",
     )
     p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     p.add_argument("--seed-offset", type=int, default=0, help="first seed")

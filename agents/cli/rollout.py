@@ -12,8 +12,8 @@ from antmarch.agents.cli.interrupts import raise_if_interrupted
 from antmarch.agents.cli.main import log
 from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
 from antmarch.agents.cli.media import write_animation
-from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
-from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.evaluation.compare import COLUMNS, TEAMS, run_episode
+from antmarch.agents.evaluation.scenarios import ENV_HELP, add_env_options, env_kwargs_from_args
 from antmarch.planners.errors import InputError
 
 
@@ -23,7 +23,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="run one episode with a team and write it as a GIF or MP4",
         description="Run one episode with a team of policies; print its metrics and write an animation.",
     )
-    p.add_argument("--env", choices=ENVS, default="evacuation")
+    p.add_argument("--env", default="evacuation", help=ENV_HELP)
     p.add_argument("--team", default="aco", help=f"{', '.join(TEAMS)} or ppo:PATH (default aco)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

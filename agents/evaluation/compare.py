@@ -10,7 +10,7 @@ A *team name* says who drives whom:
 | `optimal`     | ACOLeader(method="optimal")     | ScriptedFollower   |
 | `independent` | IndependentPlanners: every agent plans its own improved-ACO route |
 | `greedy`      | GreedyPolicy for every agent                                      |
-| `distance_field` | DistanceFieldPolicy for every agent (evacuation only)          |
+| `distance_field` | DistanceFieldPolicy for every agent (envs with a distance field) |
 | `random`      | RandomPolicy for every agent                                      |
 | `ppo:PATH`    | PPOPolicy(PATH) for the agents it was trained on (extra `rl`)     |
 
@@ -44,6 +44,9 @@ from antmarch.agents.policies import (
 )
 from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import names as env_names
+from antmarch.envs.registry import registered
 from antmarch.planners.errors import InputError
 
 __all__ = [
@@ -57,7 +60,7 @@ __all__ = [
     "run_episode",
 ]
 
-ENVS = ("evacuation", "mountain-march")
+ENVS = env_names()  # the built-in envs; any registered env, or module:NAME, runs too
 TEAMS = (
     "aco",
     "aco_improved",
@@ -101,19 +104,11 @@ COLUMNS = (
 
 
 def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None):
-    """The ParallelEnv ``env_name`` (``evacuation`` or ``mountain-march``) with ``env_kwargs``."""
+    """The ParallelEnv ``env_name`` (a registered env, or ``module:NAME``) with ``env_kwargs``."""
     kwargs = dict(env_kwargs or {})
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
-    if env_name == "evacuation":
-        from antmarch.envs import evacuation_v0
-
-        return evacuation_v0.parallel_env(**kwargs)
-    if env_name == "mountain-march":
-        from antmarch.envs import mountain_march_v0
-
-        return mountain_march_v0.parallel_env(**kwargs)
-    raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    return get_spec(env_name).parallel_env(**kwargs)
 
 
 def check_team_name(name: str) -> str:
@@ -123,23 +118,39 @@ def check_team_name(name: str) -> str:
     raise InputError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
 
 
-# Teams that need something only one env has.
-_ENV_ONLY = {"distance_field": ("evacuation", "the env's geodesic distance field")}
+# Teams that need a feature only some envs have (EnvSpec.features): team -> (feature, what it is).
+_NEEDS = {"distance_field": ("distance_field", "the env's geodesic distance field")}
+# Teams that need the env's task (EnvSpec.task): every one but random and PPO.
+_NO_TASK = ("random",)
+
+
+def _runs_on(name: str, spec: Any) -> bool:
+    need = _NEEDS.get(name)
+    if need is not None and need[0] not in spec.features:
+        return False
+    return spec.task is not None or name in _NO_TASK or name.startswith("ppo:")
 
 
 def default_teams(env_name: str) -> list[str]:
     """The teams ``antmarch compare`` runs when none are named: every heuristic the env supports."""
+    spec = get_spec(env_name)
     teams = ["aco", "independent", "greedy", "distance_field", "random"]
-    return [t for t in teams if t not in _ENV_ONLY or _ENV_ONLY[t][0] == env_name]
+    return [t for t in teams if _runs_on(t, spec)]
 
 
 def check_team_for_env(name: str, env_name: str) -> str:
     """``name`` if the team can run on ``env_name``, else ValueError naming what it lacks."""
     check_team_name(name)
-    need = _ENV_ONLY.get(name)
-    if need is not None and need[0] != env_name:
-        raise InputError(f"policies: team {name!r} needs {need[1]}, which only --env {need[0]} has")
-    return name
+    spec = get_spec(env_name)
+    if _runs_on(name, spec):
+        return name
+    need = _NEEDS.get(name)
+    if need is not None and need[0] not in spec.features:
+        having = [s.name for s in registered() if need[0] in s.features]
+        raise InputError(
+            f"policies: team {name!r} needs {need[1]}, which only --env {' or '.join(having)} has"
+        )
+    raise InputError(f"policies: team {name!r} needs a policy task, which env {spec.name!r} has none of")
 
 
 def make_team(name: str) -> Team:
@@ -277,8 +288,7 @@ def compare(
     The summary holds each metric's mean and 95% CI half-width over the seeds, and ``curve``
     the mean evacuated (arrived) share over time.
     """
-    if env_name not in ENVS:
-        raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    spec = get_spec(env_name)  # an unknown env is refused before any team is checked
     teams = [check_team_for_env(t, env_name) for t in teams]
     if not teams:
         raise InputError("policies: give at least one team")
@@ -294,7 +304,13 @@ def compare(
     results = run_tasks(
         tasks, executor=executor, max_workers=max_workers, address=address, progress=progress, desc="compare"
     )
-    out: dict[str, Any] = {"env": env_name, "env_kwargs": kwargs, "seeds": seeds, "teams": {}}
+    out: dict[str, Any] = {
+        "env": env_name,
+        "outcome": spec.outcome,
+        "env_kwargs": kwargs,
+        "seeds": seeds,
+        "teams": {},
+    }
     for k, team in enumerate(teams):
         episodes = results[k * len(seeds) : (k + 1) * len(seeds)]
         out["teams"][team] = {

@@ -1,64 +1,66 @@
-"""Named scenarios and the env options ``compare`` and ``rollout`` share.
+"""The env options ``compare`` and ``rollout`` share, and each env's own, from the env registry.
 
-``station-spreading`` is the station with a second fire, in the corridor between A and C that
-the shortest route S -> N takes (it passes between A's vertex (100, 140) and C's (120, 160)).
-It starts small (radius 2 m at (110, 150)) so that the first plan goes through that corridor,
-then spreads at 0.25 m/s and closes it within about a minute, while the way round A (south,
-between A and B, then between C and D) stays open. The fire at M is as in the station.
+The options every env takes (groups, agents per group, max cycles, discrete actions) are here;
+each env's own (a scene, a terrain, ...) are declared in its registry entry
+(:class:`~antmarch.envs.registry.EnvSpec` ``options``), which also turns them into keyword
+arguments. An option of another env than the one chosen is refused, naming the env it is for.
 
-``paper-snipers`` is the paper terrain with two snipers (range 3 km, 0.05 health per minute in
-view) on the straight line from the start to the goal.
+The named scene and terrain variants (``station-spreading``, ``paper-snipers``) live with their
+envs' specs; ``scene_for``, ``SCENES`` and ``PAPER_SNIPERS`` are still read from here.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import re
 from typing import Any
 
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import names as env_names
+from antmarch.envs.registry import registered
 from antmarch.planners.errors import InputError
 
-__all__ = ["KWARG_FLAGS", "SCENES", "add_env_options", "env_kwargs_from_args", "in_flags", "scene_for"]
+__all__ = ["ENV_HELP", "KWARG_FLAGS", "add_env_options", "env_kwargs_from_args", "in_flags"]
 
-SPREADING_FIRE = {
-    "name": "fire between A and C",
-    "center": [110.0, 150.0],
-    "radius": 2.0,
-    "spread_rate": 0.25,
+# Names that moved to the env specs, still importable from here: name -> (env name, attribute).
+_MOVED = {
+    "SCENES": ("evacuation", "SCENES"),
+    "SPREADING_FIRE": ("evacuation", "SPREADING_FIRE"),
+    "scene_for": ("evacuation", "scene_for"),
+    "PAPER_SNIPERS": ("mountain-march", "PAPER_SNIPERS"),
+    "TERRAINS": ("mountain-march", "TERRAINS"),
 }
-SCENES = ("station", "station-spreading")
-# Snipers on the paper terrain, on and beside the straight line from the start (1000, 10000) to
-# the goal (21000, 8000): a column walking straight is in view for kilometres, a planned one less.
-PAPER_SNIPERS = [
-    {"name": "sniper west", "position": [8000.0, 9300.0], "range": 3000.0, "damage": 0.05},
-    {"name": "sniper east", "position": [15000.0, 8600.0], "range": 3000.0, "damage": 0.05},
-]
-TERRAINS = ("paper", "paper-snipers", "generated:SEED")
 
 
-def scene_for(name: str):
-    """The scene argument of evacuation_v0 for ``name`` (a built-in, a variant, or a JSON path)."""
-    if name == "station-spreading":
-        from antmarch.envs.scene import load_scene
+def __getattr__(name: str) -> Any:
+    moved = _MOVED.get(name)
+    if moved is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    # the module that declares the env's spec holds them (its options' converter is defined there)
+    convert = get_spec(moved[0]).kwargs_from_options
+    return getattr(importlib.import_module(convert.__module__), moved[1])
 
-        data = load_scene("station").to_dict()
-        data["name"] = "station-spreading"
-        data["fires"] = [*data["fires"], SPREADING_FIRE]
-        return data
-    return name
+
+ENV_HELP = (
+    f"a registered env (built in: {', '.join(env_names())}), or module:NAME for an env that "
+    "importing module registers (default: evacuation)"
+)
 
 
 def add_env_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--groups", type=int, default=None, help="groups of a leader and its followers")
     p.add_argument("--agents", type=int, default=None, help="agents per group (leader included)")
-    p.add_argument("--scene", default=None, help=f"evacuation scene: {', '.join(SCENES)} or a JSON path")
-    p.add_argument("--fire-spread", type=float, default=None, help="evacuation: fire spread rate, m/s")
-    p.add_argument(
-        "--terrain",
-        default=None,
-        help="mountain-march terrain: paper, paper-snipers, generated:SEED or a file",
-    )
-    p.add_argument("--no-snipers", action="store_true", help="mountain-march: remove the sniper zones")
+    seen: set[str] = set()
+    for spec in registered():
+        for opt in spec.options:
+            if opt.flag in seen:
+                continue
+            seen.add(opt.flag)
+            if opt.type is None:
+                p.add_argument(opt.flag, action="store_true", help=opt.help)
+            else:
+                p.add_argument(opt.flag, type=opt.type, default=None, help=opt.help)
     p.add_argument("--max-cycles", type=int, default=None, help="steps before truncation")
     p.add_argument("--discrete", action="store_true", help="Discrete(9) actions")
 
@@ -92,21 +94,20 @@ def env_kwargs_from_args(args: Any) -> dict[str, Any]:
         kw["max_cycles"] = args.max_cycles
     if args.discrete:
         kw["continuous_actions"] = False
-    if args.env == "evacuation":
-        if args.terrain is not None or args.no_snipers:
-            raise InputError("--terrain/--no-snipers: only for --env mountain-march")
-        if args.scene is not None:
-            kw["scene"] = scene_for(args.scene)
-        if args.fire_spread is not None:
-            kw["fire_spread_rate"] = args.fire_spread
-    else:
-        if args.scene is not None or args.fire_spread is not None:
-            raise InputError("--scene/--fire-spread: only for --env evacuation")
-        if args.terrain == "paper-snipers":
-            kw["terrain"] = "paper"
-            kw["snipers"] = PAPER_SNIPERS
-        elif args.terrain is not None:
-            kw["terrain"] = args.terrain
-        if args.no_snipers:
-            kw["snipers"] = []
+    spec = get_spec(args.env)
+    own = {opt.dest for opt in spec.options}
+    given: dict[str, Any] = {}
+    foreign: dict[str, list[str]] = {}
+    for other in registered():
+        for opt in other.options:
+            value = getattr(args, opt.dest, None)
+            if value is None or value is False:
+                continue
+            if opt.dest in own:
+                given[opt.dest] = value
+            else:
+                foreign.setdefault(other.name, []).append(opt.flag)
+    for name, flags in foreign.items():
+        raise InputError(f"{'/'.join(dict.fromkeys(flags))}: only for --env {name}")
+    kw.update(spec.env_kwargs(given))
     return kw

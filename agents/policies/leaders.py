@@ -153,6 +153,15 @@ class RoutePlanner(Policy):
             return "stuck"
         return self.task.replan_reason(self, agent, route)
 
+    def check_due(self, agent: str, dt: float) -> bool:
+        """Count ``dt`` s since ``agent``'s last check (or plan); True, and the count restarts,
+        once ``check_interval`` has passed: a task's periodic replanning check is due."""
+        self._since_check[agent] += dt
+        if self._since_check[agent] < self.check_interval:
+            return False
+        self._since_check[agent] = 0.0
+        return True
+
     def plans_of(self, agent: str) -> list[dict]:
         return [p for p in self.plans if p["agent"] == agent]
 

@@ -427,9 +427,14 @@ class WalkingEnv(ParallelEnv):
         if self._view is None:
             if self._cycles == 0 and not self._live.any():
                 raise InputError(f"view: {type(self).__name__} has no episode yet; call reset() first")
-            package = type(self).__module__.rpartition(".")[0]
-            self._view = importlib.import_module(f"{package}.view").build_view(self)
+            self._view = self._build_view()
         return self._view
+
+    def _build_view(self) -> Any:
+        """A new view of this env: ``build_view(env)`` of the ``view`` module of its package. An
+        env that lives in one file overrides this instead."""
+        package = type(self).__module__.rpartition(".")[0]
+        return importlib.import_module(f"{package}.view").build_view(self)
 
     @property
     def active_mask(self) -> np.ndarray:

@@ -12,31 +12,34 @@ exports what crowd experiments need: the agent statuses, seeded placement in reg
 minimum separation (``random_positions``), and ``walk_to_exits``.
 """
 
-from antmarch.envs.evacuation.evacuation import EvacuationEnv
-from antmarch.envs.evacuation.measure import walk_to_exits
-from antmarch.envs.evacuation.params import (
-    EvacuationConfig,
-    FireParams,
-    PedestrianParams,
-    RewardWeights,
-    SensorParams,
-    SpawnParams,
-)
-from antmarch.envs.evacuation.spawn import random_positions
-from antmarch.envs.evacuation.state import ACTIVE, DEAD, EVACUATED, WAITING
+from __future__ import annotations
 
-__all__ = [
-    "ACTIVE",
-    "DEAD",
-    "EVACUATED",
-    "WAITING",
-    "EvacuationConfig",
-    "EvacuationEnv",
-    "FireParams",
-    "PedestrianParams",
-    "RewardWeights",
-    "SensorParams",
-    "SpawnParams",
-    "random_positions",
-    "walk_to_exits",
-]
+import importlib
+from typing import Any
+
+# name -> the module of this package that defines it; imported on first use, so that reading
+# the env's registry entry (spec.py) does not load the env.
+_EXPORTS = {
+    "ACTIVE": "state",
+    "DEAD": "state",
+    "EVACUATED": "state",
+    "WAITING": "state",
+    "EvacuationConfig": "params",
+    "FireParams": "params",
+    "PedestrianParams": "params",
+    "RewardWeights": "params",
+    "SensorParams": "params",
+    "SpawnParams": "params",
+    "EvacuationEnv": "evacuation",
+    "random_positions": "spawn",
+    "walk_to_exits": "measure",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'antmarch.envs.evacuation' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

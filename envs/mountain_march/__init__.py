@@ -10,22 +10,28 @@ column's start, and ``view.py`` what policies read.
 The versioned entry point is :mod:`antmarch.envs.mountain_march_v0`.
 """
 
-from antmarch.envs.mountain_march.mountain_march import MountainMarchEnv
-from antmarch.envs.mountain_march.params import (
-    MarchConfig,
-    MarchParams,
-    RewardWeights,
-    SensorParams,
-    SpawnParams,
-    ThreatParams,
-)
+from __future__ import annotations
 
-__all__ = [
-    "MarchConfig",
-    "MarchParams",
-    "MountainMarchEnv",
-    "RewardWeights",
-    "SensorParams",
-    "SpawnParams",
-    "ThreatParams",
-]
+import importlib
+from typing import Any
+
+# name -> the module of this package that defines it; imported on first use, so that reading
+# the env's registry entry (spec.py) does not load the env.
+_EXPORTS = {
+    "MountainMarchEnv": "mountain_march",
+    "MarchConfig": "params",
+    "MarchParams": "params",
+    "RewardWeights": "params",
+    "SensorParams": "params",
+    "SpawnParams": "params",
+    "ThreatParams": "params",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'antmarch.envs.mountain_march' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

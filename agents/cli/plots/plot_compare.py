@@ -1,6 +1,6 @@
 """The figure of ``antmarch compare --plot``: bars per metric with 95% CI, and the share out over time.
 
-The top panel is the evacuated (evacuation) or arrived (march) share of the agents over time,
+The top panel is the share of the agents out (the env spec's ``outcome``: evacuated, arrived) over time,
 one curve per team: the mean over the seeds with its 95% confidence band. Below it, one panel
 per metric of the table, one bar per team at the mean over the seeds, with the 95% CI
 half-width as the error bar (none when a single seed gives no interval); a team without a
@@ -142,6 +142,17 @@ def _draw_bars(ax, result: dict, key: str, title: str, colors: dict[str, Any]) -
     ax.grid(axis="y", alpha=0.3)
 
 
+def _outcome_of(env: Any) -> str:
+    """The env's word for the agents that got out ("evacuated"), from its registry entry; "out"
+    for a result of an env that is not registered here."""
+    from antmarch.envs.registry import get
+
+    try:
+        return get(env).outcome
+    except InputError:
+        return "out"
+
+
 def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = None) -> Path:
     """Draw a compare ``result`` (see :func:`antmarch.agents.evaluation.compare.compare`) to ``out``.
 
@@ -161,7 +172,7 @@ def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = 
         raise InputError("result: holds no teams to plot")
     chosen = _metrics(result, metrics)
     figure_cls, canvas_cls = _figure_api()
-    share = "evacuated" if result.get("env") == "evacuation" else "arrived"
+    share = result.get("outcome") or _outcome_of(result.get("env"))
     rows = 1 + math.ceil(len(chosen) / _PANELS_PER_ROW)
     fig = figure_cls(figsize=(3.2 * _PANELS_PER_ROW, 3.0 + 2.6 * (rows - 1)), layout="constrained")
     canvas_cls(fig)
