@@ -24,7 +24,6 @@ import importlib
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 from antmarch.planners.errors import InputError
@@ -84,7 +83,9 @@ class EnvSpec:
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns
     the ones given (``{dest: value}``) into env keyword arguments. ``features`` names what the
     env offers beyond the common view (``"distance_field"``: the DistanceFieldPolicy team can
-    run). ``web3d_scene`` names the Web3D page's scene class (None: no replay page).
+    run). ``web3d_scene`` is the Web3D page's scene: a kind of
+    :mod:`antmarch.agents.cli.web3d_scenes` (``"evacuation"``, ``"march"``, ``"plane"``, an open
+    floor of the env's ``bounds`` and ``goal``) or a ``"module:Class"`` of one (None: no page).
     ``benchmarl`` is the name of its BenchMARL task. ``presets`` holds named keyword-argument
     sets of the env (a benchmark suite's tasks read them).
     """
@@ -110,7 +111,6 @@ class EnvSpec:
         if not re.fullmatch(r"[a-z][a-z0-9_-]*", self.name):
             raise InputError(f"EnvSpec.name: lowercase letters, digits, '-' and '_', got {self.name!r}")
         object.__setattr__(self, "features", frozenset(self.features))
-        object.__setattr__(self, "presets", MappingProxyType(dict(self.presets)))
 
     def parallel_env(self, **kwargs: Any) -> Any:
         """The env (parallel API) with ``kwargs``."""
@@ -153,11 +153,11 @@ def register(spec: EnvSpec) -> EnvSpec:
     twice) is allowed; another spec under a taken name is refused."""
     if not isinstance(spec, EnvSpec):
         raise InputError(f"spec: expected an EnvSpec, got {type(spec).__name__}")
+    if spec.name in _BUILTIN and not spec.module.startswith("antmarch.envs."):
+        raise InputError(f"env {spec.name!r}: the name of a built-in env")
     old = _SPECS.get(spec.name)
     if old is not None and old != spec:
         raise InputError(f"env {spec.name!r}: already registered by {old.module}")
-    if spec.name in _BUILTIN and not spec.module.startswith("antmarch.envs."):
-        raise InputError(f"env {spec.name!r}: the name of a built-in env")
     _SPECS[spec.name] = spec
     return spec
 

@@ -79,21 +79,18 @@ def test_imports_run_one_way():
             assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
 
 
-# What agents/ may import of envs/ where policies and metrics live: the versioned envs, the views
-# they read (antmarch.envs.common.view, each env's view.py), each env package's exports and the public
-# scene and terrain loaders.
-_PUBLIC_ENV_MODULES = {
-    "antmarch.envs",
-    "antmarch.envs.evacuation",
-    "antmarch.envs.mountain_march",
-    "antmarch.envs.evacuation_v0",
-    "antmarch.envs.mountain_march_v0",
-    "antmarch.envs.common.view",
-    "antmarch.envs.evacuation.view",
-    "antmarch.envs.mountain_march.view",
-    "antmarch.envs.scene",
-    "antmarch.envs.terrains",
-}
+# What agents/ may import of envs/ where policies and metrics live: the registry, the versioned
+# envs, the views they read (antmarch.envs.common.view, each env's view module), each env package's
+# exports and the public scene and terrain loaders. The envs' own come from their registry entries.
+def _public_env_modules() -> set[str]:
+    from antmarch.envs.registry import registered
+
+    public = {"antmarch.envs", "antmarch.envs.registry", "antmarch.envs.common.view"}
+    public |= {"antmarch.envs.scene", "antmarch.envs.terrains"}
+    for spec in registered():
+        view_module = spec.view.partition(":")[0]
+        public |= {spec.module, view_module, view_module.rpartition(".")[0]}
+    return public
 
 
 def _env_imports(path: Path) -> list[tuple[str, str]]:
@@ -112,13 +109,14 @@ def _env_imports(path: Path) -> list[tuple[str, str]]:
 def test_policies_and_metrics_read_the_envs_through_their_views():
     """agents/policies and agents/evaluation import of envs/ only the versioned envs, the views and the
     public loaders; nowhere in agents/ is a private name (``_x``) of envs/ imported."""
+    public = _public_env_modules()
     for path in (ROOT / "agents").rglob("*.py"):
         rel = path.relative_to(ROOT)
         for module, name in _env_imports(path):
             parts = [*module.split("."), name]
             assert not any(p.startswith("_") for p in parts if p), f"{rel} imports private {module}.{name}"
             if rel.parts[1] in ("policies", "evaluation"):
-                assert module in _PUBLIC_ENV_MODULES, f"{rel} imports env internals: {module}"
+                assert module in public, f"{rel} imports env internals: {module}"
 
 
 def test_pygame_only_in_rendering_modules():

@@ -10,7 +10,7 @@ from typing import Any
 
 from antmarch.agents.cli.files import atomic_write, check_output
 from antmarch.agents.cli.plots.figures import FORMATS
-from antmarch.agents.evaluation.compare import COLUMNS, TEAMS, compare, default_teams
+from antmarch.agents.evaluation.compare import TEAMS, columns_of, compare, default_teams
 from antmarch.agents.evaluation.scenarios import ENV_HELP, add_env_options, env_kwargs_from_args
 from antmarch.planners.errors import InputError
 
@@ -82,7 +82,7 @@ def _columns(result: dict) -> list[tuple[str, str]]:
     present = set()
     for team in result["teams"].values():
         present |= {k for k, v in team["summary"].items() if v["n"]}
-    return [(k, title) for k, title in COLUMNS if k in present]
+    return [(k, title) for k, title in columns_of(result["outcome"]) if k in present]
 
 
 def _cell(stat: dict) -> str:

@@ -12,7 +12,7 @@ from antmarch.agents.cli.interrupts import raise_if_interrupted
 from antmarch.agents.cli.main import log
 from antmarch.agents.cli.media import SUFFIXES as ANIMATION_SUFFIXES
 from antmarch.agents.cli.media import write_animation
-from antmarch.agents.evaluation.compare import COLUMNS, TEAMS, run_episode
+from antmarch.agents.evaluation.compare import TEAMS, columns_of, run_episode
 from antmarch.agents.evaluation.scenarios import ENV_HELP, add_env_options, env_kwargs_from_args
 from antmarch.planners.errors import InputError
 
@@ -110,7 +110,7 @@ def print_text(result: dict, args) -> None:
     print(
         f"{result['env']}, team {result['team']}, seed {result['seed']}: {result['agents']} agents, {result['steps']} steps"
     )
-    for key, title in COLUMNS:
+    for key, title in columns_of(result["outcome"]):
         if key in result:
             print(
                 f"  {title}: {result[key]:.3f}"

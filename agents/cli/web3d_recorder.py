@@ -12,6 +12,8 @@ writes the page (:func:`antmarch.agents.cli.web3d.write_replay_html`).
 
 from __future__ import annotations
 
+import importlib
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,15 +27,21 @@ __all__ = ["Replay", "ReplayRecorder", "env_kind"]
 
 
 def env_kind(u: Any) -> str:
-    """``"evacuation"`` or ``"march"`` for an unwrapped antmarch env; ValueError naming ``env`` otherwise."""
+    """The Web3D scene kind of an unwrapped antmarch env (its registry entry's ``web3d_scene``);
+    InputError naming ``env`` for an env that is not registered or has no replay scene."""
+    from antmarch.envs.registry import registered
+
+    # the envs whose module is loaded first, so that no other env is imported to tell
+    for find in (sys.modules.get, importlib.import_module):
+        for spec in registered():
+            module = find(spec.module)
+            if module is not None and isinstance(u, module.raw_env):
+                if spec.web3d_scene is None:
+                    raise InputError(f"env: {spec.name} declares no Web3D scene (EnvSpec.web3d_scene)")
+                return spec.web3d_scene
     name = getattr(u, "metadata", {}).get("name", "")
-    if name == "evacuation_v0" and hasattr(u, "scene"):
-        return "evacuation"
-    if name == "mountain_march_v0" and hasattr(u, "terrain"):
-        return "march"
     raise InputError(
-        f"env: the Web3D replay records evacuation_v0 or mountain_march_v0, got {type(u).__name__} "
-        f"(metadata name {name!r})"
+        f"env: the Web3D replay records a registered env, got {type(u).__name__} (metadata name {name!r})"
     )
 
 
@@ -42,7 +50,7 @@ class Replay:
     """One recorded episode: a row per capture (after reset, then after every step)."""
 
     env: Any  # the unwrapped env (its static world: scene or terrain, snipers, layout)
-    kind: str  # "evacuation" or "march"
+    kind: str  # the Web3D scene kind of its env (EnvSpec.web3d_scene): "evacuation", "march", ...
     agents: list[str]
     groups: np.ndarray  # (N,) group of each agent
     leaders: np.ndarray  # (N,) bool

@@ -445,9 +445,60 @@ class _StationScene(_Scene):
         return np.full(len(pts), 0.08)
 
 
-_SCENES = {scene.kind: scene for scene in (_MarchScene, _StationScene)}
+class PlaneScene(_Scene):
+    """An open floor: the env's ``bounds`` (xmin, ymin, xmax, ymax, m), and its ``goal`` disc
+    (``goal``, ``goal_radius``) where it has one. The scene of an env whose world is a plane."""
+
+    kind = "plane"
+    heading = "Walk on a plane"
+    palette = FOLLOWER_COLOURS["evacuation"]
+
+    def __init__(self, rep: Replay) -> None:
+        super().__init__(rep)
+        u = rep.env
+        x0, y0, x1, y1 = (float(v) for v in u.bounds)
+        self.add(
+            {"type": "mesh3d", "name": "floor", "x": [x0, x1, x1, x0], "y": [y0, y0, y1, y1], "z": [0, 0, 0, 0],
+             "i": [0, 0], "j": [1, 2], "k": [2, 3], "color": "rgb(246,244,236)", "hoverinfo": "skip",
+             "lighting": {"ambient": 1.0, "diffuse": 0.0, "specular": 0.0}, "flatshading": True}
+        )  # fmt: skip
+        if getattr(u, "goal", None) is not None:
+            goal = np.asarray(u.goal, dtype=np.float64)
+            a = np.linspace(0.0, 2 * np.pi, 49)
+            r = float(getattr(u, "goal_radius", 0.0))
+            ring = np.column_stack([goal[0] + r * np.cos(a), goal[1] + r * np.sin(a)])
+            x, y, z = _lines([ring], self.ground)
+            self.add(
+                {"type": "scatter3d", "mode": "lines", "name": "goal", "x": x, "y": y, "z": z,
+                 "line": {"color": "rgb(40,160,40)", "width": 6}, "hoverinfo": "skip"}
+            )  # fmt: skip
+            self.legend.append(("goal", "rgb(40,160,40)", "box"))
+        self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
+        side = max(x1 - x0, y1 - y0)
+        self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
+        self.route_step = None
+        self.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
+        self.marker = 6
+        self.route_colour = "rgb(40,90,220)"
+        self.route_width = 5
+        self.time_unit = "s"
+        names = rep.outcome_names
+        self.out_word = names[0] if names else "out"
+        self.dead_word = names[1] if len(names) > 1 else "lost"
+        self.walking_word = "walking"
+
+    def ground(self, pts: np.ndarray) -> np.ndarray:
+        return np.full(len(pts), 0.08)
+
+
+_SCENES = {scene.kind: scene for scene in (_MarchScene, _StationScene, PlaneScene)}
 
 
 def scene_of(rep: Replay) -> _Scene:
-    """The scene of the replay's env kind."""
+    """The scene of the replay's kind: one of this module's (``march``, ``evacuation``,
+    ``plane``), or a ``module:Class`` an env's spec names (a subclass of its ``_Scene``)."""
+    if ":" in rep.kind:
+        from antmarch.envs.registry import load_attr
+
+        return load_attr(rep.kind)(rep)
     return _SCENES[rep.kind](rep)

@@ -53,6 +53,7 @@ __all__ = [
     "ENVS",
     "TEAMS",
     "check_team_for_env",
+    "columns_of",
     "compare",
     "default_teams",
     "make_env",
@@ -83,10 +84,9 @@ _LEADER_METHOD = {
 }
 _WARM: set[str] = set()
 
-# (metric, column title) in table order; a metric a table lacks is left out.
-COLUMNS = (
-    ("evacuated_pct", "evacuated %"),
-    ("arrived_pct", "arrived %"),
+# (metric, column title) in table order, after the env's share out (see columns_of); a metric a
+# table lacks is left out.
+METRIC_COLUMNS = (
     ("casualties", "casualties"),
     ("mean_time_s", "mean time s"),
     ("max_time_s", "max time s"),
@@ -101,6 +101,21 @@ COLUMNS = (
     ("replans", "replans"),
     ("planning_cpu_s", "planning CPU s"),
 )
+
+
+def columns_of(outcome: str) -> tuple[tuple[str, str], ...]:
+    """The table's (metric, title) columns for an env whose agents out are ``outcome``
+    (its spec's word: ``evacuated_pct``, "evacuated %" first)."""
+    return ((f"{outcome}_pct", f"{outcome} %"), *METRIC_COLUMNS)
+
+
+def __getattr__(name: str) -> Any:
+    # COLUMNS: the columns of every built-in env in one table, made on first use, so that
+    # importing this module reads no env's spec
+    if name == "COLUMNS":
+        shares = [columns_of(get_spec(env).outcome)[0] for env in env_names()]
+        return (*dict.fromkeys(shares), *METRIC_COLUMNS)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None):
@@ -248,7 +263,14 @@ def run_episode(
             if frames_every and (recorder.steps % frames_every == 0 or not env.agents):
                 frames.append(env.render())
         result = _json_ready(recorder.finish(team, optimal))
-        result.update({"team": team_name, "seed": int(seed), "agents": len(env.possible_agents)})
+        result.update(
+            {
+                "team": team_name,
+                "seed": int(seed),
+                "agents": len(env.possible_agents),
+                "outcome": recorder.view.success_flag,
+            }
+        )
         if frames_every:
             result["frames"] = frames
         plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]

@@ -1,7 +1,7 @@
 """BenchMARL tasks of the antmarch envs (BenchMARL and TorchRL, extra ``rl``).
 
 BenchMARL runs an env it does not ship through a :class:`benchmarl.environments.TaskClass`;
-:class:`AntmarchTask` is that class for evacuation_v0 and mountain_march_v0, built on
+:class:`AntmarchTask` is that class for every registered env (its spec's ``benchmarl`` name), built on
 BenchMARL's own PettingZoo task (the same specs: ``observation``, ``info`` and ``state`` per group), with the env made through TorchRL's ``PettingZooWrapper`` with masks
 (agents leave the env early)::
 
@@ -10,7 +10,7 @@ BenchMARL's own PettingZoo task (the same specs: ``observation``, ``info`` and `
     from benchmarl.models.mlp import MlpConfig
     from antmarch.agents.rl.benchmarl_task import AntmarchTask
 
-    task = AntmarchTask.evacuation(n_groups=1, n_followers=3, max_cycles=100)
+    task = AntmarchTask.of("evacuation", n_groups=1, n_followers=3, max_cycles=100)
     Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(),
                model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
                seed=0, config=ExperimentConfig.get_from_yaml()).run()
@@ -26,6 +26,8 @@ import copy
 from collections.abc import Callable
 from typing import Any
 
+from antmarch.envs.registry import EnvSpec, registered
+from antmarch.envs.registry import get as get_spec
 from antmarch.planners.errors import InputError
 
 try:
@@ -39,35 +41,46 @@ except ImportError as exc:  # pragma: no cover - the message is the point
 
 __all__ = ["AntmarchTask"]
 
-_ENVS = {
-    "EVACUATION": "antmarch.envs.evacuation_v0",
-    "MOUNTAIN_MARCH": "antmarch.envs.mountain_march_v0",
-}
+
+def _spec_of_task(name: str) -> EnvSpec:
+    """The registered env whose BenchMARL task name (``EnvSpec.benchmarl``) is ``name``."""
+    specs = [s for s in registered() if s.benchmarl is not None]
+    for spec in specs:
+        if spec.benchmarl == name:
+            return spec
+    raise InputError(f"name: expected one of {sorted(s.benchmarl for s in specs)}, got {name!r}")
 
 
 class AntmarchTask(PettingZooClass):
-    """A BenchMARL task: ``name`` is ``"EVACUATION"`` or ``"MOUNTAIN_MARCH"``, ``config`` the env's kwargs."""
+    """A BenchMARL task: ``name`` is an env spec's ``benchmarl`` name (``"EVACUATION"``), ``config`` the env's kwargs."""
 
     def __init__(self, name: str, config: dict[str, Any] | None = None) -> None:
-        if name not in _ENVS:
-            raise InputError(f"name: expected one of {sorted(_ENVS)}, got {name!r}")
+        self._spec = _spec_of_task(name)
         config = dict(config or {})
         config.setdefault("max_cycles", 3000)
         super().__init__(name=name, config=config)
         self._make_env(config).close()  # a bad argument fails here, naming it
 
     @classmethod
+    def of(cls, env: str, **config: Any) -> AntmarchTask:
+        """The task of the registered env ``env`` (a name or ``module:NAME``) with ``config``."""
+        spec = get_spec(env)
+        if spec.benchmarl is None:
+            raise InputError(f"env {spec.name!r}: declares no BenchMARL task (EnvSpec.benchmarl)")
+        return cls(spec.benchmarl, config)
+
+    @classmethod
     def evacuation(cls, **config: Any) -> AntmarchTask:
-        return cls("EVACUATION", config)
+        """``of("evacuation", ...)``, the default env's task."""
+        return cls.of("evacuation", **config)
 
     @classmethod
     def mountain_march(cls, **config: Any) -> AntmarchTask:
-        return cls("MOUNTAIN_MARCH", config)
+        """``of("mountain-march", ...)``."""
+        return cls.of("mountain-march", **config)
 
     def _make_env(self, config: dict[str, Any]):
-        import importlib
-
-        return importlib.import_module(_ENVS[self.name]).parallel_env(**config)
+        return self._spec.parallel_env(**config)
 
     def get_env_fun(self, num_envs: int, continuous_actions: bool, seed: int | None, device) -> Callable:
         config = copy.deepcopy(self.config)

@@ -65,7 +65,7 @@ SPEC = register(
         ),
         kwargs_from_options=kwargs_from_options,
         features=frozenset({"distance_field"}),
-        web3d_scene="antmarch.agents.cli.web3d_scenes:StationScene",
+        web3d_scene="evacuation",
         bench=BenchDefaults(
             layout=groups_of_ten,
             views=("topdown",),

@@ -56,7 +56,7 @@ SPEC = register(
             EnvOption("--no-snipers", "mountain-march: remove the sniper zones"),
         ),
         kwargs_from_options=kwargs_from_options,
-        web3d_scene="antmarch.agents.cli.web3d_scenes:MarchScene",
+        web3d_scene="march",
         bench=BenchDefaults(
             layout=columns,
             views=("topdown", "perspective"),

@@ -24,18 +24,22 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.cli.files import atomic_write
-from antmarch.agents.evaluation.compare import COLUMNS
+from antmarch.agents.evaluation.compare import COLUMNS, columns_of
 from antmarch.agents.evaluation.metrics import mean_ci
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import names as env_names
 from antmarch.planners.errors import InputError
 
 __all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "plot_compare"]
 
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 _PANELS_PER_ROW = 4
-# (least, greatest) value each metric of the table can take; None: no bound.
-_SHARES = ("evacuated_pct", "arrived_pct", "spacing_in_range_pct")
+# (least, greatest) value each metric of the table can take; None: no bound. The shares out of
+# the built-in envs are here; another env's is added when its result is plotted.
+_SHARES = ("spacing_in_range_pct",)
+_OUTCOMES = {get_spec(name).outcome for name in env_names()}
 BOUNDS: dict[str, tuple[float | None, float | None]] = {
-    key: (0.0, 100.0 if key in _SHARES else None) for key, _ in COLUMNS
+    key: (0.0, 100.0 if key in _SHARES or key.rpartition("_")[0] in _OUTCOMES else None) for key, _ in COLUMNS
 }
 
 
@@ -70,12 +74,13 @@ def _figure_api():
 
 
 def _metrics(result: dict, metrics: Sequence[str] | None) -> list[tuple[str, str]]:
-    titles = dict(COLUMNS)
+    columns = columns_of(result.get("outcome") or _outcome_of(result.get("env")))
+    titles = dict(columns)
     present = set()
     for team in result["teams"].values():
         present |= {k for k, v in team["summary"].items() if v["n"]}
     if metrics is None:
-        return [(k, t) for k, t in COLUMNS if k in present]
+        return [(k, t) for k, t in columns if k in present]
     out = []
     for k in metrics:
         if k not in present:
@@ -145,10 +150,8 @@ def _draw_bars(ax, result: dict, key: str, title: str, colors: dict[str, Any]) -
 def _outcome_of(env: Any) -> str:
     """The env's word for the agents that got out ("evacuated"), from its registry entry; "out"
     for a result of an env that is not registered here."""
-    from antmarch.envs.registry import get
-
     try:
-        return get(env).outcome
+        return get_spec(env).outcome
     except InputError:
         return "out"
 
@@ -173,6 +176,7 @@ def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = 
     chosen = _metrics(result, metrics)
     figure_cls, canvas_cls = _figure_api()
     share = result.get("outcome") or _outcome_of(result.get("env"))
+    BOUNDS.setdefault(f"{share}_pct", (0.0, 100.0))
     rows = 1 + math.ceil(len(chosen) / _PANELS_PER_ROW)
     fig = figure_cls(figsize=(3.2 * _PANELS_PER_ROW, 3.0 + 2.6 * (rows - 1)), layout="constrained")
     canvas_cls(fig)
