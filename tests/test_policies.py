@@ -198,3 +198,14 @@ def test_a_view_no_task_knows_is_refused_by_name():
 
     with pytest.raises(ValueError, match="no policy task for a float"):
         task_of(1.0)
+
+
+def test_a_planners_periodic_check_is_due_once_per_check_interval():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=0)
+    env.reset(seed=0)
+    planner = ACOLeader(check_interval=1.0)
+    planner.reset(env, seed=0)
+    due = [planner.check_due("leader_0", 0.25) for _ in range(9)]
+    assert due == [False, False, False, True, False, False, False, True, False]
+    assert not planner.check_due("leader_1", 0.5) and planner.check_due("leader_1", 0.5)  # counted apart
+    env.close()

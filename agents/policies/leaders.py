@@ -156,7 +156,7 @@ class RoutePlanner(Policy):
     def check_due(self, agent: str, dt: float) -> bool:
         """Count ``dt`` s since ``agent``'s last check (or plan); True, and the count restarts,
         once ``check_interval`` has passed: a task's periodic replanning check is due."""
-        self._since_check[agent] += dt
+        self._since_check[agent] = self._since_check.get(agent, 0.0) + dt
         if self._since_check[agent] < self.check_interval:
             return False
         self._since_check[agent] = 0.0

@@ -20,7 +20,8 @@ and supplies:
 - :meth:`_reset_world`, :meth:`_observe_reset` and :meth:`_advance`: the world at reset and per step;
 - :meth:`_info_metric_rows`, :meth:`_agent_state` and :meth:`_state_tail`;
 - :meth:`_make_viewer`;
-- a ``view.py`` module in its package with ``build_view(env)``: the view its policies read;
+- a ``view.py`` module in its package with ``build_view(env)``: the view its policies read (an
+  env in one file overrides :meth:`WalkingEnv._build_view` instead);
 - ``_health`` and ``_spacing``, (N,) float arrays (views bound in :meth:`_bind_views` when they
   are columns of a packed array).
 

@@ -11,7 +11,9 @@ the next reset.
 :class:`AgentsView` holds what every env shares; each env's view adds its world (a scene and
 its fire, a terrain and its snipers) with units on every field. To write a policy for a new
 env, read its view module: the fields there are everything the env shows. To add an env, give
-its package a ``view.py`` with a frozen subclass of :class:`AgentsView` and ``build_view(env)``.
+its package a ``view.py`` with a frozen subclass of :class:`AgentsView` and ``build_view(env)``
+(or, for an env in one file, override ``_build_view``), and name the view class in its registry
+entry (:class:`~antmarch.envs.registry.EnvSpec` ``view``), through which policies find its task.
 """
 
 from __future__ import annotations
