@@ -76,8 +76,8 @@ class EnvSpec:
     ``module`` is the versioned module (``env``, ``parallel_env``, ``raw_env``); ``view`` the
     import path of its view class (``env.unwrapped.view()``). ``task`` names the agents-side
     class that a planning leader, the greedy baseline and the metrics use on this env (see
-    :mod:`antmarch.agents.policies.tasks`); None: only the policies that need no task (random,
-    PPO) run on it. ``outcome`` is the word for the agents that got out ("evacuated",
+    :mod:`antmarch.agents.policies.tasks`); None: no team of ``compare`` or ``rollout`` runs on
+    it (the env itself, ``bench`` and the BenchMARL task still do). ``outcome`` is the word for the agents that got out ("evacuated",
     "arrived"), as the metrics' ``<outcome>_pct`` and the plots name it.
 
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns

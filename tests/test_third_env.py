@@ -15,7 +15,7 @@ import pytest
 import third_env
 from pettingzoo.test import parallel_api_test
 
-from antmarch.agents.evaluation.compare import compare
+from antmarch.agents.evaluation.compare import check_team_for_env, compare
 from antmarch.envs import EnvSpec, InputError, env_names, get_spec, register
 
 HERE = Path(__file__).resolve().parent
@@ -68,6 +68,10 @@ def test_a_taken_name_or_a_bad_spec_is_refused():
         get_spec("no_such_module:plane")
     with pytest.raises(InputError, match="registered no env named 'nope'"):
         get_spec("third_env:nope")
+    bare = EnvSpec(name="bare", module="third_env", view="third_env:PlaneView", outcome="reached")
+    with pytest.raises(InputError, match="declares none"):  # no task: no team runs on it
+        check_team_for_env("random", bare)
+    assert check_team_for_env("random", NAME) == "random"
 
 
 def test_cli_rollout_writes_the_gif_and_the_replay_page(tmp_path):

@@ -135,15 +135,15 @@ def check_team_name(name: str) -> str:
 
 # Teams that need a feature only some envs have (EnvSpec.features): team -> (feature, what it is).
 _NEEDS = {"distance_field": ("distance_field", "the env's geodesic distance field")}
-# Teams that need the env's task (EnvSpec.task): every one but random and PPO.
-_NO_TASK = ("random",)
 
 
 def _runs_on(name: str, spec: Any) -> bool:
+    """Whether team ``name`` can run on the env ``spec``: every team needs its task (the policies
+    and the metrics read it), some a feature too."""
     need = _NEEDS.get(name)
     if need is not None and need[0] not in spec.features:
         return False
-    return spec.task is not None or name in _NO_TASK or name.startswith("ppo:")
+    return spec.task is not None
 
 
 def default_teams(env_name: str) -> list[str]:
@@ -165,7 +165,9 @@ def check_team_for_env(name: str, env_name: str) -> str:
         raise InputError(
             f"policies: team {name!r} needs {need[1]}, which only --env {' or '.join(having)} has"
         )
-    raise InputError(f"policies: team {name!r} needs a policy task, which env {spec.name!r} has none of")
+    raise InputError(
+        f"policies: team {name!r} needs a policy task, and env {spec.name!r} declares none (EnvSpec.task)"
+    )
 
 
 def make_team(name: str) -> Team:
