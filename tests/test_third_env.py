@@ -72,6 +72,11 @@ def test_a_taken_name_or_a_bad_spec_is_refused():
     with pytest.raises(InputError, match="declares none"):  # no task: no team runs on it
         check_team_for_env("random", bare)
     assert check_team_for_env("random", NAME) == "random"
+    with pytest.raises(InputError, match=r"needs a task with plan\(\)"):  # the plane's task plans nothing
+        check_team_for_env("aco", NAME)
+    from antmarch.agents.evaluation.compare import default_teams
+
+    assert default_teams(NAME) == ["greedy", "random"]
 
 
 def test_cli_rollout_writes_the_gif_and_the_replay_page(tmp_path):

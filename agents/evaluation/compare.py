@@ -45,8 +45,8 @@ from antmarch.agents.policies import (
 from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
 from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import load_attr, registered
 from antmarch.envs.registry import names as env_names
-from antmarch.envs.registry import registered
 from antmarch.planners.errors import InputError
 
 __all__ = [
@@ -137,37 +137,37 @@ def check_team_name(name: str) -> str:
 _NEEDS = {"distance_field": ("distance_field", "the env's geodesic distance field")}
 
 
-def _runs_on(name: str, spec: Any) -> bool:
-    """Whether team ``name`` can run on the env ``spec``: every team needs its task (the policies
-    and the metrics read it), some a feature too."""
+def _lacks(name: str, spec: Any) -> str | None:
+    """What team ``name`` needs and the env ``spec`` lacks, or None when it can run there: every
+    team needs the env's task (the policies and the metrics read it), the planners its ``plan``,
+    the greedy baseline its ``greedy_targets``, some teams a feature too."""
     need = _NEEDS.get(name)
     if need is not None and need[0] not in spec.features:
-        return False
-    return spec.task is not None
+        having = [s.name for s in registered() if need[0] in s.features]
+        return f"{need[1]}, which only --env {' or '.join(having)} has"
+    if spec.task is None:
+        return f"a policy task, and env {spec.name!r} declares none (EnvSpec.task)"
+    method = "plan" if name in _LEADER_METHOD or name == "independent" else None
+    method = "greedy_targets" if name == "greedy" else method
+    if method is not None and not hasattr(load_attr(spec.task), method):
+        return f"a task with {method}(), which env {spec.name!r}'s {spec.task} has not"
+    return None
 
 
 def default_teams(env_name: str) -> list[str]:
     """The teams ``antmarch compare`` runs when none are named: every heuristic the env supports."""
     spec = get_spec(env_name)
     teams = ["aco", "independent", "greedy", "distance_field", "random"]
-    return [t for t in teams if _runs_on(t, spec)]
+    return [t for t in teams if _lacks(t, spec) is None]
 
 
 def check_team_for_env(name: str, env_name: str) -> str:
     """``name`` if the team can run on ``env_name``, else ValueError naming what it lacks."""
     check_team_name(name)
-    spec = get_spec(env_name)
-    if _runs_on(name, spec):
-        return name
-    need = _NEEDS.get(name)
-    if need is not None and need[0] not in spec.features:
-        having = [s.name for s in registered() if need[0] in s.features]
-        raise InputError(
-            f"policies: team {name!r} needs {need[1]}, which only --env {' or '.join(having)} has"
-        )
-    raise InputError(
-        f"policies: team {name!r} needs a policy task, and env {spec.name!r} declares none (EnvSpec.task)"
-    )
+    lacks = _lacks(name, get_spec(env_name))
+    if lacks is not None:
+        raise InputError(f"policies: team {name!r} needs {lacks}")
+    return name
 
 
 def make_team(name: str) -> Team:
