@@ -9,8 +9,8 @@ from pathlib import Path
 
 from antmarch.agents.cli.checks import check_at_least, check_teams
 from antmarch.agents.cli.main import log
-from antmarch.agents.evaluation.compare import COLUMNS, ENVS, TEAMS, run_episode
-from antmarch.agents.evaluation.scenarios import add_env_options, env_kwargs_from_args
+from antmarch.agents.evaluation.compare import TEAMS, columns_of, run_episode
+from antmarch.agents.evaluation.scenarios import ENV_HELP, add_env_options, env_kwargs_from_args
 from antmarch.agents.output.files import check_output
 from antmarch.agents.output.interrupts import raise_if_interrupted
 from antmarch.agents.output.media import SUFFIXES as ANIMATION_SUFFIXES
@@ -24,7 +24,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="run one episode with a team and write it as a GIF or MP4",
         description="Run one episode with a team of policies; print its metrics and write an animation.",
     )
-    p.add_argument("--env", choices=ENVS, default="evacuation")
+    p.add_argument("--env", default="evacuation", help=ENV_HELP)
     p.add_argument("--team", default="aco", help=f"{', '.join(TEAMS)} or ppo:PATH (default aco)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
@@ -113,7 +113,7 @@ def print_text(result: dict, args) -> None:
     print(
         f"{result['env']}, team {result['team']}, seed {result['seed']}: {result['agents']} agents, {result['steps']} steps"
     )
-    for key, title in COLUMNS:
+    for key, title in columns_of(result["outcome"]):
         if key in result:
             print(
                 f"  {title}: {result[key]:.3f}"

@@ -10,7 +10,7 @@ A *team name* says who drives whom:
 | `optimal`     | ACOLeader(method="optimal")     | ScriptedFollower   |
 | `independent` | IndependentPlanners: every agent plans its own improved-ACO route |
 | `greedy`      | GreedyPolicy for every agent                                      |
-| `distance_field` | DistanceFieldPolicy for every agent (evacuation only)          |
+| `distance_field` | DistanceFieldPolicy for every agent (envs with a distance field) |
 | `random`      | RandomPolicy for every agent                                      |
 | `ppo:PATH`    | PPOPolicy(PATH) for the agents it was trained on (extra `rl`)     |
 
@@ -44,12 +44,16 @@ from antmarch.agents.policies import (
 )
 from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
+from antmarch.envs.registry import get as get_spec
+from antmarch.envs.registry import load_attr, registered
+from antmarch.envs.registry import names as env_names
 from antmarch.planners.errors import InputError
 
 __all__ = [
     "ENVS",
     "TEAMS",
     "check_team_for_env",
+    "columns_of",
     "compare",
     "default_teams",
     "make_env",
@@ -57,7 +61,7 @@ __all__ = [
     "run_episode",
 ]
 
-ENVS = ("evacuation", "mountain-march")
+ENVS = env_names()  # the built-in envs; any registered env, or module:NAME, runs too
 TEAMS = (
     "aco",
     "aco_improved",
@@ -80,10 +84,9 @@ _LEADER_METHOD = {
 }
 _WARM: set[str] = set()
 
-# (metric, column title) in table order; a metric a table lacks is left out.
-COLUMNS = (
-    ("evacuated_pct", "evacuated %"),
-    ("arrived_pct", "arrived %"),
+# (metric, column title) in table order, after the env's share out (see columns_of); a metric a
+# table lacks is left out.
+METRIC_COLUMNS = (
     ("casualties", "casualties"),
     ("mean_time_s", "mean time s"),
     ("max_time_s", "max time s"),
@@ -100,20 +103,27 @@ COLUMNS = (
 )
 
 
+def columns_of(outcome: str) -> tuple[tuple[str, str], ...]:
+    """The table's (metric, title) columns for an env whose agents out are ``outcome``
+    (its spec's word: ``evacuated_pct``, "evacuated %" first)."""
+    return ((f"{outcome}_pct", f"{outcome} %"), *METRIC_COLUMNS)
+
+
+def __getattr__(name: str) -> Any:
+    # COLUMNS: the columns of every built-in env in one table, made on first use, so that
+    # importing this module reads no env's spec
+    if name == "COLUMNS":
+        shares = [columns_of(get_spec(env).outcome)[0] for env in env_names()]
+        return (*dict.fromkeys(shares), *METRIC_COLUMNS)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def make_env(env_name: str, env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None):
-    """The ParallelEnv ``env_name`` (``evacuation`` or ``mountain-march``) with ``env_kwargs``."""
+    """The ParallelEnv ``env_name`` (a registered env, or ``module:NAME``) with ``env_kwargs``."""
     kwargs = dict(env_kwargs or {})
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
-    if env_name == "evacuation":
-        from antmarch.envs import evacuation_v0
-
-        return evacuation_v0.parallel_env(**kwargs)
-    if env_name == "mountain-march":
-        from antmarch.envs import mountain_march_v0
-
-        return mountain_march_v0.parallel_env(**kwargs)
-    raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    return get_spec(env_name).parallel_env(**kwargs)
 
 
 def check_team_name(name: str) -> str:
@@ -123,22 +133,40 @@ def check_team_name(name: str) -> str:
     raise InputError(f"policies: unknown team {name!r}; choose from {', '.join(TEAMS)} or ppo:PATH")
 
 
-# Teams that need something only one env has.
-_ENV_ONLY = {"distance_field": ("evacuation", "the env's geodesic distance field")}
+# Teams that need a feature only some envs have (EnvSpec.features): team -> (feature, what it is).
+_NEEDS = {"distance_field": ("distance_field", "the env's geodesic distance field")}
+
+
+def _lacks(name: str, spec: Any) -> str | None:
+    """What team ``name`` needs and the env ``spec`` lacks, or None when it can run there: every
+    team needs the env's task (the policies and the metrics read it), the planners its ``plan``,
+    the greedy baseline its ``greedy_targets``, some teams a feature too."""
+    need = _NEEDS.get(name)
+    if need is not None and need[0] not in spec.features:
+        having = [s.name for s in registered() if need[0] in s.features]
+        return f"{need[1]}, which only --env {' or '.join(having)} has"
+    if spec.task is None:
+        return f"a policy task, and env {spec.name!r} declares none (EnvSpec.task)"
+    method = "plan" if name in _LEADER_METHOD or name == "independent" else None
+    method = "greedy_targets" if name == "greedy" else method
+    if method is not None and not hasattr(load_attr(spec.task), method):
+        return f"a task with {method}(), which env {spec.name!r}'s {spec.task} has not"
+    return None
 
 
 def default_teams(env_name: str) -> list[str]:
     """The teams ``antmarch compare`` runs when none are named: every heuristic the env supports."""
+    spec = get_spec(env_name)
     teams = ["aco", "independent", "greedy", "distance_field", "random"]
-    return [t for t in teams if t not in _ENV_ONLY or _ENV_ONLY[t][0] == env_name]
+    return [t for t in teams if _lacks(t, spec) is None]
 
 
 def check_team_for_env(name: str, env_name: str) -> str:
     """``name`` if the team can run on ``env_name``, else ValueError naming what it lacks."""
     check_team_name(name)
-    need = _ENV_ONLY.get(name)
-    if need is not None and need[0] != env_name:
-        raise InputError(f"policies: team {name!r} needs {need[1]}, which only --env {need[0]} has")
+    lacks = _lacks(name, get_spec(env_name))
+    if lacks is not None:
+        raise InputError(f"policies: team {name!r} needs {lacks}")
     return name
 
 
@@ -237,7 +265,14 @@ def run_episode(
             if frames_every and (recorder.steps % frames_every == 0 or not env.agents):
                 frames.append(env.render())
         result = _json_ready(recorder.finish(team, optimal))
-        result.update({"team": team_name, "seed": int(seed), "agents": len(env.possible_agents)})
+        result.update(
+            {
+                "team": team_name,
+                "seed": int(seed),
+                "agents": len(env.possible_agents),
+                "outcome": recorder.view.success_flag,
+            }
+        )
         if frames_every:
             result["frames"] = frames
         plans = [p for policy in team.policies for p in getattr(policy, "plans", [])]
@@ -277,8 +312,7 @@ def compare(
     The summary holds each metric's mean and 95% CI half-width over the seeds, and ``curve``
     the mean evacuated (arrived) share over time.
     """
-    if env_name not in ENVS:
-        raise InputError(f"env: expected one of {', '.join(ENVS)}, got {env_name!r}")
+    spec = get_spec(env_name)  # an unknown env is refused before any team is checked
     teams = [check_team_for_env(t, env_name) for t in teams]
     if not teams:
         raise InputError("policies: give at least one team")
@@ -294,7 +328,13 @@ def compare(
     results = run_tasks(
         tasks, executor=executor, max_workers=max_workers, address=address, progress=progress, desc="compare"
     )
-    out: dict[str, Any] = {"env": env_name, "env_kwargs": kwargs, "seeds": seeds, "teams": {}}
+    out: dict[str, Any] = {
+        "env": env_name,
+        "outcome": spec.outcome,
+        "env_kwargs": kwargs,
+        "seeds": seeds,
+        "teams": {},
+    }
     for k, team in enumerate(teams):
         episodes = results[k * len(seeds) : (k + 1) * len(seeds)]
         out["teams"][team] = {

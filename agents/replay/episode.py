@@ -19,7 +19,7 @@ class Replay:
     """One recorded episode: a row per capture (after reset, then after every step)."""
 
     env: Any  # the unwrapped env (its static world: scene or terrain, snipers, layout)
-    kind: str  # "evacuation" or "march"
+    kind: str  # the Web3D scene kind of its env (EnvSpec.web3d_scene): "evacuation", "march", ...
     agents: list[str]
     groups: np.ndarray  # (N,) group of each agent
     leaders: np.ndarray  # (N,) bool

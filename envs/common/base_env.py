@@ -22,7 +22,8 @@ and supplies:
   :meth:`_prepare_reset` before :meth:`_reset_world` changes anything, so a refused one changes nothing;
 - :meth:`_info_metric_rows`, :meth:`_agent_state` and :meth:`_state_tail`;
 - :meth:`_make_viewer`;
-- a ``view.py`` module in its package with ``build_view(env)``: the view its policies read;
+- a ``view.py`` module in its package with ``build_view(env)``: the view its policies read (an
+  env in one file overrides :meth:`WalkingEnv._build_view` instead);
 - ``_health`` and ``_spacing``, (N,) float arrays (views bound in :meth:`_bind_views` when they
   are columns of a packed array).
 
@@ -486,9 +487,14 @@ class WalkingEnv(ParallelEnv):
         if self._view is None:
             if self._cycles == 0 and not self._live.any():
                 raise InputError(f"view: {type(self).__name__} has no episode yet; call reset() first")
-            package = type(self).__module__.rpartition(".")[0]
-            self._view = importlib.import_module(f"{package}.view").build_view(self)
+            self._view = self._build_view()
         return self._view
+
+    def _build_view(self) -> Any:
+        """A new view of this env: ``build_view(env)`` of the ``view`` module of its package. An
+        env that lives in one file overrides this instead."""
+        package = type(self).__module__.rpartition(".")[0]
+        return importlib.import_module(f"{package}.view").build_view(self)
 
     @property
     def active_mask(self) -> np.ndarray:

@@ -11,31 +11,34 @@ exports what crowd experiments need: the agent statuses, seeded placement in reg
 minimum separation (``random_positions``), and ``walk_to_exits``.
 """
 
-from antmarch.envs.crowd.measure import walk_to_exits
-from antmarch.envs.crowd.state import ACTIVE, DEAD, EVACUATED, WAITING
-from antmarch.envs.evacuation.evacuation import EvacuationEnv
-from antmarch.envs.evacuation.params import (
-    EvacuationConfig,
-    FireParams,
-    PedestrianParams,
-    RewardWeights,
-    SensorParams,
-    SpawnParams,
-)
-from antmarch.envs.evacuation.spawn import random_positions
+from __future__ import annotations
 
-__all__ = [
-    "ACTIVE",
-    "DEAD",
-    "EVACUATED",
-    "WAITING",
-    "EvacuationConfig",
-    "EvacuationEnv",
-    "FireParams",
-    "PedestrianParams",
-    "RewardWeights",
-    "SensorParams",
-    "SpawnParams",
-    "random_positions",
-    "walk_to_exits",
-]
+import importlib
+from typing import Any
+
+# name -> the module that defines it; imported on first use, so that reading the env's registry
+# entry (spec.py) does not load the env.
+_EXPORTS = {
+    "ACTIVE": "antmarch.envs.crowd.state",
+    "DEAD": "antmarch.envs.crowd.state",
+    "EVACUATED": "antmarch.envs.crowd.state",
+    "WAITING": "antmarch.envs.crowd.state",
+    "EvacuationConfig": "antmarch.envs.evacuation.params",
+    "FireParams": "antmarch.envs.crowd.params",
+    "PedestrianParams": "antmarch.envs.crowd.params",
+    "RewardWeights": "antmarch.envs.evacuation.params",
+    "SensorParams": "antmarch.envs.evacuation.params",
+    "SpawnParams": "antmarch.envs.evacuation.params",
+    "EvacuationEnv": "antmarch.envs.evacuation.evacuation",
+    "random_positions": "antmarch.envs.evacuation.spawn",
+    "walk_to_exits": "antmarch.envs.crowd.measure",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'antmarch.envs.evacuation' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), name)
