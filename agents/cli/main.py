@@ -23,7 +23,7 @@ from antmarch.planners.errors import InputError
 # name -> module under antmarch.agents.cli, in the order `antmarch --help` lists them.
 # What a cold kernel cache costs each command on 2 cores (seconds, measured on an idle machine);
 # the cold-start notice of antmarch.planners.jit quotes it.
-COLD_START_S = {"plan2d": 15, "plan3d": 10, "rollout": 60, "compare": 60, "bench": 60}
+COLD_START_S = {"plan2d": 15, "plan3d": 10, "rollout": 60, "compare": 60, "bench": 60, "benchmark": 60}
 
 COMMANDS = {
     "plan2d": "plan2d",
@@ -31,6 +31,7 @@ COMMANDS = {
     "rollout": "rollout",
     "compare": "compare",
     "bench": "bench",
+    "benchmark": "benchmark",
 }
 
 

@@ -206,8 +206,12 @@ def run_episode(
     render_mode: str | None = None,
     progress: Any = None,
     wrap_env: Any = None,
+    options: dict[str, Any] | None = None,
+    team: Team | None = None,
 ) -> dict[str, Any]:
-    """One episode of ``team_name`` on ``env_name`` from ``reset(seed=seed)``; returns its metrics.
+    """One episode of ``team_name`` on ``env_name`` from ``reset(seed=seed, options=options)``;
+    returns its metrics. ``team``, when given, drives the agents instead of the team the name
+    makes (the benchmark builds its teams for the agents a task exposes).
 
     ``progress(steps, env)``, when given, is called after every step (the CLI logs from it).
 
@@ -218,9 +222,9 @@ def run_episode(
     env = make_env(env_name, env_kwargs, render_mode)
     if wrap_env is not None:
         env = wrap_env(env)
-    team = make_team(team_name)
+    team = make_team(team_name) if team is None else team
     try:
-        observations, _ = env.reset(seed=int(seed))
+        observations, _ = env.reset(seed=int(seed), options=options)
         _warm_up(env_name, env)
         optimal = _optimal_lengths(env, optimal_sample)
         team.reset(env, seed=int(seed))

@@ -78,6 +78,7 @@ class EpisodeRecorder:
         self.spacing_range = view.spacing_range
         self.collision_weight = float(view.reward_weights.get("collision", 0.0))
         self.last_info: dict[str, dict] = {}
+        self.time_limit = float(view.dt) * int(env.unwrapped.max_cycles)
         self.steps = 0
         self.done_curve: list[tuple[float, int]] = []
         self.spacing_err_sum = 0.0
@@ -123,6 +124,8 @@ class EpisodeRecorder:
             f"{view.success_flag}_pct": 100.0 * ok.mean(),
             "casualties": int(dead.sum()),
             "mean_time_s": float(times[ok].mean()) if ok.any() else math.nan,
+            # every agent's time to leave, one that never left counted at the episode's length
+            "time_to_safety_s": float(np.where(ok, times, self.time_limit).mean()),
             "max_time_s": float(times[ok].max()) if ok.any() else math.nan,
             "collisions": self.contacts,
             "exposure": float(np.nanmean(expo)),
