@@ -67,7 +67,9 @@ def test_each_task_behaviour_matches_its_committed_digest():
 
 def test_the_digest_sees_a_change_of_behaviour():
     task = suite.get_task("station-static-v0")
-    other = suite.BenchTask(**{**task.__dict__, "env_kwargs": {**task.env_kwargs, "rewards": {"time": -0.02}}})
+    other = suite.BenchTask(
+        **{**task.__dict__, "env_kwargs": {**task.env_kwargs, "rewards": {"time": -0.02}}}
+    )
     assert suite.behaviour_digest(other) != suite.behaviour_digest(task)
 
 
@@ -92,7 +94,17 @@ def _run(*args, cwd=None):
 def test_quick_run_resumes_and_a_failing_policy_fails_only_its_cells(tmp_path):
     out = tmp_path / "res"
     teams = f"greedy,random,optimal,{POLICY_FILE}:Stumbles"
-    args = ["benchmark", "run", "--quick", "--tasks", "station-static-v0", "--teams", teams, "--out", str(out)]
+    args = [
+        "benchmark",
+        "run",
+        "--quick",
+        "--tasks",
+        "station-static-v0",
+        "--teams",
+        teams,
+        "--out",
+        str(out),
+    ]
     first = _run(*args, "--json", "--no-progress", "--executor", "serial")
     assert first.returncode == 0, first.stderr
     r1 = json.loads(first.stdout)
@@ -141,7 +153,14 @@ def test_a_killed_run_loses_nothing_and_resumes(tmp_path):
 
 
 def test_report_refuses_two_behaviours_or_two_versions_naming_both(tmp_path):
-    base = {"task": "station-static-v0", "team": "aco", "seed": 1, "status": "ok", "digest": "aaaa", "metrics": {}}
+    base = {
+        "task": "station-static-v0",
+        "team": "aco",
+        "seed": 1,
+        "status": "ok",
+        "digest": "aaaa",
+        "metrics": {},
+    }
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     (tmp_path / "a" / "c.json").write_text(json.dumps(base))
@@ -158,11 +177,18 @@ def test_normalised_scores_put_random_at_zero_and_the_reference_at_one():
     for team, times in (("random", [300.0, 300.0]), ("optimal", [100.0, 120.0]), ("x", [210.0, 210.0])):
         for seed, t in enumerate(times):
             cells.append(
-                {"task": "t-v0", "team": team, "seed": seed, "status": "ok", "digest": "d", "metrics": {suite.PRIMARY: t}}
+                {
+                    "task": "t-v0",
+                    "team": team,
+                    "seed": seed,
+                    "status": "ok",
+                    "digest": "d",
+                    "metrics": {suite.PRIMARY: t},
+                }
             )
     cells.append({"task": "t-v0", "team": "y", "seed": 0, "status": "failed", "digest": "d", "error": "E"})
     norm = scores.normalised(cells)
-    assert norm["anchors"]["t-v0"] == {"random": 300.0, "optimal": 110.0}
+    assert norm["anchors"]["t-v0"] == {"random": 300.0, "reference": 110.0, "reference_team": "optimal"}
     assert norm["scores"]["t-v0"]["x"] == {0: pytest.approx(90 / 190), 1: pytest.approx(90 / 190)}
     assert norm["scores"]["t-v0"]["y"] == {0: 0.0}  # a failed cell counts as random
 
@@ -199,7 +225,11 @@ def test_the_readme_leaderboard_is_rendered_from_the_committed_results():
 def test_two_committed_cells_rerun_to_the_same_numbers(which, tmp_path):
     published = json.loads((leaderboard.PUBLISHED / "v0.json").read_text())["cells"]
     cheap = sorted(
-        (c for c in published if c["status"] == "ok" and c["task"] in ("station-static-v0", "exit-closure-v0")),
+        (
+            c
+            for c in published
+            if c["status"] == "ok" and c["task"] in ("station-static-v0", "exit-closure-v0")
+        ),
         key=lambda c: (c["task"], c["team"], c["seed"]),
     )
     cell = cheap[which]

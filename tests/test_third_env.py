@@ -107,3 +107,16 @@ def test_cli_compare_and_bench_run_it(tmp_path):
     bench = json.loads(done.stdout)
     assert bench["env"] == "plane_v0" and bench["steps"][0]["agents"] == 10
     assert bench["steps"][0]["agent_steps_per_s"] > 0 and bench["rss_mb"] > 0
+
+
+def test_its_benchmark_task_runs_and_reports(tmp_path):
+    from antmarch.agents.benchmark import leaderboard
+    from antmarch.agents.benchmark.run import run_suite
+
+    out = run_suite(tmp_path, ["greedy", "random"], suite="plane", executor="serial", progress=False)
+    assert (out["cells"], out["ran"], out["failed"]) == (8, 8, [])
+    rep = leaderboard.report([tmp_path], suite="plane")
+    board = {r["team"]: r for r in rep["leaderboard"]}
+    assert board["greedy"]["mean"] == 1.0 and board["random"]["mean"] == 0.0
+    row = rep["tasks"]["plane-reach-v0"]["teams"]["greedy"]
+    assert row["success_pct"] == 100.0 and row["failed"] == 0

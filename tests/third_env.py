@@ -2,7 +2,8 @@
 
 Everything the tools need is here: the env on the project's base class (:class:`WalkingEnv`),
 its view, its task (what the greedy baseline and the metrics ask of an env), and its registry
-entry, registered on import. Nothing else in the project names it:
+entry, registered on import, and a benchmark task (suite "plane"). Nothing else in the project
+names it:
 ``antmarch rollout --env third_env:plane`` (with this folder on ``PYTHONPATH``) runs it.
 
 | | |
@@ -230,4 +231,23 @@ SPEC = register(
         ),
         presets={"default": {}},
     )
+)
+
+# Its task in a benchmark suite of its own: the env's starts are its own seeded draw, greedy is
+# the reference (there is no planner to take the exact shortest route).
+from antmarch.agents.benchmark.suite import BenchTask, register_task  # noqa: E402
+
+TASK = register_task(
+    BenchTask(
+        "plane-reach",
+        0,
+        "plane",
+        "two groups walk across an open plane to the goal disc",
+        env_kwargs={"n_groups": 2, "n_followers": 2},
+        exposed="*",
+        eval_seeds=tuple(range(500, 504)),
+        max_cycles=200,
+        reference="greedy",
+    ),
+    suite="plane",
 )

@@ -69,9 +69,7 @@ def report(
             row: dict[str, Any] = {"cells": len(mine), "failed": len(mine) - len(ok)}
             if ok:
                 t, half = _mean_ci([c["metrics"][PRIMARY] for c in ok])
-                key = next(
-                    k for k in ok[0]["metrics"] if k.endswith("_pct") and k[:-4] in ("evacuated", "arrived")
-                )
+                key = f"{ok[0]['outcome']}_pct"
                 row.update(
                     time_to_safety_s=t,
                     time_to_safety_ci=half,
@@ -126,7 +124,8 @@ def markdown(rep: dict) -> str:
         a = t["anchors"]
         lines += [
             "",
-            f"**{task}** (time to safety: random {a['random']:.1f} s = score 0, optimal {a['optimal']:.1f} s = 1)",
+            f"**{task}** (time to safety: random {a['random']:.1f} s = score 0, "
+            f"{a['reference_team']} {a['reference']:.1f} s = 1)",
             "",
             "| team | score | time to safety s | success % | casualties | cells | failed |",
             "|---|---|---|---|---|---|---|",
@@ -155,7 +154,7 @@ def marl_eval_json(sources: Sequence[str | Path], env_name: str = "antmarch") ->
         if c["status"] != "ok":
             continue
         m = c["metrics"]
-        key = next(k for k in m if k.endswith("_pct") and k[:-4] in ("evacuated", "arrived"))
+        key = f"{c['outcome']}_pct"
         run = out[env_name].setdefault(c["task"], {}).setdefault(c["team"], {})
         run[f"run_{c['seed']}"] = {
             "step_0": {"step_count": int(m["steps"]), PRIMARY: [m[PRIMARY]], "success_pct": [m[key]]},

@@ -146,6 +146,7 @@ def run_cell(task_id: str, suite: str, team: str, seed: int, digest: str, out: s
     """Run one cell and write its file; returns what it wrote. Policy errors fail the cell."""
     from antmarch.agents.evaluation.compare import run_episode
     from antmarch.agents.output.files import atomic_write
+    from antmarch.envs.registry import get as get_spec
 
     task = get_task(task_id, suite)
     record: dict[str, Any] = {
@@ -154,6 +155,8 @@ def run_cell(task_id: str, suite: str, team: str, seed: int, digest: str, out: s
         "digest": digest,
         "team": team,
         "seed": int(seed),
+        "reference": task.reference,
+        "outcome": get_spec(task.env).outcome,
         **_provenance(),
     }
     try:

@@ -5,8 +5,8 @@ Each cell's primary score is its time to safety (s, lower is better; see
 
     score = (T_random - T) / (T_random - T_reference),
 
-with T_random and T_reference the means over the task's evaluation seeds of the ``random`` and
-the ``optimal`` team: 0 is the random team, 1 the reference, and tasks can be added up. A
+with T_random and T_reference the means over the task's evaluation seeds of the ``random`` team
+and of the task's reference team (``optimal`` unless the task names another): 0 is the random team, 1 the reference, and tasks can be added up. A
 failed cell scores 0 on its task (it counts as no better than random) and is listed.
 
 Across tasks, a team's runs are its evaluation seeds (the k-th seed of every task is run k), so
@@ -110,7 +110,8 @@ def normalised(cells: Sequence[dict[str, Any]], references: Sequence[dict[str, A
     anchors: dict[str, dict[str, float]] = {}
     for task in sorted({c["task"] for c in cells}):
         row = {}
-        for team in (RANDOM_TEAM, REFERENCE_TEAM):
+        reference = next(c.get("reference", REFERENCE_TEAM) for c in cells if c["task"] == task)
+        for team in (RANDOM_TEAM, reference):
             for pool in (cells, references):
                 vals = [_primary(c) for c in pool if c["task"] == task and c["team"] == team]
                 vals = [v for v in vals if v is not None]
@@ -121,17 +122,17 @@ def normalised(cells: Sequence[dict[str, Any]], references: Sequence[dict[str, A
                 raise InputError(
                     f"report: {task} has no '{team}' cells to normalise against; run --teams {team} too"
                 )
-        if not row[RANDOM_TEAM] > row[REFERENCE_TEAM]:
+        if not row[RANDOM_TEAM] > row[reference]:
             raise InputError(
-                f"report: {task}: the reference team is no better than random "
-                f"({row[REFERENCE_TEAM]:.6g} s against {row[RANDOM_TEAM]:.6g} s)"
+                f"report: {task}: the reference team {reference!r} is no better than random "
+                f"({row[reference]:.6g} s against {row[RANDOM_TEAM]:.6g} s)"
             )
-        anchors[task] = row
+        anchors[task] = {"random": row[RANDOM_TEAM], "reference": row[reference], "reference_team": reference}
     scores: dict[str, dict[str, dict[int, float]]] = {}
     for c in cells:
         a = anchors[c["task"]]
         t = _primary(c)
-        s = 0.0 if t is None else (a[RANDOM_TEAM] - t) / (a[RANDOM_TEAM] - a[REFERENCE_TEAM])
+        s = 0.0 if t is None else (a["random"] - t) / (a["random"] - a["reference"])
         scores.setdefault(c["task"], {}).setdefault(c["team"], {})[int(c["seed"])] = s
     return {"scores": scores, "anchors": anchors}
 

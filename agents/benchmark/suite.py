@@ -19,7 +19,8 @@ The primary score of every task is the *time to safety*: each agent's time to le
 or arrive), with an agent that never leaves (dead, or still walking at the episode's end)
 counted at the episode's length, averaged over the agents. Lower is better;
 :mod:`antmarch.agents.benchmark.scores` normalises it to 0 for the random team and 1 for the
-reference team (``optimal``: the leaders follow the exact shortest route).
+task's reference team (``optimal``, the leaders following the exact shortest route, unless
+the task names another).
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ class BenchTask:
     closures: exits closed at each reset, drawn from the seed (RiMEA 9's kind of test).
     level: easy, medium or hard.
     quick: part of ``--quick``.
+    reference: the team whose mean time to safety scores 1 (``optimal``: the leaders follow the
+        exact shortest route; an env without planners names a heuristic).
     """
 
     name: str
@@ -89,6 +92,7 @@ class BenchTask:
     closures: int = 0
     level: str = "easy"
     quick: bool = False
+    reference: str = REFERENCE_TEAM
     metrics: tuple[str, ...] = ("success_pct", "casualties", "mean_time_s", "collisions")
 
     def __post_init__(self) -> None:
@@ -123,7 +127,7 @@ class BenchTask:
         if self.map_kwarg is not None:
             maps = self.train_maps if train else self.eval_maps
             k = seed % len(maps) if train else seeds.index(seed) % len(maps)
-            kwargs[self.map_kwarg] = resolve_map(maps[k])
+            kwargs.update(resolve_map(self.env, self.map_kwarg, maps[k]))
         rng = np.random.default_rng([_stable(self.id), int(seed)])
         options: dict | None = None
         if self.starts == "spawn-region":
@@ -160,6 +164,7 @@ class BenchTask:
             "primary": PRIMARY,
             "metrics": list(self.metrics),
             "quick": self.quick,
+            "reference": self.reference,
         }
 
 
@@ -186,26 +191,22 @@ def _key(m: Any) -> str:
 MAP_GENERATORS: dict[str, Callable[[int], Any]] = {}
 
 
-def resolve_map(m: Any) -> Any:
-    """The env's scene or terrain argument for map ``m`` (generated maps are built here)."""
+def resolve_map(env: str, kwarg: str, m: Any) -> dict[str, Any]:
+    """The env kwargs of map ``m``: a generated map is built here; any other name goes through
+    the env's own option for ``kwarg`` (``--scene station-spreading``, ``--terrain paper-snipers``)."""
     if isinstance(m, str):
         prefix, _, rest = m.partition(":")
         if prefix in MAP_GENERATORS:
-            return MAP_GENERATORS[prefix](int(rest))
-        if m == "station-spreading":
-            from antmarch.agents.evaluation.scenarios import scene_for
+            return {kwarg: MAP_GENERATORS[prefix](rest)}
+        from antmarch.envs.registry import get as get_spec
 
-            return scene_for(m)
-        if prefix == "bottleneck":
-            from antmarch.agents.benchmark.crowd import bottleneck_scene
-
-            return bottleneck_scene(float(rest))
-        if m == "hall":
-            return hall_scene()
-    return m
+        spec = get_spec(env)
+        if spec.kwargs_from_options is not None:
+            return dict(spec.kwargs_from_options({kwarg: m}))
+    return {kwarg: m}
 
 
-def generated_station(seed: int) -> dict:
+def generated_station(seed: int | str) -> dict:
     """A station-like floor 120 m x 80 m: pillars and kiosks (convex polygons at least 4 m
     apart) placed from ``seed``, two exits on the east wall, a fire in front of one of them (so
     the way out is the other), people starting on the west side. A pure function of ``seed``."""
@@ -282,6 +283,16 @@ def hall_scene(door: float = 2.0) -> dict:
 
 
 MAP_GENERATORS["generated-station"] = generated_station
+MAP_GENERATORS["hall"] = lambda door: hall_scene(float(door))
+
+
+def _bottleneck(width: str) -> dict:
+    from antmarch.agents.benchmark.crowd import bottleneck_scene
+
+    return bottleneck_scene(float(width))
+
+
+MAP_GENERATORS["bottleneck"] = _bottleneck
 
 
 def _spawn_region(kwargs: dict, rng: np.random.Generator, area: float) -> list[list[float]]:
@@ -293,7 +304,7 @@ def _spawn_region(kwargs: dict, rng: np.random.Generator, area: float) -> list[l
     from antmarch.envs.evacuation.spawn import free_space
     from antmarch.envs.scene import load_scene
 
-    scene = load_scene(kwargs.get("scene", "station"))
+    scene = load_scene(kwargs["scene"])
     n = int(kwargs.get("n_groups", 1)) * (1 + int(kwargs.get("n_followers", 9)))
     side = max(4.0, math.sqrt(area * n))
     free = free_space(scene, 0.5, 6.0)
@@ -399,12 +410,6 @@ def behaviour_digest(task: BenchTask, steps: int = 40) -> str:
     return h.hexdigest()[:16]
 
 
-def _paper_snipers() -> tuple:
-    from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
-
-    return tuple(dict(s) for s in PAPER_SNIPERS)
-
-
 # ---- suite v0 ---------------------------------------------------------------------------------
 
 _STATION_METRICS = ("evacuated_pct", "casualties", "mean_time_s", "collisions", "replans")
@@ -491,8 +496,8 @@ register_task(
         "a hall of four doors (RiMEA 9's kind), two closed at each reset from the seed, every agent exposed",
         env_kwargs={"n_groups": 4, "n_followers": 9},
         map_kwarg="scene",
-        train_maps=("hall",),
-        eval_maps=("hall",),
+        train_maps=("hall:2.0",),
+        eval_maps=("hall:2.0",),
         exposed="*",
         starts="spawn-region",
         spawn_area_m2=2.0,
@@ -524,10 +529,10 @@ register_task(
         0,
         "mountain-march",
         "the paper terrain with two snipers on the straight line; start and goal jittered",
-        env_kwargs={"n_groups": 1, "n_followers": 9, "snipers": _paper_snipers()},
+        env_kwargs={"n_groups": 1, "n_followers": 9},
         map_kwarg="terrain",
-        train_maps=("paper",),
-        eval_maps=("paper",),
+        train_maps=("paper-snipers",),
+        eval_maps=("paper-snipers",),
         starts="start-goal",
         level="medium",
         quick=True,
