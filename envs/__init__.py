@@ -8,6 +8,7 @@ The environments are versioned modules, each exporting ``env`` (AEC), ``parallel
     env = evacuation_v0.parallel_env(n_groups=3, n_followers=9)
 
 They are imported on first use, so that loading a scene does not load pettingzoo.
+``antmarch.envs.vector`` is the batched API over them (``vector.make(name, num_envs, **kwargs)``).
 """
 
 from __future__ import annotations
@@ -21,10 +22,19 @@ from antmarch.planners.errors import InputError
 #: Every environment module of the package, by name.
 ENV_MODULES = ("evacuation_v0", "mountain_march_v0")
 
-__all__ = ["ENV_MODULES", "InputError", "Scene", "SceneError", "builtin_scenes", "load_scene", *ENV_MODULES]
+__all__ = [
+    "ENV_MODULES",
+    "InputError",
+    "Scene",
+    "SceneError",
+    "builtin_scenes",
+    "load_scene",
+    "vector",
+    *ENV_MODULES,
+]
 
 
 def __getattr__(name: str) -> ModuleType:
-    if name in ENV_MODULES:
+    if name in ENV_MODULES or name == "vector":
         return importlib.import_module(f"antmarch.envs.{name}")
     raise AttributeError(f"module 'antmarch.envs' has no attribute {name!r}")

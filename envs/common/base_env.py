@@ -322,7 +322,11 @@ class WalkingEnv(ParallelEnv):
         agents = self.agents
         if not agents:
             raise InputError("step_arrays: no agents left; call reset() first")
-        act = self._adapter.array_to_velocity(actions, agents)
+        return self._step_velocity(self._adapter.array_to_velocity(actions, agents))
+
+    def _step_velocity(self, act: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``step_arrays`` from checked velocity fractions ``act`` (n, 2) float64 of ``agents``
+        (the batched API, :mod:`antmarch.envs.vector`, checks a whole batch at once)."""
         obs, rewards, terms, done, truncate = self._step_world(act)
         self._terms = read_only(terms)
         self._retire(done, truncate)

@@ -49,7 +49,8 @@ def _moved_within(pos, idx, start, limit):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+# nogil: the batched API (antmarch.envs.vector) steps copies on threads side by side.
+@njit(cache=True, error_model="numpy", nogil=True)
 def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, refresh, obs, terms):
     """One env step of agents ``idx``: move, score, relink columns, observe.
 

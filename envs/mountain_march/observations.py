@@ -145,7 +145,8 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
             o[16 + m + q] = 1.0 if _cliff_at(cliff, cell, x0, y0, px + patch[q, 0], py + patch[q, 1]) else 0.0
 
 
-@njit(cache=True)
+# nogil: the batched API (antmarch.envs.vector) steps copies on threads side by side.
+@njit(cache=True, nogil=True)
 def step_and_observe(
     pos, z, health, live, act, fitness, active, ahead_of, spacing, p, w, time_frac,
     out_obs, out_spacing, out_progress, out_climb, out_damage, out_length, out_in_view, out_status,

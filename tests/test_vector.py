@@ -1,0 +1,184 @@
+"""The batched API (antmarch.envs.vector): each copy is a separate env reset with seed + i, step
+for step and across its autoresets; bad actions are refused naming the copy and the agent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from antmarch.envs import evacuation_v0, mountain_march_v0, vector
+from antmarch.planners.errors import InputError
+
+# A room with a door on the west wall and a fire spreading from the east (it draws from the
+# env's generator every step): some people walk out, some burn.
+ROOM = {
+    "name": "burning-room",
+    "bounds": [0, 0, 30, 10],
+    "obstacles": [],
+    "start": [5, 5],
+    "goal": [0.2, 5],
+    "exits": [{"name": "door", "polygon": [[0, 3], [0.5, 3], [0.5, 7], [0, 7]]}],
+    "fires": [{"name": "blaze", "center": [16, 5], "radius": 2, "spread_rate": 1.0}],
+    "spawn": [{"polygon": [[1, 2], [9, 2], [9, 8], [1, 8]]}],
+}
+EVACUATION = {"scene": ROOM, "n_groups": 2, "n_followers": 3, "max_cycles": 40}
+# A sniper on the start shoots the column down within a few steps.
+MARCH = {
+    "terrain": "generated:7:81",
+    "snipers": [{"position": [400.0, 3400.0], "range": 3000.0, "damage": 0.3}],
+    "n_groups": 2,
+    "n_followers": 2,
+    "dynamics": {"dt": 30.0},
+    "max_cycles": 12,
+}
+CASES = {"evacuation_v0": (evacuation_v0, EVACUATION), "mountain_march_v0": (mountain_march_v0, MARCH)}
+
+
+def _actions(rng, obs, continuous, alive):
+    """Actions that depend on the trajectory (the observation), with noise; NaN or out-of-range
+    values for the agents that are not alive, which the batch must ignore."""
+    e, n = obs.shape[:2]
+    if continuous:
+        act = np.clip(0.6 * obs[..., 2:4] + rng.uniform(-0.4, 0.4, (e, n, 2)), -1, 1).astype(np.float32)
+        act[~alive] = np.nan
+    else:
+        act = rng.integers(0, 9, (e, n))
+        act[~alive] = 99
+    return act
+
+
+def _run_both(module, kwargs, num_envs, seed, steps, threads):
+    """Steps the batch and ``num_envs`` separate envs with the same actions; checks every array."""
+    vec = vector.make(module.__name__.rpartition(".")[2], num_envs, threads=threads, **kwargs)
+    refs = [module.parallel_env(**kwargs) for _ in range(num_envs)]
+    obs, infos = vec.reset(seed=seed)
+    assert obs.shape == (num_envs, vec.num_agents, vec.obs_dim) and obs.dtype == np.float32
+    assert infos["seeds"] == [seed + i for i in range(num_envs)] and infos["alive"].all()
+    names = vec.possible_agents
+    for i, ref in enumerate(refs):
+        ref_obs, _ = ref.reset(seed=seed + i)
+        np.testing.assert_array_equal(obs[i], np.stack([ref_obs[a] for a in names]))
+    continuous = vec.continuous
+    rng = np.random.default_rng(seed)
+    seen = {"finished": 0, "ended_by_time": 0, "ended_all_done": 0, "partly_alive": 0}
+    for _ in range(steps):
+        act = _actions(rng, vec.obs, continuous, vec.alive)
+        obs, rewards, terms, truncs, alive = vec.step(act)
+        for i, ref in enumerate(refs):
+            live = list(ref.agents)
+            r_obs, r_rew, r_term, r_trunc, _ = ref.step({a: act[i, names.index(a)] for a in live})
+            want_obs = np.zeros((len(names), vec.obs_dim), np.float32)
+            want_rew = np.zeros(len(names))
+            for a in live:
+                j = names.index(a)
+                want_obs[j] = r_obs[a]
+                want_rew[j] = r_rew[a]
+            np.testing.assert_array_equal(rewards[i], want_rew)
+            assert terms[i].tolist() == [bool(r_term.get(a, False)) for a in names]
+            assert truncs[i].tolist() == [bool(r_trunc.get(a, False)) for a in names]
+            np.testing.assert_allclose(vec.reward_terms[i].sum(axis=1), want_rew, rtol=1e-12, atol=1e-12)
+            seen["finished"] += int(terms[i].sum())
+            if ref.agents:
+                assert not vec.ended[i]
+                np.testing.assert_array_equal(obs[i], want_obs)
+                assert alive[i].tolist() == [a in ref.agents for a in names]
+                seen["partly_alive"] += int(not alive[i].all())
+            else:  # same-step autoreset: the last observation is kept, the new episode returned
+                assert vec.ended[i]
+                np.testing.assert_array_equal(vec.final_obs[i], want_obs)
+                assert vec.final_alive[i].tolist() == [a in live for a in names]
+                seen["ended_by_time" if truncs[i].any() else "ended_all_done"] += 1
+                new_obs, _ = ref.reset()
+                np.testing.assert_array_equal(obs[i], np.stack([new_obs[a] for a in names]))
+                assert alive[i].all()
+    vec.close()
+    return seen
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_each_copy_is_a_separate_env_seeded_seed_plus_i_across_autoresets(name, threads):
+    module, kwargs = CASES[name]
+    seen = _run_both(module, kwargs, num_envs=3, seed=11, steps=3 * kwargs["max_cycles"] + 5, threads=threads)
+    # the run went through what it checks: agents leaving early, and copies reset
+    assert seen["finished"] > 0 and seen["partly_alive"] > 0, seen
+    assert seen["ended_by_time"] + seen["ended_all_done"] >= 3, seen
+
+
+def test_discrete_actions_follow_the_separate_envs():
+    kwargs = {**MARCH, "continuous_actions": False}
+    seen = _run_both(mountain_march_v0, kwargs, num_envs=2, seed=4, steps=30, threads=2)
+    assert seen["ended_by_time"] + seen["ended_all_done"] >= 2, seen
+
+
+def test_a_copy_ended_by_every_agent_finishing_resets_on_that_step():
+    # everyone under fire from the start: the column is shot down before the time limit
+    kwargs = {
+        **MARCH,
+        "max_cycles": 200,
+        "snipers": [{"position": [400.0, 3400.0], "range": 9000.0, "damage": 0.6}],
+    }
+    seen = _run_both(mountain_march_v0, kwargs, num_envs=2, seed=0, steps=25, threads=1)
+    assert seen["ended_all_done"] >= 2 and seen["ended_by_time"] == 0, seen
+
+
+def _stepped_vec(**kw):
+    vec = vector.make("evacuation_v0", 2, scene=ROOM, n_groups=1, n_followers=2, **kw)
+    vec.reset(seed=0)
+    return vec
+
+
+def test_bad_continuous_actions_name_the_copy_and_the_agent():
+    vec = _stepped_vec()
+    good = np.zeros((2, 3, 2))
+    for value, match in ((np.nan, "must be finite"), (1.5, "outside Box"), (-np.inf, "must be finite")):
+        bad = good.copy()
+        bad[1, 2, 0] = value
+        with pytest.raises(InputError, match=rf"copy 1, agent 'follower_0_1': {match}"):
+            vec.step(bad)
+    with pytest.raises(InputError, match=r"expected shape \(2, 3, 2\).*got \(2, 3\)"):
+        vec.step(np.zeros((2, 3)))
+    with pytest.raises(InputError, match="dtype bool"):
+        vec.step(np.zeros((2, 3, 2), dtype=bool))
+    listed = good.tolist()
+    listed[0][1][1] = True  # numpy would read it as 1.0
+    with pytest.raises(InputError, match=r"copy 0, agent 'follower_0_0': a bool is not an action"):
+        vec.step(listed)
+    with pytest.raises(InputError, match="actions: expected"):
+        vec.step("left")
+    # nothing moved: a refused batch steps no copy
+    assert all(env.time == 0.0 for env in vec.envs)
+    obs, *_ = vec.step(good)
+    assert all(env.time > 0.0 for env in vec.envs) and np.isfinite(obs).all()
+
+
+def test_bad_discrete_actions_name_the_copy_and_the_agent():
+    vec = _stepped_vec(continuous_actions=False)
+    with pytest.raises(InputError, match=r"copy 1, agent 'leader_0': outside Discrete\(9\)"):
+        vec.step(np.array([[0, 0, 0], [9, 0, 0]]))
+    with pytest.raises(InputError, match=r"copy 0, agent 'leader_0': outside Discrete\(9\)"):
+        vec.step(np.array([[-1, 0, 0], [0, 0, 0]]))
+    with pytest.raises(InputError, match="integers of Discrete"):
+        vec.step(np.zeros((2, 3)))
+    with pytest.raises(InputError, match=r"copy 1, agent 'follower_0_1': a bool is not an action"):
+        vec.step([[0, 1, 2], [3, 4, True]])
+    with pytest.raises(InputError, match=r"expected shape \(2, 3\)"):
+        vec.step(np.zeros((2, 3, 2), dtype=np.int64))
+
+
+def test_make_refuses_bad_arguments_by_name():
+    with pytest.raises(
+        InputError, match="name: expected one of evacuation_v0, mountain_march_v0, got 'evac'"
+    ):
+        vector.make("evac", 2)
+    for bad in (0, True, 2.0):
+        with pytest.raises(InputError, match=f"num_envs: expected an integer >= 1, got {bad!r}"):
+            vector.make("evacuation_v0", bad)
+    with pytest.raises(InputError, match="threads: expected an integer >= 1 or None, got 0"):
+        vector.make("evacuation_v0", 2, threads=0)
+    with pytest.raises(InputError, match="step: call reset"):
+        vector.make("evacuation_v0", 1, scene=ROOM, n_groups=1, n_followers=1).step(np.zeros((1, 2, 2)))
+    with pytest.raises(InputError, match="seed"):
+        _stepped_vec().reset(seed=-1)
+    with pytest.raises(ValueError, match="n_groups"):  # the env's own kwargs are checked by the env
+        vector.make("evacuation_v0", 2, n_groups=0)
