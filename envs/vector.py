@@ -43,8 +43,9 @@ finished, or truncated) is reset within that step (Gymnasium's same-step mode, a
 envs do). That step returns the episode's last rewards and flags, but the observation and
 ``alive`` mask of the new episode; the ended episode's last observation and alive mask are in
 ``final_obs`` and ``final_alive`` (rows of the copies that ended; ``final_alive`` marks the
-agents that took part in that last step), and ``ended`` ``(num_envs,)`` says which copies were
-reset. ``ended`` is all False after ``reset``.
+agents that took part in that last step; ``final_status`` how each agent finished, the codes of
+the env's ``outcomes``), and ``ended`` ``(num_envs,)`` says which copies were reset. Autoresets
+pass no reset options (as Gymnasium's do). ``ended`` is all False after ``reset``.
 
 **Threads.** The step kernels release the GIL (``nogil``), so the copies are stepped on
 ``threads`` threads side by side (default: one per core available, for copies of at least
@@ -128,6 +129,7 @@ class VectorEnv:
         self.reward_terms = np.zeros((e, n, len(self.reward_term_names)))
         self.final_obs = np.zeros((e, n, self.obs_dim), dtype=np.float32)
         self.final_alive = np.zeros((e, n), dtype=np.bool_)
+        self.final_status = np.zeros((e, n), dtype=np.int64)
         self.ended = np.zeros(e, dtype=np.bool_)
         self._velocity = np.zeros((e, n, 2))
         if threads is None:
@@ -228,6 +230,7 @@ class VectorEnv:
             else:  # the episode is over: same-step autoreset
                 self.final_obs[i] = self.obs[i]
                 self.final_alive[i] = self.alive[i]
+                self.final_status[i] = env.status
                 self.ended[i] = True
                 self._reset_copy(i, None)
 

@@ -87,6 +87,7 @@ def _run_both(module, kwargs, num_envs, seed, steps, threads):
                 assert vec.ended[i]
                 np.testing.assert_array_equal(vec.final_obs[i], want_obs)
                 assert vec.final_alive[i].tolist() == [a in live for a in names]
+                np.testing.assert_array_equal(vec.final_status[i], ref.unwrapped.status)
                 seen["ended_by_time" if truncs[i].any() else "ended_all_done"] += 1
                 new_obs, _ = ref.reset()
                 np.testing.assert_array_equal(obs[i], np.stack([new_obs[a] for a in names]))

@@ -2,9 +2,9 @@
 
 :func:`train_leaders` trains one PPO policy shared by the leaders of an evacuation of the
 station while :class:`~antmarch.agents.policies.ScriptedFollower` drives every follower inside
-the env (:class:`~antmarch.agents.team.ScriptedAgents`), stepped through
-:class:`~antmarch.agents.rl.vec_env.ArrayVecEnv`, the fastest path (no per-agent dicts). It
-writes into one folder:
+the env, as :class:`~antmarch.agents.team.ScriptedAgents` does, stepped through
+:class:`~antmarch.agents.rl.vec_env.BatchedVecEnv`, the fastest path (the batched API: every
+copy in one call, no per-agent dicts). It writes into one folder:
 
 - ``model.zip``: the trained policy, with its training record (``antmarch.json``: the agents it
   drove, so ``antmarch compare --policies ppo:model.zip`` runs it as the leaders of a team whose
@@ -23,7 +23,6 @@ own (its named terms and default weights; see the evacuation docstring): no shap
 from __future__ import annotations
 
 import csv
-import functools
 import io
 import json
 import os
@@ -38,21 +37,27 @@ from antmarch.agents.output.files import atomic_write
 from antmarch.agents.rl.sb3 import _require_rl, _resolve_ppo_kwargs, _save_atomically
 from antmarch.planners.errors import InputError
 
-__all__ = ["CURVE_COLUMNS", "leader_env", "read_curve", "train_leaders"]
+__all__ = ["CURVE_COLUMNS", "leader_env", "read_curve", "scripted_followers", "train_leaders"]
 
 CURVE_COLUMNS = ("env_steps", "train_s", "leader_return", "leaders_evacuated_pct", "evacuated_pct")
 
 
 def leader_env(groups: int = 4, followers: int = 4, max_cycles: int = 3000, scene: str = "station"):
     """The evacuation with ``groups`` leaders exposed and every follower scripted."""
-    from antmarch.agents.policies import ScriptedFollower
     from antmarch.agents.team import ScriptedAgents
     from antmarch.envs import evacuation_v0
 
     env = evacuation_v0.parallel_env(
         scene=scene, n_groups=groups, n_followers=followers, max_cycles=max_cycles
     )
-    return ScriptedAgents(env, {"follower_*": ScriptedFollower()})
+    return ScriptedAgents(env, scripted_followers())
+
+
+def scripted_followers() -> dict[str, Any]:
+    """ScriptedFollower driving every follower (a fresh policy for each env copy)."""
+    from antmarch.agents.policies import ScriptedFollower
+
+    return {"follower_*": ScriptedFollower()}
 
 
 def read_curve(path: str | os.PathLike) -> list[dict[str, float]]:
@@ -158,7 +163,7 @@ def train_leaders(
     sb3, _, torch = _require_rl()
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from antmarch.agents.rl.vec_env import ArrayVecEnv
+    from antmarch.agents.rl.vec_env import BatchedVecEnv
 
     for name, value in (("minutes", minutes), ("checkpoint_s", checkpoint_s)):
         if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
@@ -171,8 +176,16 @@ def train_leaders(
     if not resume:
         for name in ("checkpoint.zip", "state.json", "curve.csv"):
             (out / name).unlink(missing_ok=True)
-    env_fn = functools.partial(leader_env, groups, followers, max_cycles)
-    vec = ArrayVecEnv(env_fn, n_envs)
+    # the env of leader_env(groups, followers, max_cycles), its copies batched
+    vec = BatchedVecEnv(
+        "evacuation_v0",
+        n_envs,
+        scripted=scripted_followers,
+        scene="station",
+        n_groups=groups,
+        n_followers=followers,
+        max_cycles=max_cycles,
+    )
     run = _Run(out, vec, minutes, max_env_steps, checkpoint_s)
     kwargs = _resolve_ppo_kwargs(sb3.PPO, vec.num_envs, {"n_epochs": 5, **dict(ppo_kwargs or {})})
     if resume and checkpoint.exists():

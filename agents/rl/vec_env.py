@@ -15,6 +15,13 @@ scripted ones too, that finished that way). ``seed(s)`` seeds copy ``i`` with ``
 
 ``env_fn`` may return a raw env or a :class:`~antmarch.agents.team.ScriptedAgents` over one: its
 scripted agents are then driven by its team each step, and only its exposed agents are slots.
+
+:class:`BatchedVecEnv` is the same vector env (the same slots, masking, episode ends and
+infos) on the batched API (:mod:`antmarch.envs.vector`): every copy is stepped in one call,
+with no Python loop over copies but for the scripted agents' policies. It is made from the env's
+name and kwargs; ``scripted`` (a function returning ``{pattern: policy}``, called once per copy)
+drives the matching agents as :class:`~antmarch.agents.team.ScriptedAgents` does, seeding their
+policies the same way, so it steps as ``ArrayVecEnv`` over ``ScriptedAgents`` envs does.
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ except ImportError as exc:  # pragma: no cover - the message is the point
         "pip install torch==2.13.0 'antmarch[rl]'"
     ) from exc
 
-__all__ = ["ArrayVecEnv"]
+__all__ = ["ArrayVecEnv", "BatchedVecEnv"]
 
 
 class ArrayVecEnv(VecEnv):
@@ -181,6 +188,168 @@ class ArrayVecEnv(VecEnv):
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
         return [
             getattr(self.envs[i // self.k], method_name)(*method_args, **method_kwargs)
+            for i in self._indices(indices)
+        ]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+
+class BatchedVecEnv(VecEnv):
+    """SB3 ``VecEnv`` of ``n_envs`` copies of env ``name`` on the batched API (see the module).
+
+    name: an env module (``"evacuation_v0"``, ``"mountain_march_v0"``); env_kwargs: the env's own.
+    scripted: None (every agent is a slot), or a function returning a fresh ``{pattern: policy}``
+        for one copy; those agents are driven by the policies, the rest are slots.
+    policy_seed: the policies' seed when a reset gets none (as ``ScriptedAgents(seed=...)``).
+    threads: the batch's threads (see :mod:`antmarch.envs.vector`).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        n_envs: int = 1,
+        scripted: Callable[[], Any] | None = None,
+        policy_seed: int | None = 0,
+        threads: int | None = None,
+        **env_kwargs: Any,
+    ) -> None:
+        from antmarch.agents.team import Team
+        from antmarch.envs.vector import VectorEnv
+
+        if scripted is not None and not callable(scripted):
+            raise InputError(f"scripted: expected a function returning {{pattern: policy}}, got {scripted!r}")
+        self.vector = VectorEnv(name, n_envs, threads=threads, **env_kwargs)
+        vec = self.vector
+        self.teams = [Team(scripted()) for _ in range(vec.num_envs)] if scripted is not None else []
+        names = vec.possible_agents
+        covered = np.array([bool(self.teams) and self.teams[0].covers(a) for a in names], dtype=bool)
+        self.exposed = [a for a, c in zip(names, covered) if not c]
+        if not self.exposed:
+            raise InputError(
+                f"scripted: the patterns {self.teams[0].patterns} cover every agent; none is left"
+            )
+        self.k = len(self.exposed)
+        self._exposed_rows = np.flatnonzero(~covered)
+        self._scripted_rows = np.flatnonzero(covered)
+        super().__init__(vec.num_envs * self.k, vec.observation_space, vec.action_space)
+        self._policy_seed = policy_seed
+        self._episodes = np.zeros(vec.num_envs, dtype=np.int64)
+        self._seed: int | None = None
+        shape = (vec.num_envs, vec.num_agents, 2) if vec.continuous else (vec.num_envs, vec.num_agents)
+        self._full = np.zeros(shape, dtype=np.float32 if vec.continuous else np.int64)
+        self._actions: np.ndarray | None = None
+        self._returns = np.zeros((vec.num_envs, self.k))
+        self._lengths = np.zeros(vec.num_envs, dtype=np.int64)
+        self._success_code = vec.envs[0].outcomes[0][1]
+
+    def _reset_team(self, i: int, seed: int | None) -> None:
+        if not self.teams:
+            return
+        if seed is not None:
+            policy_seed = seed
+        else:
+            policy_seed = None if self._policy_seed is None else self._policy_seed + int(self._episodes[i])
+        self._episodes[i] += 1
+        self.teams[i].reset(self.vector.envs[i], seed=policy_seed)
+
+    # -- the VecEnv API ---------------------------------------------------------------------------
+    def reset(self) -> np.ndarray:
+        obs, infos = self.vector.reset(seed=self._seed)
+        for i, s in enumerate(infos["seeds"]):
+            self._reset_team(i, s)
+        self._seed = None
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs[:, self._exposed_rows].reshape(self.num_envs, *self.observation_space.shape)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def _scripted_actions(self) -> None:
+        """The scripted agents' actions of every copy into ``_full`` (their policies, per copy)."""
+        vec = self.vector
+        rows = self._scripted_rows
+        names = vec.possible_agents
+        for i, team in enumerate(self.teams):
+            live = rows[vec.alive[i, rows]]
+            if not len(live):
+                continue
+            agents = [names[j] for j in live]
+            acts = team.actions(dict(zip(agents, vec.obs[i, live])), agents)
+            self._full[i, live] = np.asarray([acts[a] for a in agents]).reshape(self._full[i, live].shape)
+
+    def step_wait(self):
+        vec = self.vector
+        e, k = vec.num_envs, self.k
+        actions = self._actions.reshape(e, k, *self._full.shape[2:])
+        full = self._full
+        full[:, self._exposed_rows] = actions
+        if self.teams:
+            self._scripted_actions()
+        obs, rewards, _, truncs, alive = vec.step(full)
+        slot_rewards = rewards[:, self._exposed_rows].astype(np.float32)
+        slot_obs = obs[:, self._exposed_rows].copy()
+        self._returns += slot_rewards
+        self._lengths += 1
+        # a copy's episode ends for the slots when its last exposed agent has gone
+        over = vec.ended | ~alive[:, self._exposed_rows].any(axis=1)
+        infos: list[dict] = [{} for _ in range(self.num_envs)]
+        for i in np.flatnonzero(over):
+            if vec.ended[i]:
+                last_obs = vec.final_obs[i, self._exposed_rows]
+                status = vec.final_status[i]
+            else:  # scripted agents still walking: the copy is reset for the slots' sake
+                last_obs = slot_obs[i].copy()
+                status = vec.envs[i].status.copy()
+                vec.reset_copy(i, None)
+                slot_obs[i] = vec.obs[i, self._exposed_rows]
+            self._reset_team(i, None)
+            self._episode_end(i, infos[i * k : (i + 1) * k], last_obs, bool(truncs[i].any()), status)
+        dones = np.repeat(over, k)
+        return slot_obs.reshape(self.num_envs, -1), slot_rewards.reshape(-1), dones, infos
+
+    def _episode_end(self, i: int, info: list[dict], last_obs, truncated: bool, status: np.ndarray) -> None:
+        success = status[self._exposed_rows] == self._success_code
+        copy_pct = 100.0 * float(np.mean(status == self._success_code))
+        length = int(self._lengths[i])
+        for slot in range(self.k):
+            info[slot].update(
+                terminal_observation=np.array(last_obs[slot]),
+                **{"TimeLimit.truncated": truncated},
+                episode={"r": float(self._returns[i, slot]), "l": length},
+                is_success=bool(success[slot]),
+                copy_success_pct=copy_pct,
+            )
+        self._returns[i] = 0.0
+        self._lengths[i] = 0
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        self._seed = None if seed is None else int(seed)
+        seeds = [None if seed is None else int(seed) + i for i in range(self.vector.num_envs)]
+        return [s for s in seeds for _ in range(self.k)]
+
+    def close(self) -> None:
+        self.vector.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.vector.envs[i // self.k], attr_name) for i in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for i in {i // self.k for i in self._indices(indices)}:
+            setattr(self.vector.envs[i], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        return [
+            getattr(self.vector.envs[i // self.k], method_name)(*method_args, **method_kwargs)
             for i in self._indices(indices)
         ]
 
