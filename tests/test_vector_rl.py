@@ -98,3 +98,40 @@ def test_batched_vec_env_refuses_bad_arguments_by_name():
         BatchedVecEnv("evacuation_v0", 2, scripted={"follower_*": None})
     with pytest.raises(InputError, match="cover every agent"):
         BatchedVecEnv("evacuation_v0", 2, scripted=lambda: _policies("leaders") | _policies("followers"))
+
+
+@pytest.mark.parametrize("continuous", [True, False])
+@pytest.mark.rl("torch", "torchrl", "tensordict")
+def test_torchrl_batched_env_follows_the_batch_across_resets(continuous):
+    import torch
+    from torchrl.envs.utils import check_env_specs
+
+    from antmarch.agents.rl.torchrl_env import BatchedTorchEnv
+    from antmarch.envs import vector
+
+    kw = {**ROOM_KW, "max_cycles": 12, "continuous_actions": continuous}
+    env = BatchedTorchEnv("evacuation_v0", 3, **kw)
+    assert env.batch_size == torch.Size([3])
+    check_env_specs(env, seed=0)
+    env.set_seed(5)
+    torch.manual_seed(0)
+    out = env.rollout(30, break_when_any_done=False)  # random actions; done copies reset by TorchRL
+    assert out.batch_size == torch.Size([3, 30])
+    ref = vector.make("evacuation_v0", 3, **kw)
+    obs, _ = ref.reset(seed=5)
+    ends = 0
+    for t in range(30):
+        step = out[:, t]
+        np.testing.assert_array_equal(step["agents", "observation"].numpy(), obs)
+        np.testing.assert_array_equal(step["agents", "mask"].numpy(), ref.alive)
+        obs, rewards, terms, truncs, alive = ref.step(step["agents", "action"].numpy())
+        nxt = step["next"]
+        np.testing.assert_allclose(nxt["agents", "reward"].numpy()[..., 0], rewards, rtol=1e-6)
+        np.testing.assert_array_equal(nxt["agents", "terminated"].numpy()[..., 0], terms)
+        np.testing.assert_array_equal(nxt["agents", "truncated"].numpy()[..., 0], truncs)
+        np.testing.assert_array_equal(nxt["done"].numpy()[:, 0], ref.ended)
+        want = np.where(ref.ended[:, None, None], ref.final_obs, obs)
+        np.testing.assert_array_equal(nxt["agents", "observation"].numpy(), want)
+        ends += int(ref.ended.sum())
+    assert ends >= 3  # every copy went through at least one reset
+    env.close()
