@@ -7,7 +7,7 @@ each of which can run alone:
 
 1. **train** (:func:`antmarch.agents.rl.train.train_leaders`): one PPO policy shared by the
    leaders of ``--groups`` groups of ``--agents`` people, every follower driven by
-   ScriptedFollower inside the env, stepped through the native vector env; it stops at
+   ScriptedFollower inside the env, stepped through the batched SB3 vector env; it stops at
    ``--minutes`` of training (or ``--env-steps``) and checkpoints every minute. ``--resume``
    continues a stopped run from its checkpoint, within the same budget. The reward is the env's
    own terms at their default weights (no shaping).

@@ -183,3 +183,28 @@ def test_make_refuses_bad_arguments_by_name():
         _stepped_vec().reset(seed=-1)
     with pytest.raises(ValueError, match="n_groups"):  # the env's own kwargs are checked by the env
         vector.make("evacuation_v0", 2, n_groups=0)
+
+
+def test_bench_vector_prints_every_figure_as_json():
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-m", "antmarch.agents.cli.main", "bench", "--vector", "--json"]
+        + ["--runs", "3", "--steps", "2", "--no-peers"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    shapes = [(c["env"], c["num_envs"], c["num_agents"]) for c in result["cases"]]
+    assert shapes == [("evacuation_v0", 4, 1000), ("evacuation_v0", 64, 10), ("mountain_march_v0", 4, 1000)]
+    for c in result["cases"]:
+        assert len(c["runs"]) == 3 and c["agent_steps_per_s"] == np.median(c["runs"]) > 0
+        assert c["per_core"] == pytest.approx(c["agent_steps_per_s"] / min(c["threads"], result["cores"]))
+        assert 0 < c["kernel_share"] < 1 and c["load_1min_before"] >= 0
+    assert result["supersuit"] == {"skipped": "--no-peers"}
+    assert result["rss_mb"] == result["rss"]["peak_mb"] > result["rss"]["imports_mb"] > 0
+    assert result["goals"]["rss_mb_4x1000"] == 400

@@ -34,10 +34,21 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="also measure the peer envs where installed (default: yes)",
     )
     p.add_argument("--crowd", action="store_true", help="RiMEA 9 beside JuPedSim (extra: crowd)")
+    p.add_argument(
+        "--vector",
+        action="store_true",
+        help="the batched API (antmarch.envs.vector): 4 x 1000 and 64 x 10 agents, SuperSuit, RSS",
+    )
     return p
 
 
 def run(args: argparse.Namespace) -> dict:
+    if getattr(args, "vector", False):
+        if getattr(args, "crowd", False):
+            raise InputError("--vector and --crowd are two benchmarks; give one")
+        from antmarch.agents.benchmark import vector as bench_vector
+
+        return bench_vector.run(args)
     if getattr(args, "crowd", False):
         if args.env != "evacuation":
             raise InputError(
@@ -59,6 +70,10 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
+    if getattr(args, "vector", False):
+        from antmarch.agents.benchmark import vector as bench_vector
+
+        return bench_vector.print_bench(result)
     if getattr(args, "crowd", False):
         from antmarch.agents.benchmark import crowd as bench_crowd
 

@@ -1,0 +1,306 @@
+"""``antmarch bench --vector``: throughput and memory of the batched API (:mod:`antmarch.envs.vector`).
+
+The figures (medians over ``runs`` runs of ``steps`` steps, each run after a reset and one
+warm-up step; random actions drawn before the clock starts):
+
+- ``cases``: agent-steps/s of ``VectorEnv.step`` (observations, rewards, flags and the alive
+  mask written into the batch's arrays; nothing per agent in Python) for the evacuation at
+  4 copies x 1000 agents and 64 x 10, and the march at 4 x 1000. An agent-step is one live
+  agent stepped once. Each case gives ``per_core`` (the figure over the cores its threads could
+  use), ``kernel_share`` (the share of a step spent inside the env's step kernel, from a run
+  on one thread with the kernel's calls timed, so the figure beside it is not slowed by the
+  timing) and the load average (1 min) before and after it: the machine may be shared.
+- ``supersuit``: env-steps/s at 8 copies of the 10-agent evacuation of SuperSuit's vector env
+  (``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` over ``black_death_v3``: the
+  PettingZoo SB3 recipe, :func:`~antmarch.agents.rl.sb3.make_vec_env`), of the SB3 vector env on
+  the batched API (:class:`~antmarch.agents.rl.vec_env.BatchedVecEnv`) and of ``VectorEnv``
+  itself, their runs alternating; ``ratio`` and ``raw_ratio`` are the median per-run ratios
+  to SuperSuit's. Needs the ``rl`` extra; left out (with the reason) without it.
+- ``rss_mb``: the peak resident memory (VmHWM) of a fresh Python process that imports the batched
+  API, builds the evacuation at 4 x 1000, resets it and runs ``steps`` steps.
+
+``goals`` holds the issue's targets beside them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from antmarch.planners.errors import InputError
+
+__all__ = ["GOALS", "print_bench", "run", "run_vector_bench"]
+
+GOALS = {
+    "evacuation_4x1000_agent_steps_per_s": 2_000_000,
+    "evacuation_64x10_agent_steps_per_s": 1_000_000,
+    "mountain_march_4x1000_agent_steps_per_s": 1_500_000,
+    "ratio_to_supersuit_10x8": 10.0,
+    "rss_mb_4x1000": 400,
+}
+
+# The env's step kernel, as each env module calls it (the name it is bound to in that module).
+STEP_KERNELS = {
+    "evacuation_v0": ("antmarch.envs.evacuation.evacuation", "world_step"),
+    "mountain_march_v0": ("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),
+}
+
+
+def _layout(name: str, agents: int) -> dict:
+    """The env's kwargs for about ``agents`` agents per copy, as ``antmarch bench --env`` lays them out."""
+    if name == "evacuation_v0":
+        from antmarch.agents.benchmark.envs import _groups_of_ten
+
+        return {"scene": "station", **_groups_of_ten(agents)}
+    from antmarch.agents.benchmark.march import _columns
+
+    return {"terrain": "paper", **_columns(agents)}
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def _actions(vec: Any, rng: np.random.Generator, steps: int) -> np.ndarray:
+    if vec.continuous:
+        return rng.uniform(-1, 1, (steps, vec.num_envs, vec.num_agents, 2)).astype(np.float32)
+    return rng.integers(0, 9, (steps, vec.num_envs, vec.num_agents))
+
+
+def _timed_run(vec: Any, seed: int, steps: int) -> tuple[float, int]:
+    """(seconds stepping, live agent-steps) of one run after a reset and a warm-up step."""
+    actions = _actions(vec, np.random.default_rng(seed), steps + 1)
+    vec.reset(seed=seed)
+    vec.step(actions[0])
+    live = 0
+    spent = 0.0
+    for k in range(1, steps + 1):
+        live += int(vec.alive.sum())
+        t0 = time.perf_counter()
+        vec.step(actions[k])
+        spent += time.perf_counter() - t0
+    return spent, live
+
+
+def _kernel_share(vec: Any, seed: int, steps: int) -> float:
+    """Share of ``vec.step`` spent in the env's step kernel, on one thread (calls timed)."""
+    import importlib
+
+    module_name, kernel_name = STEP_KERNELS[vec.name]
+    module = importlib.import_module(module_name)
+    kernel = getattr(module, kernel_name)
+    inside = [0.0]
+
+    def timed(*args: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return kernel(*args)
+        finally:
+            inside[0] += time.perf_counter() - t0
+
+    pool, chunks, threads = vec._pool, vec._chunks, vec.threads
+    vec._pool, vec._chunks, vec.threads = None, [range(vec.num_envs)], 1
+    setattr(module, kernel_name, timed)
+    try:
+        spent, _ = _timed_run(vec, seed, steps)
+    finally:
+        setattr(module, kernel_name, kernel)
+        vec._pool, vec._chunks, vec.threads = pool, chunks, threads
+    # the warm-up step is outside the clock: take its kernel time out as well
+    return inside[0] * steps / (steps + 1) / spent
+
+
+def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, seed: int) -> dict:
+    from antmarch.envs.vector import VectorEnv
+
+    vec = VectorEnv(name, num_envs, max_cycles=10**6, **_layout(name, agents))
+    load_before = _load()
+    rates = []
+    for r in range(runs):
+        spent, live = _timed_run(vec, seed + r, steps)
+        rates.append(live / spent)
+    load_after = _load()
+    rate = statistics.median(rates)
+    cores_used = min(vec.threads, _cores())
+    out = {
+        "env": name,
+        "num_envs": num_envs,
+        "num_agents": vec.num_agents,
+        "threads": vec.threads,
+        "agent_steps_per_s": rate,
+        "per_core": rate / cores_used,
+        "runs": rates,
+        "load_1min_before": load_before,
+        "load_1min_after": load_after,
+        "kernel_share": _kernel_share(vec, seed, steps),
+    }
+    vec.close()
+    return out
+
+
+def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
+    try:
+        from antmarch.agents.rl.sb3 import make_vec_env
+        from antmarch.agents.rl.vec_env import BatchedVecEnv
+    except ImportError as exc:
+        return {"skipped": f"needs the rl extra: {exc}"}
+    from antmarch.envs import evacuation_v0
+    from antmarch.envs.vector import VectorEnv
+
+    copies, kw = 8, {"scene": "station", "n_groups": 1, "n_followers": 9, "max_cycles": 10**6}
+    supersuit = make_vec_env(lambda: evacuation_v0.parallel_env(**kw), n_envs=copies)
+    batched = BatchedVecEnv("evacuation_v0", copies, **kw)
+    raw = VectorEnv("evacuation_v0", copies, **kw)
+
+    def sb3_run(vec: Any, r: int) -> float:
+        vec.seed(seed + r)
+        vec.reset()
+        acts = np.random.default_rng(seed + r).uniform(-1, 1, (steps + 1, vec.num_envs, 2)).astype(np.float32)
+        vec.step(acts[0])
+        t0 = time.perf_counter()
+        for k in range(1, steps + 1):
+            vec.step(acts[k])
+        return copies * steps / (time.perf_counter() - t0)
+
+    def raw_run(r: int) -> float:
+        spent, _ = _timed_run(raw, seed + r, steps)
+        return copies * steps / spent
+
+    makers: dict[str, Callable[[int], float]] = {
+        "supersuit": lambda r: sb3_run(supersuit, r),
+        "batched_sb3": lambda r: sb3_run(batched, r),
+        "vector": raw_run,
+    }
+    load_before = _load()
+    rows: dict[str, list[float]] = {k: [] for k in makers}
+    for r in range(runs):
+        for key, fn in makers.items():
+            rows[key].append(fn(r))
+    out: dict[str, Any] = {
+        "copies": copies,
+        "agents": 10,
+        "load_1min_before": load_before,
+        "load_1min_after": _load(),
+    }
+    for key, values in rows.items():
+        out[f"{key}_env_steps_per_s"] = statistics.median(values)
+    out["ratio"] = statistics.median(b / s for b, s in zip(rows["batched_sb3"], rows["supersuit"]))
+    out["raw_ratio"] = statistics.median(v / s for v, s in zip(rows["vector"], rows["supersuit"]))
+    for vec in (supersuit, batched, raw):
+        vec.close()
+    return out
+
+
+_RSS_PROBE = """
+import json, resource, sys
+import numpy as np
+
+def status(key):
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
+
+def peak():
+    hwm = status("VmHWM")
+    return hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+args = json.loads(sys.argv[1])
+from antmarch.envs import vector
+out = {"imports_mb": peak()}
+vec = vector.make(args["name"], args["num_envs"], **args["kwargs"])
+vec.reset(seed=args["seed"])
+rng = np.random.default_rng(args["seed"])
+for _ in range(args["steps"]):
+    vec.step(rng.uniform(-1, 1, (vec.num_envs, vec.num_agents, 2)).astype(np.float32))
+out.update(peak_mb=peak(), private_mb=status("RssAnon"), shared_libs_mb=status("RssFile"))
+print(json.dumps(out))
+"""
+
+
+def rss_in_fresh_process(name: str, num_envs: int, agents: int, steps: int, seed: int) -> dict:
+    args = {"name": name, "num_envs": num_envs, "kwargs": _layout(name, agents), "steps": steps, "seed": seed}
+    done = subprocess.run(
+        [sys.executable, "-c", _RSS_PROBE, json.dumps(args)], capture_output=True, text=True, timeout=600
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"the memory probe of the batched {name} failed:\n{done.stderr}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def run_vector_bench(runs: int = 3, steps: int = 100, seed: int = 0, peers: bool = True) -> dict:
+    """Every figure of the module docstring, as one JSON-able dict."""
+    cases = [
+        bench_case("evacuation_v0", 4, 1000, runs, steps, seed),
+        bench_case("evacuation_v0", 64, 10, runs, steps, seed),
+        bench_case("mountain_march_v0", 4, 1000, runs, steps, seed),
+    ]
+    out: dict[str, Any] = {
+        "cores": _cores(),
+        "cases": cases,
+        "supersuit": _supersuit_ratio(runs, steps, seed) if peers else {"skipped": "--no-peers"},
+        "rss": {"num_envs": 4, "agents": 1000, **rss_in_fresh_process("evacuation_v0", 4, 1000, steps, seed)},
+        "goals": dict(GOALS),
+    }
+    out["rss_mb"] = out["rss"]["peak_mb"]
+    return out
+
+
+def run(args: Any) -> dict:
+    """``antmarch bench --vector`` (its ``--runs``, ``--steps``, ``--seed`` and ``--peers``)."""
+    if args.runs < 3:
+        raise InputError(f"--runs: medians need at least 3 runs, got {args.runs}")
+    if args.steps < 1:
+        raise InputError(f"--steps: must be >= 1, got {args.steps}")
+    return run_vector_bench(runs=args.runs, steps=args.steps, seed=args.seed, peers=args.peers)
+
+
+def print_bench(result: dict) -> None:
+    print(f"batched API (antmarch.envs.vector), {result['cores']} cores available")
+    goals = result["goals"]
+    keys = {
+        ("evacuation_v0", 4): "evacuation_4x1000_agent_steps_per_s",
+        ("evacuation_v0", 64): "evacuation_64x10_agent_steps_per_s",
+        ("mountain_march_v0", 4): "mountain_march_4x1000_agent_steps_per_s",
+    }
+    for c in result["cases"]:
+        goal = goals.get(keys.get((c["env"], c["num_envs"]), ""), None)
+        print(
+            f"  {c['env']:<18} {c['num_envs']:>3} x {c['num_agents']:<5} {c['agent_steps_per_s']:>12,.0f} "
+            f"agent-steps/s ({c['per_core']:,.0f} per core, {c['threads']} threads), kernel share "
+            f"{100 * c['kernel_share']:.1f}%, load {c['load_1min_before']} -> {c['load_1min_after']}"
+            + (f"  [goal {goal:,}]" if goal else "")
+        )
+    s = result["supersuit"]
+    if "skipped" in s:
+        print(f"  SuperSuit: skipped ({s['skipped']})")
+    else:
+        print(
+            f"  {s['copies']} x {s['agents']} agents, env-steps/s: SuperSuit {s['supersuit_env_steps_per_s']:,.0f}, "
+            f"BatchedVecEnv {s['batched_sb3_env_steps_per_s']:,.0f} ({s['ratio']:.2f}x), VectorEnv "
+            f"{s['vector_env_steps_per_s']:,.0f} ({s['raw_ratio']:.2f}x), load {s['load_1min_before']} -> "
+            f"{s['load_1min_after']}  [goal {goals['ratio_to_supersuit_10x8']}x]"
+        )
+    print(
+        f"  peak RSS at 4 x 1000 (fresh process): {result['rss_mb']:.0f} MB (imports {result['rss']['imports_mb']:.0f} MB)"
+        f"  [goal <= {goals['rss_mb_4x1000']} MB]"
+    )
