@@ -47,10 +47,17 @@ agents that took part in that last step; ``final_status`` how each agent finishe
 the env's ``outcomes``), and ``ended`` ``(num_envs,)`` says which copies were reset. Autoresets
 pass no reset options (as Gymnasium's do). ``ended`` is all False after ``reset``.
 
+**Fused.** Where an env has a batch kernel (the evacuation:
+:mod:`antmarch.envs.evacuation.batch`) and nothing in the episodes needs Python per step (for the
+evacuation: no spreading fire, inflow, measurement, reset options, renderer or step watcher),
+every copy is stepped by one kernel call per thread, each over a run of copies (``fused`` is
+then True; ``fused=False`` turns it off). It moves each copy exactly as the copy's own step does.
+
 **Threads.** The step kernels release the GIL (``nogil``), so the copies are stepped on
 ``threads`` threads side by side (default: one per core available, for copies of at least
-:data:`THREADS_FROM_AGENTS` agents, else one: below that the Python part of a copy's step
-costs more than its kernel, and threads only contend for the GIL). Results do not depend on
+:data:`THREADS_FROM_AGENTS` agents, or batches of that many when fused, else one: below that
+the Python part of a copy's step costs more than its kernel, and threads only contend for the
+GIL). Results do not depend on
 the number of threads: each copy is stepped by one thread, from its own arrays and generator.
 
 ``envs`` holds the raw env of each copy, for reading (its ``view()``, ``status``, ``positions``);
@@ -76,14 +83,18 @@ THREADS_FROM_AGENTS = 100
 
 _BOOL_TYPES = (bool, np.bool_)
 
+# env module -> (module, class) of its batch kernel's driver, for the fused step
+_FUSED = {"evacuation_v0": ("antmarch.envs.evacuation.batch", "FusedEvacuation")}
+
 
 def make(name: str, num_envs: int, **kwargs: Any) -> VectorEnv:
     """``num_envs`` copies of env module ``name`` made with ``kwargs`` (see the module docstring).
 
-    ``threads`` (an int >= 1) is the batch's own option, not passed to the env.
+    ``threads`` (an int >= 1) and ``fused`` (a bool) are the batch's own options, not passed to the env.
     """
     threads = kwargs.pop("threads", None)
-    return VectorEnv(name, num_envs, threads=threads, **kwargs)
+    fused = kwargs.pop("fused", True)
+    return VectorEnv(name, num_envs, threads=threads, fused=fused, **kwargs)
 
 
 def _available_cores() -> int:
@@ -96,7 +107,9 @@ def _available_cores() -> int:
 class VectorEnv:
     """``num_envs`` copies of one antmarch env stepped on arrays (see the module docstring)."""
 
-    def __init__(self, name: str, num_envs: int, threads: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self, name: str, num_envs: int, threads: int | None = None, fused: bool = True, **kwargs: Any
+    ) -> None:
         from antmarch.envs import ENV_MODULES
 
         if not isinstance(name, str) or name not in ENV_MODULES:
@@ -107,6 +120,8 @@ class VectorEnv:
             isinstance(threads, _BOOL_TYPES) or not isinstance(threads, (int, np.integer)) or threads < 1
         ):
             raise InputError(f"threads: expected an integer >= 1 or None, got {threads!r}")
+        if not isinstance(fused, _BOOL_TYPES):
+            raise InputError(f"fused: expected True or False, got {fused!r}")
         module = importlib.import_module(f"antmarch.envs.{name}")
         self.name = name
         self.num_envs = int(num_envs)
@@ -132,14 +147,21 @@ class VectorEnv:
         self.final_status = np.zeros((e, n), dtype=np.int64)
         self.ended = np.zeros(e, dtype=np.bool_)
         self._velocity = np.zeros((e, n, 2))
+        self._fuser: Any = None
+        if fused and name in _FUSED:
+            where, cls = _FUSED[name]
+            self._fuser = getattr(importlib.import_module(where), cls)(self.envs)
         if threads is None:
-            threads = _available_cores() if n >= THREADS_FROM_AGENTS else 1
+            # the fused step has no Python per copy: there threads pay from the batch's size on
+            work = e * n if self._fuser is not None else n
+            threads = _available_cores() if work >= THREADS_FROM_AGENTS else 1
         self.threads = max(1, min(int(threads), self.num_envs))
         # contiguous runs of copies, one per thread: one task per thread and step
         bounds = np.linspace(0, self.num_envs, self.threads + 1).round().astype(int)
         self._chunks = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         self._started = False
+        self.fused = False
 
     # -- reset -------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -161,7 +183,11 @@ class VectorEnv:
         self.reward_terms[:] = 0.0
         self.ended[:] = False
         self._started = True
+        self._check_fused()
         return self.obs, {"alive": self.alive, "seeds": seeds}
+
+    def _check_fused(self) -> None:
+        self.fused = self._fuser is not None and self._fuser.ready()
 
     def reset_copy(self, i: int, seed: int | None = None, options: dict | None = None) -> None:
         """Reset copy ``i`` alone (its rows of ``obs`` and ``alive``), before its episode ends.
@@ -171,6 +197,7 @@ class VectorEnv:
         if isinstance(i, _BOOL_TYPES) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.num_envs:
             raise InputError(f"i: expected a copy index in 0..{self.num_envs - 1}, got {i!r}")
         self._reset_copy(int(i), seed, options)
+        self._check_fused()
 
     def _reset_copy(self, i: int, seed: int | None, options: dict | None = None) -> None:
         env = self.envs[i]
@@ -192,7 +219,9 @@ class VectorEnv:
             raise InputError("step: call reset() first")
         self._check_actions(actions)
         self.ended[:] = False
-        if self._pool is None:
+        if self.fused:
+            self._step_fused()
+        elif self._pool is None:
             self._step_copies(range(self.num_envs))
         else:
             for future in [self._pool.submit(self._step_copies, chunk) for chunk in self._chunks]:
@@ -225,14 +254,33 @@ class VectorEnv:
             self.truncations[i] = False
             if truncated:
                 self.truncations[i, idx] = True
-            if env.agents:
-                self.alive[i] = env.active_mask
-            else:  # the episode is over: same-step autoreset
-                self.final_obs[i] = self.obs[i]
-                self.final_alive[i] = self.alive[i]
-                self.final_status[i] = env.status
-                self.ended[i] = True
-                self._reset_copy(i, None)
+            self._after_step(i)
+
+    def _after_step(self, i: int) -> None:
+        """Copy ``i``'s alive mask after its step, or, its episode over, its same-step autoreset."""
+        env = self.envs[i]
+        if env.agents:
+            self.alive[i] = env.active_mask
+        else:
+            self.final_obs[i] = self.obs[i]
+            self.final_alive[i] = self.alive[i]
+            self.final_status[i] = env.status
+            self.ended[i] = True
+            self._reset_copy(i, None)
+
+    def _step_fused(self) -> None:
+        alive = self.alive
+        truncated = self._fuser.step(
+            self._velocity, alive, self.obs, self.rewards, self.reward_terms, self.terminations,
+            self._pool, self._chunks,
+        )  # fmt: skip
+        self.truncations[:] = False
+        changed = np.flatnonzero(truncated | self.terminations.any(axis=1))
+        if len(changed):
+            self.truncations[truncated] = alive[truncated]
+            for i in changed:
+                self._after_step(int(i))
+            self._check_fused()
 
     def _check_actions(self, actions: Any) -> None:
         """Check the actions of the live agents and write their velocity fractions."""

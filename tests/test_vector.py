@@ -31,7 +31,14 @@ MARCH = {
     "dynamics": {"dt": 30.0},
     "max_cycles": 12,
 }
-CASES = {"evacuation_v0": (evacuation_v0, EVACUATION), "mountain_march_v0": (mountain_march_v0, MARCH)}
+# The same room with its fire static: nothing needs Python per step, so the batch steps every
+# copy by one kernel call (fused); the people walk out of the door.
+STILL_ROOM = {**ROOM, "fires": [{"name": "blaze", "center": [16, 5], "radius": 2}]}
+CASES = {
+    "evacuation": (evacuation_v0, EVACUATION, False),
+    "evacuation-fused": (evacuation_v0, {**EVACUATION, "scene": STILL_ROOM, "max_cycles": 60}, True),
+    "march": (mountain_march_v0, MARCH, False),
+}
 
 
 def _actions(rng, obs, continuous, alive):
@@ -47,7 +54,7 @@ def _actions(rng, obs, continuous, alive):
     return act
 
 
-def _run_both(module, kwargs, num_envs, seed, steps, threads):
+def _run_both(module, kwargs, num_envs, seed, steps, threads, fused=False):
     """Steps the batch and ``num_envs`` separate envs with the same actions; checks every array."""
     vec = vector.make(module.__name__.rpartition(".")[2], num_envs, threads=threads, **kwargs)
     refs = [module.parallel_env(**kwargs) for _ in range(num_envs)]
@@ -58,6 +65,7 @@ def _run_both(module, kwargs, num_envs, seed, steps, threads):
     for i, ref in enumerate(refs):
         ref_obs, _ = ref.reset(seed=seed + i)
         np.testing.assert_array_equal(obs[i], np.stack([ref_obs[a] for a in names]))
+    assert vec.fused == fused
     continuous = vec.continuous
     rng = np.random.default_rng(seed)
     seen = {"finished": 0, "ended_by_time": 0, "ended_all_done": 0, "partly_alive": 0}
@@ -92,6 +100,7 @@ def _run_both(module, kwargs, num_envs, seed, steps, threads):
                 new_obs, _ = ref.reset()
                 np.testing.assert_array_equal(obs[i], np.stack([new_obs[a] for a in names]))
                 assert alive[i].all()
+        assert vec.fused == fused
     vec.close()
     return seen
 
@@ -99,8 +108,9 @@ def _run_both(module, kwargs, num_envs, seed, steps, threads):
 @pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_each_copy_is_a_separate_env_seeded_seed_plus_i_across_autoresets(name, threads):
-    module, kwargs = CASES[name]
-    seen = _run_both(module, kwargs, num_envs=3, seed=11, steps=3 * kwargs["max_cycles"] + 5, threads=threads)
+    module, kwargs, fused = CASES[name]
+    steps = 3 * kwargs["max_cycles"] + 5
+    seen = _run_both(module, kwargs, num_envs=3, seed=11, steps=steps, threads=threads, fused=fused)
     # the run went through what it checks: agents leaving early, and copies reset
     assert seen["finished"] > 0 and seen["partly_alive"] > 0, seen
     assert seen["ended_by_time"] + seen["ended_all_done"] >= 3, seen
@@ -121,6 +131,22 @@ def test_a_copy_ended_by_every_agent_finishing_resets_on_that_step():
     }
     seen = _run_both(mountain_march_v0, kwargs, num_envs=2, seed=0, steps=25, threads=1)
     assert seen["ended_all_done"] >= 2 and seen["ended_by_time"] == 0, seen
+
+
+def test_the_fused_step_is_turned_off_on_request_and_by_what_needs_python():
+    kw = {**CASES["evacuation-fused"][1], "n_groups": 1, "n_followers": 2}
+    off = vector.make("evacuation_v0", 2, fused=False, **kw)
+    off.reset(seed=0)
+    assert not off.fused
+    on = vector.make("evacuation_v0", 2, **kw)
+    on.reset(seed=0)
+    assert on.fused
+    on.reset(seed=0, options={"closed_exits": []})  # reset options may change the world
+    assert not on.fused
+    on.reset(seed=0)
+    assert on.fused
+    with pytest.raises(InputError, match="fused: expected True or False, got 1"):
+        vector.make("evacuation_v0", 2, fused=1, **kw)
 
 
 def _stepped_vec(**kw):
@@ -205,6 +231,9 @@ def test_bench_vector_prints_every_figure_as_json():
         assert len(c["runs"]) == 3 and c["agent_steps_per_s"] == np.median(c["runs"]) > 0
         assert c["per_core"] == pytest.approx(c["agent_steps_per_s"] / min(c["threads"], result["cores"]))
         assert 0 < c["kernel_share"] < 1 and c["load_1min_before"] >= 0
+        assert c["one_thread_agent_steps_per_s"] > 0
+    # the station's fire is static: the evacuation is stepped by its batch kernel, the march is not
+    assert [c["fused"] for c in result["cases"]] == [True, True, False]
     assert result["supersuit"] == {"skipped": "--no-peers"}
     assert result["rss_mb"] == result["rss"]["peak_mb"] > result["rss"]["imports_mb"] > 0
     assert result["goals"]["rss_mb_4x1000"] == 400

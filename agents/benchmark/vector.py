@@ -7,9 +7,11 @@ warm-up step; random actions drawn before the clock starts):
   mask written into the batch's arrays; nothing per agent in Python) for the evacuation at
   4 copies x 1000 agents and 64 x 10, and the march at 4 x 1000. An agent-step is one live
   agent stepped once. Each case gives ``per_core`` (the figure over the cores its threads could
-  use), ``kernel_share`` (the share of a step spent inside the env's step kernel, from a run
-  on one thread with the kernel's calls timed, so the figure beside it is not slowed by the
-  timing) and the load average (1 min) before and after it: the machine may be shared.
+  use), ``one_thread_agent_steps_per_s`` (the same batch on one thread), ``fused`` (stepped by
+  the batch kernel), ``kernel_share`` (the share of a step spent in calls of the env's step
+  kernels, dispatch included, from a run on one thread with those calls timed, so the figure
+  beside it is not slowed by the timing) and the load average (1 min) before and after: the
+  machine may be shared.
 - ``supersuit``: env-steps/s at 8 copies of the 10-agent evacuation of SuperSuit's vector env
   (``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` over ``black_death_v3``: the
   PettingZoo SB3 recipe, :func:`~antmarch.agents.rl.sb3.make_vec_env`), of the SB3 vector env on
@@ -47,10 +49,14 @@ GOALS = {
     "rss_mb_4x1000": 400,
 }
 
-# The env's step kernel, as each env module calls it (the name it is bound to in that module).
+# The env's step kernels, as the modules that call them name them: the env's own step, and the
+# batch kernel of the fused step.
 STEP_KERNELS = {
-    "evacuation_v0": ("antmarch.envs.evacuation.evacuation", "world_step"),
-    "mountain_march_v0": ("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),
+    "evacuation_v0": (
+        ("antmarch.envs.evacuation.evacuation", "world_step"),
+        ("antmarch.envs.evacuation.batch", "batch_world_step"),
+    ),
+    "mountain_march_v0": (("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),),
 }
 
 
@@ -97,32 +103,55 @@ def _timed_run(vec: Any, seed: int, steps: int) -> tuple[float, int]:
     return spent, live
 
 
-def _kernel_share(vec: Any, seed: int, steps: int) -> float:
-    """Share of ``vec.step`` spent in the env's step kernel, on one thread (calls timed)."""
-    import importlib
-
-    module_name, kernel_name = STEP_KERNELS[vec.name]
-    module = importlib.import_module(module_name)
-    kernel = getattr(module, kernel_name)
-    inside = [0.0]
-
-    def timed(*args: Any) -> Any:
-        t0 = time.perf_counter()
-        try:
-            return kernel(*args)
-        finally:
-            inside[0] += time.perf_counter() - t0
-
+def _one_thread(vec: Any) -> Callable[[], None]:
+    """Run ``vec`` on the calling thread alone; returns the function that undoes it."""
     pool, chunks, threads = vec._pool, vec._chunks, vec.threads
     vec._pool, vec._chunks, vec.threads = None, [range(vec.num_envs)], 1
-    setattr(module, kernel_name, timed)
-    try:
-        spent, _ = _timed_run(vec, seed, steps)
-    finally:
-        setattr(module, kernel_name, kernel)
+
+    def undo() -> None:
         vec._pool, vec._chunks, vec.threads = pool, chunks, threads
-    # the warm-up step is outside the clock: take its kernel time out as well
-    return inside[0] * steps / (steps + 1) / spent
+
+    return undo
+
+
+def _kernel_share(vec: Any, seed: int, steps: int) -> float:
+    """Share of ``vec.step`` spent in the env's step kernels (their calls, dispatch included),
+    on one thread, with the calls timed."""
+    import importlib
+
+    inside = [0.0]
+
+    def timed(kernel: Callable) -> Callable:
+        def call(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return kernel(*args)
+            finally:
+                inside[0] += time.perf_counter() - t0
+
+        return call
+
+    patched = []
+    for module_name, kernel_name in STEP_KERNELS[vec.name]:
+        module = importlib.import_module(module_name)
+        kernel = getattr(module, kernel_name)
+        patched.append((module, kernel_name, kernel))
+        setattr(module, kernel_name, timed(kernel))
+    undo = _one_thread(vec)
+    try:
+        actions = _actions(vec, np.random.default_rng(seed), steps + 1)
+        vec.reset(seed=seed)
+        vec.step(actions[0])
+        inside[0] = 0.0
+        t0 = time.perf_counter()
+        for k in range(1, steps + 1):
+            vec.step(actions[k])
+        spent = time.perf_counter() - t0
+    finally:
+        for module, kernel_name, kernel in patched:
+            setattr(module, kernel_name, kernel)
+        undo()
+    return inside[0] / spent
 
 
 def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, seed: int) -> dict:
@@ -135,6 +164,11 @@ def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, see
         spent, live = _timed_run(vec, seed + r, steps)
         rates.append(live / spent)
     load_after = _load()
+    undo = _one_thread(vec)
+    try:
+        one = [live / spent for spent, live in (_timed_run(vec, seed + r, steps) for r in range(runs))]
+    finally:
+        undo()
     rate = statistics.median(rates)
     cores_used = min(vec.threads, _cores())
     out = {
@@ -142,9 +176,11 @@ def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, see
         "num_envs": num_envs,
         "num_agents": vec.num_agents,
         "threads": vec.threads,
+        "fused": vec.fused,
         "agent_steps_per_s": rate,
         "per_core": rate / cores_used,
         "runs": rates,
+        "one_thread_agent_steps_per_s": statistics.median(one),
         "load_1min_before": load_before,
         "load_1min_after": load_after,
         "kernel_share": _kernel_share(vec, seed, steps),
@@ -286,7 +322,8 @@ def print_bench(result: dict) -> None:
         goal = goals.get(keys.get((c["env"], c["num_envs"]), ""), None)
         print(
             f"  {c['env']:<18} {c['num_envs']:>3} x {c['num_agents']:<5} {c['agent_steps_per_s']:>12,.0f} "
-            f"agent-steps/s ({c['per_core']:,.0f} per core, {c['threads']} threads), kernel share "
+            f"agent-steps/s ({c['per_core']:,.0f} per core, {c['threads']} threads; one thread "
+            f"{c['one_thread_agent_steps_per_s']:,.0f}{', fused' if c['fused'] else ''}), kernel share "
             f"{100 * c['kernel_share']:.1f}%, load {c['load_1min_before']} -> {c['load_1min_after']}"
             + (f"  [goal {goal:,}]" if goal else "")
         )

@@ -1,0 +1,134 @@
+"""Many copies of the evacuation stepped by one kernel call, for the batched API (:mod:`antmarch.envs.vector`).
+
+:func:`batch_world_step` runs :func:`~antmarch.envs.evacuation.step.world_step` for every copy
+in a loop over a run of copies (the batch hands each of its threads one), from each copy's own state arrays (numba typed lists
+of the very arrays the envs hold, so the envs' views follow), and scatters the results into the
+batch's arrays. It is what each copy's ``EvacuationEnv._advance`` does when nothing in the episode
+needs Python per step: no spreading fire (it draws from the env's generator), no inflow, no
+measurement lines or areas, no reset options (which may change the world), no renderer or step
+watcher. :class:`FusedEvacuation` checks that, and keeps each env's clock and agent list as
+``step_arrays`` would, so a fused step moves each copy exactly as its ``step_arrays`` does. (An
+env's ``step_reward_terms`` is then kept only on steps where agents finish; the batch's
+``reward_terms`` has every step's.)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numba.typed import List
+
+from antmarch.envs.crowd.state import ACTIVE, WAITING
+from antmarch.envs.evacuation.step import world_step
+from antmarch.planners.jit import njit
+
+__all__ = ["FusedEvacuation", "batch_world_step"]
+
+
+# nogil, and no numba parallel loop: the batch runs runs of copies on its own threads. (numba's
+# OpenMP layer spins at its barriers, which on a machine busy with other processes costs more
+# than the loop itself.)
+@njit(cache=True, error_model="numpy", nogil=True)
+def batch_world_step(
+    lo, hi, pos, vel, fs, status, ahead, alive, act, p, weights, w, times, obs, rewards, terms, done
+):  # fmt: skip
+    """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its live agents ``alive[e]``, velocity
+    fractions ``act[e]`` (N, 2), time ``times[e]``), results scattered into ``obs`` (E, N, D),
+    ``rewards`` (E, N), ``terms`` (E, N, T) and ``done`` (E, N), zero for the agents not alive."""
+    dim = obs.shape[2]
+    n_terms = terms.shape[2]
+    for e in range(lo, hi):
+        idx = np.flatnonzero(alive[e])
+        n = idx.shape[0]
+        a = np.empty((n, 2))
+        for k in range(n):
+            a[k, 0] = act[e, idx[k], 0]
+            a[k, 1] = act[e, idx[k], 1]
+        o = np.empty((n, dim), dtype=np.float32)
+        t = np.empty((n, n_terms))
+        r = world_step(
+            pos[e], vel[e], fs[e], status[e], ahead[e], idx, a, p, weights, w, times[e], False, o, t
+        )
+        obs[e] = 0.0
+        rewards[e] = 0.0
+        terms[e] = 0.0
+        done[e] = False
+        st = status[e]
+        for k in range(n):
+            j = idx[k]
+            obs[e, j] = o[k]
+            rewards[e, j] = r[k]
+            terms[e, j] = t[k]
+            done[e, j] = st[j] != ACTIVE and st[j] != WAITING
+
+
+def eligible(env: Any) -> bool:
+    """Whether a step of ``env`` needs nothing but the step kernel (see the module docstring)."""
+    return (
+        not env._episode
+        and not env._fire.spreading
+        and not env._measure.active
+        and env.render_mode is None
+        and not env._step_watchers
+    )
+
+
+class FusedEvacuation:
+    """Steps a list of evacuation envs (one config, one scene) by one kernel call."""
+
+    def __init__(self, envs: list) -> None:
+        self.envs = envs
+        self._held: list[tuple] = []
+
+    def ready(self) -> bool:
+        """Whether every copy can be stepped fused now (call after each reset of a copy)."""
+        if not all(eligible(env) for env in self.envs):
+            return False
+        held = [(env._pos, env._vel, env._fs, env._status, env._ahead) for env in self.envs]
+        if len(held) != len(self._held) or any(
+            a is not b for h, g in zip(held, self._held) for a, b in zip(h, g)
+        ):  # the lists hold the arrays themselves: made again only when an env has new ones
+            self._held = held
+            self._lists = [List([h[c] for h in held]) for c in range(5)]
+        return True
+
+    def step(
+        self, act: np.ndarray, alive: np.ndarray, obs: np.ndarray, rewards: np.ndarray, terms: np.ndarray,
+        done: np.ndarray, pool: Any = None, chunks: Any = None,
+    ) -> np.ndarray:  # fmt: skip
+        """Step every copy with velocity fractions ``act`` (E, N, 2), the runs of copies ``chunks``
+        (ranges) on the threads of ``pool`` if given; returns which copies truncated."""
+        envs = self.envs
+        first = envs[0]
+        times = np.array([env._time for env in envs])
+        rest = (
+            *self._lists,
+            alive,
+            act,
+            first._kp,
+            first._weights,
+            first._kw,
+            times,
+            obs,
+            rewards,
+            terms,
+            done,
+        )
+        if pool is None:
+            batch_world_step(0, len(envs), *rest)
+        else:
+            for job in [pool.submit(batch_world_step, c.start, c.stop, *rest) for c in chunks]:
+                job.result()
+        truncated = np.zeros(len(envs), dtype=np.bool_)
+        for e, env in enumerate(envs):
+            env._time += env._dt
+            env._cycles += 1
+            trunc = env._cycles >= env.max_cycles
+            truncated[e] = trunc
+            if trunc or done[e].any():
+                idx = env._idx
+                env._terms = terms[e, idx]
+                env._terms.setflags(write=False)
+                env._retire(done[e, idx], trunc)
+        return truncated
