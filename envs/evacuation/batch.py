@@ -120,15 +120,14 @@ class FusedEvacuation:
         else:
             for job in [pool.submit(batch_world_step, c.start, c.stop, *rest) for c in chunks]:
                 job.result()
-        truncated = np.zeros(len(envs), dtype=np.bool_)
-        for e, env in enumerate(envs):
+        for env in envs:  # each env's clock, as its _step_world keeps it
             env._time += env._dt
             env._cycles += 1
-            trunc = env._cycles >= env.max_cycles
-            truncated[e] = trunc
-            if trunc or done[e].any():
-                idx = env._idx
-                env._terms = terms[e, idx]
-                env._terms.setflags(write=False)
-                env._retire(done[e, idx], trunc)
+        truncated = np.array([env._cycles >= env.max_cycles for env in envs])
+        for e in np.flatnonzero(truncated | done.any(axis=1)):
+            env = envs[e]
+            idx = env._idx
+            env._terms = terms[e, idx]
+            env._terms.setflags(write=False)
+            env._retire(done[e, idx], bool(truncated[e]))
         return truncated
