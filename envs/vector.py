@@ -49,7 +49,7 @@ pass no reset options (as Gymnasium's do). ``ended`` is all False after ``reset`
 
 **Fused.** Where an env has a batch kernel (the evacuation:
 :mod:`antmarch.envs.evacuation.batch`) and nothing in the episodes needs Python per step (for the
-evacuation: no spreading fire, inflow, measurement, reset options, renderer or step watcher),
+evacuation: no spreading fire, inflow, measurement, reset options or renderer),
 every copy is stepped by one kernel call per thread, each over a run of copies (``fused`` is
 then True; ``fused=False`` turns it off). It moves each copy exactly as the copy's own step does.
 

@@ -237,3 +237,20 @@ def test_bench_vector_prints_every_figure_as_json():
     assert result["supersuit"] == {"skipped": "--no-peers"}
     assert result["rss_mb"] == result["rss"]["peak_mb"] > result["rss"]["imports_mb"] > 0
     assert result["goals"]["rss_mb_4x1000"] == 400
+
+
+def test_a_step_watcher_added_after_reset_sees_every_fused_step_with_its_terms():
+    kw = {**CASES["evacuation-fused"][1], "n_groups": 1, "n_followers": 2}
+    vec = vector.make("evacuation_v0", 2, **kw)
+    vec.reset(seed=3)
+    env = vec.envs[1]
+    seen = []
+    env.watch_steps(lambda: seen.append((env.time, env.step_reward_terms.copy(), list(env.agents))))
+    rng = np.random.default_rng(0)
+    for step in range(1, 6):
+        live = [vec.possible_agents.index(a) for a in env.agents]
+        vec.step(rng.uniform(-1, 1, (2, 3, 2)))
+        assert vec.fused and len(seen) == step
+        assert seen[-1][0] == pytest.approx(step * env._dt)
+        np.testing.assert_array_equal(seen[-1][1], vec.reward_terms[1, live])
+        assert seen[-1][2] == env.agents

@@ -1,15 +1,16 @@
 """Many copies of the evacuation stepped by one kernel call, for the batched API (:mod:`antmarch.envs.vector`).
 
 :func:`batch_world_step` runs :func:`~antmarch.envs.evacuation.step.world_step` for every copy
-in a loop over a run of copies (the batch hands each of its threads one), from each copy's own state arrays (numba typed lists
-of the very arrays the envs hold, so the envs' views follow), and scatters the results into the
-batch's arrays. It is what each copy's ``EvacuationEnv._advance`` does when nothing in the episode
-needs Python per step: no spreading fire (it draws from the env's generator), no inflow, no
-measurement lines or areas, no reset options (which may change the world), no renderer or step
-watcher. :class:`FusedEvacuation` checks that, and keeps each env's clock and agent list as
-``step_arrays`` would, so a fused step moves each copy exactly as its ``step_arrays`` does. (An
-env's ``step_reward_terms`` is then kept only on steps where agents finish; the batch's
-``reward_terms`` has every step's.)
+in a loop over a run of copies (the batch hands each of its threads one), from each copy's own
+state arrays (numba typed lists of the very arrays the envs hold, so the envs' views follow),
+and scatters the results into the batch's arrays. It is what each copy's
+``EvacuationEnv._advance`` does when nothing in the episode needs Python per step: no spreading
+fire (it draws from the env's generator), no inflow, no measurement lines or areas, no reset
+options (which may change the world), no renderer. :class:`FusedEvacuation` checks that, keeps
+each env's clock and agent list as ``step_arrays`` would, and calls its step watchers
+(:meth:`~antmarch.envs.common.base_env.WalkingEnv.watch_steps`), so a fused step moves each copy
+exactly as its ``step_arrays`` does. (An env's ``step_reward_terms`` is then kept only on steps
+where agents finish, or where it has step watchers; the batch's ``reward_terms`` has every step's.)
 """
 
 from __future__ import annotations
@@ -66,11 +67,7 @@ def batch_world_step(
 def eligible(env: Any) -> bool:
     """Whether a step of ``env`` needs nothing but the step kernel (see the module docstring)."""
     return (
-        not env._episode
-        and not env._fire.spreading
-        and not env._measure.active
-        and env.render_mode is None
-        and not env._step_watchers
+        not env._episode and not env._fire.spreading and not env._measure.active and env.render_mode is None
     )
 
 
@@ -130,4 +127,10 @@ class FusedEvacuation:
             env._terms = terms[e, idx]
             env._terms.setflags(write=False)
             env._retire(done[e, idx], bool(truncated[e]))
+        for e, env in enumerate(envs):
+            if env._step_watchers:  # a recorder reads the step's terms too
+                if not (truncated[e] or done[e].any()):
+                    env._terms = terms[e, env._idx]
+                    env._terms.setflags(write=False)
+                env._notify_step()
         return truncated
