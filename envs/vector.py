@@ -30,8 +30,8 @@ returns:
   copy's ``env.agents``).
 
 An agent that is not alive has a zero observation, zero reward and no flag set, and its action is
-ignored (as the dict API ignores actions of finished agents); it is checked nonetheless only
-when alive. A bad action of a live agent (NaN, outside the space, a bool, a wrong dtype) raises
+ignored (as the dict API ignores actions of finished agents): actions are checked only for the
+agents alive. A bad action of a live agent (NaN, outside the space, a bool, a wrong dtype) raises
 :class:`~antmarch.planners.errors.InputError` naming the copy and the agent; a wrong shape names the shape.
 
 The returned arrays are buffers made once and written again by the next ``step`` or ``reset``;
@@ -49,16 +49,16 @@ pass no reset options (as Gymnasium's do). ``ended`` is all False after ``reset`
 
 **Fused.** Where an env has a batch kernel (the evacuation:
 :mod:`antmarch.envs.evacuation.batch`) and nothing in the episodes needs Python per step (for the
-evacuation: no spreading fire, inflow, measurement, reset options or renderer),
-every copy is stepped by one kernel call per thread, each over a run of copies (``fused`` is
-then True; ``fused=False`` turns it off). It moves each copy exactly as the copy's own step does.
+evacuation: no spreading fire, inflow, measurement, reset options or renderer), every copy is
+stepped by one kernel call per thread, each over a run of copies (``fused`` is then True;
+``fused=False`` turns it off). It moves each copy exactly as the copy's own step does.
 
 **Threads.** The step kernels release the GIL (``nogil``), so the copies are stepped on
 ``threads`` threads side by side (default: one per core available, for copies of at least
 :data:`THREADS_FROM_AGENTS` agents, or batches of that many when fused, else one: below that
 the Python part of a copy's step costs more than its kernel, and threads only contend for the
-GIL). Results do not depend on
-the number of threads: each copy is stepped by one thread, from its own arrays and generator.
+GIL). Results do not depend on the number of threads: each copy is stepped by one thread, from
+its own arrays and generator.
 
 ``envs`` holds the raw env of each copy, for reading (its ``view()``, ``status``, ``positions``);
 stepping or resetting one directly breaks the batch's bookkeeping.
