@@ -207,6 +207,9 @@ def test_make_refuses_bad_arguments_by_name():
         vector.make("evacuation_v0", 1, scene=ROOM, n_groups=1, n_followers=1).step(np.zeros((1, 2, 2)))
     with pytest.raises(InputError, match="seed"):
         _stepped_vec().reset(seed=-1)
+    for bad in (2, -1, True):
+        with pytest.raises(InputError, match=rf"i: expected a copy index in 0..1, got {bad!r}"):
+            _stepped_vec().reset_copy(bad)
     with pytest.raises(ValueError, match="n_groups"):  # the env's own kwargs are checked by the env
         vector.make("evacuation_v0", 2, n_groups=0)
 

@@ -23,22 +23,26 @@ def _policies(which):
     return None
 
 
-def _scripted_env(which):
+def _scripted_env(which, **kw):
     from antmarch.agents.team import ScriptedAgents
     from antmarch.envs import evacuation_v0
 
-    env = evacuation_v0.parallel_env(**ROOM_KW)
+    env = evacuation_v0.parallel_env(**ROOM_KW, **kw)
     return env if which == "everyone" else ScriptedAgents(env, _policies(which))
 
 
-@pytest.mark.parametrize("which", ["everyone", "leaders", "followers"])
+@pytest.mark.parametrize(
+    ("which", "continuous"),
+    [("everyone", True), ("leaders", True), ("followers", True), ("leaders", False)],
+)
 @pytest.mark.rl
-def test_batched_vec_env_steps_as_the_native_vec_env_over_scripted_agents(which):
+def test_batched_vec_env_steps_as_the_native_vec_env_over_scripted_agents(which, continuous):
     from antmarch.agents.rl.vec_env import ArrayVecEnv, BatchedVecEnv
 
     scripted = None if which == "everyone" else (lambda: _policies(which))
-    batched = BatchedVecEnv("evacuation_v0", 3, scripted=scripted, **ROOM_KW)
-    native = ArrayVecEnv(lambda: _scripted_env(which), n_envs=3)
+    kw = {"continuous_actions": continuous}
+    batched = BatchedVecEnv("evacuation_v0", 3, scripted=scripted, **ROOM_KW, **kw)
+    native = ArrayVecEnv(lambda: _scripted_env(which, **kw), n_envs=3)
     assert batched.num_envs == native.num_envs and batched.exposed == native.exposed
     batched.seed(7)
     native.seed(7)
@@ -49,7 +53,10 @@ def test_batched_vec_env_steps_as_the_native_vec_env_over_scripted_agents(which)
     rng = np.random.default_rng(1)
     ends = 0
     for _ in range(150):
-        actions = rng.uniform(-1, 1, (native.num_envs, 2)).astype(np.float32)
+        if continuous:
+            actions = rng.uniform(-1, 1, (native.num_envs, 2)).astype(np.float32)
+        else:
+            actions = rng.integers(0, 9, native.num_envs)
         obs_a, rew_a, done_a, info_a = batched.step(actions)
         obs_b, rew_b, done_b, info_b = native.step(actions)
         np.testing.assert_array_equal(obs_a, obs_b)
