@@ -16,6 +16,8 @@ Each env declares itself once, in an :class:`~antmarch.envs.registry.EnvSpec` of
     from antmarch.envs import get_spec
 
     env = get_spec("evacuation").parallel_env(n_groups=3)
+
+``antmarch.envs.vector`` is the batched API over them (``vector.make(name, num_envs, **kwargs)``).
 """
 
 from __future__ import annotations
@@ -44,11 +46,12 @@ __all__ = [
     "get_spec",
     "load_scene",
     "register",
+    "vector",
     *ENV_MODULES,
 ]
 
 
 def __getattr__(name: str) -> ModuleType:
-    if name in ENV_MODULES:
+    if name in ENV_MODULES or name == "vector":
         return importlib.import_module(f"antmarch.envs.{name}")
     raise AttributeError(f"module 'antmarch.envs' has no attribute {name!r}")
