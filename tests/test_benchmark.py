@@ -114,7 +114,8 @@ def test_quick_run_resumes_and_a_failing_policy_fails_only_its_cells(tmp_path):
     kept = json.loads(gone.read_text())
     gone.unlink()
     again = json.loads(_run(*args, "--json", "--no-progress", "--executor", "serial").stdout)
-    assert (again["ran"], again["skipped"]) == (3, 5)  # the deleted cell and the two failed ones
+    # only the deleted cell runs again: a failed cell is a result too, kept with its error
+    assert (again["ran"], again["skipped"], len(again["failed"])) == (1, 7, 0)
     assert json.loads(gone.read_text())["metrics"] == kept["metrics"]
     rep = _run("benchmark", "report", str(out), "--json")
     assert rep.returncode == 0, rep.stderr

@@ -7,7 +7,8 @@ and runs the rest through :func:`antmarch.agents.evaluation.executors.run_tasks`
 process pool, or Ray). Each cell writes its own file from the worker, through a temporary
 file and a rename.
 
-A cell's file holds the task's id and behaviour digest, the team, the seed, the package
+A failed cell is a result like any other: a resumed run keeps it (delete its file, or write to
+another folder, to run it again). A cell's file holds the task's id and behaviour digest, the team, the seed, the package
 version and commit, the status (``ok`` or ``failed``), and the episode's metrics. A policy
 that raises, or returns actions the env refuses, fails its cell with the error; the other
 cells go on, and the report shows the failure.

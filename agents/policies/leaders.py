@@ -23,7 +23,7 @@ name runs its own planner in both envs (agents/policies/routes.py).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,7 +32,9 @@ from antmarch.agents.policies.routes import METHODS
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.planners import PlanError
 from antmarch.planners.errors import InputError
-from antmarch.planners.plane_lattice import MarchModel
+
+if TYPE_CHECKING:
+    from antmarch.planners.plane_lattice import MarchModel
 
 __all__ = ["ACOLeader", "RoutePlanner"]
 

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from antmarch.agents.policies.routes import plan_march
+from antmarch.agents.policies.march_routes import plan_march
 from antmarch.agents.policies.tasks import Plan
 from antmarch.planners.aco3d import warm_up_kernels
 from antmarch.planners.plane_lattice import MarchModel

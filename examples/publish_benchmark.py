@@ -1,0 +1,71 @@
+"""Run every heuristic team on every task of a suite, and publish the results.
+
+    python examples/publish_benchmark.py --out bench-v0 [--workers 2] [--write]
+
+Runs (or resumes) the suite into ``--out``, then prints the leaderboard. With ``--write`` it
+also writes what the repository commits: the cells as one file
+(``agents/benchmark/results/v0.json``), the tasks' behaviour digests
+(``agents/benchmark/results/digests_v0.json``), the leaderboard between the README's
+``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` marks, and the performance
+profiles (``examples/figures/benchmark_profiles.png``). ``tests/test_benchmark.py`` renders the
+README's block from the committed cells and fails if they differ.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from antmarch.agents.benchmark import leaderboard, scores
+from antmarch.agents.benchmark.run import run_suite
+from antmarch.agents.benchmark.suite import behaviour_digest, suite_tasks
+from antmarch.agents.cli.benchmark import DEFAULT_TEAMS
+from antmarch.agents.output.files import atomic_write
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+START, END = "<!-- leaderboard:start -->\n", "<!-- leaderboard:end -->"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True, help="results folder (resumed if it holds cells)")
+    ap.add_argument("--suite", default="v0")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument(
+        "--write", action="store_true", help="write the committed results, digests, README block, figure"
+    )
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    res = run_suite(
+        args.out, DEFAULT_TEAMS.split(","), suite=args.suite, max_workers=args.workers, drop_unfit=True
+    )
+    wall = time.perf_counter() - t0
+    print(
+        f"suite {args.suite}: {res['cells']} cells, ran {res['ran']} in {wall:.0f} s, {len(res['failed'])} failed"
+    )
+    cells = scores.load_cells([args.out])
+    keep = sorted(cells, key=lambda c: (c["task"], c["team"], c["seed"]))
+    rep = leaderboard.report([args.out], suite=args.suite, references=[])
+    md = leaderboard.markdown(rep)
+    print(md)
+    if not args.write:
+        return
+    results = leaderboard.PUBLISHED / f"{args.suite}.json"
+    atomic_write(results, (json.dumps({"suite": args.suite, "cells": keep}, sort_keys=True) + "\n").encode())
+    digests = {t.id: behaviour_digest(t) for t in suite_tasks(args.suite)}
+    leaderboard.write_json(digests, leaderboard.PUBLISHED / f"digests_{args.suite}.json")
+    text = README.read_text()
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    atomic_write(README, (head + START + md + END + tail).encode())
+    leaderboard.plot_profiles(
+        [results], ROOT / "examples" / "figures" / "benchmark_profiles.png", suite=args.suite
+    )
+    print(f"wrote {results}, the digests, the README's leaderboard and the profiles")
+
+
+if __name__ == "__main__":
+    main()
