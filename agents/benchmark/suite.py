@@ -461,11 +461,11 @@ register_task(
         "station-crowd1000",
         0,
         "evacuation",
-        "1000 people in ten groups; the budget ends most of the episode first",
+        "1000 people in ten groups, one minute: how many get out, how soon",
         env_kwargs={"scene": "station", "n_groups": 10, "n_followers": 99},
         starts="spawn-region",
         spawn_area_m2=1.0,
-        max_cycles=1500,
+        max_cycles=600,
         level="hard",
         metrics=_STATION_METRICS,
     )
