@@ -20,6 +20,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, ren
 
 from antmarch.envs import evacuation_v0, mountain_march_v0
 from antmarch.envs.evacuation.params import REWARD_TERMS
+from antmarch.planners.errors import InputError
 
 MODULE = "antmarch.envs.evacuation_v0"
 
@@ -154,7 +155,7 @@ def test_spaces_are_cached_and_observations_lie_in_them():
 
 
 def test_infos_are_flat_numbers_with_the_reward_terms_and_metrics():
-    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2)
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, infos="full")
     _, infos = env.reset(seed=2)
     assert all(infos[a]["reward_progress"] == 0.0 for a in env.agents)
     rng = np.random.default_rng(2)
@@ -176,32 +177,66 @@ def test_infos_are_flat_numbers_with_the_reward_terms_and_metrics():
     assert json.loads(json.dumps(plain)) == plain
 
 
-def test_an_info_held_unread_keeps_its_step_and_dropped_ones_come_back():
-    env = evacuation_v0.parallel_env(n_groups=3, n_followers=3)
+def test_lean_infos_by_default_hold_the_outcome_flags_and_the_table_holds_the_rest():
+    lean = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=2000)
+    full = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=2000, infos="full")
+    assert lean.unwrapped.info_mode == "lean" and full.unwrapped.info_mode == "full"
+    obs, infos = lean.reset(seed=6)
+    obs_full, infos_full = full.reset(seed=6)
+    assert all(type(i) is dict and list(i) == ["evacuated", "dead"] for i in infos.values())
+    keys = lean.unwrapped.info_keys
+    finished = 0
+    while lean.agents:
+        actions = _to_the_exit(lean, obs)
+        obs, _, terms, _, infos = lean.step(actions)
+        obs_full, _, _, _, infos_full = full.step(actions)
+        u = lean.unwrapped
+        values = u.step_info_values
+        assert [u.possible_agents[i] for i in u.step_info_indices] == list(infos)
+        np.testing.assert_array_equal(values, full.unwrapped.step_info_values)
+        for row, (agent, info) in enumerate(infos.items()):
+            assert type(info) is dict and list(info) == ["evacuated", "dead"]
+            assert all(type(v) is bool for v in info.values())
+            assert info == {k: infos_full[agent][k] for k in info}
+            assert info["evacuated"] == (values[row, keys.index("evacuated")] == 1.0) == terms[agent]
+            assert infos_full[agent]["health"] == values[row, keys.index("health")]
+        finished += sum(i["evacuated"] for i in infos.values())
+    assert finished == len(lean.possible_agents)
+
+
+@pytest.mark.parametrize("bad", ["rich", "", None, True, 1])
+def test_an_infos_setting_that_is_not_lean_or_full_is_refused_by_name(bad):
+    with pytest.raises(InputError, match=r"infos: expected 'lean' or 'full', got"):
+        evacuation_v0.parallel_env(infos=bad)
+
+
+def test_full_infos_are_new_plain_dicts_each_step_that_keep_their_step_while_held():
+    env = evacuation_v0.parallel_env(n_groups=3, n_followers=3, infos="full")
     env.reset(seed=4)
     rng = np.random.default_rng(4)
     infos = env.step(random_actions(env, rng))[4]
     held, row = infos["follower_1_2"], env.agents.index("follower_1_2")
     expected = env.unwrapped.step_reward_terms[row].copy()
-    seen = []
+    seen = list(infos.values())  # all kept alive, so that no two can share an id
     for _ in range(6):
         infos = env.step(random_actions(env, rng))[4]
-        seen.append({id(v) for v in infos.values()})
-    # still unread, it holds its own step's reward terms, not a later step's
+        terms = env.unwrapped.step_reward_terms.tolist()
+        assert [[info[f"reward_{t}"] for t in REWARD_TERMS] for info in infos.values()] == terms
+        seen += infos.values()
     assert [held[f"reward_{t}"] for t in REWARD_TERMS] == expected.tolist()
-    assert id(held) not in set().union(*seen)
-    # the infos this loop dropped are handed out again two steps later, not made anew
-    assert len(seen[4] & seen[2]) == len(seen[4]) == len(env.agents)
+    assert type(held) is dict and len({id(v) for v in seen}) == len(seen)  # none handed out twice
+    held["terminal_observation"] = np.zeros(2)  # a caller may write into its own
+    assert "terminal_observation" not in env.step(random_actions(env, rng))[4]["follower_1_2"]
 
 
 def test_infos_kept_over_an_episode_while_agents_leave_hold_their_own_steps():
     # as a metrics recorder keeps them: agents leave, each step has fewer rows, and kept infos stay as they were
-    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=2000)
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, max_cycles=2000, infos="full")
     obs, _ = env.reset(seed=6)
     kept, last = [], {}
     while env.agents:
         obs, _, _, _, infos = env.step(_to_the_exit(env, obs))
-        kept.append((list(infos.values()), env.unwrapped.step_reward_terms.tolist()))  # held, unread
+        kept.append((list(infos.values()), env.unwrapped.step_reward_terms.tolist()))
         last.update(infos)
     assert len(kept[-1][0]) < len(kept[0][0])  # agents left on the way
     for infos, terms in kept:
@@ -209,33 +244,21 @@ def test_infos_kept_over_an_episode_while_agents_leave_hold_their_own_steps():
     assert all(last[a]["evacuated"] for a in env.possible_agents)
 
 
-def test_pooled_infos_filled_and_dropped_read_their_own_step_when_handed_out_again():
-    env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
-    env.reset(seed=5)
-    rng = np.random.default_rng(5)
-    for _ in range(8):
-        infos = env.step(random_actions(env, rng))[4]
-        terms = env.unwrapped.step_reward_terms.tolist()
-        filled = [dict(info) for info in infos.values()]  # every info filled, then dropped
-        assert [[f[f"reward_{t}"] for t in REWARD_TERMS] for f in filled] == terms
-
-
-def test_an_info_read_key_by_key_gives_what_it_holds_once_filled():
-    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, fire_spread_rate=1.0)
+def test_a_full_info_holds_floats_and_flags_as_bools_in_the_order_of_info_keys():
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=2, fire_spread_rate=1.0, infos="full")
     env.reset(seed=3)
     rng = np.random.default_rng(3)
     for _ in range(30):
         infos = env.step(random_actions(env, rng))[4]
-    for agent in env.agents:
-        info = infos[agent]  # nothing read yet: each key below comes from the step's table
-        singles = {key: info[key] for key in env.unwrapped.info_keys}
+    values = env.unwrapped.step_info_values
+    for row, agent in enumerate(env.agents):
+        info = infos[agent]
+        assert list(info) == list(env.unwrapped.info_keys)
         assert info.get("episode") is None and info.get("episode", 7) == 7 and "episode" not in info
-        assert "health" in info and info.get("health") == singles["health"]
         with pytest.raises(KeyError):
             info["episode"]
-        full = dict(info)  # now filled
-        assert singles == full and [type(v) for v in singles.values()] == [type(v) for v in full.values()]
-        assert type(singles["evacuated"]) is bool and type(singles["time"]) is float
+        assert type(info["evacuated"]) is bool and type(info["dead"]) is bool and type(info["time"]) is float
+        assert [float(v) for v in info.values()] == values[row].tolist()
 
 
 @pytest.mark.parametrize("module", [evacuation_v0, mountain_march_v0], ids=["evacuation", "mountain_march"])

@@ -50,7 +50,7 @@ def test_rimea_1_one_person_walks_40_m_of_corridor_in_26_to_34_s():
         "exits": [{"name": "end", "polygon": box(40.35, 0, 41, 2)}],
         "spawn": [{"polygon": box(0.3, 0.9, 0.4, 1.1)}],
     }
-    env = evacuation_v0.parallel_env(scene=scene, n_followers=0, max_cycles=600)
+    env = evacuation_v0.parallel_env(scene=scene, n_followers=0, max_cycles=600, infos="full")
     env.reset(seed=0)
     start = env.unwrapped.positions[0].copy()
     assert 0.35 <= start[0] <= 0.4
@@ -181,7 +181,7 @@ def test_fire_hurts_inside_and_near_and_kills():
         "fires": [{"name": "blaze", "center": [15, 5], "radius": 2}],
         "spawn": [{"polygon": box(9, 4.5, 10, 5.5)}],
     }
-    env = evacuation_v0.parallel_env(scene=scene, n_followers=0, max_cycles=400)
+    env = evacuation_v0.parallel_env(scene=scene, n_followers=0, max_cycles=400, infos="full")
     env.reset(seed=0)
     health = []
     rays = env.unwrapped.observation_fields["fire_rays"]

@@ -188,7 +188,7 @@ def test_observations_are_in_their_space_and_the_fields_cover_them():
 
 
 def test_infos_carry_the_reward_terms_and_metrics():
-    env = mountain_march_v0.parallel_env(**kwargs("paper", 1, True, rewards={"time": -1.0}))
+    env = mountain_march_v0.parallel_env(**kwargs("paper", 1, True, rewards={"time": -1.0}), infos="full")
     env.reset(seed=0)
     _, rewards, _, _, infos = env.step({a: np.array([1.0, 0.0], np.float32) for a in env.agents})
     assert_infos_are_flat(env, infos, rewards)

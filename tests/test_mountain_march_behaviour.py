@@ -110,7 +110,7 @@ def test_a_column_is_stopped_at_a_cliff_edge_and_does_not_tunnel_through_it():
 
 def _march(snipers, seed=0):
     env = mountain_march_v0.parallel_env(
-        terrain="paper", snipers=snipers, n_followers=9, max_cycles=800, dynamics={"dt": 60.0}
+        terrain="paper", snipers=snipers, n_followers=9, max_cycles=800, dynamics={"dt": 60.0}, infos="full"
     )
     obs, _ = env.reset(seed=seed)
     finished = {}

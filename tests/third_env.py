@@ -68,6 +68,7 @@ class PlaneConfig(EnvConfig):
     max_cycles: int = 400
     render_mode: str | None = None
     render_size: int = 300
+    infos: str = "lean"  # infos[agent]: "lean", the outcome flags; "full", every info key
     dynamics: PlaneDynamics = field(default_factory=PlaneDynamics)
     spawn: PlaneSpawn = field(default_factory=PlaneSpawn)
     rewards: PlaneRewards = field(default_factory=PlaneRewards)

@@ -7,6 +7,11 @@ env, with ``runs``, ``steps_per_run``, ``seed`` and ``counts``. The dict it retu
 :func:`~antmarch.agents.benchmark.report.print_table` prints. A new env needs nothing here.
 
 The figures (``bench_env``):
+- ``consumers``: the headline: agent-steps/s of the env at the largest count and of MAgent2
+  battle_v4 (968 agents, where installed and ``peers``) under the four consuming loops of
+  :data:`~antmarch.agents.benchmark.consumers.CONSUMERS` (step only, SB3-like, every info key
+  read, the step's dicts kept), runs alternating, the medians and their ratios, and the load
+  average before and after (:func:`~antmarch.agents.benchmark.consumers.consumer_loops`).
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
   loads its cache), and the first rgb_array frame of each view.
 - ``steps``: agent-steps/s of the **consuming loop** with random actions, at 10, 100 and 1000
@@ -17,8 +22,8 @@ The figures (``bench_env``):
   loop; ``step_only_agent_steps_per_s``, timed in the same loop, is ``env.step`` alone. The
   actions are drawn, and each step's action dict built, outside the clock. Medians over ``runs``
   runs of ``steps_per_run`` steps, each after a reset and one warm-up step.
-- ``floor``: the same for a no-op ParallelEnv with the env's agents, observation size and info
-  keys that only reads the actions and builds the dicts the way the envs do: the cost of the
+- ``floor``: the same for a no-op ParallelEnv with the env's agents, observation size and lean
+  info keys that only reads the actions and builds the dicts the way the envs do: the cost of the
   PettingZoo API itself.
 - ``peers``: MAgent2 battle_v4 (about 100 and 1000 agents) and MPE2 simple_spread_v4 (10 and
   100 agents) measured the same way (the same consuming loop, and step-only) in the same
@@ -56,10 +61,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from antmarch.agents.benchmark.consumers import consumer_loops
 from antmarch.agents.benchmark.infos import infos_cost
 from antmarch.agents.benchmark.report import print_table
 from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, InfoSchema, InfoTable
+from antmarch.envs.common.dicts import AgentDicts
 from antmarch.envs.registry import EnvSpec
 from antmarch.envs.registry import get as get_spec
 from antmarch.envs.registry import names as env_names
@@ -99,9 +105,9 @@ class DictFloorEnv(ParallelEnv):
 
     metadata = {"name": "dict_floor", "render_modes": []}
 
-    def __init__(self, agents: Sequence[str], obs_dim: int, n_info: int = 13) -> None:
+    def __init__(self, agents: Sequence[str], obs_dim: int, n_info: int = 2) -> None:
         self.possible_agents = list(agents)
-        self._schema = InfoSchema([f"info_{k}" for k in range(n_info)])
+        self._info_keys = tuple(f"info_{k}" for k in range(n_info))  # flags, as the lean infos
         self._adapter = ActionAdapter(True)
         self._dicts = AgentDicts()
         self._obs_dim = obs_dim
@@ -118,9 +124,7 @@ class DictFloorEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._dicts.set_agents(self.agents)
         obs = np.zeros((len(self.agents), self._obs_dim), np.float32)
-        infos = self._dicts.infos(
-            InfoTable(self._schema, np.zeros((len(self.agents), len(self._schema.keys))))
-        )
+        infos = self._dicts.lean_infos(self._info_keys, None)
         return self._dicts.observations(obs), infos
 
     def step(self, actions):
@@ -129,9 +133,8 @@ class DictFloorEnv(ParallelEnv):
         n = len(self.agents)
         obs = d.new_observations(self._obs_dim)
         obs[:] = 0.0
-        values = np.zeros((n, len(self._schema.keys)))
-        rewards = act[:, 0] + values[:, 0]
-        infos = d.infos(InfoTable(self._schema, values))
+        rewards = act[:, 0] + np.zeros(n)
+        infos = d.lean_infos(self._info_keys, None)
         return d.observations(obs), d.rewards(rewards), d.flags(None), d.flags(None), infos
 
 
@@ -412,13 +415,15 @@ def bench_env(
     rss: bool = True,
     env_kwargs: Mapping[str, Any] | None = None,
     scripted: bool = False,
+    consumers_only: bool = False,
 ) -> dict:
     """Benchmark the env of ``module`` (a versioned env module); the module docstring says what.
 
     ``layout(count)`` gives the keyword arguments (groups and followers) for about ``count``
     agents; ``env_kwargs`` are passed to every env built. ``info`` (such as the scene) and
     ``goals`` are copied into the result. ``peers=False`` leaves the peers out, ``rss=False``
-    the memory probe; ``scripted=True`` adds the ScriptedAgents figure.
+    the memory probe; ``scripted=True`` adds the ScriptedAgents figure; ``consumers_only=True``
+    measures the four consumers alone (``consumers``, ``env``, ``goals`` and the run sizes).
     """
     if runs < 3 or steps_per_run < 1 or frames < 1 or not counts:
         raise InputError("runs must be >= 3 (medians), steps_per_run and frames >= 1, counts non-empty")
@@ -428,7 +433,20 @@ def bench_env(
     def make(count: int, **kw: Any):
         return env_module.parallel_env(**base, **layout(count), **kw)
 
-    warmup = _warm_up(make, counts[0], views, render_size, seed)
+    if consumers_only:
+        make(counts[-1]).reset(seed=seed)  # numba compiles (or loads its cache) off the clock
+    else:
+        warmup = _warm_up(make, counts[0], views, render_size, seed)
+    consumers = consumer_loops(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed, peers)
+    if consumers_only:
+        return {
+            "env": env_module.raw_env.metadata["name"],
+            **info,
+            "runs": runs,
+            "steps_per_run": steps_per_run,
+            "consumers": consumers,
+            "goals": dict(goals),
+        }
     steps, floor = _step_rates(make, counts, runs, steps_per_run, seed)
     render = _render_rates(make, counts[-1], views, runs, frames, render_size, seed)
 
@@ -437,6 +455,7 @@ def bench_env(
         lambda: make(counts[-1], max_cycles=10**9), max(runs, 15), min(steps_per_run, 40), seed
     )
     result = {
+        "consumers": consumers,
         "infos_cost": infos,
         "env": env_module.raw_env.metadata["name"],
         "loops": dict(LOOPS),
@@ -490,7 +509,7 @@ def _step_rates(
         row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
         probe = make(count)
         names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
-        n_info = len(probe.unwrapped.info_keys)
+        n_info = len(probe.unwrapped.outcomes)  # the lean infos' keys
         f = _median_rate(
             lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed
         )
@@ -540,6 +559,7 @@ def bench_spec(
     render_size: int | None = None,
     peers: bool = True,
     rss: bool = True,
+    consumers_only: bool = False,
 ) -> dict:
     """The benchmark of the env ``spec`` on its bench defaults (see the module docstring);
     ``frames`` and ``render_size`` default to those."""
@@ -560,6 +580,7 @@ def bench_spec(
         rss=rss,
         env_kwargs=b.env_kwargs,
         scripted=b.scripted and peers,
+        consumers_only=consumers_only,
     )
 
 

@@ -59,7 +59,10 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, dict]:
 
 
 class EpisodeRecorder:
-    """Collects one episode's metrics from the env's state and infos.
+    """Collects one episode's metrics from the env's state and its info table.
+
+    It reads ``env.unwrapped.step_info_values`` (every info key, whatever the env's ``infos``
+    setting), so it works the same with lean and with full infos.
 
     curve_points: samples of the evacuated (arrived) share over time kept for the curve.
     spacing_tolerance: metres the spacing range is widened by for the in-range count.
@@ -77,7 +80,10 @@ class EpisodeRecorder:
         self.tol = float(spacing_tolerance)
         self.spacing_range = view.spacing_range
         self.collision_weight = float(view.reward_weights.get("collision", 0.0))
-        self.last_info: dict[str, dict] = {}
+        u = env.unwrapped
+        self.info_column = {key: j for j, key in enumerate(u.info_keys)}
+        # each agent's info values at its last step returned so far (NaN before its first)
+        self.last_values = np.full((len(u.possible_agents), len(u.info_keys)), math.nan)
         self.time_limit = float(view.dt) * int(env.unwrapped.max_cycles)
         self.steps = 0
         self.done_curve: list[tuple[float, int]] = []
@@ -87,14 +93,17 @@ class EpisodeRecorder:
         self.contacts = 0.0
         self.counts = [0] * len(self.task.counters)
 
-    def observe(self, infos: dict[str, dict]) -> None:
-        """Call after every ``env.step`` with its infos."""
+    def observe(self, infos: dict[str, dict] | None = None) -> None:
+        """Call after every ``env.step``; it reads the step's info table from the env (``infos``,
+        the step's dicts, are not needed: lean ones lack the metrics)."""
         view = self.view
         self.steps += 1
-        for agent, info in infos.items():
-            self.last_info[agent] = info
-            if self.collision_weight:
-                self.contacts += float(info.get("reward_collision", 0.0)) / self.collision_weight
+        u = self.env.unwrapped
+        values = u.step_info_values
+        self.last_values[u.step_info_indices] = values
+        if self.collision_weight and "reward_collision" in self.info_column:
+            for term in values[:, self.info_column["reward_collision"]].tolist():  # summed in agent order
+                self.contacts += term / self.collision_weight
         pos = view.positions
         live = view.active
         f = self.followers[live[self.followers] & live[self.ahead[self.followers]]]
@@ -113,13 +122,20 @@ class EpisodeRecorder:
 
     def finish(self, team: Any = None, optimal_lengths: dict[str, float] | None = None) -> dict[str, Any]:
         """The episode's metrics; ``optimal_lengths`` maps agents to their optimal route length."""
-        infos = self.last_info
         view = self.view
-        ok = np.array([bool(infos.get(a, {}).get(view.success_flag, False)) for a in self.names])
-        dead = np.array([bool(infos.get(a, {}).get(view.casualty_flag, False)) for a in self.names])
-        times = np.array([float(infos.get(a, {}).get("time", math.nan)) for a in self.names])
-        walked = np.array([float(infos.get(a, {}).get("path_length", math.nan)) for a in self.names])
-        expo = np.array([float(infos.get(a, {}).get(view.exposure_key, math.nan)) for a in self.names])
+        row_of = {a: i for i, a in enumerate(self.env.unwrapped.possible_agents)}
+        order = [row_of[a] for a in self.names]
+        last = self.last_values[order]
+
+        def column(key: str) -> np.ndarray:
+            j = self.info_column.get(key)
+            return np.full(len(order), math.nan) if j is None else last[:, j]
+
+        ok = column(view.success_flag) == 1.0  # NaN (never returned) is not a success
+        dead = column(view.casualty_flag) == 1.0
+        times = column("time")
+        walked = column("path_length")
+        expo = column(view.exposure_key)
         out: dict[str, Any] = {
             f"{view.success_flag}_pct": 100.0 * ok.mean(),
             "casualties": int(dead.sum()),

@@ -6,7 +6,7 @@
   env package (:class:`~antmarch.envs.common.view.AgentsView` holds what every env shares).
 - :mod:`~antmarch.envs.common.naming`: groups of a leader and its followers, agent names, follower spacing.
 - :mod:`~antmarch.envs.common.actions`: the action spaces and the check and conversion of an action dict.
-- :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts, and the infos as views of one table.
+- :mod:`~antmarch.envs.common.dicts`: fast building of the PettingZoo per-agent dicts (pooled observation views, plain infos).
 - :mod:`~antmarch.envs.common.config`: frozen parameter dataclasses built from keyword arguments, the field
   checks, and the bases of the envs' argument and reward-weight dataclasses.
 - :mod:`~antmarch.envs.common.neighbours`: uniform-grid neighbour search kernels (numba).
@@ -17,16 +17,14 @@
 
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.config import build_params, reject_unknown
-from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable
+from antmarch.envs.common.dicts import AgentDicts, InfoSchema
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing, follower_name, leader_name
 
 __all__ = [
     "ActionAdapter",
     "AgentDicts",
     "GroupLayout",
-    "AgentInfo",
     "InfoSchema",
-    "InfoTable",
     "build_params",
     "draw_follower_spacing",
     "follower_name",

@@ -3,7 +3,7 @@
 :class:`WalkingEnv` does what evacuation_v0 and mountain_march_v0 do the same way: groups of a
 leader and its followers (:class:`~antmarch.envs.common.naming.GroupLayout`) and their random
 spacing, the cached spaces, the action dict turned into one array, the per-agent dicts built
-once a step, the infos as views of one table per step, retiring the agents that are done,
+once a step, the infos (lean or full plain dicts over one table per step), retiring the agents that are done,
 truncation at ``max_cycles``, ``state()``, rendering through viewers made on first use, the read-only
 arrays and planned paths that viewers use, and :meth:`WalkingEnv.view`, the one typed view that
 policies read (:mod:`antmarch.envs.common.view`; each env package's ``view.py`` builds it). The kernels know nothing of this
@@ -42,10 +42,12 @@ The conventions that RL libraries rely on (each env's docstring states them too)
 - Actions for agents that have already finished are ignored; a name that is not an agent of
   the env, or a missing action of a live agent, raises a ValueError naming it.
 - ``render()`` accepts (and ignores) a mode argument: the mode is fixed at construction.
-- ``infos[agent]`` holds flat numbers only: ``reward_<term>`` for each reward term, the outcome
-  flags as bools and the metrics as floats (:class:`~antmarch.envs.common.dicts.AgentInfo`, a
-  mapping onto one table per step). ``step_reward_terms`` is the same reward terms as one
-  ``(n, len(reward_terms))`` array.
+- ``infos[agent]`` is a plain dict of flat values, new each step. By default (``infos="lean"``)
+  it holds the outcome flags alone, as bools; with ``infos="full"`` also ``reward_<term>`` for
+  each reward term and the metrics, as floats, in the order of ``info_keys``. Either way the
+  full table is on the env: ``step_info_values`` ``(n, len(info_keys))`` (flags as 1.0/0.0) for
+  the agents ``step_info_indices``, and ``step_reward_terms`` its reward terms. A kept info holds
+  its step's values; a caller may write to it.
 - ``obs[agent]`` is a view of its row of the step's array; one kept (or any view of it) keeps its
   values, since a step writes only into a pooled array that nothing refers to
   (:meth:`~antmarch.envs.common.dicts.AgentDicts.new_observations`).
@@ -65,7 +67,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts, AgentInfo, InfoSchema, InfoTable, info_rows
+from antmarch.envs.common.dicts import AgentDicts, InfoSchema, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
 from antmarch.envs.scene import number_array
 from antmarch.planners.errors import InputError
@@ -175,7 +177,11 @@ class WalkingEnv(ParallelEnv):
         )
         self._info_codes = np.array([code for _, code in self.outcomes], dtype=np.int64)
         self._info_columns = np.array([c for _, c in self.info_metrics], dtype=np.int64)
+        self._full_infos = config.infos == "full"
+        self._outcome_keys = tuple(outcome_keys)
         self._terms = read_only(np.zeros((0, len(self.reward_terms))))
+        self._info_values = read_only(np.zeros((0, len(self._info_schema.keys))))
+        self._info_idx = read_only(np.zeros(0, dtype=np.int64))
         self.np_random, self._np_random_seed = seeding.np_random(None)
 
     # -- to be supplied by a subclass ------------------------------------------------------------
@@ -405,8 +411,8 @@ class WalkingEnv(ParallelEnv):
             self._idx = self._idx[~done]
             self._dicts.set_agents(self.agents)
 
-    def _infos(self, terms: np.ndarray) -> dict[str, AgentInfo]:
-        """Infos of the live agents: views of one table of this step's ``terms``, flags and metrics."""
+    def _infos(self, terms: np.ndarray) -> dict[str, dict]:
+        """Infos of the live agents from one table of this step's ``terms``, flags and metrics."""
         self._terms = read_only(terms)
         values = np.empty((len(self._idx), len(self._info_schema.keys)))
         info_rows(
@@ -418,7 +424,13 @@ class WalkingEnv(ParallelEnv):
             self._info_columns,
             values,
         )
-        return self._dicts.infos(InfoTable(self._info_schema, values))
+        self._info_values = read_only(values)
+        self._info_idx = read_only(self._idx)
+        if self._full_infos:
+            return self._dicts.full_infos(self._info_schema, values)
+        t = len(self.reward_terms)
+        flags = values[:, t : t + len(self._outcome_keys)]
+        return self._dicts.lean_infos(self._outcome_keys, flags != 0.0 if flags.any() else None)
 
     @property
     def step_reward_terms(self) -> np.ndarray:
@@ -432,8 +444,27 @@ class WalkingEnv(ParallelEnv):
 
     @property
     def info_keys(self) -> tuple[str, ...]:
-        """The keys of every ``infos[agent]``, in order."""
+        """The keys of a full ``infos[agent]`` (``infos="full"``), in order: the columns of
+        ``step_info_values``. Lean infos hold the outcome flags among them alone."""
         return self._info_schema.keys
+
+    @property
+    def info_mode(self) -> str:
+        """What ``infos[agent]`` holds: "lean" (the outcome flags) or "full" (every info key)."""
+        return "full" if self._full_infos else "lean"
+
+    @property
+    def step_info_values(self) -> np.ndarray:
+        """(n, len(info_keys)) float64 values of the last step's (or reset's) infos, whatever
+        ``infos`` is set to: row ``i`` of agent ``step_info_indices[i]``, column ``j`` key
+        ``info_keys[j]``, the outcome flags as 1.0 or 0.0. Read-only; a new array each step, so
+        one kept holds its step. ``step_arrays`` leaves it as it was."""
+        return self._info_values
+
+    @property
+    def step_info_indices(self) -> np.ndarray:
+        """Indices (into ``possible_agents``) of the rows of ``step_info_values``."""
+        return self._info_idx
 
     def state(self) -> np.ndarray:
         """The global state (see the module docstring)."""

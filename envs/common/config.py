@@ -18,6 +18,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from antmarch.envs.common.dicts import INFO_MODES
 from antmarch.planners.budget import MAX_AGENTS, check_budget
 from antmarch.planners.errors import InputError
 
@@ -145,7 +146,7 @@ class EnvConfig:
 
     A subclass names the env (``env_name``) and its parameter sets (``param_sets``: argument
     -> dataclass), and declares the fields every such env has: ``n_groups``, ``n_followers``,
-    ``continuous_actions``, ``max_cycles``, ``render_mode``, ``render_size`` and, in
+    ``continuous_actions``, ``max_cycles``, ``render_mode``, ``render_size``, ``infos`` and, in
     ``param_sets``, ``dynamics``, ``spawn`` and ``rewards``. Its ``__post_init__`` calls
     :meth:`check_common` first.
     """
@@ -187,6 +188,8 @@ class EnvConfig:
             )
         if self.render_mode not in (None, "human", "rgb_array"):
             raise InputError(f"render_mode: expected None, 'human' or 'rgb_array', got {self.render_mode!r}")
+        if not isinstance(self.infos, str) or self.infos not in INFO_MODES:
+            raise InputError(f"infos: expected 'lean' or 'full', got {self.infos!r}")
         if not isinstance(self.continuous_actions, bool):
             raise InputError(f"continuous_actions: expected True or False, got {self.continuous_actions!r}")
 

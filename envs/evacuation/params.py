@@ -114,6 +114,7 @@ class EvacuationConfig(EnvConfig):
     max_cycles: int = 3000  # steps before every agent left is truncated
     render_mode: str | None = None  # None, "human" or "rgb_array"
     render_size: int = 700  # px, the longer side of a frame
+    infos: str = "lean"  # infos[agent]: "lean", the outcome flags; "full", every info key
     fire_spread_rate: float | None = None  # m/s; None keeps each fire's spread_rate from the scene
     dynamics: PedestrianParams = field(default_factory=PedestrianParams)
     fire: FireParams = field(default_factory=FireParams)

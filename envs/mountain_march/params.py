@@ -179,6 +179,7 @@ class MarchConfig(EnvConfig):
     render_mode: str | None = None  # None, "human" or "rgb_array"
     render_view: str = "topdown"  # "topdown" or "perspective"
     render_size: int = 600  # px, the longer side of a frame
+    infos: str = "lean"  # infos[agent]: "lean", the outcome flags; "full", every info key
     dynamics: MarchParams = field(default_factory=MarchParams)
     threat: ThreatParams = field(default_factory=ThreatParams)
     sensors: SensorParams = field(default_factory=SensorParams)
