@@ -1,6 +1,7 @@
 """How ``antmarch bench`` prints an env benchmark's result (the dict :func:`bench_env` returns).
 
-The first lines say what each loop consumes; then the rates at each agent count beside the
+The first lines are the headline, the four consuming loops against MAgent2, and what each
+consumes; then what the other loop consumes, the rates at each agent count beside the
 dict-API floor, the peers and our ratio to each, what the infos and the ScriptedAgents wrapper
 cost a step, the frame rates, and the memory of a fresh process.
 """
@@ -9,11 +10,15 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["print_table"]
+__all__ = ["print_consumers", "print_table"]
 
 
 def print_table(result: dict, args: Any = None) -> None:
     """A benchmark result as a table."""
+    if "steps" not in result:  # the consumers alone
+        print(f"{result['env']} on {result.get('scene') or result.get('terrain')}")
+        print_consumers(result)
+        return
     w = result["jit_warmup_s"]
     where = result.get("scene") or result.get("terrain")
     first = ", ".join(f"{view} {s:.2f} s" for view, s in w["first_frame"].items())
@@ -21,8 +26,9 @@ def print_table(result: dict, args: Any = None) -> None:
         f"{result['env']} on {where}: JIT warm-up {w['env']:.2f} s, first frame {first} "
         f"(medians of {result['runs']} runs of {result['steps_per_run']} steps)"
     )
+    print_consumers(result)
     loops = result["loops"]
-    print(f"consuming loop (the headline): {loops['consuming']}")
+    print(f"consuming loop: {loops['consuming']}")
     print(f"step only: {loops['step_only']}")
     print(
         f"{'agents':>7} {'agent-steps/s':>14} {'steps/s':>10} {'step only':>14} {'API floor':>14} {'of floor':>9}"
@@ -93,4 +99,36 @@ def _print_costs(result: dict) -> None:
             f"{sc['scripted_env_steps_per_s']:,.0f} env-steps/s vs the raw env's {sc['env_steps_per_s']:,.0f} "
             f"({sc['cost_ratio']:.2f}x the raw step's cost, the median of {len(sc['cost_ratios'])} alternating run "
             f"pairs; goal <= 1.5x; the followers' policy is {sc['policy_share']:.0%} of the wrapper's time)"
+        )
+
+
+def print_consumers(result: dict) -> None:
+    """The four consuming loops, the env beside MAgent2, as :func:`print_table` prints them first."""
+    c = result.get("consumers")
+    if c is None:
+        return
+    goals = result.get("goals", {})
+    peer = c["peer"]
+    load = ", ".join(f"{x:.2f}" for x in (c["load_avg_before"], c["load_avg_after"]) if x is not None)
+    print(
+        f"consumers at {c['agents']} agents"
+        + (f" against {peer} at {c['peer_agents']}" if peer else f" (no peer: {c.get('peer_reason')})")
+        + f", runs alternating, medians of {c['runs']} runs of {c['steps_per_run']} steps"
+        + (f", load average {load} (before, after)" if load else "")
+    )
+    goal = goals.get("consumers_ratio_to_magent2")
+    step_goal = goals.get("step_only_ratio_to_magent2", goal)
+    print(f"{'consumer':>9} {'agent-steps/s':>14} {'peer':>12} {'ratio':>7} {'goal':>6}  what it reads")
+    for name, row in c["consumers"].items():
+        g = step_goal if name == "step" else goal
+        ratio = row.get("ratio")
+        print(
+            f"{name:>9} {row['agent_steps_per_s']:>14,.0f} "
+            + (
+                f"{row['peer_agent_steps_per_s']:>12,.0f} {ratio:>6.2f}x "
+                if ratio is not None
+                else f"{'-':>12} {'-':>7} "
+            )
+            + (f"{g:>5.1f}x" if g is not None else f"{'':>6}")
+            + f"  {c['loops'][name]}"
         )

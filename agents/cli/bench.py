@@ -34,6 +34,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=True,
         help="also measure the peer envs where installed (default: yes)",
     )
+    p.add_argument(
+        "--consumers-only",
+        action="store_true",
+        help="measure only the four consuming loops against MAgent2 (the headline table)",
+    )
     p.add_argument("--crowd", action="store_true", help="RiMEA 9 beside JuPedSim (extra: crowd)")
     return p
 
@@ -55,7 +60,12 @@ def run(args: argparse.Namespace) -> dict:
     if any(c < 1 for c in args.counts):
         raise InputError(f"--counts: agent counts must be >= 1, got {args.counts}")
     return bench(
-        runs=args.runs, steps_per_run=args.steps, seed=args.seed, counts=tuple(args.counts), peers=args.peers
+        runs=args.runs,
+        steps_per_run=args.steps,
+        seed=args.seed,
+        counts=tuple(args.counts),
+        peers=args.peers,
+        consumers_only=getattr(args, "consumers_only", False),
     )
 
 

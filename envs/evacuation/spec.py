@@ -76,6 +76,7 @@ SPEC = register(
                 "frames_per_s_at_1000": 300,
                 "rss_mb_at_1000": 200,
                 "ratio_to_magent2": 2.0,
+                "consumers_ratio_to_magent2": 2.0,  # every consuming loop of the bench's consumers
             },
             frames=100,
             render_size=700,

@@ -61,7 +61,11 @@ SPEC = register(
             layout=columns,
             views=("topdown", "perspective"),
             info={"terrain": "paper"},
-            goals={"agent_steps_per_s_at_1000": 500_000},
+            goals={
+                "agent_steps_per_s_at_1000": 500_000,
+                "consumers_ratio_to_magent2": 1.5,  # every consuming loop of the bench's consumers
+                "step_only_ratio_to_magent2": 2.0,
+            },
             env_kwargs={"terrain": "paper"},
             frames=30,
             render_size=600,

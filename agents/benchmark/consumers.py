@@ -1,0 +1,134 @@
+"""What a trainer's reading of each step costs: four consuming loops, the env against MAgent2.
+
+:func:`consumer_loops` runs the env (at the bench's largest agent count) and MAgent2 battle_v4
+(968 agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours, then the
+peer, each consumer in turn) so that a load that drifts over the benchmark falls on both, and
+reports the medians of agent-steps/s, each consumer's ratio of the medians, and the load average
+before and after. The actions are drawn before the clock, and each step's action dict is built
+inside it, as a trainer builds it.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CONSUMERS", "consumer_loops"]
+
+CONSUMERS = {
+    "step": "env.step alone; its result is dropped",
+    "sb3": "obs stacked, rewards and flags fetched, two info keys read per agent (as SB3 does)",
+    "full": "as sb3, but every agent's info copied whole with dict(info) (TorchRL's wrapper reads every key)",
+    "hold": "as full, and the step's dicts and info copies kept for the run (RLlib's episode buffers)",
+}
+
+_NO_INFO: dict = {}
+
+
+def _actions(env: Any, rng: np.random.Generator, agents: list[str]) -> list[dict]:
+    """Eight action dicts over ``agents`` drawn from each agent's action space."""
+    pools = []
+    for _ in range(8):
+        acts = {}
+        for a in agents:
+            space = env.action_space(a)
+            if hasattr(space, "low"):
+                acts[a] = rng.uniform(space.low, space.high).astype(space.dtype)
+            else:
+                acts[a] = int(rng.integers(space.n))
+        pools.append(acts)
+    return pools
+
+
+def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
+    """Agent-steps/s of ``steps`` steps of ``env`` consumed as ``consumer`` (one of CONSUMERS)."""
+    env.reset(seed=seed)
+    pools = _actions(env, np.random.default_rng(seed), list(env.agents))
+    kept = []
+    count = n = 0
+    t0 = time.perf_counter()
+    while n < steps and env.agents:
+        pool = pools[n % 8]
+        acts = {a: pool[a] for a in env.agents}
+        count += len(acts)
+        out = env.step(acts)
+        n += 1
+        if consumer == "step":
+            continue
+        obs, rewards, terms, truncs, infos = out
+        names = list(obs)
+        np.stack([obs[a] for a in names])
+        [rewards.get(a, 0) for a in names]
+        [terms.get(a) for a in names]
+        [truncs.get(a) for a in names]
+        if consumer == "sb3":
+            for a in names:
+                info = infos.get(a, _NO_INFO)
+                info.get("episode")
+                info.get("is_success")
+        else:
+            copies = [dict(infos.get(a, _NO_INFO)) for a in names]
+            if consumer == "hold":
+                kept.append((obs, rewards, terms, truncs, infos, copies))
+    return count / (time.perf_counter() - t0)
+
+
+def _load() -> float | None:
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return None
+
+
+def consumer_loops(
+    make_ours: Callable[[], Any], runs: int, steps: int, seed: int, with_peer: bool = True
+) -> dict[str, Any]:
+    """Each consumer's agent-steps/s of ``make_ours()``'s env and of MAgent2 battle_v4, runs
+    alternating; the peer is left out (``peer`` None) when MAgent2 is not installed or
+    ``with_peer`` is False."""
+    battle_v4, reason = None, "not asked for (--no-peers)"
+    if with_peer:
+        try:
+            from magent2.environments import battle_v4
+        except ImportError as exc:
+            reason = str(exc)
+    ours = make_ours()
+    peer = None if battle_v4 is None else battle_v4.parallel_env(map_size=110, max_cycles=10**6)
+    load_before = _load()
+    rates: dict[tuple[str, str], list[float]] = {}
+    for r in range(runs):
+        for consumer in CONSUMERS:
+            rates.setdefault(("ours", consumer), []).append(_loop(ours, steps, consumer, seed + r))
+            if peer is not None:
+                rates.setdefault(("peer", consumer), []).append(_loop(peer, steps, consumer, seed + r))
+    out: dict[str, Any] = {
+        "agents": len(ours.possible_agents),
+        "peer": None if peer is None else "magent2_battle_v4",
+        "peer_agents": None if peer is None else len(peer.possible_agents),
+        "runs": runs,
+        "steps_per_run": steps,
+        "load_avg_before": load_before,
+        "load_avg_after": _load(),
+        "loops": dict(CONSUMERS),
+        "consumers": {},
+    }
+    if peer is None:
+        out["peer_reason"] = reason
+    for consumer in CONSUMERS:
+        mine = rates[("ours", consumer)]
+        row: dict[str, Any] = {"agent_steps_per_s": statistics.median(mine), "runs": mine}
+        if peer is not None:
+            theirs = rates[("peer", consumer)]
+            row["peer_agent_steps_per_s"] = statistics.median(theirs)
+            row["peer_runs"] = theirs
+            row["ratio"] = row["agent_steps_per_s"] / row["peer_agent_steps_per_s"]
+        out["consumers"][consumer] = row
+    ours.close()
+    if peer is not None:
+        peer.close()
+    return out
