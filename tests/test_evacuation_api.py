@@ -291,6 +291,27 @@ def test_observations_held_keep_their_step_and_dropped_arrays_come_back(module):
     assert not (fresh[agent] == 7.0).all(), "a reused array is written whole"
 
 
+def test_the_observation_pool_runs_only_where_reference_counts_tell_held_arrays_from_free_ones(monkeypatch):
+    from antmarch.envs.common import dicts
+
+    assert dicts._reference_counts_tell() is dicts.POOLING is True  # CPython, as the tests run
+    for wrong in (lambda entry: True, lambda entry: False):  # a count that misses holders, or sees phantoms
+        monkeypatch.setattr(dicts, "_unheld", wrong)
+        assert dicts._reference_counts_tell() is False
+    monkeypatch.undo()
+    monkeypatch.setattr(dicts, "POOLING", False)
+    env = evacuation_v0.parallel_env(n_groups=2, n_followers=3)
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    steps = [env.step(random_actions(env, rng))[0] for _ in range(6)]  # all held
+    kept = [{a: v.copy() for a, v in obs.items()} for obs in steps]
+    bases = {id(next(iter(obs.values())).base) for obs in steps}
+    assert len(bases) == 6, "without the pool every step's array is new"
+    for _ in range(3):
+        env.step(random_actions(env, rng))
+    assert all(np.array_equal(obs[a], k[a]) for obs, k in zip(steps, kept) for a in obs)
+
+
 def _to_the_exit(env, obs):
     f = env.unwrapped.observation_fields["exit_direction"]
     return {a: obs[a][f] for a in env.agents}

@@ -22,7 +22,7 @@ import numpy as np
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
-__all__ = ["INFO_MODES", "OBS_POOL", "AgentDicts", "InfoSchema", "info_rows"]
+__all__ = ["INFO_MODES", "OBS_POOL", "POOLING", "AgentDicts", "InfoSchema", "info_rows"]
 
 # What ``infos[agent]`` holds: "lean", the outcome flags; "full", every key of the schema.
 INFO_MODES = ("lean", "full")
@@ -62,9 +62,13 @@ class AgentDicts:
 
         It is the first of the :data:`OBS_POOL` arrays kept here that nothing but the pool refers
         to any more, neither to it nor to a view of one of its rows; or a new one. So nothing a
-        caller still holds is written to. Its contents are undefined until filled.
+        caller still holds is written to. Its contents are undefined until filled. Where the
+        interpreter's reference counts do not tell a held array from a free one (:data:`POOLING`
+        is False), every array is new.
         """
         n = len(self.agents)
+        if not POOLING:
+            return np.empty((n, dim), dtype=dtype)
         pool = self._obs_pool
         for entry in pool:
             if entry[0].shape[0] >= n and entry[0].shape[1] == dim and entry[0].dtype == dtype:
@@ -156,6 +160,40 @@ def _unheld(entry: list) -> bool:
     if views and sys.getrefcount(views[0]) != 2 + (in_dict > 0):  # a held dict holds every row
         return False
     return sum(map(sys.getrefcount, views)) == 2 * len(views) + in_dict
+
+
+def _reference_counts_tell() -> bool:
+    """Whether :func:`_unheld` tells held arrays from free ones on this interpreter: the pool
+    leans on CPython's reference counts, which the language does not promise (another
+    implementation, or a later CPython, may count otherwise). Tried once, at import, on each
+    way a caller holds an observation; a wrong answer either way turns the pooling off."""
+    if not hasattr(sys, "getrefcount"):
+        return False
+    try:
+        entry: list = [np.zeros((4, 3), np.float32), None, None]
+        entry[1] = list(entry[0])
+        free = [_unheld(entry)]
+        entry[2] = dict(zip("abcd", entry[1]))
+        free.append(_unheld(entry))
+        held = []
+        for hold in (
+            lambda: entry[2].copy(),  # the step's dict
+            lambda: entry[1][2],  # one agent's row
+            lambda: entry[1][1][1:],  # a slice of a row
+            lambda: entry[0][1:3],  # a slice of the array
+            lambda: entry[0],  # the array itself
+        ):
+            holder = hold()
+            held.append(_unheld(entry))
+            del holder
+            free.append(_unheld(entry))
+        return all(free) and not any(held)
+    except Exception:  # noqa: BLE001 (whatever goes wrong here, fresh arrays are always right)
+        return False
+
+
+# Whether observation arrays are pooled (see AgentDicts.new_observations).
+POOLING = _reference_counts_tell()
 
 
 class InfoSchema:
