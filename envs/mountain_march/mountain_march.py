@@ -103,7 +103,8 @@ diagonal; F = `follow_range`, 50 m):
 ### Rewards
 
 The reward of each agent is the sum of these terms, each already multiplied by its weight
-(`rewards=` overrides the weights). `infos[agent]["reward_<term>"]` reports each.
+(`rewards=` overrides the weights). `infos[agent]["reward_<term>"]` reports each with
+`infos="full"`, and `env.unwrapped.step_reward_terms` always.
 
 | term            | weight | per step                                                              |
 |-----------------|--------|-----------------------------------------------------------------------|
@@ -117,13 +118,15 @@ The reward of each agent is the sum of these terms, each already multiplied by i
 
 ### Infos
 
-`infos[agent]` is a flat dict of numbers: `reward_<term>` for each term above (weighted; they
-sum to the reward), the flags `arrived` and `casualty` (bools), and the floats `time` (s
-marched: now, or when the agent finished), `path_length` (m walked, in 3D), `exposure` (s spent
-in a sniper's view), `climb` (m climbed), `damage` (health lost) and `health`.
-`env.unwrapped.info_keys` lists them in order. Each step fills one table of every agent's
-values in one pass; an agent's dict fills itself from its row on the first read, so handing out
-every info is cheap, and an info kept from an earlier step keeps its values.
+By default (`infos="lean"`) `infos[agent]` is a plain dict of the outcome flags alone, `arrived`
+and `casualty` (bools), the keys trainers read most, built in one C-level pass. With `infos="full"`
+it also holds `reward_<term>` for each term above (weighted; they sum to the reward) and the floats
+`time` (s marched: now, or when the agent finished), `path_length` (m walked, in 3D), `exposure` (s
+spent in a sniper's view), `climb` (m climbed), `damage` (health lost) and `health`, in the order
+of `env.unwrapped.info_keys`. Whichever is set, one table of every key is on the env after each
+step: `env.unwrapped.step_info_values` `(n, len(info_keys))` (flags as 1.0/0.0), row `i` for the
+agent `possible_agents[step_info_indices[i]]`; the metrics recorder reads it, so full infos are
+only for trainers that want every key in the dicts.
 
 ### Conventions for RL libraries
 
@@ -138,12 +141,18 @@ every info is cheap, and an info kept from an earlier step keeps its values.
   no agent of the env, or a missing action of a live agent, still raises a `ValueError`.
 - **Rendering.** `render()` accepts and ignores a mode argument (`render("rgb_array")`): the mode
   is the `render_mode` the env was made with.
-- **Infos** are flat numbers (see Infos); `env.unwrapped.step_reward_terms` is the reward terms of
-  the last step as one `(n, n_terms)` array, rows in the order of the agents that step returned.
+- **Infos kept.** `infos[agent]` is a plain `dict` of flat values (see Infos), new each step:
+  one kept (an episode buffer, `dict(info)` or not) holds its step's values for good, and a
+  caller may write into it (SB3 adds `terminal_observation`). `env.unwrapped.step_reward_terms`
+  is the reward terms of the last step as one `(n, n_terms)` array, rows in the order of the
+  agents that step returned; `step_info_values` every info key likewise (read-only, a new array
+  each step).
 - **Observations kept.** `obs[agent]` is a view of its row of one array per step. A replay buffer
-  may keep it without a copy: the env writes a step's observations only into an array that
-  nothing refers to any more, neither it nor a view of one of its rows (it reuses a few arrays,
-  and their reference counts tell). The same holds for the array `step_arrays` returns.
+  may keep it, the step's whole dict, or any view or slice of it, without a copy: the env writes
+  a step's observations only into an array that nothing refers to any more, neither it nor a
+  view of one of its rows (it reuses a few arrays, and CPython's reference counts tell; where a
+  probe at import finds they do not, every step's array is new). The same holds for the array
+  `step_arrays` returns. Writing into a kept observation changes that step's alone.
 
 ### State
 
@@ -168,6 +177,7 @@ env = mountain_march_v0.parallel_env(
     render_mode=None,           # "human" or "rgb_array"
     render_view="topdown",      # or "perspective": a 3D view of the terrain mesh
     render_size=600,            # px, the side of a frame
+    infos="lean",               # infos[agent]: "lean" (outcome flags) or "full" (every key)
     dynamics=None,              # MarchParams or dict (dt, fitness, cliff_limit_deg, min_separation, ...)
     threat=None,                # ThreatParams or dict (damage_per_hinder, target_height)
     sensors=None,               # SensorParams or dict (patch_size, patch_spacing, follow_range, ...)
@@ -206,7 +216,7 @@ render view whatever `render_view` is.
 
 ### Version History
 
-* v0: Initial version.
+* v0: Initial version. Infos lean by default (the outcome flags); `infos="full"` for every key.
 """
 
 from __future__ import annotations
