@@ -101,6 +101,11 @@ def test_cli_prints_one_json_object_with_the_peers():
         h2h = result["head_to_head"]
         assert h2h["agents"] == 1000 and h2h["peer_agents"] == 968 and len(h2h["consuming"]["runs"]) == 3
         assert h2h["consuming"]["ratio"] == np.median(h2h["consuming"]["runs"]) > 0
+        c = result["consumers"]
+        assert c["agents"] == 1000 and c["peer_agents"] == 968 and c["load_avg_before"] >= 0
+        for row in c["consumers"].values():  # the ratio of the medians of alternating runs
+            assert len(row["runs"]) == len(row["peer_runs"]) == 3
+            assert row["ratio"] == pytest.approx(np.median(row["runs"]) / np.median(row["peer_runs"]))
     bad = subprocess.run(cmd + ["--runs", "2"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--runs" in bad.stderr
 
@@ -118,6 +123,11 @@ def test_cli_benchmarks_the_march_the_same_way(capsys):
     assert result["render"]["perspective"]["shape"] == [450, 600, 3]
     assert set(result["jit_warmup_s"]["first_frame"]) == {"topdown", "perspective"}
     assert result["rss"]["agents"] == 10 and result["rss_mb"] > 0 and "peers" not in result
+    c = result["consumers"]
+    assert c["agents"] == 10 and c["peer"] is None and list(c["consumers"]) == ["step", "sb3", "full", "hold"]
+    for row in c["consumers"].values():
+        assert len(row["runs"]) == 3 and row["agent_steps_per_s"] == np.median(row["runs"]) > 0
+        assert "ratio" not in row
     # The same table as the evacuation's.
     _, printer = get_benchmark("mountain-march")
     printer(result)
@@ -125,10 +135,52 @@ def test_cli_benchmarks_the_march_the_same_way(capsys):
     for text in (
         "mountain_march_v0 on paper",
         "agent-steps/s",
-        "consuming loop (the headline)",
+        "consumers at 10 agents (no peer: not asked for (--no-peers))",
+        "consuming loop",
         "step only",
         "API floor",
         "rgb_array perspective",
         "peak RSS",
     ):
         assert text in table
+
+
+def test_consumer_loops_read_what_each_trainer_reads():
+    from antmarch.agents.benchmark import consumers
+    from antmarch.envs import evacuation_v0
+
+    reads = []
+
+    class Spy(dict):  # an info that records the keys read from it
+        def get(self, key, default=None):
+            reads.append(key)
+            return dict.get(self, key, default)
+
+        def __iter__(self):  # overridden, so dict(info) reads keys() rather than the storage
+            return dict.__iter__(self)
+
+        def keys(self):
+            reads.append("*")
+            return dict.keys(self)
+
+    class Watched:
+        def __init__(self) -> None:
+            self.env = evacuation_v0.parallel_env(n_groups=2, n_followers=2)
+
+        def __getattr__(self, name):
+            return getattr(self.env, name)
+
+        def step(self, actions):
+            obs, rew, te, tr, infos = self.env.step(actions)
+            return obs, rew, te, tr, {a: Spy(i) for a, i in infos.items()}
+
+    env = Watched()
+    for consumer, expected in (("step", []), ("sb3", ["episode", "is_success"] * 6), ("full", ["*"] * 6)):
+        reads.clear()
+        assert consumers._loop(env, 1, consumer, 0) > 0
+        assert reads == expected, consumer
+    out = consumers.consumer_loops(
+        lambda: evacuation_v0.parallel_env(n_followers=3), 3, 4, 0, with_peer=False
+    )
+    assert out["peer"] is None and out["peer_reason"] == "not asked for (--no-peers)" and out["agents"] == 4
+    assert all(len(row["runs"]) == 3 for row in out["consumers"].values())
