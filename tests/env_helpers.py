@@ -64,6 +64,13 @@ class Trace:
         self._h.update(json.dumps({a: infos[a] for a in agents}, sort_keys=True, default=_jsonable).encode())
         self.steps += 1
 
+    def add_info_table(self, env: Any) -> None:
+        """Every info key of every agent, whatever the env's ``infos`` setting puts in the dicts."""
+        u = env.unwrapped
+        if hasattr(u, "step_info_values"):
+            self._h.update(np.ascontiguousarray(u.step_info_indices).tobytes())
+            self._h.update(np.ascontiguousarray(u.step_info_values).tobytes())
+
     def hexdigest(self) -> str:
         return self._h.hexdigest()
 
@@ -81,10 +88,12 @@ def rollout_digest(
     trace = Trace()
     trace.add_obs(list(obs), obs)
     trace._h.update(json.dumps(dict(infos), sort_keys=True, default=_jsonable).encode())
+    trace.add_info_table(env)
     for _ in range(steps):
         if not env.agents:
             break
         trace.add_step(*env.step(policy(env, rng)))
+        trace.add_info_table(env)
     env.close()
     return trace.hexdigest()
 
