@@ -63,13 +63,14 @@ def test_rllib_wrapper_renders_and_ends_every_episode():
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: evacuation_v0.parallel_env(n_groups=1, n_followers=3, max_cycles=40),
+        lambda: evacuation_v0.parallel_env(n_groups=1, n_followers=3, max_cycles=40, infos="full"),
         lambda: mountain_march_v0.parallel_env(
             terrain="generated:3:41", goal=(800.0, 3400.0), snipers=[], n_followers=3, max_cycles=40,
-            dynamics={"dt": 30.0},
+            dynamics={"dt": 30.0}, infos="full",
         ),
+        lambda: evacuation_v0.parallel_env(n_groups=1, n_followers=3, max_cycles=40),  # lean infos
     ],
-    ids=["evacuation", "mountain_march"],
+    ids=["evacuation", "mountain_march", "evacuation_lean"],
 )  # fmt: skip
 @pytest.mark.rl("torchrl", "tensordict", "torch")
 def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
@@ -83,6 +84,10 @@ def test_torchrl_pettingzoo_wrapper_takes_the_envs_as_they_are(make):
     check_env_specs(env)
     td = env.rollout(45, break_when_any_done=False)  # past one episode's end, into the next
     info = td["next", "follower_0", "info"]
+    if make().unwrapped.info_mode == "lean":  # the outcome flags alone, as tensors all the same
+        flags = torch.stack([td["next", "follower_0", "info", k] for k in ("evacuated", "dead")])
+        assert set(info.keys()) == {"evacuated", "dead"} and bool(((flags == 0) | (flags == 1)).all())
+        return
     assert {"reward_progress", "reward_time", "health", "time", "path_length"} <= set(info.keys())
     for group in ("leader", "follower_0"):
         reward = td["next", group, "reward"].squeeze(-1)
