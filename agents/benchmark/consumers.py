@@ -4,7 +4,7 @@
 (968 agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours, then the
 peer, each consumer in turn) so that a load that drifts over the benchmark falls on both, and
 reports the medians of agent-steps/s, each consumer's ratio of the medians, and the load average
-before and after. The actions are drawn before the clock, and each step's action dict is built
+before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
 inside it, as a trainer builds it.
 """
 
@@ -97,15 +97,25 @@ def consumer_loops(
             from magent2.environments import battle_v4
         except ImportError as exc:
             reason = str(exc)
+
+    def make_peer() -> Any:
+        return battle_v4.parallel_env(map_size=110, max_cycles=10**6)
+
     ours = make_ours()
-    peer = None if battle_v4 is None else battle_v4.parallel_env(map_size=110, max_cycles=10**6)
+    peer = None if battle_v4 is None else make_peer()
     load_before = _load()
     rates: dict[tuple[str, str], list[float]] = {}
+
+    def run(side: str, make: Callable[[], Any], consumer: str, r: int) -> None:
+        env = make()  # a new env per loop: no run inherits the pools or the heap another left
+        rates.setdefault((side, consumer), []).append(_loop(env, steps, consumer, seed + r))
+        env.close()
+
     for r in range(runs):
         for consumer in CONSUMERS:
-            rates.setdefault(("ours", consumer), []).append(_loop(ours, steps, consumer, seed + r))
+            run("ours", make_ours, consumer, r)
             if peer is not None:
-                rates.setdefault(("peer", consumer), []).append(_loop(peer, steps, consumer, seed + r))
+                run("peer", make_peer, consumer, r)
     out: dict[str, Any] = {
         "agents": len(ours.possible_agents),
         "peer": None if peer is None else "magent2_battle_v4",
