@@ -56,8 +56,7 @@ def _feed(h: Any, value: Any, seen: set[int], depth: int) -> None:
         return
     seen.add(id(value))
     if isinstance(value, dict):
-        # dict's own storage, and a subclass's slots (an info that fills itself on first read
-        # holds its table and row there)
+        # dict's own storage, and a subclass's attributes and slots
         for k in sorted(dict.keys(value), key=repr):
             if k in CACHES:
                 continue

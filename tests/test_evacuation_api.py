@@ -204,10 +204,11 @@ def test_lean_infos_by_default_hold_the_outcome_flags_and_the_table_holds_the_re
     assert finished == len(lean.possible_agents)
 
 
+@pytest.mark.parametrize("module", [evacuation_v0, mountain_march_v0], ids=["evacuation", "mountain_march"])
 @pytest.mark.parametrize("bad", ["rich", "", None, True, 1])
-def test_an_infos_setting_that_is_not_lean_or_full_is_refused_by_name(bad):
-    with pytest.raises(InputError, match=r"infos: expected 'lean' or 'full', got"):
-        evacuation_v0.parallel_env(infos=bad)
+def test_an_infos_setting_that_is_not_lean_or_full_is_refused_by_name(module, bad):
+    with pytest.raises(InputError, match=rf"infos: expected 'lean' or 'full', got {bad!r}"):
+        module.parallel_env(infos=bad)
 
 
 def test_full_infos_are_new_plain_dicts_each_step_that_keep_their_step_while_held():
