@@ -344,7 +344,8 @@ def _ratios(ours: list[dict], peers: dict) -> list[dict]:
 # Run by rss_in_fresh_process: one env, nothing else, then its frames. The peak is VmHWM, the
 # high-water mark of this process's own memory: ru_maxrss would also count the parent's, as
 # Linux carries it over fork and exec. (Without /proc, ru_maxrss in KiB is the fallback.)
-_RSS_PROBE = """
+#: What every memory probe starts with: its peak (VmHWM) and the other status lines, in MB.
+PROBE_PRELUDE = """
 import importlib, json, resource, sys
 import numpy as np
 
@@ -361,7 +362,10 @@ def status(key):
 def peak():
     hwm = status("VmHWM")
     return hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
+"""
+_RSS_PROBE = (
+    PROBE_PRELUDE
+    + """
 args = json.loads(sys.argv[1])
 module = importlib.import_module(args["module"])
 out = {"imports_mb": peak()}
@@ -379,6 +383,7 @@ for view in args["views"]:
 out["with_render_mb"] = peak()
 print(json.dumps(out))
 """
+)
 
 
 def rss_in_fresh_process(

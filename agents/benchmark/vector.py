@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.agents.benchmark.envs import PROBE_PRELUDE
 from antmarch.planners.errors import InputError
 
 __all__ = ["GOALS", "print_bench", "run", "run_vector_bench"]
@@ -242,24 +243,9 @@ def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
     return out
 
 
-_RSS_PROBE = """
-import json, resource, sys
-import numpy as np
-
-def status(key):
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith(key + ":"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return None
-
-def peak():
-    hwm = status("VmHWM")
-    return hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
+_RSS_PROBE = (
+    PROBE_PRELUDE
+    + """
 args = json.loads(sys.argv[1])
 from antmarch.envs import vector
 out = {"imports_mb": peak()}
@@ -271,6 +257,7 @@ for _ in range(args["steps"]):
 out.update(peak_mb=peak(), private_mb=status("RssAnon"), shared_libs_mb=status("RssFile"))
 print(json.dumps(out))
 """
+)
 
 
 def rss_in_fresh_process(name: str, num_envs: int, agents: int, steps: int, seed: int) -> dict:
