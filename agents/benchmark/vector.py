@@ -62,14 +62,14 @@ STEP_KERNELS = {
 
 
 def _layout(name: str, agents: int) -> dict:
-    """The env's kwargs for about ``agents`` agents per copy, as ``antmarch bench --env`` lays them out."""
-    if name == "evacuation_v0":
-        from antmarch.agents.benchmark.envs import _groups_of_ten
+    """The env's kwargs for about ``agents`` agents per copy, as ``antmarch bench --env`` lays them
+    out: its registry entry's bench defaults (``name`` is the env module's, ``evacuation_v0``)."""
+    from antmarch.envs.registry import registered
 
-        return {"scene": "station", **_groups_of_ten(agents)}
-    from antmarch.agents.benchmark.march import _columns
-
-    return {"terrain": "paper", **_columns(agents)}
+    for spec in registered():
+        if spec.module.rpartition(".")[2] == name and spec.bench is not None:
+            return {**spec.bench.env_kwargs, **spec.bench.layout(agents)}
+    raise InputError(f"--vector: no env module {name!r} with bench defaults")
 
 
 def _cores() -> int:
