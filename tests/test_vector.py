@@ -257,3 +257,38 @@ def test_a_step_watcher_added_after_reset_sees_every_fused_step_with_its_terms()
         assert seen[-1][0] == pytest.approx(step * env._dt)
         np.testing.assert_array_equal(seen[-1][1], vec.reward_terms[1, live])
         assert seen[-1][2] == env.agents
+
+
+@pytest.mark.slow
+def test_bench_vector_prints_every_case_with_its_per_core_rate_and_kernel_share():
+    """``antmarch bench --vector`` end to end (a short run): the three batched cases, SuperSuit
+    beside the batched SB3 env, and the memory of a fresh process, each figure positive."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "antmarch.agents.cli.main",
+            "bench",
+            "--vector",
+            "--runs",
+            "3",
+            "--steps",
+            "5",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    cases = {(c["env"], c["num_envs"], c["num_agents"]) for c in out["cases"]}
+    assert cases == {("evacuation_v0", 4, 1000), ("evacuation_v0", 64, 10), ("mountain_march_v0", 4, 1000)}
+    for c in out["cases"]:
+        assert c["agent_steps_per_s"] > 0 and c["per_core"] == c["agent_steps_per_s"] / out["cores"]
+        assert 0 < c["kernel_share"] <= 1
+    assert out["supersuit"]["ratio"] > 0 and out["rss_mb"] > 0
