@@ -275,3 +275,23 @@ def test_the_crowd_bench_refuses_too_few_runs_and_people():
         bench_crowd.run(argparse.Namespace(runs=2, counts=[1000], seed=0))
     with pytest.raises(ValueError, match="--counts: the crowd bench needs at least 2 people, got 1"):
         bench_crowd.run(argparse.Namespace(runs=3, counts=[1], seed=0))
+
+
+# -- the crowd walks the way it wants at every density ------------------------------------------------
+@pytest.mark.parametrize("density", [0.5, 1.0, 2.0, 3.0, 4.0, 5.0])
+def test_a_held_crowd_never_drifts_against_where_it_walks(density):
+    # A periodic corridor held at a density, everyone walking east: read from the positions
+    # (across the seam as walked), the crowd's mean x-velocity from 10 s to 30 s lies between 0
+    # and the desired speed. 5 P/m² is closer than discs of 0.25 m pack, so there the bodies are
+    # 0.22 m.
+    from antmarch.agents.benchmark import crowd
+
+    dynamics = {"radius": 0.22} if density > 4.5 else {}
+    r = crowd.run_periodic(density, **dynamics)
+    v0 = 1.34
+    assert r["density"] == pytest.approx(density, abs=0.1), r
+    assert 0.0 <= r["vx"] <= v0, r
+    # the area's signed velocity (a sample of the crowd) says the same, and is no more than its
+    # unsigned speed
+    assert abs(r["velocity"]) <= r["speed"] + 1e-12, r
+    assert r["velocity"] == pytest.approx(r["vx"], abs=0.05), r

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs import evacuation_v0
+from antmarch.envs.crowd.params import PedestrianParams
 from antmarch.envs.evacuation import EVACUATED, random_positions, walk_to_exits
 from antmarch.planners.errors import InputError
 
@@ -48,6 +49,7 @@ __all__ = [
     "run_bench",
     "run_bottleneck",
     "run_fundamental_diagram",
+    "run_periodic",
     "run_rimea1",
     "run_rimea9",
     "weidmann_speed",
@@ -219,56 +221,82 @@ FD_PERIOD = (0.5, 40.5)  # m, the periodic strip of fd_corridor_scene (a radius 
 
 
 def corridor_lattice(
-    density: float, period: tuple[float, float] = FD_PERIOD, width: float = 4.0
+    density: float, period: tuple[float, float] = FD_PERIOD, width: float = 4.0, body: float = 0.5
 ) -> np.ndarray:
     """(n, 2) people on a triangular lattice over the periodic strip ``period`` x [0, ``width``] at
-    ``density`` P/m² (to the rounding of whole people), rows a radius clear of the side walls."""
+    ``density`` P/m² (to the rounding of whole people), rows a radius clear of the side walls;
+    ``body`` (m) is the closest two centres may be (2 radius)."""
     length = period[1] - period[0]
     a = math.sqrt(2.0 / (math.sqrt(3.0) * density))  # spacing of a triangular lattice at the density
     rows = max(int(width / (a * math.sqrt(3.0) / 2.0)), 1)
     dy = width / rows
-    if dy < 0.5:
-        raise InputError(f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body (0.5 m)")
+    if dy < body:
+        raise InputError(
+            f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body ({body:g} m)"
+        )
     ncol = max(int(round(length * density * dy)), 1)
     dx = length / ncol
+    if dx < body:
+        raise InputError(
+            f"density: {density} P/m² needs people {dx:.3g} m apart in a row, closer than a body ({body:g} m)"
+        )
     pts = np.array([((c + 0.5 * (r % 2)) * dx, (r + 0.5) * dy) for r in range(rows) for c in range(ncol)])
     pts[:, 0] = period[0] + np.mod(pts[:, 0], length)
     return pts
 
 
+def run_periodic(density: float, warmup: float = 10.0, window: float = 20.0, **dynamics: Any) -> dict:
+    """One held density: the 40 m x 4 m corridor, periodic in x, filled on a lattice, everyone
+    walking east at the desired speed for ``warmup`` + ``window`` s. Returns the area's reading
+    over the window (``density`` P/m², unsigned ``speed`` and signed ``velocity`` m/s), the mean
+    x-velocity of everyone over the window read from their positions (``vx``, m/s, signed), the
+    worst overlap of two bodies (m) seen at the end of a step and the ``people``."""
+    length = FD_PERIOD[1] - FD_PERIOD[0]
+    steps = int(round((warmup + window) / 0.1))
+    radius = PedestrianParams(**dynamics).radius
+    pts = corridor_lattice(density, body=2 * radius)
+    env = _env(fd_corridor_scene(), len(pts), max_cycles=steps + 1, dynamics=dynamics)
+    env.reset(seed=0, options={"positions": pts, "periodic": list(FD_PERIOD)})
+    u = env.unwrapped
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    worst = 0.0
+    x = u.positions[:, 0].copy()
+    walked = np.zeros(len(x))  # m east, across the seam as walked
+    at_warmup = walked
+    for step in range(steps):
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        worst = max(worst, _worst_overlap(u.positions[u.live_indices], radius, length))
+        jump = u.positions[:, 0] - x
+        walked = walked + jump - length * np.round(jump / length)
+        x = u.positions[:, 0].copy()
+        if step + 1 == int(round(warmup / 0.1)):
+            at_warmup = walked
+    s = u.measurements(warmup, warmup + window)["areas"]["middle"]
+    return {
+        "set": density,
+        "density": s["density"],
+        "speed": s["speed"],
+        "velocity": s["velocity"],
+        "vx": float((walked - at_warmup).mean() / window),
+        "overlap": worst,
+        "people": len(pts),
+    }
+
+
 def run_fundamental_diagram(
     densities=(0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0), warmup: float = 10.0, window: float = 20.0, **dynamics
 ) -> list[dict]:
-    """Speed against density (RiMEA 4) at held densities: the 40 m x 4 m corridor, periodic in x,
-    filled on a lattice at each density, everyone walking east at the desired speed; read in
-    the 10 m area in its middle over ``window`` s after ``warmup`` s. Returns per density the
-    set and measured density (P/m²), speed (m/s) and specific flow (density x speed, P/(m s)),
-    and the worst overlap of two bodies (m) seen at the end of a step."""
+    """Speed against density (RiMEA 4) at held densities (:func:`run_periodic` at each): read in
+    the 10 m area in the corridor's middle over ``window`` s after ``warmup`` s. Returns per
+    density the set and measured density (P/m²), speed (m/s, unsigned), velocity along the
+    walking direction (m/s, signed) and specific flow (density x velocity, P/(m s)), and the
+    worst overlap of two bodies (m) seen at the end of a step."""
     out = []
-    length = FD_PERIOD[1] - FD_PERIOD[0]
     for rho in densities:
-        pts = corridor_lattice(rho)
-        steps = int(round((warmup + window) / 0.1))
-        env = _env(fd_corridor_scene(), len(pts), max_cycles=steps + 1, dynamics=dynamics)
-        env.reset(seed=0, options={"positions": pts, "periodic": list(FD_PERIOD)})
-        u = env.unwrapped
-        frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
-        worst = 0.0
-        for _ in range(steps):
-            d, _ = u.distance_field_direction(u.positions[u.live_indices])
-            u.step_arrays((d * frac).astype(np.float32))
-            worst = max(worst, _worst_overlap(u.positions[u.live_indices], u.config.dynamics.radius, length))
-        s = u.measurements(warmup, warmup + window)["areas"]["middle"]
-        out.append(
-            {
-                "set": rho,
-                "density": s["density"],
-                "speed": s["speed"],
-                "specific_flow": s["density"] * s["speed"],
-                "overlap": worst,
-                "people": len(pts),
-            }
-        )
+        r = run_periodic(rho, warmup, window, **dynamics)
+        r["specific_flow"] = r["density"] * r["velocity"]
+        out.append(r)
     return out
 
 

@@ -69,12 +69,15 @@ def line_crossings(before, after, idx, lines, t0, dt, out_line, out_agent, out_d
 
 
 @njit(cache=True, error_model="numpy")
-def area_step(pos, vel, idx, edges, offsets, boxes, counts, speeds):
+def area_step(pos, vel, idx, edges, offsets, boxes, counts, speeds, desired, along):
     """Count the agents ``idx`` inside each area (``edges`` (E, 4) rings, ``offsets`` (A + 1,),
-    bounding ``boxes`` (A, 4)) into ``counts`` (A,), and sum their speeds into ``speeds`` (A,)."""
+    bounding ``boxes`` (A, 4)) into ``counts`` (A,), and sum their speeds into ``speeds`` (A,)
+    and, into ``along`` (A,), their velocities along their own desired direction
+    (``desired[k]``, row k's desired velocity; signed, 0 for one who wants to stand)."""
     for a in range(offsets.shape[0] - 1):
         counts[a] = 0.0
         speeds[a] = 0.0
+        along[a] = 0.0
     for k in range(idx.shape[0]):
         i = idx[k]
         x = pos[i, 0]
@@ -84,6 +87,9 @@ def area_step(pos, vel, idx, edges, offsets, boxes, counts, speeds):
                 if point_in_polygon(x, y, edges, offsets[a], offsets[a + 1]):
                     counts[a] += 1.0
                     speeds[a] += math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+                    w = math.sqrt(desired[k, 0] ** 2 + desired[k, 1] ** 2)
+                    if w > 0.0:
+                        along[a] += (vel[i, 0] * desired[k, 0] + vel[i, 1] * desired[k, 1]) / w
 
 
 def _area(poly: np.ndarray) -> float:
@@ -119,12 +125,21 @@ class Measurements:
         self._area_times: list[float] = []
         self._area_counts: list[np.ndarray] = []
         self._area_speeds: list[np.ndarray] = []
+        self._area_along: list[np.ndarray] = []
 
     def record(
-        self, before: np.ndarray, pos: np.ndarray, vel: np.ndarray, idx: np.ndarray, t0: float, dt: float
+        self,
+        before: np.ndarray,
+        pos: np.ndarray,
+        vel: np.ndarray,
+        idx: np.ndarray,
+        t0: float,
+        dt: float,
+        desired: np.ndarray,
     ):
         """One step: ``before`` (n, 2) are the positions of agents ``idx`` at ``t0``, ``pos`` and
-        ``vel`` the env's arrays at ``t0 + dt``."""
+        ``vel`` the env's arrays at ``t0 + dt``, ``desired`` (n, 2) their desired velocities
+        (the actions) in the step."""
         if len(self.lines):
             cap = len(idx) * len(self.lines)
             el = np.empty(cap, dtype=np.int64)
@@ -137,10 +152,13 @@ class Measurements:
         if len(self.area_names):
             counts = np.empty(len(self.area_names))
             speeds = np.empty(len(self.area_names))
-            area_step(pos, vel, idx, self.edges, self.offsets, self.boxes, counts, speeds)
+            along = np.empty(len(self.area_names))
+            desired = np.ascontiguousarray(desired, dtype=np.float64).reshape(len(idx), 2)
+            area_step(pos, vel, idx, self.edges, self.offsets, self.boxes, counts, speeds, desired, along)
             self._area_times.append(t0 + dt)
             self._area_counts.append(counts)
             self._area_speeds.append(speeds)
+            self._area_along.append(along)
 
     def crossings(self, name: str) -> dict[str, np.ndarray]:
         """Crossings of line ``name``: ``time`` (s), ``agent`` (index in possible_agents) and
@@ -168,7 +186,8 @@ class Measurements:
         crossing: (count - 1) / (t_last - t_first), the rate at which the people passed (NaN
         with fewer than two). Areas: ``area`` (m²), ``density`` (mean persons per m² over the
         steps of the window), ``speed`` (mean speed of the people inside, m/s, NaN when none
-        were) and ``steps``.
+        were; unsigned), ``velocity`` (their mean velocity along each one's desired direction,
+        m/s, signed: below 0 when the crowd goes back against where it walks) and ``steps``.
         """
         for key, v in (("t_from", t_from), ("t_to", t_to)):
             if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
@@ -198,7 +217,7 @@ class Measurements:
                 "flow": float(flow),
                 "specific_flow": float(flow / width),
             }
-        times, counts, speeds = self._area_arrays()
+        times, counts, speeds, along = self._area_arrays()
         lo = -math.inf if t_from is None else t_from
         hi = math.inf if t_to is None else t_to
         w = (times >= lo) & (times <= hi)
@@ -209,30 +228,40 @@ class Measurements:
                 "area": float(size),
                 "density": float(n.mean() / size) if len(n) else math.nan,
                 "speed": float(speeds[w, a].sum() / total) if total > 0 else math.nan,
+                "velocity": float(along[w, a].sum() / total) if total > 0 else math.nan,
                 "steps": int(w.sum()),
             }
         return out
 
-    def _area_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _area_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         k = len(self.area_names)
         times = np.asarray(self._area_times, dtype=np.float64)
         counts = np.asarray(self._area_counts, dtype=np.float64).reshape(len(times), k)
         speeds = np.asarray(self._area_speeds, dtype=np.float64).reshape(len(times), k)
-        return times, counts, speeds
+        along = np.asarray(self._area_along, dtype=np.float64).reshape(len(times), k)
+        return times, counts, speeds, along
 
     def series(self, name: str) -> dict[str, np.ndarray]:
         """Per step in area ``name``: ``time`` (s), ``count`` (persons), ``density`` (P/m²) and
-        ``speed`` (mean m/s of those inside, NaN when none)."""
+        ``speed`` (mean m/s of those inside, NaN when none) and ``velocity`` (their mean
+        velocity along their desired directions, m/s, signed)."""
         if name not in self.area_names:
             raise InputError(
                 f"area: no measurement area {name!r}; areas: {', '.join(self.area_names) or 'none'}"
             )
         a = self.area_names.index(name)
-        times, counts, speeds = self._area_arrays()
-        counts, speeds = counts[:, a], speeds[:, a]
+        times, counts, speeds, along = self._area_arrays()
+        counts, speeds, along = counts[:, a], speeds[:, a], along[:, a]
         with np.errstate(invalid="ignore", divide="ignore"):
             speed = np.where(counts > 0, speeds / np.maximum(counts, 1), np.nan)
-        return {"time": times, "count": counts, "density": counts / self.area_sizes[a], "speed": speed}
+            velocity = np.where(counts > 0, along / np.maximum(counts, 1), np.nan)
+        return {
+            "time": times,
+            "count": counts,
+            "density": counts / self.area_sizes[a],
+            "speed": speed,
+            "velocity": velocity,
+        }
 
 
 def walk_to_exits(env, max_steps: int | None = None) -> float:

@@ -10,8 +10,11 @@ observations, rewards or PettingZoo: a crowd env calls it from its own step kern
 Per substep (social force model, Helbing & Molnár 1995, with soft parameters for dt = 0.1 s):
 1. velocity relaxes toward the desired velocity, exactly: v += (v0 - v) (1 - exp(-dt / tau));
 2. each neighbour within the repulsion cut-off pushes with A exp((2r - d) / B), weighted by
-   lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them;
-   bodies in contact add a spring push ``contact_stiffness * overlap``;
+   lambda + (1 - lambda)(1 + cos phi) / 2 so people react less to those behind them. Only the
+   isotropic share lambda acts as a force between the two, equal and opposite; the rest is the
+   person's reaction and bends its desired velocity, whose component along its heading stays
+   within [0, its own] (a force that is not equal and opposite would push a dense crowd
+   backwards as a whole); bodies in contact add a spring push ``contact_stiffness * overlap``;
 3. speed is capped at max_speed, and the positions advance;
 4. walls are hard (:mod:`~antmarch.envs.crowd.walls`): the body's disc is swept along its
    move; at its first contact with a wall segment or a bound it stops, loses the velocity into
@@ -64,7 +67,7 @@ CLOSE = 32
 # m a pair is set apart beyond the overlap bound.
 _SLACK = 1e-6
 # Passes of the overlap correction per substep.
-_SEPARATION_PASSES = 16
+_SEPARATION_PASSES = 32
 
 
 # Called per agent: _nrt=False spares the atomic reference counting of the array arguments on
@@ -153,8 +156,31 @@ def _heading(wx, wy, vx, vy):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _react(wx, wy, ex, ey, rx, ry):
+    """The desired velocity (wx, wy) along heading (ex, ey) after the reaction (rx, ry) (m/s).
+
+    The anisotropic push is no force between two bodies: the one behind yields to the one
+    ahead, the one ahead is barely pushed on, so as a force it would not be equal and opposite
+    and would push a dense crowd backwards as a whole. It is what a person wants: to walk
+    slower, or aside. So it changes the desired velocity, whose component along the heading
+    stays within [0, its own]: someone pressed from ahead stops, never walks back. Unclipped,
+    the step is the same as with the push as a force."""
+    w_par = wx * ex + wy * ey
+    r_par = rx * ex + ry * ey
+    par = min(max(w_par + r_par, 0.0), max(w_par, 0.0))
+    # the parts across the heading are kept as they are
+    qx = wx + rx - (w_par + r_par) * ex
+    qy = wy + ry - (w_par + r_par) * ey
+    return qx + par * ex, qy + par * ey
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2):
-    """The neighbours' push on row k at (x, y) heading (ex, ey): (ax, ay, contacts).
+    """The neighbours' push on row k at (x, y) heading (ex, ey): (ax, ay, bx, by, contacts).
+
+    (ax, ay) is the pair force, equal and opposite within each pair: the isotropic share lambda
+    of the repulsion plus the contact springs. (bx, by) is the anisotropic rest, weighted by
+    (1 - lambda)(1 + cos phi) / 2: what row k reacts to, most to those ahead of it.
 
     With ``record``, every agent within sqrt(``reach2``) goes into ``cand[k]``; every row after
     k within sqrt(``close2``) goes into ``close[k]`` (the pairs :func:`_separate` may visit)."""
@@ -166,6 +192,8 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
     cap = cand.shape[1]
     ax = 0.0
     ay = 0.0
+    bx = 0.0
+    by = 0.0
     touches = 0.0
     cx, cy = cell_of(meta, x, y)
     for gy in range(max(cy - 1, 0), min(cy + 2, int(meta[4]))):
@@ -191,18 +219,19 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
             ux = dx / d
             uy = dy / d
             cos_phi = -(ux * ex + uy * ey)
-            f = (
-                p.repulsion_strength
-                * math.exp((two_r - d) * inv_b)
-                * (lam + (1.0 - lam) * 0.5 * (1.0 + cos_phi))
-            )
+            f = p.repulsion_strength * math.exp((two_r - d) * inv_b)
+            # The share that depends on where the other stands is a reaction (see _step_one).
+            g = f * (1.0 - lam) * 0.5 * (1.0 + cos_phi)
+            f *= lam
             if d < two_r:
                 # Bodies in contact also push like springs, so crowds do not interpenetrate.
                 f += p.contact_stiffness * (two_r - d)
                 touches += 1.0
             ax += f * ux
             ay += f * uy
-    return ax, ay, touches
+            bx += g * ux
+            by += g * uy
+    return ax, ay, bx, by, touches
 
 
 # The per-agent loops run in functions compiled with _nrt=False, their per-agent bodies inlined:
@@ -234,11 +263,12 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
     wy = act[k, 1] * vmax
     ex, ey = _heading(wx, wy, vx, vy)
     close_rows, nclose, close2 = close
-    ax, ay, touches = _push(
+    ax, ay, bx, by, touches = _push(
         k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2
     )
     contacts[k] += touches
     relax = 1.0 - math.exp(-dt / p.relaxation_time)
+    wx, wy = _react(wx, wy, ex, ey, bx * dt / relax, by * dt / relax)
     vx += (wx - vx) * relax + ax * dt
     vy += (wy - vy) * relax + ay * dt
     sp = math.sqrt(vx * vx + vy * vy)

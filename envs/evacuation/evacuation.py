@@ -559,7 +559,7 @@ class EvacuationEnv(WalkingEnv):
                 jump = after[self._idx, 0] - before[:, 0]
                 after[self._idx, 0] -= length * np.round(jump / length)
             rec = self._status[self._idx] != WAITING  # a waiting body is on no line and in no area
-            self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt)
+            self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt, act[rec])
         status = self._status[self._idx]
         return obs, rewards, terms, (status != ACTIVE) & (status != WAITING)
 
