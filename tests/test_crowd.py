@@ -278,20 +278,91 @@ def test_the_crowd_bench_refuses_too_few_runs_and_people():
 
 
 # -- the crowd walks the way it wants at every density ------------------------------------------------
+@pytest.mark.parametrize("model", ["social_force", "speed"])
 @pytest.mark.parametrize("density", [0.5, 1.0, 2.0, 3.0, 4.0, 5.0])
-def test_a_held_crowd_never_drifts_against_where_it_walks(density):
+def test_a_held_crowd_never_drifts_against_where_it_walks(density, model):
     # A periodic corridor held at a density, everyone walking east: read from the positions
     # (across the seam as walked), the crowd's mean x-velocity from 10 s to 30 s lies between 0
-    # and the desired speed. 5 P/m² is closer than discs of 0.25 m pack, so there the bodies are
-    # 0.22 m.
+    # and the desired speed, for both operational models. 5 P/m² is closer than discs of 0.25 m
+    # pack, so there the bodies are 0.22 m.
     from antmarch.agents.benchmark import crowd
 
-    dynamics = {"radius": 0.22} if density > 4.5 else {}
+    dynamics = {"model": model, **({"radius": 0.22} if density > 4.5 else {})}
     r = crowd.run_periodic(density, **dynamics)
-    v0 = 1.34
+    v0 = float(np.float32(1.34 / 2.0)) * 2.0  # the desired speed as a float32 action asks it
     assert r["density"] == pytest.approx(density, abs=0.1), r
     assert 0.0 <= r["vx"] <= v0, r
     # the area's signed velocity (a sample of the crowd) says the same, and is no more than its
     # unsigned speed
     assert abs(r["velocity"]) <= r["speed"] + 1e-12, r
     assert r["velocity"] == pytest.approx(r["vx"], abs=0.05), r
+
+
+# -- the speed model -------------------------------------------------------------------------------------
+def _two_in_a_corridor(gap, model="speed", **dyn):
+    """A standing person at x = 10 and one walking east behind it, ``gap`` m between the bodies,
+    in a 4 m wide corridor; returns the env after one step."""
+    scene = {
+        "bounds": [0, 0, 30, 4],
+        "obstacles": [],
+        "start": [1, 2],
+        "goal": [29, 2],
+        "exits": [{"name": "E", "polygon": [[29.5, 0], [30, 0], [30, 4], [29.5, 4]]}],
+    }
+    env = evacuation_v0.parallel_env(scene=scene, n_groups=2, n_followers=0, dynamics={"model": model, **dyn})
+    r = env.unwrapped.config.dynamics.radius
+    env.reset(seed=0, options={"positions": [[10.0, 2.0], [10.0 - 2 * r - gap, 2.0]]})
+    v0 = env.unwrapped.config.dynamics.desired_speed / env.unwrapped.config.dynamics.max_speed
+    env.unwrapped.step_arrays(np.array([[0.0, 0.0], [v0, 0.0]], dtype=np.float32))
+    return env.unwrapped
+
+
+@pytest.mark.parametrize("gap", [0.3, 0.6, 2.0])
+def test_the_speed_model_walks_at_the_spacing_over_the_time_gap(gap):
+    # Tordeux et al.: speed = min(v0, spacing / T) toward the one ahead; the one who stands stays.
+    u = _two_in_a_corridor(gap)
+    dyn = u.config.dynamics
+    want = min(dyn.desired_speed, gap / dyn.time_gap)
+    # the turn away from the one ahead is straight back along the line, and weaker than the
+    # desire at these gaps, so it only slows
+    assert u.velocities[1] == pytest.approx([want, 0.0], abs=1e-6), (u.velocities[1], want)
+    assert u.velocities[0].tolist() == [0.0, 0.0]
+    assert u.positions[1, 0] == pytest.approx(10.0 - 2 * dyn.radius - gap + want * dyn.dt, abs=1e-6)
+    # and with a longer time gap the same spacing gives a slower walk
+    slow = _two_in_a_corridor(gap, time_gap=2 * dyn.time_gap)
+    assert slow.velocities[1, 0] == pytest.approx(min(dyn.desired_speed, gap / (2 * dyn.time_gap)), abs=1e-6)
+
+
+def test_the_speed_model_settles_where_the_turn_away_meets_the_desire():
+    # Walking into a standing body the walker slows as the gap closes, until the neighbour's turn
+    # a exp(-gap / D) outweighs the pull of its desired direction (gap D ln a); then it steps
+    # back, as in the model (first order, no inertia). It stays within a step of that gap,
+    # never touching.
+    u = _two_in_a_corridor(0.6)
+    dyn = u.config.dynamics
+    v0 = dyn.desired_speed / dyn.max_speed
+    gaps = []
+    for _ in range(150):
+        u.step_arrays(np.array([[0.0, 0.0], [v0, 0.0]], dtype=np.float32))
+        gaps.append(u.positions[0, 0] - u.positions[1, 0] - 2 * dyn.radius)
+    rest = dyn.neighbour_repulsion_range * np.log(dyn.neighbour_repulsion)
+    assert min(gaps) > 0.0
+    step = dyn.desired_speed * dyn.dt
+    assert np.abs(np.array(gaps[-50:]) - rest).max() <= step + 1e-6, (gaps[-5:], rest)
+    assert min(gaps[-50:]) < rest < max(gaps[-50:])
+    assert u.positions[0].tolist() == [10.0, 2.0]
+
+
+@pytest.mark.parametrize(
+    "dynamics,message",
+    [
+        ({"model": "helbing"}, "model: expected one of 'social_force', 'speed', got 'helbing'"),
+        ({"model": 1}, "model: expected one of .* got 1"),
+        ({"model": "speed", "time_gap": 0}, "time_gap: must be > 0"),
+        ({"model": "speed", "time_gap": True}, "time_gap: expected a number, got True"),
+        ({"model": "speed", "neighbour_repulsion": -1}, "neighbour_repulsion: must be >= 0"),
+    ],
+)
+def test_bad_model_settings_are_named(dynamics, message):
+    with pytest.raises(ValueError, match=message):
+        evacuation_v0.parallel_env(dynamics=dynamics)

@@ -27,6 +27,7 @@ COMBOS = {
     "1 group, continuous": {},
     "3 groups, discrete": {"n_groups": 3, "n_followers": 4, "continuous_actions": False},
     "3 groups, spreading fire": {"n_groups": 3, "n_followers": 3, "fire_spread_rate": 0.5},
+    "3 groups, speed model": {"n_groups": 3, "n_followers": 4, "dynamics": {"model": "speed"}},
 }
 IDS = list(COMBOS)
 

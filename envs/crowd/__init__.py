@@ -2,14 +2,16 @@
 
 Every crowd env (today the evacuation) is a scenario on this layer: it packs its scene into a
 :class:`~antmarch.envs.crowd.world.KernelWorld`, keeps the state arrays laid out as
-:mod:`.state` says, and calls :func:`~antmarch.envs.crowd.social_force.move` from its own
-step kernel, then scores and observes as it likes. The engine imports nothing of any env.
+:mod:`.state` says, and calls the ``move`` of its operational model
+(:func:`~antmarch.envs.crowd.social_force.move` or :func:`~antmarch.envs.crowd.speed_model.move`,
+by ``PedestrianParams.model``) from its own step kernel, then scores and observes as it likes. The engine imports nothing of any env.
 
 - ``world.py``: the static world (wall segments, exits, cell lists) and the kernel convention;
 - ``walls.py``: hard walls, a body's disc swept along its move;
 - ``field.py``: the geodesic distance to the exits (fast marching) and its queries;
 - ``fire.py``: fire zones that may spread, and the exit field that depends on them;
-- ``social_force.py``: the operational model, one env step of walking bodies;
+- ``social_force.py``: the default operational model, one env step of walking bodies;
+- ``speed_model.py``: the collision-free speed model, the same step, first order;
 - ``measure.py``: measurement lines and areas (flow, density, speed);
 - ``seams.py``: periodic corridors, whose walls and distances wrap across the seams;
 - ``params.py``: the body, walking and fire parameters; ``state.py``: the state layout.

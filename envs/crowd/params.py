@@ -12,13 +12,20 @@ from dataclasses import dataclass
 from antmarch.envs.common.config import check_number, int_fields, non_negative_fields, positive_fields
 from antmarch.planners.errors import InputError
 
-__all__ = ["FireParams", "PedestrianParams"]
+__all__ = ["MODELS", "FireParams", "PedestrianParams"]
+
+
+# The operational models a crowd walks by (PedestrianParams.model), in the kernels' numbering.
+MODELS = {"social_force": 0, "speed": 1}
 
 
 @dataclass(frozen=True)
 class PedestrianParams:
-    """A person as a disc with a social force toward its desired velocity (Helbing & Molnár)."""
+    """A person as a disc walking toward its desired velocity, by one of two models (``model``):
+    ``"social_force"`` (Helbing & Molnár 1995, :mod:`.social_force`) or ``"speed"`` (the
+    collision-free speed model, Tordeux, Chraibi & Seyfried 2016, :mod:`.speed_model`)."""
 
+    model: str = "social_force"  # the operational model: "social_force" or "speed"
     dt: float = 0.1  # s, one env step
     substeps: int = 1  # integration substeps per env step
     radius: float = 0.25  # m, body radius
@@ -34,8 +41,16 @@ class PedestrianParams:
     # m, the most two bodies may overlap at the end of a substep (centres >= 2 radius - this);
     # None leaves overlaps to the forces alone
     max_overlap: float | None = 0.05
+    # the speed model's (unused by the social force model):
+    time_gap: float = 0.55  # s, T: the speed is the spacing ahead / T, up to the desired speed
+    neighbour_repulsion: float = 8.0  # a: the turn away from a neighbour at contact (per unit direction)
+    neighbour_repulsion_range: float = 0.1  # m, D: its decay length
+    wall_repulsion: float = 5.0  # a_w: the turn away from a wall a radius away
+    wall_repulsion_range: float = 0.02  # m, D_w: its decay length
 
     def __post_init__(self) -> None:
+        if not isinstance(self.model, str) or self.model not in MODELS:
+            raise InputError(f"model: expected one of {', '.join(map(repr, MODELS))}, got {self.model!r}")
         positive_fields(
             self,
             "dt",
@@ -46,8 +61,18 @@ class PedestrianParams:
             "repulsion_range",
             "repulsion_cutoff",
             "interaction_range",
+            "time_gap",
+            "neighbour_repulsion_range",
+            "wall_repulsion_range",
         )
-        non_negative_fields(self, "repulsion_strength", "anisotropy", "contact_stiffness")
+        non_negative_fields(
+            self,
+            "repulsion_strength",
+            "anisotropy",
+            "contact_stiffness",
+            "neighbour_repulsion",
+            "wall_repulsion",
+        )
         if self.max_overlap is not None:
             mo = check_number(self.max_overlap, "max_overlap", low=0.0)
             if mo >= 2 * self.radius:

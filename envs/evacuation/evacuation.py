@@ -49,7 +49,14 @@ each substep and lose their closing velocity (measured at most 5.0 cm at the doo
 and of a 1 m bottleneck, 4.5 cm at a held 4 P/m²; `max_overlap=None` leaves it to the
 forces, which let 14.8 cm through at the doors). Walls are hard:
 no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
-step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
+step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. Only
+the isotropic share of the neighbours' push is a force between two bodies (equal and
+opposite); the anisotropic rest bends the person's desired velocity, never backwards.
+
+`dynamics={"model": "speed"}` walks the crowd by the collision-free speed model instead
+(Tordeux, Chraibi & Seyfried 2016, as JuPedSim's): first order, each person walks at
+min(v0, spacing ahead / `time_gap`) along its desired direction turned away from neighbours
+and walls, with the same bodies, walls, overlap bound, actions, observations and rewards. See
 `PedestrianParams` for every parameter.
 
 ### Fire

@@ -23,7 +23,7 @@ from antmarch.envs.common.config import (
     non_negative_fields,
     positive_fields,
 )
-from antmarch.envs.crowd.params import FireParams, PedestrianParams
+from antmarch.envs.crowd.params import MODELS, FireParams, PedestrianParams
 from antmarch.envs.scene import Scene
 from antmarch.planners.budget import MAX_SUBSTEPS, check_budget
 from antmarch.planners.errors import InputError
@@ -156,6 +156,12 @@ class KernelParams(NamedTuple):
     interaction_range: float  # m, interaction and neighbour range
     anisotropy: float  # lambda, weight of the push from behind
     max_overlap: float  # m, the most two bodies overlap after a substep (inf: no bound)
+    model: int  # the operational model, numbered as crowd.params.MODELS (0 social force, 1 speed)
+    time_gap: float  # s, the speed model's T
+    neighbour_repulsion: float  # the speed model's a
+    neighbour_repulsion_range: float  # m, D
+    wall_repulsion: float  # a_w
+    wall_repulsion_range: float  # m, D_w
     fire_damage_rate: float  # health/s inside fire
     near_range: float  # m, fire still hurts within this
     near_damage_rate: float  # health/s at the fire's edge
@@ -183,6 +189,12 @@ def kernel_params(config: EvacuationConfig, diagonal: float) -> KernelParams:
         interaction_range=float(dyn.interaction_range),
         anisotropy=float(dyn.anisotropy),
         max_overlap=float("inf") if dyn.max_overlap is None else float(dyn.max_overlap),
+        model=MODELS[dyn.model],
+        time_gap=float(dyn.time_gap),
+        neighbour_repulsion=float(dyn.neighbour_repulsion),
+        neighbour_repulsion_range=float(dyn.neighbour_repulsion_range),
+        wall_repulsion=float(dyn.wall_repulsion),
+        wall_repulsion_range=float(dyn.wall_repulsion_range),
         fire_damage_rate=float(fire.damage_rate),
         near_range=float(fire.near_range),
         near_damage_rate=float(fire.near_damage_rate),

@@ -1,7 +1,8 @@
 """The evacuation's step kernel (numba): the crowd engine's move, then the scenario's scoring.
 
-:func:`world_step` advances the live agents ``idx`` by one env step with the crowd engine
-(:func:`antmarch.envs.crowd.social_force.move`: walking, walls, exits, fire), then measures
+:func:`world_step` advances the live agents ``idx`` by one env step with the crowd engine's
+operational model (``dynamics.model``: :func:`antmarch.envs.crowd.social_force.move` or
+:func:`antmarch.envs.crowd.speed_model.move`: walking, walls, exits, fire), then measures
 the geodesic distance to the safe exits, scores the reward terms, relinks the columns and
 writes the observations, so a step costs one kernel dispatch at any agent count.
 """
@@ -12,6 +13,7 @@ import numpy as np
 
 from antmarch.envs.crowd.field import field_query
 from antmarch.envs.crowd.social_force import CANDIDATES, move
+from antmarch.envs.crowd.speed_model import move as speed_move
 from antmarch.envs.crowd.state import ACTIVE, EVACUATED, F_DIST, F_HEALTH
 from antmarch.envs.evacuation.observations import observe
 from antmarch.envs.evacuation.rewards import reward_terms
@@ -74,7 +76,10 @@ def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, r
     contacts = np.zeros(n)
     cand = np.empty((n, CANDIDATES), dtype=np.int64)
     ncand = np.zeros(n, dtype=np.int64)
-    move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
+    if p.model == 1:  # the speed model (crowd.params.MODELS)
+        speed_move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
+    else:
+        move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand)
     # The lists hold every possible neighbour only if no body moved further than it can walk.
     use_cand = _moved_within(pos, idx, start, p.max_speed * p.dt * p.substeps + 1e-9)
     dirs = np.empty((n, 2))

@@ -1,0 +1,214 @@
+"""The speed-based model of the crowd engine (numba): one env step of walking bodies, first order.
+
+The collision-free speed model of Tordeux, Chraibi & Seyfried (2016), as JuPedSim's
+``CollisionFreeSpeedModel``. A person has no inertia: each substep it picks a direction and a
+speed, and walks them.
+
+1. direction: the desired direction plus a turn away from each neighbour j,
+   ``a exp((2 radius - d) / D)`` along the unit vector from j, and from each wall within reach,
+   ``a_w exp((radius - d_w) / D_w)`` along the wall's normal, normalised;
+2. speed: ``min(v0, max(0, s / T))``, ``v0`` the desired speed (the length of the action's
+   desired velocity), ``T`` the time gap and ``s`` the spacing: the least gap ``d - 2 radius``
+   to a neighbour ahead in that direction (dot >= 0) whose centre lies within ``2 radius`` of
+   the line walked; none ahead leaves v0. So nobody walks into the room another body holds,
+   and the speed falls with the room ahead as Weidmann's curve does;
+3. the body walks ``speed * dt`` that way, against the hard walls as the social force model's
+   bodies do (:mod:`~antmarch.envs.crowd.walls`), the overlap bound ``max_overlap`` holds, and
+   in a periodic corridor rows near a seam are mirrored across it.
+
+:func:`move` has the signature of :func:`antmarch.envs.crowd.social_force.move` (parameters
+``p`` and world ``w`` read by name) and fills the same neighbour candidates and contact counts,
+so an env picks either per run (``PedestrianParams.model``) and observes, scores and measures
+them alike. Exits and fire act on the bodies after each substep the same way too.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from antmarch.envs.common.neighbours import cell_of, row_range
+from antmarch.envs.crowd.social_force import CLOSE, _commit, _live_grid, _separate
+from antmarch.envs.crowd.walls import resolve_walls
+from antmarch.envs.crowd.world import segment_distance
+from antmarch.planners.jit import njit
+
+__all__ = ["move"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2):
+    """The neighbours' turn on row k at (x, y): (rx, ry, contacts). With ``record``, every agent
+    within sqrt(``reach2``) goes into ``cand[k]``; every row after k within sqrt(``close2``)
+    goes into ``close[k]`` (the pairs the overlap bound may visit)."""
+    rows, meta, start, items, spos, _ = grid
+    two_r = 2.0 * p.radius
+    inv_d = 1.0 / p.neighbour_repulsion_range
+    cut2 = p.repulsion_cutoff * p.repulsion_cutoff
+    cap = cand.shape[1]
+    rx = 0.0
+    ry = 0.0
+    touches = 0.0
+    cx, cy = cell_of(meta, x, y)
+    for gy in range(max(cy - 1, 0), min(cy + 2, int(meta[4]))):
+        s0, s1 = row_range(meta, start, cx, gy)
+        for s in range(s0, s1):
+            dx = x - spos[s, 0]
+            dy = y - spos[s, 1]
+            d2 = dx * dx + dy * dy
+            if record and d2 < reach2:
+                c = ncand[k]
+                if c < cap:
+                    cand[k, c] = idx[rows[items[s]]]
+                ncand[k] = c + 1
+            if d2 < close2:
+                k2 = rows[items[s]]
+                c = nclose[k]
+                if k2 > k and c < close.shape[1]:
+                    close[k, c] = k2
+                    nclose[k] = c + 1
+            if d2 >= cut2 or d2 == 0.0:
+                continue
+            d = math.sqrt(d2)
+            f = p.neighbour_repulsion * math.exp((two_r - d) * inv_d)
+            rx += f * dx / d
+            ry += f * dy / d
+            if d < two_r:
+                touches += 1.0
+    return rx, ry, touches
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _spacing(x, y, ex, ey, p, grid):
+    """The least gap (m) from the body at (x, y) to a body ahead of it along (ex, ey) whose
+    centre is within 2 radius of that line; inf if none is in the grid's reach."""
+    rows, meta, start, items, spos, _ = grid
+    two_r = 2.0 * p.radius
+    best = math.inf
+    cx, cy = cell_of(meta, x, y)
+    for gy in range(max(cy - 1, 0), min(cy + 2, int(meta[4]))):
+        s0, s1 = row_range(meta, start, cx, gy)
+        for s in range(s0, s1):
+            dx = spos[s, 0] - x
+            dy = spos[s, 1] - y
+            d2 = dx * dx + dy * dy
+            if d2 == 0.0:
+                continue
+            ahead = dx * ex + dy * ey
+            if ahead < 0.0 or abs(dx * ey - dy * ex) > two_r:
+                continue
+            gap = math.sqrt(d2) - two_r
+            if gap < best:
+                best = gap
+    return best
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wall_turn(x, y, p, w):
+    """The walls' turn on the body at (x, y): the near walls' and the bounds', (rx, ry)."""
+    r = p.radius
+    inv_d = 1.0 / p.wall_repulsion_range
+    rx = 0.0
+    ry = 0.0
+    cx, cy = cell_of(w.wall_grid, x, y)
+    c = cy * int(w.wall_grid[3]) + cx
+    walls = w.walls
+    for s in range(w.near_start[c], w.near_start[c + 1]):
+        e = w.near_items[s]
+        d, qx, qy = segment_distance(x, y, walls[e, 0], walls[e, 1], walls[e, 2], walls[e, 3])
+        if d > 0.0:
+            f = p.wall_repulsion * math.exp((r - d) * inv_d)
+            rx += f * (x - qx) / d
+            ry += f * (y - qy) / d
+    b = w.move_bounds
+    # the bounds are walls too (x is open in a periodic corridor: its bounds are infinite)
+    rx += p.wall_repulsion * (math.exp((r - (x - b[0])) * inv_d) - math.exp((r - (b[2] - x)) * inv_d))
+    ry += p.wall_repulsion * (math.exp((r - (y - b[1])) * inv_d) - math.exp((r - (b[3] - y)) * inv_d))
+    return rx, ry
+
+
+# The per-agent loop runs compiled with _nrt=False, its per-agent body inlined: no atomic
+# reference counting of the arrays read, and no call per agent. It allocates nothing.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _step_rows(rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, nxt, nvel):
+    """One substep of each row of ``rows``: direction, speed, hard walls, into ``nxt``, ``nvel``."""
+    close_rows, nclose, close2 = close
+    vmax = p.max_speed
+    for q in range(rows.shape[0]):
+        k = rows[q]
+        i = idx[k]
+        x = pos[i, 0]
+        y = pos[i, 1]
+        rx, ry, touches = _turn(
+            k, x, y, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2
+        )
+        contacts[k] += touches
+        wx = act[k, 0] * vmax
+        wy = act[k, 1] * vmax
+        v0 = math.sqrt(wx * wx + wy * wy)
+        vx = 0.0
+        vy = 0.0
+        if v0 > 1e-9:
+            bx, by = _wall_turn(x, y, p, w)
+            ex = wx / v0 + rx + bx
+            ey = wy / v0 + ry + by
+            norm = math.sqrt(ex * ex + ey * ey)
+            if norm > 1e-12:
+                ex /= norm
+                ey /= norm
+                speed = min(v0, max(0.0, _spacing(x, y, ex, ey, p, grid) / p.time_gap))
+                vx = speed * ex
+                vy = speed * ey
+        x, y, vx, vy, touched = resolve_walls(
+            x,
+            y,
+            vx * p.dt,
+            vy * p.dt,
+            vx,
+            vy,
+            p.radius,
+            w.move_bounds,
+            w.walls,
+            w.wall_grid,
+            w.near_start,
+            w.near_items,
+        )
+        if touched:
+            contacts[k] += 1.0
+        nxt[k, 0] = x
+        nxt[k, 1] = y
+        nvel[k, 0] = vx
+        nvel[k, 1] = vy
+
+
+@njit(cache=True, error_model="numpy")
+def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
+    """Advance agents ``idx`` by one env step (all substeps) with the speed model; count contacts.
+
+    The same contract as :func:`antmarch.envs.crowd.social_force.move`: ``cand[k, :ncand[k]]``
+    gets, on the first substep, every agent that can be a neighbour of row k afterwards, and a
+    finite ``p.max_overlap`` is held for every pair.
+    """
+    n = idx.shape[0]
+    nxt = np.empty((n, 2))
+    nvel = np.empty((n, 2))
+    live = np.empty(n, dtype=np.int64)
+    reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
+    reach2 = reach * reach
+    bounded = p.max_overlap < 2.0 * p.radius
+    close_r = 2.0 * p.radius - p.max_overlap + 4.0 * p.max_speed * p.dt if bounded else 0.0
+    close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
+    nclose = np.zeros(n, dtype=np.int64)
+    moved = np.zeros(n, dtype=np.int64)
+    close_lists = (close, nclose, close_r * close_r)
+    for sub in range(p.substeps):
+        grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
+        rows = grid[0][: grid[5]]
+        nclose[:] = 0
+        _step_rows(
+            rows, pos, act, p, w, grid, idx, sub == 0, reach2, contacts, cand, ncand, close_lists, nxt, nvel
+        )
+        if bounded:
+            _separate(nxt, nvel, rows, close, nclose, moved, p, w)
+        _commit(pos, vel, fs, status, idx, rows, nxt, nvel, p, w, time_now + (sub + 1) * p.dt)
