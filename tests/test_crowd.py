@@ -283,11 +283,11 @@ def test_the_crowd_bench_refuses_too_few_runs_and_people():
 def test_a_held_crowd_never_drifts_against_where_it_walks(density, model):
     # A periodic corridor held at a density, everyone walking east: read from the positions
     # (across the seam as walked), the crowd's mean x-velocity from 10 s to 30 s lies between 0
-    # and the desired speed, for both operational models. 5 P/m² is closer than discs of 0.25 m
-    # pack, so there the bodies are 0.22 m.
+    # and the desired speed, for both operational models. 5 P/m² is closer than the social force
+    # model's discs of 0.25 m pack, so there its bodies are 0.22 m (the speed model's are 0.2 m).
     from antmarch.agents.benchmark import crowd
 
-    dynamics = {"model": model, **({"radius": 0.22} if density > 4.5 else {})}
+    dynamics = {"model": model, **({"radius": 0.22} if density > 4.5 and model == "social_force" else {})}
     r = crowd.run_periodic(density, **dynamics)
     v0 = float(np.float32(1.34 / 2.0)) * 2.0  # the desired speed as a float32 action asks it
     assert r["density"] == pytest.approx(density, abs=0.1), r
@@ -301,7 +301,7 @@ def test_a_held_crowd_never_drifts_against_where_it_walks(density, model):
 # -- the speed model -------------------------------------------------------------------------------------
 def _two_in_a_corridor(gap, model="speed", **dyn):
     """A standing person at x = 10 and one walking east behind it, ``gap`` m between the bodies,
-    in a 4 m wide corridor; returns the env after one step."""
+    in a 4 m wide corridor; returns the env after one step of one substep (0.25 m bodies)."""
     scene = {
         "bounds": [0, 0, 30, 4],
         "obstacles": [],
@@ -309,7 +309,12 @@ def _two_in_a_corridor(gap, model="speed", **dyn):
         "goal": [29, 2],
         "exits": [{"name": "E", "polygon": [[29.5, 0], [30, 0], [30, 4], [29.5, 4]]}],
     }
-    env = evacuation_v0.parallel_env(scene=scene, n_groups=2, n_followers=0, dynamics={"model": model, **dyn})
+    env = evacuation_v0.parallel_env(
+        scene=scene,
+        n_groups=2,
+        n_followers=0,
+        dynamics={"model": model, "radius": 0.25, "substeps": 1, **dyn},
+    )
     r = env.unwrapped.config.dynamics.radius
     env.reset(seed=0, options={"positions": [[10.0, 2.0], [10.0 - 2 * r - gap, 2.0]]})
     v0 = env.unwrapped.config.dynamics.desired_speed / env.unwrapped.config.dynamics.max_speed
@@ -361,8 +366,20 @@ def test_the_speed_model_settles_where_the_turn_away_meets_the_desire():
         ({"model": "speed", "time_gap": 0}, "time_gap: must be > 0"),
         ({"model": "speed", "time_gap": True}, "time_gap: expected a number, got True"),
         ({"model": "speed", "neighbour_repulsion": -1}, "neighbour_repulsion: must be >= 0"),
+        (
+            {"model": "speed", "substeps": 1},
+            r"dt: max_speed \* dt / substeps = 0.2 m must be < radius = 0.2 m",
+        ),
     ],
 )
 def test_bad_model_settings_are_named(dynamics, message):
     with pytest.raises(ValueError, match=message):
         evacuation_v0.parallel_env(dynamics=dynamics)
+
+
+def test_each_model_has_its_own_body_unless_one_is_given():
+    assert evacuation_v0.parallel_env().unwrapped.config.dynamics.radius == 0.25
+    speed = evacuation_v0.parallel_env(dynamics={"model": "speed"}).unwrapped.config.dynamics
+    assert (speed.radius, speed.substeps) == (0.2, 2)
+    given = evacuation_v0.parallel_env(dynamics={"model": "speed", "radius": 0.3}).unwrapped.config.dynamics
+    assert (given.radius, given.substeps) == (0.3, 2)

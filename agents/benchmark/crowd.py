@@ -161,19 +161,22 @@ def _env(scene: dict, n: int, **kw: Any):
     return evacuation_v0.parallel_env(scene=scene, n_groups=n, n_followers=0, **kw)
 
 
-def run_rimea1(length: float = 40.0) -> float:
-    """RiMEA 1: seconds one person takes from rest to walk ``length`` m of corridor."""
-    env = _env(corridor_scene(length), 1, max_cycles=2000)
+def run_rimea1(length: float = 40.0, **dynamics: Any) -> float:
+    """RiMEA 1: seconds one person takes from rest to walk ``length`` m of corridor (``dynamics``:
+    overrides of the env's, e.g. ``model="speed"``)."""
+    env = _env(corridor_scene(length), 1, max_cycles=2000, dynamics=dynamics)
     env.reset(seed=0, options={"positions": [[0.3, 1.0]]})
     walk_to_exits(env)
     return float(env.unwrapped.crossings("end")["time"][0])
 
 
-def run_bottleneck(width: float = 1.0, length: float = 4.0, n: int = 150, seed: int = 0) -> dict:
+def run_bottleneck(
+    width: float = 1.0, length: float = 4.0, n: int = 150, seed: int = 0, **dynamics: Any
+) -> dict:
     """The bottleneck: ``n`` people placed at random in the room walk out; the flow through the
     line in the corridor while the crowd stands before it (crossings 10 %..90 %). Returns the
     flow (P/s) and specific flow (P/(m s))."""
-    env = _env(bottleneck_scene(width, length), n, max_cycles=6000)
+    env = _env(bottleneck_scene(width, length), n, max_cycles=6000, dynamics=dynamics)
     env.reset(seed=seed, options={"spawn_regions": [_box(0, 0, 10, 10)]})
     walk_to_exits(env)
     t = env.unwrapped.crossings("bottleneck")["time"]
@@ -182,10 +185,12 @@ def run_bottleneck(width: float = 1.0, length: float = 4.0, n: int = 150, seed: 
     return {"flow": float(flow), "specific_flow": float(flow / width), "crossed": len(t)}
 
 
-def run_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), max_cycles: int = 20000) -> dict:
+def run_rimea9(
+    people: np.ndarray, closed: tuple[str, ...] = (), max_cycles: int = 20000, **dynamics: Any
+) -> dict:
     """RiMEA 9 in antmarch with the people at ``people``: evacuation time (s, the last to leave),
     the flow out of the room (P/s), the people through each door, wall time and agent-steps."""
-    env = _env(rimea9_scene(), len(people), max_cycles=max_cycles)
+    env = _env(rimea9_scene(), len(people), max_cycles=max_cycles, dynamics=dynamics)
     env.reset(seed=0, options={"positions": people, "closed_exits": list(closed)})
     u = env.unwrapped
     frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed

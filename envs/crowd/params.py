@@ -12,11 +12,19 @@ from dataclasses import dataclass
 from antmarch.envs.common.config import check_number, int_fields, non_negative_fields, positive_fields
 from antmarch.planners.errors import InputError
 
-__all__ = ["MODELS", "FireParams", "PedestrianParams"]
+__all__ = ["MODELS", "MODEL_DEFAULTS", "FireParams", "PedestrianParams"]
 
 
 # The operational models a crowd walks by (PedestrianParams.model), in the kernels' numbering.
 MODELS = {"social_force": 0, "speed": 1}
+# What a field left at None takes under each model. The speed model's body is JuPedSim's
+# (0.2 m): with 0.25 m two people side by side in a 1 m door block each other's way (their
+# centres 0.5 m apart, within the 2 radius its spacing looks along), and a step at the top
+# speed must stay shorter than the radius, hence two substeps.
+MODEL_DEFAULTS = {
+    "social_force": {"radius": 0.25, "substeps": 1},
+    "speed": {"radius": 0.2, "substeps": 2},
+}
 
 
 @dataclass(frozen=True)
@@ -27,8 +35,8 @@ class PedestrianParams:
 
     model: str = "social_force"  # the operational model: "social_force" or "speed"
     dt: float = 0.1  # s, one env step
-    substeps: int = 1  # integration substeps per env step
-    radius: float = 0.25  # m, body radius
+    substeps: int | None = None  # integration substeps per env step; None: 1, or 2 for "speed"
+    radius: float | None = None  # m, body radius; None: 0.25, or 0.2 for "speed"
     desired_speed: float = 1.34  # m/s, free walking speed (RiMEA)
     max_speed: float = 2.0  # m/s, no agent moves faster; action (1, 0) asks for this
     relaxation_time: float = 0.5  # s, time to reach the desired velocity
@@ -51,6 +59,9 @@ class PedestrianParams:
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or self.model not in MODELS:
             raise InputError(f"model: expected one of {', '.join(map(repr, MODELS))}, got {self.model!r}")
+        for name, value in MODEL_DEFAULTS[self.model].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
         positive_fields(
             self,
             "dt",
