@@ -52,6 +52,7 @@ __all__ = [
     "run_periodic",
     "run_rimea1",
     "run_rimea9",
+    "sfpe_speed",
     "weidmann_speed",
 ]
 
@@ -155,6 +156,14 @@ def weidmann_speed(density):
     with np.errstate(divide="ignore"):
         v = 1.34 * (1.0 - np.exp(-1.913 * (1.0 / rho - 1.0 / 5.4)))
     return np.clip(v, 0.0, None)
+
+
+def sfpe_speed(density):
+    """The SFPE handbook's speed-density relation for level walkways, m/s: k (1 - a rho) with
+    k = 1.40 m/s and a = 0.266 m²/P, at most 0.85 k (its free speed, below 0.54 P/m²), 0 from
+    1 / a = 3.76 P/m² on."""
+    rho = np.asarray(density, dtype=np.float64)
+    return np.clip(1.40 * (1.0 - 0.266 * rho), 0.0, 0.85 * 1.40)
 
 
 def _env(scene: dict, n: int, **kw: Any):
