@@ -4,6 +4,12 @@ flow test, on evacuation_v0 with the crowd walking down the exit distance field.
 Not here, because a scene is one level without stairs: RiMEA 2 and 3 (walking up and down a
 staircase) and RiMEA 8 (a three-storey building). The scenes are built in
 antmarch.agents.benchmark.crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
+
+Each test runs for both operational models (``dynamics={"model": ...}``), but RiMEA 9 for the
+social force model alone: under the speed model closing two of the four doors takes 3.0 times
+as long (137 s against 414 s), outside the guideline's "about 2" (see examples/rimea.py). RiMEA
+4 checks each model against what it claims: the speed model within 0.10 m/s of Weidmann from
+0.5 to 4 P/m², the social force model within 0.35 m/s up to 2 P/m².
 """
 
 from __future__ import annotations
@@ -17,19 +23,25 @@ from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
 from antmarch.envs.crowd.state import EVACUATED
 
+# Crowd tests that need no JuPedSim: they name the one module they need beyond the test extra's
+# (shapely), so they run wherever the tests do.
+pytestmark = pytest.mark.crowd("shapely")
+MODELS = ["social_force", "speed"]
 
-def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s():
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_1_forty_metres_of_corridor_in_26_to_34_s(model):
     # RiMEA 1: a person at 1.33 m/s walks 40 m of a 2 m corridor in 26-34 s.
-    t = crowd.run_rimea1(40.0)
+    t = crowd.run_rimea1(40.0, model=model)
     assert 26.0 <= t <= 34.0, t
     # and the time is the walk, not a constant: 20 m take about half
-    assert crowd.run_rimea1(20.0) == pytest.approx(t / 2, rel=0.05)
+    assert crowd.run_rimea1(20.0, model=model) == pytest.approx(t / 2, rel=0.05)
 
 
 def test_rimea_4_speed_falls_with_density_near_weidmann():
     # RiMEA 4: the speed at held densities follows the empirical fundamental diagram. The
-    # guideline leaves the tolerance to the user; here the mean speed must fall as the density
-    # rises and stay within 0.35 m/s of Weidmann's curve from 0.5 to 2 P/m².
+    # guideline leaves the tolerance to the user; for the social force model the mean speed must
+    # fall as the density rises and stay within 0.35 m/s of Weidmann's curve from 0.5 to 2 P/m².
     rows = crowd.run_fundamental_diagram(densities=(0.5, 1.0, 2.0))
     dens = np.array([r["density"] for r in rows])
     speed = np.array([r["speed"] for r in rows])
@@ -38,7 +50,22 @@ def test_rimea_4_speed_falls_with_density_near_weidmann():
     assert np.all(np.abs(speed - crowd.weidmann_speed(dens)) <= 0.35), (speed, crowd.weidmann_speed(dens))
 
 
-def test_rimea_6_twenty_people_round_a_corner_and_none_through_its_wall():
+@pytest.mark.slow
+def test_rimea_4_the_speed_model_within_a_tenth_of_weidmann_up_to_4_per_square_metre():
+    # RiMEA 4 for the speed model: the velocity along the walking direction (signed) at held
+    # densities from 0.5 to 4 P/m² within 0.10 m/s of Weidmann's curve, and never rising with
+    # the density.
+    sets = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
+    rows = crowd.run_fundamental_diagram(densities=sets, model="speed")
+    dens = np.array([r["density"] for r in rows])
+    v = np.array([r["velocity"] for r in rows])
+    assert np.allclose(dens, sets, atol=0.05), dens
+    assert np.all(np.diff(v) <= 1e-9), v
+    assert np.all(np.abs(v - crowd.weidmann_speed(dens)) <= 0.10), (v, crowd.weidmann_speed(dens))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_6_twenty_people_round_a_corner_and_none_through_its_wall(model):
     # RiMEA 6: 20 people walk round a left corner of a 2 m corridor (12 m, then 12 m north)
     # and must pass it without walking through the walls.
     corner = [[0, 2], [12, 2], [12, 14], [0, 14]]
@@ -49,7 +76,9 @@ def test_rimea_6_twenty_people_round_a_corner_and_none_through_its_wall():
         "goal": [13, 13.75],
         "exits": [{"name": "top", "polygon": [[12, 13.5], [14, 13.5], [14, 14], [12, 14]]}],
     }
-    env = evacuation_v0.parallel_env(scene=scene, n_groups=20, n_followers=0, max_cycles=600)
+    env = evacuation_v0.parallel_env(
+        scene=scene, n_groups=20, n_followers=0, max_cycles=600, dynamics={"model": model}
+    )
     env.reset(seed=3, options={"spawn_regions": [[[0, 0], [6, 0], [6, 2], [0, 2]]]})
     u = env.unwrapped
     wall = Polygon(corner)
@@ -66,16 +95,18 @@ def test_rimea_6_twenty_people_round_a_corner_and_none_through_its_wall():
     assert closest < 0.5  # they did cut the corner close, so the wall was tested
 
 
+@pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("length", [4.0, 0.5])
-def test_bottleneck_specific_flow_in_seyfrieds_range(length):
+def test_bottleneck_specific_flow_in_seyfrieds_range(length, model):
     # A 1 m wide bottleneck: Seyfried et al. (2009) measured 1.6-1.9 P/(m s); design guides use
     # 1.3-1.6. The flow through a line in the bottleneck while the crowd stands before it must
     # lie in 1.3-1.9, for a 4 m long corridor and for a 0.5 m deep door.
-    r = crowd.run_bottleneck(width=1.0, length=length, n=150, seed=0)
+    r = crowd.run_bottleneck(width=1.0, length=length, n=150, seed=0, model=model)
     assert r["crossed"] == 150
     assert 1.3 <= r["specific_flow"] <= 1.9, r
 
 
+@pytest.mark.slow
 def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time():
     # RiMEA 9: 1000 people leave a 30 m x 20 m room by four 1 m doors; with two of them closed
     # the evacuation takes about twice as long (taken as 1.7-2.3 times).
