@@ -21,6 +21,7 @@ from shapely.geometry import Polygon
 
 from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
+from antmarch.envs.crowd.measure import walk_to_exits
 from antmarch.envs.crowd.state import EVACUATED
 
 # Crowd tests that need no JuPedSim: they name the one module they need beyond the test extra's
@@ -119,3 +120,79 @@ def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time():
     assert b["doors"]["R1"] + b["doors"]["R2"] == 1000
     # with all four open, each takes a fair share (the people are spread evenly)
     assert min(a["doors"].values()) >= 200, a["doors"]
+
+
+def _box(x0, y0, x1, y1):
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+def rimea12_scene() -> dict:
+    """RiMEA 12: room 1 (10 m x 10 m) opens by a 1 m door into room 2 (10 m x 10 m), which opens
+    by a door as wide into the exit; an area of 2 m x 3 m before each door."""
+    obstacles = []
+    for x0 in (10.0, 20.5):
+        obstacles += [{"polygon": _box(x0, 0, x0 + 0.5, 4.5)}, {"polygon": _box(x0, 5.5, x0 + 0.5, 10)}]
+    return {
+        "bounds": [0, 0, 22, 10],
+        "obstacles": obstacles,
+        "start": [5, 5],
+        "goal": [21.75, 5],
+        "exits": [{"name": "out", "polygon": _box(21.5, 0, 22, 10)}],
+        "measure": [
+            {"name": "before 1", "polygon": _box(8, 3.5, 10, 6.5)},
+            {"name": "before 2", "polygon": _box(18.5, 3.5, 20.5, 6.5)},
+        ],
+    }
+
+
+def test_rimea_12_a_queue_forms_at_the_first_bottleneck_only():
+    # RiMEA 12: 150 people leave room 1 through a 1 m door into room 2, whose exit is as wide:
+    # the first door meters the flow, so the crowd queues before it and not before the second.
+    # Taken as: before door 1 the density is above 2 P/m² for most of the run; before door 2 it
+    # never reaches 2 P/m². For the speed model: the social force model queues before door 2 too
+    # (above 2 P/m² for 23 % of the run, at most 2.67 P/m²; see the module docstring).
+    env = evacuation_v0.parallel_env(
+        scene=rimea12_scene(), n_groups=150, n_followers=0, max_cycles=6000, dynamics={"model": "speed"}
+    )
+    env.reset(seed=0, options={"spawn_regions": [_box(0, 0, 10, 10)]})
+    walk_to_exits(env)
+    u = env.unwrapped
+    assert (u.status == EVACUATED).sum() == 150
+    first = u.area_series("before 1")["density"]
+    second = u.area_series("before 2")["density"]
+    assert (first > 2.0).mean() > 0.5, (first > 2.0).mean()
+    assert second.max() < 2.0, second.max()
+    assert second.max() > 0.0  # the people did pass through it
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_15_five_hundred_people_round_a_corner(model):
+    # RiMEA 15: a large crowd (500 people, 2 P/m² over a 25 m x 10 m start area) walks round a
+    # left corner into a 4 m wide corridor 24 m long; everyone must get out, and no body may
+    # come nearer a wall than its radius (none walks through the corner).
+    block = [[0, 10], [30, 10], [30, 34], [0, 34]]
+    scene = {
+        "bounds": [0, 0, 34, 34],
+        "obstacles": [{"polygon": block}],
+        "start": [2, 5],
+        "goal": [32, 33.75],
+        "exits": [{"name": "top", "polygon": _box(30, 33.5, 34, 34)}],
+    }
+    env = evacuation_v0.parallel_env(
+        scene=scene, n_groups=500, n_followers=0, max_cycles=4000, dynamics={"model": model}
+    )
+    env.reset(seed=0, options={"spawn_regions": [_box(0, 0, 25, 10)]})
+    u = env.unwrapped
+    wall = Polygon(block)
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    closest = np.inf
+    while u.agents:
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        live = u.live_indices
+        if len(live):
+            closest = min(closest, float(shapely.distance(shapely.points(u.positions[live]), wall).min()))
+    assert (u.status == EVACUATED).sum() == 500
+    assert closest >= u.config.dynamics.radius - 1e-9, closest
+    assert closest < u.config.dynamics.radius + 0.1  # the crowd pressed on the corner
