@@ -196,3 +196,42 @@ def test_rimea_15_five_hundred_people_round_a_corner(model):
     assert (u.status == EVACUATED).sum() == 500
     assert closest >= u.config.dynamics.radius - 1e-9, closest
     assert closest < u.config.dynamics.radius + 0.1  # the crowd pressed on the corner
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_7_each_age_group_walks_at_its_own_speed(model):
+    # RiMEA 7: a population's walking speeds are spread by age (the guideline's figure after
+    # Weidmann), and the simulation must reproduce them. Without the figure's data, 50 people
+    # get speeds spread over 0.6-1.6 m/s (seeded), each in its own lane 1 m apart, and each
+    # must walk 30 m (between lines at 10 m and 40 m, past its start-up) at its speed within
+    # 0.02 m/s, so the simulated distribution is the one assigned.
+    n = 50
+    scene = {
+        "bounds": [0, 0, 45, n + 1],
+        "obstacles": [],
+        "start": [0.5, 1],
+        "goal": [44.75, 1],
+        "exits": [{"name": "end", "polygon": _box(44.5, 0, 45, n + 1)}],
+        "measure": [
+            {"name": "from", "line": [[10, 0], [10, n + 1]]},
+            {"name": "to", "line": [[40, 0], [40, n + 1]]},
+        ],
+    }
+    speeds = np.random.default_rng(7).uniform(0.6, 1.6, n)
+    env = evacuation_v0.parallel_env(
+        scene=scene, n_groups=n, n_followers=0, max_cycles=1000, dynamics={"model": model}
+    )
+    env.reset(seed=0, options={"positions": [[0.5, 1.0 + i] for i in range(n)]})
+    u = env.unwrapped
+    act = np.zeros((n, 2), dtype=np.float32)
+    act[:, 0] = speeds / u.config.dynamics.max_speed
+    while u.agents:
+        u.step_arrays(act[u.live_indices])
+    a, b = u.crossings("from"), u.crossings("to")
+    t_from = np.empty(n)
+    t_to = np.empty(n)
+    t_from[a["agent"]] = a["time"]
+    t_to[b["agent"]] = b["time"]
+    assert len(a["agent"]) == len(b["agent"]) == n
+    walked = 30.0 / (t_to - t_from)
+    assert np.abs(walked - speeds).max() <= 0.02, np.abs(walked - speeds).max()
