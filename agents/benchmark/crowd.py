@@ -14,8 +14,9 @@ the tests, the example and the bench share one definition:
   density (RiMEA 4) beside Weidmann's curve.
 
 The crowd in each walks down the exit distance field at the desired speed (``walk_to_exits``).
-``bench --crowd`` runs RiMEA 9 (1000 people drawn once, the same start positions for both)
-with all doors open and with L1 and L2 closed, in antmarch and in JuPedSim's
+``bench --crowd`` runs RiMEA 9 (``--counts`` people, 200 by default, drawn once, the same start
+positions for all) with all doors open and with L1 and L2 closed, in antmarch (each operational
+model) and in JuPedSim's
 CollisionFreeSpeedModel (each person walking to its nearest open door, dt 0.01 s against
 antmarch's 0.1 s), in this process, and prints the evacuation times, the flow out of the room
 (P/s: (n - 1) over the span of the exit times), agent-steps/s (medians over the runs) and the
@@ -382,8 +383,15 @@ def jupedsim_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), radius: fl
     }
 
 
+SIMS = {
+    "antmarch social force": {"model": "social_force"},
+    "antmarch speed": {"model": "speed"},
+}
+
+
 def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
-    """RiMEA 9 in both, open and with L1 and L2 closed: medians over ``runs``."""
+    """RiMEA 9 in antmarch (each operational model) and JuPedSim, open and with L1 and L2
+    closed: medians over ``runs``."""
     try:
         import jupedsim  # noqa: F401
     except ImportError:
@@ -392,7 +400,8 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
     out: dict = {"n": n, "runs": runs, "cases": {}}
     for label, closed in (("4 doors", ()), ("L1, L2 closed", ("L1", "L2"))):
         case = {}
-        for name, fn in (("antmarch", run_rimea9), ("JuPedSim", jupedsim_rimea9)):
+        sims = [(name, lambda p, c, d=dyn: run_rimea9(p, c, **d)) for name, dyn in SIMS.items()]
+        for name, fn in [*sims, ("JuPedSim", jupedsim_rimea9)]:
             rs = [fn(people, closed) for _ in range(runs)]
             case[name] = {
                 "time": statistics.median(r["time"] for r in rs),
@@ -401,7 +410,7 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
                 "agent_steps_per_s": statistics.median(r["agent_steps"] / r["wall"] for r in rs),
                 "sim_s_per_wall_s": statistics.median(r["sim_seconds"] / r["wall"] for r in rs),
             }
-            if name == "antmarch":
+            if name in SIMS:
                 case[name]["doors"] = rs[0]["doors"]
         out["cases"][label] = case
     return out
@@ -412,8 +421,9 @@ def print_bench(result: dict) -> None:
 
     print(
         f"RiMEA 9: {result['n']} people in a 30 m x 20 m room, four 1 m doors; medians of {result['runs']} runs. "
-        f"antmarch evacuation_v0 (dt 0.1 s, r 0.25 m) vs JuPedSim {jupedsim.__version__} "
-        "CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, same process."
+        "antmarch evacuation_v0 (dt 0.1 s; social force: r 0.25 m; speed model: r 0.2 m, 2 substeps) vs "
+        f"JuPedSim {jupedsim.__version__} CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, "
+        "same process."
     )
     print(
         "| case | sim | evacuated | evacuation time (s) | flow out (P/s) | agent-steps/s | sim s per wall s |"
@@ -426,28 +436,38 @@ def print_bench(result: dict) -> None:
                 f"{r['agent_steps_per_s']:,.0f} | {r['sim_s_per_wall_s']:.1f} |"
             )
     cases = list(result["cases"].values())
-    for name in ("antmarch", "JuPedSim"):
+    for name in cases[0]:
         print(
             f"{name}: t(L1, L2 closed) / t(4 doors) = {cases[1][name]['time'] / cases[0][name]['time']:.2f}"
         )
-    ratios = [c["antmarch"]["sim_s_per_wall_s"] / c["JuPedSim"]["sim_s_per_wall_s"] for c in cases]
-    print(
-        "antmarch / JuPedSim, simulated seconds per wall second: "
-        + ", ".join(f"{r:.1f}x" for r in ratios)
-        + " (agent-steps are not the same unit: JuPedSim takes 10 steps per antmarch step)"
-    )
-    print(
-        "antmarch people per door (4 doors): "
-        + ", ".join(f"{k} {v}" for k, v in cases[0]["antmarch"]["doors"].items())
-    )
+    for name in SIMS:
+        ratios = [c[name]["sim_s_per_wall_s"] / c["JuPedSim"]["sim_s_per_wall_s"] for c in cases]
+        print(
+            f"{name} / JuPedSim, simulated seconds per wall second: "
+            + ", ".join(f"{r:.1f}x" for r in ratios)
+            + " (agent-steps are not the same unit: JuPedSim takes 10 steps per antmarch step)"
+        )
+    for name in SIMS:
+        print(
+            f"{name} people per door (4 doors): "
+            + ", ".join(f"{k} {v}" for k, v in cases[0][name]["doors"].items())
+        )
+
+
+# The crowd bench's defaults, kept within a few minutes: JuPedSim's cost grows with the square of
+# the people (more of them, and a longer evacuation); --counts 1000 is the full RiMEA 9.
+DEFAULT_PEOPLE = 200
+DEFAULT_RUNS = 3
 
 
 def run(args: argparse.Namespace) -> dict:
-    """``antmarch bench --crowd``: people from the last of ``--counts``, ``--runs`` runs."""
-    runs = getattr(args, "runs", 3)
+    """``antmarch bench --crowd``: people from the last of ``--counts`` (default
+    ``DEFAULT_PEOPLE``), ``--runs`` runs (default ``DEFAULT_RUNS``)."""
+    runs = getattr(args, "runs", None)
+    runs = DEFAULT_RUNS if runs is None else runs
     if runs < 3:
         raise InputError(f"--runs: medians need at least 3 runs, got {runs}")
-    counts = getattr(args, "counts", None) or [1000]
+    counts = getattr(args, "counts", None) or [DEFAULT_PEOPLE]
     if counts[-1] < 2:
         raise InputError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
     return run_bench(n=int(counts[-1]), runs=runs, seed=getattr(args, "seed", 0))

@@ -21,11 +21,20 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=__doc__,
     )
     p.add_argument("--env", default="evacuation", choices=sorted(BENCHMARKS), help="env to benchmark")
-    p.add_argument("--runs", type=int, default=5, help="runs per figure; medians are reported (>= 3)")
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=None,
+        help="runs per figure; medians are reported (>= 3; default 5, --crowd 3)",
+    )
     p.add_argument("--steps", type=int, default=200, help="env steps per run")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
-        "--counts", type=int, nargs="+", default=[10, 100, 1000], help="agent counts (the last also renders)"
+        "--counts",
+        type=int,
+        nargs="+",
+        default=None,
+        help="agent counts (the last also renders; default 10 100 1000); --crowd: people (default 200)",
     )
     p.add_argument(
         "--peers",
@@ -47,6 +56,10 @@ def run(args: argparse.Namespace) -> dict:
 
         return bench_crowd.run(args)
     bench, _ = get_benchmark(args.env)
+    if args.runs is None:
+        args.runs = 5
+    if args.counts is None:
+        args.counts = [10, 100, 1000]
     if args.runs < 3:
         raise InputError(f"--runs: medians need at least 3 runs, got {args.runs}")
     if args.steps < 1:
