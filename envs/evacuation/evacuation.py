@@ -56,7 +56,8 @@ opposite); the anisotropic rest bends the person's desired velocity, never backw
 `dynamics={"model": "speed"}` walks the crowd by the collision-free speed model instead
 (Tordeux, Chraibi & Seyfried 2016, as JuPedSim's): first order, each person walks at
 min(v0, spacing ahead / `time_gap`) along its desired direction turned away from neighbours
-and walls, with the same bodies, walls, overlap bound, actions, observations and rewards. See
+and walls (bodies of 0.2 m and two substeps by default, JuPedSim's body), with the same walls,
+overlap bound, actions, observations and rewards. See
 `PedestrianParams` for every parameter.
 
 ### Fire
