@@ -14,8 +14,9 @@ the tests, the example and the bench share one definition:
   density (RiMEA 4) beside Weidmann's curve.
 
 The crowd in each walks down the exit distance field at the desired speed (``walk_to_exits``).
-``bench --crowd`` runs RiMEA 9 (1000 people drawn once, the same start positions for both)
-with all doors open and with L1 and L2 closed, in antmarch and in JuPedSim's
+``bench --crowd`` runs RiMEA 9 (``--counts`` people, 200 by default, drawn once, the same start
+positions for all) with all doors open and with L1 and L2 closed, in antmarch (each operational
+model) and in JuPedSim's
 CollisionFreeSpeedModel (each person walking to its nearest open door, dt 0.01 s against
 antmarch's 0.1 s), in this process, and prints the evacuation times, the flow out of the room
 (P/s: (n - 1) over the span of the exit times), agent-steps/s (medians over the runs) and the
@@ -33,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs import evacuation_v0
+from antmarch.envs.crowd.params import PedestrianParams
 from antmarch.envs.evacuation import EVACUATED, random_positions, walk_to_exits
 from antmarch.planners.errors import InputError
 
@@ -48,8 +50,10 @@ __all__ = [
     "run_bench",
     "run_bottleneck",
     "run_fundamental_diagram",
+    "run_periodic",
     "run_rimea1",
     "run_rimea9",
+    "sfpe_speed",
     "weidmann_speed",
 ]
 
@@ -155,23 +159,34 @@ def weidmann_speed(density):
     return np.clip(v, 0.0, None)
 
 
+def sfpe_speed(density):
+    """The SFPE handbook's speed-density relation for level walkways, m/s: k (1 - a rho) with
+    k = 1.40 m/s and a = 0.266 m²/P, at most 0.85 k (its free speed, below 0.54 P/m²), 0 from
+    1 / a = 3.76 P/m² on."""
+    rho = np.asarray(density, dtype=np.float64)
+    return np.clip(1.40 * (1.0 - 0.266 * rho), 0.0, 0.85 * 1.40)
+
+
 def _env(scene: dict, n: int, **kw: Any):
     return evacuation_v0.parallel_env(scene=scene, n_groups=n, n_followers=0, **kw)
 
 
-def run_rimea1(length: float = 40.0) -> float:
-    """RiMEA 1: seconds one person takes from rest to walk ``length`` m of corridor."""
-    env = _env(corridor_scene(length), 1, max_cycles=2000)
+def run_rimea1(length: float = 40.0, **dynamics: Any) -> float:
+    """RiMEA 1: seconds one person takes from rest to walk ``length`` m of corridor (``dynamics``:
+    overrides of the env's, e.g. ``model="speed"``)."""
+    env = _env(corridor_scene(length), 1, max_cycles=2000, dynamics=dynamics)
     env.reset(seed=0, options={"positions": [[0.3, 1.0]]})
     walk_to_exits(env)
     return float(env.unwrapped.crossings("end")["time"][0])
 
 
-def run_bottleneck(width: float = 1.0, length: float = 4.0, n: int = 150, seed: int = 0) -> dict:
+def run_bottleneck(
+    width: float = 1.0, length: float = 4.0, n: int = 150, seed: int = 0, **dynamics: Any
+) -> dict:
     """The bottleneck: ``n`` people placed at random in the room walk out; the flow through the
     line in the corridor while the crowd stands before it (crossings 10 %..90 %). Returns the
     flow (P/s) and specific flow (P/(m s))."""
-    env = _env(bottleneck_scene(width, length), n, max_cycles=6000)
+    env = _env(bottleneck_scene(width, length), n, max_cycles=6000, dynamics=dynamics)
     env.reset(seed=seed, options={"spawn_regions": [_box(0, 0, 10, 10)]})
     walk_to_exits(env)
     t = env.unwrapped.crossings("bottleneck")["time"]
@@ -180,10 +195,12 @@ def run_bottleneck(width: float = 1.0, length: float = 4.0, n: int = 150, seed: 
     return {"flow": float(flow), "specific_flow": float(flow / width), "crossed": len(t)}
 
 
-def run_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), max_cycles: int = 20000) -> dict:
+def run_rimea9(
+    people: np.ndarray, closed: tuple[str, ...] = (), max_cycles: int = 20000, **dynamics: Any
+) -> dict:
     """RiMEA 9 in antmarch with the people at ``people``: evacuation time (s, the last to leave),
     the flow out of the room (P/s), the people through each door, wall time and agent-steps."""
-    env = _env(rimea9_scene(), len(people), max_cycles=max_cycles)
+    env = _env(rimea9_scene(), len(people), max_cycles=max_cycles, dynamics=dynamics)
     env.reset(seed=0, options={"positions": people, "closed_exits": list(closed)})
     u = env.unwrapped
     frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
@@ -219,56 +236,82 @@ FD_PERIOD = (0.5, 40.5)  # m, the periodic strip of fd_corridor_scene (a radius 
 
 
 def corridor_lattice(
-    density: float, period: tuple[float, float] = FD_PERIOD, width: float = 4.0
+    density: float, period: tuple[float, float] = FD_PERIOD, width: float = 4.0, body: float = 0.5
 ) -> np.ndarray:
     """(n, 2) people on a triangular lattice over the periodic strip ``period`` x [0, ``width``] at
-    ``density`` P/m² (to the rounding of whole people), rows a radius clear of the side walls."""
+    ``density`` P/m² (to the rounding of whole people), rows a radius clear of the side walls;
+    ``body`` (m) is the closest two centres may be (2 radius)."""
     length = period[1] - period[0]
     a = math.sqrt(2.0 / (math.sqrt(3.0) * density))  # spacing of a triangular lattice at the density
     rows = max(int(width / (a * math.sqrt(3.0) / 2.0)), 1)
     dy = width / rows
-    if dy < 0.5:
-        raise InputError(f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body (0.5 m)")
+    if dy < body:
+        raise InputError(
+            f"density: {density} P/m² needs rows {dy:.3g} m apart, closer than a body ({body:g} m)"
+        )
     ncol = max(int(round(length * density * dy)), 1)
     dx = length / ncol
+    if dx < body:
+        raise InputError(
+            f"density: {density} P/m² needs people {dx:.3g} m apart in a row, closer than a body ({body:g} m)"
+        )
     pts = np.array([((c + 0.5 * (r % 2)) * dx, (r + 0.5) * dy) for r in range(rows) for c in range(ncol)])
     pts[:, 0] = period[0] + np.mod(pts[:, 0], length)
     return pts
 
 
+def run_periodic(density: float, warmup: float = 10.0, window: float = 20.0, **dynamics: Any) -> dict:
+    """One held density: the 40 m x 4 m corridor, periodic in x, filled on a lattice, everyone
+    walking east at the desired speed for ``warmup`` + ``window`` s. Returns the area's reading
+    over the window (``density`` P/m², unsigned ``speed`` and signed ``velocity`` m/s), the mean
+    x-velocity of everyone over the window read from their positions (``vx``, m/s, signed), the
+    worst overlap of two bodies (m) seen at the end of a step and the ``people``."""
+    length = FD_PERIOD[1] - FD_PERIOD[0]
+    steps = int(round((warmup + window) / 0.1))
+    radius = PedestrianParams(**dynamics).radius
+    pts = corridor_lattice(density, body=2 * radius)
+    env = _env(fd_corridor_scene(), len(pts), max_cycles=steps + 1, dynamics=dynamics)
+    env.reset(seed=0, options={"positions": pts, "periodic": list(FD_PERIOD)})
+    u = env.unwrapped
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    worst = 0.0
+    x = u.positions[:, 0].copy()
+    walked = np.zeros(len(x))  # m east, across the seam as walked
+    at_warmup = walked
+    for step in range(steps):
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        worst = max(worst, _worst_overlap(u.positions[u.live_indices], radius, length))
+        jump = u.positions[:, 0] - x
+        walked = walked + jump - length * np.round(jump / length)
+        x = u.positions[:, 0].copy()
+        if step + 1 == int(round(warmup / 0.1)):
+            at_warmup = walked
+    s = u.measurements(warmup, warmup + window)["areas"]["middle"]
+    return {
+        "set": density,
+        "density": s["density"],
+        "speed": s["speed"],
+        "velocity": s["velocity"],
+        "vx": float((walked - at_warmup).mean() / window),
+        "overlap": worst,
+        "people": len(pts),
+    }
+
+
 def run_fundamental_diagram(
     densities=(0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0), warmup: float = 10.0, window: float = 20.0, **dynamics
 ) -> list[dict]:
-    """Speed against density (RiMEA 4) at held densities: the 40 m x 4 m corridor, periodic in x,
-    filled on a lattice at each density, everyone walking east at the desired speed; read in
-    the 10 m area in its middle over ``window`` s after ``warmup`` s. Returns per density the
-    set and measured density (P/m²), speed (m/s) and specific flow (density x speed, P/(m s)),
-    and the worst overlap of two bodies (m) seen at the end of a step."""
+    """Speed against density (RiMEA 4) at held densities (:func:`run_periodic` at each): read in
+    the 10 m area in the corridor's middle over ``window`` s after ``warmup`` s. Returns per
+    density the set and measured density (P/m²), speed (m/s, unsigned), velocity along the
+    walking direction (m/s, signed) and specific flow (density x velocity, P/(m s)), and the
+    worst overlap of two bodies (m) seen at the end of a step."""
     out = []
-    length = FD_PERIOD[1] - FD_PERIOD[0]
     for rho in densities:
-        pts = corridor_lattice(rho)
-        steps = int(round((warmup + window) / 0.1))
-        env = _env(fd_corridor_scene(), len(pts), max_cycles=steps + 1, dynamics=dynamics)
-        env.reset(seed=0, options={"positions": pts, "periodic": list(FD_PERIOD)})
-        u = env.unwrapped
-        frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
-        worst = 0.0
-        for _ in range(steps):
-            d, _ = u.distance_field_direction(u.positions[u.live_indices])
-            u.step_arrays((d * frac).astype(np.float32))
-            worst = max(worst, _worst_overlap(u.positions[u.live_indices], u.config.dynamics.radius, length))
-        s = u.measurements(warmup, warmup + window)["areas"]["middle"]
-        out.append(
-            {
-                "set": rho,
-                "density": s["density"],
-                "speed": s["speed"],
-                "specific_flow": s["density"] * s["speed"],
-                "overlap": worst,
-                "people": len(pts),
-            }
-        )
+        r = run_periodic(rho, warmup, window, **dynamics)
+        r["specific_flow"] = r["density"] * r["velocity"]
+        out.append(r)
     return out
 
 
@@ -340,8 +383,15 @@ def jupedsim_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), radius: fl
     }
 
 
+SIMS = {
+    "antmarch social force": {"model": "social_force"},
+    "antmarch speed": {"model": "speed"},
+}
+
+
 def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
-    """RiMEA 9 in both, open and with L1 and L2 closed: medians over ``runs``."""
+    """RiMEA 9 in antmarch (each operational model) and JuPedSim, open and with L1 and L2
+    closed: medians over ``runs``."""
     try:
         import jupedsim  # noqa: F401
     except ImportError:
@@ -350,7 +400,8 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
     out: dict = {"n": n, "runs": runs, "cases": {}}
     for label, closed in (("4 doors", ()), ("L1, L2 closed", ("L1", "L2"))):
         case = {}
-        for name, fn in (("antmarch", run_rimea9), ("JuPedSim", jupedsim_rimea9)):
+        sims = [(name, lambda p, c, d=dyn: run_rimea9(p, c, **d)) for name, dyn in SIMS.items()]
+        for name, fn in [*sims, ("JuPedSim", jupedsim_rimea9)]:
             rs = [fn(people, closed) for _ in range(runs)]
             case[name] = {
                 "time": statistics.median(r["time"] for r in rs),
@@ -359,7 +410,7 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
                 "agent_steps_per_s": statistics.median(r["agent_steps"] / r["wall"] for r in rs),
                 "sim_s_per_wall_s": statistics.median(r["sim_seconds"] / r["wall"] for r in rs),
             }
-            if name == "antmarch":
+            if name in SIMS:
                 case[name]["doors"] = rs[0]["doors"]
         out["cases"][label] = case
     return out
@@ -370,8 +421,9 @@ def print_bench(result: dict) -> None:
 
     print(
         f"RiMEA 9: {result['n']} people in a 30 m x 20 m room, four 1 m doors; medians of {result['runs']} runs. "
-        f"antmarch evacuation_v0 (dt 0.1 s, r 0.25 m) vs JuPedSim {jupedsim.__version__} "
-        "CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, same process."
+        "antmarch evacuation_v0 (dt 0.1 s; social force: r 0.25 m; speed model: r 0.2 m, 2 substeps) vs "
+        f"JuPedSim {jupedsim.__version__} CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, "
+        "same process."
     )
     print(
         "| case | sim | evacuated | evacuation time (s) | flow out (P/s) | agent-steps/s | sim s per wall s |"
@@ -384,28 +436,38 @@ def print_bench(result: dict) -> None:
                 f"{r['agent_steps_per_s']:,.0f} | {r['sim_s_per_wall_s']:.1f} |"
             )
     cases = list(result["cases"].values())
-    for name in ("antmarch", "JuPedSim"):
+    for name in cases[0]:
         print(
             f"{name}: t(L1, L2 closed) / t(4 doors) = {cases[1][name]['time'] / cases[0][name]['time']:.2f}"
         )
-    ratios = [c["antmarch"]["sim_s_per_wall_s"] / c["JuPedSim"]["sim_s_per_wall_s"] for c in cases]
-    print(
-        "antmarch / JuPedSim, simulated seconds per wall second: "
-        + ", ".join(f"{r:.1f}x" for r in ratios)
-        + " (agent-steps are not the same unit: JuPedSim takes 10 steps per antmarch step)"
-    )
-    print(
-        "antmarch people per door (4 doors): "
-        + ", ".join(f"{k} {v}" for k, v in cases[0]["antmarch"]["doors"].items())
-    )
+    for name in SIMS:
+        ratios = [c[name]["sim_s_per_wall_s"] / c["JuPedSim"]["sim_s_per_wall_s"] for c in cases]
+        print(
+            f"{name} / JuPedSim, simulated seconds per wall second: "
+            + ", ".join(f"{r:.1f}x" for r in ratios)
+            + " (agent-steps are not the same unit: JuPedSim takes 10 steps per antmarch step)"
+        )
+    for name in SIMS:
+        print(
+            f"{name} people per door (4 doors): "
+            + ", ".join(f"{k} {v}" for k, v in cases[0][name]["doors"].items())
+        )
+
+
+# The crowd bench's defaults, kept within a few minutes: JuPedSim's cost grows with the square of
+# the people (more of them, and a longer evacuation); --counts 1000 is the full RiMEA 9.
+DEFAULT_PEOPLE = 200
+DEFAULT_RUNS = 3
 
 
 def run(args: argparse.Namespace) -> dict:
-    """``antmarch bench --crowd``: people from the last of ``--counts``, ``--runs`` runs."""
-    runs = getattr(args, "runs", 3)
+    """``antmarch bench --crowd``: people from the last of ``--counts`` (default
+    ``DEFAULT_PEOPLE``), ``--runs`` runs (default ``DEFAULT_RUNS``)."""
+    runs = getattr(args, "runs", None)
+    runs = DEFAULT_RUNS if runs is None else runs
     if runs < 3:
         raise InputError(f"--runs: medians need at least 3 runs, got {runs}")
-    counts = getattr(args, "counts", None) or [1000]
+    counts = getattr(args, "counts", None) or [DEFAULT_PEOPLE]
     if counts[-1] < 2:
         raise InputError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
     return run_bench(n=int(counts[-1]), runs=runs, seed=getattr(args, "seed", 0))

@@ -49,7 +49,15 @@ each substep and lose their closing velocity (tests/test_evacuation_contact.py h
 at a 1 m door; `max_overlap=None` leaves it to the forces, which let bodies press much further
 into each other at the doors). Walls are hard:
 no body ends a step inside an obstacle or outside the bounds; a body slides along walls, and a
-step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. See
+step is shorter than a radius (checked), with a swept test on top, so nothing tunnels. Only
+the isotropic share of the neighbours' push is a force between two bodies (equal and
+opposite); the anisotropic rest bends the person's desired velocity, never backwards.
+
+`dynamics={"model": "speed"}` walks the crowd by the collision-free speed model instead
+(Tordeux, Chraibi & Seyfried 2016, as JuPedSim's): first order, each person walks at
+min(v0, spacing ahead / `time_gap`) along its desired direction turned away from neighbours
+and walls (bodies of 0.2 m and two substeps by default, JuPedSim's body), with the same walls,
+overlap bound, actions, observations and rewards. See
 `PedestrianParams` for every parameter.
 
 ### Fire
@@ -610,7 +618,7 @@ class EvacuationEnv(WalkingEnv):
                 jump = after[self._idx, 0] - before[:, 0]
                 after[self._idx, 0] -= length * np.round(jump / length)
             rec = self._status[self._idx] != WAITING  # a waiting body is on no line and in no area
-            self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt)
+            self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt, act[rec])
         status = self._status[self._idx]
         return obs, rewards, terms, (status != ACTIVE) & (status != WAITING)
 
