@@ -15,6 +15,12 @@ The folder is, in order of precedence:
 numba keeps one sub-folder per source folder (named after its full path), so a regular and an
 editable install never read each other's machine code. Delete the folder to force a recompile.
 
+A kernel's cache entry is stamped with its own file and with :func:`kernel_sources_digest`, a
+hash of every module of the package: numba inlines and links the kernels a kernel calls, and
+its own stamp (the file's time and size) would keep a kernel built from another module's old
+code in use after that module changed (an upgrade, an edit in an editable install). So any
+change to the package compiles the kernels again.
+
 A cache never stops a run, and nothing is ever written beside the installed modules:
 
 - a folder that does not exist is created;
@@ -37,6 +43,8 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import functools
+import hashlib
 import inspect
 import os
 import sys
@@ -154,6 +162,23 @@ def _probe(root: Path, path: Path) -> _Folder:
     return _Folder(root, path, readable=True, writable=True)
 
 
+# The folder that holds the package's planners/, envs/ and agents/ (the repository's top in an
+# editable install, site-packages/antmarch in a regular one).
+_PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+
+
+@functools.cache
+def kernel_sources_digest(root: Path = _PACKAGE_ROOT) -> str:
+    """A hash of the path and contents of every module of antmarch's packages under ``root``."""
+    h = hashlib.sha256()
+    for sub in ("planners", "envs", "agents"):
+        for f in sorted((root / sub).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(b"\0")
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 class _Locator(_SourceFileBackedLocatorMixin, _CacheLocator):
     """numba's user-provided-folder locator, fixed to one antmarch folder: it never falls back to
     the module's own __pycache__, and it refuses to create anything in a folder found read-only."""
@@ -165,6 +190,10 @@ class _Locator(_SourceFileBackedLocatorMixin, _CacheLocator):
 
     def get_cache_path(self) -> str:
         return str(self._folder.path)
+
+    def get_source_stamp(self) -> tuple:
+        # the kernel's own file, and every module it may have inlined (see the module docstring)
+        return (*super().get_source_stamp(), kernel_sources_digest())
 
     def ensure_cache_path(self) -> None:
         if not self._folder.writable:

@@ -217,3 +217,40 @@ def test_cold_start_estimate_is_scoped_and_checked():
         with pytest.raises(InputError, match="seconds"):
             with jit.cold_start_estimate(bad):
                 pass
+
+
+def test_the_stamp_covers_every_module_of_the_package(tmp_path):
+    """A kernel inlines the kernels it calls, so its entry must go stale when any module changes,
+    not only its own file: the digest of the package's sources is part of every stamp."""
+    from antmarch.planners import jit
+
+    for sub in PACKAGE_FOLDERS:
+        (tmp_path / sub / "deep").mkdir(parents=True)
+        (tmp_path / sub / "deep" / "m.py").write_text("x = 1\n")
+    before = jit.kernel_sources_digest.__wrapped__(tmp_path)
+    (tmp_path / "envs" / "deep" / "m.py").write_text("x = 2\n")
+    assert jit.kernel_sources_digest.__wrapped__(tmp_path) != before
+    (tmp_path / "envs" / "deep" / "m.py").write_text("x = 1\n")
+    assert jit.kernel_sources_digest.__wrapped__(tmp_path) == before
+    (tmp_path / "agents" / "deep" / "n.py").write_text("")
+    assert jit.kernel_sources_digest.__wrapped__(tmp_path) != before
+
+
+def test_a_warm_cache_of_other_sources_compiles_again(warm, tmp_path):
+    """The warm cache, read by a process whose package differs (its digest patched, as after an
+    upgrade or an edit of a module a kernel inlined): every kernel compiles again, the same."""
+    folder, expected = warm
+    cache = copy_of(folder, tmp_path / "c")
+    code = (
+        "import functools, sys; import antmarch.planners.jit as j; "
+        "j.kernel_sources_digest = functools.cache(lambda root=None: 'another package'); "
+        "from antmarch.agents.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    )
+    env = dict(os.environ, ANTMARCH_CACHE_DIR=str(cache))
+    env.pop("NUMBA_CACHE_DIR", None)
+    done = subprocess.run(
+        [sys.executable, "-c", code, *COMMAND[3:]], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    assert "compiling kernels once for this machine" in done.stderr
+    assert result_of(done) == expected
