@@ -53,9 +53,12 @@ def main() -> None:
     print(md)
     if not args.write:
         return
+    digests = {t.id: behaviour_digest(t) for t in suite_tasks(args.suite)}
+    stale = sorted({c["task"] for c in keep if c["digest"] != digests[c["task"]]})
+    if stale:
+        raise SystemExit(f"cells of another behaviour than this code's, run them again: {', '.join(stale)}")
     results = leaderboard.PUBLISHED / f"{args.suite}.json"
     atomic_write(results, (json.dumps({"suite": args.suite, "cells": keep}, sort_keys=True) + "\n").encode())
-    digests = {t.id: behaviour_digest(t) for t in suite_tasks(args.suite)}
     leaderboard.write_json(digests, leaderboard.PUBLISHED / f"digests_{args.suite}.json")
     text = README.read_text()
     head, rest = text.split(START, 1)
