@@ -20,10 +20,9 @@ and the share of runs within 0.5 % of it.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.envs import load_scene
 from antmarch.planners import ImprovedACOParams, PlusACOParams, Problem2D, prepare_2d
 from antmarch.planners.random_scenes import random_scene
@@ -83,7 +82,7 @@ def markdown(rows: list[dict], n_scenes: int) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds per variant and scene (default 20)")
     parser.add_argument("--scenes", type=int, default=20, help="held-out random scenes (default 20)")
     args = parser.parse_args()

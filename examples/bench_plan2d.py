@@ -13,7 +13,6 @@ Prints:
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
 import subprocess
@@ -23,6 +22,7 @@ import time
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.envs import load_scene
 from antmarch.planners import ImprovedACOParams, Problem2D, path_length, plan_2d
 
@@ -63,7 +63,7 @@ def jit_times() -> tuple[float, float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--repeats", type=int, default=7, help="timed runs per figure (default 7, at least 5)"
     )

@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import subprocess
@@ -27,6 +26,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.policies.routes import MARCH_PARAMS, coarse_dijkstra
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
@@ -148,7 +148,7 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument(
         "--maps", type=int, default=10, help="held-out generated maps in the march table (default 10)"

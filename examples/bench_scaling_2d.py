@@ -15,13 +15,13 @@ by it, ``--join`` the shape of their grown corners); the load average is printed
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import time
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.planners import PlanError, prepare_2d
 from antmarch.planners.geometry import CLEARANCE_JOINS, DEFAULT_CLEARANCE_JOIN
 from antmarch.planners.random_scenes import grid_scene
@@ -62,7 +62,7 @@ def measure(n: int, repeats: int, clearance: float = 0.0, join: str = DEFAULT_CL
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5, help="fresh problems per size (default 5)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200, 1000], help="obstacle counts")
     parser.add_argument("--clearance", type=float, default=0.0, help="radius of the body, m (default 0)")

@@ -18,11 +18,11 @@ timed test; software WebGL shares the CPU with everything else on the machine.
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 from pathlib import Path
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import make_env, make_team
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.replay.recorder import ReplayRecorder
@@ -157,7 +157,7 @@ def report(row: dict) -> None:
 
 
 def main(argv=None) -> list[dict]:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = Parser(description=__doc__.split("\n\n")[0])
     p.add_argument("--agents", default="100,1000", help="comma-separated agent counts")
     p.add_argument("--steps", type=int, default=1000, help="max_cycles of each rollout")
     p.add_argument("--envs", default="mountain-march,evacuation")

@@ -10,11 +10,11 @@ the straight line from S to N, to show how a planner's route is drawn).
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.output.media import write_animation
 from antmarch.envs import evacuation_v0
 
@@ -46,7 +46,7 @@ def run(out: Path, steps: int, size: int, seed: int, n_groups: int, n_followers:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = Parser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("evacuation_random.gif"))
     p.add_argument("--steps", type=int, default=300, help="env steps of 0.1 s")
     p.add_argument("--size", type=int, default=500, help="px, the side of a frame")

@@ -16,9 +16,9 @@ start (the visibility optimum, same clearance), and the evacuated share and epis
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import compare
 
 ROWS = (
@@ -52,7 +52,7 @@ def run_size(agents: int, seeds: int, executor: str, workers: int | None) -> dic
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--sizes", default="5,10,20", help="group sizes (agents, the leader included)")
     parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")

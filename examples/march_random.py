@@ -10,11 +10,11 @@ leader's planned path drawn here is the straight line to the goal.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.output.media import write_animation
 from antmarch.envs import mountain_march_v0
 from antmarch.envs.mountain_march.rendering_perspective import PerspectiveViewer
@@ -76,7 +76,7 @@ def run(
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = Parser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("march_random.gif"))
     p.add_argument("--steps", type=int, default=120, help="env steps of 30 s")
     p.add_argument("--size", type=int, default=400, help="px, the side of the top-down view")

@@ -18,10 +18,9 @@ that end within 0.5 % of it.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.planners import (
     ImprovedACOParams,
     PlusACOParams,
@@ -104,7 +103,7 @@ def markdown(res: dict[str, dict], n_scenes: int, n_seeds: int, n_iterations: in
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=30, help="generated scenes (default 30)")
     parser.add_argument("--seeds", type=int, default=20, help="seeds per scene and colony (default 20)")
     parser.add_argument("--obstacles", type=int, nargs="+", default=[6], help="obstacle counts (default 6)")

@@ -13,10 +13,9 @@ the path's 7 legs; both that sum and the true length are printed.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.envs import load_scene
 from antmarch.planners import METHODS_2D, Problem2D
 
@@ -102,7 +101,7 @@ def markdown(rows: list[dict], facts: dict) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds per colony (default 20)")
     args = parser.parse_args()
     if args.seeds < 1:

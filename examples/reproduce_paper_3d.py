@@ -9,17 +9,16 @@ once with the textbook's q = S*M*D. The seed reports "best fitness 126 at iterat
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.envs.terrains import load_terrain
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, warm_up_kernels
 from antmarch.planners.plane_lattice import book_lattice
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     args = parser.parse_args()
     warm_up_kernels()

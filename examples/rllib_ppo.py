@@ -10,10 +10,10 @@ one policy shared by the leaders, sampling in the driver process.
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Sequence
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.policies import ScriptedFollower
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0
@@ -54,7 +54,7 @@ def ppo_config(env_config: dict, batch: int, seed: int):
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--batch", type=int, default=1000, help="env steps per training iteration")
     parser.add_argument("--groups", type=int, default=2)

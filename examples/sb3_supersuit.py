@@ -11,11 +11,11 @@ trained (ScriptedFollower for followers, ACOLeader for leaders).
 
 from __future__ import annotations
 
-import argparse
 import functools
 import time
 from collections.abc import Sequence
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.policies import ACOLeader, ScriptedFollower
 from antmarch.agents.rl.sb3 import make_vec_env
 from antmarch.agents.team import ScriptedAgents
@@ -34,7 +34,7 @@ def make_env(exposure: str, groups: int, followers: int, max_cycles: int):
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--exposure", choices=EXPOSURES, default="leaders")
     parser.add_argument("--timesteps", type=int, default=20000, help="agent-steps of training")
     parser.add_argument("--groups", type=int, default=1)

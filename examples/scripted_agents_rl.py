@@ -12,12 +12,12 @@ the same seeds. A short training teaches little; this shows the pipeline, not a 
 
 from __future__ import annotations
 
-import argparse
 import functools
 from collections.abc import Sequence
 from pathlib import Path
 
 from antmarch.agents.cli.compare import markdown_table
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import compare
 from antmarch.agents.policies import ScriptedFollower
 from antmarch.agents.rl.sb3 import read_metadata, train_ppo
@@ -32,7 +32,7 @@ def leaders_only(followers: int, max_cycles: int) -> ScriptedAgents:
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--timesteps", type=int, default=20000, help="leader-steps of training")
     parser.add_argument("--agents", type=int, default=5, help="agents in the group, the leader included")
     parser.add_argument("--max-cycles", type=int, default=1500, help="episode length in env steps")

@@ -10,11 +10,11 @@ BenchMARL runs an env it does not ship through a task class; ``AntmarchTask`` is
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 from collections.abc import Sequence
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.envs import evacuation_v0
 
 
@@ -55,7 +55,7 @@ def benchmarl_experiment(frames: int, batch: int, seed: int, folder: str, **kwar
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=6000, help="env steps BenchMARL trains for")
     parser.add_argument("--batch", type=int, default=1000, help="env steps per training iteration")
     parser.add_argument("--followers", type=int, default=3)

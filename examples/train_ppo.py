@@ -22,7 +22,6 @@ each of which can run alone:
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import signal
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.output.files import atomic_write
 from antmarch.agents.rl.train import read_curve, train_leaders
 
@@ -112,7 +112,7 @@ def _interrupt(signum, frame) -> None:
 
 def main() -> None:
     signal.signal(signal.SIGTERM, _interrupt)  # a killed run checkpoints as Ctrl-C does
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/leaders"), help="folder of the run")
     parser.add_argument("--minutes", type=float, default=10.0, help="training wall-clock budget")
     parser.add_argument("--env-steps", type=int, default=10**9, help="stop after this many env steps")

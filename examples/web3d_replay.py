@@ -12,10 +12,10 @@ the recorder reads the env after reset and after every step, whatever calls ``st
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
+from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import make_env, make_team
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.replay.recorder import ReplayRecorder
@@ -67,7 +67,7 @@ def screenshot(
 
 
 def main(argv=None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = Parser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", choices=("mountain-march", "evacuation"), default="mountain-march")
     p.add_argument("--groups", type=int, default=3)
     p.add_argument("--agents", type=int, default=20, help="agents per group (leader included)")

@@ -3,11 +3,13 @@ the work, nothing half-written when it is stopped."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -411,3 +413,84 @@ def test_a_missing_ppo_model_is_a_missing_file_error(tmp_path):
     for load in (PPOPolicy, read_metadata):
         with pytest.raises(MissingFileError, match="PPO model file not found"):
             load(tmp_path / "missing.zip")
+
+
+def _parsers(parser, name="antmarch"):
+    import argparse
+
+    yield name, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub_name, sub in action.choices.items():
+                yield from _parsers(sub, f"{name} {sub_name}")
+
+
+def test_every_option_shows_its_default_and_no_parser_takes_a_prefix():
+    for name, parser in _parsers(cli.build_parser()):
+        assert parser.allow_abbrev is False, name
+        for action in parser._actions:
+            if not action.option_strings or action.dest == "help" or action.required:
+                continue
+            text = parser._get_formatter()._expand_help(action) if action.help else ""
+            assert "default" in text, (
+                f"{name} {action.option_strings[0]}: help {action.help!r} shows no default"
+            )
+
+
+@pytest.mark.parametrize(
+    "argv, typed, meant",
+    [
+        (["rollout", "--grups", "2"], "--grups", "--groups"),
+        (["rollout", "--agent", "5"], "--agent", "--agents"),  # a prefix is not taken as --agents
+        (["compare", "--seed", "3"], "--seed", "--seeds"),
+        (["benchmark", "run", "--out", "x", "--teems", "aco"], "--teems", "--teams"),
+    ],
+)
+def test_a_mistyped_flag_is_refused_with_what_it_may_have_meant(argv, typed, meant, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"unrecognized arguments: {typed}" in err
+    assert f"{typed}: did you mean {meant}" in err, err
+
+
+def test_an_example_parser_takes_no_prefix_either(capsys):
+    from antmarch.agents.evaluation.experiments import experiment_parser
+
+    parser = experiment_parser("doc", "agents", "aco")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--seed", "3"])
+    assert "--seed: did you mean --seeds?" in capsys.readouterr().err
+    assert parser.parse_args(["--seeds", "3"]).seeds == 3
+
+
+def test_the_first_progress_line_quotes_no_pace_and_later_ones_the_recent_pace():
+    from antmarch.agents.cli.rollout import progress_line
+
+    first = progress_line(1, 3000, 10, 10, None, 139.0)
+    assert (
+        first
+        == "rollout: step 1 of at most 3000, 10 of 10 agents still walking (the first steps include compiling; the pace follows)"
+    )
+    assert " a step" not in first
+    later = progress_line(401, 3000, 7, 10, (1, 139.0), 141.0)
+    assert later.endswith("7 of 10 agents still walking, 5 ms a step over the last 400 steps"), later
+    slow = progress_line(5, 3000, 7, 10, (1, 139.0), 151.0)
+    assert slow.endswith("3 s a step over the last 4 steps"), slow
+
+
+def test_plan2d_prints_the_textbook_sum_on_the_station_only(tmp_path, capsys):
+    from antmarch.envs.scenes import __file__ as scenes_init
+
+    station = Path(scenes_init).with_name("station.json")
+    assert cli.main(["plan2d", "--method", "dijkstra"]) == 0
+    assert "as the textbook sums them" in capsys.readouterr().out
+    custom = json.loads(station.read_text())
+    custom["name"] = "two doors"
+    custom["start"] = [30.0, 170.0]
+    (tmp_path / "mine.json").write_text(json.dumps(custom))
+    assert cli.main(["plan2d", "--scene", str(tmp_path / "mine.json"), "--method", "dijkstra"]) == 0
+    out = capsys.readouterr().out
+    assert "dijkstra: " in out and " in total" in out
+    assert "textbook" not in out and "last two legs" not in out, out

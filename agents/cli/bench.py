@@ -24,7 +24,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--env", default="evacuation", help=f"env to benchmark: {ENV_HELP}")
     p.add_argument("--runs", type=int, default=5, help="runs per figure; medians are reported (>= 3)")
     p.add_argument("--steps", type=int, default=200, help="env steps per run")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the envs' resets (default: 0)")
     p.add_argument(
         "--counts", type=int, nargs="+", default=[10, 100, 1000], help="agent counts (the last also renders)"
     )

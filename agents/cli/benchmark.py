@@ -18,7 +18,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "benchmark",
         help="the task suite: list its tasks, run teams on them, report the scores",
         description="The benchmark: frozen, versioned tasks; one JSON file per (task, team, seed); "
-        "normalised scores with IQM and 95%% stratified-bootstrap CIs.",
+        "normalised scores with IQM and 95% stratified-bootstrap CIs.",
     )
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
     ls = sub.add_parser("list", help="the tasks of a suite, one line each")

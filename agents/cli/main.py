@@ -17,6 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from antmarch.agents.cli.parser import Parser, show_defaults
 from antmarch.agents.output import interrupts
 from antmarch.planners.errors import InputError
 
@@ -61,7 +62,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     Command modules may import heavy packages (pettingzoo, gymnasium, torch); importing only
     the one that runs keeps a cold ``antmarch plan2d`` fast.
     """
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="antmarch",
         description="Multi-agent path planning environments led by ant colony planners.",
     )
@@ -73,6 +74,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         _plain_help(p)
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout, logs on stderr")
         p.set_defaults(_run=module.run, _print=getattr(module, "print_text", None))
+        show_defaults(p)
     return parser
 
 

@@ -17,6 +17,8 @@ from antmarch.planners.result import METHODS_2D
 
 __all__ = ["add_parser", "print_text", "run"]
 
+TEXTBOOK_SCENE = "station"  # the built-in scene that is the seed's map
+
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``plan2d`` and its options on the CLI's subparsers."""
@@ -102,11 +104,12 @@ def print_text(result: dict, args: argparse.Namespace) -> None:
         print(
             f"{method:<13} {r['length']:>10.3f} {best:>8} {gap:>11} {gap_pts:>11} {1e3 * r['elapsed_s']:>8.2f}ms"
         )
-    if "dijkstra" in rows and "book_length" in rows["dijkstra"]:
+    if "dijkstra" in rows and "leg_lengths" in rows["dijkstra"]:
         d = rows["dijkstra"]
-        print(
-            f"dijkstra: {len(d['leg_lengths'])} legs, {d['length']:.3f} in total; "
-            f"without the last two legs (as the textbook sums them): {d['book_length']:.3f}"
-        )
+        line = f"dijkstra: {len(d['leg_lengths'])} legs, {d['length']:.3f} in total"
+        # the textbook's partial sum is a figure of its station map only; on another scene it means nothing
+        if args.scene == TEXTBOOK_SCENE and "book_length" in d:
+            line += f"; without the last two legs (as the textbook sums them): {d['book_length']:.3f}"
+        print(line)
     if "plot" in result:
         print(f"plot written to {result['plot']}")

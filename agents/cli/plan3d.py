@@ -61,13 +61,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--init", choices=("uniform", "coarse"), default="uniform",
                    help="pheromone start: uniform (default, the seed) or coarse-to-fine (march)")  # fmt: skip
-    p.add_argument("--start", default=None, help="book: Y,H (1-based); march: X,Y in metres")
-    p.add_argument("--goal", default=None, help="book: Y,H (1-based); march: X,Y in metres")
+    p.add_argument(
+        "--start", default=None, help="book: Y,H (1-based); march: X,Y in metres (default: the terrain's)"
+    )
+    p.add_argument(
+        "--goal", default=None, help="book: Y,H (1-based); march: X,Y in metres (default: the terrain's)"
+    )
     p.add_argument(
         "--threat", action="append", default=[], metavar="X,Y,RANGE,HINDER", help="add a sniper zone (march)"
     )
     p.add_argument(
-        "--cell-size", type=float, default=None, help="metres per cell for raw .npy/.csv/.png heightmaps"
+        "--cell-size",
+        type=float,
+        default=None,
+        help="metres per cell, required for raw .npy/.csv/.png heightmaps (default: none; a GeoTIFF carries its own)",
     )
     p.add_argument(
         "--max-lateral",

@@ -26,7 +26,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--env", default="evacuation", help=ENV_HELP)
     p.add_argument("--team", default="aco", help=f"{', '.join(TEAMS)} or ppo:PATH (default aco)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the episode: the layout and every random draw (default: 0)",
+    )
     p.add_argument(
         "--gif", type=Path, default=None, help="output animation (.gif, or .mp4 with imageio-ffmpeg)"
     )
@@ -37,7 +42,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="output Web3D replay: one self-contained .html page that plays offline (extra web: plotly)",
     )
     p.add_argument("--frame-every", type=int, default=10, help="keep every Nth step as a frame (default 10)")
-    p.add_argument("--fps", type=float, default=15.0)
+    p.add_argument("--fps", type=float, default=15.0, help="frames per second of the animation (default: 15)")
     p.add_argument("--size", type=int, default=480, help="frame size in px (longer side)")
     add_env_options(p)
     return p
@@ -88,25 +93,42 @@ def run(args) -> dict:
 
 
 class _Progress:
-    """A line on stderr every few seconds of a long episode, so that a big run is never silent."""
+    """A line on stderr every few seconds of a long episode, so that a big run is never silent.
+
+    The first steps of a cold run include compiling the kernels, so a pace measured over them
+    would be read as the pace of the episode: the first line says so and quotes none, and each
+    later line quotes the pace since the line before it.
+    """
 
     EVERY_S = 5.0
 
     def __init__(self) -> None:
         self.started = time.monotonic()
         self.next = self.started + self.EVERY_S
+        self.last: tuple[int, float] | None = None  # (steps, time) of the previous line
 
     def __call__(self, steps: int, env) -> None:
         raise_if_interrupted()  # a stop that a finalizer swallowed ends the run here
         now = time.monotonic()
         if now >= self.next:
             self.next = now + self.EVERY_S
-            total = len(env.possible_agents)
-            pace = (now - self.started) / steps
-            log(
-                f"rollout: step {steps} of at most {env.max_cycles}, {len(env.agents)} of {total} agents "
-                f"still walking, {pace:.3g} s a step"
-            )
+            log(progress_line(steps, env.max_cycles, len(env.agents), len(env.possible_agents), self.last, now))
+            self.last = (steps, now)
+
+
+def progress_line(
+    steps: int, max_cycles: int, walking: int, total: int, last: tuple[int, float] | None, now: float
+) -> str:
+    """One progress line; ``last`` is the (steps, time) of the previous line, None for the first."""
+    head = f"rollout: step {steps} of at most {max_cycles}, {walking} of {total} agents still walking"
+    if last is None:
+        return f"{head} (the first steps include compiling; the pace follows)"
+    done = steps - last[0]
+    if done <= 0:
+        return head
+    pace = (now - last[1]) / done
+    shown = f"{1e3 * pace:.3g} ms" if pace < 1 else f"{pace:.3g} s"
+    return f"{head}, {shown} a step over the last {done} steps"
 
 
 def print_text(result: dict, args) -> None:

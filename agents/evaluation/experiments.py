@@ -15,6 +15,8 @@ import argparse
 from collections.abc import Sequence
 from typing import Any
 
+from antmarch.agents.cli.parser import Parser
+
 __all__ = ["Check", "executor_of", "experiment_parser", "report", "teams_of"]
 
 Check = tuple[str, str, bool]  # (what is held, what was measured, whether it is met)
@@ -22,7 +24,7 @@ Check = tuple[str, str, bool]  # (what is held, what was measured, whether it is
 
 def experiment_parser(doc: str, agents_help: str, teams: str) -> argparse.ArgumentParser:
     """The options every experiment takes: --seeds, --agents, --policies, --executor, --workers."""
-    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser = Parser(description=doc.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--agents", type=int, default=10, help=agents_help)
     parser.add_argument("--policies", default=teams, help=f"comma-separated teams (default {teams})")

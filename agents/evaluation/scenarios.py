@@ -49,8 +49,12 @@ ENV_HELP = (
 
 
 def add_env_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--groups", type=int, default=None, help="groups of a leader and its followers")
-    p.add_argument("--agents", type=int, default=None, help="agents per group (leader included)")
+    p.add_argument(
+        "--groups", type=int, default=None, help="groups of a leader and its followers (default: the env's)"
+    )
+    p.add_argument(
+        "--agents", type=int, default=None, help="agents per group, leader included (default: the env's)"
+    )
     seen: set[str] = set()
     for spec in registered():
         for opt in spec.options:
@@ -60,8 +64,10 @@ def add_env_options(p: argparse.ArgumentParser) -> None:
             if opt.type is None:
                 p.add_argument(opt.flag, action="store_true", help=opt.help)
             else:
-                p.add_argument(opt.flag, type=opt.type, default=None, help=opt.help)
-    p.add_argument("--max-cycles", type=int, default=None, help="steps before truncation")
+                p.add_argument(opt.flag, type=opt.type, default=None, help=f"{opt.help} (default: the env's)")
+    p.add_argument(
+        "--max-cycles", type=int, default=None, help="steps before truncation (default: the env's)"
+    )
     p.add_argument("--discrete", action="store_true", help="Discrete(9) actions")
 
 
