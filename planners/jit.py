@@ -26,11 +26,15 @@ A cache never stops a run, and nothing is ever written beside the installed modu
   writable folder the new build replaces it, and in a read-only one the notice names the
   folder to delete.
 
-The first time a kernel compiles in a process (a cold cache), one line goes to stderr,
+The first time a kernel compiles into a cache folder (a cold cache), one line goes to stderr,
 "antmarch: compiling kernels once for this machine, about N s", and, when stderr is a
-terminal, a count of the kernels compiled so far. The line says so when the kernels will not be
-saved, and why. Nothing is printed when the cache is warm. A command that knows what its own
-cold start costs says so with :func:`cold_start_estimate`.
+terminal, a count of the kernels compiled so far; when the process ends, a last line says how
+many kernels compiled and how long they took. The notice is shown once per cache folder: a
+marker file in the folder (``compile-notice``) keeps the other processes of a parallel run, and
+later runs that compile a kernel they had not needed yet, quiet. Deleting the folder brings the
+notice back with the recompile. When the kernels will not be saved (an unusable or read-only
+folder), every process compiles again, and says so, and why. Nothing is printed when the cache is
+warm. A command that knows what its own cold start costs says so with :func:`cold_start_estimate`.
 """
 
 from __future__ import annotations
@@ -58,6 +62,7 @@ from numba.core.caching import (
 )
 
 CACHE_ENV = "ANTMARCH_CACHE_DIR"
+NOTICE_MARKER = "compile-notice"  # in the cache folder: the cold-start notice was shown for it
 # What a cold start costs on 2 cores, measured (`antmarch rollout` compiles the most: the env,
 # the observations, the planners and the steering).
 COLD_START_ESTIMATE_S = 60
@@ -271,41 +276,79 @@ class _ColdStartNotice(_numba_event.Listener):
     def __init__(self) -> None:
         self.compiled = 0
         self.depth = 0
-        self.started: float | None = None
+        self.decided = False  # whether this process has looked at the marker yet
+        self.shown = False  # whether this process printed the notice (and so owes the last line)
+        self.kept = True  # whether the kernels compiled are saved to the cache
+        self.burst_started = 0.0
+        self.compiling_s = 0.0  # time spent compiling, summed over the bursts of a lazy run
         self.line_open = False
 
     def on_start(self, event: Any) -> None:
         if not _is_ours(event):
             return
         self.depth += 1
-        if self.started is None:
-            self.started = time.perf_counter()
-            print(_cold_start_line(event), file=sys.stderr, flush=True)
+        if self.depth == 1:
+            self.burst_started = time.perf_counter()
+        if not self.decided:
+            self.decided = True
+            folder = _folder_of(event)
+            self.kept = folder is None or folder.writable
+            # a folder that keeps nothing compiles again in every process, so each one says so
+            if not self.kept or _claim_notice(folder.root if folder is not None else cache_dir()):
+                self.shown = True
+                print(_cold_start_line(event), file=sys.stderr, flush=True)
 
     def on_end(self, event: Any) -> None:
         if not _is_ours(event):
             return
         self.depth -= 1
         self.compiled += 1
-        if self.depth == 0 and sys.stderr.isatty():
-            elapsed = time.perf_counter() - (self.started or time.perf_counter())
-            print(
-                f"\rantmarch: {self.compiled} kernels compiled, {elapsed:.0f} s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-            self.line_open = True
+        if self.depth == 0:
+            self.compiling_s += time.perf_counter() - self.burst_started
+            if self.shown and sys.stderr.isatty():
+                print(
+                    f"\rantmarch: {self.compiled} kernels compiled, {self.compiling_s:.0f} s",
+                    end="",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                self.line_open = True
 
     def close_line(self) -> None:
         if self.line_open:
             print(file=sys.stderr, flush=True)
             self.line_open = False
+        if self.shown:
+            self.shown = False
+            then = "later runs load them from the cache" if self.kept else "they were not saved"
+            print(
+                f"antmarch: compiled {self.compiled} kernel{'s' * (self.compiled != 1)} in "
+                f"{self.compiling_s:.1f} s; {then}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+def _folder_of(event: Any) -> _Folder | None:
+    cache = getattr((event.data or {}).get("dispatcher"), "_cache", None)
+    return getattr(cache, "folder", None)
+
+
+def _claim_notice(root: Path) -> bool:
+    """True for the one process that creates the marker in ``root`` (exclusive create, so two
+    processes that start compiling at once do not both print the notice)."""
+    try:
+        fd = os.open(root / NOTICE_MARKER, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:
+        return False
+    except OSError:
+        return True  # no marker can be kept there: say it, rather than compile in silence
+    os.close(fd)
+    return True
 
 
 def _cold_start_line(event: Any) -> str:
-    cache = getattr((event.data or {}).get("dispatcher"), "_cache", None)
-    folder = getattr(cache, "folder", None)
+    folder = _folder_of(event)
     if folder is None or folder.writable:
         where = folder.root if folder is not None else cache_dir()
         return f"antmarch: compiling kernels once for this machine, about {_estimate_s} s (cached in {where})"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from antmarch.planners import jit
 from antmarch.planners.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,7 +170,9 @@ def test_a_read_only_warm_cache_is_used(warm):
         assert files_of(cache) == snapshot  # nothing written, nothing elsewhere either
         assert sorted(p.name for p in base.iterdir()) == ["cache"]
         # The other kernels came from the read-only folder: one compile only, the dropped one's.
-        assert done.stderr.count("antmarch:") == 1, done.stderr
+        # (the notice, then the closing line that counts what compiled: nothing else)
+        assert done.stderr.count("antmarch:") == 2, done.stderr
+        assert "antmarch: compiled 1 kernel in " in done.stderr, done.stderr
     finally:
         for p in [base, *base.rglob("*")]:
             if p.is_dir():
@@ -217,3 +221,22 @@ def test_cold_start_estimate_is_scoped_and_checked():
         with pytest.raises(InputError, match="seconds"):
             with jit.cold_start_estimate(bad):
                 pass
+
+
+def test_the_notice_is_shown_once_per_cache_folder_and_says_what_compiling_took(warm, tmp_path):
+    _, expected = warm
+    cache = tmp_path / "cold"
+    first = run(cache)
+    assert first.stderr.count("compiling kernels once for this machine") == 1, first.stderr
+    assert re.search(
+        r"antmarch: compiled \d+ kernels? in \d+\.\d s; later runs load them from the cache", first.stderr
+    )
+    assert (cache / jit.NOTICE_MARKER).is_file()
+    # the kernels gone but the marker kept (what a second process of a parallel cold run sees):
+    # they compile again, into the cache, without a second notice
+    for kernel_file in [*cache.rglob("*.nbi"), *cache.rglob("*.nbc")]:
+        kernel_file.unlink()
+    again = run(cache)
+    assert "antmarch:" not in again.stderr, again.stderr
+    assert list(cache.rglob("*.nbi"))
+    assert result_of(again) == expected
