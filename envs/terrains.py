@@ -270,6 +270,12 @@ def _point(value: Any, field: str) -> tuple[float, float]:
     return float(x), float(y)
 
 
+def _name(value: Any, field: str) -> str:
+    if not isinstance(value, str):  # a name is text: 7 or null would be turned into "7" or "None"
+        raise TerrainError(f"{field}: expected a string, got {show(value)}")
+    return value
+
+
 def _number(value: Any, field: str) -> float:
     if not is_number(value):
         raise TerrainError(f"{field}: expected a finite number, got {show(value)}")
@@ -291,7 +297,7 @@ def _threat(raw: Any, field: str, terrain: Terrain) -> Threat:
             range=_number(raw["range"], f"{field}.range"),
             hinder_strength=_number(raw["hinder_strength"], f"{field}.hinder_strength"),
             eye_height=_number(raw.get("eye_height", 2.0), f"{field}.eye_height"),
-            name=str(raw.get("name", "")),
+            name=_name(raw.get("name", ""), f"{field}.name"),
         )
         t.check_on(terrain)
     except ThreatError as exc:
