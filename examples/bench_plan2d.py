@@ -25,6 +25,7 @@ import numpy as np
 from antmarch.agents.cli.parser import Parser
 from antmarch.envs import load_scene
 from antmarch.planners import ImprovedACOParams, Problem2D, path_length, plan_2d
+from antmarch.planners.jit import CACHE_ENV
 
 _WARM = (
     "import time; t = time.perf_counter()\n"
@@ -52,7 +53,8 @@ def jit_times() -> tuple[float, float, float]:
     """(compile into an empty cache, load from it, same work with nothing to compile) in seconds."""
     folder = tempfile.mkdtemp(prefix="antmarch-numba-")
     try:
-        env = dict(os.environ, NUMBA_CACHE_DIR=folder)
+        # the variable the package reads first (planners/jit.py): NUMBA_CACHE_DIR alone is overridden by it
+        env = dict(os.environ, **{CACHE_ENV: folder})
         cold = float(subprocess.run([sys.executable, "-c", _WARM], env=env, capture_output=True, text=True,
                                     check=True).stdout)  # fmt: skip
         warm = float(subprocess.run([sys.executable, "-c", _WARM], env=env, capture_output=True, text=True,

@@ -31,6 +31,7 @@ from antmarch.agents.policies.routes import MARCH_PARAMS, coarse_dijkstra
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.dp3d import solve_dp
+from antmarch.planners.jit import CACHE_ENV
 from antmarch.planners.plane_lattice import MarchModel, book_lattice, march_lattice
 from antmarch.planners.threats import Threat
 
@@ -54,7 +55,8 @@ def warmup_in_new_process(cold: bool) -> float:
     env = dict(os.environ)
     with tempfile.TemporaryDirectory() as cache:
         if cold:
-            env["NUMBA_CACHE_DIR"] = cache  # an empty cache: every kernel compiles
+            # an empty cache, in the variable the package reads first: every kernel compiles
+            env[CACHE_ENV] = cache
         code = "from antmarch.planners.aco3d import warm_up_kernels; print(warm_up_kernels())"
         out = subprocess.run(
             [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env

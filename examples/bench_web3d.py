@@ -1,9 +1,9 @@
 """Size and speed of the Web3D replay: page size, write time against rollout time, and the
 frame rate in headless Chromium with software WebGL (SwiftShader).
 
-    python examples/bench_web3d.py                       # the table: 100 and 1000 agents, 1000 steps, both envs
-    python examples/bench_web3d.py --agents 100 --steps 200
-    python examples/bench_web3d.py --steps 300 --one-scene    # and each page drawn as one scene, alternately
+    python examples/bench_web3d.py --out bench_web3d     # the table: 100 and 1000 agents, 1000 steps, both envs
+    python examples/bench_web3d.py --out bench_web3d --agents 100 --steps 200
+    python examples/bench_web3d.py --out bench_web3d --steps 300 --one-scene    # each page also as one scene
 
 Each row is one real rollout of the aco team (leaders plan, followers follow), recorded by
 ReplayRecorder and written as a page, then opened in one headless Chromium (1280x720 window).
@@ -163,7 +163,7 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--envs", default="mountain-march,evacuation")
     p.add_argument("--seconds", type=float, default=5.0, help="how long each frame rate is measured")
     p.add_argument("--size", default="1280x720", help="browser window, px")
-    p.add_argument("--out", type=Path, default=Path("bench_web3d"), help="folder for the pages")
+    p.add_argument("--out", type=Path, required=True, help="folder for the pages (created)")
     p.add_argument("--one-scene", action="store_true",
                    help="also measure each page with the static scene and the agents in one scene, "
                         "redrawn whole every frame, alternating with the page as written")  # fmt: skip

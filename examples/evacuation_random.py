@@ -47,7 +47,7 @@ def run(out: Path, steps: int, size: int, seed: int, n_groups: int, n_followers:
 
 def main() -> None:
     p = Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, default=Path("evacuation_random.gif"))
+    p.add_argument("--out", type=Path, required=True, help="the GIF (or .mp4) to write")
     p.add_argument("--steps", type=int, default=300, help="env steps of 0.1 s")
     p.add_argument("--size", type=int, default=500, help="px, the side of a frame")
     p.add_argument("--seed", type=int, default=0)

@@ -77,7 +77,7 @@ def run(
 
 def main() -> None:
     p = Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, default=Path("march_random.gif"))
+    p.add_argument("--out", type=Path, required=True, help="the GIF (or .mp4) to write")
     p.add_argument("--steps", type=int, default=120, help="env steps of 30 s")
     p.add_argument("--size", type=int, default=400, help="px, the side of the top-down view")
     p.add_argument("--terrain", default="paper")

@@ -41,7 +41,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--n-steps", type=int, default=None, help="PPO rollout steps per slot (SB3 n_steps)")
-    parser.add_argument("--out", type=Path, default=Path("ppo_leader.zip"))
+    parser.add_argument("--out", type=Path, required=True, help="where the trained model is saved (.zip)")
     args = parser.parse_args(argv)
     env_fn = functools.partial(leaders_only, args.agents - 1, args.max_cycles)
     exposed = env_fn().possible_agents

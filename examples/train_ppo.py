@@ -113,7 +113,7 @@ def _interrupt(signum, frame) -> None:
 def main() -> None:
     signal.signal(signal.SIGTERM, _interrupt)  # a killed run checkpoints as Ctrl-C does
     parser = Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("runs/leaders"), help="folder of the run")
+    parser.add_argument("--out", type=Path, required=True, help="folder of the run (e.g. runs/leaders)")
     parser.add_argument("--minutes", type=float, default=10.0, help="training wall-clock budget")
     parser.add_argument("--env-steps", type=int, default=10**9, help="stop after this many env steps")
     parser.add_argument("--groups", type=int, default=8, help="groups (leaders) per training env")

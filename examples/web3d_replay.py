@@ -74,7 +74,7 @@ def main(argv=None) -> dict:
     p.add_argument("--max-cycles", type=int, default=None)
     p.add_argument("--team", default="aco")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("replay.html"))
+    p.add_argument("--out", type=Path, required=True, help="the .html page to write")
     p.add_argument(
         "--screenshot", type=Path, default=None, help="PNG of the page, taken by headless Chromium"
     )

@@ -81,3 +81,48 @@ def test_scripted_agents_rl_trains_the_leader_and_compares_it(capsys, tmp_path):
     team = make_team(f"ppo:{model}")  # the team compare ran: the model leads scripted followers
     assert team.patterns == ["leader_*", "follower_*"] and isinstance(team.policies[1], ScriptedFollower)
     assert f"| ppo:{model} |" in text and "| aco |" in text
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["evacuation_random", "march_random", "web3d_replay", "bench_web3d", "train_ppo", "scripted_agents_rl"],
+)
+def test_an_example_writes_nothing_unless_told_where(name, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / f"{name}.py")],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, SDL_VIDEODRIVER="dummy"),
+    )
+    assert done.returncode == 2, done.stderr
+    assert "the following arguments are required: --out" in done.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["bench_plan2d", "bench_plan3d"])
+def test_the_cold_kernel_figure_empties_the_cache_the_package_reads(name, monkeypatch, tmp_path):
+    import subprocess
+
+    from antmarch.planners import jit
+
+    module = load(name)
+    seen = []
+
+    def fake_run(cmd, env=None, **kwargs):
+        seen.append(env)
+        assert list(Path(env[jit.CACHE_ENV]).iterdir()) == []  # empty when the process starts
+        return subprocess.CompletedProcess(cmd, 0, stdout="1.0\n", stderr="")
+
+    monkeypatch.setenv(jit.CACHE_ENV, str(tmp_path / "warm"))
+    monkeypatch.setattr(module.subprocess, "run", fake_run)
+    if name == "bench_plan2d":
+        module.jit_times()
+    else:
+        module.warmup_in_new_process(cold=True)
+    assert seen and seen[0][jit.CACHE_ENV] != str(tmp_path / "warm")
