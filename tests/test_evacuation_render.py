@@ -251,3 +251,19 @@ def test_agents_still_inside_at_truncation_stay_drawn_and_the_header_says_trunca
     # The header band shows text; the frame at truncation differs from the empty station.
     assert (frame[: v.scene_rect[1]].max(axis=-1) < 100).sum() > 50
     assert count(frame, FLOOR) < count(v._background, FLOOR)
+
+
+def test_each_body_is_outlined_so_a_close_column_reads_as_people_at_the_quick_start_size():
+    from antmarch.envs.common.viewer import MIN_AGENT_RADIUS_PX
+
+    env = evacuation_v0.parallel_env(render_mode="rgb_array", render_size=480)
+    env.reset(seed=0)
+    frame = env.render()
+    u = env.unwrapped
+    rim = (frame == np.array([40, 40, 40], dtype=np.uint8)).all(axis=-1)
+    ys, xs = np.nonzero(rim)
+    # every one of the ten bodies has dark outline pixels round it, within its drawn radius
+    for px, py in viewer_of(env).to_px(u.positions):
+        near = np.hypot(xs - px, ys - py) <= MIN_AGENT_RADIUS_PX + 1
+        assert near.sum() >= 3, (px, py)
+    assert MIN_AGENT_RADIUS_PX >= 4

@@ -174,3 +174,30 @@ def test_the_column_is_drawn_at_least_the_minimum_size_and_stays_drawn_after_tru
     ox, oy, sw, sh = v.scene_rect
     scene = frame[oy : oy + sh, ox : ox + sw]
     assert colour_count(scene, GROUP_COLOURS[1]) >= 20 and colour_count(scene, LEADER_RING) >= 3 * 8
+
+
+@pytest.mark.parametrize("view", ["topdown", "perspective"])
+def test_the_legend_names_a_route_or_a_casualty_only_while_one_is_drawn(view):
+    env = make(render_mode="rgb_array", render_size=400, render_view=view)
+    env.reset(seed=0)
+    u = env.unwrapped
+    v = u._viewer(view, "rgb_array")
+    top = v.legend_box()[1]
+
+    def legend_pixels(colour) -> int:
+        band = env.render()[top:]
+        return int((band == np.array(colour, dtype=np.uint8)).all(axis=-1).sum())
+
+    def shown() -> set[str]:
+        return {item.label for item in v.legend_items() if v.legend_shown(item)}
+
+    assert "planned route" not in shown() and "casualty" not in shown()
+    white = legend_pixels((255, 255, 255))  # the start swatch's, in the top-down view
+    height = v.legend_height
+    u.set_planned_path("leader_0", np.array([u.start, [11000.0, 15000.0], u.goal]))
+    assert "planned route" in shown() and legend_pixels((255, 255, 255)) > white + 10
+    if view == "topdown":
+        assert legend_pixels((20, 20, 20)) == 0
+        u._status[1] = 2  # one casualty (status is a read-only view of it), drawn as such
+        assert "casualty" in shown() and legend_pixels((20, 20, 20)) > 10
+    assert v.legend_height == height  # the band keeps its size as entries come and go

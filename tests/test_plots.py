@@ -133,3 +133,22 @@ def test_compare_plot_is_written(tmp_path):
     image = iio.imread(out)
     assert image.ndim == 3 and image.std() > 10
     assert [p.name for p in tmp_path.iterdir()] == ["c.png"]
+
+
+def test_a_metric_zero_for_every_team_gets_no_panel_but_a_mention(tmp_path):
+    from antmarch.agents.plots.plot_compare import panels
+
+    result = compare_result()
+    for team in result["teams"].values():
+        team["summary"]["casualties"] = {"mean": 0.0, "ci95": 0.0, "n": 3}
+    drawn, zero = panels(result)
+    keys = [k for k, _ in drawn]
+    assert "casualties" not in keys and "replans" in keys and "evacuated_pct" in keys
+    assert zero == [dict(COLUMNS)["casualties"]]
+    # one team above zero, and the panel is back
+    result["teams"]["aco"]["summary"]["casualties"] = {"mean": 0.3, "ci95": 0.5, "n": 3}
+    assert "casualties" in [k for k, _ in panels(result)[0]]
+    # asked for by name, it is drawn even at zero
+    result["teams"]["aco"]["summary"]["casualties"] = {"mean": 0.0, "ci95": 0.0, "n": 3}
+    assert [k for k, _ in panels(result, ["casualties"])[0]] == ["casualties"]
+    assert plot_compare(result, tmp_path / "c.png").is_file()

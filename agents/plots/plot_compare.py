@@ -4,7 +4,8 @@ The top panel is the share of the agents out (the env spec's ``outcome``: evacua
 one curve per team: the mean over the seeds with its 95% confidence band. Below it, one panel
 per metric of the table, one bar per team at the mean over the seeds, with the 95% CI
 half-width as the error bar (none when a single seed gives no interval); a team without a
-value for the metric gets "n/a" in place of a bar. Every metric of the table is a count, a
+value for the metric gets "n/a" in place of a bar. A metric that is zero for every team (no
+casualties, no replans) gets no panel of empty axes: the figure's foot names it instead. Every metric of the table is a count, a
 time, a length ratio, a CPU time or a percentage, none of which can be negative, so an error
 bar stops at zero (and a share's at 100 %) rather than claim values that cannot occur.
 
@@ -30,7 +31,7 @@ from antmarch.envs.registry import get as get_spec
 from antmarch.envs.registry import names as env_names
 from antmarch.planners.errors import InputError
 
-__all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "plot_compare"]
+__all__ = ["BOUNDS", "PlotExtraMissing", "error_bar_ends", "panels", "plot_compare"]
 
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
 _PANELS_PER_ROW = 4
@@ -87,6 +88,23 @@ def _metrics(result: dict, metrics: Sequence[str] | None) -> list[tuple[str, str
             raise InputError(f"metrics: {k!r} has no value in this result (it has {sorted(present)})")
         out.append((k, titles.get(k, k)))
     return out
+
+
+def _all_zero(result: dict, key: str) -> bool:
+    """Every team that has a value of ``key`` has the mean 0 with no spread."""
+    stats = [t["summary"].get(key) for t in result["teams"].values()]
+    stats = [st for st in stats if st and st.get("n")]
+    return bool(stats) and all(st["mean"] == 0 and not st.get("ci95") for st in stats)
+
+
+def panels(result: dict, metrics: Sequence[str] | None = None) -> tuple[list[tuple[str, str]], list[str]]:
+    """The (key, title) of each bar panel the figure draws, and the titles of the metrics left out
+    because they are zero for every team. Metrics asked for by name are drawn whatever their values."""
+    chosen = _metrics(result, metrics)
+    if metrics is not None:
+        return chosen, []
+    drawn = [(k, t) for k, t in chosen if not _all_zero(result, k)]
+    return drawn, [t for k, t in chosen if _all_zero(result, k)]
 
 
 def episode_curves(team: dict, grid: np.ndarray) -> np.ndarray:
@@ -173,11 +191,11 @@ def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = 
         raise InputError(f"--plot: folder {str(out.parent)!r} does not exist")
     if not result.get("teams"):
         raise InputError("result: holds no teams to plot")
-    chosen = _metrics(result, metrics)
+    chosen, zero = panels(result, metrics)
     figure_cls, canvas_cls = _figure_api()
     share = result.get("outcome") or _outcome_of(result.get("env"))
     BOUNDS.setdefault(f"{share}_pct", (0.0, 100.0))
-    rows = 1 + math.ceil(len(chosen) / _PANELS_PER_ROW)
+    rows = 1 + math.ceil(len(chosen) / _PANELS_PER_ROW) if chosen else 1
     fig = figure_cls(figsize=(3.2 * _PANELS_PER_ROW, 3.0 + 2.6 * (rows - 1)), layout="constrained")
     canvas_cls(fig)
     grid = fig.add_gridspec(rows, _PANELS_PER_ROW, height_ratios=[1.3] + [1.0] * (rows - 1))
@@ -187,6 +205,8 @@ def plot_compare(result: dict, out: str | Path, metrics: Sequence[str] | None = 
     for k, (key, title) in enumerate(chosen):
         ax = fig.add_subplot(grid[1 + k // _PANELS_PER_ROW, k % _PANELS_PER_ROW])
         _draw_bars(ax, result, key, title, colors)
+    if zero:
+        fig.supxlabel(f"zero for every team, so not drawn: {', '.join(zero)}", fontsize=9, color="0.3")
     seeds = result.get("seeds", [])
     fig.suptitle(f"{result.get('env', '')}: {len(seeds)} seeds, mean ± 95% CI", fontsize=11)
     buf = io.BytesIO()

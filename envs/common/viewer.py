@@ -47,10 +47,11 @@ __all__ = [
 
 LEADER_RING = (220, 20, 20)  # the red ring round each leader
 _RING = np.array([LEADER_RING], dtype=np.uint8)
+_RIM = np.array([[40, 40, 40]], dtype=np.uint8)  # the outline of each body's disc
 BAND = (252, 252, 250)  # the header and legend bands
 BAND_RULE = (150, 150, 150)  # the line between a band and the scene
 BAND_TEXT = (25, 25, 25)
-MIN_AGENT_RADIUS_PX = 3.0  # an agent is drawn at its true radius, but never smaller than this
+MIN_AGENT_RADIUS_PX = 4.0  # an agent is drawn at its true radius, but never smaller than this (seen at 480 px)
 
 
 def agent_radius_px(radius_m: float, scale: float) -> float:
@@ -117,12 +118,19 @@ def stamp_column(
     palette: np.ndarray,
     disc: np.ndarray,
     ring: np.ndarray,
+    rim: np.ndarray | None = None,
 ) -> None:
-    """Stamp agents ``idx`` as ``disc`` in their group's ``palette`` colour, and ``ring`` round each leader."""
+    """Stamp agents ``idx`` as ``disc`` in their group's ``palette`` colour, and ``ring`` round each leader.
+
+    ``rim`` (offsets of each disc's outermost pixels) is drawn dark over all the discs, so that
+    people standing closer than a marker's width read as a chain of circles, not one blot.
+    """
     if not len(idx):
         return
     colour_of, leaders = column_colours(layout, idx, len(palette))
     stamp(frame, positions, idx, transform, palette, colour_of, disc)
+    if rim is not None:
+        stamp(frame, positions, idx, transform, _RIM, np.zeros(len(idx), dtype=np.int64), rim)
     stamp(frame, positions, leaders, transform, _RING, np.zeros(len(leaders), dtype=np.int64), ring)
 
 
@@ -190,7 +198,10 @@ class PygameViewer:
         self._clock = None
         self._fonts: dict[int, Any] = {}
         self.band_font = band_font_size(self.width)
-        self._legend_rows = self._layout_legend(self.legend_items())
+        # the band is laid out for every entry the view can have, so its height never changes;
+        # each frame then draws the entries of what that frame shows (legend_shown)
+        self._legend_items = self.legend_items()
+        self._legend_rows = self._layout_legend(self._legend_items)
         line = self.font(self.band_font).get_linesize()
         self.header_height = line + 6
         self.legend_height = len(self._legend_rows) * (line + 4) + 6 if self._legend_rows else 0
@@ -319,6 +330,11 @@ class PygameViewer:
         """The entries of the legend band; none by default."""
         return []
 
+    def legend_shown(self, item: LegendItem) -> bool:
+        """Whether the current frame has the mark of ``item`` (a mark that comes and goes, such as
+        a casualty, is named only while one is drawn); every entry by default."""
+        return True
+
     def _swatch_size(self) -> int:
         return max(8, int(0.8 * self.font(self.band_font).get_height()))
 
@@ -394,8 +410,10 @@ class PygameViewer:
         line = font.get_linesize()
         s = self._swatch_size()
         pygame.draw.line(surface, BAND_RULE, (0, box[1]), (self.width - 1, box[1]), width=1)
+        shown = [item for item in self._legend_items if self.legend_shown(item)]
+        rows = self._legend_rows if len(shown) == len(self._legend_items) else self._layout_legend(shown)
         y = box[1] + 4
-        for row in self._legend_rows:
+        for row in rows:
             x = 6
             for item, w in row:
                 self._draw_swatch(surface, pygame, item, x, int(y + (line - s) / 2), s)
@@ -438,7 +456,6 @@ class PygameViewer:
             canvas.set_clip(pygame.Rect(*self.scene_rect))
             self.draw_background(canvas, pygame)
             canvas.set_clip(None)
-            self._draw_legend(canvas, pygame)
             # surfarray is (W, H); frames are (H, W).
             self._background = np.ascontiguousarray(pygame.surfarray.array3d(canvas).transpose(1, 0, 2))
         frame = self._background.copy()
@@ -454,6 +471,7 @@ class PygameViewer:
         frame[oy : oy + sh, :ox] = bg[oy : oy + sh, :ox]
         frame[oy : oy + sh, ox + sw :] = bg[oy : oy + sh, ox + sw :]
         self._draw_header(surface, pygame)
+        self._draw_legend(surface, pygame)
         self._last_surface = surface
         return frame
 

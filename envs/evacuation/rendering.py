@@ -73,6 +73,7 @@ class EvacuationViewer(PygameViewer):
         self.body_px = agent_radius_px(env.config.dynamics.radius, self.scale)
         self._disc = disc_offsets(self.body_px)
         self._ring = ring_offsets(self.body_px + 1.0, self.body_px + 2.5)
+        self._rim = ring_offsets(self.body_px - 0.9, self.body_px)
 
     def header_text(self) -> str:
         return header_text(self.env)
@@ -166,5 +167,13 @@ class EvacuationViewer(PygameViewer):
         # Everyone still inside: walking, or left standing when max_cycles truncated the episode.
         idx = np.flatnonzero(np.asarray(env.status) == 0)
         stamp_column(
-            frame, env.positions, idx, env.layout, self.transform, GROUP_COLOURS, self._disc, self._ring
+            frame,
+            env.positions,
+            idx,
+            env.layout,
+            self.transform,
+            GROUP_COLOURS,
+            self._disc,
+            self._ring,
+            self._rim,
         )

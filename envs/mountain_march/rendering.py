@@ -35,6 +35,7 @@ __all__ = [
     "TopDownViewer",
     "draw_sniper",
     "hillshade",
+    "absent_marks",
     "march_legend",
     "status_text",
     "terrain_colours",
@@ -125,6 +126,16 @@ def march_legend(env: Any, topdown: bool) -> list[LegendItem]:
     return items
 
 
+def absent_marks(env: Any) -> set[str]:
+    """The labels of :func:`march_legend` whose marks the current state does not draw."""
+    absent = set()
+    if not (np.asarray(env.status) == 2).any():
+        absent.add("casualty")
+    if not any(len(path) >= 2 for path in env.planned_paths.values()):
+        absent.add("planned route")
+    return absent
+
+
 def _contour_interval(span: float) -> float:
     raw = span / 12.0
     base = 10.0 ** np.floor(np.log10(raw))
@@ -155,6 +166,9 @@ class TopDownViewer(PygameViewer):
 
     def legend_items(self) -> list[LegendItem]:
         return march_legend(self.env, topdown=True)
+
+    def legend_shown(self, item: LegendItem) -> bool:
+        return item.label not in absent_marks(self.env)
 
     # -- terrain images ------------------------------------------------------------------------
     def _terrain_image(self, x: np.ndarray, y: np.ndarray, tint: bool) -> np.ndarray:

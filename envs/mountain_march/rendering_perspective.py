@@ -29,6 +29,7 @@ from antmarch.envs.mountain_march.rendering import (
     GROUP_COLOURS,
     PATH,
     PATH_EDGE,
+    absent_marks,
     draw_sniper,
     march_legend,
     status_text,
@@ -252,6 +253,9 @@ class PerspectiveViewer(PygameViewer):
 
     def legend_items(self) -> list[LegendItem]:
         return march_legend(self.env, topdown=False)
+
+    def legend_shown(self, item: LegendItem) -> bool:
+        return item.label not in absent_marks(self.env)
 
     def _mesh_vertices(self) -> tuple[np.ndarray, np.ndarray]:
         """The mesh's exaggerated 3D vertices and its triangles (two per grid cell)."""
