@@ -112,7 +112,11 @@ class _Progress:
         now = time.monotonic()
         if now >= self.next:
             self.next = now + self.EVERY_S
-            log(progress_line(steps, env.max_cycles, len(env.agents), len(env.possible_agents), self.last, now))
+            log(
+                progress_line(
+                    steps, env.max_cycles, len(env.agents), len(env.possible_agents), self.last, now
+                )
+            )
             self.last = (steps, now)
 
 

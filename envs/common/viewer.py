@@ -51,7 +51,8 @@ _RIM = np.array([[40, 40, 40]], dtype=np.uint8)  # the outline of each body's di
 BAND = (252, 252, 250)  # the header and legend bands
 BAND_RULE = (150, 150, 150)  # the line between a band and the scene
 BAND_TEXT = (25, 25, 25)
-MIN_AGENT_RADIUS_PX = 4.0  # an agent is drawn at its true radius, but never smaller than this (seen at 480 px)
+# an agent is drawn at its true radius, but never smaller than this, so it is seen at 480 px
+MIN_AGENT_RADIUS_PX = 4.0
 
 
 def agent_radius_px(radius_m: float, scale: float) -> float:
