@@ -153,7 +153,8 @@ def scene_data(draw):
         )
         path = draw(st.sampled_from([p for p in PATHS if _exists(data, p)] or [("name",)]))
         if op == "replace":
-            _set(data, path, draw(ODD))
+            # a copy: ODD hands out the same list objects each time, which a later op would mutate
+            _set(data, path, copy.deepcopy(draw(ODD)))
         elif op == "nudge" and isinstance(_get(data, path), (int, float)):
             dv = draw(st.floats(-60, 60))
             _set(data, path, _number_op(lambda v, dv=dv: v + dv, _get(data, path)))
