@@ -29,7 +29,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="runs per figure; medians are reported (>= 3; default 5, --crowd 3)",
     )
     p.add_argument("--steps", type=int, default=200, help="env steps per run")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the envs' resets (default: 0)")
     p.add_argument(
         "--counts",
         type=int,
