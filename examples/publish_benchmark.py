@@ -6,9 +6,10 @@ Runs (or resumes) the suite into ``--out``, then prints the leaderboard. With ``
 also writes what the repository commits: the cells as one file
 (``agents/benchmark/results/v0.json``), the tasks' behaviour digests
 (``agents/benchmark/results/digests_v0.json``), the leaderboard between the README's
-``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` marks, and the performance
-profiles (``examples/figures/benchmark_profiles.png``). ``tests/test_benchmark.py`` renders the
-README's block from the committed cells and fails if they differ.
+``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end -->`` marks, the per-task tables
+between the same marks of ``docs/benchmark.md``, and the performance profiles
+(``examples/figures/benchmark_profiles.png``). ``tests/test_benchmark.py`` renders both blocks
+from the committed cells and fails if they differ.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from antmarch.agents.output.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+DOCS_PAGE = ROOT / "docs" / "benchmark.md"
 START, END = "<!-- leaderboard:start -->\n", "<!-- leaderboard:end -->"
 
 
@@ -37,15 +39,18 @@ def main() -> None:
     ap.add_argument(
         "--write", action="store_true", help="write the committed results, digests, README block, figure"
     )
+    ap.add_argument("--no-run", action="store_true", help="publish the cells already in --out, run nothing")
     args = ap.parse_args()
-    t0 = time.perf_counter()
-    res = run_suite(
-        args.out, DEFAULT_TEAMS.split(","), suite=args.suite, max_workers=args.workers, drop_unfit=True
-    )
-    wall = time.perf_counter() - t0
-    print(
-        f"suite {args.suite}: {res['cells']} cells, ran {res['ran']} in {wall:.0f} s, {len(res['failed'])} failed"
-    )
+    if not args.no_run:
+        t0 = time.perf_counter()
+        res = run_suite(
+            args.out, DEFAULT_TEAMS.split(","), suite=args.suite, max_workers=args.workers, drop_unfit=True
+        )
+        wall = time.perf_counter() - t0
+        print(
+            f"suite {args.suite}: {res['cells']} cells, ran {res['ran']} in {wall:.0f} s, "
+            f"{len(res['failed'])} failed"
+        )
     cells = scores.load_cells([args.out])
     keep = sorted(cells, key=lambda c: (c["task"], c["team"], c["seed"]))
     rep = leaderboard.report([args.out], suite=args.suite, references=[])
@@ -60,10 +65,10 @@ def main() -> None:
     results = leaderboard.PUBLISHED / f"{args.suite}.json"
     atomic_write(results, (json.dumps({"suite": args.suite, "cells": keep}, sort_keys=True) + "\n").encode())
     leaderboard.write_json(digests, leaderboard.PUBLISHED / f"digests_{args.suite}.json")
-    text = README.read_text()
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
-    atomic_write(README, (head + START + md + END + tail).encode())
+    for page, block in ((README, leaderboard.markdown(rep, per_task=False)), (DOCS_PAGE, md)):
+        head, rest = page.read_text().split(START, 1)
+        _, tail = rest.split(END, 1)
+        atomic_write(page, (head + START + block + END + tail).encode())
     leaderboard.plot_profiles(
         [results], ROOT / "examples" / "figures" / "benchmark_profiles.png", suite=args.suite
     )

@@ -217,9 +217,13 @@ def test_interval_estimates_agree_with_rliable():
 
 def test_the_readme_leaderboard_is_rendered_from_the_committed_results():
     published = leaderboard.PUBLISHED / "v0.json"
-    readme = (ROOT / "README.md").read_text()
-    block = readme.split("<!-- leaderboard:start -->\n", 1)[1].split("<!-- leaderboard:end -->", 1)[0]
-    assert block == leaderboard.markdown(leaderboard.report([published], references=[]))
+    rep = leaderboard.report([published], references=[])
+    for page, per_task in (("README.md", False), ("docs/benchmark.md", True)):
+        text = (ROOT / page).read_text()
+        block = text.split("<!-- leaderboard:start -->\n", 1)[1].split("<!-- leaderboard:end -->", 1)[0]
+        assert block == leaderboard.markdown(rep, per_task=per_task), (
+            f"{page}'s leaderboard is not the committed one"
+        )
 
 
 @pytest.mark.parametrize("which", [0, -1])

@@ -101,26 +101,31 @@ def report(
     }
 
 
+def _f(x: float) -> str:
+    return f"{round(x, 2) + 0.0:.2f}"  # + 0.0: no "-0.00" for a value that rounds to zero
+
+
 def _ci(lo_hi: Sequence[float]) -> str:
-    return f"[{lo_hi[0]:.2f}, {lo_hi[1]:.2f}]"
+    return f"[{_f(lo_hi[0])}, {_f(lo_hi[1])}]"
 
 
-def markdown(rep: dict) -> str:
-    """The leaderboard, then one table per task, in Markdown."""
+def markdown(rep: dict, per_task: bool = True) -> str:
+    """The leaderboard and the probabilities of improvement, then (``per_task``) one table per task,
+    in Markdown."""
     lines = [
         "| team | IQM score | 95% CI | mean score | 95% CI | tasks | runs | failed cells |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rep["leaderboard"]:
         lines.append(
-            f"| {r['team']} | {r['iqm']:.2f} | {_ci(r['iqm_ci'])} | {r['mean']:.2f} | {_ci(r['mean_ci'])} "
+            f"| {r['team']} | {_f(r['iqm'])} | {_ci(r['iqm_ci'])} | {_f(r['mean'])} | {_ci(r['mean_ci'])} "
             f"| {r['tasks']} | {r['runs']} | {len(r['failed'])} |"
         )
     if rep["improvement"]:
         lines += ["", "| P(X > Y) | X | Y | 95% CI | tasks |", "|---|---|---|---|---|"]
         for p in rep["improvement"]:
             lines.append(f"| {p['p']:.2f} | {p['x']} | {p['y']} | {_ci(p['ci'])} | {p['tasks']} |")
-    for task, t in rep["tasks"].items():
+    for task, t in rep["tasks"].items() if per_task else ():
         a = t["anchors"]
         lines += [
             "",

@@ -68,6 +68,8 @@ class BenchTask:
     train_seeds, eval_seeds: disjoint reset seeds.
     max_cycles: the episode's length in steps (the episode budget).
     spawn_area_m2: the spawn region's area per person (``starts="spawn-region"``).
+    spawn_far: the least distance from the spawn region to every exit, a share of the scene's
+        diagonal.
     closures: exits closed at each reset, drawn from the seed (RiMEA 9's kind of test).
     level: easy, medium or hard.
     quick: part of ``--quick``.
@@ -89,6 +91,7 @@ class BenchTask:
     eval_seeds: tuple[int, ...] = tuple(range(10_000, 10_020))
     max_cycles: int = 3000
     spawn_area_m2: float = 4.0
+    spawn_far: float = 0.25
     closures: int = 0
     level: str = "easy"
     quick: bool = False
@@ -131,7 +134,7 @@ class BenchTask:
         rng = np.random.default_rng([_stable(self.id), int(seed)])
         options: dict | None = None
         if self.starts == "spawn-region":
-            options = {"spawn_regions": [_spawn_region(kwargs, rng, self.spawn_area_m2)]}
+            options = {"spawn_regions": [_spawn_region(kwargs, rng, self.spawn_area_m2, self.spawn_far)]}
         elif self.starts == "start-goal":
             kwargs.update(_start_goal(kwargs, rng))
         if self.closures:
@@ -143,8 +146,10 @@ class BenchTask:
         return kwargs, options
 
     def describe(self) -> dict[str, Any]:
-        """The task as JSON-able data (what ``antmarch benchmark list --json`` prints)."""
-        return {
+        """The task as JSON-able data (what ``antmarch benchmark list --json`` prints); ``spawn_far``
+        only where a task sets it (it came after the first tasks' digests)."""
+        extra = {"spawn_far": self.spawn_far} if self.spawn_far != BenchTask.spawn_far else {}
+        return extra | {
             "id": self.id,
             "env": self.env,
             "level": self.level,
@@ -295,10 +300,10 @@ def _bottleneck(width: str) -> dict:
 MAP_GENERATORS["bottleneck"] = _bottleneck
 
 
-def _spawn_region(kwargs: dict, rng: np.random.Generator, area: float) -> list[list[float]]:
+def _spawn_region(kwargs: dict, rng: np.random.Generator, area: float, far: float) -> list[list[float]]:
     """A square spawn region placed at random where the scene's people may start, ``area`` m²
-    per person, at least a quarter of the scene's diagonal from every exit, so every episode starts
-    somewhere else."""
+    per person, at least ``far`` times the scene's diagonal from every exit, so every episode
+    starts somewhere else."""
     from shapely.geometry import Point, box
 
     from antmarch.envs.evacuation.spawn import free_space
@@ -309,7 +314,7 @@ def _spawn_region(kwargs: dict, rng: np.random.Generator, area: float) -> list[l
     side = max(4.0, math.sqrt(area * n))
     free = free_space(scene, 0.5, 6.0)
     x0, y0, x1, y1 = scene.bounds
-    far = 0.25 * math.hypot(x1 - x0, y1 - y0)
+    far = far * math.hypot(x1 - x0, y1 - y0)
     exits = [Point(np.mean(e.polygon, axis=0)) for e in scene.exits]
     for _ in range(2000):
         cx = rng.uniform(x0 + side / 2, x1 - side / 2)
@@ -461,11 +466,12 @@ register_task(
         "station-crowd1000",
         0,
         "evacuation",
-        "1000 people in ten groups, one minute: how many get out, how soon",
+        "1000 people in ten groups, starting anywhere in the station; 150 s: who gets out, how soon",
         env_kwargs={"scene": "station", "n_groups": 10, "n_followers": 99},
         starts="spawn-region",
         spawn_area_m2=1.0,
-        max_cycles=600,
+        spawn_far=0.08,
+        max_cycles=1500,
         level="hard",
         metrics=_STATION_METRICS,
     )
