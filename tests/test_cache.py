@@ -146,11 +146,7 @@ def test_a_read_only_warm_cache_is_used(warm):
     enter.
     """
     folder, expected = warm
-    user = None
-    if os.geteuid() == 0:
-        if shutil.which("setpriv") is None:
-            pytest.skip("running as root, and setpriv (util-linux) is missing: apt-get install -y util-linux")
-        user = "65534"  # nobody
+    user = _unprivileged_user()
     base = Path(tempfile.mkdtemp(prefix="antmarch-ro-cache-"))
     try:
         base.chmod(0o755)
@@ -182,11 +178,7 @@ def test_a_read_only_warm_cache_is_used(warm):
 
 def test_a_damaged_file_in_a_read_only_cache_names_the_folder_to_delete(warm):
     folder, expected = warm
-    user = None
-    if os.geteuid() == 0:
-        if shutil.which("setpriv") is None:
-            pytest.skip("running as root, and setpriv (util-linux) is missing: apt-get install -y util-linux")
-        user = "65534"
+    user = _unprivileged_user()
     base = Path(tempfile.mkdtemp(prefix="antmarch-ro-cache-"))
     try:
         base.chmod(0o755)
@@ -202,6 +194,21 @@ def test_a_damaged_file_in_a_read_only_cache_names_the_folder_to_delete(warm):
             if p.is_dir():
                 p.chmod(0o755)
         shutil.rmtree(base)
+
+
+def _unprivileged_user() -> str | None:
+    """``nobody``'s uid when running as root (None otherwise); skips, naming the fix, where nobody
+    could not import the checkout (a clone inside a folder only root may enter)."""
+    if os.geteuid() != 0:
+        return None
+    if shutil.which("setpriv") is None:
+        pytest.skip("running as root, and setpriv (util-linux) is missing: apt-get install -y util-linux")
+    for parent in ROOT.parents:
+        if not parent.stat().st_mode & stat.S_IXOTH:
+            pytest.skip(
+                f"the checkout is inside {parent}, which only its owner may enter: chmod o+x {parent}"
+            )
+    return "65534"  # nobody
 
 
 def _make_read_only(folder: Path) -> None:
