@@ -28,7 +28,28 @@ except ImportError as exc:  # pragma: no cover - the message is the point
 __all__ = ["ArrayVecEnv", "BatchedVecEnv"]
 
 
-class ArrayVecEnv(VecEnv):
+class _SlotMethods:
+    """What both vector envs answer alike about their slots (``k`` slots per env copy)."""
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        copies = self._copies()
+        return [
+            getattr(copies[i // self.k], method_name)(*method_args, **method_kwargs)
+            for i in self._indices(indices)
+        ]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+
+class ArrayVecEnv(_SlotMethods, VecEnv):
     """SB3 ``VecEnv`` of ``n_envs`` copies of ``env_fn()`` stepped through ``step_arrays``.
 
     :class:`ArrayVecEnv` is a Stable-Baselines3 ``VecEnv`` of ``n_envs`` copies of an antmarch env,
@@ -186,24 +207,11 @@ class ArrayVecEnv(VecEnv):
         for i in {i // self.k for i in self._indices(indices)}:
             setattr(self.envs[i], attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        return [
-            getattr(self.envs[i // self.k], method_name)(*method_args, **method_kwargs)
-            for i in self._indices(indices)
-        ]
-
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
-
-    def _indices(self, indices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
+    def _copies(self) -> list[Any]:
+        return self.envs
 
 
-class BatchedVecEnv(VecEnv):
+class BatchedVecEnv(_SlotMethods, VecEnv):
     """SB3 ``VecEnv`` of ``n_envs`` copies of env ``name`` on the batched API (see the module).
 
     name: an env module (``"evacuation_v0"``, ``"mountain_march_v0"``); env_kwargs: the env's own.
@@ -348,18 +356,5 @@ class BatchedVecEnv(VecEnv):
         for i in {i // self.k for i in self._indices(indices)}:
             setattr(self.vector.envs[i], attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        return [
-            getattr(self.vector.envs[i // self.k], method_name)(*method_args, **method_kwargs)
-            for i in self._indices(indices)
-        ]
-
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
-
-    def _indices(self, indices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
+    def _copies(self) -> list[Any]:
+        return self.vector.envs
