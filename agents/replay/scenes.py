@@ -144,6 +144,21 @@ def _lines(paths: list[np.ndarray], z_of) -> tuple[list, list, list]:
 
 
 # -- the scenes --------------------------------------------------------------------------------------
+def _floor_view(page_scene: Any, bounds) -> None:
+    """Axes, aspect, camera, marker and route style of a page over a floor plan within ``bounds``."""
+    x0, y0, x1, y1 = bounds
+    page_scene.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
+    side = max(x1 - x0, y1 - y0)
+    # walls drawn twice their height against the floor, so that they read as walls from afar
+    page_scene.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
+    page_scene.route_step = None
+    page_scene.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
+    page_scene.marker = 6
+    page_scene.route_colour = "rgb(40,90,220)"
+    page_scene.route_width = 5
+    page_scene.time_unit = "s"
+
+
 class _Scene:
     """The static traces, the axes and how to place routes and fires, of one env kind.
 
@@ -426,17 +441,7 @@ class _StationScene(_Scene):
 
     def _set_view(self, scene: Any) -> None:
         """Axes, aspect, camera and the words and sizes the page uses for the station."""
-        x0, y0, x1, y1 = scene.bounds
-        self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
-        side = max(x1 - x0, y1 - y0)
-        # walls drawn twice their height against the floor, so that they read as walls from afar
-        self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
-        self.route_step = None
-        self.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
-        self.marker = 6
-        self.route_colour = "rgb(40,90,220)"
-        self.route_width = 5
-        self.time_unit = "s"
+        _floor_view(self, scene.bounds)
         self.out_word = "evacuated"
         self.dead_word = "dead"
         self.walking_word = "walking"
@@ -473,15 +478,7 @@ class PlaneScene(_Scene):
                  "line": {"color": "rgb(40,160,40)", "width": 6}, "hoverinfo": "skip"}
             )  # fmt: skip
             self.legend.append(("goal", "rgb(40,160,40)", "box"))
-        self.axes = {"x": (x0, x1), "y": (y0, y1), "z": (0.0, 3 * WALL_HEIGHT)}
-        side = max(x1 - x0, y1 - y0)
-        self.aspect = {"x": (x1 - x0) / side, "y": (y1 - y0) / side, "z": 6 * WALL_HEIGHT / side}
-        self.route_step = None
-        self.eye = {"x": -0.34, "y": -0.92, "z": 0.86}
-        self.marker = 6
-        self.route_colour = "rgb(40,90,220)"
-        self.route_width = 5
-        self.time_unit = "s"
+        _floor_view(self, (x0, y0, x1, y1))
         names = rep.outcome_names
         self.out_word = names[0] if names else "out"
         self.dead_word = names[1] if len(names) > 1 else "lost"
