@@ -331,36 +331,19 @@ class MountainMarchEnv(WalkingEnv):
         return self._observe()[0]
 
     def _advance(self, act: np.ndarray, t: float):
-        dyn = self.config.dynamics
         idx = self._idx
         n = len(idx)
-        terms = np.zeros((n, len(REWARD_TERMS)))
-        damage = np.empty(n)
-        length = np.empty(n)
-        in_view = np.empty(n, dtype=np.bool_)
+        terms = np.empty((n, len(REWARD_TERMS)))
         status = np.empty(n, dtype=np.int64)
         obs = self._dicts.new_observations(self._obs_dim)
-        gap = np.empty(n)
         step_and_observe(
             self._pos, self._z, self._health, idx, act, self._fitness, self._active,
             self.layout.column_ahead, self._spacing, self._kp, self._kw, self._time_frac(),
-            obs, gap, terms[:, 0], terms[:, 1], damage, length, in_view, status,
+            self._metrics, self._time, self.config.dynamics.dt, self._weights, obs, terms, status,
         )  # fmt: skip
-        m = self._metrics
-        m[idx, M_TIME] = self._time
-        m[idx, M_PATH] += length
-        m[idx, M_EXPOSURE] += dyn.dt * in_view
-        m[idx, M_CLIMB] += terms[:, 1]
-        m[idx, M_DAMAGE] += damage
         done = status != MARCHING
         if done.any():
             self._status[idx] = status
-        terms[:, 2] = damage
-        terms[:, 3] = status == CASUALTY
-        terms[:, 4] = status == ARRIVED
-        terms[:, 5] = 1.0
-        terms[:, 6] = gap
-        terms *= self._weights
         return obs, terms.sum(axis=1), terms, done
 
     def _info_metric_source(self) -> np.ndarray:

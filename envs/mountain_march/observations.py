@@ -149,15 +149,45 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
 @njit(cache=True, nogil=True)
 def step_and_observe(
     pos, z, health, live, act, fitness, active, ahead_of, spacing, p, w, time_frac,
-    out_obs, out_spacing, out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+    metrics, time_now, dt, weights, out_obs, out_terms, out_status,
 ):  # fmt: skip
     """One env step in one call: :func:`~antmarch.envs.mountain_march.dynamics.march_step` of
-    agents ``live``, the agents that finished leave ``active``, then :func:`observe` of them all."""
+    agents ``live``, the agents that finished leave ``active``, then :func:`observe` of them all,
+    and the step's scoring.
+
+    Row ``k`` (agent ``live[k]``) of ``out_terms`` (n, 7) gets the weighted reward terms (the
+    ``weights`` of progress, climb, damage, casualty, arrival, time and spacing, in that order)
+    and ``out_status[k]`` the agent's status. The agent's row of ``metrics`` (N, 5) gets the
+    time ``time_now`` (s) and adds its path length, ``dt`` (s) if a sniper saw it, its climb and
+    its damage.
+    """
+    n = live.shape[0]
+    progress = np.empty(n)
+    climb = np.empty(n)
+    damage = np.empty(n)
+    length = np.empty(n)
+    in_view = np.empty(n, dtype=np.bool_)
+    gap = np.empty(n)
     march_step(
         pos, z, health, live, act, fitness, p, w,
-        out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+        progress, climb, damage, length, in_view, out_status,
     )  # fmt: skip
-    for k in range(live.shape[0]):
+    for k in range(n):
         if out_status[k] != 0:
             active[live[k]] = False
-    observe(out_obs, out_spacing, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)
+    observe(out_obs, gap, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)
+    for k in range(n):
+        i = live[k]
+        metrics[i, 0] = time_now
+        metrics[i, 1] += length[k]
+        metrics[i, 2] += dt * (1.0 if in_view[k] else 0.0)
+        metrics[i, 3] += climb[k]
+        metrics[i, 4] += damage[k]
+        st = out_status[k]
+        out_terms[k, 0] = progress[k] * weights[0]
+        out_terms[k, 1] = climb[k] * weights[1]
+        out_terms[k, 2] = damage[k] * weights[2]
+        out_terms[k, 3] = (1.0 if st == 2 else 0.0) * weights[3]
+        out_terms[k, 4] = (1.0 if st == 1 else 0.0) * weights[4]
+        out_terms[k, 5] = 1.0 * weights[5]
+        out_terms[k, 6] = gap[k] * weights[6]
