@@ -248,6 +248,8 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
         self.k = len(self.exposed)
         self._exposed_rows = np.flatnonzero(~covered)
         self._scripted_rows = np.flatnonzero(covered)
+        # the slots' columns of the batch's arrays: all of them (a view, not a copy) without scripted agents
+        self._slot_cols = slice(None) if self.k == vec.num_agents else self._exposed_rows
         super().__init__(vec.num_envs * self.k, vec.observation_space, vec.action_space)
         self._policy_seed = policy_seed
         self._episodes = np.zeros(vec.num_envs, dtype=np.int64)
@@ -301,16 +303,17 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
         e, k = vec.num_envs, self.k
         actions = self._actions.reshape(e, k, *self._full.shape[2:])
         full = self._full
-        full[:, self._exposed_rows] = actions
+        cols = self._slot_cols
+        full[:, cols] = actions
         if self.teams:
             self._scripted_actions()
         obs, rewards, _, truncs, alive = vec.step(full)
-        slot_rewards = rewards[:, self._exposed_rows].astype(np.float32)
-        slot_obs = obs[:, self._exposed_rows].copy()
+        slot_rewards = rewards[:, cols].astype(np.float32)
+        slot_obs = obs[:, cols].copy()
         self._returns += slot_rewards
         self._lengths += 1
         # a copy's episode ends for the slots when its last exposed agent has gone
-        over = vec.ended | ~alive[:, self._exposed_rows].any(axis=1)
+        over = vec.ended | ~alive[:, cols].any(axis=1)
         infos: list[dict] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(over):
             if vec.ended[i]:

@@ -2,7 +2,7 @@
 
 :func:`batch_world_step` runs :func:`~antmarch.envs.evacuation.step.world_step` for every copy
 in a loop over a run of copies (the batch hands each of its threads one), from each copy's own
-state arrays (numba typed lists of the very arrays the envs hold, so the envs' views follow),
+state arrays (a numba typed list of tuples of the very arrays the envs hold, so the envs' views follow),
 and scatters the results into the batch's arrays. It is what each copy's
 ``EvacuationEnv._advance`` does when nothing in the episode needs Python per step: no spreading
 fire (it draws from the env's generator), no inflow, no measurement lines or areas, no reset
@@ -31,15 +31,15 @@ __all__ = ["FusedEvacuation", "batch_world_step"]
 # OpenMP layer spins at its barriers, which on a machine busy with other processes costs more
 # than the loop itself.)
 @njit(cache=True, error_model="numpy", nogil=True)
-def batch_world_step(
-    lo, hi, pos, vel, fs, status, ahead, alive, act, p, weights, w, times, obs, rewards, terms, done
-):  # fmt: skip
-    """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its live agents ``alive[e]``, velocity
-    fractions ``act[e]`` (N, 2), time ``times[e]``), results scattered into ``obs`` (E, N, D),
-    ``rewards`` (E, N), ``terms`` (E, N, T) and ``done`` (E, N), zero for the agents not alive."""
+def batch_world_step(lo, hi, states, alive, act, p, weights, w, times, obs, rewards, terms, done):
+    """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its state arrays ``states[e]``: pos, vel,
+    fs, status, ahead; its live agents ``alive[e]``, velocity fractions ``act[e]`` (N, 2), time
+    ``times[e]``), results scattered into ``obs`` (E, N, D), ``rewards`` (E, N), ``terms``
+    (E, N, T) and ``done`` (E, N), zero for the agents not alive."""
     dim = obs.shape[2]
     n_terms = terms.shape[2]
     for e in range(lo, hi):
+        pos, vel, fs, status, ahead = states[e]
         idx = np.flatnonzero(alive[e])
         n = idx.shape[0]
         a = np.empty((n, 2))
@@ -48,20 +48,17 @@ def batch_world_step(
             a[k, 1] = act[e, idx[k], 1]
         o = np.empty((n, dim), dtype=np.float32)
         t = np.empty((n, n_terms))
-        r = world_step(
-            pos[e], vel[e], fs[e], status[e], ahead[e], idx, a, p, weights, w, times[e], False, o, t
-        )
+        r = world_step(pos, vel, fs, status, ahead, idx, a, p, weights, w, times[e], False, o, t)
         obs[e] = 0.0
         rewards[e] = 0.0
         terms[e] = 0.0
         done[e] = False
-        st = status[e]
         for k in range(n):
             j = idx[k]
             obs[e, j] = o[k]
             rewards[e, j] = r[k]
             terms[e, j] = t[k]
-            done[e, j] = st[j] != ACTIVE and st[j] != WAITING
+            done[e, j] = status[j] != ACTIVE and status[j] != WAITING
 
 
 def eligible(env: Any) -> bool:
@@ -85,9 +82,10 @@ class FusedEvacuation:
         held = [(env._pos, env._vel, env._fs, env._status, env._ahead) for env in self.envs]
         if len(held) != len(self._held) or any(
             a is not b for h, g in zip(held, self._held) for a, b in zip(h, g)
-        ):  # the lists hold the arrays themselves: made again only when an env has new ones
+        ):  # the list holds the arrays themselves: made again only when an env has new ones
             self._held = held
-            self._lists = [List([h[c] for h in held]) for c in range(5)]
+            # one list of each copy's arrays: each typed list an argument costs a type look-up per call
+            self._states = List(held)
         return True
 
     def step(
@@ -100,7 +98,7 @@ class FusedEvacuation:
         first = envs[0]
         times = np.array([env._time for env in envs])
         rest = (
-            *self._lists,
+            self._states,
             alive,
             act,
             first._kp,
