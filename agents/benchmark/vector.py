@@ -17,7 +17,10 @@ warm-up step; random actions drawn before the clock starts):
   PettingZoo SB3 recipe, :func:`~antmarch.agents.rl.sb3.make_vec_env`), of the SB3 vector env on
   the batched API (:class:`~antmarch.agents.rl.vec_env.BatchedVecEnv`) and of ``VectorEnv``
   itself, their runs alternating; ``ratio`` and ``raw_ratio`` are the median per-run ratios
-  to SuperSuit's. Needs the ``rl`` extra; left out (with the reason) without it.
+  to SuperSuit's. Each side of a run repeats its episode of ``steps`` steps (from the same
+  reset, timed without the resets) until it has stepped :data:`MIN_RUN_SECONDS`, so a short
+  wait for a busy machine's scheduler cannot swing a ratio. Needs the ``rl`` extra; left out
+  (with the reason) without it.
 - ``rss_mb``: the peak resident memory (VmHWM) of a fresh Python process that imports the batched
   API, builds the evacuation at 4 x 1000, resets it and runs ``steps`` steps.
 
@@ -190,6 +193,24 @@ def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, see
     return out
 
 
+# Each side of a run of the SuperSuit comparison steps for at least this long (s), its episode
+# of ``steps`` steps timed again from the same reset as often as that takes: the batched side's
+# episode is over in a few milliseconds, short enough for one wait on a busy machine's
+# scheduler to halve its figure, and with it the ratio.
+MIN_RUN_SECONDS = 0.5
+
+
+def _repeated(episode: Callable[[], float]) -> tuple[float, int]:
+    """(seconds, episodes) of ``episode()`` (which returns the seconds it was timed) called
+    until those add up to :data:`MIN_RUN_SECONDS`."""
+    spent = 0.0
+    n = 0
+    while n == 0 or spent < MIN_RUN_SECONDS:
+        spent += episode()
+        n += 1
+    return spent, n
+
+
 def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
     try:
         from antmarch.agents.rl.sb3 import make_vec_env
@@ -205,18 +226,23 @@ def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
     raw = VectorEnv("evacuation_v0", copies, **kw)
 
     def sb3_run(vec: Any, r: int) -> float:
-        vec.seed(seed + r)
-        vec.reset()
         acts = np.random.default_rng(seed + r).uniform(-1, 1, (steps + 1, vec.num_envs, 2)).astype(np.float32)
-        vec.step(acts[0])
-        t0 = time.perf_counter()
-        for k in range(1, steps + 1):
-            vec.step(acts[k])
-        return copies * steps / (time.perf_counter() - t0)
+
+        def episode() -> float:
+            vec.seed(seed + r)
+            vec.reset()
+            vec.step(acts[0])
+            t0 = time.perf_counter()
+            for k in range(1, steps + 1):
+                vec.step(acts[k])
+            return time.perf_counter() - t0
+
+        spent, n = _repeated(episode)
+        return copies * steps * n / spent
 
     def raw_run(r: int) -> float:
-        spent, _ = _timed_run(raw, seed + r, steps)
-        return copies * steps / spent
+        spent, n = _repeated(lambda: _timed_run(raw, seed + r, steps)[0])
+        return copies * steps * n / spent
 
     makers: dict[str, Callable[[int], float]] = {
         "supersuit": lambda r: sb3_run(supersuit, r),
