@@ -184,3 +184,8 @@ def test_consumer_loops_read_what_each_trainer_reads():
     )
     assert out["peer"] is None and out["peer_reason"] == "not asked for (--no-peers)" and out["agents"] == 4
     assert all(len(row["runs"]) == 3 for row in out["consumers"].values())
+    # the share of env.step in its kernel, from a run with the kernel's calls timed, then put back
+    from antmarch.envs.evacuation import evacuation, step
+
+    assert 0.0 < out["kernel_share"] < 1.0
+    assert evacuation.world_step is step.world_step

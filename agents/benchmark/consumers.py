@@ -5,11 +5,15 @@
 peer, each consumer in turn) so that a load that drifts over the benchmark falls on both, and
 reports the medians of agent-steps/s, each consumer's ratio of the medians, and the load average
 before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
-inside it, as a trainer builds it.
+inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in calls of
+the env's step kernel (dispatch included), from one more step-only run with those calls timed,
+so the figures beside it are not slowed by the timing (None for an env with no kernel listed in
+:data:`~antmarch.agents.benchmark.vector.STEP_KERNELS`).
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 import statistics
 import time
@@ -78,6 +82,43 @@ def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
     return count / (time.perf_counter() - t0)
 
 
+def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
+    """Share of ``env.step`` spent in calls of the env's step kernel, over ``steps`` steps."""
+    from antmarch.agents.benchmark.vector import STEP_KERNELS
+
+    module_name = type(env.unwrapped).__module__
+    names = [k for kernels in STEP_KERNELS.values() for m, k in kernels if m == module_name]
+    if not names:
+        return None
+    module = importlib.import_module(module_name)
+    kernel = getattr(module, names[0])
+    inside = [0.0]
+
+    def timed(*args: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return kernel(*args)
+        finally:
+            inside[0] += time.perf_counter() - t0
+
+    env.reset(seed=seed)
+    pools = _actions(env, np.random.default_rng(seed), list(env.agents))
+    spent = 0.0
+    setattr(module, names[0], timed)
+    try:
+        for n in range(steps):
+            if not env.agents:
+                break
+            pool = pools[n % 8]
+            acts = {a: pool[a] for a in env.agents}
+            t0 = time.perf_counter()
+            env.step(acts)
+            spent += time.perf_counter() - t0
+    finally:
+        setattr(module, names[0], kernel)
+    return inside[0] / spent if spent > 0.0 else None
+
+
 def _load() -> float | None:
     try:
         return os.getloadavg()[0]
@@ -129,6 +170,9 @@ def consumer_loops(
     }
     if peer is None:
         out["peer_reason"] = reason
+    share_env = make_ours()
+    out["kernel_share"] = _kernel_share(share_env, steps, seed)
+    share_env.close()
     for consumer in CONSUMERS:
         mine = rates[("ours", consumer)]
         row: dict[str, Any] = {"agent_steps_per_s": statistics.median(mine), "runs": mine}

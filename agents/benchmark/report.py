@@ -132,3 +132,8 @@ def print_consumers(result: dict) -> None:
             + (f"{g:>5.1f}x" if g is not None else f"{'':>6}")
             + f"  {c['loops'][name]}"
         )
+    share = c.get("kernel_share")
+    if share is not None:
+        print(
+            f"env.step at {c['agents']} agents: {100 * share:.1f}% in its step kernel (the rest: reading the actions, building the dicts and infos)"
+        )
