@@ -6,7 +6,7 @@ peer, each consumer in turn) so that a load that drifts over the benchmark falls
 reports the medians of agent-steps/s, each consumer's ratio of the medians, and the load average
 before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
 inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in calls of
-the env's step kernel (dispatch included), from one more step-only run with those calls timed,
+the env's step kernels (dispatch included), from one more step-only run with those calls timed,
 so the figures beside it are not slowed by the timing (None for an env with no kernel listed in
 :data:`~antmarch.agents.benchmark.vector.STEP_KERNELS`).
 """
@@ -83,7 +83,7 @@ def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
 
 
 def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
-    """Share of ``env.step`` spent in calls of the env's step kernel, over ``steps`` steps."""
+    """Share of ``env.step`` spent in calls of the env's step kernels, over ``steps`` steps."""
     from antmarch.agents.benchmark.vector import STEP_KERNELS
 
     module_name = type(env.unwrapped).__module__
@@ -91,20 +91,24 @@ def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
     if not names:
         return None
     module = importlib.import_module(module_name)
-    kernel = getattr(module, names[0])
+    kernels = {name: getattr(module, name) for name in names}
     inside = [0.0]
 
-    def timed(*args: Any) -> Any:
-        t0 = time.perf_counter()
-        try:
-            return kernel(*args)
-        finally:
-            inside[0] += time.perf_counter() - t0
+    def timed(kernel: Callable) -> Callable:
+        def call(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return kernel(*args)
+            finally:
+                inside[0] += time.perf_counter() - t0
+
+        return call
 
     env.reset(seed=seed)
     pools = _actions(env, np.random.default_rng(seed), list(env.agents))
     spent = 0.0
-    setattr(module, names[0], timed)
+    for name, kernel in kernels.items():
+        setattr(module, name, timed(kernel))
     try:
         for n in range(steps):
             if not env.agents:
@@ -115,7 +119,8 @@ def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
             env.step(acts)
             spent += time.perf_counter() - t0
     finally:
-        setattr(module, names[0], kernel)
+        for name, kernel in kernels.items():
+            setattr(module, name, kernel)
     return inside[0] / spent if spent > 0.0 else None
 
 

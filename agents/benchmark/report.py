@@ -135,5 +135,5 @@ def print_consumers(result: dict) -> None:
     share = c.get("kernel_share")
     if share is not None:
         print(
-            f"env.step at {c['agents']} agents: {100 * share:.1f}% in its step kernel (the rest: reading the actions, building the dicts and infos)"
+            f"env.step at {c['agents']} agents: {100 * share:.1f}% in its step kernels (the rest: reading the actions, building the dicts and infos)"
         )

@@ -60,7 +60,10 @@ STEP_KERNELS = {
         ("antmarch.envs.evacuation.evacuation", "world_step"),
         ("antmarch.envs.evacuation.batch", "batch_world_step"),
     ),
-    "mountain_march_v0": (("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),),
+    "mountain_march_v0": (
+        ("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),
+        ("antmarch.envs.mountain_march.mountain_march", "score_step"),
+    ),
 }
 
 

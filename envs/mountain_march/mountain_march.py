@@ -231,6 +231,7 @@ from antmarch.envs.mountain_march.observations import (
     observation_layout,
     observe,
     patch_offsets,
+    score_step,
     step_and_observe,
 )
 from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig, kernel_params
@@ -333,13 +334,19 @@ class MountainMarchEnv(WalkingEnv):
     def _advance(self, act: np.ndarray, t: float):
         idx = self._idx
         n = len(idx)
-        terms = np.empty((n, len(REWARD_TERMS)))
+        progress, climb, damage, length, gap = np.empty((5, n))
+        in_view = np.empty(n, dtype=np.bool_)
         status = np.empty(n, dtype=np.int64)
         obs = self._dicts.new_observations(self._obs_dim)
         step_and_observe(
             self._pos, self._z, self._health, idx, act, self._fitness, self._active,
             self.layout.column_ahead, self._spacing, self._kp, self._kw, self._time_frac(),
-            self._metrics, self._time, self.config.dynamics.dt, self._weights, obs, terms, status,
+            obs, gap, progress, climb, damage, length, in_view, status,
+        )  # fmt: skip
+        terms = np.empty((n, len(REWARD_TERMS)))
+        score_step(
+            idx, self._metrics, self._time, self.config.dynamics.dt, self._weights,
+            progress, climb, damage, length, in_view, gap, status, terms,
         )  # fmt: skip
         done = status != MARCHING
         if done.any():

@@ -16,7 +16,7 @@ from antmarch.envs.mountain_march.dynamics import clamp, march_step
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import bilinear_height
 
-__all__ = ["observation_layout", "observe", "patch_offsets", "step_and_observe"]
+__all__ = ["observation_layout", "observe", "patch_offsets", "score_step", "step_and_observe"]
 
 
 def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
@@ -149,41 +149,39 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
 @njit(cache=True, nogil=True)
 def step_and_observe(
     pos, z, health, live, act, fitness, active, ahead_of, spacing, p, w, time_frac,
-    metrics, time_now, dt, weights, out_obs, out_terms, out_status,
+    out_obs, out_spacing, out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
 ):  # fmt: skip
     """One env step in one call: :func:`~antmarch.envs.mountain_march.dynamics.march_step` of
-    agents ``live``, the agents that finished leave ``active``, then :func:`observe` of them all,
-    and the step's scoring.
-
-    Row ``k`` (agent ``live[k]``) of ``out_terms`` (n, 7) gets the weighted reward terms (the
-    ``weights`` of progress, climb, damage, casualty, arrival, time and spacing, in that order)
-    and ``out_status[k]`` the agent's status. The agent's row of ``metrics`` (N, 5) gets the
-    time ``time_now`` (s) and adds its path length, ``dt`` (s) if a sniper saw it, its climb and
-    its damage.
-    """
-    n = live.shape[0]
-    progress = np.empty(n)
-    climb = np.empty(n)
-    damage = np.empty(n)
-    length = np.empty(n)
-    in_view = np.empty(n, dtype=np.bool_)
-    gap = np.empty(n)
+    agents ``live``, the agents that finished leave ``active``, then :func:`observe` of them all."""
     march_step(
         pos, z, health, live, act, fitness, p, w,
-        progress, climb, damage, length, in_view, out_status,
+        out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
     )  # fmt: skip
-    for k in range(n):
+    for k in range(live.shape[0]):
         if out_status[k] != 0:
             active[live[k]] = False
-    observe(out_obs, gap, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)
-    for k in range(n):
+    observe(out_obs, out_spacing, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)
+
+
+# A kernel apart from step_and_observe: folded into it, its loop made the whole kernel slower.
+@njit(cache=True, nogil=True)
+def score_step(
+    live, metrics, time_now, dt, weights, progress, climb, damage, length, in_view, gap, status, out_terms
+):  # fmt: skip
+    """The step's scoring from :func:`step_and_observe`'s per-agent outputs (row ``k``: agent ``live[k]``).
+
+    ``out_terms[k]`` (n, 7) gets the reward terms weighted by ``weights`` (progress, climb, threat
+    damage, casualty, arrival, time, spacing). The agent's row of ``metrics`` (N, 5) gets the time
+    ``time_now`` (s) and adds its path length, ``dt`` (s) if a sniper saw it, its climb and its damage.
+    """
+    for k in range(live.shape[0]):
         i = live[k]
         metrics[i, 0] = time_now
         metrics[i, 1] += length[k]
         metrics[i, 2] += dt * (1.0 if in_view[k] else 0.0)
         metrics[i, 3] += climb[k]
         metrics[i, 4] += damage[k]
-        st = out_status[k]
+        st = status[k]
         out_terms[k, 0] = progress[k] * weights[0]
         out_terms[k, 1] = climb[k] * weights[1]
         out_terms[k, 2] = damage[k] * weights[2]
