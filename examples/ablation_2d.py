@@ -2,6 +2,7 @@
 
     python examples/ablation_2d.py                    # 20 seeds, 20 held-out scenes
     python examples/ablation_2d.py --seeds 5 --scenes 5
+    python examples/ablation_2d.py --record           # also saves docs/results/ablation-2d.json
 
 Rows: ``aco_plus`` with all its additions; then without one of them (the others kept):
 
@@ -20,9 +21,13 @@ and the share of runs within 0.5 % of it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
+from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 from antmarch.envs import load_scene
 from antmarch.planners import ImprovedACOParams, PlusACOParams, Problem2D, prepare_2d
 from antmarch.planners.random_scenes import random_scene
@@ -66,29 +71,47 @@ def measure(n_seeds: int, n_scenes: int) -> list[dict]:
     return rows
 
 
-def markdown(rows: list[dict], n_scenes: int) -> str:
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def table(rows: list[dict], n_scenes: int, command: str) -> ResultTable:
     n = rows[0]["runs"]
-    out = [
-        f"| variant | station: median length, m | station: best iteration (median) | station: seeds at the optimum "
-        f"| {n_scenes} held-out scenes: gap to optimal (median / worst) | runs within 0.5 % |",
-        "|---|---|---|---|---|---|",
+    columns = [
+        "variant",
+        "station: median length, m",
+        "station: best iteration (median)",
+        "station: seeds at the optimum",
+        f"{n_scenes} held-out scenes: gap to optimal (median / worst)",
+        "runs within 0.5 %",
     ]
-    for r in rows:
-        out.append(
-            f"| {r['name']} | {r['station_median']:.2f} | {r['station_iteration']:g} | {r['station_hits']}/{n} "
-            f"| {100 * r['median_gap']:.2f}% / {100 * r['worst_gap']:.2f}% | {100 * r['within']:.1f}% |"
-        )
-    return "\n".join(out)
+    cells = [
+        [
+            r["name"],
+            f"{r['station_median']:.2f}",
+            f"{r['station_iteration']:g}",
+            f"{r['station_hits']}/{n}",
+            f"{100 * r['median_gap']:.2f}% / {100 * r['worst_gap']:.2f}%",
+            f"{100 * r['within']:.1f}%",
+        ]
+        for r in rows
+    ]
+    caption = (
+        f"aco_plus with each addition removed in turn, {n} seeds; held-out scenes random_scene(1000 + k)"
+    )
+    return table_from("ablation-2d", command, columns, cells, caption)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> None:
     parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds per variant and scene (default 20)")
     parser.add_argument("--scenes", type=int, default=20, help="held-out random scenes (default 20)")
-    args = parser.parse_args()
+    add_record_option(parser)
+    args = parser.parse_args(argv)
     if args.seeds < 1 or args.scenes < 1:
         parser.error("--seeds and --scenes: must be >= 1")
-    print(markdown(measure(args.seeds, args.scenes), args.scenes))
+    publish(
+        table(measure(args.seeds, args.scenes), args.scenes, command_of(__file__, argv)), ROOT, args.record
+    )
 
 
 if __name__ == "__main__":

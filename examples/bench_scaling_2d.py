@@ -11,20 +11,27 @@ b of time ~ n^b fitted between consecutive sizes and over all of them. The numbe
 obstacle vertices is capped by ``MAX_PLAN_VERTICES`` (planners/budget.py); sizes past it
 are reported as refused. ``--clearance`` plans for a body of that radius (the obstacles grown
 by it, ``--join`` the shape of their grown corners); the load average is printed with the table.
+``--record`` also saves docs/results/scaling-2d.json (with a clearance: scaling-2d-clearance.json).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import sys
 import time
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
+from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
 from antmarch.planners import PlanError, prepare_2d
 from antmarch.planners.geometry import CLEARANCE_JOINS, DEFAULT_CLEARANCE_JOIN
 from antmarch.planners.random_scenes import grid_scene
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _timed(fn):
@@ -61,7 +68,7 @@ def measure(n: int, repeats: int, clearance: float = 0.0, join: str = DEFAULT_CL
     }
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> None:
     parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5, help="fresh problems per size (default 5)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200, 1000], help="obstacle counts")
@@ -72,28 +79,38 @@ def main() -> None:
         default=DEFAULT_CLEARANCE_JOIN,
         help=f"grown corners (default {DEFAULT_CLEARANCE_JOIN}, as the planners')",
     )
-    args = parser.parse_args()
-    rows = []
-    print(
-        f"clearance {args.clearance} m, {args.join} corners; load average {os.getloadavg()[0]:.2f} at the start\n"
-    )
-    print(
-        "| obstacles | vertices | links | free space, s | MAKLINK graph, s | aco_improved 20x100, s "
-        "| graph + aco, s (wall) | graph + aco, s (CPU) | aco gap to its point-set optimum |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    add_record_option(parser)
+    args = parser.parse_args(argv)
+    rows, cells = [], []
+    load0 = os.getloadavg()[0]
     for n in args.sizes:
         try:
             r = measure(n, max(1, args.repeats), args.clearance, args.join)
         except (PlanError, ValueError) as e:
-            print(f"| {n} | - | - | refused: {e} | | | | | |")
+            cells.append([n, "-", "-", f"refused: {e}", "", "", "", "", ""])
             continue
         rows.append(r)
-        print(
-            f"| {n} | {r['vertices']} | {r['links']} | {r['free']:.3f} | {r['graph']:.3f} | {r['aco']:.3f} "
-            f"| {r['graph'] + r['aco']:.3f} | {r['cpu_graph'] + r['cpu_aco']:.3f} | {100 * r['gap']:.2f}% |",
-            flush=True,
+        cells.append(
+            [n, r["vertices"], r["links"], f"{r['free']:.3f}", f"{r['graph']:.3f}", f"{r['aco']:.3f}"]
+            + [
+                f"{r['graph'] + r['aco']:.3f}",
+                f"{r['cpu_graph'] + r['cpu_aco']:.3f}",
+                f"{100 * r['gap']:.2f}%",
+            ]
         )
+        print(f"{n} obstacles done", file=sys.stderr, flush=True)
+    columns = [
+        "obstacles",
+        "vertices",
+        "links",
+        "free space, s",
+        "MAKLINK graph, s",
+        "aco_improved 20x100, s",
+        "graph + aco, s (wall)",
+        "graph + aco, s (CPU)",
+        "aco gap to its point-set optimum",
+    ]
+    note = ""
     if len(rows) >= 2:
         ns = np.array([r["n"] for r in rows], dtype=float)
         ts = np.array([r["cpu_graph"] + r["cpu_aco"] for r in rows])
@@ -102,8 +119,13 @@ def main() -> None:
             for i in range(len(rows) - 1)
         )
         b = np.polyfit(np.log(ns), np.log(ts), 1)[0]
-        print(f"\ngrowth exponent b of CPU time (graph + aco) ~ n^b: {steps}; fitted over all sizes: {b:.2f}")
-    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+        note = f"Growth exponent b of CPU time (graph + aco) ~ n^b: {steps}; fitted over all sizes: {b:.2f}."
+    caption = (
+        f"clearance {args.clearance} m, {args.join} corners, median of {max(1, args.repeats)} fresh problems; "
+        f"load average {load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end (read the CPU column)"
+    )
+    name = "scaling-2d" if args.clearance == 0 else "scaling-2d-clearance"
+    publish(table_from(name, command_of(__file__, argv), columns, cells, caption, note), ROOT, args.record)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The paper's leader idea, measured: one leader plans for its group, or every agent plans its own route.
 
-    python examples/leader_idea.py --seeds 20 --sizes 5,10,20
+    python examples/leader_idea.py --seeds 20 --sizes 5,10,20 [--record]
 
 "When we calculate the path of a leader agent, other agents would follow the leader. By this
 way, it can improve the computational efficiency in the large-scale scene" (Yan 2017). The
@@ -17,9 +17,13 @@ start (the visibility optimum, same clearance), and the evacuated share and epis
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import compare
+from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
+
+ROOT = Path(__file__).resolve().parents[1]
 
 ROWS = (
     ("planning_cpu_s", "planning CPU s", 3),
@@ -57,20 +61,22 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser.add_argument("--sizes", default="5,10,20", help="group sizes (agents, the leader included)")
     parser.add_argument("--executor", choices=("local", "serial", "ray"), default="local")
     parser.add_argument("--workers", type=int, default=None)
+    add_record_option(parser)
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     if not sizes or min(sizes) < 2:
         parser.error("--sizes: every group needs a leader and at least one follower")
     out: dict = {"sizes": {}, "checks": []}
-    print(f"station, static fire, 1 group, {args.seeds} seeds; mean ± 95% CI")
-    print("| agents | team | " + " | ".join(title for _, title, _ in ROWS) + " |")
-    print("|---" * (len(ROWS) + 2) + "|")
+    rows = []
     for agents in sizes:
         result = run_size(agents, args.seeds, args.executor, args.workers)
         out["sizes"][agents] = result
         for team in ("aco", "independent"):
             s = result["teams"][team]["summary"]
-            print(f"| {agents} | {team} | " + " | ".join(_cell(s.get(k), d) for k, _, d in ROWS) + " |")
+            rows.append([agents, team] + [_cell(s.get(k), d) for k, _, d in ROWS])
+    columns = ["agents", "team"] + [title for _, title, _ in ROWS]
+    caption = f"station, static fire, 1 group, {args.seeds} seeds; mean ± 95% CI"
+    publish(table_from("leader-idea", command_of(__file__, argv), columns, rows, caption), ROOT, args.record)
     print()
     for agents, result in out["sizes"].items():
         aco = result["teams"]["aco"]["summary"]

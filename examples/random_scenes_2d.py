@@ -4,6 +4,7 @@
     python examples/random_scenes_2d.py --scenes 10 --seeds 5
     # the short corridors of the convergence test: greedy ant >= 3% off, <= 5 links, 20 x 500
     python examples/random_scenes_2d.py --obstacles 2 3 4 6 --scenes 150 --hard --max-links 5 --iterations 500
+    # --record also saves docs/results/random-scenes-2d.json (with --hard: random-scenes-2d-hard.json)
 
 Scenes are ``antmarch.planners.random_scenes.random_scene(k, n)`` for k = 0..scenes-1 and each
 n of ``--obstacles`` (default 6): up to n random convex obstacles in 200 m x 200 m. ``--hard``
@@ -18,9 +19,13 @@ that end within 0.5 % of it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
+from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 from antmarch.planners import (
     ImprovedACOParams,
     PlusACOParams,
@@ -83,26 +88,38 @@ def measure(chosen: list, n_seeds: int, n_iterations: int = 100) -> dict[str, di
     return out
 
 
-def markdown(res: dict[str, dict], n_scenes: int, n_seeds: int, n_iterations: int = 100) -> str:
-    lines = [
-        f"{n_scenes} random scenes x {n_seeds} seeds, 20 ants x {n_iterations} iterations",
-        "",
-        "| colony | greedy ant's gap (median / worst) | best iteration (median / worst) "
-        "| final gap to point-set optimum (median / worst) | runs within 0.5 % |",
-        "|---|---|---|---|---|",
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def table(
+    res: dict[str, dict], n_scenes: int, n_seeds: int, n_iterations: int, name: str, command: str
+) -> ResultTable:
+    columns = [
+        "colony",
+        "greedy ant's gap (median / worst)",
+        "best iteration (median / worst)",
+        "final gap to point-set optimum (median / worst)",
+        "runs within 0.5 %",
     ]
+    cells = []
     for m in COLONIES:
         g = np.array(res[m]["greedy"])
         it = np.array(res[m]["iterations"])
         gap = np.array(res[m]["gaps"])
-        lines.append(
-            f"| {m} | {100 * np.median(g):.2f}% / {100 * g.max():.2f}% | {np.median(it):g} / {it.max()} "
-            f"| {100 * np.median(gap):.3f}% / {100 * gap.max():.2f}% | {100 * np.mean(gap <= 0.005):.1f}% |"
+        cells.append(
+            [
+                m,
+                f"{100 * np.median(g):.2f}% / {100 * g.max():.2f}%",
+                f"{np.median(it):g} / {it.max()}",
+                f"{100 * np.median(gap):.3f}% / {100 * gap.max():.2f}%",
+                f"{100 * np.mean(gap <= 0.005):.1f}%",
+            ]
         )
-    return "\n".join(lines)
+    caption = f"{n_scenes} random scenes x {n_seeds} seeds, 20 ants x {n_iterations} iterations"
+    return table_from(name, command, columns, cells, caption)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> None:
     parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=30, help="generated scenes (default 30)")
     parser.add_argument("--seeds", type=int, default=20, help="seeds per scene and colony (default 20)")
@@ -112,13 +129,17 @@ def main() -> None:
     parser.add_argument(
         "--max-links", type=int, default=None, help="only corridors of at most this many links"
     )
-    args = parser.parse_args()
+    add_record_option(parser)
+    args = parser.parse_args(argv)
     if min(args.scenes, args.seeds, args.iterations, *args.obstacles) < 1:
         parser.error("--scenes, --seeds, --iterations and --obstacles: must be >= 1")
     chosen = scenes(args.scenes, args.obstacles, args.hard, args.max_links)
     if not chosen:
         parser.error("no generated scene meets --hard / --max-links; try more --scenes")
-    print(markdown(measure(chosen, args.seeds, args.iterations), len(chosen), args.seeds, args.iterations))
+    res = measure(chosen, args.seeds, args.iterations)
+    name = "random-scenes-2d-hard" if args.hard else "random-scenes-2d"
+    out = table(res, len(chosen), args.seeds, args.iterations, name, command_of(__file__, argv))
+    publish(out, ROOT, args.record)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
     python examples/reproduce_paper_2d.py            # 20 seeds
     python examples/reproduce_paper_2d.py --seeds 5
+    python examples/reproduce_paper_2d.py --record   # also saves docs/results/paper-2d.json
 
 For each method: the path length (min / median / max over the seeds for the colonies),
 the median length at iteration 20 (where the seed reads its improved colony), the median
@@ -13,9 +14,13 @@ the path's 7 legs; both that sum and the true length are printed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
+from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 from antmarch.envs import load_scene
 from antmarch.planners import METHODS_2D, Problem2D
 
@@ -69,14 +74,21 @@ def summary(n_seeds: int = 20) -> tuple[list[dict], dict]:
     return rows, facts
 
 
-def markdown(rows: list[dict], facts: dict) -> str:
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def table(rows: list[dict], facts: dict, command: str) -> ResultTable:
     n = max(r["runs"] for r in rows)
-    out = [
-        f"| method | length, m (min / median / max over {n} seeds) | at iteration 20, m (median) "
-        "| best iteration (median / worst) | gap to optimal (median) | optimum of its point set, m "
-        "(seeds reaching it) | seed paper |",
-        "|---|---|---|---|---|---|---|",
+    columns = [
+        "method",
+        f"length, m (min / median / max over {n} seeds)",
+        "at iteration 20, m (median)",
+        "best iteration (median / worst)",
+        "gap to optimal (median)",
+        "optimum of its point set, m (seeds reaching it)",
+        "seed paper",
     ]
+    cells = []
     for r in rows:
         if r["runs"] > 1:
             length = f"{r['min']:.2f} / {r['median']:.2f} / {r['max']:.2f}"
@@ -91,23 +103,22 @@ def markdown(rows: list[dict], facts: dict) -> str:
             if r["point_set_optimum"] is None
             else f"{r['point_set_optimum']:.2f} ({r['hits']}/{r['runs']})"
         )
-        out.append(
-            f"| {r['method']} | {length} | {at20} | {it} | {100 * r['gap']:.2f}% | {pts} | {PAPER[r['method']]} |"
-        )
+        cells.append([r["method"], length, at20, it, f"{100 * r['gap']:.2f}%", pts, PAPER[r["method"]]])
     legs = " + ".join(f"{x:.2f}" for x in facts["legs"])
-    out.append("")
-    out.append(f"Dijkstra's path has {len(facts['legs'])} legs: {legs} = {facts['true_length']:.2f} m.")
-    return "\n".join(out)
+    note = f"Dijkstra's path has {len(facts['legs'])} legs: {legs} = {facts['true_length']:.2f} m."
+    caption = "the station map: each method's path from the entrance to the exit"
+    return table_from("paper-2d", command, columns, cells, caption, note)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> None:
     parser = Parser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds per colony (default 20)")
-    args = parser.parse_args()
+    add_record_option(parser)
+    args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds: must be >= 1")
     rows, facts = summary(args.seeds)
-    print(markdown(rows, facts))
+    publish(table(rows, facts, command_of(__file__, argv)), ROOT, args.record)
 
 
 if __name__ == "__main__":

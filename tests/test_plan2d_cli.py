@@ -207,7 +207,7 @@ def test_reproduce_paper_example_prints_the_table():
         [sys.executable, str(script), "--seeds", "3"], capture_output=True, text=True, check=True
     )
     lines = proc.stdout.splitlines()
-    assert lines[0].startswith("| method |")
+    assert next(line for line in lines if line.startswith("|")).startswith("| method |")
     rows = {line.split("|")[1].strip(): line for line in lines if line.startswith("| ") and "---" not in line}
     assert set(rows) >= {"dijkstra", "aco_basic", "aco_improved", "optimal"}
     assert "229.06" in rows["dijkstra"] and "180.78" in rows["dijkstra"] and "181 m" in rows["dijkstra"]

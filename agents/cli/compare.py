@@ -99,12 +99,21 @@ def _cell(stat: dict) -> str:
     return f"{m:.{digits}f}" if ci is None else f"{m:.{digits}f} ± {ci:.{digits}f}"
 
 
+def table_cells(result: dict) -> tuple[list[str], list[list[str]]]:
+    """The summary's columns and its rows of printed cells, one row per team."""
+    cols = _columns(result)
+    rows = [
+        [name] + [_cell(team["summary"].get(k, {})) for k, _ in cols]
+        for name, team in result["teams"].items()
+    ]
+    return ["team"] + [t for _, t in cols], rows
+
+
 def markdown_table(result: dict) -> str:
     """The summary as a markdown table, one row per team."""
-    cols = _columns(result)
-    lines = ["| team | " + " | ".join(t for _, t in cols) + " |", "|---" * (len(cols) + 1) + "|"]
-    for name, team in result["teams"].items():
-        lines.append(f"| {name} | " + " | ".join(_cell(team["summary"].get(k, {})) for k, _ in cols) + " |")
+    columns, rows = table_cells(result)
+    lines = ["| " + " | ".join(columns) + " |", "|---" * len(columns) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
 
 
