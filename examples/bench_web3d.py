@@ -25,7 +25,10 @@ from pathlib import Path
 from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import make_env, make_team
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
+from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
 from antmarch.agents.replay.recorder import ReplayRecorder
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def rollout(env_name: str, n_agents: int, steps: int, seed: int):
@@ -167,6 +170,7 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--one-scene", action="store_true",
                    help="also measure each page with the static scene and the agents in one scene, "
                         "redrawn whole every frame, alternating with the page as written")  # fmt: skip
+    add_record_option(p)
     args = p.parse_args(argv)
     from antmarch.agents.replay.browser import chromium
 
@@ -190,21 +194,30 @@ def main(argv=None) -> list[dict]:
                     rows.append(row)
                     report(row)
     print()
-    print(
-        "| env | agents | steps | page MB | rollout s | write s | load s | frames/s | CPU ms/frame "
-        "| bare WebGL frames/s | page / bare | load avg |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(
-            f"| {r['env']} | {r['agents']} | {r['steps']} | {r['mb']:.1f} | {r['rollout_s']:.1f} | "
-            f"{r['write_s']:.1f} | {r['load_s']:.1f} | {r['fps']:.1f} | {r['cpu_ms']:.0f} | "
-            f"{r['bare_fps']:.1f} | {r['fps'] / r['bare_fps']:.2f} | {r['loadavg']:.1f} |"
-        )
-    print(
-        f"\n{args.size} window, canvas {rows[-1]['canvas'] if rows else '-'}; the bare page is one canvas of the "
+    columns = [
+        "env",
+        "agents",
+        "steps",
+        "page MB",
+        "rollout s",
+        "write s",
+        "load s",
+        "frames/s",
+        "CPU ms/frame",
+    ]
+    columns += ["bare WebGL frames/s", "page / bare", "load avg"]
+    cells = [
+        [r["env"], r["agents"], r["steps"], f"{r['mb']:.1f}", f"{r['rollout_s']:.1f}", f"{r['write_s']:.1f}"]
+        + [f"{r['load_s']:.1f}", f"{r['fps']:.1f}", f"{r['cpu_ms']:.0f}", f"{r['bare_fps']:.1f}"]
+        + [f"{r['fps'] / r['bare_fps']:.2f}", f"{r['loadavg']:.1f}"]
+        for r in rows
+    ]
+    caption = (
+        f"{args.size} window, canvas {rows[-1]['canvas'] if rows else '-'}; the bare page is one canvas of the "
         f"same size with one mesh of 32k triangles and no plotly; {os.cpu_count()} cores"
     )
+    name = "web3d-one-scene" if args.one_scene else "web3d"
+    publish(table_from(name, command_of(__file__, argv), columns, cells, caption), ROOT, args.record)
     return rows
 
 

@@ -16,12 +16,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.cli.compare import table_cells, write_csv
+from antmarch.agents.cli.compare import write_csv
 from antmarch.agents.evaluation.compare import compare
-from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
-from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
-
-ROOT = Path(__file__).resolve().parents[1]
+from antmarch.agents.evaluation.experiments import (
+    executor_of,
+    experiment_parser,
+    publish_result,
+    report,
+    teams_of,
+)
 
 TEAMS = "aco,aco_improved,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
 
@@ -46,15 +49,11 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser = experiment_parser(__doc__, "agents in the group, the leader included", TEAMS)
     parser.add_argument("--csv", type=Path, default=None)
     parser.add_argument("--plot", type=Path, default=None, help="bars and the evacuated curve (plot extra)")
-    add_record_option(parser)
     args = parser.parse_args(argv)
     kwargs = {"scene": "station", "n_groups": 1, "n_followers": args.agents - 1}
     result = compare("evacuation", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
-    columns, rows = table_cells(result)
     caption = f"station, static fire, 1 group of {args.agents}, {args.seeds} seeds; mean ± 95% CI over seeds"
-    publish(
-        table_from("policies-station", command_of(__file__, argv), columns, rows, caption), ROOT, args.record
-    )
+    publish_result(result, "policies-station", caption, __file__, argv, args.record)
     if args.csv is not None:
         write_csv(result, args.csv)
     if args.plot is not None:

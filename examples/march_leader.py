@@ -18,9 +18,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.evaluation.compare import compare, run_episode
-from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
+from antmarch.agents.evaluation.experiments import (
+    executor_of,
+    experiment_parser,
+    publish_result,
+    report,
+    teams_of,
+)
 from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.output.media import write_animation
 
@@ -51,8 +56,10 @@ def main(argv: Sequence[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     kwargs = {"terrain": "paper", "snipers": PAPER_SNIPERS, "n_groups": 1, "n_followers": args.agents - 1}
     result = compare("mountain-march", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
-    print(f"paper terrain with snipers, 1 column of {args.agents}, {args.seeds} seeds")
-    print(markdown_table(result))
+    caption = (
+        f"paper terrain with snipers, 1 column of {args.agents}, {args.seeds} seeds; mean ± 95% CI over seeds"
+    )
+    publish_result(result, "march-snipers", caption, __file__, argv, args.record)
     if args.gif is not None:
         ep = run_episode(
             "mountain-march",

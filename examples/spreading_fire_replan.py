@@ -19,9 +19,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.evaluation.compare import compare
-from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
+from antmarch.agents.evaluation.experiments import (
+    executor_of,
+    experiment_parser,
+    publish_result,
+    report,
+    teams_of,
+)
 from antmarch.agents.evaluation.scenarios import scene_for
 
 TEAMS = "aco,greedy,distance_field"
@@ -59,8 +64,8 @@ def main(argv: Sequence[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     kwargs = {"scene": scene_for("station-spreading"), "n_groups": 1, "n_followers": args.agents - 1}
     result = compare("evacuation", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
-    print(f"station-spreading, 1 group of {args.agents}, {args.seeds} seeds")
-    print(markdown_table(result))
+    caption = f"station-spreading, 1 group of {args.agents}, {args.seeds} seeds; mean ± 95% CI over seeds"
+    publish_result(result, "spreading-fire", caption, __file__, argv, args.record)
     first = result["teams"]["aco"]["episodes"][0]["plans"]
     for plan in first:
         print(f"seed {result['seeds'][0]}: leader plan at t={plan['time_s']:.1f} s ({plan['reason']}), "

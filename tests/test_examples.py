@@ -7,6 +7,7 @@ executor, one or two seeds, a few agents); the 20-seed figures come from running
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import pytest
@@ -126,3 +127,28 @@ def test_the_cold_kernel_figure_empties_the_cache_the_package_reads(name, monkey
     else:
         module.warmup_in_new_process(cold=True)
     assert seen and seen[0][jit.CACHE_ENV] != str(tmp_path / "warm")
+
+
+def test_an_experiment_records_its_table_and_renders_the_page(tmp_path, monkeypatch):
+    """--record writes docs/results/<name>.json and fills the page's block from it (in a copy of the layout)."""
+    from antmarch.agents.evaluation import experiments
+
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "examples").mkdir()
+    (tmp_path / "README.md").write_text("no block\n")
+    page = tmp_path / "docs" / "p.md"
+    other = "<!-- results:not-recorded -->\nkept\n<!-- /results:not-recorded -->\n"
+    page.write_text(
+        "intro\n<!-- results:march-snipers -->\n<!-- /results:march-snipers -->\n" + other + "end\n"
+    )
+    script = tmp_path / "examples" / "march_leader.py"
+    stat = {"mean": 100.0, "ci95": 0.0, "n": 1}
+    result = {"outcome": "arrived", "teams": {"aco": {"summary": {"arrived_pct": stat}}}, "seeds": [0]}
+    experiments.publish_result(
+        result, "march-snipers", "one seed", str(script), ["--seeds", "1", "--record"], True
+    )
+    saved = json.loads((tmp_path / "docs" / "results" / "march-snipers.json").read_text())
+    assert saved["command"] == "python examples/march_leader.py --seeds 1"
+    assert saved["columns"][0] == "team" and saved["rows"][0][0] == "aco"
+    text = page.read_text()
+    assert "*one seed*" in text and "| aco | 100.0 ± 0.0 |" in text and text.endswith(other + "end\n")

@@ -36,6 +36,7 @@ __all__ = [
     "BLOCK",
     "ResultTable",
     "add_record_option",
+    "block_names",
     "command_of",
     "load_table",
     "pages",
@@ -178,12 +179,14 @@ def load_table(path: str | Path) -> ResultTable:
     return table
 
 
-def render_page(text: str, directory: str | Path) -> str:
-    """``text`` with every results block filled from its file in ``directory``."""
+def render_page(text: str, directory: str | Path, only: str | None = None) -> str:
+    """``text`` with every results block (or only the block ``only``) filled from its file in ``directory``."""
     directory = Path(directory)
 
     def fill(m: re.Match) -> str:
         name = m.group("name")
+        if only is not None and name != only:
+            return m.group(0)
         table = load_table(directory / f"{name}.json")
         return f"<!-- results:{name} -->\n{table.markdown()}<!-- /results:{name} -->"
 
@@ -194,15 +197,16 @@ def block_names(text: str) -> list[str]:
     return [m.group("name") for m in BLOCK.finditer(text)]
 
 
-def render_pages(root: str | Path, write: bool = True) -> list[Path]:
-    """Fill every results block of the checkout's pages from docs/results; the pages that changed.
+def render_pages(root: str | Path, write: bool = True, only: str | None = None) -> list[Path]:
+    """Fill every results block (or those of the table ``only``) of the checkout's pages from docs/results.
 
-    With ``write=False`` nothing is written: the list says which pages are out of date.
+    Returns the pages that changed; with ``write=False`` nothing is written, and the list says
+    which pages are out of date.
     """
     changed = []
     for page in pages(root):
         text = page.read_text(encoding="utf-8")
-        new = render_page(text, results_dir(root))
+        new = render_page(text, results_dir(root), only)
         if new != text:
             changed.append(page)
             if write:
@@ -224,7 +228,7 @@ def publish(table: ResultTable, root: str | Path, record: bool) -> None:
     print(table.markdown())
     if record:
         path = save_table(table, results_dir(root))
-        changed = render_pages(root)
+        changed = render_pages(root, only=table.name)
         shown = ", ".join(str(p.relative_to(root)) for p in changed) or "no page changed"
         print(f"recorded {path.relative_to(root)}; re-rendered: {shown}")
 
