@@ -1,6 +1,7 @@
 """Every team on the station with its static fire: the table of ``antmarch compare``, and its targets.
 
     python examples/compare_policies.py --seeds 20 --agents 10 --csv station.csv --plot station.png
+    python examples/compare_policies.py --record   # also saves docs/results/policies-station.json
 
 One group (a leader and its followers) evacuates the built-in station, the fire at gangway M
 blocking that exit, once per seed and team, all teams on the same seeds. The table gives each
@@ -15,9 +16,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.cli.compare import markdown_table, write_csv
+from antmarch.agents.cli.compare import write_csv
 from antmarch.agents.evaluation.compare import compare
-from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
+from antmarch.agents.evaluation.experiments import (
+    executor_of,
+    experiment_parser,
+    publish_result,
+    report,
+    teams_of,
+)
 
 TEAMS = "aco,aco_improved,aco_basic,dijkstra,optimal,independent,greedy,distance_field,random"
 
@@ -45,8 +52,8 @@ def main(argv: Sequence[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     kwargs = {"scene": "station", "n_groups": 1, "n_followers": args.agents - 1}
     result = compare("evacuation", teams_of(parser, args), range(args.seeds), kwargs, **executor_of(args))
-    print(f"station, static fire, 1 group of {args.agents}, {args.seeds} seeds")
-    print(markdown_table(result))
+    caption = f"station, static fire, 1 group of {args.agents}, {args.seeds} seeds; mean ± 95% CI over seeds"
+    publish_result(result, "policies-station", caption, __file__, argv, args.record)
     if args.csv is not None:
         write_csv(result, args.csv)
     if args.plot is not None:
