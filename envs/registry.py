@@ -15,7 +15,7 @@ my_envs.plane:plane`` works, and so do the worker processes of ``compare``, whic
 module again from the name.
 
 Strings of the form ``"module:attribute"`` (``task``, ``kwargs_from_options``, ``web3d_scene``) are
-imported only when used, so that envs/ names the agents-side classes without importing them.
+imported only when used, so that reading a spec loads nothing of its env.
 """
 
 from __future__ import annotations
@@ -74,9 +74,9 @@ class EnvSpec:
     """Everything the tools need of one env.
 
     ``module`` is the versioned module (``env``, ``parallel_env``, ``raw_env``); ``view`` the
-    import path of its view class (``env.unwrapped.view()``). ``task`` names the agents-side
-    class that a planning leader, the greedy baseline and the metrics use on this env (see
-    :mod:`antmarch.agents.policies.tasks`); None: no team of ``compare`` or ``rollout`` runs on
+    import path of its view class (``env.unwrapped.view()``). ``task`` names the
+    class (in the env's package) that a planning leader, the greedy baseline and the metrics use on this env (see
+    :mod:`antmarch.envs.common.planning`); None: no team of ``compare`` or ``rollout`` runs on
     it (the env itself, ``bench`` and the BenchMARL task still do). ``outcome`` is the word for the agents that got out ("evacuated",
     "arrived"), as the metrics' ``<outcome>_pct`` and the plots name it.
 

@@ -27,7 +27,7 @@ from dataclasses import replace
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
-from antmarch.agents.policies.march_routes import MARCH_PARAMS, coarse_dijkstra
+from antmarch.envs.mountain_march.planning import MARCH_PARAMS, coarse_dijkstra
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
 from antmarch.planners.dp3d import solve_dp

@@ -256,7 +256,7 @@ def _two_snipers(spec):
 def test_march_colony_with_band_polish_is_within_two_percent_on_held_out_maps():
     """The aco_plus team's colony on 211 x 211 generated maps, two snipers on the free optimum:
     median gap <= 2% (colony alone ~4%)."""
-    from antmarch.agents.policies.march_routes import MARCH_PARAMS
+    from antmarch.envs.mountain_march.planning import MARCH_PARAMS
 
     assert MARCH_PARAMS.polish_width > 0
     polish = MARCH_PARAMS

@@ -63,7 +63,7 @@ def test_each_builtin_env_declares_one_spec_that_resolves(name):
     env.reset(seed=0)
     view = env.unwrapped.view()
     assert type(view) is view_cls and view.success_flag == spec.outcome
-    from antmarch.agents.policies.tasks import task_of
+    from antmarch.envs.common.planning import task_of
 
     assert type(task_of(view)) is task_cls
     assert spec.bench is not None and spec.bench.layout(100)["n_groups"] >= 1

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from antmarch.agents.evaluation.compare import _LEADER_METHOD, TEAMS
-from antmarch.agents.policies.march_routes import lattice_dijkstra, plan_march
-from antmarch.agents.policies.routes import METHODS
+from antmarch.envs.common.planning import METHODS
+from antmarch.envs.mountain_march.planning import lattice_dijkstra, plan_march
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners import METHODS_2D, path_length, prepare_2d, solve_dp
 from antmarch.planners.plane_lattice import march_lattice

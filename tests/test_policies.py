@@ -10,9 +10,9 @@ from shapely.geometry import LineString, Polygon
 from antmarch.agents.evaluation.compare import run_episode
 from antmarch.agents.evaluation.scenarios import scene_for
 from antmarch.agents.policies import ACOLeader, to_actions
-from antmarch.agents.policies.routes import blocked_polygons, length_into, plan_evacuation, route_blocked
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation.planning import blocked_polygons, length_into, plan_evacuation, route_blocked
 from antmarch.envs.scene import load_scene
 from antmarch.planners import PlanError, free_space, path_length
 
@@ -167,7 +167,7 @@ def test_the_view_is_read_only_live_and_made_once_per_reset(name):
     import pickle
 
     from antmarch.agents.evaluation.compare import make_env
-    from antmarch.agents.policies.tasks import task_of
+    from antmarch.envs.common.planning import task_of
 
     env = make_env(name, {"n_followers": 3})
     with pytest.raises(ValueError, match="reset"):
@@ -195,7 +195,7 @@ def test_the_view_is_read_only_live_and_made_once_per_reset(name):
 
 
 def test_a_view_no_task_knows_is_refused_by_name():
-    from antmarch.agents.policies.tasks import task_of
+    from antmarch.envs.common.planning import task_of
 
     with pytest.raises(ValueError, match="no policy task for a float"):
         task_of(1.0)

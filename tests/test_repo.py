@@ -97,12 +97,18 @@ def test_imports_run_one_way():
 
 
 # What agents/ may import of envs/ where policies and metrics live: the registry, the versioned
-# envs, the views they read (antmarch.envs.common.view, each env's view module), each env package's
-# exports and the public scene and terrain loaders. The envs' own come from their registry entries.
+# envs, the views they read (antmarch.envs.common.view, each env's view module), the tasks found through
+# the registry (antmarch.envs.common.planning), each env package's exports and the public scene and
+# terrain loaders. The envs' own come from their registry entries.
 def _public_env_modules() -> set[str]:
     from antmarch.envs.registry import registered
 
-    public = {"antmarch.envs", "antmarch.envs.registry", "antmarch.envs.common.view"}
+    public = {
+        "antmarch.envs",
+        "antmarch.envs.registry",
+        "antmarch.envs.common.view",
+        "antmarch.envs.common.planning",
+    }
     public |= {"antmarch.envs.scene", "antmarch.envs.terrains"}
     for spec in registered():
         view_module = spec.view.partition(":")[0]

@@ -42,8 +42,8 @@ from antmarch.agents.policies import (
     RandomPolicy,
     ScriptedFollower,
 )
-from antmarch.agents.policies.tasks import task_of
 from antmarch.agents.team import Team
+from antmarch.envs.common.planning import task_of
 from antmarch.envs.registry import get as get_spec
 from antmarch.envs.registry import load_attr, registered
 from antmarch.envs.registry import names as env_names
@@ -73,7 +73,7 @@ TEAMS = (
     "distance_field",
     "random",
 )
-# the planner each leader team runs (agents/policies/routes.py): aco leads with our colony
+# the planner each leader team runs (each env's planning.py): aco leads with our colony
 # (aco_plus), aco_improved with Yan's as the seed writes it
 _LEADER_METHOD = {
     "aco": "aco_plus",

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.policies.tasks import task_of
+from antmarch.envs.common.planning import task_of
 
 __all__ = ["EpisodeRecorder", "mean_ci", "summarise"]
 

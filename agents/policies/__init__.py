@@ -8,7 +8,7 @@
 Every policy has ``reset(env, seed=None)`` and ``act_batch(agents, observations) -> actions``.
 It reads the env only through the env's view, ``env.unwrapped.view()``
 (:mod:`antmarch.envs.common.view`); what differs between the envs is one task per env
-(:mod:`antmarch.agents.policies.tasks`).
+(:mod:`antmarch.envs.common.planning`).
 :class:`antmarch.agents.team.Team` maps agent-name patterns to them.
 """
 

@@ -6,7 +6,7 @@ A policy is an object with ``reset(env, seed=None)`` at the start of an episode 
 ``reads_observations`` is False: the team then skips stacking them). Scripted policies read the world
 through the env's view alone, ``env.unwrapped.view()`` (:mod:`antmarch.envs.common.view`,
 and each env's ``view`` module for its fields and units), kept in ``policy.world``; what they
-do differently per env is its task, ``policy.task`` (:mod:`antmarch.agents.policies.tasks`).
+do differently per env is its task, ``policy.task`` (:mod:`antmarch.envs.common.planning`).
 They never change the env, except to hand a planned path over for rendering. A policy for a
 new env is written against that env's view.
 
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from antmarch.agents.policies.tasks import task_of
+from antmarch.envs.common.planning import task_of
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
@@ -50,7 +50,7 @@ class Policy:
     def __init__(self) -> None:
         self.env: Any = None
         self.world: Any = None  # the env's view (antmarch.envs.common.view.AgentsView)
-        self.task: Any = None  # what the policy does in this env (antmarch.agents.policies.tasks)
+        self.task: Any = None  # what the policy does in this env (antmarch.envs.common.planning)
         self.clock = PlanningClock()
 
     def reset(self, env: Any, seed: int | None = None) -> None:

@@ -17,7 +17,7 @@ along the waypoints by pure pursuit, and hands its path to the env for rendering
 
 The other planning leaders are the same class with ``method="aco_plus"`` (our stronger
 colony), ``"aco_basic"``, ``"dijkstra"`` or ``"optimal"`` (the exact optimum: an oracle); each
-name runs its own planner in both envs (agents/policies/routes.py).
+name runs its own planner in both envs (the ``planning.py`` of each env package).
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from antmarch.agents.policies.base import Policy, to_actions
-from antmarch.agents.policies.routes import METHODS
 from antmarch.agents.policies.steering import PurePursuit
+from antmarch.envs.common.planning import METHODS
 from antmarch.planners import PlanError
 from antmarch.planners.errors import InputError
 

@@ -58,7 +58,7 @@ SPEC = register(
         module="antmarch.envs.evacuation_v0",
         view="antmarch.envs.evacuation.view:EvacuationView",
         outcome="evacuated",
-        task="antmarch.agents.policies.evacuation_task:EvacuationTask",
+        task="antmarch.envs.evacuation.planning:EvacuationTask",
         options=(
             EnvOption("--scene", f"evacuation scene: {', '.join(SCENES)} or a JSON path", str),
             EnvOption("--fire-spread", "evacuation: fire spread rate, m/s", float),

@@ -48,7 +48,7 @@ SPEC = register(
         module="antmarch.envs.mountain_march_v0",
         view="antmarch.envs.mountain_march.view:MarchView",
         outcome="arrived",
-        task="antmarch.agents.policies.march_task:MarchTask",
+        task="antmarch.envs.mountain_march.planning:MarchTask",
         options=(
             EnvOption(
                 "--terrain", "mountain-march terrain: paper, paper-snipers, generated:SEED or a file", str

@@ -3,18 +3,21 @@
 A policy reads the env only through its view (``env.unwrapped.view()``, see
 :mod:`antmarch.envs.common.view`). Most of what it does is the same in every env: it steers
 along a route, follows the agent ahead, turns a speed into an action through the view's
-``top_speed`` (:func:`~antmarch.agents.policies.base.to_actions`). What is not the same (what
-a leader plans on and when it replans, the speed a walker asks for, where "straight at the
-goal" points) is the env's task, chosen once per reset by :func:`task_of`: the env's registry
-entry (:class:`~antmarch.envs.registry.EnvSpec`) whose ``view`` is the view's class names the
-task class (``task``, a ``"module:Class"`` path), imported on first use.
+``top_speed``. What is not the same (what a leader plans on and when it replans, the speed a
+walker asks for, where "straight at the goal" points) is the env's task, chosen once per reset
+by :func:`task_of`: the env's registry entry (:class:`~antmarch.envs.registry.EnvSpec`) whose
+``view`` is the view's class names the task class (``task``, a ``"module:Class"`` path),
+imported on first use. The tasks live with their envs (``planning.py`` of each env package), so
+that the policies in ``antmarch.agents`` name no env.
 
 A task is built from the view (``Task(view)``) and has ``desired_speed`` (m/s), ``pace``,
 ``counters`` and ``distance_field`` (a function or None), and the methods ``plan``,
 ``replan_reason``, ``clear_walk``, ``column_pace`` (leaders), ``greedy_targets`` (the greedy
 baseline), ``count``, ``optimal_length`` and ``warm_up`` (evaluation): see
-:mod:`antmarch.agents.policies.evacuation_task` for one. A policy for a new env needs a view
-for it, and a task that its spec names.
+:mod:`antmarch.envs.evacuation.planning` for one. The ``planner`` that ``plan`` and the other
+leader methods take is the planning leader's ``RoutePlanner`` (its ``method``, ``rng``,
+``margin``, ``clock``, ...), and ``route`` its pure-pursuit route (``remaining()``). A policy
+for a new env needs a view for it, and a task that its spec names.
 """
 
 from __future__ import annotations
@@ -27,7 +30,10 @@ import numpy as np
 from antmarch.envs.registry import EnvSpec, load_attr, loaded, registered
 from antmarch.planners.errors import InputError
 
-__all__ = ["Plan", "spec_of_view", "task_of"]
+__all__ = ["METHODS", "Plan", "spec_of_view", "task_of"]
+
+# The planner names every planning leader takes; each env's task runs its own planner of each name.
+METHODS = ("aco_improved", "aco_plus", "aco_basic", "dijkstra", "optimal")
 
 
 @dataclass(frozen=True)
