@@ -83,11 +83,16 @@ class EnvSpec:
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns
     the ones given (``{dest: value}``) into env keyword arguments. ``features`` names what the
     env offers beyond the common view (``"distance_field"``: the DistanceFieldPolicy team can
-    run). ``web3d_scene`` is the Web3D page's scene: a kind of
-    :mod:`antmarch.agents.replay.scenes` (``"evacuation"``, ``"march"``, ``"plane"``, an open
-    floor of the env's ``bounds`` and ``goal``) or a ``"module:Class"`` of one (None: no page).
-    ``benchmarl`` is the name of its BenchMARL task. ``presets`` holds named keyword-argument
-    sets of the env (a benchmark suite's tasks read them).
+    run). ``web3d_scene`` is the Web3D page's kind of world, of
+    :mod:`antmarch.agents.replay.scenes` (``"floor-plan"``: a scene's polygons, exits and fire;
+    ``"terrain"``: a heightmap with snipers; ``"plane"``: an open floor of the env's ``bounds``
+    and ``goal``) or a ``"module:Class"`` of one (None: no page); ``web3d_style`` what the page
+    says and colours differently for this env (its heading, the followers' palette, the words of
+    the header: see ``STYLE_KEYS`` there).
+    ``benchmarl`` is the name of its BenchMARL task. ``bench_tasks`` names the module of its
+    benchmark tasks (``TASKS``, ``MAP_GENERATORS``, ``draw_start``: see
+    :mod:`antmarch.envs.evacuation.tasks`), which the benchmark suite registers. ``presets``
+    holds named keyword-argument sets of the env (a benchmark suite's tasks read them).
     """
 
     name: str  # the CLI name: "evacuation", "mountain-march"
@@ -99,8 +104,10 @@ class EnvSpec:
     kwargs_from_options: str | Callable[[Mapping[str, Any]], dict] | None = None
     features: frozenset[str] = frozenset()
     web3d_scene: str | None = None
+    web3d_style: Mapping[str, Any] = field(default_factory=dict)
     bench: BenchDefaults | None = None
     benchmarl: str | None = None
+    bench_tasks: str | None = None
     presets: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:

@@ -258,7 +258,7 @@ def test_cli_rollout_writes_the_page(tmp_path, capsys):
     assert rc == 0
     assert f"wrote {out} (Web3D replay)" in capsys.readouterr().out
     _, data, _ = page_parts(out.read_text())
-    assert data["kind"] == "march" and data["frames"] == 21 and data["n"] == 3
+    assert data["kind"] == "terrain" and data["frames"] == 21 and data["n"] == 3
     rc = cli.main(["rollout", "--env", "evacuation", "--html", str(tmp_path / "x.png")])
     assert rc != 0
     assert "--html: " in capsys.readouterr().err
@@ -288,7 +288,7 @@ def test_example_writes_a_page_from_python(tmp_path, capsys):
     )
     assert "page " in capsys.readouterr().out
     _, data, _ = page_parts(out["path"].read_text())
-    assert data["kind"] == "evacuation" and data["frames"] == 31 and data["n"] == 3
+    assert data["kind"] == "floor-plan" and data["frames"] == 31 and data["n"] == 3
 
 
 # -- every way of stepping is recorded; a person waiting at an inflow source is drawn waiting -------
@@ -386,3 +386,54 @@ def test_a_page_without_anyone_waiting_has_no_waiting_trace(station_replay):
     assert data["traces"]["waiting"] is None
     assert "waiting" not in [t.get("name") for t in fig["data"]]
     assert sum(data["waiting"]) == 0 and data["entered"] == [0] * data["n"]
+
+
+# -- scenes are kinds of world; what differs per env is its spec's style ---------------------------
+def test_each_env_page_takes_its_kind_and_style_from_its_spec(station_replay, march_replay):
+    """The station is drawn as a floor plan and the march as a terrain, each with the heading, the
+    palette of its pygame view and the words its spec's web3d_style gives; the recorder kept what
+    the kind draws (fire and safe exits on the floor plan, ground heights over the terrain)."""
+    from antmarch.envs import get_spec
+    from antmarch.envs.evacuation import rendering as station_rendering
+    from antmarch.envs.mountain_march import rendering as march_rendering
+
+    station, march = station_replay[0], march_replay[0]
+    assert station.kind == get_spec("evacuation").web3d_scene == "floor-plan"
+    assert march.kind == get_spec("mountain-march").web3d_scene == "terrain"
+    assert station.fires and station.safe_exits == ("N",) and not station.heights
+    assert march.heights and not march.fires and march.safe_exits == ()
+    for rep, rendering, title, words in (
+        (station, station_rendering, "Station evacuation", {"walking": "walking", "out": "evacuated", "dead": "dead"}),
+        (march, march_rendering, "Mountain march", {"walking": "marching", "out": "arrived", "dead": "casualties"}),
+    ):  # fmt: skip
+        text = build_page(rep)
+        fig, data, _ = page_parts(text)
+        assert {k: data["words"][k] for k in words} == words
+        assert f"<h1>{title}</h1>" in text
+        follower = next(t for t in fig["data"] if t.get("name") == "followers")
+        palette = rendering.GROUP_COLOURS.tolist()
+        groups = [rep.groups[i] for i in np.flatnonzero(~rep.leaders)]
+        assert follower["marker"]["color"][0] == "rgb({},{},{})".format(*palette[groups[0] % len(palette)])
+
+
+def test_a_bad_web3d_kind_or_style_is_refused_by_name(station_replay):
+    from dataclasses import replace
+
+    from antmarch.agents.replay.scenes import scene_class
+    from antmarch.envs.registry import InputError
+
+    rep = station_replay[0]
+    with pytest.raises(InputError, match=r"EnvSpec.web3d_scene: unknown kind 'evacuation'"):
+        scene_class("evacuation")
+    with pytest.raises(InputError, match=r"EnvSpec.web3d_scene: 'numpy:ndarray' is not a Web3D scene"):
+        scene_class("numpy:ndarray")
+    with pytest.raises(InputError, match=r"EnvSpec.web3d_style: unknown key 'colour'"):
+        build_page(replace(rep, style={"colour": "red"}))
+    with pytest.raises(InputError, match=r"web3d_style\['palette'\]: expected RGB colours"):
+        build_page(replace(rep, style={"palette": [[1.5, 2, 3]]}))
+    with pytest.raises(InputError, match=r"web3d_style\['palette'\]: expected colours in 0..255"):
+        build_page(replace(rep, style={"palette": [[0, 0, 300]]}))
+    with pytest.raises(InputError, match=r"web3d_style\['time_unit'\]: expected one of s, h, got 'min'"):
+        build_page(replace(rep, style={"time_unit": "min"}))
+    with pytest.raises(InputError, match=r"web3d_style\['heading'\]: expected a non-empty string, got 3"):
+        build_page(replace(rep, style={"heading": 3}))

@@ -93,7 +93,7 @@ def check_positions(driver, replay, k: int) -> None:
         n_shown += 1
         err = np.abs(np.array(shown[a][:2]) - replay.positions[cap][a])
         assert np.all(err <= tol), (name, k, shown[a], replay.positions[cap][a])
-        if replay.kind == "march":
+        if replay.kind == "terrain":
             z = replay.heights[cap][a]
             assert abs(shown[a][2] - z) < 0.05 * (np.ptp(replay.env.terrain.heights) + 1), (name, z, shown[a])
     assert n_shown > 0 or k == len(captures) - 1

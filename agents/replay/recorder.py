@@ -4,10 +4,11 @@
 ``reset`` and after each step, however it is taken (``step`` or ``step_arrays``, on the recorder,
 on a wrapper around or inside it, or on ``env.unwrapped``: it watches the env's steps through
 ``watch_steps``), copies what the page shows from ``env.unwrapped``: the time,
-every agent's position (and, on the march, its ground height), its status (walking, each
+every agent's position (and, over a terrain, its ground height), its status (walking, each
 outcome, or waiting to enter, as at an evacuation's inflow source), the outcome counts,
-the planned routes (kept only when they change) and, in the evacuation, the fire outlines (kept
-only when they change). It never changes the env, so whatever drives it (a :class:`~antmarch.agents.team.Team`,
+the planned routes (kept only when they change) and, on a floor plan, the fire outlines (kept
+only when they change). What it keeps is what the env's kind of scene draws
+(:mod:`antmarch.agents.replay.scenes`, named by the env's registry entry). It never changes the env, so whatever drives it (a :class:`~antmarch.agents.team.Team`,
 :class:`~antmarch.agents.team.ScriptedAgents` around or inside it, an RL policy) the episode
 is the same as without it. ``recorder.replay`` is the episode so far; ``recorder.write_html(path)``
 writes the page (:func:`antmarch.agents.replay.page.write_replay_html`).
@@ -25,6 +26,8 @@ import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from antmarch.agents.replay.episode import Replay
+from antmarch.agents.replay.scenes import scene_class
+from antmarch.envs.registry import EnvSpec
 from antmarch.planners.errors import InputError
 
 __all__ = ["Replay", "ReplayRecorder", "env_kind"]
@@ -33,6 +36,11 @@ __all__ = ["Replay", "ReplayRecorder", "env_kind"]
 def env_kind(u: Any) -> str:
     """The Web3D scene kind of an unwrapped antmarch env (its registry entry's ``web3d_scene``);
     InputError naming ``env`` for an env that is not registered or has no replay scene."""
+    return _replayed_spec(u).web3d_scene
+
+
+def _replayed_spec(u: Any) -> EnvSpec:
+    """The registry entry of an unwrapped antmarch env that declares a Web3D scene (see :func:`env_kind`)."""
     from antmarch.envs.registry import registered
 
     # the envs whose module is loaded first, so that no other env is imported to tell
@@ -42,7 +50,7 @@ def env_kind(u: Any) -> str:
             if module is not None and isinstance(u, module.raw_env):
                 if spec.web3d_scene is None:
                     raise InputError(f"env: {spec.name} declares no Web3D scene (EnvSpec.web3d_scene)")
-                return spec.web3d_scene
+                return spec
     name = getattr(u, "metadata", {}).get("name", "")
     raise InputError(
         f"env: the Web3D replay records a registered env, got {type(u).__name__} (metadata name {name!r})"
@@ -52,13 +60,16 @@ def env_kind(u: Any) -> str:
 class ReplayRecorder(BaseParallelWrapper):
     """Record an antmarch env for the Web3D replay (see the module docstring).
 
-    ``ReplayRecorder(mountain_march_v0.parallel_env())``; ``reset``, ``step`` as usual; then
+    ``ReplayRecorder(get_spec("mountain-march").parallel_env())``; ``reset``, ``step`` as usual; then
     ``write_html("march.html")``. The recording starts again at every ``reset``.
     """
 
     def __init__(self, env: Any) -> None:
         super().__init__(env)
-        self._kind = env_kind(env.unwrapped)
+        spec = _replayed_spec(env.unwrapped)
+        self._kind = spec.web3d_scene
+        self._style = dict(spec.web3d_style)
+        self._scene = scene_class(self._kind)
         self._replay: Replay | None = None
         self._last_paths: dict[str, np.ndarray] = {}
         self._last_fire: list[np.ndarray] | None = None
@@ -79,12 +90,13 @@ class ReplayRecorder(BaseParallelWrapper):
         self._replay = Replay(
             env=u,
             kind=self._kind,
+            style=self._style,
             agents=names,
             groups=np.asarray(layout.group, dtype=np.int32).copy(),
             leaders=np.asarray(layout.rank == 0).copy(),
             outcome_names=tuple(name for name, _ in u.outcomes),
             outcome_codes=tuple(int(code) for _, code in u.outcomes),
-            safe_exits=tuple(u.safe_exits) if self._kind == "evacuation" else (),
+            safe_exits=tuple(u.safe_exits) if self._scene.marks_safe_exits else (),
             waiting_code=u.waiting_status,
         )
         self._last_paths = {}
@@ -125,7 +137,7 @@ class ReplayRecorder(BaseParallelWrapper):
         k = rep.n_captures
         rep.times.append(float(u.time))
         rep.positions.append(np.asarray(u.positions, dtype=np.float32).copy())
-        if rep.kind == "march":
+        if self._scene.dims == 3:
             rep.heights.append(np.asarray(u.elevations, dtype=np.float32).copy())
         status = np.asarray(u.status)
         rep.status.append(status.astype(np.int8))
@@ -141,7 +153,7 @@ class ReplayRecorder(BaseParallelWrapper):
             if name not in paths:
                 rep.paths.append((k, name, None))
         self._last_paths = paths
-        if rep.kind == "evacuation":
+        if self._scene.draws_fire:
             rings = [np.asarray(r, dtype=np.float64) for r in u.fire_rings]
             old = self._last_fire
             if (

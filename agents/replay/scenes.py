@@ -1,5 +1,20 @@
-"""What the Web3D replay page draws of each env: the static scene (terrain or floor plan, obstacles,
-snipers, exits, fire) and its legend, built from a recorded :class:`Replay` (see :mod:`antmarch.agents.replay.page`)."""
+"""What the Web3D replay page draws of an env: the static scene (terrain or floor plan, obstacles,
+snipers, exits, fire) and its legend, built from a recorded :class:`Replay` (see :mod:`antmarch.agents.replay.page`).
+
+The scenes are kinds of world, not envs: an env's registry entry names its kind
+(``EnvSpec.web3d_scene``), and what the page says and colours differently for it (its heading,
+the followers' palette, the words for walking and for the dead, the time unit) in
+``EnvSpec.web3d_style`` (:data:`STYLE_KEYS`). Each kind reads its world from the unwrapped env:
+
+- ``floor-plan``: a 2D floor plan with hazards. The env's ``scene``
+  (:class:`~antmarch.envs.scene.Scene`: bounds, obstacle polygons, exits, spawn regions, start),
+  its ``fire_rings`` (the fire outlines, recorded as they change) and ``safe_exits`` (the exits
+  no fire blocks, at reset).
+- ``terrain``: a heightmap. The env's ``terrain`` (heights, origin, cell size, extent), ``world``
+  (``cliff`` and ``damage_rate`` grids), ``threats`` (snipers), ``start``, ``goal`` and
+  ``goal_radius``, and each agent's ground height (``elevations``, recorded every step).
+- ``plane``: an open floor of the env's ``bounds``, with its ``goal`` disc where it has one.
+"""
 
 from __future__ import annotations
 
@@ -12,18 +27,20 @@ import numpy as np
 
 from antmarch.agents.replay.episode import Replay
 from antmarch.agents.replay.frames import kept_frames
+from antmarch.planners.errors import InputError
 
 MAX_SURFACE = 64  # terrain nodes a side at most on the page
 WALL_HEIGHT = 4.0  # m, the height the station's obstacles are extruded to
 FIRE_HEIGHT = 6.0  # m, the height of the fire volume
-PERSON_HEIGHT = 0.9  # m, where a person's marker sits above the station floor
-FOLLOWER_COLOURS = {
-    # the same colours by group as the pygame views
-    "march": [[31, 119, 180], [148, 103, 189], [255, 127, 14], [23, 190, 207], [227, 119, 194],
-              [140, 86, 75], [188, 189, 34], [127, 127, 127]],
-    "evacuation": [[31, 119, 180], [44, 160, 44], [148, 103, 189], [140, 86, 75], [227, 119, 194],
-                   [127, 127, 127], [188, 189, 34], [23, 190, 207], [255, 127, 14]],
-}  # fmt: skip
+PERSON_HEIGHT = 0.9  # m, where a person's marker sits above the floor
+# The followers' colours by group where the env's style names none (tab10 without red, which marks leaders).
+FOLLOWER_COLOURS = [[31, 119, 180], [44, 160, 44], [148, 103, 189], [140, 86, 75], [227, 119, 194],
+                    [127, 127, 127], [188, 189, 34], [23, 190, 207], [255, 127, 14]]  # fmt: skip
+# What an env's EnvSpec.web3d_style may set: the page's title when none is given, the followers'
+# colours by group (a list of RGB, or a "module:attribute" naming one, as the env's pygame view's),
+# the words of the header and legend, and the unit the clock shows ("s" or "h").
+STYLE_KEYS = ("heading", "palette", "walking_word", "out_word", "dead_word", "time_unit")
+_TIME_UNITS = ("s", "h")
 _RAMP = [(0.0, (86, 140, 72)), (0.25, (160, 178, 98)), (0.5, (196, 170, 110)), (0.75, (150, 118, 90)),
          (1.0, (236, 232, 228))]  # fmt: skip
 _ROCK = (78, 62, 56)
@@ -160,24 +177,48 @@ def _floor_view(page_scene: Any, bounds) -> None:
 
 
 class _Scene:
-    """The static traces, the axes and how to place routes and fires, of one env kind.
+    """The static traces, the axes and how to place routes and fires, of one kind of world.
 
-    What differs between the envs' pages is here, in the subclass of each kind (chosen once, by
-    :func:`scene_of`); the page code asks the scene and never the kind.
+    What differs between the kinds' pages is here, in the subclass of each kind (chosen once, by
+    :func:`scene_of`); the page code asks the scene and never the kind. What differs between envs
+    of one kind is their style (:data:`STYLE_KEYS`), applied by :meth:`apply_style`.
     """
 
-    kind = ""  # Replay.kind of the env the scene draws
+    kind = ""  # Replay.kind of the envs the scene draws (EnvSpec.web3d_scene)
     heading = ""  # the page's title when none is given
-    dims = 2  # coordinates stored per agent and frame: 2 (x, y) or 3 (x, y, z)
-    palette: list = []  # the followers' colours by group
+    dims = 2  # coordinates stored per agent and frame: 2 (x, y) or 3 (x, y, z; the recorder keeps elevations)
+    palette: list = FOLLOWER_COLOURS  # the followers' colours by group
     shows_height = False  # whether the z axis is drawn
-    draws_fire = False  # whether the env has fire to draw
+    draws_fire = False  # whether the env has fire to draw (the recorder keeps its fire_rings)
+    marks_safe_exits = False  # whether exits are drawn safe or blocked (the recorder keeps safe_exits)
+    walking_word = "walking"
+    time_unit = "s"
 
     def __init__(self, rep: Replay) -> None:
         self.rep = rep
         self.traces: list[dict] = []
         self.legend: list[tuple[str, str, str]] = []  # (label, css colour, shape)
         self.toggles: dict[str, list[int]] = {}  # toggle name -> trace indices
+        names = rep.outcome_names
+        self.out_word = names[0] if names else "out"
+        self.dead_word = names[1] if len(names) > 1 else "lost"
+
+    def apply_style(self, style: Any) -> None:
+        """Set what the env's ``EnvSpec.web3d_style`` gives; InputError naming a key not in
+        :data:`STYLE_KEYS` or a value of the wrong form."""
+        for key, value in dict(style).items():
+            field = f"EnvSpec.web3d_style[{key!r}]"
+            if key not in STYLE_KEYS:
+                raise InputError(
+                    f"EnvSpec.web3d_style: unknown key {key!r}; expected one of {', '.join(STYLE_KEYS)}"
+                )
+            if key == "palette":
+                value = _palette(value, field)
+            elif not isinstance(value, str) or not value:
+                raise InputError(f"{field}: expected a non-empty string, got {value!r}")
+            elif key == "time_unit" and value not in _TIME_UNITS:
+                raise InputError(f"{field}: expected one of {', '.join(_TIME_UNITS)}, got {value!r}")
+            setattr(self, key, value)
 
     def add(self, trace: dict, toggle: str | None = None) -> int:
         self.traces.append(trace)
@@ -186,12 +227,14 @@ class _Scene:
         return len(self.traces) - 1
 
 
-class _MarchScene(_Scene):
-    kind = "march"
-    heading = "Mountain march"
+class TerrainScene(_Scene):
+    """A heightmap with its cliffs, snipers and goal (see the module docstring)."""
+
+    kind = "terrain"
+    heading = "March over terrain"
     dims = 3
-    palette = FOLLOWER_COLOURS["march"]
     shows_height = True
+    time_unit = "h"
 
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
@@ -290,7 +333,7 @@ class _MarchScene(_Scene):
         self.legend.append(("goal", "rgb(250,210,40)", "box"))
 
     def _set_view(self, t: Any) -> None:
-        """Axes, aspect, camera and the words and sizes the page uses for a march."""
+        """Axes, aspect, camera and the sizes the page uses over a terrain."""
         lo, hi = self.z_range
         span = max(hi - lo, 1e-6)
         x0, y0, x1, y1 = t.extent
@@ -303,10 +346,6 @@ class _MarchScene(_Scene):
         self.marker = 5  # px, a follower's dot
         self.route_colour = "rgb(255,255,255)"
         self.route_width = 5
-        self.time_unit = "h"
-        self.out_word = "arrived"
-        self.dead_word = "casualties"
-        self.walking_word = "marching"
 
     def _clip(self, ring: np.ndarray) -> list[np.ndarray]:
         """The parts of a polyline inside the terrain."""
@@ -349,11 +388,14 @@ class _MarchScene(_Scene):
         return self.z_range
 
 
-class _StationScene(_Scene):
-    kind = "evacuation"
-    heading = "Station evacuation"
-    palette = FOLLOWER_COLOURS["evacuation"]
+class FloorPlanScene(_Scene):
+    """A floor plan: obstacle polygons raised as walls, exits (safe or blocked), the start area
+    and the fire (see the module docstring)."""
+
+    kind = "floor-plan"
+    heading = "Floor plan"
     draws_fire = True
+    marks_safe_exits = True
 
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
@@ -364,7 +406,7 @@ class _StationScene(_Scene):
         self._add_labels(scene)
         if rep.fires:
             self.legend.append(("fire", "rgb(232,80,30)", "box"))
-        self._set_view(scene)
+        _floor_view(self, scene.bounds)
 
     def _add_floor(self, scene: Any) -> None:
         """The floor, and the start area on it."""
@@ -439,13 +481,6 @@ class _StationScene(_Scene):
              "textfont": {"size": 16, "color": "rgb(25,25,25)"}, "hoverinfo": "skip"}
         )  # fmt: skip
 
-    def _set_view(self, scene: Any) -> None:
-        """Axes, aspect, camera and the words and sizes the page uses for the station."""
-        _floor_view(self, scene.bounds)
-        self.out_word = "evacuated"
-        self.dead_word = "dead"
-        self.walking_word = "walking"
-
     def ground(self, pts: np.ndarray) -> np.ndarray:
         return np.full(len(pts), 0.08)
 
@@ -456,7 +491,6 @@ class PlaneScene(_Scene):
 
     kind = "plane"
     heading = "Walk on a plane"
-    palette = FOLLOWER_COLOURS["evacuation"]
 
     def __init__(self, rep: Replay) -> None:
         super().__init__(rep)
@@ -479,23 +513,49 @@ class PlaneScene(_Scene):
             )  # fmt: skip
             self.legend.append(("goal", "rgb(40,160,40)", "box"))
         _floor_view(self, (x0, y0, x1, y1))
-        names = rep.outcome_names
-        self.out_word = names[0] if names else "out"
-        self.dead_word = names[1] if len(names) > 1 else "lost"
-        self.walking_word = "walking"
 
     def ground(self, pts: np.ndarray) -> np.ndarray:
         return np.full(len(pts), 0.08)
 
 
-_SCENES = {scene.kind: scene for scene in (_MarchScene, _StationScene, PlaneScene)}
+_SCENES = {scene.kind: scene for scene in (TerrainScene, FloorPlanScene, PlaneScene)}
+
+
+def _palette(value: Any, field: str) -> list[list[int]]:
+    """RGB colours as lists of ints, from a list of colours or a ``"module:attribute"`` naming one."""
+    if isinstance(value, str):
+        from antmarch.envs.registry import load_attr
+
+        value = load_attr(value)
+    colours = np.asarray(value)
+    if colours.ndim != 2 or colours.shape[1] != 3 or len(colours) == 0 or colours.dtype.kind not in "iu":
+        raise InputError(f"{field}: expected RGB colours as integers, (n, 3), got {value!r}")
+    if colours.min() < 0 or colours.max() > 255:
+        raise InputError(f"{field}: expected colours in 0..255, got {value!r}")
+    return colours.astype(int).tolist()
+
+
+def scene_class(kind: str) -> type[_Scene]:
+    """The scene class of a kind: one of this module's (``floor-plan``, ``terrain``, ``plane``),
+    or a ``module:Class`` an env's spec names (a subclass of its ``_Scene``); InputError naming
+    ``EnvSpec.web3d_scene`` for another."""
+    if ":" in kind:
+        from antmarch.envs.registry import load_attr
+
+        cls = load_attr(kind)
+        if not (isinstance(cls, type) and issubclass(cls, _Scene)):
+            raise InputError(f"EnvSpec.web3d_scene: {kind!r} is not a Web3D scene class")
+        return cls
+    cls = _SCENES.get(kind)
+    if cls is None:
+        raise InputError(
+            f"EnvSpec.web3d_scene: unknown kind {kind!r}; expected one of {', '.join(_SCENES)} or module:Class"
+        )
+    return cls
 
 
 def scene_of(rep: Replay) -> _Scene:
-    """The scene of the replay's kind: one of this module's (``march``, ``evacuation``,
-    ``plane``), or a ``module:Class`` an env's spec names (a subclass of its ``_Scene``)."""
-    if ":" in rep.kind:
-        from antmarch.envs.registry import load_attr
-
-        return load_attr(rep.kind)(rep)
-    return _SCENES[rep.kind](rep)
+    """The scene of the replay's kind (:func:`scene_class`), in the style of its env."""
+    scene = scene_class(rep.kind)(rep)
+    scene.apply_style(rep.style)
+    return scene

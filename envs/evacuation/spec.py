@@ -65,7 +65,11 @@ SPEC = register(
         ),
         kwargs_from_options=kwargs_from_options,
         features=frozenset({"distance_field"}),
-        web3d_scene="evacuation",
+        web3d_scene="floor-plan",
+        web3d_style={
+            "heading": "Station evacuation",
+            "palette": "antmarch.envs.evacuation.rendering:GROUP_COLOURS",  # as the pygame view's
+        },
         bench=BenchDefaults(
             layout=groups_of_ten,
             views=("topdown",),
@@ -83,6 +87,7 @@ SPEC = register(
             scripted=True,
         ),
         benchmarl="EVACUATION",
+        bench_tasks="antmarch.envs.evacuation.tasks",
         presets={"station": {}, "station-spreading": {"scene": "station-spreading"}},
     )
 )

@@ -56,7 +56,13 @@ SPEC = register(
             EnvOption("--no-snipers", "mountain-march: remove the sniper zones"),
         ),
         kwargs_from_options=kwargs_from_options,
-        web3d_scene="march",
+        web3d_scene="terrain",
+        web3d_style={
+            "heading": "Mountain march",
+            "palette": "antmarch.envs.mountain_march.rendering:GROUP_COLOURS",  # as the pygame view's
+            "walking_word": "marching",
+            "dead_word": "casualties",
+        },
         bench=BenchDefaults(
             layout=columns,
             views=("topdown", "perspective"),
@@ -71,6 +77,7 @@ SPEC = register(
             render_size=600,
         ),
         benchmarl="MOUNTAIN_MARCH",
+        bench_tasks="antmarch.envs.mountain_march.tasks",
         presets={
             "paper": {"terrain": "paper"},
             "paper-snipers": {"terrain": "paper", "snipers": PAPER_SNIPERS},
