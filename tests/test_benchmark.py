@@ -46,9 +46,10 @@ def test_every_episode_starts_elsewhere_and_the_same_seed_gives_the_same_episode
 
 
 def test_generated_stations_are_valid_scenes_and_differ_by_seed():
+    from antmarch.envs.evacuation.tasks import generated_station
     from antmarch.envs.scene import load_scene
 
-    scenes = [load_scene(suite.generated_station(s)) for s in (0, 1, 1000)]
+    scenes = [load_scene(generated_station(s)) for s in (0, 1, 1000)]
     assert len({json.dumps(s.to_dict(), sort_keys=True) for s in scenes}) == 3
     assert all(len(s.exits) == 2 and s.fires for s in scenes)
 

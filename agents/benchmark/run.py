@@ -37,6 +37,7 @@ from typing import Any
 
 from antmarch.agents.benchmark.suite import BenchTask, behaviour_digest, get_task, suite_tasks
 from antmarch.agents.evaluation.executors import Task, run_tasks
+from antmarch.envs.registry import get as get_spec
 from antmarch.planners.errors import InputError
 
 __all__ = ["PLANNER_TEAMS", "bench_team", "cell_path", "check_team", "run_cell", "run_suite"]
@@ -79,15 +80,17 @@ def _load_policy_class(spec: str) -> type:
 
 
 def fits(name: str, task: BenchTask) -> bool:
-    """Whether ``task`` has what team ``name`` needs."""
-    return not (name == "distance_field" and task.env != "evacuation")
+    """Whether ``task``'s env offers what team ``name`` needs (its spec's ``features``)."""
+    return not (name == "distance_field" and "distance_field" not in get_spec(task.env).features)
 
 
 def check_team(name: str, task: BenchTask) -> str:
     """``name`` if it can run on ``task``; an error naming the team otherwise (before any work)."""
     if name in PLANNER_TEAMS or name in HEURISTIC_TEAMS:
         if not fits(name, task):
-            raise InputError(f"--teams: distance_field needs the evacuation's distance field, not {task.id}")
+            raise InputError(
+                f"--teams: distance_field needs an env with a distance field, not {task.id} ({task.env})"
+            )
         return name
     if name.startswith("ppo:"):
         path = Path(name[4:])
@@ -147,7 +150,6 @@ def run_cell(task_id: str, suite: str, team: str, seed: int, digest: str, out: s
     """Run one cell and write its file; returns what it wrote. Policy errors fail the cell."""
     from antmarch.agents.evaluation.compare import run_episode
     from antmarch.agents.output.files import atomic_write
-    from antmarch.envs.registry import get as get_spec
 
     task = get_task(task_id, suite)
     record: dict[str, Any] = {
