@@ -67,6 +67,13 @@ class BenchDefaults:
     frames: int = 100  # rgb_array frames per run
     render_size: int = 700  # px
     scripted: bool = False  # whether the ScriptedAgents figure is measured (with the peers)
+    # antmarch bench --vector (antmarch.agents.benchmark.vector): the batched cases measured, as
+    # (copies, agents per copy, the goal in agent-steps/s); the "module:attribute" of each step
+    # kernel whose share of a step it reports; and whether this env is the one compared with
+    # SuperSuit's vector env and whose batch's memory is measured
+    vector_cases: tuple[tuple[int, int, float], ...] = ()
+    step_kernels: tuple[str, ...] = ()
+    vector_peers: bool = False
 
 
 @dataclass(frozen=True)
@@ -83,7 +90,7 @@ class EnvSpec:
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns
     the ones given (``{dest: value}``) into env keyword arguments. ``features`` names what the
     env offers beyond the common view (``"distance_field"``: the DistanceFieldPolicy team can
-    run). ``web3d_scene`` is the Web3D page's kind of world, of
+    run; ``"crowd_bench"``: ``antmarch bench --crowd``, RiMEA 9 beside JuPedSim, runs on it). ``web3d_scene`` is the Web3D page's kind of world, of
     :mod:`antmarch.agents.replay.scenes` (``"floor-plan"``: a scene's polygons, exits and fire;
     ``"terrain"``: a heightmap with snipers; ``"plane"``: an open floor of the env's ``bounds``
     and ``goal``) or a ``"module:Class"`` of one (None: no page); ``web3d_style`` what the page
@@ -118,6 +125,11 @@ class EnvSpec:
         if not re.fullmatch(r"[a-z][a-z0-9_-]*", self.name):
             raise InputError(f"EnvSpec.name: lowercase letters, digits, '-' and '_', got {self.name!r}")
         object.__setattr__(self, "features", frozenset(self.features))
+
+    @property
+    def module_name(self) -> str:
+        """The versioned module's own name (``evacuation_v0``), as :mod:`antmarch.envs.vector` takes it."""
+        return self.module.rpartition(".")[2]
 
     def parallel_env(self, **kwargs: Any) -> Any:
         """The env (parallel API) with ``kwargs``."""

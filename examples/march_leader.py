@@ -21,8 +21,8 @@ from pathlib import Path
 from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.evaluation.compare import compare, run_episode
 from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
-from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.output.media import write_animation
+from antmarch.envs.mountain_march.spec import PAPER_SNIPERS
 
 TEAMS = "aco,optimal,independent,greedy"
 

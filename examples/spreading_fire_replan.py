@@ -22,7 +22,7 @@ from pathlib import Path
 from antmarch.agents.cli.compare import markdown_table
 from antmarch.agents.evaluation.compare import compare
 from antmarch.agents.evaluation.experiments import executor_of, experiment_parser, report, teams_of
-from antmarch.agents.evaluation.scenarios import scene_for
+from antmarch.envs.evacuation.spec import scene_for
 
 TEAMS = "aco,greedy,distance_field"
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import make_env, make_team
-from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.replay.recorder import ReplayRecorder
+from antmarch.envs.mountain_march.spec import PAPER_SNIPERS
 
 
 def record(env_name: str, groups: int, agents: int, max_cycles: int, seed: int, team_name: str):

@@ -265,7 +265,7 @@ REFUSALS = [
     ),
     (
         ["bench", "--crowd", "--env", "mountain-march"],
-        "--crowd: the crowd bench (RiMEA 9) is the evacuation's",
+        "--crowd: the crowd bench (RiMEA 9) runs on evacuation, not mountain-march",
     ),
     (["bench", "--runs", "1"], "--runs: medians need at least 3 runs, got 1"),
 ]

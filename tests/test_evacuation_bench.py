@@ -14,10 +14,15 @@ from pettingzoo.test import parallel_api_test
 from antmarch.agents.benchmark.envs import (
     BENCHMARKS,
     DictFloorEnv,
-    bench_evacuation,
+    bench_spec,
     get_benchmark,
     rss_in_fresh_process,
 )
+from antmarch.envs import get_spec
+
+
+def bench_evacuation(**kwargs):
+    return bench_spec(get_spec("evacuation"), **kwargs)
 
 
 @pytest.mark.slow

@@ -96,14 +96,16 @@ def test_the_example_writes_a_gif_of_both_views(tmp_path):
 
 
 def test_the_benchmark_reports_every_figure():
-    from antmarch.agents.benchmark.march import bench_mountain_march
+    from antmarch.agents.benchmark.envs import bench_spec
+    from antmarch.envs import get_spec
 
-    out = bench_mountain_march(
+    out = bench_spec(
+        get_spec("mountain-march"),
         counts=(10, 30),
         runs=3,
         steps_per_run=5,
         frames=1,
-        terrain="generated:7:81",
+        env_kwargs={"terrain": "generated:7:81"},
         render_size=64,
         peers=False,
         rss=False,

@@ -8,11 +8,11 @@ from gymnasium import spaces
 from shapely.geometry import LineString, Polygon
 
 from antmarch.agents.evaluation.compare import run_episode
-from antmarch.agents.evaluation.scenarios import scene_for
 from antmarch.agents.policies import ACOLeader, to_actions
 from antmarch.agents.policies.steering import PurePursuit
 from antmarch.envs import evacuation_v0
 from antmarch.envs.evacuation.planning import blocked_polygons, length_into, plan_evacuation, route_blocked
+from antmarch.envs.evacuation.spec import scene_for
 from antmarch.envs.scene import load_scene
 from antmarch.planners import PlanError, free_space, path_length
 

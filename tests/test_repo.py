@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import os
 import re
 import subprocess
@@ -182,3 +183,91 @@ def test_compiled_kernels_are_cached_outside_the_package(tmp_path):
     assert list((tmp_path / "cache").rglob("*.nbi")), "no numba cache files in ANTMARCH_CACHE_DIR"
     again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0 and "compiling" not in again.stderr  # a warm cache is silent
+
+
+# -- no env names in agents/ (issue #22): the tools read the registry --------------------------------
+_ENV_NAMED = re.compile(
+    r"envs\.(evacuation|mountain_march)\b|EvacuationView|MarchView|evacuation_v0|mountain_march_v0"
+)
+_ENV_NAMES = {"evacuation", "mountain-march", "mountain_march"}
+# Files of agents/ still naming an env, each with its reason: the crowd benchmark (RiMEA 9 beside
+# JuPedSim) runs the evacuation itself, and is another change's to move.
+_NAMING_AN_ENV = {"agents/benchmark/crowd.py"}
+
+
+def _docstrings(tree: ast.AST) -> set[int]:
+    """ids of the docstring constants of a module, its classes and its functions."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                out.add(id(first.value))
+    return out
+
+
+def _argument_defaults(tree: ast.AST) -> set[int]:
+    """ids of the constants that are argument defaults: of a function's parameters, or the
+    ``default=`` of an ``add_argument`` call (``--env evacuation``)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            out |= {id(d) for d in [*node.args.defaults, *node.args.kw_defaults] if d is not None}
+        elif isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "add_argument":
+            out |= {id(k.value) for k in node.keywords if k.arg == "default"}
+    return out
+
+
+def env_names_in(source: str) -> list[tuple[int, str]]:
+    """(line, text) of every env name in ``source`` outside comments, docstrings and argument
+    defaults: in an import, a name or attribute, or a string (a whole env name, or a module or
+    view of an env anywhere in it)."""
+    tree = ast.parse(source)
+    skip = _docstrings(tree) | _argument_defaults(tree)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            texts = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            texts = [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Name):
+            texts = [node.id]
+        elif isinstance(node, ast.Attribute):
+            texts = [node.attr]
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in skip:
+            if node.value in _ENV_NAMES:
+                found.append((node.lineno, repr(node.value)))
+                continue
+            texts = [node.value]
+        else:
+            continue
+        found += [(node.lineno, t) for t in texts if _ENV_NAMED.search(t)]
+    return found
+
+
+def test_the_env_name_finder_sees_every_way_of_naming_an_env():
+    source = (
+        '"""A docstring may say get_spec("evacuation")."""\n'
+        "from antmarch.envs import evacuation_v0\n"
+        "import antmarch.envs.mountain_march.view\n"
+        "def f(env='evacuation'):\n"
+        "    '''so may this: evacuation_v0'''\n"
+        "    p.add_argument('--env', default='mountain-march')\n"
+        "    x = 'mountain-march'  # a comment naming evacuation_v0 is fine\n"
+        "    return f'{env} of antmarch.envs.evacuation.view', MarchView, mod.EvacuationView\n"
+    )
+    assert [line for line, _ in env_names_in(source)] == [2, 3, 7, 8, 8, 8]
+
+
+def test_agents_names_no_env_beyond_argument_defaults():
+    """Issue #22: the tools in agents/ find every env through the registry; an env's name appears
+    only as an argument default (``--env evacuation``), in a docstring or a comment."""
+    found = {}
+    for path in sorted((ROOT / "agents").rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        hits = env_names_in(path.read_text())
+        if rel in _NAMING_AN_ENV:
+            assert hits, f"{rel} names no env any more: take it off _NAMING_AN_ENV"
+        elif hits:
+            found[rel] = hits
+    assert not found, f"env names in agents/: {found}"

@@ -292,3 +292,30 @@ def test_bench_vector_prints_every_case_with_its_per_core_rate_and_kernel_share(
         assert c["agent_steps_per_s"] > 0 and c["per_core"] == c["agent_steps_per_s"] / out["cores"]
         assert 0 < c["kernel_share"] <= 1
     assert out["supersuit"]["ratio"] > 0 and out["rss_mb"] > 0
+
+
+def test_the_vector_bench_reads_its_cases_kernels_and_peer_from_the_registry():
+    """``antmarch bench --vector`` measures what the envs' bench defaults declare: their cases, the
+    step kernels whose share it reports, and the env compared with SuperSuit; the goals keep their names."""
+    from antmarch.agents.benchmark import vector as bench_vector
+    from antmarch.envs.registry import load_attr
+
+    cases = bench_vector.vector_cases()
+    assert [(s.module_name, c, a) for s, c, a, _ in cases] == [
+        ("evacuation_v0", 4, 1000),
+        ("evacuation_v0", 64, 10),
+        ("mountain_march_v0", 4, 1000),
+    ]
+    assert bench_vector.goals() == {
+        "evacuation_4x1000_agent_steps_per_s": 2_000_000,
+        "evacuation_64x10_agent_steps_per_s": 1_000_000,
+        "mountain_march_4x1000_agent_steps_per_s": 1_500_000,
+        "ratio_to_supersuit_10x8": 10.0,
+        "rss_mb_4x1000": 400,
+    }
+    assert bench_vector._peer_spec().name == "evacuation"
+    assert bench_vector._layout("evacuation_v0", 10) == {"n_groups": 1, "n_followers": 9}
+    for spec in {s.name: s for s, *_ in cases}.values():
+        assert spec.bench.step_kernels and all(callable(load_attr(p)) for p in spec.bench.step_kernels)
+    with pytest.raises(InputError, match="no env module 'moon_v0'"):
+        bench_vector._layout("moon_v0", 10)

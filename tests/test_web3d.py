@@ -139,7 +139,7 @@ def test_page_is_self_contained(station_replay):
 
 
 def test_spreading_fire_grows_from_version_to_version():
-    from antmarch.agents.evaluation.scenarios import scene_for
+    from antmarch.envs.evacuation.spec import scene_for
 
     kw = {"scene": scene_for("station-spreading"), "n_groups": 1, "n_followers": 1, "max_cycles": 300}
     env = ReplayRecorder(make_env("evacuation", kw))

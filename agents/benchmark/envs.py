@@ -75,7 +75,6 @@ __all__ = [
     "BENCHMARKS",
     "DictFloorEnv",
     "bench_env",
-    "bench_evacuation",
     "bench_spec",
     "get_benchmark",
     "print_table",
@@ -565,15 +564,18 @@ def bench_spec(
     peers: bool = True,
     rss: bool = True,
     consumers_only: bool = False,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> dict:
     """The benchmark of the env ``spec`` on its bench defaults (see the module docstring);
-    ``frames`` and ``render_size`` default to those."""
+    ``frames`` and ``render_size`` default to those, and ``env_kwargs`` update the defaults'
+    (a key of the result's info, such as ``terrain``, reports the value given)."""
     b = spec.bench
+    given = dict(env_kwargs or {})
     return bench_env(
         spec.module,
         b.layout,
         b.views,
-        dict(b.info),
+        {k: given.get(k, v) for k, v in b.info.items()},
         dict(b.goals),
         runs=runs,
         steps_per_run=steps_per_run,
@@ -583,12 +585,7 @@ def bench_spec(
         render_size=b.render_size if render_size is None else render_size,
         peers=peers,
         rss=rss,
-        env_kwargs=b.env_kwargs,
+        env_kwargs={**b.env_kwargs, **given},
         scripted=b.scripted and peers,
         consumers_only=consumers_only,
     )
-
-
-def bench_evacuation(**kwargs: Any) -> dict:
-    """The benchmark of the built-in default env, the station evacuation (see :func:`bench_spec`)."""
-    return bench_spec(get_spec("evacuation"), **kwargs)

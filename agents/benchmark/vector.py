@@ -4,22 +4,25 @@ The figures (medians over ``runs`` runs of ``steps`` steps, each run after a res
 warm-up step; random actions drawn before the clock starts):
 
 - ``cases``: agent-steps/s of ``VectorEnv.step`` (observations, rewards, flags and the alive
-  mask written into the batch's arrays; nothing per agent in Python) for the evacuation at
-  4 copies x 1000 agents and 64 x 10, and the march at 4 x 1000. An agent-step is one live
+  mask written into the batch's arrays; nothing per agent in Python) for each case of each
+  env's bench defaults (``BenchDefaults.vector_cases``: the evacuation at 4 copies x 1000
+  agents and 64 x 10, and the march at 4 x 1000). An agent-step is one live
   agent stepped once. Each case gives ``per_core`` (the figure over the cores its threads could
   use), ``one_thread_agent_steps_per_s`` (the same batch on one thread), ``fused`` (stepped by
   the batch kernel), ``kernel_share`` (the share of a step spent in calls of the env's step
-  kernels, dispatch included, from a run on one thread with those calls timed, so the figure
+  kernels, ``BenchDefaults.step_kernels``, dispatch included, from a run on one thread with those calls timed, so the figure
   beside it is not slowed by the timing) and the load average (1 min) before and after: the
   machine may be shared.
-- ``supersuit``: env-steps/s at 8 copies of the 10-agent evacuation of SuperSuit's vector env
+- ``supersuit``: env-steps/s at 8 copies of the 10-agent env whose bench defaults set
+  ``vector_peers`` (the evacuation) of SuperSuit's vector env
   (``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` over ``black_death_v3``: the
   PettingZoo SB3 recipe, :func:`~antmarch.agents.rl.sb3.make_vec_env`), of the SB3 vector env on
   the batched API (:class:`~antmarch.agents.rl.vec_env.BatchedVecEnv`) and of ``VectorEnv``
   itself, their runs alternating; ``ratio`` and ``raw_ratio`` are the median per-run ratios
   to SuperSuit's. Needs the ``rl`` extra; left out (with the reason) without it.
 - ``rss_mb``: the peak resident memory (VmHWM) of a fresh Python process that imports the batched
-  API, builds the evacuation at 4 x 1000, resets it and runs ``steps`` steps.
+  API, builds the first case of that env (the evacuation at 4 x 1000), resets it and runs
+  ``steps`` steps.
 
 ``goals`` holds the issue's targets beside them.
 """
@@ -28,6 +31,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -38,38 +42,63 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.benchmark.envs import PROBE_PRELUDE
+from antmarch.envs.registry import EnvSpec, registered
 from antmarch.planners.errors import InputError
 
-__all__ = ["GOALS", "print_bench", "run", "run_vector_bench"]
+__all__ = ["GOALS", "print_bench", "run", "run_vector_bench", "vector_cases"]
 
-GOALS = {
-    "evacuation_4x1000_agent_steps_per_s": 2_000_000,
-    "evacuation_64x10_agent_steps_per_s": 1_000_000,
-    "mountain_march_4x1000_agent_steps_per_s": 1_500_000,
-    "ratio_to_supersuit_10x8": 10.0,
-    "rss_mb_4x1000": 400,
-}
+# The figures of the batched API itself, beside each case's goal (see goals()).
+PEER_GOALS = {"ratio_to_supersuit_10x8": 10.0, "rss_mb_4x1000": 400}
+PEER_COPIES, PEER_AGENTS = 8, 10  # SuperSuit's vector env is compared at 8 copies of 10 agents
 
-# The env's step kernels, as the modules that call them name them: the env's own step, and the
-# batch kernel of the fused step.
-STEP_KERNELS = {
-    "evacuation_v0": (
-        ("antmarch.envs.evacuation.evacuation", "world_step"),
-        ("antmarch.envs.evacuation.batch", "batch_world_step"),
-    ),
-    "mountain_march_v0": (("antmarch.envs.mountain_march.mountain_march", "step_and_observe"),),
-}
+
+def _module_name(spec: EnvSpec) -> str:
+    return spec.module_name
+
+
+def _goal_key(spec: EnvSpec, copies: int, agents: int) -> str:
+    return f"{re.sub(r'_v[0-9]+$', '', _module_name(spec))}_{copies}x{agents}_agent_steps_per_s"
+
+
+def vector_cases() -> list[tuple[EnvSpec, int, int, float]]:
+    """(spec, copies, agents per copy, goal) of every case the registered envs' bench defaults name."""
+    return [
+        (spec, copies, agents, goal)
+        for spec in registered()
+        if spec.bench is not None
+        for copies, agents, goal in spec.bench.vector_cases
+    ]
+
+
+def goals() -> dict[str, float]:
+    """The goal of every case (``<env>_<copies>x<agents>_agent_steps_per_s``) and of the peers' figures."""
+    return {**{_goal_key(s, c, a): g for s, c, a, g in vector_cases()}, **PEER_GOALS}
+
+
+GOALS = goals()
+
+
+def _spec_of(name: str) -> EnvSpec:
+    """The registered env whose versioned module is ``name`` and that has bench defaults."""
+    for spec in registered():
+        if _module_name(spec) == name and spec.bench is not None:
+            return spec
+    raise InputError(f"--vector: no env module {name!r} with bench defaults")
+
+
+def _peer_spec() -> EnvSpec:
+    """The env compared with SuperSuit and measured for memory (``BenchDefaults.vector_peers``)."""
+    for spec in registered():
+        if spec.bench is not None and spec.bench.vector_peers and spec.bench.vector_cases:
+            return spec
+    raise InputError("--vector: no registered env's bench defaults set vector_peers")
 
 
 def _layout(name: str, agents: int) -> dict:
     """The env's kwargs for about ``agents`` agents per copy, as ``antmarch bench --env`` lays them
-    out: its registry entry's bench defaults (``name`` is the env module's, ``evacuation_v0``)."""
-    from antmarch.envs.registry import registered
-
-    for spec in registered():
-        if spec.module.rpartition(".")[2] == name and spec.bench is not None:
-            return {**spec.bench.env_kwargs, **spec.bench.layout(agents)}
-    raise InputError(f"--vector: no env module {name!r} with bench defaults")
+    out: its registry entry's bench defaults (``name`` is the env's versioned module's)."""
+    b = _spec_of(name).bench
+    return {**b.env_kwargs, **b.layout(agents)}
 
 
 def _cores() -> int:
@@ -133,7 +162,8 @@ def _kernel_share(vec: Any, seed: int, steps: int) -> float:
         return call
 
     patched = []
-    for module_name, kernel_name in STEP_KERNELS[vec.name]:
+    for path in _spec_of(vec.name).bench.step_kernels:
+        module_name, _, kernel_name = path.partition(":")
         module = importlib.import_module(module_name)
         kernel = getattr(module, kernel_name)
         patched.append((module, kernel_name, kernel))
@@ -196,13 +226,14 @@ def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
         from antmarch.agents.rl.vec_env import BatchedVecEnv
     except ImportError as exc:
         return {"skipped": f"needs the rl extra: {exc}"}
-    from antmarch.envs import evacuation_v0
     from antmarch.envs.vector import VectorEnv
 
-    copies, kw = 8, {"scene": "station", "n_groups": 1, "n_followers": 9, "max_cycles": 10**6}
-    supersuit = make_vec_env(lambda: evacuation_v0.parallel_env(**kw), n_envs=copies)
-    batched = BatchedVecEnv("evacuation_v0", copies, **kw)
-    raw = VectorEnv("evacuation_v0", copies, **kw)
+    spec = _peer_spec()
+    name, copies = _module_name(spec), PEER_COPIES
+    kw = {**_layout(name, PEER_AGENTS), "max_cycles": 10**6}
+    supersuit = make_vec_env(lambda: spec.parallel_env(**kw), n_envs=copies)
+    batched = BatchedVecEnv(name, copies, **kw)
+    raw = VectorEnv(name, copies, **kw)
 
     def sb3_run(vec: Any, r: int) -> float:
         vec.seed(seed + r)
@@ -229,8 +260,9 @@ def _supersuit_ratio(runs: int, steps: int, seed: int) -> dict:
         for key, fn in makers.items():
             rows[key].append(fn(r))
     out: dict[str, Any] = {
+        "env": name,
         "copies": copies,
-        "agents": 10,
+        "agents": PEER_AGENTS,
         "load_1min_before": load_before,
         "load_1min_after": _load(),
     }
@@ -272,17 +304,16 @@ def rss_in_fresh_process(name: str, num_envs: int, agents: int, steps: int, seed
 
 def run_vector_bench(runs: int = 3, steps: int = 100, seed: int = 0, peers: bool = True) -> dict:
     """Every figure of the module docstring, as one JSON-able dict."""
-    cases = [
-        bench_case("evacuation_v0", 4, 1000, runs, steps, seed),
-        bench_case("evacuation_v0", 64, 10, runs, steps, seed),
-        bench_case("mountain_march_v0", 4, 1000, runs, steps, seed),
-    ]
+    cases = [bench_case(_module_name(s), c, a, runs, steps, seed) for s, c, a, _ in vector_cases()]
+    peer = _peer_spec()
+    copies, agents, _ = peer.bench.vector_cases[0]
+    rss = rss_in_fresh_process(_module_name(peer), copies, agents, steps, seed)
     out: dict[str, Any] = {
         "cores": _cores(),
         "cases": cases,
         "supersuit": _supersuit_ratio(runs, steps, seed) if peers else {"skipped": "--no-peers"},
-        "rss": {"num_envs": 4, "agents": 1000, **rss_in_fresh_process("evacuation_v0", 4, 1000, steps, seed)},
-        "goals": dict(GOALS),
+        "rss": {"num_envs": copies, "agents": agents, **rss},
+        "goals": goals(),
     }
     out["rss_mb"] = out["rss"]["peak_mb"]
     return out
@@ -300,11 +331,7 @@ def run(args: Any) -> dict:
 def print_bench(result: dict) -> None:
     print(f"batched API (antmarch.envs.vector), {result['cores']} cores available")
     goals = result["goals"]
-    keys = {
-        ("evacuation_v0", 4): "evacuation_4x1000_agent_steps_per_s",
-        ("evacuation_v0", 64): "evacuation_64x10_agent_steps_per_s",
-        ("mountain_march_v0", 4): "mountain_march_4x1000_agent_steps_per_s",
-    }
+    keys = {(_module_name(s), c): _goal_key(s, c, a) for s, c, a, _ in vector_cases()}
     for c in result["cases"]:
         goal = goals.get(keys.get((c["env"], c["num_envs"]), ""), None)
         print(

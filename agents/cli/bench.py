@@ -67,9 +67,13 @@ def run(args: argparse.Namespace) -> dict:
 
         return bench_vector.run(args)
     if getattr(args, "crowd", False):
-        if args.env != "evacuation":
+        from antmarch.envs.registry import get as get_spec
+        from antmarch.envs.registry import registered
+
+        if "crowd_bench" not in get_spec(args.env).features:
+            having = ", ".join(s.name for s in registered() if "crowd_bench" in s.features)
             raise InputError(
-                f"--crowd: the crowd bench (RiMEA 9) is the evacuation's; drop --env {args.env} or --crowd"
+                f"--crowd: the crowd bench (RiMEA 9) runs on {having}, not {args.env}; drop --env {args.env} or --crowd"
             )
         from antmarch.agents.benchmark import crowd as bench_crowd
 

@@ -6,13 +6,12 @@ each env's own (a scene, a terrain, ...) are declared in its registry entry
 arguments. An option of another env than the one chosen is refused, naming the env it is for.
 
 The named scene and terrain variants (``station-spreading``, ``paper-snipers``) live with their
-envs' specs; ``scene_for``, ``SCENES`` and ``PAPER_SNIPERS`` are still read from here.
+envs' specs (``antmarch.envs.evacuation.spec``, ``antmarch.envs.mountain_march.spec``).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import re
 from typing import Any
 
@@ -22,25 +21,6 @@ from antmarch.envs.registry import registered
 from antmarch.planners.errors import InputError
 
 __all__ = ["ENV_HELP", "KWARG_FLAGS", "add_env_options", "env_kwargs_from_args", "in_flags"]
-
-# Names that moved to the env specs, still importable from here: name -> (env name, attribute).
-_MOVED = {
-    "SCENES": ("evacuation", "SCENES"),
-    "SPREADING_FIRE": ("evacuation", "SPREADING_FIRE"),
-    "scene_for": ("evacuation", "scene_for"),
-    "PAPER_SNIPERS": ("mountain-march", "PAPER_SNIPERS"),
-    "TERRAINS": ("mountain-march", "TERRAINS"),
-}
-
-
-def __getattr__(name: str) -> Any:
-    moved = _MOVED.get(name)
-    if moved is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    # the module that declares the env's spec holds them (its options' converter is defined there)
-    convert = get_spec(moved[0]).kwargs_from_options
-    return getattr(importlib.import_module(convert.__module__), moved[1])
-
 
 ENV_HELP = (
     f"a registered env (built in: {', '.join(env_names())}), or module:NAME for an env that "

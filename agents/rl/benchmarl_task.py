@@ -62,7 +62,7 @@ class AntmarchTask(PettingZooClass):
         self._make_env(config).close()  # a bad argument fails here, naming it
 
     @classmethod
-    def of(cls, env: str, **config: Any) -> AntmarchTask:
+    def of(cls, env: str = "evacuation", **config: Any) -> AntmarchTask:
         """The task of the registered env ``env`` (a name or ``module:NAME``) with ``config``."""
         spec = get_spec(env)
         if spec.benchmarl is None:
@@ -71,13 +71,8 @@ class AntmarchTask(PettingZooClass):
 
     @classmethod
     def evacuation(cls, **config: Any) -> AntmarchTask:
-        """``of("evacuation", ...)``, the default env's task."""
-        return cls.of("evacuation", **config)
-
-    @classmethod
-    def mountain_march(cls, **config: Any) -> AntmarchTask:
-        """``of("mountain-march", ...)``."""
-        return cls.of("mountain-march", **config)
+        """``of(**config)``: the task of the default env, the evacuation (as docs/training.md shows)."""
+        return cls.of(**config)
 
     def _make_env(self, config: dict[str, Any]):
         return self._spec.parallel_env(**config)

@@ -26,6 +26,7 @@ import numpy as np
 
 from antmarch.agents.output.files import atomic_write
 from antmarch.agents.rl.sb3 import _require_rl, _resolve_ppo_kwargs, _save_atomically
+from antmarch.envs.registry import get as get_spec
 from antmarch.planners.errors import InputError
 
 __all__ = ["CURVE_COLUMNS", "leader_env", "read_curve", "scripted_followers", "train_leaders"]
@@ -33,15 +34,20 @@ __all__ = ["CURVE_COLUMNS", "leader_env", "read_curve", "scripted_followers", "t
 CURVE_COLUMNS = ("env_steps", "train_s", "leader_return", "leaders_evacuated_pct", "evacuated_pct")
 
 
-def leader_env(groups: int = 4, followers: int = 4, max_cycles: int = 3000, scene: str = "station"):
-    """The evacuation with ``groups`` leaders exposed and every follower scripted."""
+def leader_env(
+    groups: int = 4,
+    followers: int = 4,
+    max_cycles: int = 3000,
+    scene: str = "station",
+    env: str = "evacuation",
+):
+    """The env ``env`` (a registered name) with ``groups`` leaders exposed and every follower scripted."""
     from antmarch.agents.team import ScriptedAgents
-    from antmarch.envs import evacuation_v0
 
-    env = evacuation_v0.parallel_env(
+    made = get_spec(env).parallel_env(
         scene=scene, n_groups=groups, n_followers=followers, max_cycles=max_cycles
     )
-    return ScriptedAgents(env, scripted_followers())
+    return ScriptedAgents(made, scripted_followers())
 
 
 def scripted_followers() -> dict[str, Any]:
@@ -141,6 +147,7 @@ def train_leaders(
     checkpoint_s: float = 60.0,
     ppo_kwargs: Mapping[str, Any] | None = None,
     verbose: int = 0,
+    env: str = "evacuation",
 ) -> dict[str, Any]:
     """Train the leaders' PPO policy into ``out_dir`` and return its record.
 
@@ -159,6 +166,7 @@ def train_leaders(
     minutes: wall-clock budget of the training, over every resumed run together.
     max_env_steps: stop after this many env steps (every copy's step counts once), if sooner.
     groups, followers: the training env (``groups`` leaders share the policy); n_envs: copies.
+    env: the registered env trained on (default: the evacuation, whose outcome the curve's columns name).
     resume: continue from ``out_dir``'s checkpoint (and its curve) if there is one.
     ppo_kwargs: extra PPO arguments (``n_steps`` and ``batch_size`` default to a rollout of
         about 2048 samples in 8 minibatches).
@@ -179,9 +187,9 @@ def train_leaders(
     if not resume:
         for name in ("checkpoint.zip", "state.json", "curve.csv"):
             (out / name).unlink(missing_ok=True)
-    # the env of leader_env(groups, followers, max_cycles), its copies batched
+    # the env of leader_env(groups, followers, max_cycles, env=env), its copies batched
     vec = BatchedVecEnv(
-        "evacuation_v0",
+        get_spec(env).module_name,
         n_envs,
         scripted=scripted_followers,
         scene="station",

@@ -214,7 +214,8 @@ class ArrayVecEnv(_SlotMethods, VecEnv):
 class BatchedVecEnv(_SlotMethods, VecEnv):
     """SB3 ``VecEnv`` of ``n_envs`` copies of env ``name`` on the batched API (see the module).
 
-    name: an env module (``"evacuation_v0"``, ``"mountain_march_v0"``); env_kwargs: the env's own.
+    name: an env's versioned module, as :mod:`antmarch.envs.vector` takes it (``EnvSpec.module_name``);
+        env_kwargs: the env's own.
     scripted: None (every agent is a slot), or a function returning a fresh ``{pattern: policy}``
         for one copy; those agents are driven by the policies, the rest are slots.
     policy_seed: the policies' seed when a reset gets none (as ``ScriptedAgents(seed=...)``).

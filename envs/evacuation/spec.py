@@ -64,7 +64,7 @@ SPEC = register(
             EnvOption("--fire-spread", "evacuation: fire spread rate, m/s", float),
         ),
         kwargs_from_options=kwargs_from_options,
-        features=frozenset({"distance_field"}),
+        features=frozenset({"distance_field", "crowd_bench"}),
         web3d_scene="floor-plan",
         web3d_style={
             "heading": "Station evacuation",
@@ -85,6 +85,12 @@ SPEC = register(
             frames=100,
             render_size=700,
             scripted=True,
+            vector_cases=((4, 1000, 2_000_000), (64, 10, 1_000_000)),
+            step_kernels=(
+                "antmarch.envs.evacuation.evacuation:world_step",
+                "antmarch.envs.evacuation.batch:batch_world_step",  # the fused step of a batch
+            ),
+            vector_peers=True,
         ),
         benchmarl="EVACUATION",
         bench_tasks="antmarch.envs.evacuation.tasks",

@@ -75,6 +75,8 @@ SPEC = register(
             env_kwargs={"terrain": "paper"},
             frames=30,
             render_size=600,
+            vector_cases=((4, 1000, 1_500_000),),
+            step_kernels=("antmarch.envs.mountain_march.mountain_march:step_and_observe",),
         ),
         benchmarl="MOUNTAIN_MARCH",
         bench_tasks="antmarch.envs.mountain_march.tasks",
