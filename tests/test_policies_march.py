@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from antmarch.agents.evaluation.compare import make_env, make_team, run_episode
-from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.policies import ACOLeader
 from antmarch.agents.policies.steering import PurePursuit
+from antmarch.envs.mountain_march.spec import PAPER_SNIPERS
 from antmarch.planners.plane_lattice import MarchModel
 from antmarch.planners.terrain import segment_hits_mask
 
