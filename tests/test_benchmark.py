@@ -92,6 +92,7 @@ def _run(*args, cwd=None):
     )
 
 
+@pytest.mark.slow
 def test_quick_run_resumes_and_a_failing_policy_fails_only_its_cells(tmp_path):
     out = tmp_path / "res"
     teams = f"greedy,random,optimal,{POLICY_FILE}:Stumbles"
@@ -128,6 +129,7 @@ def test_quick_run_resumes_and_a_failing_policy_fails_only_its_cells(tmp_path):
     assert "| team | IQM score" in md.stdout and "station-static-v0" in md.stdout
 
 
+@pytest.mark.slow
 def test_a_killed_run_loses_nothing_and_resumes(tmp_path):
     out = tmp_path / "res"
     args = [
@@ -195,6 +197,7 @@ def test_normalised_scores_put_random_at_zero_and_the_reference_at_one():
     assert norm["scores"]["t-v0"]["y"] == {0: 0.0}  # a failed cell counts as random
 
 
+@pytest.mark.slow
 def test_interval_estimates_agree_with_rliable():
     """Our seeded stratified bootstrap against rliable's own (which cannot be seeded through
     arch): the same statistic, intervals within Monte Carlo error of each other."""
@@ -216,6 +219,7 @@ def test_interval_estimates_agree_with_rliable():
     assert scores.improvement(m["a"], m["a"])["p"] == pytest.approx(0.5)
 
 
+@pytest.mark.slow
 def test_the_readme_leaderboard_is_rendered_from_the_committed_results():
     published = leaderboard.PUBLISHED / "v0.json"
     rep = leaderboard.report([published], references=[])

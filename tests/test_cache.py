@@ -83,6 +83,7 @@ def test_a_warm_cache_is_silent_and_gives_the_same_results(warm, tmp_path):
     assert result_of(done) == expected
 
 
+@pytest.mark.slow
 def test_a_missing_folder_is_created(warm, tmp_path):
     _, expected = warm
     cache = tmp_path / "not" / "yet" / "there"
@@ -92,6 +93,7 @@ def test_a_missing_folder_is_created(warm, tmp_path):
     assert list(cache.rglob("*.nbi"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["file", "under_a_file"])
 def test_a_file_in_place_of_the_folder_compiles_in_memory_and_writes_nothing(warm, tmp_path, where):
     _, expected = warm
@@ -111,6 +113,7 @@ def test_a_file_in_place_of_the_folder_compiles_in_memory_and_writes_nothing(war
     assert package_cache_files() == before == [], "numba cache files beside the installed modules"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "damage",
     ["truncate_data", "truncate_index", "garbage_index", "garbage_data", "empty_index"],
@@ -247,6 +250,7 @@ def test_the_stamp_covers_every_module_of_the_package(tmp_path):
     assert jit.kernel_sources_digest.__wrapped__(tmp_path) != before
 
 
+@pytest.mark.slow
 def test_a_warm_cache_of_other_sources_compiles_again(warm, tmp_path):
     """The warm cache, read by a process whose package differs (its digest patched, as after an
     upgrade or an edit of a module a kernel inlined): every kernel compiles again, the same."""
@@ -271,6 +275,7 @@ def test_a_warm_cache_of_other_sources_compiles_again(warm, tmp_path):
     assert result_of(done) == expected
 
 
+@pytest.mark.slow
 def test_the_notice_is_shown_once_per_cache_folder_and_says_what_compiling_took(warm, tmp_path):
     _, expected = warm
     cache = tmp_path / "cold"

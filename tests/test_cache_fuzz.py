@@ -68,6 +68,7 @@ def _apply(state, warm_folder: Path, base: Path) -> Path:
     return cache
 
 
+@pytest.mark.slow
 @settings(
     max_examples=8,
     derandomize=True,

@@ -96,6 +96,7 @@ def test_cli_rollout_writes_the_gif_and_the_replay_page(tmp_path):
     assert "reached" in text
 
 
+@pytest.mark.slow
 def test_cli_compare_and_bench_run_it(tmp_path):
     done = _cli("compare", "--env", NAME, "--policies", "random,greedy", "--seeds", "2", "--workers", "2")
     assert done.returncode == 0, done.stderr

@@ -214,6 +214,7 @@ def test_make_refuses_bad_arguments_by_name():
         vector.make("evacuation_v0", 2, n_groups=0)
 
 
+@pytest.mark.slow
 def test_bench_vector_prints_every_figure_as_json():
     import json
     import subprocess
