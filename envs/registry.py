@@ -15,7 +15,7 @@ my_envs.plane:plane`` works, and so do the worker processes of ``compare``, whic
 module again from the name.
 
 Strings of the form ``"module:attribute"`` (``task``, ``kwargs_from_options``, ``web3d_scene``) are
-imported only when used, so that envs/ names the agents-side classes without importing them.
+imported only when used, so that reading a spec loads nothing of its env.
 """
 
 from __future__ import annotations
@@ -67,6 +67,13 @@ class BenchDefaults:
     frames: int = 100  # rgb_array frames per run
     render_size: int = 700  # px
     scripted: bool = False  # whether the ScriptedAgents figure is measured (with the peers)
+    # antmarch bench --vector (antmarch.agents.benchmark.vector): the batched cases measured, as
+    # (copies, agents per copy, the goal in agent-steps/s); the "module:attribute" of each step
+    # kernel whose share of a step it reports; and whether this env is the one compared with
+    # SuperSuit's vector env and whose batch's memory is measured
+    vector_cases: tuple[tuple[int, int, float], ...] = ()
+    step_kernels: tuple[str, ...] = ()
+    vector_peers: bool = False
 
 
 @dataclass(frozen=True)
@@ -74,20 +81,25 @@ class EnvSpec:
     """Everything the tools need of one env.
 
     ``module`` is the versioned module (``env``, ``parallel_env``, ``raw_env``); ``view`` the
-    import path of its view class (``env.unwrapped.view()``). ``task`` names the agents-side
-    class that a planning leader, the greedy baseline and the metrics use on this env (see
-    :mod:`antmarch.agents.policies.tasks`); None: no team of ``compare`` or ``rollout`` runs on
+    import path of its view class (``env.unwrapped.view()``). ``task`` names the
+    class (in the env's package) that a planning leader, the greedy baseline and the metrics use on this env (see
+    :mod:`antmarch.envs.common.planning`); None: no team of ``compare`` or ``rollout`` runs on
     it (the env itself, ``bench`` and the BenchMARL task still do). ``outcome`` is the word for the agents that got out ("evacuated",
     "arrived"), as the metrics' ``<outcome>_pct`` and the plots name it.
 
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns
     the ones given (``{dest: value}``) into env keyword arguments. ``features`` names what the
     env offers beyond the common view (``"distance_field"``: the DistanceFieldPolicy team can
-    run). ``web3d_scene`` is the Web3D page's scene: a kind of
-    :mod:`antmarch.agents.replay.scenes` (``"evacuation"``, ``"march"``, ``"plane"``, an open
-    floor of the env's ``bounds`` and ``goal``) or a ``"module:Class"`` of one (None: no page).
-    ``benchmarl`` is the name of its BenchMARL task. ``presets`` holds named keyword-argument
-    sets of the env (a benchmark suite's tasks read them).
+    run; ``"crowd_bench"``: ``antmarch bench --crowd``, RiMEA 9 beside JuPedSim, runs on it). ``web3d_scene`` is the Web3D page's kind of world, of
+    :mod:`antmarch.agents.replay.scenes` (``"floor-plan"``: a scene's polygons, exits and fire;
+    ``"terrain"``: a heightmap with snipers; ``"plane"``: an open floor of the env's ``bounds``
+    and ``goal``) or a ``"module:Class"`` of one (None: no page); ``web3d_style`` what the page
+    says and colours differently for this env (its heading, the followers' palette, the words of
+    the header: see ``STYLE_KEYS`` there).
+    ``benchmarl`` is the name of its BenchMARL task. ``bench_tasks`` names the module of its
+    benchmark tasks (``TASKS``, ``MAP_GENERATORS``, ``draw_start``: see
+    :mod:`antmarch.envs.evacuation.tasks`), which the benchmark suite registers. ``presets``
+    holds named keyword-argument sets of the env (a benchmark suite's tasks read them).
     """
 
     name: str  # the CLI name: "evacuation", "mountain-march"
@@ -99,8 +111,10 @@ class EnvSpec:
     kwargs_from_options: str | Callable[[Mapping[str, Any]], dict] | None = None
     features: frozenset[str] = frozenset()
     web3d_scene: str | None = None
+    web3d_style: Mapping[str, Any] = field(default_factory=dict)
     bench: BenchDefaults | None = None
     benchmarl: str | None = None
+    bench_tasks: str | None = None
     presets: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -111,6 +125,11 @@ class EnvSpec:
         if not re.fullmatch(r"[a-z][a-z0-9_-]*", self.name):
             raise InputError(f"EnvSpec.name: lowercase letters, digits, '-' and '_', got {self.name!r}")
         object.__setattr__(self, "features", frozenset(self.features))
+
+    @property
+    def module_name(self) -> str:
+        """The versioned module's own name (``evacuation_v0``), as :mod:`antmarch.envs.vector` takes it."""
+        return self.module.rpartition(".")[2]
 
     def parallel_env(self, **kwargs: Any) -> Any:
         """The env (parallel API) with ``kwargs``."""

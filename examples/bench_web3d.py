@@ -24,9 +24,9 @@ from pathlib import Path
 
 from antmarch.agents.cli.parser import Parser
 from antmarch.agents.evaluation.compare import make_env, make_team
-from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
 from antmarch.agents.replay.recorder import ReplayRecorder
+from antmarch.envs.mountain_march.spec import PAPER_SNIPERS
 
 ROOT = Path(__file__).resolve().parents[1]
 

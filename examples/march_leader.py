@@ -26,8 +26,8 @@ from antmarch.agents.evaluation.experiments import (
     report,
     teams_of,
 )
-from antmarch.agents.evaluation.scenarios import PAPER_SNIPERS
 from antmarch.agents.output.media import write_animation
+from antmarch.envs.mountain_march.spec import PAPER_SNIPERS
 
 TEAMS = "aco,optimal,independent,greedy"
 

@@ -27,7 +27,7 @@ from antmarch.agents.evaluation.experiments import (
     report,
     teams_of,
 )
-from antmarch.agents.evaluation.scenarios import scene_for
+from antmarch.envs.evacuation.spec import scene_for
 
 TEAMS = "aco,greedy,distance_field"
 

@@ -8,7 +8,7 @@ before and after. Each loop runs on a new env, built off the clock. The actions 
 inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in calls of
 the env's step kernels (dispatch included), from one more step-only run with those calls timed,
 so the figures beside it are not slowed by the timing (None for an env with no kernel listed in
-:data:`~antmarch.agents.benchmark.vector.STEP_KERNELS`).
+``BenchDefaults.step_kernels`` of its spec).
 """
 
 from __future__ import annotations
@@ -84,10 +84,11 @@ def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
 
 def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
     """Share of ``env.step`` spent in calls of the env's step kernels, over ``steps`` steps."""
-    from antmarch.agents.benchmark.vector import STEP_KERNELS
+    from antmarch.envs.registry import registered
 
     module_name = type(env.unwrapped).__module__
-    names = [k for kernels in STEP_KERNELS.values() for m, k in kernels if m == module_name]
+    paths = [p for s in registered() if s.bench is not None for p in s.bench.step_kernels]
+    names = [k for m, _, k in (p.partition(":") for p in paths) if m == module_name]
     if not names:
         return None
     module = importlib.import_module(module_name)

@@ -58,14 +58,18 @@ SPEC = register(
         module="antmarch.envs.evacuation_v0",
         view="antmarch.envs.evacuation.view:EvacuationView",
         outcome="evacuated",
-        task="antmarch.agents.policies.evacuation_task:EvacuationTask",
+        task="antmarch.envs.evacuation.planning:EvacuationTask",
         options=(
             EnvOption("--scene", f"evacuation scene: {', '.join(SCENES)} or a JSON path", str),
             EnvOption("--fire-spread", "evacuation: fire spread rate, m/s", float),
         ),
         kwargs_from_options=kwargs_from_options,
-        features=frozenset({"distance_field"}),
-        web3d_scene="evacuation",
+        features=frozenset({"distance_field", "crowd_bench"}),
+        web3d_scene="floor-plan",
+        web3d_style={
+            "heading": "Station evacuation",
+            "palette": "antmarch.envs.evacuation.rendering:GROUP_COLOURS",  # as the pygame view's
+        },
         bench=BenchDefaults(
             layout=groups_of_ten,
             views=("topdown",),
@@ -81,8 +85,15 @@ SPEC = register(
             frames=100,
             render_size=700,
             scripted=True,
+            vector_cases=((4, 1000, 2_000_000), (64, 10, 1_000_000)),
+            step_kernels=(
+                "antmarch.envs.evacuation.evacuation:world_step",
+                "antmarch.envs.evacuation.batch:batch_world_step",  # the fused step of a batch
+            ),
+            vector_peers=True,
         ),
         benchmarl="EVACUATION",
+        bench_tasks="antmarch.envs.evacuation.tasks",
         presets={"station": {}, "station-spreading": {"scene": "station-spreading"}},
     )
 )

@@ -48,7 +48,7 @@ SPEC = register(
         module="antmarch.envs.mountain_march_v0",
         view="antmarch.envs.mountain_march.view:MarchView",
         outcome="arrived",
-        task="antmarch.agents.policies.march_task:MarchTask",
+        task="antmarch.envs.mountain_march.planning:MarchTask",
         options=(
             EnvOption(
                 "--terrain", "mountain-march terrain: paper, paper-snipers, generated:SEED or a file", str
@@ -56,7 +56,13 @@ SPEC = register(
             EnvOption("--no-snipers", "mountain-march: remove the sniper zones"),
         ),
         kwargs_from_options=kwargs_from_options,
-        web3d_scene="march",
+        web3d_scene="terrain",
+        web3d_style={
+            "heading": "Mountain march",
+            "palette": "antmarch.envs.mountain_march.rendering:GROUP_COLOURS",  # as the pygame view's
+            "walking_word": "marching",
+            "dead_word": "casualties",
+        },
         bench=BenchDefaults(
             layout=columns,
             views=("topdown", "perspective"),
@@ -69,8 +75,14 @@ SPEC = register(
             env_kwargs={"terrain": "paper"},
             frames=30,
             render_size=600,
+            vector_cases=((4, 1000, 1_500_000),),
+            step_kernels=(
+                "antmarch.envs.mountain_march.mountain_march:step_and_observe",
+                "antmarch.envs.mountain_march.mountain_march:score_step",
+            ),
         ),
         benchmarl="MOUNTAIN_MARCH",
+        bench_tasks="antmarch.envs.mountain_march.tasks",
         presets={
             "paper": {"terrain": "paper"},
             "paper-snipers": {"terrain": "paper", "snipers": PAPER_SNIPERS},
