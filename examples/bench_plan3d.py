@@ -22,11 +22,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from antmarch.agents.cli.parser import Parser
+from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 from antmarch.agents.policies.march_routes import MARCH_PARAMS, coarse_dijkstra
 from antmarch.envs.terrains import load_terrain_spec
 from antmarch.planners.aco3d import ACO3D, ACO3DParams, plan_march_coarse_to_fine, warm_up_kernels
@@ -34,6 +37,8 @@ from antmarch.planners.dp3d import solve_dp
 from antmarch.planners.jit import CACHE_ENV
 from antmarch.planners.plane_lattice import MarchModel, book_lattice, march_lattice
 from antmarch.planners.threats import Threat
+
+ROOT = Path(__file__).resolve().parents[1]
 
 # ours: the band polish of planners/polish3d.py, as wide as one move (MarchModel.max_lateral),
 # chosen on maps 1-5 (widths 1, 2, 4, 8: median gaps 1.65, 1.35, 0.78, 0.00%)
@@ -108,7 +113,7 @@ def _plans(t, spec, threats, lat, seed):
     return runs
 
 
-def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
+def march_table(repeats: int, n_maps: int, first: int = 6, command: str = "") -> ResultTable:
     """Gap to the DP optimum and time a plan of each mountain planner on generated maps with 2 snipers."""
     rows = {
         "aco_improved (ACO3D, uniform start)": [],
@@ -132,30 +137,36 @@ def march_table(repeats: int, n_maps: int, first: int = 6) -> None:
                 ms, cost = median_ms(fn, max(1, repeats // 3))
                 cpu = 1000.0 * (time.process_time() - c0) / (1 + max(1, repeats // 3))
                 rows[name].append((cost / opt - 1.0, ms, cpu))
-    print(
-        f"\nmarch table: {n_maps} generated maps (generated:{first}..{first + n_maps - 1}), 211 x 211 nodes, 2 snipers"
-    )
-    print(f"load average {os.getloadavg()[0]:.2f}")
-    print(
-        "| planner | gap to the DP optimum (median / worst) | time a plan, ms (median) | CPU ms a plan (median) |"
-    )
-    print("|---|---|---|---|")
+    cells = []
     for name, vals in rows.items():
         g = np.array([v[0] for v in vals])
         ms = np.array([v[1] for v in vals])
         cpu = np.array([v[2] for v in vals])
-        print(
-            f"| {name} | {100 * np.median(g):.2f}% / {100 * g.max():.2f}% | {np.median(ms):.1f} | {np.median(cpu):.1f} |"
+        cells.append(
+            [
+                name,
+                f"{100 * np.median(g):.2f}% / {100 * g.max():.2f}%",
+                f"{np.median(ms):.1f}",
+                f"{np.median(cpu):.1f}",
+            ]
         )
+    columns = ["planner", "gap to the DP optimum (median / worst)", "time a plan, ms (median)"]
+    columns.append("CPU ms a plan (median)")
+    caption = (
+        f"{n_maps} generated maps (generated:{first}..{first + n_maps - 1}), 211 x 211 nodes, 2 snipers; "
+        f"load average {os.getloadavg()[0]:.2f} (on a shared machine read the CPU column)"
+    )
+    return table_from("march-planners", command, columns, cells, caption)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> None:
     parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument(
         "--maps", type=int, default=10, help="held-out generated maps in the march table (default 10)"
     )
-    args = parser.parse_args()
+    add_record_option(parser)
+    args = parser.parse_args(argv)
     n = max(5, args.repeats)
     warm_up_kernels()
 
@@ -188,7 +199,7 @@ def main() -> None:
     except ImportError:
         print("scipy not installed: no peer figure for the DP")
 
-    march_table(n, args.maps)
+    publish(march_table(n, args.maps, command=command_of(__file__, argv)), ROOT, args.record)
     print(f"JIT warm-up in a new process: {warmup_in_new_process(cold=False):.2f} s from the cache, "
           f"{warmup_in_new_process(cold=True):.2f} s compiling cold")  # fmt: skip
 
