@@ -39,9 +39,9 @@ def test_every_recorded_table_is_shown_and_every_block_has_a_table():
         assert table.command.startswith("python examples/"), (name, table.command)
         script = ROOT / table.command.split()[1]
         assert script.is_file(), (name, table.command)
-        assert "--record" in script.read_text(encoding="utf-8") or "add_record_option" in script.read_text(
-            encoding="utf-8"
-        ), f"{script.name} cannot record {name}"
+        text = script.read_text(encoding="utf-8")
+        records = ("add_record_option", "publish_result")  # publish_result's parser has --record
+        assert any(r in text for r in records), f"{script.name} cannot record {name}"
 
 
 # A results table on a page: a markdown table with a cell that is a measured number (a decimal,
