@@ -10,6 +10,10 @@ also writes what the repository commits: the cells as one file
 between the same marks of ``docs/benchmark.md``, and the performance profiles
 (``examples/figures/benchmark_profiles.png``). ``tests/test_benchmark.py`` renders both blocks
 from the committed cells and fails if they differ.
+
+The learned baselines are trained elsewhere (``examples/benchmark_ppo.py``) and published with
+the heuristics' cells by ``--add`` (their cells folder); to render the committed results
+again, run nothing: ``--out agents/benchmark/results/v0.json --no-run --write``.
 """
 
 from __future__ import annotations
@@ -31,6 +35,10 @@ DOCS_PAGE = ROOT / "docs" / "benchmark.md"
 START, END = "<!-- leaderboard:start -->\n", "<!-- leaderboard:end -->"
 
 
+def _cell_id(c: dict) -> tuple:
+    return (c["task"], c["team"], c.get("train_seed", -1), c["seed"])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="results folder (resumed if it holds cells)")
@@ -40,6 +48,14 @@ def main() -> None:
         "--write", action="store_true", help="write the committed results, digests, README block, figure"
     )
     ap.add_argument("--no-run", action="store_true", help="publish the cells already in --out, run nothing")
+    ap.add_argument(
+        "--add",
+        type=Path,
+        action="append",
+        default=[],
+        help="cells of learned teams to publish with --out's (examples/benchmark_ppo.py's OUT/cells); "
+        "repeatable; a cell also in --out is replaced",
+    )
     args = ap.parse_args()
     if not args.no_run:
         t0 = time.perf_counter()
@@ -51,9 +67,11 @@ def main() -> None:
             f"suite {args.suite}: {res['cells']} cells, ran {res['ran']} in {wall:.0f} s, "
             f"{len(res['failed'])} failed"
         )
-    cells = scores.load_cells([args.out])
-    keep = sorted(cells, key=lambda c: (c["task"], c["team"], c["seed"]))
-    rep = leaderboard.report([args.out], suite=args.suite, references=[])
+    by_run = {_cell_id(c): c for c in scores.load_cells([args.out])}
+    if args.add:
+        by_run.update((_cell_id(c), c) for c in scores.load_cells(args.add))
+    keep = sorted(by_run.values(), key=_cell_id)
+    rep = leaderboard.report([{"cells": keep}], suite=args.suite, references=[])
     md = leaderboard.markdown(rep)
     print(md)
     if not args.write:

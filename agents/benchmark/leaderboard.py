@@ -149,7 +149,8 @@ def markdown(rep: dict, per_task: bool = True) -> str:
 def marl_eval_json(sources: Sequence[str | Path], env_name: str = "antmarch") -> dict:
     """The cells in marl-eval's raw-data layout: env -> task -> team -> run -> metrics.
 
-    A run is one evaluation seed (one episode); its step and its ``absolute_metrics`` hold the
+    A run is one evaluation seed (one episode; ``run_T_S`` for training seed T of a learned team
+    trained with several seeds, evaluation seed S); its step and its ``absolute_metrics`` hold the
     time to safety and the success share, for marl-eval's own normalisation and plots. A failed
     cell has no entry.
     """
@@ -161,7 +162,8 @@ def marl_eval_json(sources: Sequence[str | Path], env_name: str = "antmarch") ->
         m = c["metrics"]
         key = f"{c['outcome']}_pct"
         run = out[env_name].setdefault(c["task"], {}).setdefault(c["team"], {})
-        run[f"run_{c['seed']}"] = {
+        rk = sc.run_key(c)
+        run["run_" + ("_".join(map(str, rk)) if isinstance(rk, tuple) else str(rk))] = {
             "step_0": {"step_count": int(m["steps"]), PRIMARY: [m[PRIMARY]], "success_pct": [m[key]]},
             "absolute_metrics": {PRIMARY: [m[PRIMARY]], "success_pct": [m[key]]},
         }

@@ -18,7 +18,8 @@ Teams (:func:`bench_team`): the planner teams (``aco``, ``aco_improved``, ``aco_
 as the leader idea has it. Every other team drives the agents the task exposes, and the rest
 follow the scripted defaults (leaders plan with our colony, followers keep their spacing):
 ``independent``, ``greedy``, ``distance_field`` and ``random`` name the heuristics;
-``ppo:PATH`` a PPO checkpoint (extra ``rl``); ``module:Class`` or ``path/to/file.py:Class`` a
+``ppo:PATH`` a PPO checkpoint (extra ``rl``); ``benchmarl:PATH`` a BenchMARL policy exported by
+:func:`antmarch.agents.rl.benchmarl_bench.train_mappo` (extra ``rl``); ``module:Class`` or ``path/to/file.py:Class`` a
 :class:`~antmarch.agents.policies.Policy` of your own, made with no arguments.
 """
 
@@ -89,17 +90,18 @@ def check_team(name: str, task: BenchTask) -> str:
         if not fits(name, task):
             raise InputError(f"--teams: distance_field needs the evacuation's distance field, not {task.id}")
         return name
-    if name.startswith("ppo:"):
-        path = Path(name[4:])
-        if not path.is_file():
-            raise InputError(f"--teams: no checkpoint {str(path)!r} for team {name!r}")
-        return name
+    for prefix in ("ppo:", "benchmarl:"):
+        if name.startswith(prefix):
+            path = Path(name[len(prefix) :])
+            if not path.is_file():
+                raise InputError(f"--teams: no checkpoint {str(path)!r} for team {name!r}")
+            return name
     if ":" in name:
         _load_policy_class(name)
         return name
     raise InputError(
         f"--teams: unknown team {name!r}; choose from {', '.join(PLANNER_TEAMS + HEURISTIC_TEAMS)}, "
-        "ppo:PATH, module:Class or file.py:Class"
+        "ppo:PATH, benchmarl:PATH, module:Class or file.py:Class"
     )
 
 
@@ -117,6 +119,10 @@ def bench_team(name: str, task: BenchTask):
         from antmarch.agents.rl.sb3 import PPOPolicy
 
         policy = PPOPolicy(name[4:])
+    elif name.startswith("benchmarl:"):
+        from antmarch.agents.rl.benchmarl_bench import MarlPolicy
+
+        policy = MarlPolicy(name[len("benchmarl:") :])
     else:
         policy = _load_policy_class(name)()
     policies = {task.exposed: policy}

@@ -10,7 +10,10 @@ and of the task's reference team (``optimal`` unless the task names another): 0 
 failed cell scores 0 on its task (it counts as no better than random) and is listed.
 
 Across tasks, a team's runs are its evaluation seeds (the k-th seed of every task is run k), so
-the scores form a (runs x tasks) matrix per team. :func:`aggregate` gives the mean and the
+the scores form a (runs x tasks) matrix per team. A learned team trained with several seeds
+(its cells carry ``train_seed``) has one run per training seed and evaluation seed: PPO's three
+training seeds on 20 evaluation seeds are 60 runs, and its intervals hold the spread of training
+as well as of the episodes. :func:`aggregate` gives the mean and the
 interquartile mean (IQM) with 95% stratified-bootstrap confidence intervals over runs,
 :func:`improvement` the probability that one team beats another on a task drawn at random,
 and :func:`profiles` the performance profiles (the share of runs whose score exceeds tau).
@@ -29,7 +32,7 @@ import numpy as np
 from antmarch.agents.benchmark.suite import PRIMARY, RANDOM_TEAM, REFERENCE_TEAM
 from antmarch.planners.errors import InputError
 
-__all__ = ["aggregate", "improvement", "load_cells", "normalised", "profiles", "score_matrix"]
+__all__ = ["aggregate", "improvement", "load_cells", "normalised", "profiles", "run_key", "score_matrix"]
 
 BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0
@@ -45,16 +48,21 @@ def _rliable():
     return library, metrics
 
 
-def load_cells(sources: Iterable[str | Path]) -> list[dict[str, Any]]:
+def load_cells(sources: Iterable[str | Path | dict]) -> list[dict[str, Any]]:
     """Every cell in the result folders and files ``sources``, checked to be of one behaviour.
 
     A folder is searched for ``*.json`` cell files; a file may be a cell or a published
-    collection (``{"cells": [...]}``). Two results of one task with different behaviour
+    collection (``{"cells": [...]}``), which may also be given as that dict. Two results of one task with different behaviour
     digests, or two versions of one task, are refused with a message naming both.
     """
     cells: list[dict[str, Any]] = []
     origin: dict[int, str] = {}
     for src in sources:
+        if isinstance(src, dict):  # a collection already read (a publication merging sources)
+            for c in src["cells"]:
+                origin[len(cells)] = "cells given"
+                cells.append(c)
+            continue
         src = Path(src)
         if src.is_dir():
             files = sorted(src.rglob("*.json"))
@@ -128,17 +136,29 @@ def normalised(cells: Sequence[dict[str, Any]], references: Sequence[dict[str, A
                 f"({row[reference]:.6g} s against {row[RANDOM_TEAM]:.6g} s)"
             )
         anchors[task] = {"random": row[RANDOM_TEAM], "reference": row[reference], "reference_team": reference}
-    scores: dict[str, dict[str, dict[int, float]]] = {}
+    scores: dict[str, dict[str, dict[Any, float]]] = {}
     for c in cells:
         a = anchors[c["task"]]
         t = _primary(c)
         s = 0.0 if t is None else (a["random"] - t) / (a["random"] - a["reference"])
-        scores.setdefault(c["task"], {}).setdefault(c["team"], {})[int(c["seed"])] = s
+        by_run = scores.setdefault(c["task"], {}).setdefault(c["team"], {})
+        key = run_key(c)
+        if key in by_run:
+            raise InputError(f"report: {c['task']}: team {c['team']!r} has two cells of run {key}")
+        by_run[key] = s
     return {"scores": scores, "anchors": anchors}
 
 
+def run_key(cell: dict[str, Any]) -> int | tuple[int, int]:
+    """A cell's run: its evaluation seed, or (training seed, evaluation seed) for a learned team
+    trained with several seeds (its cells carry ``train_seed``), every pair one run."""
+    if "train_seed" in cell:
+        return (int(cell["train_seed"]), int(cell["seed"]))
+    return int(cell["seed"])
+
+
 def score_matrix(scores: dict, team: str, tasks: Sequence[str]) -> np.ndarray:
-    """The (runs x tasks) scores of ``team``: run k is the k-th seed of each task."""
+    """The (runs x tasks) scores of ``team``: run k is the k-th run (:func:`run_key`) of each task."""
     cols = []
     for task in tasks:
         by_seed = scores[task][team]

@@ -31,7 +31,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     run.add_argument(
         "--teams",
         default=None,
-        help="comma-separated teams: the heuristics, ppo:PATH, module:Class or file.py:Class "
+        help="comma-separated teams: the heuristics, ppo:PATH, benchmarl:PATH, module:Class or file.py:Class "
         f"(default: {DEFAULT_TEAMS}, each on the tasks it can run)",
     )
     run.add_argument("--quick", action="store_true", help="the quick tasks, two seeds each")
