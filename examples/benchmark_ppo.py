@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -83,16 +84,23 @@ def evaluate(
     them, published as team ``team`` with the run's training seed, budget and checkpoint, into
     ``OUT/cells/TASK/TEAM/train-seed-S/``; ``quick``: the first two evaluation seeds only."""
     task = get_task(task_id)
+    seeds = task.eval_seeds[:2] if quick else task.eval_seeds
+    folder = out / "cells" / task_id / team / f"train-seed-{seed}"
+    done = [folder / f"seed-{s}.json" for s in seeds]
+    if all(p.is_file() for p in done):  # evaluated before (each file is whole: written by rename)
+        cells = [json.loads(p.read_text()) for p in done]
+        if all(c["checkpoint"] == spec.split(":", 1)[1] for c in cells):
+            return cells
     with tempfile.TemporaryDirectory(prefix="eval-", dir=out) as tmp:
         res = run_suite(tmp, [spec], tasks=[task_id], quick=quick, executor="serial", progress=False)
         if res["failed"]:
             raise SystemExit(f"{task_id} {spec}: failed cells: {res['failed']}")
         cells = []
-        for s in task.eval_seeds[:2] if quick else task.eval_seeds:
+        for s in seeds:
             cell = json.loads(cell_path(Path(tmp), task_id, spec, s).read_text())
             checkpoint = spec.split(":", 1)[1]
             cell.update(team=team, train_seed=int(seed), budget_env_steps=int(budget), checkpoint=checkpoint)
-            dest = out / "cells" / task_id / team / f"train-seed-{seed}" / f"seed-{s}.json"
+            dest = folder / f"seed-{s}.json"
             dest.parent.mkdir(parents=True, exist_ok=True)
             atomic_write(dest, (json.dumps(cell, indent=1, sort_keys=True) + "\n").encode())
             cells.append(cell)
@@ -143,7 +151,9 @@ def smoothed(steps: np.ndarray, values: np.ndarray, grid: np.ndarray, window: in
 
 
 def plot_curves(curves: dict, png: Path) -> Path:
-    """Per task: each seed's smoothed episode return and share of people out, and their mean."""
+    """Per task: each seed's smoothed episode return and share of the exposed agents out when the
+    episode ended (for the trainer, an episode ends when its last exposed agent is out), and their
+    mean."""
     from antmarch.agents.plots.figures import check_plot_path, new_figure, save_figure
 
     check_plot_path(png)
@@ -154,7 +164,7 @@ def plot_curves(curves: dict, png: Path) -> Path:
         budget = curves["budgets_env_steps"][task_id]
         grid = np.linspace(0, budget, 200)
         for row, (key, label) in enumerate(
-            (("return", "episode return (exposed agents' mean)"), ("copy_success_pct", "people out, %"))
+            (("return", "episode return (exposed agents' mean)"), ("success_pct", "exposed agents out, %"))
         ):
             ax = fig.add_subplot(2, len(tasks), row * len(tasks) + col + 1)
             ys = []
@@ -167,7 +177,8 @@ def plot_curves(curves: dict, png: Path) -> Path:
                 ys.append(y)
                 ax.plot(grid, y, lw=0.9, alpha=0.55, label=f"seed {seed}")
             if ys:
-                with np.errstate(all="ignore"):
+                with warnings.catch_warnings():  # grid points before every seed's 10th episode
+                    warnings.simplefilter("ignore", RuntimeWarning)
                     mean = np.nanmean(np.array(ys), axis=0)
                 ax.plot(grid, mean, color="black", lw=2.0, label="mean of seeds")
             for seed, run in sorted(curves.get("mappo", {}).get(task_id, {}).items()) if row == 0 else ():
@@ -181,7 +192,8 @@ def plot_curves(curves: dict, png: Path) -> Path:
                 ax.set_title(f"{task_id}\nPPO, {budget} env steps", fontsize=9)
             else:
                 ax.set_ylim(-3, 103)
-            ax.legend(fontsize=7)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=7)
     fig.suptitle("PPO on the benchmark's tasks: training episodes (mean of the last 10), 3 seeds")
     fig.tight_layout()
     return save_figure(fig, png)

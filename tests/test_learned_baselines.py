@@ -138,7 +138,10 @@ def test_a_tiny_benchmarl_policy_evaluates_as_a_benchmark_team(tmp_path):
     policy.reset(env)
     obs = np.stack([first["leader_0"], first["follower_1_3"]])
     acts = policy.act_batch(["leader_0", "follower_1_3"], obs)
-    assert acts.shape == (2, 2) and all((DISCRETE_DIRECTIONS == a).all(axis=1).any() for a in acts)
+    # a discrete move, handed to the continuous env as its velocity fraction (float32, as the Box)
+    moves = DISCRETE_DIRECTIONS.astype(np.float32)
+    assert acts.shape == (2, 2) and acts.dtype == np.float32
+    assert all((moves == a).all(axis=1).any() for a in acts)
     env.close()
     cell = run_cell(task.id, "v0", team, task.eval_seeds[0], behaviour_digest(task), str(tmp_path / "cells"))
     assert cell["status"] == "ok", cell.get("error")

@@ -233,6 +233,8 @@ class MarlPolicy:
             raise InputError(
                 f"benchmarl:PATH needs the 'rl' extra (torch, TorchRL), missing {exc.name!r}"
             ) from None
+        # one thread: on a few shared cores, more make a small MLP's every call far slower
+        torch.set_num_threads(1)
         self.path = Path(path)
         if not self.path.is_file():
             raise MissingFileError(f"BenchMARL policy file not found: {str(self.path)!r}")
