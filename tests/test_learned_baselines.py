@@ -105,9 +105,11 @@ def test_benchmark_ppo_script_trains_evaluates_and_publishes_end_to_end(tmp_path
     published = json.loads(curves.read_text())
     assert published["runs"]["bottleneck-egress-v0"]["0"]["env_steps"] == record["env_steps"]
     assert figure.stat().st_size > 10_000
-    # a second run trains nothing again and evaluates the same model to the same cells
+    # a second run finds the run trained and evaluated: it trains and evaluates nothing again
+    model = out / "bottleneck-egress-v0" / "train-seed-0" / "model.zip"
+    stamps = [p.stat().st_mtime_ns for p in (model, *cells)]
     script.main()
-    assert json.loads(cells[0].read_text())["metrics"] == cell["metrics"]
+    assert [p.stat().st_mtime_ns for p in (model, *cells)] == stamps
     assert "mean time to safety" in capsys.readouterr().out
 
 
