@@ -63,10 +63,8 @@ class TaskVecEnv(BatchedVecEnv):
         self._rng = np.random.default_rng([int(seed), len(task.train_seeds)])
         first, _ = task.episode(task.train_seeds[0], train=True)
         self._module = _module_name(task)
-        super().__init__(self._module, n_envs, scripted=_scripted_for(task), **first)
-        if self.vector._fuser is not None:
-            # the task's episodes reset with options, which the fused step does not take
-            self.vector._fuser = None
+        # fused=False: the task's episodes reset with options, which the fused step does not take
+        super().__init__(self._module, n_envs, scripted=_scripted_for(task), fused=False, **first)
         self._kwargs = [first] * self.vector.num_envs
         #: every training seed drawn, in order; and the seed of each copy's episode now
         self.train_seeds_used: list[int] = []

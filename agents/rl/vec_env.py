@@ -219,7 +219,8 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
     scripted: None (every agent is a slot), or a function returning a fresh ``{pattern: policy}``
         for one copy; those agents are driven by the policies, the rest are slots.
     policy_seed: the policies' seed when a reset gets none (as ``ScriptedAgents(seed=...)``).
-    threads: the batch's threads (see :mod:`antmarch.envs.vector`).
+    threads: the batch's threads (see :mod:`antmarch.envs.vector`); fused: let the batch step copies in one
+        kernel call where it can (False for episodes that reset with options, which it does not take).
     """
 
     def __init__(
@@ -229,6 +230,7 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
         scripted: Callable[[], Any] | None = None,
         policy_seed: int | None = 0,
         threads: int | None = None,
+        fused: bool = True,
         **env_kwargs: Any,
     ) -> None:
         from antmarch.agents.team import Team
@@ -236,7 +238,7 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
 
         if scripted is not None and not callable(scripted):
             raise InputError(f"scripted: expected a function returning {{pattern: policy}}, got {scripted!r}")
-        self.vector = VectorEnv(name, n_envs, threads=threads, **env_kwargs)
+        self.vector = VectorEnv(name, n_envs, threads=threads, fused=fused, **env_kwargs)
         vec = self.vector
         self.teams = [Team(scripted()) for _ in range(vec.num_envs)] if scripted is not None else []
         names = vec.possible_agents
