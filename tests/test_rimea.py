@@ -1,15 +1,18 @@
-"""The RiMEA suite (RiMEA guideline 3.0, the tests the 2D scene format allows) and a bottleneck
-flow test, on evacuation_v0 with the crowd walking down the exit distance field.
+"""The RiMEA suite (RiMEA guideline 3.0 for tests 1-15; test 16's one-dimensional ring as RiMEA
+4.x describes it), the tests the 2D scene format allows, and a bottleneck flow test, on
+evacuation_v0 with the crowd walking down the exit distance field (or, in 10 and 11, to the
+exit it is given or chooses: antmarch.envs.crowd.routing).
 
 Not here, because a scene is one level without stairs: RiMEA 2 and 3 (walking up and down a
-staircase) and RiMEA 8 (a three-storey building). The scenes are built in
+staircase), 8 (a three-storey building), 13 and 14 (stairs). The scenes are built in
 antmarch.agents.benchmark.crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
 
-Each test runs for both operational models (``dynamics={"model": ...}``), but RiMEA 9 for the
-social force model alone: under the speed model closing two of the four doors takes 3.0 times
-as long (137 s against 414 s), outside the guideline's "about 2" (see examples/rimea.py). RiMEA
-4 checks each model against what it claims: the speed model within 0.10 m/s of Weidmann from
-0.5 to 4 P/m², the social force model within 0.35 m/s up to 2 P/m².
+Each test runs for both operational models (``dynamics={"model": ...}``). Where a model misses
+a criterion the test says so: ``xfail(strict=True)`` with the measured figures (RiMEA 9 for the
+speed model, 12 for the social force model, 16 against Seyfried's single-file line for both),
+so it fails the day the model starts to pass. RiMEA 4 checks each model against what it
+claims: the speed model within 0.10 m/s of Weidmann from 0.5 to 4 P/m², the social force model
+within 0.35 m/s up to 2 P/m².
 """
 
 from __future__ import annotations
@@ -107,12 +110,26 @@ def test_bottleneck_specific_flow_in_seyfrieds_range(length, model):
 
 
 @pytest.mark.slow
-def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time():
-    # RiMEA 9: 1000 people leave a 30 m x 20 m room by four 1 m doors; with two of them closed
-    # the evacuation takes about twice as long (taken as 1.7-2.3 times).
+@pytest.mark.parametrize(
+    "model",
+    [
+        "social_force",
+        pytest.param(
+            "speed",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the speed model: 136.9 s with four doors, 414.0 s with two (3.02 times): "
+                "its flow through a door falls as the queue before it grows",
+            ),
+        ),
+    ],
+)
+def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time(model):
+    # RiMEA 9 (RiMEA 3.0): 1000 people leave a 30 m x 20 m room by four 1 m doors; with two of
+    # them closed the evacuation takes about twice as long (taken as 1.7-2.3 times).
     people = crowd.rimea9_people(1000, seed=0)
-    a = crowd.run_rimea9(people)
-    b = crowd.run_rimea9(people, closed=("L1", "L2"))
+    a = crowd.run_rimea9(people, model=model)
+    b = crowd.run_rimea9(people, closed=("L1", "L2"), model=model)
     assert a["evacuated"] == b["evacuated"] == 1000
     assert 1.7 <= b["time"] / a["time"] <= 2.3, (a["time"], b["time"])
     assert b["doors"]["L1"] == b["doors"]["L2"] == 0
@@ -144,14 +161,27 @@ def rimea12_scene() -> dict:
     }
 
 
-def test_rimea_12_a_queue_forms_at_the_first_bottleneck_only():
-    # RiMEA 12: 150 people leave room 1 through a 1 m door into room 2, whose exit is as wide:
-    # the first door meters the flow, so the crowd queues before it and not before the second.
-    # Taken as: before door 1 the density is above 2 P/m² for most of the run; before door 2 it
-    # never reaches 2 P/m². For the speed model: the social force model queues before door 2 too
-    # (above 2 P/m² for 23 % of the run, at most 2.67 P/m²; see the module docstring).
+@pytest.mark.parametrize(
+    "model",
+    [
+        pytest.param(
+            "social_force",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the social force model queues before door 2 too: above 2 P/m² for 23 % of "
+                "the run, at most 2.67 P/m²",
+            ),
+        ),
+        "speed",
+    ],
+)
+def test_rimea_12_a_queue_forms_at_the_first_bottleneck_only(model):
+    # RiMEA 12 (RiMEA 3.0): 150 people leave room 1 through a 1 m door into room 2, whose exit
+    # is as wide: the first door meters the flow, so the crowd queues before it and not before
+    # the second. Taken as: before door 1 the density is above 2 P/m² for most of the run;
+    # before door 2 it never reaches 2 P/m².
     env = evacuation_v0.parallel_env(
-        scene=rimea12_scene(), n_groups=150, n_followers=0, max_cycles=6000, dynamics={"model": "speed"}
+        scene=rimea12_scene(), n_groups=150, n_followers=0, max_cycles=6000, dynamics={"model": model}
     )
     env.reset(seed=0, options={"spawn_regions": [_box(0, 0, 10, 10)]})
     walk_to_exits(env)
@@ -234,3 +264,136 @@ def test_rimea_7_each_age_group_walks_at_its_own_speed(model):
     assert len(a["agent"]) == len(b["agent"]) == n
     walked = 30.0 / (t_to - t_from)
     assert np.abs(walked - speeds).max() <= 0.02, np.abs(walked - speeds).max()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_10_everyone_leaves_by_the_exit_assigned(model):
+    # RiMEA 10 (assigned exits; RiMEA 3.0): 23 people in twelve rooms along a 2 m corridor
+    # with an exit at each end, each person given one of the two. Ours (the guideline's plan
+    # is a figure): the people of the four rooms nearest the main exit are sent to the
+    # secondary one, so they walk against the others down the corridor. Criterion: everyone
+    # leaves by its assigned exit.
+    r = crowd.run_rimea10(model=model)
+    assert r["evacuated"] == 23
+    wrong = [(i, a, b) for i, (a, b) in enumerate(zip(r["assigned"], r["left"])) if a != b]
+    assert not wrong, wrong
+    # the assignment is not the nearest exit: the 8 of the four westmost rooms walk 25 m and
+    # more to the far end, past the main exit 5 m or less from their doors
+    assert r["assigned"].count("secondary") == 8
+
+
+def test_rimea_10_routes_answer_per_exit_and_refuse_bad_exits():
+    from antmarch.envs.crowd.routing import ExitRoutes
+    from antmarch.planners.errors import InputError
+
+    env = evacuation_v0.parallel_env(scene=crowd.rimea10_scene(), n_groups=1, n_followers=0)
+    env.reset(seed=0, options={"positions": [[3.5, 6.4]]})
+    routes = ExitRoutes(env)
+    assert routes.names == ["main", "secondary"]
+    d = routes.distances(np.array([[3.5, 6.4]]))
+    # along the corridor: 3.5 m less the exit's 0.5 m to the west, 28 m to the east
+    assert d[0, 0] == pytest.approx(3.0, abs=0.3) and d[0, 1] == pytest.approx(28.0, abs=0.3), d
+    dirs, _ = routes.directions(np.array([[3.5, 6.4], [3.5, 6.4]]), ["main", "secondary"])
+    assert dirs[0, 0] < -0.9 and dirs[1, 0] > 0.9, dirs
+    with pytest.raises(InputError, match="exits\\[0\\]: no exit 'side'"):
+        routes.directions(np.array([[3.5, 6.4]]), ["side"])
+    with pytest.raises(InputError, match="exits\\[0\\]: expected an exit name or index, got True"):
+        routes.index([True])
+    with pytest.raises(InputError, match="positions: expected a finite"):
+        routes.distances(np.array([[np.nan, 1.0]]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_11_the_nearer_exit_is_preferred_and_the_other_used(model):
+    # RiMEA 11 (exit choice; RiMEA 3.0): 1000 people fill a 30 m x 20 m room from its west
+    # wall; of its two 1 m exits in the north wall, exit 1 is nearer to most. Criterion: exit 1
+    # is preferred (it takes more people than exit 2), and exit 2 is used too. The choice is
+    # our ExitChoice rule (antmarch.envs.crowd.routing: nearest in time, its queue included);
+    # against everyone walking to the nearest exit, it sends more to exit 2 and empties the
+    # room sooner.
+    chosen = crowd.run_rimea11(model=model)
+    nearest = crowd.run_rimea11(model=model, choice=False)
+    assert chosen["evacuated"] == nearest["evacuated"] == 1000
+    a, b = chosen["doors"]["exit 1"], chosen["doors"]["exit 2"]
+    assert a + b == 1000
+    assert a > b >= 100, chosen["doors"]
+    assert b > nearest["doors"]["exit 2"], (chosen["doors"], nearest["doors"])
+    assert chosen["time"] < nearest["time"], (chosen["time"], nearest["time"])
+
+
+def test_the_exit_choice_counts_the_queue_ahead_and_keeps_a_choice_within_its_margin():
+    from antmarch.envs.crowd.routing import ExitChoice
+    from antmarch.planners.errors import InputError
+
+    # three people 10 m from exit 0 and 16 m from exit 1, walking 1 m/s. At 1 P/s through
+    # exit 0 the third waits 2 s there (12 s, against 16 s by exit 1) and stays; at 0.25 P/s it
+    # would wait 8 s (18 s) and takes exit 1
+    dist = np.array([[10.0, 16.0], [10.0, 16.0], [10.0, 16.0]])
+    assert list(ExitChoice(capacity=1.0, margin=0.0).choose(dist, 1.0)) == [0, 0, 0]
+    assert list(ExitChoice(capacity=0.25, margin=0.0).choose(dist, 1.0)) == [0, 0, 1]
+    # kept: exit 0 at 18 s against exit 1 at 16 s saves 2 s, under a margin of 5 s
+    assert list(ExitChoice(capacity=0.25, margin=5.0).choose(dist, 1.0, np.array([0, 0, 0]))) == [0, 0, 0]
+    for bad, match in ((True, "capacity: expected a positive number, got True"), (0, "capacity")):
+        with pytest.raises(InputError, match=match):
+            ExitChoice(capacity=bad)
+    with pytest.raises(InputError, match="margin: expected a number >= 0"):
+        ExitChoice(margin=-1.0)
+
+
+SINGLE_FILE_DENSITIES = (1.0, 1.5, 1.8)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_16_single_file_keeps_its_order_and_slows_with_density(model):
+    # RiMEA 16's one-dimensional ring (RiMEA 4.x; its data files are not here): a periodic
+    # corridor 20 m long and 0.7 m wide, too narrow to pass in. Free walking at 0.5 P/m, the
+    # speed falls as the line fills, and nobody passes anyone.
+    rows = [crowd.run_single_file(rho, model=model) for rho in (0.5, *SINGLE_FILE_DENSITIES)]
+    v = np.array([r["velocity"] for r in rows])
+    assert v[0] == pytest.approx(1.34, abs=0.01), v
+    assert np.all(np.diff(v) < 0), v
+    assert all(r["order_kept"] for r in rows)
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        pytest.param(
+            "social_force",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="too fast in single file: 1.137, 0.656, 0.290 m/s at 1.0, 1.5, 1.8 P/m "
+                "against Seyfried's 0.604, 0.289, 0.184 (it is calibrated on the planar curve)",
+            ),
+        ),
+        pytest.param(
+            "speed",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="too fast in single file: 1.091, 0.485, 0.283 m/s at 1.0, 1.5, 1.8 P/m "
+                "against Seyfried's 0.604, 0.289, 0.184: (1/rho - 0.4 m) / 0.55 s, its time gap "
+                "fitted to Weidmann's planar curve",
+            ),
+        ),
+    ],
+)
+def test_rimea_16_single_file_speed_on_seyfrieds_line(model):
+    # RiMEA 16's criterion as we can state it without its data: the speed in single file
+    # against Seyfried et al. (2005)'s published line, 1 / rho = 0.36 m + 1.06 s v, within
+    # 0.15 m/s (about the scatter of their data) at 1.0, 1.5 and 1.8 P/m.
+    for rho in SINGLE_FILE_DENSITIES:
+        r = crowd.run_single_file(rho, model=model)
+        ref = float(crowd.seyfried_single_file_speed(r["density"]))
+        assert abs(r["velocity"] - ref) <= 0.15, (rho, r["velocity"], ref)
+
+
+def test_rimea_16_the_speed_model_with_seyfrieds_length_and_time_gap_walks_his_line():
+    # The speed model's single-file law is (1 / rho - 2 radius) / time gap: given Seyfried's
+    # required length (0.36 m as 2 radius) and slope (1.06 s as the time gap) its line walks
+    # his, so the default's miss is its parameters, fitted to the plane, not its form.
+    for rho in SINGLE_FILE_DENSITIES:
+        r = crowd.run_single_file(rho, model="speed", radius=0.18, time_gap=1.06)
+        ref = float(crowd.seyfried_single_file_speed(r["density"]))
+        assert abs(r["velocity"] - ref) <= 0.02, (rho, r["velocity"], ref)
+        assert r["order_kept"]

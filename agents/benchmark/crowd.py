@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import sys
 import time
 from typing import Any
 
@@ -44,6 +45,10 @@ __all__ = [
     "corridor_scene",
     "fd_corridor_scene",
     "rimea9_people",
+    "rimea10_people",
+    "rimea10_scene",
+    "rimea11_people",
+    "rimea11_scene",
     "rimea9_scene",
     "print_bench",
     "run",
@@ -53,6 +58,10 @@ __all__ = [
     "run_periodic",
     "run_rimea1",
     "run_rimea9",
+    "run_rimea10",
+    "run_rimea11",
+    "run_single_file",
+    "seyfried_single_file_speed",
     "sfpe_speed",
     "weidmann_speed",
 ]
@@ -232,6 +241,156 @@ def _flow(times: list[float]) -> float:
     return float((len(t) - 1) / (t[-1] - t[0])) if len(t) >= 2 and t[-1] > t[0] else math.nan
 
 
+def rimea10_scene() -> dict:
+    """RiMEA 10 (assigned exits), as we build it: a corridor 2 m wide and 32 m long (y 5.4-7.4)
+    with six rooms of 5 m x 5 m on each side (x 1-31), each opening into it by a 1 m door in
+    its middle; the main exit at the corridor's west end (``main``), the secondary one at its
+    east end (``secondary``), a measurement line across the corridor before each."""
+    obstacles = []
+    for y0, y1 in ((5.0, 5.4), (7.4, 7.8)):  # the corridor's walls, with a door per room
+        edges = [1.0]
+        for k in range(6):
+            c = 3.5 + 5 * k
+            edges += [c - 0.5, c + 0.5]
+        edges.append(31.0)
+        for a, b in zip(edges[::2], edges[1::2]):
+            obstacles.append({"polygon": _box(a, y0, b, y1)})
+    # the walls between the rooms and the ends beside the corridor; obstacles may not touch,
+    # so each stops 5 cm short of the next, a gap no body fits through
+    for x in (6.0, 11.0, 16.0, 21.0, 26.0):
+        obstacles += [
+            {"polygon": _box(x - 0.1, 0, x + 0.1, 4.95)},
+            {"polygon": _box(x - 0.1, 7.85, x + 0.1, 12.8)},
+        ]
+    for x0, x1 in ((0.0, 0.95), (31.05, 32.0)):
+        obstacles += [{"polygon": _box(x0, 0, x1, 5.4)}, {"polygon": _box(x0, 7.4, x1, 12.8)}]
+    return {
+        "name": "RiMEA 10",
+        "bounds": [0, 0, 32, 12.8],
+        "obstacles": obstacles,
+        "start": [3.5, 2.5],
+        "goal": [0.25, 6.4],
+        "exits": [
+            {"name": "main", "polygon": _box(0, 5.4, 0.5, 7.4)},
+            {"name": "secondary", "polygon": _box(31.5, 5.4, 32, 7.4)},
+        ],
+        "measure": [
+            {"name": "main", "line": [[0.75, 5.4], [0.75, 7.4]]},
+            {"name": "secondary", "line": [[31.25, 5.4], [31.25, 7.4]]},
+        ],
+    }
+
+
+def rimea10_people() -> tuple[np.ndarray, list[str]]:
+    """RiMEA 10's 23 people, two in each room but one (room 12 holds one), and the exit each is
+    assigned: those of the two westmost rooms on each side (nearest the main exit) go to the
+    secondary exit, everyone else to the main one. Rooms are numbered west to east, south
+    (1-6) then north (7-12)."""
+    pos, exits = [], []
+    for side, yc in ((0, 2.5), (1, 10.3)):
+        for k in range(6):
+            xc = 3.5 + 5 * k
+            room = 6 * side + k + 1
+            for dx in (-1.0, 1.0) if room != 12 else (0.0,):
+                pos.append([xc + dx, yc])
+                exits.append("secondary" if k < 2 else "main")
+    return np.array(pos), exits
+
+
+def run_rimea10(max_cycles: int = 3000, **dynamics: Any) -> dict:
+    """RiMEA 10: the 23 people walk to their assigned exits (``walk_assigned``). Returns, per
+    person, the ``assigned`` exit and the one it ``left`` by (the measurement line it crossed
+    last; None if none), the ``evacuated`` count and the ``time`` (s)."""
+    from antmarch.envs.crowd.routing import walk_assigned
+
+    pos, exits = rimea10_people()
+    env = _env(rimea10_scene(), len(pos), max_cycles=max_cycles, dynamics=dynamics)
+    env.reset(seed=0, options={"positions": pos})
+    t = walk_assigned(env, exits)
+    u = env.unwrapped
+    left: list[str | None] = [None] * len(pos)
+    events = []
+    for name in ("main", "secondary"):
+        c = u.crossings(name)
+        events += [(float(tt), int(a), name) for tt, a in zip(c["time"], c["agent"])]
+    for _, a, name in sorted(events):
+        left[a] = name
+    return {
+        "assigned": exits,
+        "left": left,
+        "evacuated": int((u.status == EVACUATED).sum()),
+        "time": float(t),
+    }
+
+
+RIMEA11_EXITS = {"exit 1": 5.0, "exit 2": 29.0}  # m, x of each 1 m door in the north wall
+
+
+def rimea11_scene() -> dict:
+    """RiMEA 11 (exit choice), as we build it: a 30 m x 20 m room with two 1 m doors in its
+    north wall (0.5 m deep), ``exit 1`` at x = 5 m and ``exit 2`` at x = 29 m, an exit just
+    beyond each and a measurement line across each door at the room's face."""
+    edges = [0.0]
+    for x in sorted(RIMEA11_EXITS.values()):
+        edges += [x - 0.5, x + 0.5]
+    edges.append(30.0)
+    obstacles = [{"polygon": _box(a, 20.0, b, 20.5)} for a, b in zip(edges[::2], edges[1::2])]
+    exits, measure = [], []
+    for name, x in RIMEA11_EXITS.items():
+        exits.append({"name": name, "polygon": _box(x - 0.5, 20.5, x + 0.5, 21.0)})
+        measure.append({"name": name, "line": [[x - 0.5, 20.0], [x + 0.5, 20.0]]})
+    return {
+        "name": "RiMEA 11",
+        "bounds": [0, 0, 30, 21],
+        "obstacles": obstacles,
+        "start": [5, 10],
+        "goal": [5, 20.75],
+        "exits": exits,
+        "measure": measure,
+    }
+
+
+def rimea11_people(n: int = 1000, density: float = 2.5) -> np.ndarray:
+    """(n, 2) people on a triangular lattice at ``density`` P/m², filling the room from its west
+    wall east (the n lattice points of least x), rows a body radius and more clear of the walls."""
+    a = math.sqrt(2.0 / (math.sqrt(3.0) * density))
+    dy = a * math.sqrt(3.0) / 2.0
+    rows = int((19.4 - 0.3) / dy) + 1
+    pts = [
+        (0.35 + (c + 0.5 * (r % 2)) * a, 0.35 + r * dy)
+        for r in range(rows)
+        for c in range(int(29.0 / a))
+        if 0.35 + (c + 0.5 * (r % 2)) * a < 29.65
+    ]
+    pts = np.array(sorted(pts, key=lambda p: (p[0], p[1])))
+    if len(pts) < n:
+        raise InputError(f"n: {n} people do not fit the room at {density} P/m²")
+    return pts[:n]
+
+
+def run_rimea11(n: int = 1000, choice: bool = True, max_cycles: int = 12000, **dynamics: Any) -> dict:
+    """RiMEA 11: ``n`` people (:func:`rimea11_people`) leave by the exit the exit-choice rule
+    (:class:`~antmarch.envs.crowd.routing.ExitChoice`) gives them, or, with ``choice=False``, by
+    the nearest exit. Returns the people through each exit, the ``evacuated`` count and the
+    ``time`` (s)."""
+    from antmarch.envs.crowd.routing import walk_choosing
+
+    pos = rimea11_people(n)
+    env = _env(rimea11_scene(), len(pos), max_cycles=max_cycles, dynamics=dynamics)
+    env.reset(seed=0, options={"positions": pos})
+    if choice:
+        walk_choosing(env)
+    else:
+        walk_to_exits(env)
+    u = env.unwrapped
+    m = u.measurements()["lines"]
+    return {
+        "doors": {name: m[name]["forward"] for name in RIMEA11_EXITS},
+        "evacuated": int((u.status == EVACUATED).sum()),
+        "time": float(u.time),
+    }
+
+
 FD_PERIOD = (0.5, 40.5)  # m, the periodic strip of fd_corridor_scene (a radius clear of its ends)
 
 
@@ -315,6 +474,63 @@ def run_fundamental_diagram(
     return out
 
 
+def seyfried_single_file_speed(density):
+    """Seyfried et al. (2005, J. Stat. Mech. P10002) single file: the length a person needs,
+    1 / rho (m), grows linearly with its speed, 1 / rho = 0.36 m + 1.06 s * v; so
+    v = (1 / rho - 0.36) / 1.06 m/s (``density`` in P/m), at most the free speed 1.34 m/s."""
+    rho = np.asarray(density, dtype=np.float64)
+    return np.clip((1.0 / rho - 0.36) / 1.06, 0.0, 1.34)
+
+
+SINGLE_FILE = {"length": 20.0, "width": 0.7}  # m: a ring too narrow to pass in (RiMEA 16's 1D case)
+
+
+def run_single_file(
+    density: float, warmup: float = 20.0, window: float = 30.0, seed: int = 0, **dynamics: Any
+) -> dict:
+    """RiMEA 16's one-dimensional ring, as far as it is built without its data files: a corridor
+    20 m long and 0.7 m wide, periodic in x, so narrow that nobody passes anyone, holds
+    ``density`` P/m of people spaced evenly (seeded jitter of up to 2 cm), everyone walking east
+    at the desired speed. Returns the ``density`` (P/m), the mean speed (``velocity``, m/s,
+    signed, read from the positions over ``window`` s after ``warmup`` s), the ``people`` and
+    whether they are still in their starting order round the ring (``order_kept``)."""
+    length, width = SINGLE_FILE["length"], SINGLE_FILE["width"]
+    period = (0.5, 0.5 + length)
+    n = int(round(density * length))
+    radius = PedestrianParams(**dynamics).radius
+    gap = length / n
+    if gap < 2 * radius + 0.04:
+        raise InputError(
+            f"density: {density} P/m puts people {gap:.3g} m apart, less than a body and the jitter"
+        )
+    jitter = np.random.default_rng(seed).uniform(-0.02, 0.02, n)
+    pts = np.column_stack([period[0] + (np.arange(n) + 0.5) * gap + jitter, np.full(n, width / 2)])
+    steps = int(round((warmup + window) / 0.1))
+    env = _env(fd_corridor_scene(length, width), n, max_cycles=steps + 1, dynamics=dynamics)
+    env.reset(seed=seed, options={"positions": pts, "periodic": list(period)})
+    u = env.unwrapped
+    act = np.zeros((n, 2), dtype=np.float32)
+    act[:, 0] = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    x = u.positions[:, 0].copy()
+    walked = np.zeros(n)
+    at_warmup = walked
+    for step in range(steps):
+        u.step_arrays(act)
+        jump = u.positions[:, 0] - x
+        walked = walked + jump - length * np.round(jump / length)
+        x = u.positions[:, 0].copy()
+        if step + 1 == int(round(warmup / 0.1)):
+            at_warmup = walked
+    order = np.argsort(np.mod(u.positions[:, 0] - period[0], length))
+    return {
+        "density": n / length,
+        "velocity": float((walked - at_warmup).mean() / window),
+        "people": n,
+        # the people round the ring in the order they started in (no one passed anyone)
+        "order_kept": bool(np.all(np.mod(np.diff(order), n) == 1)),
+    }
+
+
 def _worst_overlap(pos: np.ndarray, radius: float, period: float | None = None) -> float:
     """The largest overlap 2 radius - d (m) of two bodies at ``pos`` (x periodic over ``period``),
     over all pairs (a check independent of the env's neighbour grid)."""
@@ -331,9 +547,21 @@ def _worst_overlap(pos: np.ndarray, radius: float, period: float | None = None) 
 
 
 # -- JuPedSim ------------------------------------------------------------------------------------
-def jupedsim_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), radius: float = 0.2) -> dict:
-    """RiMEA 9 in JuPedSim's CollisionFreeSpeedModel (dt 0.01 s), the same room and people, each
-    walking to its nearest open door's exit at 1.34 m/s."""
+# JuPedSim's people are the speed model's: its body (0.2 m) and its time gap. JuPedSim's own
+# default time gap is 1 s (fitted to single-file walking), against our 0.55 s (fitted to
+# Weidmann's planar curve); with 1 s the crowd leaves the doors slower, so a run is longer.
+JUPEDSIM_PERSON = {"radius": 0.2, "time_gap": PedestrianParams(model="speed").time_gap}
+
+
+def jupedsim_rimea9(
+    people: np.ndarray,
+    closed: tuple[str, ...] = (),
+    radius: float = JUPEDSIM_PERSON["radius"],
+    time_gap: float = JUPEDSIM_PERSON["time_gap"],
+) -> dict:
+    """RiMEA 9 in JuPedSim's CollisionFreeSpeedModel (dt 0.01 s, the step its documentation
+    asks to keep), the same room and people, each walking to its nearest open door's exit at
+    1.34 m/s with the body ``radius`` (m) and ``time_gap`` (s) of antmarch's speed model."""
     import jupedsim as jps
     import shapely
     from shapely.geometry import Polygon, box
@@ -361,6 +589,7 @@ def jupedsim_rimea9(people: np.ndarray, closed: tuple[str, ...] = (), radius: fl
                 position=(float(p[0]), float(p[1])),
                 radius=radius,
                 desired_speed=1.34,
+                time_gap=time_gap,
             )
         )
     exit_times: list[float] = []
@@ -402,7 +631,17 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
         case = {}
         sims = [(name, lambda p, c, d=dyn: run_rimea9(p, c, **d)) for name, dyn in SIMS.items()]
         for name, fn in [*sims, ("JuPedSim", jupedsim_rimea9)]:
-            rs = [fn(people, closed) for _ in range(runs)]
+            rs = []
+            for k in range(runs):
+                rs.append(fn(people, closed))
+                r = rs[-1]
+                # progress on stderr: a long bench shows each run as it ends
+                print(
+                    f"{label}, {name}, run {k + 1}/{runs}: evacuated {r['evacuated']} in {r['time']:.1f} s "
+                    f"(wall {r['wall']:.1f} s)",
+                    file=sys.stderr,
+                    flush=True,
+                )
             case[name] = {
                 "time": statistics.median(r["time"] for r in rs),
                 "flow": statistics.median(r["flow"] for r in rs),
@@ -422,7 +661,8 @@ def print_bench(result: dict) -> None:
     print(
         f"RiMEA 9: {result['n']} people in a 30 m x 20 m room, four 1 m doors; medians of {result['runs']} runs. "
         "antmarch evacuation_v0 (dt 0.1 s; social force: r 0.25 m; speed model: r 0.2 m, 2 substeps) vs "
-        f"JuPedSim {jupedsim.__version__} CollisionFreeSpeedModel (dt 0.01 s, r 0.2 m), same start positions, "
+        f"JuPedSim {jupedsim.__version__} CollisionFreeSpeedModel (dt 0.01 s, r {JUPEDSIM_PERSON['radius']} m, "
+        f"time gap {JUPEDSIM_PERSON['time_gap']} s as antmarch's speed model), same start positions, "
         "same process."
     )
     print(
