@@ -1,9 +1,12 @@
 """The RiMEA suite on evacuation_v0: the table (guideline vs antmarch) and the fundamental diagram.
 
-    python examples/rimea.py [--out examples/figures/fundamental_diagram.png] [--no-rimea9]
+    python examples/rimea.py [--out examples/figures/fundamental_diagram.png] [--write]
 
-Runs the checks of tests/test_rimea.py (RiMEA 1, 9, and Seyfried's bottleneck) for each
-operational model (``dynamics={"model": ...}``), prints their tables, and plots both models'
+Runs every check of tests/test_rimea.py (RiMEA 1, 4, 6, 7, 9, 10, 11, 12, 15, 16 and Seyfried's
+bottleneck) for each operational model (``dynamics={"model": ...}``) and prints one table: the
+criterion, what each model measured, and whether it is within. ``--write`` also writes the
+table's data to docs/data/rimea.json and renders it into docs/crowd.md between its markers
+(both whole or not at all). It plots both models'
 speed and specific flow against density beside Weidmann's curve and the SFPE handbook's: a 40 m x 4 m
 corridor, periodic in x (``reset(options={"periodic": ...})``), is filled on a triangular
 lattice at each density (0.5 to 4 P/m²), which it then holds, and read in a 10 m measurement
@@ -13,48 +16,21 @@ area in its middle from 10 s to 30 s. It also prints the worst overlap of two bo
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
 
 from antmarch.agents.benchmark import crowd
+from antmarch.agents.output.files import atomic_write
 
 FIGURE = Path(__file__).resolve().parent / "figures" / "fundamental_diagram.png"
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+DATA = DOCS / "data" / "rimea.json"
+PAGE = DOCS / "crowd.md"
 DENSITIES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
 MODELS = {"social_force": "social force model", "speed": "speed model (collision-free)"}
 COLOURS = {"social_force": "tab:red", "speed": "tab:blue"}
-
-
-def table(rimea9: bool = True, model: str = "social_force") -> list[tuple[str, str, str, bool]]:
-    rows = []
-    dyn = {"model": model}
-    t = crowd.run_rimea1(40.0, **dyn)
-    rows.append(("RiMEA 1: 40 m corridor, 1.33 m/s", "26-34 s", f"{t:.2f} s", 26 <= t <= 34))
-    for length, what in ((4.0, "1 m x 4 m corridor"), (0.5, "1 m x 0.5 m door")):
-        r = crowd.run_bottleneck(1.0, length, **dyn)
-        js = r["specific_flow"]
-        rows.append(
-            (
-                f"bottleneck, {what}, 150 people: specific flow",
-                "1.6-1.9 P/(m s) (Seyfried 2009); design 1.3-1.6",
-                f"{js:.2f} P/(m s)",
-                1.3 <= js <= 1.9,
-            )
-        )
-    if rimea9:
-        people = crowd.rimea9_people(1000, seed=0)
-        a = crowd.run_rimea9(people, **dyn)
-        b = crowd.run_rimea9(people, closed=("L1", "L2"), **dyn)
-        ratio = b["time"] / a["time"]
-        rows.append(
-            (
-                "RiMEA 9: 1000 people, 4 doors, then 2 closed: t_B / t_A",
-                "about 2",
-                f"{a['time']:.1f} s / {b['time']:.1f} s: {ratio:.2f}",
-                1.7 <= ratio <= 2.3 and a["evacuated"] == b["evacuated"] == len(people),
-            )
-        )
-    return rows
 
 
 def worst_gap(rows: list[dict]) -> float:
@@ -114,42 +90,50 @@ def plot(curves: dict[str, list[dict]], out: Path) -> None:
     tmp.replace(out)
 
 
+def write(data: dict) -> None:
+    """The table's data to DATA and its Markdown into PAGE between the markers."""
+    page = crowd.replace_block(PAGE.read_text(), crowd.rimea_markdown(data))
+    atomic_write(DATA, (json.dumps(data, indent=1) + "\n").encode())
+    atomic_write(PAGE, page.encode())
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=FIGURE, help="where the fundamental diagram PNG goes")
-    p.add_argument("--densities", type=float, nargs="+", default=list(DENSITIES), help="P/m² to fill at")
     p.add_argument(
-        "--models", nargs="+", choices=list(MODELS), default=list(MODELS), help="operational models"
+        "--write", action="store_true", help="write docs/data/rimea.json and the table in docs/crowd.md"
     )
-    p.add_argument("--no-rimea9", dest="rimea9", action="store_false", help="skip RiMEA 9 (minutes)")
     args = p.parse_args(argv)
-    tables, curves = {}, {}
-    for model in args.models:
-        rows = tables[model] = table(args.rimea9, model)
-        print(f"\n{MODELS[model]} (dynamics={{'model': {model!r}}})\n")
-        print("| check | guideline | antmarch | within |")
-        print("|---|---|---|---|")
-        for name, ref, ours, ok in rows:
-            print(f"| {name} | {ref} | {ours} | {'yes' if ok else 'NO'} |")
+    models = list(crowd.RIMEA_MODELS)
+    curves = {m: crowd.run_fundamental_diagram(densities=DENSITIES, model=m) for m in models}
+    rows = {}
+    for m in models:
+        rows[m] = crowd.rimea_checks(m, curves[m])
+        print(f"{m}: {sum(r['passed'] for r in rows[m])} of {len(rows[m])} checks within", flush=True)
+    data = {"models": models, "rows": rows}
+    print()
+    print(crowd.rimea_markdown(data))
     print(
-        "\n| model | set density (P/m²) | measured density | velocity (m/s) | Weidmann (m/s) | SFPE (m/s) "
+        "| model | set density (P/m²) | measured density | velocity (m/s) | Weidmann (m/s) | SFPE (m/s) "
         "| specific flow (P/(m s)) | worst overlap (cm) |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for model in args.models:
-        fd = curves[model] = crowd.run_fundamental_diagram(densities=tuple(args.densities), model=model)
-        for r in fd:
+    for model in models:
+        for r in curves[model]:
             w = float(crowd.weidmann_speed(r["density"]))
             sf = float(crowd.sfpe_speed(r["density"]))
             print(
                 f"| {model} | {r['set']:.1f} | {r['density']:.2f} | {r['velocity']:.3f} | {w:.3f} | {sf:.3f} "
                 f"| {r['specific_flow']:.2f} | {100 * r['overlap']:.1f} |"
             )
-    for model in args.models:
+    for model in models:
         print(f"{model}: worst |velocity - Weidmann| = {worst_gap(curves[model]):.3f} m/s")
     plot(curves, args.out)
     print(f"\nwrote {args.out}")
-    return {"tables": tables, "fundamental_diagram": curves}
+    if args.write:
+        write(data)
+        print(f"wrote {DATA} and the table in {PAGE}")
+    return {"tables": rows, "fundamental_diagram": curves}
 
 
 if __name__ == "__main__":

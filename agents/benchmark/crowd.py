@@ -42,6 +42,7 @@ from antmarch.planners.errors import InputError
 __all__ = [
     "bottleneck_scene",
     "corridor_lattice",
+    "corner_scene",
     "corridor_scene",
     "fd_corridor_scene",
     "rimea9_people",
@@ -49,17 +50,21 @@ __all__ = [
     "rimea10_scene",
     "rimea11_people",
     "rimea11_scene",
+    "rimea12_scene",
     "rimea9_scene",
     "print_bench",
     "run",
     "run_bench",
     "run_bottleneck",
+    "run_corner",
     "run_fundamental_diagram",
     "run_periodic",
     "run_rimea1",
     "run_rimea9",
     "run_rimea10",
     "run_rimea11",
+    "run_rimea12",
+    "run_rimea7",
     "run_single_file",
     "seyfried_single_file_speed",
     "sfpe_speed",
@@ -391,6 +396,122 @@ def run_rimea11(n: int = 1000, choice: bool = True, max_cycles: int = 12000, **d
     }
 
 
+def corner_scene(east: tuple[float, float], north: tuple[float, float], start: tuple[float, float]) -> dict:
+    """A corridor that turns left: ``east`` = (length, width) m along y in [0, width], then
+    ``north`` = (length, width) m up x in [east length, + width] (the block inside the turn is
+    solid); the exit is the top of the north leg, ``start`` the scene's start point."""
+    (l1, w1), (l2, w2) = east, north
+    block = [[0, w1], [l1, w1], [l1, w1 + l2], [0, w1 + l2]]
+    return {
+        "bounds": [0, 0, l1 + w2, w1 + l2],
+        "obstacles": [{"polygon": block}],
+        "start": list(start),
+        "goal": [l1 + w2 / 2, w1 + l2 - 0.25],
+        "exits": [{"name": "top", "polygon": _box(l1, w1 + l2 - 0.5, l1 + w2, w1 + l2)}],
+    }
+
+
+# RiMEA 6: 20 people round a left corner of a 2 m corridor, 12 m and 12 m; RiMEA 15: 500 people
+# from a 25 m x 10 m start area round a left corner into a corridor 4 m wide and 24 m long.
+CORNERS = {
+    "rimea6": {"n": 20, "east": (12, 2), "north": (12, 2), "start": (1, 1), "spawn": (6, 2), "seed": 3},
+    "rimea15": {"n": 500, "east": (30, 10), "north": (24, 4), "start": (2, 5), "spawn": (25, 10), "seed": 0},
+}
+
+
+def run_corner(which: str, max_cycles: int = 4000, **dynamics: Any) -> dict:
+    """RiMEA 6 or 15 (``which``: a key of ``CORNERS``): the people placed at random in the
+    start area walk round the corner down the exit field. Returns the ``evacuated`` count, the
+    ``closest`` any body came to the block inside the turn (m) and the body ``radius`` (m)."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    c = CORNERS[which]
+    scene = corner_scene(c["east"], c["north"], c["start"])
+    env = _env(scene, c["n"], max_cycles=max_cycles, dynamics=dynamics)
+    env.reset(seed=c["seed"], options={"spawn_regions": [_box(0, 0, *c["spawn"])]})
+    u = env.unwrapped
+    wall = Polygon(scene["obstacles"][0]["polygon"])
+    frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
+    closest = math.inf
+    while u.agents:
+        d, _ = u.distance_field_direction(u.positions[u.live_indices])
+        u.step_arrays((d * frac).astype(np.float32))
+        live = u.live_indices
+        if len(live):
+            closest = min(closest, float(shapely.distance(shapely.points(u.positions[live]), wall).min()))
+    return {
+        "evacuated": int((u.status == EVACUATED).sum()),
+        "people": c["n"],
+        "closest": closest,
+        "radius": u.config.dynamics.radius,
+    }
+
+
+def run_rimea7(n: int = 50, **dynamics: Any) -> dict:
+    """RiMEA 7: ``n`` people with walking speeds spread over 0.6-1.6 m/s (seeded), each in its own
+    lane 1 m apart, walk 45 m east; their speeds between lines at 10 m and 40 m. Returns the
+    ``assigned`` and ``walked`` speeds (m/s)."""
+    scene = {
+        "bounds": [0, 0, 45, n + 1],
+        "obstacles": [],
+        "start": [0.5, 1],
+        "goal": [44.75, 1],
+        "exits": [{"name": "end", "polygon": _box(44.5, 0, 45, n + 1)}],
+        "measure": [
+            {"name": "from", "line": [[10, 0], [10, n + 1]]},
+            {"name": "to", "line": [[40, 0], [40, n + 1]]},
+        ],
+    }
+    speeds = np.random.default_rng(7).uniform(0.6, 1.6, n)
+    env = _env(scene, n, max_cycles=1000, dynamics=dynamics)
+    env.reset(seed=0, options={"positions": [[0.5, 1.0 + i] for i in range(n)]})
+    u = env.unwrapped
+    act = np.zeros((n, 2), dtype=np.float32)
+    act[:, 0] = speeds / u.config.dynamics.max_speed
+    while u.agents:
+        u.step_arrays(act[u.live_indices])
+    a, b = u.crossings("from"), u.crossings("to")
+    t_from = np.full(n, np.nan)
+    t_to = np.full(n, np.nan)
+    t_from[a["agent"]] = a["time"]
+    t_to[b["agent"]] = b["time"]
+    return {"assigned": speeds, "walked": 30.0 / (t_to - t_from)}
+
+
+def rimea12_scene() -> dict:
+    """RiMEA 12: room 1 (10 m x 10 m) opens by a 1 m door into room 2 (10 m x 10 m), which opens
+    by a door as wide into the exit; an area of 2 m x 3 m before each door."""
+    obstacles = []
+    for x0 in (10.0, 20.5):
+        obstacles += [{"polygon": _box(x0, 0, x0 + 0.5, 4.5)}, {"polygon": _box(x0, 5.5, x0 + 0.5, 10)}]
+    return {
+        "bounds": [0, 0, 22, 10],
+        "obstacles": obstacles,
+        "start": [5, 5],
+        "goal": [21.75, 5],
+        "exits": [{"name": "out", "polygon": _box(21.5, 0, 22, 10)}],
+        "measure": [
+            {"name": "before 1", "polygon": _box(8, 3.5, 10, 6.5)},
+            {"name": "before 2", "polygon": _box(18.5, 3.5, 20.5, 6.5)},
+        ],
+    }
+
+
+def run_rimea12(n: int = 150, **dynamics: Any) -> dict:
+    """RiMEA 12: ``n`` people placed at random in room 1 walk out down the exit field. Returns
+    the ``evacuated`` count and the density series (P/m², per step) before each door."""
+    env = _env(rimea12_scene(), n, max_cycles=6000, dynamics=dynamics)
+    env.reset(seed=0, options={"spawn_regions": [_box(0, 0, 10, 10)]})
+    walk_to_exits(env)
+    u = env.unwrapped
+    return {
+        "evacuated": int((u.status == EVACUATED).sum()),
+        "first": u.area_series("before 1")["density"],
+        "second": u.area_series("before 2")["density"],
+    }
+
+
 FD_PERIOD = (0.5, 40.5)  # m, the periodic strip of fd_corridor_scene (a radius clear of its ends)
 
 
@@ -711,3 +832,143 @@ def run(args: argparse.Namespace) -> dict:
     if counts[-1] < 2:
         raise InputError(f"--counts: the crowd bench needs at least 2 people, got {counts[-1]}")
     return run_bench(n=int(counts[-1]), runs=runs, seed=getattr(args, "seed", 0))
+
+
+# -- the RiMEA table (examples/rimea.py measures it, docs/crowd.md shows it) ---------------------
+RIMEA_MODELS = ("social_force", "speed")
+TABLE_START = "<!-- rimea-table: written by examples/rimea.py --write from docs/data/rimea.json -->"
+TABLE_END = "<!-- rimea-table: end -->"
+
+
+def _within(v: float, lo: float, hi: float) -> bool:
+    return bool(lo <= v <= hi)
+
+
+def rimea_checks(model: str, fd_rows: list[dict] | None = None) -> list[dict]:
+    """Every check of tests/test_rimea.py for one operational ``model``, measured: rows of
+    ``test``, ``criterion``, ``measured`` (text) and ``passed`` (bool). ``fd_rows``: the
+    fundamental diagram at 0.5-4 P/m² (:func:`run_fundamental_diagram`), measured if None."""
+    dyn = {"model": model}
+    rows = []
+
+    def row(test: str, criterion: str, measured: str, passed: bool) -> None:
+        rows.append({"test": test, "criterion": criterion, "measured": measured, "passed": bool(passed)})
+
+    t40, t20 = run_rimea1(40.0, **dyn), run_rimea1(20.0, **dyn)
+    row("RiMEA 1: 40 m of corridor", "26-34 s", f"{t40:.2f} s (20 m: {t20:.2f} s)", _within(t40, 26, 34))
+    fd = fd_rows if fd_rows is not None else run_fundamental_diagram(model=model)
+    dens = np.array([r["density"] for r in fd])
+    v = np.array([r["velocity"] for r in fd])
+    gap = np.abs(v - weidmann_speed(dens))
+    if model == "speed":
+        worst = float(gap.max())
+        row(
+            "RiMEA 4: speed against density",
+            "within 0.10 m/s of Weidmann at 0.5-4 P/m², never rising",
+            f"worst {worst:.3f} m/s",
+            worst <= 0.10 and bool(np.all(np.diff(v) <= 1e-9)),
+        )
+    else:
+        low = dens <= 2.05
+        worst = float(gap[low].max())
+        row(
+            "RiMEA 4: speed against density",
+            "within 0.35 m/s of Weidmann at 0.5-2 P/m², falling",
+            f"worst {worst:.3f} m/s (0.5-2 P/m²); {v[-1]:.3f} m/s at {dens[-1]:.1f} P/m²",
+            worst <= 0.35 and bool(np.all(np.diff(v[low]) < 0)),
+        )
+    for which, test in (
+        ("rimea6", "RiMEA 6: 20 people round a corner"),
+        ("rimea15", "RiMEA 15: 500 round a corner"),
+    ):
+        r = run_corner(which, max_cycles=600 if which == "rimea6" else 4000, **dyn)
+        row(
+            test,
+            "all out; no body nearer the wall than its radius",
+            f"{r['evacuated']}/{r['people']} out; closest {r['closest']:.3f} m (radius {r['radius']} m)",
+            r["evacuated"] == r["people"] and r["closest"] >= r["radius"] - 1e-9,
+        )
+    r7 = run_rimea7(50, **dyn)
+    err = float(np.abs(r7["walked"] - r7["assigned"]).max())
+    row(
+        "RiMEA 7: speeds by age group",
+        "each walks its own speed within 0.02 m/s",
+        f"worst {err:.4f} m/s",
+        err <= 0.02,
+    )
+    for length, what in ((4.0, "1 m x 4 m corridor"), (0.5, "1 m x 0.5 m door")):
+        r = run_bottleneck(1.0, length, **dyn)
+        row(
+            f"bottleneck, {what}, 150 people",
+            "specific flow 1.3-1.9 P/(m s) (Seyfried 2009: 1.6-1.9)",
+            f"{r['specific_flow']:.2f} P/(m s)",
+            _within(r["specific_flow"], 1.3, 1.9) and r["crossed"] == 150,
+        )
+    people = rimea9_people(1000, seed=0)
+    a, b = run_rimea9(people, **dyn), run_rimea9(people, closed=("L1", "L2"), **dyn)
+    ratio = b["time"] / a["time"]
+    row(
+        "RiMEA 9: 1000 people, 4 doors, then 2 closed",
+        "t_B / t_A about 2 (1.7-2.3)",
+        f"{a['time']:.1f} s / {b['time']:.1f} s: {ratio:.2f}",
+        _within(ratio, 1.7, 2.3) and a["evacuated"] == b["evacuated"] == 1000,
+    )
+    r10 = run_rimea10(**dyn)
+    wrong = sum(x != y for x, y in zip(r10["assigned"], r10["left"]))
+    row(
+        "RiMEA 10: 23 people, assigned exits",
+        "everyone leaves by its assigned exit",
+        f"{r10['evacuated']}/23 out, {wrong} by another exit",
+        r10["evacuated"] == 23 and wrong == 0,
+    )
+    c, nr = run_rimea11(**dyn), run_rimea11(choice=False, **dyn)
+    d1, d2 = c["doors"]["exit 1"], c["doors"]["exit 2"]
+    row(
+        "RiMEA 11: 1000 people, exit choice (ours)",
+        "exit 1 preferred, exit 2 used (>= 100)",
+        f"exit 1 {d1}, exit 2 {d2}, out in {c['time']:.1f} s (all to the nearest: {nr['doors']['exit 1']}, "
+        f"{nr['doors']['exit 2']}, {nr['evacuated']}/1000 out in {nr['time']:.1f} s)",
+        c["evacuated"] == 1000 and d1 > d2 >= 100,
+    )
+    r12 = run_rimea12(**dyn)
+    share, top = float((r12["first"] > 2.0).mean()), float(r12["second"].max())
+    row(
+        "RiMEA 12: two bottlenecks, 150 people",
+        "queue at door 1 (> 2 P/m² most of the run), never 2 P/m² at door 2",
+        f"door 1 above 2 P/m² {100 * share:.0f} % of the run; door 2 at most {top:.2f} P/m² "
+        f"(above 2 for {100 * float((r12['second'] > 2.0).mean()):.0f} %)",
+        r12["evacuated"] == 150 and share > 0.5 and top < 2.0,
+    )
+    sf = [run_single_file(rho, **dyn) for rho in (1.0, 1.5, 1.8)]
+    ref = [float(seyfried_single_file_speed(r["density"])) for r in sf]
+    row(
+        "RiMEA 16: single-file ring (1D)",
+        "within 0.15 m/s of Seyfried (2005) at 1.0, 1.5, 1.8 P/m",
+        ", ".join(f"{r['velocity']:.3f}" for r in sf) + " m/s against " + ", ".join(f"{x:.3f}" for x in ref),
+        all(abs(r["velocity"] - x) <= 0.15 for r, x in zip(sf, ref)),
+    )
+    return rows
+
+
+def rimea_markdown(data: dict) -> str:
+    """The RiMEA table of ``data`` (``{"models": [...], "rows": {model: rimea_checks(model)}}``)
+    as Markdown: one row per check, the measured figure and yes / NO for each model."""
+    models = data["models"]
+    head = "| check | criterion | " + " | ".join(models) + " |"
+    lines = [head, "|---|---|" + "---|" * len(models)]
+    first = data["rows"][models[0]]
+    for k, r in enumerate(first):
+        cells = []
+        for m in models:
+            x = data["rows"][m][k]
+            cells.append(f"{x['measured']}: {'yes' if x['passed'] else 'NO'}")
+        lines.append(f"| {r['test']} | {r['criterion']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def replace_block(text: str, block: str) -> str:
+    """``text`` with what lies between TABLE_START and TABLE_END replaced by ``block``."""
+    a, b = text.find(TABLE_START), text.find(TABLE_END)
+    if a < 0 or b < a:
+        raise InputError(f"docs: the markers {TABLE_START!r} and {TABLE_END!r} are not in order in the page")
+    return text[: a + len(TABLE_START)] + "\n" + block + text[b:]
