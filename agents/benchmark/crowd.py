@@ -962,7 +962,14 @@ def rimea_markdown(data: dict) -> str:
         for m in models:
             x = data["rows"][m][k]
             cells.append(f"{x['measured']}: {'yes' if x['passed'] else 'NO'}")
-        lines.append(f"| {r['test']} | {r['criterion']} | " + " | ".join(cells) + " |")
+        criteria = [data["rows"][m][k]["criterion"] for m in models]
+        # a criterion that differs between the models (RiMEA 4: what each claims) names each
+        criterion = (
+            criteria[0]
+            if len(set(criteria)) == 1
+            else "; ".join(f"{m}: {c}" for m, c in zip(models, criteria))
+        )
+        lines.append(f"| {r['test']} | {criterion} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
