@@ -668,10 +668,10 @@ def _worst_overlap(pos: np.ndarray, radius: float, period: float | None = None) 
 
 
 # -- JuPedSim ------------------------------------------------------------------------------------
-# JuPedSim's people are the speed model's: its body (0.2 m) and its time gap. JuPedSim's own
-# default time gap is 1 s (fitted to single-file walking), against our 0.55 s (fitted to
-# Weidmann's planar curve); with 1 s the crowd leaves the doors slower, so a run is longer.
-JUPEDSIM_PERSON = {"radius": 0.2, "time_gap": PedestrianParams(model="speed").time_gap}
+# JuPedSim's people: the speed model's body (0.2 m) and JuPedSim's own default time gap (1 s,
+# fitted to single-file walking). With the speed model's 0.55 s JuPedSim's crowd of 1000 locks
+# in the doors as ours does: 635 of 1000 out when its 2000 s ran out, four doors open.
+JUPEDSIM_PERSON = {"radius": 0.2, "time_gap": 1.0}
 
 
 def jupedsim_rimea9(
@@ -682,7 +682,7 @@ def jupedsim_rimea9(
 ) -> dict:
     """RiMEA 9 in JuPedSim's CollisionFreeSpeedModel (dt 0.01 s, the step its documentation
     asks to keep), the same room and people, each walking to its nearest open door's exit at
-    1.34 m/s with the body ``radius`` (m) and ``time_gap`` (s) of antmarch's speed model."""
+    1.34 m/s with the body ``radius`` (m) and ``time_gap`` (s)."""
     import jupedsim as jps
     import shapely
     from shapely.geometry import Polygon, box
@@ -783,7 +783,7 @@ def print_bench(result: dict) -> None:
         f"RiMEA 9: {result['n']} people in a 30 m x 20 m room, four 1 m doors; medians of {result['runs']} runs. "
         "antmarch evacuation_v0 (dt 0.1 s; social force: r 0.25 m; speed model: r 0.2 m, 2 substeps) vs "
         f"JuPedSim {jupedsim.__version__} CollisionFreeSpeedModel (dt 0.01 s, r {JUPEDSIM_PERSON['radius']} m, "
-        f"time gap {JUPEDSIM_PERSON['time_gap']} s as antmarch's speed model), same start positions, "
+        f"time gap {JUPEDSIM_PERSON['time_gap']} s, JuPedSim's default), same start positions, "
         "same process."
     )
     print(
