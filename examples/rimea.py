@@ -1,12 +1,12 @@
 """The RiMEA suite on evacuation_v0: the table (guideline vs antmarch) and the fundamental diagram.
 
-    python examples/rimea.py [--out examples/figures/fundamental_diagram.png] [--write]
+    python examples/rimea.py [--out examples/figures/fundamental_diagram.png] [--record]
 
 Runs every check of tests/test_rimea.py (RiMEA 1, 4, 6, 7, 9, 10, 11, 12, 15, 16 and Seyfried's
 bottleneck) for each operational model (``dynamics={"model": ...}``) and prints one table: the
-criterion, what each model measured, and whether it is within. ``--write`` also writes the
-table's data to docs/data/rimea.json and renders it into docs/crowd.md between its markers
-(both whole or not at all). It plots both models'
+criterion, what each model measured, and whether it is within. ``--record`` also saves it, and
+the fundamental diagram's table, in docs/results/ (``rimea``, ``fundamental-diagram``) and fills
+docs/crowd.md's blocks from them. It plots both models'
 speed and specific flow against density beside Weidmann's curve and the SFPE handbook's: a 40 m x 4 m
 corridor, periodic in x (``reset(options={"periodic": ...})``), is filled on a triangular
 lattice at each density (0.5 to 4 P/m²), which it then holds, and read in a 10 m measurement
@@ -16,18 +16,15 @@ area in its middle from 10 s to 30 s. It also prints the worst overlap of two bo
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from antmarch.agents.benchmark import crowd
-from antmarch.agents.output.files import atomic_write
+from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
 
 FIGURE = Path(__file__).resolve().parent / "figures" / "fundamental_diagram.png"
-DOCS = Path(__file__).resolve().parent.parent / "docs"
-DATA = DOCS / "data" / "rimea.json"
-PAGE = DOCS / "crowd.md"
+ROOT = Path(__file__).resolve().parents[1]
 DENSITIES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
 MODELS = {"social_force": "social force model", "speed": "speed model (collision-free)"}
 COLOURS = {"social_force": "tab:red", "speed": "tab:blue"}
@@ -90,19 +87,10 @@ def plot(curves: dict[str, list[dict]], out: Path) -> None:
     tmp.replace(out)
 
 
-def write(data: dict) -> None:
-    """The table's data to DATA and its Markdown into PAGE between the markers."""
-    page = crowd.replace_block(PAGE.read_text(), crowd.rimea_markdown(data))
-    atomic_write(DATA, (json.dumps(data, indent=1) + "\n").encode())
-    atomic_write(PAGE, page.encode())
-
-
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=FIGURE, help="where the fundamental diagram PNG goes")
-    p.add_argument(
-        "--write", action="store_true", help="write docs/data/rimea.json and the table in docs/crowd.md"
-    )
+    add_record_option(p)
     args = p.parse_args(argv)
     models = list(crowd.RIMEA_MODELS)
     curves = {m: crowd.run_fundamental_diagram(densities=DENSITIES, model=m) for m in models}
@@ -111,28 +99,34 @@ def main(argv: list[str] | None = None) -> dict:
         rows[m] = crowd.rimea_checks(m, curves[m])
         print(f"{m}: {sum(r['passed'] for r in rows[m])} of {len(rows[m])} checks within", flush=True)
     data = {"models": models, "rows": rows}
+    command = command_of(__file__, argv)
     print()
-    print(crowd.rimea_markdown(data))
-    print(
-        "| model | set density (P/m²) | measured density | velocity (m/s) | Weidmann (m/s) | SFPE (m/s) "
-        "| specific flow (P/(m s)) | worst overlap (cm) |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+    columns, cells = crowd.rimea_cells(data)
+    caption = "RiMEA on evacuation_v0, both operational models: each check's criterion, the measured figure, within or NO"
+    publish(table_from("rimea", command, columns, cells, caption), ROOT, args.record)
+    fd = []
     for model in models:
         for r in curves[model]:
             w = float(crowd.weidmann_speed(r["density"]))
             sf = float(crowd.sfpe_speed(r["density"]))
-            print(
-                f"| {model} | {r['set']:.1f} | {r['density']:.2f} | {r['velocity']:.3f} | {w:.3f} | {sf:.3f} "
-                f"| {r['specific_flow']:.2f} | {100 * r['overlap']:.1f} |"
+            fd.append(
+                [
+                    model,
+                    f"{r['set']:.1f}",
+                    f"{r['density']:.2f}",
+                    f"{r['velocity']:.3f}",
+                    f"{w:.3f}",
+                    f"{sf:.3f}",
+                ]
+                + [f"{r['specific_flow']:.2f}", f"{100 * r['overlap']:.1f}"]
             )
-    for model in models:
-        print(f"{model}: worst |velocity - Weidmann| = {worst_gap(curves[model]):.3f} m/s")
+    columns = ["model", "set density (P/m²)", "measured density", "velocity (m/s)", "Weidmann (m/s)"]
+    columns += ["SFPE (m/s)", "specific flow (P/(m s))", "worst overlap (cm)"]
+    gaps = "; ".join(f"{m}: worst |velocity - Weidmann| {worst_gap(curves[m]):.3f} m/s" for m in models)
+    caption = "a 40 m x 4 m corridor, periodic in x, held at each density, everyone walking east; read in a 10 m area, 10-30 s"
+    publish(table_from("fundamental-diagram", command, columns, fd, caption, gaps + "."), ROOT, args.record)
     plot(curves, args.out)
     print(f"\nwrote {args.out}")
-    if args.write:
-        write(data)
-        print(f"wrote {DATA} and the table in {PAGE}")
     return {"tables": rows, "fundamental_diagram": curves}
 
 

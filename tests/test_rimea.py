@@ -319,19 +319,17 @@ def test_rimea_16_the_speed_model_with_seyfrieds_length_and_time_gap_walks_his_l
         assert r["order_kept"]
 
 
-def test_the_docs_table_is_the_one_rendered_from_the_committed_data():
-    # docs/crowd.md shows the RiMEA table that examples/rimea.py --write rendered from
-    # docs/data/rimea.json; both are committed, so they must agree (and cover every model).
-    import json
+def test_the_recorded_rimea_table_holds_every_check_for_every_model():
+    # docs/crowd.md shows docs/results/rimea.json (tests/test_result_tables.py checks the block);
+    # here: the recorded table has a column per model and says yes or NO in each cell.
     from pathlib import Path
 
-    root = Path(__file__).resolve().parent.parent
-    data = json.loads((root / "docs" / "data" / "rimea.json").read_text())
-    assert data["models"] == MODELS
-    assert len({len(data["rows"][m]) for m in MODELS}) == 1
-    page = (root / "docs" / "crowd.md").read_text()
-    assert crowd.replace_block(page, crowd.rimea_markdown(data)) == page
-    # and the table says where a model misses: every row's verdict is the data's
-    for m in MODELS:
-        for r in data["rows"][m]:
-            assert f"{r['measured']}: {'yes' if r['passed'] else 'NO'}" in page
+    from antmarch.agents.output.tables import load_table
+
+    table = load_table(Path(__file__).resolve().parent.parent / "docs" / "results" / "rimea.json")
+    assert list(table.columns) == ["check", "criterion", *MODELS]
+    assert len(table.rows) >= 12
+    assert all(cell.endswith((": yes", ": NO")) for row in table.rows for cell in row[2:])
+    tests = " ".join(row[0] for row in table.rows)
+    for n in (1, 4, 6, 7, 9, 10, 11, 12, 15, 16):
+        assert f"RiMEA {n}:" in tests, n

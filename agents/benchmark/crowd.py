@@ -836,8 +836,6 @@ def run(args: argparse.Namespace) -> dict:
 
 # -- the RiMEA table (examples/rimea.py measures it, docs/crowd.md shows it) ---------------------
 RIMEA_MODELS = ("social_force", "speed")
-TABLE_START = "<!-- rimea-table: written by examples/rimea.py --write from docs/data/rimea.json -->"
-TABLE_END = "<!-- rimea-table: end -->"
 
 
 def _within(v: float, lo: float, hi: float) -> bool:
@@ -950,18 +948,16 @@ def rimea_checks(model: str, fd_rows: list[dict] | None = None) -> list[dict]:
     return rows
 
 
-def rimea_markdown(data: dict) -> str:
-    """The RiMEA table of ``data`` (``{"models": [...], "rows": {model: rimea_checks(model)}}``)
-    as Markdown: one row per check, the measured figure and yes / NO for each model."""
+def rimea_cells(data: dict) -> tuple[list[str], list[list[str]]]:
+    """The RiMEA table of ``data`` (``{"models": [...], "rows": {model: rimea_checks(model)}}``):
+    its columns, and one row per check with the measured figure and yes / NO for each model."""
     models = data["models"]
-    head = "| check | criterion | " + " | ".join(models) + " |"
-    lines = [head, "|---|---|" + "---|" * len(models)]
-    first = data["rows"][models[0]]
-    for k, r in enumerate(first):
-        cells = []
-        for m in models:
-            x = data["rows"][m][k]
-            cells.append(f"{x['measured']}: {'yes' if x['passed'] else 'NO'}")
+    rows = []
+    for k, r in enumerate(data["rows"][models[0]]):
+        cells = [
+            f"{data['rows'][m][k]['measured']}: {'yes' if data['rows'][m][k]['passed'] else 'NO'}"
+            for m in models
+        ]
         criteria = [data["rows"][m][k]["criterion"] for m in models]
         # a criterion that differs between the models (RiMEA 4: what each claims) names each
         criterion = (
@@ -969,13 +965,5 @@ def rimea_markdown(data: dict) -> str:
             if len(set(criteria)) == 1
             else "; ".join(f"{m}: {c}" for m, c in zip(models, criteria))
         )
-        lines.append(f"| {r['test']} | {criterion} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def replace_block(text: str, block: str) -> str:
-    """``text`` with what lies between TABLE_START and TABLE_END replaced by ``block``."""
-    a, b = text.find(TABLE_START), text.find(TABLE_END)
-    if a < 0 or b < a:
-        raise InputError(f"docs: the markers {TABLE_START!r} and {TABLE_END!r} are not in order in the page")
-    return text[: a + len(TABLE_START)] + "\n" + block + text[b:]
+        rows.append([r["test"], criterion, *cells])
+    return ["check", "criterion", *models], rows
