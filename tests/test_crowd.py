@@ -279,7 +279,19 @@ def test_the_crowd_bench_refuses_too_few_runs_and_people():
 
 # -- the crowd walks the way it wants at every density ------------------------------------------------
 @pytest.mark.parametrize("model", ["social_force", "speed"])
-@pytest.mark.parametrize("density", [0.5, 1.0, 2.0, 3.0, 4.0, 5.0])
+@pytest.mark.parametrize(
+    "density",
+    # the densest crowds take seconds each: the quick loop leaves them to CI (the drift was at 3-4 P/m²,
+    # so 3.0 stays in the quick loop)
+    [
+        0.5,
+        1.0,
+        2.0,
+        3.0,
+        pytest.param(4.0, marks=pytest.mark.slow),
+        pytest.param(5.0, marks=pytest.mark.slow),
+    ],
+)
 def test_a_held_crowd_never_drifts_against_where_it_walks(density, model):
     # A periodic corridor held at a density, everyone walking east: read from the positions
     # (across the seam as walked), the crowd's mean x-velocity from 10 s to 30 s lies between 0
