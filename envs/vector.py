@@ -57,7 +57,8 @@ stepped by one kernel call per thread, each over a run of copies (``fused`` is t
 ``threads`` threads side by side (default: one per core available, for copies of at least
 :data:`THREADS_FROM_AGENTS` agents, or batches of that many when fused, else one: below that
 the Python part of a copy's step costs more than its kernel, and threads only contend for the
-GIL). Results do not depend on the number of threads: each copy is stepped by one thread, from
+GIL; and a fused batch smaller than that steps faster on one thread than the hand-off to a second
+costs). Results do not depend on the number of threads: each copy is stepped by one thread, from
 its own arrays and generator.
 
 ``envs`` holds the raw env of each copy, for reading (its ``view()``, ``status``, ``positions``);
@@ -79,7 +80,7 @@ from antmarch.planners.errors import InputError
 __all__ = ["THREADS_FROM_AGENTS", "VectorEnv", "make"]
 
 #: Copies of at least this many agents are stepped on threads by default.
-THREADS_FROM_AGENTS = 100
+THREADS_FROM_AGENTS = 1000
 
 _BOOL_TYPES = (bool, np.bool_)
 
