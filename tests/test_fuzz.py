@@ -689,6 +689,7 @@ def _refused_or_works(env, call, fields, *args, **kwargs):
     return out
 
 
+@pytest.mark.slow  # 150 resets of the station: seconds
 @settings(max_examples=150, **FUZZ)
 @given(evac_options())
 def test_fuzz_evacuation_reset_options(options):
@@ -830,6 +831,7 @@ def _valid(value, continuous: bool) -> bool:
     return 0 <= int(value) <= 8
 
 
+@pytest.mark.slow  # 150 envs stepped with fuzzed actions: seconds
 @settings(max_examples=150, **FUZZ)
 @given(continuous=st.booleans(), data=st.data())
 def test_fuzz_actions(continuous, data):
