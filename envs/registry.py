@@ -74,6 +74,9 @@ class BenchDefaults:
     vector_cases: tuple[tuple[int, int, float], ...] = ()
     step_kernels: tuple[str, ...] = ()
     vector_peers: bool = False
+    # antmarch bench --crowd: the module of the env's crowd bench (RiMEA 9 beside JuPedSim), with
+    # run(args) and print_bench(result); "" for an env with none
+    crowd_bench: str = ""
 
 
 @dataclass(frozen=True)
@@ -90,7 +93,8 @@ class EnvSpec:
     ``options`` are the env's own command-line options, and ``kwargs_from_options(given)`` turns
     the ones given (``{dest: value}``) into env keyword arguments. ``features`` names what the
     env offers beyond the common view (``"distance_field"``: the DistanceFieldPolicy team can
-    run; ``"crowd_bench"``: ``antmarch bench --crowd``, RiMEA 9 beside JuPedSim, runs on it). ``web3d_scene`` is the Web3D page's kind of world, of
+    run; ``"crowd_bench"``: ``antmarch bench --crowd``, RiMEA 9 beside JuPedSim, runs on it, from the
+    module ``BenchDefaults.crowd_bench`` names). ``web3d_scene`` is the Web3D page's kind of world, of
     :mod:`antmarch.agents.replay.scenes` (``"floor-plan"``: a scene's polygons, exits and fire;
     ``"terrain"``: a heightmap with snipers; ``"plane"``: an open floor of the env's ``bounds``
     and ``goal``) or a ``"module:Class"`` of one (None: no page); ``web3d_style`` what the page

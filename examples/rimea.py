@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from antmarch.agents.benchmark import crowd
 from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
+from antmarch.envs.evacuation import validation as crowd
 
 FIGURE = Path(__file__).resolve().parent / "figures" / "fundamental_diagram.png"
 ROOT = Path(__file__).resolve().parents[1]

@@ -269,7 +269,7 @@ def test_measurements_are_reset_and_cost_nothing_without_lines():
 def test_the_crowd_bench_refuses_too_few_runs_and_people():
     import argparse
 
-    from antmarch.agents.benchmark import crowd as bench_crowd
+    from antmarch.envs.evacuation import validation as bench_crowd
 
     with pytest.raises(ValueError, match="--runs: medians need at least 3 runs, got 2"):
         bench_crowd.run(argparse.Namespace(runs=2, counts=[1000], seed=0))
@@ -297,7 +297,7 @@ def test_a_held_crowd_never_drifts_against_where_it_walks(density, model):
     # (across the seam as walked), the crowd's mean x-velocity from 10 s to 30 s lies between 0
     # and the desired speed, for both operational models. 5 P/m² is closer than the social force
     # model's discs of 0.25 m pack, so there its bodies are 0.22 m (the speed model's are 0.2 m).
-    from antmarch.agents.benchmark import crowd
+    from antmarch.envs.evacuation import validation as crowd
 
     dynamics = {"model": model, **({"radius": 0.22} if density > 4.5 and model == "social_force" else {})}
     r = crowd.run_periodic(density, **dynamics)

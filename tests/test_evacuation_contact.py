@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import shapely
 
-from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation import validation as crowd
 
 PERIOD = list(crowd.FD_PERIOD)
 

@@ -190,9 +190,9 @@ _ENV_NAMED = re.compile(
     r"envs\.(evacuation|mountain_march)\b|EvacuationView|MarchView|evacuation_v0|mountain_march_v0"
 )
 _ENV_NAMES = {"evacuation", "mountain-march", "mountain_march"}
-# Files of agents/ still naming an env, each with its reason: the crowd benchmark (RiMEA 9 beside
-# JuPedSim) runs the evacuation itself, and is another change's to move.
-_NAMING_AN_ENV = {"agents/benchmark/crowd.py"}
+# Files of agents/ allowed to name an env, each with its reason: none (the crowd bench, which runs
+# the evacuation itself, is the evacuation's: antmarch.envs.evacuation.validation).
+_NAMING_AN_ENV: set[str] = set()
 
 
 def _docstrings(tree: ast.AST) -> set[int]:

@@ -5,7 +5,7 @@ exit it is given or chooses: antmarch.envs.crowd.routing).
 
 Not here, because a scene is one level without stairs: RiMEA 2 and 3 (walking up and down a
 staircase), 8 (a three-storey building), 13 and 14 (stairs). The scenes are built in
-antmarch.agents.benchmark.crowd, shared with examples/rimea.py and ``antmarch bench --crowd``.
+antmarch.envs.evacuation.validation, shared with examples/rimea.py and ``antmarch bench --crowd``.
 
 Each test runs for both operational models (``dynamics={"model": ...}``). Where a model misses
 a criterion the test says so: ``xfail(strict=True)`` with the measured figures (RiMEA 9 for the
@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from antmarch.agents.benchmark import crowd
 from antmarch.envs import evacuation_v0
+from antmarch.envs.evacuation import validation as crowd
 
 pytestmark = pytest.mark.crowd
 MODELS = ["social_force", "speed"]

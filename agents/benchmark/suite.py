@@ -232,17 +232,6 @@ def resolve_map(env: str, kwarg: str, m: Any) -> dict[str, Any]:
     return {kwarg: m}
 
 
-def _bottleneck(width: str) -> dict:
-    from antmarch.agents.benchmark.crowd import bottleneck_scene
-
-    return bottleneck_scene(float(width))
-
-
-# The crowd benchmark's bottleneck room, a map of any env that takes a scene (its builder is the
-# crowd benchmark's, agents/benchmark/crowd.py).
-MAP_GENERATORS["bottleneck"] = _bottleneck
-
-
 # ---- the registry -----------------------------------------------------------------------------
 
 SUITES: dict[str, dict[str, BenchTask]] = {}

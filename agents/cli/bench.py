@@ -6,6 +6,7 @@ The envs and what each figure means are in :mod:`antmarch.agents.benchmark.envs`
 from __future__ import annotations
 
 import argparse
+import importlib
 from typing import Any
 
 from antmarch.agents.benchmark.envs import get_benchmark
@@ -75,9 +76,7 @@ def run(args: argparse.Namespace) -> dict:
             raise InputError(
                 f"--crowd: the crowd bench (RiMEA 9) runs on {having}, not {args.env}; drop --env {args.env} or --crowd"
             )
-        from antmarch.agents.benchmark import crowd as bench_crowd
-
-        return bench_crowd.run(args)
+        return importlib.import_module(get_spec(args.env).bench.crowd_bench).run(args)
     bench, _ = get_benchmark(args.env)
     if args.counts is None:
         args.counts = [10, 100, 1000]
@@ -103,8 +102,8 @@ def print_text(result: dict, args: argparse.Namespace) -> None:
 
         return bench_vector.print_bench(result)
     if getattr(args, "crowd", False):
-        from antmarch.agents.benchmark import crowd as bench_crowd
+        from antmarch.envs.registry import get as get_spec
 
-        return bench_crowd.print_bench(result)
+        return importlib.import_module(get_spec(args.env).bench.crowd_bench).print_bench(result)
     _, printer = get_benchmark(args.env)
     printer(result, args)

@@ -3,7 +3,8 @@
 ``EnvSpec.bench_tasks``).
 
 ``TASKS`` holds each suite's task declarations (the keyword arguments of a ``BenchTask``, the env
-aside); ``MAP_GENERATORS`` the maps built from a name (``generated-station:SEED``, ``hall:DOOR``);
+aside); ``MAP_GENERATORS`` the maps built from a name (``generated-station:SEED``, ``hall:DOOR``,
+``bottleneck:WIDTH``);
 :func:`draw_start` an episode's start from its seeded generator, and :func:`closed_exits` the
 exits closed at its reset. Each is a pure function of its arguments, so a task's episodes are
 the same wherever it is declared.
@@ -119,7 +120,17 @@ def _hall(door: str) -> dict:
 
 
 # Map generators by prefix: "generated-station:SEED" -> a scene dict.
-MAP_GENERATORS: dict[str, Callable[[str], Any]] = {"generated-station": generated_station, "hall": _hall}
+def _bottleneck(width: str) -> dict:
+    from antmarch.envs.evacuation.validation import bottleneck_scene
+
+    return bottleneck_scene(float(width))
+
+
+MAP_GENERATORS: dict[str, Callable[[str], Any]] = {
+    "generated-station": generated_station,
+    "hall": _hall,
+    "bottleneck": _bottleneck,  # the crowd bench's room (validation.bottleneck_scene)
+}
 
 
 def draw_start(
