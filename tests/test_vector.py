@@ -290,7 +290,9 @@ def test_bench_vector_prints_every_case_with_its_per_core_rate_and_kernel_share(
     cases = {(c["env"], c["num_envs"], c["num_agents"]) for c in out["cases"]}
     assert cases == {("evacuation_v0", 4, 1000), ("evacuation_v0", 64, 10), ("mountain_march_v0", 4, 1000)}
     for c in out["cases"]:
-        assert c["agent_steps_per_s"] > 0 and c["per_core"] == c["agent_steps_per_s"] / out["cores"]
+        # per core: over the cores its threads could use (a batch below THREADS_FROM_AGENTS runs on one)
+        cores_used = min(c["threads"], out["cores"])
+        assert c["agent_steps_per_s"] > 0 and c["per_core"] == c["agent_steps_per_s"] / cores_used
         assert 0 < c["kernel_share"] <= 1
     assert out["supersuit"]["ratio"] > 0 and out["rss_mb"] > 0
 
