@@ -156,11 +156,8 @@ class VectorEnv:
             # the fused step has no Python per copy: there threads pay from the batch's size on
             work = e * n if self._fuser is not None else n
             threads = _available_cores() if work >= THREADS_FROM_AGENTS else 1
-        self.threads = max(1, min(int(threads), self.num_envs))
-        # contiguous runs of copies, one per thread: one task per thread and step
-        bounds = np.linspace(0, self.num_envs, self.threads + 1).round().astype(int)
-        self._chunks = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self._pool: ThreadPoolExecutor | None = None
+        self.set_threads(int(threads))
         self._started = False
         self.fused = False
 
@@ -353,6 +350,19 @@ class VectorEnv:
         return (self.num_envs, self.num_agents)
 
     # -- the rest ----------------------------------------------------------------------------------
+    def set_threads(self, threads: int) -> None:
+        """Step the copies on ``threads`` threads from now on (at most one per copy). Results do
+        not depend on it: each copy is stepped by one thread, from its own arrays and generator."""
+        if isinstance(threads, _BOOL_TYPES) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise InputError(f"threads: expected an integer >= 1, got {threads!r}")
+        if self._pool is not None:
+            self._pool.shutdown()
+        self.threads = max(1, min(int(threads), self.num_envs))
+        # contiguous runs of copies, one per thread: one task per thread and step
+        bounds = np.linspace(0, self.num_envs, self.threads + 1).round().astype(int)
+        self._chunks = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown()

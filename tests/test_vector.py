@@ -322,3 +322,25 @@ def test_the_vector_bench_reads_its_cases_kernels_and_peer_from_the_registry():
         assert spec.bench.step_kernels and all(callable(load_attr(p)) for p in spec.bench.step_kernels)
     with pytest.raises(InputError, match="no env module 'moon_v0'"):
         bench_vector._layout("moon_v0", 10)
+
+
+def test_set_threads_changes_the_threads_and_not_the_results():
+    kw = {"scene": "station", "n_groups": 1, "n_followers": 3}
+    a, b = vector.make("evacuation_v0", 3, threads=1, **kw), vector.make("evacuation_v0", 3, threads=1, **kw)
+    b.set_threads(2)
+    assert (a.threads, b.threads) == (1, 2)
+    acts = np.random.default_rng(0).uniform(-1, 1, (5, 3, a.num_agents, 2)).astype(np.float32)
+    oa, _ = a.reset(seed=4)
+    ob, _ = b.reset(seed=4)
+    for k in range(5):
+        if k == 3:
+            b.set_threads(1)
+        oa, ra, *_ = a.step(acts[k])
+        ob, rb, *_ = b.step(acts[k])
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb)
+    b.set_threads(99)
+    assert b.threads == 3  # at most one a copy
+    with pytest.raises(InputError, match="threads: expected an integer >= 1, got 0"):
+        b.set_threads(0)
+    a.close()
+    b.close()

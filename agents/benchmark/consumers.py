@@ -17,7 +17,7 @@ import importlib
 import os
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -82,35 +82,56 @@ def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
     return count / (time.perf_counter() - t0)
 
 
+class KernelClock:
+    """Seconds spent inside calls of the kernels named ``"module:attribute"``, while in a ``with``.
+
+    Each kernel is replaced on its module by a wrapper that times its calls (dispatch included),
+    and put back when the block ends, however it ends. ``seconds`` is read or reset inside.
+    """
+
+    def __init__(self, paths: Iterable[str]) -> None:
+        self.paths = tuple(paths)
+        self.seconds = 0.0
+        self._patched: list[tuple[Any, str, Callable]] = []
+
+    def _timed(self, kernel: Callable) -> Callable:
+        def call(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return kernel(*args)
+            finally:
+                self.seconds += time.perf_counter() - t0
+
+        return call
+
+    def __enter__(self) -> KernelClock:
+        for path in self.paths:
+            module_name, _, name = path.partition(":")
+            module = importlib.import_module(module_name)
+            kernel = getattr(module, name)
+            self._patched.append((module, name, kernel))
+            setattr(module, name, self._timed(kernel))
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for module, name, kernel in reversed(self._patched):
+            setattr(module, name, kernel)
+        self._patched.clear()
+
+
 def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
     """Share of ``env.step`` spent in calls of the env's step kernels, over ``steps`` steps."""
     from antmarch.envs.registry import registered
 
     module_name = type(env.unwrapped).__module__
     paths = [p for s in registered() if s.bench is not None for p in s.bench.step_kernels]
-    names = [k for m, _, k in (p.partition(":") for p in paths) if m == module_name]
-    if not names:
+    mine = [p for p in paths if p.partition(":")[0] == module_name]
+    if not mine:
         return None
-    module = importlib.import_module(module_name)
-    kernels = {name: getattr(module, name) for name in names}
-    inside = [0.0]
-
-    def timed(kernel: Callable) -> Callable:
-        def call(*args: Any) -> Any:
-            t0 = time.perf_counter()
-            try:
-                return kernel(*args)
-            finally:
-                inside[0] += time.perf_counter() - t0
-
-        return call
-
     env.reset(seed=seed)
     pools = _actions(env, np.random.default_rng(seed), list(env.agents))
     spent = 0.0
-    for name, kernel in kernels.items():
-        setattr(module, name, timed(kernel))
-    try:
+    with KernelClock(mine) as clock:
         for n in range(steps):
             if not env.agents:
                 break
@@ -119,10 +140,7 @@ def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
             t0 = time.perf_counter()
             env.step(acts)
             spent += time.perf_counter() - t0
-    finally:
-        for name, kernel in kernels.items():
-            setattr(module, name, kernel)
-    return inside[0] / spent if spent > 0.0 else None
+    return clock.seconds / spent if spent > 0.0 else None
 
 
 def _load() -> float | None:

@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.agents.benchmark.consumers import KernelClock
 from antmarch.agents.benchmark.envs import PROBE_PRELUDE
 from antmarch.envs.registry import EnvSpec, registered
 from antmarch.planners.errors import InputError
@@ -138,54 +139,28 @@ def _timed_run(vec: Any, seed: int, steps: int) -> tuple[float, int]:
 
 def _one_thread(vec: Any) -> Callable[[], None]:
     """Run ``vec`` on the calling thread alone; returns the function that undoes it."""
-    pool, chunks, threads = vec._pool, vec._chunks, vec.threads
-    vec._pool, vec._chunks, vec.threads = None, [range(vec.num_envs)], 1
-
-    def undo() -> None:
-        vec._pool, vec._chunks, vec.threads = pool, chunks, threads
-
-    return undo
+    threads = vec.threads
+    vec.set_threads(1)
+    return lambda: vec.set_threads(threads)
 
 
 def _kernel_share(vec: Any, seed: int, steps: int) -> float:
     """Share of ``vec.step`` spent in the env's step kernels (their calls, dispatch included),
     on one thread, with the calls timed."""
-    import importlib
-
-    inside = [0.0]
-
-    def timed(kernel: Callable) -> Callable:
-        def call(*args: Any) -> Any:
-            t0 = time.perf_counter()
-            try:
-                return kernel(*args)
-            finally:
-                inside[0] += time.perf_counter() - t0
-
-        return call
-
-    patched = []
-    for path in _spec_of(vec.name).bench.step_kernels:
-        module_name, _, kernel_name = path.partition(":")
-        module = importlib.import_module(module_name)
-        kernel = getattr(module, kernel_name)
-        patched.append((module, kernel_name, kernel))
-        setattr(module, kernel_name, timed(kernel))
     undo = _one_thread(vec)
     try:
-        actions = _actions(vec, np.random.default_rng(seed), steps + 1)
-        vec.reset(seed=seed)
-        vec.step(actions[0])
-        inside[0] = 0.0
-        t0 = time.perf_counter()
-        for k in range(1, steps + 1):
-            vec.step(actions[k])
-        spent = time.perf_counter() - t0
+        with KernelClock(_spec_of(vec.name).bench.step_kernels) as clock:
+            actions = _actions(vec, np.random.default_rng(seed), steps + 1)
+            vec.reset(seed=seed)
+            vec.step(actions[0])
+            clock.seconds = 0.0
+            t0 = time.perf_counter()
+            for k in range(1, steps + 1):
+                vec.step(actions[k])
+            spent = time.perf_counter() - t0
     finally:
-        for module, kernel_name, kernel in patched:
-            setattr(module, kernel_name, kernel)
         undo()
-    return inside[0] / spent
+    return clock.seconds / spent
 
 
 def bench_case(name: str, num_envs: int, agents: int, runs: int, steps: int, seed: int) -> dict:
