@@ -31,7 +31,7 @@ __all__ = ["FusedEvacuation", "batch_world_step"]
 # OpenMP layer spins at its barriers, which on a machine busy with other processes costs more
 # than the loop itself.)
 @njit(cache=True, error_model="numpy", nogil=True)
-def batch_world_step(lo, hi, states, alive, act, p, weights, w, times, obs, rewards, terms, done):
+def batch_world_step(lo, hi, states, alive, act, p, weights, w, rays, times, obs, rewards, terms, done):
     """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its state arrays ``states[e]``: pos, vel,
     fs, status, ahead; its live agents ``alive[e]``, velocity fractions ``act[e]`` (N, 2), time
     ``times[e]``), results scattered into ``obs`` (E, N, D), ``rewards`` (E, N), ``terms``
@@ -48,7 +48,7 @@ def batch_world_step(lo, hi, states, alive, act, p, weights, w, times, obs, rewa
             a[k, 1] = act[e, idx[k], 1]
         o = np.empty((n, dim), dtype=np.float32)
         t = np.empty((n, n_terms))
-        r = world_step(pos, vel, fs, status, ahead, idx, a, p, weights, w, times[e], False, o, t)
+        r = world_step(pos, vel, fs, status, ahead, idx, a, p, weights, w, rays, times[e], False, o, t)
         obs[e] = 0.0
         rewards[e] = 0.0
         terms[e] = 0.0
@@ -104,6 +104,7 @@ class FusedEvacuation:
             first._kp,
             first._weights,
             first._kw,
+            first._rays,
             times,
             obs,
             rewards,

@@ -276,7 +276,7 @@ from antmarch.envs.crowd.state import (
     WAITING,
 )
 from antmarch.envs.crowd.world import Geometry, kernel_world
-from antmarch.envs.evacuation.observations import observation_layout, observe
+from antmarch.envs.evacuation.observations import observation_layout, observe, ray_tables
 from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
@@ -442,6 +442,7 @@ class EvacuationEnv(WalkingEnv):
                 cache[period] = Geometry.build(self.scene, **self._world["reaches"], period=period)
             geo = cache[period]
         self._kw = kernel_world(geo, self._fire.arrays(), self._field.arrays(), period)
+        self._rays = ray_tables(self._kp.n_rays, self._kw)
 
     # -- the world ---------------------------------------------------------------------------------
     def _prepare_reset(self, rng: np.random.Generator, spacing: np.ndarray, options: Any) -> dict:
@@ -537,6 +538,7 @@ class EvacuationEnv(WalkingEnv):
             self._idx,
             self._kp,
             self._kw,
+            self._rays,
             dirs,
             np.zeros((n, 1), dtype=np.int64),
             np.zeros(n, dtype=np.int64),
@@ -604,6 +606,7 @@ class EvacuationEnv(WalkingEnv):
             self._kp,
             self._weights,
             self._kw,
+            self._rays,
             t,
             refresh,
             obs,

@@ -11,6 +11,7 @@ arrays as one ``w`` (``KernelWorld``), read by name (see :mod:`antmarch.envs.cro
 from __future__ import annotations
 
 import math
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from antmarch.envs.crowd.state import ACTIVE, F_DIST, F_HEALTH
 from antmarch.envs.crowd.world import point_in_polygon
 from antmarch.planners.jit import njit
 
-__all__ = ["observation_layout", "observe", "ray_directions"]
+__all__ = ["RayTables", "observation_layout", "observe", "ray_directions", "ray_tables"]
 
 
 def observation_layout(n_neighbours: int, n_rays: int) -> list[tuple[str, int, float, float]]:
@@ -89,6 +90,23 @@ def _inverse_crosses(ray_dx, ray_dy, segments):
             if abs(den) > 1e-12:
                 inv_den[e, q] = 1.0 / den
     return inv_den
+
+
+class RayTables(NamedTuple):
+    """What the ray kernels need of the rays and the world, worked out once per world (its
+    walls never move; the fire's edges only when the fire grows) rather than once per step."""
+
+    ray_dx: np.ndarray  # (R,) unit direction of each ray, x
+    ray_dy: np.ndarray  # (R,) and y
+    wall_inv: np.ndarray  # (E, R) 1 / (ray x wall segment), 0 if parallel
+    fire_inv: np.ndarray  # (F, R) 1 / (ray x fire edge), 0 if parallel
+
+
+def ray_tables(n_rays: int, w: Any) -> RayTables:
+    """The :class:`RayTables` of ``n_rays`` rays against the walls and fire of the kernel world ``w``."""
+    ray_dx, ray_dy = _ray_directions(n_rays)
+    wall_inv = _inverse_crosses(ray_dx, ray_dy, w.walls)
+    return RayTables(ray_dx, ray_dy, wall_inv, _inverse_crosses(ray_dx, ray_dy, w.fire_edges))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -247,23 +265,16 @@ def _fire_rays(obs, k, x, y, w, rays, scratch, c, p):
 
 
 @njit(cache=True, error_model="numpy")
-def observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs):
+def observe(pos, vel, fs, status, ahead, idx, p, w, rays, dirs, cand, ncand, use_cand, obs):
     """Write the observation of each agent ``idx[k]`` into ``obs[k]``.
 
-    ``dirs[k]`` is the exit direction at the agent and ``fs[i, F_DIST]`` the distance there.
-    With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
+    ``rays`` holds the :class:`RayTables` of ``w`` (:func:`ray_tables`). ``dirs[k]`` is the
+    exit direction at the agent and ``fs[i, F_DIST]`` the distance there. With ``use_cand``, ``cand[k, :ncand[k]]`` lists (agent ids) every agent that can be within
     the neighbour range of row k (:func:`~antmarch.envs.crowd.social_force.move` records them);
     rows whose list overflowed, or all rows without ``use_cand``, search a grid instead. Both
     ways give the same neighbours.
     """
     k_nb = p.n_neighbours
-    ray_dx, ray_dy = _ray_directions(p.n_rays)
-    rays = (
-        ray_dx,
-        ray_dy,
-        _inverse_crosses(ray_dx, ray_dy, w.walls),
-        _inverse_crosses(ray_dx, ray_dy, w.fire_edges),
-    )
     scratch = (np.empty(p.n_rays), np.empty(p.n_rays, dtype=np.bool_))
     live_mask = status == ACTIVE
     m, meta, start, items, spos = _neighbour_grid(pos, status, idx, ncand, use_cand, cand.shape[1], p)

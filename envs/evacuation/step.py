@@ -53,10 +53,11 @@ def _moved_within(pos, idx, start, limit):
 
 # nogil: the batched API (antmarch.envs.vector) steps copies on threads side by side.
 @njit(cache=True, error_model="numpy", nogil=True)
-def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, refresh, obs, terms):
+def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, rays, time_now, refresh, obs, terms):
     """One env step of agents ``idx``: move, score, relink columns, observe.
 
-    ``p`` is the :class:`KernelParams` and ``w`` the :class:`KernelWorld`. ``fs[:, F_DIST]``
+    ``p`` is the :class:`KernelParams`, ``w`` the :class:`KernelWorld` and ``rays`` its
+    :class:`~antmarch.envs.evacuation.observations.RayTables`. ``fs[:, F_DIST]``
     holds each agent's geodesic distance from the last observation; with ``refresh`` (the field
     has changed since) it is measured again first. Writes ``obs`` (n, D) and ``terms`` (n, T)
     for the rows of ``idx`` and returns the reward of each row (the sum of its weighted terms).
@@ -93,5 +94,5 @@ def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, time_now, r
         while a >= 0 and status[a] != ACTIVE:
             a = ahead[a]
         ahead[i] = a
-    observe(pos, vel, fs, status, ahead, idx, p, w, dirs, cand, ncand, use_cand, obs)
+    observe(pos, vel, fs, status, ahead, idx, p, w, rays, dirs, cand, ncand, use_cand, obs)
     return rewards
