@@ -14,8 +14,9 @@ from pathlib import Path
 
 import jsonschema
 import pytest
+from _fuzz import FUZZ, outcome
 from hypothesis import given, settings
-from test_fuzz import FUZZ, outcome, scene_data, terrain_spec
+from test_fuzz import scene_data, terrain_spec
 
 from antmarch.envs.scene import builtin_scenes, load_scene, parse_scene
 from antmarch.envs.schemas import NAMES, load_schema
