@@ -17,10 +17,7 @@ Unknown keys are an error.
 
 from __future__ import annotations
 
-import json
 import math
-import numbers
-import reprlib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -30,8 +27,20 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
+from antmarch.envs.values import (
+    SceneError,
+    as_list,
+    check_keys,
+    floats,
+    frozen,
+    name_of,
+    number_array,
+    parse_json,
+    point,
+    polygon,
+    show,
+)
 from antmarch.planners.budget import MAX_POLYGONS, MAX_VERTICES, check_budget
-from antmarch.planners.errors import InputError
 from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
@@ -51,10 +60,6 @@ _MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
 _FIRE_CIRCLE_VERTICES = 32
-
-
-class SceneError(InputError):
-    """A scene that is not valid; the message starts with the offending field."""
 
 
 @dataclass(frozen=True)
@@ -217,150 +222,6 @@ def load_scene(spec: str | Path | dict | Scene) -> Scene:
     return parse_scene(parse_json(text, source, SceneError), source=source)
 
 
-def _parse_int(digits: str) -> int | float:
-    # A JSON integer too long for a float is kept as inf (reported as not finite, with its field),
-    # not handed to Python's int(), which refuses more than 4300 digits without saying where.
-    return int(digits) if len(digits) <= 300 else float("inf")
-
-
-def parse_json(text: str, source: str, error: type[InputError]) -> Any:
-    """JSON text as Python data; bad JSON, runaway nesting and huge integers raise ``error``."""
-    try:
-        return json.loads(text, parse_int=_parse_int)
-    except RecursionError:
-        raise error(f"{source}: the JSON is nested too deeply") from None
-    except ValueError as exc:  # JSONDecodeError is a ValueError
-        raise error(f"{source}: not valid JSON: {exc}") from None
-
-
-_SHOW = reprlib.Repr()
-_SHOW.maxlevel = 3
-_SHOW.maxlist = 6
-_SHOW.maxstring = 40
-_SHOW.maxother = 40
-
-
-def show(value: Any) -> str:
-    """A short repr for error messages (long or deeply nested values are cut)."""
-    return _SHOW.repr(value)
-
-
-def _point(value: Any, field_name: str) -> np.ndarray:
-    arr = _floats(value, field_name, depth=1)
-    if arr.shape != (2,):
-        raise SceneError(f"{field_name}: expected [x, y], got {show(value)}")
-    return arr
-
-
-def number_array(value: Any, field_name: str, depth: int, finite: bool = True) -> np.ndarray:
-    """Nested lists (or arrays) of real numbers, ``depth`` levels deep, as a float64 array.
-
-    For values other than scenes that must be numbers too (reset options): strings, bools,
-    complex numbers and integers beyond the float range are a SceneError naming ``field_name``.
-    """
-    return _floats(value, field_name, depth, finite)
-
-
-def _floats(value: Any, field_name: str, depth: int, finite: bool = True) -> np.ndarray:
-    """Nested lists of numbers, ``depth`` levels deep, as a float64 array.
-
-    Numbers are numbers: strings and bools are refused (numpy would convert ``"200"`` and
-    ``true``), and so is a number too large for a float.
-    """
-    _check_numbers(value, field_name, depth, finite)
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise SceneError(
-            f"{field_name}: expected numbers in lists of equal length, got {show(value)}"
-        ) from None
-    if finite and not np.all(np.isfinite(arr)):
-        raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
-    return arr
-
-
-def _check_numbers(value: Any, field_name: str, depth: int, finite: bool = True) -> None:
-    """Every leaf of ``value`` is a number at exactly ``depth`` levels of lists (tuples, arrays too)."""
-    stack = [(value, 0)]
-    while stack:
-        item, level = stack.pop()
-        if level < depth:
-            if isinstance(item, np.ndarray):
-                if item.ndim != depth - level or item.dtype.kind not in "iuf":
-                    raise SceneError(
-                        f"{field_name}: expected numbers {depth} list(s) deep, got {show(value)}"
-                    )
-                continue
-            if not isinstance(item, (list, tuple)):
-                raise SceneError(f"{field_name}: expected numbers {depth} list(s) deep, got {show(value)}")
-            stack.extend((v, level + 1) for v in reversed(item))  # the first bad leaf is reported
-            continue
-        if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Real):
-            raise SceneError(f"{field_name}: expected numbers, got {show(item)} in {show(value)}")
-        try:
-            ok = math.isfinite(item) or not finite
-        except OverflowError:  # an int beyond the float range
-            ok = False
-        if not ok:
-            raise SceneError(f"{field_name}: values must be finite, got {show(value)}")
-
-
-def _polygon(value: Any, field_name: str) -> np.ndarray:
-    """A validated simple polygon as a (k, 2) CCW array without the closing vertex."""
-    if isinstance(value, (list, tuple)):
-        check_budget(len(value), MAX_VERTICES, f"{field_name}:", "vertices", verb="has")
-    arr = _floats(value, field_name, depth=2)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise SceneError(f"{field_name}: expected a list of [x, y] vertices, got {show(value)}")
-    if len(arr) >= 2 and np.array_equal(arr[0], arr[-1]):
-        arr = arr[:-1]
-    if len(arr) < 3:
-        raise SceneError(f"{field_name}: a polygon needs at least 3 vertices, got {len(arr)}")
-    poly = Polygon(arr)
-    if not poly.is_valid:
-        reason = shapely.is_valid_reason(poly)
-        raise SceneError(f"{field_name}: polygon is not simple ({reason})")
-    if poly.area <= 1e-12:
-        raise SceneError(f"{field_name}: polygon is degenerate (zero area)")
-    # Repeated vertices would make zero-length edges; shapely accepts them.
-    edges = np.roll(arr, -1, axis=0) - arr
-    if np.any(np.hypot(edges[:, 0], edges[:, 1]) <= 1e-12):
-        raise SceneError(f"{field_name}: polygon has a repeated vertex")
-    if not poly.exterior.is_ccw:
-        arr = arr[::-1].copy()
-    return _frozen(arr)
-
-
-def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
-
-
-def _check_keys(obj: Any, allowed: set[str], field_name: str) -> dict:
-    if not isinstance(obj, dict):
-        raise SceneError(f"{field_name}: expected an object, got {type(obj).__name__}")
-    unknown = sorted(set(obj) - allowed)
-    if unknown:
-        raise SceneError(
-            f"{field_name}: unknown key(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(allowed))}"
-        )
-    return obj
-
-
-def _list(obj: Any, field_name: str) -> list:
-    if not isinstance(obj, list):
-        raise SceneError(f"{field_name}: expected a list, got {type(obj).__name__}")
-    return obj
-
-
-def _name(obj: dict, field_name: str, default: str) -> str:
-    name = obj.get("name", default)
-    if not isinstance(name, str):
-        raise SceneError(f"{field_name}.name: expected a string, got {show(name)}")
-    return name
-
-
 def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str) -> None:
     xmin, ymin, xmax, ymax = bounds
     lo = poly.min(axis=0)
@@ -385,19 +246,19 @@ def _not_inside_obstacles(
 
 def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     """Validate scene data (as loaded from JSON) and build a :class:`Scene`."""
-    data = _check_keys(data, _SCENE_KEYS, "scene")
+    data = check_keys(data, _SCENE_KEYS, "scene")
     for key in _REQUIRED:
         if key not in data:
             raise SceneError(f"{key}: required key is missing")
-    name = _name(data, "scene", "scene")
+    name = name_of(data, "scene", "scene")
     units, bounds, clearance = _units_bounds_clearance(data)
     n_polygons = sum(
         len(v) for k in ("obstacles", "exits", "fires", "spawn") if isinstance(v := data.get(k), list)
     )
     check_budget(n_polygons, MAX_POLYGONS, "scene:", "polygons", verb="has")
     obstacles, shapes, tree = _obstacles(data["obstacles"], bounds)
-    start = _point(data["start"], "start")
-    goal = _point(data["goal"], "goal")
+    start = point(data["start"], "start")
+    goal = point(data["goal"], "goal")
     try:
         eps = coordinate_tolerance(bounds, [*(o.polygon for o in obstacles), start, goal], units)
     except ValueError as exc:
@@ -407,13 +268,15 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
     links = _links(data["links"], eps) if "links" in data else None
     near = (bounds, tree, shapes, eps)
     exits = [Exit(name=nm, polygon=pl) for nm, pl in _named_polygons(data, "exits", "exit", *near)]
-    fires = [_fire(obj, f"fires[{i}]", bounds) for i, obj in enumerate(_list(data.get("fires", []), "fires"))]
+    fires = [
+        _fire(obj, f"fires[{i}]", bounds) for i, obj in enumerate(as_list(data.get("fires", []), "fires"))
+    ]
     spawn = [Region(polygon=pl, name=nm) for nm, pl in _named_polygons(data, "spawn", "region", *near)]
     return Scene(
         bounds=bounds,
         obstacles=tuple(obstacles),
-        start=_frozen(start),
-        goal=_frozen(goal),
+        start=frozen(start),
+        goal=frozen(goal),
         name=name,
         units=units,
         links=links,
@@ -432,7 +295,7 @@ def _units_bounds_clearance(data: dict) -> tuple[str, tuple[float, float, float,
     if not isinstance(units, str) or not units:
         raise SceneError(f"units: expected a non-empty string, got {show(units)}")
     raw = data["bounds"]
-    b = _floats(raw, "bounds", depth=1)
+    b = floats(raw, "bounds", depth=1)
     if b.shape != (4,):
         raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(raw)}")
     if not (b[2] > b[0] and b[3] > b[1]):
@@ -450,12 +313,12 @@ def _obstacles(raw: Any, bounds: tuple[float, ...]) -> tuple[list[Obstacle], lis
     obstacles = []
     shapes = []
     n_vertices = 0
-    for i, obj in enumerate(_list(raw, "obstacles")):
+    for i, obj in enumerate(as_list(raw, "obstacles")):
         fname = f"obstacles[{i}]"
-        obj = _check_keys(obj, _OBSTACLE_KEYS, fname)
+        obj = check_keys(obj, _OBSTACLE_KEYS, fname)
         if "polygon" not in obj:
             raise SceneError(f"{fname}.polygon: required key is missing")
-        poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        poly = polygon(obj["polygon"], f"{fname}.polygon")
         n_vertices += len(poly)
         check_budget(
             n_vertices,
@@ -468,7 +331,7 @@ def _obstacles(raw: Any, bounds: tuple[float, ...]) -> tuple[list[Obstacle], lis
         if not isinstance(label, str):
             raise SceneError(f"{fname}.label: expected a string, got {show(label)}")
         shapes.append(Polygon(poly))
-        obstacles.append(Obstacle(polygon=poly, name=_name(obj, fname, f"O{i}"), label=label))
+        obstacles.append(Obstacle(polygon=poly, name=name_of(obj, fname, f"O{i}"), label=label))
     tree = shapely.STRtree(shapes)
     if len(shapes) > 1:
         # pairs that meet, from a tree: all pairs would take minutes for thousands of obstacles
@@ -503,7 +366,7 @@ def _check_endpoint(
 
 def _links(raw: Any, eps: float) -> np.ndarray:
     """The MAKLINK free links ``[[[x1, y1], [x2, y2]], ...]``, each of two distinct points."""
-    links = _floats(raw, "links", depth=3)
+    links = floats(raw, "links", depth=3)
     if links.ndim != 3 or links.shape[1:] != (2, 2):
         raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
     for k, (p, q) in enumerate(links):
@@ -511,7 +374,7 @@ def _links(raw: Any, eps: float) -> np.ndarray:
         # the distance from the origin (40 m counted as nothing 1e12 m away)
         if math.hypot(*(q - p)) <= eps:
             raise SceneError(f"links[{k}]: the two endpoints coincide ({p.tolist()})")
-    return _frozen(links)
+    return frozen(links)
 
 
 def _named_polygons(
@@ -520,15 +383,15 @@ def _named_polygons(
     """(name, polygon) of each ``{"name", "polygon"}`` of list ``key`` (exits, spawn regions),
     inside the bounds and not inside an obstacle; the i-th unnamed one is ``exit<i>``, ``spawn<i>``."""
     out = []
-    for i, obj in enumerate(_list(data.get(key, []), key)):
+    for i, obj in enumerate(as_list(data.get(key, []), key)):
         fname = f"{key}[{i}]"
-        obj = _check_keys(obj, _EXIT_KEYS, fname)
+        obj = check_keys(obj, _EXIT_KEYS, fname)
         if "polygon" not in obj:
             raise SceneError(f"{fname}.polygon: required key is missing")
-        poly = _polygon(obj["polygon"], f"{fname}.polygon")
+        poly = polygon(obj["polygon"], f"{fname}.polygon")
         _inside_bounds(poly, bounds, f"{fname}.polygon")
         _not_inside_obstacles(poly, tree, shapes, eps, f"{fname}.polygon", what)
-        out.append((_name(obj, fname, f"{key.removesuffix('s')}{i}"), poly))
+        out.append((name_of(obj, fname, f"{key.removesuffix('s')}{i}"), poly))
     return out
 
 
@@ -536,14 +399,14 @@ def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure,
     """The ``measure`` list: lines of two distinct points and simple polygons, inside the bounds."""
     out = []
     seen: dict[str, int] = {}
-    items = _list(raw, "measure")
+    items = as_list(raw, "measure")
     check_budget(len(items), MAX_POLYGONS, "measure:", "entries", verb="has")
     for i, obj in enumerate(items):
         fname = f"measure[{i}]"
-        obj = _check_keys(obj, _MEASURE_KEYS, fname)
+        obj = check_keys(obj, _MEASURE_KEYS, fname)
         if "name" not in obj:
             raise SceneError(f"{fname}.name: required key is missing")
-        name = _name(obj, fname, "")
+        name = name_of(obj, fname, "")
         if not name:
             raise SceneError(f"{fname}.name: expected a non-empty string, got {show(name)}")
         if name in seen:
@@ -552,7 +415,7 @@ def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure,
         if ("line" in obj) == ("polygon" in obj):
             raise SceneError(f"{fname}: give either 'line' (a measurement line) or 'polygon' (an area)")
         if "line" in obj:
-            line = _floats(obj["line"], f"{fname}.line", depth=2)
+            line = floats(obj["line"], f"{fname}.line", depth=2)
             if line.shape != (2, 2):
                 raise SceneError(f"{fname}.line: expected [[x1, y1], [x2, y2]], got {show(obj['line'])}")
             if math.hypot(*(line[1] - line[0])) <= eps:
@@ -560,9 +423,9 @@ def _measures(raw: Any, bounds: tuple[float, ...], eps: float) -> tuple[Measure,
             lo, hi = line.min(axis=0), line.max(axis=0)
             if lo[0] < bounds[0] or lo[1] < bounds[1] or hi[0] > bounds[2] or hi[1] > bounds[3]:
                 raise SceneError(f"{fname}.line: {line.tolist()} leaves the bounds {list(bounds)}")
-            out.append(Measure(name=name, line=_frozen(line)))
+            out.append(Measure(name=name, line=frozen(line)))
         else:
-            poly = _polygon(obj["polygon"], f"{fname}.polygon")
+            poly = polygon(obj["polygon"], f"{fname}.polygon")
             _inside_bounds(poly, bounds, f"{fname}.polygon")
             out.append(Measure(name=name, polygon=poly))
     return tuple(out)
@@ -576,31 +439,31 @@ def _fire(obj: Any, fname: str, bounds: tuple[float, ...]) -> Fire:
 
 
 def _fire_shape(obj: Any, fname: str) -> Fire:
-    obj = _check_keys(obj, _FIRE_KEYS, fname)
+    obj = check_keys(obj, _FIRE_KEYS, fname)
     rate = obj.get("spread_rate", 0.0)
     if not (is_number(rate) and 0 <= rate <= MAX_SPREAD_RATE):
         raise SceneError(
             f"{fname}.spread_rate: expected a number in [0, {MAX_SPREAD_RATE:g}], got {show(rate)}"
         )
-    name = _name(obj, fname, f"fire{fname[6:-1]}")
+    name = name_of(obj, fname, f"fire{fname[6:-1]}")
     has_poly = "polygon" in obj
     has_circle = "center" in obj or "radius" in obj
     if has_poly == has_circle:
         raise SceneError(f"{fname}: give either 'polygon' or 'center' + 'radius'")
     if has_poly:
-        return Fire(polygon=_polygon(obj["polygon"], f"{fname}.polygon"), name=name, spread_rate=float(rate))
+        return Fire(polygon=polygon(obj["polygon"], f"{fname}.polygon"), name=name, spread_rate=float(rate))
     if "center" not in obj or "radius" not in obj:
         raise SceneError(f"{fname}: a circular fire needs both 'center' and 'radius'")
-    center = _point(obj["center"], f"{fname}.center")
+    center = point(obj["center"], f"{fname}.center")
     radius = obj["radius"]
     if not (is_number(radius) and radius > 0 and math.isfinite(float(center[0]) + float(radius))):
         raise SceneError(f"{fname}.radius: expected a number > 0, got {show(radius)}")
     angles = np.linspace(0.0, 2.0 * np.pi, _FIRE_CIRCLE_VERTICES, endpoint=False)
     poly = center + float(radius) * np.column_stack([np.cos(angles), np.sin(angles)])
     return Fire(
-        polygon=_frozen(poly),
+        polygon=frozen(poly),
         name=name,
-        center=_frozen(center),
+        center=frozen(center),
         radius=float(radius),
         spread_rate=float(rate),
     )

@@ -15,8 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.envs.scene import _floats as scene_floats
-from antmarch.envs.scene import parse_json, show
+from antmarch.envs.values import floats, parse_json, show
 from antmarch.planners.budget import MAX_CELLS, check_budget
 from antmarch.planners.errors import InputError
 from antmarch.planners.terrain import Terrain, TerrainError
@@ -330,7 +329,7 @@ def _from_dict(data: dict, base_dir: Path | None) -> TerrainSpec:
     if isinstance(hm, list):
         try:
             # NaN is a number here: the Terrain reports where the non-finite heights are
-            heights = scene_floats(hm, "heightmap", depth=2, finite=False)
+            heights = floats(hm, "heightmap", depth=2, finite=False)
         except ValueError as exc:
             raise TerrainError(f"{exc} (rows of numbers, all of the same length)") from None
         if cell is None:

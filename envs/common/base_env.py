@@ -69,7 +69,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 from antmarch.envs.common.actions import ActionAdapter
 from antmarch.envs.common.dicts import AgentDicts, InfoSchema, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
-from antmarch.envs.scene import number_array
+from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]

@@ -38,7 +38,7 @@ from antmarch.envs.crowd.field import (
     polygon_cells,
 )
 from antmarch.envs.crowd.world import Geometry
-from antmarch.envs.scene import show
+from antmarch.envs.values import show
 from antmarch.planners.budget import MAX_CELLS, check_budget, grid_size
 from antmarch.planners.errors import InputError
 from antmarch.planners.validation import is_number

@@ -281,7 +281,8 @@ from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
 from antmarch.envs.evacuation.step import world_step
-from antmarch.envs.scene import load_scene, number_array
+from antmarch.envs.scene import load_scene
+from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
 
 __all__ = ["EvacuationEnv"]
