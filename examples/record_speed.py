@@ -9,11 +9,11 @@ The env bench (``antmarch bench --env NAME``) gives four tables, each named by t
 ``speed-<env>-consumers`` (the four consuming loops against MAgent2, runs alternating),
 ``speed-<env>`` (the rates at each agent count beside the dict-API floor), ``speed-<env>-peers``
 (the peers and our ratio to each) and ``speed-<env>-costs`` (infos, the ScriptedAgents wrapper,
-frames and memory). ``--vector`` gives ``speed-vector`` (``antmarch bench --vector``), and ``--crowd`` gives ``crowd-bench-<people>`` (``antmarch bench
---crowd``: RiMEA 9 with each crowd model beside JuPedSim). Each table
-is printed; ``--record`` saves it in docs/results/ and re-renders the pages that show it. The
-measurements are the bench's own (:mod:`antmarch.agents.benchmark`); this script only lays them
-out.
+frames and memory). ``--vector`` gives ``speed-vector`` (``antmarch bench --vector``), and
+``--crowd`` gives ``crowd-bench-<people>`` (``antmarch bench --crowd``: RiMEA 9 with each crowd
+model beside JuPedSim). Each table is printed; ``--record`` saves it in docs/results/ and
+re-renders the pages that show it. The measurements are the bench's own
+(:mod:`antmarch.agents.benchmark`); this script only lays them out.
 """
 
 from __future__ import annotations
