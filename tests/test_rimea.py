@@ -107,24 +107,36 @@ def test_rimea_9_closing_two_of_four_exits_about_doubles_the_time(model):
             "social_force",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="the social force model queues before door 2 too: above 2 P/m² for 23 % of "
-                "the run, at most 2.67 P/m²",
+                reason="the social force model queues before the exit too: above 2 P/m² for 12 % of "
+                "the run, at most 2.50 P/m²; its exit door passes 1.35 P/s of the corridor's 1.49",
             ),
         ),
         "speed",
     ],
 )
-def test_rimea_12_a_queue_forms_at_the_first_bottleneck_only(model):
-    # RiMEA 12 (RiMEA 3.0): 150 people leave room 1 through a 1 m door into room 2, whose exit
-    # is as wide: the first door meters the flow, so the crowd queues before it and not before
-    # the second. Taken as: before door 1 the density is above 2 P/m² for most of the run;
-    # before door 2 it never reaches 2 P/m².
+def test_rimea_12_a_queue_forms_before_the_corridor_only(model):
+    # RiMEA 12: 150 people in room 1 leave through a corridor (1 m x 5 m) into room 2, whose exit
+    # is as wide: the corridor meters the flow, so the crowd queues before it and not before the
+    # exit. Taken as: before the corridor the density is above 2 P/m² for most of the run; before
+    # the exit it never reaches 2 P/m². (RiMEA itself asks this to be documented rather than
+    # passed, as long as the data cannot say whether a jam forms at room 2's exit.)
     r = crowd.run_rimea12(model=model)
     assert r["evacuated"] == 150
     first, second = r["first"], r["second"]
     assert (first > 2.0).mean() > 0.5, (first > 2.0).mean()
     assert second.max() < 2.0, (second.max(), (second > 2.0).mean())
     assert second.max() > 0.0  # the people did pass through it
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_rimea_12_the_exit_passes_no_more_than_the_corridor_brings(model):
+    # The flow criterion of JuPedSim's RiMEA 12 test: the flow out of the exit is at most the
+    # flow out of the corridor (within 0.05 P/s); a model whose exit passed more would have
+    # let the corridor hold a jam of its own. Both flows are forward (east) and near a 1 m
+    # bottleneck's 1.3-1.9 P/s.
+    r = crowd.run_rimea12(model=model)
+    assert 1.3 <= r["corridor_flow"] <= 1.9, r["corridor_flow"]
+    assert 0.0 < r["exit_flow"] <= r["corridor_flow"] + 0.05, (r["exit_flow"], r["corridor_flow"])
 
 
 @pytest.mark.slow

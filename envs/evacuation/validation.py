@@ -480,35 +480,47 @@ def run_rimea7(n: int = 50, **dynamics: Any) -> dict:
 
 
 def rimea12_scene() -> dict:
-    """RiMEA 12: room 1 (10 m x 10 m) opens by a 1 m door into room 2 (10 m x 10 m), which opens
-    by a door as wide into the exit; an area of 2 m x 3 m before each door."""
-    obstacles = []
-    for x0 in (10.0, 20.5):
-        obstacles += [{"polygon": _box(x0, 0, x0 + 0.5, 4.5)}, {"polygon": _box(x0, 5.5, x0 + 0.5, 10)}]
+    """RiMEA 12: room 1 (10 m x 10 m) opens into a corridor 1 m wide and 5 m long, which leads into
+    room 2 (10 m x 10 m), whose exit is a door as wide (the guideline's room, corridor and room,
+    with the dimensions of JuPedSim's RiMEA 12 test); an area of 2 m x 3 m before the corridor
+    and before the exit, a line at the corridor's end and one in the exit door."""
+    obstacles = [
+        {"polygon": _box(10, 0, 15, 4.5)},
+        {"polygon": _box(10, 5.5, 15, 10)},
+        {"polygon": _box(25, 0, 25.5, 4.5)},
+        {"polygon": _box(25, 5.5, 25.5, 10)},
+    ]
     return {
-        "bounds": [0, 0, 22, 10],
+        "bounds": [0, 0, 26.5, 10],
         "obstacles": obstacles,
         "start": [5, 5],
-        "goal": [21.75, 5],
-        "exits": [{"name": "out", "polygon": _box(21.5, 0, 22, 10)}],
+        "goal": [26.25, 5],
+        "exits": [{"name": "out", "polygon": _box(26, 0, 26.5, 10)}],
         "measure": [
             {"name": "before 1", "polygon": _box(8, 3.5, 10, 6.5)},
-            {"name": "before 2", "polygon": _box(18.5, 3.5, 20.5, 6.5)},
+            {"name": "before 2", "polygon": _box(23, 3.5, 25, 6.5)},
+            {"name": "corridor end", "line": [[15, 5.5], [15, 4.5]]},
+            {"name": "exit door", "line": [[25.25, 5.5], [25.25, 4.5]]},
         ],
     }
 
 
 def run_rimea12(n: int = 150, **dynamics: Any) -> dict:
     """RiMEA 12: ``n`` people placed at random in room 1 walk out down the exit field. Returns
-    the ``evacuated`` count and the density series (P/m², per step) before each door."""
+    the ``evacuated`` count, the density series (P/m², per step) before the corridor (``first``)
+    and before the exit (``second``), and the flows (P/s) out of the corridor and through the
+    exit door (``corridor_flow``, ``exit_flow``)."""
     env = _env(rimea12_scene(), n, max_cycles=6000, dynamics=dynamics)
     env.reset(seed=0, options={"spawn_regions": [_box(0, 0, 10, 10)]})
     walk_to_exits(env)
     u = env.unwrapped
+    lines = u.measurements()["lines"]
     return {
         "evacuated": int((u.status == EVACUATED).sum()),
         "first": u.area_series("before 1")["density"],
         "second": u.area_series("before 2")["density"],
+        "corridor_flow": lines["corridor end"]["flow"],
+        "exit_flow": lines["exit door"]["flow"],
     }
 
 
@@ -931,10 +943,11 @@ def rimea_checks(model: str, fd_rows: list[dict] | None = None) -> list[dict]:
     r12 = run_rimea12(**dyn)
     share, top = float((r12["first"] > 2.0).mean()), float(r12["second"].max())
     row(
-        "RiMEA 12: two bottlenecks, 150 people",
-        "queue at door 1 (> 2 P/m² most of the run), never 2 P/m² at door 2",
-        f"door 1 above 2 P/m² {100 * share:.0f} % of the run; door 2 at most {top:.2f} P/m² "
-        f"(above 2 for {100 * float((r12['second'] > 2.0).mean()):.0f} %)",
+        "RiMEA 12: a corridor between two rooms, 150 people",
+        "queue before the corridor (> 2 P/m² most of the run), never 2 P/m² before the exit",
+        f"corridor above 2 P/m² {100 * share:.0f} % of the run; exit at most {top:.2f} P/m² "
+        f"(above 2 for {100 * float((r12['second'] > 2.0).mean()):.0f} %); flows "
+        f"{r12['corridor_flow']:.2f} P/s out of the corridor, {r12['exit_flow']:.2f} P/s out of the exit",
         r12["evacuated"] == 150 and share > 0.5 and top < 2.0,
     )
     sf = [run_single_file(rho, **dyn) for rho in (1.0, 1.5, 1.8)]
