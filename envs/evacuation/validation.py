@@ -753,21 +753,23 @@ SIMS = {
 
 def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
     """RiMEA 9 in antmarch (each operational model) and JuPedSim, open and with L1 and L2
-    closed: medians over ``runs``."""
+    closed: medians over ``runs``, the sims taking turns run by run."""
     try:
         import jupedsim  # noqa: F401
     except ImportError:
         raise InputError("--crowd: JuPedSim is not installed; pip install 'antmarch[crowd]'") from None
     people = rimea9_people(n, seed)
     out: dict = {"n": n, "runs": runs, "cases": {}}
+    sims = [(name, lambda p, c, d=dyn: run_rimea9(p, c, **d)) for name, dyn in SIMS.items()]
+    sims.append(("JuPedSim", jupedsim_rimea9))
     for label, closed in (("4 doors", ()), ("L1, L2 closed", ("L1", "L2"))):
         case = {}
-        sims = [(name, lambda p, c, d=dyn: run_rimea9(p, c, **d)) for name, dyn in SIMS.items()]
-        for name, fn in [*sims, ("JuPedSim", jupedsim_rimea9)]:
-            rs = []
-            for k in range(runs):
-                rs.append(fn(people, closed))
-                r = rs[-1]
+        runs_of: dict[str, list[dict]] = {name: [] for name, _ in sims}
+        # the sims take turns, run by run, so a change in the machine's load falls on each alike
+        for k in range(runs):
+            for name, fn in sims:
+                r = fn(people, closed)
+                runs_of[name].append(r)
                 # progress on stderr: a long bench shows each run as it ends
                 print(
                     f"{label}, {name}, run {k + 1}/{runs}: evacuated {r['evacuated']} in {r['time']:.1f} s "
@@ -775,6 +777,7 @@ def run_bench(n: int = 1000, runs: int = 3, seed: int = 0) -> dict:
                     file=sys.stderr,
                     flush=True,
                 )
+        for name, rs in runs_of.items():
             case[name] = {
                 "time": statistics.median(r["time"] for r in rs),
                 "flow": statistics.median(r["flow"] for r in rs),
