@@ -35,13 +35,37 @@ def batch_world_step(lo, hi, states, alive, act, p, weights, w, rays, times, obs
     """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its state arrays ``states[e]``: pos, vel,
     fs, status, ahead; its live agents ``alive[e]``, velocity fractions ``act[e]`` (N, 2), time
     ``times[e]``), results scattered into ``obs`` (E, N, D), ``rewards`` (E, N), ``terms``
-    (E, N, T) and ``done`` (E, N), zero for the agents not alive."""
+    (E, N, T) and ``done`` (E, N), zero for the agents not alive (``act`` and the outputs are
+    C-contiguous, so a copy whose agents are all alive is stepped on its rows in place)."""
     dim = obs.shape[2]
     n_terms = terms.shape[2]
     for e in range(lo, hi):
         pos, vel, fs, status, ahead = states[e]
         idx = np.flatnonzero(alive[e])
         n = idx.shape[0]
+        if n == alive.shape[1]:
+            # every agent alive: row k is agent k, so the step reads and writes the batch's own rows
+            r = world_step(
+                pos,
+                vel,
+                fs,
+                status,
+                ahead,
+                idx,
+                act[e],
+                p,
+                weights,
+                w,
+                rays,
+                times[e],
+                False,
+                obs[e],
+                terms[e],
+            )
+            for k in range(n):
+                rewards[e, k] = r[k]
+                done[e, k] = status[k] != ACTIVE and status[k] != WAITING
+            continue
         a = np.empty((n, 2))
         for k in range(n):
             a[k, 0] = act[e, idx[k], 0]
