@@ -50,12 +50,20 @@ from antmarch.planners.jit import njit
 
 __all__ = ["move"]
 
+# Bodies near enough to set a body's speed kept from its turn's scan, so that the speed reads
+# them and not the grid again (about 25 at 6 P/m²); a crowd denser than this scans the grid.
+NEAR = 64
+# m added to the reach of a scan before a column or row of cells is left out as beyond it.
+_EDGE_MARGIN = 1e-6
+
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2):
-    """The neighbours' turn on row k at (x, y): (rx, ry, contacts). With ``record``, every agent
-    within sqrt(``reach2``) goes into ``cand[k]``; every row after k within sqrt(``close2``)
-    goes into ``close[k]`` (the pairs the overlap bound may visit)."""
+def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2, near, near2):
+    """The neighbours' turn on row k at (x, y): (rx, ry, contacts, m). With ``record``, every
+    agent within sqrt(``reach2``) goes into ``cand[k]``; every row after k within sqrt(``close2``)
+    goes into ``close[k]`` (the pairs the overlap bound may visit). The positions of the other
+    bodies within sqrt(``near2``) go into ``near[:m]`` for :func:`_spacing_near`, in the scan's
+    order; m past the width of ``near`` means it overflowed."""
     rows, meta, start, items, spos, _ = grid
     two_r = 2.0 * p.radius
     inv_d = 1.0 / p.neighbour_repulsion_range
@@ -64,9 +72,23 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
     rx = 0.0
     ry = 0.0
     touches = 0.0
+    m = 0
     cx, cy = cell_of(meta, x, y)
-    for gy in range(max(cy - 1, 0), min(cy + 2, int(meta[4]))):
-        s0, s1 = row_range(meta, start, cx, gy)
+    # A neighbouring column or row of cells whose nearest edge lies beyond every distance the
+    # scan uses holds no body that counts, so it is not read: the rest are read in the same
+    # order, and the sums come out the same. The margin covers the rounding of the edges.
+    need = math.sqrt(max(max(cut2, close2), max(near2, reach2 if record else 0.0))) + _EDGE_MARGIN
+    cell = meta[2]
+    x_lo = meta[0] + cx * cell
+    y_lo = meta[1] + cy * cell
+    nx = int(meta[3])
+    c_from = cx - 1 if x - x_lo <= need else cx
+    c_to = cx + 1 if x_lo + cell - x <= need else cx
+    g_from = cy - 1 if y - y_lo <= need else cy
+    g_to = cy + 1 if y_lo + cell - y <= need else cy
+    for gy in range(max(g_from, 0), min(g_to + 1, int(meta[4]))):
+        s0 = start[gy * nx + max(c_from, 0)]
+        s1 = start[gy * nx + min(c_to, nx - 1) + 1]
         for s in range(s0, s1):
             dx = x - spos[s, 0]
             dy = y - spos[s, 1]
@@ -82,6 +104,11 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
                 if k2 > k and c < close.shape[1]:
                     close[k, c] = k2
                     nclose[k] = c + 1
+            if d2 < near2 and d2 != 0.0:
+                if m < near.shape[0]:
+                    near[m, 0] = spos[s, 0]
+                    near[m, 1] = spos[s, 1]
+                m += 1
             if d2 >= cut2 or d2 == 0.0:
                 continue
             d = math.sqrt(d2)
@@ -90,7 +117,7 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
             ry += f * dy / d
             if d < two_r:
                 touches += 1.0
-    return rx, ry, touches
+    return rx, ry, touches, m
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -115,6 +142,25 @@ def _spacing(x, y, ex, ey, p, grid, lane):
             gap = math.sqrt(d2) - two_r
             if gap < best:
                 best = gap
+    return best
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _spacing_near(x, y, ex, ey, p, near, m, lane):
+    """:func:`_spacing` over the bodies ``near[:m]`` (positions) :func:`_turn` kept: the same
+    gap, when they are every body that can set the speed."""
+    two_r = 2.0 * p.radius
+    best = math.inf
+    for s in range(m):
+        dx = near[s, 0] - x
+        dy = near[s, 1] - y
+        d2 = dx * dx + dy * dy
+        ahead = dx * ex + dy * ey
+        if ahead < 0.0 or abs(dx * ey - dy * ex) > lane:
+            continue
+        gap = math.sqrt(d2) - two_r
+        if gap < best:
+            best = gap
     return best
 
 
@@ -145,10 +191,14 @@ def _wall_turn(x, y, p, w):
 # The per-agent loop runs compiled with _nrt=False, its per-agent body inlined: no atomic
 # reference counting of the arrays read, and no call per agent. It allocates nothing.
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _step_rows(rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, nxt, nvel):
-    """One substep of each row of ``rows``: direction, speed, hard walls, into ``nxt``, ``nvel``."""
+def _step_rows(
+    rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, near, nxt, nvel
+):
+    """One substep of each row of ``rows``: direction, speed, hard walls, into ``nxt``, ``nvel``.
+    ``near`` is the scratch buffer of :func:`_turn` (NEAR, 2)."""
     close_rows, nclose, close2 = close
     vmax = p.max_speed
+    two_r = 2.0 * p.radius
     # a neighbour is ahead within 2 radius less the overlap the contact bound allows (module doc)
     lane = 2.0 * p.radius - (p.max_overlap if p.max_overlap < 2.0 * p.radius else 0.0)
     for q in range(rows.shape[0]):
@@ -156,13 +206,19 @@ def _step_rows(rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, 
         i = idx[k]
         x = pos[i, 0]
         y = pos[i, 1]
-        rx, ry, touches = _turn(
-            k, x, y, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2
-        )
-        contacts[k] += touches
         wx = act[k, 0] * vmax
         wy = act[k, 1] * vmax
         v0 = math.sqrt(wx * wx + wy * wy)
+        # A body further than 2 radius + v0 T (and a hair for rounding) leaves a gap of more than
+        # v0 T: it cannot lower the speed, so the turn's scan need not keep it.
+        near2 = 0.0
+        if v0 > 1e-9:
+            reach_ahead = two_r + v0 * p.time_gap * (1.0 + 1e-9) + 1e-9
+            near2 = reach_ahead * reach_ahead
+        rx, ry, touches, m = _turn(
+            k, x, y, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2, near, near2
+        )
+        contacts[k] += touches
         vx = 0.0
         vy = 0.0
         if v0 > 1e-9:
@@ -173,7 +229,11 @@ def _step_rows(rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, 
             if norm > 1e-12:
                 ex /= norm
                 ey /= norm
-                speed = min(v0, max(0.0, _spacing(x, y, ex, ey, p, grid, lane) / p.time_gap))
+                if m <= near.shape[0]:
+                    gap = _spacing_near(x, y, ex, ey, p, near, m, lane)
+                else:
+                    gap = _spacing(x, y, ex, ey, p, grid, lane)
+                speed = min(v0, max(0.0, gap / p.time_gap))
                 vx = speed * ex
                 vy = speed * ey
         x, y, vx, vy, touched = resolve_walls(
@@ -218,12 +278,28 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     nclose = np.zeros(n, dtype=np.int64)
     moved = np.zeros(n, dtype=np.int64)
     close_lists = (close, nclose, close_r * close_r)
+    near = np.empty((NEAR, 2))
     for sub in range(p.substeps):
         grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
         rows = grid[0][: grid[5]]
         nclose[:] = 0
         _step_rows(
-            rows, pos, act, p, w, grid, idx, sub == 0, reach2, contacts, cand, ncand, close_lists, nxt, nvel
+            rows,
+            pos,
+            act,
+            p,
+            w,
+            grid,
+            idx,
+            sub == 0,
+            reach2,
+            contacts,
+            cand,
+            ncand,
+            close_lists,
+            near,
+            nxt,
+            nvel,
         )
         if bounded:
             _separate(nxt, nvel, rows, close, nclose, moved, p, w)
