@@ -159,7 +159,8 @@ def test_the_speed_models_substep_is_its_plain_rule_bit_for_bit():
     for record in (True, False):
         fast, plain = _buffers(n), _buffers(n)
         speed_model._step_rows(
-            rows, u._pos, act, p, w, grid, idx, record, reach * reach, fast["contacts"], fast["cand"],
+            rows, u._pos, act, p, w, grid, speed_model._slots(grid, idx), idx, record, reach * reach,
+            fast["contacts"], fast["cand"],
             fast["ncand"], (fast["close"], fast["nclose"], close_r * close_r), np.empty((speed_model.NEAR, 2)),
             fast["nxt"], fast["nvel"],
         )  # fmt: skip
@@ -168,7 +169,13 @@ def test_the_speed_models_substep_is_its_plain_rule_bit_for_bit():
             plain["ncand"], (plain["close"], plain["nclose"], close_r * close_r), plain["nxt"], plain["nvel"],
         )  # fmt: skip
         for name in plain:
-            np.testing.assert_array_equal(fast[name], plain[name], err_msg=f"{name}, record={record}")
+            if name != "cand":
+                np.testing.assert_array_equal(fast[name], plain[name], err_msg=f"{name}, record={record}")
+        # a row's candidates are cand[k, :ncand[k]] (none past its width: it overflowed)
+        for k in rows:
+            c = min(plain["ncand"][k], social_force.CANDIDATES)
+            assert fast["cand"][k, :c].tolist() == plain["cand"][k, :c].tolist(), (k, record)
+        assert plain["ncand"][rows].max() > social_force.CANDIDATES if record else plain["ncand"].max() == 0
         assert np.isfinite(fast["nxt"][rows]).all()
         moving = np.hypot(*fast["nvel"][rows].T) > 0
         assert 0 < moving.sum() < len(rows)

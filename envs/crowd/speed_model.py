@@ -58,17 +58,24 @@ _EDGE_MARGIN = 1e-6
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2, near, near2):
+def _turn(k, x, y, p, grid, slots, record, reach2, cand, ncand, close, nclose, close2, near, near2):
     """The neighbours' turn on row k at (x, y): (rx, ry, contacts, m). With ``record``, every
     agent within sqrt(``reach2``) goes into ``cand[k]``; every row after k within sqrt(``close2``)
     goes into ``close[k]`` (the pairs the overlap bound may visit). The positions of the other
     bodies within sqrt(``near2``) go into ``near[:m]`` for :func:`_spacing_near`, in the scan's
-    order; m past the width of ``near`` means it overflowed."""
-    rows, meta, start, items, spos, _ = grid
+    order; m past the width of ``near`` means it overflowed. ``slots`` holds the grid's row and
+    agent of each slot."""
+    _, meta, start, _, spos, _ = grid
+    slot_row, slot_agent = slots
     two_r = 2.0 * p.radius
     inv_d = 1.0 / p.neighbour_repulsion_range
     cut2 = p.repulsion_cutoff * p.repulsion_cutoff
     cap = cand.shape[1]
+    close_cap = close.shape[1]
+    near_cap = near.shape[0]
+    # counted in locals: through the arrays, every visit would store and load them again
+    nc = ncand[k]
+    ncl = nclose[k]
     rx = 0.0
     ry = 0.0
     touches = 0.0
@@ -77,7 +84,8 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
     # A neighbouring column or row of cells whose nearest edge lies beyond every distance the
     # scan uses holds no body that counts, so it is not read: the rest are read in the same
     # order, and the sums come out the same. The margin covers the rounding of the edges.
-    need = math.sqrt(max(max(cut2, close2), max(near2, reach2 if record else 0.0))) + _EDGE_MARGIN
+    need2 = max(max(cut2, close2), max(near2, reach2 if record else 0.0))
+    need = math.sqrt(need2) + _EDGE_MARGIN
     cell = meta[2]
     x_lo = meta[0] + cx * cell
     y_lo = meta[1] + cy * cell
@@ -93,19 +101,18 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
             dx = x - spos[s, 0]
             dy = y - spos[s, 1]
             d2 = dx * dx + dy * dy
-            if record and d2 < reach2:
-                c = ncand[k]
-                if c < cap:
-                    cand[k, c] = idx[rows[items[s]]]
-                ncand[k] = c + 1
+            if record:
+                # written whether in reach or not (the count says which are), without a branch
+                if nc < cap:
+                    cand[k, nc] = slot_agent[s]
+                nc += 1 if d2 < reach2 else 0
             if d2 < close2:
-                k2 = rows[items[s]]
-                c = nclose[k]
-                if k2 > k and c < close.shape[1]:
-                    close[k, c] = k2
-                    nclose[k] = c + 1
+                k2 = slot_row[s]
+                if k2 > k and ncl < close_cap:
+                    close[k, ncl] = k2
+                    ncl += 1
             if d2 < near2 and d2 != 0.0:
-                if m < near.shape[0]:
+                if m < near_cap:
                     near[m, 0] = spos[s, 0]
                     near[m, 1] = spos[s, 1]
                 m += 1
@@ -117,6 +124,8 @@ def _turn(k, x, y, p, grid, idx, record, reach2, cand, ncand, close, nclose, clo
             ry += f * dy / d
             if d < two_r:
                 touches += 1.0
+    ncand[k] = nc
+    nclose[k] = ncl
     return rx, ry, touches, m
 
 
@@ -192,10 +201,10 @@ def _wall_turn(x, y, p, w):
 # reference counting of the arrays read, and no call per agent. It allocates nothing.
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _step_rows(
-    rows, pos, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, near, nxt, nvel
+    rows, pos, act, p, w, grid, slots, idx, record, reach2, contacts, cand, ncand, close, near, nxt, nvel
 ):
     """One substep of each row of ``rows``: direction, speed, hard walls, into ``nxt``, ``nvel``.
-    ``near`` is the scratch buffer of :func:`_turn` (NEAR, 2)."""
+    ``slots`` and ``near`` are :func:`_turn`'s (:func:`_slots`, and a scratch (NEAR, 2))."""
     close_rows, nclose, close2 = close
     vmax = p.max_speed
     two_r = 2.0 * p.radius
@@ -216,7 +225,7 @@ def _step_rows(
             reach_ahead = two_r + v0 * p.time_gap * (1.0 + 1e-9) + 1e-9
             near2 = reach_ahead * reach_ahead
         rx, ry, touches, m = _turn(
-            k, x, y, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2, near, near2
+            k, x, y, p, grid, slots, record, reach2, cand, ncand, close_rows, nclose, close2, near, near2
         )
         contacts[k] += touches
         vx = 0.0
@@ -259,6 +268,19 @@ def _step_rows(
 
 
 @njit(cache=True, error_model="numpy")
+def _slots(grid, idx):
+    """The row and the agent of each slot of ``grid`` (a grid of :func:`_live_grid` over rows of
+    ``idx``), so a scan reads one array per slot, not a chain of three."""
+    rows, _, _, items, _, _ = grid
+    slot_row = np.empty(items.shape[0], dtype=np.int64)
+    slot_agent = np.empty(items.shape[0], dtype=np.int64)
+    for s in range(items.shape[0]):
+        slot_row[s] = rows[items[s]]
+        slot_agent[s] = idx[slot_row[s]]
+    return slot_row, slot_agent
+
+
+@njit(cache=True, error_model="numpy")
 def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     """Advance agents ``idx`` by one env step (all substeps) with the speed model; count contacts.
 
@@ -290,6 +312,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             p,
             w,
             grid,
+            _slots(grid, idx),
             idx,
             sub == 0,
             reach2,
