@@ -16,10 +16,10 @@ PERIOD = list(crowd.FD_PERIOD)
 def _door_run(max_overlap):
     """150 people out of a room through a 1 m x 0.5 m door: worst overlap (m), closest approach
     to a wall (m) and the specific flow through the door (P/(m s))."""
-    env = crowd._env(
+    env = crowd.crowd_env(
         crowd.bottleneck_scene(1.0, 0.5), 150, max_cycles=6000, dynamics={"max_overlap": max_overlap}
     )
-    env.reset(seed=0, options={"spawn_regions": [crowd._box(0, 0, 10, 10)]})
+    env.reset(seed=0, options={"spawn_regions": [crowd.rect(0, 0, 10, 10)]})
     u = env.unwrapped
     walls = shapely.union_all([shapely.Polygon(p) for p in u.scene.polygons])
     frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
@@ -28,7 +28,7 @@ def _door_run(max_overlap):
         d, _ = u.distance_field_direction(u.positions[u.live_indices])
         u.step_arrays((d * frac).astype(np.float32))
         live = u.positions[u.live_indices]
-        worst = max(worst, crowd._worst_overlap(live, u.config.dynamics.radius))
+        worst = max(worst, crowd.worst_overlap(live, u.config.dynamics.radius))
         if len(live):
             closest = min(closest, float(shapely.distance(shapely.points(live), walls).min()))
     t = u.crossings("bottleneck")["time"]
@@ -61,7 +61,7 @@ def test_max_overlap_is_checked():
 @pytest.mark.crowd
 def test_a_periodic_corridor_holds_its_density_and_people_cross_the_seam():
     pts = crowd.corridor_lattice(1.0)
-    env = crowd._env(crowd.fd_corridor_scene(), len(pts), max_cycles=200)
+    env = crowd.crowd_env(crowd.fd_corridor_scene(), len(pts), max_cycles=200)
     env.reset(seed=0, options={"positions": pts, "periodic": PERIOD})
     u = env.unwrapped
     frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
@@ -83,7 +83,7 @@ def test_the_seam_pushes_as_the_middle_does():
     # Two people 0.55 m apart, the second walking into the first: once in the middle of the
     # corridor, once astride the seam. Their moves must be the same, step after step.
     def run(first, second):
-        env = crowd._env(crowd.fd_corridor_scene(), 2, max_cycles=50)
+        env = crowd.crowd_env(crowd.fd_corridor_scene(), 2, max_cycles=50)
         env.reset(seed=0, options={"positions": np.array([first, second]), "periodic": PERIOD})
         u = env.unwrapped
         path = []
@@ -112,7 +112,7 @@ def test_the_seam_pushes_as_the_middle_does():
     ],
 )
 def test_bad_periodic_options_are_named(periodic, positions, message):
-    env = crowd._env(crowd.fd_corridor_scene(), 1, max_cycles=10)
+    env = crowd.crowd_env(crowd.fd_corridor_scene(), 1, max_cycles=10)
     options = {"periodic": periodic}
     if positions is not None:
         options["positions"] = positions
@@ -122,8 +122,8 @@ def test_bad_periodic_options_are_named(periodic, positions, message):
 
 def test_a_seam_across_an_obstacle_is_refused():
     scene = crowd.fd_corridor_scene()
-    scene["obstacles"] = [{"polygon": crowd._box(9.5, 1.0, 10.5, 2.0)}]
-    env = crowd._env(scene, 1, max_cycles=10)
+    scene["obstacles"] = [{"polygon": crowd.rect(9.5, 1.0, 10.5, 2.0)}]
+    env = crowd.crowd_env(scene, 1, max_cycles=10)
     with pytest.raises(ValueError, match=r"periodic\[0\]: the seam x = 10.0 crosses obstacle"):
         env.reset(seed=0, options={"periodic": [10.0, 40.0], "positions": [[20.0, 3.0]]})
 
@@ -131,8 +131,8 @@ def test_a_seam_across_an_obstacle_is_refused():
 def _inflow_run(rate=1.5, n=60, steps=1000):
     scene = crowd.corridor_scene(30.0)
     scene["measure"].append({"name": "mid", "line": [[15.0, 2.0], [15.0, 0.0]]})  # eastward counts +1
-    env = crowd._env(scene, n, max_cycles=2000)
-    region = crowd._box(0.0, 0.0, 2.0, 2.0)
+    env = crowd.crowd_env(scene, n, max_cycles=2000)
+    region = crowd.rect(0.0, 0.0, 2.0, 2.0)
     env.reset(seed=4, options={"inflow": {"region": region, "rate": rate}})
     u = env.unwrapped
     frac = u.config.dynamics.desired_speed / u.config.dynamics.max_speed
@@ -144,7 +144,7 @@ def _inflow_run(rate=1.5, n=60, steps=1000):
         u.step_arrays((d * frac).astype(np.float32))
         walking = u.status == 0
         entered.append((u.time, int((u.status != 3).sum())))
-        worst = max(worst, crowd._worst_overlap(u.positions[walking], 0.25))
+        worst = max(worst, crowd.worst_overlap(u.positions[walking], 0.25))
     return u, np.array(entered), worst
 
 
@@ -161,8 +161,8 @@ def test_an_inflow_source_lets_people_in_at_its_rate():
 
 
 def test_waiting_people_stay_out_of_the_way_and_are_seeded():
-    env = crowd._env(crowd.corridor_scene(30.0), 5, max_cycles=100)
-    region = crowd._box(0.0, 0.0, 2.0, 2.0)
+    env = crowd.crowd_env(crowd.corridor_scene(30.0), 5, max_cycles=100)
+    region = crowd.rect(0.0, 0.0, 2.0, 2.0)
     env.reset(seed=1, options={"inflow": {"region": region, "rate": 0.5}})
     u = env.unwrapped
     assert (u.status == 3).all() and len(u.agents) == 5  # waiting, but agents of the episode
@@ -193,7 +193,7 @@ def test_waiting_people_stay_out_of_the_way_and_are_seeded():
     ],
 )
 def test_bad_inflow_is_named(inflow, message):
-    env = crowd._env(crowd.corridor_scene(30.0), 2, max_cycles=10)
+    env = crowd.crowd_env(crowd.corridor_scene(30.0), 2, max_cycles=10)
     with pytest.raises(ValueError, match=message):
         env.reset(seed=0, options={"inflow": inflow})
     with pytest.raises(ValueError, match="inflow: the source places every person"):
@@ -208,7 +208,7 @@ def test_bad_inflow_is_named(inflow, message):
 
 # -- the seams measure across themselves: start positions, obstacles near a seam (issue 25) ----------
 def test_start_positions_overlapping_across_the_seam_are_refused():
-    env = crowd._env(crowd.fd_corridor_scene(), 2, max_cycles=10)
+    env = crowd.crowd_env(crowd.fd_corridor_scene(), 2, max_cycles=10)
     x0, x1 = PERIOD
     with pytest.raises(ValueError, match=r"periodic: 'leader_1' at \[40\.49, 2\.0\] overlaps 'leader_0' .* across the seam: centres 0\.02 m apart"):  # fmt: skip
         env.reset(seed=0, options={"positions": [[x0 + 0.01, 2.0], [x1 - 0.01, 2.0]], "periodic": PERIOD})
@@ -218,9 +218,9 @@ def test_start_positions_overlapping_across_the_seam_are_refused():
 
 def test_a_start_position_in_an_obstacle_across_the_seam_is_refused():
     scene = crowd.fd_corridor_scene()
-    scene["obstacles"] = [{"name": "pillar", "polygon": crowd._box(0.6, 1.0, 2.0, 3.0)}]
+    scene["obstacles"] = [{"name": "pillar", "polygon": crowd.rect(0.6, 1.0, 2.0, 3.0)}]
     scene["start"] = [20.0, 2.0]
-    env = crowd._env(scene, 1, max_cycles=10)
+    env = crowd.crowd_env(scene, 1, max_cycles=10)
     with pytest.raises(ValueError, match=r"periodic: 'leader_0' starts at \[40\.45, 2\.0\], 0\.15 m across the seam from an obstacle"):  # fmt: skip
         env.reset(seed=0, options={"positions": [[40.45, 2.0]], "periodic": PERIOD})
     env.reset(seed=0, options={"positions": [[40.3, 2.0]], "periodic": PERIOD})  # 0.35 m: clear
@@ -228,8 +228,8 @@ def test_a_start_position_in_an_obstacle_across_the_seam_is_refused():
 
 def test_an_obstacle_outside_the_corridor_near_a_seam_is_refused():
     scene = crowd.fd_corridor_scene()
-    scene["obstacles"] = [{"name": "post", "polygon": crowd._box(40.6, 1.0, 40.8, 1.2)}]
-    env = crowd._env(scene, 1, max_cycles=10)
+    scene["obstacles"] = [{"name": "post", "polygon": crowd.rect(40.6, 1.0, 40.8, 1.2)}]
+    env = crowd.crowd_env(scene, 1, max_cycles=10)
     with pytest.raises(ValueError, match=r"periodic\[1\]: obstacle 'post' lies outside the corridor 0\.1 m from the seam x = 40\.5"):  # fmt: skip
         env.reset(seed=0, options={"periodic": PERIOD, "positions": [[20.0, 2.0]]})
     env.reset(
@@ -244,15 +244,15 @@ def test_random_starts_keep_clear_of_the_seams_obstacles_and_bodies():
 
     scene = crowd.fd_corridor_scene()
     x0, x1 = PERIOD
-    pillars = [crowd._box(x0 + 0.05, 0.5, x0 + 1.0, 2.0), crowd._box(x1 - 1.0, 2.5, x1 - 0.05, 3.5)]
+    pillars = [crowd.rect(x0 + 0.05, 0.5, x0 + 1.0, 2.0), crowd.rect(x1 - 1.0, 2.5, x1 - 0.05, 3.5)]
     scene["obstacles"] = [{"polygon": p} for p in pillars]
     scene["start"] = [20.0, 2.0]
     length = x1 - x0
     walls = shapely.union_all(
         [translate(shapely.Polygon(p), xoff=s) for p in pillars for s in (0.0, length, -length)]
     )
-    strip = crowd._box(x0, 0.0, x1, 4.0)
-    env = crowd._env(scene, 120, max_cycles=200)
+    strip = crowd.rect(x0, 0.0, x1, 4.0)
+    env = crowd.crowd_env(scene, 120, max_cycles=200)
     u = env.unwrapped
     r = u.config.dynamics.radius
 
@@ -269,7 +269,7 @@ def test_random_starts_keep_clear_of_the_seams_obstacles_and_bodies():
         check(u.positions, 2 * r + 0.05)
     # a source along the west seam, across it from the east pillar: all 120 due by 0.6 s, as many
     # let in as there is room for, each clear of the pillar's image and of those before it
-    source = crowd._box(x0, 2.0, x0 + 1.2, 4.0)
+    source = crowd.rect(x0, 2.0, x0 + 1.2, 4.0)
     for seed in range(3):
         env.reset(seed=seed, options={"inflow": {"region": source, "rate": 200.0}, "periodic": PERIOD})
         for _ in range(15):
@@ -286,8 +286,8 @@ def test_the_east_ray_sees_an_obstacle_across_the_seam_as_one_in_the_strip():
     scene["start"] = [20.0, 1.0]
     x0, x1 = PERIOD
     # the same block twice: 5 cm past the west seam, and in the middle of the strip
-    scene["obstacles"] = [{"polygon": crowd._box(x0 + 0.05, 2.0, x0 + 2.0, 3.0)}, {"polygon": crowd._box(20.05, 2.0, 22.0, 3.0)}]  # fmt: skip
-    env = crowd._env(scene, 2, max_cycles=10)
+    scene["obstacles"] = [{"polygon": crowd.rect(x0 + 0.05, 2.0, x0 + 2.0, 3.0)}, {"polygon": crowd.rect(20.05, 2.0, 22.0, 3.0)}]  # fmt: skip
+    env = crowd.crowd_env(scene, 2, max_cycles=10)
     # each 1.05 m west of its block, across the seam and not
     obs, _ = env.reset(seed=0, options={"positions": [[x1 - 1.0, 2.5], [19.0, 2.5]], "periodic": PERIOD})
     layout = observation_layout(
@@ -306,10 +306,10 @@ def test_the_east_ray_sees_an_obstacle_across_the_seam_as_one_in_the_strip():
 
 
 def test_a_spawn_or_inflow_region_reaching_outside_the_corridor_is_refused():
-    env = crowd._env(crowd.fd_corridor_scene(), 4, max_cycles=10)
-    whole = crowd._box(0.0, 0.0, 41.0, 4.0)  # the scene's floor, wider than the strip [0.5, 40.5)
+    env = crowd.crowd_env(crowd.fd_corridor_scene(), 4, max_cycles=10)
+    whole = crowd.rect(0.0, 0.0, 41.0, 4.0)  # the scene's floor, wider than the strip [0.5, 40.5)
     with pytest.raises(ValueError, match=r"spawn_regions: its free floor spans x = 0\.35 \.\. 40\.15, outside the periodic corridor \[0\.5, 40\.5\)"):  # fmt: skip
         env.reset(seed=0, options={"spawn_regions": [whole], "periodic": PERIOD})
     with pytest.raises(ValueError, match=r"inflow\.region: its free floor spans x = 0\.35 \.\. 2, outside the periodic corridor"):  # fmt: skip
-        env.reset(seed=0, options={"inflow": {"region": crowd._box(0.0, 0.0, 2.0, 4.0), "rate": 1.0}, "periodic": PERIOD})  # fmt: skip
-    env.reset(seed=0, options={"spawn_regions": [crowd._box(0.5, 0.0, 40.5, 4.0)], "periodic": PERIOD})
+        env.reset(seed=0, options={"inflow": {"region": crowd.rect(0.0, 0.0, 2.0, 4.0), "rate": 1.0}, "periodic": PERIOD})  # fmt: skip
+    env.reset(seed=0, options={"spawn_regions": [crowd.rect(0.5, 0.0, 40.5, 4.0)], "periodic": PERIOD})

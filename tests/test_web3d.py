@@ -349,8 +349,8 @@ def test_scripted_agents_step_arrays_through_a_recorder_inside_is_recorded():
 def test_people_waiting_at_an_inflow_source_are_drawn_waiting_not_evacuated():
     from antmarch.envs.evacuation import validation as crowd
 
-    env = ReplayRecorder(crowd._env(crowd.corridor_scene(30.0), 6, max_cycles=12))
-    env.reset(seed=4, options={"inflow": {"region": crowd._box(0.0, 0.0, 2.0, 2.0), "rate": 1.0}})
+    env = ReplayRecorder(crowd.crowd_env(crowd.corridor_scene(30.0), 6, max_cycles=12))
+    env.reset(seed=4, options={"inflow": {"region": crowd.rect(0.0, 0.0, 2.0, 2.0), "rate": 1.0}})
     u = env.unwrapped
     while env.agents:
         env.step_arrays(_walk_east(u))

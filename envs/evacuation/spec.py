@@ -71,7 +71,7 @@ SPEC = register(
             "palette": "antmarch.envs.evacuation.rendering:GROUP_COLOURS",  # as the pygame view's
         },
         bench=BenchDefaults(
-            crowd_bench="antmarch.envs.evacuation.validation",
+            crowd_bench="antmarch.envs.evacuation.validation.bench",
             layout=groups_of_ten,
             views=("topdown",),
             info={"scene": "station"},
