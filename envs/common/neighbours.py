@@ -186,49 +186,92 @@ def _close_pairs_sorted(pos, idx, reach, x0, y0, cell, nx, ny):
     n = idx.shape[0]
     r2 = reach * reach
     inv = 1.0 / cell
-    # Sorted by cell, then by place in idx: the keys are distinct, so any sort gives that order.
+    # Each key is the cell above the agent's place k in idx: the keys are distinct, and sorted
+    # they give the agents by cell, then by place in idx.
+    bits = 1
+    while (n - 1) >> bits:
+        bits += 1
+    low = (1 << bits) - 1
     keys = np.empty(n, dtype=np.int64)
     for k in range(n):
         i = idx[k]
         cx = min(int((pos[i, 0] - x0) * inv), nx - 1)
         cy = min(int((pos[i, 1] - y0) * inv), ny - 1)
-        keys[k] = (cy * nx + cx) * n + k
-    keys.sort()
+        keys[k] = ((cy * nx + cx) << bits) | k
+    _sort_cells(keys, bits, nx * ny)
+    # slot t: the agent's place in idx, its cell (a sentinel past the last cell ends the scans),
+    # its id and position, so that the scans read memory in order
     order = np.empty(n, dtype=np.int64)
-    sc = np.empty(n, dtype=np.int64)
+    sc = np.empty(n + 1, dtype=np.int64)
     items = np.empty(n, dtype=np.int64)
+    sx = np.empty(n)
+    sy = np.empty(n)
     for t in range(n):
-        order[t] = keys[t] % n
-        sc[t] = keys[t] // n
-        items[t] = idx[order[t]]
-    lo = np.zeros(3, dtype=np.int64)
-    hi = np.zeros(3, dtype=np.int64)
+        k = keys[t] & low
+        order[t] = k
+        sc[t] = keys[t] >> bits
+        j = idx[k]
+        items[t] = j
+        sx[t] = pos[j, 0]
+        sy[t] = pos[j, 1]
+    sc[n] = nx * ny
     first = np.empty(n, dtype=np.int64)  # each agent's (by its place in idx) first pair in found
     count = np.zeros(n, dtype=np.int64)
-    found_i = np.empty(4 * n, dtype=np.int64)
-    found_j = np.empty(4 * n, dtype=np.int64)
+    cap = 4 * n
+    found_i = np.empty(cap, dtype=np.int64)
+    found_j = np.empty(cap, dtype=np.int64)
     m = 0
+    # The row cursors are scalars, and the pairs are appended here rather than by _pairs_from:
+    # a helper taking the output arrays costs reference counting on every call.
+    lo0 = hi0 = lo1 = hi1 = lo2 = hi2 = 0
     for t in range(n):
         k = order[t]
-        i = idx[k]
-        x = pos[i, 0]
-        y = pos[i, 1]
+        i = items[t]
+        x = sx[t]
+        y = sy[t]
         cy = sc[t] // nx
         cx = sc[t] - cy * nx
         first[k] = m
+        xa = max(cx - 1, 0)
+        xb = min(cx + 1, nx - 1)
         for d in range(3):
             gy = cy - 1 + d
             if gy < 0 or gy >= ny:
                 continue
-            c0 = gy * nx + max(cx - 1, 0)
-            c1 = gy * nx + min(cx + 1, nx - 1)
-            while lo[d] < n and sc[lo[d]] < c0:
-                lo[d] += 1
-            if hi[d] < lo[d]:
-                hi[d] = lo[d]
-            while hi[d] < n and sc[hi[d]] <= c1:
-                hi[d] += 1
-            found_i, found_j, m = _pairs_from(pos, items, lo[d], hi[d], i, x, y, r2, found_i, found_j, m)
+            c0 = gy * nx + xa
+            c1 = gy * nx + xb
+            if d == 0:
+                lo, hi = lo0, hi0
+            elif d == 1:
+                lo, hi = lo1, hi1
+            else:
+                lo, hi = lo2, hi2
+            while sc[lo] < c0:
+                lo += 1
+            if hi < lo:
+                hi = lo
+            while sc[hi] <= c1:
+                hi += 1
+            if d == 0:
+                lo0, hi0 = lo, hi
+            elif d == 1:
+                lo1, hi1 = lo, hi
+            else:
+                lo2, hi2 = lo, hi
+            for s in range(lo, hi):
+                j = items[s]
+                if j <= i:
+                    continue
+                dx = sx[s] - x
+                dy = sy[s] - y
+                if dx * dx + dy * dy >= r2:
+                    continue
+                if m == cap:
+                    found_i, found_j = _grown(found_i, found_j, m)
+                    cap = 2 * m
+                found_i[m] = i
+                found_j[m] = j
+                m += 1
         count[k] = m - first[k]
     out_i = np.empty(m, dtype=np.int64)
     out_j = np.empty(m, dtype=np.int64)
@@ -239,6 +282,32 @@ def _close_pairs_sorted(pos, idx, reach, x0, y0, cell, nx, ny):
             out_j[q] = found_j[s]
             q += 1
     return out_i, out_j
+
+
+@njit(cache=True, error_model="numpy")
+def _sort_cells(keys, bits, ncell):
+    """Sort ``keys`` (cell << ``bits`` | place, cells below ``ncell``) in place, by an LSD radix
+    sort of the cell, 11 bits a digit; each pass is stable and the keys start in order of place,
+    so the result is ``np.sort(keys)``."""
+    n = keys.shape[0]
+    tmp = np.empty(n, dtype=np.int64)
+    count = np.empty(2049, dtype=np.int64)
+    shift = bits
+    while True:
+        count[:] = 0
+        for t in range(n):
+            count[((keys[t] >> shift) & 2047) + 1] += 1
+        for b in range(2048):
+            count[b + 1] += count[b]
+        for t in range(n):
+            key = keys[t]
+            b = (key >> shift) & 2047
+            tmp[count[b]] = key
+            count[b] += 1
+        keys[:] = tmp
+        shift += 11
+        if (ncell - 1) >> (shift - bits) == 0:
+            break
 
 
 @njit(cache=True, error_model="numpy", inline="always")
