@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from antmarch.envs.common.neighbours import _close_pairs_dense, _grid_shape, close_pairs
+from antmarch.envs.common.neighbours import _close_pairs_dense, _grid_shape, _sort_cells, close_pairs
 
 
 def _crowd(seed: int, n: int, spread: float) -> tuple[np.ndarray, np.ndarray]:
@@ -42,3 +42,17 @@ def test_the_pairs_are_every_pair_within_reach():
     a, b = np.nonzero(d < 2.0)
     want = {(min(live[p], live[q]), max(live[p], live[q])) for p, q in zip(a, b) if p != q}
     assert got == want
+
+
+@pytest.mark.parametrize("ncell", [1, 2, 2047, 2048, 1 << 16, 1 << 22, (1 << 22) + 1, 1 << 30])
+@pytest.mark.parametrize("n", [1, 2, 1000, 4097])
+def test_the_radix_sort_of_cells_sorts_as_np_sort(ncell, n):
+    # one radix pass per 11 bits of the cell: 1 to 3 passes over these cell counts
+    rng = np.random.default_rng(ncell + n)
+    bits = max(1, (n - 1).bit_length())
+    cells = rng.integers(0, ncell, size=n)
+    cells[: n // 3] = cells[0]  # many agents in one cell: their order is their place
+    keys = (cells << bits) | np.arange(n)
+    got = keys.copy()
+    _sort_cells(got, bits, ncell)
+    assert np.array_equal(got, np.sort(keys))

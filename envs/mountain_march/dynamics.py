@@ -147,7 +147,9 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
     r2 = (min_sep * (1.0 - 1e-4)) ** 2
     target = min_sep * (1.0 + 1e-4)
     drift2 = (0.5 * skin) ** 2
-    listed_at = np.empty((n, 2))
+    listed = np.zeros(pos.shape[0], dtype=np.bool_)
+    movers = np.empty(0, dtype=np.int64)
+    listed_at = np.empty((0, 2))
     pair_i = np.empty(0, dtype=np.int64)
     pair_j = np.empty(0, dtype=np.int64)
     stale = True
@@ -155,9 +157,7 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
     while passes < max_passes:
         if stale:
             pair_i, pair_j = close_pairs(pos, live, min_sep + skin, _MAX_CELLS)
-            for k in range(n):
-                listed_at[k, 0] = pos[live[k], 0]
-                listed_at[k, 1] = pos[live[k], 1]
+            movers, listed_at = _movers(pos, pair_i, pair_j, listed)
         passes += 1
         pushed = False
         moved = False
@@ -179,13 +179,34 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
             passes = max_passes
             break
         stale = False
-        for k in range(n):
-            dx = pos[live[k], 0] - listed_at[k, 0]
-            dy = pos[live[k], 1] - listed_at[k, 1]
+        for k in range(movers.shape[0]):
+            dx = pos[movers[k], 0] - listed_at[k, 0]
+            dy = pos[movers[k], 1] - listed_at[k, 1]
             if dx * dx + dy * dy > drift2:
                 stale = True
                 break
     return passes
+
+
+@njit(cache=True)
+def _movers(pos, pair_i, pair_j, listed):
+    """The agents of the pairs, each once, and where they stand: the passes move no other agent,
+    so the list goes stale only when one of these has drifted. ``listed`` (all False) is scratch."""
+    movers = np.empty(2 * pair_i.shape[0], dtype=np.int64)
+    m = 0
+    for q in range(pair_i.shape[0]):
+        for i in (pair_i[q], pair_j[q]):
+            if not listed[i]:
+                listed[i] = True
+                movers[m] = i
+                m += 1
+    at = np.empty((m, 2))
+    for k in range(m):
+        i = movers[k]
+        listed[i] = False
+        at[k, 0] = pos[i, 0]
+        at[k, 1] = pos[i, 1]
+    return movers[:m], at
 
 
 @njit(cache=True)
