@@ -24,9 +24,9 @@ import numpy as np
 
 from antmarch.envs.common.neighbours import close_pairs
 from antmarch.planners.jit import njit
-from antmarch.planners.terrain import bilinear_height, segment_hits_mask
+from antmarch.planners.terrain import segment_hits_mask
 
-__all__ = ["clamp", "hold_back", "march_step", "separate", "tobler_speed"]
+__all__ = ["bilinear_at", "clamp", "hold_back", "march_step", "node_weights", "separate", "tobler_speed"]
 
 _BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
 _MAX_CELLS = 1 << 16  # cells of the separation grid at most
@@ -60,6 +60,30 @@ def _swept(cliff, cell, x0, y0, ox, oy, ax, ay, bx, by):
 @njit(cache=True)
 def clamp(v, lo, hi):
     return min(max(v, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def node_weights(nr, nc, cell, x0, y0, x, y):
+    """The node cell (r, c) and fractions (tx, ty) that ``bilinear_height`` finds for the world
+    point (x, y) on a grid of (nr, nc) nodes: the same operations, so that the rasters of one
+    grid (the :class:`KernelWorld`'s) are looked up at one point with the cell found once."""
+    fx = (x - x0) / cell
+    fy = (y - y0) / cell
+    fx = min(max(fx, 0.0), nc - 1.0)
+    fy = min(max(fy, 0.0), nr - 1.0)
+    c = min(int(fx), nc - 2)
+    r = min(int(fy), nr - 2)
+    return r, c, fx - c, fy - r
+
+
+@njit(cache=True, inline="always")
+def bilinear_at(raster, r, c, tx, ty):
+    """``bilinear_height`` of ``raster`` from its cell and fractions (:func:`node_weights`)."""
+    h00 = raster[r, c]
+    h01 = raster[r, c + 1]
+    h10 = raster[r + 1, c]
+    h11 = raster[r + 1, c + 1]
+    return (h00 * (1.0 - tx) + h01 * tx) * (1.0 - ty) + (h10 * (1.0 - tx) + h11 * tx) * ty
 
 
 @njit(cache=True)
@@ -292,6 +316,7 @@ def _walk(pos, live, act, fitness, p, w):
     """Each live agent walks its action for one step, swept against the cliffs (see :func:`march_step`)."""
     n = live.shape[0]
     cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
+    nr, nc = w.heights.shape  # every raster's grid
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
@@ -304,10 +329,8 @@ def _walk(pos, live, act, fitness, p, w):
         ux = ax / m
         uy = ay / m
         m = min(m, 1.0)
-        slope = (
-            bilinear_height(w.grad_x, cell, x0, y0, px, py) * ux
-            + bilinear_height(w.grad_y, cell, x0, y0, px, py) * uy
-        )
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)
+        slope = bilinear_at(w.grad_x, r, c, tx, ty) * ux + bilinear_at(w.grad_y, r, c, tx, ty) * uy
         step = tobler_speed(slope, p.peak_kmh, p.decay) * fitness[i] * m * p.dt
         bx = clamp(px + ux * step, x0, xmax)
         by = clamp(py + uy * step, y0, ymax)
@@ -328,11 +351,13 @@ def _score(
     """After the moves: each live agent's height, climb, path, progress, sniper damage and status."""
     n = live.shape[0]
     cell, x0, y0 = w.cell, w.x0, w.y0
+    nr, nc = w.heights.shape  # every raster's grid
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
         py = pos[i, 1]
-        nz = bilinear_height(w.heights, cell, x0, y0, px, py)
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)
+        nz = bilinear_at(w.heights, r, c, tx, ty)
         dz = nz - z[i]
         dx = px - start[i, 0]
         dy = py - start[i, 1]
@@ -341,7 +366,7 @@ def _score(
         d_new = math.sqrt((px - p.goal_x) ** 2 + (py - p.goal_y) ** 2)
         out_progress[k] = math.sqrt((start[i, 0] - p.goal_x) ** 2 + (start[i, 1] - p.goal_y) ** 2) - d_new
         z[i] = nz
-        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_at(w.damage_rate, r, c, tx, ty), 0.0)
         out_in_view[k] = rate > 0.0
         loss = min(rate * p.dt, health[i])
         health[i] -= loss

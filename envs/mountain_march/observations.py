@@ -12,9 +12,8 @@ import math
 
 import numpy as np
 
-from antmarch.envs.mountain_march.dynamics import clamp, march_step
+from antmarch.envs.mountain_march.dynamics import bilinear_at, clamp, march_step, node_weights
 from antmarch.planners.jit import njit
-from antmarch.planners.terrain import bilinear_height
 
 __all__ = ["observation_layout", "observe", "patch_offsets", "score_step", "step_and_observe"]
 
@@ -96,9 +95,10 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
             o[0] = 0.0
             o[1] = 0.0
         o[2] = min(gd / p.diag, 1.0)
-        o[3] = min(max(bilinear_height(w.slope, cell, x0, y0, px, py) / 90.0, 0.0), 1.0)
-        o[4] = clamp(bilinear_height(w.grad_x, cell, x0, y0, px, py), -2.0, 2.0)
-        o[5] = clamp(bilinear_height(w.grad_y, cell, x0, y0, px, py), -2.0, 2.0)
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)  # one cell for every raster here
+        o[3] = min(max(bilinear_at(w.slope, r, c, tx, ty) / 90.0, 0.0), 1.0)
+        o[4] = clamp(bilinear_at(w.grad_x, r, c, tx, ty), -2.0, 2.0)
+        o[5] = clamp(bilinear_at(w.grad_y, r, c, tx, ty), -2.0, 2.0)
         j = ahead_of[i]
         while j >= 0 and not active[j]:
             j = ahead_of[j]
@@ -117,7 +117,7 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
             o[8] = 0.0
             o[9] = 0.0
             out_spacing[k] = 0.0
-        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_at(w.damage_rate, r, c, tx, ty), 0.0)
         o[10] = min(rate * 60.0, 1.0)
         best = -1
         best_d = 0.0
