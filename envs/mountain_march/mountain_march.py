@@ -344,14 +344,14 @@ class MountainMarchEnv(WalkingEnv):
             obs, gap, progress, climb, damage, length, in_view, status,
         )  # fmt: skip
         terms = np.empty((n, len(REWARD_TERMS)))
-        score_step(
+        rewards = np.empty(n)
+        done = np.empty(n, dtype=np.bool_)
+        if score_step(
             idx, self._metrics, self._time, self.config.dynamics.dt, self._weights,
-            progress, climb, damage, length, in_view, gap, status, terms,
-        )  # fmt: skip
-        done = status != MARCHING
-        if done.any():
+            progress, climb, damage, length, in_view, gap, status, terms, rewards, done,
+        ):  # fmt: skip
             self._status[idx] = status
-        return obs, terms.sum(axis=1), terms, done
+        return obs, rewards, terms, done
 
     def _info_metric_source(self) -> np.ndarray:
         return np.column_stack((self._metrics, self._health))

@@ -195,14 +195,18 @@ def step_and_observe(
 # A kernel apart from step_and_observe: folded into it, its loop made the whole kernel slower.
 @njit(cache=True, nogil=True)
 def score_step(
-    live, metrics, time_now, dt, weights, progress, climb, damage, length, in_view, gap, status, out_terms
+    live, metrics, time_now, dt, weights, progress, climb, damage, length, in_view, gap, status,
+    out_terms, out_reward, out_done,
 ):  # fmt: skip
     """The step's scoring from :func:`step_and_observe`'s per-agent outputs (row ``k``: agent ``live[k]``).
 
     ``out_terms[k]`` (n, 7) gets the reward terms weighted by ``weights`` (progress, climb, threat
-    damage, casualty, arrival, time, spacing). The agent's row of ``metrics`` (N, 5) gets the time
-    ``time_now`` (s) and adds its path length, ``dt`` (s) if a sniper saw it, its climb and its damage.
+    damage, casualty, arrival, time, spacing), ``out_reward[k]`` their sum (added in that order
+    from 0.0, as ``out_terms.sum(axis=1)`` adds them) and ``out_done[k]`` whether the agent finished. The
+    agent's row of ``metrics`` (N, 5) gets the time ``time_now`` (s) and adds its path length,
+    ``dt`` (s) if a sniper saw it, its climb and its damage. Returns how many finished.
     """
+    finished = 0
     for k in range(live.shape[0]):
         i = live[k]
         metrics[i, 0] = time_now
@@ -211,10 +215,23 @@ def score_step(
         metrics[i, 3] += climb[k]
         metrics[i, 4] += damage[k]
         st = status[k]
-        out_terms[k, 0] = progress[k] * weights[0]
-        out_terms[k, 1] = climb[k] * weights[1]
-        out_terms[k, 2] = damage[k] * weights[2]
-        out_terms[k, 3] = (1.0 if st == 2 else 0.0) * weights[3]
-        out_terms[k, 4] = (1.0 if st == 1 else 0.0) * weights[4]
-        out_terms[k, 5] = 1.0 * weights[5]
-        out_terms[k, 6] = gap[k] * weights[6]
+        t0 = progress[k] * weights[0]
+        t1 = climb[k] * weights[1]
+        t2 = damage[k] * weights[2]
+        t3 = (1.0 if st == 2 else 0.0) * weights[3]
+        t4 = (1.0 if st == 1 else 0.0) * weights[4]
+        t5 = 1.0 * weights[5]
+        t6 = gap[k] * weights[6]
+        out_terms[k, 0] = t0
+        out_terms[k, 1] = t1
+        out_terms[k, 2] = t2
+        out_terms[k, 3] = t3
+        out_terms[k, 4] = t4
+        out_terms[k, 5] = t5
+        out_terms[k, 6] = t6
+        # from 0.0, as numpy's sum adds: a row of -0.0 sums to 0.0
+        out_reward[k] = 0.0 + t0 + t1 + t2 + t3 + t4 + t5 + t6
+        out_done[k] = st != 0
+        if st != 0:
+            finished += 1
+    return finished
