@@ -131,6 +131,7 @@ def _close_pairs_dense(pos, idx, reach, max_cells):
     r2 = reach * reach
     out_i = np.empty(4 * n, dtype=np.int64)
     out_j = np.empty(4 * n, dtype=np.int64)
+    cap = 4 * n
     m = 0
     for k in range(n):
         i = idx[k]
@@ -139,28 +140,23 @@ def _close_pairs_dense(pos, idx, reach, max_cells):
         cx, cy = cell_of(meta, x, y)
         for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
             s0, s1 = row_range(meta, start, cx, gy)
-            out_i, out_j, m = _pairs_from(pos, items, s0, s1, i, x, y, r2, out_i, out_j, m)
+            # appended here, as in _close_pairs_sorted: a helper taking the output arrays costs
+            # reference counting on every call
+            for s in range(s0, s1):
+                j = items[s]
+                if j <= i:
+                    continue
+                dx = pos[j, 0] - x
+                dy = pos[j, 1] - y
+                if dx * dx + dy * dy >= r2:
+                    continue
+                if m == cap:
+                    out_i, out_j = _grown(out_i, out_j, m)
+                    cap = 2 * m
+                out_i[m] = i
+                out_j[m] = j
+                m += 1
     return out_i[:m], out_j[:m]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _pairs_from(pos, items, s0, s1, i, x, y, r2, out_i, out_j, m):
-    """Append (i, j) for each agent j = ``items[s0:s1]`` after i and closer than sqrt(``r2``) to
-    (x, y), from pair ``m`` on (the arrays grown as needed); returns (out_i, out_j, m)."""
-    for s in range(s0, s1):
-        j = items[s]
-        if j <= i:
-            continue
-        dx = pos[j, 0] - x
-        dy = pos[j, 1] - y
-        if dx * dx + dy * dy >= r2:
-            continue
-        if m == out_i.shape[0]:
-            out_i, out_j = _grown(out_i, out_j, m)
-        out_i[m] = i
-        out_j[m] = j
-        m += 1
-    return out_i, out_j, m
 
 
 @njit(cache=True, error_model="numpy")
@@ -221,8 +217,8 @@ def _close_pairs_sorted(pos, idx, reach, x0, y0, cell, nx, ny):
     found_i = np.empty(cap, dtype=np.int64)
     found_j = np.empty(cap, dtype=np.int64)
     m = 0
-    # The row cursors are scalars, and the pairs are appended here rather than by _pairs_from:
-    # a helper taking the output arrays costs reference counting on every call.
+    # The row cursors are scalars, and the pairs are appended here rather than by a helper: one
+    # taking the output arrays costs reference counting on every call.
     lo0 = hi0 = lo1 = hi1 = lo2 = hi2 = 0
     for t in range(n):
         k = order[t]
