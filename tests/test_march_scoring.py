@@ -4,6 +4,7 @@ a row of -0.0 included), and the done flags and the count of agents finished mat
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from antmarch.envs import mountain_march_v0
 from antmarch.envs.mountain_march.observations import score_step
@@ -43,3 +44,72 @@ def test_the_march_rewards_are_its_terms_summed():
         want = env.unwrapped.step_reward_terms.sum(axis=1)
         assert got.tobytes() == want.tobytes()
         assert [terms[a] for a in agents] == [False] * len(agents)
+
+
+def _hold_back_by_full_lists(pos, start, live, min_sep):
+    """hold_back as first written: every round visits the whole list of close_pairs."""
+    from antmarch.envs.common.neighbours import close_pairs
+
+    back = np.zeros(len(pos), dtype=bool)
+    stayed = 0
+    reach = min_sep * (1.0 - 1e-4)
+    for _ in range(len(live)):
+        changed = False
+        for i, j in zip(*close_pairs(pos, live, reach, 1 << 16)):
+            dx, dy = pos[j] - pos[i]
+            if dx * dx + dy * dy >= reach * reach:
+                continue
+            for a in (j, i):
+                if not back[a]:
+                    back[a], pos[a] = True, start[a]
+                    stayed += 1
+                    changed = True
+                    break
+        if not changed:
+            break
+    return stayed
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("n,jump", [(60, 1.2), (400, 1.0), (1000, 0.6), (1000, 3.0)])
+def test_hold_back_sends_back_the_agents_that_full_lists_would(seed, n, jump):
+    # Starts 1.5 m apart on a jittered lattice, then moves of up to `jump` m: pairs too close,
+    # and agents sent back that land too close to others, round after round (few or many a round).
+    from antmarch.envs.mountain_march.dynamics import hold_back
+
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(np.sqrt(n)))
+    lattice = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n] * 1.5
+    start = 1000.0 + lattice + rng.uniform(-0.2, 0.2, (n, 2))
+    pos = start + rng.uniform(-jump, jump, (n, 2))
+    live = rng.permutation(n)[: n - n // 10].astype(np.int64)
+    want_pos = pos.copy()
+    want = _hold_back_by_full_lists(want_pos, start, live, 1.0)
+    got = hold_back(pos, start, live, 1.0)
+    assert want > 0
+    assert got == want and pos.tobytes() == want_pos.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("spread", [30.0, 3000.0])  # the cell lists, and agents sorted by cell
+def test_the_pairs_of_agents_sent_back_come_in_the_order_of_close_pairs(seed, spread):
+    from antmarch.envs.common.neighbours import close_pairs
+    from antmarch.envs.mountain_march.dynamics import _pairs_of
+
+    rng = np.random.default_rng(seed)
+    n = 1000
+    centres = rng.uniform(0.0, spread, (40, 2))
+    pos = centres[rng.integers(40, size=n)] + rng.normal(0.0, 1.0, (n, 2))
+    live = rng.permutation(n)[:900].astype(np.int64)
+    place = np.full(n, -1, dtype=np.int64)
+    place[live] = np.arange(len(live))
+    reach = 0.9999
+    all_i, all_j = close_pairs(pos, live, reach, 1 << 16)
+    sent = rng.choice(np.unique(np.concatenate([all_i, all_j])), size=20, replace=False)
+    back = np.zeros(n, dtype=bool)
+    back[sent] = True
+    back[rng.choice(live, size=30)] = True  # others went back in earlier rounds
+    got_i, got_j = _pairs_of(pos, live, place, sent, back, reach)
+    keep = np.isin(all_i, sent) | np.isin(all_j, sent)
+    assert keep.sum() >= 20
+    assert np.array_equal(got_i, all_i[keep]) and np.array_equal(got_j, all_j[keep])

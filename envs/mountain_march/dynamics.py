@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from antmarch.envs.common.neighbours import close_pairs
+from antmarch.envs.common.neighbours import _grid_shape, _grown, close_pairs
 from antmarch.planners.jit import njit
 from antmarch.planners.terrain import segment_hits_mask
 
@@ -31,6 +31,7 @@ __all__ = ["bilinear_at", "clamp", "hold_back", "march_step", "node_weights", "s
 _BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
 _MAX_CELLS = 1 << 16  # cells of the separation grid at most
 _SKIN = 1.0  # the pair list reaches this many minimum separations beyond the minimum separation
+_FEW_BACK = 32  # agents sent back in a round up to which the next lists only their pairs
 
 
 @njit(cache=True)
@@ -242,14 +243,29 @@ def hold_back(pos, start, live, min_sep):
     two cliff cells meet. Starting positions were apart, so each round either sends one more
     agent back or finds no pair too close: it ends after at most as many rounds as agents, and
     an agent sent back never moved into a cliff.
+
+    Each round visits the pairs closer than the distance that :func:`close_pairs` lists, in its
+    order. After the first, a pair can be too close with one agent still out only if the last
+    round sent one of the two back (any other pair in the list was there in the last round, as
+    near, and sent an agent back then, or had both back already: a pair that does nothing), so
+    when that round sent few back the round lists only their pairs (:func:`_pairs_of`), in the
+    same order.
     """
     n = live.shape[0]
     back = np.zeros(pos.shape[0], dtype=np.bool_)
+    sent = np.empty(n, dtype=np.int64)  # the agents the last round sent back, the first n_sent
+    place = np.empty(pos.shape[0], dtype=np.int64)  # each live agent's place in live
+    for k in range(n):
+        place[live[k]] = k
     stayed = 0
     reach = min_sep * (1.0 - 1e-4)
+    n_sent = -1  # the first round lists every pair
     for _ in range(n):
-        pair_i, pair_j = close_pairs(pos, live, reach, _MAX_CELLS)
-        changed = False
+        if 0 <= n_sent <= _FEW_BACK:
+            pair_i, pair_j = _pairs_of(pos, live, place, sent[:n_sent], back, reach)
+        else:
+            pair_i, pair_j = close_pairs(pos, live, reach, _MAX_CELLS)
+        n_sent = 0
         for q in range(pair_i.shape[0]):
             dx = pos[pair_j[q], 0] - pos[pair_i[q], 0]
             dy = pos[pair_j[q], 1] - pos[pair_i[q], 1]
@@ -261,11 +277,64 @@ def hold_back(pos, start, live, min_sep):
                     stayed += 1
                     pos[i, 0] = start[i, 0]
                     pos[i, 1] = start[i, 1]
-                    changed = True
+                    sent[n_sent] = i
+                    n_sent += 1
                     break
-        if not changed:
+        if n_sent == 0:
             break
     return stayed
+
+
+@njit(cache=True)
+def _pairs_of(pos, live, place, sent, back, reach):
+    """The pairs of :func:`close_pairs` (``pos``, ``live``, ``reach``) that hold an agent of
+    ``sent``, in its order: by the place in ``live`` of the pair's lower agent, then by the cell
+    of the other on the grid it would lay, then by that one's place. ``back`` is True for every
+    agent of ``sent``."""
+    n = live.shape[0]
+    x0, y0, cell, nx, ny = _grid_shape(pos, live, reach, _MAX_CELLS)
+    inv = 1.0 / cell
+    r2 = reach * reach
+    found_i = np.empty(4 * sent.shape[0] + 4, dtype=np.int64)
+    found_j = np.empty(found_i.shape[0], dtype=np.int64)
+    m = 0
+    for a in sent:
+        for k in range(n):
+            b = live[k]
+            if b == a or (b < a and back[b] and _in(sent, b)):
+                continue  # itself, or a pair found from the other agent sent back
+            i = min(a, b)
+            j = max(a, b)
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            if dx * dx + dy * dy >= r2:
+                continue
+            if m == found_i.shape[0]:
+                found_i, found_j = _grown(found_i, found_j, m)
+            found_i[m] = i
+            found_j[m] = j
+            m += 1
+    keys = np.empty(m, dtype=np.int64)
+    for q in range(m):
+        j = found_j[q]
+        cx = min(int((pos[j, 0] - x0) * inv), nx - 1)
+        cy = min(int((pos[j, 1] - y0) * inv), ny - 1)
+        keys[q] = (place[found_i[q]] * (nx * ny) + cy * nx + cx) * n + place[j]
+    order = np.argsort(keys)
+    out_i = np.empty(m, dtype=np.int64)
+    out_j = np.empty(m, dtype=np.int64)
+    for q in range(m):
+        out_i[q] = found_i[order[q]]
+        out_j[q] = found_j[order[q]]
+    return out_i, out_j
+
+
+@njit(cache=True, inline="always")
+def _in(arr, v):
+    for x in arr:
+        if x == v:
+            return True
+    return False
 
 
 @njit(cache=True)
