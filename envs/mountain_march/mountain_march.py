@@ -242,7 +242,8 @@ from antmarch.planners.threats import Threat
 
 __all__ = ["MountainMarchEnv"]
 
-# Per-agent metrics, columns of ``_metrics``.
+# Per-agent metrics, columns of ``_metrics``; health is its last column, so that the infos read
+# every metric from one array with no copy (``_health`` is a view of it, see _bind_views).
 M_TIME, M_PATH, M_EXPOSURE, M_CLIMB, M_DAMAGE, M_HEALTH = range(6)
 # Agent status.
 MARCHING, ARRIVED, CASUALTY = WALKING, 1, 2
@@ -285,11 +286,15 @@ class MountainMarchEnv(WalkingEnv):
         n = self.layout.n_agents
         self.state_space = spaces.Box(0.0, 1.0, (8 * n + 3,), np.float32)
         self._z = np.zeros(n)
-        self._health = np.ones(n)
         self._fitness = np.ones(n)
         self._spacing = np.zeros(n)
-        self._metrics = np.zeros((n, 5))
+        self._metrics = np.zeros((n, 6))
+        self._metrics[:, M_HEALTH] = 1.0
+        self._bind_views()
         self._active = np.zeros(n, dtype=np.bool_)
+
+    def _bind_views(self) -> None:
+        self._health = self._metrics[:, M_HEALTH]
 
     def _observation_layout(self):
         return observation_layout(self.config.sensors.patch_size)
@@ -324,8 +329,8 @@ class MountainMarchEnv(WalkingEnv):
         self._z[:] = bilinear_heights(
             t.heights, t.cell_size, t.origin[0], t.origin[1], self._pos[:, 0].copy(), self._pos[:, 1].copy()
         )
+        self._metrics[:, :M_HEALTH] = 0.0
         self._health[:] = 1.0
-        self._metrics[:] = 0.0
         self._active[:] = True
 
     def _observe_reset(self) -> np.ndarray:
@@ -354,7 +359,7 @@ class MountainMarchEnv(WalkingEnv):
         return obs, rewards, terms, done
 
     def _info_metric_source(self) -> np.ndarray:
-        return np.column_stack((self._metrics, self._health))
+        return self._metrics
 
     def _agent_state(self) -> np.ndarray:
         xmin, ymin, xmax, ymax = self.world.extent

@@ -203,7 +203,7 @@ def score_step(
     ``out_terms[k]`` (n, 7) gets the reward terms weighted by ``weights`` (progress, climb, threat
     damage, casualty, arrival, time, spacing), ``out_reward[k]`` their sum (added in that order
     from 0.0, as ``out_terms.sum(axis=1)`` adds them) and ``out_done[k]`` whether the agent finished. The
-    agent's row of ``metrics`` (N, 5) gets the time ``time_now`` (s) and adds its path length,
+    agent's row of ``metrics`` (N, 5 or more) gets in its first five columns the time ``time_now`` (s) and adds its path length,
     ``dt`` (s) if a sniper saw it, its climb and its damage. Returns how many finished.
     """
     finished = 0
