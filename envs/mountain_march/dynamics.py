@@ -22,15 +22,16 @@ import math
 
 import numpy as np
 
-from antmarch.envs.common.neighbours import close_pairs
+from antmarch.envs.common.neighbours import _grid_shape, _grown, close_pairs
 from antmarch.planners.jit import njit
-from antmarch.planners.terrain import bilinear_height, segment_hits_mask
+from antmarch.planners.terrain import segment_hits_mask
 
-__all__ = ["clamp", "hold_back", "march_step", "separate", "tobler_speed"]
+__all__ = ["bilinear_at", "clamp", "hold_back", "march_step", "node_weights", "separate", "tobler_speed"]
 
 _BISECT = 20  # halvings of a blocked step: the stop lies within 1e-6 of the step from the cliff edge
 _MAX_CELLS = 1 << 16  # cells of the separation grid at most
 _SKIN = 1.0  # the pair list reaches this many minimum separations beyond the minimum separation
+_FEW_BACK = 32  # agents sent back in a round up to which the next lists only their pairs
 
 
 @njit(cache=True)
@@ -60,6 +61,30 @@ def _swept(cliff, cell, x0, y0, ox, oy, ax, ay, bx, by):
 @njit(cache=True)
 def clamp(v, lo, hi):
     return min(max(v, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def node_weights(nr, nc, cell, x0, y0, x, y):
+    """The node cell (r, c) and fractions (tx, ty) that ``bilinear_height`` finds for the world
+    point (x, y) on a grid of (nr, nc) nodes: the same operations, so that the rasters of one
+    grid (the :class:`KernelWorld`'s) are looked up at one point with the cell found once."""
+    fx = (x - x0) / cell
+    fy = (y - y0) / cell
+    fx = min(max(fx, 0.0), nc - 1.0)
+    fy = min(max(fy, 0.0), nr - 1.0)
+    c = min(int(fx), nc - 2)
+    r = min(int(fy), nr - 2)
+    return r, c, fx - c, fy - r
+
+
+@njit(cache=True, inline="always")
+def bilinear_at(raster, r, c, tx, ty):
+    """``bilinear_height`` of ``raster`` from its cell and fractions (:func:`node_weights`)."""
+    h00 = raster[r, c]
+    h01 = raster[r, c + 1]
+    h10 = raster[r + 1, c]
+    h11 = raster[r + 1, c + 1]
+    return (h00 * (1.0 - tx) + h01 * tx) * (1.0 - ty) + (h10 * (1.0 - tx) + h11 * tx) * ty
 
 
 @njit(cache=True)
@@ -147,7 +172,9 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
     r2 = (min_sep * (1.0 - 1e-4)) ** 2
     target = min_sep * (1.0 + 1e-4)
     drift2 = (0.5 * skin) ** 2
-    listed_at = np.empty((n, 2))
+    listed = np.zeros(pos.shape[0], dtype=np.bool_)
+    movers = np.empty(0, dtype=np.int64)
+    listed_at = np.empty((0, 2))
     pair_i = np.empty(0, dtype=np.int64)
     pair_j = np.empty(0, dtype=np.int64)
     stale = True
@@ -155,9 +182,7 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
     while passes < max_passes:
         if stale:
             pair_i, pair_j = close_pairs(pos, live, min_sep + skin, _MAX_CELLS)
-            for k in range(n):
-                listed_at[k, 0] = pos[live[k], 0]
-                listed_at[k, 1] = pos[live[k], 1]
+            movers, listed_at = _movers(pos, pair_i, pair_j, listed)
         passes += 1
         pushed = False
         moved = False
@@ -179,13 +204,34 @@ def _separate(pos, start, live, min_sep, max_passes, cliff, cell, x0, y0, xmax, 
             passes = max_passes
             break
         stale = False
-        for k in range(n):
-            dx = pos[live[k], 0] - listed_at[k, 0]
-            dy = pos[live[k], 1] - listed_at[k, 1]
+        for k in range(movers.shape[0]):
+            dx = pos[movers[k], 0] - listed_at[k, 0]
+            dy = pos[movers[k], 1] - listed_at[k, 1]
             if dx * dx + dy * dy > drift2:
                 stale = True
                 break
     return passes
+
+
+@njit(cache=True)
+def _movers(pos, pair_i, pair_j, listed):
+    """The agents of the pairs, each once, and where they stand: the passes move no other agent,
+    so the list goes stale only when one of these has drifted. ``listed`` (all False) is scratch."""
+    movers = np.empty(2 * pair_i.shape[0], dtype=np.int64)
+    m = 0
+    for q in range(pair_i.shape[0]):
+        for i in (pair_i[q], pair_j[q]):
+            if not listed[i]:
+                listed[i] = True
+                movers[m] = i
+                m += 1
+    at = np.empty((m, 2))
+    for k in range(m):
+        i = movers[k]
+        listed[i] = False
+        at[k, 0] = pos[i, 0]
+        at[k, 1] = pos[i, 1]
+    return movers[:m], at
 
 
 @njit(cache=True)
@@ -197,14 +243,29 @@ def hold_back(pos, start, live, min_sep):
     two cliff cells meet. Starting positions were apart, so each round either sends one more
     agent back or finds no pair too close: it ends after at most as many rounds as agents, and
     an agent sent back never moved into a cliff.
+
+    Each round visits the pairs closer than the distance that :func:`close_pairs` lists, in its
+    order. After the first, a pair can be too close with one agent still out only if the last
+    round sent one of the two back (any other pair in the list was there in the last round, as
+    near, and sent an agent back then, or had both back already: a pair that does nothing), so
+    when that round sent few back the round lists only their pairs (:func:`_pairs_of`), in the
+    same order.
     """
     n = live.shape[0]
     back = np.zeros(pos.shape[0], dtype=np.bool_)
+    sent = np.empty(n, dtype=np.int64)  # the agents the last round sent back, the first n_sent
+    place = np.empty(pos.shape[0], dtype=np.int64)  # each live agent's place in live
+    for k in range(n):
+        place[live[k]] = k
     stayed = 0
     reach = min_sep * (1.0 - 1e-4)
+    n_sent = -1  # the first round lists every pair
     for _ in range(n):
-        pair_i, pair_j = close_pairs(pos, live, reach, _MAX_CELLS)
-        changed = False
+        if 0 <= n_sent <= _FEW_BACK:
+            pair_i, pair_j = _pairs_of(pos, live, place, sent[:n_sent], back, reach)
+        else:
+            pair_i, pair_j = close_pairs(pos, live, reach, _MAX_CELLS)
+        n_sent = 0
         for q in range(pair_i.shape[0]):
             dx = pos[pair_j[q], 0] - pos[pair_i[q], 0]
             dy = pos[pair_j[q], 1] - pos[pair_i[q], 1]
@@ -216,11 +277,64 @@ def hold_back(pos, start, live, min_sep):
                     stayed += 1
                     pos[i, 0] = start[i, 0]
                     pos[i, 1] = start[i, 1]
-                    changed = True
+                    sent[n_sent] = i
+                    n_sent += 1
                     break
-        if not changed:
+        if n_sent == 0:
             break
     return stayed
+
+
+@njit(cache=True)
+def _pairs_of(pos, live, place, sent, back, reach):
+    """The pairs of :func:`close_pairs` (``pos``, ``live``, ``reach``) that hold an agent of
+    ``sent``, in its order: by the place in ``live`` of the pair's lower agent, then by the cell
+    of the other on the grid it would lay, then by that one's place. ``back`` is True for every
+    agent of ``sent``."""
+    n = live.shape[0]
+    x0, y0, cell, nx, ny = _grid_shape(pos, live, reach, _MAX_CELLS)
+    inv = 1.0 / cell
+    r2 = reach * reach
+    found_i = np.empty(4 * sent.shape[0] + 4, dtype=np.int64)
+    found_j = np.empty(found_i.shape[0], dtype=np.int64)
+    m = 0
+    for a in sent:
+        for k in range(n):
+            b = live[k]
+            if b == a or (b < a and back[b] and _in(sent, b)):
+                continue  # itself, or a pair found from the other agent sent back
+            i = min(a, b)
+            j = max(a, b)
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            if dx * dx + dy * dy >= r2:
+                continue
+            if m == found_i.shape[0]:
+                found_i, found_j = _grown(found_i, found_j, m)
+            found_i[m] = i
+            found_j[m] = j
+            m += 1
+    keys = np.empty(m, dtype=np.int64)
+    for q in range(m):
+        j = found_j[q]
+        cx = min(int((pos[j, 0] - x0) * inv), nx - 1)
+        cy = min(int((pos[j, 1] - y0) * inv), ny - 1)
+        keys[q] = (place[found_i[q]] * (nx * ny) + cy * nx + cx) * n + place[j]
+    order = np.argsort(keys)
+    out_i = np.empty(m, dtype=np.int64)
+    out_j = np.empty(m, dtype=np.int64)
+    for q in range(m):
+        out_i[q] = found_i[order[q]]
+        out_j[q] = found_j[order[q]]
+    return out_i, out_j
+
+
+@njit(cache=True, inline="always")
+def _in(arr, v):
+    for x in arr:
+        if x == v:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -271,6 +385,7 @@ def _walk(pos, live, act, fitness, p, w):
     """Each live agent walks its action for one step, swept against the cliffs (see :func:`march_step`)."""
     n = live.shape[0]
     cliff, cell, x0, y0, xmax, ymax = w.cliff, w.cell, w.x0, w.y0, w.xmax, w.ymax
+    nr, nc = w.heights.shape  # every raster's grid
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
@@ -283,10 +398,8 @@ def _walk(pos, live, act, fitness, p, w):
         ux = ax / m
         uy = ay / m
         m = min(m, 1.0)
-        slope = (
-            bilinear_height(w.grad_x, cell, x0, y0, px, py) * ux
-            + bilinear_height(w.grad_y, cell, x0, y0, px, py) * uy
-        )
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)
+        slope = bilinear_at(w.grad_x, r, c, tx, ty) * ux + bilinear_at(w.grad_y, r, c, tx, ty) * uy
         step = tobler_speed(slope, p.peak_kmh, p.decay) * fitness[i] * m * p.dt
         bx = clamp(px + ux * step, x0, xmax)
         by = clamp(py + uy * step, y0, ymax)
@@ -307,11 +420,13 @@ def _score(
     """After the moves: each live agent's height, climb, path, progress, sniper damage and status."""
     n = live.shape[0]
     cell, x0, y0 = w.cell, w.x0, w.y0
+    nr, nc = w.heights.shape  # every raster's grid
     for k in range(n):
         i = live[k]
         px = pos[i, 0]
         py = pos[i, 1]
-        nz = bilinear_height(w.heights, cell, x0, y0, px, py)
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)
+        nz = bilinear_at(w.heights, r, c, tx, ty)
         dz = nz - z[i]
         dx = px - start[i, 0]
         dy = py - start[i, 1]
@@ -320,7 +435,7 @@ def _score(
         d_new = math.sqrt((px - p.goal_x) ** 2 + (py - p.goal_y) ** 2)
         out_progress[k] = math.sqrt((start[i, 0] - p.goal_x) ** 2 + (start[i, 1] - p.goal_y) ** 2) - d_new
         z[i] = nz
-        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_at(w.damage_rate, r, c, tx, ty), 0.0)
         out_in_view[k] = rate > 0.0
         loss = min(rate * p.dt, health[i])
         health[i] -= loss

@@ -12,9 +12,8 @@ import math
 
 import numpy as np
 
-from antmarch.envs.mountain_march.dynamics import clamp, march_step
+from antmarch.envs.mountain_march.dynamics import bilinear_at, clamp, march_step, node_weights
 from antmarch.planners.jit import njit
-from antmarch.planners.terrain import bilinear_height
 
 __all__ = ["observation_layout", "observe", "patch_offsets", "score_step", "step_and_observe"]
 
@@ -96,9 +95,10 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
             o[0] = 0.0
             o[1] = 0.0
         o[2] = min(gd / p.diag, 1.0)
-        o[3] = min(max(bilinear_height(w.slope, cell, x0, y0, px, py) / 90.0, 0.0), 1.0)
-        o[4] = clamp(bilinear_height(w.grad_x, cell, x0, y0, px, py), -2.0, 2.0)
-        o[5] = clamp(bilinear_height(w.grad_y, cell, x0, y0, px, py), -2.0, 2.0)
+        r, c, tx, ty = node_weights(nr, nc, cell, x0, y0, px, py)  # one cell for every raster here
+        o[3] = min(max(bilinear_at(w.slope, r, c, tx, ty) / 90.0, 0.0), 1.0)
+        o[4] = clamp(bilinear_at(w.grad_x, r, c, tx, ty), -2.0, 2.0)
+        o[5] = clamp(bilinear_at(w.grad_y, r, c, tx, ty), -2.0, 2.0)
         j = ahead_of[i]
         while j >= 0 and not active[j]:
             j = ahead_of[j]
@@ -117,7 +117,7 @@ def observe(out, out_spacing, live, active, ahead_of, pos, z, health, spacing, p
             o[8] = 0.0
             o[9] = 0.0
             out_spacing[k] = 0.0
-        rate = max(bilinear_height(w.damage_rate, cell, x0, y0, px, py), 0.0)
+        rate = max(bilinear_at(w.damage_rate, r, c, tx, ty), 0.0)
         o[10] = min(rate * 60.0, 1.0)
         best = -1
         best_d = 0.0
@@ -195,14 +195,18 @@ def step_and_observe(
 # A kernel apart from step_and_observe: folded into it, its loop made the whole kernel slower.
 @njit(cache=True, nogil=True)
 def score_step(
-    live, metrics, time_now, dt, weights, progress, climb, damage, length, in_view, gap, status, out_terms
+    live, metrics, time_now, dt, weights, progress, climb, damage, length, in_view, gap, status,
+    out_terms, out_reward, out_done,
 ):  # fmt: skip
     """The step's scoring from :func:`step_and_observe`'s per-agent outputs (row ``k``: agent ``live[k]``).
 
     ``out_terms[k]`` (n, 7) gets the reward terms weighted by ``weights`` (progress, climb, threat
-    damage, casualty, arrival, time, spacing). The agent's row of ``metrics`` (N, 5) gets the time
-    ``time_now`` (s) and adds its path length, ``dt`` (s) if a sniper saw it, its climb and its damage.
+    damage, casualty, arrival, time, spacing), ``out_reward[k]`` their sum (added in that order
+    from 0.0, as ``out_terms.sum(axis=1)`` adds them) and ``out_done[k]`` whether the agent finished. The
+    agent's row of ``metrics`` (N, 5 or more) gets in its first five columns the time ``time_now`` (s) and adds its path length,
+    ``dt`` (s) if a sniper saw it, its climb and its damage. Returns how many finished.
     """
+    finished = 0
     for k in range(live.shape[0]):
         i = live[k]
         metrics[i, 0] = time_now
@@ -211,10 +215,23 @@ def score_step(
         metrics[i, 3] += climb[k]
         metrics[i, 4] += damage[k]
         st = status[k]
-        out_terms[k, 0] = progress[k] * weights[0]
-        out_terms[k, 1] = climb[k] * weights[1]
-        out_terms[k, 2] = damage[k] * weights[2]
-        out_terms[k, 3] = (1.0 if st == 2 else 0.0) * weights[3]
-        out_terms[k, 4] = (1.0 if st == 1 else 0.0) * weights[4]
-        out_terms[k, 5] = 1.0 * weights[5]
-        out_terms[k, 6] = gap[k] * weights[6]
+        t0 = progress[k] * weights[0]
+        t1 = climb[k] * weights[1]
+        t2 = damage[k] * weights[2]
+        t3 = (1.0 if st == 2 else 0.0) * weights[3]
+        t4 = (1.0 if st == 1 else 0.0) * weights[4]
+        t5 = 1.0 * weights[5]
+        t6 = gap[k] * weights[6]
+        out_terms[k, 0] = t0
+        out_terms[k, 1] = t1
+        out_terms[k, 2] = t2
+        out_terms[k, 3] = t3
+        out_terms[k, 4] = t4
+        out_terms[k, 5] = t5
+        out_terms[k, 6] = t6
+        # from 0.0, as numpy's sum adds: a row of -0.0 sums to 0.0
+        out_reward[k] = 0.0 + t0 + t1 + t2 + t3 + t4 + t5 + t6
+        out_done[k] = st != 0
+        if st != 0:
+            finished += 1
+    return finished
