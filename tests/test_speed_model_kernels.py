@@ -159,7 +159,7 @@ def test_the_speed_models_substep_is_its_plain_rule_bit_for_bit():
     for record in (True, False):
         fast, plain = _buffers(n), _buffers(n)
         speed_model._step_rows(
-            rows, u._pos, act, p, w, grid, speed_model._slots(grid, idx), idx, record, reach * reach,
+            rows, u._pos, act, p, w, grid, social_force.slots_of(grid, idx), idx, record, reach * reach,
             fast["contacts"], fast["cand"],
             fast["ncand"], (fast["close"], fast["nclose"], close_r * close_r), np.empty((speed_model.NEAR, 2)),
             fast["nxt"], fast["nvel"],

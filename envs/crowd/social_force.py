@@ -58,7 +58,7 @@ from antmarch.envs.crowd.walls import resolve_walls
 from antmarch.envs.crowd.world import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
-__all__ = ["CANDIDATES", "fire_distance", "move"]
+__all__ = ["CANDIDATES", "fire_distance", "move", "slots_of"]
 
 # Neighbour candidates kept per agent; a crowd denser than this falls back to a grid search.
 CANDIDATES = 32
@@ -143,6 +143,19 @@ def _live_grid(pos, status, idx, live, reach, max_cells, period):
     return rows, meta, start, items, sorted_rows(rpos, items), m
 
 
+@njit(cache=True, error_model="numpy")
+def slots_of(grid, idx):
+    """The row and the agent of each slot of ``grid`` (a grid of :func:`_live_grid` over rows of
+    ``idx``), so a scan reads one array per slot, not a chain of three."""
+    rows, _, _, items, _, _ = grid
+    slot_row = np.empty(items.shape[0], dtype=np.int64)
+    slot_agent = np.empty(items.shape[0], dtype=np.int64)
+    for s in range(items.shape[0]):
+        slot_row[s] = rows[items[s]]
+        slot_agent[s] = idx[slot_row[s]]
+    return slot_row, slot_agent
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _heading(wx, wy, vx, vy):
     """Unit heading: the desired velocity's direction, else the velocity's, else (0, 0)."""
@@ -175,7 +188,7 @@ def _react(wx, wy, ex, ey, rx, ry):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, nclose, close2):
+def _push(k, x, y, ex, ey, p, grid, slots, record, reach2, cand, ncand, close, nclose, close2):
     """The neighbours' push on row k at (x, y) heading (ex, ey): (ax, ay, bx, by, contacts).
 
     (ax, ay) is the pair force, equal and opposite within each pair: the isotropic share lambda
@@ -183,13 +196,19 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
     (1 - lambda)(1 + cos phi) / 2: what row k reacts to, most to those ahead of it.
 
     With ``record``, every agent within sqrt(``reach2``) goes into ``cand[k]``; every row after
-    k within sqrt(``close2``) goes into ``close[k]`` (the pairs :func:`_separate` may visit)."""
-    rows, meta, start, items, spos, _ = grid
+    k within sqrt(``close2``) goes into ``close[k]`` (the pairs :func:`_separate` may visit).
+    ``slots`` holds the grid's row and agent of each slot (:func:`slots_of`)."""
+    _, meta, start, _, spos, _ = grid
+    slot_row, slot_agent = slots
     two_r = 2.0 * p.radius
     inv_b = 1.0 / p.repulsion_range
     cut2 = p.repulsion_cutoff * p.repulsion_cutoff
     lam = p.anisotropy
     cap = cand.shape[1]
+    close_cap = close.shape[1]
+    # counted in locals: through the arrays, every visit would store and load them again
+    nc = ncand[k]
+    ncl = nclose[k]
     ax = 0.0
     ay = 0.0
     bx = 0.0
@@ -202,17 +221,16 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
             dx = x - spos[s, 0]
             dy = y - spos[s, 1]
             d2 = dx * dx + dy * dy
-            if record and d2 < reach2:
-                c = ncand[k]
-                if c < cap:
-                    cand[k, c] = idx[rows[items[s]]]
-                ncand[k] = c + 1
+            if record:
+                # written whether in reach or not (the count says which are), without a branch
+                if nc < cap:
+                    cand[k, nc] = slot_agent[s]
+                nc += 1 if d2 < reach2 else 0
             if d2 < close2:
-                k2 = rows[items[s]]
-                c = nclose[k]
-                if k2 > k and c < close.shape[1]:
-                    close[k, c] = k2
-                    nclose[k] = c + 1
+                k2 = slot_row[s]
+                if k2 > k and ncl < close_cap:
+                    close[k, ncl] = k2
+                    ncl += 1
             if d2 >= cut2 or d2 == 0.0:
                 continue
             d = math.sqrt(d2)
@@ -231,18 +249,22 @@ def _push(k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close, ncl
             ay += f * uy
             bx += g * ux
             by += g * uy
+    ncand[k] = nc
+    nclose[k] = ncl
     return ax, ay, bx, by, touches
 
 
 # The per-agent loops run in functions compiled with _nrt=False, their per-agent bodies inlined:
 # no atomic reference counting of the arrays read, and no call per agent. Neither allocates.
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _step_rows(rows, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close, nxt, nvel):
+def _step_rows(
+    rows, pos, vel, act, p, w, grid, slots, idx, record, reach2, contacts, cand, ncand, close, nxt, nvel
+):
     """One substep of each row of ``rows`` (see :func:`_step_one`), into ``nxt`` and ``nvel``."""
     for q in range(rows.shape[0]):
         k = rows[q]
         x, y, vx, vy = _step_one(
-            k, idx[k], pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close
+            k, idx[k], pos, vel, act, p, w, grid, slots, record, reach2, contacts, cand, ncand, close
         )
         nxt[k, 0] = x
         nxt[k, 1] = y
@@ -251,7 +273,7 @@ def _step_rows(rows, pos, vel, act, p, w, grid, idx, record, reach2, contacts, c
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, cand, ncand, close):
+def _step_one(k, i, pos, vel, act, p, w, grid, slots, record, reach2, contacts, cand, ncand, close):
     """One substep of row k (agent i): social force, speed cap, hard walls. Returns (x, y, vx, vy)."""
     x = pos[i, 0]
     y = pos[i, 1]
@@ -264,7 +286,7 @@ def _step_one(k, i, pos, vel, act, p, w, grid, idx, record, reach2, contacts, ca
     ex, ey = _heading(wx, wy, vx, vy)
     close_rows, nclose, close2 = close
     ax, ay, bx, by, touches = _push(
-        k, x, y, ex, ey, p, grid, idx, record, reach2, cand, ncand, close_rows, nclose, close2
+        k, x, y, ex, ey, p, grid, slots, record, reach2, cand, ncand, close_rows, nclose, close2
     )
     contacts[k] += touches
     relax = 1.0 - math.exp(-dt / p.relaxation_time)
@@ -486,6 +508,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             p,
             w,
             grid,
+            slots_of(grid, idx),
             idx,
             sub == 0,
             reach2,

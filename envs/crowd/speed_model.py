@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from antmarch.envs.common.neighbours import cell_of, row_range
-from antmarch.envs.crowd.social_force import CLOSE, _commit, _live_grid, _separate
+from antmarch.envs.crowd.social_force import CLOSE, _commit, _live_grid, _separate, slots_of
 from antmarch.envs.crowd.walls import resolve_walls
 from antmarch.envs.crowd.world import segment_distance
 from antmarch.planners.jit import njit
@@ -204,7 +204,8 @@ def _step_rows(
     rows, pos, act, p, w, grid, slots, idx, record, reach2, contacts, cand, ncand, close, near, nxt, nvel
 ):
     """One substep of each row of ``rows``: direction, speed, hard walls, into ``nxt``, ``nvel``.
-    ``slots`` and ``near`` are :func:`_turn`'s (:func:`_slots`, and a scratch (NEAR, 2))."""
+    ``slots`` and ``near`` are :func:`_turn`'s (:func:`~antmarch.envs.crowd.social_force.slots_of`,
+    and a scratch (NEAR, 2))."""
     close_rows, nclose, close2 = close
     vmax = p.max_speed
     two_r = 2.0 * p.radius
@@ -268,19 +269,6 @@ def _step_rows(
 
 
 @njit(cache=True, error_model="numpy")
-def _slots(grid, idx):
-    """The row and the agent of each slot of ``grid`` (a grid of :func:`_live_grid` over rows of
-    ``idx``), so a scan reads one array per slot, not a chain of three."""
-    rows, _, _, items, _, _ = grid
-    slot_row = np.empty(items.shape[0], dtype=np.int64)
-    slot_agent = np.empty(items.shape[0], dtype=np.int64)
-    for s in range(items.shape[0]):
-        slot_row[s] = rows[items[s]]
-        slot_agent[s] = idx[slot_row[s]]
-    return slot_row, slot_agent
-
-
-@njit(cache=True, error_model="numpy")
 def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     """Advance agents ``idx`` by one env step (all substeps) with the speed model; count contacts.
 
@@ -312,7 +300,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             p,
             w,
             grid,
-            _slots(grid, idx),
+            slots_of(grid, idx),
             idx,
             sub == 0,
             reach2,
