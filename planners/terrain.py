@@ -280,7 +280,7 @@ def bilinear_heights(heights, cell, x0, y0, xs, ys):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mask_at(mask, r, c):
     nr, nc = mask.shape
     if r < 0 or c < 0 or r >= nr or c >= nc:
@@ -288,7 +288,9 @@ def _mask_at(mask, r, c):
     return mask[r, c]
 
 
-@njit(cache=True)
+# Called per agent and per push by the march: _nrt=False spares the atomic reference counting of
+# the mask on every call; it allocates nothing.
+@njit(cache=True, _nrt=False)
 def segment_hits_mask(mask, cell, x0, y0, ax, ay, bx, by):
     """Does the segment a->b touch any True cell of ``mask`` (cells centred on nodes)?
 

@@ -40,7 +40,9 @@ def tobler_speed(slope, peak_kmh, decay):
     return peak_kmh / 3.6 * math.exp(-decay * abs(slope + 0.05))
 
 
-@njit(cache=True)
+# Called per agent and per push: _nrt=False spares the atomic reference counting of the mask on
+# every call; neither this nor _move_swept allocates.
+@njit(cache=True, _nrt=False)
 def _swept(cliff, cell, x0, y0, ox, oy, ax, ay, bx, by):
     """The furthest point q of the move a->b such that the straight line o->q touches no cliff
     cell, and whether the move was cut short. The line o->a must touch none (o is where the
@@ -87,7 +89,7 @@ def bilinear_at(raster, r, c, tx, ty):
     return (h00 * (1.0 - tx) + h01 * tx) * (1.0 - ty) + (h10 * (1.0 - tx) + h11 * tx) * ty
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _move_swept(pos, start, i, dx, dy, cliff, cell, x0, y0, xmax, ymax):
     """Move agent i by (dx, dy), inside the map, as far as the line from its start stays clear.
 
