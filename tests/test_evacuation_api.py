@@ -395,3 +395,17 @@ def test_the_spec_example_runs():
     exec(compile(code, "evacuation_v0 docstring", "exec"), namespace)
     env = namespace["env"]
     assert env.agents == [] and len(env.possible_agents) == 10
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"dynamics": {"substeps": 10**300}}, "substeps"),  # found by the fuzz: it overflowed float division
+        ({"max_cycles": 2**63}, "max_cycles"),
+        ({"n_followers": 10**40}, "n_followers"),
+        ({"sensors": {"n_rays": 2**40}}, "n_rays"),
+    ],
+)
+def test_an_integer_setting_too_large_for_the_kernels_is_refused_by_name(kwargs, field):
+    with pytest.raises(InputError, match=rf"{field}: expected an integer <= 2147483647, got \d+"):
+        evacuation_v0.parallel_env(**kwargs)

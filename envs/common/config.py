@@ -95,10 +95,17 @@ def check_range(value: Any, field: str, *, low: float = 0.0) -> tuple[float, flo
     return (lo, hi)
 
 
+# The largest integer a setting may hold: the kernels take settings as 64-bit numbers and mix them
+# with floats, so a larger one would overflow there instead of being refused here.
+INT_MAX = 2**31 - 1
+
+
 def check_int(value: Any, field: str, low: int) -> int:
-    """An integer (not a bool) >= ``low``."""
+    """An integer (not a bool) >= ``low`` and at most :data:`INT_MAX`."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
         raise InputError(f"{field}: expected an integer >= {low}, got {value!r}")
+    if value > INT_MAX:
+        raise InputError(f"{field}: expected an integer <= {INT_MAX}, got {value!r}")
     return int(value)
 
 
