@@ -51,6 +51,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
                 _rate(row["agent_steps_per_s"]),
                 _rate(row.get("peer_agent_steps_per_s")),
                 "-" if ratio is None else f"{ratio:.2f}x",
+                "-" if ratio is None else f"{row['run_ratio']:.2f}x",
                 "" if g is None else f"{g:.1f}x",
                 c["loops"][name],
             )
@@ -60,7 +61,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
     return table_from(
         f"speed-{_slug(result['env'])}-consumers",
         command,
-        ("consumer", "agent-steps/s", c["peer"] or "peer", "ratio", "goal", "what it reads"),
+        ("consumer", "agent-steps/s", c["peer"] or "peer", "ratio", "by run", "goal", "what it reads"),
         rows,
         caption=(
             f"{result['env']} at {c['agents']} agents "
@@ -71,10 +72,17 @@ def consumers_table(result: dict, command: str) -> ResultTable:
             )
             + f", medians of {c['runs']} runs of {c['steps_per_run']} steps; load average {load} (before, after)"
         ),
-        note=""
-        if share is None
-        else f"env.step at {c['agents']} agents spends {100 * share:.1f}% in its step kernels; the rest is "
-        "reading the actions and building the dicts and infos.",
+        note=(
+            "ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it. "
+            if c["peer"]
+            else ""
+        )
+        + (
+            ""
+            if share is None
+            else f"env.step at {c['agents']} agents spends {100 * share:.1f}% in its step kernels; the rest is "
+            "reading the actions and building the dicts and infos."
+        ),
     )
 
 

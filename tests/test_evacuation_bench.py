@@ -111,6 +111,9 @@ def test_cli_prints_one_json_object_with_the_peers():
         for row in c["consumers"].values():  # the ratio of the medians of alternating runs
             assert len(row["runs"]) == len(row["peer_runs"]) == 3
             assert row["ratio"] == pytest.approx(np.median(row["runs"]) / np.median(row["peer_runs"]))
+            # and each run over the peer's run beside it
+            pairs = np.array(row["runs"]) / np.array(row["peer_runs"])
+            assert row["run_ratio"] == pytest.approx(np.median(pairs))
     bad = subprocess.run(cmd + ["--runs", "2"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--runs" in bad.stderr
 

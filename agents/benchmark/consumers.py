@@ -3,8 +3,9 @@
 :func:`consumer_loops` runs the env (at the bench's largest agent count) and MAgent2 battle_v4
 (968 agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours, then the
 peer, each consumer in turn) so that a load that drifts over the benchmark falls on both, and
-reports the medians of agent-steps/s, each consumer's ratio of the medians, and the load average
-before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
+reports the medians of agent-steps/s, each consumer's ratio of the medians (``ratio``) and the
+median of its per-run ratios (``run_ratio``: each run over the peer's run beside it, which a
+machine whose speed changes between runs sways less), and the load average before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
 inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in calls of
 the env's step kernels (dispatch included), from one more step-only run with those calls timed,
 so the figures beside it are not slowed by the timing (None for an env with no kernel listed in
@@ -205,6 +206,8 @@ def consumer_loops(
             row["peer_agent_steps_per_s"] = statistics.median(theirs)
             row["peer_runs"] = theirs
             row["ratio"] = row["agent_steps_per_s"] / row["peer_agent_steps_per_s"]
+            # each run against the peer's run beside it, as the head-to-head figures are taken
+            row["run_ratio"] = statistics.median(a / b for a, b in zip(mine, theirs))
         out["consumers"][consumer] = row
     ours.close()
     if peer is not None:

@@ -118,20 +118,24 @@ def print_consumers(result: dict) -> None:
     )
     goal = goals.get("consumers_ratio_to_magent2")
     step_goal = goals.get("step_only_ratio_to_magent2", goal)
-    print(f"{'consumer':>9} {'agent-steps/s':>14} {'peer':>12} {'ratio':>7} {'goal':>6}  what it reads")
+    print(
+        f"{'consumer':>9} {'agent-steps/s':>14} {'peer':>12} {'ratio':>7} {'by run':>7} {'goal':>6}  what it reads"
+    )
     for name, row in c["consumers"].items():
         g = step_goal if name == "step" else goal
         ratio = row.get("ratio")
         print(
             f"{name:>9} {row['agent_steps_per_s']:>14,.0f} "
             + (
-                f"{row['peer_agent_steps_per_s']:>12,.0f} {ratio:>6.2f}x "
+                f"{row['peer_agent_steps_per_s']:>12,.0f} {ratio:>6.2f}x {row['run_ratio']:>6.2f}x "
                 if ratio is not None
-                else f"{'-':>12} {'-':>7} "
+                else f"{'-':>12} {'-':>7} {'-':>7} "
             )
             + (f"{g:>5.1f}x" if g is not None else f"{'':>6}")
             + f"  {c['loops'][name]}"
         )
+    if peer:
+        print("ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it")
     share = c.get("kernel_share")
     if share is not None:
         print(
