@@ -130,6 +130,15 @@ def _turn(k, x, y, p, grid, slots, record, reach2, cand, ncand, close, nclose, c
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _gap_ahead(dx, dy, d2, ex, ey, lane, two_r):
+    """The gap (m) to a body at offset (dx, dy), ``d2`` its square, when it is ahead along (ex, ey)
+    and its centre within ``lane`` of that line; inf otherwise."""
+    if dx * ex + dy * ey < 0.0 or abs(dx * ey - dy * ex) > lane:
+        return math.inf
+    return math.sqrt(d2) - two_r
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _spacing(x, y, ex, ey, p, grid, lane):
     """The least gap (m) from the body at (x, y) to a body ahead of it along (ex, ey) whose
     centre is within ``lane`` (m) of that line; inf if none is in the grid's reach."""
@@ -145,10 +154,7 @@ def _spacing(x, y, ex, ey, p, grid, lane):
             d2 = dx * dx + dy * dy
             if d2 == 0.0:
                 continue
-            ahead = dx * ex + dy * ey
-            if ahead < 0.0 or abs(dx * ey - dy * ex) > lane:
-                continue
-            gap = math.sqrt(d2) - two_r
+            gap = _gap_ahead(dx, dy, d2, ex, ey, lane, two_r)
             if gap < best:
                 best = gap
     return best
@@ -163,11 +169,7 @@ def _spacing_near(x, y, ex, ey, p, near, m, lane):
     for s in range(m):
         dx = near[s, 0] - x
         dy = near[s, 1] - y
-        d2 = dx * dx + dy * dy
-        ahead = dx * ex + dy * ey
-        if ahead < 0.0 or abs(dx * ey - dy * ex) > lane:
-            continue
-        gap = math.sqrt(d2) - two_r
+        gap = _gap_ahead(dx, dy, dx * dx + dy * dy, ex, ey, lane, two_r)
         if gap < best:
             best = gap
     return best
