@@ -22,6 +22,7 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
+from antmarch.agents.benchmark.consumers import RATIOS
 from antmarch.agents.cli import bench as cli_bench
 from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 
@@ -72,11 +73,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
             )
             + f", medians of {c['runs']} runs of {c['steps_per_run']} steps; load average {load} (before, after)"
         ),
-        note=(
-            "ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it. "
-            if c["peer"]
-            else ""
-        )
+        note=(f"{RATIOS}. " if c["peer"] else "")
         + (
             ""
             if share is None

@@ -1,15 +1,16 @@
 """What a trainer's reading of each step costs: four consuming loops, the env against MAgent2.
 
-:func:`consumer_loops` runs the env (at the bench's largest agent count) and MAgent2 battle_v4
-(968 agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours, then the
-peer, each consumer in turn) so that a load that drifts over the benchmark falls on both, and
-reports the medians of agent-steps/s, each consumer's ratio of the medians (``ratio``) and the
-median of its per-run ratios (``run_ratio``: each run over the peer's run beside it, which a
-machine whose speed changes between runs sways less), and the load average before and after. Each loop runs on a new env, built off the clock. The actions are drawn before the clock, and each step's action dict is built
-inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in calls of
-the env's step kernels (dispatch included), from one more step-only run with those calls timed,
-so the figures beside it are not slowed by the timing (None for an env with no kernel listed in
-``BenchDefaults.step_kernels`` of its spec).
+:func:`consumer_loops` runs the env (at the bench's largest agent count) and MAgent2 battle_v4 (968
+agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours, then the peer,
+each consumer in turn) so that a load that drifts over the benchmark falls on both, and reports the
+medians of agent-steps/s, each consumer's ratio of the medians (``ratio``) and the median of its
+per-run ratios (``run_ratio``: each run over the peer's run beside it, which a machine whose speed
+changes between runs sways less), and the load average before and after. Each loop runs on a new
+env, built off the clock. The actions are drawn before the clock, and each step's action dict is
+built inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in
+calls of the env's step kernels (dispatch included), from one more step-only run with those calls
+timed, so the figures beside it are not slowed by the timing (None for an env with no kernel listed
+in ``BenchDefaults.step_kernels`` of its spec).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONSUMERS", "consumer_loops"]
+__all__ = ["CONSUMERS", "RATIOS", "consumer_loops"]
 
 CONSUMERS = {
     "step": "env.step alone; its result is dropped",
@@ -31,6 +32,9 @@ CONSUMERS = {
     "full": "as sb3, but every agent's info copied whole with dict(info) (TorchRL's wrapper reads every key)",
     "hold": "as full, and the step's dicts and info copies kept for the run (RLlib's episode buffers)",
 }
+
+# What the two ratios of each consumer are, as the bench's printer and the recorded table say it.
+RATIOS = "ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it"
 
 _NO_INFO: dict = {}
 

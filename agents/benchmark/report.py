@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from antmarch.agents.benchmark.consumers import RATIOS
+
 __all__ = ["print_consumers", "print_table"]
 
 
@@ -135,7 +137,7 @@ def print_consumers(result: dict) -> None:
             + f"  {c['loops'][name]}"
         )
     if peer:
-        print("ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it")
+        print(RATIOS)
     share = c.get("kernel_share")
     if share is not None:
         print(
