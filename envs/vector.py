@@ -75,6 +75,7 @@ from typing import Any
 
 import numpy as np
 
+from antmarch.envs.common.actions import batch_box_fractions, batch_discrete_fractions
 from antmarch.planners.errors import InputError
 
 __all__ = ["THREADS_FROM_AGENTS", "VectorEnv", "make"]
@@ -83,6 +84,22 @@ __all__ = ["THREADS_FROM_AGENTS", "VectorEnv", "make"]
 THREADS_FROM_AGENTS = 1000
 
 _BOOL_TYPES = (bool, np.bool_)
+# the dtypes of actions that the batch's action kernels read as they are
+_KERNEL_DTYPES = frozenset(
+    np.dtype(t)
+    for t in (
+        np.float32,
+        np.float64,
+        np.int8,
+        np.int16,
+        np.int32,
+        np.int64,
+        np.uint8,
+        np.uint16,
+        np.uint32,
+        np.uint64,
+    )
+)
 
 # env module -> (module, class) of its batch kernel's driver, for the fused step
 _FUSED = {"evacuation_v0": ("antmarch.envs.evacuation.batch", "FusedEvacuation")}
@@ -159,6 +176,7 @@ class VectorEnv:
         self._pool: ThreadPoolExecutor | None = None
         self.set_threads(int(threads))
         self._started = False
+        self._truncated = False  # whether truncations may hold a True (cleared before a fused step)
         self.fused = False
 
     # -- reset -------------------------------------------------------------------------------------
@@ -219,11 +237,13 @@ class VectorEnv:
         self.ended[:] = False
         if self.fused:
             self._step_fused()
-        elif self._pool is None:
-            self._step_copies(range(self.num_envs))
         else:
-            for future in [self._pool.submit(self._step_copies, chunk) for chunk in self._chunks]:
-                future.result()
+            self._truncated = True
+            if self._pool is None:
+                self._step_copies(range(self.num_envs))
+            else:
+                for future in [self._pool.submit(self._step_copies, chunk) for chunk in self._chunks]:
+                    future.result()
         return self.obs, self.rewards, self.terminations, self.truncations, self.alive
 
     def _step_copies(self, copies: Sequence[int]) -> None:
@@ -268,14 +288,18 @@ class VectorEnv:
 
     def _step_fused(self) -> None:
         alive = self.alive
-        truncated = self._fuser.step(
+        if self._truncated:
+            self.truncations[:] = False
+            self._truncated = False
+        out = self._fuser.step(
             self._velocity, alive, self.obs, self.rewards, self.reward_terms, self.terminations,
             self._pool, self._chunks,
         )  # fmt: skip
-        self.truncations[:] = False
-        changed = np.flatnonzero(truncated | self.terminations.any(axis=1))
-        if len(changed):
-            self.truncations[truncated] = alive[truncated]
+        if out is not None:
+            truncated, changed = out
+            if truncated.any():
+                self.truncations[truncated] = alive[truncated]
+                self._truncated = True
             for i in changed:
                 self._after_step(int(i))
             self._check_fused()
@@ -298,39 +322,33 @@ class VectorEnv:
         if arr is not actions and arr.dtype.kind in "fiuO":
             # numpy reads True among numbers as 1: a bool of a live agent is refused by name
             self._refuse_bools(np.asarray(actions, dtype=object))
-        alive = self.alive
         if self.continuous:
             if arr.dtype.kind not in "fiu":
                 raise InputError(
                     f"actions: expected numbers of Box(-1, 1, (2,), float32), got dtype {arr.dtype}"
                 )
-            vel = self._velocity
-            np.copyto(vel, arr, casting="unsafe")
-            ok = (np.abs(vel) <= 1.0).all(axis=2)  # also false for NaN
-            bad = ~ok & alive
-            if bad.any():
-                i, a = np.argwhere(bad)[0]
+            if arr.dtype not in _KERNEL_DTYPES:  # float16, longdouble: read as float64, as numpy casts them
+                arr = arr.astype(np.float64)
+            bad = batch_box_fractions(arr, self.alive, self._velocity)
+            if bad >= 0:
+                i, a = divmod(bad, self.num_agents)
                 why = (
                     "must be finite"
-                    if not np.isfinite(vel[i, a]).all()
+                    if not np.isfinite(arr[i, a]).all()
                     else "outside Box(-1, 1, (2,), float32)"
                 )
                 raise InputError(
                     f"action of copy {i}, agent {self.possible_agents[a]!r}: {why}, got {arr[i, a]!r}"
                 )
-            if not ok.all():
-                vel[~ok] = 0.0  # ignored rows of agents that are not alive: any value
         else:
             if arr.dtype.kind not in "iu":
                 raise InputError(f"actions: expected integers of Discrete(9), got dtype {arr.dtype}")
-            ok = (arr >= 0) & (arr <= 8)
-            bad = ~ok & alive
-            if bad.any():
-                i, a = np.argwhere(bad)[0]
+            bad = batch_discrete_fractions(arr, self.alive, self._table, self._velocity)
+            if bad >= 0:
+                i, a = divmod(bad, self.num_agents)
                 raise InputError(
                     f"action of copy {i}, agent {self.possible_agents[a]!r}: outside Discrete(9), got {arr[i, a]!r}"
                 )
-            np.take(self._table, np.where(ok, arr, 0), axis=0, out=self._velocity)
 
     def _refuse_bools(self, obj: np.ndarray) -> None:
         is_bool = np.vectorize(lambda v: isinstance(v, _BOOL_TYPES), otypes=[bool])(obj)

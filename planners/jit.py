@@ -122,6 +122,21 @@ def njit(*args: Any, **options: Any) -> Any:
     return lambda fn: _compile_cached(fn, options)
 
 
+def bundle(*values: Any) -> Any:
+    """``values`` as one kernel argument: a numba typed List holding their tuple, which the kernel
+    unpacks with ``a, b, c = bundled[0]``.
+
+    numba types each argument anew at every call, and a namedtuple of arrays array by array: the
+    evacuation's kernel params, kernel world and ray tables (46 fields) cost about 5 µs a call
+    on a 2-core machine, as much as a 10-agent copy's whole step. A typed List carries its numba
+    type, so its call costs one look-up. Build it once and keep it while its values are the same
+    objects. (A typed List does not pickle: keep it out of an env's pickled state.)
+    """
+    from numba.typed import List
+
+    return List([tuple(values)])
+
+
 def _compile_cached(fn: Callable, options: dict[str, Any]) -> Any:
     # numba's own cache=True walks a list of locations that ends in the __pycache__ beside the
     # module, and gives up with a RuntimeError where none is writable; antmarch's cache object

@@ -179,6 +179,18 @@ def test_bad_continuous_actions_name_the_copy_and_the_agent():
     assert all(env.time > 0.0 for env in vec.envs) and np.isfinite(obs).all()
 
 
+def test_actions_of_any_real_dtype_step_as_their_values_cast_to_float64():
+    act = np.random.default_rng(3).uniform(-1, 1, (2, 3, 2))
+    act[1, 2] = [1, -1]  # the bounds themselves are in the space
+    for dtype in (np.float16, np.float32, np.longdouble, np.int8, np.uint8):
+        given = np.clip(act, 0, 1).astype(dtype) if dtype == np.uint8 else act.astype(dtype)
+        vec, ref = _stepped_vec(), _stepped_vec()
+        obs, *_ = vec.step(given)
+        np.testing.assert_array_equal(vec._velocity, given.astype(np.float64))
+        ref_obs, *_ = ref.step(given.astype(np.float64))
+        np.testing.assert_array_equal(obs, ref_obs)
+
+
 def test_bad_discrete_actions_name_the_copy_and_the_agent():
     vec = _stepped_vec(continuous_actions=False)
     with pytest.raises(InputError, match=r"copy 1, agent 'leader_0': outside Discrete\(9\)"):

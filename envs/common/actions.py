@@ -22,8 +22,9 @@ import numpy as np
 from gymnasium import spaces
 
 from antmarch.planners.errors import InputError
+from antmarch.planners.jit import njit
 
-__all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter"]
+__all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter", "batch_box_fractions", "batch_discrete_fractions"]
 
 _S = float(np.sqrt(0.5))
 # A bool is not an action, alone or among integers (numpy would read True as 1).
@@ -80,6 +81,47 @@ def _packed_float32(values: list, n: int) -> np.ndarray | None:
     if not (np.abs(arr) <= 1.0).all():  # also false for NaN
         return None
     return arr.astype(np.float64)
+
+
+@njit(cache=True, error_model="numpy")
+def batch_box_fractions(actions, alive, out):
+    """A batch's continuous actions ``actions`` (E, N, 2), any real dtype, into ``out`` (E, N, 2)
+    float64, in one pass; returns ``e * N + a`` of the first agent ``alive[e, a]`` whose action
+    is NaN or outside [-1, 1], else -1. Such an action of an agent not alive is ignored: its
+    row of ``out`` is set to 0."""
+    n = alive.shape[1]
+    for e in range(alive.shape[0]):
+        for a in range(n):
+            x = np.float64(actions[e, a, 0])
+            y = np.float64(actions[e, a, 1])
+            if abs(x) <= 1.0 and abs(y) <= 1.0:  # also false for NaN
+                out[e, a, 0] = x
+                out[e, a, 1] = y
+            elif alive[e, a]:
+                return e * n + a
+            else:
+                out[e, a, 0] = 0.0
+                out[e, a, 1] = 0.0
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def batch_discrete_fractions(actions, alive, table, out):
+    """A batch's discrete actions ``actions`` (E, N), any integer dtype, as the rows of ``table``
+    (9, 2) into ``out`` (E, N, 2); returns ``e * N + a`` of the first agent ``alive[e, a]`` whose
+    action is outside 0..8, else -1 (such an action of an agent not alive stands still)."""
+    n = alive.shape[1]
+    for e in range(alive.shape[0]):
+        for a in range(n):
+            v = actions[e, a]
+            row = 0
+            if v >= 0 and v <= 8:
+                row = np.int64(v)
+            elif alive[e, a]:
+                return e * n + a
+            out[e, a, 0] = table[row, 0]
+            out[e, a, 1] = table[row, 1]
+    return -1
 
 
 # Unit vectors of the 9 discrete actions: stand, then E, NE, N, NW, W, SW, S, SE.

@@ -22,7 +22,7 @@ from numba.typed import List
 
 from antmarch.envs.crowd.state import ACTIVE, WAITING
 from antmarch.envs.evacuation.step import world_step
-from antmarch.planners.jit import njit
+from antmarch.planners.jit import bundle, njit
 
 __all__ = ["FusedEvacuation", "batch_world_step"]
 
@@ -31,14 +31,19 @@ __all__ = ["FusedEvacuation", "batch_world_step"]
 # OpenMP layer spins at its barriers, which on a machine busy with other processes costs more
 # than the loop itself.)
 @njit(cache=True, error_model="numpy", nogil=True)
-def batch_world_step(lo, hi, states, alive, act, p, weights, w, rays, times, obs, rewards, terms, done):
+def batch_world_step(lo, hi, states, world, alive, act, weights, times, obs, rewards, terms, done, finished):
     """``world_step`` of each copy ``e`` in ``lo..hi-1`` (its state arrays ``states[e]``: pos, vel,
     fs, status, ahead; its live agents ``alive[e]``, velocity fractions ``act[e]`` (N, 2), time
     ``times[e]``), results scattered into ``obs`` (E, N, D), ``rewards`` (E, N), ``terms``
     (E, N, T) and ``done`` (E, N), zero for the agents not alive (``act`` and the outputs are
-    C-contiguous, so a copy whose agents are all alive is stepped on its rows in place)."""
+    C-contiguous, so a copy whose agents are all alive is stepped on its rows in place).
+    ``world`` is the :func:`~antmarch.planners.jit.bundle` of the copies' kernel params, kernel
+    world and ray tables. ``finished[e]`` says whether an agent of copy ``e`` finished; returns
+    how many copies had one."""
+    p, w, rays = world[0]
     dim = obs.shape[2]
     n_terms = terms.shape[2]
+    count = 0
     for e in range(lo, hi):
         pos, vel, fs, status, ahead = states[e]
         idx = np.flatnonzero(alive[e])
@@ -62,9 +67,14 @@ def batch_world_step(lo, hi, states, alive, act, p, weights, w, rays, times, obs
                 obs[e],
                 terms[e],
             )
+            some = False
             for k in range(n):
                 rewards[e, k] = r[k]
-                done[e, k] = status[k] != ACTIVE and status[k] != WAITING
+                d = status[k] != ACTIVE and status[k] != WAITING
+                done[e, k] = d
+                some |= d
+            finished[e] = some
+            count += some
             continue
         a = np.empty((n, 2))
         for k in range(n):
@@ -77,12 +87,18 @@ def batch_world_step(lo, hi, states, alive, act, p, weights, w, rays, times, obs
         rewards[e] = 0.0
         terms[e] = 0.0
         done[e] = False
+        some = False
         for k in range(n):
             j = idx[k]
             obs[e, j] = o[k]
             rewards[e, j] = r[k]
             terms[e, j] = t[k]
-            done[e, j] = status[j] != ACTIVE and status[j] != WAITING
+            d = status[j] != ACTIVE and status[j] != WAITING
+            done[e, j] = d
+            some |= d
+        finished[e] = some
+        count += some
+    return count
 
 
 def eligible(env: Any) -> bool:
@@ -98,6 +114,8 @@ class FusedEvacuation:
     def __init__(self, envs: list) -> None:
         self.envs = envs
         self._held: list[tuple] = []
+        self._world: tuple = (None, None, None)
+        self._finished = np.zeros(len(envs), dtype=np.bool_)
 
     def ready(self) -> bool:
         """Whether every copy can be stepped fused now (call after each reset of a copy)."""
@@ -110,50 +128,63 @@ class FusedEvacuation:
             self._held = held
             # one list of each copy's arrays: each typed list an argument costs a type look-up per call
             self._states = List(held)
+        first = self.envs[0]
+        world = (first._kp, first._kw, first._rays)
+        if any(a is not b for a, b in zip(world, self._world)):  # a copy's reset may pack its world anew
+            self._world = world
+            self._bundle = bundle(*world)
         return True
 
     def step(
         self, act: np.ndarray, alive: np.ndarray, obs: np.ndarray, rewards: np.ndarray, terms: np.ndarray,
         done: np.ndarray, pool: Any = None, chunks: Any = None,
-    ) -> np.ndarray:  # fmt: skip
+    ) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
         """Step every copy with velocity fractions ``act`` (E, N, 2), the runs of copies ``chunks``
-        (ranges) on the threads of ``pool`` if given; returns which copies truncated."""
+        (ranges) on the threads of ``pool`` if given. Returns None when no copy had an agent
+        finish or truncate, else (which copies truncated, the indices of those that changed)."""
         envs = self.envs
-        first = envs[0]
         times = np.array([env._time for env in envs])
+        finished = self._finished
         rest = (
             self._states,
+            self._bundle,
             alive,
             act,
-            first._kp,
-            first._weights,
-            first._kw,
-            first._rays,
+            envs[0]._weights,
             times,
             obs,
             rewards,
             terms,
             done,
+            finished,
         )
         if pool is None:
-            batch_world_step(0, len(envs), *rest)
+            count = batch_world_step(0, len(envs), *rest)
         else:
-            for job in [pool.submit(batch_world_step, c.start, c.stop, *rest) for c in chunks]:
+            count = sum(
                 job.result()
+                for job in [pool.submit(batch_world_step, c.start, c.stop, *rest) for c in chunks]
+            )
+        ends = []
         for env in envs:  # each env's clock, as its _step_world keeps it
             env._time += env._dt
             env._cycles += 1
-        truncated = np.array([env._cycles >= env.max_cycles for env in envs])
-        for e in np.flatnonzero(truncated | done.any(axis=1)):
-            env = envs[e]
-            idx = env._idx
-            env._terms = terms[e, idx]
-            env._terms.setflags(write=False)
-            env._retire(done[e, idx], bool(truncated[e]))
+            ends.append(env._cycles >= env.max_cycles)
+        out = None
+        if count or True in ends:
+            truncated = np.array(ends)
+            changed = np.flatnonzero(truncated | finished)
+            for e in changed:
+                env = envs[e]
+                idx = env._idx
+                env._terms = terms[e, idx]
+                env._terms.setflags(write=False)
+                env._retire(done[e, idx], bool(truncated[e]))
+            out = truncated, changed
         for e, env in enumerate(envs):
             if env._step_watchers:  # a recorder reads the step's terms too
-                if not (truncated[e] or done[e].any()):
+                if out is None or e not in out[1]:
                     env._terms = terms[e, env._idx]
                     env._terms.setflags(write=False)
                 env._notify_step()
-        return truncated
+        return out
