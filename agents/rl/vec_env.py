@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.planners.errors import InputError
+from antmarch.planners.jit import njit
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv
@@ -26,6 +27,40 @@ except ImportError as exc:  # pragma: no cover - the message is the point
     ) from exc
 
 __all__ = ["ArrayVecEnv", "BatchedVecEnv"]
+
+
+@njit(cache=True, error_model="numpy")
+def _slot_results(obs, rewards, alive, ended, cols, returns, lengths):
+    """A batched step as the slots see it, in one pass and in fresh arrays (as SB3's vector envs
+    return theirs): the observations (E * k, D) float32 and rewards (E * k,) float32 of the agents
+    ``cols`` of each copy, the slots' dones (E * k,), whether each copy's episode ended for its
+    slots (E,) (it ``ended``, or none of its slots' agents is ``alive``), and how many did.
+    Adds the rewards to ``returns`` (E, k) and one step to ``lengths`` (E,)."""
+    n_envs = obs.shape[0]
+    k = cols.shape[0]
+    dim = obs.shape[2]
+    slot_obs = np.empty((n_envs * k, dim), dtype=np.float32)
+    slot_rewards = np.empty(n_envs * k, dtype=np.float32)
+    dones = np.empty(n_envs * k, dtype=np.bool_)
+    over = np.empty(n_envs, dtype=np.bool_)
+    count = 0
+    for e in range(n_envs):
+        walking = False
+        for s in range(k):
+            j = cols[s]
+            r = np.float32(rewards[e, j])
+            slot_rewards[e * k + s] = r
+            returns[e, s] += r
+            for d in range(dim):
+                slot_obs[e * k + s, d] = obs[e, j, d]
+            walking |= alive[e, j]
+        lengths[e] += 1
+        o = ended[e] or not walking
+        over[e] = o
+        count += o
+        for s in range(k):
+            dones[e * k + s] = o
+    return slot_obs, slot_rewards, dones, over, count
 
 
 class _SlotMethods:
@@ -304,33 +339,35 @@ class BatchedVecEnv(_SlotMethods, VecEnv):
     def step_wait(self):
         vec = self.vector
         e, k = vec.num_envs, self.k
-        actions = self._actions.reshape(e, k, *self._full.shape[2:])
         full = self._full
-        cols = self._slot_cols
-        full[:, cols] = actions
-        if self.teams:
-            self._scripted_actions()
-        obs, rewards, _, truncs, alive = vec.step(full)
-        slot_rewards = rewards[:, cols].astype(np.float32)
-        slot_obs = obs[:, cols].copy()
-        self._returns += slot_rewards
-        self._lengths += 1
-        # a copy's episode ends for the slots when its last exposed agent has gone
-        over = vec.ended | ~alive[:, cols].any(axis=1)
+        actions = self._actions
+        if self.teams or k != vec.num_agents or actions.dtype != full.dtype:
+            full[:, self._slot_cols] = actions.reshape(e, k, *full.shape[2:])
+            if self.teams:
+                self._scripted_actions()
+            actions = full
+        else:  # every agent a slot, in order, already in the dtype of the actions' space
+            actions = actions.reshape(full.shape)
+        obs, rewards, _, truncs, alive = vec.step(actions)
+        slot_obs, slot_rewards, dones, over, n_over = _slot_results(
+            obs, rewards, alive, vec.ended, self._exposed_rows, self._returns, self._lengths
+        )
         infos: list[dict] = [{} for _ in range(self.num_envs)]
-        for i in np.flatnonzero(over):
-            if vec.ended[i]:
-                last_obs = vec.final_obs[i, self._exposed_rows]
-                status = vec.final_status[i]
-            else:  # scripted agents still walking: the copy is reset for the slots' sake
-                last_obs = slot_obs[i].copy()
-                status = vec.envs[i].status.copy()
-                vec.reset_copy(i, None)
-                slot_obs[i] = vec.obs[i, self._exposed_rows]
-            self._reset_team(i, None)
-            self._episode_end(i, infos[i * k : (i + 1) * k], last_obs, bool(truncs[i].any()), status)
-        dones = np.repeat(over, k)
-        return slot_obs.reshape(self.num_envs, -1), slot_rewards.reshape(-1), dones, infos
+        if n_over:
+            # a copy's episode ends for the slots when its last exposed agent has gone
+            by_copy = slot_obs.reshape(e, k, -1)
+            for i in np.flatnonzero(over):
+                if vec.ended[i]:
+                    last_obs = vec.final_obs[i, self._exposed_rows]
+                    status = vec.final_status[i]
+                else:  # scripted agents still walking: the copy is reset for the slots' sake
+                    last_obs = by_copy[i].copy()
+                    status = vec.envs[i].status.copy()
+                    vec.reset_copy(i, None)
+                    by_copy[i] = vec.obs[i, self._exposed_rows]
+                self._reset_team(i, None)
+                self._episode_end(i, infos[i * k : (i + 1) * k], last_obs, bool(truncs[i].any()), status)
+        return slot_obs, slot_rewards, dones, infos
 
     def _episode_end(self, i: int, info: list[dict], last_obs, truncated: bool, status: np.ndarray) -> None:
         success = status[self._exposed_rows] == self._success_code
