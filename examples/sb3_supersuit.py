@@ -4,9 +4,10 @@
     python examples/sb3_supersuit.py --exposure leaders --groups 1 --followers 9 --envs 4 \
         --timesteps 4096 --compare-native 3 [--record]
 
-With ``--compare-native RUNS`` it times SB3 PPO through SuperSuit's vector env and through the
-native one, runs alternating, and prints where each path's time goes as a table; ``--record``
-saves it as ``docs/results/sb3-paths-<exposure>.json`` for ``docs/training.md``.
+With ``--compare-native RUNS`` it times SB3 PPO through SuperSuit's vector env, through the native
+one (``ArrayVecEnv``) and through the batched one (``BatchedVecEnv``, every copy stepped in one
+call), runs alternating, and prints where each path's time goes as a table; ``--record`` saves it
+as ``docs/results/sb3-paths-<exposure>.json`` for ``docs/training.md``.
 
 Needs the ``rl`` extra (``pip install torch==2.13.0 -e ".[rl]"``). PettingZoo's SB3 recipe as its
 tutorial writes it: ``black_death_v3`` (agents leave early), ``pettingzoo_env_to_vec_env_v1``,
@@ -26,6 +27,7 @@ from antmarch.agents.cli.parser import Parser
 from antmarch.agents.output.tables import add_record_option, command_of, publish, table_from
 from antmarch.agents.policies import ACOLeader, ScriptedFollower
 from antmarch.agents.rl.sb3 import make_vec_env
+from antmarch.agents.rl.vec_env import BatchedVecEnv
 from antmarch.agents.team import ScriptedAgents
 from antmarch.envs import evacuation_v0
 
@@ -33,13 +35,32 @@ EXPOSURES = ("everyone", "leaders", "followers")
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def scripted(exposure: str) -> dict | None:
+    """The policies of the agents that are not trained, by name pattern (None: every agent trains)."""
+    if exposure == "leaders":
+        return {"follower_*": ScriptedFollower()}
+    if exposure == "followers":
+        return {"leader_*": ACOLeader()}
+    return None
+
+
 def make_env(exposure: str, groups: int, followers: int, max_cycles: int):
     env = evacuation_v0.parallel_env(n_groups=groups, n_followers=followers, max_cycles=max_cycles)
-    if exposure == "leaders":
-        return ScriptedAgents(env, {"follower_*": ScriptedFollower()})
-    if exposure == "followers":
-        return ScriptedAgents(env, {"leader_*": ACOLeader()})
-    return env
+    policies = scripted(exposure)
+    return env if policies is None else ScriptedAgents(env, policies)
+
+
+def make_batched(exposure: str, groups: int, followers: int, max_cycles: int, envs: int) -> BatchedVecEnv:
+    """The same slots as ``make_env``'s copies give, on the batched API."""
+    policies = None if exposure == "everyone" else functools.partial(scripted, exposure)
+    return BatchedVecEnv(
+        "evacuation_v0",
+        envs,
+        scripted=policies,
+        n_groups=groups,
+        n_followers=followers,
+        max_cycles=max_cycles,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> dict:
@@ -57,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         type=int,
         default=0,
         metavar="RUNS",
-        help="also time the native vector env: RUNS runs of each path, alternating, where the time goes",
+        help="also time the native and the batched vector envs: RUNS runs of each path, alternating, where the time goes",
     )
     add_record_option(parser)
     args = parser.parse_args(argv)
@@ -92,9 +113,14 @@ def compare_native(env_fn, args, argv: Sequence[str] | None = None) -> dict:
 
     slots = len(env_fn().possible_agents) * args.envs
     ppo = {"n_steps": args.n_steps, "batch_size": args.n_steps * slots // 4}
-    out = time_paths(env_fn, args.envs, args.timesteps, seed=args.seed, runs=args.compare_native, **ppo)
+    batched = functools.partial(
+        make_batched, args.exposure, args.groups, args.followers, args.max_cycles, args.envs
+    )
+    out = time_paths(
+        env_fn, args.envs, args.timesteps, seed=args.seed, runs=args.compare_native, batched=batched, **ppo
+    )
     rows = []
-    for name in ("supersuit", "native"):
+    for name in ("supersuit", "native", "batched"):
         m = out[f"{name}_median"]
         wall = m["wall_s"]
         rows.append(
@@ -125,8 +151,9 @@ def compare_native(env_fn, args, argv: Sequence[str] | None = None) -> dict:
         ),
         note=(
             f"native / supersuit: {out['ratio_env_steps_per_s']:.2f}x training, {out['ratio_env_only']:.2f}x "
-            f"stepping the vector env alone; a free env would make the native path at most "
-            f"{out['native_bound_if_env_free']:.2f}x (PPO's own time bounds it)."
+            f"stepping the vector env alone; batched / supersuit: {out['batched_ratio_env_steps_per_s']:.2f}x "
+            f"training, {out['batched_ratio_env_only']:.2f}x stepping alone; a free env would make the native "
+            f"path at most {out['native_bound_if_env_free']:.2f}x (PPO's own time bounds it)."
         ),
     )
     publish(table, ROOT, args.record)

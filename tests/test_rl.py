@@ -387,17 +387,32 @@ def test_ppo_trains_through_the_native_vector_env_with_its_seed():
 
 
 @pytest.mark.rl
-def test_both_sb3_paths_are_timed_in_one_run_with_where_the_time_goes():
+def test_the_sb3_paths_are_timed_in_one_run_with_where_the_time_goes():
+    from antmarch.agents.policies import ScriptedFollower
     from antmarch.agents.rl.bench_paths import time_paths
+    from antmarch.agents.rl.vec_env import BatchedVecEnv
 
-    out = time_paths(lambda: _exposure("leaders", max_cycles=20), 2, 64, runs=1, n_steps=32, batch_size=32)
-    for name in ("supersuit", "native"):
+    def batched():
+        scripted = lambda: {"follower_*": ScriptedFollower()}  # noqa: E731
+        return BatchedVecEnv("evacuation_v0", 2, scripted=scripted, n_groups=1, n_followers=3, max_cycles=20)
+
+    out = time_paths(
+        lambda: _exposure("leaders", max_cycles=20), 2, 64, runs=1, batched=batched, n_steps=32, batch_size=32
+    )
+    for name in ("supersuit", "native", "batched"):
         m = out[f"{name}_median"]
         assert m["env_steps"] == 64 and 0 < m["env_s"] < m["wall_s"] and 0 < m["update_s"] < m["wall_s"]
         assert m["collect_other_s"] > 0
-    s, n = out["supersuit_median"], out["native_median"]
+    s, n, b = out["supersuit_median"], out["native_median"], out["batched_median"]
     assert out["ratio_env_steps_per_s"] == pytest.approx(n["env_steps_per_s"] / s["env_steps_per_s"])
+    assert out["batched_ratio_env_steps_per_s"] == pytest.approx(b["env_steps_per_s"] / s["env_steps_per_s"])
+    assert out["batched_ratio_env_only"] == pytest.approx(
+        b["env_only_env_steps_per_s"] / s["env_only_env_steps_per_s"]
+    )
     # the bound is a ratio of two runs' times, which load can order either way in runs this short
     assert out["native_bound_if_env_free"] == pytest.approx(
         s["wall_s"] / (n["update_s"] + n["collect_other_s"])
+    )
+    assert "batched_ratio_env_steps_per_s" not in time_paths(
+        lambda: _exposure("leaders", max_cycles=20), 2, 32, runs=1, n_steps=16, batch_size=16
     )

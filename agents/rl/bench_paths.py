@@ -1,10 +1,12 @@
-"""SB3 PPO through SuperSuit and through the native vector env, timed in one run (extra ``rl``).
+"""SB3 PPO through SuperSuit, the native vector env and the batched one, timed in one run (extra ``rl``).
 
-:func:`time_paths` trains the same PPO (same seed, same env, same hyperparameters) through both
-vector envs, their runs alternating so that both see the same load, and splits each run's wall
-time into where it goes: stepping the vector env (``step_wait``: the env, the scripted agents
-and, on SuperSuit's path, the per-agent dicts), PPO's own work while collecting (the policy's
-forward pass, the rollout buffer) and PPO's update (``train``: the gradient epochs).
+:func:`time_paths` trains the same PPO (same seed, same env, same hyperparameters) through each
+vector env: SuperSuit's, the native :class:`~antmarch.agents.rl.vec_env.ArrayVecEnv` and, when
+given, the :class:`~antmarch.agents.rl.vec_env.BatchedVecEnv` on the batched API. Their runs
+alternate so that all see the same load, and each run's wall time is split into where it goes:
+stepping the vector env (``step_wait``: the env, the scripted agents and, on SuperSuit's path,
+the per-agent dicts), PPO's own work while collecting (the policy's forward pass, the rollout
+buffer) and PPO's update (``train``: the gradient epochs).
 """
 
 from __future__ import annotations
@@ -62,9 +64,21 @@ def _timed_run(
 
 
 def time_paths(
-    env_fn: Callable[[], Any], n_envs: int, timesteps: int, seed: int = 0, runs: int = 3, **ppo_kwargs: Any
+    env_fn: Callable[[], Any],
+    n_envs: int,
+    timesteps: int,
+    seed: int = 0,
+    runs: int = 3,
+    batched: Callable[[], Any] | None = None,
+    **ppo_kwargs: Any,
 ) -> dict[str, Any]:
-    """Both paths ``runs`` times each, alternating; per path the runs and their medians, and the ratios."""
+    """Each path ``runs`` times, alternating; per path the runs and their medians, and the ratios.
+
+    ``batched`` makes the batched path's vector env (a ``BatchedVecEnv`` of ``n_envs`` copies of
+    the env ``env_fn`` makes, with the same agents scripted); without it two paths are timed.
+    ``ratio_env_steps_per_s`` and ``ratio_env_only`` are the native path's over SuperSuit's (its
+    training rate, and its vector env's stepping alone), ``batched_ratio_*`` the batched path's.
+    """
     from antmarch.agents.rl.sb3 import make_vec_env
     from antmarch.agents.rl.vec_env import ArrayVecEnv
 
@@ -72,14 +86,20 @@ def time_paths(
         "supersuit": lambda: make_vec_env(env_fn, n_envs=n_envs),
         "native": lambda: ArrayVecEnv(env_fn, n_envs=n_envs),
     }
-    out: dict[str, Any] = {"supersuit": [], "native": []}
+    if batched is not None:
+        makers["batched"] = batched
+    out: dict[str, Any] = {name: [] for name in makers}
     for r in range(runs):
         for name, make in makers.items():
             out[name].append(_timed_run(make, n_envs, timesteps, seed + r, dict(ppo_kwargs)))
-    for name in ("supersuit", "native"):
+    for name in makers:
         out[f"{name}_median"] = {k: statistics.median(run[k] for run in out[name]) for k in out[name][0]}
-    s, n = out["supersuit_median"], out["native_median"]
-    out["ratio_env_steps_per_s"] = n["env_steps_per_s"] / s["env_steps_per_s"]
-    out["ratio_env_only"] = n["env_only_env_steps_per_s"] / s["env_only_env_steps_per_s"]
+    s = out["supersuit_median"]
+    for name in makers.keys() - {"supersuit"}:
+        m = out[f"{name}_median"]
+        prefix = "" if name == "native" else f"{name}_"
+        out[f"{prefix}ratio_env_steps_per_s"] = m["env_steps_per_s"] / s["env_steps_per_s"]
+        out[f"{prefix}ratio_env_only"] = m["env_only_env_steps_per_s"] / s["env_only_env_steps_per_s"]
+    n = out["native_median"]
     out["native_bound_if_env_free"] = s["wall_s"] / (n["update_s"] + n["collect_other_s"])
     return out
