@@ -22,7 +22,7 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from antmarch.agents.benchmark.consumers import RATIOS
+from antmarch.agents.benchmark.consumers import RATIOS, pool_line
 from antmarch.agents.cli import bench as cli_bench
 from antmarch.agents.output.tables import ResultTable, add_record_option, command_of, publish, table_from
 
@@ -79,7 +79,8 @@ def consumers_table(result: dict, command: str) -> ResultTable:
             if share is None
             else f"env.step at {c['agents']} agents spends {100 * share:.1f}% in its step kernels; the rest is "
             "reading the actions and building the dicts and infos."
-        ),
+        )
+        + ("" if "pool" not in c else f" {pool_line(c['pool'])}"),
     )
 
 

@@ -197,3 +197,11 @@ def test_consumer_loops_read_what_each_trainer_reads():
 
     assert 0.0 < out["kernel_share"] < 1.0
     assert evacuation.world_step is step.world_step
+    # the observation pool's gain: step-only runs with it on and off, alternating, and it on again after
+    from antmarch.envs.common import dicts
+
+    pool = out["pool"]
+    assert pool["pooling"] is dicts.POOLING is True and len(pool["on_runs"]) == len(pool["off_runs"]) == 3
+    ratios = np.array(pool["on_runs"]) / np.array(pool["off_runs"])
+    assert pool["gain"] == pytest.approx(np.median(ratios) - 1.0) and pool["goal"] == consumers.POOL_GOAL
+    assert "observation pool buys the step-only consumer" in consumers.pool_line(pool)

@@ -10,7 +10,10 @@ env, built off the clock. The actions are drawn before the clock, and each step'
 built inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in
 calls of the env's step kernels (dispatch included), from one more step-only run with those calls
 timed, so the figures beside it are not slowed by the timing (None for an env with no kernel listed
-in ``BenchDefaults.step_kernels`` of its spec).
+in ``BenchDefaults.step_kernels`` of its spec). ``pool`` is what the observation pool (which
+leans on CPython's reference counts, :data:`~antmarch.envs.common.dicts.POOLING`) buys the
+step-only consumer: more runs of it with the pool on and off, alternating, and the median of
+their per-run ratios; the pool stays only while it buys at least :data:`POOL_GOAL`.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONSUMERS", "RATIOS", "consumer_loops"]
+__all__ = ["CONSUMERS", "POOL_GOAL", "RATIOS", "consumer_loops", "pool_line"]
 
 CONSUMERS = {
     "step": "env.step alone; its result is dropped",
@@ -37,6 +40,9 @@ CONSUMERS = {
 RATIOS = "ratio: of the medians; by run: the median of each run's ratio to the peer's run beside it"
 
 _NO_INFO: dict = {}
+
+# The least gain on a consumer that keeps the observation pool, which leans on CPython's reference counts.
+POOL_GOAL = 0.10
 
 
 def _actions(env: Any, rng: np.random.Generator, agents: list[str]) -> list[dict]:
@@ -148,6 +154,45 @@ def _kernel_share(env: Any, steps: int, seed: int) -> float | None:
     return clock.seconds / spent if spent > 0.0 else None
 
 
+def _pool_gain(make_ours: Callable[[], Any], runs: int, steps: int, seed: int) -> dict[str, Any]:
+    """The step-only consumer with the observation pool on and off, ``runs`` of each, alternating."""
+    from antmarch.envs.common import dicts
+
+    if not dicts.POOLING:
+        return {"pooling": False}
+    on: list[float] = []
+    off: list[float] = []
+    try:
+        for r in range(runs):
+            for pooling, rates in ((True, on), (False, off)):
+                dicts.POOLING = pooling
+                env = make_ours()
+                rates.append(_loop(env, steps, "step", seed + r))
+                env.close()
+    finally:
+        dicts.POOLING = True
+    return {
+        "pooling": True,
+        "on_agent_steps_per_s": statistics.median(on),
+        "off_agent_steps_per_s": statistics.median(off),
+        "on_runs": on,
+        "off_runs": off,
+        "gain": statistics.median(a / b for a, b in zip(on, off)) - 1.0,
+        "goal": POOL_GOAL,
+    }
+
+
+def pool_line(pool: dict[str, Any]) -> str:
+    """One sentence of the pool's gain, as the bench's printer and the recorded table say it."""
+    if not pool["pooling"]:
+        return "The observation pool is off: this interpreter's reference counts do not tell held arrays from free ones."
+    return (
+        f"The observation pool buys the step-only consumer {100 * pool['gain']:+.1f}% (pool on "
+        f"{pool['on_agent_steps_per_s']:,.0f}, off {pool['off_agent_steps_per_s']:,.0f} agent-steps/s; the "
+        f"median of {len(pool['on_runs'])} alternating run pairs; kept from {100 * pool['goal']:.0f}%)."
+    )
+
+
 def _load() -> float | None:
     try:
         return os.getloadavg()[0]
@@ -202,6 +247,7 @@ def consumer_loops(
     share_env = make_ours()
     out["kernel_share"] = _kernel_share(share_env, steps, seed)
     share_env.close()
+    out["pool"] = _pool_gain(make_ours, runs, steps, seed)
     for consumer in CONSUMERS:
         mine = rates[("ours", consumer)]
         row: dict[str, Any] = {"agent_steps_per_s": statistics.median(mine), "runs": mine}

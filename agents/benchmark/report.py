@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from antmarch.agents.benchmark.consumers import RATIOS
+from antmarch.agents.benchmark.consumers import RATIOS, pool_line
 
 __all__ = ["print_consumers", "print_table"]
 
@@ -143,3 +143,5 @@ def print_consumers(result: dict) -> None:
         print(
             f"env.step at {c['agents']} agents: {100 * share:.1f}% in its step kernels (the rest: reading the actions, building the dicts and infos)"
         )
+    if "pool" in c:
+        print(pool_line(c["pool"]))
