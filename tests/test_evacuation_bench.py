@@ -136,21 +136,31 @@ def test_cli_benchmarks_the_march_the_same_way(capsys):
     for row in c["consumers"].values():
         assert len(row["runs"]) == 3 and row["agent_steps_per_s"] == np.median(row["runs"]) > 0
         assert "ratio" not in row
-    # The same table as the evacuation's.
+    # The same tables as the evacuation's, as the docs show them (the recorder lays out the same)
+    from antmarch.agents.benchmark.tables import bench_tables
+
     _, printer = get_benchmark("mountain-march")
     printer(result)
     table = capsys.readouterr().out
     for text in (
         "mountain_march_v0 on paper",
         "agent-steps/s",
-        "consumers at 10 agents (no peer: not asked for (--no-peers))",
-        "consuming loop",
+        "mountain_march_v0 at 10 agents (no peer: not asked for (--no-peers))",
+        "Consuming: env.step",
         "step only",
         "API floor",
         "rgb_array perspective",
         "peak RSS",
     ):
         assert text in table
+    tables = bench_tables(result, None, "antmarch bench")
+    assert [t.name for t in tables] == [
+        "speed-mountain-march-v0-consumers",
+        "speed-mountain-march-v0",
+        "speed-mountain-march-v0-costs",
+    ]  # no peers measured: no table of them
+    for t in tables:
+        assert all(cell in table for row in t.rows for cell in row)
 
 
 def test_consumer_loops_read_what_each_trainer_reads():

@@ -159,11 +159,12 @@ def test_record_speed_lays_out_every_figure_the_bench_measured(capsys):
     module.main(["--env", "evacuation", "--runs", "3", "--steps", "3", "--counts", "10", "20", "--no-peers"])
     out = capsys.readouterr().out
     tables = out.split("<sub>")
-    assert len(tables) == 5  # the consumers, the counts, the peers and the costs, each with its command line
+    # the consumers, the counts and the costs, each with its command line (no peers measured: no table of them)
+    assert len(tables) == 4
     assert "| consumer | agent-steps/s |" in tables[0] and "(no peer: " in tables[0]
     for name in ("step", "sb3", "full", "hold"):
         assert f"\n| {name} | " in tables[0]
     counts = [line.split(" | ")[0] for line in tables[1].splitlines() if line[:4] in ("| 10", "| 20")]
     assert counts == ["| 10", "| 20"]
-    assert "| infos at 20 agents" in tables[3] and "| peak RSS of a fresh process" in tables[3]
-    assert out.count("python examples/record_speed.py --env evacuation --runs 3") == 4
+    assert "| infos at 20 agents" in tables[2] and "| peak RSS of a fresh process" in tables[2]
+    assert out.count("python examples/record_speed.py --env evacuation --runs 3") == 3

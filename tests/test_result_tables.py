@@ -106,3 +106,24 @@ def test_bad_tables_are_refused_naming_what_is_wrong(tmp_path):
     (tmp_path / "broken.json").write_text("{")
     with pytest.raises(InputError, match="not JSON"):
         load_table(tmp_path / "broken.json")
+
+
+def test_a_table_prints_for_a_terminal_with_its_columns_aligned_and_numbers_to_the_right():
+    table = ResultTable(
+        name="speed-x",
+        command="antmarch bench",
+        columns=("consumer", "agent-steps/s", "ratio"),
+        rows=(("step", "1,181,919", "1.80x"), ("a longer name", "716,303", "-")),
+        caption="evacuation_v0 at 1000 agents",
+        note="ratio: of the medians.",
+        facts={"commit": "abc1234"},
+    )
+    lines = table.text().splitlines()
+    assert lines[0] == "evacuation_v0 at 1000 agents" and lines[-1] == "ratio: of the medians."
+    assert lines[1:5] == [
+        "consumer       agent-steps/s  ratio",
+        "-------------  -------------  -----",
+        "step               1,181,919  1.80x",
+        "a longer name        716,303      -",
+    ]
+    assert "<sub>" not in table.text() and "abc1234" not in table.text()

@@ -189,7 +189,8 @@ def pool_line(pool: dict[str, Any]) -> str:
     return (
         f"The observation pool buys the step-only consumer {100 * pool['gain']:+.1f}% (pool on "
         f"{pool['on_agent_steps_per_s']:,.0f}, off {pool['off_agent_steps_per_s']:,.0f} agent-steps/s; the "
-        f"median of {len(pool['on_runs'])} alternating run pairs; kept from {100 * pool['goal']:.0f}%)."
+        f"median of {len(pool['on_runs'])} alternating run pairs). It stays while it buys a consumer at least "
+        f"{100 * pool['goal']:.0f}%."
     )
 
 

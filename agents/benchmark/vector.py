@@ -49,7 +49,7 @@ from antmarch.agents.benchmark.envs import PROBE_PRELUDE
 from antmarch.envs.registry import EnvSpec, registered
 from antmarch.planners.errors import InputError
 
-__all__ = ["GOALS", "print_bench", "run", "run_vector_bench", "vector_cases"]
+__all__ = ["GOALS", "run", "run_vector_bench", "vector_cases"]
 
 # The figures of the batched API itself, beside each case's goal (see goals()).
 PEER_GOALS = {"ratio_to_supersuit_10x8": 10.0, "rss_mb_4x1000": 400}
@@ -330,31 +330,3 @@ def run(args: Any) -> dict:
     if args.steps < 1:
         raise InputError(f"--steps: must be >= 1, got {args.steps}")
     return run_vector_bench(runs=args.runs, steps=args.steps, seed=args.seed, peers=args.peers)
-
-
-def print_bench(result: dict) -> None:
-    print(f"batched API (antmarch.envs.vector), {result['cores']} cores available")
-    goals = result["goals"]
-    for c in result["cases"]:
-        goal = c.get("goal")
-        print(
-            f"  {c['env']:<18} {c['num_envs']:>3} x {c['num_agents']:<5} {c['agent_steps_per_s']:>12,.0f} "
-            f"agent-steps/s ({c['per_core']:,.0f} per core, {c['threads']} threads; one thread "
-            f"{c['one_thread_agent_steps_per_s']:,.0f}{', fused' if c['fused'] else ''}), kernel share "
-            f"{100 * c['kernel_share']:.1f}%, load {c['load_1min_before']} -> {c['load_1min_after']}"
-            + (f"  [goal {goal:,}]" if goal else "")
-        )
-    s = result["supersuit"]
-    if "skipped" in s:
-        print(f"  SuperSuit: skipped ({s['skipped']})")
-    else:
-        print(
-            f"  {s['copies']} x {s['agents']} agents, env-steps/s: SuperSuit {s['supersuit_env_steps_per_s']:,.0f}, "
-            f"BatchedVecEnv {s['batched_sb3_env_steps_per_s']:,.0f} ({s['ratio']:.2f}x), VectorEnv "
-            f"{s['vector_env_steps_per_s']:,.0f} ({s['raw_ratio']:.2f}x), load {s['load_1min_before']} -> "
-            f"{s['load_1min_after']}  [goal {goals['ratio_to_supersuit_10x8']}x]"
-        )
-    print(
-        f"  peak RSS at 4 x 1000 (fresh process): {result['rss_mb']:.0f} MB (imports {result['rss']['imports_mb']:.0f} MB)"
-        f"  [goal <= {goals['rss_mb_4x1000']} MB]"
-    )

@@ -10,6 +10,7 @@ import importlib
 from typing import Any
 
 from antmarch.agents.benchmark.envs import get_benchmark
+from antmarch.agents.benchmark.report import print_table
 from antmarch.agents.evaluation.scenarios import ENV_HELP
 from antmarch.planners.errors import InputError
 
@@ -97,13 +98,9 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def print_text(result: dict, args: argparse.Namespace) -> None:
-    if getattr(args, "vector", False):
-        from antmarch.agents.benchmark import vector as bench_vector
-
-        return bench_vector.print_bench(result)
+    """The result as its tables (:mod:`antmarch.agents.benchmark.tables`), as docs/speed.md shows them."""
     if getattr(args, "crowd", False):
         from antmarch.envs.registry import get as get_spec
 
         return importlib.import_module(get_spec(args.env).bench.crowd_bench).print_bench(result)
-    _, printer = get_benchmark(args.env)
-    printer(result, args)
+    print_table(result, args)

@@ -50,6 +50,8 @@ __all__ = [
 ]
 
 NAME = re.compile(r"^[a-z0-9][a-z0-9-]*$")
+# a cell that reads as a number ("1,234", "1.80x", "56.7%", "+3", "-"), right-aligned in text()
+_NUMBER = re.compile(r"^([-+]?[0-9][0-9,]*(\.[0-9]+)?[x%]?|-)$")
 BLOCK = re.compile(r"<!-- results:(?P<name>[a-z0-9-]+) -->\n(?P<body>.*?)<!-- /results:(?P=name) -->", re.S)
 
 
@@ -86,6 +88,23 @@ class ResultTable:
         note = f"\n\n{self.note}" if self.note else ""
         tail = f"\n\n<sub>`{self.command}`" + (f"; {when}" if when else "") + "</sub>\n"
         return head + "\n".join(lines) + note + tail
+
+    def text(self) -> str:
+        """The table for a terminal: the caption, the columns aligned (numbers to the right), the note."""
+        widths = [max(len(str(c)) for c in col) for col in zip(self.columns, *self.rows)]
+        right = [
+            bool(self.rows) and all(_NUMBER.match(row[i]) for row in self.rows) for i in range(len(widths))
+        ]
+
+        def line(cells: Sequence[str]) -> str:
+            return "  ".join(
+                c.rjust(w) if r else c.ljust(w) for c, w, r in zip(map(str, cells), widths, right)
+            ).rstrip()
+
+        lines = [line(self.columns), "  ".join("-" * w for w in widths)] + [line(row) for row in self.rows]
+        head = f"{self.caption}\n" if self.caption else ""
+        note = f"\n{self.note}" if self.note else ""
+        return head + "\n".join(lines) + note + "\n"
 
     def to_json(self) -> dict[str, Any]:
         return {
