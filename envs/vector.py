@@ -101,6 +101,16 @@ _KERNEL_DTYPES = frozenset(
     )
 )
 
+
+def _kernel_readable(arr: np.ndarray) -> np.ndarray:
+    """``arr`` as the action kernels read it: in the machine's byte order, and float16 or
+    longdouble as float64 (as numpy casts them); the same values."""
+    if arr.dtype in _KERNEL_DTYPES:
+        return arr
+    native = arr.dtype.newbyteorder("=")
+    return arr.astype(native if native in _KERNEL_DTYPES else np.float64)
+
+
 # env module -> (module, class) of its batch kernel's driver, for the fused step
 _FUSED = {"evacuation_v0": ("antmarch.envs.evacuation.batch", "FusedEvacuation")}
 
@@ -327,9 +337,7 @@ class VectorEnv:
                 raise InputError(
                     f"actions: expected numbers of Box(-1, 1, (2,), float32), got dtype {arr.dtype}"
                 )
-            if arr.dtype not in _KERNEL_DTYPES:  # float16, longdouble: read as float64, as numpy casts them
-                arr = arr.astype(np.float64)
-            bad = batch_box_fractions(arr, self.alive, self._velocity)
+            bad = batch_box_fractions(_kernel_readable(arr), self.alive, self._velocity)
             if bad >= 0:
                 i, a = divmod(bad, self.num_agents)
                 why = (
@@ -343,7 +351,7 @@ class VectorEnv:
         else:
             if arr.dtype.kind not in "iu":
                 raise InputError(f"actions: expected integers of Discrete(9), got dtype {arr.dtype}")
-            bad = batch_discrete_fractions(arr, self.alive, self._table, self._velocity)
+            bad = batch_discrete_fractions(_kernel_readable(arr), self.alive, self._table, self._velocity)
             if bad >= 0:
                 i, a = divmod(bad, self.num_agents)
                 raise InputError(

@@ -182,7 +182,7 @@ def test_bad_continuous_actions_name_the_copy_and_the_agent():
 def test_actions_of_any_real_dtype_step_as_their_values_cast_to_float64():
     act = np.random.default_rng(3).uniform(-1, 1, (2, 3, 2))
     act[1, 2] = [1, -1]  # the bounds themselves are in the space
-    for dtype in (np.float16, np.float32, np.longdouble, np.int8, np.uint8):
+    for dtype in (np.float16, np.float32, np.dtype(">f4"), np.longdouble, np.int8, np.uint8):
         given = np.clip(act, 0, 1).astype(dtype) if dtype == np.uint8 else act.astype(dtype)
         vec, ref = _stepped_vec(), _stepped_vec()
         obs, *_ = vec.step(given)
@@ -203,6 +203,10 @@ def test_bad_discrete_actions_name_the_copy_and_the_agent():
         vec.step([[0, 1, 2], [3, 4, True]])
     with pytest.raises(InputError, match=r"expected shape \(2, 3\)"):
         vec.step(np.zeros((2, 3, 2), dtype=np.int64))
+    with pytest.raises(InputError, match=r"copy 1, agent 'follower_0_0': outside Discrete\(9\)"):
+        vec.step(np.array([[0, 1, 2], [3, 40, 5]], dtype=">i2"))  # any byte order
+    vec.step(np.array([[0, 1, 2], [3, 4, 5]], dtype=">i2"))
+    np.testing.assert_array_equal(vec._velocity[1, 1], vec._table[4])
 
 
 def test_make_refuses_bad_arguments_by_name():
