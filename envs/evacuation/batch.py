@@ -67,32 +67,28 @@ def batch_world_step(lo, hi, states, world, alive, act, weights, times, obs, rew
                 obs[e],
                 terms[e],
             )
-            some = False
             for k in range(n):
                 rewards[e, k] = r[k]
-                d = status[k] != ACTIVE and status[k] != WAITING
-                done[e, k] = d
-                some |= d
-            finished[e] = some
-            count += some
-            continue
-        a = np.empty((n, 2))
-        for k in range(n):
-            a[k, 0] = act[e, idx[k], 0]
-            a[k, 1] = act[e, idx[k], 1]
-        o = np.empty((n, dim), dtype=np.float32)
-        t = np.empty((n, n_terms))
-        r = world_step(pos, vel, fs, status, ahead, idx, a, p, weights, w, rays, times[e], False, o, t)
-        obs[e] = 0.0
-        rewards[e] = 0.0
-        terms[e] = 0.0
-        done[e] = False
+        else:
+            a = np.empty((n, 2))
+            for k in range(n):
+                a[k, 0] = act[e, idx[k], 0]
+                a[k, 1] = act[e, idx[k], 1]
+            o = np.empty((n, dim), dtype=np.float32)
+            t = np.empty((n, n_terms))
+            r = world_step(pos, vel, fs, status, ahead, idx, a, p, weights, w, rays, times[e], False, o, t)
+            obs[e] = 0.0
+            rewards[e] = 0.0
+            terms[e] = 0.0
+            done[e] = False
+            for k in range(n):
+                j = idx[k]
+                obs[e, j] = o[k]
+                rewards[e, j] = r[k]
+                terms[e, j] = t[k]
         some = False
         for k in range(n):
             j = idx[k]
-            obs[e, j] = o[k]
-            rewards[e, j] = r[k]
-            terms[e, j] = t[k]
             d = status[j] != ACTIVE and status[j] != WAITING
             done[e, j] = d
             some |= d
