@@ -75,7 +75,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.envs.common.actions import batch_box_fractions, batch_discrete_fractions
+from antmarch.envs.common.actions import batch_box_fractions, batch_discrete_fractions, kernel_readable
 from antmarch.planners.errors import InputError
 
 __all__ = ["THREADS_FROM_AGENTS", "VectorEnv", "make"]
@@ -84,33 +84,6 @@ __all__ = ["THREADS_FROM_AGENTS", "VectorEnv", "make"]
 THREADS_FROM_AGENTS = 1000
 
 _BOOL_TYPES = (bool, np.bool_)
-# the dtypes of actions that the batch's action kernels read as they are
-_KERNEL_DTYPES = frozenset(
-    np.dtype(t)
-    for t in (
-        np.float32,
-        np.float64,
-        np.int8,
-        np.int16,
-        np.int32,
-        np.int64,
-        np.uint8,
-        np.uint16,
-        np.uint32,
-        np.uint64,
-    )
-)
-
-
-def _kernel_readable(arr: np.ndarray) -> np.ndarray:
-    """``arr`` as the action kernels read it: in the machine's byte order, and float16 or
-    longdouble as float64 (as numpy casts them); the same values."""
-    if arr.dtype in _KERNEL_DTYPES:
-        return arr
-    native = arr.dtype.newbyteorder("=")
-    return arr.astype(native if native in _KERNEL_DTYPES else np.float64)
-
-
 # env module -> (module, class) of its batch kernel's driver, for the fused step
 _FUSED = {"evacuation_v0": ("antmarch.envs.evacuation.batch", "FusedEvacuation")}
 
@@ -337,7 +310,7 @@ class VectorEnv:
                 raise InputError(
                     f"actions: expected numbers of Box(-1, 1, (2,), float32), got dtype {arr.dtype}"
                 )
-            bad = batch_box_fractions(_kernel_readable(arr), self.alive, self._velocity)
+            bad = batch_box_fractions(kernel_readable(arr), self.alive, self._velocity)
             if bad >= 0:
                 i, a = divmod(bad, self.num_agents)
                 why = (
@@ -351,7 +324,7 @@ class VectorEnv:
         else:
             if arr.dtype.kind not in "iu":
                 raise InputError(f"actions: expected integers of Discrete(9), got dtype {arr.dtype}")
-            bad = batch_discrete_fractions(_kernel_readable(arr), self.alive, self._table, self._velocity)
+            bad = batch_discrete_fractions(kernel_readable(arr), self.alive, self._table, self._velocity)
             if bad >= 0:
                 i, a = divmod(bad, self.num_agents)
                 raise InputError(

@@ -24,7 +24,13 @@ from gymnasium import spaces
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
-__all__ = ["DISCRETE_DIRECTIONS", "ActionAdapter", "batch_box_fractions", "batch_discrete_fractions"]
+__all__ = [
+    "DISCRETE_DIRECTIONS",
+    "ActionAdapter",
+    "batch_box_fractions",
+    "batch_discrete_fractions",
+    "kernel_readable",
+]
 
 _S = float(np.sqrt(0.5))
 # A bool is not an action, alone or among integers (numpy would read True as 1).
@@ -81,6 +87,33 @@ def _packed_float32(values: list, n: int) -> np.ndarray | None:
     if not (np.abs(arr) <= 1.0).all():  # also false for NaN
         return None
     return arr.astype(np.float64)
+
+
+# the dtypes of actions that the batch's action kernels read as they are
+_KERNEL_DTYPES = frozenset(
+    np.dtype(t)
+    for t in (
+        np.float32,
+        np.float64,
+        np.int8,
+        np.int16,
+        np.int32,
+        np.int64,
+        np.uint8,
+        np.uint16,
+        np.uint32,
+        np.uint64,
+    )
+)
+
+
+def kernel_readable(arr: np.ndarray) -> np.ndarray:
+    """``arr`` as the action kernels read it: in the machine's byte order, and float16 or
+    longdouble as float64 (as numpy casts them); the same values."""
+    if arr.dtype in _KERNEL_DTYPES:
+        return arr
+    native = arr.dtype.newbyteorder("=")
+    return arr.astype(native if native in _KERNEL_DTYPES else np.float64)
 
 
 @njit(cache=True, error_model="numpy")
