@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -147,3 +148,34 @@ def test_missing_ray_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
     with pytest.raises(ImportError, match=r"'ray' extra"):
         run_tasks(TASKS[:1], executor="ray")
+
+
+def marks_done(i: int, delay: float, folder: str) -> int:
+    """Sleeps ``delay`` s, then leaves a file named ``i`` in ``folder``: a task seen to finish."""
+    time.sleep(delay)
+    with open(os.path.join(folder, str(i)), "w"):
+        pass
+    return i
+
+
+@pytest.mark.slow
+@NEEDS_RAY
+def test_a_ray_failure_lets_the_running_task_finish_starts_no_more_and_cancels_none(
+    ray_session, tmp_path, monkeypatch
+):
+    # Ray's cancel races with a task that is just finishing: it has aborted this process, and
+    # killed workers that had taken the next call's tasks. run_tasks must not call it.
+    def refuse(*args, **kwargs):
+        raise AssertionError("run_tasks called ray.cancel")
+
+    monkeypatch.setattr(ray_session, "cancel", refuse)
+    folder = str(tmp_path)
+    tasks = [Task(marks_done, (0, 1.0, folder), name="slow")]
+    tasks += [Task(fails_on, (1, 1), name="bad")]
+    tasks += [Task(marks_done, (i, 0.0, folder), name=f"later {i}") for i in range(2, 6)]
+    with pytest.raises(TaskError, match=r"task bad failed: ArithmeticError: task input 1 is bad"):
+        run_tasks(tasks, executor="ray", progress=False)
+    # the session has 2 CPUs: "slow" and "bad" ran; "slow" finished before the error came
+    assert sorted(os.listdir(folder)) == ["0"]
+    # and the session serves the next call whole
+    assert run_tasks(TASKS[:4], executor="ray", progress=False)[3]["seed"] == 3

@@ -12,6 +12,7 @@ bar goes to stderr when tqdm is installed.
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
 import pickle
@@ -127,7 +128,8 @@ def run_tasks(
           start method where the platform has it, else ``spawn``, so no worker inherits the parent's
           threads or locks. ``max_workers`` defaults to ``os.cpu_count()``.
         - ``"serial"``: every task in this process, one after the other (debugging, profiling).
-        - ``"ray"`` (extra ``ray``): one ``ray.remote`` task per item. ``address=None`` starts a local
+        - ``"ray"`` (extra ``ray``): one ``ray.remote`` task per item, no more of them submitted at
+          once than the session has CPUs. ``address=None`` starts a local
           Ray with ``num_cpus=max_workers`` (or joins the Ray already initialised in this process);
           ``address="auto"`` or ``"host:port"`` joins a cluster from one of its nodes (a remote
           ``"ray://host:port"`` client needs ``ray[client]`` too). Whatever Ray session ``run_tasks``
@@ -139,7 +141,9 @@ def run_tasks(
         ``"auto"`` or an address joins a cluster.
     progress: show a tqdm bar on stderr (when tqdm is installed).
 
-    Raises ``TaskError`` naming the first task that failed, ``ValueError`` on bad options or
+    When a task fails (in Ray, also when its worker dies), no task that has not started runs; the
+    ones running finish first, their results dropped. Raises ``TaskError`` naming the first task
+    that failed, ``ValueError`` on bad options or
     unpicklable tasks, and ``ImportError`` naming the ``ray`` extra when Ray is missing.
     """
     if executor not in EXECUTORS:
@@ -232,27 +236,38 @@ def _run_ray(
         ray.init(**init_kwargs)
         started = True
     remote_call = ray.remote(num_cpus=1, max_retries=0)(_call_task)
+    # No more tasks in flight than the session has CPUs, and none cancelled: Ray's cancel races
+    # with a task that is just finishing (it can abort this process, or kill the worker that
+    # has taken the next task). After a failure nothing more is submitted; the tasks already
+    # running finish, and their results are dropped.
+    slots = max(1, int(ray.cluster_resources().get("CPU", 1)))
     bar = _progress(len(tasks), desc, progress)
     try:
-        refs = [remote_call.remote(task) for task in tasks]
-        index = {ref: i for i, ref in enumerate(refs)}
         results: list[Any] = [None] * len(tasks)
-        pending = list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
+        queue = iter(range(len(tasks)))
+        running: dict[Any, int] = {}
+        failure: tuple[int, BaseException] | None = None
+        while True:
+            if failure is None:
+                for i in itertools.islice(queue, slots - len(running)):
+                    running[remote_call.remote(tasks[i])] = i
+            if not running:
+                break
+            done, _ = ray.wait(list(running), num_returns=1)
             for ref in done:
-                i = index[ref]
+                i = running.pop(ref)
                 try:
                     results[i] = ray.get(ref)
-                except ray.exceptions.RayTaskError as exc:
-                    for other in pending:
-                        ray.cancel(other, force=True)
+                except ray.exceptions.RayError as exc:  # the task raised, or its worker died
                     cause = exc.cause if getattr(exc, "cause", None) is not None else exc
-                    raise TaskError(
-                        f"task {tasks[i].name} failed: {type(cause).__name__}: {cause}"
-                    ) from cause
+                    if failure is None:
+                        failure = (i, cause)
+                    continue
                 if bar is not None:
                     bar.update(1)
+        if failure is not None:
+            i, cause = failure
+            raise TaskError(f"task {tasks[i].name} failed: {type(cause).__name__}: {cause}") from cause
         return results
     finally:
         if bar is not None:
