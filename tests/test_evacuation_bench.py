@@ -6,6 +6,7 @@ import json
 import resource
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -195,13 +196,14 @@ def test_consumer_loops_read_what_each_trainer_reads():
     env = Watched()
     for consumer, expected in (("step", []), ("sb3", ["episode", "is_success"] * 6), ("full", ["*"] * 6)):
         reads.clear()
-        assert consumers._loop(env, 1, consumer, 0) > 0
+        assert consumers._loop(env, 1, consumer, 0).rate > 0
         assert reads == expected, consumer
     out = consumers.consumer_loops(
         lambda: evacuation_v0.parallel_env(n_followers=3), 3, 4, 0, with_peer=False
     )
     assert out["peer"] is None and out["peer_reason"] == "not asked for (--no-peers)" and out["agents"] == 4
     assert all(len(row["runs"]) == 3 for row in out["consumers"].values())
+    assert all(set(row["us_per_step"]) == {"actions", "step", "reading"} for row in out["consumers"].values())
     # the share of env.step in its kernel, from a run with the kernel's calls timed, then put back
     from antmarch.envs.evacuation import evacuation, step
 
@@ -215,3 +217,36 @@ def test_consumer_loops_read_what_each_trainer_reads():
     ratios = np.array(pool["on_runs"]) / np.array(pool["off_runs"])
     assert pool["gain"] == pytest.approx(np.median(ratios) - 1.0) and pool["goal"] == consumers.POOL_GOAL
     assert "observation pool buys the step-only consumer" in consumers.pool_line(pool)
+
+
+def test_consumer_loops_split_each_step_into_actions_env_step_and_reading():
+    from antmarch.agents.benchmark import consumers
+    from antmarch.envs import evacuation_v0
+
+    class Slow:  # env.step takes at least 4 ms, and reading an info key 1 ms
+        def __init__(self) -> None:
+            self.env = evacuation_v0.parallel_env(n_groups=2, n_followers=2)
+
+        def __getattr__(self, name):
+            return getattr(self.env, name)
+
+        def step(self, actions):
+            time.sleep(0.004)
+            obs, rew, te, tr, infos = self.env.step(actions)
+            return obs, rew, te, tr, {a: SlowInfo(i) for a, i in infos.items()}
+
+    class SlowInfo(dict):
+        def get(self, key, default=None):
+            time.sleep(0.001)
+            return dict.get(self, key, default)
+
+    for consumer in ("step", "sb3"):
+        t = consumers._loop(Slow(), 5, consumer, 0)
+        per_step = 6 / t.rate * 1e6  # 6 agents a step
+        assert t.step_us >= 4000 and 0 < t.actions_us < 1000
+        if consumer == "step":
+            assert t.reading_us == 0.0
+        else:  # two keys of each of 6 infos
+            assert 12_000 <= t.reading_us < 12_000 + 4000
+        # the parts are the loop, but for its own bookkeeping
+        assert 0.97 * per_step <= t.actions_us + t.step_us + t.reading_us <= per_step

@@ -5,7 +5,10 @@ agents, where installed) under each of :data:`CONSUMERS`, runs alternating (ours
 each consumer in turn) so that a load that drifts over the benchmark falls on both, and reports the
 medians of agent-steps/s, each consumer's ratio of the medians (``ratio``) and the median of its
 per-run ratios (``run_ratio``: each run over the peer's run beside it, which a machine whose speed
-changes between runs sways less), and the load average before and after. Each loop runs on a new
+changes between runs sways less), and the load average before and after. ``us_per_step`` (and
+``peer_us_per_step``) splits a loop's time per step into building the action dict, ``env.step``
+and the consumer's reading of its result (medians over runs), so a ratio that falls short shows
+where: in the step, or in the reading, which is the same code on both sides. Each loop runs on a new
 env, built off the clock. The actions are drawn before the clock, and each step's action dict is
 built inside it, as a trainer builds it. ``kernel_share`` is the share of ``env.step`` spent in
 calls of the env's step kernels (dispatch included), from one more step-only run with those calls
@@ -23,11 +26,11 @@ import os
 import statistics
 import time
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["CONSUMERS", "POOL_GOAL", "RATIOS", "consumer_loops", "pool_line"]
+__all__ = ["CONSUMERS", "POOL_GOAL", "RATIOS", "LoopTime", "consumer_loops", "pool_line"]
 
 CONSUMERS = {
     "step": "env.step alone; its result is dropped",
@@ -60,18 +63,34 @@ def _actions(env: Any, rng: np.random.Generator, agents: list[str]) -> list[dict
     return pools
 
 
-def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
-    """Agent-steps/s of ``steps`` steps of ``env`` consumed as ``consumer`` (one of CONSUMERS)."""
+class LoopTime(NamedTuple):
+    """One consuming loop: its agent-steps/s, and its mean µs per step in each of its parts."""
+
+    rate: float
+    actions_us: float  # building the step's action dict
+    step_us: float  # env.step
+    reading_us: float  # the consumer reading the step's result
+
+
+def _loop(env: Any, steps: int, consumer: str, seed: int) -> LoopTime:
+    """``steps`` steps of ``env`` consumed as ``consumer`` (one of CONSUMERS), timed whole and by part."""
     env.reset(seed=seed)
     pools = _actions(env, np.random.default_rng(seed), list(env.agents))
     kept = []
     count = n = 0
-    t0 = time.perf_counter()
+    spent_actions = spent_step = spent_reading = 0.0
+    clock = time.perf_counter
+    t0 = clock()
     while n < steps and env.agents:
+        ta = clock()
         pool = pools[n % 8]
         acts = {a: pool[a] for a in env.agents}
         count += len(acts)
+        tb = clock()
         out = env.step(acts)
+        tc = clock()
+        spent_actions += tb - ta
+        spent_step += tc - tb
         n += 1
         if consumer == "step":
             continue
@@ -90,7 +109,10 @@ def _loop(env: Any, steps: int, consumer: str, seed: int) -> float:
             copies = [dict(infos.get(a, _NO_INFO)) for a in names]
             if consumer == "hold":
                 kept.append((obs, rewards, terms, truncs, infos, copies))
-    return count / (time.perf_counter() - t0)
+        spent_reading += clock() - tc
+    total = clock() - t0
+    per = 1e6 / max(n, 1)
+    return LoopTime(count / total, spent_actions * per, spent_step * per, spent_reading * per)
 
 
 class KernelClock:
@@ -167,7 +189,7 @@ def _pool_gain(make_ours: Callable[[], Any], runs: int, steps: int, seed: int) -
             for pooling, rates in ((True, on), (False, off)):
                 dicts.POOLING = pooling
                 env = make_ours()
-                rates.append(_loop(env, steps, "step", seed + r))
+                rates.append(_loop(env, steps, "step", seed + r).rate)
                 env.close()
     finally:
         dicts.POOLING = True
@@ -192,6 +214,13 @@ def pool_line(pool: dict[str, Any]) -> str:
         f"median of {len(pool['on_runs'])} alternating run pairs). It stays while it buys a consumer at least "
         f"{100 * pool['goal']:.0f}%."
     )
+
+
+def _parts(times: list[LoopTime]) -> dict[str, float]:
+    """The median over runs of each part's µs per step."""
+    return {
+        part: statistics.median(getattr(t, f"{part}_us") for t in times) for part in ("actions", "step", "reading")
+    }
 
 
 def _load() -> float | None:
@@ -220,11 +249,11 @@ def consumer_loops(
     ours = make_ours()
     peer = None if battle_v4 is None else make_peer()
     load_before = _load()
-    rates: dict[tuple[str, str], list[float]] = {}
+    loops: dict[tuple[str, str], list[LoopTime]] = {}
 
     def run(side: str, make: Callable[[], Any], consumer: str, r: int) -> None:
         env = make()  # a new env per loop: no run inherits the pools or the heap another left
-        rates.setdefault((side, consumer), []).append(_loop(env, steps, consumer, seed + r))
+        loops.setdefault((side, consumer), []).append(_loop(env, steps, consumer, seed + r))
         env.close()
 
     for r in range(runs):
@@ -250,12 +279,17 @@ def consumer_loops(
     share_env.close()
     out["pool"] = _pool_gain(make_ours, runs, steps, seed)
     for consumer in CONSUMERS:
-        mine = rates[("ours", consumer)]
-        row: dict[str, Any] = {"agent_steps_per_s": statistics.median(mine), "runs": mine}
+        mine = [t.rate for t in loops[("ours", consumer)]]
+        row: dict[str, Any] = {
+            "agent_steps_per_s": statistics.median(mine),
+            "runs": mine,
+            "us_per_step": _parts(loops[("ours", consumer)]),
+        }
         if peer is not None:
-            theirs = rates[("peer", consumer)]
+            theirs = [t.rate for t in loops[("peer", consumer)]]
             row["peer_agent_steps_per_s"] = statistics.median(theirs)
             row["peer_runs"] = theirs
+            row["peer_us_per_step"] = _parts(loops[("peer", consumer)])
             row["ratio"] = row["agent_steps_per_s"] / row["peer_agent_steps_per_s"]
             # each run against the peer's run beside it, as the head-to-head figures are taken
             row["run_ratio"] = statistics.median(a / b for a, b in zip(mine, theirs))

@@ -53,6 +53,16 @@ def _rate(x: float | None) -> str:
     return "-" if x is None else f"{x:,.0f}"
 
 
+# What the "µs a step" columns of the consumers table hold.
+SPLIT = "µs a step: building the action dict + env.step + the loop's reading of the result, medians over runs"
+
+
+def _split(parts: dict[str, float] | None) -> str:
+    if parts is None:
+        return "-"
+    return " + ".join(f"{parts[k]:,.0f}" for k in ("actions", "step", "reading"))
+
+
 def consumers_table(result: dict, command: str) -> ResultTable:
     c = result["consumers"]
     goals = result.get("goals", {})
@@ -70,6 +80,8 @@ def consumers_table(result: dict, command: str) -> ResultTable:
                 "-" if ratio is None else f"{ratio:.2f}x",
                 "-" if ratio is None else f"{row['run_ratio']:.2f}x",
                 "" if g is None else f"{g:.1f}x",
+                _split(row.get("us_per_step")),
+                _split(row.get("peer_us_per_step")),
                 c["loops"][name],
             )
         )
@@ -78,7 +90,17 @@ def consumers_table(result: dict, command: str) -> ResultTable:
     return table_from(
         f"speed-{_slug(result['env'])}-consumers",
         command,
-        ("consumer", "agent-steps/s", c["peer"] or "peer", "ratio", "by run", "goal", "what it reads"),
+        (
+            "consumer",
+            "agent-steps/s",
+            c["peer"] or "peer",
+            "ratio",
+            "by run",
+            "goal",
+            "µs a step",
+            f"{c['peer'] or 'peer'}, µs a step",
+            "what it reads",
+        ),
         rows,
         caption=(
             f"{result['env']} at {c['agents']} agents "
@@ -90,6 +112,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
             + f", medians of {c['runs']} runs of {c['steps_per_run']} steps; load average {load} (before, after)"
         ),
         note=(f"{RATIOS}. " if c["peer"] else "")
+        + f"{SPLIT}. "
         + (
             ""
             if share is None
