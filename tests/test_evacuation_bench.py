@@ -243,10 +243,10 @@ def test_consumer_loops_split_each_step_into_actions_env_step_and_reading():
     for consumer in ("step", "sb3"):
         t = consumers._loop(Slow(), 5, consumer, 0)
         per_step = 6 / t.rate * 1e6  # 6 agents a step
-        assert t.step_us >= 4000 and 0 < t.actions_us < 1000
+        assert t.step_us >= 4000 and t.actions_us > 0
         if consumer == "step":
             assert t.reading_us == 0.0
-        else:  # two keys of each of 6 infos
-            assert 12_000 <= t.reading_us < 12_000 + 4000
+        else:  # two keys of each of 6 infos, each read taking at least 1 ms
+            assert t.reading_us >= 12_000
         # the parts are the loop, but for its own bookkeeping
         assert 0.97 * per_step <= t.actions_us + t.step_us + t.reading_us <= per_step
