@@ -219,7 +219,8 @@ def pool_line(pool: dict[str, Any]) -> str:
 def _parts(times: list[LoopTime]) -> dict[str, float]:
     """The median over runs of each part's µs per step."""
     return {
-        part: statistics.median(getattr(t, f"{part}_us") for t in times) for part in ("actions", "step", "reading")
+        part: statistics.median(getattr(t, f"{part}_us") for t in times)
+        for part in ("actions", "step", "reading")
     }
 
 
