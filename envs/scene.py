@@ -45,7 +45,7 @@ from antmarch.planners.geometry import coordinate_tolerance
 from antmarch.planners.validation import is_number
 
 __all__ = ["Exit", "Fire", "Measure", "Obstacle", "Region", "Scene", "SceneError", "builtin_scenes"]
-__all__ += ["MAX_SPREAD_RATE", "load_scene", "number_array"]
+__all__ += ["MAX_COORDINATE", "MAX_SPREAD_RATE", "load_scene", "number_array"]
 
 _SCENE_KEYS = {"name", "units", "bounds", "obstacles", "start", "goal", "links", "exits", "fires", "spawn"}
 _SCENE_KEYS |= {"clearance", "measure"}
@@ -56,6 +56,9 @@ _FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
 # scene units per second: a fire's growth stays far inside the float range over any episode
 # (max_cycles steps), where a grown outline is still a polygon
 MAX_SPREAD_RATE = 1e6
+# The largest coordinate a scene may hold, in its units: squared distances and the geometry's
+# cross products stay far from overflow, and float64 still resolves 1e-4 of a unit there.
+MAX_COORDINATE = 1e12
 _MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
@@ -265,7 +268,7 @@ def parse_scene(data: Any, source: str = "<dict>") -> Scene:
         raise SceneError(str(exc)) from None
     for key, pt in (("start", start), ("goal", goal)):
         _check_endpoint(key, pt, bounds, shapes, obstacles, clearance)
-    links = _links(data["links"], eps) if "links" in data else None
+    links = _links(data["links"], bounds, eps) if "links" in data else None
     near = (bounds, tree, shapes, eps)
     exits = [Exit(name=nm, polygon=pl) for nm, pl in _named_polygons(data, "exits", "exit", *near)]
     fires = [
@@ -300,6 +303,10 @@ def _units_bounds_clearance(data: dict) -> tuple[str, tuple[float, float, float,
         raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(raw)}")
     if not (b[2] > b[0] and b[3] > b[1]):
         raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {show(raw)}")
+    if np.abs(b).max() > MAX_COORDINATE:
+        raise SceneError(
+            f"bounds: every coordinate must be within +-{MAX_COORDINATE:g} {units}, got {show(raw)}"
+        )
     clearance = data.get("clearance", 0.0)
     if not is_number(clearance):
         raise SceneError(f"clearance: expected a number, got {show(clearance)}")
@@ -364,12 +371,19 @@ def _check_endpoint(
                 )
 
 
-def _links(raw: Any, eps: float) -> np.ndarray:
-    """The MAKLINK free links ``[[[x1, y1], [x2, y2]], ...]``, each of two distinct points."""
+def _links(raw: Any, bounds: tuple[float, ...], eps: float) -> np.ndarray:
+    """The MAKLINK free links ``[[[x1, y1], [x2, y2]], ...]``, each of two distinct points within
+    the bounds (a link's endpoints lie on obstacles or on the border)."""
     links = floats(raw, "links", depth=3)
     if links.ndim != 3 or links.shape[1:] != (2, 2):
         raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
+    xmin, ymin, xmax, ymax = bounds
     for k, (p, q) in enumerate(links):
+        for end in (p, q):
+            if not (xmin - eps <= end[0] <= xmax + eps and ymin - eps <= end[1] <= ymax + eps):
+                raise SceneError(
+                    f"links[{k}]: the endpoint {end.tolist()} lies outside the bounds {list(bounds)}"
+                )
         # an absolute tolerance from the scene's scale: np.allclose's relative one grows with
         # the distance from the origin (40 m counted as nothing 1e12 m away)
         if math.hypot(*(q - p)) <= eps:
