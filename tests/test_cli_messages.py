@@ -271,8 +271,24 @@ REFUSALS = [
 ]
 
 
+# A missing PPO file is refused as such only where the rl extra is installed (without it, the
+# missing extra is what the refusal names: the test below).
+_NEEDS_RL = ("ppo:",)
+
+
 @pytest.mark.parametrize("json_flag", [[], ["--json"]], ids=["text", "json"])
-@pytest.mark.parametrize("argv, message", REFUSALS, ids=[" ".join(a) for a, _ in REFUSALS])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        pytest.param(
+            argv,
+            message,
+            id=" ".join(argv),
+            marks=[pytest.mark.rl] if any(k in a for a in argv for k in _NEEDS_RL) else [],
+        )
+        for argv, message in REFUSALS
+    ],
+)
 def test_every_refusal_is_one_line_and_exit_2(tmp_path, capsys, argv, message, json_flag):
     missing = str(tmp_path / "missing")
     argv = [a.format(missing=missing) for a in argv] + json_flag
@@ -289,7 +305,13 @@ def test_every_refusal_is_one_line_and_exit_2(tmp_path, capsys, argv, message, j
     "argv, module, install",
     [
         (["rollout", "--team", "ppo:x.zip"], "stable_baselines3", 'pip install torch==2.13.0 "antmarch[rl]"'),
-        (["compare", "--policies", "ppo:x.zip"], "torch", 'pip install torch==2.13.0 "antmarch[rl]"'),
+        # torch alone missing: the rest of the extra must be there
+        pytest.param(
+            ["compare", "--policies", "ppo:x.zip"],
+            "torch",
+            'pip install torch==2.13.0 "antmarch[rl]"',
+            marks=pytest.mark.rl("stable_baselines3", "supersuit"),
+        ),
         (["compare", "--executor", "ray", "--policies", "random"], "ray", 'pip install "antmarch[ray]"'),
     ],
 )
