@@ -41,11 +41,11 @@ from antmarch.envs.values import (
     show,
 )
 from antmarch.planners.budget import MAX_POLYGONS, MAX_VERTICES, check_budget
-from antmarch.planners.geometry import coordinate_tolerance
+from antmarch.planners.geometry import check_span, coordinate_tolerance
 from antmarch.planners.validation import is_number
 
 __all__ = ["Exit", "Fire", "Measure", "Obstacle", "Region", "Scene", "SceneError", "builtin_scenes"]
-__all__ += ["MAX_COORDINATE", "MAX_SPREAD_RATE", "load_scene", "number_array"]
+__all__ += ["MAX_SPREAD_RATE", "load_scene", "number_array"]
 
 _SCENE_KEYS = {"name", "units", "bounds", "obstacles", "start", "goal", "links", "exits", "fires", "spawn"}
 _SCENE_KEYS |= {"clearance", "measure"}
@@ -56,9 +56,6 @@ _FIRE_KEYS = {"name", "polygon", "center", "radius", "spread_rate"}
 # scene units per second: a fire's growth stays far inside the float range over any episode
 # (max_cycles steps), where a grown outline is still a polygon
 MAX_SPREAD_RATE = 1e6
-# The largest coordinate a scene may hold, in its units: squared distances and the geometry's
-# cross products stay far from overflow, and float64 still resolves 1e-4 of a unit there.
-MAX_COORDINATE = 1e12
 _MEASURE_KEYS = {"name", "line", "polygon"}
 # A circular fire is stored as a polygon with this many vertices, so that every
 # consumer (planners treating fire as an obstacle, renderers) sees one shape type.
@@ -303,10 +300,10 @@ def _units_bounds_clearance(data: dict) -> tuple[str, tuple[float, float, float,
         raise SceneError(f"bounds: expected [xmin, ymin, xmax, ymax], got {show(raw)}")
     if not (b[2] > b[0] and b[3] > b[1]):
         raise SceneError(f"bounds: need xmax > xmin and ymax > ymin, got {show(raw)}")
-    if np.abs(b).max() > MAX_COORDINATE:
-        raise SceneError(
-            f"bounds: every coordinate must be within +-{MAX_COORDINATE:g} {units}, got {show(raw)}"
-        )
+    try:  # before any polygon is read: shapely's tests of them overflow past this span
+        check_span(b, units)
+    except ValueError as exc:
+        raise SceneError(str(exc)) from None
     clearance = data.get("clearance", 0.0)
     if not is_number(clearance):
         raise SceneError(f"clearance: expected a number, got {show(clearance)}")

@@ -28,12 +28,14 @@ from antmarch.planners.validation import is_number
 __all__ = [
     "CLEARANCE_JOINS",
     "CLEARANCE_QUAD_SEGS",
+    "MAX_SPAN",
     "MITRE_LIMIT",
     "REL_TOL",
     "coordinate_tolerance",
     "FreeSpace",
     "build_free_space",
     "check_bounds",
+    "check_span",
     "check_point",
     "check_polygons",
     "free_space",
@@ -62,6 +64,8 @@ REL_TOL = 1e-9
 # Coordinates must resolve the scene to this fraction of its scale, or it is refused.
 _MIN_RESOLUTION = 1e-7
 _ULPS = 64  # float64 steps of the largest coordinate that the tolerance is never below
+# The largest span of a scene's bounds: its squares (areas, squared distances) stay below 1e300.
+MAX_SPAN = 1e150
 
 
 def coordinate_tolerance(
@@ -73,7 +77,8 @@ def coordinate_tolerance(
     geometry (``arrays``: polygons and points), so that a vast floor around small obstacles
     does not make the tolerance as large as they are. The tolerance is ``REL_TOL * L``,
     and never below 64 float64 steps of the largest coordinate, so that it does not depend
-    on where the origin is. Coordinates so far from the origin that those steps exceed
+    on where the origin is. A span past :data:`MAX_SPAN` is a ``ValueError`` naming ``field``: its
+    areas and squared distances would overflow. Coordinates so far from the origin that those steps exceed
     ``1e-7 * L`` cannot hold the scene's geometry (the station 1e12 m from the origin is
     stepped by 1.2e-4 m): that is a ``ValueError`` naming ``field``.
     """
@@ -102,7 +107,22 @@ def coordinate_tolerance(
             f"a scene of scale {scale:.3g} {units} needs them within about {reach:.2g} {units} of the origin "
             "(move the origin into the scene)"
         )
+    check_span(b, units, field)
     return max(REL_TOL * scale, step)
+
+
+def check_span(bounds: Sequence[float], units: str = "m", field: str = "bounds") -> None:
+    """ValueError naming ``field`` when the span of ``bounds`` is past :data:`MAX_SPAN`, where the
+    scene's areas and squared distances overflow float64 (geometry built on them goes wrong
+    without a word: a buffer comes out empty, a polygon self-intersecting)."""
+    b = np.asarray(bounds, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = float(max(b[2] - b[0], b[3] - b[1]))
+    if not span <= MAX_SPAN:  # also true for inf and NaN
+        raise PlanError(
+            f"{field}: the span of the bounds {b.tolist()} is past {MAX_SPAN:g} {units}, "
+            "where areas and squared distances overflow float64"
+        )
 
 
 @dataclass(frozen=True, eq=False)

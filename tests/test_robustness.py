@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _scenes2d import enters_obstacle
+from shapely.geometry import Polygon
 
 from antmarch.envs import evacuation_v0, mountain_march_v0
 from antmarch.envs.scene import load_scene, parse_scene
@@ -239,6 +240,15 @@ def test_bounds_near_the_float_limit_are_refused():
     d["bounds"] = [-1e308, -1e308, 1e308, 1e308]
     d.pop("links")
     refused(r"^bounds: the span", parse_scene, d)
+
+
+@pytest.mark.parametrize("factor", [1e148, 1e300])
+def test_a_span_whose_areas_overflow_is_refused(factor):
+    # the station scaled by 1e300 (a span of 2e302) was accepted, with areas and buffers at inf
+    msg = refused(r"^bounds: the span", parse_scene, transformed(lambda v: v * factor, links=False))
+    assert "1e+150 m" in msg and "overflow" in msg
+    s = parse_scene(transformed(lambda v: v * 1e147, links=False))  # a span of 2e149: squares stay finite
+    assert all(np.isfinite(Polygon(o.polygon).area) for o in s.obstacles)
 
 
 def test_a_huge_terrain_cell_names_walk_cell():

@@ -137,10 +137,6 @@ def test_scene_from_file(tmp_path):
             _with(links=[[[5, 5], [5, 9]], [[5, 5], [1e302, 5]]]),
             r"^links\[1\]: the endpoint \[1e\+302, 5.0\] lies outside",
         ),
-        (
-            _with(bounds=[0, 0, 2e12, 100]),
-            r"^bounds: every coordinate must be within \+-1e\+12 m, got \[0, 0, 2000000000000.0, 100\]",
-        ),
         (_with(clearance=-1), r"^clearance: must be >= 0"),
         (_with(clearance="wide"), r"^clearance: expected a number"),
         (_with(clearance=15, start=[30, 30]), r"^start: .* closer than clearance=15 to obstacles\[0\]"),
