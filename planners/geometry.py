@@ -83,8 +83,7 @@ def coordinate_tolerance(
     stepped by 1.2e-4 m): that is a ``ValueError`` naming ``field``.
     """
     b = np.asarray(bounds, dtype=np.float64)
-    with np.errstate(over="ignore", invalid="ignore"):
-        span = float(max(b[2] - b[0], b[3] - b[1]))
+    span = _span(b)
     if not math.isfinite(span):
         raise PlanError(f"{field}: the span of the bounds {b.tolist()} overflows float64")
     pts = [np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in arrays]
@@ -107,8 +106,14 @@ def coordinate_tolerance(
             f"a scene of scale {scale:.3g} {units} needs them within about {reach:.2g} {units} of the origin "
             "(move the origin into the scene)"
         )
-    check_span(b, units, field)
+    _refuse_past_max_span(span, b, units, field)
     return max(REL_TOL * scale, step)
+
+
+def _span(b: np.ndarray) -> float:
+    """The longer side of bounds ``b`` (float64 [xmin, ymin, xmax, ymax]); inf when it overflows."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return float(max(b[2] - b[0], b[3] - b[1]))
 
 
 def check_span(bounds: Sequence[float], units: str = "m", field: str = "bounds") -> None:
@@ -116,8 +121,10 @@ def check_span(bounds: Sequence[float], units: str = "m", field: str = "bounds")
     scene's areas and squared distances overflow float64 (geometry built on them goes wrong
     without a word: a buffer comes out empty, a polygon self-intersecting)."""
     b = np.asarray(bounds, dtype=np.float64)
-    with np.errstate(over="ignore", invalid="ignore"):
-        span = float(max(b[2] - b[0], b[3] - b[1]))
+    _refuse_past_max_span(_span(b), b, units, field)
+
+
+def _refuse_past_max_span(span: float, b: np.ndarray, units: str, field: str) -> None:
     if not span <= MAX_SPAN:  # also true for inf and NaN
         raise PlanError(
             f"{field}: the span of the bounds {b.tolist()} is past {MAX_SPAN:g} {units}, "
@@ -199,9 +206,8 @@ def check_bounds(bounds: Sequence[float]) -> tuple[float, float, float, float]:
         raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax], got {bounds!r}") from None
     if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[2] > b[0] and b[3] > b[1]):
         raise PlanError(f"bounds: expected finite [xmin, ymin, xmax, ymax] with max > min, got {bounds!r}")
-    with np.errstate(over="ignore"):
-        if not np.all(np.isfinite(b[2:] - b[:2])):
-            raise PlanError(f"bounds: the span of {b.tolist()} overflows float64")
+    if not math.isfinite(_span(b)):
+        raise PlanError(f"bounds: the span of {b.tolist()} overflows float64")
     return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
 
