@@ -222,12 +222,22 @@ def load_scene(spec: str | Path | dict | Scene) -> Scene:
     return parse_scene(parse_json(text, source, SceneError), source=source)
 
 
-def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str) -> None:
+def _first_outside(points: np.ndarray, bounds: tuple[float, ...], tol: float = 0.0) -> np.ndarray | None:
+    """The first of ``points`` (k, 2) not within ``bounds`` widened by ``tol`` m (a NaN is not
+    within), or None."""
     xmin, ymin, xmax, ymax = bounds
-    lo = poly.min(axis=0)
-    hi = poly.max(axis=0)
-    if lo[0] < xmin or lo[1] < ymin or hi[0] > xmax or hi[1] > ymax:
-        raise SceneError(f"{field_name}: polygon leaves the bounds {list(bounds)}")
+    x, y = points[:, 0], points[:, 1]
+    out = ~((x >= xmin - tol) & (x <= xmax + tol) & (y >= ymin - tol) & (y <= ymax + tol))
+    return points[int(np.argmax(out))] if out.any() else None
+
+
+def _inside_bounds(poly: np.ndarray, bounds: tuple[float, ...], field_name: str) -> None:
+    """A polygon is held to the bounds exactly: the scene gives its vertices as they are."""
+    vertex = _first_outside(poly, bounds)
+    if vertex is not None:
+        raise SceneError(
+            f"{field_name}: polygon leaves the bounds {list(bounds)} (its vertex {vertex.tolist()})"
+        )
 
 
 def _not_inside_obstacles(
@@ -374,13 +384,14 @@ def _links(raw: Any, bounds: tuple[float, ...], eps: float) -> np.ndarray:
     links = floats(raw, "links", depth=3)
     if links.ndim != 3 or links.shape[1:] != (2, 2):
         raise SceneError("links: expected [[[x1, y1], [x2, y2]], ...]")
-    xmin, ymin, xmax, ymax = bounds
     for k, (p, q) in enumerate(links):
-        for end in (p, q):
-            if not (xmin - eps <= end[0] <= xmax + eps and ymin - eps <= end[1] <= ymax + eps):
-                raise SceneError(
-                    f"links[{k}]: the endpoint {end.tolist()} lies outside the bounds {list(bounds)}"
-                )
+        # within the scene's tolerance: an endpoint on the border may carry the rounding of
+        # whatever worked it out, where a polygon's vertices are given as they are
+        end = _first_outside(links[k], bounds, eps)
+        if end is not None:
+            raise SceneError(
+                f"links[{k}]: the endpoint {end.tolist()} lies outside the bounds {list(bounds)}"
+            )
         # an absolute tolerance from the scene's scale: np.allclose's relative one grows with
         # the distance from the origin (40 m counted as nothing 1e12 m away)
         if math.hypot(*(q - p)) <= eps:

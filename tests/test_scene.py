@@ -11,6 +11,7 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from antmarch.envs import SceneError, builtin_scenes, load_scene
+from antmarch.planners.geometry import coordinate_tolerance
 
 DATA = Path(__file__).parent / "data"
 GOOD = {
@@ -109,7 +110,8 @@ def test_scene_from_file(tmp_path):
         (_with(obstacles=[{"name": "X"}]), r"^obstacles\[0\]\.polygon: required"),
         (
             _with(obstacles=[{"polygon": [[90, 90], [120, 90], [120, 95]]}]),
-            r"^obstacles\[0\]\.polygon: .*leaves the bounds",
+            r"^obstacles\[0\]\.polygon: polygon leaves the bounds \[0\.0, 0\.0, 100\.0, 100\.0\] "
+            r"\(its vertex \[120\.0, 90\.0\]\)",
         ),
         (
             _with(
@@ -187,3 +189,21 @@ def test_with_changes_none_drops_an_optional_key():
     assert rebuilt.links is None and rebuilt.clearance == 1.0
     for a, b in zip(rebuilt.polygons, station.polygons, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_links_take_the_scenes_tolerance_at_the_border_and_polygons_none():
+    """A link's endpoint on the border may carry rounding, so it is held to the bounds within
+    the scene's coordinate tolerance; a polygon's vertices are given as they are, and held to
+    the bounds exactly. Past the tolerance, a link is refused by its endpoint."""
+    geometry = [np.array(GOOD["obstacles"][0]["polygon"], float), np.array(GOOD["start"], float)]
+    eps = coordinate_tolerance(GOOD["bounds"], [*geometry, np.array(GOOD["goal"], float)])
+    assert 0.0 < eps < 1e-3
+    near = 100.0 + 0.5 * eps
+    scene = load_scene(_with(links=[[[60, 50], [near, 50]]]))
+    assert scene.links[0, 1, 0] == near
+    with pytest.raises(SceneError, match=r"^links\[0\]: the endpoint \[100\.001, 50\.0\] lies outside"):
+        load_scene(_with(links=[[[60, 50], [100.001, 50]]]))
+    with pytest.raises(SceneError, match=r"^links: values must be finite"):
+        load_scene(_with(links=[[[60, 50], [float("nan"), 50]]]))
+    with pytest.raises(SceneError, match=r"^obstacles\[0\]\.polygon: polygon leaves the bounds .*its vertex"):
+        load_scene(_with(obstacles=[{"polygon": [[90, 90], [near, 90], [near, 95]]}]))
