@@ -137,6 +137,35 @@ def bundle(*values: Any) -> Any:
     return List([tuple(values)])
 
 
+class KeptBundle:
+    """A :func:`bundle` kept while its values are the same objects: ``kept.of(a, b, c)`` returns
+    the bundle made for them, and makes a new one only when one of them is another object.
+
+    An env that calls its kernel every step with the same state arrays and world (the same
+    objects until a reset or a repack gives new ones) so pays one type look-up for them all,
+    against one per array and namedtuple field: about 8 µs a step on a 2-core machine, an
+    eighth of a 10-agent step. A kept bundle pickles and copies empty (a typed List does not
+    pickle), and the next call makes it again.
+    """
+
+    __slots__ = ("_bundle", "_values")
+
+    def __init__(self) -> None:
+        self._values: tuple = ()
+        self._bundle: Any = None
+
+    def of(self, *values: Any) -> Any:
+        """The bundle of ``values``, made again if any of them is not the object it was made of."""
+        kept = self._values
+        if len(values) != len(kept) or any(a is not b for a, b in zip(values, kept)):
+            self._bundle = bundle(*values)
+            self._values = values
+        return self._bundle
+
+    def __reduce__(self) -> tuple:
+        return (KeptBundle, ())
+
+
 def _compile_cached(fn: Callable, options: dict[str, Any]) -> Any:
     # numba's own cache=True walks a list of locations that ends in the __pycache__ beside the
     # module, and gives up with a RuntimeError where none is writable; antmarch's cache object

@@ -208,7 +208,7 @@ def test_consumer_loops_read_what_each_trainer_reads():
     from antmarch.envs.evacuation import evacuation, step
 
     assert 0.0 < out["kernel_share"] < 1.0
-    assert evacuation.world_step is step.world_step
+    assert evacuation.world_step_kept is step.world_step_kept
     # the observation pool's gain: step-only runs with it on and off, alternating, and it on again after
     from antmarch.envs.common import dicts
 

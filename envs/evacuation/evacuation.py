@@ -280,7 +280,7 @@ from antmarch.envs.evacuation.observations import observation_layout, observe, r
 from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
-from antmarch.envs.evacuation.step import world_step
+from antmarch.envs.evacuation.step import world_step_kept
 from antmarch.envs.scene import load_scene
 from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
@@ -596,23 +596,11 @@ class EvacuationEnv(WalkingEnv):
         measuring = self._measure.active
         if measuring:
             before = self._pos[self._idx]
-        rewards = world_step(
-            self._pos,
-            self._vel,
-            self._fs,
-            self._status,
-            self._ahead,
-            self._idx,
-            act,
-            self._kp,
-            self._weights,
-            self._kw,
-            self._rays,
-            t,
-            refresh,
-            obs,
-            terms,
-        )
+        kept = self._kept.of(
+            self._pos, self._vel, self._fs, self._status, self._ahead,
+            self._kp, self._weights, self._kw, self._rays,
+        )  # fmt: skip
+        rewards = world_step_kept(kept, self._idx, act, t, refresh, obs, terms)
         if measuring:
             after = self._pos
             period = self._episode.get("periodic")

@@ -88,7 +88,7 @@ SPEC = register(
             scripted=True,
             vector_cases=((4, 1000, 2_000_000), (64, 10, 1_000_000)),
             step_kernels=(
-                "antmarch.envs.evacuation.evacuation:world_step",
+                "antmarch.envs.evacuation.evacuation:world_step_kept",
                 "antmarch.envs.evacuation.batch:batch_world_step",  # the fused step of a batch
             ),
             vector_peers=True,

@@ -19,7 +19,7 @@ from antmarch.envs.evacuation.observations import observe
 from antmarch.envs.evacuation.rewards import reward_terms
 from antmarch.planners.jit import njit
 
-__all__ = ["world_step"]
+__all__ = ["world_step", "world_step_kept"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -96,3 +96,15 @@ def world_step(pos, vel, fs, status, ahead, idx, act, p, weights, w, rays, time_
         ahead[i] = a
     observe(pos, vel, fs, status, ahead, idx, p, w, rays, dirs, cand, ncand, use_cand, obs)
     return rewards
+
+
+# nogil, as world_step: the batched API steps copies on threads side by side.
+@njit(cache=True, error_model="numpy", nogil=True)
+def world_step_kept(kept, idx, act, time_now, refresh, obs, terms):
+    """:func:`world_step` with the env's state arrays, kernel params, weights, kernel world and ray
+    tables in one :class:`~antmarch.planners.jit.KeptBundle` ``kept`` (pos, vel, fs, status,
+    ahead, p, weights, w, rays): what the env calls each step, at one type look-up for them."""
+    pos, vel, fs, status, ahead, p, weights, w, rays = kept[0]
+    return world_step(
+        pos, vel, fs, status, ahead, idx, act, p, weights, w, rays, time_now, refresh, obs, terms
+    )

@@ -232,7 +232,7 @@ from antmarch.envs.mountain_march.observations import (
     observe,
     patch_offsets,
     score_step,
-    step_and_observe,
+    step_and_observe_kept,
 )
 from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig, kernel_params
 from antmarch.envs.mountain_march.spawn import lay_column
@@ -343,11 +343,13 @@ class MountainMarchEnv(WalkingEnv):
         in_view = np.empty(n, dtype=np.bool_)
         status = np.empty(n, dtype=np.int64)
         obs = self._dicts.new_observations(self._obs_dim)
-        step_and_observe(
-            self._pos, self._z, self._health, idx, act, self._fitness, self._active,
-            self.layout.column_ahead, self._spacing, self._kp, self._kw, self._time_frac(),
-            obs, gap, progress, climb, damage, length, in_view, status,
+        kept = self._kept.of(
+            self._pos, self._z, self._health, self._fitness, self._active, self.layout.column_ahead,
+            self._spacing, self._kp, self._kw,
         )  # fmt: skip
+        step_and_observe_kept(
+            kept, idx, act, self._time_frac(), obs, gap, progress, climb, damage, length, in_view, status
+        )
         terms = np.empty((n, len(REWARD_TERMS)))
         rewards = np.empty(n)
         done = np.empty(n, dtype=np.bool_)

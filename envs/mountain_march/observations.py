@@ -15,7 +15,14 @@ import numpy as np
 from antmarch.envs.mountain_march.dynamics import bilinear_at, clamp, march_step, node_weights
 from antmarch.planners.jit import njit
 
-__all__ = ["observation_layout", "observe", "patch_offsets", "score_step", "step_and_observe"]
+__all__ = [
+    "observation_layout",
+    "observe",
+    "patch_offsets",
+    "score_step",
+    "step_and_observe",
+    "step_and_observe_kept",
+]
 
 
 def observation_layout(patch_size: int) -> list[tuple[str, int, float, float]]:
@@ -190,6 +197,22 @@ def step_and_observe(
         if out_status[k] != 0:
             active[live[k]] = False
     observe(out_obs, out_spacing, live, active, ahead_of, pos, z, health, spacing, p, w, time_frac)
+
+
+# nogil, as step_and_observe: the batched API steps copies on threads side by side.
+@njit(cache=True, nogil=True)
+def step_and_observe_kept(
+    kept, live, act, time_frac, out_obs, out_spacing, out_progress, out_climb, out_damage, out_length,
+    out_in_view, out_status,
+):  # fmt: skip
+    """:func:`step_and_observe` with the env's state arrays, kernel params and kernel world in one
+    :class:`~antmarch.planners.jit.KeptBundle` ``kept`` (pos, z, health, fitness, active,
+    ahead_of, spacing, p, w): what the env calls each step, at one type look-up for them."""
+    pos, z, health, fitness, active, ahead_of, spacing, p, w = kept[0]
+    step_and_observe(
+        pos, z, health, live, act, fitness, active, ahead_of, spacing, p, w, time_frac,
+        out_obs, out_spacing, out_progress, out_climb, out_damage, out_length, out_in_view, out_status,
+    )  # fmt: skip
 
 
 # A kernel apart from step_and_observe: folded into it, its loop made the whole kernel slower.

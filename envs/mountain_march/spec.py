@@ -77,7 +77,7 @@ SPEC = register(
             render_size=600,
             vector_cases=((4, 1000, 1_500_000),),
             step_kernels=(
-                "antmarch.envs.mountain_march.mountain_march:step_and_observe",
+                "antmarch.envs.mountain_march.mountain_march:step_and_observe_kept",
                 "antmarch.envs.mountain_march.mountain_march:score_step",
             ),
         ),
