@@ -50,6 +50,7 @@ import contextlib
 import functools
 import hashlib
 import inspect
+import operator
 import os
 import sys
 import tempfile
@@ -157,7 +158,7 @@ class KeptBundle:
     def of(self, *values: Any) -> Any:
         """The bundle of ``values``, made again if any of them is not the object it was made of."""
         kept = self._values
-        if len(values) != len(kept) or any(a is not b for a, b in zip(values, kept)):
+        if len(values) != len(kept) or not all(map(operator.is_, values, kept)):
             self._bundle = bundle(*values)
             self._values = values
         return self._bundle
