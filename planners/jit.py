@@ -69,6 +69,7 @@ from numba.core.caching import (
     _CacheLocator,
     _SourceFileBackedLocatorMixin,
 )
+from numba.typed import List
 
 CACHE_ENV = "ANTMARCH_CACHE_DIR"
 NOTICE_MARKER = "compile-notice"  # in the cache folder: the cold-start notice was shown for it
@@ -131,11 +132,10 @@ def bundle(*values: Any) -> Any:
     evacuation's kernel params, kernel world and ray tables (46 fields) cost about 5 µs a call
     on a 2-core machine, as much as a 10-agent copy's whole step. A typed List carries its numba
     type, so its call costs one look-up. Build it once and keep it while its values are the same
-    objects. (A typed List does not pickle: keep it out of an env's pickled state.)
+    objects (:class:`KeptBundle` does). (A typed List does not pickle: keep it out of an env's
+    pickled state.) It is made in a cached kernel, so a new process loads it and compiles nothing.
     """
-    from numba.typed import List
-
-    return List([tuple(values)])
+    return _pack(tuple(values))
 
 
 class KeptBundle:
@@ -453,3 +453,28 @@ def _listen_for_cold_start() -> None:
         _notice = _ColdStartNotice()
         _numba_event.register("numba:compile", _notice)
         atexit.register(_notice.close_line)
+
+
+def _pack_one(values: Any) -> Any:
+    out = List()
+    out.append(values)
+    return out
+
+
+def _pack_all(items: Any) -> Any:
+    out = List()
+    for item in items:
+        out.append(item)
+    return out
+
+
+# Typed Lists are made in cached kernels: made from Python, a typed List compiles numba's own
+# (uncached) list kernels for its item type in every new process, about 0.5-0.9 s and 16 MB.
+_pack = njit(_pack_one)
+_pack_list = njit(_pack_all)
+
+
+def typed_list(items: list) -> Any:
+    """The Python list ``items`` (of values of one numba type, tuples of arrays, say) as a numba
+    typed List, made in a cached kernel (see :func:`bundle`)."""
+    return _pack_list(items)

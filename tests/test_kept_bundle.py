@@ -70,3 +70,65 @@ def test_a_step_through_the_kept_bundle_is_the_step_with_a_new_one(make, steps, 
     # and it holds the env's current objects, not those it was first made of
     u = env.unwrapped
     assert any(v is u._kw for v in u._kept._values) and any(v is u._pos for v in u._kept._values)
+
+
+# Steps both envs through the dict API and the evacuation through the batched API, and prints the
+# functions numba compiled meanwhile (ours or numba's own), one per line.
+_WARM_START = """
+import numpy as np
+from numba.core import event
+
+compiled = []
+
+
+class Listener(event.Listener):
+    def on_start(self, ev):
+        dispatcher = (ev.data or {}).get("dispatcher")
+        compiled.append(getattr(getattr(dispatcher, "py_func", None), "__qualname__", repr(dispatcher)))
+
+    def on_end(self, ev):
+        pass
+
+
+event.register("numba:compile", Listener())
+import numba
+
+
+def probe():  # compiled on purpose: the listener hears it
+    return 0
+
+
+numba.njit(probe)()
+from antmarch.envs import evacuation_v0, mountain_march_v0, vector
+
+for make in (evacuation_v0.parallel_env, mountain_march_v0.parallel_env):
+    env = make(n_groups=1, n_followers=4)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step({a: np.zeros(2, np.float32) for a in env.agents})
+batch = vector.make("evacuation_v0", 2, n_groups=1, n_followers=4)
+batch.reset(seed=0)
+for _ in range(3):
+    batch.step(np.zeros((2, batch.num_agents, 2), np.float32))
+print("\\n".join(compiled))
+"""
+
+
+def test_a_process_with_a_warm_cache_compiles_nothing_to_step():
+    """The kept bundles (and the batch's list of copies) are typed Lists made in cached kernels:
+    made from Python, a typed List compiles numba's own list kernels in every new process (0.5 to
+    0.9 s, and 16 MB). The first run fills the session's kernel cache with what it lacks."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, SDL_VIDEODRIVER="dummy")
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", _WARM_START], env=env, capture_output=True, text=True, timeout=900
+        )
+        for _ in range(2)
+    ]
+    for done in runs:
+        assert done.returncode == 0, done.stderr
+    assert runs[1].stdout.split() == ["probe"], runs[1].stdout

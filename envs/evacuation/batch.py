@@ -18,11 +18,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba.typed import List
 
 from antmarch.envs.crowd.state import ACTIVE, WAITING
 from antmarch.envs.evacuation.step import world_step
-from antmarch.planners.jit import bundle, njit
+from antmarch.planners.jit import bundle, njit, typed_list
 
 __all__ = ["FusedEvacuation", "batch_world_step"]
 
@@ -123,7 +122,7 @@ class FusedEvacuation:
         ):  # the list holds the arrays themselves: made again only when an env has new ones
             self._held = held
             # one list of each copy's arrays: each typed list an argument costs a type look-up per call
-            self._states = List(held)
+            self._states = typed_list(held)
         first = self.envs[0]
         world = (first._kp, first._kw, first._rays)
         if any(a is not b for a, b in zip(world, self._world)):  # a copy's reset may pack its world anew
