@@ -49,6 +49,7 @@ import atexit
 import contextlib
 import functools
 import hashlib
+import importlib
 import inspect
 import operator
 import os
@@ -124,34 +125,29 @@ def njit(*args: Any, **options: Any) -> Any:
     return lambda fn: _compile_cached(fn, options)
 
 
-def bundle(*values: Any) -> Any:
-    """``values`` as one kernel argument: a numba typed List holding their tuple, which the kernel
-    unpacks with ``a, b, c = bundled[0]``.
-
-    numba types each argument anew at every call, and a namedtuple of arrays array by array: the
-    evacuation's kernel params, kernel world and ray tables (46 fields) cost about 5 µs a call
-    on a 2-core machine, as much as a 10-agent copy's whole step. A typed List carries its numba
-    type, so its call costs one look-up. Build it once and keep it while its values are the same
-    objects (:class:`KeptBundle` does). (A typed List does not pickle: keep it out of an env's
-    pickled state.) It is made in a cached kernel, so a new process loads it and compiles nothing.
-    """
-    return _pack(tuple(values))
-
-
 class KeptBundle:
-    """A :func:`bundle` kept while its values are the same objects: ``kept.of(a, b, c)`` returns
-    the bundle made for them, and makes a new one only when one of them is another object.
+    """Kernel arguments that stay the same objects from call to call, passed as one: a numba typed
+    List holding their tuple, which the kernel unpacks with ``a, b, c = kept[0]``.
 
-    An env that calls its kernel every step with the same state arrays and world (the same
-    objects until a reset or a repack gives new ones) so pays one type look-up for them all,
-    against one per array and namedtuple field: about 8 µs a step on a 2-core machine, an
-    eighth of a 10-agent step. A kept bundle pickles and copies empty (a typed List does not
-    pickle), and the next call makes it again.
+    numba types each argument anew at every call, and a namedtuple of arrays array by array: an
+    env's state arrays, kernel params and kernel world cost about 8 µs a call on a 2-core
+    machine, an eighth of a 10-agent step. A typed List carries its numba type, so its call
+    costs one look-up. ``kept.of(a, b, c)`` returns the bundle made for those values, and makes
+    a new one only when one of them is another object (after a reset, or when the world is
+    packed anew).
+
+    ``pack`` makes the bundle: a cached kernel of the env's own module that returns
+    ``typed.List([values])`` (made from Python, a typed List compiles numba's own uncached list
+    kernels in every new process, about 0.9 s and 16 MB). Each env has its own, so that the
+    cache index it loads names that env's types alone: reading the index of a kernel shared by
+    the envs would import every env's modules. A kept bundle pickles and copies empty (a typed
+    List does not pickle), and the next call makes it again.
     """
 
-    __slots__ = ("_bundle", "_values")
+    __slots__ = ("_bundle", "_pack", "_values")
 
-    def __init__(self) -> None:
+    def __init__(self, pack: Callable[[tuple], Any]) -> None:
+        self._pack = pack
         self._values: tuple = ()
         self._bundle: Any = None
 
@@ -159,12 +155,18 @@ class KeptBundle:
         """The bundle of ``values``, made again if any of them is not the object it was made of."""
         kept = self._values
         if len(values) != len(kept) or not all(map(operator.is_, values, kept)):
-            self._bundle = bundle(*values)
+            self._bundle = self._pack(values)
             self._values = values
         return self._bundle
 
     def __reduce__(self) -> tuple:
-        return (KeptBundle, ())
+        # the kernel by reference (its module and name), as pickle takes a function
+        fn = self._pack.py_func
+        return (_kept_bundle, (fn.__module__, fn.__qualname__))
+
+
+def _kept_bundle(module: str, name: str) -> KeptBundle:
+    return KeptBundle(getattr(importlib.import_module(module), name))
 
 
 def _compile_cached(fn: Callable, options: dict[str, Any]) -> Any:
@@ -455,12 +457,6 @@ def _listen_for_cold_start() -> None:
         atexit.register(_notice.close_line)
 
 
-def _pack_one(values: Any) -> Any:
-    out = List()
-    out.append(values)
-    return out
-
-
 def _pack_all(items: Any) -> Any:
     out = List()
     for item in items:
@@ -468,13 +464,13 @@ def _pack_all(items: Any) -> Any:
     return out
 
 
-# Typed Lists are made in cached kernels: made from Python, a typed List compiles numba's own
-# (uncached) list kernels for its item type in every new process, about 0.5-0.9 s and 16 MB.
-_pack = njit(_pack_one)
+# Made in a cached kernel: made from Python, a typed List compiles numba's own (uncached) list
+# kernels for its item type in every new process (see KeptBundle).
 _pack_list = njit(_pack_all)
 
 
 def typed_list(items: list) -> Any:
-    """The Python list ``items`` (of values of one numba type, tuples of arrays, say) as a numba
-    typed List, made in a cached kernel (see :func:`bundle`)."""
+    """The Python list ``items`` as a numba typed List, made in a cached kernel (see
+    :class:`KeptBundle`). Its items must be of one numba type, and of no env's own types (tuples
+    of arrays, say): the kernel is shared, and its cache index names every type it was made for."""
     return _pack_list(items)

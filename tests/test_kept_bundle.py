@@ -10,12 +10,13 @@ import pytest
 
 from antmarch.envs import evacuation_v0, mountain_march_v0
 from antmarch.envs.evacuation.spec import groups_of_ten, scene_for
+from antmarch.envs.evacuation.step import pack_args
 from antmarch.planners.jit import KeptBundle
 
 
 def test_a_kept_bundle_is_made_again_only_for_other_objects_and_pickles_empty():
     a, b = np.zeros(3), np.ones(2)
-    kept = KeptBundle()
+    kept = KeptBundle(pack_args)
     first = kept.of(a, b)
     assert kept.of(a, b) is first
     a[0] = 5.0  # the same object, changed in place: the bundle holds the array itself
@@ -23,7 +24,9 @@ def test_a_kept_bundle_is_made_again_only_for_other_objects_and_pickles_empty():
     assert kept.of(a.copy(), b) is not first  # an equal array, but another object
     assert kept.of(a, b) is not first and len(kept.of(a, b, b)[0]) == 3
     for clone in (pickle.loads(pickle.dumps(kept)), copy.deepcopy(kept)):
-        assert type(clone) is KeptBundle and clone.of(a, b)[0][1] is not None
+        # empty, with the same packing kernel (pickled by reference)
+        assert type(clone) is KeptBundle and clone._pack is pack_args and clone._values == ()
+        assert clone.of(a, b)[0][1] is b
 
 
 def _trajectory(env, steps, fresh_bundle):
@@ -36,7 +39,7 @@ def _trajectory(env, steps, fresh_bundle):
         if not env.agents:
             break
         if fresh_bundle:
-            env.unwrapped._kept = KeptBundle()
+            env.unwrapped._kept = KeptBundle(env.unwrapped._kept._pack)
         actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
         obs, rewards, terms, truncs, _ = env.step(actions)
         out.append((np.stack(list(obs.values())), list(rewards.values()), list(terms.values())))

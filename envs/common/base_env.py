@@ -71,7 +71,6 @@ from antmarch.envs.common.dicts import AgentDicts, InfoSchema, info_rows
 from antmarch.envs.common.naming import GroupLayout, draw_follower_spacing
 from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
-from antmarch.planners.jit import KeptBundle
 
 __all__ = ["WALKING", "WalkingEnv", "entry_points", "field_bounds", "read_only"]
 
@@ -184,8 +183,6 @@ class WalkingEnv(ParallelEnv):
         self._info_values = read_only(np.zeros((0, len(self._info_schema.keys))))
         self._info_idx = read_only(np.zeros(0, dtype=np.int64))
         self.np_random, self._np_random_seed = seeding.np_random(None)
-        # the step kernel's arguments that stay the same objects from step to step, in one argument
-        self._kept = KeptBundle()
 
     # -- to be supplied by a subclass ------------------------------------------------------------
     def _observation_layout(self) -> Layout:

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from antmarch.envs.crowd.state import ACTIVE, WAITING
-from antmarch.envs.evacuation.step import world_step
-from antmarch.planners.jit import bundle, njit, typed_list
+from antmarch.envs.evacuation.step import pack_args, world_step
+from antmarch.planners.jit import KeptBundle, njit, typed_list
 
 __all__ = ["FusedEvacuation", "batch_world_step"]
 
@@ -36,7 +36,7 @@ def batch_world_step(lo, hi, states, world, alive, act, weights, times, obs, rew
     ``times[e]``), results scattered into ``obs`` (E, N, D), ``rewards`` (E, N), ``terms``
     (E, N, T) and ``done`` (E, N), zero for the agents not alive (``act`` and the outputs are
     C-contiguous, so a copy whose agents are all alive is stepped on its rows in place).
-    ``world`` is the :func:`~antmarch.planners.jit.bundle` of the copies' kernel params, kernel
+    ``world`` is the :class:`~antmarch.planners.jit.KeptBundle` of the copies' kernel params, kernel
     world and ray tables. ``finished[e]`` says whether an agent of copy ``e`` finished; returns
     how many copies had one."""
     p, w, rays = world[0]
@@ -109,7 +109,7 @@ class FusedEvacuation:
     def __init__(self, envs: list) -> None:
         self.envs = envs
         self._held: list[tuple] = []
-        self._world: tuple = (None, None, None)
+        self._world = KeptBundle(pack_args)
         self._finished = np.zeros(len(envs), dtype=np.bool_)
 
     def ready(self) -> bool:
@@ -124,10 +124,7 @@ class FusedEvacuation:
             # one list of each copy's arrays: each typed list an argument costs a type look-up per call
             self._states = typed_list(held)
         first = self.envs[0]
-        world = (first._kp, first._kw, first._rays)
-        if any(a is not b for a, b in zip(world, self._world)):  # a copy's reset may pack its world anew
-            self._world = world
-            self._bundle = bundle(*world)
+        self._bundle = self._world.of(first._kp, first._kw, first._rays)  # a reset may pack the world anew
         return True
 
     def step(

@@ -280,10 +280,11 @@ from antmarch.envs.evacuation.observations import observation_layout, observe, r
 from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
 from antmarch.envs.evacuation.spawn import Spawner, random_positions
-from antmarch.envs.evacuation.step import world_step_kept
+from antmarch.envs.evacuation.step import pack_args, world_step_kept
 from antmarch.envs.scene import load_scene
 from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
+from antmarch.planners.jit import KeptBundle
 
 __all__ = ["EvacuationEnv"]
 
@@ -332,6 +333,8 @@ class EvacuationEnv(WalkingEnv):
         self._episode: dict = {}
         self._diagonal = float(np.hypot(self.scene.width, self.scene.height))
         self._kp = kernel_params(config, self._diagonal)
+        # the step kernel's arguments that stay the same objects from step to step, in one
+        self._kept = KeptBundle(pack_args)
         n = self.layout.n_agents
         self.state_space = spaces.Box(-1.0, 1.0, (8 * n + 1 + len(self.scene.fires),), np.float32)
         self._vel = np.zeros((n, 2))

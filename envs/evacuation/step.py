@@ -10,6 +10,7 @@ writes the observations, so a step costs one kernel dispatch at any agent count.
 from __future__ import annotations
 
 import numpy as np
+from numba.typed import List
 
 from antmarch.envs.crowd.field import field_query
 from antmarch.envs.crowd.social_force import CANDIDATES, move
@@ -19,7 +20,7 @@ from antmarch.envs.evacuation.observations import observe
 from antmarch.envs.evacuation.rewards import reward_terms
 from antmarch.planners.jit import njit
 
-__all__ = ["world_step", "world_step_kept"]
+__all__ = ["pack_args", "world_step", "world_step_kept"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -108,3 +109,13 @@ def world_step_kept(kept, idx, act, time_now, refresh, obs, terms):
     return world_step(
         pos, vel, fs, status, ahead, idx, act, p, weights, w, rays, time_now, refresh, obs, terms
     )
+
+
+# nogil, as the kernels it feeds; made in a kernel of this module: see KeptBundle.
+@njit(cache=True, nogil=True)
+def pack_args(values):
+    """``values`` (a tuple) as the one item of a typed List: this env's
+    :class:`~antmarch.planners.jit.KeptBundle` of kernel arguments."""
+    out = List()
+    out.append(values)
+    return out

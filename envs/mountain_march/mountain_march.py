@@ -230,6 +230,7 @@ from antmarch.envs.common.base_env import WALKING, WalkingEnv, read_only
 from antmarch.envs.mountain_march.observations import (
     observation_layout,
     observe,
+    pack_args,
     patch_offsets,
     score_step,
     step_and_observe_kept,
@@ -237,6 +238,7 @@ from antmarch.envs.mountain_march.observations import (
 from antmarch.envs.mountain_march.params import REWARD_TERMS, VIEWS, MarchConfig, kernel_params
 from antmarch.envs.mountain_march.spawn import lay_column
 from antmarch.envs.mountain_march.world import MarchWorld, build_world, kernel_world
+from antmarch.planners.jit import KeptBundle
 from antmarch.planners.terrain import Terrain, bilinear_heights
 from antmarch.planners.threats import Threat
 
@@ -280,6 +282,8 @@ class MountainMarchEnv(WalkingEnv):
         self._diagonal = float(np.hypot(xmax - xmin, ymax - ymin))
         # the kernels' parameters and world, each one argument (see dynamics.py)
         self._kp = kernel_params(config, self.world.goal, self._diagonal)
+        # the step kernel's arguments that stay the same objects from step to step, in one
+        self._kept = KeptBundle(pack_args)
         self._kw = kernel_world(self.world, patch_offsets(sen.patch_size, spacing))
         h = self.world.terrain.heights
         self._z_range = (float(h.min()), float(max(h.max() - h.min(), 1e-9)))

@@ -11,12 +11,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba.typed import List
 
 from antmarch.envs.mountain_march.dynamics import bilinear_at, clamp, march_step, node_weights
 from antmarch.planners.jit import njit
 
 __all__ = [
     "observation_layout",
+    "pack_args",
     "observe",
     "patch_offsets",
     "score_step",
@@ -258,3 +260,13 @@ def score_step(
         if st != 0:
             finished += 1
     return finished
+
+
+# nogil, as the kernels it feeds; made in a kernel of this module: see KeptBundle.
+@njit(cache=True, nogil=True)
+def pack_args(values):
+    """``values`` (a tuple) as the one item of a typed List: this env's
+    :class:`~antmarch.planners.jit.KeptBundle` of kernel arguments."""
+    out = List()
+    out.append(values)
+    return out
