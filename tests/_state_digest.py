@@ -5,7 +5,8 @@ by their bit generator's state, numbers and strings by repr, containers and plai
 (the world, fire, field and measurement records) by their own attributes, read without
 triggering anything lazy, and shapely geometries by WKB.
 Only the caches of derived, immutable set-ups are left out (the world variants and spawners
-kept for reuse, the renderers), since building one more of those is no change of state.
+kept for reuse, the renderers, the step kernel's kept bundle of arguments), since building one
+more of those is no change of state.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import numpy as np
 import shapely
 
 # memoised set-ups, not state: a refused reset may add an entry without changing the episode
-CACHES = frozenset({"_worlds", "_spawners", "_viewers"})
+# (the kept bundle holds the very arrays and world digested under their own names)
+CACHES = frozenset({"_worlds", "_spawners", "_viewers", "_kept"})
 
 
 def state_digest(env: Any) -> str:
