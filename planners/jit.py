@@ -70,7 +70,6 @@ from numba.core.caching import (
     _CacheLocator,
     _SourceFileBackedLocatorMixin,
 )
-from numba.typed import List
 
 CACHE_ENV = "ANTMARCH_CACHE_DIR"
 NOTICE_MARKER = "compile-notice"  # in the cache folder: the cold-start notice was shown for it
@@ -455,22 +454,3 @@ def _listen_for_cold_start() -> None:
         _notice = _ColdStartNotice()
         _numba_event.register("numba:compile", _notice)
         atexit.register(_notice.close_line)
-
-
-def _pack_all(items: Any) -> Any:
-    out = List()
-    for item in items:
-        out.append(item)
-    return out
-
-
-# Made in a cached kernel: made from Python, a typed List compiles numba's own (uncached) list
-# kernels for its item type in every new process (see KeptBundle).
-_pack_list = njit(_pack_all)
-
-
-def typed_list(items: list) -> Any:
-    """The Python list ``items`` as a numba typed List, made in a cached kernel (see
-    :class:`KeptBundle`). Its items must be of one numba type, and of no env's own types (tuples
-    of arrays, say): the kernel is shared, and its cache index names every type it was made for."""
-    return _pack_list(items)

@@ -18,10 +18,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba.typed import List
 
 from antmarch.envs.crowd.state import ACTIVE, WAITING
 from antmarch.envs.evacuation.step import pack_args, world_step
-from antmarch.planners.jit import KeptBundle, njit, typed_list
+from antmarch.planners.jit import KeptBundle, njit
 
 __all__ = ["FusedEvacuation", "batch_world_step"]
 
@@ -96,6 +97,17 @@ def batch_world_step(lo, hi, states, world, alive, act, weights, times, obs, rew
     return count
 
 
+@njit(cache=True)
+def _states_list(held):
+    """The copies' state arrays (a Python list of tuples of arrays) as a typed List: made here, in a
+    cached kernel, since made from Python a typed List compiles numba's own uncached list kernels
+    in every new process (see :class:`~antmarch.planners.jit.KeptBundle`)."""
+    out = List()
+    for state in held:
+        out.append(state)
+    return out
+
+
 def eligible(env: Any) -> bool:
     """Whether a step of ``env`` needs nothing but the step kernel (see the module docstring)."""
     return (
@@ -122,7 +134,7 @@ class FusedEvacuation:
         ):  # the list holds the arrays themselves: made again only when an env has new ones
             self._held = held
             # one list of each copy's arrays: each typed list an argument costs a type look-up per call
-            self._states = typed_list(held)
+            self._states = _states_list(held)
         first = self.envs[0]
         self._bundle = self._world.of(first._kp, first._kw, first._rays)  # a reset may pack the world anew
         return True
