@@ -111,8 +111,8 @@ def world_step_kept(kept, idx, act, time_now, refresh, obs, terms):
     )
 
 
-# nogil, as the kernels it feeds; made in a kernel of this module: see KeptBundle.
-@njit(cache=True, nogil=True)
+# A kernel of this module, not a shared one: see KeptBundle.
+@njit(cache=True)
 def pack_args(values):
     """``values`` (a tuple) as the one item of a typed List: this env's
     :class:`~antmarch.planners.jit.KeptBundle` of kernel arguments."""
