@@ -7,10 +7,17 @@ The kernels' parameters are an env's ``KernelParams`` (the evacuation's, say) an
 world's arrays a :class:`~antmarch.envs.crowd.world.KernelWorld`, both read by name.
 """
 
+import numpy as np
+
 ACTIVE = 0  # antmarch.envs.common.base_env.WALKING: the base env resets every status to it
 EVACUATED = 1
 DEAD = 2
 WAITING = 3  # not yet let in by an inflow source: it does not move, and no one feels it
+
+# Whether each status code ends its agent's episode (evacuated or dead), indexed by the code:
+# ENDS[status] in numpy is one call where comparing with the codes that do not end it takes three.
+ENDS = np.isin(np.arange(max(ACTIVE, EVACUATED, DEAD, WAITING) + 1), [EVACUATED, DEAD])
+ENDS.setflags(write=False)
 
 F_HEALTH = 0  # 1 at reset, 0 is death
 F_PATH = 1  # m walked

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numba.typed import List
 
-from antmarch.envs.crowd.state import ACTIVE, WAITING
+from antmarch.envs.crowd.state import ENDS
 from antmarch.envs.evacuation.step import pack_args, world_step
 from antmarch.planners.jit import KeptBundle, njit
 
@@ -89,7 +89,7 @@ def batch_world_step(lo, hi, states, world, alive, act, weights, times, obs, rew
         some = False
         for k in range(n):
             j = idx[k]
-            d = status[j] != ACTIVE and status[j] != WAITING
+            d = ENDS[status[j]]
             done[e, j] = d
             some |= d
         finished[e] = some

@@ -265,6 +265,7 @@ from antmarch.envs.crowd.seams import check_seam_start, seam_clear_area, seam_of
 from antmarch.envs.crowd.state import (
     ACTIVE,
     DEAD,
+    ENDS,
     EVACUATED,
     F_DIST,
     F_EXPOSURE,
@@ -290,10 +291,6 @@ __all__ = ["EvacuationEnv"]
 
 # random spots tried per step for a person an inflow source lets in
 _INFLOW_TRIES = 50
-
-# Whether each status code ends its agent's episode (evacuated or dead), looked up by code: one
-# numpy call a step where comparing with the codes that do not end it takes three.
-_ENDS = read_only(np.isin(np.arange(max(ACTIVE, EVACUATED, DEAD, WAITING) + 1), [EVACUATED, DEAD]))
 
 
 def _nearest(pts: np.ndarray, pt: np.ndarray, period: tuple[float, float] | None) -> float:
@@ -618,7 +615,7 @@ class EvacuationEnv(WalkingEnv):
                 after[self._idx, 0] -= length * np.round(jump / length)
             rec = self._status[self._idx] != WAITING  # a waiting body is on no line and in no area
             self._measure.record(before[rec], after, self._vel, self._idx[rec], t, dt, act[rec])
-        return obs, rewards, terms, _ENDS[self._status[self._idx]]
+        return obs, rewards, terms, ENDS[self._status[self._idx]]
 
     def _info_metric_source(self) -> np.ndarray:
         return self._fs
