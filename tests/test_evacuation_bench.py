@@ -250,3 +250,37 @@ def test_consumer_loops_split_each_step_into_actions_env_step_and_reading():
             assert t.reading_us >= 12_000
         # the parts are the loop, but for its own bookkeeping
         assert 0.97 * per_step <= t.actions_us + t.step_us + t.reading_us <= per_step
+
+
+# A fresh process: in this one, other tests may have stepped the envs already. The stand-in for
+# the consumer loops reports whether the env's step kernel has run once, loaded or compiled.
+_KERNEL_LOADED_BEFORE_THE_LOOPS = """
+import importlib, sys
+import antmarch.agents.benchmark.envs as bench
+from antmarch.envs import get_spec
+
+spec = get_spec(sys.argv[1])
+module, name = spec.bench.step_kernels[0].split(":")
+kernel = getattr(importlib.import_module(module), name)
+
+def loops(*args, **kwargs):
+    print("signatures", len(kernel.signatures))
+    raise SystemExit(0)
+
+bench.consumer_loops = loops
+bench.bench_spec(spec, runs=3, steps_per_run=1, counts=(10,), peers=False, rss=False,
+                 consumers_only=sys.argv[2] == "consumers-only")
+"""
+
+
+@pytest.mark.parametrize("env", ["evacuation", "mountain-march"])
+@pytest.mark.parametrize("mode", ["consumers-only", "whole"])
+def test_the_step_kernels_load_before_the_consumer_loops_start(env, mode):
+    """numba loads a kernel at its first call: the bench's first step comes before the clocks,
+    in --consumers-only as in the whole bench (a reset alone calls no step kernel)."""
+    done = subprocess.run(
+        [sys.executable, "-c", _KERNEL_LOADED_BEFORE_THE_LOOPS, env, mode],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[-2:] == ["signatures", "1"], done.stdout

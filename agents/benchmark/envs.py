@@ -438,7 +438,7 @@ def bench_env(
         return env_module.parallel_env(**base, **layout(count), **kw)
 
     if consumers_only:
-        make(counts[-1]).reset(seed=seed)  # numba compiles (or loads its cache) off the clock
+        _first_step(make(counts[-1]), seed).close()  # the kernels load (or compile) off the clock
     else:
         warmup = _warm_up(make, counts[0], views, render_size, seed)
     consumers = consumer_loops(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed, peers)
@@ -489,12 +489,27 @@ def bench_env(
     return result
 
 
+def _first_step(env: Any, seed: int) -> Any:
+    """``env`` after a reset and one step of every agent standing still; returns it.
+
+    numba loads (or compiles) a kernel at its first call, and the step kernels are first called
+    by the first step, not by the reset: a loop timed after a reset alone would pay it."""
+    env.reset(seed=seed)
+    env.step({a: _standing(env.action_space(a)) for a in env.agents})
+    return env
+
+
+def _standing(space: Any) -> Any:
+    """The action of standing still: action 0 of a Discrete, zeros in a Box."""
+    if isinstance(space, spaces.Discrete):
+        return 0
+    return np.zeros(space.shape, space.dtype)
+
+
 def _warm_up(make: Callable[..., Any], count: int, views: Sequence[str], render_size: int, seed: int) -> dict:
     """Seconds to the first step (JIT load or compile included) and to each view's first frame."""
     t0 = time.perf_counter()
-    env = make(count, render_mode="rgb_array", render_size=render_size)
-    env.reset(seed=seed)
-    env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    env = _first_step(make(count, render_mode="rgb_array", render_size=render_size), seed)
     warmup: dict[str, Any] = {"env": time.perf_counter() - t0, "first_frame": {}}
     for view in views:
         t0 = time.perf_counter()
