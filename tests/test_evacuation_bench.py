@@ -55,8 +55,10 @@ def test_small_benchmark_reports_every_figure():
 
 
 def test_the_memory_probe_runs_only_the_env_in_a_fresh_process():
-    # This process holds far more than one small env; the probe's figures are its own.
-    big = np.ones(40_000_000 // 8)  # 40 MB here, which a fresh process does not carry
+    # This process holds far more than one small env, whatever ran in it before; the probe's
+    # figures are its own. (A small env with a frame peaks near 200 MB, as a test process does
+    # that has run only this module: a ballast of 40 MB left this test to the order of the run.)
+    big = np.ones(600_000_000 // 8)  # 600 MB here, which a fresh process does not carry
     out = rss_in_fresh_process("antmarch.envs.evacuation_v0", {"n_followers": 3}, 5, 0, ["topdown"])
     del big
     here = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
