@@ -21,7 +21,7 @@ followers only, ACOLeader leads them; otherwise the model drives every agent.
 One task runs one team on one seed (:func:`run_episode`); tasks go through
 :func:`antmarch.agents.evaluation.executors.run_tasks`, so the local pool and Ray return the same numbers.
 Each worker warms the planners' numba kernels once before its first episode, so planning CPU
-time (``time.process_time`` around every planning call) holds no JIT compilation.
+time (the planning thread's CPU time around every planning call) holds no JIT compilation.
 """
 
 from __future__ import annotations

@@ -81,7 +81,11 @@ class Policy:
 
 
 class PlanningClock:
-    """CPU seconds spent in planning calls (``time.process_time``), and how many calls."""
+    """CPU seconds spent in planning calls, and how many calls.
+
+    The clock is the calling thread's (``time.thread_time``): planning runs in the thread that
+    calls it, and the process's clock would also count whatever its other threads did meanwhile
+    (a thread pool of a library, a test runner's helpers)."""
 
     def __init__(self) -> None:
         self.cpu_s = 0.0
@@ -89,11 +93,11 @@ class PlanningClock:
         self.last = 0.0
 
     def __enter__(self) -> PlanningClock:
-        self._t0 = time.process_time()
+        self._t0 = time.thread_time()
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.last = time.process_time() - self._t0
+        self.last = time.thread_time() - self._t0
         self.cpu_s += self.last
         self.calls += 1
 
