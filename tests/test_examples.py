@@ -42,12 +42,22 @@ def test_leader_idea_measures_the_planning_saving(capsys):
     out = load("leader_idea").main(["--seeds", "1", "--sizes", "2,4", "--executor", "serial"])
     text = capsys.readouterr().out
     assert "| 4 | independent |" in text and "followers' path / optimal" in text
-    assert all(met for *_, met in out["checks"]), out["checks"]
-    cpu = {
-        n: {t: r["teams"][t]["summary"]["planning_cpu_s"]["mean"] for t in ("aco", "independent")}
-        for n, r in out["sizes"].items()
-    }
-    assert cpu[4]["independent"] > cpu[2]["independent"] > cpu[2]["aco"]  # grows with the group
+    # The saving's cause: the leader plans once for the group, the independent team once per agent.
+    plans = [met for what, _, met in out["checks"] if "plans once" in what]
+    assert plans == [True, True], out["checks"]
+    # Its size is a timing, printed by the example (met or NOT MET), not asserted here: one plan
+    # takes about 25 ms, and on a shared machine a call now and then takes twice that, so the
+    # ratio at 2 agents (about 2x) can fall to 1x in a run.
+    cpu = [
+        r["teams"][t]["summary"]["planning_cpu_s"]["mean"]
+        for r in out["sizes"].values()
+        for t in ("aco", "independent")
+    ]
+    assert all(c > 0 for c in cpu), cpu
+    assert (
+        "2 agents: the leader idea saves planning CPU" in text
+        and "4 agents: the leader idea saves planning CPU" in text
+    )
 
 
 def test_spreading_fire_leader_replans_and_greedy_is_worse(capsys):
