@@ -494,16 +494,13 @@ def _first_step(env: Any, seed: int) -> Any:
 
     numba loads (or compiles) a kernel at its first call, and the step kernels are first called
     by the first step, not by the reset: a loop timed after a reset alone would pay it."""
+    from antmarch.agents.policies.base import to_actions
+
     env.reset(seed=seed)
-    env.step({a: _standing(env.action_space(a)) for a in env.agents})
+    agents = env.agents
+    # a desired velocity of zero, as the action space takes it (zeros in a Box, 0 of a Discrete)
+    env.step(dict(zip(agents, to_actions(np.zeros((len(agents), 2)), env.action_space(agents[0])))))
     return env
-
-
-def _standing(space: Any) -> Any:
-    """The action of standing still: action 0 of a Discrete, zeros in a Box."""
-    if isinstance(space, spaces.Discrete):
-        return 0
-    return np.zeros(space.shape, space.dtype)
 
 
 def _warm_up(make: Callable[..., Any], count: int, views: Sequence[str], render_size: int, seed: int) -> dict:
