@@ -12,13 +12,9 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-from antmarch.agents.benchmark.envs import (
-    BENCHMARKS,
-    DictFloorEnv,
-    bench_spec,
-    get_benchmark,
-    rss_in_fresh_process,
-)
+from antmarch.agents.benchmark.envs import BENCHMARKS, bench_spec, get_benchmark
+from antmarch.agents.benchmark.memory import rss_in_fresh_process
+from antmarch.agents.benchmark.peers import DictFloorEnv
 from antmarch.envs import get_spec
 
 

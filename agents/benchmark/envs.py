@@ -49,46 +49,27 @@ from __future__ import annotations
 
 import functools
 import importlib
-import json
 import statistics
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
 from antmarch.agents.benchmark.consumers import consumer_loops
 from antmarch.agents.benchmark.infos import infos_cost
+from antmarch.agents.benchmark.loops import LOOPS, agent_steps_per_s, continuous, median_rate
+from antmarch.agents.benchmark.memory import rss_in_fresh_process
+from antmarch.agents.benchmark.peers import DictFloorEnv, head_to_head, peer_rates, peer_ratios
 from antmarch.agents.benchmark.report import print_table
-from antmarch.envs.common.actions import ActionAdapter
-from antmarch.envs.common.dicts import AgentDicts
 from antmarch.envs.registry import EnvSpec
 from antmarch.envs.registry import get as get_spec
 from antmarch.envs.registry import names as env_names
 from antmarch.planners.errors import InputError
 
-__all__ = [
-    "BENCHMARKS",
-    "DictFloorEnv",
-    "bench_env",
-    "bench_spec",
-    "get_benchmark",
-    "print_table",
-    "rss_in_fresh_process",
-]
+__all__ = ["BENCHMARKS", "bench_env", "bench_spec", "get_benchmark", "print_table"]
 
 BENCHMARKS = env_names()  # the built-in envs; any registered env (or module:NAME) with bench defaults runs
-
-
-LOOPS = {
-    "consuming": "env.step, then obs stacked over possible_agents, and rewards, terminations, "
-    "truncations and every agent's info fetched per possible agent (SuperSuit's vector env does this)",
-    "step_only": "env.step alone; its result is dropped",
-}
 
 
 def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[..., None]]:
@@ -97,111 +78,6 @@ def get_benchmark(env: str) -> tuple[Callable[..., dict], Callable[..., None]]:
     if spec.bench is None:
         raise InputError(f"--env: env {spec.name!r} declares no bench defaults (EnvSpec.bench)")
     return functools.partial(bench_spec, spec), print_table
-
-
-class DictFloorEnv(ParallelEnv):
-    """A ParallelEnv that does nothing but read the actions and build the step's dicts."""
-
-    metadata = {"name": "dict_floor", "render_modes": []}
-
-    def __init__(self, agents: Sequence[str], obs_dim: int, n_info: int = 2) -> None:
-        self.possible_agents = list(agents)
-        self._info_keys = tuple(f"info_{k}" for k in range(n_info))  # flags, as the lean infos
-        self._adapter = ActionAdapter(True)
-        self._dicts = AgentDicts()
-        self._obs_dim = obs_dim
-        self._obs_space = spaces.Box(-1.0, 1.0, (obs_dim,), np.float32)
-        self._act_space = self._adapter.new_space()
-
-    def observation_space(self, agent):
-        return self._obs_space
-
-    def action_space(self, agent):
-        return self._act_space
-
-    def reset(self, seed=None, options=None):
-        self.agents = list(self.possible_agents)
-        self._dicts.set_agents(self.agents)
-        obs = np.zeros((len(self.agents), self._obs_dim), np.float32)
-        infos = self._dicts.lean_infos(self._info_keys, None)
-        return self._dicts.observations(obs), infos
-
-    def step(self, actions):
-        d = self._dicts
-        act = self._adapter.to_array(actions, self.agents, d.index)
-        n = len(self.agents)
-        obs = d.new_observations(self._obs_dim)
-        obs[:] = 0.0
-        rewards = act[:, 0] + np.zeros(n)
-        infos = d.lean_infos(self._info_keys, None)
-        return d.observations(obs), d.rewards(rewards), d.flags(None), d.flags(None), infos
-
-
-_EMPTY: dict = {}
-
-
-def _consume(possible: Sequence[str], zero: np.ndarray, out: tuple) -> tuple:
-    """What a training loop does with a step's result (as SuperSuit's vector env does)."""
-    obs, rewards, terms, truncs, infos = out
-    stacked = np.stack([obs.get(a, zero) for a in possible])
-    r = np.array([rewards.get(a, 0.0) for a in possible], dtype=np.float32)
-    te = np.array([terms.get(a, False) for a in possible], dtype=np.bool_)
-    tr = np.array([truncs.get(a, False) for a in possible], dtype=np.bool_)
-    inf = [infos.get(a, _EMPTY) for a in possible]
-    return stacked, r, te, tr, inf
-
-
-def _agent_steps_per_s(
-    env, seed: int, steps: int, sample: Callable[[np.random.Generator, int], Any]
-) -> tuple[float, float]:
-    """(consuming loop, step only) agent-steps/s over ``steps`` steps after a reset and a warm-up step.
-
-    The actions are drawn before and their dict built outside the clock; the step and the
-    consuming of its result are timed apart, in the same loop.
-    """
-    rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
-    possible = list(env.possible_agents)
-    zero = np.zeros(env.observation_space(possible[0]).shape, env.observation_space(possible[0]).dtype)
-    n = len(env.agents)
-    pool = [sample(rng, n) for _ in range(steps + 1)]
-    _consume(possible, zero, env.step(dict(zip(env.agents, pool[0]))))
-    done = 0
-    stepping = consuming = 0.0
-    for k in range(1, steps + 1):
-        agents = env.agents
-        if not agents:
-            break
-        actions = dict(zip(agents, pool[k][: len(agents)]))
-        t0 = time.perf_counter()
-        out = env.step(actions)
-        t1 = time.perf_counter()
-        _consume(possible, zero, out)
-        t2 = time.perf_counter()
-        stepping += t1 - t0
-        consuming += t2 - t1
-        done += len(agents)
-    return done / (stepping + consuming), done / stepping
-
-
-def _continuous(rng: np.random.Generator, n: int) -> np.ndarray:
-    return rng.uniform(-1.0, 1.0, (n, 2)).astype(np.float32)
-
-
-def _median_rate(make: Callable[[], Any], runs: int, steps: int, seed: int, sample=_continuous) -> dict:
-    env = make()
-    both = [_agent_steps_per_s(env, seed + r, steps, sample) for r in range(runs)]
-    n = len(env.possible_agents)
-    env.close()
-    rates = [c for c, _ in both]
-    step_only = [s for _, s in both]
-    return {
-        "agents": n,
-        "agent_steps_per_s": statistics.median(rates),
-        "runs": rates,
-        "step_only_agent_steps_per_s": statistics.median(step_only),
-        "step_only_runs": step_only,
-    }
 
 
 def _scripted(env_module: Any, env_kwargs: Mapping[str, Any], runs: int, steps: int, seed: int) -> dict:
@@ -225,16 +101,16 @@ def _scripted(env_module: Any, env_kwargs: Mapping[str, Any], runs: int, steps: 
 
     policy.act_batch = timed  # type: ignore[method-assign]
     raw_env, wrapped_env = make(), ScriptedAgents(make(), {"follower_*": policy})
-    _agent_steps_per_s(
-        wrapped_env, seed, 3, _continuous
+    agent_steps_per_s(
+        wrapped_env, seed, 3, continuous
     )  # the followers' kernels compiled (or loaded) off the clock
     spent[0] = 0.0
     raw_runs, wrapped_runs, stepping = [], [], 0.0
     for r in range(runs):  # alternating, so that both see the same machine; env-steps/s
         raw_runs.append(
-            _agent_steps_per_s(raw_env, seed + r, steps, _continuous)[1] / len(raw_env.possible_agents)
+            agent_steps_per_s(raw_env, seed + r, steps, continuous)[1] / len(raw_env.possible_agents)
         )
-        rate = _agent_steps_per_s(wrapped_env, seed + r, steps, _continuous)[1] / len(
+        rate = agent_steps_per_s(wrapped_env, seed + r, steps, continuous)[1] / len(
             wrapped_env.possible_agents
         )
         wrapped_runs.append(rate)
@@ -250,157 +126,6 @@ def _scripted(env_module: Any, env_kwargs: Mapping[str, Any], runs: int, steps: 
         "cost_ratios": ratios,
         "policy_share": min(1.0, spent[0] / stepping),
     }
-
-
-def _peers(runs: int, steps: int, seed: int) -> dict:
-    peers: dict[str, Any] = {}
-    try:
-        from magent2.environments import battle_v4
-    except ImportError as exc:
-        peers["magent2_battle_v4"] = {"installed": False, "reason": str(exc)}
-    else:
-        rows = []
-        for map_size in (40, 112):  # 128 and 968 agents
-            rows.append(
-                _median_rate(
-                    lambda ms=map_size: battle_v4.parallel_env(map_size=ms, max_cycles=10**9),
-                    runs,
-                    steps,
-                    seed,
-                    sample=lambda rng, n: rng.integers(0, 21, n).tolist(),
-                )
-            )
-        peers["magent2_battle_v4"] = {"installed": True, "steps": rows}
-    try:
-        from mpe2 import simple_spread_v4 as simple_spread
-    except ImportError as exc:
-        peers["mpe2_simple_spread_v4"] = {"installed": False, "reason": str(exc)}
-    else:
-        rows = []
-        for n_agents, n_steps in ((10, steps), (100, max(5, steps // 20))):
-            rows.append(
-                _median_rate(
-                    lambda n=n_agents: simple_spread.parallel_env(
-                        N=n, max_cycles=10**9, continuous_actions=True
-                    ),
-                    runs,
-                    n_steps,
-                    seed,
-                    sample=lambda rng, n: rng.uniform(0.0, 1.0, (n, 5)).astype(np.float32),
-                )
-            )
-        peers["mpe2_simple_spread_v4"] = {"installed": True, "steps": rows}
-    return peers
-
-
-def _head_to_head(make_ours: Callable[[], Any], runs: int, steps: int, seed: int) -> dict | None:
-    """Ours at the largest count against MAgent2 battle_v4 at 968 agents, their runs alternating.
-
-    A shared machine's load drifts over a benchmark; alternating the two envs run by run puts
-    both under the same load, so their ratio holds better than that of figures taken minutes apart.
-    """
-    try:
-        from magent2.environments import battle_v4
-    except ImportError:
-        return None
-    ours, peer = make_ours(), battle_v4.parallel_env(map_size=112, max_cycles=10**9)
-    discrete = lambda rng, n: rng.integers(0, 21, n).tolist()  # noqa: E731
-    a, b = [], []
-    for r in range(runs):
-        a.append(_agent_steps_per_s(ours, seed + r, steps, _continuous))
-        b.append(_agent_steps_per_s(peer, seed + r, steps, discrete))
-    out = {
-        "agents": len(ours.possible_agents),
-        "peer": "magent2_battle_v4",
-        "peer_agents": len(peer.possible_agents),
-    }
-    for k, name in ((0, "consuming"), (1, "step_only")):
-        ratios = [x[k] / y[k] for x, y in zip(a, b)]
-        out[name] = {"ratio": statistics.median(ratios), "runs": ratios}
-    ours.close()
-    peer.close()
-    return out
-
-
-def _ratios(ours: list[dict], peers: dict) -> list[dict]:
-    out = []
-    for name, peer in peers.items():
-        for row in peer.get("steps", []):
-            near = min(ours, key=lambda r: abs(np.log(r["agents"] / row["agents"])))
-            out.append(
-                {
-                    "peer": name,
-                    "peer_agents": row["agents"],
-                    "env_agents": near["agents"],
-                    "ratio": near["agent_steps_per_s"] / row["agent_steps_per_s"],
-                    "step_only_ratio": near["step_only_agent_steps_per_s"]
-                    / row["step_only_agent_steps_per_s"],
-                }
-            )
-    return out
-
-
-# Run by rss_in_fresh_process: one env, nothing else, then its frames. The peak is VmHWM, the
-# high-water mark of this process's own memory: ru_maxrss would also count the parent's, as
-# Linux carries it over fork and exec. (Without /proc, ru_maxrss in KiB is the fallback.)
-#: What every memory probe starts with: its peak (VmHWM) and the other status lines, in MB.
-PROBE_PRELUDE = """
-import importlib, json, resource, sys
-import numpy as np
-
-def status(key):
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith(key + ":"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return None
-
-def peak():
-    hwm = status("VmHWM")
-    return hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-"""
-_RSS_PROBE = (
-    PROBE_PRELUDE
-    + """
-args = json.loads(sys.argv[1])
-module = importlib.import_module(args["module"])
-out = {"imports_mb": peak()}
-env = module.parallel_env(render_mode="rgb_array", **args["kwargs"])
-env.reset(seed=args["seed"])
-rng = np.random.default_rng(args["seed"])
-for _ in range(args["steps"]):
-    if not env.agents:
-        break
-    env.step(dict(zip(env.agents, rng.uniform(-1, 1, (len(env.agents), 2)).astype(np.float32))))
-out.update(env_mb=peak(), private_mb=status("RssAnon"), shared_libs_mb=status("RssFile"))
-for view in args["views"]:
-    for _ in range(3):
-        env.unwrapped.frame(view)
-out["with_render_mb"] = peak()
-print(json.dumps(out))
-"""
-)
-
-
-def rss_in_fresh_process(
-    module: str, kwargs: Mapping[str, Any], steps: int, seed: int, views: Sequence[str]
-) -> dict:
-    """Peak resident memory (MB) of a new Python process that runs only ``module``'s env.
-
-    The process builds ``module.parallel_env(**kwargs)``, resets it and steps it ``steps``
-    times with random actions (``env_mb``), then draws frames of ``views``
-    (``with_render_mb``); see the module docstring for the other figures.
-    """
-    args = {"module": module, "kwargs": dict(kwargs), "steps": steps, "seed": seed, "views": list(views)}
-    done = subprocess.run(
-        [sys.executable, "-c", _RSS_PROBE, json.dumps(args)], capture_output=True, text=True, timeout=600
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"the memory probe of {module} failed:\n{done.stderr}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def bench_env(
@@ -478,9 +203,9 @@ def bench_env(
         result["rss_mb"] = probe_mb["env_mb"]
         result["rss"] = {"agents": counts[-1], **probe_mb}
     if peers:
-        result["peers"] = _peers(runs, steps_per_run, seed)
-        result["ratios"] = _ratios(steps, result["peers"])
-        h2h = _head_to_head(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed)
+        result["peers"] = peer_rates(runs, steps_per_run, seed)
+        result["ratios"] = peer_ratios(steps, result["peers"])
+        h2h = head_to_head(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed)
         if h2h is not None:
             result["head_to_head"] = h2h
     if scripted:
@@ -522,13 +247,11 @@ def _step_rates(
     """The consuming loop's rates at each agent count, and the dict-API floor's at the same sizes."""
     steps, floor = [], []
     for count in counts:
-        row = _median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
+        row = median_rate(lambda c=count: make(c, max_cycles=10**9), runs, steps_per_run, seed)
         probe = make(count)
         names, obs_dim = probe.possible_agents, probe.observation_space(probe.possible_agents[0]).shape[0]
         n_info = len(probe.unwrapped.outcomes)  # the lean infos' keys
-        f = _median_rate(
-            lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed
-        )
+        f = median_rate(lambda n=names, d=obs_dim, k=n_info: DictFloorEnv(n, d, k), runs, steps_per_run, seed)
         row["steps_per_s"] = row["agent_steps_per_s"] / row["agents"]
         row["share_of_floor"] = row["agent_steps_per_s"] / f["agent_steps_per_s"]
         steps.append(row)
@@ -550,7 +273,7 @@ def _render_rates(
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     for _ in range(5):
-        env.step(dict(zip(env.agents, _continuous(rng, len(env.agents)))))
+        env.step(dict(zip(env.agents, continuous(rng, len(env.agents)))))
     render: dict[str, Any] = {"agents": len(env.possible_agents)}
     for view in views:
         shape = env.unwrapped.frame(view).shape  # the background is drawn once per reset

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.benchmark.consumers import KernelClock
-from antmarch.agents.benchmark.envs import PROBE_PRELUDE
+from antmarch.agents.benchmark.memory import PROBE_PRELUDE
 from antmarch.envs.registry import EnvSpec, registered
 from antmarch.planners.errors import InputError
 
