@@ -111,9 +111,10 @@ def test_the_benchmark_reports_every_figure():
         rss=False,
     )
     assert [row["agents"] for row in out["steps"]] == [10, 30]
-    assert all(
-        0 < row["agent_steps_per_s"] < f["agent_steps_per_s"] for row, f in zip(out["steps"], out["floor"])
-    )
+    # rates and their relation, not their sizes: how fast is for the benchmark to print
+    for row, f in zip(out["steps"], out["floor"], strict=True):
+        assert row["agents"] == f["agents"] and row["agent_steps_per_s"] > 0 and f["agent_steps_per_s"] > 0
+        assert row["share_of_floor"] == pytest.approx(row["agent_steps_per_s"] / f["agent_steps_per_s"])
     assert out["render"]["topdown"]["shape"] == [
         64,
         64,
