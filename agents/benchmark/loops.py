@@ -72,10 +72,13 @@ def agent_steps_per_s(
 
 
 def continuous(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` random continuous actions, as a Box(-1, 1, (2,), float32) space samples them."""
     return rng.uniform(-1.0, 1.0, (n, 2)).astype(np.float32)
 
 
 def median_rate(make: Callable[[], Any], runs: int, steps: int, seed: int, sample=continuous) -> dict:
+    """Medians (and the runs) of :func:`agent_steps_per_s` over ``runs`` runs of one ``make()`` env,
+    run ``r`` seeded ``seed + r``, actions drawn by ``sample(rng, n)``."""
     env = make()
     both = [agent_steps_per_s(env, seed + r, steps, sample) for r in range(runs)]
     n = len(env.possible_agents)

@@ -59,6 +59,9 @@ class DictFloorEnv(ParallelEnv):
 
 
 def peer_rates(runs: int, steps: int, seed: int) -> dict:
+    """Each peer's rates (:func:`~antmarch.agents.benchmark.loops.median_rate`) at two sizes: MAgent2
+    battle_v4 at 128 and 968 agents, MPE2 simple_spread_v4 at 10 and 100; a peer not installed
+    is reported as such, with the reason."""
     peers: dict[str, Any] = {}
     try:
         from magent2.environments import battle_v4
@@ -129,6 +132,8 @@ def head_to_head(make_ours: Callable[[], Any], runs: int, steps: int, seed: int)
 
 
 def peer_ratios(ours: list[dict], peers: dict) -> list[dict]:
+    """Ours over each peer's row, both loops, the env's row taken at the agent count nearest the
+    peer's (on a log scale)."""
     out = []
     for name, peer in peers.items():
         for row in peer.get("steps", []):
