@@ -10,7 +10,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["PROBE_PRELUDE", "rss_in_fresh_process"]
+__all__ = ["PROBE_PRELUDE", "rss_in_fresh_process", "run_probe"]
 
 # Run by rss_in_fresh_process: one env, nothing else, then its frames. The peak is VmHWM, the
 # high-water mark of this process's own memory: ru_maxrss would also count the parent's, as
@@ -67,9 +67,16 @@ def rss_in_fresh_process(
     (``with_render_mb``); see the module docstring for the other figures.
     """
     args = {"module": module, "kwargs": dict(kwargs), "steps": steps, "seed": seed, "views": list(views)}
+    return run_probe(_RSS_PROBE, args, module)
+
+
+def run_probe(script: str, args: Mapping[str, Any], what: str) -> dict:
+    """Run probe ``script`` (which starts with :data:`PROBE_PRELUDE`) in a new Python process
+    with ``args`` as JSON in its ``sys.argv[1]``; the JSON object it prints last. A probe that
+    fails is a RuntimeError naming ``what`` it measured, with its stderr."""
     done = subprocess.run(
-        [sys.executable, "-c", _RSS_PROBE, json.dumps(args)], capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", script, json.dumps(dict(args))], capture_output=True, text=True, timeout=600
     )
     if done.returncode != 0:
-        raise RuntimeError(f"the memory probe of {module} failed:\n{done.stderr}")
+        raise RuntimeError(f"the memory probe of {what} failed:\n{done.stderr}")
     return json.loads(done.stdout.strip().splitlines()[-1])

@@ -32,12 +32,9 @@ warm-up step; random actions drawn before the clock starts):
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import statistics
-import subprocess
-import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -45,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from antmarch.agents.benchmark.consumers import KernelClock
-from antmarch.agents.benchmark.memory import PROBE_PRELUDE
+from antmarch.agents.benchmark.memory import PROBE_PRELUDE, run_probe
 from antmarch.envs.registry import EnvSpec, registered
 from antmarch.planners.errors import InputError
 
@@ -294,13 +291,10 @@ print(json.dumps(out))
 
 
 def rss_in_fresh_process(name: str, num_envs: int, agents: int, steps: int, seed: int) -> dict:
+    """Peak resident memory (MB) of a new Python process that steps only ``num_envs`` batched
+    copies of ``name`` at about ``agents`` agents each (``peak_mb``), and its parts."""
     args = {"name": name, "num_envs": num_envs, "kwargs": _layout(name, agents), "steps": steps, "seed": seed}
-    done = subprocess.run(
-        [sys.executable, "-c", _RSS_PROBE, json.dumps(args)], capture_output=True, text=True, timeout=600
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"the memory probe of the batched {name} failed:\n{done.stderr}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return run_probe(_RSS_PROBE, args, f"the batched {name}")
 
 
 def run_vector_bench(runs: int = 3, steps: int = 100, seed: int = 0, peers: bool = True) -> dict:
