@@ -9,9 +9,10 @@ plans once; its followers walk its trail) and the ``independent`` team (every ag
 own improved-ACO route) evacuate the station, for groups of each size, on the same seeds.
 
 For each group size the table gives the planning CPU seconds of the whole group (the planning
-thread's CPU time around every planning call, JIT warm-up excluded) and the planning calls, then the quality of
-the followers' paths: the length each follower walked over the optimal length from its own
-start (the visibility optimum, same clearance), and the evacuated share and episode time.
+thread's CPU time around every planning call, JIT warm-up excluded) and the planning calls, then
+the quality of the followers' paths: the length each follower walked over the optimal length
+from its own start (the visibility optimum, same clearance), and the evacuated share and
+episode time.
 """
 
 from __future__ import annotations
