@@ -19,7 +19,7 @@ import shapely
 
 # memoised set-ups, not state: a refused reset may add an entry without changing the episode
 # (the kept bundle holds the very arrays and world digested under their own names)
-CACHES = frozenset({"_worlds", "_spawners", "_viewers", "_kept"})
+CACHES = frozenset({"_worlds", "_viewers", "_kept"})
 
 
 def state_digest(env: Any) -> str:

@@ -251,7 +251,6 @@ A scene without `measure` pays nothing for it.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
@@ -259,9 +258,8 @@ from gymnasium import spaces
 
 from antmarch.envs.common.base_env import WalkingEnv, read_only
 from antmarch.envs.common.naming import draw_follower_spacing
-from antmarch.envs.crowd.fire import ExitField, FireState
 from antmarch.envs.crowd.measure import Measurements
-from antmarch.envs.crowd.seams import check_seam_start, seam_clear_area, seam_offset
+from antmarch.envs.crowd.seams import check_seam_start
 from antmarch.envs.crowd.state import (
     ACTIVE,
     DEAD,
@@ -276,29 +274,19 @@ from antmarch.envs.crowd.state import (
     NF,
     WAITING,
 )
-from antmarch.envs.crowd.world import Geometry, kernel_world
+from antmarch.envs.crowd.world import kernel_world
 from antmarch.envs.evacuation.observations import observation_layout, observe, ray_tables
 from antmarch.envs.evacuation.options import parse_options
 from antmarch.envs.evacuation.params import REWARD_TERMS, EvacuationConfig, kernel_params
-from antmarch.envs.evacuation.spawn import Spawner, random_positions
+from antmarch.envs.evacuation.spawn import inflow_spot, random_positions
 from antmarch.envs.evacuation.step import pack_args, world_step_kept
+from antmarch.envs.evacuation.worlds import Worlds
 from antmarch.envs.scene import load_scene
 from antmarch.envs.values import number_array
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import KeptBundle
 
 __all__ = ["EvacuationEnv"]
-
-# random spots tried per step for a person an inflow source lets in
-_INFLOW_TRIES = 50
-
-
-def _nearest(pts: np.ndarray, pt: np.ndarray, period: tuple[float, float] | None) -> float:
-    """The distance (m) from ``pt`` to the nearest of ``pts``, across the seams when periodic."""
-    dx = pts[:, 0] - pt[0]
-    if period is not None:
-        dx = seam_offset(dx, period)
-    return float(np.hypot(dx, pts[:, 1] - pt[1]).min())
 
 
 class EvacuationEnv(WalkingEnv):
@@ -322,9 +310,7 @@ class EvacuationEnv(WalkingEnv):
         self.scene = load_scene(config.scene)
         if not self.scene.exits:
             raise InputError(f"scene: {self.scene.name!r} has no exits; an evacuation needs at least one")
-        self._base_scene = self.scene
-        self._worlds: dict[tuple, dict] = {}
-        self._spawners: dict[tuple, Spawner] = {}
+        self._worlds = Worlds(self.scene, config, self.layout)
         self._use_world(self.world_variant((), None))
         self._measure = Measurements(self.scene)
         self._episode: dict = {}
@@ -344,45 +330,17 @@ class EvacuationEnv(WalkingEnv):
     @property
     def base_scene(self):
         """The scene as loaded, before any reset option closed an exit or changed a fire."""
-        return self._base_scene
+        return self._worlds.base_scene
 
     def world_variant(self, closed: tuple[str, ...], fires: list | None) -> dict:
         """Geometry, fire and exit field of a variant of the scene: the exits ``closed`` (names)
         closed, and the fire zones ``fires`` (as in the scene JSON; None keeps the scene's).
 
         For the reset options: it changes nothing of the episode under way (variants are built
-        once and kept), and a bad fire zone is an InputError naming it (``fires[i]...``).
+        once and kept, see :class:`~antmarch.envs.evacuation.worlds.Worlds`), and a bad fire
+        zone is an InputError naming it (``fires[i]...``).
         """
-        key = (closed, None if fires is None else repr(fires))
-        world = self._worlds.get(key)
-        if world is not None:
-            return world
-        base = self._base_scene
-        if closed or fires is not None:
-            exits = [
-                {"name": e.name, "polygon": e.polygon.tolist()} for e in base.exits if e.name not in closed
-            ]
-            changes: dict[str, Any] = {"exits": exits}
-            if fires is not None:
-                changes["fires"] = fires if fires else None
-            scene = base.with_changes(**changes)
-        else:
-            scene = base
-        config, dyn = self.config, self.config.dynamics
-        step = dyn.max_speed * dyn.dt / dyn.substeps
-        reaches = {"near_reach": 1.5 * dyn.radius + step + 0.05, "far_reach": config.sensors.ray_range}
-        geo = Geometry.build(scene, **reaches)
-        fire = FireState(scene, config.fire, config.fire_spread_rate)
-        field = ExitField(scene, geo, dyn.radius, config.sensors.field_cell, config.fire.field_cost)
-        field.compute(fire)
-        world = {"key": key, "scene": scene, "geo": geo, "fire": fire, "field": field}
-        world["reaches"] = reaches
-        world["seam_geo"] = {}  # period -> the geometry with the obstacles' images across its seams
-        world["field_at_reset"] = field.snapshot()
-        if len(self._worlds) >= 16:  # a bounded cache of the variants used lately
-            self._worlds.pop(next(iter(self._worlds)))
-        self._worlds[key] = world
-        return world
+        return self._worlds.variant(closed, fires)
 
     def _use_world(self, world: dict) -> None:
         self._world = world
@@ -391,29 +349,6 @@ class EvacuationEnv(WalkingEnv):
         self._fire = world["fire"]
         self._field = world["field"]
         self._field_at_reset = world["field_at_reset"]
-
-    def _lane_spawner(self, world: dict, spacing_range: tuple[float, float] | None = None) -> Spawner:
-        """The lanes of ``world`` for columns at the followers' ``spacing_range`` (m; None: the
-        ``spawn`` argument's), built on first use and kept."""
-        params = self.config.spawn
-        if spacing_range is not None:
-            params = dataclasses.replace(params, follower_spacing=spacing_range)
-        key = (world["key"], params.follower_spacing)
-        spawner = self._spawners.get(key)
-        if spawner is None:
-            dyn = self.config.dynamics
-            spawner = Spawner(
-                world["scene"],
-                self.layout,
-                params,
-                dyn.radius,
-                self.config.fire.near_range,
-                spacing_field="spawn.follower_spacing" if spacing_range is None else "follower_spacing",
-            )
-            if len(self._spawners) >= 16:  # a bounded cache, as of the worlds
-                self._spawners.pop(next(iter(self._spawners)))
-            self._spawners[key] = spawner
-        return spawner
 
     # -- measurements ------------------------------------------------------------------------------
     def measurements(self, t_from: float | None = None, t_to: float | None = None) -> dict:
@@ -438,14 +373,7 @@ class EvacuationEnv(WalkingEnv):
     # -- the world's arrays for the kernels ---------------------------------------------------------
     def _pack_world(self) -> None:
         period = self._episode.get("periodic")
-        geo = self._geo
-        if period is not None:
-            cache = self._world["seam_geo"]
-            if period not in cache:
-                if len(cache) >= 8:  # bounded, as the worlds are: the periods used lately
-                    cache.pop(next(iter(cache)))
-                cache[period] = Geometry.build(self.scene, **self._world["reaches"], period=period)
-            geo = cache[period]
+        geo = self._worlds.geometry(self._world, period)
         self._kw = kernel_world(geo, self._fire.arrays(), self._field.arrays(), period)
         self._rays = ray_tables(self._kp.n_rays, self._kw)
 
@@ -461,7 +389,7 @@ class EvacuationEnv(WalkingEnv):
         if "inflow" in ep:
             if ep.get("periodic") is not None and "inflow_area" not in ep:
                 area, _, sep = ep["inflow"]
-                ep["inflow_area"] = self._seam_clear(area, sep, "inflow.region", ep["periodic"])
+                ep["inflow_area"] = self._worlds.seam_clear(world, area, sep, "inflow.region", ep["periodic"])
                 if ep["inflow_area"].is_empty:
                     raise InputError("inflow.region: no free floor in it clear of the periodic seams")
             # everyone waits at the source until let in (see _let_in); nobody feels a waiting body
@@ -471,13 +399,13 @@ class EvacuationEnv(WalkingEnv):
         elif "regions" in ep:
             area, sep = ep["regions"]
             if ep.get("periodic") is not None:
-                area = self._seam_clear(area, sep, "spawn_regions", ep["periodic"])
+                area = self._worlds.seam_clear(world, area, sep, "spawn_regions", ep["periodic"])
             pos = random_positions(rng, area, n, sep, "spawn_regions")
         else:
-            spawner = self._lane_spawner(world)
+            spawner = self._worlds.spawner(world)
             if "follower_spacing" in ep and not spawner.fits(spacing):
                 # longer columns than the spawn argument's lanes were laid for: lanes for the option's
-                spawner = self._lane_spawner(world, ep["follower_spacing"])
+                spawner = self._worlds.spawner(world, ep["follower_spacing"])
             pos = spawner.positions(rng, spacing)
         period = ep.get("periodic")
         if period is not None:
@@ -515,21 +443,6 @@ class EvacuationEnv(WalkingEnv):
         self._grown_at_field = 0.0
         self._pack_world()
 
-    def _seam_clear(self, area: Any, sep: float, what: str, period: tuple[float, float] | None = None) -> Any:
-        """``area`` (the free floor of option ``what``, a spawn or inflow region) less what is too
-        near an obstacle or a body across the seams of the periodic corridor (see
-        :func:`~antmarch.envs.crowd.seams.seam_clear_area`); InputError if it reaches
-        outside the corridor, where no one may start. ``period`` is the episode's being set up
-        (default: the episode's running)."""
-        x0, x1 = self._episode["periodic"] if period is None else period
-        if not area.is_empty and (area.bounds[0] < x0 or area.bounds[2] > x1):
-            raise InputError(
-                f"{what}: its free floor spans x = {area.bounds[0]:.6g} .. {area.bounds[2]:.6g}, outside the "
-                f"periodic corridor [{x0}, {x1}); keep it within the corridor"
-            )
-        keep = self.config.dynamics.radius + self.config.spawn.wall_margin
-        return seam_clear_area(area, self.scene.polygons, (x0, x1), keep, sep)
-
     def _observe_reset(self) -> np.ndarray:
         n = len(self._idx)
         obs = np.empty((n, self._obs_dim), dtype=np.float32)
@@ -556,23 +469,13 @@ class EvacuationEnv(WalkingEnv):
         """The inflow source lets in, in index order, everyone due by ``t_end`` (agent k at
         (k + 1) / rate s), each at a uniform random free spot of its region at least the least
         separation from every body walking; one for whom there is no room waits a step."""
-        import shapely
-
         area, rate, sep = self._episode["inflow"]
         area = self._episode.get("inflow_area", area)
         period = self._episode.get("periodic")
         n = self.layout.n_agents
-        x0, y0, x1, y1 = area.bounds
-        rng = self.np_random
         while self._entered < n and (self._entered + 1) / rate <= t_end + 1e-9:
-            walking = self._pos[self._status == ACTIVE]
-            for _ in range(_INFLOW_TRIES):
-                pt = rng.uniform((x0, y0), (x1, y1))
-                if shapely.contains_xy(area, pt[0], pt[1]) and (
-                    not len(walking) or _nearest(walking, pt, period) >= sep
-                ):
-                    break
-            else:
+            pt = inflow_spot(self.np_random, area, self._pos[self._status == ACTIVE], sep, period)
+            if pt is None:
                 return
             i = self._entered
             self._pos[i] = pt

@@ -14,7 +14,8 @@ the groups' places are drawn from the env's generator.
 
 ``reset(options=...)`` may place the people instead (see the env's docstring):
 :func:`check_positions` validates explicit positions, and :func:`random_positions` draws them
-uniformly over given regions at a least separation, from the env's generator.
+uniformly over given regions at a least separation, from the env's generator. An inflow
+source lets each person in at a random free spot of its region (:func:`inflow_spot`).
 """
 
 from __future__ import annotations
@@ -24,13 +25,14 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 
 from antmarch.envs.common.naming import GroupLayout
+from antmarch.envs.crowd.seams import seam_offset
 from antmarch.envs.evacuation.params import SpawnParams
 from antmarch.envs.scene import Scene, number_array
 from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
-__all__ = ["Spawner", "check_positions", "free_space", "random_positions"]
+__all__ = ["INFLOW_TRIES", "Spawner", "check_positions", "free_space", "inflow_spot", "random_positions"]
 
 # Candidate points drawn per round of random placement, per person still to place.
 _DRAWS_PER_PERSON = 8
@@ -38,6 +40,8 @@ _DRAWS_PER_PERSON = 8
 _ROUNDS = 400
 # m: columns this much longer than their lanes still fit (rounding of the arc lengths)
 _LANE_EPS = 1e-9
+#: Random spots tried per step for a person an inflow source lets in.
+INFLOW_TRIES = 50
 # Random sequential placement jams when the discs of diameter sep cover this fraction of the
 # plane (Feder 1980).
 _JAM_COVERAGE = 0.547
@@ -176,6 +180,30 @@ def random_positions(rng: np.random.Generator, area, n: int, sep: float, what: s
             "give larger regions, a smaller min_separation, or explicit positions"
         )
     return placed
+
+
+def _nearest(pts: np.ndarray, pt: np.ndarray, period: tuple[float, float] | None) -> float:
+    """The distance (m) from ``pt`` to the nearest of ``pts``, across the seams when periodic."""
+    dx = pts[:, 0] - pt[0]
+    if period is not None:
+        dx = seam_offset(dx, period)
+    return float(np.hypot(dx, pts[:, 1] - pt[1]).min())
+
+
+def inflow_spot(
+    rng: np.random.Generator, area, walking: np.ndarray, sep: float, period: tuple[float, float] | None
+) -> np.ndarray | None:
+    """Where an inflow source lets the next person in: a uniform random spot of ``area`` at least
+    ``sep`` (m) from every one of ``walking`` (k, 2), across the seams of the periodic corridor
+    ``period`` (x0, x1) if there is one; None if none of :data:`INFLOW_TRIES` draws is free."""
+    x0, y0, x1, y1 = area.bounds
+    for _ in range(INFLOW_TRIES):
+        pt = rng.uniform((x0, y0), (x1, y1))
+        if shapely.contains_xy(area, pt[0], pt[1]) and (
+            not len(walking) or _nearest(walking, pt, period) >= sep
+        ):
+            return pt
+    return None
 
 
 def check_positions(scene: Scene, positions, n: int, radius: float, names: list[str]) -> np.ndarray:
