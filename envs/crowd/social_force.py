@@ -58,7 +58,7 @@ from antmarch.envs.crowd.walls import resolve_walls
 from antmarch.envs.crowd.world import point_in_polygon, segment_distance
 from antmarch.planners.jit import njit
 
-__all__ = ["CANDIDATES", "fire_distance", "move", "slots_of"]
+__all__ = ["CANDIDATES", "fire_distance", "move", "move_buffers", "slots_of"]
 
 # Neighbour candidates kept per agent; a crowd denser than this falls back to a grid search.
 CANDIDATES = 32
@@ -475,6 +475,31 @@ def _separate(nxt, nvel, rows, close, nclose, moved, p, w):
 
 
 @njit(cache=True, error_model="numpy")
+def move_buffers(n, p):
+    """What a ``move`` of ``n`` rows works in, for either operational model: (nxt, nvel, live,
+    reach, bounded, close_lists, moved).
+
+    ``nxt``, ``nvel`` (n, 2) take each row's new position and velocity in a substep and ``live``
+    (n,) its live rows; ``reach`` (m) is the neighbour range plus twice the furthest a body
+    can move in the step, the cell size of the neighbour grid; ``bounded`` says whether
+    ``p.max_overlap`` is held, and then ``close_lists`` (close, nclose, close²) take the pairs
+    :func:`_separate` may visit and ``moved`` when each row last moved in its passes.
+    """
+    nxt = np.empty((n, 2))
+    nvel = np.empty((n, 2))
+    live = np.empty(n, dtype=np.int64)
+    reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
+    bounded = p.max_overlap < 2.0 * p.radius
+    # Pairs that may come within the bound after the move (and its corrections) start within this.
+    close_r = 2.0 * p.radius - p.max_overlap + 4.0 * p.max_speed * p.dt if bounded else 0.0
+    close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
+    nclose = np.zeros(n, dtype=np.int64)
+    moved = np.zeros(n, dtype=np.int64)
+    close_lists = (close, nclose, close_r * close_r)  # made once: a tuple of arrays per row costs refcounting
+    return nxt, nvel, live, reach, bounded, close_lists, moved
+
+
+@njit(cache=True, error_model="numpy")
 def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     """Advance agents ``idx`` by one env step (all substeps); count contacts per agent.
 
@@ -483,19 +508,8 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     of row k afterwards (``ncand[k]`` past the width of ``cand`` means it overflowed). With a
     finite ``p.max_overlap``, :func:`_separate` then holds every pair to it.
     """
-    n = idx.shape[0]
-    nxt = np.empty((n, 2))
-    nvel = np.empty((n, 2))
-    live = np.empty(n, dtype=np.int64)
-    reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
-    reach2 = reach * reach
-    bounded = p.max_overlap < 2.0 * p.radius
-    # Pairs that may come within the bound after the move (and its corrections) start within this.
-    close_r = 2.0 * p.radius - p.max_overlap + 4.0 * p.max_speed * p.dt if bounded else 0.0
-    close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
-    nclose = np.zeros(n, dtype=np.int64)
-    moved = np.zeros(n, dtype=np.int64)
-    close_lists = (close, nclose, close_r * close_r)  # made once: a tuple of arrays per row costs refcounting
+    nxt, nvel, live, reach, bounded, close_lists, moved = move_buffers(idx.shape[0], p)
+    close, nclose, _ = close_lists
     for sub in range(p.substeps):
         grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
         rows = grid[0][: grid[5]]  # the live rows, without ghosts
@@ -511,7 +525,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             slots_of(grid, idx),
             idx,
             sub == 0,
-            reach2,
+            reach * reach,
             contacts,
             cand,
             ncand,

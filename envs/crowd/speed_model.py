@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from antmarch.envs.common.neighbours import cell_of, row_range
-from antmarch.envs.crowd.social_force import CLOSE, _commit, _live_grid, _separate, slots_of
+from antmarch.envs.crowd.social_force import _commit, _live_grid, _separate, move_buffers, slots_of
 from antmarch.envs.crowd.walls import resolve_walls
 from antmarch.envs.crowd.world import segment_distance
 from antmarch.planners.jit import njit
@@ -278,18 +278,8 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
     gets, on the first substep, every agent that can be a neighbour of row k afterwards, and a
     finite ``p.max_overlap`` is held for every pair.
     """
-    n = idx.shape[0]
-    nxt = np.empty((n, 2))
-    nvel = np.empty((n, 2))
-    live = np.empty(n, dtype=np.int64)
-    reach = p.interaction_range + 2.0 * p.max_speed * p.dt * p.substeps
-    reach2 = reach * reach
-    bounded = p.max_overlap < 2.0 * p.radius
-    close_r = 2.0 * p.radius - p.max_overlap + 4.0 * p.max_speed * p.dt if bounded else 0.0
-    close = np.empty((n if bounded else 0, CLOSE), dtype=np.int64)
-    nclose = np.zeros(n, dtype=np.int64)
-    moved = np.zeros(n, dtype=np.int64)
-    close_lists = (close, nclose, close_r * close_r)
+    nxt, nvel, live, reach, bounded, close_lists, moved = move_buffers(idx.shape[0], p)
+    close, nclose, _ = close_lists
     near = np.empty((NEAR, 2))
     for sub in range(p.substeps):
         grid = _live_grid(pos, status, idx, live, reach, p.max_cells, w.period)
@@ -305,7 +295,7 @@ def move(pos, vel, fs, status, idx, act, p, w, time_now, contacts, cand, ncand):
             slots_of(grid, idx),
             idx,
             sub == 0,
-            reach2,
+            reach * reach,
             contacts,
             cand,
             ncand,
