@@ -29,7 +29,7 @@ __all__ = ["Worlds"]
 
 # Worlds and spawners kept: those used lately (a bounded cache).
 _KEPT = 16
-# Periodic corridors' geometries kept per world.
+# Periodic corridors' geometries kept, counted across the worlds.
 _KEPT_PERIODS = 8
 
 
