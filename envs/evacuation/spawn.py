@@ -32,7 +32,7 @@ from antmarch.planners.budget import MAX_GROWTHS, MAX_LANES, check_budget
 from antmarch.planners.errors import InputError
 from antmarch.planners.jit import njit
 
-__all__ = ["INFLOW_TRIES", "Spawner", "check_positions", "free_space", "inflow_spot", "random_positions"]
+__all__ = ["Spawner", "check_positions", "free_space", "inflow_spot", "random_positions"]
 
 # Candidate points drawn per round of random placement, per person still to place.
 _DRAWS_PER_PERSON = 8
@@ -40,8 +40,8 @@ _DRAWS_PER_PERSON = 8
 _ROUNDS = 400
 # m: columns this much longer than their lanes still fit (rounding of the arc lengths)
 _LANE_EPS = 1e-9
-#: Random spots tried per step for a person an inflow source lets in.
-INFLOW_TRIES = 50
+# Random spots tried per step for a person an inflow source lets in.
+_INFLOW_TRIES = 50
 # Random sequential placement jams when the discs of diameter sep cover this fraction of the
 # plane (Feder 1980).
 _JAM_COVERAGE = 0.547
@@ -195,9 +195,9 @@ def inflow_spot(
 ) -> np.ndarray | None:
     """Where an inflow source lets the next person in: a uniform random spot of ``area`` at least
     ``sep`` (m) from every one of ``walking`` (k, 2), across the seams of the periodic corridor
-    ``period`` (x0, x1) if there is one; None if none of :data:`INFLOW_TRIES` draws is free."""
+    ``period`` (x0, x1) if there is one; None if none of its ``_INFLOW_TRIES`` (50) draws is free."""
     x0, y0, x1, y1 = area.bounds
-    for _ in range(INFLOW_TRIES):
+    for _ in range(_INFLOW_TRIES):
         pt = rng.uniform((x0, y0), (x1, y1))
         if shapely.contains_xy(area, pt[0], pt[1]) and (
             not len(walking) or _nearest(walking, pt, period) >= sep
