@@ -113,6 +113,7 @@ def test_cli_prints_one_json_object_with_the_peers():
             # and each run over the peer's run beside it
             pairs = np.array(row["runs"]) / np.array(row["peer_runs"])
             assert row["run_ratio"] == pytest.approx(np.median(pairs))
+            assert np.isfinite(row["step_us_for_goal"])  # the env.step its goal needs
     bad = subprocess.run(cmd + ["--runs", "2"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--runs" in bad.stderr
 
@@ -248,6 +249,37 @@ def test_consumer_loops_split_each_step_into_actions_env_step_and_reading():
             assert t.reading_us >= 12_000
         # the parts are the loop, but for its own bookkeeping
         assert 0.97 * per_step <= t.actions_us + t.step_us + t.reading_us <= per_step
+
+
+def test_the_step_budget_is_the_env_step_at_which_a_loop_meets_its_goal():
+    from antmarch.agents.benchmark import consumers
+
+    def row(rate, peer_rate, actions, step, reading):
+        return {
+            "agent_steps_per_s": rate,
+            "peer_agent_steps_per_s": peer_rate,
+            "us_per_step": {"actions": actions, "step": step, "reading": reading},
+        }
+
+    out = {
+        "consumers": {
+            "step": row(600_000.0, 400_000.0, 100.0, 1500.0, 0.0),  # 1.5x of a 1.5x goal: met just
+            "full": row(300_000.0, 200_000.0, 100.0, 1400.0, 1500.0),  # 1.5x of 2x: short
+            "hold": {"agent_steps_per_s": 1.0, "us_per_step": {}},  # no peer: no budget
+        }
+    }
+    consumers.add_step_budgets(out, {"consumers_ratio_to_magent2": 2.0, "step_only_ratio_to_magent2": 1.5})
+    step, full = out["consumers"]["step"], out["consumers"]["full"]
+    assert step["step_us_for_goal"] == pytest.approx(1500.0)  # the goal is met: the step may stay
+    # full: the loop takes 3000 us a step at 1.5x; at 2x it would take 2250, with the same 100 + 1500
+    # around the step, so the step would have to come down to 650 us
+    assert full["step_us_for_goal"] == pytest.approx(650.0)
+    loop_at_budget = 100.0 + full["step_us_for_goal"] + 1500.0
+    assert 300_000.0 * 3000.0 / loop_at_budget / 200_000.0 == pytest.approx(2.0)
+    assert "step_us_for_goal" not in out["consumers"]["hold"]
+    # the march holds its step-only loop to a goal of its own; an env with one goal holds every loop to it
+    assert consumers.consumer_goal({"consumers_ratio_to_magent2": 2.0}, "step") == 2.0
+    assert consumers.consumer_goal({}, "full") is None
 
 
 # A fresh process: in this one, other tests may have stepped the envs already. The stand-in for

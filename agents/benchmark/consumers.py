@@ -17,6 +17,8 @@ in ``BenchDefaults.step_kernels`` of its spec). ``pool`` is what the observation
 leans on CPython's reference counts, :data:`~antmarch.envs.common.dicts.POOLING`) buys the
 step-only consumer: more runs of it with the pool on and off, alternating, and the median of
 their per-run ratios; the pool stays only while it buys at least :data:`POOL_GOAL`.
+:func:`add_step_budgets` then puts beside each consumer the env.step its goal needs
+(``step_us_for_goal``): a ratio that falls short says by how much the step must shrink.
 """
 
 from __future__ import annotations
@@ -30,7 +32,16 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["CONSUMERS", "POOL_GOAL", "RATIOS", "LoopTime", "consumer_loops", "pool_line"]
+__all__ = [
+    "CONSUMERS",
+    "POOL_GOAL",
+    "RATIOS",
+    "LoopTime",
+    "add_step_budgets",
+    "consumer_goal",
+    "consumer_loops",
+    "pool_line",
+]
 
 CONSUMERS = {
     "step": "env.step alone; its result is dropped",
@@ -299,3 +310,28 @@ def consumer_loops(
     if peer is not None:
         peer.close()
     return out
+
+
+def consumer_goal(goals: dict[str, float], consumer: str) -> float | None:
+    """The ratio to MAgent2 that ``consumer`` is held to: the step-only goal for ``"step"`` where
+    the env has one of its own, else the goal of every consumer (None for none)."""
+    goal = goals.get("consumers_ratio_to_magent2")
+    return goals.get("step_only_ratio_to_magent2", goal) if consumer == "step" else goal
+
+
+def add_step_budgets(consumers: dict[str, Any], goals: dict[str, float]) -> None:
+    """Put ``step_us_for_goal`` in each row of ``consumers["consumers"]`` (what :func:`consumer_loops`
+    returns) that has a peer and a goal: how many µs env.step may take for that loop to run at its
+    goal times the peer's rate, the rest of the loop (building the actions, the reading) as measured.
+
+    A loop's time a step is the sum of its parts' medians; at the goal it would be that times
+    ``rate / (goal * peer rate)``, and the whole difference is taken from env.step. Above the
+    step's own µs, the loop meets its goal with that much to spare."""
+    for name, row in consumers["consumers"].items():
+        goal = consumer_goal(goals, name)
+        if goal is None or "peer_agent_steps_per_s" not in row:
+            continue
+        parts = row["us_per_step"]
+        loop_us = parts["actions"] + parts["step"] + parts["reading"]
+        at_goal = row["agent_steps_per_s"] / (goal * row["peer_agent_steps_per_s"])
+        row["step_us_for_goal"] = parts["step"] - loop_us * (1.0 - at_goal)

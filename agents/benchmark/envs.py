@@ -11,7 +11,9 @@ The figures (``bench_env``):
   battle_v4 (968 agents, where installed and ``peers``) under the four consuming loops of
   :data:`~antmarch.agents.benchmark.consumers.CONSUMERS` (step only, SB3-like, every info key
   read, the step's dicts kept), runs alternating, the medians and their ratios, and the load
-  average before and after (:func:`~antmarch.agents.benchmark.consumers.consumer_loops`).
+  average before and after (:func:`~antmarch.agents.benchmark.consumers.consumer_loops`); with
+  a peer, each consumer's ``step_us_for_goal``, the env.step (µs) its goal needs
+  (:func:`~antmarch.agents.benchmark.consumers.add_step_budgets`).
 - ``jit_warmup_s``: the first construction, reset and step in this process (numba compiles, or
   loads its cache), and the first rgb_array frame of each view.
 - ``steps``: agent-steps/s of the **consuming loop** with random actions, at 10, 100 and 1000
@@ -56,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.benchmark.consumers import consumer_loops
+from antmarch.agents.benchmark.consumers import add_step_budgets, consumer_loops
 from antmarch.agents.benchmark.infos import infos_cost
 from antmarch.agents.benchmark.loops import LOOPS, agent_steps_per_s, continuous, median_rate
 from antmarch.agents.benchmark.memory import rss_in_fresh_process
@@ -167,6 +169,7 @@ def bench_env(
     else:
         warmup = _warm_up(make, counts[0], views, render_size, seed)
     consumers = consumer_loops(lambda: make(counts[-1], max_cycles=10**9), runs, steps_per_run, seed, peers)
+    add_step_budgets(consumers, dict(goals))
     if consumers_only:
         return {
             "env": env_module.raw_env.metadata["name"],

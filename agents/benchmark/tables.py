@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from antmarch.agents.benchmark.consumers import RATIOS, pool_line
+from antmarch.agents.benchmark.consumers import RATIOS, consumer_goal, pool_line
 from antmarch.agents.output.tables import ResultTable, table_from
 
 __all__ = [
@@ -57,6 +57,13 @@ def _rate(x: float | None) -> str:
 SPLIT = "µs a step: building the action dict + env.step + the loop's reading of the result, medians over runs"
 
 
+# What the "env.step for the goal" column of the consumers table holds.
+BUDGET = (
+    "env.step for the goal: the µs env.step may take for the loop to meet its goal, the action dict "
+    "and the reading as measured; where it is below the step's µs beside it, the step must come down to it"
+)
+
+
 def _split(parts: dict[str, float] | None) -> str:
     if parts is None:
         return "-"
@@ -66,12 +73,11 @@ def _split(parts: dict[str, float] | None) -> str:
 def consumers_table(result: dict, command: str) -> ResultTable:
     c = result["consumers"]
     goals = result.get("goals", {})
-    goal = goals.get("consumers_ratio_to_magent2")
-    step_goal = goals.get("step_only_ratio_to_magent2", goal)
     rows = []
     for name, row in c["consumers"].items():
-        g = step_goal if name == "step" else goal
+        g = consumer_goal(goals, name)
         ratio = row.get("ratio")
+        budget = row.get("step_us_for_goal")
         rows.append(
             (
                 name,
@@ -81,6 +87,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
                 "-" if ratio is None else f"{row['run_ratio']:.2f}x",
                 "" if g is None else f"{g:.1f}x",
                 _split(row.get("us_per_step")),
+                "-" if budget is None else f"{budget:,.0f}",
                 _split(row.get("peer_us_per_step")),
                 c["loops"][name],
             )
@@ -98,6 +105,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
             "by run",
             "goal",
             "µs a step",
+            "env.step for the goal, µs",
             f"{c['peer'] or 'peer'}, µs a step",
             "what it reads",
         ),
@@ -113,6 +121,7 @@ def consumers_table(result: dict, command: str) -> ResultTable:
         ),
         note=(f"{RATIOS}. " if c["peer"] else "")
         + f"{SPLIT}. "
+        + (f"{BUDGET}. " if c["peer"] else "")
         + (
             ""
             if share is None
