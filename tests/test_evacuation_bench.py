@@ -212,7 +212,8 @@ def test_consumer_loops_read_what_each_trainer_reads():
     from antmarch.envs.common import dicts
 
     pool = out["pool"]
-    assert pool["pooling"] is dicts.POOLING is True and len(pool["on_runs"]) == len(pool["off_runs"]) == 3
+    # a difference of two noisy loops, as the infos' cost: never fewer than 15 run pairs
+    assert pool["pooling"] is dicts.POOLING is True and len(pool["on_runs"]) == len(pool["off_runs"]) == 15
     ratios = np.array(pool["on_runs"]) / np.array(pool["off_runs"])
     assert pool["gain"] == pytest.approx(np.median(ratios) - 1.0) and pool["goal"] == consumers.POOL_GOAL
     assert "observation pool buys the step-only consumer" in consumers.pool_line(pool)

@@ -15,9 +15,9 @@ calls of the env's step kernels (dispatch included), from one more step-only run
 timed, so the figures beside it are not slowed by the timing (None for an env with no kernel listed
 in ``BenchDefaults.step_kernels`` of its spec). ``pool`` is what the observation pool (which
 leans on CPython's reference counts, :data:`~antmarch.envs.common.dicts.POOLING`) buys the
-step-only consumer: more runs of it with the pool on and off, alternating, and the median of
-their per-run ratios; the pool stays only while it buys at least :data:`POOL_GOAL`.
-:func:`add_step_budgets` then puts beside each consumer the env.step its goal needs
+step-only consumer: :data:`DIFFERENCE_PAIRS` runs of it (or ``runs``, if more) with the pool on
+and off, alternating, and the median of their per-run ratios; the pool stays only while it buys
+at least :data:`POOL_GOAL`. :func:`add_step_budgets` then puts beside each consumer the env.step its goal needs
 (``step_us_for_goal``): a ratio that falls short says by how much the step must shrink.
 """
 
@@ -34,6 +34,7 @@ import numpy as np
 
 __all__ = [
     "CONSUMERS",
+    "DIFFERENCE_PAIRS",
     "POOL_GOAL",
     "RATIOS",
     "LoopTime",
@@ -57,6 +58,11 @@ _NO_INFO: dict = {}
 
 # The least gain on a consumer that keeps the observation pool, which leans on CPython's reference counts.
 POOL_GOAL = 0.10
+
+# The fewest run pairs behind a figure that is the difference of two noisy loops (the pool's gain, the
+# infos' cost), whatever --runs says: with 5 to 7, the pool's gain on one commit came out anywhere from +4.7%
+# to +21%.
+DIFFERENCE_PAIRS = 15
 
 
 def _actions(env: Any, rng: np.random.Generator, agents: list[str]) -> list[dict]:
@@ -289,7 +295,7 @@ def consumer_loops(
     share_env = make_ours()
     out["kernel_share"] = _kernel_share(share_env, steps, seed)
     share_env.close()
-    out["pool"] = _pool_gain(make_ours, runs, steps, seed)
+    out["pool"] = _pool_gain(make_ours, max(runs, DIFFERENCE_PAIRS), steps, seed)
     for consumer in CONSUMERS:
         mine = [t.rate for t in loops[("ours", consumer)]]
         row: dict[str, Any] = {

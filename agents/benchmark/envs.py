@@ -58,7 +58,7 @@ from typing import Any
 
 import numpy as np
 
-from antmarch.agents.benchmark.consumers import add_step_budgets, consumer_loops
+from antmarch.agents.benchmark.consumers import DIFFERENCE_PAIRS, add_step_budgets, consumer_loops
 from antmarch.agents.benchmark.infos import infos_cost
 from antmarch.agents.benchmark.loops import LOOPS, agent_steps_per_s, continuous, median_rate
 from antmarch.agents.benchmark.memory import rss_in_fresh_process
@@ -182,9 +182,9 @@ def bench_env(
     steps, floor = _step_rates(make, counts, runs, steps_per_run, seed)
     render = _render_rates(make, counts[-1], views, runs, frames, render_size, seed)
 
-    # a difference of two noisy loops: at least 15 run pairs, whatever --runs says
+    # a difference of two noisy loops: at least DIFFERENCE_PAIRS run pairs, whatever --runs says
     infos = infos_cost(
-        lambda: make(counts[-1], max_cycles=10**9), max(runs, 15), min(steps_per_run, 40), seed
+        lambda: make(counts[-1], max_cycles=10**9), max(runs, DIFFERENCE_PAIRS), min(steps_per_run, 40), seed
     )
     result = {
         "consumers": consumers,
